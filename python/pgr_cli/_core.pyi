@@ -1,0 +1,126 @@
+"""Typed stub of the Rust extension ``pgr_cli._core`` (built from ``rust/`` by maturin).
+
+The extension does all numerical work; this package only converts. Conventions:
+
+* Arrays are ``float64`` (``int64`` for labels), C-contiguous; pass them through
+  ``numpy.ascontiguousarray``.
+* Units: millimetres, radians, newtons.
+* A *grasp* is a mapping with the keys of :class:`GraspDict`.
+* Errors never panic across the boundary: invalid grasp data raises
+  :class:`GraspInputError`, a refused enumeration :class:`CombinationLimitError`,
+  bad options ``ValueError``, Ctrl-C ``KeyboardInterrupt`` (within ~0.1 s).
+"""
+
+from typing import Callable, Mapping, Sequence, TypedDict
+
+import numpy as np
+import numpy.typing as npt
+
+F64 = npt.NDArray[np.float64]
+I64 = npt.NDArray[np.int64]
+
+class _GraspRequired(TypedDict):
+    points: F64  # (nc, 3) contact points, world frame
+    normals: F64  # (nc, 3) contact normals pointing into the object
+    center: F64  # (3,) object reference point
+    jacobian: F64  # (3*nc, nq) translational hand Jacobian
+    synergy: F64  # (nq, nz) synergy / actuation matrix
+    mu: float  # friction coefficient (> 0)
+    fmin: float  # minimum normal force (>= 0)
+    fmax: float  # maximum force magnitude (> fmin)
+
+class GraspDict(_GraspRequired, total=False):
+    kq: F64  # (nq, nq) joint stiffness, default identity
+    kz: F64  # (nz, nz) synergy stiffness, default identity
+    kc: F64  # (nc,) isotropic contact stiffness per contact, default ones
+    wrench: F64  # (6,) external wrench on the object (force, moment), default zeros
+
+class GraspInputError(ValueError):
+    """``args == (index, field, message)``: grasp ``index`` of the call has a bad ``field``."""
+
+    index: int
+    field: str
+    message: str
+
+class CombinationLimitError(ValueError):
+    """``args == (index, heuristic, count, limit)``: an enumeration larger than ``max_combinations``."""
+
+    index: int
+    heuristic: str
+    count: int
+    limit: int
+
+def version() -> str: ...
+def check_grasp(grasp: Mapping[str, object]) -> list[str]:
+    """Validate one grasp; return warnings (e.g. renormalised normals); raise GraspInputError(0, field, msg)."""
+
+def count_combinations(heuristic: str, nc: int, kg: int = 3) -> int:
+    """Size of the combination set of SPEC §5 (``bf``, ``h2``, ``h3``, ``h4``; ``h1`` depends on the grasp)."""
+
+def list_combinations(
+    heuristic: str, nc: int, kg: int = 3, start: int = 0, limit: int = 100_000
+) -> list[str]:
+    """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings."""
+
+def combination_quality(
+    grasp: Mapping[str, object],
+    states: str,
+    objective: str = "syngrasp",
+    compat: bool = False,
+    solver: str = "newton",
+) -> float | None:
+    """Quality of one combination (SPEC §3-4); ``None`` when it is inadmissible or the solve failed."""
+
+def combination_basis(
+    grasp: Mapping[str, object], states: str, compat: bool = False
+) -> tuple[F64, F64] | None:
+    """``(lambda0 (m,), E (m, r))`` of one combination (SPEC §3 step 5-6), ``None`` if inadmissible.
+
+    Rows are the kept force components in contact order: 3 world components for state 1,
+    the single kept scalar for state 2."""
+
+def evaluate(
+    grasps: Sequence[Mapping[str, object]],
+    heuristics: Sequence[str],
+    objective: str = "syngrasp",
+    compat: bool = False,
+    kg: int = 3,
+    solver: str = "newton",
+    threads: int = 0,
+    max_combinations: int = 20_000_000,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict[str, object]:
+    """PGR of every (grasp, heuristic) pair, grasp-major, heuristics in the given order.
+
+    Returns columns (lists / 1-D arrays of equal length): ``grasp_index`` (int64, into
+    ``grasps``), ``heuristic`` (str), ``pgr``, ``pcr`` (float64), ``best_states`` (str, digits
+    1/2/3 in contact order, empty when no combination is admissible), ``n_contacts``,
+    ``n_combinations``, ``n_admissible``, ``n_failed`` (int64), ``seconds`` (float64, wall time
+    of that pair with all threads). ``progress(done, total)`` counts combinations and is called
+    from the calling thread about every 0.1 s. ``threads=0`` uses every core.
+    """
+
+def link_points(
+    bases: Sequence[F64], dh: Sequence[F64], finger: I64, link: I64, alpha: F64
+) -> F64:
+    """Points at fraction ``alpha`` of link ``link`` (1-based) of finger ``finger`` (1-based).
+
+    ``bases[f]`` is the 4x4 base of finger f+1, ``dh[f]`` its DH rows (alpha, a, theta, d) with
+    the current joint angles as theta. A link is the segment between consecutive joint origins.
+    """
+
+def hand_jacobian(
+    bases: Sequence[F64],
+    dh: Sequence[F64],
+    joint_finger: I64,
+    joint_index: I64,
+    points: F64,
+    finger: I64,
+    link: I64,
+) -> F64:
+    """Translational Jacobian (3*nc, nq) by the rule of SPEC §2.
+
+    ``joint_finger[j]`` is the finger of joint j (0 = the virtual wrist about world z through the
+    origin), ``joint_index[j]`` its 1-based index inside the finger. A contact on link 0 (palm)
+    gets only the wrist column.
+    """

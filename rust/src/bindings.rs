@@ -1,0 +1,423 @@
+//! The pyo3 layer: converts Python objects to the crate's types and back, releases the GIL
+//! for the numerical work, relays progress and Ctrl-C, and turns every failure (a panic
+//! included) into a Python exception. No numerical logic lives here.
+
+use crate::grasp::{Array2, Grasp, GraspError, GraspParts};
+use crate::kinematics::{self, Finger};
+use crate::objective::{Objective, Solver};
+use crate::quasistatic::{Forces, Model, StateTwoFrame};
+use crate::search::{self, BatchError, Control, Eval, Scratch, Settings};
+use crate::states::{states_string, CombinationSet, Heuristic};
+use nalgebra::{Matrix4, Vector3};
+use numpy::{PyArray1, PyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::Ordering;
+use std::sync::{mpsc, Mutex};
+use std::time::Duration;
+
+pyo3::create_exception!(_core, GraspInputError, PyValueError, "A grasp field is invalid: args = (index, field, message).");
+pyo3::create_exception!(
+    _core,
+    CombinationLimitError,
+    PyValueError,
+    "An enumeration is larger than max_combinations: args = (index, heuristic, count, limit)."
+);
+
+fn grasp_err(py: Python<'_>, index: usize, e: GraspError) -> PyErr {
+    let err = GraspInputError::new_err((index, e.field.clone(), e.message.clone()));
+    let v = err.value(py);
+    let _ = v.setattr("index", index);
+    let _ = v.setattr("field", e.field);
+    let _ = v.setattr("message", e.message);
+    err
+}
+
+/// Run `f`, turning a panic into a RuntimeError.
+fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    match catch_unwind(AssertUnwindSafe(f)) {
+        Ok(r) => r,
+        Err(p) => {
+            let msg = p
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| p.downcast_ref::<String>().cloned())
+                .unwrap_or_else(|| "unknown panic".into());
+            Err(PyRuntimeError::new_err(format!("internal error in pgr's core (please report): {}", msg)))
+        }
+    }
+}
+
+/// A float array of any shape, in logical (row-major) order, with its shape.
+fn float_array(obj: &Bound<'_, PyAny>, field: &str) -> Result<(Vec<f64>, Vec<usize>), GraspError> {
+    let arr: PyReadonlyArrayDyn<'_, f64> = match obj.extract() {
+        Ok(a) => a,
+        Err(_) => {
+            let np = obj.py().import("numpy").map_err(|_| GraspError::new(field, "numpy is not importable"))?;
+            let conv = np
+                .call_method1("asarray", (obj, "float64"))
+                .map_err(|_| GraspError::new(field, "not a numeric array (ragged or non-numeric entries?)"))?;
+            conv.extract().map_err(|_| GraspError::new(field, "not a numeric array"))?
+        }
+    };
+    let view = arr.as_array();
+    Ok((view.iter().copied().collect(), arr.shape().to_vec()))
+}
+
+fn matrix(obj: &Bound<'_, PyAny>, field: &str) -> Result<Array2, GraspError> {
+    let (data, shape) = float_array(obj, field)?;
+    match shape.len() {
+        2 => Ok(Array2::new(data, shape[0], shape[1])),
+        _ if data.is_empty() => Ok(Array2::new(data, 0, 0)),
+        _ => Err(GraspError::new(field, format!("expected a 2-D array, got shape {:?}", shape))),
+    }
+}
+
+fn vector(obj: &Bound<'_, PyAny>, field: &str) -> Result<Vec<f64>, GraspError> {
+    let (data, shape) = float_array(obj, field)?;
+    if shape.len() > 1 {
+        return Err(GraspError::new(field, format!("expected a 1-D array, got shape {:?}", shape)));
+    }
+    Ok(data)
+}
+
+fn int_vector(obj: &Bound<'_, PyAny>, field: &str) -> Result<Vec<i64>, GraspError> {
+    let (data, _) = float_array(obj, field)?;
+    data.iter()
+        .map(|&v| if v.fract() == 0.0 && v.is_finite() { Ok(v as i64) } else { Err(GraspError::new(field, format!("{} is not an integer", v))) })
+        .collect()
+}
+
+fn grasp_from_dict(d: &Bound<'_, PyAny>) -> Result<(Grasp, Vec<String>), GraspError> {
+    let d = d.downcast::<PyDict>().map_err(|_| GraspError::new("grasp", "a grasp must be a dict"))?;
+    let get = |k: &str| -> Option<Bound<'_, PyAny>> { d.get_item(k).ok().flatten().filter(|v| !v.is_none()) };
+    let req = |k: &str| get(k).ok_or_else(|| GraspError::new(k, "missing"));
+    let scalar = |k: &str| -> Result<f64, GraspError> {
+        req(k)?.extract::<f64>().map_err(|_| GraspError::new(k, "not a number"))
+    };
+    let parts = GraspParts {
+        points: matrix(&req("points")?, "points")?,
+        normals: matrix(&req("normals")?, "normals")?,
+        center: vector(&req("center")?, "center")?,
+        jacobian: matrix(&req("jacobian")?, "jacobian")?,
+        synergy: matrix(&req("synergy")?, "synergy")?,
+        kq: get("kq").map(|v| matrix(&v, "kq")).transpose()?,
+        kz: get("kz").map(|v| matrix(&v, "kz")).transpose()?,
+        kc: get("kc").map(|v| vector(&v, "kc")).transpose()?,
+        wrench: get("wrench").map(|v| vector(&v, "wrench")).transpose()?,
+        mu: scalar("mu")?,
+        fmin: scalar("fmin")?,
+        fmax: scalar("fmax")?,
+    };
+    Grasp::new(parts)
+}
+
+fn parse_states(states: &str, nc: usize) -> PyResult<Vec<u8>> {
+    let v: Vec<u8> = states.bytes().map(|b| b.wrapping_sub(b'0')).collect();
+    if v.len() != nc || v.iter().any(|&s| !(1..=3).contains(&s)) {
+        return Err(PyValueError::new_err(format!("states '{}' must be {} digits from 1 to 3", states, nc)));
+    }
+    Ok(v)
+}
+
+fn heuristic(s: &str) -> PyResult<Heuristic> {
+    Heuristic::parse(s).ok_or_else(|| PyValueError::new_err(format!("unknown heuristic '{}' (bf, h1, h2, h3, h4)", s)))
+}
+
+fn settings(objective: &str, compat: bool, kg: usize, solver: &str) -> PyResult<Settings> {
+    let objective =
+        Objective::parse(objective).ok_or_else(|| PyValueError::new_err(format!("unknown objective '{}' (syngrasp, margin)", objective)))?;
+    let solver = Solver::parse(solver).ok_or_else(|| PyValueError::new_err(format!("unknown solver '{}' (newton, clarabel)", solver)))?;
+    if kg == 0 {
+        return Err(PyValueError::new_err("kg must be at least 1"));
+    }
+    Ok(Settings { objective, solver, frame: if compat { StateTwoFrame::SyngraspZ } else { StateTwoFrame::Normal }, kg })
+}
+
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION")
+}
+
+#[pyfunction]
+fn check_grasp(py: Python<'_>, grasp: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    guarded(|| grasp_from_dict(grasp).map(|(_, w)| w).map_err(|e| grasp_err(py, 0, e)))
+}
+
+#[pyfunction]
+#[pyo3(signature = (heuristic, nc, kg = 3))]
+fn count_combinations(heuristic: &str, nc: usize, kg: usize) -> PyResult<u64> {
+    let h = self::heuristic(heuristic)?;
+    CombinationSet::for_heuristic(h, nc, kg)
+        .map(|s| s.count())
+        .ok_or_else(|| PyValueError::new_err("the h1 set depends on the grasp (its PCR optimum)"))
+}
+
+#[pyfunction]
+#[pyo3(signature = (heuristic, nc, kg = 3, start = 0, limit = 100_000))]
+fn list_combinations(heuristic: &str, nc: usize, kg: usize, start: u64, limit: u64) -> PyResult<Vec<String>> {
+    let h = self::heuristic(heuristic)?;
+    let set = CombinationSet::for_heuristic(h, nc, kg)
+        .ok_or_else(|| PyValueError::new_err("the h1 set depends on the grasp (its PCR optimum)"))?;
+    let mut out = Vec::new();
+    if start >= set.count() {
+        return Ok(out);
+    }
+    let mut cur = set.cursor(start);
+    let end = start.saturating_add(limit).min(set.count());
+    for k in start..end {
+        if k > start {
+            cur.advance();
+        }
+        out.push(states_string(cur.states()));
+    }
+    Ok(out)
+}
+
+#[pyfunction]
+#[pyo3(signature = (grasp, states, objective = "syngrasp", compat = false, solver = "newton"))]
+fn combination_quality(
+    py: Python<'_>,
+    grasp: &Bound<'_, PyAny>,
+    states: &str,
+    objective: &str,
+    compat: bool,
+    solver: &str,
+) -> PyResult<Option<f64>> {
+    guarded(|| {
+        let (g, _) = grasp_from_dict(grasp).map_err(|e| grasp_err(py, 0, e))?;
+        let st = settings(objective, compat, 3, solver)?;
+        let s = parse_states(states, g.nc)?;
+        let model = Model::new(&g, st.frame);
+        let mut scratch = Scratch::new(&model);
+        Ok(match search::evaluate_combination(&model, &s, &st, &mut scratch) {
+            Eval::Value(v) => Some(v),
+            _ => None,
+        })
+    })
+}
+
+type Basis<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
+#[pyfunction]
+#[pyo3(signature = (grasp, states, compat = false))]
+fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &str, compat: bool) -> PyResult<Option<Basis<'py>>> {
+    guarded(|| {
+        let (g, _) = grasp_from_dict(grasp).map_err(|e| grasp_err(py, 0, e))?;
+        let st = settings("syngrasp", compat, 3, "newton")?;
+        let s = parse_states(states, g.nc)?;
+        let model = Model::new(&g, st.frame);
+        let mut scratch = Scratch::new(&model);
+        if scratch.forces.forces(&model, &s) != Forces::Ready {
+            return Ok(None);
+        }
+        let map = scratch.forces.force_map();
+        let e = numpy::ndarray::Array2::from_shape_fn((map.m, map.r), |(i, c)| map.e(i, c));
+        Ok(Some((PyArray1::from_slice(py, map.lam0), PyArray2::from_owned_array(py, e))))
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (grasps, heuristics, objective = "syngrasp", compat = false, kg = 3, solver = "newton", threads = 0, max_combinations = 20_000_000, progress = None))]
+#[allow(clippy::too_many_arguments)]
+fn evaluate<'py>(
+    py: Python<'py>,
+    grasps: Vec<Bound<'py, PyAny>>,
+    heuristics: Vec<String>,
+    objective: &str,
+    compat: bool,
+    kg: usize,
+    solver: &str,
+    threads: usize,
+    max_combinations: u64,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let st = settings(objective, compat, kg, solver)?;
+    let hs: Vec<Heuristic> = heuristics.iter().map(|h| heuristic(h)).collect::<PyResult<_>>()?;
+    if hs.is_empty() {
+        return Err(PyValueError::new_err("no heuristic given"));
+    }
+    let mut gs = Vec::with_capacity(grasps.len());
+    for (i, g) in grasps.iter().enumerate() {
+        let (g, _) = guarded(|| grasp_from_dict(g).map_err(|e| grasp_err(py, i, e)))?;
+        gs.push(g);
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start worker threads: {}", e)))?;
+    let control = Control::default();
+    let (tx, rx) = mpsc::channel();
+    let rx = Mutex::new(rx);
+    let result = std::thread::scope(|scope| -> PyResult<Vec<search::Row>> {
+        let (gs, hs, control) = (&gs, &hs, &control);
+        scope.spawn(move || {
+            let r = catch_unwind(AssertUnwindSafe(|| pool.install(|| search::evaluate_batch(gs, hs, &st, max_combinations, control))));
+            let _ = tx.send(r);
+        });
+        loop {
+            let got = py.detach(|| match rx.lock() {
+                Ok(r) => r.recv_timeout(Duration::from_millis(100)),
+                Err(_) => Err(mpsc::RecvTimeoutError::Disconnected),
+            });
+            let got = match got {
+                Ok(r) => Some(r),
+                Err(mpsc::RecvTimeoutError::Timeout) => None,
+                Err(mpsc::RecvTimeoutError::Disconnected) => return Err(PyRuntimeError::new_err("the worker thread vanished")),
+            };
+            let stop = |e: PyErr| {
+                control.cancel.store(true, Ordering::Relaxed);
+                // wait for the workers to stop (they check every few milliseconds)
+                py.detach(|| {
+                    if let Ok(r) = rx.lock() {
+                        let _ = r.recv();
+                    }
+                });
+                e
+            };
+            if let Some(r) = got {
+                if let Some(cb) = &progress {
+                    let d = control.done.load(Ordering::Relaxed);
+                    cb.call1((d, control.total.load(Ordering::Relaxed))).map_err(stop)?;
+                }
+                return match r {
+                    Ok(Ok(rows)) => Ok(rows),
+                    Ok(Err(BatchError::Limit { index, heuristic, count, limit })) => {
+                        let err = CombinationLimitError::new_err((index, heuristic.name(), count, limit));
+                        let v = err.value(py);
+                        let _ = v.setattr("index", index);
+                        let _ = v.setattr("heuristic", heuristic.name());
+                        let _ = v.setattr("count", count);
+                        let _ = v.setattr("limit", limit);
+                        Err(err)
+                    }
+                    Ok(Err(BatchError::Cancelled)) => Err(PyKeyboardInterrupt::new_err("interrupted")),
+                    Err(_) => Err(PyRuntimeError::new_err("internal error in pgr's core (a worker panicked; please report)")),
+                };
+            }
+            py.check_signals().map_err(stop)?;
+            if let Some(cb) = &progress {
+                cb.call1((control.done.load(Ordering::Relaxed), control.total.load(Ordering::Relaxed))).map_err(stop)?;
+            }
+        }
+    })?;
+    let out = PyDict::new(py);
+    out.set_item("grasp_index", PyArray1::from_iter(py, result.iter().map(|r| r.grasp_index as i64)))?;
+    out.set_item("heuristic", result.iter().map(|r| r.heuristic.name()).collect::<Vec<_>>())?;
+    out.set_item("pgr", PyArray1::from_iter(py, result.iter().map(|r| r.pgr)))?;
+    out.set_item("pcr", PyArray1::from_iter(py, result.iter().map(|r| r.pcr)))?;
+    out.set_item("best_states", result.iter().map(|r| r.best_states.clone()).collect::<Vec<_>>())?;
+    out.set_item("n_contacts", PyArray1::from_iter(py, result.iter().map(|r| r.n_contacts as i64)))?;
+    out.set_item("n_combinations", PyArray1::from_iter(py, result.iter().map(|r| r.n_combinations as i64)))?;
+    out.set_item("n_admissible", PyArray1::from_iter(py, result.iter().map(|r| r.n_admissible as i64)))?;
+    out.set_item("n_failed", PyArray1::from_iter(py, result.iter().map(|r| r.n_failed as i64)))?;
+    out.set_item("seconds", PyArray1::from_iter(py, result.iter().map(|r| r.seconds)))?;
+    Ok(out)
+}
+
+fn fingers(bases: &[Bound<'_, PyAny>], dh: &[Bound<'_, PyAny>]) -> Result<Vec<Finger>, GraspError> {
+    if bases.len() != dh.len() {
+        return Err(GraspError::new("bases", format!("{} bases for {} DH tables", bases.len(), dh.len())));
+    }
+    let mut out = Vec::with_capacity(bases.len());
+    for (f, (b, d)) in bases.iter().zip(dh).enumerate() {
+        let b = matrix(b, "bases")?;
+        if b.rows != 4 || b.cols != 4 {
+            return Err(GraspError::new("bases", format!("base of finger {} is {}x{}, expected 4x4", f + 1, b.rows, b.cols)));
+        }
+        let d = matrix(d, "dh")?;
+        if d.cols != 4 {
+            return Err(GraspError::new("dh", format!("DH table of finger {} has {} columns, expected 4", f + 1, d.cols)));
+        }
+        if b.data.iter().chain(&d.data).any(|v| !v.is_finite()) {
+            return Err(GraspError::new("dh", format!("finger {} has non-finite entries", f + 1)));
+        }
+        out.push(Finger {
+            base: Matrix4::from_row_slice(&b.data),
+            dh: (0..d.rows).map(|r| [d.at(r, 0), d.at(r, 1), d.at(r, 2), d.at(r, 3)]).collect(),
+        });
+    }
+    Ok(out)
+}
+
+#[pyfunction]
+fn link_points<'py>(
+    py: Python<'py>,
+    bases: Vec<Bound<'py, PyAny>>,
+    dh: Vec<Bound<'py, PyAny>>,
+    finger: &Bound<'py, PyAny>,
+    link: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guarded(|| {
+        let inner = || -> Result<Vec<f64>, GraspError> {
+            let fs = fingers(&bases, &dh)?;
+            let (f, l, a) = (int_vector(finger, "finger")?, int_vector(link, "link")?, vector(alpha, "alpha")?);
+            if f.len() != l.len() || f.len() != a.len() {
+                return Err(GraspError::new("finger", "finger, link and alpha need the same length"));
+            }
+            let mut out = Vec::with_capacity(3 * f.len());
+            for i in 0..f.len() {
+                out.extend(kinematics::link_point(&fs, f[i], l[i], a[i], i)?.iter());
+            }
+            Ok(out)
+        };
+        let data = inner().map_err(|e| grasp_err(py, 0, e))?;
+        let n = data.len() / 3;
+        let arr = numpy::ndarray::Array2::from_shape_vec((n, 3), data).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(PyArray2::from_owned_array(py, arr))
+    })
+}
+
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn hand_jacobian<'py>(
+    py: Python<'py>,
+    bases: Vec<Bound<'py, PyAny>>,
+    dh: Vec<Bound<'py, PyAny>>,
+    joint_finger: &Bound<'py, PyAny>,
+    joint_index: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
+    finger: &Bound<'py, PyAny>,
+    link: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guarded(|| {
+        let inner = || -> Result<Array2, GraspError> {
+            let fs = fingers(&bases, &dh)?;
+            let p = matrix(points, "points")?;
+            if p.cols != 3 && !p.data.is_empty() {
+                return Err(GraspError::new("points", format!("shape {}x{}, expected nc x 3", p.rows, p.cols)));
+            }
+            let pts: Vec<Vector3<f64>> = (0..p.rows).map(|i| Vector3::new(p.at(i, 0), p.at(i, 1), p.at(i, 2))).collect();
+            kinematics::hand_jacobian(
+                &fs,
+                &int_vector(joint_finger, "joint_finger")?,
+                &int_vector(joint_index, "joint_index")?,
+                &pts,
+                &int_vector(finger, "finger")?,
+                &int_vector(link, "link")?,
+            )
+        };
+        let j = inner().map_err(|e| grasp_err(py, 0, e))?;
+        let arr = numpy::ndarray::Array2::from_shape_vec((j.rows, j.cols), j.data).map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+        Ok(PyArray2::from_owned_array(py, arr))
+    })
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("GraspInputError", m.py().get_type::<GraspInputError>())?;
+    m.add("CombinationLimitError", m.py().get_type::<CombinationLimitError>())?;
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_function(wrap_pyfunction!(check_grasp, m)?)?;
+    m.add_function(wrap_pyfunction!(count_combinations, m)?)?;
+    m.add_function(wrap_pyfunction!(list_combinations, m)?)?;
+    m.add_function(wrap_pyfunction!(combination_quality, m)?)?;
+    m.add_function(wrap_pyfunction!(combination_basis, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    m.add_function(wrap_pyfunction!(link_points, m)?)?;
+    m.add_function(wrap_pyfunction!(hand_jacobian, m)?)?;
+    Ok(())
+}

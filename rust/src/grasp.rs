@@ -1,0 +1,307 @@
+//! The immutable grasp model (SPEC §2) and its validation.
+//!
+//! A [`Grasp`] is built once from raw arrays ([`GraspParts`]) and never changes; every
+//! evaluation of it reads it concurrently. Validation names the offending field so that the
+//! front end can report file, row and field.
+
+use nalgebra::Vector3;
+use std::fmt;
+
+/// A dense row-major matrix as it arrives from the outside.
+#[derive(Clone, Debug, Default)]
+pub struct Array2 {
+    pub data: Vec<f64>,
+    pub rows: usize,
+    pub cols: usize,
+}
+
+impl Array2 {
+    pub fn new(data: Vec<f64>, rows: usize, cols: usize) -> Self {
+        debug_assert_eq!(data.len(), rows * cols);
+        Array2 { data, rows, cols }
+    }
+    pub fn identity(n: usize) -> Self {
+        let mut data = vec![0.0; n * n];
+        for i in 0..n {
+            data[i * n + i] = 1.0;
+        }
+        Array2 { data, rows: n, cols: n }
+    }
+    pub fn at(&self, r: usize, c: usize) -> f64 {
+        self.data[r * self.cols + c]
+    }
+}
+
+/// Raw inputs of a grasp; optional parts default as documented on [`Grasp`].
+#[derive(Clone, Debug, Default)]
+pub struct GraspParts {
+    pub points: Array2,
+    pub normals: Array2,
+    pub center: Vec<f64>,
+    pub jacobian: Array2,
+    pub synergy: Array2,
+    pub kq: Option<Array2>,
+    pub kz: Option<Array2>,
+    pub kc: Option<Vec<f64>>,
+    pub wrench: Option<Vec<f64>>,
+    pub mu: f64,
+    pub fmin: f64,
+    pub fmax: f64,
+}
+
+/// A grasp input error: which field, and what is wrong with it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GraspError {
+    pub field: String,
+    pub message: String,
+}
+
+impl GraspError {
+    pub fn new(field: &str, message: impl Into<String>) -> Self {
+        GraspError { field: field.to_string(), message: message.into() }
+    }
+}
+
+impl fmt::Display for GraspError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "field '{}': {}", self.field, self.message)
+    }
+}
+
+impl std::error::Error for GraspError {}
+
+/// One grasp: `nc` hard-finger contacts, a hand with `nq` joints driven by `nz` synergies.
+///
+/// * `points`, `normals` (unit, into the object), `center`: world frame, mm.
+/// * `jacobian`: 3nc x nq, translational rows of contact i at rows 3i..3i+3.
+/// * `synergy` S: nq x nz; `kq` (nq x nq, default I), `kz` (nz x nz, default I): symmetric
+///   positive definite stiffness; `kc` (nc, default 1): isotropic contact stiffness.
+/// * `wrench` w (6, default 0): external force and moment on the object.
+/// * `mu` > 0, 0 <= `fmin` < `fmax`.
+#[derive(Clone, Debug)]
+pub struct Grasp {
+    pub nc: usize,
+    pub nq: usize,
+    pub nz: usize,
+    pub points: Vec<Vector3<f64>>,
+    pub normals: Vec<Vector3<f64>>,
+    pub center: Vector3<f64>,
+    pub jacobian: Array2,
+    pub synergy: Array2,
+    pub kq: Array2,
+    pub kz: Array2,
+    pub kc: Vec<f64>,
+    pub wrench: [f64; 6],
+    pub mu: f64,
+    pub fmin: f64,
+    pub fmax: f64,
+}
+
+/// Normals whose length is off by more than this are renormalised with a warning.
+pub const NORMAL_WARN_TOL: f64 = 1e-6;
+/// Normals shorter than this are rejected.
+pub const NORMAL_MIN_LEN: f64 = 0.5;
+
+fn check_finite(field: &str, values: &[f64]) -> Result<(), GraspError> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(GraspError::new(field, format!("entry {} is {} (not finite)", i, values[i]))),
+    }
+}
+
+fn check_shape(field: &str, a: &Array2, rows: usize, cols: usize, what: &str) -> Result<(), GraspError> {
+    if a.rows != rows || a.cols != cols {
+        return Err(GraspError::new(
+            field,
+            format!("shape {}x{}, expected {}x{} ({})", a.rows, a.cols, rows, cols, what),
+        ));
+    }
+    if a.data.len() != rows * cols {
+        return Err(GraspError::new(field, "data length does not match its shape"));
+    }
+    check_finite(field, &a.data)
+}
+
+fn check_spd(field: &str, a: &Array2) -> Result<(), GraspError> {
+    let n = a.rows;
+    for i in 0..n {
+        for j in 0..i {
+            let (x, y) = (a.at(i, j), a.at(j, i));
+            if (x - y).abs() > 1e-9 * (1.0 + x.abs().max(y.abs())) {
+                return Err(GraspError::new(field, format!("not symmetric at ({}, {})", i, j)));
+            }
+        }
+    }
+    let mut l = a.data.clone();
+    if !crate::linalg::cholesky_in_place(&mut l, n) {
+        return Err(GraspError::new(field, "not positive definite"));
+    }
+    Ok(())
+}
+
+impl Grasp {
+    /// Validate and build a grasp. Returns the grasp and human-readable warnings.
+    pub fn new(p: GraspParts) -> Result<(Grasp, Vec<String>), GraspError> {
+        let mut warnings = Vec::new();
+        let nc = p.points.rows;
+        if nc == 0 {
+            return Err(GraspError::new("points", "no contacts (a grasp needs at least one)"));
+        }
+        check_shape("points", &p.points, nc, 3, "nc rows of x, y, z")?;
+        check_shape("normals", &p.normals, nc, 3, "one normal per contact")?;
+        if p.center.len() != 3 {
+            return Err(GraspError::new("center", format!("length {}, expected 3", p.center.len())));
+        }
+        check_finite("center", &p.center)?;
+        let nq = p.jacobian.cols;
+        if nq == 0 {
+            return Err(GraspError::new("jacobian", "no joint columns"));
+        }
+        check_shape("jacobian", &p.jacobian, 3 * nc, nq, "3 rows per contact, one column per joint")?;
+        let nz = p.synergy.cols;
+        if nz == 0 {
+            return Err(GraspError::new("synergy", "no synergy columns"));
+        }
+        check_shape("synergy", &p.synergy, nq, nz, "one row per joint of the Jacobian")?;
+        let kq = p.kq.unwrap_or_else(|| Array2::identity(nq));
+        check_shape("kq", &kq, nq, nq, "joint stiffness, nq x nq")?;
+        check_spd("kq", &kq)?;
+        let kz = p.kz.unwrap_or_else(|| Array2::identity(nz));
+        check_shape("kz", &kz, nz, nz, "synergy stiffness, nz x nz")?;
+        check_spd("kz", &kz)?;
+        let kc = p.kc.unwrap_or_else(|| vec![1.0; nc]);
+        if kc.len() != nc {
+            return Err(GraspError::new("kc", format!("length {}, expected {} (one per contact)", kc.len(), nc)));
+        }
+        check_finite("kc", &kc)?;
+        if let Some(i) = kc.iter().position(|&k| k <= 0.0) {
+            return Err(GraspError::new("kc", format!("entry {} is {} (must be > 0)", i, kc[i])));
+        }
+        let wv = p.wrench.unwrap_or_else(|| vec![0.0; 6]);
+        if wv.len() != 6 {
+            return Err(GraspError::new("wrench", format!("length {}, expected 6", wv.len())));
+        }
+        check_finite("wrench", &wv)?;
+        let mut wrench = [0.0; 6];
+        wrench.copy_from_slice(&wv);
+        for (name, v) in [("mu", p.mu), ("fmin", p.fmin), ("fmax", p.fmax)] {
+            if !v.is_finite() {
+                return Err(GraspError::new(name, format!("{} is not finite", v)));
+            }
+        }
+        if p.mu <= 0.0 {
+            return Err(GraspError::new("mu", format!("{} (the friction coefficient must be > 0)", p.mu)));
+        }
+        if p.fmin < 0.0 {
+            return Err(GraspError::new("fmin", format!("{} (must be >= 0)", p.fmin)));
+        }
+        if p.fmax <= p.fmin {
+            return Err(GraspError::new("fmax", format!("{} (must be > fmin = {})", p.fmax, p.fmin)));
+        }
+        let points: Vec<Vector3<f64>> =
+            (0..nc).map(|i| Vector3::new(p.points.at(i, 0), p.points.at(i, 1), p.points.at(i, 2))).collect();
+        let mut normals = Vec::with_capacity(nc);
+        for i in 0..nc {
+            let n = Vector3::new(p.normals.at(i, 0), p.normals.at(i, 1), p.normals.at(i, 2));
+            let len = n.norm();
+            if len < NORMAL_MIN_LEN {
+                return Err(GraspError::new(
+                    "normals",
+                    format!("normal {} has length {:.3e} (< {}); normals must be unit vectors", i, len, NORMAL_MIN_LEN),
+                ));
+            }
+            if (len - 1.0).abs() > NORMAL_WARN_TOL {
+                warnings.push(format!("normal {} has length {:.9} and was renormalised", i, len));
+            }
+            normals.push(n / len);
+        }
+        let center = Vector3::new(p.center[0], p.center[1], p.center[2]);
+        Ok((
+            Grasp {
+                nc,
+                nq,
+                nz,
+                points,
+                normals,
+                center,
+                jacobian: p.jacobian,
+                synergy: p.synergy,
+                kq,
+                kz,
+                kc,
+                wrench,
+                mu: p.mu,
+                fmin: p.fmin,
+                fmax: p.fmax,
+            },
+            warnings,
+        ))
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+
+    /// A small valid grasp: three contacts on a sphere of radius 20 around (0, 0, 50), a
+    /// made-up Jacobian of rank 3 per contact.
+    pub fn tri_grasp() -> GraspParts {
+        let c = [0.0, 0.0, 50.0];
+        let dirs = [[1.0, 0.0, 0.0], [-0.5, 0.8660254037844386, 0.0], [-0.5, -0.8660254037844386, 0.0]];
+        let mut pts = vec![];
+        let mut nrm = vec![];
+        for d in dirs {
+            for k in 0..3 {
+                pts.push(c[k] + 20.0 * d[k]);
+                nrm.push(-d[k]);
+            }
+        }
+        let nq = 7;
+        let mut jac = vec![0.0; 9 * nq];
+        for i in 0..9 {
+            for j in 0..nq {
+                jac[i * nq + j] = ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i % nq == j { 10.0 } else { 0.0 };
+            }
+        }
+        let mut syn = vec![0.0; nq * 2];
+        for j in 0..nq {
+            syn[j * 2] = 0.3 + 0.1 * j as f64;
+            syn[j * 2 + 1] = if j % 2 == 0 { 0.5 } else { -0.2 };
+        }
+        GraspParts {
+            points: Array2::new(pts, 3, 3),
+            normals: Array2::new(nrm, 3, 3),
+            center: c.to_vec(),
+            jacobian: Array2::new(jac, 9, nq),
+            synergy: Array2::new(syn, nq, 2),
+            mu: 0.8,
+            fmin: 1.0,
+            fmax: 30.0,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn validation_names_the_field() {
+        assert!(Grasp::new(tri_grasp()).is_ok());
+        let mut p = tri_grasp();
+        p.normals.data[4] = 0.1;
+        p.normals.data[3] = 0.0;
+        p.normals.data[5] = 0.0;
+        assert_eq!(Grasp::new(p).unwrap_err().field, "normals");
+        let mut p = tri_grasp();
+        p.jacobian.rows = 8;
+        p.jacobian.data.truncate(8 * 7);
+        assert_eq!(Grasp::new(p).unwrap_err().field, "jacobian");
+        let mut p = tri_grasp();
+        p.fmax = 0.5;
+        assert_eq!(Grasp::new(p).unwrap_err().field, "fmax");
+        let mut p = tri_grasp();
+        p.points.data[0] = f64::NAN;
+        assert_eq!(Grasp::new(p).unwrap_err().field, "points");
+        let mut p = tri_grasp();
+        p.normals.data[0] *= 1.01;
+        let (_, w) = Grasp::new(p).unwrap();
+        assert_eq!(w.len(), 1);
+    }
+}

@@ -1,0 +1,26 @@
+//! pgr — Potential Grasp Robustness of robot grasps.
+//!
+//! The crate holds all numerical work of the `pgr` tool (SPEC.md is the contract):
+//!
+//! * [`grasp`] — the immutable grasp model (contacts, normals, Jacobian, synergies, stiffness)
+//!   and its validation;
+//! * [`kinematics`] — Denavit–Hartenberg chains, link points and the hand Jacobian (SPEC §2);
+//! * [`states`] — the combination sets of the heuristics (SPEC §5) as lazy, indexable
+//!   enumerations;
+//! * [`quasistatic`] — per-grasp precomputed terms and the per-thread workspace that turns one
+//!   combination of contact states into its controllable contact forces (SPEC §3);
+//! * [`objective`] — the quality of one combination: the SynGrasp index (SPEC §4a) and the
+//!   conic margin index (SPEC §4b);
+//! * [`search`] — PGR, PCR and the arg-max over a combination set, parallel with rayon;
+//! * `bindings` — the thin pyo3 layer (feature `python`).
+
+pub mod grasp;
+pub mod kinematics;
+pub mod linalg;
+pub mod objective;
+pub mod quasistatic;
+pub mod search;
+pub mod states;
+
+#[cfg(feature = "python")]
+mod bindings;

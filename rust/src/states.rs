@@ -1,0 +1,449 @@
+//! Combination sets of contact states (SPEC §5) as lazy, indexable enumerations.
+//!
+//! A state is 1 (inside the friction cone), 2 (along the normal only) or 3 (detached).
+//! Every set has a fixed enumeration order (it decides ties: the first best combination
+//! wins) and a [`Cursor`] that can start at any index, so that the parallel search can split
+//! a set into chunks without ever materialising it.
+
+use std::fmt;
+
+/// The heuristics of SPEC §5.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Heuristic {
+    Bf,
+    H1,
+    H2,
+    H3,
+    H4,
+}
+
+impl Heuristic {
+    pub fn parse(s: &str) -> Option<Heuristic> {
+        match s.to_ascii_lowercase().as_str() {
+            "bf" => Some(Heuristic::Bf),
+            "h1" => Some(Heuristic::H1),
+            "h2" => Some(Heuristic::H2),
+            "h3" => Some(Heuristic::H3),
+            "h4" => Some(Heuristic::H4),
+            _ => None,
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Heuristic::Bf => "bf",
+            Heuristic::H1 => "h1",
+            Heuristic::H2 => "h2",
+            Heuristic::H3 => "h3",
+            Heuristic::H4 => "h4",
+        }
+    }
+}
+
+impl fmt::Display for Heuristic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Binomial coefficient, `None` on overflow.
+pub fn binomial(n: usize, k: usize) -> Option<u64> {
+    if k > n {
+        return Some(0);
+    }
+    let k = k.min(n - k);
+    let mut r: u128 = 1;
+    for i in 0..k {
+        r = r * (n - i) as u128 / (i + 1) as u128;
+        if r > u64::MAX as u128 {
+            return None;
+        }
+    }
+    Some(r as u64)
+}
+
+fn pow(b: u64, e: usize) -> Option<u64> {
+    let mut r: u64 = 1;
+    for _ in 0..e {
+        r = r.checked_mul(b)?;
+    }
+    Some(r)
+}
+
+#[derive(Clone, Debug)]
+enum Kind {
+    /// Every free position runs over `alphabet` like an odometer (first free position
+    /// slowest); the others keep `base`.
+    Odometer { free: Vec<usize>, base: Vec<u8> },
+    /// Exactly `k` contacts in state 1 (subsets in lexicographic order), the rest state 3.
+    Subsets { k: usize },
+    /// `k` contacts in state 1 (lexicographic), the others an odometer over (2, 3).
+    OneSubsetRestTwoThree { k: usize },
+    /// Two contacts in state 1 (lexicographic); inside, all 2-subsets then all 3-subsets
+    /// of the remaining contacts in state 2; the rest state 3.
+    H4,
+}
+
+/// A combination set for `nc` contacts.
+#[derive(Clone, Debug)]
+pub struct CombinationSet {
+    nc: usize,
+    kind: Kind,
+    count: u64,
+}
+
+/// Sets whose size does not fit in 64 bits report this count (always over any limit).
+pub const COUNT_OVERFLOW: u64 = u64::MAX;
+
+impl CombinationSet {
+    /// All of {1,2,3}^nc, contact 1 slowest, states in the order 1, 2, 3.
+    pub fn bf(nc: usize) -> Self {
+        Self::odometer(nc, (0..nc).collect(), vec![1; nc])
+    }
+
+    /// Pozzi's first heuristic: contacts flagged in `fixed_two` stay in state 2, the others
+    /// enumerate {1,2,3} in BF order.
+    pub fn h1(fixed_two: &[bool]) -> Self {
+        let nc = fixed_two.len();
+        let free = (0..nc).filter(|&i| !fixed_two[i]).collect();
+        let base = fixed_two.iter().map(|&f| if f { 2 } else { 1 }).collect();
+        Self::odometer(nc, free, base)
+    }
+
+    fn odometer(nc: usize, free: Vec<usize>, base: Vec<u8>) -> Self {
+        let count = pow(3, free.len()).unwrap_or(COUNT_OVERFLOW);
+        CombinationSet { nc, kind: Kind::Odometer { free, base }, count }
+    }
+
+    /// Exactly `kg` contacts in state 1, the rest detached: C(nc, kg).
+    pub fn h2(nc: usize, kg: usize) -> Self {
+        let count = binomial(nc, kg).unwrap_or(COUNT_OVERFLOW);
+        CombinationSet { nc, kind: Kind::Subsets { k: kg }, count }
+    }
+
+    /// Exactly `kg` contacts in state 1, every other in 2 or 3: C(nc, kg) · 2^(nc-kg).
+    pub fn h3(nc: usize, kg: usize) -> Self {
+        let count = if kg > nc {
+            0
+        } else {
+            binomial(nc, kg).and_then(|b| b.checked_mul(pow(2, nc - kg)?)).unwrap_or(COUNT_OVERFLOW)
+        };
+        CombinationSet { nc, kind: Kind::OneSubsetRestTwoThree { k: kg }, count }
+    }
+
+    /// Two contacts in state 1 and two or three in state 2 (BF when nc < 4):
+    /// C(nc,2) · (C(nc-2,2) + C(nc-2,3)).
+    pub fn h4(nc: usize) -> Self {
+        if nc < 4 {
+            return Self::bf(nc);
+        }
+        let count = (|| {
+            let inner = binomial(nc - 2, 2)?.checked_add(binomial(nc - 2, 3)?)?;
+            binomial(nc, 2)?.checked_mul(inner)
+        })()
+        .unwrap_or(COUNT_OVERFLOW);
+        CombinationSet { nc, kind: Kind::H4, count }
+    }
+
+    /// The set of a heuristic that does not depend on the grasp (not H1).
+    pub fn for_heuristic(h: Heuristic, nc: usize, kg: usize) -> Option<Self> {
+        match h {
+            Heuristic::Bf => Some(Self::bf(nc)),
+            Heuristic::H1 => None,
+            Heuristic::H2 => Some(Self::h2(nc, kg)),
+            Heuristic::H3 => Some(Self::h3(nc, kg)),
+            Heuristic::H4 => Some(Self::h4(nc)),
+        }
+    }
+
+    pub fn count(&self) -> u64 {
+        self.count
+    }
+
+    pub fn nc(&self) -> usize {
+        self.nc
+    }
+
+    /// A cursor on combination `start` (`start < count`).
+    pub fn cursor(&self, start: u64) -> Cursor<'_> {
+        let mut c = Cursor { set: self, states: vec![3; self.nc], a: Vec::new(), b: Vec::new(), rest: Vec::new(), phase: 0 };
+        c.seek(start);
+        c
+    }
+}
+
+/// A position in a [`CombinationSet`]; `states()` is the current combination.
+pub struct Cursor<'s> {
+    set: &'s CombinationSet,
+    states: Vec<u8>,
+    /// odometer digits (0..3 / 0..2) or the outer subset
+    a: Vec<usize>,
+    /// inner subset (H4)
+    b: Vec<usize>,
+    /// contacts not in the outer subset
+    rest: Vec<usize>,
+    /// H4: size of the inner subset (2 or 3)
+    phase: usize,
+}
+
+/// Unrank the `idx`-th k-subset of 0..n in lexicographic order.
+fn unrank_subset(n: usize, k: usize, mut idx: u64, out: &mut Vec<usize>) {
+    out.clear();
+    let mut x = 0;
+    for i in 0..k {
+        loop {
+            let c = binomial(n - x - 1, k - i - 1).unwrap_or(u64::MAX);
+            if idx < c {
+                break;
+            }
+            idx -= c;
+            x += 1;
+        }
+        out.push(x);
+        x += 1;
+    }
+}
+
+/// Next k-subset of 0..n in lexicographic order; false when `s` was the last.
+fn next_subset(n: usize, s: &mut [usize]) -> bool {
+    let k = s.len();
+    let mut i = k;
+    while i > 0 {
+        i -= 1;
+        if s[i] < n - k + i {
+            s[i] += 1;
+            for j in (i + 1)..k {
+                s[j] = s[j - 1] + 1;
+            }
+            return true;
+        }
+    }
+    false
+}
+
+impl<'s> Cursor<'s> {
+    pub fn states(&self) -> &[u8] {
+        &self.states
+    }
+
+    fn rebuild_rest(&mut self) {
+        let nc = self.set.nc;
+        self.rest.clear();
+        let mut j = 0;
+        for i in 0..nc {
+            if j < self.a.len() && self.a[j] == i {
+                j += 1;
+            } else {
+                self.rest.push(i);
+            }
+        }
+    }
+
+    fn write_states(&mut self) {
+        let set = self.set;
+        match &set.kind {
+            Kind::Odometer { free, base } => {
+                self.states.copy_from_slice(base);
+                for (d, &p) in self.a.iter().zip(free) {
+                    self.states[p] = *d as u8 + 1;
+                }
+            }
+            Kind::Subsets { .. } => {
+                self.states.fill(3);
+                for &i in &self.a {
+                    self.states[i] = 1;
+                }
+            }
+            Kind::OneSubsetRestTwoThree { .. } => {
+                for &i in &self.a {
+                    self.states[i] = 1;
+                }
+                for (d, &p) in self.b.iter().zip(&self.rest) {
+                    self.states[p] = *d as u8 + 2;
+                }
+            }
+            Kind::H4 => {
+                self.states.fill(3);
+                for &i in &self.a {
+                    self.states[i] = 1;
+                }
+                for &j in &self.b {
+                    self.states[self.rest[j]] = 2;
+                }
+            }
+        }
+    }
+
+    /// Move to combination `idx` of the set.
+    pub fn seek(&mut self, mut idx: u64) {
+        let set = self.set;
+        let nc = set.nc;
+        match &set.kind {
+            Kind::Odometer { free, .. } => {
+                self.a = vec![0; free.len()];
+                for d in self.a.iter_mut().rev() {
+                    *d = (idx % 3) as usize;
+                    idx /= 3;
+                }
+            }
+            Kind::Subsets { k } => unrank_subset(nc, *k, idx, &mut self.a),
+            Kind::OneSubsetRestTwoThree { k } => {
+                let inner = 1u64 << (nc - k);
+                unrank_subset(nc, *k, idx / inner, &mut self.a);
+                self.rebuild_rest();
+                let mut r = idx % inner;
+                self.b = vec![0; nc - k];
+                for d in self.b.iter_mut().rev() {
+                    *d = (r & 1) as usize;
+                    r >>= 1;
+                }
+            }
+            Kind::H4 => {
+                let m = nc - 2;
+                let (c2, c3) = (binomial(m, 2).unwrap(), binomial(m, 3).unwrap());
+                unrank_subset(nc, 2, idx / (c2 + c3), &mut self.a);
+                self.rebuild_rest();
+                let r = idx % (c2 + c3);
+                if r < c2 {
+                    self.phase = 2;
+                    unrank_subset(m, 2, r, &mut self.b);
+                } else {
+                    self.phase = 3;
+                    unrank_subset(m, 3, r - c2, &mut self.b);
+                }
+            }
+        }
+        self.write_states();
+    }
+
+    /// Step to the next combination; false after the last one.
+    pub fn advance(&mut self) -> bool {
+        let set = self.set;
+        let nc = set.nc;
+        let more = match &set.kind {
+            Kind::Odometer { .. } => odometer_step(&mut self.a, 3),
+            Kind::Subsets { .. } => next_subset(nc, &mut self.a),
+            Kind::OneSubsetRestTwoThree { .. } => {
+                if odometer_step(&mut self.b, 2) {
+                    true
+                } else if next_subset(nc, &mut self.a) {
+                    self.rebuild_rest();
+                    self.b.iter_mut().for_each(|d| *d = 0);
+                    true
+                } else {
+                    false
+                }
+            }
+            Kind::H4 => {
+                let m = nc - 2;
+                if next_subset(m, &mut self.b) {
+                    true
+                } else if self.phase == 2 && m >= 3 {
+                    self.phase = 3;
+                    self.b = vec![0, 1, 2];
+                    true
+                } else if next_subset(nc, &mut self.a) {
+                    self.rebuild_rest();
+                    self.phase = 2;
+                    self.b = vec![0, 1];
+                    true
+                } else {
+                    false
+                }
+            }
+        };
+        if more {
+            self.write_states();
+        }
+        more
+    }
+}
+
+/// Increment an odometer (last digit fastest); false when it wraps around.
+fn odometer_step(d: &mut [usize], base: usize) -> bool {
+    for x in d.iter_mut().rev() {
+        *x += 1;
+        if *x < base {
+            return true;
+        }
+        *x = 0;
+    }
+    false
+}
+
+/// States as a digit string (`"1123"`).
+pub fn states_string(s: &[u8]) -> String {
+    s.iter().map(|&d| (b'0' + d) as char).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    fn all(set: &CombinationSet) -> Vec<String> {
+        let mut out = vec![];
+        if set.count() == 0 {
+            return out;
+        }
+        let mut c = set.cursor(0);
+        loop {
+            out.push(states_string(c.states()));
+            if !c.advance() {
+                break;
+            }
+        }
+        out
+    }
+
+    fn check(set: &CombinationSet, expected: u64, rule: impl Fn(&str) -> bool) {
+        let v = all(set);
+        assert_eq!(v.len() as u64, expected);
+        assert_eq!(set.count(), expected);
+        let uniq: HashSet<_> = v.iter().collect();
+        assert_eq!(uniq.len(), v.len(), "duplicates");
+        for (i, s) in v.iter().enumerate() {
+            assert!(rule(s), "{} breaks the rule", s);
+            // seeking gives the same combination as stepping
+            assert_eq!(&states_string(set.cursor(i as u64).states()), s);
+        }
+    }
+
+    fn n_of(s: &str, d: char) -> usize {
+        s.chars().filter(|&c| c == d).count()
+    }
+
+    #[test]
+    fn counts_and_rules_for_1_to_9_contacts() {
+        for nc in 1..=9usize {
+            check(&CombinationSet::bf(nc), 3u64.pow(nc as u32), |_| true);
+            check(&CombinationSet::h2(nc, 3), binomial(nc, 3).unwrap(), |s| n_of(s, '1') == 3 && n_of(s, '3') == nc - 3);
+            let h3 = if nc >= 3 { binomial(nc, 3).unwrap() << (nc - 3) } else { 0 };
+            check(&CombinationSet::h3(nc, 3), h3, |s| n_of(s, '1') == 3);
+            if nc >= 4 {
+                let h4 = binomial(nc, 2).unwrap() * (binomial(nc - 2, 2).unwrap() + binomial(nc - 2, 3).unwrap());
+                check(&CombinationSet::h4(nc), h4, |s| n_of(s, '1') == 2 && (2..=3).contains(&n_of(s, '2')));
+            } else {
+                assert_eq!(CombinationSet::h4(nc).count(), 3u64.pow(nc as u32));
+            }
+        }
+    }
+
+    #[test]
+    fn enumeration_order_is_the_reference_order() {
+        let bf = all(&CombinationSet::bf(2));
+        assert_eq!(bf, ["11", "12", "13", "21", "22", "23", "31", "32", "33"]);
+        assert_eq!(all(&CombinationSet::h2(4, 3)), ["1113", "1131", "1311", "3111"]);
+        assert_eq!(&all(&CombinationSet::h3(4, 3))[..4], ["1112", "1113", "1121", "1131"]);
+        assert_eq!(&all(&CombinationSet::h4(5))[..5], ["11223", "11232", "11322", "11222", "12123"]);
+        let h1 = all(&CombinationSet::h1(&[false, true, false]));
+        assert_eq!(&h1[..4], ["121", "122", "123", "221"]);
+    }
+
+    #[test]
+    fn counts_up_to_13_contacts() {
+        assert_eq!(CombinationSet::bf(13).count(), 1_594_323);
+        assert_eq!(CombinationSet::h3(13, 3).count(), 286 * 1024);
+        assert_eq!(CombinationSet::h4(13).count(), 78 * (55 + 165));
+        assert_eq!(CombinationSet::bf(41).count(), COUNT_OVERFLOW);
+    }
+}
