@@ -24,3 +24,6 @@ pub mod states;
 
 #[cfg(feature = "python")]
 mod bindings;
+
+#[cfg(test)]
+pub(crate) mod fixtures;

@@ -95,6 +95,7 @@ pub fn pcr(model: &Model<'_>, settings: &Settings) -> Pcr {
     let mut s = Scratch::new(model);
     let value = match evaluate_combination(model, &ones, settings, &mut s) {
         Eval::Value(v) => v,
+        _ if settings.objective == Objective::Margin => f64::NAN,
         _ => 0.0,
     };
     // H1 uses the SynGrasp-index optimum of the PCR combination (SPEC §5).
@@ -133,6 +134,7 @@ pub fn combination_set(h: Heuristic, nc: usize, kg: usize, pcr: &Pcr) -> Combina
 /// The outcome of a search.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Outcome {
+    /// max quality; with no admissible combination 0 (syngrasp) or NaN (margin)
     pub pgr: f64,
     /// arg-max states, None when no combination was admissible
     pub best: Option<Vec<u8>>,
@@ -227,7 +229,9 @@ pub fn search(model: &Model<'_>, set: &CombinationSet, settings: &Settings, cont
     }
     let (pgr, best) = match partial.best {
         Some((q, idx)) => (q, Some(set.cursor(idx).states().to_vec())),
-        None => (0.0, None),
+        // no admissible combination: the SynGrasp index of every evaluated combination is 0
+        // (SPEC §3); the margin of an inadmissible combination is undefined, so PGR is NaN
+        None => (if settings.objective == Objective::Margin { f64::NAN } else { 0.0 }, None),
     };
     Ok(Outcome { pgr, best, n_combinations: n, n_admissible: partial.admissible, n_failed: partial.failed })
 }
@@ -309,4 +313,74 @@ pub fn evaluate_batch(
         });
     }
     Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fixtures::six_contacts;
+
+    fn run(model: &Model<'_>, set: &CombinationSet, st: &Settings, threads: usize) -> Outcome {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| search(model, set, st, &Control::default())).unwrap()
+    }
+
+    #[test]
+    fn bf_is_the_plain_maximum_whatever_the_threads() {
+        let g = six_contacts();
+        for frame in [StateTwoFrame::Normal, StateTwoFrame::SyngraspZ] {
+            let st = Settings { frame, ..Settings::default() };
+            let model = Model::new(&g, frame);
+            let set = CombinationSet::bf(g.nc);
+            let one = run(&model, &set, &st, 1);
+            let two = run(&model, &set, &st, 2);
+            assert_eq!(one, two);
+            assert!(one.pgr > 1.0, "the fixture should hold: pgr {}", one.pgr);
+            // every combination from a fresh workspace: same bits, same maximum, same arg-max
+            let mut best: Option<(f64, Vec<u8>)> = None;
+            let mut admissible = 0;
+            let mut cur = set.cursor(0);
+            loop {
+                let mut s = Scratch::new(&model);
+                if let Eval::Value(q) = evaluate_combination(&model, cur.states(), &st, &mut s) {
+                    admissible += 1;
+                    if best.as_ref().is_none_or(|b| q > b.0) {
+                        best = Some((q, cur.states().to_vec()));
+                    }
+                }
+                if !cur.advance() {
+                    break;
+                }
+            }
+            let best = best.unwrap();
+            assert_eq!(one.pgr.to_bits(), best.0.to_bits());
+            assert_eq!(one.best.as_deref(), Some(&best.1[..]));
+            assert_eq!(one.n_admissible, admissible);
+        }
+    }
+
+    #[test]
+    fn heuristics_never_beat_bf() {
+        let g = six_contacts();
+        for objective in [Objective::Syngrasp, Objective::Margin] {
+            let st = Settings { objective, ..Settings::default() };
+            let model = Model::new(&g, st.frame);
+            let p = pcr(&model, &st);
+            let bf = run(&model, &CombinationSet::bf(g.nc), &st, 2);
+            for h in [Heuristic::H1, Heuristic::H2, Heuristic::H3, Heuristic::H4] {
+                let o = run(&model, &combination_set(h, g.nc, 3, &p), &st, 2);
+                assert!(o.pgr.is_nan() || o.pgr <= bf.pgr, "{:?} {} > bf {}", h, o.pgr, bf.pgr);
+            }
+        }
+    }
+
+    #[test]
+    fn cancel_stops_the_search() {
+        let g = six_contacts();
+        let st = Settings::default();
+        let model = Model::new(&g, st.frame);
+        let control = Control::default();
+        control.cancel.store(true, Ordering::Relaxed);
+        assert_eq!(search(&model, &CombinationSet::bf(g.nc), &st, &control), Err(Cancelled));
+    }
 }
