@@ -384,3 +384,35 @@ mod tests {
         assert_eq!(search(&model, &CombinationSet::bf(g.nc), &st, &control), Err(Cancelled));
     }
 }
+
+#[cfg(test)]
+mod no_alloc {
+    use super::*;
+    use crate::alloc_counter::allocations;
+    use crate::fixtures::six_contacts;
+
+    #[test]
+    fn the_hot_loop_allocates_nothing() {
+        let g = six_contacts();
+        for frame in [StateTwoFrame::Normal, StateTwoFrame::SyngraspZ] {
+            let st = Settings { frame, ..Settings::default() };
+            let model = Model::new(&g, frame);
+            for set in [CombinationSet::bf(g.nc), CombinationSet::h3(g.nc, 3), CombinationSet::h4(g.nc)] {
+                let mut scratch = Scratch::new(&model);
+                let mut cur = set.cursor(0);
+                let before = allocations();
+                let mut admissible = 0;
+                loop {
+                    if let Eval::Value(_) = evaluate_combination(&model, cur.states(), &st, &mut scratch) {
+                        admissible += 1;
+                    }
+                    if !cur.advance() {
+                        break;
+                    }
+                }
+                assert_eq!(allocations(), before, "allocations in the combination loop");
+                assert!(admissible > 0);
+            }
+        }
+    }
+}

@@ -339,12 +339,14 @@ impl<'s> Cursor<'s> {
                     true
                 } else if self.phase == 2 && m >= 3 {
                     self.phase = 3;
-                    self.b = vec![0, 1, 2];
+                    self.b.clear();
+                    self.b.extend_from_slice(&[0, 1, 2]);
                     true
                 } else if next_subset(nc, &mut self.a) {
                     self.rebuild_rest();
                     self.phase = 2;
-                    self.b = vec![0, 1];
+                    self.b.clear();
+                    self.b.extend_from_slice(&[0, 1]);
                     true
                 } else {
                     false
