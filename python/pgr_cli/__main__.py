@@ -1,0 +1,5 @@
+"""``python -m pgr_cli`` = ``pgr``."""
+
+from .cli import main
+
+main()

@@ -1,0 +1,225 @@
+"""Python API: ``pgr_cli.evaluate(table_or_path, ...) -> pyarrow.Table``.
+
+Python only converts: rows become GraspDicts, each batch of grasps goes to ``_core.evaluate``
+once, and its columns come back as a RESULTS record batch.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from . import _core
+from .errors import InputError, OptionError
+from .io import GraspBatch, GraspSource, read_grasps, source_label
+from .schema import RESULTS_SCHEMA
+
+HEURISTICS = ("bf", "h1", "h2", "h3", "h4")
+OBJECTIVES = ("syngrasp", "margin")
+SOLVERS = ("newton", "clarabel")
+DEFAULT_MAX_COMBINATIONS = 20_000_000
+_SATURATED = 2**64 - 1  # u64::MAX: the core's counts saturate there
+
+Progress = Callable[[int, int], None]
+
+
+def _choice(value: str, allowed: Sequence[str], option: str) -> str:
+    if value not in allowed:
+        raise OptionError(option, f"unknown value {value!r} (choose from {', '.join(allowed)})")
+    return value
+
+
+def _heuristics(heuristic: str | Sequence[str]) -> tuple[str, ...]:
+    names = (heuristic,) if isinstance(heuristic, str) else tuple(heuristic)
+    if not names:
+        raise OptionError("--heuristic", "give at least one heuristic")
+    for h in names:
+        _choice(h, HEURISTICS, "--heuristic")
+    return tuple(dict.fromkeys(names))  # repeated names run once
+
+
+def compat_flag(compat: bool | str | None) -> bool:
+    """``True``/``"syngrasp"``: the reference's state-2 quirk; ``False``/``None``/``"none"``: off."""
+    if isinstance(compat, str):
+        return _choice(compat, ("syngrasp", "none"), "--compat") == "syngrasp"
+    return bool(compat)
+
+
+def check_bounds(mu: float | None, fmin: float | None, fmax: float | None) -> None:
+    """Reject out-of-range friction/force options (None = take them from the file)."""
+    if mu is not None and not (math.isfinite(mu) and mu > 0):
+        raise OptionError("--mu", f"must be a finite number > 0, got {mu}")
+    if fmin is not None and not (math.isfinite(fmin) and fmin >= 0):
+        raise OptionError("--fmin", f"must be a finite number >= 0, got {fmin}")
+    if fmax is not None and not math.isfinite(fmax):
+        raise OptionError("--fmax", f"must be a finite number, got {fmax}")
+    if fmax is not None and fmax <= (fmin if fmin is not None else 0.0):
+        lower = f"--fmin {fmin}" if fmin is not None else "0"
+        raise OptionError("--fmax", f"must be > {lower}, got {fmax}")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Validated options of one evaluation run (see :func:`evaluate`)."""
+
+    heuristics: Sequence[str] = ("h4",)  # one name (str) or several; stored as a tuple
+    objective: str = "syngrasp"
+    compat: bool | str = False  # stored as a bool
+    kg: int = 3
+    solver: str = "newton"
+    mu: float | None = None
+    fmin: float | None = None
+    fmax: float | None = None
+    threads: int = 0
+    max_combinations: int = DEFAULT_MAX_COMBINATIONS
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "heuristics", _heuristics(self.heuristics))
+        object.__setattr__(self, "compat", compat_flag(self.compat))
+        _choice(self.objective, OBJECTIVES, "--objective")
+        _choice(self.solver, SOLVERS, "--solver")
+        check_bounds(self.mu, self.fmin, self.fmax)
+        if not 1 <= self.kg <= 2**32:
+            raise OptionError("--kg", f"must be between 1 and {2**32}, got {self.kg}")
+        if not 0 <= self.threads <= 2**16:
+            raise OptionError("--threads", f"must be between 0 (all cores) and 65536, got {self.threads}")
+        if not 1 <= self.max_combinations <= _SATURATED:
+            raise OptionError("--max-combinations", f"must be between 1 and {_SATURATED}, got {self.max_combinations}")
+
+    @property
+    def bounds(self) -> dict[str, float | None]:
+        return {"mu": self.mu, "fmin": self.fmin, "fmax": self.fmax}
+
+
+def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count: int, limit: int) -> InputError:
+    row, gid, _ = batch[index]
+    shown = f"at least {count}" if count >= _SATURATED else str(count)
+    msg = f"{heuristic} needs {shown} combinations, over --max-combinations {limit}; raise the option to run it"
+    return InputError(label, msg, row=row, grasp_id=gid)
+
+
+def _precount(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
+    """First pass: validate every row and refuse too large enumerations before any work.
+
+    Returns the number of combinations known in advance per batch (h1 sets depend on the grasp
+    and are only known when evaluated)."""
+    label = source_label(source)
+    known = [h for h in settings.heuristics if h != "h1"]
+    limit = settings.max_combinations
+    totals = []
+    for batch in read_grasps(source, batch_size=batch_size, **settings.bounds):
+        total = 0
+        for k, (_, _, grasp) in enumerate(batch):
+            nc = grasp["points"].shape[0]
+            for h in known:
+                count = _core.count_combinations(h, nc, settings.kg)
+                if count > limit:
+                    raise _limit_error(label, batch, k, h, count, limit)
+                total += count
+        totals.append(total)
+    return totals
+
+
+def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
+    index = np.asarray(out["grasp_index"], dtype=np.int64)
+    n = len(index)
+    cols: dict[str, Any] = {
+        "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
+        **{k: out[k] for k in ("heuristic", "pgr", "pcr", "best_states", "n_contacts")},
+        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed")},
+    }
+    for key in ("mu", "fmin", "fmax"):
+        cols[key] = np.array([g[key] for _, _, g in batch], dtype=np.float64)[index]
+    for key in ("objective", "compat", "solver", "kg"):
+        cols[key] = [getattr(settings, key)] * n
+    return pa.RecordBatch.from_pydict({f.name: cols[f.name] for f in RESULTS_SCHEMA}, schema=RESULTS_SCHEMA)
+
+
+def iter_evaluate(
+    table_or_path: GraspSource,
+    settings: Settings,
+    progress: Progress | None = None,
+    batch_size: int = 256,
+) -> Iterator[pa.RecordBatch]:
+    """Like :func:`evaluate`, yielding one RESULTS record batch per batch of grasps.
+
+    The whole input is validated (and the enumeration sizes checked) before the first batch is
+    evaluated, so bad input fails fast whatever its position in the file.
+    """
+    label = source_label(table_or_path)
+    ahead = _precount(table_or_path, settings, batch_size)
+    finished = 0  # combinations of the batches already evaluated
+    batches = read_grasps(table_or_path, batch_size=batch_size, warn=False, **settings.bounds)
+    for b, batch in enumerate(batches):
+        remaining = sum(ahead[b + 1 :])
+        seen = [0]
+
+        def report(done: int, total: int) -> None:
+            seen[0] = total
+            progress(finished + done, finished + total + remaining)  # type: ignore[misc]
+
+        try:
+            out = _core.evaluate(
+                [g for _, _, g in batch],
+                settings.heuristics,
+                objective=settings.objective,
+                compat=settings.compat,
+                kg=settings.kg,
+                solver=settings.solver,
+                threads=settings.threads,
+                max_combinations=settings.max_combinations,
+                progress=report if progress is not None else None,
+            )
+        except _core.CombinationLimitError as e:
+            raise _limit_error(label, batch, e.index, e.heuristic, e.count, e.limit) from None
+        except _core.GraspInputError as e:
+            row, gid, _ = batch[e.index]
+            raise InputError(label, e.message, row=row, field=e.field, grasp_id=gid) from None
+        finished += max(seen[0], int(np.sum(out["n_combinations"])))
+        if progress is not None:
+            progress(finished, finished + remaining)
+        yield _results_batch(batch, out, settings)
+
+
+def evaluate(
+    table_or_path: GraspSource,
+    heuristic: str | Sequence[str] = ("h4",),
+    objective: str = "syngrasp",
+    compat: bool | str = False,
+    kg: int = 3,
+    solver: str = "newton",
+    mu: float | None = None,
+    fmin: float | None = None,
+    fmax: float | None = None,
+    threads: int = 0,
+    max_combinations: int = DEFAULT_MAX_COMBINATIONS,
+    progress: Progress | None = None,
+) -> pa.Table:
+    """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.
+
+    Returns a table with the RESULTS schema, one row per (grasp, heuristic), grasp-major.
+    ``heuristic``: one name or several of bf, h1, h2, h3, h4. ``compat=True`` (or
+    ``"syngrasp"``) reproduces the reference's state-2 quirk. ``mu``/``fmin``/``fmax``
+    override the file's values when given (defaults 0.8 / 1 / 30). ``threads=0`` uses every
+    core. ``progress(done, total)`` counts combinations over the whole run (the total grows
+    when h1 sets become known). Raises InputError for bad data, OptionError for bad options.
+    """
+    settings = Settings(
+        heuristics=heuristic,
+        objective=objective,
+        compat=compat,
+        kg=kg,
+        solver=solver,
+        mu=mu,
+        fmin=fmin,
+        fmax=fmax,
+        threads=threads,
+        max_combinations=max_combinations,
+    )
+    batches = list(iter_evaluate(table_or_path, settings, progress))
+    return pa.Table.from_batches(batches, schema=RESULTS_SCHEMA)

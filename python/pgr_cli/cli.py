@@ -1,0 +1,319 @@
+"""The ``pgr`` command line (Typer). Exit codes: 0 ok, 2 bad input or options, 130 interrupted."""
+
+from __future__ import annotations
+
+import functools
+import logging
+import os
+import sys
+import time
+from enum import Enum
+from pathlib import Path
+from typing import Annotated, Any, Callable, Optional
+
+import typer
+
+from .errors import OptionError, PgrError
+
+try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
+    from typer import TyperException as _ClickError
+except ImportError:  # pragma: no cover - older Typer on top of click
+    from click import ClickException as _ClickError
+
+log = logging.getLogger("pgr")
+
+app = typer.Typer(
+    name="pgr",
+    help="Potential Grasp Robustness (PGR) of robot grasps: brute force and heuristics.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+
+class Interrupted(Exception):
+    """Ctrl-C inside a command (kept apart from KeyboardInterrupt, which Typer swallows)."""
+
+
+def _command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+    def register(func: Callable[..., Any]) -> Callable[..., Any]:
+        @functools.wraps(func)
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            try:
+                return func(*args, **kwargs)
+            except KeyboardInterrupt:
+                raise Interrupted() from None
+
+        return app.command(name)(wrapper)
+
+    return register
+
+
+def _stderr():
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+def _stdout():
+    from rich.console import Console
+
+    return Console()
+
+
+class Heuristic(str, Enum):
+    bf = "bf"
+    h1 = "h1"
+    h2 = "h2"
+    h3 = "h3"
+    h4 = "h4"
+
+
+class Objective(str, Enum):
+    syngrasp = "syngrasp"
+    margin = "margin"
+
+
+class Solver(str, Enum):
+    newton = "newton"
+    clarabel = "clarabel"
+
+
+class Compat(str, Enum):
+    syngrasp = "syngrasp"
+
+
+def parse_count(value: str | int) -> int:
+    """A positive integer, also written as ``2e7`` or ``20_000_000``."""
+    if isinstance(value, int):
+        return value
+    try:
+        number = float(str(value).replace("_", ""))
+    except ValueError:
+        raise typer.BadParameter(f"{value!r} is not a number") from None
+    if not number.is_integer() or number < 1:
+        raise typer.BadParameter(f"{value!r} is not a positive integer")
+    return int(number)
+
+
+def _progress(console):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        disable=not console.is_terminal,
+        transient=False,
+    )
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    return a.exists() and b.exists() and os.path.samefile(a, b)
+
+
+@_command("evaluate")
+def evaluate_cmd(
+    grasps: Annotated[Path, typer.Argument(help="grasp file (Parquet, see README)", show_default=False)],
+    output: Annotated[
+        Optional[Path],
+        typer.Option("-o", "--output", help="results file; default: <grasps stem>_results.parquet beside it"),
+    ] = None,
+    heuristic: Annotated[
+        list[Heuristic], typer.Option("--heuristic", "-H", help="combination set, repeatable")
+    ] = [Heuristic.h4],  # noqa: B006 - Typer reads the default from here
+    objective: Annotated[Objective, typer.Option(help="quality index (SPEC §4a / §4b)")] = Objective.syngrasp,
+    compat: Annotated[
+        Optional[Compat], typer.Option(help="reference quirk: state-2 keeps world z (reproduces the paper)")
+    ] = None,
+    solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index")] = Solver.newton,
+    kg: Annotated[int, typer.Option(help="contacts in state 1 for h2/h3")] = 3,
+    mu: Annotated[Optional[float], typer.Option(help="friction coefficient (default: the file, else 0.8)")] = None,
+    fmin: Annotated[Optional[float], typer.Option(help="minimum normal force, N (default: the file, else 1)")] = None,
+    fmax: Annotated[Optional[float], typer.Option(help="maximum force, N (default: the file, else 30)")] = None,
+    threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
+    max_combinations: Annotated[
+        int, typer.Option(parser=parse_count, metavar="N", help="refuse larger enumerations (2e7 style accepted)")
+    ] = 20_000_000,
+) -> None:
+    """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
+    from .api import Settings, iter_evaluate
+    from .io import atomic_parquet_writer, count_rows
+    from .schema import RESULTS_SCHEMA
+
+    settings = Settings(
+        heuristics=[h.value for h in heuristic],
+        objective=objective.value,
+        compat=compat is not None,
+        kg=kg,
+        solver=solver.value,
+        mu=mu,
+        fmin=fmin,
+        fmax=fmax,
+        threads=threads,
+        max_combinations=max_combinations,
+    )
+    out = output if output is not None else grasps.with_name(f"{grasps.stem}_results.parquet")
+    if _same_file(out, grasps):
+        raise OptionError("-o", f"{out} is the input file")
+    n_grasps = count_rows(grasps)
+    summary = _Summary(settings.heuristics)
+    started = time.perf_counter()
+    console = _stderr()
+    with _progress(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
+        combos = bar.add_task("combinations", total=None)
+        rows = bar.add_task("grasps", total=n_grasps)
+
+        def progress(done: int, total: int) -> None:
+            bar.update(combos, completed=done, total=total)
+
+        for batch in iter_evaluate(grasps, settings, progress):
+            writer.write_batch(batch)
+            summary.add(batch)
+            bar.advance(rows, batch.num_rows // len(settings.heuristics))
+    summary.print(_stdout(), time.perf_counter() - started, out)
+
+
+class _Summary:
+    """Per heuristic: grasps, mean PGR (over finite values), seconds, combinations, admissible."""
+
+    COLUMNS = ("grasps", "pgr_count", "pgr_sum", "seconds", "combinations", "admissible")
+
+    def __init__(self, heuristics: tuple[str, ...]) -> None:
+        self.totals = {h: dict.fromkeys(self.COLUMNS, 0) for h in heuristics}
+
+    def add(self, batch) -> None:
+        import numpy as np
+
+        names = np.asarray(batch.column("heuristic").to_pylist())
+        pgr = batch.column("pgr").to_numpy()
+        for h, t in self.totals.items():
+            rows = names == h
+            finite = pgr[rows][np.isfinite(pgr[rows])]
+            t["grasps"] += int(rows.sum())
+            t["pgr_count"] += len(finite)
+            t["pgr_sum"] += float(finite.sum())
+            t["seconds"] += float(batch.column("seconds").to_numpy()[rows].sum())
+            t["combinations"] += int(batch.column("n_combinations").to_numpy()[rows].sum())
+            t["admissible"] += int(batch.column("n_admissible").to_numpy()[rows].sum())
+
+    def print(self, console, wall: float, out: Path) -> None:
+        from rich.table import Table
+
+        table = Table(title=f"PGR summary ({wall:.2f} s wall)")
+        for name in ("heuristic", "grasps", "mean PGR", "seconds", "combinations", "admissible"):
+            table.add_column(name, justify="left" if name == "heuristic" else "right")
+        for h, t in self.totals.items():
+            mean = f"{t['pgr_sum'] / t['pgr_count']:.4g}" if t["pgr_count"] else "-"
+            table.add_row(h, str(t["grasps"]), mean, f"{t['seconds']:.3f}", f"{t['combinations']:,}",
+                          f"{t['admissible']:,}")
+        console.print(table)
+        console.print(f"wrote {out}")
+
+
+@_command("import-syngrasp")
+def import_syngrasp_cmd(
+    paths: Annotated[list[Path], typer.Argument(help=".mat files or folders of them", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="grasp file to write", show_default=False)],
+) -> None:
+    """Convert SynGrasp .mat grasps (hand + obj structs) to a grasp Parquet file."""
+    from .syngrasp import find_mat_files, import_syngrasp
+
+    files = find_mat_files(paths)
+    with _progress(_stderr()) as bar:
+        task = bar.add_task("files", total=len(files))
+        count = import_syngrasp(files, output, advance=lambda: bar.advance(task))
+    _stdout().print(f"wrote {count} grasps to {output}")
+
+
+@_command("compare")
+def compare_cmd(
+    results: Annotated[Path, typer.Argument(help="results file of pgr evaluate", show_default=False)],
+    baseline: Annotated[str, typer.Option(help="heuristic the others are compared with")] = "bf",
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="write the table as Parquet")] = None,
+    plots: Annotated[Optional[Path], typer.Option(help="folder for the three PNG plots")] = None,
+) -> None:
+    """Mean % error, % equal and time ratio of each heuristic against the baseline."""
+    from .compare import align, compare, print_comparison
+    from .io import atomic_write_table, read_table
+
+    table = read_table(results)
+    stats = compare(table, baseline, os.fspath(results))
+    console = _stdout()
+    print_comparison(stats, baseline, console)
+    if output is not None:
+        atomic_write_table(stats, output)
+        console.print(f"wrote {output}")
+    if plots is not None:
+        from .plots import write_plots
+
+        for path in write_plots(align(table, baseline, os.fspath(results)), stats, plots):
+            console.print(f"wrote {path}")
+
+
+@_command("example-grasps")
+def example_grasps_cmd(
+    output: Annotated[Path, typer.Option("-o", "--output", help="grasp file to write")] = Path("grasps/example.parquet"),
+) -> None:
+    """Write a few valid Vizzy-hand grasps (the shipped example file)."""
+    from .examples import write_examples
+
+    count = write_examples(output)
+    _stdout().print(f"wrote {count} grasps to {output}")
+
+
+def _version(value: bool) -> None:
+    if value:
+        from . import __version__, _core
+
+        typer.echo(f"pgr {__version__} (core {_core.version()})")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="show the version and exit")
+    ] = False,
+) -> None:
+    """Potential Grasp Robustness (PGR) of robot grasps: brute force and heuristics."""
+
+
+def _fail(message: str) -> None:
+    sys.stderr.write(f"pgr: error: {' '.join(message.split())}\n")
+
+
+class _WarningFormatter(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        return f"pgr: {record.levelname.lower()}: {record.getMessage()}"
+
+
+def run(argv: list[str] | None = None) -> int:
+    """Run the CLI on ``argv``; return the exit code (errors are printed as one line)."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(_WarningFormatter())
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+    log.propagate = False
+    try:
+        rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
+    except PgrError as e:
+        _fail(str(e))
+        return e.exit_code
+    except _ClickError as e:
+        _fail(e.format_message())
+        return getattr(e, "exit_code", 2)
+    except (Interrupted, KeyboardInterrupt, typer.Abort):
+        sys.stderr.write("pgr: interrupted\n")
+        return 130
+    finally:
+        log.removeHandler(handler)
+        log.propagate = True
+    return rv if isinstance(rv, int) else 0
+
+
+def main() -> None:
+    sys.exit(run())

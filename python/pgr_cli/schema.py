@@ -1,0 +1,215 @@
+"""Parquet schemas of the grasp and results files, and the row -> grasp conversion.
+
+A grasp row becomes the ``GraspDict`` of ``_core.pyi`` (float64 C-contiguous arrays). This
+module only checks what numpy cannot be trusted with (missing values, ragged or non-numeric
+lists); shapes, finiteness and unit normals are checked by ``_core.check_grasp``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+import pyarrow as pa
+
+from .errors import InputError
+
+DEFAULT_MU = 0.8
+DEFAULT_FMIN = 1.0
+DEFAULT_FMAX = 30.0
+
+_F64 = pa.float64()
+_VEC = pa.list_(_F64)
+_MAT = pa.list_(pa.list_(_F64))
+_INTS = pa.list_(pa.int32())
+
+
+@dataclass(frozen=True)
+class Column:
+    name: str
+    type: pa.DataType
+    required: bool
+    shape: str
+    unit: str
+    doc: str
+
+    def field(self) -> pa.Field:
+        meta = {k: v for k, v in (("shape", self.shape), ("unit", self.unit), ("doc", self.doc)) if v}
+        return pa.field(self.name, self.type, nullable=not self.required, metadata=meta)
+
+
+GRASP_COLUMNS: tuple[Column, ...] = (
+    Column("grasp_id", pa.string(), True, "", "", "name of the grasp (duplicates are kept, with a warning)"),
+    Column("points", _MAT, True, "nc x 3", "mm", "contact points, world frame"),
+    Column("normals", _MAT, True, "nc x 3", "unit", "contact normals pointing INTO the object"),
+    Column("center", _VEC, True, "3", "mm", "object reference point (moments are taken about it)"),
+    Column("jacobian", _MAT, True, "3nc x nq", "mm/rad", "translational hand Jacobian, world frame"),
+    Column("synergy", _MAT, True, "nq x nz", "rad/rad", "synergy (actuation) matrix S"),
+    Column("kq", _MAT, False, "nq x nq", "N mm/rad", "joint stiffness; null = identity"),
+    Column("kz", _MAT, False, "nz x nz", "N mm/rad", "synergy stiffness; null = identity"),
+    Column("kc", _VEC, False, "nc", "N/mm", "isotropic contact stiffness per contact; null = ones"),
+    Column("mu", _F64, False, "", "", "friction coefficient; null = --mu or 0.8"),
+    Column("fmin", _F64, False, "", "N", "minimum normal force; null = --fmin or 1"),
+    Column("fmax", _F64, False, "", "N", "maximum force magnitude; null = --fmax or 30"),
+    Column("wrench", _VEC, False, "6", "N, N mm", "external wrench on the object (force, moment); null = zeros"),
+    Column("finger", _INTS, False, "nc", "", "contact label: finger, 1-based"),
+    Column("link", _INTS, False, "nc", "", "contact label: link of the finger, 1-based; 0 = palm"),
+    Column("alpha", _VEC, False, "nc", "", "contact label: fraction of the link, in (0, 1]"),
+    Column("source", pa.string(), False, "", "", "where the grasp comes from (e.g. the .mat file name)"),
+)
+
+RESULTS_COLUMNS: tuple[Column, ...] = (
+    Column("grasp_id", pa.string(), True, "", "", "grasp_id of the input row"),
+    Column("heuristic", pa.string(), True, "", "", "combination set: bf, h1, h2, h3 or h4"),
+    Column("objective", pa.string(), True, "", "", "quality index: syngrasp or margin"),
+    Column("pgr", _F64, True, "", "1 (syngrasp) / N (margin)", "Potential Grasp Robustness: best quality over the set (margin: NaN if none admissible)"),
+    Column("pcr", _F64, True, "", "as pgr", "Potential Contact Robustness: quality of the all-state-1 combination"),
+    Column("best_states", pa.string(), True, "", "", "arg-max states, digits 1/2/3 in contact order; empty if none admissible"),
+    Column("n_contacts", pa.int64(), True, "", "", "number of contacts nc"),
+    Column("n_combinations", pa.int64(), True, "", "", "combinations enumerated"),
+    Column("n_admissible", pa.int64(), True, "", "", "combinations that passed the structural check"),
+    Column("seconds", _F64, True, "", "s", "wall time of this (grasp, heuristic) pair, all threads"),
+    Column("n_failed", pa.int64(), True, "", "", "admissible combinations whose solve failed (scored as inadmissible)"),
+    Column("compat", pa.bool_(), True, "", "", "true: run with --compat syngrasp (state-2 world-z quirk)"),
+    Column("solver", pa.string(), True, "", "", "newton or clarabel"),
+    Column("mu", _F64, True, "", "", "friction coefficient used"),
+    Column("fmin", _F64, True, "", "N", "minimum normal force used"),
+    Column("fmax", _F64, True, "", "N", "maximum force used"),
+    Column("kg", pa.int64(), True, "", "", "contacts in state 1 for h2/h3"),
+)
+
+GRASP_SCHEMA = pa.schema([c.field() for c in GRASP_COLUMNS])
+RESULTS_SCHEMA = pa.schema([c.field() for c in RESULTS_COLUMNS])
+REQUIRED_GRASP_COLUMNS = tuple(c.name for c in GRASP_COLUMNS if c.required)
+
+
+def _kind(t: pa.DataType) -> tuple[int, str]:
+    """(list depth, leaf kind) of an Arrow type; kinds: float, int, string, other."""
+    depth = 0
+    while pa.types.is_list(t) or pa.types.is_large_list(t) or pa.types.is_fixed_size_list(t):
+        t = t.value_type
+        depth += 1
+    if pa.types.is_integer(t):
+        return depth, "int"
+    if pa.types.is_floating(t):
+        return depth, "float"
+    if pa.types.is_string(t) or pa.types.is_large_string(t):
+        return depth, "string"
+    return depth, "other"
+
+
+def check_grasp_schema(schema: pa.Schema, file: str) -> None:
+    """Raise InputError for a missing required column or a column of the wrong type."""
+    names = set(schema.names)
+    for col in GRASP_COLUMNS:
+        if col.name not in names:
+            if col.required:
+                raise InputError(file, "required column is missing", field=col.name)
+            continue
+        got_depth, got_kind = _kind(schema.field(col.name).type)
+        want_depth, want_kind = _kind(col.type)
+        # integers are accepted where floats are expected, not the other way round
+        kind_ok = got_kind == want_kind or (want_kind == "float" and got_kind == "int")
+        if got_depth != want_depth or not kind_ok:
+            raise InputError(
+                file,
+                f"column has type {schema.field(col.name).type}, expected {col.type}",
+                field=col.name,
+            )
+
+
+def _has_null(rows: list) -> bool:
+    return any(x is None for r in rows for x in (r if isinstance(r, list) else [r]))
+
+
+def _matrix(value: Any, name: str, width: int = 0) -> np.ndarray:
+    if not isinstance(value, (list, tuple, np.ndarray)):
+        raise InputError(None, f"expected a list of lists, got {type(value).__name__}", field=name)
+    rows = list(value)
+    if not rows:
+        return np.zeros((0, width))
+    for i, r in enumerate(rows):
+        if r is None:
+            raise InputError(None, f"row {i} of the matrix is null", field=name)
+        if not isinstance(r, (list, tuple, np.ndarray)):
+            raise InputError(None, f"row {i} of the matrix is not a list", field=name)
+    lengths = sorted({len(r) for r in rows})
+    if len(lengths) > 1:
+        raise InputError(None, f"ragged matrix: rows have lengths {lengths}", field=name)
+    return _numeric(rows, name, (len(rows), lengths[0]))
+
+
+def _vector(value: Any, name: str) -> np.ndarray:
+    if not isinstance(value, (list, tuple, np.ndarray)):
+        raise InputError(None, f"expected a list, got {type(value).__name__}", field=name)
+    return _numeric(list(value), name, (len(value),))
+
+
+def _numeric(values: list, name: str, shape: tuple[int, ...]) -> np.ndarray:
+    try:
+        a = np.array(values, dtype=np.float64)
+    except (TypeError, ValueError) as e:
+        raise InputError(None, f"not numeric ({e})", field=name) from None
+    if a.shape != shape:  # e.g. a list of lists where numbers were expected
+        raise InputError(None, f"expected shape {shape}, got {a.shape}", field=name)
+    if np.isnan(a).any() and _has_null(values):
+        raise InputError(None, "contains a null value", field=name)
+    return np.ascontiguousarray(a)
+
+
+def _bound(option: float | None, value: Any, default: float, name: str) -> float:
+    if option is not None:
+        return float(option)
+    if value is None:
+        return default
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise InputError(None, f"not a number: {value!r}", field=name) from None
+
+
+def row_to_grasp(
+    row: Mapping[str, Any],
+    mu: float | None = None,
+    fmin: float | None = None,
+    fmax: float | None = None,
+) -> dict[str, Any]:
+    """Convert one grasp-file row (a ``to_pylist()`` dict) to the GraspDict of ``_core.pyi``.
+
+    ``mu``/``fmin``/``fmax`` given here (CLI options) win over the row's values, which win
+    over the defaults 0.8 / 1 / 30. Optional matrices that are null are left out (the core
+    uses its defaults). Raises InputError (without file/row) naming the field.
+    """
+    for name in REQUIRED_GRASP_COLUMNS:
+        if row.get(name) is None:
+            raise InputError(None, "required value is null", field=name)
+    grasp: dict[str, Any] = {
+        "points": _matrix(row["points"], "points", 3),
+        "normals": _matrix(row["normals"], "normals", 3),
+        "center": _vector(row["center"], "center"),
+        "jacobian": _matrix(row["jacobian"], "jacobian"),
+        "synergy": _matrix(row["synergy"], "synergy"),
+        "mu": _bound(mu, row.get("mu"), DEFAULT_MU, "mu"),
+        "fmin": _bound(fmin, row.get("fmin"), DEFAULT_FMIN, "fmin"),
+        "fmax": _bound(fmax, row.get("fmax"), DEFAULT_FMAX, "fmax"),
+    }
+    if grasp["points"].shape[0] == 0:
+        raise InputError(None, "no contacts (at least one is required)", field="points")
+    for name in ("kq", "kz"):
+        if row.get(name) is not None:
+            grasp[name] = _matrix(row[name], name)
+    for name in ("kc", "wrench"):
+        if row.get(name) is not None:
+            grasp[name] = _vector(row[name], name)
+    return grasp
+
+
+def columns_markdown(columns: tuple[Column, ...]) -> str:
+    """A Markdown table of a schema (used to write the README)."""
+    lines = ["| column | type | required | shape | unit | meaning |", "|---|---|---|---|---|---|"]
+    for c in columns:
+        req = "yes" if c.required else "no"
+        kind = str(c.type).replace("item: ", "")
+        lines.append(f"| `{c.name}` | `{kind}` | {req} | {c.shape} | {c.unit} | {c.doc} |")
+    return "\n".join(lines)

@@ -1,0 +1,206 @@
+"""Bad input through the real CLI: exit code 2, one line naming file/row/field, no traceback,
+no output file (and a previous output left intact)."""
+
+from __future__ import annotations
+
+import math
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers import assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, write_grasps
+
+
+def _bad_rows() -> dict[str, tuple[dict, str]]:
+    """name -> (row, field the error must name)."""
+    good = grasp_row()
+    nan_points = [list(p) for p in good["points"]]
+    nan_points[1][2] = math.nan
+    ragged = [list(n) for n in good["normals"]]
+    ragged[2] = ragged[2][:2]
+    short_normal = [list(n) for n in good["normals"]]
+    short_normal[2] = [0.1, 0.0, 0.0]
+    return {
+        "nan": (grasp_row(points=nan_points), "points"),
+        "jacobian_rows": (grasp_row(jacobian=np.eye(9)[:8].tolist()), "jacobian"),
+        "synergy_rows": (grasp_row(synergy=np.ones((8, 3)).tolist()), "synergy"),
+        "ragged": (grasp_row(normals=ragged), "normals"),
+        "short_normal": (grasp_row(normals=short_normal), "normals"),
+        "mu_zero": (grasp_row(mu=0.0), "mu"),
+        "mu_negative": (grasp_row(mu=-0.5), "mu"),
+        "fmax_le_fmin": (grasp_row(fmin=5.0, fmax=5.0), "fmax"),
+        "no_contacts": (grasp_row(points=[], normals=[], jacobian=[]), "points"),
+        "null_center": (grasp_row(center=None), "center"),
+        "kc_length": (grasp_row(kc=[1.0, 1.0]), "kc"),
+        "null_in_list": (grasp_row(center=[0.0, None, 0.0]), "center"),
+    }
+
+
+BAD_ROWS = _bad_rows()
+
+
+@pytest.mark.parametrize("case", sorted(BAD_ROWS))
+def test_bad_row(pgr, tmp_path: Path, case: str) -> None:
+    row, field = BAD_ROWS[case]
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row("ok"), dict(row, grasp_id="Bad1")])
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out, "-H", "bf")
+    assert_one_error_line(code, err, "grasps.parquet", "row 1", "'Bad1'", f"field '{field}'")
+    assert not out.exists()
+    assert no_leftovers(tmp_path)
+
+
+def test_missing_file(pgr, tmp_path: Path) -> None:
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", tmp_path / "nope.parquet", "-o", out)
+    assert_one_error_line(code, err, "nope.parquet", "no such file")
+    assert not out.exists()
+
+
+def test_not_parquet(pgr, tmp_path: Path) -> None:
+    grasps = tmp_path / "grasps.parquet"
+    grasps.write_text("grasp_id,points\nA,1\n")
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out)
+    assert_one_error_line(code, err, "grasps.parquet", "not a Parquet file")
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("column", ["grasp_id", "points", "normals", "center", "jacobian", "synergy"])
+def test_missing_column(pgr, tmp_path: Path, column: str) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row()], drop=(column,))
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out)
+    assert_one_error_line(code, err, "grasps.parquet", f"field '{column}'", "missing")
+    assert not out.exists()
+
+
+def test_wrong_column_type(pgr, tmp_path: Path) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.Table.from_pylist([grasp_row()]).set_column(1, "points", pa.array(["not numbers"]))
+    pq.write_table(table, tmp_path / "grasps.parquet")
+    code, _, err = pgr("evaluate", tmp_path / "grasps.parquet", "-o", tmp_path / "r.parquet")
+    assert_one_error_line(code, err, "field 'points'", "type")
+
+
+@pytest.mark.parametrize(
+    "options, needle",
+    [
+        (["--mu", "0"], "--mu"),
+        (["--mu", "-1"], "--mu"),
+        (["--mu", "nan"], "--mu"),
+        (["--fmin", "10", "--fmax", "5"], "--fmax"),
+        (["--fmin", "5", "--fmax", "5"], "--fmax"),
+        (["--fmin", "-1"], "--fmin"),
+        (["-H", "h9"], "h9"),
+        (["--objective", "best"], "best"),
+        (["--compat", "matlab"], "matlab"),
+        (["--solver", "nelder"], "nelder"),
+        (["--kg", "0"], "--kg"),
+        (["--threads", "-2"], "--threads"),
+        (["--max-combinations", "abc"], "abc"),
+        (["--max-combinations", "0"], "0"),
+        (["--max-combinations", "1.5"], "1.5"),
+        (["--max-combinations", "1e30"], "--max-combinations"),
+    ],
+)
+def test_bad_option(pgr, tmp_path: Path, options: list[str], needle: str) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row()])
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out, *options)
+    assert_one_error_line(code, err, needle)
+    assert not out.exists()
+
+
+def test_fmax_option_below_file_fmin(pgr, tmp_path: Path) -> None:
+    """--fmax alone is checked against each row's fmin (file value or default 1)."""
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row()])
+    code, _, err = pgr("evaluate", grasps, "-o", tmp_path / "r.parquet", "--fmax", "0.5")
+    assert_one_error_line(code, err, "row 0", "fmax")
+
+
+def test_combination_limit(pgr, tmp_path: Path) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row("A"), grasp_row("B")])
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out, "-H", "h2", "-H", "bf", "--max-combinations", "26")
+    assert_one_error_line(code, err, "row 0", "'A'", "bf needs 27 combinations", "--max-combinations 26")
+    assert not out.exists()
+
+
+def test_max_combinations_accepts_float_notation(pgr, tmp_path: Path) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row()])
+    code, _, err = pgr("evaluate", grasps, "-o", tmp_path / "r.parquet", "-H", "bf", "--max-combinations", "2.7e1")
+    assert code == 0, err
+
+
+def test_existing_output_kept_on_failure(pgr, tmp_path: Path) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row(), grasp_row("bad", mu=0.0)])
+    out = tmp_path / "results.parquet"
+    out.write_bytes(b"previous results")
+    code, _, err = pgr("evaluate", grasps, "-o", out)
+    assert_one_error_line(code, err, "row 1", "field 'mu'")
+    assert out.read_bytes() == b"previous results"
+    assert no_leftovers(tmp_path)
+
+
+def test_output_is_input(pgr, tmp_path: Path) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row()])
+    before = grasps.read_bytes()
+    code, _, err = pgr("evaluate", grasps, "-o", grasps)
+    assert_one_error_line(code, err, "input file")
+    assert grasps.read_bytes() == before
+
+
+def test_usage_error_is_one_line(pgr, tmp_path: Path) -> None:
+    code, _, err = pgr("evaluate")
+    assert_one_error_line(code, err)
+    code, _, err = pgr("no-such-command")
+    assert_one_error_line(code, err)
+    code, _, err = pgr("import-syngrasp", tmp_path)  # -o is required
+    assert_one_error_line(code, err, "-o")
+
+
+# The subprocess runs check the real entry point: exit status, stderr, no traceback.
+
+
+@pytest.mark.parametrize("case", ["nan", "ragged", "no_contacts"])
+def test_subprocess_bad_row(tmp_path: Path, case: str) -> None:
+    row, field = BAD_ROWS[case]
+    grasps = write_grasps(tmp_path / "grasps.parquet", [dict(row, grasp_id="X")])
+    out = tmp_path / "results.parquet"
+    proc = run_pgr("evaluate", grasps, "-o", out)
+    assert_one_error_line(proc.returncode, proc.stderr, "grasps.parquet", "row 0", "'X'", f"field '{field}'")
+    assert not out.exists()
+
+
+def test_subprocess_missing_file_and_bad_option(tmp_path: Path) -> None:
+    proc = run_pgr("evaluate", tmp_path / "missing.parquet", "-o", tmp_path / "r.parquet")
+    assert_one_error_line(proc.returncode, proc.stderr, "missing.parquet")
+    grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row()])
+    proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet", "--mu", "0")
+    assert_one_error_line(proc.returncode, proc.stderr, "--mu")
+    assert not (tmp_path / "r.parquet").exists()
+
+
+def test_subprocess_interrupt(data_file, tmp_path: Path) -> None:
+    """Ctrl-C during a long brute force: exit 130, one line, no output, no temporary file."""
+    grasps = tmp_path / "big.parquet"
+    proc = run_pgr("import-syngrasp", data_file("drawn/LargeDiameter.mat"), "-o", grasps)  # 13 contacts
+    assert proc.returncode == 0, proc.stderr
+    out = tmp_path / "results.parquet"
+    child = subprocess.Popen([*pgr_command(), "evaluate", grasps, "-o", out, "-H", "bf", "--threads", "1"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(4)
+    if child.poll() is not None:
+        pytest.skip("the brute force finished before the interrupt")
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=60)
+    assert child.returncode == 130, err
+    assert err.strip().splitlines() == ["pgr: interrupted"]
+    assert not out.exists()
+    assert no_leftovers(tmp_path)
