@@ -6,59 +6,177 @@
 //! workspace buffers here. Fixed 3- and 6-dimensional algebra uses nalgebra's stack types.
 
 /// Cholesky factorisation in place: on success the lower triangle of `a` (n x n, row-major)
-/// holds L with A = L Lᵀ. Returns false when A is not (numerically) positive definite.
+/// holds L with A = L Lᵀ (the strict upper triangle is left as it was). Returns false when A
+/// is not (numerically) positive definite.
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    let a = &mut a[..n * n];
     for j in 0..n {
-        let mut d = a[j * n + j];
-        for k in 0..j {
-            d -= a[j * n + k] * a[j * n + k];
-        }
+        let (head, tail) = a.split_at_mut(j * n);
+        let rowj = &mut tail[..n];
+        let d = rowj[j] - dot(&rowj[..j], &rowj[..j]);
         if !(d > 0.0) || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
-        a[j * n + j] = d;
+        rowj[j] = d;
+        let _ = head;
+        let (upto, below) = a.split_at_mut((j + 1) * n);
+        let lj = &upto[j * n..j * n + j];
         for i in (j + 1)..n {
-            let mut s = a[i * n + j];
-            for k in 0..j {
-                s -= a[i * n + k] * a[j * n + k];
-            }
-            a[i * n + j] = s / d;
+            let rowi = &mut below[(i - j - 1) * n..(i - j) * n];
+            rowi[j] = (rowi[j] - dot(&rowi[..j], lj)) / d;
         }
     }
     true
 }
 
-/// Solve L Lᵀ X = B in place for `nrhs` right-hand sides (B is n x nrhs, row-major).
-pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
-    // forward: L Z = B
+/// The dot product of two slices (over the shorter length).
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Solve L Z = B in place (forward substitution; B is n x nrhs, row-major).
+pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
+    let b = &mut b[..n * nrhs];
     for i in 0..n {
-        for k in 0..i {
-            let lik = l[i * n + k];
+        let (done, rest) = b.split_at_mut(i * nrhs);
+        let bi = &mut rest[..nrhs];
+        let li = &l[i * n..i * n + i];
+        for (k, &lik) in li.iter().enumerate() {
             if lik != 0.0 {
-                for c in 0..nrhs {
-                    b[i * nrhs + c] -= lik * b[k * nrhs + c];
+                for (x, &y) in bi.iter_mut().zip(&done[k * nrhs..(k + 1) * nrhs]) {
+                    *x -= lik * y;
                 }
             }
         }
         let inv = 1.0 / l[i * n + i];
-        for c in 0..nrhs {
-            b[i * nrhs + c] *= inv;
-        }
+        bi.iter_mut().for_each(|x| *x *= inv);
     }
-    // backward: Lᵀ X = Z
+}
+
+/// Solve L Lᵀ X = B in place for `nrhs` right-hand sides (B is n x nrhs, row-major).
+pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
+    forward_solve(l, n, b, nrhs);
+    let b = &mut b[..n * nrhs];
     for i in (0..n).rev() {
+        let (head, later) = b.split_at_mut((i + 1) * nrhs);
+        let bi = &mut head[i * nrhs..];
         for k in (i + 1)..n {
             let lki = l[k * n + i];
             if lki != 0.0 {
-                for c in 0..nrhs {
-                    b[i * nrhs + c] -= lki * b[k * nrhs + c];
+                for (x, &y) in bi.iter_mut().zip(&later[(k - i - 1) * nrhs..(k - i) * nrhs]) {
+                    *x -= lki * y;
                 }
             }
         }
         let inv = 1.0 / l[i * n + i];
-        for c in 0..nrhs {
-            b[i * nrhs + c] *= inv;
+        bi.iter_mut().for_each(|x| *x *= inv);
+    }
+}
+
+/// Solve L Lᵀ x = b in place for one vector: forward by row dot products, backward by
+/// row axpys (both over contiguous rows of L).
+pub fn cholesky_solve_vec(l: &[f64], n: usize, x: &mut [f64]) {
+    let x = &mut x[..n];
+    for i in 0..n {
+        x[i] = (x[i] - dot(&l[i * n..i * n + i], &x[..i])) / l[i * n + i];
+    }
+    for i in (0..n).rev() {
+        let xi = x[i] / l[i * n + i];
+        x[i] = xi;
+        if xi != 0.0 {
+            for (xk, &lik) in x[..i].iter_mut().zip(&l[i * n..i * n + i]) {
+                *xk -= lik * xi;
+            }
+        }
+    }
+}
+
+/// A 6x6 Cholesky factor on the stack (loops of constant length, unrolled by the compiler).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Chol6 {
+    pub l: [[f64; 6]; 6],
+}
+
+impl Chol6 {
+    /// Factor a symmetric 6x6 matrix; None when it is not (numerically) positive definite.
+    pub fn new(a: &[[f64; 6]; 6]) -> Option<Chol6> {
+        let mut l = [[0.0; 6]; 6];
+        for j in 0..6 {
+            let mut d = a[j][j];
+            for k in 0..j {
+                d -= l[j][k] * l[j][k];
+            }
+            if !(d > 0.0) || !d.is_finite() {
+                return None;
+            }
+            let d = d.sqrt();
+            l[j][j] = d;
+            for i in (j + 1)..6 {
+                let mut s = a[i][j];
+                for k in 0..j {
+                    s -= l[i][k] * l[j][k];
+                }
+                l[i][j] = s / d;
+            }
+        }
+        Some(Chol6 { l })
+    }
+
+    /// x ← A⁻¹ x
+    pub fn solve(&self, x: &mut [f64; 6]) {
+        let l = &self.l;
+        for i in 0..6 {
+            let mut s = x[i];
+            for k in 0..i {
+                s -= l[i][k] * x[k];
+            }
+            x[i] = s / l[i][i];
+        }
+        for i in (0..6).rev() {
+            let mut s = x[i];
+            for k in (i + 1)..6 {
+                s -= l[k][i] * x[k];
+            }
+            x[i] = s / l[i][i];
+        }
+    }
+
+    /// B ← L⁻¹ B for B 6 x nrhs, row-major.
+    pub fn forward_rows(&self, b: &mut [f64], nrhs: usize) {
+        let l = &self.l;
+        let b = &mut b[..6 * nrhs];
+        for i in 0..6 {
+            let (done, rest) = b.split_at_mut(i * nrhs);
+            let bi = &mut rest[..nrhs];
+            for k in 0..i {
+                let lik = l[i][k];
+                for (x, &y) in bi.iter_mut().zip(&done[k * nrhs..(k + 1) * nrhs]) {
+                    *x -= lik * y;
+                }
+            }
+            let inv = 1.0 / l[i][i];
+            bi.iter_mut().for_each(|x| *x *= inv);
+        }
+    }
+
+    /// B ← A⁻¹ B for B 6 x nrhs, row-major.
+    pub fn solve_rows(&self, b: &mut [f64], nrhs: usize) {
+        self.forward_rows(b, nrhs);
+        let l = &self.l;
+        let b = &mut b[..6 * nrhs];
+        for i in (0..6).rev() {
+            let (head, later) = b.split_at_mut((i + 1) * nrhs);
+            let bi = &mut head[i * nrhs..];
+            for k in (i + 1)..6 {
+                let lki = l[k][i];
+                for (x, &y) in bi.iter_mut().zip(&later[(k - i - 1) * nrhs..(k - i) * nrhs]) {
+                    *x -= lki * y;
+                }
+            }
+            let inv = 1.0 / l[i][i];
+            bi.iter_mut().for_each(|x| *x *= inv);
         }
     }
 }
@@ -164,5 +282,27 @@ mod tests {
         }
         let mut singular = [1.0, 2.0, 2.0, 4.0];
         assert!(!cholesky_in_place(&mut singular, 2));
+        // the fixed 6x6 factor agrees with the dynamic one
+        let mut a6 = [[0.0; 6]; 6];
+        for i in 0..6 {
+            for j in 0..6 {
+                a6[i][j] = if i == j { 7.0 + i as f64 } else { 1.0 / (1.0 + (i + j) as f64) };
+            }
+        }
+        let c6 = Chol6::new(&a6).unwrap();
+        let mut flat: Vec<f64> = a6.iter().flatten().copied().collect();
+        assert!(cholesky_in_place(&mut flat, 6));
+        let mut x = [1.0, -1.0, 2.0, 0.5, -0.25, 3.0];
+        let mut xd = x;
+        c6.solve(&mut x);
+        cholesky_solve(&flat, 6, &mut xd, 1);
+        let mut xv = [1.0, -1.0, 2.0, 0.5, -0.25, 3.0];
+        cholesky_solve_vec(&flat, 6, &mut xv);
+        assert!((0..6).all(|i| (xv[i] - xd[i]).abs() < 1e-14));
+        let mut xr = [1.0, -1.0, 2.0, 0.5, -0.25, 3.0];
+        c6.solve_rows(&mut xr, 1);
+        for i in 0..6 {
+            assert!((x[i] - xd[i]).abs() < 1e-14 && (x[i] - xr[i]).abs() < 1e-14);
+        }
     }
 }

@@ -10,7 +10,7 @@
 //! allocated per combination.
 
 use crate::grasp::Grasp;
-use crate::linalg;
+use crate::linalg::{self, Chol6};
 use nalgebra::{Matrix3, Matrix6, Matrix6x3, Vector3, Vector6};
 
 /// `Gc` counts as rank-deficient when the smallest eigenvalue of the unit-diagonal scaling of
@@ -43,8 +43,11 @@ pub struct Model<'g> {
     /// state-2 kept direction v_i, `G_i v_i` and `v_iᵀ J_i`
     g2: Vec<Vector6<f64>>,
     j2: Vec<f64>,
-    /// Kq S (nq x nz)
-    kqs: Vec<f64>,
+    /// (Kq S)ᵀ and Sᵀ (nz x nq: one contiguous row per synergy)
+    kqs_t: Vec<f64>,
+    s_t: Vec<f64>,
+    /// the diagonal of Kq when Kq is diagonal
+    kq_diag: Option<Vec<f64>>,
 }
 
 fn skew(d: &Vector3<f64>) -> Matrix3<f64> {
@@ -64,7 +67,9 @@ impl<'g> Model<'g> {
             g: Vec::with_capacity(nc),
             g2: Vec::with_capacity(nc),
             j2: vec![0.0; nc * nq],
-            kqs: vec![0.0; nq * nz],
+            kqs_t: vec![0.0; nz * nq],
+            s_t: vec![0.0; nz * nq],
+            kq_diag: None,
         };
         for i in 0..nc {
             let k = grasp.kc[i];
@@ -112,8 +117,13 @@ impl<'g> Model<'g> {
         let (kq, s) = (&grasp.kq.data, &grasp.synergy.data);
         for p in 0..nq {
             for z in 0..nz {
-                m.kqs[p * nz + z] = (0..nq).map(|q| kq[p * nq + q] * s[q * nz + z]).sum();
+                m.kqs_t[z * nq + p] = (0..nq).map(|q| kq[p * nq + q] * s[q * nz + z]).sum();
+                m.s_t[z * nq + p] = s[p * nz + z];
             }
+        }
+        let diagonal = (0..nq).all(|p| (0..nq).all(|q| p == q || kq[p * nq + q] == 0.0));
+        if diagonal {
+            m.kq_diag = Some((0..nq).map(|p| kq[p * nq + p]).collect());
         }
         m
     }
@@ -151,8 +161,8 @@ pub struct Workspace {
     bc_valid: usize,
     b_pref: Vec<f64>,
     c_pref: Vec<f64>,
-    l6: [f64; 36],
-    ainvb: Vec<f64>,
+    l6: Chol6,
+    y6: Vec<f64>,
     uq: Vec<f64>,
     mq: Vec<f64>,
     w: Vec<f64>,
@@ -161,7 +171,6 @@ pub struct Workspace {
     y: Vec<f64>,
     piv: Vec<usize>,
     v: Vec<f64>,
-    f0: Vec<f64>,
     t6: Vec<f64>,
     p: Vec<f64>,
     e: Vec<f64>,
@@ -207,8 +216,8 @@ impl Workspace {
             bc_valid: 0,
             b_pref: vec![0.0; (nc + 1) * 6 * nq],
             c_pref: vec![0.0; (nc + 1) * nq * nq],
-            l6: [0.0; 36],
-            ainvb: vec![0.0; 6 * nq],
+            l6: Chol6::default(),
+            y6: vec![0.0; 6 * nq],
             uq: vec![0.0; nq * nq],
             mq: vec![0.0; nq * nq],
             w: vec![0.0; nq * nz],
@@ -217,7 +226,6 @@ impl Workspace {
             y: vec![0.0; nz * nz],
             piv: vec![0; nz],
             v: vec![0.0; nq * nz],
-            f0: vec![0.0; mmax * nz],
             t6: vec![0.0; 6 * nz],
             p: vec![0.0; mmax * nz],
             e: vec![0.0; mmax * nz],
@@ -305,51 +313,72 @@ impl Workspace {
         }
         self.update_a(model, states);
         let a = self.a_pref[nc];
-        if !cholesky6(&a, &mut self.l6) {
-            return Forces::Inadmissible;
-        }
+        self.l6 = match cholesky6(&a) {
+            Some(c) => c,
+            None => return Forces::Inadmissible,
+        };
         self.update_bc(model, states);
         let grasp = model.grasp;
         let b = &self.b_pref[nc * 6 * nq..(nc + 1) * 6 * nq];
         let c = &self.c_pref[nc * nq * nq..(nc + 1) * nq * nq];
-        // A⁻¹ B
-        self.ainvb.copy_from_slice(b);
-        linalg::cholesky_solve(&self.l6, 6, &mut self.ainvb, nq);
-        // Uq = C - Bᵀ A⁻¹ B ; M = Uq + Kq
-        let kq = &grasp.kq.data;
-        for p in 0..nq {
-            for q in p..nq {
-                let mut s = c[p * nq + q];
-                for r in 0..6 {
-                    s -= b[r * nq + p] * self.ainvb[r * nq + q];
+        // Y6 = L⁻¹ B, so that Bᵀ A⁻¹ B = Y6ᵀ Y6
+        let y6 = &mut self.y6;
+        y6.copy_from_slice(b);
+        self.l6.forward_rows(y6, nq);
+        // Uq = C − Y6ᵀ Y6 (upper triangle, then mirrored); M = Uq + Kq
+        self.uq.copy_from_slice(c);
+        for r in 0..6 {
+            let yr = &y6[r * nq..(r + 1) * nq];
+            for p in 0..nq {
+                let yp = yr[p];
+                if yp != 0.0 {
+                    let row = &mut self.uq[p * nq + p..(p + 1) * nq];
+                    for (u, &yq) in row.iter_mut().zip(&yr[p..]) {
+                        *u -= yp * yq;
+                    }
                 }
-                self.uq[p * nq + q] = s;
-                self.uq[q * nq + p] = s;
-                self.mq[p * nq + q] = s + kq[p * nq + q];
-                self.mq[q * nq + p] = s + kq[q * nq + p];
             }
+        }
+        for p in 0..nq {
+            for q in 0..p {
+                self.uq[p * nq + q] = self.uq[q * nq + p];
+            }
+        }
+        for ((m_, u), k) in self.mq.iter_mut().zip(&self.uq).zip(&grasp.kq.data) {
+            *m_ = u + k;
         }
         if !linalg::cholesky_in_place(&mut self.mq, nq) {
             return Forces::Failed;
         }
-        // W = (Uq + Kq)⁻¹ Kq S = X S
-        self.w.copy_from_slice(&model.kqs);
-        linalg::cholesky_solve(&self.mq, nq, &mut self.w, nz);
-        // Z + Kz = Sᵀ Uq X S + Kz ; Y = (Z + Kz)⁻¹ Kz
-        for p in 0..nq {
-            for z in 0..nz {
-                self.uw[p * nz + z] = (0..nq).map(|q| self.uq[p * nq + q] * self.w[q * nz + z]).sum();
+        // W = (Uq + Kq)⁻¹ Kq S = X S. The nq x nz matrices W, Uq W and V are stored
+        // transposed (one contiguous row of nq per synergy).
+        self.w.copy_from_slice(&model.kqs_t);
+        for z in 0..nz {
+            linalg::cholesky_solve_vec(&self.mq, nq, &mut self.w[z * nq..(z + 1) * nq]);
+        }
+        // Uq W = (M − Kq) M⁻¹ Kq S = Kq S − Kq W
+        match &model.kq_diag {
+            Some(d) => {
+                for ((u, &ks), (&w, &dp)) in self.uw.iter_mut().zip(&model.kqs_t).zip(self.w.iter().zip(d.iter().cycle())) {
+                    *u = ks - dp * w;
+                }
+            }
+            None => {
+                let kq = &grasp.kq.data;
+                for z in 0..nz {
+                    let wz = &self.w[z * nq..(z + 1) * nq];
+                    for p in 0..nq {
+                        self.uw[z * nq + p] = model.kqs_t[z * nq + p] - linalg::dot(&kq[p * nq..(p + 1) * nq], wz);
+                    }
+                }
             }
         }
-        let s = &grasp.synergy.data;
+        // Z + Kz = Sᵀ Uq X S + Kz ; Y = (Z + Kz)⁻¹ Kz
         let kz = &grasp.kz.data;
         for a in 0..nz {
+            let sa = &model.s_t[a * nq..(a + 1) * nq];
             for bb in 0..nz {
-                let mut acc = kz[a * nz + bb];
-                for p in 0..nq {
-                    acc += s[p * nz + a] * self.uw[p * nz + bb];
-                }
-                self.zk[a * nz + bb] = acc;
+                self.zk[a * nz + bb] = kz[a * nz + bb] + linalg::dot(sa, &self.uw[bb * nq..(bb + 1) * nq]);
             }
         }
         self.y.copy_from_slice(kz);
@@ -357,61 +386,52 @@ impl Workspace {
             return Forces::Failed;
         }
         linalg::lu_solve(&self.zk, nz, &self.piv, &mut self.y, nz);
-        // V = X S Y (nq x nz)
-        for p in 0..nq {
-            for z in 0..nz {
-                self.v[p * nz + z] = (0..nz).map(|t| self.w[p * nz + t] * self.y[t * nz + z]).sum();
+        // V = X S Y: row z of Vᵀ = Σ_t Y[t][z] · row t of Wᵀ
+        self.v.iter_mut().for_each(|x| *x = 0.0);
+        for z in 0..nz {
+            let vz = &mut self.v[z * nq..(z + 1) * nq];
+            for t in 0..nz {
+                let ytz = self.y[t * nz + z];
+                for (x, &w) in vz.iter_mut().zip(&self.w[t * nq..(t + 1) * nq]) {
+                    *x += ytz * w;
+                }
             }
         }
-        // F0 = Kc Jc V ; T = Gc F0
+        // T = Gc F0 = Gc Kc Jc V = B V ; T' = A⁻¹ T
+        for r in 0..6 {
+            for z in 0..nz {
+                self.t6[r * nz + z] = linalg::dot(&b[r * nq..(r + 1) * nq], &self.v[z * nq..(z + 1) * nq]);
+            }
+        }
+        self.l6.solve_rows(&mut self.t6, nz);
+        // per kept row: F0 = k (row of Jc) V ; P = F0 − k (column of Gc)ᵀ T'
         let jac = &grasp.jacobian.data;
-        self.t6.iter_mut().for_each(|x| *x = 0.0);
         let mut f0_norm2 = 0.0;
         for kc in &self.kept {
             let i = kc.contact;
             let k = grasp.kc[i];
             let rows = if kc.state == 1 { 3 } else { 1 };
             for rr in 0..rows {
-                let jrow: &[f64] =
-                    if kc.state == 1 { &jac[(3 * i + rr) * nq..(3 * i + rr + 1) * nq] } else { &model.j2[i * nq..(i + 1) * nq] };
-                for z in 0..nz {
-                    let mut acc = 0.0;
-                    for q in 0..nq {
-                        acc += jrow[q] * self.v[q * nz + z];
-                    }
-                    acc *= k;
-                    self.f0[(kc.row + rr) * nz + z] = acc;
-                    f0_norm2 += acc * acc;
-                    for r6 in 0..6 {
-                        let gcol = if kc.state == 1 { model.g[i][(r6, rr)] } else { model.g2[i][r6] };
-                        self.t6[r6 * nz + z] += gcol * acc;
-                    }
+                let (jrow, g): (&[f64], [f64; 6]) = if kc.state == 1 {
+                    let gi = &model.g[i];
+                    (&jac[(3 * i + rr) * nq..(3 * i + rr + 1) * nq], std::array::from_fn(|r6| gi[(r6, rr)]))
+                } else {
+                    (&model.j2[i * nq..(i + 1) * nq], std::array::from_fn(|r6| model.g2[i][r6]))
+                };
+                let prow = &mut self.p[(kc.row + rr) * nz..(kc.row + rr + 1) * nz];
+                for (z, pz) in prow.iter_mut().enumerate() {
+                    let f0 = k * linalg::dot(jrow, &self.v[z * nq..(z + 1) * nq]);
+                    f0_norm2 += f0 * f0;
+                    let gt: f64 = (0..6).map(|r6| g[r6] * self.t6[r6 * nz + z]).sum();
+                    *pz = f0 - k * gt;
                 }
             }
         }
-        // P = F0 - Kc Gcᵀ A⁻¹ T
-        linalg::cholesky_solve(&self.l6, 6, &mut self.t6, nz);
-        for kc in &self.kept {
-            let i = kc.contact;
-            let k = grasp.kc[i];
-            let rows = if kc.state == 1 { 3 } else { 1 };
-            for rr in 0..rows {
-                for z in 0..nz {
-                    let mut acc = 0.0;
-                    for r6 in 0..6 {
-                        let gcol = if kc.state == 1 { model.g[i][(r6, rr)] } else { model.g2[i][r6] };
-                        acc += gcol * self.t6[r6 * nz + z];
-                    }
-                    let row = kc.row + rr;
-                    self.p[row * nz + z] = self.f0[row * nz + z] - k * acc;
-                }
-            }
-        }
-        // λ0 = -Kc Gcᵀ A⁻¹ w
+        // λ0 = −Kc Gcᵀ A⁻¹ w
         let wr = &grasp.wrench;
         if wr.iter().any(|&x| x != 0.0) {
             let mut aw = *wr;
-            linalg::cholesky_solve(&self.l6, 6, &mut aw, 1);
+            self.l6.solve(&mut aw);
             for kc in &self.kept {
                 let i = kc.contact;
                 let k = grasp.kc[i];
@@ -431,53 +451,44 @@ impl Workspace {
     }
 }
 
-/// Cholesky of the 6x6 `A` into `l` (row-major lower); false when `Gc` is not of rank 6.
+/// Cholesky factor of the 6x6 `A`; None when `Gc` is not of rank 6.
 ///
 /// The test is scale-free: with D = diag(A), the unit-diagonal `S = D^-½ A D^-½` must have
-/// its smallest eigenvalue above [`RANK_TOL`] (estimated by inverse iteration on the Cholesky
-/// factor of S, which can only overestimate λ_min by a factor that the three steps make
-/// negligible next to the ~1e-16 of a singular S). `L_A = D^½ L_S`.
-fn cholesky6(a: &Matrix6<f64>, l: &mut [f64; 36]) -> bool {
+/// its smallest eigenvalue above [`RANK_TOL`] (estimated by three steps of inverse iteration
+/// on the Cholesky factor of S, which can only overestimate λ_min, by a factor the steps
+/// make negligible next to the ~1e-16 of a singular S). `L_A = D^½ L_S`.
+fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
     let mut d = [0.0; 6];
     for i in 0..6 {
         let aii = a[(i, i)];
         if !(aii > 0.0) || !aii.is_finite() {
-            return false;
+            return None;
         }
         d[i] = aii.sqrt();
     }
-    for i in 0..6 {
-        for j in 0..6 {
-            l[i * 6 + j] = a[(i, j)] / (d[i] * d[j]);
-        }
-    }
-    if !linalg::cholesky_in_place(l, 6) {
-        return false;
-    }
+    let s: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)] / (d[i] * d[j])));
+    let mut c = Chol6::new(&s)?;
     // inverse iteration: x ← S⁻¹ x / |S⁻¹ x|, λ_min ≈ 1 / |S⁻¹ x| for unit x
     let mut x = [0.41, -0.32, 0.47, 0.29, -0.44, 0.49];
     let mut growth = 0.0;
     for _ in 0..3 {
         let n: f64 = x.iter().map(|v| v * v).sum::<f64>().sqrt();
         x.iter_mut().for_each(|v| *v /= n);
-        linalg::cholesky_solve(l, 6, &mut x, 1);
+        c.solve(&mut x);
         growth = x.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !growth.is_finite() {
-            return false;
+            return None;
         }
     }
     if !(1.0 / growth > RANK_TOL) {
-        return false;
+        return None;
     }
     for i in 0..6 {
         for j in 0..=i {
-            l[i * 6 + j] *= d[i];
-        }
-        for j in (i + 1)..6 {
-            l[i * 6 + j] = 0.0;
+            c.l[i][j] *= d[i];
         }
     }
-    true
+    Some(c)
 }
 
 /// Orthonormal basis of the range of `p` (m x nz, row-major; destroyed) by modified
