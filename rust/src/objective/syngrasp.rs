@@ -56,31 +56,27 @@ impl NewtonWorkspace {
     }
 }
 
-/// Force of kept contact `j` at y: 3 world components (state 1) or the scalar (state 2).
+/// Force of the state-1 contact whose rows start at `row`, at y.
 #[inline]
 fn force3(map: &ForceMap<'_>, row: usize, y: &[f64]) -> Vector3<f64> {
-    let mut l = Vector3::new(map.lam0[row], map.lam0[row + 1], map.lam0[row + 2]);
-    for c in 0..map.r {
-        l.x += map.e(row, c) * y[c];
-        l.y += map.e(row + 1, c) * y[c];
-        l.z += map.e(row + 2, c) * y[c];
-    }
-    l
+    let (r, st) = (map.r, map.stride);
+    let e = &map.e[row * st..];
+    Vector3::new(
+        map.lam0[row] + linalg::dot(&e[..r], y),
+        map.lam0[row + 1] + linalg::dot(&e[st..st + r], y),
+        map.lam0[row + 2] + linalg::dot(&e[2 * st..2 * st + r], y),
+    )
 }
 
 #[inline]
 fn force1(map: &ForceMap<'_>, row: usize, y: &[f64]) -> f64 {
-    let mut s = map.lam0[row];
-    for c in 0..map.r {
-        s += map.e(row, c) * y[c];
-    }
-    s
+    map.lam0[row] + linalg::dot(&map.e[row * map.stride..row * map.stride + map.r], y)
 }
 
 /// Σ φ(σ) at y (not divided by nk); with `deriv`, also its gradient `g` and Hessian `h`
 /// (r x r, row-major with stride r).
 fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
-    let r = map.r;
+    let (r, st) = (map.r, map.stride);
     let (fmin, fmax) = (grasp.fmin, grasp.fmax);
     let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
     let mut f = 0.0;
@@ -108,14 +104,16 @@ fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64]
                     let curv = (d2 + d3 / cmu) / nr;
                     hl += (Matrix3::identity() - u * u.transpose()) * curv;
                 }
-                // g += Eᵀ gl ; h += Eᵀ hl E  (E block: rows kc.row..+3)
+                // g += Eᵀ gl ; h += Eᵀ hl E over the contact's three rows of E
+                let e = &map.e[kc.row * st..];
+                let (e0, e1, e2) = (&e[..r], &e[st..st + r], &e[2 * st..2 * st + r]);
                 for a in 0..r {
-                    let ea = Vector3::new(map.e(kc.row, a), map.e(kc.row + 1, a), map.e(kc.row + 2, a));
+                    let ea = Vector3::new(e0[a], e1[a], e2[a]);
                     g[a] += ea.dot(&gl);
                     let hea = hl * ea;
+                    let ha = &mut h[a * r..(a + 1) * r];
                     for b in a..r {
-                        let eb = Vector3::new(map.e(kc.row, b), map.e(kc.row + 1, b), map.e(kc.row + 2, b));
-                        h[a * r + b] += hea.dot(&eb);
+                        ha[b] += hea.x * e0[b] + hea.y * e1[b] + hea.z * e2[b];
                     }
                 }
             }
@@ -127,11 +125,13 @@ fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64]
             if let Some((g, h)) = deriv.as_mut() {
                 let gs = -d1 + d2 * s.signum();
                 let hs = dd1 + dd2;
+                let e0 = &map.e[kc.row * st..kc.row * st + r];
                 for a in 0..r {
-                    let ea = map.e(kc.row, a);
-                    g[a] += ea * gs;
+                    g[a] += e0[a] * gs;
+                    let ha = &mut h[a * r..(a + 1) * r];
+                    let w = e0[a] * hs;
                     for b in a..r {
-                        h[a * r + b] += ea * hs * map.e(kc.row, b);
+                        ha[b] += w * e0[b];
                     }
                 }
             }
