@@ -296,7 +296,16 @@ impl Workspace {
 
     /// Structural check (SPEC §3 step 4) and quasistatic maps (step 5) of a combination.
     pub fn forces(&mut self, model: &Model<'_>, states: &[u8]) -> Forces {
-        let (nc, nq, nz) = (self.nc, self.nq, self.nz);
+        if !self.structural(model, states) {
+            return Forces::Inadmissible;
+        }
+        self.maps(model, states)
+    }
+
+    /// The structural check alone (SPEC §3 step 4): true when the combination is admissible.
+    /// Leaves the factor of A for [`Workspace::maps`].
+    pub fn structural(&mut self, model: &Model<'_>, states: &[u8]) -> bool {
+        let nc = self.nc;
         debug_assert_eq!(states.len(), nc);
         // kept components
         self.kept.clear();
@@ -309,14 +318,23 @@ impl Workspace {
         }
         self.m = m;
         if m < 6 {
-            return Forces::Inadmissible;
+            return false;
         }
         self.update_a(model, states);
         let a = self.a_pref[nc];
-        self.l6 = match cholesky6(&a) {
-            Some(c) => c,
-            None => return Forces::Inadmissible,
-        };
+        match cholesky6(&a) {
+            Some(c) => {
+                self.l6 = c;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The quasistatic maps (SPEC §3 step 5) of the combination that [`Workspace::structural`]
+    /// just admitted.
+    pub fn maps(&mut self, model: &Model<'_>, states: &[u8]) -> Forces {
+        let (nc, nq, nz, m) = (self.nc, self.nq, self.nz, self.m);
         self.update_bc(model, states);
         let grasp = model.grasp;
         let b = &self.b_pref[nc * 6 * nq..(nc + 1) * 6 * nq];

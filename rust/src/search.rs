@@ -139,7 +139,9 @@ pub struct Outcome {
     /// arg-max states, None when no combination was admissible
     pub best: Option<Vec<u8>>,
     pub n_combinations: u64,
+    /// combinations that passed the structural check (SPEC §3 step 4)
     pub n_admissible: u64,
+    /// admissible combinations whose maps or solve failed (scored as inadmissible)
     pub n_failed: u64,
 }
 
@@ -178,8 +180,8 @@ const CHECK_EVERY: u64 = 256;
 /// Maximise the quality over `set` (in the current rayon pool).
 pub fn search(model: &Model<'_>, set: &CombinationSet, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
     let n = set.count();
-    let threads = rayon::current_num_threads() as u64;
-    let chunk = (n / (threads * 32)).clamp(64, 1 << 14);
+    // chunks do not depend on the thread count
+    let chunk = (n / 256).clamp(64, 1 << 14);
     let nchunks = n.div_ceil(chunk);
     let partial = (0..nchunks)
         .into_par_iter()
@@ -207,7 +209,10 @@ pub fn search(model: &Model<'_>, set: &CombinationSet, settings: &Settings, cont
                     }
                     match evaluate_combination(model, cur.states(), settings, scratch) {
                         Eval::Inadmissible => {}
-                        Eval::Failed => p.failed += 1,
+                        Eval::Failed => {
+                            p.admissible += 1;
+                            p.failed += 1;
+                        }
                         Eval::Value(q) => {
                             p.admissible += 1;
                             if p.best.is_none_or(|(b, _)| q > b) {
@@ -342,11 +347,15 @@ mod tests {
             let mut cur = set.cursor(0);
             loop {
                 let mut s = Scratch::new(&model);
-                if let Eval::Value(q) = evaluate_combination(&model, cur.states(), &st, &mut s) {
-                    admissible += 1;
-                    if best.as_ref().is_none_or(|b| q > b.0) {
-                        best = Some((q, cur.states().to_vec()));
+                match evaluate_combination(&model, cur.states(), &st, &mut s) {
+                    Eval::Value(q) => {
+                        admissible += 1;
+                        if best.as_ref().is_none_or(|b| q > b.0) {
+                            best = Some((q, cur.states().to_vec()));
+                        }
                     }
+                    Eval::Failed => admissible += 1,
+                    Eval::Inadmissible => {}
                 }
                 if !cur.advance() {
                     break;
