@@ -35,6 +35,8 @@ pub fn barrier(s: f64) -> (f64, f64, f64) {
 
 const MAX_ITER: usize = 200;
 const DECREMENT_TOL: f64 = 1e-12;
+/// A full Newton step taken when V was within this (relative) of its minimum ends the iteration.
+const FINAL_STEP_TOL: f64 = 1e-7;
 /// Relative decrease per iteration below which the minimiser counts as stalled.
 const STALL_TOL: f64 = 1e-12;
 
@@ -261,24 +263,31 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Qu
             break;
         }
         let mut t = 1.0;
-        let mut accepted = false;
+        let mut accepted = None;
         for _ in 0..60 {
             for i in 0..r {
                 ws.yt[i] = ws.y[i] + t * ws.d[i];
             }
             let ft = value(grasp, map, &ws.yt[..r], None);
             if ft <= f - 1e-4 * t * dec {
-                accepted = true;
+                accepted = Some(ft);
                 break;
             }
             t *= 0.5;
         }
-        if !accepted {
+        let Some(ft) = accepted else {
             // no decrease is representable any more: at the minimum to rounding
             converged = true;
             break;
-        }
+        };
         ws.y[..r].copy_from_slice(&ws.yt[..r]);
+        if t == 1.0 && dec <= 2.0 * FINAL_STEP_TOL * ft {
+            // a full step from within FINAL_STEP_TOL of the minimum: in Newton's quadratic
+            // regime it lands within ~FINAL_STEP_TOL² of it, far below DECREMENT_TOL
+            f = ft;
+            converged = true;
+            break;
+        }
         let f_prev = f;
         f = value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
         // A minimum on the kink of |λ| at λ = 0 (a contact whose best force is none) is
