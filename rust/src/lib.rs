@@ -12,12 +12,20 @@
 //! * [`objective`] — the quality of one combination: the SynGrasp index (SPEC §4a) and the
 //!   conic margin index (SPEC §4b);
 //! * [`search`] — PGR, PCR and the arg-max over a combination set, parallel with rayon;
+//! * [`hand`] — hand models as data (DH fingers, bases, motor → joint coupling, SPEC §7);
+//! * [`objects`] — cube, sphere, cylinder with a pose; inflated entry and normals (SPEC §8);
+//! * [`execution`] — closing a hand on an object: contacts, normals, Jacobian, S (SPEC §8);
+//! * [`posevar`] — pose variation: PosVar, RotVar, PGRPoseVar over a grid of poses (SPEC §9);
 //! * `bindings` — the thin pyo3 layer (feature `python`).
 
+pub mod execution;
 pub mod grasp;
+pub mod hand;
 pub mod kinematics;
 pub mod linalg;
 pub mod objective;
+pub mod objects;
+pub mod posevar;
 pub mod quasistatic;
 pub mod search;
 pub mod states;

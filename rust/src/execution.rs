@@ -1,0 +1,212 @@
+//! Grasp execution (SPEC §8): close the hand's motors on an object until its links touch, then
+//! add palm contacts, normals, the Jacobian (SPEC §2 rule) and the synergy matrix of the final
+//! pose.
+//!
+//! The closing procedure is the reference's: per round, each active motor tries one step; a
+//! try that makes a link of one of its fingers enter the inflated object halves the step and is
+//! rejected, unless the step is already at or below the stop step, in which case the move is
+//! accepted, the motor stops and every touching link gets a contact. Reference quirk (default):
+//! the fingers of a motor after its first (Vizzy: the ring finger, driven with the middle) are
+//! tested at the hand's previous pose; [`Closing::quirk_previous_pose`] = false tests them at
+//! the tried pose.
+
+use crate::grasp::{Array2, GraspError, GraspParts};
+use crate::hand::Hand;
+use crate::kinematics;
+use crate::objects::Object;
+use nalgebra::Vector3;
+
+/// A step-size cut for one motor above a motor angle (Vizzy's thumb: above 1.5 rad the step is
+/// at most 0.0873 rad).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SlowDown {
+    pub motor: usize,
+    pub above: f64,
+    pub step: f64,
+}
+
+/// Parameters of the closing procedure; the defaults are the reference's (Vizzy).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Closing {
+    /// starting motor angles (None: all zero)
+    pub start: Option<Vec<f64>>,
+    pub step: f64,
+    pub stop_step: f64,
+    pub max_motor: f64,
+    /// step after a try beyond `max_motor`
+    pub restart_step: f64,
+    pub max_rounds: usize,
+    pub slow_down: Vec<SlowDown>,
+    /// test a motor's fingers after its first at the previous pose (reference quirk)
+    pub quirk_previous_pose: bool,
+    /// add palm contacts (segment from the world origin to each finger base)
+    pub palm: bool,
+}
+
+impl Default for Closing {
+    fn default() -> Self {
+        Closing {
+            start: None,
+            step: 90.0 * 0.0087,
+            stop_step: 0.00875,
+            max_motor: 3.14,
+            restart_step: 0.0175,
+            max_rounds: 1000,
+            slow_down: vec![SlowDown { motor: 0, above: 1.5, step: 0.0873 }],
+            quirk_previous_pose: true,
+            palm: true,
+        }
+    }
+}
+
+/// Where a contact is: finger (1-based), link (1-based; 0 = palm) and fraction of the link.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Label {
+    pub finger: i64,
+    pub link: i64,
+    pub alpha: f64,
+}
+
+/// The result of closing the hand on an object.
+#[derive(Clone, Debug)]
+pub struct Execution {
+    pub motors: Vec<f64>,
+    pub rounds: usize,
+    pub labels: Vec<Label>,
+    pub points: Vec<Vector3<f64>>,
+    pub normals: Vec<Vector3<f64>>,
+}
+
+/// Links of finger `f` (0-based) at motors `m` that enter the object: (link, α).
+fn touching(hand: &Hand, object: &Object, f: usize, m: &[f64], out: &mut Vec<Label>) {
+    let o = hand.finger_at(f, m).origins();
+    for l in 1..o.len() {
+        if let Some(a) = object.entry(&o[l - 1], &o[l]) {
+            out.push(Label { finger: f as i64 + 1, link: l as i64, alpha: a });
+        }
+    }
+}
+
+/// Close `hand` on `object` (SPEC §8).
+pub fn execute(hand: &Hand, object: &Object, c: &Closing) -> Execution {
+    let nm = hand.n_motors;
+    let mut m = c.start.clone().unwrap_or_else(|| vec![0.0; nm]);
+    m.resize(nm, 0.0);
+    let mut step = vec![c.step; nm];
+    let mut active = vec![true; nm];
+    let fingers: Vec<Vec<usize>> = (0..nm).map(|i| hand.fingers_of(i)).collect();
+    for (i, f) in fingers.iter().enumerate() {
+        if f.is_empty() {
+            active[i] = false;
+        }
+    }
+    let mut labels = Vec::new();
+    let mut touch = Vec::new();
+    let mut rounds = 0;
+    let mut tried = m.clone();
+    while rounds < c.max_rounds && active.iter().any(|&a| a) {
+        rounds += 1;
+        for i in 0..nm {
+            if !active[i] {
+                continue;
+            }
+            let t = m[i] + step[i];
+            if t > c.max_motor {
+                if step[i] < c.stop_step {
+                    active[i] = false;
+                } else {
+                    step[i] = c.restart_step;
+                }
+                continue;
+            }
+            for s in &c.slow_down {
+                if s.motor == i && t > s.above && step[i] > s.step {
+                    step[i] = s.step;
+                }
+            }
+            tried.copy_from_slice(&m);
+            tried[i] = t;
+            touch.clear();
+            for (k, &f) in fingers[i].iter().enumerate() {
+                let pose = if k > 0 && c.quirk_previous_pose { &m } else { &tried };
+                touching(hand, object, f, pose, &mut touch);
+            }
+            if touch.is_empty() {
+                m[i] = t;
+            } else if step[i] > c.stop_step {
+                step[i] /= 2.0;
+            } else {
+                m[i] = t;
+                active[i] = false;
+                labels.extend_from_slice(&touch);
+            }
+        }
+    }
+    if c.palm {
+        for f in 0..hand.fingers.len() {
+            let b = hand.base_origin(f);
+            if let Some(a) = object.entry(&Vector3::zeros(), &b) {
+                labels.push(Label { finger: f as i64 + 1, link: 0, alpha: a });
+            }
+        }
+    }
+    let fs = hand.fingers_at(&m);
+    let points: Vec<Vector3<f64>> = labels
+        .iter()
+        .map(|l| {
+            if l.link == 0 {
+                l.alpha * hand.base_origin(l.finger as usize - 1)
+            } else {
+                kinematics::link_point(&fs, l.finger, l.link, l.alpha, 0).expect("a label of this hand")
+            }
+        })
+        .collect();
+    let normals = points.iter().map(|p| object.normal(p)).collect();
+    Execution { motors: m, rounds, labels, points, normals }
+}
+
+/// The grasp of an execution in the form `pgr evaluate` takes (Kq, Kz identity, Kc ones).
+pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f64, fmax: f64) -> Result<GraspParts, GraspError> {
+    let nc = e.points.len();
+    if nc == 0 {
+        return Err(GraspError::new("points", "the hand closed without touching the object"));
+    }
+    let fs = hand.fingers_at(&e.motors);
+    let finger: Vec<i64> = e.labels.iter().map(|l| l.finger).collect();
+    let link: Vec<i64> = e.labels.iter().map(|l| l.link).collect();
+    let jacobian = kinematics::hand_jacobian(&fs, &hand.joint_finger, &hand.joint_index, &e.points, &finger, &link)?;
+    let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
+    Ok(GraspParts {
+        points: flat(&e.points),
+        normals: flat(&e.normals),
+        center: object.center.iter().copied().collect(),
+        jacobian,
+        synergy: hand.synergy(&e.motors),
+        mu,
+        fmin,
+        fmax,
+        ..Default::default()
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand::tests::vizzy;
+    use crate::objects::Shape;
+
+    #[test]
+    fn vizzy_closes_on_a_cube() {
+        let h = vizzy();
+        let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [60.0, -10.0, 30.0], [0.0; 3]);
+        let e = execute(&h, &cube, &Closing::default());
+        // the reference grasp CubePos2_1: thumb, middle, index tips and three palm contacts
+        let got: Vec<(i64, i64)> = e.labels.iter().map(|l| (l.finger, l.link)).collect();
+        assert_eq!(got, vec![(1, 3), (3, 3), (2, 3), (2, 0), (3, 0), (4, 0)]);
+        assert!((e.labels[0].alpha - 0.8802).abs() < 1e-4);
+        assert!((e.points[0] - Vector3::new(53.1267, -42.5, 62.29989)).norm() < 0.01);
+        let g = grasp_parts(&h, &cube, &e, 0.8, 1.0, 30.0).unwrap();
+        assert_eq!((g.jacobian.rows, g.jacobian.cols), (18, 13));
+        assert_eq!((g.synergy.rows, g.synergy.cols), (13, 3));
+    }
+}

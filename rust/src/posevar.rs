@@ -1,0 +1,298 @@
+//! Pose uncertainty (SPEC §9): how far an object may be displaced from a pose before the PGR of
+//! the grasp executed on it drops by more than ψ, along x, y (and z for precision grasps) and
+//! roll, pitch, yaw; `PGRPoseVar = PGR · PosVar · RotVar`, over a grid of poses, parallel over
+//! cells.
+//!
+//! Every displaced pose is grasped anew ([`crate::execution`]) and scored by a PGR search.
+
+use crate::execution::{self, Closing};
+use crate::grasp::Grasp;
+use crate::hand::Hand;
+use crate::objects::{Object, Shape};
+use crate::quasistatic::Model;
+use crate::search::{self, Control, Settings};
+use crate::states::Heuristic;
+use rayon::prelude::*;
+use std::sync::atomic::Ordering;
+use std::time::Instant;
+
+/// How the tolerated variation along one axis is measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// the paper's: ±k·step together, k = 1.., stop at the first k where either side drops
+    /// below PGR_init − ψ; variation 2(k−1)·step (2·kmax·step if it never drops)
+    Symmetric,
+    /// the reference scripts': each side grows from the centre in `step`s up to `half` while
+    /// PGR ≥ PGR_init − ψ; variation = the interval's length
+    Window,
+}
+
+impl Method {
+    pub fn parse(s: &str) -> Option<Method> {
+        match s {
+            "symmetric" => Some(Method::Symmetric),
+            "window" => Some(Method::Window),
+            _ => None,
+        }
+    }
+}
+
+/// Parameters of the variation study (defaults: SPEC §9).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Variation {
+    pub method: Method,
+    /// symmetric steps: mm and rad
+    pub pos_step: f64,
+    pub rot_step: f64,
+    pub kmax: usize,
+    /// window half-widths and steps: mm and rad
+    pub window_pos_half: f64,
+    pub window_pos_step: f64,
+    pub window_rot_half: f64,
+    pub window_rot_step: f64,
+    pub psi: f64,
+    /// precision grasp: vary z too (power grasps, against the palm, do not)
+    pub precision: bool,
+    /// raise a rolled or pitched cube so that its lowest edge stays at the original height
+    pub palm_lift: bool,
+}
+
+impl Default for Variation {
+    fn default() -> Self {
+        let deg = std::f64::consts::PI / 180.0;
+        Variation {
+            method: Method::Symmetric,
+            pos_step: 3.0,
+            rot_step: 1.6 * deg,
+            kmax: 10,
+            window_pos_half: 5.0,
+            window_pos_step: 1.0,
+            window_rot_half: 5.0 * deg,
+            window_rot_step: deg,
+            psi: 3.0,
+            precision: false,
+            palm_lift: true,
+        }
+    }
+}
+
+/// Everything a PGR-of-a-pose needs.
+#[derive(Clone, Debug)]
+pub struct Study {
+    pub hand: Hand,
+    pub shape: Shape,
+    /// orientation (roll, pitch, yaw) of every cell's base pose, rad
+    pub rpy: [f64; 3],
+    pub closing: Closing,
+    pub settings: Settings,
+    pub heuristic: Heuristic,
+    pub mu: f64,
+    pub fmin: f64,
+    pub fmax: f64,
+    pub variation: Variation,
+}
+
+/// PGR of one pose.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PoseScore {
+    pub pgr: f64,
+    pub best_states: String,
+    pub n_contacts: usize,
+}
+
+/// One grid cell.
+#[derive(Clone, Debug)]
+pub struct Cell {
+    pub center: [f64; 3],
+    pub score: PoseScore,
+    /// x, y, z (z = 0 for power grasps), mm
+    pub pos_var: [f64; 3],
+    pub pos_var_norm: f64,
+    /// roll, pitch, yaw, rad
+    pub rot_var: [f64; 3],
+    pub rot_var_norm: f64,
+    pub pgr_pose_var: f64,
+    pub seconds: f64,
+}
+
+/// The palm-clearance lift of a cube rolled (`axis` 0) or pitched (1) by `a` (SPEC §9).
+pub fn palm_lift(shape: &Shape, axis: usize, a: f64) -> f64 {
+    match shape {
+        Shape::Cube { dims } => {
+            // roll turns the y half-edge up, pitch the x half-edge
+            let h = if axis == 0 { dims[1] / 2.0 } else { dims[0] / 2.0 };
+            let hz = dims[2] / 2.0;
+            -((h * a.sin() - hz * a.cos()).min(-h * a.sin() - hz * a.cos()) + hz)
+        }
+        _ => 0.0,
+    }
+}
+
+impl Study {
+    /// Grasp the object at `center`, rotated by the base orientation plus `drpy`, and score it.
+    pub fn score(&self, center: [f64; 3], drpy: [f64; 3]) -> PoseScore {
+        let rpy = [self.rpy[0] + drpy[0], self.rpy[1] + drpy[1], self.rpy[2] + drpy[2]];
+        let object = Object::new(self.shape, center, rpy);
+        let e = execution::execute(&self.hand, &object, &self.closing);
+        let nc = e.points.len();
+        let zero = PoseScore { pgr: 0.0, best_states: String::new(), n_contacts: nc };
+        let Ok(parts) = execution::grasp_parts(&self.hand, &object, &e, self.mu, self.fmin, self.fmax) else {
+            return zero;
+        };
+        let Ok((g, _)) = Grasp::new(parts) else { return zero };
+        pgr_of(&g, self.heuristic, &self.settings)
+    }
+
+    /// The pose displaced along axis `ax` (0..3 x, y, z; 3..6 roll, pitch, yaw) by `d`.
+    fn displaced(&self, c: [f64; 3], ax: usize, d: f64) -> PoseScore {
+        let mut c = c;
+        let mut r = [0.0; 3];
+        if ax < 3 {
+            c[ax] += d;
+        } else {
+            r[ax - 3] = d;
+            if self.variation.palm_lift && ax < 5 {
+                c[2] += palm_lift(&self.shape, ax - 3, d);
+            }
+        }
+        self.score(c, r)
+    }
+
+    /// Tolerated variation along axis `ax` around `c`, whose PGR is `pgr0`.
+    pub fn axis_variation(&self, c: [f64; 3], ax: usize, pgr0: f64, control: &Control) -> f64 {
+        let v = &self.variation;
+        let floor = pgr0 - v.psi;
+        match v.method {
+            Method::Symmetric => {
+                if pgr0 <= v.psi {
+                    return 0.0;
+                }
+                let step = if ax < 3 { v.pos_step } else { v.rot_step };
+                for k in 1..=v.kmax {
+                    if control.cancelled() {
+                        return f64::NAN;
+                    }
+                    let d = k as f64 * step;
+                    if self.displaced(c, ax, d).pgr < floor || self.displaced(c, ax, -d).pgr < floor {
+                        return 2.0 * (k - 1) as f64 * step;
+                    }
+                }
+                2.0 * v.kmax as f64 * step
+            }
+            Method::Window => {
+                if pgr0 < v.psi {
+                    return 0.0;
+                }
+                let (half, step) = if ax < 3 { (v.window_pos_half, v.window_pos_step) } else { (v.window_rot_half, v.window_rot_step) };
+                let n = (half / step + 1e-9).floor() as usize;
+                let mut len = 0.0;
+                for side in [1.0, -1.0] {
+                    for k in 1..=n {
+                        if control.cancelled() {
+                            return f64::NAN;
+                        }
+                        if self.displaced(c, ax, side * k as f64 * step).pgr >= floor {
+                            len += step;
+                        } else {
+                            break;
+                        }
+                    }
+                }
+                len
+            }
+        }
+    }
+
+    /// Score one cell: PGR, the variations and PGRPoseVar.
+    pub fn cell(&self, c: [f64; 3], control: &Control) -> Cell {
+        let t = Instant::now();
+        let score = self.score(c, [0.0; 3]);
+        let mut pos_var = [0.0; 3];
+        let mut rot_var = [0.0; 3];
+        let axes = if self.variation.precision { 3 } else { 2 };
+        for (ax, pv) in pos_var.iter_mut().enumerate().take(axes) {
+            *pv = self.axis_variation(c, ax, score.pgr, control);
+        }
+        for (k, rv) in rot_var.iter_mut().enumerate() {
+            *rv = self.axis_variation(c, 3 + k, score.pgr, control);
+        }
+        let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let (pn, rn) = (norm(&pos_var), norm(&rot_var));
+        Cell {
+            center: c,
+            pgr_pose_var: score.pgr * pn * rn,
+            score,
+            pos_var,
+            pos_var_norm: pn,
+            rot_var,
+            rot_var_norm: rn,
+            seconds: t.elapsed().as_secs_f64(),
+        }
+    }
+
+    /// Score every cell (in the current rayon pool); `control.done` counts finished cells.
+    /// None when cancelled.
+    pub fn grid(&self, centers: &[[f64; 3]], control: &Control) -> Option<Vec<Cell>> {
+        control.total.fetch_add(centers.len() as u64, Ordering::Relaxed);
+        let cells: Vec<Cell> = centers
+            .par_iter()
+            .map(|&c| {
+                let cell = self.cell(c, control);
+                control.done.fetch_add(1, Ordering::Relaxed);
+                cell
+            })
+            .collect();
+        (!control.cancelled()).then_some(cells)
+    }
+}
+
+/// PGR, arg-max and contact count of one grasp for one heuristic.
+pub fn pgr_of(g: &Grasp, h: Heuristic, settings: &Settings) -> PoseScore {
+    let model = Model::new(g, settings.frame);
+    let p = search::pcr(&model, settings);
+    let set = search::combination_set(h, g.nc, settings.kg, &p);
+    match search::search(&model, &set, settings, &Control::default()) {
+        Ok(o) => PoseScore { pgr: o.pgr, best_states: o.best_string(), n_contacts: g.nc },
+        Err(_) => PoseScore { pgr: f64::NAN, best_states: String::new(), n_contacts: g.nc },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::hand::tests::vizzy;
+    use crate::quasistatic::StateTwoFrame;
+
+    fn study() -> Study {
+        Study {
+            hand: vizzy(),
+            shape: Shape::Cube { dims: [60.0; 3] },
+            rpy: [0.0; 3],
+            closing: Closing::default(),
+            settings: Settings { frame: StateTwoFrame::SyngraspZ, ..Settings::default() },
+            heuristic: Heuristic::Bf,
+            mu: 0.8,
+            fmin: 1.0,
+            fmax: 30.0,
+            variation: Variation::default(),
+        }
+    }
+
+    #[test]
+    fn palm_lift_keeps_the_lowest_edge() {
+        let s = Shape::Cube { dims: [60.0, 40.0, 60.0] };
+        assert_eq!(palm_lift(&s, 0, 0.0), 0.0);
+        let a: f64 = 0.1;
+        // rolled about x: the lowest corner is at -(20 sin a + 30 cos a) below the centre
+        assert!((palm_lift(&s, 0, a) - (20.0 * a.sin() + 30.0 * a.cos() - 30.0)).abs() < 1e-12);
+        assert!((palm_lift(&s, 1, -a) - (30.0 * a.sin() + 30.0 * a.cos() - 30.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn headline_cell_pgr() {
+        // the seed's best PGR cell (83, -5): 49.56
+        let st = study();
+        let s = st.score([83.0, -5.0, 30.5], [0.0; 3]);
+        assert!((s.pgr - 49.56).abs() / 49.56 < 0.01, "pgr {}", s.pgr);
+    }
+}
