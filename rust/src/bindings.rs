@@ -419,5 +419,347 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(evaluate, m)?)?;
     m.add_function(wrap_pyfunction!(link_points, m)?)?;
     m.add_function(wrap_pyfunction!(hand_jacobian, m)?)?;
+    register_issue3(m)?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Grasp execution and the pose-variation grid (issue 3): hand / object / option dicts → crate
+// types, and the results back. Kept together so that merges stay easy.
+
+use crate::execution::{self, Closing, SlowDown};
+use crate::hand::{Coupling, FingerModel, Hand, Segment};
+use crate::objects::{Object, Shape};
+use crate::posevar::{Method, Study, Variation};
+
+fn dict<'a, 'py>(d: &'a Bound<'py, PyAny>, what: &str) -> Result<&'a Bound<'py, PyDict>, GraspError> {
+    d.downcast::<PyDict>().map_err(|_| GraspError::new(what, "must be a dict"))
+}
+
+fn item<'py>(d: &Bound<'py, PyDict>, k: &str) -> Option<Bound<'py, PyAny>> {
+    d.get_item(k).ok().flatten().filter(|v| !v.is_none())
+}
+
+fn need<'py>(d: &Bound<'py, PyDict>, k: &str) -> Result<Bound<'py, PyAny>, GraspError> {
+    item(d, k).ok_or_else(|| GraspError::new(k, "missing"))
+}
+
+fn num<T: for<'py> FromPyObject<'py>>(d: &Bound<'_, PyDict>, k: &str, default: T) -> Result<T, GraspError> {
+    match item(d, k) {
+        None => Ok(default),
+        Some(v) => v.extract::<T>().map_err(|_| GraspError::new(k, "wrong type")),
+    }
+}
+
+/// `{"n_motors": int, "fingers": [{"base": 4x4, "dh": n x 4 (alpha, a, theta0, d),
+/// "motor": [n ints, 0-based], "segments": [n arrays k x 4 (xmin, xmax, slope, b)]}]}`
+fn hand_from_dict(d: &Bound<'_, PyAny>) -> Result<Hand, GraspError> {
+    let d = dict(d, "hand")?;
+    let n_motors: usize = num(d, "n_motors", 0)?;
+    let mut fingers = Vec::new();
+    for (f, fd) in need(d, "fingers")?.try_iter().map_err(|_| GraspError::new("fingers", "not a list"))?.enumerate() {
+        let fd = fd.map_err(|_| GraspError::new("fingers", "not a list"))?;
+        let fd = dict(&fd, "fingers")?;
+        let base = matrix(&need(fd, "base")?, "base")?;
+        if (base.rows, base.cols) != (4, 4) {
+            return Err(GraspError::new("base", format!("finger {}: {}x{}, expected 4x4", f + 1, base.rows, base.cols)));
+        }
+        let dh = matrix(&need(fd, "dh")?, "dh")?;
+        if dh.cols != 4 {
+            return Err(GraspError::new("dh", format!("finger {}: {} columns, expected 4", f + 1, dh.cols)));
+        }
+        let motors = int_vector(&need(fd, "motor")?, "motor")?;
+        let segs: Vec<Bound<'_, PyAny>> = need(fd, "segments")?.extract().map_err(|_| GraspError::new("segments", "not a list"))?;
+        if motors.len() != dh.rows || segs.len() != dh.rows {
+            return Err(GraspError::new("coupling", format!("finger {}: one motor and one segment table per DH row", f + 1)));
+        }
+        let mut coupling = Vec::new();
+        for (m, s) in motors.iter().zip(&segs) {
+            let t = matrix(s, "segments")?;
+            if t.cols != 4 && !t.data.is_empty() {
+                return Err(GraspError::new("segments", format!("finger {}: {} columns, expected 4", f + 1, t.cols)));
+            }
+            if *m < 0 {
+                return Err(GraspError::new("motor", format!("finger {}: motor {} < 0", f + 1, m)));
+            }
+            let segments = (0..t.rows).map(|r| Segment { xmin: t.at(r, 0), xmax: t.at(r, 1), slope: t.at(r, 2), b: t.at(r, 3) }).collect();
+            coupling.push(Coupling { motor: *m as usize, segments });
+        }
+        fingers.push(FingerModel {
+            base: Matrix4::from_row_slice(&base.data),
+            dh: (0..dh.rows).map(|r| [dh.at(r, 0), dh.at(r, 1), dh.at(r, 2), dh.at(r, 3)]).collect(),
+            coupling,
+        });
+    }
+    Hand::new(fingers, n_motors)
+}
+
+/// `{"type": "cube", "dims": [a, b, c]}`, `{"type": "sphere", "radius": r}`,
+/// `{"type": "cylinder", "radius": r, "height": h}`
+fn shape_from_dict(d: &Bound<'_, PyDict>) -> Result<Shape, GraspError> {
+    let kind: String = need(d, "type")?.extract().map_err(|_| GraspError::new("type", "not a string"))?;
+    let pos = |k: &str| -> Result<f64, GraspError> {
+        let v: f64 = need(d, k)?.extract().map_err(|_| GraspError::new(k, "not a number"))?;
+        if v > 0.0 && v.is_finite() { Ok(v) } else { Err(GraspError::new(k, format!("{} (must be > 0)", v))) }
+    };
+    match kind.as_str() {
+        "cube" => {
+            let v = vector(&need(d, "dims")?, "dims")?;
+            if v.len() != 3 || v.iter().any(|x| !(*x > 0.0 && x.is_finite())) {
+                return Err(GraspError::new("dims", "three edge lengths > 0"));
+            }
+            Ok(Shape::Cube { dims: [v[0], v[1], v[2]] })
+        }
+        "sphere" => Ok(Shape::Sphere { radius: pos("radius")? }),
+        "cylinder" => Ok(Shape::Cylinder { radius: pos("radius")?, height: pos("height")? }),
+        k => Err(GraspError::new("type", format!("unknown object type '{}' (cube, sphere, cylinder)", k))),
+    }
+}
+
+fn three(d: &Bound<'_, PyDict>, k: &str, default: [f64; 3]) -> Result<[f64; 3], GraspError> {
+    match item(d, k) {
+        None => Ok(default),
+        Some(v) => {
+            let v = vector(&v, k)?;
+            if v.len() != 3 || v.iter().any(|x| !x.is_finite()) {
+                return Err(GraspError::new(k, "three finite numbers"));
+            }
+            Ok([v[0], v[1], v[2]])
+        }
+    }
+}
+
+/// A shape dict plus `"center"` and `"rpy"` (rad) or `"matrix"` (4x4 pose).
+fn object_from_dict(d: &Bound<'_, PyAny>) -> Result<Object, GraspError> {
+    let d = dict(d, "object")?;
+    let shape = shape_from_dict(d)?;
+    if let Some(m) = item(d, "matrix") {
+        let m = matrix(&m, "matrix")?;
+        if (m.rows, m.cols) != (4, 4) {
+            return Err(GraspError::new("matrix", "expected 4x4"));
+        }
+        return Ok(Object::from_matrix(shape, &Matrix4::from_row_slice(&m.data)));
+    }
+    Ok(Object::new(shape, three(d, "center", [0.0; 3])?, three(d, "rpy", [0.0; 3])?))
+}
+
+/// Closing options; missing keys keep the reference defaults.
+fn closing_from_dict(d: Option<&Bound<'_, PyAny>>) -> Result<Closing, GraspError> {
+    let mut c = Closing::default();
+    let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(c) };
+    let d = dict(d, "closing")?;
+    c.start = item(d, "start").map(|v| vector(&v, "start")).transpose()?;
+    c.step = num(d, "step", c.step)?;
+    c.stop_step = num(d, "stop_step", c.stop_step)?;
+    c.max_motor = num(d, "max_motor", c.max_motor)?;
+    c.restart_step = num(d, "restart_step", c.restart_step)?;
+    c.max_rounds = num(d, "max_rounds", c.max_rounds)?;
+    c.quirk_previous_pose = num(d, "quirk_previous_pose", c.quirk_previous_pose)?;
+    c.palm = num(d, "palm", c.palm)?;
+    if let Some(v) = item(d, "slow_down") {
+        let t = matrix(&v, "slow_down")?;
+        if t.cols != 3 && !t.data.is_empty() {
+            return Err(GraspError::new("slow_down", "rows of (motor, above, step)"));
+        }
+        c.slow_down = (0..t.rows).map(|r| SlowDown { motor: t.at(r, 0) as usize, above: t.at(r, 1), step: t.at(r, 2) }).collect();
+    }
+    if !(c.step > 0.0 && c.stop_step > 0.0 && c.restart_step > 0.0) {
+        return Err(GraspError::new("step", "steps must be > 0"));
+    }
+    Ok(c)
+}
+
+fn variation_from_dict(d: Option<&Bound<'_, PyAny>>) -> Result<Variation, GraspError> {
+    let mut v = Variation::default();
+    let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(v) };
+    let d = dict(d, "variation")?;
+    if let Some(m) = item(d, "method") {
+        let m: String = m.extract().map_err(|_| GraspError::new("method", "not a string"))?;
+        v.method = Method::parse(&m).ok_or_else(|| GraspError::new("method", format!("unknown method '{}' (symmetric, window)", m)))?;
+    }
+    v.pos_step = num(d, "pos_step", v.pos_step)?;
+    v.rot_step = num(d, "rot_step", v.rot_step)?;
+    v.kmax = num(d, "kmax", v.kmax)?;
+    v.window_pos_half = num(d, "window_pos_half", v.window_pos_half)?;
+    v.window_pos_step = num(d, "window_pos_step", v.window_pos_step)?;
+    v.window_rot_half = num(d, "window_rot_half", v.window_rot_half)?;
+    v.window_rot_step = num(d, "window_rot_step", v.window_rot_step)?;
+    v.psi = num(d, "psi", v.psi)?;
+    v.precision = num(d, "precision", v.precision)?;
+    v.palm_lift = num(d, "palm_lift", v.palm_lift)?;
+    Ok(v)
+}
+
+fn rows3(v: &[Vector3<f64>]) -> numpy::ndarray::Array2<f64> {
+    numpy::ndarray::Array2::from_shape_fn((v.len(), 3), |(i, k)| v[i][k])
+}
+
+/// Close the hand on each object; one dict per object: the grasp fields of `pgr evaluate`
+/// (`points`, `normals`, `center`, `jacobian`, `synergy`, `finger`, `link`, `alpha`) plus
+/// `motors`, `rounds` and `origins` (per finger, its joint origins at the final pose). A grasp
+/// without contacts has empty `points` and no `jacobian`/`synergy`.
+#[pyfunction]
+#[pyo3(signature = (hand, objects, closing = None, mu = 0.8, fmin = 1.0, fmax = 30.0))]
+fn execute_grasps<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    objects: Vec<Bound<'py, PyAny>>,
+    closing: Option<Bound<'py, PyAny>>,
+    mu: f64,
+    fmin: f64,
+    fmax: f64,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    guarded(|| {
+        let h = hand_from_dict(hand).map_err(|e| grasp_err(py, 0, e))?;
+        let c = closing_from_dict(closing.as_ref()).map_err(|e| grasp_err(py, 0, e))?;
+        let mut objs = Vec::with_capacity(objects.len());
+        for (i, o) in objects.iter().enumerate() {
+            objs.push(object_from_dict(o).map_err(|e| grasp_err(py, i, e))?);
+        }
+        let runs: Vec<(execution::Execution, Option<GraspParts>)> = py.detach(|| {
+            use rayon::prelude::*;
+            objs.par_iter()
+                .map(|o| {
+                    let e = execution::execute(&h, o, &c);
+                    let g = execution::grasp_parts(&h, o, &e, mu, fmin, fmax).ok();
+                    (e, g)
+                })
+                .collect()
+        });
+        let mut out = Vec::with_capacity(runs.len());
+        for ((e, g), o) in runs.into_iter().zip(&objs) {
+            let d = PyDict::new(py);
+            d.set_item("points", PyArray2::from_owned_array(py, rows3(&e.points)))?;
+            d.set_item("normals", PyArray2::from_owned_array(py, rows3(&e.normals)))?;
+            d.set_item("center", PyArray1::from_iter(py, o.center.iter().copied()))?;
+            d.set_item("finger", PyArray1::from_iter(py, e.labels.iter().map(|l| l.finger)))?;
+            d.set_item("link", PyArray1::from_iter(py, e.labels.iter().map(|l| l.link)))?;
+            d.set_item("alpha", PyArray1::from_iter(py, e.labels.iter().map(|l| l.alpha)))?;
+            d.set_item("motors", PyArray1::from_slice(py, &e.motors))?;
+            d.set_item("rounds", e.rounds)?;
+            let origins: Vec<_> = h.fingers_at(&e.motors).iter().map(|f| PyArray2::from_owned_array(py, rows3(&f.origins()))).collect();
+            d.set_item("origins", origins)?;
+            if let Some(g) = g {
+                let to2 = |a: &Array2| numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone());
+                d.set_item("jacobian", PyArray2::from_owned_array(py, to2(&g.jacobian).map_err(|e| PyRuntimeError::new_err(e.to_string()))?))?;
+                d.set_item("synergy", PyArray2::from_owned_array(py, to2(&g.synergy).map_err(|e| PyRuntimeError::new_err(e.to_string()))?))?;
+            }
+            out.push(d);
+        }
+        Ok(out)
+    })
+}
+
+/// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
+#[pyfunction]
+#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", objective = "syngrasp",
+                    compat = false, kg = 3, solver = "newton", mu = 0.8, fmin = 1.0, fmax = 30.0, threads = 0, progress = None))]
+#[allow(clippy::too_many_arguments)]
+fn posegrid<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    object: &Bound<'py, PyAny>,
+    centers: &Bound<'py, PyAny>,
+    closing: Option<Bound<'py, PyAny>>,
+    variation: Option<Bound<'py, PyAny>>,
+    heuristic: &str,
+    objective: &str,
+    compat: bool,
+    kg: usize,
+    solver: &str,
+    mu: f64,
+    fmin: f64,
+    fmax: f64,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let settings = settings(objective, compat, kg, solver)?;
+    let h = self::heuristic(heuristic)?;
+    let study = guarded(|| {
+        let e = |e| grasp_err(py, 0, e);
+        let od = dict(object, "object").map_err(e)?;
+        Ok(Study {
+            hand: hand_from_dict(hand).map_err(e)?,
+            shape: shape_from_dict(od).map_err(e)?,
+            rpy: three(od, "rpy", [0.0; 3]).map_err(e)?,
+            closing: closing_from_dict(closing.as_ref()).map_err(e)?,
+            settings,
+            heuristic: h,
+            mu,
+            fmin,
+            fmax,
+            variation: variation_from_dict(variation.as_ref()).map_err(e)?,
+        })
+    })?;
+    let c = matrix(centers, "centers").map_err(|e| grasp_err(py, 0, e))?;
+    if c.cols != 3 && !c.data.is_empty() {
+        return Err(PyValueError::new_err("centers must be n x 3"));
+    }
+    let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| PyRuntimeError::new_err(format!("cannot start worker threads: {}", e)))?;
+    let control = Control::default();
+    let cells = std::thread::scope(|scope| -> PyResult<Vec<crate::posevar::Cell>> {
+        let (study, cs, control) = (&study, &cs, &control);
+        let job = scope.spawn(move || catch_unwind(AssertUnwindSafe(|| pool.install(|| study.grid(cs, control)))));
+        let stop = |e: PyErr| {
+            control.cancel.store(true, Ordering::Relaxed);
+            e
+        };
+        let mut failure = None;
+        while !job.is_finished() {
+            py.detach(|| std::thread::sleep(Duration::from_millis(100)));
+            if failure.is_some() {
+                continue;
+            }
+            if let Err(e) = py.check_signals() {
+                failure = Some(stop(e));
+                continue;
+            }
+            if let Some(cb) = &progress {
+                if let Err(e) = cb.call1((control.done.load(Ordering::Relaxed), cs.len() as u64)) {
+                    failure = Some(stop(e));
+                }
+            }
+        }
+        let r = job.join().map_err(|_| PyRuntimeError::new_err("the worker thread vanished"))?;
+        if let Some(e) = failure {
+            return Err(e);
+        }
+        if let Some(cb) = &progress {
+            cb.call1((control.done.load(Ordering::Relaxed), cs.len() as u64))?;
+        }
+        match r {
+            Ok(Some(cells)) => Ok(cells),
+            Ok(None) => Err(PyKeyboardInterrupt::new_err("interrupted")),
+            Err(_) => Err(PyRuntimeError::new_err("internal error in pgr's core (a worker panicked; please report)")),
+        }
+    })?;
+    let out = PyDict::new(py);
+    let col = |f: &dyn Fn(&crate::posevar::Cell) -> f64| PyArray1::from_iter(py, cells.iter().map(f));
+    out.set_item("x_mm", col(&|c| c.center[0]))?;
+    out.set_item("y_mm", col(&|c| c.center[1]))?;
+    out.set_item("z_mm", col(&|c| c.center[2]))?;
+    out.set_item("n_contacts", PyArray1::from_iter(py, cells.iter().map(|c| c.score.n_contacts as i64)))?;
+    out.set_item("pgr", col(&|c| c.score.pgr))?;
+    out.set_item("best_states", cells.iter().map(|c| c.score.best_states.clone()).collect::<Vec<_>>())?;
+    out.set_item("pos_var_x_mm", col(&|c| c.pos_var[0]))?;
+    out.set_item("pos_var_y_mm", col(&|c| c.pos_var[1]))?;
+    out.set_item("pos_var_z_mm", col(&|c| c.pos_var[2]))?;
+    out.set_item("pos_var_mm", col(&|c| c.pos_var_norm))?;
+    out.set_item("roll_var_rad", col(&|c| c.rot_var[0]))?;
+    out.set_item("pitch_var_rad", col(&|c| c.rot_var[1]))?;
+    out.set_item("yaw_var_rad", col(&|c| c.rot_var[2]))?;
+    out.set_item("rot_var_rad", col(&|c| c.rot_var_norm))?;
+    out.set_item("pgr_pose_var", col(&|c| c.pgr_pose_var))?;
+    out.set_item("seconds", col(&|c| c.seconds))?;
+    Ok(out)
+}
+
+fn register_issue3(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(execute_grasps, m)?)?;
+    m.add_function(wrap_pyfunction!(posegrid, m)?)?;
     Ok(())
 }

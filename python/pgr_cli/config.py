@@ -1,0 +1,337 @@
+"""YAML configuration files: hand models, ``pgr grasp`` pose lists, ``pgr posegrid`` studies.
+
+Files are parsed with the YAML node marks kept, validated with pydantic, and every error names
+the file, the line and the key: ``FILE: line N: key 'grid.x.step': message`` (an InputError,
+exit code 2). The models convert to the plain dicts the Rust core takes (``_core.pyi``).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from pathlib import Path
+from typing import Any, Literal, Optional
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from .errors import InputError
+
+Path3 = tuple[float, float, float]
+
+
+# --- YAML with line numbers -------------------------------------------------------------------
+
+def _construct(node: yaml.Node, path: tuple, lines: dict[tuple, int], loader: yaml.SafeLoader) -> Any:
+    lines.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode):
+        out = {}
+        for k, v in node.value:
+            key = loader.construct_object(k, deep=True)
+            lines[path + (key,)] = k.start_mark.line + 1
+            out[key] = _construct(v, path + (key,), lines, loader)
+        return out
+    if isinstance(node, yaml.SequenceNode):
+        return [_construct(v, path + (i,), lines, loader) for i, v in enumerate(node.value)]
+    return loader.construct_object(node, deep=True)
+
+
+def load_yaml(path: str | os.PathLike[str]) -> tuple[Any, dict[tuple, int]]:
+    """The document of ``path`` and the line of every key path in it."""
+    try:
+        text = Path(path).read_text()
+    except OSError as e:
+        raise InputError(path, f"cannot read: {e.strerror or e}") from None
+    loader = yaml.SafeLoader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            raise InputError(path, "line 1: the file is empty")
+        lines: dict[tuple, int] = {}
+        return _construct(node, (), lines, loader), lines
+    except yaml.YAMLError as e:
+        mark = getattr(e, "problem_mark", None)
+        where = f"line {mark.line + 1}: " if mark is not None else ""
+        raise InputError(path, f"{where}not valid YAML: {getattr(e, 'problem', None) or e}") from None
+    finally:
+        loader.dispose()
+
+
+def _config_error(file: str | os.PathLike[str], lines: dict[tuple, int], loc: tuple, message: str) -> InputError:
+    prefix = tuple(loc)
+    while prefix and prefix not in lines:
+        prefix = prefix[:-1]
+    line = lines.get(prefix, 1)
+    key = ".".join(str(k) for k in loc) or "(document)"
+    return InputError(file, f"line {line}: key {key!r}: {message}")
+
+
+def _validate(model: type[BaseModel], file: str | os.PathLike[str]) -> tuple[Any, dict[tuple, int]]:
+    data, lines = load_yaml(file)
+    try:
+        return model.model_validate(data), lines
+    except ValidationError as e:
+        err = e.errors()[0]
+        loc = tuple(k for k in err["loc"] if not (isinstance(k, str) and k.startswith(("function-", "tagged-union"))))
+        msg = err["msg"].removeprefix("Value error, ")
+        raise _config_error(file, lines, loc, msg) from None
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+# --- hand files --------------------------------------------------------------------------------
+
+Seg = tuple[float, float, float, float]
+
+
+class JointSpec(_Strict):
+    dh: tuple[float, float, float, float] = Field(description="alpha, a, theta offset, d")
+    motor: str
+    segments: Optional[list[Seg]] = None
+    linear: Optional[tuple[float, float]] = None
+
+    @model_validator(mode="after")
+    def _one_coupling(self) -> "JointSpec":
+        if self.segments is not None and self.linear is not None:
+            raise ValueError("give either 'segments' or 'linear', not both")
+        for s in self.segments or ():
+            if not s[0] < s[1]:
+                raise ValueError(f"segment {list(s)}: xmin must be < xmax")
+        return self
+
+    def table(self) -> np.ndarray:
+        if self.segments is not None:
+            return np.array(self.segments, dtype=np.float64).reshape(-1, 4)
+        slope, b = self.linear if self.linear is not None else (1.0, 0.0)
+        return np.array([[-math.inf, math.inf, slope, b]])
+
+
+class FingerSpec(_Strict):
+    name: str
+    base: list[list[float]]
+    joints: list[JointSpec] = Field(min_length=1)
+
+    @field_validator("base")
+    @classmethod
+    def _four_by_four(cls, v: list[list[float]]) -> list[list[float]]:
+        if len(v) == 3:
+            v = [*v, [0.0, 0.0, 0.0, 1.0]]
+        if len(v) != 4 or any(len(r) != 4 for r in v):
+            raise ValueError("a 4x4 (or 3x4) homogeneous matrix")
+        return v
+
+
+class SlowDownSpec(_Strict):
+    motor: str
+    above: float
+    step: float = Field(gt=0)
+
+
+class ClosingSpec(_Strict):
+    start: Optional[list[float]] = None
+    step: float = Field(0.783, gt=0)
+    stop_step: float = Field(0.00875, gt=0)
+    max_motor: float = 3.14
+    restart_step: float = Field(0.0175, gt=0)
+    max_rounds: int = Field(1000, ge=1)
+    slow_down: list[SlowDownSpec] = []
+    palm: bool = True
+
+
+class HandSpec(_Strict):
+    name: str = "hand"
+    motors: list[str] = Field(min_length=1)
+    fingers: list[FingerSpec] = Field(min_length=1)
+    closing: ClosingSpec = ClosingSpec()
+
+    @model_validator(mode="after")
+    def _known_motors(self) -> "HandSpec":
+        if len(set(self.motors)) != len(self.motors):
+            raise ValueError("motor names must be unique")
+        names = [*(j.motor for f in self.fingers for j in f.joints), *(s.motor for s in self.closing.slow_down)]
+        for m in names:
+            if m not in self.motors:
+                raise ValueError(f"unknown motor {m!r} (motors: {', '.join(self.motors)})")
+        if self.closing.start is not None and len(self.closing.start) != len(self.motors):
+            raise ValueError(f"closing.start needs {len(self.motors)} motor angles")
+        return self
+
+    def core(self) -> dict[str, Any]:
+        """The hand dict of ``_core.execute_grasps`` / ``_core.posegrid``."""
+        index = {m: i for i, m in enumerate(self.motors)}
+        return {
+            "n_motors": len(self.motors),
+            "fingers": [
+                {
+                    "base": np.array(f.base, dtype=np.float64),
+                    "dh": np.array([j.dh for j in f.joints], dtype=np.float64),
+                    "motor": np.array([index[j.motor] for j in f.joints], dtype=np.float64),
+                    "segments": [j.table() for j in f.joints],
+                }
+                for f in self.fingers
+            ],
+        }
+
+    def closing_core(self, reference_quirks: bool = True) -> dict[str, Any]:
+        c = self.closing
+        index = {m: i for i, m in enumerate(self.motors)}
+        out: dict[str, Any] = {
+            "step": c.step,
+            "stop_step": c.stop_step,
+            "max_motor": c.max_motor,
+            "restart_step": c.restart_step,
+            "max_rounds": c.max_rounds,
+            "palm": c.palm,
+            "quirk_previous_pose": reference_quirks,
+            "slow_down": np.array([[index[s.motor], s.above, s.step] for s in c.slow_down], dtype=np.float64).reshape(-1, 3),
+        }
+        if c.start is not None:
+            out["start"] = np.array(c.start, dtype=np.float64)
+        return out
+
+
+def load_hand(path: str | os.PathLike[str]) -> HandSpec:
+    return _validate(HandSpec, path)[0]
+
+
+# --- objects, pose lists, grids ----------------------------------------------------------------
+
+class ObjectSpec(_Strict):
+    type: Literal["cube", "sphere", "cylinder"]
+    dims: Optional[Path3] = None
+    radius: Optional[float] = Field(None, gt=0)
+    height: Optional[float] = Field(None, gt=0)
+    rpy_deg: Path3 = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _sizes(self) -> "ObjectSpec":
+        need = {"cube": ("dims",), "sphere": ("radius",), "cylinder": ("radius", "height")}[self.type]
+        for k in need:
+            if getattr(self, k) is None:
+                raise ValueError(f"a {self.type} needs '{k}'")
+        if self.dims is not None and min(self.dims) <= 0:
+            raise ValueError("edge lengths must be > 0")
+        return self
+
+    def core(self, center: Path3 | None = None, rpy_deg: Path3 | None = None) -> dict[str, Any]:
+        d: dict[str, Any] = {"type": self.type}
+        if self.dims is not None:
+            d["dims"] = list(self.dims)
+        if self.radius is not None:
+            d["radius"] = self.radius
+        if self.height is not None:
+            d["height"] = self.height
+        d["rpy"] = [math.radians(a) for a in (rpy_deg if rpy_deg is not None else self.rpy_deg)]
+        if center is not None:
+            d["center"] = list(center)
+        return d
+
+
+class _Common(_Strict):
+    hand: str = Field(description="hand file, relative to this file")
+    object: ObjectSpec
+    mu: float = Field(0.8, gt=0)
+    fmin: float = Field(1.0, ge=0)
+    fmax: float = Field(30.0, gt=0)
+    reference_quirks: bool = Field(True, description="ring finger tested at the previous pose (SPEC §8)")
+
+    @model_validator(mode="after")
+    def _forces(self) -> "_Common":
+        if self.fmax <= self.fmin:
+            raise ValueError("fmax must be > fmin")
+        return self
+
+
+class PoseSpec(_Strict):
+    id: str
+    center: Path3
+    rpy_deg: Path3 = (0.0, 0.0, 0.0)
+    object: Optional[ObjectSpec] = None
+
+
+class GraspConfig(_Common):
+    poses: list[PoseSpec] = Field(min_length=1)
+
+
+class RangeSpec(_Strict):
+    start: float
+    stop: float
+    step: float = Field(gt=0)
+
+    @model_validator(mode="after")
+    def _order(self) -> "RangeSpec":
+        if self.stop < self.start:
+            raise ValueError("stop must be >= start")
+        return self
+
+    def values(self) -> np.ndarray:
+        n = int(math.floor((self.stop - self.start) / self.step + 1e-9))
+        return self.start + self.step * np.arange(n + 1)
+
+
+class GridSpec(_Strict):
+    x: RangeSpec
+    y: RangeSpec
+    z: float
+
+
+class VariationSpec(_Strict):
+    method: Literal["symmetric", "window"] = "symmetric"
+    pos_step_mm: float = Field(3.0, gt=0)
+    rot_step_deg: float = Field(1.6, gt=0)
+    kmax: int = Field(10, ge=1)
+    psi: float = Field(3.0, ge=0)
+    palm_lift: bool = True
+    window_pos_half_mm: float = Field(5.0, gt=0)
+    window_pos_step_mm: float = Field(1.0, gt=0)
+    window_rot_half_deg: float = Field(5.0, gt=0)
+    window_rot_step_deg: float = Field(1.0, gt=0)
+
+
+class PosegridConfig(_Common):
+    grid: GridSpec
+    grasp_type: Literal["power", "precision"] = "power"
+    variation: VariationSpec = VariationSpec()
+    heuristic: Literal["bf", "h1", "h2", "h3", "h4"] = "bf"
+    objective: Literal["syngrasp", "margin"] = "syngrasp"
+    compat: Optional[Literal["syngrasp"]] = None
+    plot_cell: Optional[tuple[float, float]] = Field(None, description="(x, y) of the 3D picture; default: best PGRPoseVar")
+
+    def centers(self) -> np.ndarray:
+        xs, ys = self.grid.x.values(), self.grid.y.values()
+        return np.array([(x, y, self.grid.z) for y in ys for x in xs], dtype=np.float64).reshape(-1, 3)
+
+    def variation_core(self) -> dict[str, Any]:
+        v = self.variation
+        return {
+            "method": v.method,
+            "pos_step": v.pos_step_mm,
+            "rot_step": math.radians(v.rot_step_deg),
+            "kmax": v.kmax,
+            "psi": v.psi,
+            "palm_lift": v.palm_lift,
+            "precision": self.grasp_type == "precision",
+            "window_pos_half": v.window_pos_half_mm,
+            "window_pos_step": v.window_pos_step_mm,
+            "window_rot_half": math.radians(v.window_rot_half_deg),
+            "window_rot_step": math.radians(v.window_rot_step_deg),
+        }
+
+
+def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
+    cfg, lines = _validate(model, path)
+    hand_path = Path(path).parent / cfg.hand
+    if not hand_path.is_file():
+        raise _config_error(path, lines, ("hand",), f"hand file {hand_path} not found")
+    return cfg, load_hand(hand_path)
+
+
+def load_grasp_config(path: str | os.PathLike[str]) -> tuple[GraspConfig, HandSpec]:
+    return _with_hand(GraspConfig, path)
+
+
+def load_posegrid_config(path: str | os.PathLike[str]) -> tuple[PosegridConfig, HandSpec]:
+    return _with_hand(PosegridConfig, path)
