@@ -1,4 +1,5 @@
-"""The Vizzy example grasps (`pgr example-grasps`, the shipped grasps/example.parquet)."""
+"""The shipped example grasps (grasps/example.parquet = `pgr grasp grasps/example.yaml`) and
+the Vizzy hand file (grasps/hands/vizzy.yaml)."""
 
 from __future__ import annotations
 
@@ -12,41 +13,32 @@ import pytest
 import scipy.io
 
 import pgr_cli
-from pgr_cli.examples import VIZZY_FINGERS, example_table, vizzy_hand, vizzy_pose
+from pgr_cli.config import load_grasp_config, load_hand
 from pgr_cli.io import read_grasps
+from pgr_cli.posegrid import grasp_table
 from conftest import REPO
 
 SHIPPED = REPO / "grasps" / "example.parquet"
+CONFIG = REPO / "grasps" / "example.yaml"
+VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
 
 
-def _motors_of(hand) -> tuple[float, float, float]:
-    """Invert the tables at each motor's first joint, using the slope stored in hand.S."""
-    motors = []
-    for motor, joint in ((0, 1), (1, 4), (2, 7)):
-        table = VIZZY_FINGERS[motor][1][0]
-        slope = hand.S[joint, motor]
-        _, _, s, b = min(table, key=lambda seg: abs(seg[2] - slope))
-        motors.append((hand.q[joint] - b) / s)
-    return tuple(motors)
+def _fresh():
+    cfg, hand = load_grasp_config(CONFIG)
+    return grasp_table(cfg, hand, str(CONFIG))
 
 
-def test_tables_match_reference(data_dir: Path) -> None:
-    """Joint angles, synergy matrix, bases and DH rows of SPEC §7 = the reference hands'."""
-    files = sorted((data_dir / "grasps").glob("*.mat"))[::10]
-    assert files
-    for path in files:
-        hand = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)["hand"]
-        q, synergy = vizzy_pose(_motors_of(hand))
-        np.testing.assert_allclose(q, hand.q, atol=1e-5, err_msg=path.name)
-        np.testing.assert_allclose(synergy, hand.S, atol=1e-5, err_msg=path.name)
-        bases, dh = vizzy_hand(q)
-        for f, finger in enumerate(np.atleast_1d(hand.F)):
-            np.testing.assert_allclose(bases[f], finger.base, atol=1e-9)
-            np.testing.assert_allclose(dh[f], finger.DHpars, atol=1e-5)
+def test_hand_file_matches_reference(data_dir: Path) -> None:
+    """Bases and DH rows of the hand file = the reference hands' (SPEC §7)."""
+    hand = load_hand(VIZZY).core()
+    ref = scipy.io.loadmat(data_dir / "grasps" / "CubePos2_1.mat", squeeze_me=True, struct_as_record=False)["hand"]
+    for f, finger in enumerate(np.atleast_1d(ref.F)):
+        np.testing.assert_allclose(hand["fingers"][f]["base"], finger.base, atol=1e-12)
+        np.testing.assert_allclose(np.delete(hand["fingers"][f]["dh"], 2, axis=1), np.delete(finger.DHpars, 2, axis=1))
 
 
 def test_examples_valid_and_fast() -> None:
-    table = example_table()
+    table = _fresh()
     assert 6 <= table.num_rows <= 8
     batches = list(read_grasps(table))  # every row passes validation
     ncs = [g["points"].shape[0] for b in batches for _, _, g in b]
@@ -61,10 +53,10 @@ def test_examples_valid_and_fast() -> None:
 
 
 def test_shipped_file_is_current() -> None:
-    """grasps/example.parquet is what `pgr example-grasps` writes."""
+    """grasps/example.parquet is what `pgr grasp grasps/example.yaml` writes."""
     if not SHIPPED.exists():
-        pytest.fail(f"{SHIPPED} is missing: run `pgr example-grasps -o grasps/example.parquet`")
-    shipped, fresh = pq.read_table(SHIPPED), example_table()
+        pytest.fail(f"{SHIPPED} is missing: run `pgr grasp grasps/example.yaml -o grasps/example.parquet`")
+    shipped, fresh = pq.read_table(SHIPPED), _fresh()
     assert shipped.schema.names == fresh.schema.names
     for name in fresh.schema.names:
         a, b = shipped[name].to_pylist(), fresh[name].to_pylist()

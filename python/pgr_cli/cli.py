@@ -254,15 +254,58 @@ def compare_cmd(
             console.print(f"wrote {path}")
 
 
-@_command("example-grasps")
-def example_grasps_cmd(
-    output: Annotated[Path, typer.Option("-o", "--output", help="grasp file to write")] = Path("grasps/example.parquet"),
+@_command("grasp")
+def grasp_cmd(
+    config: Annotated[Path, typer.Argument(help="grasp config (YAML: hand, object, poses; see README)", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="grasp file to write", show_default=False)],
 ) -> None:
-    """Write a few valid Vizzy-hand grasps (the shipped example file)."""
-    from .examples import write_examples
+    """Close the hand on the object at each pose of CONFIG; write the grasps (grasp schema)."""
+    from .config import load_grasp_config
+    from .io import atomic_write_table
+    from .posegrid import grasp_table
 
-    count = write_examples(output)
-    _stdout().print(f"wrote {count} grasps to {output}")
+    cfg, hand = load_grasp_config(config)
+    table = grasp_table(cfg, hand, os.fspath(config))
+    atomic_write_table(table, output)
+    _stdout().print(f"wrote {table.num_rows} grasps to {output}")
+
+
+@_command("posegrid")
+def posegrid_cmd(
+    config: Annotated[Path, typer.Argument(help="pose-grid study (YAML; see README)", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="GRID file to write", show_default=False)],
+    plots: Annotated[Optional[Path], typer.Option(help="folder for the heatmaps and the 3D grasp picture")] = None,
+    heuristic: Annotated[Optional[Heuristic], typer.Option("--heuristic", "-H", help="combination set (default: the file, else bf)")] = None,
+    objective: Annotated[Optional[Objective], typer.Option(help="quality index (default: the file, else syngrasp)")] = None,
+    compat: Annotated[
+        Optional[Compat], typer.Option(help="reference quirk: state-2 keeps world z (default: the file)")
+    ] = None,
+    threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
+) -> None:
+    """PGR, PosVar, RotVar and PGRPoseVar of the grasps executed over a grid of object poses."""
+    from .config import load_posegrid_config
+    from .io import atomic_write_table
+    from .posegrid import best_rows, grid_table, write_grid_plots
+
+    cfg, hand = load_posegrid_config(config)
+    overrides = {k: v.value for k, v in (("heuristic", heuristic), ("objective", objective), ("compat", compat)) if v is not None}
+    cfg = cfg.model_copy(update=overrides)
+    started = time.perf_counter()
+    with _progress(_stderr()) as bar:
+        task = bar.add_task("cells", total=len(cfg.centers()))
+        grid = grid_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total))
+    atomic_write_table(grid, output)
+    console = _stdout()
+    for col, name in (("pgr", "PGR"), ("pgr_pose_var", "PGRPoseVar")):
+        b = best_rows(grid)[col]
+        console.print(
+            f"best by {name}: ({b['x_mm']:g}, {b['y_mm']:g}, {b['z_mm']:g}) mm: PGR {b['pgr']:.4g}, "
+            f"PosVar {b['pos_var_mm']:.4g} mm, RotVar {b['rot_var_rad']:.4g} rad, PGRPoseVar {b['pgr_pose_var']:.4g}"
+        )
+    console.print(f"wrote {grid.num_rows} cells to {output} ({time.perf_counter() - started:.1f} s)")
+    if plots is not None:
+        for path in write_grid_plots(cfg, hand, grid, plots):
+            console.print(f"wrote {path}")
 
 
 def _version(value: bool) -> None:

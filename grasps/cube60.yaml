@@ -1,0 +1,24 @@
+# The seed's pose-uncertainty study (SPEC §9, the paper's §V-B): the Vizzy hand closing on a
+# 60 mm cube resting on the palm (power grasp), centre z = 30.5 mm, over an x/y grid.
+#   pgr posegrid grasps/cube60.yaml -o cube60_grid.parquet --plots figs/
+hand: hands/vizzy.yaml
+object: {type: cube, dims: [60, 60, 60], rpy_deg: [0, 0, 0]}
+grid:
+  x: {start: 65, stop: 83, step: 3}    # mm
+  y: {start: -25, stop: 3, step: 4}    # mm
+  z: 30.5
+grasp_type: power                      # power: x, y (against the palm); precision: x, y, z
+variation:
+  method: symmetric                    # the paper's; "window" = the reference scripts'
+  pos_step_mm: 3
+  rot_step_deg: 1.6
+  kmax: 10
+  psi: 3
+  palm_lift: true                      # rolled / pitched cube keeps its lowest edge on the palm
+heuristic: bf
+objective: syngrasp
+compat: syngrasp                       # the reference's state-2 quirk: the paper's PGR values
+reference_quirks: true                 # ring finger tested at the previous pose (SPEC §8)
+mu: 0.8
+fmin: 1.0
+fmax: 30.0
