@@ -145,25 +145,15 @@ class HandSpec(_Strict):
     name: str = "hand"
     motors: list[str] = Field(min_length=1)
     fingers: list[FingerSpec] = Field(min_length=1)
+    palm_origin: Path3 = Field((0.0, 0.0, 0.0), description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
-
-    @model_validator(mode="after")
-    def _known_motors(self) -> "HandSpec":
-        if len(set(self.motors)) != len(self.motors):
-            raise ValueError("motor names must be unique")
-        names = [*(j.motor for f in self.fingers for j in f.joints), *(s.motor for s in self.closing.slow_down)]
-        for m in names:
-            if m not in self.motors:
-                raise ValueError(f"unknown motor {m!r} (motors: {', '.join(self.motors)})")
-        if self.closing.start is not None and len(self.closing.start) != len(self.motors):
-            raise ValueError(f"closing.start needs {len(self.motors)} motor angles")
-        return self
 
     def core(self) -> dict[str, Any]:
         """The hand dict of ``_core.execute_grasps`` / ``_core.posegrid``."""
         index = {m: i for i, m in enumerate(self.motors)}
         return {
             "n_motors": len(self.motors),
+            "palm_origin": list(self.palm_origin),
             "fingers": [
                 {
                     "base": np.array(f.base, dtype=np.float64),
@@ -193,8 +183,29 @@ class HandSpec(_Strict):
         return out
 
 
+def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, int]) -> None:
+    """Cross-key checks, located at the offending key."""
+    def fail(loc: tuple, msg: str) -> None:
+        raise _config_error(file, lines, loc, msg)
+
+    if len(set(h.motors)) != len(h.motors):
+        fail(("motors",), "motor names must be unique")
+    known = f"(motors: {', '.join(h.motors)})"
+    for f, finger in enumerate(h.fingers):
+        for j, joint in enumerate(finger.joints):
+            if joint.motor not in h.motors:
+                fail(("fingers", f, "joints", j, "motor"), f"unknown motor {joint.motor!r} {known}")
+    for k, s in enumerate(h.closing.slow_down):
+        if s.motor not in h.motors:
+            fail(("closing", "slow_down", k, "motor"), f"unknown motor {s.motor!r} {known}")
+    if h.closing.start is not None and len(h.closing.start) != len(h.motors):
+        fail(("closing", "start"), f"needs {len(h.motors)} motor angles, one per motor")
+
+
 def load_hand(path: str | os.PathLike[str]) -> HandSpec:
-    return _validate(HandSpec, path)[0]
+    spec, lines = _validate(HandSpec, path)
+    _check_hand(spec, path, lines)
+    return spec
 
 
 # --- objects, pose lists, grids ----------------------------------------------------------------

@@ -127,7 +127,7 @@ def _heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) ->
     for i, y in enumerate(ys):
         for j, x in enumerate(xs):
             if np.isfinite(z[i, j]):
-                ax.text(x, y, f"{z[i, j]:.3g}", ha="center", va="center", fontsize=6, color="w")
+                ax.text(x, y, f"{z[i, j]:.3g}" if abs(z[i, j]) >= 0.01 else "0", ha="center", va="center", fontsize=6, color="w")
     fig.colorbar(im, ax=ax, label=f"{title} ({unit})" if unit else title)
     ax.set_xlabel("object x (mm)")
     ax.set_ylabel("object y (mm)")

@@ -451,7 +451,7 @@ fn num<T: for<'py> FromPyObject<'py>>(d: &Bound<'_, PyDict>, k: &str, default: T
     }
 }
 
-/// `{"n_motors": int, "fingers": [{"base": 4x4, "dh": n x 4 (alpha, a, theta0, d),
+/// `{"n_motors": int, "palm_origin": [x, y, z] (optional), "fingers": [{"base": 4x4, "dh": n x 4 (alpha, a, theta0, d),
 /// "motor": [n ints, 0-based], "segments": [n arrays k x 4 (xmin, xmax, slope, b)]}]}`
 fn hand_from_dict(d: &Bound<'_, PyAny>) -> Result<Hand, GraspError> {
     let d = dict(d, "hand")?;
@@ -491,7 +491,10 @@ fn hand_from_dict(d: &Bound<'_, PyAny>) -> Result<Hand, GraspError> {
             coupling,
         });
     }
-    Hand::new(fingers, n_motors)
+    let mut hand = Hand::new(fingers, n_motors)?;
+    let p = three(d, "palm_origin", [0.0; 3])?;
+    hand.palm_origin = Vector3::new(p[0], p[1], p[2]);
+    Ok(hand)
 }
 
 /// `{"type": "cube", "dims": [a, b, c]}`, `{"type": "sphere", "radius": r}`,

@@ -39,7 +39,7 @@ pub struct Closing {
     pub slow_down: Vec<SlowDown>,
     /// test a motor's fingers after its first at the previous pose (reference quirk)
     pub quirk_previous_pose: bool,
-    /// add palm contacts (segment from the world origin to each finger base)
+    /// add palm contacts (segment from the hand's palm origin to each finger base)
     pub palm: bool,
 }
 
@@ -145,7 +145,7 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing) -> Execution {
     if c.palm {
         for f in 0..hand.fingers.len() {
             let b = hand.base_origin(f);
-            if let Some(a) = object.entry(&Vector3::zeros(), &b) {
+            if let Some(a) = object.entry(&hand.palm_origin, &b) {
                 labels.push(Label { finger: f as i64 + 1, link: 0, alpha: a });
             }
         }
@@ -155,7 +155,7 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing) -> Execution {
         .iter()
         .map(|l| {
             if l.link == 0 {
-                l.alpha * hand.base_origin(l.finger as usize - 1)
+                hand.palm_origin + l.alpha * (hand.base_origin(l.finger as usize - 1) - hand.palm_origin)
             } else {
                 kinematics::link_point(&fs, l.finger, l.link, l.alpha, 0).expect("a label of this hand")
             }

@@ -53,6 +53,9 @@ pub struct Hand {
     pub joint_finger: Vec<i64>,
     /// 1-based index of joint j inside its finger (0 for the wrist)
     pub joint_index: Vec<i64>,
+    /// start of the palm segments (to each finger base) of palm-contact detection; the world
+    /// origin unless the hand is moved
+    pub palm_origin: Vector3<f64>,
 }
 
 impl Hand {
@@ -92,7 +95,7 @@ impl Hand {
                 joint_index.push(j as i64 + 1);
             }
         }
-        Ok(Hand { fingers, n_motors, joint_finger, joint_index })
+        Ok(Hand { fingers, n_motors, joint_finger, joint_index, palm_origin: Vector3::zeros() })
     }
 
     pub fn nq(&self) -> usize {

@@ -1,0 +1,215 @@
+"""Grasp execution (SPEC §8) against the reference cube grasps, and the pose-variation grid
+(SPEC §9) against the reference's visible cells and the seed's headline values."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+import scipy.io
+
+from pgr_cli import _core
+from pgr_cli.config import load_hand, load_posegrid_config
+from conftest import REPO
+
+VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
+CUBE60 = REPO / "grasps" / "cube60.yaml"
+CUBE = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
+
+
+@pytest.fixture(scope="module")
+def hand():
+    return load_hand(VIZZY)
+
+
+def _load(path: Path):
+    d = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
+    return d["hand"], d["obj"]
+
+
+def test_reexecution_reproduces_all_reference_cube_grasps(data_dir: Path, hand) -> None:
+    """The 60 cube grasps (`Cube*.mat`, `CubePos*.mat`; not the top-level CubePos.mat) come
+    from the reference closing procedure: same (finger, link) set, α within 1e-4, positions
+    within 0.01 mm, rotated cubes included."""
+    files = sorted((data_dir / "grasps").glob("Cube*.mat"))
+    assert len(files) == 60
+    objects, refs = [], []
+    for path in files:
+        h, o = _load(path)
+        objects.append({"type": "cube", "dims": np.atleast_1d(o.dim).astype(float).tolist(),
+                        "matrix": np.asarray(o.Htr, dtype=float)})
+        refs.append(np.atleast_2d(np.asarray(h.cp, dtype=float).T))
+    runs = _core.execute_grasps(hand.core(), objects, hand.closing_core())
+    bad = []
+    for path, run, ref in zip(files, runs, refs):
+        got = {(int(f), int(l)): (a, p) for f, l, a, p in zip(run["finger"], run["link"], run["alpha"], run["points"])}
+        want = {(int(r[3]), int(r[4])): (r[5], r[:3]) for r in ref}
+        same = set(got) == set(want) and all(
+            abs(got[k][0] - want[k][0]) <= 1e-4 and np.max(np.abs(got[k][1] - want[k][1])) <= 0.01 for k in want)
+        if not same:
+            bad.append(path.name)
+    assert not bad, f"{len(files) - len(bad)} of 60 reproduce; differ: {bad}"
+    rotated = [o for o in objects if not np.allclose(o["matrix"][:3, :3], np.eye(3))]
+    assert rotated, "the set includes rotated cubes"
+
+
+def _visible(data_dir: Path) -> list[dict[str, str]]:
+    with open(data_dir / "posegrid_reference_visible.csv") as f:
+        return list(csv.DictReader(f))
+
+
+def _pgr_only(hand, centers, heuristic="bf", compat=True):
+    # psi beyond any PGR: every cell tolerates nothing, so only the cell's own grasp is scored
+    return _core.posegrid(hand.core(), CUBE, np.asarray(centers, dtype=float), hand.closing_core(),
+                          {"psi": 1e9}, heuristic, compat=compat)
+
+
+# The visible cells whose reference PGR the published files do not give (the reference is
+# higher there; SPEC §9, issue 3): executed contacts are the same kind of power grasp, the
+# reference value came from an older state of the closing code or the noise rank rule.
+EXPECTED_DIFFERENT = {(83, -9), (68, -1), (74, -1), (77, -1), (80, -1)}
+
+
+def test_posegrid_reference_visible_pgr(data_dir: Path, hand) -> None:
+    rows = _visible(data_dir)
+    assert len(rows) == 28
+    grid = _pgr_only(hand, [(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in rows])
+    differ = set()
+    for r, p in zip(rows, grid["pgr"]):
+        ref = float(r["pgr_bf"])
+        if not abs(p - ref) <= 0.01 * max(abs(ref), 1e-3):
+            differ.add((int(r["x_mm"]), int(r["y_mm"])))
+    assert len(rows) - len(differ) >= 23, sorted(differ)
+    assert differ <= EXPECTED_DIFFERENT, sorted(differ)
+
+
+def test_headline_cells(hand) -> None:
+    grid = _pgr_only(hand, [(83.0, -5.0, 30.5), (71.0, -5.0, 30.5)])
+    np.testing.assert_allclose(grid["pgr"], [49.56, 40.22], rtol=0.01)
+
+
+# x/y intervals in mm, roll/pitch/yaw in rad; measured agreement 126 of 140 (21 of 28 cells)
+WINDOW_COLUMNS = (("pos_var_x_mm", "xpos_window_mm_bf", 0.5), ("pos_var_y_mm", "ypos_window_mm_bf", 0.5),
+                  ("roll_var_rad", "roll_window_rad_bf", 1e-3), ("pitch_var_rad", "pitch_window_rad_bf", 1e-3),
+                  ("yaw_var_rad", "yaw_window_rad_bf", 1e-3))
+
+
+def test_window_variant_against_reference(data_dir: Path, hand) -> None:
+    rows = _visible(data_dir)
+    centers = np.array([(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in rows])
+    grid = _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"method": "window"}, "bf", compat=True)
+    agree = cells = 0
+    for i, r in enumerate(rows):
+        ok = [abs(grid[a][i] - float(r[b])) < tol for a, b, tol in WINDOW_COLUMNS]
+        agree += sum(ok)
+        cells += all(ok)
+    assert agree >= 126 and cells >= 21, (agree, cells)
+
+
+def _moved_hand(core: dict, rot: np.ndarray, t: np.ndarray) -> dict:
+    h = dict(core)
+    tr = np.eye(4)
+    tr[:3, :3], tr[:3, 3] = rot, t
+    h["fingers"] = [{**f, "base": tr @ f["base"]} for f in core["fingers"]]
+    h["palm_origin"] = (rot @ np.asarray(core["palm_origin"], dtype=float) + t).tolist()
+    return h
+
+
+def _rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
+    return (np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]]) @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+            @ np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]))
+
+
+@pytest.mark.parametrize("cell", [(71.0, -5.0), (83.0, -5.0), (74.0, -25.0)])
+def test_invariance_under_a_rigid_motion_of_hand_and_cube(hand, cell) -> None:
+    """A grasp executed on a cube translated and rotated together with the hand base gives the
+    same contacts and the same PGR (correct state-2 frame; the wrist column is a rigid motion)."""
+    rot, t = _rpy(0.4, -0.3, 1.2), np.array([15.0, -40.0, 25.0])
+    pose = np.eye(4)
+    pose[:3, 3] = [cell[0], cell[1], 30.5]
+    moved = np.eye(4)
+    moved[:3, :3], moved[:3, 3] = rot, t
+    runs = [
+        _core.execute_grasps(hand.core(), [{**CUBE, "matrix": pose}], hand.closing_core())[0],
+        _core.execute_grasps(_moved_hand(hand.core(), rot, t), [{**CUBE, "matrix": moved @ pose}], hand.closing_core())[0],
+    ]
+    a, b = runs
+    assert list(zip(a["finger"], a["link"])) == list(zip(b["finger"], b["link"]))
+    np.testing.assert_allclose(a["alpha"], b["alpha"], atol=1e-9)
+    np.testing.assert_allclose(a["points"] @ rot.T + t, b["points"], atol=1e-8)
+    grasps = [{k: r[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {"mu": 0.8, "fmin": 1.0, "fmax": 30.0}
+              for r in runs]
+    res = _core.evaluate(grasps, ["bf"])
+    assert res["pgr"][0] > 1e-3
+    np.testing.assert_allclose(res["pgr"][1], res["pgr"][0], rtol=1e-6)
+
+
+def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path) -> None:
+    """`pgr posegrid grasps/cube60.yaml` (the seed's study, full grid) writes the GRID columns,
+    prints the best poses and draws the plots."""
+    out, figs = tmp_path / "grid.parquet", tmp_path / "figs"
+    code, stdout, err = pgr("posegrid", CUBE60, "-o", out, "--plots", figs)
+    assert code == 0, err
+    grid = pq.read_table(out)
+    assert grid.schema.names[:16] == ["x_mm", "y_mm", "z_mm", "n_contacts", "pgr", "best_states", "pos_var_x_mm",
+                                      "pos_var_y_mm", "pos_var_z_mm", "pos_var_mm", "roll_var_rad", "pitch_var_rad",
+                                      "yaw_var_rad", "rot_var_rad", "pgr_pose_var", "seconds"]
+    assert grid.num_rows == 7 * 8
+    assert "best by PGR: (83, -5, 30.5)" in stdout and "best by PGRPoseVar:" in stdout
+    g = grid.to_pylist()
+    for r in g:
+        assert r["pgr_pose_var"] == pytest.approx(r["pgr"] * r["pos_var_mm"] * r["rot_var_rad"])
+        assert r["pos_var_z_mm"] == 0.0  # power grasp
+    assert sorted(p.name for p in figs.iterdir()) == sorted(
+        ["pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", "grasp3d.png"])
+    # --heuristic overrides the file
+    code, _, err = pgr("posegrid", CUBE60, "-o", tmp_path / "h4.parquet", "--heuristic", "h4")
+    assert code == 0, err
+    h4 = pq.read_table(tmp_path / "h4.parquet")["pgr"].to_numpy()
+    assert np.all(h4 <= grid["pgr"].to_numpy() * (1 + 1e-9))
+
+
+def test_grasp_cli_matches_execution(pgr, tmp_path: Path) -> None:
+    out = tmp_path / "g.parquet"
+    code, _, err = pgr("grasp", REPO / "grasps" / "example.yaml", "-o", out)
+    assert code == 0, err
+    code, _, err = pgr("evaluate", out, "-H", "bf", "--compat", "syngrasp", "-o", tmp_path / "r.parquet")
+    assert code == 0, err
+    res = {r["grasp_id"]: r["pgr"] for r in pq.read_table(tmp_path / "r.parquet").to_pylist()}
+    assert res["cube-83-5"] == pytest.approx(49.56, rel=0.01)
+    assert res["cube-71-5"] == pytest.approx(40.22, rel=0.01)
+
+
+@pytest.mark.parametrize(
+    "text, line, key",
+    [
+        ("grid:\n  x: {start: 65, stop: 83, step: -3}\n", 5, "grid.x.step"),
+        ("grid:\n  x: {start: 65, stop: 83, step: 3}\n  y: {start: 1, stop: 2, step: 1}\n  z: 1\nheuristic: h9\n", 8, "heuristic"),
+        ("grid:\n  x: {start: 65, stop: 83, step: 3}\n  y: {start: 1, stop: 2, step: 1}\n  z: 1\nbogus: 1\n", 8, "bogus"),
+    ],
+)
+def test_bad_config_names_line_and_key(pgr, tmp_path: Path, text: str, line: int, key: str) -> None:
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\nmu: 0.8\n" + text)
+    out = tmp_path / "grid.parquet"
+    code, _, err = pgr("posegrid", cfg, "-o", out)
+    assert code == 2
+    assert err.count("\n") == 1
+    assert err.startswith(f"pgr: error: {cfg}: line {line}: key '{key}': "), err
+    assert not out.exists()
+
+
+def test_bad_hand_file_names_its_line(pgr, tmp_path: Path) -> None:
+    hand_text = VIZZY.read_text().replace("motor: index\n", "motor: indx\n", 1)
+    (tmp_path / "h.yaml").write_text(hand_text)
+    cfg = tmp_path / "g.yaml"
+    cfg.write_text("hand: h.yaml\nobject: {type: cube, dims: [60, 60, 60]}\nposes:\n  - {id: a, center: [71, -5, 30.5]}\n")
+    code, _, err = pgr("grasp", cfg, "-o", tmp_path / "g.parquet")
+    assert code == 2
+    line = hand_text.splitlines().index("        motor: indx") + 1
+    assert err.startswith(f"pgr: error: {tmp_path / 'h.yaml'}: line {line}: key 'fingers.1.joints.0.motor': unknown motor 'indx'"), err
