@@ -213,3 +213,10 @@ def test_bad_hand_file_names_its_line(pgr, tmp_path: Path) -> None:
     assert code == 2
     line = hand_text.splitlines().index("        motor: indx") + 1
     assert err.startswith(f"pgr: error: {tmp_path / 'h.yaml'}: line {line}: key 'fingers.1.joints.0.motor': unknown motor 'indx'"), err
+
+
+def test_readme_documents_the_grid_schema() -> None:
+    from pgr_cli.posegrid import GRID_COLUMNS
+    from pgr_cli.schema import columns_markdown
+
+    assert columns_markdown(GRID_COLUMNS) in (REPO / "README.md").read_text()

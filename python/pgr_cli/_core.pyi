@@ -124,3 +124,101 @@ def hand_jacobian(
     origin), ``joint_index[j]`` its 1-based index inside the finger. A contact on link 0 (palm)
     gets only the wrist column.
     """
+
+# --- grasp execution and the pose-variation grid (issue 3) ----------------------------------
+
+class FingerDict(TypedDict):
+    base: F64  # (4, 4) base transform
+    dh: F64  # (n, 4) rows (alpha, a, theta offset, d); theta = offset + joint angle
+    motor: F64  # (n,) 0-based motor of each joint (integral values)
+    segments: Sequence[F64]  # per joint (k, 4) rows (xmin, xmax, slope, b): q = slope*m + b on xmin < m < xmax
+
+class _HandRequired(TypedDict):
+    n_motors: int
+    fingers: Sequence[FingerDict]
+
+class HandDict(_HandRequired, total=False):
+    palm_origin: Sequence[float]  # start of the palm-contact segments, default the world origin
+
+class _ObjectRequired(TypedDict):
+    type: str  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z)
+
+class ObjectDict(_ObjectRequired, total=False):
+    dims: Sequence[float]
+    radius: float
+    height: float
+    center: Sequence[float]  # mm, default 0
+    rpy: Sequence[float]  # rad, R = Rx(roll) Ry(pitch) Rz(yaw), default 0
+    matrix: F64  # (4, 4) pose [R c; 0 1], instead of center/rpy
+
+class ClosingDict(TypedDict, total=False):
+    """SPEC §8 closing procedure; missing keys keep the reference values shown."""
+
+    start: F64  # motor angles, default zeros
+    step: float  # 0.783
+    stop_step: float  # 0.00875
+    max_motor: float  # 3.14
+    restart_step: float  # 0.0175
+    max_rounds: int  # 1000
+    slow_down: F64  # (k, 3) rows (motor, above, step); default [[0, 1.5, 0.0873]]
+    quirk_previous_pose: bool  # True: a motor's later fingers (the ring) tested at the previous pose
+    palm: bool  # True: palm contacts
+
+class VariationDict(TypedDict, total=False):
+    """SPEC §9 variation study; missing keys keep the defaults shown."""
+
+    method: str  # "symmetric" (paper) or "window" (reference scripts)
+    pos_step: float  # 3 mm
+    rot_step: float  # 1.6 deg in rad
+    kmax: int  # 10
+    psi: float  # 3
+    precision: bool  # False: power grasp, z not varied
+    palm_lift: bool  # True
+    window_pos_half: float  # 5 mm
+    window_pos_step: float  # 1 mm
+    window_rot_half: float  # 5 deg in rad
+    window_rot_step: float  # 1 deg in rad
+
+class ExecutionDict(TypedDict, total=False):
+    points: F64  # (nc, 3)
+    normals: F64  # (nc, 3) into the object
+    center: F64  # (3,)
+    finger: I64  # (nc,) 1-based
+    link: I64  # (nc,) 1-based, 0 = palm
+    alpha: F64  # (nc,) fraction of the link
+    motors: F64  # final motor angles
+    rounds: int
+    origins: list[F64]  # per finger (n+1, 3) joint origins at the final pose
+    jacobian: F64  # (3nc, nq), absent when nc = 0
+    synergy: F64  # (nq, n_motors), absent when nc = 0
+
+def execute_grasps(
+    hand: HandDict,
+    objects: Sequence[ObjectDict],
+    closing: ClosingDict | None = None,
+    mu: float = 0.8,
+    fmin: float = 1.0,
+    fmax: float = 30.0,
+) -> list[ExecutionDict]:
+    """Close the hand on each object (SPEC §8), in parallel; bad dicts raise GraspInputError."""
+
+def posegrid(
+    hand: HandDict,
+    object: ObjectDict,
+    centers: F64,
+    closing: ClosingDict | None = None,
+    variation: VariationDict | None = None,
+    heuristic: str = "bf",
+    objective: str = "syngrasp",
+    compat: bool = False,
+    kg: int = 3,
+    solver: str = "newton",
+    mu: float = 0.8,
+    fmin: float = 1.0,
+    fmax: float = 30.0,
+    threads: int = 0,
+    progress: Callable[[int, int], object] | None = None,
+) -> dict[str, np.ndarray | list[str]]:
+    """PGR and pose variations (SPEC §9) of the grasps executed at ``centers`` (n, 3), the object
+    at its ``rpy``; cells in parallel. Returns the GRID columns (``pgr_cli.posegrid.GRID_COLUMNS``):
+    ``x_mm`` … ``seconds``. ``progress(done, total)`` counts cells, about every 0.1 s."""
