@@ -546,19 +546,18 @@ fn object_from_dict(d: &Bound<'_, PyAny>) -> Result<Object, GraspError> {
     Ok(Object::new(shape, three(d, "center", [0.0; 3])?, three(d, "rpy", [0.0; 3])?))
 }
 
+/// `s.field = d["field"]` for each listed field present in the dict.
+macro_rules! override_fields {
+    ($d:expr, $s:expr, $($f:ident),*) => { $( $s.$f = num($d, stringify!($f), $s.$f)?; )* };
+}
+
 /// Closing options; missing keys keep the reference defaults.
 fn closing_from_dict(d: Option<&Bound<'_, PyAny>>) -> Result<Closing, GraspError> {
     let mut c = Closing::default();
     let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(c) };
     let d = dict(d, "closing")?;
     c.start = item(d, "start").map(|v| vector(&v, "start")).transpose()?;
-    c.step = num(d, "step", c.step)?;
-    c.stop_step = num(d, "stop_step", c.stop_step)?;
-    c.max_motor = num(d, "max_motor", c.max_motor)?;
-    c.restart_step = num(d, "restart_step", c.restart_step)?;
-    c.max_rounds = num(d, "max_rounds", c.max_rounds)?;
-    c.quirk_previous_pose = num(d, "quirk_previous_pose", c.quirk_previous_pose)?;
-    c.palm = num(d, "palm", c.palm)?;
+    override_fields!(d, c, step, stop_step, max_motor, restart_step, max_rounds, quirk_previous_pose, palm);
     if let Some(v) = item(d, "slow_down") {
         let t = matrix(&v, "slow_down")?;
         if t.cols != 3 && !t.data.is_empty() {
@@ -580,16 +579,11 @@ fn variation_from_dict(d: Option<&Bound<'_, PyAny>>) -> Result<Variation, GraspE
         let m: String = m.extract().map_err(|_| GraspError::new("method", "not a string"))?;
         v.method = Method::parse(&m).ok_or_else(|| GraspError::new("method", format!("unknown method '{}' (symmetric, window)", m)))?;
     }
-    v.pos_step = num(d, "pos_step", v.pos_step)?;
-    v.rot_step = num(d, "rot_step", v.rot_step)?;
-    v.kmax = num(d, "kmax", v.kmax)?;
-    v.window_pos_half = num(d, "window_pos_half", v.window_pos_half)?;
-    v.window_pos_step = num(d, "window_pos_step", v.window_pos_step)?;
-    v.window_rot_half = num(d, "window_rot_half", v.window_rot_half)?;
-    v.window_rot_step = num(d, "window_rot_step", v.window_rot_step)?;
-    v.psi = num(d, "psi", v.psi)?;
-    v.precision = num(d, "precision", v.precision)?;
-    v.palm_lift = num(d, "palm_lift", v.palm_lift)?;
+    override_fields!(d, v, pos_step, rot_step, kmax, window_pos_half, window_pos_step, window_rot_half, window_rot_step, psi, precision, palm_lift);
+    let steps = [v.pos_step, v.rot_step, v.window_pos_half, v.window_pos_step, v.window_rot_half, v.window_rot_step];
+    if steps.iter().any(|s| !(*s > 0.0 && s.is_finite())) || v.kmax == 0 || !v.psi.is_finite() {
+        return Err(GraspError::new("variation", "steps and half-widths must be > 0, kmax >= 1, psi finite"));
+    }
     Ok(v)
 }
 

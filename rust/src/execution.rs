@@ -43,6 +43,8 @@ pub struct Closing {
     pub palm: bool,
 }
 
+// 3.14 is the reference's motor limit, not an approximation of π
+#[allow(clippy::approx_constant)]
 impl Default for Closing {
     fn default() -> Self {
         Closing {
@@ -208,5 +210,18 @@ mod tests {
         let g = grasp_parts(&h, &cube, &e, 0.8, 1.0, 30.0).unwrap();
         assert_eq!((g.jacobian.rows, g.jacobian.cols), (18, 13));
         assert_eq!((g.synergy.rows, g.synergy.cols), (13, 3));
+    }
+
+    #[test]
+    fn corrected_ring_test_at_the_tried_pose() {
+        // at (77, 3) the reference tests the ring at the previous pose and misses its contact
+        let h = vizzy();
+        let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [77.0, 3.0, 30.5], [0.0; 3]);
+        let labels = |quirk| {
+            let e = execute(&h, &cube, &Closing { quirk_previous_pose: quirk, ..Closing::default() });
+            e.labels.iter().map(|l| (l.finger, l.link)).collect::<Vec<_>>()
+        };
+        assert_eq!(labels(true), vec![(2, 3), (3, 3), (1, 3), (2, 0), (3, 0), (4, 0)]);
+        assert_eq!(labels(false), vec![(2, 3), (3, 3), (4, 3), (1, 3), (2, 0), (3, 0), (4, 0)]);
     }
 }
