@@ -9,10 +9,14 @@ grid:
   z: 30.5
 grasp_type: power                      # power: x, y (against the palm); precision: x, y, z
 variation:
-  method: symmetric                    # the paper's; "window" = the reference scripts'
+  # per_side, kmax 5: each side of each axis grows independently, at most 5 steps of 3 mm / 1.6°.
+  # This is the count the paper's figures follow: it gives (71, -5) PGR 40.22, 18.97 mm,
+  # 0.30 rad, the best by PGRPoseVar, and (83, -5) 6.7 mm = sqrt(6² + 3²) exactly. SPEC §9's
+  # text ("symmetric", 2(k-1)·step, kmax 10) gives only even step counts and picks (68, -9).
+  method: per_side                     # symmetric | per_side | window (the reference scripts')
   pos_step_mm: 3
   rot_step_deg: 1.6
-  kmax: 10
+  kmax: 5
   psi: 3
   palm_lift: true                      # rolled / pitched cube keeps its lowest edge on the palm
 heuristic: bf

@@ -160,7 +160,9 @@ def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path) -> None:
                                       "pos_var_y_mm", "pos_var_z_mm", "pos_var_mm", "roll_var_rad", "pitch_var_rad",
                                       "yaw_var_rad", "rot_var_rad", "pgr_pose_var", "seconds"]
     assert grid.num_rows == 7 * 8
-    assert "best by PGR: (83, -5, 30.5)" in stdout and "best by PGRPoseVar:" in stdout
+    # the seed's choice: (71, -5) by PGRPoseVar (PGR 40.22, 18.97 mm, 0.30 rad), (83, -5) by PGR
+    assert "best by PGR: (83, -5, 30.5) mm: PGR 49.56, PosVar 6.708 mm" in stdout, stdout
+    assert "best by PGRPoseVar: (71, -5, 30.5) mm: PGR 40.22, PosVar 18.97 mm, RotVar 0.3008 rad" in " ".join(stdout.split()), stdout
     g = grid.to_pylist()
     for r in g:
         assert r["pgr_pose_var"] == pytest.approx(r["pgr"] * r["pos_var_mm"] * r["rot_var_rad"])
@@ -172,6 +174,16 @@ def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path) -> None:
     assert code == 0, err
     h4 = pq.read_table(tmp_path / "h4.parquet")["pgr"].to_numpy()
     assert np.all(h4 <= grid["pgr"].to_numpy() * (1 + 1e-9))
+
+
+def test_symmetric_variant_of_spec(hand) -> None:
+    """SPEC §9's symmetric count: even multiples of the step; measured at the headline cells."""
+    grid = _core.posegrid(hand.core(), CUBE, np.array([(71.0, -5.0, 30.5), (83.0, -5.0, 30.5)]), hand.closing_core(),
+                          {"method": "symmetric", "kmax": 10}, "bf", compat=True)
+    np.testing.assert_allclose(grid["pos_var_x_mm"], [6.0, 6.0])
+    np.testing.assert_allclose(grid["pos_var_y_mm"], [0.0, 0.0])
+    np.testing.assert_allclose(grid["yaw_var_rad"], [14 * math.radians(1.6), 4 * math.radians(1.6)])
+    np.testing.assert_allclose(grid["pgr_pose_var"], grid["pgr"] * grid["pos_var_mm"] * grid["rot_var_rad"])
 
 
 def test_grasp_cli_matches_execution(pgr, tmp_path: Path) -> None:

@@ -290,7 +290,7 @@ class GridSpec(_Strict):
 
 
 class VariationSpec(_Strict):
-    method: Literal["symmetric", "window"] = "symmetric"
+    method: Literal["symmetric", "window", "per_side"] = "symmetric"
     pos_step_mm: float = Field(3.0, gt=0)
     rot_step_deg: float = Field(1.6, gt=0)
     kmax: int = Field(10, ge=1)

@@ -577,7 +577,7 @@ fn variation_from_dict(d: Option<&Bound<'_, PyAny>>) -> Result<Variation, GraspE
     let d = dict(d, "variation")?;
     if let Some(m) = item(d, "method") {
         let m: String = m.extract().map_err(|_| GraspError::new("method", "not a string"))?;
-        v.method = Method::parse(&m).ok_or_else(|| GraspError::new("method", format!("unknown method '{}' (symmetric, window)", m)))?;
+        v.method = Method::parse(&m).ok_or_else(|| GraspError::new("method", format!("unknown method '{}' (symmetric, window, per_side)", m)))?;
     }
     override_fields!(d, v, pos_step, rot_step, kmax, window_pos_half, window_pos_step, window_rot_half, window_rot_step, psi, precision, palm_lift);
     let steps = [v.pos_step, v.rot_step, v.window_pos_half, v.window_pos_step, v.window_rot_half, v.window_rot_step];

@@ -25,6 +25,9 @@ pub enum Method {
     /// the reference scripts': each side grows from the centre in `step`s up to `half` while
     /// PGR ≥ PGR_init − ψ; variation = the interval's length
     Window,
+    /// the symmetric steps and bound, each side grown independently (k+ + k−)·step: the count
+    /// the paper's published figures follow (6.7 mm = √(6² + 3²) at (83, −5))
+    PerSide,
 }
 
 impl Method {
@@ -32,6 +35,7 @@ impl Method {
         match s {
             "symmetric" => Some(Method::Symmetric),
             "window" => Some(Method::Window),
+            "per_side" => Some(Method::PerSide),
             _ => None,
         }
     }
@@ -179,12 +183,16 @@ impl Study {
                 }
                 2.0 * v.kmax as f64 * step
             }
-            Method::Window => {
+            Method::Window | Method::PerSide => {
                 if pgr0 < v.psi {
                     return 0.0;
                 }
-                let (half, step) = if ax < 3 { (v.window_pos_half, v.window_pos_step) } else { (v.window_rot_half, v.window_rot_step) };
-                let n = (half / step + 1e-9).floor() as usize;
+                let (n, step) = match (v.method, ax < 3) {
+                    (Method::Window, true) => ((v.window_pos_half / v.window_pos_step + 1e-9).floor() as usize, v.window_pos_step),
+                    (Method::Window, false) => ((v.window_rot_half / v.window_rot_step + 1e-9).floor() as usize, v.window_rot_step),
+                    (_, true) => (v.kmax, v.pos_step),
+                    (_, false) => (v.kmax, v.rot_step),
+                };
                 let mut len = 0.0;
                 for side in [1.0, -1.0] {
                     for k in 1..=n {
@@ -294,5 +302,19 @@ mod tests {
         let st = study();
         let s = st.score([83.0, -5.0, 30.5], [0.0; 3]);
         assert!((s.pgr - 49.56).abs() / 49.56 < 0.01, "pgr {}", s.pgr);
+    }
+
+    #[test]
+    fn per_side_counts_each_side() {
+        // (83, -5): x tolerates +3/-3 mm... per side, y one side only: 6 and 3 mm (paper: 6.7 mm)
+        let mut st = study();
+        st.variation = Variation { method: Method::PerSide, kmax: 5, ..Variation::default() };
+        let c = [83.0, -5.0, 30.5];
+        let pgr0 = st.score(c, [0.0; 3]).pgr;
+        let control = Control::default();
+        assert_eq!(st.axis_variation(c, 0, pgr0, &control), 6.0);
+        assert_eq!(st.axis_variation(c, 1, pgr0, &control), 3.0);
+        st.variation.method = Method::Symmetric;
+        assert_eq!(st.axis_variation(c, 1, pgr0, &control), 0.0);
     }
 }
