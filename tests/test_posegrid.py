@@ -92,22 +92,26 @@ def test_headline_cells(hand) -> None:
     np.testing.assert_allclose(grid["pgr"], [49.56, 40.22], rtol=0.01)
 
 
-# x/y intervals in mm, roll/pitch/yaw in rad; measured agreement 126 of 140 (21 of 28 cells)
-WINDOW_COLUMNS = (("pos_var_x_mm", "xpos_window_mm_bf", 0.5), ("pos_var_y_mm", "ypos_window_mm_bf", 0.5),
-                  ("roll_var_rad", "roll_window_rad_bf", 1e-3), ("pitch_var_rad", "pitch_window_rad_bf", 1e-3),
-                  ("yaw_var_rad", "yaw_window_rad_bf", 1e-3))
+# x/y intervals in mm, roll/pitch/yaw in rad (reference column prefix + heuristic)
+WINDOW_COLUMNS = (("pos_var_x_mm", "xpos_window_mm_", 0.5), ("pos_var_y_mm", "ypos_window_mm_", 0.5),
+                  ("roll_var_rad", "roll_window_rad_", 1e-3), ("pitch_var_rad", "pitch_window_rad_", 1e-3),
+                  ("yaw_var_rad", "yaw_window_rad_", 1e-3))
+# measured agreement: (intervals of 140, cells with all five of 28)
+WINDOW_AGREEMENT = {"bf": (126, 21), "h2": (140, 28), "h3": (140, 28), "h4": (133, 25)}
 
 
-def test_window_variant_against_reference(data_dir: Path, hand) -> None:
+@pytest.mark.parametrize("heuristic", sorted(WINDOW_AGREEMENT))
+def test_window_variant_against_reference(data_dir: Path, hand, heuristic: str) -> None:
     rows = _visible(data_dir)
     centers = np.array([(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in rows])
-    grid = _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"method": "window"}, "bf", compat=True)
+    grid = _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"method": "window"}, heuristic, compat=True)
     agree = cells = 0
     for i, r in enumerate(rows):
-        ok = [abs(grid[a][i] - float(r[b])) < tol for a, b, tol in WINDOW_COLUMNS]
+        ok = [abs(grid[a][i] - float(r[b + heuristic])) < tol for a, b, tol in WINDOW_COLUMNS]
         agree += sum(ok)
         cells += all(ok)
-    assert agree >= 126 and cells >= 21, (agree, cells)
+    want_agree, want_cells = WINDOW_AGREEMENT[heuristic]
+    assert agree >= want_agree and cells >= want_cells, (agree, cells)
 
 
 def _moved_hand(core: dict, rot: np.ndarray, t: np.ndarray) -> dict:

@@ -306,7 +306,7 @@ mod tests {
 
     #[test]
     fn per_side_counts_each_side() {
-        // (83, -5): x tolerates +3/-3 mm... per side, y one side only: 6 and 3 mm (paper: 6.7 mm)
+        // (83, -5): x one step on each side, y one step on one side: 6 and 3 mm (paper: 6.7 mm)
         let mut st = study();
         st.variation = Variation { method: Method::PerSide, kmax: 5, ..Variation::default() };
         let c = [83.0, -5.0, 30.5];
