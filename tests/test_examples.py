@@ -25,7 +25,7 @@ VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
 
 def _fresh():
     cfg, hand = load_grasp_config(CONFIG)
-    return grasp_table(cfg, hand, str(CONFIG))
+    return grasp_table(cfg, hand)
 
 
 def test_hand_file_matches_reference(data_dir: Path) -> None:

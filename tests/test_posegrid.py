@@ -236,3 +236,26 @@ def test_readme_documents_the_grid_schema() -> None:
     from pgr_cli.schema import columns_markdown
 
     assert columns_markdown(GRID_COLUMNS) in (REPO / "README.md").read_text()
+
+
+def test_pose_without_contact_is_located(pgr, tmp_path: Path) -> None:
+    cfg = tmp_path / "g.yaml"
+    cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\nposes:\n"
+                   "  - {id: a, center: [71, -5, 30.5]}\n  - {id: far, center: [500, 0, 0]}\n")
+    out = tmp_path / "g.parquet"
+    code, _, err = pgr("grasp", cfg, "-o", out)
+    assert code == 2 and not out.exists()
+    assert err == f"pgr: error: {cfg}: line 5: key 'poses.1': pose 'far': the hand closed without touching the object\n"
+
+
+def test_posegrid_interrupt_from_progress(hand) -> None:
+    calls = []
+
+    def progress(done: int, total: int) -> None:
+        calls.append(done)
+        raise KeyboardInterrupt
+
+    centers = np.array([(x, y, 30.5) for x in range(65, 84, 3) for y in range(-25, 4, 4)], dtype=float)
+    with pytest.raises(KeyboardInterrupt):
+        _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"kmax": 10}, "bf", compat=True, progress=progress)
+    assert calls

@@ -265,7 +265,7 @@ def grasp_cmd(
     from .posegrid import grasp_table
 
     cfg, hand = load_grasp_config(config)
-    table = grasp_table(cfg, hand, os.fspath(config))
+    table = grasp_table(cfg, hand)
     atomic_write_table(table, output)
     _stdout().print(f"wrote {table.num_rows} grasps to {output}")
 

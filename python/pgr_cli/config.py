@@ -14,7 +14,7 @@ from typing import Any, Literal, Optional
 
 import numpy as np
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
 
 from .errors import InputError
 
@@ -242,6 +242,9 @@ class ObjectSpec(_Strict):
 
 
 class _Common(_Strict):
+    _file: str = PrivateAttr("")
+    _lines: dict = PrivateAttr(default_factory=dict)
+
     hand: str = Field(description="hand file, relative to this file")
     object: ObjectSpec
     mu: float = Field(0.8, gt=0)
@@ -254,6 +257,10 @@ class _Common(_Strict):
         if self.fmax <= self.fmin:
             raise ValueError("fmax must be > fmin")
         return self
+
+    def error(self, loc: tuple, message: str) -> InputError:
+        """An InputError located at key ``loc`` of the file this config was read from."""
+        return _config_error(self._file, self._lines, loc, message)
 
 
 class PoseSpec(_Strict):
@@ -334,6 +341,7 @@ class PosegridConfig(_Common):
 
 def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
     cfg, lines = _validate(model, path)
+    cfg._file, cfg._lines = os.fspath(path), lines
     hand_path = Path(path).parent / cfg.hand
     if not hand_path.is_file():
         raise _config_error(path, lines, ("hand",), f"hand file {hand_path} not found")

@@ -11,7 +11,6 @@ import pyarrow as pa
 
 from . import _core
 from .config import GraspConfig, HandSpec, PosegridConfig
-from .errors import InputError
 from .schema import GRASP_SCHEMA, Column
 
 _F64 = pa.float64()
@@ -47,7 +46,7 @@ def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: boo
     return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax)
 
 
-def grasp_table(cfg: GraspConfig, hand: HandSpec, file: str) -> pa.Table:
+def grasp_table(cfg: GraspConfig, hand: HandSpec) -> pa.Table:
     """Execute every pose of a ``pgr grasp`` config; rows in the grasp schema."""
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
     runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)
@@ -56,7 +55,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, file: str) -> pa.Table:
     for i, (pose, run) in enumerate(zip(cfg.poses, runs)):
         nc = len(run["points"])
         if nc == 0:
-            raise InputError(file, f"pose {i} ('{pose.id}'): the hand closed without touching the object")
+            raise cfg.error(("poses", i), f"pose '{pose.id}': the hand closed without touching the object")
         obj = pose.object or cfg.object
         rows.append({
             "grasp_id": pose.id,
