@@ -302,7 +302,7 @@ class VariationSpec(_Strict):
     rot_step_deg: float = Field(1.6, gt=0)
     kmax: int = Field(10, ge=1)
     psi: float = Field(3.0, ge=0)
-    palm_lift: bool = True
+    palm_lift: Optional[bool] = Field(None, description="default: true for power grasps (object on the palm)")
     window_pos_half_mm: float = Field(5.0, gt=0)
     window_pos_step_mm: float = Field(1.0, gt=0)
     window_rot_half_deg: float = Field(5.0, gt=0)
@@ -330,7 +330,7 @@ class PosegridConfig(_Common):
             "rot_step": math.radians(v.rot_step_deg),
             "kmax": v.kmax,
             "psi": v.psi,
-            "palm_lift": v.palm_lift,
+            "palm_lift": v.palm_lift if v.palm_lift is not None else self.grasp_type == "power",
             "precision": self.grasp_type == "precision",
             "window_pos_half": v.window_pos_half_mm,
             "window_pos_step": v.window_pos_step_mm,
