@@ -133,6 +133,10 @@ class FingerDict(TypedDict):
     motor: F64  # (n,) 0-based motor of each joint (integral values)
     segments: Sequence[F64]  # per joint (k, 4) rows (xmin, xmax, slope, b): q = slope*m + b on xmin < m < xmax
 
+class FingerDictLinear(FingerDict, total=False):
+    # per joint None, or [offset, slope per motor]: q = offset + Σ slope_i m_i (replaces motor/segments)
+    linear: Sequence[F64 | None]
+
 class _HandRequired(TypedDict):
     n_motors: int
     fingers: Sequence[FingerDict]
@@ -201,6 +205,23 @@ def execute_grasps(
     fmax: float = 30.0,
 ) -> list[ExecutionDict]:
     """Close the hand on each object (SPEC §8), in parallel; bad dicts raise GraspInputError."""
+
+class ContactGraspDict(TypedDict, total=False):
+    contacts: F64  # (nc, 3) rows (finger, link, alpha); link 0 = palm (required)
+    center: F64  # (3,) object centre, default the mean of the contacts
+    normals: F64  # (nc, 3) default from each contact towards the centre
+
+def contact_grasps(
+    hand: HandDict,
+    motors: F64,
+    grasps: Sequence[ContactGraspDict],
+    mu: float,
+    fmin: float,
+    fmax: float,
+) -> list[ExecutionDict]:
+    """Grasps given by their contacts (SPEC §11), the hand at ``motors``; same keys as
+    execute_grasps (less ``rounds`` and ``origins``). Bad input raises GraspInputError(index,
+    field, message) with 1-based contact numbers in the message."""
 
 def posegrid(
     hand: HandDict,

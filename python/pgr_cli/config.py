@@ -89,20 +89,30 @@ Seg = tuple[float, float, float, float]
 
 class JointSpec(_Strict):
     dh: tuple[float, float, float, float] = Field(description="alpha, a, theta offset, d")
-    motor: str
+    motor: Optional[str] = None
     segments: Optional[list[Seg]] = None
     linear: Optional[tuple[float, float]] = None
+    synergies: Optional[list[float]] = Field(None, description="q = offset + Σ synergies[i] · motor i")
+    offset: float = 0.0
 
     @model_validator(mode="after")
     def _one_coupling(self) -> "JointSpec":
         if self.segments is not None and self.linear is not None:
             raise ValueError("give either 'segments' or 'linear', not both")
+        if self.synergies is not None and (self.motor is not None or self.segments is not None or self.linear is not None):
+            raise ValueError("'synergies' (with 'offset') replaces 'motor', 'segments' and 'linear'")
+        if self.synergies is None and self.motor is None:
+            raise ValueError("give 'motor' (one-motor coupling) or 'synergies' (linear in every motor)")
+        if self.synergies is None and self.offset != 0.0:
+            raise ValueError("'offset' goes with 'synergies' (use 'linear: [slope, b]' for one motor)")
         for s in self.segments or ():
             if not s[0] < s[1]:
                 raise ValueError(f"segment {list(s)}: xmin must be < xmax")
         return self
 
     def table(self) -> np.ndarray:
+        if self.synergies is not None:
+            return np.zeros((0, 4))
         if self.segments is not None:
             return np.array(self.segments, dtype=np.float64).reshape(-1, 4)
         slope, b = self.linear if self.linear is not None else (1.0, 0.0)
@@ -158,8 +168,9 @@ class HandSpec(_Strict):
                 {
                     "base": np.array(f.base, dtype=np.float64),
                     "dh": np.array([j.dh for j in f.joints], dtype=np.float64),
-                    "motor": np.array([index[j.motor] for j in f.joints], dtype=np.float64),
+                    "motor": np.array([index.get(j.motor, 0) for j in f.joints], dtype=np.float64),
                     "segments": [j.table() for j in f.joints],
+                    "linear": [None if j.synergies is None else np.array([j.offset, *j.synergies]) for j in f.joints],
                 }
                 for f in self.fingers
             ],
@@ -193,7 +204,10 @@ def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, in
     known = f"(motors: {', '.join(h.motors)})"
     for f, finger in enumerate(h.fingers):
         for j, joint in enumerate(finger.joints):
-            if joint.motor not in h.motors:
+            if joint.synergies is not None:
+                if len(joint.synergies) != len(h.motors):
+                    fail(("fingers", f, "joints", j, "synergies"), f"needs {len(h.motors)} slopes, one per motor {known}")
+            elif joint.motor not in h.motors:
                 fail(("fingers", f, "joints", j, "motor"), f"unknown motor {joint.motor!r} {known}")
     for k, s in enumerate(h.closing.slow_down):
         if s.motor not in h.motors:
@@ -246,7 +260,7 @@ class _Common(_Strict):
     _lines: dict = PrivateAttr(default_factory=dict)
 
     hand: str = Field(description="hand file, relative to this file")
-    object: ObjectSpec
+    object: Optional[ObjectSpec] = None
     mu: float = Field(0.8, gt=0)
     fmin: float = Field(1.0, ge=0)
     fmax: float = Field(30.0, gt=0)
@@ -270,8 +284,34 @@ class PoseSpec(_Strict):
     object: Optional[ObjectSpec] = None
 
 
+class ContactGraspSpec(_Strict):
+    id: str
+    contacts: list[tuple[int, int, float]] = Field(min_length=1, description="(finger, link, alpha); link 0 = palm")
+    center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
+    normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
+
+    @model_validator(mode="after")
+    def _normals(self) -> "ContactGraspSpec":
+        if self.normals is not None and len(self.normals) != len(self.contacts):
+            raise ValueError(f"{len(self.normals)} normals for {len(self.contacts)} contacts")
+        return self
+
+
 class GraspConfig(_Common):
-    poses: list[PoseSpec] = Field(min_length=1)
+    """``pgr grasp``: either ``poses`` of the object (the hand closes on it, SPEC §8) or
+    ``contact_grasps`` given by their contacts (SPEC §11) with the hand at ``motors``."""
+
+    poses: Optional[list[PoseSpec]] = Field(None, min_length=1)
+    contact_grasps: Optional[list[ContactGraspSpec]] = Field(None, min_length=1)
+    motors: Optional[list[float]] = Field(None, description="hand pose of contact_grasps; default the closing start, else zeros")
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> "GraspConfig":
+        if (self.poses is None) == (self.contact_grasps is None):
+            raise ValueError("give either 'poses' (hand closing on the object) or 'contact_grasps' (explicit contacts)")
+        if self.poses is not None and self.object is None and any(p.object is None for p in self.poses):
+            raise ValueError("'poses' need an 'object' (at the top or in every pose)")
+        return self
 
 
 class RangeSpec(_Strict):
@@ -310,6 +350,7 @@ class VariationSpec(_Strict):
 
 
 class PosegridConfig(_Common):
+    object: ObjectSpec
     grid: GridSpec
     grasp_type: Literal["power", "precision"] = "power"
     variation: VariationSpec = VariationSpec()

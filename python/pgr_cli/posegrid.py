@@ -46,36 +46,68 @@ def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: boo
     return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax)
 
 
+def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig, source: str) -> dict[str, Any]:
+    nc = len(run["points"])
+    return {
+        "grasp_id": gid,
+        "points": _mat(run["points"]),
+        "normals": _mat(run["normals"]),
+        "center": _mat(run["center"]),
+        "jacobian": _mat(run["jacobian"]),
+        "synergy": _mat(run["synergy"]),
+        "kq": np.eye(nq).tolist(),
+        "kz": np.eye(nz).tolist(),
+        "kc": np.ones(nc).tolist(),
+        "mu": cfg.mu,
+        "fmin": cfg.fmin,
+        "fmax": cfg.fmax,
+        "finger": run["finger"].tolist(),
+        "link": run["link"].tolist(),
+        "alpha": run["alpha"].tolist(),
+        "source": source,
+    }
+
+
+def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str, Any], str]]:
+    """(id, run, source) of the contact grasps of a config (``_core.contact_grasps``)."""
+    motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(hand.motors))
+    if len(motors) != len(hand.motors):
+        raise cfg.error(("motors",), f"needs {len(hand.motors)} motor angles, one per motor ({', '.join(hand.motors)})")
+    grasps = []
+    for g in cfg.contact_grasps:
+        d: dict[str, Any] = {"contacts": np.array(g.contacts, dtype=np.float64).reshape(-1, 3)}
+        if g.center is not None:
+            d["center"] = np.array(g.center, dtype=np.float64)
+        if g.normals is not None:
+            d["normals"] = np.array(g.normals, dtype=np.float64)
+        grasps.append(d)
+    try:
+        runs = _core.contact_grasps(hand.core(), np.array(motors, dtype=np.float64), grasps, cfg.mu, cfg.fmin, cfg.fmax)
+    except _core.GraspInputError as e:
+        key = e.field if e.field in ("contacts", "center", "normals") else None
+        loc = ("contact_grasps", e.index) + ((key,) if key else ())
+        raise cfg.error(loc, f"grasp '{cfg.contact_grasps[e.index].id}': {e.message}") from None
+    pose = "({})".format(", ".join(f"{m:g}" for m in motors))
+    return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
+
+
 def grasp_table(cfg: GraspConfig, hand: HandSpec) -> pa.Table:
-    """Execute every pose of a ``pgr grasp`` config; rows in the grasp schema."""
+    """Execute every pose of a ``pgr grasp`` config (or build its contact grasps); rows in the
+    grasp schema."""
+    nq = 1 + sum(len(f.joints) for f in hand.fingers)
+    if cfg.contact_grasps is not None:
+        return pa.Table.from_pylist([_grasp_row(gid, run, nq, len(hand.motors), cfg, src) for gid, run, src in _contact_rows(cfg, hand)], schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
     runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)
-    nq = 1 + sum(len(f.joints) for f in hand.fingers)
     rows = []
     for i, (pose, run) in enumerate(zip(cfg.poses, runs)):
         nc = len(run["points"])
         if nc == 0:
             raise cfg.error(("poses", i), f"pose '{pose.id}': the hand closed without touching the object")
         obj = pose.object or cfg.object
-        rows.append({
-            "grasp_id": pose.id,
-            "points": _mat(run["points"]),
-            "normals": _mat(run["normals"]),
-            "center": _mat(run["center"]),
-            "jacobian": _mat(run["jacobian"]),
-            "synergy": _mat(run["synergy"]),
-            "kq": np.eye(nq).tolist(),
-            "kz": np.eye(len(hand.motors)).tolist(),
-            "kc": np.ones(nc).tolist(),
-            "mu": cfg.mu,
-            "fmin": cfg.fmin,
-            "fmax": cfg.fmax,
-            "finger": run["finger"].tolist(),
-            "link": run["link"].tolist(),
-            "alpha": run["alpha"].tolist(),
-            "source": "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
-                hand.name, obj.type, *pose.center, *pose.rpy_deg),
-        })
+        src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
+            hand.name, obj.type, *pose.center, *pose.rpy_deg)
+        rows.append(_grasp_row(pose.id, run, nq, len(hand.motors), cfg, src))
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
 
 

@@ -452,7 +452,8 @@ fn num<T: for<'py> FromPyObject<'py>>(d: &Bound<'_, PyDict>, k: &str, default: T
 }
 
 /// `{"n_motors": int, "palm_origin": [x, y, z] (optional), "fingers": [{"base": 4x4, "dh": n x 4 (alpha, a, theta0, d),
-/// "motor": [n ints, 0-based], "segments": [n arrays k x 4 (xmin, xmax, slope, b)]}]}`
+/// "motor": [n ints, 0-based], "segments": [n arrays k x 4 (xmin, xmax, slope, b)],
+/// "linear" (optional): [n entries, None or [offset, slope per motor]]}]}`
 fn hand_from_dict(d: &Bound<'_, PyAny>) -> Result<Hand, GraspError> {
     let d = dict(d, "hand")?;
     let n_motors: usize = num(d, "n_motors", 0)?;
@@ -470,11 +471,24 @@ fn hand_from_dict(d: &Bound<'_, PyAny>) -> Result<Hand, GraspError> {
         }
         let motors = int_vector(&need(fd, "motor")?, "motor")?;
         let segs: Vec<Bound<'_, PyAny>> = need(fd, "segments")?.extract().map_err(|_| GraspError::new("segments", "not a list"))?;
-        if motors.len() != dh.rows || segs.len() != dh.rows {
+        // optional, per joint: None, or [offset, slope_1 .. slope_n_motors] of a linear coupling
+        let linear: Vec<Bound<'_, PyAny>> = match item(fd, "linear") {
+            Some(v) => v.extract().map_err(|_| GraspError::new("linear", "not a list"))?,
+            None => Vec::new(),
+        };
+        if motors.len() != dh.rows || segs.len() != dh.rows || (!linear.is_empty() && linear.len() != dh.rows) {
             return Err(GraspError::new("coupling", format!("finger {}: one motor and one segment table per DH row", f + 1)));
         }
         let mut coupling = Vec::new();
-        for (m, s) in motors.iter().zip(&segs) {
+        for (j, (m, s)) in motors.iter().zip(&segs).enumerate() {
+            if let Some(lin) = linear.get(j).filter(|v| !v.is_none()) {
+                let v = vector(lin, "linear")?;
+                if v.is_empty() {
+                    return Err(GraspError::new("linear", format!("finger {} joint {}: empty", f + 1, j + 1)));
+                }
+                coupling.push(Coupling::Linear { offset: v[0], slopes: v[1..].to_vec() });
+                continue;
+            }
             let t = matrix(s, "segments")?;
             if t.cols != 4 && !t.data.is_empty() {
                 return Err(GraspError::new("segments", format!("finger {}: {} columns, expected 4", f + 1, t.cols)));
@@ -483,7 +497,7 @@ fn hand_from_dict(d: &Bound<'_, PyAny>) -> Result<Hand, GraspError> {
                 return Err(GraspError::new("motor", format!("finger {}: motor {} < 0", f + 1, m)));
             }
             let segments = (0..t.rows).map(|r| Segment { xmin: t.at(r, 0), xmax: t.at(r, 1), slope: t.at(r, 2), b: t.at(r, 3) }).collect();
-            coupling.push(Coupling { motor: *m as usize, segments });
+            coupling.push(Coupling::Piecewise { motor: *m as usize, segments });
         }
         fingers.push(FingerModel {
             base: Matrix4::from_row_slice(&base.data),
@@ -647,6 +661,72 @@ fn execute_grasps<'py>(
     })
 }
 
+/// Grasps given by their contacts (SPEC §11): `grasps` = [{"contacts": nc x 3 (finger, link,
+/// alpha), "center": 3 (optional), "normals": nc x 3 (optional)}], the hand at `motors`.
+#[pyfunction]
+fn contact_grasps<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    motors: &Bound<'py, PyAny>,
+    grasps: Vec<Bound<'py, PyAny>>,
+    mu: f64,
+    fmin: f64,
+    fmax: f64,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    guarded(|| {
+        let h = hand_from_dict(hand).map_err(|e| grasp_err(py, 0, e))?;
+        let m = vector(motors, "motors").map_err(|e| grasp_err(py, 0, e))?;
+        let mut out = Vec::with_capacity(grasps.len());
+        for (i, g) in grasps.iter().enumerate() {
+            let parse = || -> Result<execution::ContactGrasp, GraspError> {
+                let d = dict(g, "grasp")?;
+                let c = matrix(&need(d, "contacts")?, "contacts")?;
+                if c.cols != 3 && !c.data.is_empty() {
+                    return Err(GraspError::new("contacts", format!("{} columns, expected 3 (finger, link, alpha)", c.cols)));
+                }
+                let labels = (0..c.rows)
+                    .map(|r| {
+                        let (f, l) = (c.at(r, 0), c.at(r, 1));
+                        if f.fract() != 0.0 || l.fract() != 0.0 {
+                            return Err(GraspError::new("contacts", format!("contact {}: finger and link must be integers", r + 1)));
+                        }
+                        Ok(execution::Label { finger: f as i64, link: l as i64, alpha: c.at(r, 2) })
+                    })
+                    .collect::<Result<Vec<_>, _>>()?;
+                let center = item(d, "center").map(|v| vector(&v, "center")).transpose()?;
+                let center = match center {
+                    Some(v) if v.len() != 3 => return Err(GraspError::new("center", "expected 3 coordinates")),
+                    Some(v) => Some(Vector3::new(v[0], v[1], v[2])),
+                    None => None,
+                };
+                let normals = item(d, "normals").map(|v| matrix(&v, "normals")).transpose()?;
+                let normals = match normals {
+                    Some(n) if n.cols != 3 => return Err(GraspError::new("normals", "expected nc x 3")),
+                    Some(n) => Some((0..n.rows).map(|r| Vector3::new(n.at(r, 0), n.at(r, 1), n.at(r, 2))).collect()),
+                    None => None,
+                };
+                Ok(execution::ContactGrasp { motors: m.clone(), labels, center, normals })
+            };
+            let cg = parse().map_err(|e| grasp_err(py, i, e))?;
+            let (parts, points) = execution::contact_grasp_parts(&h, &cg, mu, fmin, fmax).map_err(|e| grasp_err(py, i, e))?;
+            let to2 = |a: &Array2| numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone());
+            let err = |e: numpy::ndarray::ShapeError| PyRuntimeError::new_err(e.to_string());
+            let d = PyDict::new(py);
+            d.set_item("points", PyArray2::from_owned_array(py, rows3(&points)))?;
+            d.set_item("normals", PyArray2::from_owned_array(py, to2(&parts.normals).map_err(err)?))?;
+            d.set_item("center", PyArray1::from_slice(py, &parts.center))?;
+            d.set_item("finger", PyArray1::from_iter(py, cg.labels.iter().map(|l| l.finger)))?;
+            d.set_item("link", PyArray1::from_iter(py, cg.labels.iter().map(|l| l.link)))?;
+            d.set_item("alpha", PyArray1::from_iter(py, cg.labels.iter().map(|l| l.alpha)))?;
+            d.set_item("motors", PyArray1::from_slice(py, &cg.motors))?;
+            d.set_item("jacobian", PyArray2::from_owned_array(py, to2(&parts.jacobian).map_err(err)?))?;
+            d.set_item("synergy", PyArray2::from_owned_array(py, to2(&parts.synergy).map_err(err)?))?;
+            out.push(d);
+        }
+        Ok(out)
+    })
+}
+
 /// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
 #[pyfunction]
 #[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", objective = "syngrasp",
@@ -758,5 +838,6 @@ fn posegrid<'py>(
 fn register_issue3(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(execute_grasps, m)?)?;
     m.add_function(wrap_pyfunction!(posegrid, m)?)?;
+    m.add_function(wrap_pyfunction!(contact_grasps, m)?)?;
     Ok(())
 }

@@ -153,18 +153,83 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing) -> Execution {
         }
     }
     let fs = hand.fingers_at(&m);
-    let points: Vec<Vector3<f64>> = labels
-        .iter()
-        .map(|l| {
-            if l.link == 0 {
-                hand.palm_origin + l.alpha * (hand.base_origin(l.finger as usize - 1) - hand.palm_origin)
-            } else {
-                kinematics::link_point(&fs, l.finger, l.link, l.alpha, 0).expect("a label of this hand")
-            }
-        })
-        .collect();
+    let points: Vec<Vector3<f64>> =
+        labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i).expect("a label of this hand")).collect();
     let normals = points.iter().map(|p| object.normal(p)).collect();
     Execution { motors: m, rounds, labels, points, normals }
+}
+
+/// The world point of a contact label with the fingers posed as `fs`: on link l of a finger,
+/// fraction α of the segment between joint origins l-1 and l; on the palm (link 0), fraction α
+/// of the segment from the palm origin to the finger's base.
+pub fn label_point(hand: &Hand, fs: &[kinematics::Finger], l: &Label, i: usize) -> Result<Vector3<f64>, GraspError> {
+    if l.link == 0 {
+        if l.finger < 1 || l.finger as usize > hand.fingers.len() {
+            return Err(GraspError::new(
+                "contacts",
+                format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.fingers.len()),
+            ));
+        }
+        Ok(hand.palm_origin + l.alpha * (hand.base_origin(l.finger as usize - 1) - hand.palm_origin))
+    } else {
+        kinematics::link_point(fs, l.finger, l.link, l.alpha, i)
+    }
+}
+
+/// A grasp given by its contacts (SPEC §11): the hand posed at motor (synergy) angles `motors`,
+/// hard-finger contacts at the labels, the object centre given or the mean of the contacts, the
+/// normals given or pointing from each contact to the centre.
+pub struct ContactGrasp {
+    pub motors: Vec<f64>,
+    pub labels: Vec<Label>,
+    pub center: Option<Vector3<f64>>,
+    pub normals: Option<Vec<Vector3<f64>>>,
+}
+
+/// The grasp of [`ContactGrasp`] in the form `pgr evaluate` takes, and its contact points.
+pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fmax: f64) -> Result<(GraspParts, Vec<Vector3<f64>>), GraspError> {
+    if g.labels.is_empty() {
+        return Err(GraspError::new("contacts", "no contacts"));
+    }
+    if g.motors.len() != hand.n_motors {
+        return Err(GraspError::new("motors", format!("{} motor angles for a hand of {} motors", g.motors.len(), hand.n_motors)));
+    }
+    let fs = hand.fingers_at(&g.motors);
+    let points = g.labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i)).collect::<Result<Vec<_>, _>>()?;
+    let center = g.center.unwrap_or_else(|| points.iter().sum::<Vector3<f64>>() / points.len() as f64);
+    let normals = match &g.normals {
+        Some(n) if n.len() != points.len() => {
+            return Err(GraspError::new("normals", format!("{} normals for {} contacts", n.len(), points.len())));
+        }
+        Some(n) => n.clone(),
+        None => {
+            let mut out = Vec::with_capacity(points.len());
+            for (i, p) in points.iter().enumerate() {
+                let d = center - p;
+                if !(d.norm() > 1e-9) {
+                    return Err(GraspError::new("center", format!("contact {} lies at the object centre: no normal towards it", i + 1)));
+                }
+                out.push(d.normalize());
+            }
+            out
+        }
+    };
+    let finger: Vec<i64> = g.labels.iter().map(|l| l.finger).collect();
+    let link: Vec<i64> = g.labels.iter().map(|l| l.link).collect();
+    let jacobian = kinematics::hand_jacobian(&fs, &hand.joint_finger, &hand.joint_index, &points, &finger, &link)?;
+    let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
+    let parts = GraspParts {
+        points: flat(&points),
+        normals: flat(&normals),
+        center: center.iter().copied().collect(),
+        jacobian,
+        synergy: hand.synergy(&g.motors),
+        mu,
+        fmin,
+        fmax,
+        ..Default::default()
+    };
+    Ok((parts, points))
 }
 
 /// The grasp of an execution in the form `pgr evaluate` takes (Kq, Kz identity, Kc ones).

@@ -1,10 +1,12 @@
 //! Hand models as data (SPEC §7): fingers as DH rows, base transforms, the joint order with the
 //! virtual wrist, and the motor → joint coupling.
 //!
-//! A joint angle is a piecewise-linear function of one motor angle: `q = slope · m + b` on the
-//! segment with `xmin < m < xmax` (strict; no segment → q = 0). A fully actuated hand is the
-//! same format with one segment `(-inf, inf, 1, 0)` per joint (identity coupling). The local
-//! synergy matrix S (nq x n_motors) holds the active slopes; row 0 (the wrist) is zero.
+//! A joint angle is either a piecewise-linear function of one motor angle, `q = slope · m + b`
+//! on the segment with `xmin < m < xmax` (strict; no segment → q = 0) — the Vizzy hand — or a
+//! linear function of every synergy, `q = offset + Σ_i s_i · z_i` — the paradigmatic human hand
+//! of SPEC §11 (offset = mean posture, s = Santello's synergies). A fully actuated hand is one
+//! motor per joint with the segment `(-inf, inf, 1, 0)` (identity coupling). The local synergy
+//! matrix S (nq x n_motors) holds the active slopes; row 0 (the wrist) is zero.
 
 use crate::grasp::{Array2, GraspError};
 use crate::kinematics::Finger;
@@ -19,18 +21,46 @@ pub struct Segment {
     pub b: f64,
 }
 
-/// How one finger joint follows its motor.
+/// How one finger joint follows the motors (synergies).
 #[derive(Clone, Debug)]
-pub struct Coupling {
-    /// 0-based motor index
-    pub motor: usize,
-    pub segments: Vec<Segment>,
+pub enum Coupling {
+    /// `q = slope · m + b` of the active segment of one motor (0-based index)
+    Piecewise { motor: usize, segments: Vec<Segment> },
+    /// `q = offset + Σ_i slopes[i] · m_i` (one slope per motor)
+    Linear { offset: f64, slopes: Vec<f64> },
 }
 
 impl Coupling {
     /// (slope, b) of the active segment at motor angle `m`, (0, 0) when none is.
-    pub fn active(&self, m: f64) -> (f64, f64) {
-        self.segments.iter().find(|s| s.xmin < m && m < s.xmax).map(|s| (s.slope, s.b)).unwrap_or((0.0, 0.0))
+    fn active(segments: &[Segment], m: f64) -> (f64, f64) {
+        segments.iter().find(|s| s.xmin < m && m < s.xmax).map(|s| (s.slope, s.b)).unwrap_or((0.0, 0.0))
+    }
+
+    /// The joint angle at motor angles `m`.
+    pub fn angle(&self, m: &[f64]) -> f64 {
+        match self {
+            Coupling::Piecewise { motor, segments } => {
+                let (s, b) = Self::active(segments, m[*motor]);
+                s * m[*motor] + b
+            }
+            Coupling::Linear { offset, slopes } => offset + slopes.iter().zip(m).map(|(s, x)| s * x).sum::<f64>(),
+        }
+    }
+
+    /// The joint's row of the local synergy matrix at `m` (written into `row`, n_motors long).
+    pub fn slopes_into(&self, m: &[f64], row: &mut [f64]) {
+        match self {
+            Coupling::Piecewise { motor, segments } => row[*motor] = Self::active(segments, m[*motor]).0,
+            Coupling::Linear { slopes, .. } => row.copy_from_slice(slopes),
+        }
+    }
+
+    /// Whether motor `i` moves this joint.
+    pub fn drives(&self, i: usize) -> bool {
+        match self {
+            Coupling::Piecewise { motor, .. } => *motor == i,
+            Coupling::Linear { slopes, .. } => slopes.get(i).is_some_and(|&s| s != 0.0),
+        }
     }
 }
 
@@ -82,14 +112,29 @@ impl Hand {
                 return Err(GraspError::new("fingers", format!("finger {} has non-finite entries", f + 1)));
             }
             for (j, c) in fg.coupling.iter().enumerate() {
-                if c.motor >= n_motors {
-                    return Err(GraspError::new(
-                        "coupling",
-                        format!("finger {} joint {} names motor {}, the hand has motors 1..{}", f + 1, j + 1, c.motor + 1, n_motors),
-                    ));
-                }
-                if c.segments.iter().any(|s| s.xmin.is_nan() || s.xmax.is_nan() || !s.slope.is_finite() || !s.b.is_finite()) {
-                    return Err(GraspError::new("coupling", format!("finger {} joint {} has a non-numeric segment", f + 1, j + 1)));
+                match c {
+                    Coupling::Piecewise { motor, segments } => {
+                        if *motor >= n_motors {
+                            return Err(GraspError::new(
+                                "coupling",
+                                format!("finger {} joint {} names motor {}, the hand has motors 1..{}", f + 1, j + 1, motor + 1, n_motors),
+                            ));
+                        }
+                        if segments.iter().any(|s| s.xmin.is_nan() || s.xmax.is_nan() || !s.slope.is_finite() || !s.b.is_finite()) {
+                            return Err(GraspError::new("coupling", format!("finger {} joint {} has a non-numeric segment", f + 1, j + 1)));
+                        }
+                    }
+                    Coupling::Linear { offset, slopes } => {
+                        if slopes.len() != n_motors {
+                            return Err(GraspError::new(
+                                "coupling",
+                                format!("finger {} joint {} has {} synergy slopes, the hand has {} motors", f + 1, j + 1, slopes.len(), n_motors),
+                            ));
+                        }
+                        if !offset.is_finite() || slopes.iter().any(|v| !v.is_finite()) {
+                            return Err(GraspError::new("coupling", format!("finger {} joint {} has a non-finite slope", f + 1, j + 1)));
+                        }
+                    }
                 }
                 joint_finger.push(f as i64 + 1);
                 joint_index.push(j as i64 + 1);
@@ -104,15 +149,12 @@ impl Hand {
 
     /// Motors that drive finger `f` (0-based), ascending.
     pub fn motors_of(&self, f: usize) -> Vec<usize> {
-        let mut m: Vec<usize> = self.fingers[f].coupling.iter().map(|c| c.motor).collect();
-        m.sort_unstable();
-        m.dedup();
-        m
+        (0..self.n_motors).filter(|&i| self.fingers[f].coupling.iter().any(|c| c.drives(i))).collect()
     }
 
     /// Fingers (0-based, in finger order) that motor `i` drives.
     pub fn fingers_of(&self, i: usize) -> Vec<usize> {
-        (0..self.fingers.len()).filter(|&f| self.fingers[f].coupling.iter().any(|c| c.motor == i)).collect()
+        (0..self.fingers.len()).filter(|&f| self.fingers[f].coupling.iter().any(|c| c.drives(i))).collect()
     }
 
     /// Kinematic finger `f` (0-based) at motor angles `m`.
@@ -122,10 +164,7 @@ impl Hand {
             .dh
             .iter()
             .zip(&fg.coupling)
-            .map(|(r, c)| {
-                let (s, b) = c.active(m[c.motor]);
-                [r[0], r[1], r[2] + s * m[c.motor] + b, r[3]]
-            })
+            .map(|(r, c)| [r[0], r[1], r[2] + c.angle(m), r[3]])
             .collect();
         Finger { base: fg.base, dh }
     }
@@ -140,8 +179,7 @@ impl Hand {
         let mut q = vec![0.0];
         for fg in &self.fingers {
             for c in &fg.coupling {
-                let (s, b) = c.active(m[c.motor]);
-                q.push(s * m[c.motor] + b);
+                q.push(c.angle(m));
             }
         }
         q
@@ -154,7 +192,7 @@ impl Hand {
         let mut j = 1;
         for fg in &self.fingers {
             for c in &fg.coupling {
-                s.data[j * nz + c.motor] = c.active(m[c.motor]).0;
+                c.slopes_into(m, &mut s.data[j * nz..(j + 1) * nz]);
                 j += 1;
             }
         }
@@ -222,7 +260,7 @@ pub(crate) mod tests {
         let mk = |base, dh: &Vec<[f64; 4]>, motor: usize, t: &[Vec<Segment>; 3]| FingerModel {
             base,
             dh: dh.clone(),
-            coupling: t.iter().map(|s| Coupling { motor, segments: s.clone() }).collect(),
+            coupling: t.iter().map(|s| Coupling::Piecewise { motor, segments: s.clone() }).collect(),
         };
         Hand::new(
             vec![

@@ -54,7 +54,7 @@ fn finger_of<'a>(fingers: &'a [Finger], f: i64, i: usize) -> Result<&'a Finger, 
     if f < 1 || f as usize > fingers.len() {
         return Err(GraspError::new(
             "finger",
-            format!("contact {} names finger {}, the hand has fingers 1..{}", i, f, fingers.len()),
+            format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, f, fingers.len()),
         ));
     }
     Ok(&fingers[f as usize - 1])
@@ -67,7 +67,7 @@ pub fn link_point(fingers: &[Finger], finger: i64, link: i64, alpha: f64, i: usi
     if link < 1 || link as usize > fg.dh.len() {
         return Err(GraspError::new(
             "link",
-            format!("contact {} names link {} of finger {}, which has links 1..{}", i, link, finger, fg.dh.len()),
+            format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, link, finger, fg.dh.len()),
         ));
     }
     let o = fg.origins();
@@ -109,14 +109,14 @@ pub fn hand_jacobian(
         };
         let l = link[i];
         if l < 0 {
-            return Err(GraspError::new("link", format!("contact {} has link {} (< 0)", i, l)));
+            return Err(GraspError::new("link", format!("contact {} has link {} (< 0)", i + 1, l)));
         }
         if l > 0 {
             let fg = finger_of(fingers, finger[i], i)?;
             if l as usize > fg.dh.len() {
                 return Err(GraspError::new(
                     "link",
-                    format!("contact {} names link {} of finger {}, which has links 1..{}", i, l, finger[i], fg.dh.len()),
+                    format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, l, finger[i], fg.dh.len()),
                 ));
             }
         }
