@@ -25,9 +25,11 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from pgr_cli import _core
-from pgr_cli.examples import example_row
+from pgr_cli.config import load_hand
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import find_mat_files, mat_to_row
+
+VIZZY = Path(__file__).resolve().parents[1] / "grasps" / "hands" / "vizzy.yaml"
 
 HEURISTICS = ["bf", "h1", "h2", "h3", "h4"]
 # SPEC §6: reference MATLAB (parfor) seconds
@@ -45,8 +47,10 @@ MOTORS = (2.0, 1.6, 1.6)
 
 
 def synthetic(nc: int) -> dict:
-    """The synthetic family: the Vizzy hand at one pose, the first nc contact sites."""
-    return row_to_grasp(example_row(f"syn{nc:02d}", MOTORS, SITES[:nc]))
+    """The synthetic family: the Vizzy hand at one pose, the first nc contact sites (object
+    centre at their mean, normals towards it)."""
+    run = _core.contact_grasps(load_hand(VIZZY).core(), np.array(MOTORS), [{"contacts": np.array(SITES[:nc], dtype=float)}], 0.8, 1.0, 30.0)[0]
+    return {k: run[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {"mu": 0.8, "fmin": 1.0, "fmax": 30.0}
 
 
 def mat_grasps(folder: Path, names: list[str] | None = None) -> list[tuple[str, dict]]:
