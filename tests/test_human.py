@@ -155,3 +155,18 @@ def test_bad_contact_names_the_grasp_and_line(pgr, tmp_path):
     code, _, err = pgr("grasp", tmp_path / "g.yaml", "-o", out)
     assert code == 2 and not out.exists()
     assert "line 4" in err and "finger 7" in err and "'bad'" in err
+
+
+def test_compat_none_is_the_default_frame(pgr, tmp_path):
+    grasps = tmp_path / "h.parquet"
+    assert pgr("grasp", STUDY, "-o", grasps)[0] == 0
+    out = {}
+    for mode in ("none", "syngrasp"):
+        res = tmp_path / f"{mode}.parquet"
+        assert pgr("evaluate", grasps, "-H", "h4", "--compat", mode, "-o", res)[0] == 0
+        out[mode] = pq.read_table(res).to_pylist()
+    default = tmp_path / "default.parquet"
+    assert pgr("evaluate", grasps, "-H", "h4", "-o", default)[0] == 0
+    assert [r["pgr"] for r in pq.read_table(default).to_pylist()] == [r["pgr"] for r in out["none"]]
+    assert [r["compat"] for r in out["syngrasp"]] == [True] * 8
+    assert [r["pgr"] for r in out["syngrasp"]] != [r["pgr"] for r in out["none"]]

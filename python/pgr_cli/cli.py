@@ -81,6 +81,7 @@ class Solver(str, Enum):
 
 class Compat(str, Enum):
     syngrasp = "syngrasp"
+    none = "none"
 
 
 def parse_count(value: str | int) -> int:
@@ -127,7 +128,7 @@ def evaluate_cmd(
     ] = [Heuristic.h4],  # noqa: B006 - Typer reads the default from here
     objective: Annotated[Objective, typer.Option(help="quality index (SPEC §4a / §4b)")] = Objective.syngrasp,
     compat: Annotated[
-        Optional[Compat], typer.Option(help="reference quirk: state-2 keeps world z (reproduces the paper)")
+        Optional[Compat], typer.Option(help="syngrasp: the reference quirk, state-2 keeps world z (reproduces the paper); none: off")
     ] = None,
     solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index")] = Solver.newton,
     kg: Annotated[int, typer.Option(help="contacts in state 1 for h2/h3")] = 3,
@@ -147,7 +148,7 @@ def evaluate_cmd(
     settings = Settings(
         heuristics=[h.value for h in heuristic],
         objective=objective.value,
-        compat=compat is not None,
+        compat=compat is Compat.syngrasp,
         kg=kg,
         solver=solver.value,
         mu=mu,
@@ -278,7 +279,7 @@ def posegrid_cmd(
     heuristic: Annotated[Optional[Heuristic], typer.Option("--heuristic", "-H", help="combination set (default: the file, else bf)")] = None,
     objective: Annotated[Optional[Objective], typer.Option(help="quality index (default: the file, else syngrasp)")] = None,
     compat: Annotated[
-        Optional[Compat], typer.Option(help="reference quirk: state-2 keeps world z (default: the file)")
+        Optional[Compat], typer.Option(help="syngrasp: reference quirk (state-2 keeps world z); none: off (default: the file)")
     ] = None,
     threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
 ) -> None:
@@ -289,6 +290,8 @@ def posegrid_cmd(
 
     cfg, hand = load_posegrid_config(config)
     overrides = {k: v.value for k, v in (("heuristic", heuristic), ("objective", objective), ("compat", compat)) if v is not None}
+    if overrides.get("compat") == "none":
+        overrides["compat"] = None  # --compat none switches off a quirk the file asks for
     cfg = cfg.model_copy(update=overrides)
     started = time.perf_counter()
     with _progress(_stderr()) as bar:
