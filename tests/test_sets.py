@@ -1,0 +1,51 @@
+"""The combination sets of SPEC §5: counts for nc = 1..13 against the formulas, the rules of
+each set and the enumeration order (which decides ties)."""
+
+from __future__ import annotations
+
+from math import comb
+
+import pytest
+
+from pgr_cli import _core
+
+
+def formula(h: str, nc: int, kg: int = 3) -> int:
+    return {
+        "bf": 3**nc,
+        "h2": comb(nc, kg),
+        "h3": comb(nc, kg) * 2 ** (nc - kg) if nc >= kg else 0,
+        "h4": comb(nc, 2) * (comb(nc - 2, 2) + comb(nc - 2, 3)) if nc >= 4 else 3**nc,
+    }[h]
+
+
+@pytest.mark.parametrize("nc", range(1, 14))
+@pytest.mark.parametrize("h", ["bf", "h2", "h3", "h4"])
+def test_counts_follow_the_formulas(h, nc):
+    assert _core.count_combinations(h, nc) == formula(h, nc)
+
+
+@pytest.mark.parametrize("nc", range(1, 9))
+def test_sets_enumerate_what_they_count_by_their_rule(nc):
+    rules = {
+        "bf": lambda s: True,
+        "h2": lambda s: s.count("1") == 3 and s.count("3") == nc - 3,
+        "h3": lambda s: s.count("1") == 3 and s.count("1") + s.count("2") + s.count("3") == nc,
+        "h4": (lambda s: s.count("1") == 2 and s.count("2") in (2, 3)) if nc >= 4 else (lambda s: True),
+    }
+    for h, rule in rules.items():
+        combos = _core.list_combinations(h, nc)
+        assert len(combos) == formula(h, nc) == len(set(combos)), h
+        assert all(len(c) == nc and rule(c) for c in combos), h
+        # a cursor started anywhere agrees with the enumeration from the start
+        for start in range(0, len(combos), max(1, len(combos) // 7)):
+            assert _core.list_combinations(h, nc, start=start, limit=3) == combos[start : start + 3]
+
+
+def test_enumeration_order():
+    assert _core.list_combinations("bf", 2) == ["11", "12", "13", "21", "22", "23", "31", "32", "33"]
+    assert _core.list_combinations("h2", 4) == ["1113", "1131", "1311", "3111"]
+    assert _core.list_combinations("h3", 4)[:4] == ["1112", "1113", "1121", "1131"]
+    # h4: state-1 pairs in order; inside, the 2-subsets then the 3-subsets of the rest as state 2
+    assert _core.list_combinations("h4", 5)[:5] == ["11223", "11232", "11322", "11222", "12123"]
+    assert _core.count_combinations("h2", 5, kg=2) == 10
