@@ -131,7 +131,7 @@ def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -
     cols: dict[str, Any] = {
         "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
         **{k: out[k] for k in ("heuristic", "pgr", "pcr", "best_states", "n_contacts")},
-        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed")},
+        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "error")},
     }
     for key in ("mu", "fmin", "fmax"):
         cols[key] = np.array([g[key] for _, _, g in batch], dtype=np.float64)[index]

@@ -13,7 +13,7 @@ from typing import Annotated, Any, Callable, Optional
 
 import typer
 
-from .errors import OptionError, PgrError
+from .errors import EvaluationFailed, InputError, OptionError, PgrError
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
     from typer import TyperException as _ClickError
@@ -160,7 +160,7 @@ def evaluate_cmd(
     if _same_file(out, grasps):
         raise OptionError("-o", f"{out} is the input file")
     n_grasps = count_rows(grasps)
-    summary = _Summary(settings.heuristics)
+    summary = _Summary(settings.heuristics, os.fspath(grasps))
     started = time.perf_counter()
     console = _stderr()
     with _progress(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
@@ -175,20 +175,37 @@ def evaluate_cmd(
             summary.add(batch)
             bar.advance(rows, batch.num_rows // len(settings.heuristics))
     summary.print(_stdout(), time.perf_counter() - started, out)
+    summary.check(out)
 
 
 class _Summary:
-    """Per heuristic: grasps, mean PGR (over finite values), seconds, combinations, admissible."""
+    """Per heuristic: grasps, mean PGR (over finite values), seconds, combinations, admissible,
+    failed solves; and the (grasp, heuristic) pairs that failed as a whole."""
 
-    COLUMNS = ("grasps", "pgr_count", "pgr_sum", "seconds", "combinations", "admissible")
+    COLUMNS = ("grasps", "pgr_count", "pgr_sum", "seconds", "combinations", "admissible", "failed")
+    SHOWN_ERRORS = 20
 
-    def __init__(self, heuristics: tuple[str, ...]) -> None:
+    def __init__(self, heuristics: tuple[str, ...], label: str) -> None:
         self.totals = {h: dict.fromkeys(self.COLUMNS, 0) for h in heuristics}
+        self.label = label
+        self.rows = 0  # results rows so far: grasp-major, one per heuristic
+        self.errors = 0
+        self.pairs_with_failed_solves = 0
 
     def add(self, batch) -> None:
         import numpy as np
 
         names = np.asarray(batch.column("heuristic").to_pylist())
+        n_failed = batch.column("n_failed").to_numpy()
+        self.pairs_with_failed_solves += int((n_failed > 0).sum())
+        for k, (gid, h, message) in enumerate(zip(batch.column("grasp_id").to_pylist(), names,
+                                                  batch.column("error").to_pylist())):
+            if message is not None:
+                self.errors += 1
+                if self.errors <= self.SHOWN_ERRORS:
+                    row = (self.rows + k) // len(self.totals)
+                    log.warning("%s", InputError(self.label, f"heuristic {h}: {message}", row=row, grasp_id=gid))
+        self.rows += batch.num_rows
         pgr = batch.column("pgr").to_numpy()
         for h, t in self.totals.items():
             rows = names == h
@@ -199,19 +216,30 @@ class _Summary:
             t["seconds"] += float(batch.column("seconds").to_numpy()[rows].sum())
             t["combinations"] += int(batch.column("n_combinations").to_numpy()[rows].sum())
             t["admissible"] += int(batch.column("n_admissible").to_numpy()[rows].sum())
+            t["failed"] += int(n_failed[rows].sum())
 
     def print(self, console, wall: float, out: Path) -> None:
         from rich.table import Table
 
         table = Table(title=f"PGR summary ({wall:.2f} s wall)")
-        for name in ("heuristic", "grasps", "mean PGR", "seconds", "combinations", "admissible"):
+        for name in ("heuristic", "grasps", "mean PGR", "seconds", "combinations", "admissible", "failed"):
             table.add_column(name, justify="left" if name == "heuristic" else "right")
         for h, t in self.totals.items():
             mean = f"{t['pgr_sum'] / t['pgr_count']:.4g}" if t["pgr_count"] else "-"
             table.add_row(h, str(t["grasps"]), mean, f"{t['seconds']:.3f}", f"{t['combinations']:,}",
-                          f"{t['admissible']:,}")
+                          f"{t['admissible']:,}", f"{t['failed']:,}")
         console.print(table)
         console.print(f"wrote {out}")
+
+    def check(self, out: Path) -> None:
+        """Warn about failed solves; raise EvaluationFailed (exit 1) if any pair failed."""
+        if self.pairs_with_failed_solves:
+            log.warning("%d (grasp, heuristic) pairs have combinations whose solve failed; they were scored as "
+                        "inadmissible (column n_failed of %s)", self.pairs_with_failed_solves, out)
+        if self.errors:
+            more = f" ({self.errors - self.SHOWN_ERRORS} not listed above)" if self.errors > self.SHOWN_ERRORS else ""
+            raise EvaluationFailed(f"{self.errors} of {self.rows} (grasp, heuristic) evaluations failed{more}; "
+                                   f"their rows in {out} have the error column set and PGR NaN")
 
 
 @_command("import-syngrasp")

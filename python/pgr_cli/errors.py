@@ -61,3 +61,10 @@ class OptionError(PgrError):
         self.option = option
         self.message = message
         super().__init__(f"option {option}: {message}")
+
+
+class EvaluationFailed(PgrError):
+    """Some (grasp, heuristic) pairs failed inside the core; their rows carry an ``error``
+    (exit code 1, after the results file has been written)."""
+
+    exit_code = 1

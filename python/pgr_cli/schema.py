@@ -77,6 +77,7 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("fmin", _F64, True, "", "N", "minimum normal force used"),
     Column("fmax", _F64, True, "", "N", "maximum force used"),
     Column("kg", pa.int64(), True, "", "", "contacts in state 1 for h2/h3"),
+    Column("error", pa.string(), False, "", "", "why this (grasp, heuristic) pair has no result (an internal error, the run exits with code 1); null when fine"),
 )
 
 GRASP_SCHEMA = pa.schema([c.field() for c in GRASP_COLUMNS])

@@ -7,7 +7,7 @@ use crate::kinematics::{self, Finger};
 use crate::objective::{Objective, Solver};
 use crate::quasistatic::{Forces, Model, StateTwoFrame};
 use crate::search::{self, BatchError, Control, Eval, Scratch, Settings};
-use crate::states::{states_string, CombinationSet, Heuristic};
+use crate::states::{states_string, CombinationSet, Heuristic, COUNT_OVERFLOW};
 use nalgebra::{Matrix4, Vector3};
 use numpy::{PyArray1, PyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
@@ -35,19 +35,31 @@ fn grasp_err(py: Python<'_>, index: usize, e: GraspError) -> PyErr {
     err
 }
 
-/// Run `f`, turning a panic into a RuntimeError.
+fn internal_error(msg: &str) -> PyErr {
+    PyRuntimeError::new_err(format!("internal error in pgr's core (please report): {}", msg))
+}
+
+/// Run `f`, turning a panic into a RuntimeError. Every `#[pyfunction]` runs inside it.
 fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
-    match catch_unwind(AssertUnwindSafe(f)) {
-        Ok(r) => r,
-        Err(p) => {
-            let msg = p
-                .downcast_ref::<&str>()
-                .map(|s| s.to_string())
-                .or_else(|| p.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "unknown panic".into());
-            Err(PyRuntimeError::new_err(format!("internal error in pgr's core (please report): {}", msg)))
-        }
+    catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|p| Err(internal_error(&search::panic_message(p.as_ref()))))
+}
+
+/// Contact counts beyond this are refused by the set functions (their cursors hold nc states).
+const MAX_CONTACTS: usize = 1 << 16;
+
+/// The grasp-independent set of a heuristic (not h1), for the set functions.
+fn fixed_set(heuristic: &str, nc: usize, kg: usize) -> PyResult<CombinationSet> {
+    let h = self::heuristic(heuristic)?;
+    if nc > MAX_CONTACTS {
+        return Err(PyValueError::new_err(format!("nc = {} contacts is more than {} are supported", nc, MAX_CONTACTS)));
     }
+    CombinationSet::for_heuristic(h, nc, kg).ok_or_else(|| PyValueError::new_err("the h1 set depends on the grasp (its PCR optimum)"))
+}
+
+/// Fault injection for the tests of the failure path: `PGR_INJECT_PANIC=<k>` makes every
+/// search of the k-th grasp of an `evaluate` call panic inside the core.
+fn injected_panic() -> Option<usize> {
+    std::env::var("PGR_INJECT_PANIC").ok().and_then(|v| v.trim().parse().ok())
 }
 
 /// A float array of any shape, in logical (row-major) order, with its shape.
@@ -138,7 +150,7 @@ fn settings(objective: &str, compat: bool, kg: usize, solver: &str) -> PyResult<
 
 #[pyfunction]
 fn version() -> &'static str {
-    env!("CARGO_PKG_VERSION")
+    env!("CARGO_PKG_VERSION") // cannot panic
 }
 
 #[pyfunction]
@@ -149,31 +161,31 @@ fn check_grasp(py: Python<'_>, grasp: &Bound<'_, PyAny>) -> PyResult<Vec<String>
 #[pyfunction]
 #[pyo3(signature = (heuristic, nc, kg = 3))]
 fn count_combinations(heuristic: &str, nc: usize, kg: usize) -> PyResult<u64> {
-    let h = self::heuristic(heuristic)?;
-    CombinationSet::for_heuristic(h, nc, kg)
-        .map(|s| s.count())
-        .ok_or_else(|| PyValueError::new_err("the h1 set depends on the grasp (its PCR optimum)"))
+    guarded(|| Ok(fixed_set(heuristic, nc, kg)?.count()))
 }
 
 #[pyfunction]
 #[pyo3(signature = (heuristic, nc, kg = 3, start = 0, limit = 100_000))]
 fn list_combinations(heuristic: &str, nc: usize, kg: usize, start: u64, limit: u64) -> PyResult<Vec<String>> {
-    let h = self::heuristic(heuristic)?;
-    let set = CombinationSet::for_heuristic(h, nc, kg)
-        .ok_or_else(|| PyValueError::new_err("the h1 set depends on the grasp (its PCR optimum)"))?;
-    let mut out = Vec::new();
-    if start >= set.count() {
-        return Ok(out);
-    }
-    let mut cur = set.cursor(start);
-    let end = start.saturating_add(limit).min(set.count());
-    for k in start..end {
-        if k > start {
-            cur.advance();
+    guarded(|| {
+        let set = fixed_set(heuristic, nc, kg)?;
+        if set.count() == COUNT_OVERFLOW {
+            return Err(PyValueError::new_err(format!("the {} set of {} contacts has more than 2^64 combinations", heuristic, nc)));
         }
-        out.push(states_string(cur.states()));
-    }
-    Ok(out)
+        let mut out = Vec::new();
+        if start >= set.count() {
+            return Ok(out);
+        }
+        let mut cur = set.cursor(start);
+        let end = start.saturating_add(limit).min(set.count());
+        for k in start..end {
+            if k > start {
+                cur.advance();
+            }
+            out.push(states_string(cur.states()));
+        }
+        Ok(out)
+    })
 }
 
 #[pyfunction]
@@ -234,87 +246,90 @@ fn evaluate<'py>(
     max_combinations: u64,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let st = settings(objective, compat, kg, solver)?;
-    let hs: Vec<Heuristic> = heuristics.iter().map(|h| heuristic(h)).collect::<PyResult<_>>()?;
-    if hs.is_empty() {
-        return Err(PyValueError::new_err("no heuristic given"));
-    }
-    let mut gs = Vec::with_capacity(grasps.len());
-    for (i, g) in grasps.iter().enumerate() {
-        let (g, _) = guarded(|| grasp_from_dict(g).map_err(|e| grasp_err(py, i, e)))?;
-        gs.push(g);
-    }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| PyRuntimeError::new_err(format!("cannot start worker threads: {}", e)))?;
-    let control = Control::default();
-    let (tx, rx) = mpsc::channel();
-    let rx = Mutex::new(rx);
-    let result = std::thread::scope(|scope| -> PyResult<Vec<search::Row>> {
-        let (gs, hs, control) = (&gs, &hs, &control);
-        scope.spawn(move || {
-            let r = catch_unwind(AssertUnwindSafe(|| pool.install(|| search::evaluate_batch(gs, hs, &st, max_combinations, control))));
-            let _ = tx.send(r);
-        });
-        loop {
-            let got = py.detach(|| match rx.lock() {
-                Ok(r) => r.recv_timeout(Duration::from_millis(100)),
-                Err(_) => Err(mpsc::RecvTimeoutError::Disconnected),
-            });
-            let got = match got {
-                Ok(r) => Some(r),
-                Err(mpsc::RecvTimeoutError::Timeout) => None,
-                Err(mpsc::RecvTimeoutError::Disconnected) => return Err(PyRuntimeError::new_err("the worker thread vanished")),
-            };
-            let stop = |e: PyErr| {
-                control.cancel.store(true, Ordering::Relaxed);
-                // wait for the workers to stop (they check every few milliseconds)
-                py.detach(|| {
-                    if let Ok(r) = rx.lock() {
-                        let _ = r.recv();
-                    }
-                });
-                e
-            };
-            if let Some(r) = got {
-                if let Some(cb) = &progress {
-                    let d = control.done.load(Ordering::Relaxed);
-                    cb.call1((d, control.total.load(Ordering::Relaxed))).map_err(stop)?;
-                }
-                return match r {
-                    Ok(Ok(rows)) => Ok(rows),
-                    Ok(Err(BatchError::Limit { index, heuristic, count, limit })) => {
-                        let err = CombinationLimitError::new_err((index, heuristic.name(), count, limit));
-                        let v = err.value(py);
-                        let _ = v.setattr("index", index);
-                        let _ = v.setattr("heuristic", heuristic.name());
-                        let _ = v.setattr("count", count);
-                        let _ = v.setattr("limit", limit);
-                        Err(err)
-                    }
-                    Ok(Err(BatchError::Cancelled)) => Err(PyKeyboardInterrupt::new_err("interrupted")),
-                    Err(_) => Err(PyRuntimeError::new_err("internal error in pgr's core (a worker panicked; please report)")),
-                };
-            }
-            py.check_signals().map_err(stop)?;
-            if let Some(cb) = &progress {
-                cb.call1((control.done.load(Ordering::Relaxed), control.total.load(Ordering::Relaxed))).map_err(stop)?;
-            }
+    guarded(|| {
+        let st = settings(objective, compat, kg, solver)?;
+        let hs: Vec<Heuristic> = heuristics.iter().map(|h| heuristic(h)).collect::<PyResult<_>>()?;
+        if hs.is_empty() {
+            return Err(PyValueError::new_err("no heuristic given"));
         }
-    })?;
-    let out = PyDict::new(py);
-    out.set_item("grasp_index", PyArray1::from_iter(py, result.iter().map(|r| r.grasp_index as i64)))?;
-    out.set_item("heuristic", result.iter().map(|r| r.heuristic.name()).collect::<Vec<_>>())?;
-    out.set_item("pgr", PyArray1::from_iter(py, result.iter().map(|r| r.pgr)))?;
-    out.set_item("pcr", PyArray1::from_iter(py, result.iter().map(|r| r.pcr)))?;
-    out.set_item("best_states", result.iter().map(|r| r.best_states.clone()).collect::<Vec<_>>())?;
-    out.set_item("n_contacts", PyArray1::from_iter(py, result.iter().map(|r| r.n_contacts as i64)))?;
-    out.set_item("n_combinations", PyArray1::from_iter(py, result.iter().map(|r| r.n_combinations as i64)))?;
-    out.set_item("n_admissible", PyArray1::from_iter(py, result.iter().map(|r| r.n_admissible as i64)))?;
-    out.set_item("n_failed", PyArray1::from_iter(py, result.iter().map(|r| r.n_failed as i64)))?;
-    out.set_item("seconds", PyArray1::from_iter(py, result.iter().map(|r| r.seconds)))?;
-    Ok(out)
+        let mut gs = Vec::with_capacity(grasps.len());
+        for (i, g) in grasps.iter().enumerate() {
+            let (g, _) = grasp_from_dict(g).map_err(|e| grasp_err(py, i, e))?;
+            gs.push(g);
+        }
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start worker threads: {}", e)))?;
+        let control = Control { inject_panic: injected_panic(), ..Control::default() };
+        let (tx, rx) = mpsc::channel();
+        let rx = Mutex::new(rx);
+        let result = std::thread::scope(|scope| -> PyResult<Vec<search::Row>> {
+            let (gs, hs, control) = (&gs, &hs, &control);
+            scope.spawn(move || {
+                let r = catch_unwind(AssertUnwindSafe(|| pool.install(|| search::evaluate_batch(gs, hs, &st, max_combinations, control))));
+                let _ = tx.send(r);
+            });
+            loop {
+                let got = py.detach(|| match rx.lock() {
+                    Ok(r) => r.recv_timeout(Duration::from_millis(100)),
+                    Err(_) => Err(mpsc::RecvTimeoutError::Disconnected),
+                });
+                let got = match got {
+                    Ok(r) => Some(r),
+                    Err(mpsc::RecvTimeoutError::Timeout) => None,
+                    Err(mpsc::RecvTimeoutError::Disconnected) => return Err(PyRuntimeError::new_err("the worker thread vanished")),
+                };
+                let stop = |e: PyErr| {
+                    control.cancel.store(true, Ordering::Relaxed);
+                    // wait for the workers to stop (they check every few milliseconds)
+                    py.detach(|| {
+                        if let Ok(r) = rx.lock() {
+                            let _ = r.recv();
+                        }
+                    });
+                    e
+                };
+                if let Some(r) = got {
+                    if let Some(cb) = &progress {
+                        let d = control.done.load(Ordering::Relaxed);
+                        cb.call1((d, control.total.load(Ordering::Relaxed))).map_err(stop)?;
+                    }
+                    return match r {
+                        Ok(Ok(rows)) => Ok(rows),
+                        Ok(Err(BatchError::Limit { index, heuristic, count, limit })) => {
+                            let err = CombinationLimitError::new_err((index, heuristic.name(), count, limit));
+                            let v = err.value(py);
+                            let _ = v.setattr("index", index);
+                            let _ = v.setattr("heuristic", heuristic.name());
+                            let _ = v.setattr("count", count);
+                            let _ = v.setattr("limit", limit);
+                            Err(err)
+                        }
+                        Ok(Err(BatchError::Cancelled)) => Err(PyKeyboardInterrupt::new_err("interrupted")),
+                        Err(p) => Err(internal_error(&format!("a worker panicked: {}", search::panic_message(p.as_ref())))),
+                    };
+                }
+                py.check_signals().map_err(stop)?;
+                if let Some(cb) = &progress {
+                    cb.call1((control.done.load(Ordering::Relaxed), control.total.load(Ordering::Relaxed))).map_err(stop)?;
+                }
+            }
+        })?;
+        let out = PyDict::new(py);
+        out.set_item("grasp_index", PyArray1::from_iter(py, result.iter().map(|r| r.grasp_index as i64)))?;
+        out.set_item("heuristic", result.iter().map(|r| r.heuristic.name()).collect::<Vec<_>>())?;
+        out.set_item("pgr", PyArray1::from_iter(py, result.iter().map(|r| r.pgr)))?;
+        out.set_item("pcr", PyArray1::from_iter(py, result.iter().map(|r| r.pcr)))?;
+        out.set_item("best_states", result.iter().map(|r| r.best_states.clone()).collect::<Vec<_>>())?;
+        out.set_item("n_contacts", PyArray1::from_iter(py, result.iter().map(|r| r.n_contacts as i64)))?;
+        out.set_item("n_combinations", PyArray1::from_iter(py, result.iter().map(|r| r.n_combinations as i64)))?;
+        out.set_item("n_admissible", PyArray1::from_iter(py, result.iter().map(|r| r.n_admissible as i64)))?;
+        out.set_item("n_failed", PyArray1::from_iter(py, result.iter().map(|r| r.n_failed as i64)))?;
+        out.set_item("seconds", PyArray1::from_iter(py, result.iter().map(|r| r.seconds)))?;
+        out.set_item("error", result.iter().map(|r| r.error.clone()).collect::<Vec<_>>())?;
+        Ok(out)
+    })
 }
 
 fn fingers(bases: &[Bound<'_, PyAny>], dh: &[Bound<'_, PyAny>]) -> Result<Vec<Finger>, GraspError> {
@@ -406,8 +421,21 @@ fn hand_jacobian<'py>(
     })
 }
 
+/// Panics are caught and reported as exceptions or `error` values; the default hook would also
+/// print them to stderr (breaking the one-line error contract), so it only runs when
+/// `PGR_DEBUG` is set.
+fn quiet_panics() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        if std::env::var_os("PGR_DEBUG").is_some() {
+            default(info);
+        }
+    }));
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    quiet_panics();
     m.add("GraspInputError", m.py().get_type::<GraspInputError>())?;
     m.add("CombinationLimitError", m.py().get_type::<CombinationLimitError>())?;
     m.add_function(wrap_pyfunction!(version, m)?)?;

@@ -11,6 +11,8 @@ use crate::objective::{self, Objective, ObjectiveWorkspace, Quality, Solver};
 use crate::quasistatic::{Forces, Model, StateTwoFrame, Workspace};
 use crate::states::{states_string, CombinationSet, Heuristic};
 use rayon::prelude::*;
+use std::any::Any;
+use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
@@ -36,6 +38,9 @@ pub struct Control {
     pub cancel: AtomicBool,
     pub done: AtomicU64,
     pub total: AtomicU64,
+    /// Fault injection for tests of the failure path: every search of the grasp with this
+    /// index (in the batch) panics, as an internal error would.
+    pub inject_panic: Option<usize>,
 }
 
 impl Control {
@@ -236,6 +241,19 @@ pub fn search(model: &Model<'_>, set: &CombinationSet, settings: &Settings, cont
     Ok(Outcome { pgr, best, n_combinations: n, n_admissible: partial.admissible, n_failed: partial.failed })
 }
 
+/// The message of a caught panic payload.
+pub fn panic_message(p: &(dyn Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Run `f`, turning a panic into the error text of a results row.
+fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    catch_unwind(AssertUnwindSafe(f)).map_err(|p| format!("internal error: {}", panic_message(p.as_ref())))
+}
+
 /// One row of a batch evaluation.
 #[derive(Clone, Debug)]
 pub struct Row {
@@ -249,6 +267,9 @@ pub struct Row {
     pub n_admissible: u64,
     pub n_failed: u64,
     pub seconds: f64,
+    /// Why this (grasp, heuristic) pair has no result (an internal error caught in it); the
+    /// numbers are then NaN / 0 and the batch goes on.
+    pub error: Option<String>,
 }
 
 /// Why a batch did not finish.
@@ -261,7 +282,9 @@ pub enum BatchError {
 
 /// Evaluate every (grasp, heuristic) pair, grasp-major. All sets are sized first, so a batch
 /// over the limit is refused before any work; then pairs run one after the other, each
-/// parallel over its combinations (so `seconds` is the wall time of that pair alone).
+/// parallel over its combinations (so `seconds` is the wall time of that pair alone). A panic
+/// inside one grasp's PCR or one pair's search is caught there: that pair gets a row with
+/// [`Row::error`] set and the batch goes on.
 pub fn evaluate_batch(
     grasps: &[Grasp],
     heuristics: &[Heuristic],
@@ -270,23 +293,31 @@ pub fn evaluate_batch(
     control: &Control,
 ) -> Result<Vec<Row>, BatchError> {
     let models: Vec<Model<'_>> = grasps.iter().map(|g| Model::new(g, settings.frame)).collect();
-    let pcrs: Vec<(Pcr, f64)> = models
+    let pcrs: Vec<Result<(Pcr, f64), String>> = models
         .par_iter()
         .map(|m| {
-            let t = Instant::now();
-            let p = pcr(m, settings);
-            (p, t.elapsed().as_secs_f64())
+            caught(|| {
+                let t = Instant::now();
+                let p = pcr(m, settings);
+                (p, t.elapsed().as_secs_f64())
+            })
         })
         .collect();
     let mut plans = Vec::with_capacity(grasps.len() * heuristics.len());
     let mut total: u64 = 0;
-    for (i, (g, (p, _))) in grasps.iter().zip(&pcrs).enumerate() {
+    for (i, (g, p)) in grasps.iter().zip(&pcrs).enumerate() {
         for &h in heuristics {
-            let set = combination_set(h, g.nc, settings.kg, p);
-            if set.count() > max_combinations {
-                return Err(BatchError::Limit { index: i, heuristic: h, count: set.count(), limit: max_combinations });
+            let set = match p {
+                Ok((p, _)) => caught(|| combination_set(h, g.nc, settings.kg, p)),
+                Err(e) if h == Heuristic::H1 => Err(e.clone()),
+                Err(_) => Ok(CombinationSet::for_heuristic(h, g.nc, settings.kg).expect("grasp-independent set")),
+            };
+            if let Ok(set) = &set {
+                if set.count() > max_combinations {
+                    return Err(BatchError::Limit { index: i, heuristic: h, count: set.count(), limit: max_combinations });
+                }
+                total = total.saturating_add(set.count());
             }
-            total = total.saturating_add(set.count());
             plans.push((i, h, set));
         }
     }
@@ -294,22 +325,64 @@ pub fn evaluate_batch(
     let mut rows = Vec::with_capacity(plans.len());
     for (i, h, set) in plans {
         let t = Instant::now();
-        let out = search(&models[i], &set, settings, control).map_err(|_| BatchError::Cancelled)?;
+        let done_before = control.done.load(Ordering::Relaxed);
+        let out = match &set {
+            Err(e) => Err(e.clone()),
+            Ok(set) => caught(|| {
+                if control.inject_panic == Some(i) {
+                    panic!("injected fault in grasp {} ({})", i, h);
+                }
+                search(&models[i], set, settings, control)
+            }),
+        };
+        let out = match out {
+            Ok(r) => Ok(r.map_err(|_| BatchError::Cancelled)?),
+            Err(e) => {
+                // count the pair's combinations as done, so that progress still reaches the total
+                let count = set.as_ref().map_or(0, |s| s.count());
+                let seen = control.done.load(Ordering::Relaxed) - done_before;
+                control.done.fetch_add(count.saturating_sub(seen), Ordering::Relaxed);
+                Err(e)
+            }
+        };
         let mut seconds = t.elapsed().as_secs_f64();
-        if h == Heuristic::H1 {
-            seconds += pcrs[i].1;
-        }
-        rows.push(Row {
-            grasp_index: i,
-            heuristic: h,
-            pgr: out.pgr,
-            pcr: pcrs[i].0.value,
-            best_states: out.best_string(),
-            n_contacts: grasps[i].nc,
-            n_combinations: out.n_combinations,
-            n_admissible: out.n_admissible,
-            n_failed: out.n_failed,
-            seconds,
+        let pcr = match &pcrs[i] {
+            Ok((p, s)) => {
+                if h == Heuristic::H1 {
+                    seconds += s;
+                }
+                p.value
+            }
+            Err(_) => f64::NAN,
+        };
+        let n_combinations = set.as_ref().map_or(0, |s| s.count());
+        rows.push(match out {
+            Ok(out) => Row {
+                grasp_index: i,
+                heuristic: h,
+                pgr: out.pgr,
+                pcr,
+                best_states: out.best_string(),
+                n_contacts: grasps[i].nc,
+                n_combinations: out.n_combinations,
+                n_admissible: out.n_admissible,
+                n_failed: out.n_failed,
+                seconds,
+                error: None,
+            },
+            Err(e) => Row {
+                grasp_index: i,
+                heuristic: h,
+                pgr: f64::NAN,
+                pcr,
+                best_states: String::new(),
+                n_contacts: grasps[i].nc,
+                n_combinations,
+                n_admissible: 0,
+                n_failed: 0,
+                seconds,
+                error: Some(e),
+            },
         });
     }
     Ok(rows)
