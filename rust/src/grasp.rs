@@ -116,7 +116,7 @@ fn check_shape(field: &str, a: &Array2, rows: usize, cols: usize, what: &str) ->
             format!("shape {}x{}, expected {}x{} ({})", a.rows, a.cols, rows, cols, what),
         ));
     }
-    if a.data.len() != rows * cols {
+    if rows.checked_mul(cols) != Some(a.data.len()) {
         return Err(GraspError::new(field, "data length does not match its shape"));
     }
     check_finite(field, &a.data)
@@ -157,7 +157,7 @@ impl Grasp {
         if nq == 0 {
             return Err(GraspError::new("jacobian", "no joint columns"));
         }
-        check_shape("jacobian", &p.jacobian, 3 * nc, nq, "3 rows per contact, one column per joint")?;
+        check_shape("jacobian", &p.jacobian, nc.saturating_mul(3), nq, "3 rows per contact, one column per joint")?;
         let nz = p.synergy.cols;
         if nz == 0 {
             return Err(GraspError::new("synergy", "no synergy columns"));

@@ -28,6 +28,9 @@ mod bindings;
 #[cfg(test)]
 pub(crate) mod fixtures;
 
+#[cfg(test)]
+mod fuzz;
+
 /// Counts heap allocations of the current thread (tests only), to prove the hot loop
 /// allocates nothing.
 #[cfg(test)]
