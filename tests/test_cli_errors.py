@@ -5,13 +5,39 @@ from __future__ import annotations
 
 import math
 import signal
+import struct
 import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
 from helpers import assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, write_grasps
+
+from pgr_cli.schema import GRASP_SCHEMA
+
+
+NUMERIC_FIELDS = ("points", "normals", "center", "jacobian", "synergy", "kq", "kz", "kc", "wrench", "mu", "fmin", "fmax")
+
+
+def _full_row(**overrides) -> dict:
+    """The helper grasp with every optional numeric field given."""
+    full = dict(kq=np.eye(9).tolist(), kz=np.eye(3).tolist(), kc=[1.0] * 3, wrench=[0.0] * 6, mu=0.8, fmin=1.0, fmax=30.0)
+    return grasp_row(**{**full, **overrides})
+
+
+def _with_value(field: str, value: float) -> dict:
+    """The full row with ``value`` as the first number of ``field``."""
+    row = _full_row()
+    x = row[field]
+    if isinstance(x, list):
+        target = x[0] if isinstance(x[0], list) else x
+        target[0] = value
+    else:
+        row[field] = value
+    return row
 
 
 def _bad_rows() -> dict[str, tuple[dict, str]]:
@@ -23,7 +49,7 @@ def _bad_rows() -> dict[str, tuple[dict, str]]:
     ragged[2] = ragged[2][:2]
     short_normal = [list(n) for n in good["normals"]]
     short_normal[2] = [0.1, 0.0, 0.0]
-    return {
+    cases = {
         "nan": (grasp_row(points=nan_points), "points"),
         "jacobian_rows": (grasp_row(jacobian=np.eye(9)[:8].tolist()), "jacobian"),
         "synergy_rows": (grasp_row(synergy=np.ones((8, 3)).tolist()), "synergy"),
@@ -36,7 +62,30 @@ def _bad_rows() -> dict[str, tuple[dict, str]]:
         "null_center": (grasp_row(center=None), "center"),
         "kc_length": (grasp_row(kc=[1.0, 1.0]), "kc"),
         "null_in_list": (grasp_row(center=[0.0, None, 0.0]), "center"),
+        "zero_normal": (grasp_row(normals=[[0.0, 0.0, 0.0]] + good["normals"][1:]), "normals"),
+        "fmin_negative": (grasp_row(fmin=-1.0), "fmin"),
+        "fmax_below_fmin": (grasp_row(fmin=5.0, fmax=2.0), "fmax"),
+        "fmax_zero_default_fmin": (grasp_row(fmax=0.0), "fmax"),
+        "jacobian_too_many_rows": (grasp_row(jacobian=np.eye(10, 9).tolist()), "jacobian"),
+        "synergy_vs_jacobian_columns": (grasp_row(jacobian=np.eye(9, 8).tolist()), "synergy"),
+        "synergy_no_columns": (grasp_row(synergy=[[]] * 9), "synergy"),
+        "ragged_points": (grasp_row(points=[good["points"][0], good["points"][1][:2], good["points"][2]]), "points"),
+        "ragged_jacobian": (grasp_row(jacobian=[r[: 9 - (i % 2)] for i, r in enumerate(np.eye(9).tolist())]), "jacobian"),
+        "ragged_synergy": (grasp_row(synergy=[[0.5, 0.0, 0.0]] * 8 + [[0.5]]), "synergy"),
+        "center_length": (grasp_row(center=[0.0, 0.0]), "center"),
+        "points_width": (grasp_row(points=[p + [0.0] for p in good["points"]]), "points"),
+        "normals_count": (grasp_row(normals=good["normals"][:2]), "normals"),
+        "wrench_length": (grasp_row(wrench=[0.0] * 5), "wrench"),
+        "kq_not_spd": (grasp_row(kq=(-np.eye(9)).tolist()), "kq"),
+        "kz_shape": (grasp_row(kz=np.eye(2).tolist()), "kz"),
+        "kc_zero": (grasp_row(kc=[1.0, 0.0, 1.0]), "kc"),
+        "null_points": (grasp_row(points=None), "points"),
+        "null_matrix_row": (grasp_row(jacobian=[None] + np.eye(9).tolist()[1:]), "jacobian"),
     }
+    for field in NUMERIC_FIELDS:
+        for name, value in (("nan", math.nan), ("inf", math.inf), ("-inf", -math.inf)):
+            cases[f"{name}_{field}"] = (_with_value(field, value), field)
+    return cases
 
 
 BAD_ROWS = _bad_rows()
@@ -60,12 +109,51 @@ def test_missing_file(pgr, tmp_path: Path) -> None:
     assert not out.exists()
 
 
-def test_not_parquet(pgr, tmp_path: Path) -> None:
+def _snappy_file(path: Path, rows: int = 300) -> bytes:
+    table = pa.Table.from_pylist([grasp_row(str(i)) for i in range(rows)], schema=GRASP_SCHEMA)
+    pq.write_table(table, path, compression="snappy")
+    return path.read_bytes()
+
+
+def _corrupt_pages(data: bytes, fraction: float) -> bytes:
+    """Flip 64 bytes at ``fraction`` of the data pages; the footer stays readable."""
+    footer = struct.unpack("<I", data[-8:-4])[0]
+    end = len(data) - 8 - footer
+    start = int(4 + fraction * (end - 4))
+    out = bytearray(data)
+    for k in range(start, min(start + 64, end)):
+        out[k] ^= 0x5A
+    return bytes(out)
+
+
+BAD_FILES = {
+    "text": (lambda data: b"grasp_id,points\nA,1\n", "not a Parquet file"),
+    "empty": (lambda data: b"", "not a Parquet file"),
+    "truncated_half": (lambda data: data[: len(data) // 2], "not a Parquet file"),
+    "truncated_tail": (lambda data: data[:-7], "not a Parquet file"),
+    "corrupt_pages_early": (lambda data: _corrupt_pages(data, 0.1), "cannot read"),
+    "corrupt_pages_late": (lambda data: _corrupt_pages(data, 0.7), "cannot read"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FILES))
+def test_bad_file(pgr, tmp_path: Path, case: str) -> None:
+    make, needle = BAD_FILES[case]
     grasps = tmp_path / "grasps.parquet"
-    grasps.write_text("grasp_id,points\nA,1\n")
+    grasps.write_bytes(make(_snappy_file(tmp_path / "good.parquet")))
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out, "-H", "h2")
+    assert_one_error_line(code, err, "grasps.parquet", needle)
+    assert not out.exists()
+    assert no_leftovers(tmp_path)
+
+
+def test_zero_rows(pgr, tmp_path: Path) -> None:
+    grasps = tmp_path / "grasps.parquet"
+    pq.write_table(GRASP_SCHEMA.empty_table(), grasps)
     out = tmp_path / "results.parquet"
     code, _, err = pgr("evaluate", grasps, "-o", out)
-    assert_one_error_line(code, err, "grasps.parquet", "not a Parquet file")
+    assert_one_error_line(code, err, "grasps.parquet", "no grasps")
     assert not out.exists()
 
 
@@ -78,14 +166,34 @@ def test_missing_column(pgr, tmp_path: Path, column: str) -> None:
     assert not out.exists()
 
 
-def test_wrong_column_type(pgr, tmp_path: Path) -> None:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+WRONG_TYPES = {
+    "grasp_id": pa.array([7]),
+    "points": pa.array(["not numbers"]),
+    "normals": pa.array([[1.0, 0.0, 0.0]]),  # a list where a list of lists is expected
+    "center": pa.array([[[0.0, 0.0, 0.0]]]),  # one level too deep
+    "jacobian": pa.array([[["a", "b"]]]),
+    "synergy": pa.array([True]),
+    "kq": pa.array([1.0]),
+    "kc": pa.array([["1"]]),
+    "mu": pa.array(["0.8"]),
+    "fmax": pa.array([[30.0]]),
+    "wrench": pa.array([{"x": 1.0}]),
+}
 
-    table = pa.Table.from_pylist([grasp_row()]).set_column(1, "points", pa.array(["not numbers"]))
+
+@pytest.mark.parametrize("column", sorted(WRONG_TYPES))
+def test_wrong_column_type(pgr, tmp_path: Path, column: str) -> None:
+    table = pa.Table.from_pylist([grasp_row()])
+    values = WRONG_TYPES[column]
+    if column in table.schema.names:
+        table = table.set_column(table.schema.get_field_index(column), column, values)
+    else:
+        table = table.append_column(column, values)
     pq.write_table(table, tmp_path / "grasps.parquet")
-    code, _, err = pgr("evaluate", tmp_path / "grasps.parquet", "-o", tmp_path / "r.parquet")
-    assert_one_error_line(code, err, "field 'points'", "type")
+    out = tmp_path / "r.parquet"
+    code, _, err = pgr("evaluate", tmp_path / "grasps.parquet", "-o", out)
+    assert_one_error_line(code, err, "grasps.parquet", f"field '{column}'", "type")
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(

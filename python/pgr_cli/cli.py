@@ -160,6 +160,8 @@ def evaluate_cmd(
     if _same_file(out, grasps):
         raise OptionError("-o", f"{out} is the input file")
     n_grasps = count_rows(grasps)
+    if n_grasps == 0:
+        raise InputError(os.fspath(grasps), "the file holds no grasps (0 rows)")
     summary = _Summary(settings.heuristics, os.fspath(grasps))
     started = time.perf_counter()
     console = _stderr()
