@@ -74,3 +74,30 @@ def run_pgr(*args: object, cwd: Path | None = None, timeout: float = 300) -> sub
         text=True,
         timeout=timeout,
     )
+
+
+def wide_row(grasp_id: str, nc: int = 5, nq: int = 30, seed: int = 0) -> dict[str, Any]:
+    """A valid grasp with a wide Jacobian (3nc x nq), to make rows heavy: contacts on a sphere
+    of radius 30 around the origin, normals towards it, a random Jacobian and synergy (nz = 3)."""
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(nc, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    return {
+        "grasp_id": grasp_id,
+        "points": (30.0 * d).tolist(),
+        "normals": (-d).tolist(),
+        "center": [0.0, 0.0, 0.0],
+        "jacobian": (40.0 * rng.normal(size=(3 * nc, nq))).tolist(),
+        "synergy": (0.5 * rng.normal(size=(nq, 3))).tolist(),
+    }
+
+
+def write_many(path: Path, rows: int, row: dict[str, Any], chunk: int = 1000) -> Path:
+    """``rows`` copies of ``row`` (ids g0, g1, ...), written chunk by chunk."""
+    with pq.ParquetWriter(path, GRASP_SCHEMA) as writer:
+        for start in range(0, rows, chunk):
+            n = min(chunk, rows - start)
+            table = pa.Table.from_pylist([row] * n, schema=GRASP_SCHEMA)
+            ids = pa.array([f"g{start + k}" for k in range(n)], pa.string())
+            writer.write_table(table.set_column(0, GRASP_SCHEMA.field("grasp_id"), ids))
+    return path

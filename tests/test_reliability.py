@@ -1,0 +1,95 @@
+"""Runs that are big or fail part-way: streaming with flat memory, a failure inside the core
+turns into an error row (the batch goes on, exit code 1), the previous output survives a failed
+run, and panics never reach Python as anything but a clean exception."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+from helpers import grasp_row, no_leftovers, pgr_command, run_pgr, wide_row, write_grasps, write_many
+
+PEAK_RSS = (
+    "import resource, sys\n"
+    "from pgr_cli.cli import run\n"
+    "code = run(sys.argv[1:])\n"
+    "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    "sys.exit(code)\n"
+)
+
+
+def _peak_kib(grasps: Path, out: Path) -> int:
+    env = dict(os.environ, MALLOC_ARENA_MAX="2")  # fewer malloc arenas: less allocator noise in the peak
+    proc = subprocess.run([sys.executable, "-c", PEAK_RSS, "evaluate", str(grasps), "-o", str(out), "-H", "h2"],
+                          capture_output=True, text=True, timeout=600, env=env)
+    assert proc.returncode == 0, proc.stderr
+    return int(proc.stdout.strip().splitlines()[-1])
+
+
+def test_ten_thousand_rows_stream_with_flat_memory(tmp_path: Path) -> None:
+    """10,000 heavy rows (a 15 x 30 Jacobian and an 8 kB source each: 124 MiB in Arrow, several
+    times that as Python objects) need about the peak memory of 1,000 rows: the file is read,
+    evaluated and written in batches."""
+    row = dict(wide_row("w"), source="x" * 8000)
+    small = write_many(tmp_path / "small.parquet", 1_000, row)
+    big = write_many(tmp_path / "big.parquet", 10_000, row)
+    small_peak = _peak_kib(small, tmp_path / "small_results.parquet")
+    big_peak = _peak_kib(big, tmp_path / "big_results.parquet")
+    assert pq.read_metadata(tmp_path / "big_results.parquet").num_rows == 10_000
+    growth_mib = (big_peak - small_peak) / 1024
+    assert growth_mib < 40, f"peak RSS grew by {growth_mib:.1f} MiB from 1,000 to 10,000 rows"
+
+
+def test_a_failing_grasp_gives_an_error_row_and_exit_1(tmp_path: Path) -> None:
+    """A panic inside the core for one grasp (injected through PGR_INJECT_PANIC) becomes an
+    `error` value on that grasp's rows; the others are evaluated; exit code 1 and a summary."""
+    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a"), grasp_row("b"), grasp_row("c")])
+    out = tmp_path / "r.parquet"
+    clean = run_pgr("evaluate", grasps, "-o", out, "-H", "bf", "-H", "h2")
+    assert clean.returncode == 0, clean.stderr
+    expected = pq.read_table(out)
+    assert expected["error"].null_count == expected.num_rows
+    proc = subprocess.run([*pgr_command(), "evaluate", str(grasps), "-o", str(out),
+                           "-H", "bf", "-H", "h2"], capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, PGR_INJECT_PANIC="1"))
+    assert proc.returncode == 1, proc.stderr
+    assert "Traceback" not in proc.stderr and "panicked" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 3, proc.stderr
+    assert all(line.startswith("pgr: warning: ") and "row 1 (grasp 'b')" in line for line in lines[:2])
+    assert "heuristic bf" in lines[0] and "heuristic h2" in lines[1] and "injected fault" in lines[0]
+    assert lines[2].startswith("pgr: error: 2 of 6 (grasp, heuristic) evaluations failed")
+    results = pq.read_table(out)
+    assert results["grasp_id"].to_pylist() == ["a", "a", "b", "b", "c", "c"]
+    errors = results["error"].to_pylist()
+    assert [e is not None for e in errors] == [False, False, True, True, False, False]
+    pgr = results["pgr"].to_pylist()
+    assert all(p != p for p in pgr[2:4]) and results["best_states"].to_pylist()[2:4] == ["", ""]
+    keep = [n for n in results.schema.names if n not in ("seconds",)]
+    for k in (0, 1, 4, 5):
+        assert results.select(keep).slice(k, 1).equals(expected.select(keep).slice(k, 1))
+    assert no_leftovers(tmp_path)
+
+
+def test_api_reports_the_error_column(tmp_path: Path, monkeypatch) -> None:
+    import pgr_cli
+
+    monkeypatch.setenv("PGR_INJECT_PANIC", "0")
+    res = pgr_cli.evaluate(write_grasps(tmp_path / "g.parquet", [grasp_row("a"), grasp_row("b")]), heuristic="h4")
+    assert res["error"].to_pylist()[1] is None
+    assert "injected fault" in res["error"].to_pylist()[0]
+
+
+def test_set_functions_refuse_absurd_sizes_cleanly() -> None:
+    """Calls that would exhaust memory or overflow inside the core raise ValueError instead."""
+    from pgr_cli import _core
+
+    for call in (lambda: _core.count_combinations("bf", 10**12), lambda: _core.list_combinations("bf", 10**7),
+                 lambda: _core.list_combinations("h4", 70_000), lambda: _core.list_combinations("bf", 64)):
+        with pytest.raises(ValueError):
+            call()
+    assert _core.count_combinations("bf", 64) == 2**64 - 1  # saturated: over any limit
