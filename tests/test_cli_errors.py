@@ -4,6 +4,7 @@ no output file (and a previous output left intact)."""
 from __future__ import annotations
 
 import math
+import os
 import signal
 import struct
 import subprocess
@@ -14,7 +15,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from helpers import assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, write_grasps
+from helpers import assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, wide_row, write_grasps
 
 from pgr_cli.schema import GRASP_SCHEMA
 
@@ -295,20 +296,51 @@ def test_subprocess_missing_file_and_bad_option(tmp_path: Path) -> None:
     assert not (tmp_path / "r.parquet").exists()
 
 
-def test_subprocess_interrupt(data_file, tmp_path: Path) -> None:
-    """Ctrl-C during a long brute force: exit 130, one line, no output, no temporary file."""
-    grasps = tmp_path / "big.parquet"
-    proc = run_pgr("import-syngrasp", data_file("drawn/LargeDiameter.mat"), "-o", grasps)  # 13 contacts
-    assert proc.returncode == 0, proc.stderr
+def test_subprocess_interrupt(tmp_path: Path) -> None:
+    """Ctrl-C during a long brute force (13 contacts, 1.6 million combinations): exit 130 within
+    a second, one line, no output, no temporary file, the previous output left intact."""
+    grasps = write_grasps(tmp_path / "big.parquet", [wide_row("big", nc=13, nq=40)])
     out = tmp_path / "results.parquet"
+    out.write_bytes(b"previous results")
     child = subprocess.Popen([*pgr_command(), "evaluate", grasps, "-o", out, "-H", "bf", "--threads", "1"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4)
+    # the temporary output appears once the input is validated, right before the search starts
+    deadline = time.monotonic() + 120
+    while no_leftovers(tmp_path) and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
     if child.poll() is not None:
-        pytest.skip("the brute force finished before the interrupt")
+        pytest.fail(f"pgr ended before the interrupt: {child.communicate()}")
+    sent = time.monotonic()
     child.send_signal(signal.SIGINT)
     _, err = child.communicate(timeout=60)
+    elapsed = time.monotonic() - sent
     assert child.returncode == 130, err
     assert err.strip().splitlines() == ["pgr: interrupted"]
-    assert not out.exists()
+    assert elapsed < 1.0, f"{elapsed:.2f} s from SIGINT to exit"
+    assert out.read_bytes() == b"previous results"
     assert no_leftovers(tmp_path)
+
+
+def test_interrupt_leaves_no_worker_threads() -> None:
+    """A KeyboardInterrupt while ``_core.evaluate`` runs (raised from its progress callback, as
+    Python raises it from the signal handler) stops the workers: the call returns at once and
+    the process is back to its threads of before."""
+    from pgr_cli import _core
+    from pgr_cli.schema import row_to_grasp
+
+    grasp = row_to_grasp(wide_row("big", nc=13, nq=40))
+    before = len(os.listdir("/proc/self/task"))
+    started = time.monotonic()
+
+    def progress(done: int, total: int) -> None:
+        if time.monotonic() - started > 0.5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _core.evaluate([grasp], ["bf"], threads=2, progress=progress)
+    assert time.monotonic() - started < 1.5
+    deadline = time.monotonic() + 2.0
+    while len(os.listdir("/proc/self/task")) > before and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert len(os.listdir("/proc/self/task")) <= before

@@ -91,6 +91,35 @@ def _fake_v73(path: Path) -> Path:
     return path
 
 
+REQUIRED_FIELDS = ("hand.F", "hand.cp", "hand.qin", "hand.qinf", "hand.S", "obj.center", "obj.normals")
+
+
+def _records(data_file) -> dict:
+    """hand and obj of a reference file as MATLAB records (fields can be dropped or replaced)."""
+    m = scipy.io.loadmat(data_file(FILES[0]), squeeze_me=False, struct_as_record=True)
+    return {"hand": m["hand"], "obj": m["obj"]}
+
+
+def _without(folder: Path, data_file, field: str) -> Path:
+    import numpy.lib.recfunctions as rfn
+
+    structs = _records(data_file)
+    name, key = field.split(".")
+    structs[name] = rfn.drop_fields(structs[name], key, usemask=False)
+    path = folder / f"no_{name}_{key}.mat"
+    scipy.io.savemat(path, structs)
+    return path
+
+
+def _with_cp(folder: Path, data_file, name: str, cp) -> Path:
+    structs = _records(data_file)
+    hand = structs["hand"].copy()
+    hand["cp"][0, 0] = cp
+    path = folder / f"{name}.mat"
+    scipy.io.savemat(path, {"hand": hand, "obj": structs["obj"]})
+    return path
+
+
 def _bad_mats(folder: Path, data_file) -> dict[str, tuple[Path, str]]:
     text = folder / "text.mat"
     text.write_text("this is not a MATLAB file\n" * 20)
@@ -99,7 +128,25 @@ def _bad_mats(folder: Path, data_file) -> dict[str, tuple[Path, str]]:
     no_obj = folder / "no_obj.mat"
     m = _load(data_file(FILES[0]))
     scipy.io.savemat(no_obj, {"hand": {"qin": m["hand"].qin}})
+    real = data_file(FILES[0]).read_bytes()
+    truncated = folder / "truncated.mat"
+    truncated.write_bytes(real[: len(real) // 2])
+    empty = folder / "empty.mat"
+    empty.write_bytes(b"")
+    no_vars = folder / "no_vars.mat"
+    scipy.io.savemat(no_vars, {"x": np.zeros(3)})
+    not_struct = folder / "not_struct.mat"
+    scipy.io.savemat(not_struct, {"hand": np.zeros(3), "obj": _records(data_file)["obj"]})
+    nan_labels = np.array(_load(data_file(FILES[0]))["hand"].cp, dtype=float)
+    nan_labels[4, 0] = np.nan
     return {
+        **{f"missing_{f}": (_without(folder, data_file, f), f"field '{f}'") for f in REQUIRED_FIELDS},
+        "truncated": (truncated, "not a readable MATLAB .mat file"),
+        "empty": (empty, "not a readable MATLAB .mat file"),
+        "no_variables": (no_vars, "no variable 'hand'"),
+        "not_a_struct": (not_struct, "is not a struct"),
+        "nan_contact_label": (_with_cp(folder, data_file, "nan_cp", nan_labels), "whole number"),
+        "text_contacts": (_with_cp(folder, data_file, "text_cp", np.array(["abc"])), "not a numeric array"),
         "text": (text, "not a readable MATLAB .mat file"),
         "v73": (_fake_v73(folder / "v73.mat"), "v7.3"),
         "missing_field": (no_f, "field 'hand.F'"),
@@ -108,7 +155,11 @@ def _bad_mats(folder: Path, data_file) -> dict[str, tuple[Path, str]]:
     }
 
 
-@pytest.mark.parametrize("case", ["text", "v73", "missing_field", "missing_struct", "missing_path"])
+BAD_MATS = ["text", "v73", "missing_field", "missing_struct", "missing_path", "truncated", "empty", "no_variables",
+            "not_a_struct", "nan_contact_label", "text_contacts", *(f"missing_{f}" for f in REQUIRED_FIELDS)]
+
+
+@pytest.mark.parametrize("case", BAD_MATS)
 def test_bad_mat(pgr, data_file, tmp_path: Path, case: str) -> None:
     path, needle = _bad_mats(tmp_path, data_file)[case]
     out = tmp_path / "out.parquet"

@@ -79,14 +79,24 @@ class _Mat:
         if value is None:
             return None
         try:
-            a = np.asarray(value, dtype=dtype)
+            a = np.asarray(value, dtype=np.float64)
         except (TypeError, ValueError):
             raise InputError(self.path, "not a numeric array", field=field) from None
+        if np.issubdtype(dtype, np.integer):
+            a = self.integers(a, field)
         if rows is not None:
             if a.size % rows:
                 raise InputError(self.path, f"has shape {a.shape}, expected {rows} rows", field=field)
             a = a.reshape(rows, -1) if a.ndim < 2 else a
         return np.ascontiguousarray(a)
+
+    def integers(self, a: np.ndarray, field: str) -> np.ndarray:
+        """``a`` as int64; InputError unless every entry is a finite whole number."""
+        bad = ~(np.isfinite(a) & (a == np.round(a)) & (np.abs(a) < 2.0**53))
+        if bad.any():
+            raise InputError(self.path, f"entry {np.flatnonzero(bad)[0]} is {a.flat[np.flatnonzero(bad)[0]]}, "
+                             "expected a whole number", field=field)
+        return a.astype(np.int64)
 
 
 def _fingers(m: _Mat, hand: Any) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -119,12 +129,12 @@ def mat_to_row(path: str) -> dict[str, Any]:
     center = np.atleast_1d(m.array(obj, "obj.center"))
     synergy = m.array(hand, "hand.S", rows=nq)
     kq = m.array(hand, "hand.Kq", rows=nq, required=False)
-    finger, link = cp[3].astype(np.int64), cp[4].astype(np.int64)
+    finger, link = m.integers(cp[3], "hand.cp(4,:)"), m.integers(cp[4], "hand.cp(5,:)")
     points = np.ascontiguousarray(cp[:3].T)
     try:
         jacobian = _core.hand_jacobian(bases, dh, qin, qinf, points, finger, link)
     except ValueError as e:
-        raise InputError(path, f"cannot compute the Jacobian: {e}", field="hand.cp") from None
+        raise InputError(path, f"cannot compute the Jacobian: {getattr(e, 'message', e)}", field="hand.cp") from None
     return {
         "grasp_id": os.path.splitext(os.path.basename(path))[0],
         "points": points.tolist(),
