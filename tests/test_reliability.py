@@ -93,3 +93,17 @@ def test_set_functions_refuse_absurd_sizes_cleanly() -> None:
         with pytest.raises(ValueError):
             call()
     assert _core.count_combinations("bf", 64) == 2**64 - 1  # saturated: over any limit
+
+
+def test_compare_leaves_error_rows_out(tmp_path: Path, monkeypatch, caplog) -> None:
+    import pgr_cli
+
+    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a"), grasp_row("b"), grasp_row("c")])
+    clean = pgr_cli.compare(pgr_cli.evaluate(grasps, heuristic=["bf", "h2"]), baseline="bf")
+    monkeypatch.setenv("PGR_INJECT_PANIC", "1")
+    with caplog.at_level("WARNING", logger="pgr"):
+        table = pgr_cli.compare(pgr_cli.evaluate(grasps, heuristic=["bf", "h2"]), baseline="bf")
+    assert "2 result(s) with an error" in caplog.text
+    assert clean["n_grasps"].to_pylist()[:2] == [3, 3]
+    assert table["n_grasps"].to_pylist()[:2] == [2, 2]
+    assert table["mean_error_pct"].to_pylist() == clean["mean_error_pct"].to_pylist()

@@ -8,7 +8,12 @@ The extension does all numerical work; this package only converts. Conventions:
 * A *grasp* is a mapping with the keys of :class:`GraspDict`.
 * Errors never panic across the boundary: invalid grasp data raises
   :class:`GraspInputError`, a refused enumeration :class:`CombinationLimitError`,
-  bad options ``ValueError``, Ctrl-C ``KeyboardInterrupt`` (within ~0.1 s).
+  bad options ``ValueError``, Ctrl-C ``KeyboardInterrupt`` (within ~0.1 s); a panic inside
+  the core is caught in every function and raised as ``RuntimeError`` ("internal error in
+  pgr's core"), except inside one (grasp, heuristic) search of :func:`evaluate`, where it
+  becomes that pair's ``error`` value. ``PGR_DEBUG`` set: panics are also printed to stderr.
+  ``PGR_INJECT_PANIC=k`` (tests only): every search of grasp k of an :func:`evaluate` call
+  panics.
 """
 
 from typing import Callable, Mapping, Sequence, TypedDict
@@ -96,7 +101,8 @@ def evaluate(
     ``grasps``), ``heuristic`` (str), ``pgr``, ``pcr`` (float64), ``best_states`` (str, digits
     1/2/3 in contact order, empty when no combination is admissible), ``n_contacts``,
     ``n_combinations``, ``n_admissible``, ``n_failed`` (int64), ``seconds`` (float64, wall time
-    of that pair with all threads). ``progress(done, total)`` counts combinations and is called
+    of that pair with all threads), ``error`` (str or None: the internal error that stopped that
+    pair; its ``pgr`` is then NaN and ``best_states`` empty, and the other pairs go on). ``progress(done, total)`` counts combinations and is called
     from the calling thread about every 0.1 s. ``threads=0`` uses every core.
     """
 

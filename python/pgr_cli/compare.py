@@ -83,6 +83,10 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
             raise InputError(label, f"column has the wrong type {results.schema.field(name).type}", field=name)
         if results[name].null_count:
             raise InputError(label, "column has null values", field=name)
+    if "error" in results.column_names and results["error"].null_count < results.num_rows:
+        failed = results.num_rows - results["error"].null_count
+        log.warning("%s: %d result(s) with an error (no PGR) left out", label, failed)
+        results = results.filter(pc.is_null(results["error"]))
     if "objective" in results.column_names:
         objectives = pc.unique(results["objective"]).to_pylist()
         if len(objectives) > 1:
