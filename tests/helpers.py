@@ -101,3 +101,22 @@ def write_many(path: Path, rows: int, row: dict[str, Any], chunk: int = 1000) ->
             ids = pa.array([f"g{start + k}" for k in range(n)], pa.string())
             writer.write_table(table.set_column(0, GRASP_SCHEMA.field("grasp_id"), ids))
     return path
+
+
+def sphere_grasp(seed: int, nc: int, extra_joints: int, nz: int) -> dict[str, Any]:
+    """Contacts on a sphere, normals tilted from the radius, a random Jacobian of condition
+    number <= ~3 with 3nc + extra_joints columns, a random synergy matrix."""
+    rng = np.random.default_rng(seed)
+    nq = 3 * nc + extra_joints
+    center = rng.uniform(-50, 50, 3)
+    d = rng.normal(size=(nc, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    points = center + rng.uniform(15, 40) * d
+    normals = -d + 0.3 * rng.normal(size=(nc, 3))
+    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    u, _, vt = np.linalg.svd(rng.normal(size=(3 * nc, nq)), full_matrices=False)
+    jacobian = 40.0 * (u * rng.uniform(0.3, 1.0, len(vt))) @ vt
+    return {
+        "points": points, "normals": normals, "center": center, "jacobian": np.ascontiguousarray(jacobian),
+        "synergy": rng.normal(size=(nq, nz)) * 0.5, "mu": float(rng.uniform(0.4, 1.2)), "fmin": 1.0, "fmax": 30.0,
+    }

@@ -16,6 +16,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from helpers import sphere_grasp
+
 from pgr_cli import _core
 from pgr_cli.examples import example_row
 from pgr_cli.schema import row_to_grasp
@@ -41,25 +43,6 @@ def vizzy_grasps(draw) -> dict[str, Any]:
     chosen = draw(st.lists(st.sampled_from(links), min_size=3, max_size=5, unique=True))
     contacts = tuple((f, k, draw(st.floats(0.2, 1.0))) for f, k in chosen)
     return row_to_grasp(example_row("vizzy", motors, contacts))
-
-
-def sphere_grasp(seed: int, nc: int, extra_joints: int, nz: int) -> dict[str, Any]:
-    """Contacts on a sphere, normals tilted from the radius, a random Jacobian of condition
-    number <= ~3 with 3nc + extra_joints columns, a random synergy matrix."""
-    rng = np.random.default_rng(seed)
-    nq = 3 * nc + extra_joints
-    center = rng.uniform(-50, 50, 3)
-    d = rng.normal(size=(nc, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    points = center + rng.uniform(15, 40) * d
-    normals = -d + 0.3 * rng.normal(size=(nc, 3))
-    normals /= np.linalg.norm(normals, axis=1, keepdims=True)
-    u, _, vt = np.linalg.svd(rng.normal(size=(3 * nc, nq)), full_matrices=False)
-    jacobian = 40.0 * (u * rng.uniform(0.3, 1.0, len(vt))) @ vt
-    return {
-        "points": points, "normals": normals, "center": center, "jacobian": np.ascontiguousarray(jacobian),
-        "synergy": rng.normal(size=(nq, nz)) * 0.5, "mu": float(rng.uniform(0.4, 1.2)), "fmin": 1.0, "fmax": 30.0,
-    }
 
 
 sphere_grasps = st.builds(sphere_grasp, st.integers(0, 2**32 - 1), st.integers(3, 5), st.integers(-2, 2),

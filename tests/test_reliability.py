@@ -9,9 +9,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from helpers import grasp_row, no_leftovers, pgr_command, run_pgr, wide_row, write_grasps, write_many
+from helpers import grasp_row, no_leftovers, pgr_command, run_pgr, sphere_grasp, wide_row, write_grasps, write_many
 
 PEAK_RSS = (
     "import resource, sys\n"
@@ -107,3 +108,51 @@ def test_compare_leaves_error_rows_out(tmp_path: Path, monkeypatch, caplog) -> N
     assert clean["n_grasps"].to_pylist()[:2] == [3, 3]
     assert table["n_grasps"].to_pylist()[:2] == [2, 2]
     assert table["mean_error_pct"].to_pylist() == clean["mean_error_pct"].to_pylist()
+
+
+def test_an_internal_error_outside_a_search_is_one_line_exit_1(pgr, tmp_path: Path, monkeypatch) -> None:
+    """A core failure that no (grasp, heuristic) pair can absorb (the core raises InternalError)
+    ends the CLI with one line and exit code 1, no traceback, no output."""
+    from pgr_cli import _core, api
+
+    def broken(*args, **kwargs):
+        raise _core.InternalError("internal error in pgr's core (please report): boom")
+
+    monkeypatch.setattr(api._core, "evaluate", broken)
+    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a")])
+    out = tmp_path / "r.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out)
+    assert code == 1 and "Traceback" not in err
+    assert err.strip().splitlines() == ["pgr: error: internal error in pgr's core (please report): boom"]
+    assert not out.exists() and no_leftovers(tmp_path)
+
+
+def _ill_conditioned(seed: int) -> dict:
+    """A 4-contact grasp with Jacobian columns scaled over 12 decades and contact stiffness
+    over 12: some of its combinations are numerically singular."""
+    grasp = sphere_grasp(seed, 4, 0, 2)
+    rng = np.random.default_rng(seed)
+    nq = grasp["jacobian"].shape[1]
+    grasp["jacobian"] = np.ascontiguousarray(grasp["jacobian"] * np.logspace(-9, 3, nq)[rng.permutation(nq)])
+    grasp["kc"] = np.logspace(-6, 6, 4)[rng.permutation(4)]
+    return grasp
+
+
+def test_failed_solves_are_counted_and_reported(pgr, tmp_path: Path) -> None:
+    """A combination whose solve fails is counted in n_failed, warned about, and never the
+    maximum: PGR is the best of the combinations that were solved."""
+    from pgr_cli import _core
+
+    grasp = _ill_conditioned(75)
+    row = {"grasp_id": "ill", **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in grasp.items()}}
+    out = tmp_path / "r.parquet"
+    code, stdout, err = pgr("evaluate", write_grasps(tmp_path / "g.parquet", [row]), "-o", out, "-H", "bf")
+    assert code == 0, err
+    results = pq.read_table(out).to_pylist()[0]
+    assert results["n_failed"] >= 1 and results["error"] is None
+    assert "failed" in stdout  # the summary table's column
+    assert [line for line in err.splitlines() if "solve failed" in line], err
+    values = [_core.combination_quality(grasp, s) for s in _core.list_combinations("bf", 4)]
+    solved = [v for v in values if v is not None]
+    assert results["n_admissible"] == len(solved) and results["n_admissible"] + results["n_failed"] <= 81
+    assert results["pgr"] == max(solved)

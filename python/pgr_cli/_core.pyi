@@ -9,8 +9,8 @@ The extension does all numerical work; this package only converts. Conventions:
 * Errors never panic across the boundary: invalid grasp data raises
   :class:`GraspInputError`, a refused enumeration :class:`CombinationLimitError`,
   bad options ``ValueError``, Ctrl-C ``KeyboardInterrupt`` (within ~0.1 s); a panic inside
-  the core is caught in every function and raised as ``RuntimeError`` ("internal error in
-  pgr's core"), except inside one (grasp, heuristic) search of :func:`evaluate`, where it
+  the core is caught in every function and raised as :class:`InternalError` (a
+  ``RuntimeError``: "internal error in pgr's core"), except inside one (grasp, heuristic) search of :func:`evaluate`, where it
   becomes that pair's ``error`` value. ``PGR_DEBUG`` set: panics are also printed to stderr.
   ``PGR_INJECT_PANIC=k`` (tests only): every search of grasp k of an :func:`evaluate` call
   panics.
@@ -54,6 +54,9 @@ class CombinationLimitError(ValueError):
     heuristic: str
     count: int
     limit: int
+
+class InternalError(RuntimeError):
+    """A bug inside the core (a caught panic); the message says where it was caught."""
 
 def version() -> str: ...
 def check_grasp(grasp: Mapping[str, object]) -> list[str]:

@@ -339,6 +339,13 @@ def run(argv: list[str] | None = None) -> int:
     except (Interrupted, KeyboardInterrupt, typer.Abort):
         sys.stderr.write("pgr: interrupted\n")
         return 130
+    except RuntimeError as e:
+        from . import _core
+
+        if not isinstance(e, _core.InternalError):
+            raise
+        _fail(str(e))
+        return 1
     finally:
         log.removeHandler(handler)
         log.propagate = True

@@ -35,8 +35,10 @@ fn grasp_err(py: Python<'_>, index: usize, e: GraspError) -> PyErr {
     err
 }
 
+pyo3::create_exception!(_core, InternalError, PyRuntimeError, "A bug inside pgr's core (a caught panic); please report it.");
+
 fn internal_error(msg: &str) -> PyErr {
-    PyRuntimeError::new_err(format!("internal error in pgr's core (please report): {}", msg))
+    InternalError::new_err(format!("internal error in pgr's core (please report): {}", msg))
 }
 
 /// Run `f`, turning a panic into a RuntimeError. Every `#[pyfunction]` runs inside it.
@@ -438,6 +440,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     quiet_panics();
     m.add("GraspInputError", m.py().get_type::<GraspInputError>())?;
     m.add("CombinationLimitError", m.py().get_type::<CombinationLimitError>())?;
+    m.add("InternalError", m.py().get_type::<InternalError>())?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(check_grasp, m)?)?;
     m.add_function(wrap_pyfunction!(count_combinations, m)?)?;

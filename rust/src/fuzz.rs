@@ -14,6 +14,11 @@ use nalgebra::{Matrix4, Vector3};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
+/// `default` cases, or PROPTEST_CASES when set (for long fuzzing runs).
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
 /// Any float, with the hostile values well represented.
 fn wild() -> impl Strategy<Value = f64> {
     prop_oneof![
@@ -149,7 +154,7 @@ fn small_grasp() -> impl Strategy<Value = Grasp> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 2000, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(2000), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn grasp_new_never_panics_on_raw_arrays(p in raw_parts()) {
@@ -191,7 +196,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(200), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn search_on_random_small_grasps_is_clean(g in small_grasp(), margin in any::<bool>(), clarabel in any::<bool>(), compat in any::<bool>()) {
