@@ -81,6 +81,8 @@ def _bad_rows() -> dict[str, tuple[dict, str]]:
         "kz_shape": (grasp_row(kz=np.eye(2).tolist()), "kz"),
         "kc_zero": (grasp_row(kc=[1.0, 0.0, 1.0]), "kc"),
         "null_points": (grasp_row(points=None), "points"),
+        "too_many_joints": (grasp_row(jacobian=np.ones((9, 300)).tolist(), synergy=np.ones((300, 3)).tolist()), "jacobian"),
+        "too_many_synergies": (grasp_row(synergy=np.ones((9, 300)).tolist()), "synergy"),
         "null_matrix_row": (grasp_row(jacobian=[None] + np.eye(9).tolist()[1:]), "jacobian"),
     }
     for field in NUMERIC_FIELDS:

@@ -156,3 +156,17 @@ def test_failed_solves_are_counted_and_reported(pgr, tmp_path: Path) -> None:
     solved = [v for v in values if v is not None]
     assert results["n_admissible"] == len(solved) and results["n_admissible"] + results["n_failed"] <= 81
     assert results["pgr"] == max(solved)
+
+
+def test_a_huge_jacobian_is_refused_not_an_abort(tmp_path: Path) -> None:
+    """A 3 x 200,000 Jacobian (4.8 MB) once made the core allocate 320 GB for the default joint
+    stiffness and abort the process; now it is an input error."""
+    from helpers import assert_one_error_line
+
+    nq = 200_000
+    row = grasp_row("huge", points=[[30.0, 0.0, 0.0]], normals=[[-1.0, 0.0, 0.0]], jacobian=np.ones((3, nq)).tolist(),
+                    synergy=np.ones((nq, 1)).tolist())
+    grasps = write_grasps(tmp_path / "g.parquet", [row])
+    proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet")
+    assert_one_error_line(proc.returncode, proc.stderr, "row 0", "field 'jacobian'", "at most 256")
+    assert not (tmp_path / "r.parquet").exists()

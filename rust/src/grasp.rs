@@ -97,6 +97,12 @@ pub struct Grasp {
     pub fmax: f64,
 }
 
+/// Largest supported number of joints and of synergies (a real hand has tens).
+pub const MAX_JOINTS: usize = 256;
+/// Largest supported `nc · nq²`: the per-grasp model and workspaces hold a few nq x nq blocks
+/// per contact, so this bounds their memory (~32 MiB each) instead of aborting on allocation.
+pub const MAX_MODEL_SIZE: usize = 1 << 22;
+
 /// Normals whose length is off by more than this are renormalised with a warning.
 pub const NORMAL_WARN_TOL: f64 = 1e-6;
 /// Normals shorter than this are rejected.
@@ -157,10 +163,22 @@ impl Grasp {
         if nq == 0 {
             return Err(GraspError::new("jacobian", "no joint columns"));
         }
+        if nq > MAX_JOINTS {
+            return Err(GraspError::new("jacobian", format!("{} joint columns; at most {} are supported", nq, MAX_JOINTS)));
+        }
         check_shape("jacobian", &p.jacobian, nc.saturating_mul(3), nq, "3 rows per contact, one column per joint")?;
+        if nc.saturating_mul(nq * nq) > MAX_MODEL_SIZE {
+            return Err(GraspError::new(
+                "jacobian",
+                format!("{} contacts x {} joints is too large (nc·nq² = {} > {} is not supported)", nc, nq, nc * nq * nq, MAX_MODEL_SIZE),
+            ));
+        }
         let nz = p.synergy.cols;
         if nz == 0 {
             return Err(GraspError::new("synergy", "no synergy columns"));
+        }
+        if nz > MAX_JOINTS {
+            return Err(GraspError::new("synergy", format!("{} synergy columns; at most {} are supported", nz, MAX_JOINTS)));
         }
         check_shape("synergy", &p.synergy, nq, nz, "one row per joint of the Jacobian")?;
         let kq = p.kq.unwrap_or_else(|| Array2::identity(nq));
@@ -303,5 +321,24 @@ pub(crate) mod tests {
         p.normals.data[0] *= 1.01;
         let (_, w) = Grasp::new(p).unwrap();
         assert_eq!(w.len(), 1);
+    }
+
+    #[test]
+    fn sizes_that_would_not_fit_in_memory_are_refused() {
+        // a 3 x 200000 Jacobian: the default kq alone would need 320 GB
+        let mut p = tri_grasp();
+        p.points = Array2::new(vec![0.0; 3], 1, 3);
+        p.normals = Array2::new(vec![0.0, 0.0, 1.0], 1, 3);
+        p.jacobian = Array2::new(vec![1.0; 3 * 200_000], 3, 200_000);
+        p.synergy = Array2::new(vec![1.0; 200_000], 200_000, 1);
+        assert_eq!(Grasp::new(p).unwrap_err().field, "jacobian");
+        let nc = 100;
+        let mut p = tri_grasp();
+        p.points = Array2::new(vec![1.0; 3 * nc], nc, 3);
+        p.normals = Array2::new([0.0, 0.0, 1.0].repeat(nc), nc, 3);
+        p.jacobian = Array2::new(vec![1.0; 3 * nc * MAX_JOINTS], 3 * nc, MAX_JOINTS);
+        p.synergy = Array2::new(vec![1.0; MAX_JOINTS], MAX_JOINTS, 1);
+        let e = Grasp::new(p).unwrap_err();
+        assert!(e.field == "jacobian" && e.message.contains("too large"), "{}", e);
     }
 }
