@@ -250,3 +250,12 @@ fn a_panic_in_one_grasp_gives_an_error_row_and_the_batch_goes_on() {
     // progress still reaches the total
     assert_eq!(control.done.load(std::sync::atomic::Ordering::Relaxed), control.total.load(std::sync::atomic::Ordering::Relaxed));
 }
+
+#[test]
+fn a_jacobian_too_large_for_memory_is_refused() {
+    // 100,000 joints x 100,000 contacts would be 3e10 entries: an allocation abort, not an error
+    let n = 100_000;
+    let pts = vec![Vector3::zeros(); n];
+    let r = kinematics::hand_jacobian(&[], &vec![0; n], &vec![0; n], &pts, &vec![0; n], &vec![0; n]);
+    assert_eq!(r.unwrap_err().field, "joint_finger");
+}

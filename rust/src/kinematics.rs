@@ -92,6 +92,9 @@ pub fn hand_jacobian(
 ) -> Result<Array2, GraspError> {
     let nq = joint_finger.len();
     let nc = points.len();
+    if nq > crate::grasp::MAX_JOINTS {
+        return Err(GraspError::new("joint_finger", format!("{} joints; at most {} are supported", nq, crate::grasp::MAX_JOINTS)));
+    }
     if joint_index.len() != nq {
         return Err(GraspError::new("joint_index", "length differs from joint_finger"));
     }
