@@ -298,9 +298,12 @@ def test_subprocess_missing_file_and_bad_option(tmp_path: Path) -> None:
     assert not (tmp_path / "r.parquet").exists()
 
 
-def test_subprocess_interrupt(tmp_path: Path) -> None:
-    """Ctrl-C during a long brute force (13 contacts, 1.6 million combinations): exit 130 within
-    a second, one line, no output, no temporary file, the previous output left intact."""
+@pytest.mark.parametrize("sig, code, message", [(signal.SIGINT, 130, "pgr: interrupted"),
+                                                (signal.SIGTERM, 143, "pgr: terminated")])
+def test_subprocess_interrupt(tmp_path: Path, sig: int, code: int, message: str) -> None:
+    """Ctrl-C (or SIGTERM) during a long brute force (13 contacts, 1.6 million combinations):
+    stops within a second with one line, no output, no temporary file, the previous output
+    left intact."""
     grasps = write_grasps(tmp_path / "big.parquet", [wide_row("big", nc=13, nq=40)])
     out = tmp_path / "results.parquet"
     out.write_bytes(b"previous results")
@@ -312,14 +315,14 @@ def test_subprocess_interrupt(tmp_path: Path) -> None:
         time.sleep(0.05)
     time.sleep(1.0)
     if child.poll() is not None:
-        pytest.fail(f"pgr ended before the interrupt: {child.communicate()}")
+        pytest.fail(f"pgr ended before the signal: {child.communicate()}")
     sent = time.monotonic()
-    child.send_signal(signal.SIGINT)
+    child.send_signal(sig)
     _, err = child.communicate(timeout=60)
     elapsed = time.monotonic() - sent
-    assert child.returncode == 130, err
-    assert err.strip().splitlines() == ["pgr: interrupted"]
-    assert elapsed < 1.0, f"{elapsed:.2f} s from SIGINT to exit"
+    assert child.returncode == code, err
+    assert err.strip().splitlines() == [message]
+    assert elapsed < 1.0, f"{elapsed:.2f} s from the signal to exit"
     assert out.read_bytes() == b"previous results"
     assert no_leftovers(tmp_path)
 

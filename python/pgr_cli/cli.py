@@ -5,6 +5,7 @@ from __future__ import annotations
 import functools
 import logging
 import os
+import signal
 import sys
 import time
 from enum import Enum
@@ -33,6 +34,15 @@ app = typer.Typer(
 
 class Interrupted(Exception):
     """Ctrl-C inside a command (kept apart from KeyboardInterrupt, which Typer swallows)."""
+
+
+class Terminated(BaseException):
+    """SIGTERM: raised from the signal handler, so outputs are cleaned up as on Ctrl-C (a
+    BaseException, so that no ``except Exception`` turns it into another error)."""
+
+
+def _terminate(signum, frame) -> None:
+    raise Terminated()
 
 
 def _command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
@@ -328,6 +338,11 @@ def run(argv: list[str] | None = None) -> int:
     log.addHandler(handler)
     log.setLevel(logging.INFO)
     log.propagate = False
+    previous_term = None
+    try:
+        previous_term = signal.signal(signal.SIGTERM, _terminate)
+    except ValueError:  # not the main thread: leave signals alone
+        pass
     try:
         rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
     except PgrError as e:
@@ -339,6 +354,9 @@ def run(argv: list[str] | None = None) -> int:
     except (Interrupted, KeyboardInterrupt, typer.Abort):
         sys.stderr.write("pgr: interrupted\n")
         return 130
+    except Terminated:
+        sys.stderr.write("pgr: terminated\n")
+        return 143
     except RuntimeError as e:
         from . import _core
 
@@ -347,6 +365,8 @@ def run(argv: list[str] | None = None) -> int:
         _fail(str(e))
         return 1
     finally:
+        if previous_term is not None:
+            signal.signal(signal.SIGTERM, previous_term)
         log.removeHandler(handler)
         log.propagate = True
     return rv if isinstance(rv, int) else 0
