@@ -170,3 +170,25 @@ def test_a_huge_jacobian_is_refused_not_an_abort(tmp_path: Path) -> None:
     proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet")
     assert_one_error_line(proc.returncode, proc.stderr, "row 0", "field 'jacobian'", "at most 256")
     assert not (tmp_path / "r.parquet").exists()
+
+
+def test_large_grasps_are_split_into_small_core_calls(tmp_path: Path, monkeypatch) -> None:
+    """Batches are split so that the core's per-grasp models stay small; the results and the
+    progress are those of one call."""
+    import pyarrow as pa
+
+    import pgr_cli
+    from pgr_cli import api
+
+    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row(f"g{i}") for i in range(5)])
+    whole = pgr_cli.evaluate(grasps, heuristic=["bf", "h1", "h2"])
+    monkeypatch.setattr(api, "MAX_CALL_WEIGHT", 2 * 3 * 9**2)  # two 3-contact, 9-joint grasps per call
+    calls: list[tuple[int, int]] = []
+    batches = list(api.iter_evaluate(grasps, api.Settings(heuristics=["bf", "h1", "h2"]),
+                                     progress=lambda d, t: calls.append((d, t))))
+    assert [b.num_rows for b in batches] == [6, 6, 3]
+    split = pa.Table.from_batches(batches)
+    keep = [n for n in split.schema.names if n != "seconds"]
+    assert split.select(keep).equals(whole.select(keep))
+    done = [d for d, _ in calls]
+    assert done == sorted(done) and calls[-1][0] == calls[-1][1] == sum(split["n_combinations"].to_pylist())

@@ -103,26 +103,45 @@ def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, coun
     return InputError(label, msg, row=row, grasp_id=gid)
 
 
-def _precount(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
+def _precount(source: GraspSource, settings: Settings, batch_size: int) -> list[np.ndarray]:
     """First pass: validate every row and refuse too large enumerations before any work.
 
-    Returns the number of combinations known in advance per batch (h1 sets depend on the grasp
-    and are only known when evaluated)."""
+    Returns, per batch, the number of combinations of each grasp known in advance (h1 sets
+    depend on the grasp and are only known when evaluated)."""
     label = source_label(source)
     known = [h for h in settings.heuristics if h != "h1"]
     limit = settings.max_combinations
     totals = []
     for batch in read_grasps(source, batch_size=batch_size, **settings.bounds):
-        total = 0
+        counts = np.zeros(len(batch), dtype=object)  # Python ints: sums may pass 2**63
         for k, (_, _, grasp) in enumerate(batch):
             nc = grasp["points"].shape[0]
             for h in known:
                 count = _core.count_combinations(h, nc, settings.kg)
                 if count > limit:
                     raise _limit_error(label, batch, k, h, count, limit)
-                total += count
-        totals.append(total)
+                counts[k] += count
+        totals.append(counts)
     return totals
+
+
+# Most nc·nq² summed over the grasps of one core call: the core holds a model of ~16·nc·nq²
+# bytes per grasp of the call, so this bounds its memory (~64 MiB) whatever the grasps' size.
+MAX_CALL_WEIGHT = 1 << 22
+
+
+def _calls(batch: GraspBatch) -> Iterator[tuple[int, int]]:
+    """Split a batch into ranges [lo, hi) of grasps whose summed weight stays under
+    MAX_CALL_WEIGHT (one grasp at least)."""
+    lo, weight = 0, 0
+    for k, (_, _, grasp) in enumerate(batch):
+        w = grasp["points"].shape[0] * grasp["jacobian"].shape[1] ** 2
+        if k > lo and weight + w > MAX_CALL_WEIGHT:
+            yield lo, k
+            lo, weight = k, 0
+        weight += w
+    if lo < len(batch):
+        yield lo, len(batch)
 
 
 def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
@@ -146,44 +165,48 @@ def iter_evaluate(
     progress: Progress | None = None,
     batch_size: int = 256,
 ) -> Iterator[pa.RecordBatch]:
-    """Like :func:`evaluate`, yielding one RESULTS record batch per batch of grasps.
+    """Like :func:`evaluate`, yielding one RESULTS record batch per core call (a batch of
+    ``batch_size`` grasps, split further when its grasps are large: see MAX_CALL_WEIGHT).
 
     The whole input is validated (and the enumeration sizes checked) before the first batch is
     evaluated, so bad input fails fast whatever its position in the file.
     """
     label = source_label(table_or_path)
     ahead = _precount(table_or_path, settings, batch_size)
-    finished = 0  # combinations of the batches already evaluated
+    remaining = sum(int(a.sum()) for a in ahead)  # known combinations not yet started
+    finished = 0  # combinations of the calls already evaluated
     batches = read_grasps(table_or_path, batch_size=batch_size, warn=False, **settings.bounds)
-    for b, batch in enumerate(batches):
-        remaining = sum(ahead[b + 1 :])
-        seen = [0]
+    for b, read_batch in enumerate(batches):
+        for lo, hi in _calls(read_batch):
+            batch = read_batch[lo:hi]
+            remaining -= int(ahead[b][lo:hi].sum())
+            seen = [0]
 
-        def report(done: int, total: int) -> None:
-            seen[0] = total
-            progress(finished + done, finished + total + remaining)  # type: ignore[misc]
+            def report(done: int, total: int) -> None:
+                seen[0] = total
+                progress(finished + done, finished + total + remaining)  # type: ignore[misc]
 
-        try:
-            out = _core.evaluate(
-                [g for _, _, g in batch],
-                settings.heuristics,
-                objective=settings.objective,
-                compat=settings.compat,
-                kg=settings.kg,
-                solver=settings.solver,
-                threads=settings.threads,
-                max_combinations=settings.max_combinations,
-                progress=report if progress is not None else None,
-            )
-        except _core.CombinationLimitError as e:
-            raise _limit_error(label, batch, e.index, e.heuristic, e.count, e.limit) from None
-        except _core.GraspInputError as e:
-            row, gid, _ = batch[e.index]
-            raise InputError(label, e.message, row=row, field=e.field, grasp_id=gid) from None
-        finished += max(seen[0], int(np.sum(out["n_combinations"])))
-        if progress is not None:
-            progress(finished, finished + remaining)
-        yield _results_batch(batch, out, settings)
+            try:
+                out = _core.evaluate(
+                    [g for _, _, g in batch],
+                    settings.heuristics,
+                    objective=settings.objective,
+                    compat=settings.compat,
+                    kg=settings.kg,
+                    solver=settings.solver,
+                    threads=settings.threads,
+                    max_combinations=settings.max_combinations,
+                    progress=report if progress is not None else None,
+                )
+            except _core.CombinationLimitError as e:
+                raise _limit_error(label, batch, e.index, e.heuristic, e.count, e.limit) from None
+            except _core.GraspInputError as e:
+                row, gid, _ = batch[e.index]
+                raise InputError(label, e.message, row=row, field=e.field, grasp_id=gid) from None
+            finished += max(seen[0], int(np.sum(out["n_combinations"])))
+            if progress is not None:
+                progress(finished, finished + remaining)
+            yield _results_batch(batch, out, settings)
 
 
 def evaluate(
