@@ -279,7 +279,8 @@ def test_usage_error_is_one_line(pgr, tmp_path: Path) -> None:
 # The subprocess runs check the real entry point: exit status, stderr, no traceback.
 
 
-@pytest.mark.parametrize("case", ["nan", "ragged", "no_contacts"])
+@pytest.mark.parametrize("case", ["nan", "ragged", "no_contacts", "inf_mu", "zero_normal", "fmin_negative",
+                                  "synergy_rows", "too_many_joints"])
 def test_subprocess_bad_row(tmp_path: Path, case: str) -> None:
     row, field = BAD_ROWS[case]
     grasps = write_grasps(tmp_path / "grasps.parquet", [dict(row, grasp_id="X")])
@@ -287,6 +288,24 @@ def test_subprocess_bad_row(tmp_path: Path, case: str) -> None:
     proc = run_pgr("evaluate", grasps, "-o", out)
     assert_one_error_line(proc.returncode, proc.stderr, "grasps.parquet", "row 0", "'X'", f"field '{field}'")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("case", ["empty", "truncated_half", "corrupt_pages_early"])
+def test_subprocess_bad_file(tmp_path: Path, case: str) -> None:
+    make, needle = BAD_FILES[case]
+    grasps = tmp_path / "grasps.parquet"
+    grasps.write_bytes(make(_snappy_file(tmp_path / "good.parquet")))
+    proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet")
+    assert_one_error_line(proc.returncode, proc.stderr, "grasps.parquet", needle)
+    assert not (tmp_path / "r.parquet").exists()
+
+
+def test_subprocess_combination_limit(tmp_path: Path) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [wide_row("big", nc=13, nq=40)])
+    proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet", "-H", "bf", "--max-combinations", "1e6")
+    assert_one_error_line(proc.returncode, proc.stderr, "row 0", "bf needs 1594323 combinations",
+                          "--max-combinations 1000000")
+    assert not (tmp_path / "r.parquet").exists()
 
 
 def test_subprocess_missing_file_and_bad_option(tmp_path: Path) -> None:
