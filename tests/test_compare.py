@@ -114,3 +114,39 @@ def test_cli_errors(pgr, tmp_path: Path) -> None:
     assert_one_error_line(code, err, "nope.parquet")
     code, _, err = pgr("compare", tmp_path / "results.parquet", "--baseline", "h4")
     assert code == 0, err
+
+
+def _bad_results(tmp_path: Path) -> dict[str, tuple[bytes, str]]:
+    """name -> (file content, text the error must contain)."""
+    good_path = tmp_path / "good.parquet"
+    pq.write_table(results(BF + H4), good_path)
+    good = good_path.read_bytes()
+
+    def table_bytes(table: pa.Table) -> bytes:
+        pq.write_table(table, tmp_path / "t.parquet")
+        return (tmp_path / "t.parquet").read_bytes()
+
+    table = results(BF + H4)
+    cases = {
+        "empty": (b"", "not a Parquet file"),
+        "text": (b"grasp_id,heuristic\nA,bf\n", "not a Parquet file"),
+        "truncated": (good[: len(good) // 2], "not a Parquet file"),
+        "pgr_as_text": (table_bytes(table.set_column(2, "pgr", pa.array(["x"] * 6))), "field 'pgr'"),
+        "null_grasp_id": (table_bytes(table.set_column(0, "grasp_id", pa.array([None] + ["A"] * 5, pa.string()))),
+                          "field 'grasp_id'"),
+        "no_rows": (table_bytes(table.slice(0, 0)), "baseline 'bf'"),
+    }
+    for column in ("grasp_id", "heuristic", "pgr", "seconds", "n_contacts"):
+        cases[f"missing_{column}"] = (table_bytes(table.drop_columns([column])), f"field '{column}'")
+    return cases
+
+
+@pytest.mark.parametrize("case", ["empty", "text", "truncated", "pgr_as_text", "null_grasp_id", "no_rows",
+                                  *(f"missing_{c}" for c in ("grasp_id", "heuristic", "pgr", "seconds", "n_contacts"))])
+def test_cli_bad_results_file(pgr, tmp_path: Path, case: str) -> None:
+    content, needle = _bad_results(tmp_path)[case]
+    (tmp_path / "results.parquet").write_bytes(content)
+    out = tmp_path / "cmp.parquet"
+    code, _, err = pgr("compare", tmp_path / "results.parquet", "-o", out, "--plots", tmp_path / "figs")
+    assert_one_error_line(code, err, "results.parquet", needle)
+    assert not out.exists() and not (tmp_path / "figs").exists()
