@@ -177,7 +177,7 @@ def test_newton_and_clarabel_agree(grasp: dict, compat: bool) -> None:
     a = _run(grasp, ("bf", "h4"), compat=compat, solver="newton")
     b = _run(grasp, ("bf", "h4"), compat=compat, solver="clarabel")
     for k in range(2):
-        assert _close(a["pgr"][k], b["pgr"][k], 1e-5), (a["pgr"][k], b["pgr"][k])
+        assert _close(a["pgr"][k], b["pgr"][k], 1e-7), (a["pgr"][k], b["pgr"][k])  # seen: <= 4e-9
         assert _close(a["pcr"][k], b["pcr"][k], 1e-5) or max(a["pcr"][k], b["pcr"][k]) < 1e-4
 
 
