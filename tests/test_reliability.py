@@ -154,7 +154,7 @@ def test_failed_solves_are_counted_and_reported(pgr, tmp_path: Path) -> None:
     assert [line for line in err.splitlines() if "solve failed" in line], err
     values = [_core.combination_quality(grasp, s) for s in _core.list_combinations("bf", 4)]
     solved = [v for v in values if v is not None]
-    assert results["n_admissible"] == len(solved) and results["n_admissible"] + results["n_failed"] <= 81
+    assert results["n_admissible"] == len(solved) + results["n_failed"]  # failed solves passed the structural check
     assert results["pgr"] == max(solved)
 
 

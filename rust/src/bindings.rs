@@ -701,89 +701,91 @@ fn posegrid<'py>(
     threads: usize,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let settings = settings(objective, compat, kg, solver)?;
-    let h = self::heuristic(heuristic)?;
-    let study = guarded(|| {
-        let e = |e| grasp_err(py, 0, e);
-        let od = dict(object, "object").map_err(e)?;
-        Ok(Study {
-            hand: hand_from_dict(hand).map_err(e)?,
-            shape: shape_from_dict(od).map_err(e)?,
-            rpy: three(od, "rpy", [0.0; 3]).map_err(e)?,
-            closing: closing_from_dict(closing.as_ref()).map_err(e)?,
-            settings,
-            heuristic: h,
-            mu,
-            fmin,
-            fmax,
-            variation: variation_from_dict(variation.as_ref()).map_err(e)?,
-        })
-    })?;
-    let c = matrix(centers, "centers").map_err(|e| grasp_err(py, 0, e))?;
-    if c.cols != 3 && !c.data.is_empty() {
-        return Err(PyValueError::new_err("centers must be n x 3"));
-    }
-    let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| PyRuntimeError::new_err(format!("cannot start worker threads: {}", e)))?;
-    let control = Control::default();
-    let cells = std::thread::scope(|scope| -> PyResult<Vec<crate::posevar::Cell>> {
-        let (study, cs, control) = (&study, &cs, &control);
-        let job = scope.spawn(move || catch_unwind(AssertUnwindSafe(|| pool.install(|| study.grid(cs, control)))));
-        let stop = |e: PyErr| {
-            control.cancel.store(true, Ordering::Relaxed);
-            e
-        };
-        let mut failure = None;
-        while !job.is_finished() {
-            py.detach(|| std::thread::sleep(Duration::from_millis(100)));
-            if failure.is_some() {
-                continue;
-            }
-            if let Err(e) = py.check_signals() {
-                failure = Some(stop(e));
-                continue;
-            }
-            if let Some(cb) = &progress {
-                if let Err(e) = cb.call1((control.done.load(Ordering::Relaxed), cs.len() as u64)) {
+    guarded(|| {
+        let settings = settings(objective, compat, kg, solver)?;
+        let h = self::heuristic(heuristic)?;
+        let study = guarded(|| {
+            let e = |e| grasp_err(py, 0, e);
+            let od = dict(object, "object").map_err(e)?;
+            Ok(Study {
+                hand: hand_from_dict(hand).map_err(e)?,
+                shape: shape_from_dict(od).map_err(e)?,
+                rpy: three(od, "rpy", [0.0; 3]).map_err(e)?,
+                closing: closing_from_dict(closing.as_ref()).map_err(e)?,
+                settings,
+                heuristic: h,
+                mu,
+                fmin,
+                fmax,
+                variation: variation_from_dict(variation.as_ref()).map_err(e)?,
+            })
+        })?;
+        let c = matrix(centers, "centers").map_err(|e| grasp_err(py, 0, e))?;
+        if c.cols != 3 && !c.data.is_empty() {
+            return Err(PyValueError::new_err("centers must be n x 3"));
+        }
+        let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .map_err(|e| PyRuntimeError::new_err(format!("cannot start worker threads: {}", e)))?;
+        let control = Control::default();
+        let cells = std::thread::scope(|scope| -> PyResult<Vec<crate::posevar::Cell>> {
+            let (study, cs, control) = (&study, &cs, &control);
+            let job = scope.spawn(move || catch_unwind(AssertUnwindSafe(|| pool.install(|| study.grid(cs, control)))));
+            let stop = |e: PyErr| {
+                control.cancel.store(true, Ordering::Relaxed);
+                e
+            };
+            let mut failure = None;
+            while !job.is_finished() {
+                py.detach(|| std::thread::sleep(Duration::from_millis(100)));
+                if failure.is_some() {
+                    continue;
+                }
+                if let Err(e) = py.check_signals() {
                     failure = Some(stop(e));
+                    continue;
+                }
+                if let Some(cb) = &progress {
+                    if let Err(e) = cb.call1((control.done.load(Ordering::Relaxed), cs.len() as u64)) {
+                        failure = Some(stop(e));
+                    }
                 }
             }
-        }
-        let r = job.join().map_err(|_| PyRuntimeError::new_err("the worker thread vanished"))?;
-        if let Some(e) = failure {
-            return Err(e);
-        }
-        if let Some(cb) = &progress {
-            cb.call1((control.done.load(Ordering::Relaxed), cs.len() as u64))?;
-        }
-        match r {
-            Ok(Some(cells)) => Ok(cells),
-            Ok(None) => Err(PyKeyboardInterrupt::new_err("interrupted")),
-            Err(_) => Err(PyRuntimeError::new_err("internal error in pgr's core (a worker panicked; please report)")),
-        }
-    })?;
-    let out = PyDict::new(py);
-    let col = |f: &dyn Fn(&crate::posevar::Cell) -> f64| PyArray1::from_iter(py, cells.iter().map(f));
-    out.set_item("x_mm", col(&|c| c.center[0]))?;
-    out.set_item("y_mm", col(&|c| c.center[1]))?;
-    out.set_item("z_mm", col(&|c| c.center[2]))?;
-    out.set_item("n_contacts", PyArray1::from_iter(py, cells.iter().map(|c| c.score.n_contacts as i64)))?;
-    out.set_item("pgr", col(&|c| c.score.pgr))?;
-    out.set_item("best_states", cells.iter().map(|c| c.score.best_states.clone()).collect::<Vec<_>>())?;
-    out.set_item("pos_var_x_mm", col(&|c| c.pos_var[0]))?;
-    out.set_item("pos_var_y_mm", col(&|c| c.pos_var[1]))?;
-    out.set_item("pos_var_z_mm", col(&|c| c.pos_var[2]))?;
-    out.set_item("pos_var_mm", col(&|c| c.pos_var_norm))?;
-    out.set_item("roll_var_rad", col(&|c| c.rot_var[0]))?;
-    out.set_item("pitch_var_rad", col(&|c| c.rot_var[1]))?;
-    out.set_item("yaw_var_rad", col(&|c| c.rot_var[2]))?;
-    out.set_item("rot_var_rad", col(&|c| c.rot_var_norm))?;
-    out.set_item("pgr_pose_var", col(&|c| c.pgr_pose_var))?;
-    out.set_item("seconds", col(&|c| c.seconds))?;
-    Ok(out)
+            let r = job.join().map_err(|_| PyRuntimeError::new_err("the worker thread vanished"))?;
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            if let Some(cb) = &progress {
+                cb.call1((control.done.load(Ordering::Relaxed), cs.len() as u64))?;
+            }
+            match r {
+                Ok(Some(cells)) => Ok(cells),
+                Ok(None) => Err(PyKeyboardInterrupt::new_err("interrupted")),
+                Err(p) => Err(internal_error(&format!("a worker panicked: {}", search::panic_message(p.as_ref())))),
+            }
+        })?;
+        let out = PyDict::new(py);
+        let col = |f: &dyn Fn(&crate::posevar::Cell) -> f64| PyArray1::from_iter(py, cells.iter().map(f));
+        out.set_item("x_mm", col(&|c| c.center[0]))?;
+        out.set_item("y_mm", col(&|c| c.center[1]))?;
+        out.set_item("z_mm", col(&|c| c.center[2]))?;
+        out.set_item("n_contacts", PyArray1::from_iter(py, cells.iter().map(|c| c.score.n_contacts as i64)))?;
+        out.set_item("pgr", col(&|c| c.score.pgr))?;
+        out.set_item("best_states", cells.iter().map(|c| c.score.best_states.clone()).collect::<Vec<_>>())?;
+        out.set_item("pos_var_x_mm", col(&|c| c.pos_var[0]))?;
+        out.set_item("pos_var_y_mm", col(&|c| c.pos_var[1]))?;
+        out.set_item("pos_var_z_mm", col(&|c| c.pos_var[2]))?;
+        out.set_item("pos_var_mm", col(&|c| c.pos_var_norm))?;
+        out.set_item("roll_var_rad", col(&|c| c.rot_var[0]))?;
+        out.set_item("pitch_var_rad", col(&|c| c.rot_var[1]))?;
+        out.set_item("yaw_var_rad", col(&|c| c.rot_var[2]))?;
+        out.set_item("rot_var_rad", col(&|c| c.rot_var_norm))?;
+        out.set_item("pgr_pose_var", col(&|c| c.pgr_pose_var))?;
+        out.set_item("seconds", col(&|c| c.seconds))?;
+        Ok(out)
+    })
 }
 
 fn register_issue3(m: &Bound<'_, PyModule>) -> PyResult<()> {

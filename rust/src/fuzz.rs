@@ -213,9 +213,9 @@ proptest! {
         let bf = rows[0].pgr;
         for r in &rows {
             prop_assert!(r.error.is_none(), "{:?}", r.error);
-            prop_assert!(r.n_admissible + r.n_failed <= r.n_combinations);
+            prop_assert!(r.n_failed <= r.n_admissible && r.n_admissible <= r.n_combinations);
             prop_assert!(r.seconds.is_finite() && r.seconds >= 0.0);
-            if r.n_admissible > 0 {
+            if r.n_admissible > r.n_failed {
                 prop_assert!(r.pgr.is_finite() && r.pgr >= 0.0 || margin && r.pgr.is_finite(), "pgr {}", r.pgr);
                 prop_assert_eq!(r.best_states.len(), g.nc);
                 prop_assert!(r.pgr <= bf, "{} {} > bf {}", r.heuristic, r.pgr, bf);
