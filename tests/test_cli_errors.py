@@ -4,14 +4,41 @@ no output file (and a previous output left intact)."""
 from __future__ import annotations
 
 import math
+import os
 import signal
+import struct
 import subprocess
 import time
 from pathlib import Path
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
 import pytest
-from helpers import assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, write_grasps
+from helpers import assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, wide_row, write_grasps
+
+from pgr_cli.schema import GRASP_SCHEMA
+
+
+NUMERIC_FIELDS = ("points", "normals", "center", "jacobian", "synergy", "kq", "kz", "kc", "wrench", "mu", "fmin", "fmax")
+
+
+def _full_row(**overrides) -> dict:
+    """The helper grasp with every optional numeric field given."""
+    full = dict(kq=np.eye(9).tolist(), kz=np.eye(3).tolist(), kc=[1.0] * 3, wrench=[0.0] * 6, mu=0.8, fmin=1.0, fmax=30.0)
+    return grasp_row(**{**full, **overrides})
+
+
+def _with_value(field: str, value: float) -> dict:
+    """The full row with ``value`` as the first number of ``field``."""
+    row = _full_row()
+    x = row[field]
+    if isinstance(x, list):
+        target = x[0] if isinstance(x[0], list) else x
+        target[0] = value
+    else:
+        row[field] = value
+    return row
 
 
 def _bad_rows() -> dict[str, tuple[dict, str]]:
@@ -23,7 +50,7 @@ def _bad_rows() -> dict[str, tuple[dict, str]]:
     ragged[2] = ragged[2][:2]
     short_normal = [list(n) for n in good["normals"]]
     short_normal[2] = [0.1, 0.0, 0.0]
-    return {
+    cases = {
         "nan": (grasp_row(points=nan_points), "points"),
         "jacobian_rows": (grasp_row(jacobian=np.eye(9)[:8].tolist()), "jacobian"),
         "synergy_rows": (grasp_row(synergy=np.ones((8, 3)).tolist()), "synergy"),
@@ -36,7 +63,32 @@ def _bad_rows() -> dict[str, tuple[dict, str]]:
         "null_center": (grasp_row(center=None), "center"),
         "kc_length": (grasp_row(kc=[1.0, 1.0]), "kc"),
         "null_in_list": (grasp_row(center=[0.0, None, 0.0]), "center"),
+        "zero_normal": (grasp_row(normals=[[0.0, 0.0, 0.0]] + good["normals"][1:]), "normals"),
+        "fmin_negative": (grasp_row(fmin=-1.0), "fmin"),
+        "fmax_below_fmin": (grasp_row(fmin=5.0, fmax=2.0), "fmax"),
+        "fmax_zero_default_fmin": (grasp_row(fmax=0.0), "fmax"),
+        "jacobian_too_many_rows": (grasp_row(jacobian=np.eye(10, 9).tolist()), "jacobian"),
+        "synergy_vs_jacobian_columns": (grasp_row(jacobian=np.eye(9, 8).tolist()), "synergy"),
+        "synergy_no_columns": (grasp_row(synergy=[[]] * 9), "synergy"),
+        "ragged_points": (grasp_row(points=[good["points"][0], good["points"][1][:2], good["points"][2]]), "points"),
+        "ragged_jacobian": (grasp_row(jacobian=[r[: 9 - (i % 2)] for i, r in enumerate(np.eye(9).tolist())]), "jacobian"),
+        "ragged_synergy": (grasp_row(synergy=[[0.5, 0.0, 0.0]] * 8 + [[0.5]]), "synergy"),
+        "center_length": (grasp_row(center=[0.0, 0.0]), "center"),
+        "points_width": (grasp_row(points=[p + [0.0] for p in good["points"]]), "points"),
+        "normals_count": (grasp_row(normals=good["normals"][:2]), "normals"),
+        "wrench_length": (grasp_row(wrench=[0.0] * 5), "wrench"),
+        "kq_not_spd": (grasp_row(kq=(-np.eye(9)).tolist()), "kq"),
+        "kz_shape": (grasp_row(kz=np.eye(2).tolist()), "kz"),
+        "kc_zero": (grasp_row(kc=[1.0, 0.0, 1.0]), "kc"),
+        "null_points": (grasp_row(points=None), "points"),
+        "too_many_joints": (grasp_row(jacobian=np.ones((9, 300)).tolist(), synergy=np.ones((300, 3)).tolist()), "jacobian"),
+        "too_many_synergies": (grasp_row(synergy=np.ones((9, 300)).tolist()), "synergy"),
+        "null_matrix_row": (grasp_row(jacobian=[None] + np.eye(9).tolist()[1:]), "jacobian"),
     }
+    for field in NUMERIC_FIELDS:
+        for name, value in (("nan", math.nan), ("inf", math.inf), ("-inf", -math.inf)):
+            cases[f"{name}_{field}"] = (_with_value(field, value), field)
+    return cases
 
 
 BAD_ROWS = _bad_rows()
@@ -60,12 +112,51 @@ def test_missing_file(pgr, tmp_path: Path) -> None:
     assert not out.exists()
 
 
-def test_not_parquet(pgr, tmp_path: Path) -> None:
+def _snappy_file(path: Path, rows: int = 300) -> bytes:
+    table = pa.Table.from_pylist([grasp_row(str(i)) for i in range(rows)], schema=GRASP_SCHEMA)
+    pq.write_table(table, path, compression="snappy")
+    return path.read_bytes()
+
+
+def _corrupt_pages(data: bytes, fraction: float) -> bytes:
+    """Flip 64 bytes at ``fraction`` of the data pages; the footer stays readable."""
+    footer = struct.unpack("<I", data[-8:-4])[0]
+    end = len(data) - 8 - footer
+    start = int(4 + fraction * (end - 4))
+    out = bytearray(data)
+    for k in range(start, min(start + 64, end)):
+        out[k] ^= 0x5A
+    return bytes(out)
+
+
+BAD_FILES = {
+    "text": (lambda data: b"grasp_id,points\nA,1\n", "not a Parquet file"),
+    "empty": (lambda data: b"", "not a Parquet file"),
+    "truncated_half": (lambda data: data[: len(data) // 2], "not a Parquet file"),
+    "truncated_tail": (lambda data: data[:-7], "not a Parquet file"),
+    "corrupt_pages_early": (lambda data: _corrupt_pages(data, 0.1), "cannot read"),
+    "corrupt_pages_late": (lambda data: _corrupt_pages(data, 0.7), "cannot read"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_FILES))
+def test_bad_file(pgr, tmp_path: Path, case: str) -> None:
+    make, needle = BAD_FILES[case]
     grasps = tmp_path / "grasps.parquet"
-    grasps.write_text("grasp_id,points\nA,1\n")
+    grasps.write_bytes(make(_snappy_file(tmp_path / "good.parquet")))
+    out = tmp_path / "results.parquet"
+    code, _, err = pgr("evaluate", grasps, "-o", out, "-H", "h2")
+    assert_one_error_line(code, err, "grasps.parquet", needle)
+    assert not out.exists()
+    assert no_leftovers(tmp_path)
+
+
+def test_zero_rows(pgr, tmp_path: Path) -> None:
+    grasps = tmp_path / "grasps.parquet"
+    pq.write_table(GRASP_SCHEMA.empty_table(), grasps)
     out = tmp_path / "results.parquet"
     code, _, err = pgr("evaluate", grasps, "-o", out)
-    assert_one_error_line(code, err, "grasps.parquet", "not a Parquet file")
+    assert_one_error_line(code, err, "grasps.parquet", "no grasps")
     assert not out.exists()
 
 
@@ -78,14 +169,34 @@ def test_missing_column(pgr, tmp_path: Path, column: str) -> None:
     assert not out.exists()
 
 
-def test_wrong_column_type(pgr, tmp_path: Path) -> None:
-    import pyarrow as pa
-    import pyarrow.parquet as pq
+WRONG_TYPES = {
+    "grasp_id": pa.array([7]),
+    "points": pa.array(["not numbers"]),
+    "normals": pa.array([[1.0, 0.0, 0.0]]),  # a list where a list of lists is expected
+    "center": pa.array([[[0.0, 0.0, 0.0]]]),  # one level too deep
+    "jacobian": pa.array([[["a", "b"]]]),
+    "synergy": pa.array([True]),
+    "kq": pa.array([1.0]),
+    "kc": pa.array([["1"]]),
+    "mu": pa.array(["0.8"]),
+    "fmax": pa.array([[30.0]]),
+    "wrench": pa.array([{"x": 1.0}]),
+}
 
-    table = pa.Table.from_pylist([grasp_row()]).set_column(1, "points", pa.array(["not numbers"]))
+
+@pytest.mark.parametrize("column", sorted(WRONG_TYPES))
+def test_wrong_column_type(pgr, tmp_path: Path, column: str) -> None:
+    table = pa.Table.from_pylist([grasp_row()])
+    values = WRONG_TYPES[column]
+    if column in table.schema.names:
+        table = table.set_column(table.schema.get_field_index(column), column, values)
+    else:
+        table = table.append_column(column, values)
     pq.write_table(table, tmp_path / "grasps.parquet")
-    code, _, err = pgr("evaluate", tmp_path / "grasps.parquet", "-o", tmp_path / "r.parquet")
-    assert_one_error_line(code, err, "field 'points'", "type")
+    out = tmp_path / "r.parquet"
+    code, _, err = pgr("evaluate", tmp_path / "grasps.parquet", "-o", out)
+    assert_one_error_line(code, err, "grasps.parquet", f"field '{column}'", "type")
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(
@@ -168,7 +279,8 @@ def test_usage_error_is_one_line(pgr, tmp_path: Path) -> None:
 # The subprocess runs check the real entry point: exit status, stderr, no traceback.
 
 
-@pytest.mark.parametrize("case", ["nan", "ragged", "no_contacts"])
+@pytest.mark.parametrize("case", ["nan", "ragged", "no_contacts", "inf_mu", "zero_normal", "fmin_negative",
+                                  "synergy_rows", "too_many_joints"])
 def test_subprocess_bad_row(tmp_path: Path, case: str) -> None:
     row, field = BAD_ROWS[case]
     grasps = write_grasps(tmp_path / "grasps.parquet", [dict(row, grasp_id="X")])
@@ -176,6 +288,24 @@ def test_subprocess_bad_row(tmp_path: Path, case: str) -> None:
     proc = run_pgr("evaluate", grasps, "-o", out)
     assert_one_error_line(proc.returncode, proc.stderr, "grasps.parquet", "row 0", "'X'", f"field '{field}'")
     assert not out.exists()
+
+
+@pytest.mark.parametrize("case", ["empty", "truncated_half", "corrupt_pages_early"])
+def test_subprocess_bad_file(tmp_path: Path, case: str) -> None:
+    make, needle = BAD_FILES[case]
+    grasps = tmp_path / "grasps.parquet"
+    grasps.write_bytes(make(_snappy_file(tmp_path / "good.parquet")))
+    proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet")
+    assert_one_error_line(proc.returncode, proc.stderr, "grasps.parquet", needle)
+    assert not (tmp_path / "r.parquet").exists()
+
+
+def test_subprocess_combination_limit(tmp_path: Path) -> None:
+    grasps = write_grasps(tmp_path / "grasps.parquet", [wide_row("big", nc=13, nq=40)])
+    proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet", "-H", "bf", "--max-combinations", "1e6")
+    assert_one_error_line(proc.returncode, proc.stderr, "row 0", "bf needs 1594323 combinations",
+                          "--max-combinations 1000000")
+    assert not (tmp_path / "r.parquet").exists()
 
 
 def test_subprocess_missing_file_and_bad_option(tmp_path: Path) -> None:
@@ -187,20 +317,54 @@ def test_subprocess_missing_file_and_bad_option(tmp_path: Path) -> None:
     assert not (tmp_path / "r.parquet").exists()
 
 
-def test_subprocess_interrupt(data_file, tmp_path: Path) -> None:
-    """Ctrl-C during a long brute force: exit 130, one line, no output, no temporary file."""
-    grasps = tmp_path / "big.parquet"
-    proc = run_pgr("import-syngrasp", data_file("drawn/LargeDiameter.mat"), "-o", grasps)  # 13 contacts
-    assert proc.returncode == 0, proc.stderr
+@pytest.mark.parametrize("sig, code, message", [(signal.SIGINT, 130, "pgr: interrupted"),
+                                                (signal.SIGTERM, 143, "pgr: terminated")])
+def test_subprocess_interrupt(tmp_path: Path, sig: int, code: int, message: str) -> None:
+    """Ctrl-C (or SIGTERM) during a long brute force (13 contacts, 1.6 million combinations):
+    stops within a second with one line, no output, no temporary file, the previous output
+    left intact."""
+    grasps = write_grasps(tmp_path / "big.parquet", [wide_row("big", nc=13, nq=40)])
     out = tmp_path / "results.parquet"
+    out.write_bytes(b"previous results")
     child = subprocess.Popen([*pgr_command(), "evaluate", grasps, "-o", out, "-H", "bf", "--threads", "1"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(4)
+    # the temporary output appears once the input is validated, right before the search starts
+    deadline = time.monotonic() + 120
+    while no_leftovers(tmp_path) and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
     if child.poll() is not None:
-        pytest.skip("the brute force finished before the interrupt")
-    child.send_signal(signal.SIGINT)
+        pytest.fail(f"pgr ended before the signal: {child.communicate()}")
+    sent = time.monotonic()
+    child.send_signal(sig)
     _, err = child.communicate(timeout=60)
-    assert child.returncode == 130, err
-    assert err.strip().splitlines() == ["pgr: interrupted"]
-    assert not out.exists()
+    elapsed = time.monotonic() - sent
+    assert child.returncode == code, err
+    assert err.strip().splitlines() == [message]
+    assert elapsed < 1.0, f"{elapsed:.2f} s from the signal to exit"
+    assert out.read_bytes() == b"previous results"
     assert no_leftovers(tmp_path)
+
+
+def test_interrupt_leaves_no_worker_threads() -> None:
+    """A KeyboardInterrupt while ``_core.evaluate`` runs (raised from its progress callback, as
+    Python raises it from the signal handler) stops the workers: the call returns at once and
+    the process is back to its threads of before."""
+    from pgr_cli import _core
+    from pgr_cli.schema import row_to_grasp
+
+    grasp = row_to_grasp(wide_row("big", nc=13, nq=40))
+    before = len(os.listdir("/proc/self/task"))
+    started = time.monotonic()
+
+    def progress(done: int, total: int) -> None:
+        if time.monotonic() - started > 0.5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _core.evaluate([grasp], ["bf"], threads=2, progress=progress)
+    assert time.monotonic() - started < 1.5
+    deadline = time.monotonic() + 2.0
+    while len(os.listdir("/proc/self/task")) > before and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert len(os.listdir("/proc/self/task")) <= before
