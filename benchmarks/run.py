@@ -222,7 +222,7 @@ def main() -> None:
         extra["memory"] = [(n, peak_rss_mb(n)) for n in (8, 11, 14)]
         # the 16-contact BF (43 M combinations)
         t = time.perf_counter()
-        big = _core.evaluate([synthetic(16)], ["bf"], compat=True)
+        big = _core.evaluate([synthetic(16)], ["bf"], compat=True, max_combinations=3**16)
         extra["threads"].append(["synthetic nc=16 BF (43,046,721 combinations)", "", fmt(time.perf_counter() - t), f"PGR {big['pgr'][0]:.4f}"])
 
     pq.write_table(pa.Table.from_pylist(rows), out_dir / "bench.parquet")

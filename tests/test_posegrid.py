@@ -207,6 +207,10 @@ def test_grasp_cli_matches_execution(pgr, tmp_path: Path) -> None:
         ("grid:\n  x: {start: 65, stop: 83, step: -3}\n", 5, "grid.x.step"),
         ("grid:\n  x: {start: 65, stop: 83, step: 3}\n  y: {start: 1, stop: 2, step: 1}\n  z: 1\nheuristic: h9\n", 8, "heuristic"),
         ("grid:\n  x: {start: 65, stop: 83, step: 3}\n  y: {start: 1, stop: 2, step: 1}\n  z: 1\nbogus: 1\n", 8, "bogus"),
+        ("grid:\n  x: {start: 65, stop: 83, step: 0}\n  y: {start: 1, stop: 2, step: 1}\n  z: 1\n", 5, "grid.x.step"),
+        ("grid:\n  x: {start: 83, stop: 65, step: 3}\n  y: {start: 1, stop: 2, step: 1}\n  z: 1\n", 5, "grid.x"),
+        ("grid:\n  x: {start: 65, stop: 83, step: 3}\n  y: {start: 1, stop: 2, step: 1}\n  z: high\n", 7, "grid.z"),
+        ("grid:\n  x: {start: 65, stop: 83, step: 3}\n  y: {start: 1, stop: 2, step: 1}\n  z: 1\nvariation: {kmax: 0}\n", 8, "variation.kmax"),
     ],
 )
 def test_bad_config_names_line_and_key(pgr, tmp_path: Path, text: str, line: int, key: str) -> None:
@@ -259,3 +263,22 @@ def test_posegrid_interrupt_from_progress(hand) -> None:
     with pytest.raises(KeyboardInterrupt):
         _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"kmax": 10}, "bf", compat=True, progress=progress)
     assert calls
+
+
+@pytest.mark.parametrize(
+    "body, line, key",
+    [
+        ("object: {type: cube, dims: [60, 60, 60]}\nposes: []\n", 3, "poses"),
+        ("object: {type: cube, dims: [60, 60, 60]}\nposes:\n  - {id: a, center: [70, -5, x]}\n", 4, "poses.0.center.2"),
+        ("object: {type: cube, dims: [60, 60, 60]}\nposes:\n  - {id: a, centre: [70, -5, 30]}\n", 4, "poses.0.center"),  # a typo: the required key is missing
+        ("object: {type: cube, dims: [60, -60, 60]}\nposes:\n  - {id: a, center: [70, -5, 30]}\n", 2, "object"),
+    ],
+)
+def test_bad_grasp_config_names_line_and_key(pgr, tmp_path: Path, body: str, line: int, key: str) -> None:
+    cfg = tmp_path / "bad.yaml"
+    cfg.write_text(f"hand: {VIZZY}\n" + body)
+    out = tmp_path / "g.parquet"
+    code, _, err = pgr("grasp", cfg, "-o", out)
+    assert code == 2 and not out.exists()
+    assert err.count("\n") == 1
+    assert err.startswith(f"pgr: error: {cfg}: line {line}: key '{key}': "), err
