@@ -670,26 +670,44 @@ fn execute_grasps<'py>(
         });
         let mut out = Vec::with_capacity(runs.len());
         for ((e, g), o) in runs.into_iter().zip(&objs) {
-            let d = PyDict::new(py);
-            d.set_item("points", PyArray2::from_owned_array(py, rows3(&e.points)))?;
-            d.set_item("normals", PyArray2::from_owned_array(py, rows3(&e.normals)))?;
-            d.set_item("center", PyArray1::from_iter(py, o.center.iter().copied()))?;
-            d.set_item("finger", PyArray1::from_iter(py, e.labels.iter().map(|l| l.finger)))?;
-            d.set_item("link", PyArray1::from_iter(py, e.labels.iter().map(|l| l.link)))?;
-            d.set_item("alpha", PyArray1::from_iter(py, e.labels.iter().map(|l| l.alpha)))?;
-            d.set_item("motors", PyArray1::from_slice(py, &e.motors))?;
+            let d = grasp_dict(py, &e.points, &e.normals, o.center.iter().copied(), &e.labels, &e.motors, g.as_ref())?;
             d.set_item("rounds", e.rounds)?;
             let origins: Vec<_> = h.fingers_at(&e.motors).iter().map(|f| PyArray2::from_owned_array(py, rows3(&f.origins()))).collect();
             d.set_item("origins", origins)?;
-            if let Some(g) = g {
-                let to2 = |a: &Array2| numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone());
-                d.set_item("jacobian", PyArray2::from_owned_array(py, to2(&g.jacobian).map_err(|e| PyRuntimeError::new_err(e.to_string()))?))?;
-                d.set_item("synergy", PyArray2::from_owned_array(py, to2(&g.synergy).map_err(|e| PyRuntimeError::new_err(e.to_string()))?))?;
-            }
             out.push(d);
         }
         Ok(out)
     })
+}
+
+/// The keys shared by executed and contact grasps: points, normals, center, finger, link, alpha,
+/// motors, and (when there is a grasp) its jacobian and synergy.
+#[allow(clippy::too_many_arguments)]
+fn grasp_dict<'py>(
+    py: Python<'py>,
+    points: &[Vector3<f64>],
+    normals: &[Vector3<f64>],
+    center: impl Iterator<Item = f64>,
+    labels: &[execution::Label],
+    motors: &[f64],
+    parts: Option<&GraspParts>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("points", PyArray2::from_owned_array(py, rows3(points)))?;
+    d.set_item("normals", PyArray2::from_owned_array(py, rows3(normals)))?;
+    d.set_item("center", PyArray1::from_iter(py, center))?;
+    d.set_item("finger", PyArray1::from_iter(py, labels.iter().map(|l| l.finger)))?;
+    d.set_item("link", PyArray1::from_iter(py, labels.iter().map(|l| l.link)))?;
+    d.set_item("alpha", PyArray1::from_iter(py, labels.iter().map(|l| l.alpha)))?;
+    d.set_item("motors", PyArray1::from_slice(py, motors))?;
+    if let Some(g) = parts {
+        let to2 = |a: &Array2| {
+            numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+        };
+        d.set_item("jacobian", PyArray2::from_owned_array(py, to2(&g.jacobian)?))?;
+        d.set_item("synergy", PyArray2::from_owned_array(py, to2(&g.synergy)?))?;
+    }
+    Ok(d)
 }
 
 /// Grasps given by their contacts (SPEC §11): `grasps` = [{"contacts": nc x 3 (finger, link,
@@ -740,19 +758,8 @@ fn contact_grasps<'py>(
             };
             let cg = parse().map_err(|e| grasp_err(py, i, e))?;
             let (parts, points) = execution::contact_grasp_parts(&h, &cg, mu, fmin, fmax).map_err(|e| grasp_err(py, i, e))?;
-            let to2 = |a: &Array2| numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone());
-            let err = |e: numpy::ndarray::ShapeError| PyRuntimeError::new_err(e.to_string());
-            let d = PyDict::new(py);
-            d.set_item("points", PyArray2::from_owned_array(py, rows3(&points)))?;
-            d.set_item("normals", PyArray2::from_owned_array(py, to2(&parts.normals).map_err(err)?))?;
-            d.set_item("center", PyArray1::from_slice(py, &parts.center))?;
-            d.set_item("finger", PyArray1::from_iter(py, cg.labels.iter().map(|l| l.finger)))?;
-            d.set_item("link", PyArray1::from_iter(py, cg.labels.iter().map(|l| l.link)))?;
-            d.set_item("alpha", PyArray1::from_iter(py, cg.labels.iter().map(|l| l.alpha)))?;
-            d.set_item("motors", PyArray1::from_slice(py, &cg.motors))?;
-            d.set_item("jacobian", PyArray2::from_owned_array(py, to2(&parts.jacobian).map_err(err)?))?;
-            d.set_item("synergy", PyArray2::from_owned_array(py, to2(&parts.synergy).map_err(err)?))?;
-            out.push(d);
+            let normals: Vec<Vector3<f64>> = (0..parts.normals.rows).map(|r| Vector3::new(parts.normals.at(r, 0), parts.normals.at(r, 1), parts.normals.at(r, 2))).collect();
+            out.push(grasp_dict(py, &points, &normals, parts.center.iter().copied(), &cg.labels, &cg.motors, Some(&parts))?);
         }
         Ok(out)
     })
