@@ -147,11 +147,6 @@ impl Hand {
         self.joint_finger.len()
     }
 
-    /// Motors that drive finger `f` (0-based), ascending.
-    pub fn motors_of(&self, f: usize) -> Vec<usize> {
-        (0..self.n_motors).filter(|&i| self.fingers[f].coupling.iter().any(|c| c.drives(i))).collect()
-    }
-
     /// Fingers (0-based, in finger order) that motor `i` drives.
     pub fn fingers_of(&self, i: usize) -> Vec<usize> {
         (0..self.fingers.len()).filter(|&f| self.fingers[f].coupling.iter().any(|c| c.drives(i))).collect()

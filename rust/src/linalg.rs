@@ -11,15 +11,13 @@
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
     let a = &mut a[..n * n];
     for j in 0..n {
-        let (head, tail) = a.split_at_mut(j * n);
-        let rowj = &mut tail[..n];
+        let rowj = &mut a[j * n..(j + 1) * n];
         let d = rowj[j] - dot(&rowj[..j], &rowj[..j]);
         if !(d > 0.0) || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
         rowj[j] = d;
-        let _ = head;
         let (upto, below) = a.split_at_mut((j + 1) * n);
         let lj = &upto[j * n..j * n + j];
         for i in (j + 1)..n {

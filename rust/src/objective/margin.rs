@@ -101,8 +101,7 @@ pub fn solve(grasp: &Grasp, map: &ForceMap<'_>) -> Quality {
         let row = rows.row(grasp.fmax);
         rows.put(row, t, 1.0);
         for a in 0..3 {
-            let row = rows.affine(map.lam0[kc.row + a], (0..r).map(|c| map.e(kc.row + a, c)));
-            let _ = row;
+            rows.affine(map.lam0[kc.row + a], (0..r).map(|c| map.e(kc.row + a, c)));
         }
         cones.push(SupportedConeT::SecondOrderConeT(4));
         // (mu λ·n − sqrt(1+mu²) t, λ·t1, λ·t2) ∈ SOC3
