@@ -70,6 +70,8 @@ GRASPS = st.one_of(vizzy_grasps(), sphere_grasps)
 
 
 def _run(grasp: dict, heuristics=("bf",), **kw) -> dict[str, Any]:
+    # h2/h3 put kg contacts in state 1: at most the grasp's contacts (more is refused)
+    kw.setdefault("kg", min(3, len(grasp["points"])))
     return _core.evaluate([grasp], list(heuristics), **kw)
 
 

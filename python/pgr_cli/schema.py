@@ -55,7 +55,7 @@ GRASP_COLUMNS: tuple[Column, ...] = (
     Column("wrench", _VEC, False, "6", "N, N mm", "external wrench on the object (force, moment); null = zeros"),
     Column("finger", _INTS, False, "nc", "", "contact label: finger, 1-based"),
     Column("link", _INTS, False, "nc", "", "contact label: link of the finger, 1-based; 0 = palm"),
-    Column("alpha", _VEC, False, "nc", "", "contact label: fraction of the link, in (0, 1]"),
+    Column("alpha", _VEC, False, "nc", "", "contact label: fraction of the link, in [0, 1] (executed contacts: (0, 1])"),
     Column("source", pa.string(), False, "", "", "where the grasp comes from (e.g. the .mat file name)"),
 )
 

@@ -10,7 +10,9 @@
 //! tested at the hand's previous pose; [`Closing::quirk_previous_pose`] = false tests them at
 //! the tried pose.
 
-use crate::grasp::{Array2, GraspError, GraspParts};
+use crate::control::Control;
+use crate::error::{FieldError, Item};
+use crate::grasp::{Array2, GraspParts};
 use crate::hand::Hand;
 use crate::kinematics;
 use crate::objects::Object;
@@ -61,6 +63,41 @@ impl Default for Closing {
     }
 }
 
+impl Closing {
+    /// Steps finite and > 0, a finite motor limit and start, at least one round, slow-downs of
+    /// existing motors with finite values and steps > 0 (`n_motors`: the hand's).
+    pub fn validate(&self, n_motors: usize) -> Result<(), FieldError> {
+        for (k, v) in [("step", self.step), ("stop_step", self.stop_step), ("restart_step", self.restart_step)] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(FieldError::new(k, format!("{} (steps must be finite and > 0)", v)));
+            }
+        }
+        if !self.max_motor.is_finite() {
+            return Err(FieldError::new("max_motor", format!("{} is not finite", self.max_motor)));
+        }
+        if self.max_rounds == 0 {
+            return Err(FieldError::new("max_rounds", "must be at least 1"));
+        }
+        if let Some(start) = &self.start {
+            if start.len() != n_motors {
+                return Err(FieldError::new("start", format!("{} values for a hand of {} motors", start.len(), n_motors)));
+            }
+            if let Some(i) = start.iter().position(|v| !v.is_finite()) {
+                return Err(FieldError::new("start", format!("{} is not finite", start[i])).at(Item::Entry(i + 1)));
+            }
+        }
+        for (i, sd) in self.slow_down.iter().enumerate() {
+            if sd.motor >= n_motors {
+                return Err(FieldError::new("slow_down", format!("motor {} does not exist, the hand has motors 1..{}", sd.motor + 1, n_motors)).at(Item::Entry(i + 1)));
+            }
+            if !sd.above.is_finite() || !(sd.step > 0.0 && sd.step.is_finite()) {
+                return Err(FieldError::new("slow_down", "above must be finite and step finite and > 0").at(Item::Entry(i + 1)));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Where a contact is: finger (1-based), link (1-based; 0 = palm) and fraction of the link.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Label {
@@ -89,8 +126,8 @@ fn touching(hand: &Hand, object: &Object, f: usize, m: &[f64], out: &mut Vec<Lab
     }
 }
 
-/// Close `hand` on `object` (SPEC §8).
-pub fn execute(hand: &Hand, object: &Object, c: &Closing) -> Execution {
+/// Close `hand` on `object` (SPEC §8); None when `control` is cancelled (checked every round).
+pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> Option<Execution> {
     let nm = hand.n_motors;
     let mut m = c.start.clone().unwrap_or_else(|| vec![0.0; nm]);
     m.resize(nm, 0.0);
@@ -107,6 +144,9 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing) -> Execution {
     let mut rounds = 0;
     let mut tried = m.clone();
     while rounds < c.max_rounds && active.iter().any(|&a| a) {
+        if control.cancelled() {
+            return None;
+        }
         rounds += 1;
         for i in 0..nm {
             if !active[i] {
@@ -156,16 +196,16 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing) -> Execution {
     let points: Vec<Vector3<f64>> =
         labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i).expect("a label of this hand")).collect();
     let normals = points.iter().map(|p| object.normal(p)).collect();
-    Execution { motors: m, rounds, labels, points, normals }
+    Some(Execution { motors: m, rounds, labels, points, normals })
 }
 
 /// The world point of a contact label with the fingers posed as `fs`: on link l of a finger,
 /// fraction α of the segment between joint origins l-1 and l; on the palm (link 0), fraction α
 /// of the segment from the palm origin to the finger's base.
-pub fn label_point(hand: &Hand, fs: &[kinematics::Finger], l: &Label, i: usize) -> Result<Vector3<f64>, GraspError> {
+pub fn label_point(hand: &Hand, fs: &[kinematics::Finger], l: &Label, i: usize) -> Result<Vector3<f64>, FieldError> {
     if l.link == 0 {
         if l.finger < 1 || l.finger as usize > hand.fingers.len() {
-            return Err(GraspError::new(
+            return Err(FieldError::new(
                 "contacts",
                 format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.fingers.len()),
             ));
@@ -187,19 +227,26 @@ pub struct ContactGrasp {
 }
 
 /// The grasp of [`ContactGrasp`] in the form `pgr evaluate` takes, and its contact points.
-pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fmax: f64) -> Result<(GraspParts, Vec<Vector3<f64>>), GraspError> {
+pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fmax: f64) -> Result<(GraspParts, Vec<Vector3<f64>>), FieldError> {
     if g.labels.is_empty() {
-        return Err(GraspError::new("contacts", "no contacts"));
+        return Err(FieldError::new("contacts", "no contacts"));
     }
     if g.motors.len() != hand.n_motors {
-        return Err(GraspError::new("motors", format!("{} motor angles for a hand of {} motors", g.motors.len(), hand.n_motors)));
+        return Err(FieldError::new("motors", format!("{} motor angles for a hand of {} motors", g.motors.len(), hand.n_motors)));
+    }
+    // a point of the link segment, its ends included (SPEC §11 puts contacts at α = 0)
+    if let Some(i) = g.labels.iter().position(|l| !(l.alpha >= 0.0 && l.alpha <= 1.0)) {
+        return Err(FieldError::new("contacts", format!("alpha {} is outside [0, 1]", g.labels[i].alpha)).at(Item::Contact(i + 1)));
+    }
+    if let Some(i) = g.motors.iter().position(|m| !m.is_finite()) {
+        return Err(FieldError::new("motors", format!("{} is not finite", g.motors[i])).at(Item::Entry(i + 1)));
     }
     let fs = hand.fingers_at(&g.motors);
     let points = g.labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i)).collect::<Result<Vec<_>, _>>()?;
     let center = g.center.unwrap_or_else(|| points.iter().sum::<Vector3<f64>>() / points.len() as f64);
     let normals = match &g.normals {
         Some(n) if n.len() != points.len() => {
-            return Err(GraspError::new("normals", format!("{} normals for {} contacts", n.len(), points.len())));
+            return Err(FieldError::new("normals", format!("{} normals for {} contacts", n.len(), points.len())));
         }
         Some(n) => n.clone(),
         None => {
@@ -207,7 +254,7 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
             for (i, p) in points.iter().enumerate() {
                 let d = center - p;
                 if !(d.norm() > 1e-9) {
-                    return Err(GraspError::new("center", format!("contact {} lies at the object centre: no normal towards it", i + 1)));
+                    return Err(FieldError::new("center", format!("contact {} lies at the object centre: no normal towards it", i + 1)));
                 }
                 out.push(d.normalize());
             }
@@ -233,10 +280,10 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
 }
 
 /// The grasp of an execution in the form `pgr evaluate` takes (Kq, Kz identity, Kc ones).
-pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f64, fmax: f64) -> Result<GraspParts, GraspError> {
+pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f64, fmax: f64) -> Result<GraspParts, FieldError> {
     let nc = e.points.len();
     if nc == 0 {
-        return Err(GraspError::new("points", "the hand closed without touching the object"));
+        return Err(FieldError::new("points", "the hand closed without touching the object"));
     }
     let fs = hand.fingers_at(&e.motors);
     let finger: Vec<i64> = e.labels.iter().map(|l| l.finger).collect();
@@ -254,39 +301,4 @@ pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f
         fmax,
         ..Default::default()
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::hand::tests::vizzy;
-    use crate::objects::Shape;
-
-    #[test]
-    fn vizzy_closes_on_a_cube() {
-        let h = vizzy();
-        let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [60.0, -10.0, 30.0], [0.0; 3]);
-        let e = execute(&h, &cube, &Closing::default());
-        // the reference grasp CubePos2_1: thumb, middle, index tips and three palm contacts
-        let got: Vec<(i64, i64)> = e.labels.iter().map(|l| (l.finger, l.link)).collect();
-        assert_eq!(got, vec![(1, 3), (3, 3), (2, 3), (2, 0), (3, 0), (4, 0)]);
-        assert!((e.labels[0].alpha - 0.8802).abs() < 1e-4);
-        assert!((e.points[0] - Vector3::new(53.1267, -42.5, 62.29989)).norm() < 0.01);
-        let g = grasp_parts(&h, &cube, &e, 0.8, 1.0, 30.0).unwrap();
-        assert_eq!((g.jacobian.rows, g.jacobian.cols), (18, 13));
-        assert_eq!((g.synergy.rows, g.synergy.cols), (13, 3));
-    }
-
-    #[test]
-    fn corrected_ring_test_at_the_tried_pose() {
-        // at (77, 3) the reference tests the ring at the previous pose and misses its contact
-        let h = vizzy();
-        let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [77.0, 3.0, 30.5], [0.0; 3]);
-        let labels = |quirk| {
-            let e = execute(&h, &cube, &Closing { quirk_previous_pose: quirk, ..Closing::default() });
-            e.labels.iter().map(|l| (l.finger, l.link)).collect::<Vec<_>>()
-        };
-        assert_eq!(labels(true), vec![(2, 3), (3, 3), (1, 3), (2, 0), (3, 0), (4, 0)]);
-        assert_eq!(labels(false), vec![(2, 3), (3, 3), (4, 3), (1, 3), (2, 0), (3, 0), (4, 0)]);
-    }
 }

@@ -4,8 +4,8 @@
 //! evaluation of it reads it concurrently. Validation names the offending field so that the
 //! front end can report file, row and field.
 
+use crate::error::FieldError;
 use nalgebra::Vector3;
-use std::fmt;
 
 /// A dense row-major matrix as it arrives from the outside.
 #[derive(Clone, Debug, Default)]
@@ -49,26 +49,7 @@ pub struct GraspParts {
     pub fmax: f64,
 }
 
-/// A grasp input error: which field, and what is wrong with it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct GraspError {
-    pub field: String,
-    pub message: String,
-}
 
-impl GraspError {
-    pub fn new(field: &str, message: impl Into<String>) -> Self {
-        GraspError { field: field.to_string(), message: message.into() }
-    }
-}
-
-impl fmt::Display for GraspError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "field '{}': {}", self.field, self.message)
-    }
-}
-
-impl std::error::Error for GraspError {}
 
 /// One grasp: `nc` hard-finger contacts, a hand with `nq` joints driven by `nz` synergies.
 ///
@@ -97,6 +78,12 @@ pub struct Grasp {
     pub fmax: f64,
 }
 
+/// Friction coefficient, minimum normal force (N) and maximum force (N) when a grasp does
+/// not give them (SPEC §4).
+pub const DEFAULT_MU: f64 = 0.8;
+pub const DEFAULT_FMIN: f64 = 1.0;
+pub const DEFAULT_FMAX: f64 = 30.0;
+
 /// Largest supported number of joints and of synergies (a real hand has tens).
 pub const MAX_JOINTS: usize = 256;
 /// Largest supported `nc · nq²`: the per-grasp model and workspaces hold a few nq x nq blocks
@@ -108,77 +95,112 @@ pub const NORMAL_WARN_TOL: f64 = 1e-6;
 /// Normals shorter than this are rejected.
 pub const NORMAL_MIN_LEN: f64 = 0.5;
 
-fn check_finite(field: &str, values: &[f64]) -> Result<(), GraspError> {
+/// A number in 4 significant digits (like C's `%.4g`): what a message needs, not 17 digits.
+pub fn short(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-4..1e6).contains(&x.abs()) {
+        return format!("{:.3e}", x);
+    }
+    let s = format!("{:.4}", x);
+    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+}
+
+/// Largest magnitude accepted in points, centre, Jacobian, synergy, stiffness and wrench:
+/// the maps square and multiply these, which must stay finite (mm, N: far beyond any real grasp).
+pub const MAX_MAGNITUDE: f64 = 1e100;
+
+fn check_finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
+    if let Some(i) = values.iter().position(|v| v.is_finite() && v.abs() > MAX_MAGNITUDE) {
+        return Err(FieldError::new(field, format!("entry {} is {} (magnitudes above {:e} are not supported)", i, short(values[i]), MAX_MAGNITUDE)));
+    }
     match values.iter().position(|v| !v.is_finite()) {
         None => Ok(()),
-        Some(i) => Err(GraspError::new(field, format!("entry {} is {} (not finite)", i, values[i]))),
+        Some(i) => Err(FieldError::new(field, format!("entry {} is {} (not finite)", i, values[i]))),
     }
 }
 
-fn check_shape(field: &str, a: &Array2, rows: usize, cols: usize, what: &str) -> Result<(), GraspError> {
+fn check_shape(field: &str, a: &Array2, rows: usize, cols: usize, what: &str) -> Result<(), FieldError> {
     if a.rows != rows || a.cols != cols {
-        return Err(GraspError::new(
+        return Err(FieldError::new(
             field,
             format!("shape {}x{}, expected {}x{} ({})", a.rows, a.cols, rows, cols, what),
         ));
     }
     if rows.checked_mul(cols) != Some(a.data.len()) {
-        return Err(GraspError::new(field, "data length does not match its shape"));
+        return Err(FieldError::new(field, "data length does not match its shape"));
     }
     check_finite(field, &a.data)
 }
 
-fn check_spd(field: &str, a: &Array2) -> Result<(), GraspError> {
+fn check_spd(field: &str, a: &Array2) -> Result<(), FieldError> {
     let n = a.rows;
     for i in 0..n {
         for j in 0..i {
             let (x, y) = (a.at(i, j), a.at(j, i));
             if (x - y).abs() > 1e-9 * (1.0 + x.abs().max(y.abs())) {
-                return Err(GraspError::new(field, format!("not symmetric at ({}, {})", i, j)));
+                return Err(FieldError::new(field, format!("not symmetric at ({}, {})", i, j)));
             }
         }
     }
     let mut l = a.data.clone();
     if !crate::linalg::cholesky_in_place(&mut l, n) {
-        return Err(GraspError::new(field, "not positive definite"));
+        return Err(FieldError::new(field, "not positive definite"));
+    }
+    Ok(())
+}
+
+/// The friction and force bounds of a grasp: finite, mu > 0, 0 <= fmin < fmax.
+pub fn check_bounds(mu: f64, fmin: f64, fmax: f64) -> Result<(), FieldError> {
+    for (name, v) in [("mu", mu), ("fmin", fmin), ("fmax", fmax)] {
+        if !v.is_finite() {
+            return Err(FieldError::new(name, format!("{} is not finite", v)));
+        }
+    }
+    if mu <= 0.0 {
+        return Err(FieldError::new("mu", format!("{} (the friction coefficient must be > 0)", mu)));
+    }
+    if fmin < 0.0 {
+        return Err(FieldError::new("fmin", format!("{} (must be >= 0)", fmin)));
+    }
+    if fmax <= fmin {
+        return Err(FieldError::new("fmax", format!("{} (must be > fmin = {})", fmax, fmin)));
     }
     Ok(())
 }
 
 impl Grasp {
     /// Validate and build a grasp. Returns the grasp and human-readable warnings.
-    pub fn new(p: GraspParts) -> Result<(Grasp, Vec<String>), GraspError> {
+    pub fn new(p: GraspParts) -> Result<(Grasp, Vec<String>), FieldError> {
         let mut warnings = Vec::new();
         let nc = p.points.rows;
         if nc == 0 {
-            return Err(GraspError::new("points", "no contacts (a grasp needs at least one)"));
+            return Err(FieldError::new("points", "no contacts (a grasp needs at least one)"));
         }
         check_shape("points", &p.points, nc, 3, "nc rows of x, y, z")?;
         check_shape("normals", &p.normals, nc, 3, "one normal per contact")?;
         if p.center.len() != 3 {
-            return Err(GraspError::new("center", format!("length {}, expected 3", p.center.len())));
+            return Err(FieldError::new("center", format!("length {}, expected 3", p.center.len())));
         }
         check_finite("center", &p.center)?;
         let nq = p.jacobian.cols;
         if nq == 0 {
-            return Err(GraspError::new("jacobian", "no joint columns"));
+            return Err(FieldError::new("jacobian", "no joint columns"));
         }
         if nq > MAX_JOINTS {
-            return Err(GraspError::new("jacobian", format!("{} joint columns; at most {} are supported", nq, MAX_JOINTS)));
+            return Err(FieldError::new("jacobian", format!("{} joint columns; at most {} are supported", nq, MAX_JOINTS)));
         }
         check_shape("jacobian", &p.jacobian, nc.saturating_mul(3), nq, "3 rows per contact, one column per joint")?;
         if nc.saturating_mul(nq * nq) > MAX_MODEL_SIZE {
-            return Err(GraspError::new(
+            return Err(FieldError::new(
                 "jacobian",
                 format!("{} contacts x {} joints is too large (nc·nq² = {} > {} is not supported)", nc, nq, nc * nq * nq, MAX_MODEL_SIZE),
             ));
         }
         let nz = p.synergy.cols;
         if nz == 0 {
-            return Err(GraspError::new("synergy", "no synergy columns"));
+            return Err(FieldError::new("synergy", "no synergy columns"));
         }
         if nz > MAX_JOINTS {
-            return Err(GraspError::new("synergy", format!("{} synergy columns; at most {} are supported", nz, MAX_JOINTS)));
+            return Err(FieldError::new("synergy", format!("{} synergy columns; at most {} are supported", nz, MAX_JOINTS)));
         }
         check_shape("synergy", &p.synergy, nq, nz, "one row per joint of the Jacobian")?;
         let kq = p.kq.unwrap_or_else(|| Array2::identity(nq));
@@ -189,47 +211,37 @@ impl Grasp {
         check_spd("kz", &kz)?;
         let kc = p.kc.unwrap_or_else(|| vec![1.0; nc]);
         if kc.len() != nc {
-            return Err(GraspError::new("kc", format!("length {}, expected {} (one per contact)", kc.len(), nc)));
+            return Err(FieldError::new("kc", format!("length {}, expected {} (one per contact)", kc.len(), nc)));
         }
         check_finite("kc", &kc)?;
         if let Some(i) = kc.iter().position(|&k| k <= 0.0) {
-            return Err(GraspError::new("kc", format!("entry {} is {} (must be > 0)", i, kc[i])));
+            return Err(FieldError::new("kc", format!("entry {} is {} (must be > 0)", i, kc[i])));
         }
         let wv = p.wrench.unwrap_or_else(|| vec![0.0; 6]);
         if wv.len() != 6 {
-            return Err(GraspError::new("wrench", format!("length {}, expected 6", wv.len())));
+            return Err(FieldError::new("wrench", format!("length {}, expected 6", wv.len())));
         }
         check_finite("wrench", &wv)?;
         let mut wrench = [0.0; 6];
         wrench.copy_from_slice(&wv);
-        for (name, v) in [("mu", p.mu), ("fmin", p.fmin), ("fmax", p.fmax)] {
-            if !v.is_finite() {
-                return Err(GraspError::new(name, format!("{} is not finite", v)));
-            }
-        }
-        if p.mu <= 0.0 {
-            return Err(GraspError::new("mu", format!("{} (the friction coefficient must be > 0)", p.mu)));
-        }
-        if p.fmin < 0.0 {
-            return Err(GraspError::new("fmin", format!("{} (must be >= 0)", p.fmin)));
-        }
-        if p.fmax <= p.fmin {
-            return Err(GraspError::new("fmax", format!("{} (must be > fmin = {})", p.fmax, p.fmin)));
-        }
+        check_bounds(p.mu, p.fmin, p.fmax)?;
         let points: Vec<Vector3<f64>> =
             (0..nc).map(|i| Vector3::new(p.points.at(i, 0), p.points.at(i, 1), p.points.at(i, 2))).collect();
         let mut normals = Vec::with_capacity(nc);
         for i in 0..nc {
             let n = Vector3::new(p.normals.at(i, 0), p.normals.at(i, 1), p.normals.at(i, 2));
-            let len = n.norm();
-            if len < NORMAL_MIN_LEN {
-                return Err(GraspError::new(
+            // entries are at most MAX_MAGNITUDE, so the plain length cannot overflow; a scaled
+            // one guards the underflow of tiny vectors (refused below anyway)
+            let plain = n.norm();
+            let len = if plain.is_finite() && plain > 1e-150 { plain } else { (n / n.amax().max(f64::MIN_POSITIVE)).norm() * n.amax() };
+            if !(len >= NORMAL_MIN_LEN) {
+                return Err(FieldError::new(
                     "normals",
-                    format!("normal {} has length {:.3e} (< {}); normals must be unit vectors", i, len, NORMAL_MIN_LEN),
+                    format!("normal {} has length {} (< {}); normals must be unit vectors", i, short(len), NORMAL_MIN_LEN),
                 ));
             }
             if (len - 1.0).abs() > NORMAL_WARN_TOL {
-                warnings.push(format!("normal {} has length {:.9} and was renormalised", i, len));
+                warnings.push(format!("normal {} has length {} and was renormalised", i, short(len)));
             }
             normals.push(n / len);
         }

@@ -1,7 +1,8 @@
 //! Serial-chain kinematics of a hand (SPEC §2): standard Denavit–Hartenberg frames, points on
 //! links, and the translational hand Jacobian with the virtual wrist joint.
 
-use crate::grasp::{Array2, GraspError};
+use crate::error::FieldError;
+use crate::grasp::Array2;
 use nalgebra::{Matrix4, Vector3};
 
 /// One finger: its base transform and DH rows `(alpha, a, theta, d)` at the current pose.
@@ -50,9 +51,9 @@ pub fn z_axis(t: &Matrix4<f64>) -> Vector3<f64> {
     Vector3::new(t[(0, 2)], t[(1, 2)], t[(2, 2)])
 }
 
-fn finger_of<'a>(fingers: &'a [Finger], f: i64, i: usize) -> Result<&'a Finger, GraspError> {
+fn finger_of<'a>(fingers: &'a [Finger], f: i64, i: usize) -> Result<&'a Finger, FieldError> {
     if f < 1 || f as usize > fingers.len() {
-        return Err(GraspError::new(
+        return Err(FieldError::new(
             "finger",
             format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, f, fingers.len()),
         ));
@@ -62,10 +63,10 @@ fn finger_of<'a>(fingers: &'a [Finger], f: i64, i: usize) -> Result<&'a Finger, 
 
 /// The point at fraction `alpha` of link `link` (1-based) of finger `finger` (1-based): the
 /// segment from the origin of frame `link - 1` to the origin of frame `link`.
-pub fn link_point(fingers: &[Finger], finger: i64, link: i64, alpha: f64, i: usize) -> Result<Vector3<f64>, GraspError> {
+pub fn link_point(fingers: &[Finger], finger: i64, link: i64, alpha: f64, i: usize) -> Result<Vector3<f64>, FieldError> {
     let fg = finger_of(fingers, finger, i)?;
     if link < 1 || link as usize > fg.dh.len() {
-        return Err(GraspError::new(
+        return Err(FieldError::new(
             "link",
             format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, link, finger, fg.dh.len()),
         ));
@@ -89,17 +90,17 @@ pub fn hand_jacobian(
     points: &[Vector3<f64>],
     finger: &[i64],
     link: &[i64],
-) -> Result<Array2, GraspError> {
+) -> Result<Array2, FieldError> {
     let nq = joint_finger.len();
     let nc = points.len();
     if nq > crate::grasp::MAX_JOINTS {
-        return Err(GraspError::new("joint_finger", format!("{} joints; at most {} are supported", nq, crate::grasp::MAX_JOINTS)));
+        return Err(FieldError::new("joint_finger", format!("{} joints; at most {} are supported", nq, crate::grasp::MAX_JOINTS)));
     }
     if joint_index.len() != nq {
-        return Err(GraspError::new("joint_index", "length differs from joint_finger"));
+        return Err(FieldError::new("joint_index", "length differs from joint_finger"));
     }
     if finger.len() != nc || link.len() != nc {
-        return Err(GraspError::new("finger", "finger and link labels need one entry per contact"));
+        return Err(FieldError::new("finger", "finger and link labels need one entry per contact"));
     }
     let frames: Vec<Vec<Matrix4<f64>>> = fingers.iter().map(Finger::frames).collect();
     let zw = Vector3::new(0.0, 0.0, 1.0);
@@ -112,12 +113,12 @@ pub fn hand_jacobian(
         };
         let l = link[i];
         if l < 0 {
-            return Err(GraspError::new("link", format!("contact {} has link {} (< 0)", i + 1, l)));
+            return Err(FieldError::new("link", format!("contact {} has link {} (< 0)", i + 1, l)));
         }
         if l > 0 {
             let fg = finger_of(fingers, finger[i], i)?;
             if l as usize > fg.dh.len() {
-                return Err(GraspError::new(
+                return Err(FieldError::new(
                     "link",
                     format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, l, finger[i], fg.dh.len()),
                 ));

@@ -1,23 +1,35 @@
 //! pgr — Potential Grasp Robustness of robot grasps.
 //!
-//! The crate holds all numerical work of the `pgr` tool (SPEC.md is the contract):
+//! The crate holds all numerical work of the `pgr` tool (SPEC.md is the contract). Modules, with
+//! the SPEC section each holds:
 //!
-//! * [`grasp`] — the immutable grasp model (contacts, normals, Jacobian, synergies, stiffness)
-//!   and its validation;
-//! * [`kinematics`] — Denavit–Hartenberg chains, link points and the hand Jacobian (SPEC §2);
-//! * [`states`] — the combination sets of the heuristics (SPEC §5) as lazy, indexable
-//!   enumerations;
-//! * [`quasistatic`] — per-grasp precomputed terms and the per-thread workspace that turns one
-//!   combination of contact states into its controllable contact forces (SPEC §3);
-//! * [`objective`] — the quality of one combination: the SynGrasp index (SPEC §4a) and the
-//!   conic margin index (SPEC §4b);
-//! * [`search`] — PGR, PCR and the arg-max over a combination set, parallel with rayon;
-//! * [`hand`] — hand models as data (DH fingers, bases, motor → joint coupling, SPEC §7);
-//! * [`objects`] — cube, sphere, cylinder with a pose; inflated entry and normals (SPEC §8);
-//! * [`execution`] — closing a hand on an object: contacts, normals, Jacobian, S (SPEC §8);
-//! * [`posevar`] — pose variation: PosVar, RotVar, PGRPoseVar over a grid of poses (SPEC §9);
-//! * `bindings` — the thin pyo3 layer (feature `python`).
+//! * [`grasp`] — the immutable grasp model and its validation (§2);
+//! * [`error`] — input errors with a structured location (which input, item and field);
+//! * [`kinematics`] — Denavit–Hartenberg chains, link points and the hand Jacobian (§2);
+//! * [`states`] — the combination sets of the heuristics as lazy, seekable enumerations, and
+//!   H1's rule (§5);
+//! * [`quasistatic`] — per-grasp precomputed terms and the per-thread workspace, bound to its
+//!   terms, that turns one combination of contact states into its reachable forces (§3);
+//! * [`objective`] — the quality of one combination: the SynGrasp index (§4a), its minimisers,
+//!   and the conic margin index (§4b);
+//! * [`settings`] — how combinations are scored, with the defaults;
+//! * [`search`] — the parallel maximum over a combination set (§4c);
+//! * [`score`] — one grasp: PCR, the heuristic's set, the combination limit, the search;
+//! * [`batch`] — the batch service of `pgr evaluate` (rows, limits, progress, error rows);
+//! * [`control`] — progress and cancellation shared by every long call;
+//! * [`hand`] — hand models as data (DH fingers, bases, motor → joint coupling, §7);
+//! * [`objects`] — cube, sphere, cylinder with a pose; inflated entry and normals (§8);
+//! * [`execution`] — closing a hand on an object: contacts, normals, Jacobian, S (§8);
+//! * [`posevar`] — pose variation: PosVar, RotVar, PGRPoseVar over a grid of poses (§9);
+//! * `bindings` — the thin pyo3 layer (feature `python`): conversions and error mapping only.
 
+// `!(x > tol)` is used deliberately throughout the numeric kernels: unlike `x <= tol` it is
+// also true for NaN, so a NaN never passes a check.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
+pub mod batch;
+pub mod control;
+pub mod error;
 pub mod execution;
 pub mod grasp;
 pub mod hand;
@@ -27,43 +39,10 @@ pub mod objective;
 pub mod objects;
 pub mod posevar;
 pub mod quasistatic;
+pub mod score;
 pub mod search;
+pub mod settings;
 pub mod states;
 
 #[cfg(feature = "python")]
 mod bindings;
-
-#[cfg(test)]
-pub(crate) mod fixtures;
-
-#[cfg(test)]
-mod fuzz;
-
-/// Counts heap allocations of the current thread (tests only), to prove the hot loop
-/// allocates nothing.
-#[cfg(test)]
-pub(crate) mod alloc_counter {
-    use std::alloc::{GlobalAlloc, Layout, System};
-    use std::cell::Cell;
-
-    thread_local!(static COUNT: Cell<u64> = const { Cell::new(0) });
-
-    struct Counting;
-
-    unsafe impl GlobalAlloc for Counting {
-        unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-            let _ = COUNT.try_with(|c| c.set(c.get() + 1));
-            unsafe { System.alloc(l) }
-        }
-        unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-            unsafe { System.dealloc(p, l) }
-        }
-    }
-
-    #[global_allocator]
-    static ALLOC: Counting = Counting;
-
-    pub fn allocations() -> u64 {
-        COUNT.with(|c| c.get())
-    }
-}

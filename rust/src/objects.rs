@@ -4,6 +4,7 @@
 //! Pose: centre `c` and rotation `R = Rx(roll) · Ry(pitch) · Rz(yaw)`; the object frame is the
 //! homogeneous matrix `[R c; 0 1]`. A cylinder's axis is its local z, centred on `c`.
 
+use crate::error::FieldError;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 
 /// Inflation of a cube's edges for contact detection (2.5 mm per face).
@@ -19,6 +20,23 @@ pub enum Shape {
     Cube { dims: [f64; 3] },
     Sphere { radius: f64 },
     Cylinder { radius: f64, height: f64 },
+}
+
+impl Shape {
+    pub const KINDS: [&'static str; 3] = ["cube", "sphere", "cylinder"];
+
+    /// Every size finite and > 0.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let sizes: &[(&str, f64)] = match self {
+            Shape::Cube { dims } => &[("dims", dims[0]), ("dims", dims[1]), ("dims", dims[2])],
+            Shape::Sphere { radius } => &[("radius", *radius)],
+            Shape::Cylinder { radius, height } => &[("radius", *radius), ("height", *height)],
+        };
+        match sizes.iter().find(|(_, v)| !(*v > 0.0 && v.is_finite())) {
+            Some((k, v)) => Err(FieldError::new(k, format!("{} (sizes must be finite and > 0)", v))),
+            None => Ok(()),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,6 +63,18 @@ impl Object {
     }
 
     /// From a homogeneous pose `[R c; 0 1]` (e.g. SynGrasp's `obj.Htr`).
+    /// A valid shape, a finite centre and rotation.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.shape.validate()?;
+        if self.center.iter().any(|v| !v.is_finite()) {
+            return Err(FieldError::new("center", "three finite coordinates"));
+        }
+        if self.rot.iter().any(|v| !v.is_finite()) {
+            return Err(FieldError::new("rpy", "finite angles"));
+        }
+        Ok(())
+    }
+
     pub fn from_matrix(shape: Shape, h: &Matrix4<f64>) -> Object {
         Object { shape, rot: h.fixed_view::<3, 3>(0, 0).into_owned(), center: Vector3::new(h[(0, 3)], h[(1, 3)], h[(2, 3)]) }
     }

@@ -5,15 +5,16 @@
 //!
 //! Every displaced pose is grasped anew ([`crate::execution`]) and scored by a PGR search.
 
+use crate::control::Control;
+use crate::error::FieldError;
 use crate::execution::{self, Closing};
 use crate::grasp::Grasp;
 use crate::hand::Hand;
 use crate::objects::{Object, Shape};
-use crate::quasistatic::Model;
-use crate::search::{self, Control, Settings};
+use crate::score::{score_grasp, ScoreError};
+use crate::settings::Settings;
 use crate::states::Heuristic;
 use rayon::prelude::*;
-use std::sync::atomic::Ordering;
 use std::time::Instant;
 
 /// How the tolerated variation along one axis is measured.
@@ -31,12 +32,16 @@ pub enum Method {
 }
 
 impl Method {
+    pub const ALL: [Method; 3] = [Method::Symmetric, Method::Window, Method::PerSide];
+
     pub fn parse(s: &str) -> Option<Method> {
-        match s {
-            "symmetric" => Some(Method::Symmetric),
-            "window" => Some(Method::Window),
-            "per_side" => Some(Method::PerSide),
-            _ => None,
+        Self::ALL.into_iter().find(|m| m.name() == s)
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Symmetric => "symmetric",
+            Method::Window => "window",
+            Method::PerSide => "per_side",
         }
     }
 }
@@ -80,6 +85,30 @@ impl Default for Variation {
     }
 }
 
+impl Variation {
+    /// Steps and half-widths finite and > 0, kmax >= 1, psi finite.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        let steps = [
+            ("pos_step", self.pos_step),
+            ("rot_step", self.rot_step),
+            ("window_pos_half", self.window_pos_half),
+            ("window_pos_step", self.window_pos_step),
+            ("window_rot_half", self.window_rot_half),
+            ("window_rot_step", self.window_rot_step),
+        ];
+        if let Some((k, v)) = steps.iter().find(|(_, v)| !(*v > 0.0 && v.is_finite())) {
+            return Err(FieldError::new(k, format!("{} (steps and half-widths must be finite and > 0)", v)));
+        }
+        if self.kmax == 0 {
+            return Err(FieldError::new("kmax", "must be at least 1"));
+        }
+        if !self.psi.is_finite() {
+            return Err(FieldError::new("psi", format!("{} is not finite", self.psi)));
+        }
+        Ok(())
+    }
+}
+
 /// Everything a PGR-of-a-pose needs.
 #[derive(Clone, Debug)]
 pub struct Study {
@@ -94,6 +123,25 @@ pub struct Study {
     pub fmin: f64,
     pub fmax: f64,
     pub variation: Variation,
+    /// the combination limit of every pose's search
+    pub max_combinations: u64,
+}
+
+impl Study {
+    /// The scoring settings and the bounds of the grasps (the same rules as a grasp's).
+    pub fn validate(&self) -> Result<(), FieldError> {
+        self.settings.validate()?;
+        crate::grasp::check_bounds(self.mu, self.fmin, self.fmax)?;
+        Ok(())
+    }
+}
+
+/// Why a grid did not finish.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GridError {
+    /// A pose's set is over the combination limit (the cell and the pose's count).
+    Limit { cell: usize, heuristic: Heuristic, count: u64, limit: u64 },
+    Cancelled,
 }
 
 /// PGR of one pose.
@@ -134,21 +182,22 @@ pub fn palm_lift(shape: &Shape, axis: usize, a: f64) -> f64 {
 
 impl Study {
     /// Grasp the object at `center`, rotated by the base orientation plus `drpy`, and score it.
-    pub fn score(&self, center: [f64; 3], drpy: [f64; 3]) -> PoseScore {
+    pub fn score(&self, center: [f64; 3], drpy: [f64; 3], control: &Control) -> Result<PoseScore, ScoreError> {
         let rpy = [self.rpy[0] + drpy[0], self.rpy[1] + drpy[1], self.rpy[2] + drpy[2]];
         let object = Object::new(self.shape, center, rpy);
-        let e = execution::execute(&self.hand, &object, &self.closing);
+        let e = execution::execute(&self.hand, &object, &self.closing, control).ok_or(ScoreError::Cancelled)?;
         let nc = e.points.len();
         let zero = PoseScore { pgr: 0.0, best_states: String::new(), n_contacts: nc };
         let Ok(parts) = execution::grasp_parts(&self.hand, &object, &e, self.mu, self.fmin, self.fmax) else {
-            return zero;
+            return Ok(zero);
         };
-        let Ok((g, _)) = Grasp::new(parts) else { return zero };
-        pgr_of(&g, self.heuristic, &self.settings)
+        let Ok((g, _)) = Grasp::new(parts) else { return Ok(zero) };
+        let o = score_grasp(&g, self.heuristic, &self.settings, self.max_combinations, control)?;
+        Ok(PoseScore { pgr: o.pgr, best_states: o.best_string(), n_contacts: g.nc })
     }
 
     /// The pose displaced along axis `ax` (0..3 x, y, z; 3..6 roll, pitch, yaw) by `d`.
-    fn displaced(&self, c: [f64; 3], ax: usize, d: f64) -> PoseScore {
+    fn displaced(&self, c: [f64; 3], ax: usize, d: f64, control: &Control) -> Result<f64, ScoreError> {
         let mut c = c;
         let mut r = [0.0; 3];
         if ax < 3 {
@@ -159,33 +208,30 @@ impl Study {
                 c[2] += palm_lift(&self.shape, ax - 3, d);
             }
         }
-        self.score(c, r)
+        Ok(self.score(c, r, control)?.pgr)
     }
 
     /// Tolerated variation along axis `ax` around `c`, whose PGR is `pgr0`.
-    pub fn axis_variation(&self, c: [f64; 3], ax: usize, pgr0: f64, control: &Control) -> f64 {
+    pub fn axis_variation(&self, c: [f64; 3], ax: usize, pgr0: f64, control: &Control) -> Result<f64, ScoreError> {
         let v = &self.variation;
         let floor = pgr0 - v.psi;
         match v.method {
             Method::Symmetric => {
                 if pgr0 <= v.psi {
-                    return 0.0;
+                    return Ok(0.0);
                 }
                 let step = if ax < 3 { v.pos_step } else { v.rot_step };
                 for k in 1..=v.kmax {
-                    if control.cancelled() {
-                        return f64::NAN;
-                    }
                     let d = k as f64 * step;
-                    if self.displaced(c, ax, d).pgr < floor || self.displaced(c, ax, -d).pgr < floor {
-                        return 2.0 * (k - 1) as f64 * step;
+                    if self.displaced(c, ax, d, control)? < floor || self.displaced(c, ax, -d, control)? < floor {
+                        return Ok(2.0 * (k - 1) as f64 * step);
                     }
                 }
-                2.0 * v.kmax as f64 * step
+                Ok(2.0 * v.kmax as f64 * step)
             }
             Method::Window | Method::PerSide => {
                 if pgr0 < v.psi {
-                    return 0.0;
+                    return Ok(0.0);
                 }
                 let (n, step) = match (v.method, ax < 3) {
                     (Method::Window, true) => ((v.window_pos_half / v.window_pos_step + 1e-9).floor() as usize, v.window_pos_step),
@@ -196,37 +242,34 @@ impl Study {
                 let mut len = 0.0;
                 for side in [1.0, -1.0] {
                     for k in 1..=n {
-                        if control.cancelled() {
-                            return f64::NAN;
-                        }
-                        if self.displaced(c, ax, side * k as f64 * step).pgr >= floor {
+                        if self.displaced(c, ax, side * k as f64 * step, control)? >= floor {
                             len += step;
                         } else {
                             break;
                         }
                     }
                 }
-                len
+                Ok(len)
             }
         }
     }
 
     /// Score one cell: PGR, the variations and PGRPoseVar.
-    pub fn cell(&self, c: [f64; 3], control: &Control) -> Cell {
+    pub fn cell(&self, c: [f64; 3], control: &Control) -> Result<Cell, ScoreError> {
         let t = Instant::now();
-        let score = self.score(c, [0.0; 3]);
+        let score = self.score(c, [0.0; 3], control)?;
         let mut pos_var = [0.0; 3];
         let mut rot_var = [0.0; 3];
         let axes = if self.variation.precision { 3 } else { 2 };
         for (ax, pv) in pos_var.iter_mut().enumerate().take(axes) {
-            *pv = self.axis_variation(c, ax, score.pgr, control);
+            *pv = self.axis_variation(c, ax, score.pgr, control)?;
         }
         for (k, rv) in rot_var.iter_mut().enumerate() {
-            *rv = self.axis_variation(c, 3 + k, score.pgr, control);
+            *rv = self.axis_variation(c, 3 + k, score.pgr, control)?;
         }
         let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         let (pn, rn) = (norm(&pos_var), norm(&rot_var));
-        Cell {
+        Ok(Cell {
             center: c,
             pgr_pose_var: score.pgr * pn * rn,
             score,
@@ -235,86 +278,36 @@ impl Study {
             rot_var,
             rot_var_norm: rn,
             seconds: t.elapsed().as_secs_f64(),
-        }
+        })
     }
 
-    /// Score every cell (in the current rayon pool); `control.done` counts finished cells.
-    /// None when cancelled.
-    pub fn grid(&self, centers: &[[f64; 3]], control: &Control) -> Option<Vec<Cell>> {
-        control.total.fetch_add(centers.len() as u64, Ordering::Relaxed);
-        let cells: Vec<Cell> = centers
+    /// Score every cell (in the current rayon pool); `control.done` counts finished cells. The
+    /// first cell over the combination limit (in cell order) or a cancellation stops the grid.
+    pub fn grid(&self, centers: &[[f64; 3]], control: &Control) -> Result<Vec<Cell>, GridError> {
+        control.add_total(centers.len() as u64);
+        let cells: Vec<Result<Cell, ScoreError>> = centers
             .par_iter()
             .map(|&c| {
                 let cell = self.cell(c, control);
-                control.done.fetch_add(1, Ordering::Relaxed);
+                if let Err(ScoreError::Limit { .. }) = cell {
+                    control.stop();
+                }
+                control.add_done(1);
                 cell
             })
             .collect();
-        (!control.cancelled()).then_some(cells)
-    }
-}
-
-/// PGR, arg-max and contact count of one grasp for one heuristic.
-pub fn pgr_of(g: &Grasp, h: Heuristic, settings: &Settings) -> PoseScore {
-    let model = Model::new(g, settings.frame);
-    let p = search::pcr(&model, settings);
-    let set = search::combination_set(h, g.nc, settings.kg, &p);
-    match search::search(&model, &set, settings, &Control::default()) {
-        Ok(o) => PoseScore { pgr: o.pgr, best_states: o.best_string(), n_contacts: g.nc },
-        Err(_) => PoseScore { pgr: f64::NAN, best_states: String::new(), n_contacts: g.nc },
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::hand::tests::vizzy;
-    use crate::quasistatic::StateTwoFrame;
-
-    fn study() -> Study {
-        Study {
-            hand: vizzy(),
-            shape: Shape::Cube { dims: [60.0; 3] },
-            rpy: [0.0; 3],
-            closing: Closing::default(),
-            settings: Settings { frame: StateTwoFrame::SyngraspZ, ..Settings::default() },
-            heuristic: Heuristic::Bf,
-            mu: 0.8,
-            fmin: 1.0,
-            fmax: 30.0,
-            variation: Variation::default(),
+        let mut out = Vec::with_capacity(cells.len());
+        let mut cancelled = false;
+        for (k, cell) in cells.into_iter().enumerate() {
+            match cell {
+                Ok(c) => out.push(c),
+                Err(ScoreError::Limit { heuristic, count, limit }) => return Err(GridError::Limit { cell: k, heuristic, count, limit }),
+                Err(ScoreError::Cancelled) => cancelled = true,
+            }
         }
-    }
-
-    #[test]
-    fn palm_lift_keeps_the_lowest_edge() {
-        let s = Shape::Cube { dims: [60.0, 40.0, 60.0] };
-        assert_eq!(palm_lift(&s, 0, 0.0), 0.0);
-        let a: f64 = 0.1;
-        // rolled about x: the lowest corner is at -(20 sin a + 30 cos a) below the centre
-        assert!((palm_lift(&s, 0, a) - (20.0 * a.sin() + 30.0 * a.cos() - 30.0)).abs() < 1e-12);
-        assert!((palm_lift(&s, 1, -a) - (30.0 * a.sin() + 30.0 * a.cos() - 30.0)).abs() < 1e-12);
-    }
-
-    #[test]
-    fn headline_cell_pgr() {
-        // the seed's best PGR cell (83, -5): 49.56
-        let st = study();
-        let s = st.score([83.0, -5.0, 30.5], [0.0; 3]);
-        assert!((s.pgr - 49.56).abs() / 49.56 < 0.01, "pgr {}", s.pgr);
-    }
-
-    #[test]
-    fn per_side_counts_each_side() {
-        // (83, -5): x one step on each side, y one step on one side: 6 and 3 mm (paper: 6.7 mm)
-        let mut st = study();
-        st.variation = Variation { method: Method::PerSide, kmax: 5, ..Variation::default() };
-        let c = [83.0, -5.0, 30.5];
-        let pgr0 = st.score(c, [0.0; 3]).pgr;
-        let control = Control::default();
-        assert_eq!(st.axis_variation(c, 0, pgr0, &control), 6.0);
-        assert_eq!(st.axis_variation(c, 1, pgr0, &control), 3.0);
-        st.variation.method = Method::Symmetric;
-        assert_eq!(st.axis_variation(c, 1, pgr0, &control), 0.0);
+        if cancelled || control.cancelled() {
+            return Err(GridError::Cancelled);
+        }
+        Ok(out)
     }
 }

@@ -1,14 +1,23 @@
 //! The quality of one combination (SPEC §4), given its reachable forces `λ0 + E y`.
 //!
-//! * [`syngrasp`] — the SynGrasp index `1 / min_y V(y)` (SPEC §4a), by a damped Newton method
-//!   (default) or by Clarabel's conic form of the same minimum.
-//! * [`margin`] — the conic margin index `max t` (SPEC §4b), by Clarabel.
+//! * [`index`] — the SynGrasp index `V(y)` itself (SPEC §4a);
+//! * [`syngrasp`] — its minimisers: damped Newton (default) and Clarabel's conic form;
+//! * [`margin`] — the conic margin index `max t` (SPEC §4b), by Clarabel;
+//! * [`conic`] — the Clarabel row builder, settings, run and status rule both conic programs share.
+//!
+//! Dependencies run one way: `margin → conic`, `syngrasp → index, conic`; nothing calls back.
 
+pub mod conic;
+pub mod index;
 pub mod margin;
+mod quality;
 pub mod syngrasp;
+
+pub use quality::Quality;
 
 use crate::grasp::Grasp;
 use crate::quasistatic::ForceMap;
+use syngrasp::{MinimiserSettings, NewtonWorkspace};
 
 /// Which quality to compute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,17 +27,24 @@ pub enum Objective {
 }
 
 impl Objective {
+    /// Every objective, by name (the front end's vocabulary).
+    pub const ALL: [Objective; 2] = [Objective::Syngrasp, Objective::Margin];
+
     pub fn parse(s: &str) -> Option<Objective> {
-        match s {
-            "syngrasp" => Some(Objective::Syngrasp),
-            "margin" => Some(Objective::Margin),
-            _ => None,
-        }
+        Self::ALL.into_iter().find(|o| o.name() == s)
     }
     pub fn name(&self) -> &'static str {
         match self {
             Objective::Syngrasp => "syngrasp",
             Objective::Margin => "margin",
+        }
+    }
+    /// PGR when no combination is admissible: the SynGrasp index of an inadmissible
+    /// combination is 0 (SPEC §3); the margin of one is undefined (NaN).
+    pub fn empty_value(&self) -> f64 {
+        match self {
+            Objective::Syngrasp => 0.0,
+            Objective::Margin => f64::NAN,
         }
     }
 }
@@ -41,49 +57,43 @@ pub enum Solver {
 }
 
 impl Solver {
+    pub const ALL: [Solver; 2] = [Solver::Newton, Solver::Clarabel];
+
     pub fn parse(s: &str) -> Option<Solver> {
-        match s {
-            "newton" => Some(Solver::Newton),
-            "clarabel" => Some(Solver::Clarabel),
-            _ => None,
+        Self::ALL.into_iter().find(|o| o.name() == s)
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Solver::Newton => "newton",
+            Solver::Clarabel => "clarabel",
         }
     }
 }
 
-/// The result of one quality evaluation.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Quality {
-    Value(f64),
-    /// The minimiser or the conic solver did not reach a solution (counted, not a maximum).
-    Failed,
-}
-
 /// Per-thread scratch space of the objectives (sized for the grasp, reused).
 pub struct ObjectiveWorkspace {
-    pub newton: syngrasp::NewtonWorkspace,
+    pub newton: NewtonWorkspace,
 }
 
 impl ObjectiveWorkspace {
     pub fn new(grasp: &Grasp) -> Self {
-        ObjectiveWorkspace { newton: syngrasp::NewtonWorkspace::new(grasp.nz) }
+        ObjectiveWorkspace { newton: NewtonWorkspace::new(grasp.nz) }
+    }
+    /// Resize for a grasp with `nz` synergies (allocates only when it grows).
+    pub fn fit(&mut self, grasp: &Grasp) {
+        if self.newton.nz() < grasp.nz {
+            self.newton = NewtonWorkspace::new(grasp.nz);
+        }
     }
 }
 
 /// Quality of the combination whose forces are `map`.
-pub fn quality(grasp: &Grasp, map: &ForceMap<'_>, objective: Objective, solver: Solver, ws: &mut ObjectiveWorkspace) -> Quality {
+pub fn quality(grasp: &Grasp, map: &ForceMap<'_>, objective: Objective, solver: Solver, st: &MinimiserSettings, ws: &mut ObjectiveWorkspace) -> Quality {
     match objective {
         Objective::Syngrasp => match solver {
-            Solver::Newton => syngrasp::newton(grasp, map, &mut ws.newton),
-            Solver::Clarabel => syngrasp::conic(grasp, map, &mut ws.newton),
+            Solver::Newton => syngrasp::newton(grasp, map, &mut ws.newton, &st.newton),
+            Solver::Clarabel => syngrasp::conic(grasp, map, &mut ws.newton, st),
         },
-        Objective::Margin => margin::solve(grasp, map),
+        Objective::Margin => margin::solve(grasp, map, &st.conic),
     }
-}
-
-/// An orthonormal tangent basis of the plane normal to `n`.
-pub(crate) fn tangents(n: &nalgebra::Vector3<f64>) -> (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>) {
-    let a = if n.x.abs() < 0.9 { nalgebra::Vector3::x() } else { nalgebra::Vector3::y() };
-    let t1 = n.cross(&a).normalize();
-    let t2 = n.cross(&t1);
-    (t1, t2)
 }

@@ -1,44 +1,88 @@
-//! The SynGrasp index (SPEC §4a): `quality = 1 / min_y V(y)`,
-//! `V(y) = (1/nk) Σ φ(σ(λ0 + E y))` over the kept contacts' constraint functions
-//! `σ1 = fmin − λ·n`, `σ2 = |λ| − fmax`, `σ3 = |λ|/sqrt(1+mu²) − λ·n` (state 2: σ1, σ2 of the
-//! scalar force s along the normal).
+//! The minimisers of the SynGrasp index (SPEC §4a, defined in [`crate::objective::index`]):
+//! `quality = 1 / min_y V(y)`.
 //!
-//! V is convex and coercive in y (E has orthonormal columns), so its minimum is global. The
-//! default minimiser is Newton's method with Armijo backtracking on the exact gradient and
-//! Hessian; it stops when the Newton decrement says V is within `1e-12` (relative) of its
-//! minimum. [`conic`] solves the same minimum with Clarabel (power cones for `1/(2σ²)`, second-
-//! order cones for the norms), exact whenever the optimum has every σ ≤ −k.
+//! The default minimiser is Newton's method with Armijo backtracking on the exact gradient and
+//! Hessian ([`newton`], tolerances in [`NewtonSettings`]). [`conic`] solves the same minimum
+//! with Clarabel (power cones for `1/(2σ²)`, second-order cones for the norms), exact whenever
+//! the optimum has every σ ≤ −k, and hands every other case to Newton.
 
-use super::Quality;
+use super::conic::{self, dir_coef, dir_offset, ConicSettings, Rows};
+use super::index::{value, value_at, BARRIER_K};
+use super::quality::Quality;
 use crate::grasp::Grasp;
 use crate::linalg;
 use crate::quasistatic::ForceMap;
-use nalgebra::{Matrix3, Vector3};
+use clarabel::solver::SupportedConeT;
 
-/// The barrier's switch point k of SPEC §4a.
-pub const BARRIER_K: f64 = 1e-3;
-const BA: f64 = 3.0 / (2.0 * BARRIER_K * BARRIER_K * BARRIER_K * BARRIER_K);
-const BB: f64 = 4.0 / (BARRIER_K * BARRIER_K * BARRIER_K);
-const BC: f64 = 3.0 / (BARRIER_K * BARRIER_K);
+/// Tolerances and limits of the Newton minimiser.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NewtonSettings {
+    /// Newton iterations at most
+    pub max_iter: usize,
+    /// converged when the Newton decrement λ²/2 is at most this fraction of V
+    pub decrement_tol: f64,
+    /// a full step taken when V was within this (relative) of its minimum ends the iteration:
+    /// in Newton's quadratic regime it lands within ~this² of it, far below `decrement_tol`
+    pub final_step_tol: f64,
+    /// relative decrease per iteration below which the minimiser counts as stalled
+    pub stall_tol: f64,
+    /// stalled iterations in a row that end the iteration (a minimum on the kink |λ| = 0)
+    pub stall_iterations: usize,
+    /// Armijo's sufficient-decrease fraction
+    pub armijo: f64,
+    /// step halvings per line search at most
+    pub max_halvings: usize,
+    /// first ridge added to a Hessian that is not numerically positive definite, relative to
+    /// its largest diagonal entry; it grows by `ridge_growth` until the factorisation succeeds
+    pub ridge_start: f64,
+    pub ridge_growth: f64,
+}
 
-/// φ(σ) and its first two derivatives: `1/(2σ²)` for σ < −k, `aσ² + bσ + c` otherwise
-/// (C², convex, increasing).
-#[inline]
-pub fn barrier(s: f64) -> (f64, f64, f64) {
-    if s < -BARRIER_K {
-        let s2 = s * s;
-        (0.5 / s2, -1.0 / (s2 * s), 3.0 / (s2 * s2))
-    } else {
-        (BA * s * s + BB * s + BC, 2.0 * BA * s + BB, 2.0 * BA)
+impl Default for NewtonSettings {
+    fn default() -> Self {
+        NewtonSettings {
+            max_iter: 200,
+            decrement_tol: 1e-12,
+            final_step_tol: 1e-7,
+            stall_tol: 1e-12,
+            stall_iterations: 3,
+            armijo: 1e-4,
+            max_halvings: 60,
+            ridge_start: 1e-12,
+            ridge_growth: 100.0,
+        }
     }
 }
 
-const MAX_ITER: usize = 200;
-const DECREMENT_TOL: f64 = 1e-12;
-/// A full Newton step taken when V was within this (relative) of its minimum ends the iteration.
-const FINAL_STEP_TOL: f64 = 1e-7;
-/// Relative decrease per iteration below which the minimiser counts as stalled.
-const STALL_TOL: f64 = 1e-12;
+impl NewtonSettings {
+    /// Tolerances finite and in (0, 1), counts >= 1, growth > 1.
+    pub fn validate(&self) -> Result<(), String> {
+        let unit = [self.decrement_tol, self.final_step_tol, self.stall_tol, self.armijo, self.ridge_start];
+        if unit.iter().any(|t| !(*t > 0.0 && *t < 1.0))
+            || self.max_iter == 0
+            || self.stall_iterations == 0
+            || self.max_halvings == 0
+            || !(self.ridge_growth > 1.0 && self.ridge_growth.is_finite())
+        {
+            return Err("newton settings: tolerances in (0, 1), counts >= 1, ridge_growth > 1".into());
+        }
+        Ok(())
+    }
+}
+
+/// The settings of both minimisers of the SynGrasp index.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MinimiserSettings {
+    pub newton: NewtonSettings,
+    pub conic: ConicSettings,
+}
+
+impl MinimiserSettings {
+    pub fn validate(&self) -> Result<(), String> {
+        self.newton.validate()?;
+        self.conic.validate()
+    }
+}
 
 /// Scratch space of the Newton minimiser (r <= nz).
 pub struct NewtonWorkspace {
@@ -53,118 +97,13 @@ pub struct NewtonWorkspace {
 }
 
 impl NewtonWorkspace {
+    /// The size it was made for.
+    pub fn nz(&self) -> usize {
+        self.nz
+    }
     pub fn new(nz: usize) -> Self {
         NewtonWorkspace { y: vec![0.0; nz], g: vec![0.0; nz], h: vec![0.0; nz * nz], d: vec![0.0; nz], yt: vec![0.0; nz], row: vec![0.0; nz], hl: vec![0.0; nz * nz], nz }
     }
-}
-
-/// Force of the state-1 contact whose rows start at `row`, at y.
-#[inline]
-fn force3(map: &ForceMap<'_>, row: usize, y: &[f64]) -> Vector3<f64> {
-    let (r, st) = (map.r, map.stride);
-    let e = &map.e[row * st..];
-    Vector3::new(
-        map.lam0[row] + linalg::dot(&e[..r], y),
-        map.lam0[row + 1] + linalg::dot(&e[st..st + r], y),
-        map.lam0[row + 2] + linalg::dot(&e[2 * st..2 * st + r], y),
-    )
-}
-
-#[inline]
-fn force1(map: &ForceMap<'_>, row: usize, y: &[f64]) -> f64 {
-    map.lam0[row] + linalg::dot(&map.e[row * map.stride..row * map.stride + map.r], y)
-}
-
-/// Σ φ(σ) at y (not divided by nk); with `deriv`, also its gradient `g` and Hessian `h`
-/// (r x r, row-major with stride r).
-fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
-    let (r, st) = (map.r, map.stride);
-    let (fmin, fmax) = (grasp.fmin, grasp.fmax);
-    let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
-    let mut f = 0.0;
-    let mut deriv = deriv;
-    if let Some((g, h)) = deriv.as_mut() {
-        g[..r].iter_mut().for_each(|x| *x = 0.0);
-        h[..r * r].iter_mut().for_each(|x| *x = 0.0);
-    }
-    for kc in map.kept {
-        if kc.state == 1 {
-            let n = grasp.normals[kc.contact];
-            let l = force3(map, kc.row, y);
-            let ln = l.dot(&n);
-            let nr = l.norm();
-            let (p1, d1, dd1) = barrier(fmin - ln);
-            let (p2, d2, dd2) = barrier(nr - fmax);
-            let (p3, d3, dd3) = barrier(nr / cmu - ln);
-            f += p1 + p2 + p3;
-            if let Some((g, h)) = deriv.as_mut() {
-                let u = if nr > 1e-300 { l / nr } else { Vector3::zeros() };
-                let g3 = u / cmu - n;
-                let gl = -n * d1 + u * d2 + g3 * d3;
-                let mut hl: Matrix3<f64> = n * n.transpose() * dd1 + u * u.transpose() * dd2 + g3 * g3.transpose() * dd3;
-                if nr > 1e-300 {
-                    let curv = (d2 + d3 / cmu) / nr;
-                    hl += (Matrix3::identity() - u * u.transpose()) * curv;
-                }
-                // g += Eᵀ gl ; h += Eᵀ hl E over the contact's three rows of E
-                let e = &map.e[kc.row * st..];
-                let (e0, e1, e2) = (&e[..r], &e[st..st + r], &e[2 * st..2 * st + r]);
-                for a in 0..r {
-                    let ea = Vector3::new(e0[a], e1[a], e2[a]);
-                    g[a] += ea.dot(&gl);
-                    let hea = hl * ea;
-                    let ha = &mut h[a * r..(a + 1) * r];
-                    for b in a..r {
-                        ha[b] += hea.x * e0[b] + hea.y * e1[b] + hea.z * e2[b];
-                    }
-                }
-            }
-        } else {
-            let s = force1(map, kc.row, y);
-            let (p1, d1, dd1) = barrier(fmin - s);
-            let (p2, d2, dd2) = barrier(s.abs() - fmax);
-            f += p1 + p2;
-            if let Some((g, h)) = deriv.as_mut() {
-                let gs = -d1 + d2 * s.signum();
-                let hs = dd1 + dd2;
-                let e0 = &map.e[kc.row * st..kc.row * st + r];
-                for a in 0..r {
-                    g[a] += e0[a] * gs;
-                    let ha = &mut h[a * r..(a + 1) * r];
-                    let w = e0[a] * hs;
-                    for b in a..r {
-                        ha[b] += w * e0[b];
-                    }
-                }
-            }
-        }
-    }
-    if let Some((_, h)) = deriv.as_mut() {
-        for a in 0..r {
-            for b in 0..a {
-                h[a * r + b] = h[b * r + a];
-            }
-        }
-    }
-    f
-}
-
-/// `(Σ φ(σ(y)), max σ(y))` at y, for checking a solution found elsewhere.
-pub fn value_at(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64]) -> (f64, f64) {
-    let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
-    let mut smax = f64::NEG_INFINITY;
-    for kc in map.kept {
-        if kc.state == 1 {
-            let n = grasp.normals[kc.contact];
-            let l = force3(map, kc.row, y);
-            let (ln, nr) = (l.dot(&n), l.norm());
-            smax = smax.max(grasp.fmin - ln).max(nr - grasp.fmax).max(nr / cmu - ln);
-        } else {
-            let s = force1(map, kc.row, y);
-            smax = smax.max(grasp.fmin - s).max(s.abs() - grasp.fmax);
-        }
-    }
-    (value(grasp, map, y, None), smax)
 }
 
 /// A starting point with every kept normal force near a moderate level: least squares on the
@@ -217,7 +156,7 @@ fn start(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
 /// stalls and the value is kept only when the barrier's quadratic branch is active there (the
 /// quality is then below ~1e-6 · nk, and the approximation can only lower it); a stall
 /// anywhere else is reported as a failure.
-pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Quality {
+pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &NewtonSettings) -> Quality {
     let nk = map.kept.len();
     if nk == 0 {
         return Quality::Value(0.0);
@@ -232,7 +171,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Qu
     let mut f = value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
     let mut converged = false;
     let mut stalled = 0;
-    for _ in 0..MAX_ITER {
+    for _ in 0..st.max_iter {
         // d = -H⁻¹ g, with a ridge if H is not numerically positive definite
         let mut ridge = 0.0;
         let hmax = (0..r).map(|i| ws.h[i * r + i].abs()).fold(0.0, f64::max);
@@ -245,7 +184,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Qu
             if linalg::cholesky_in_place(hl, r) {
                 break;
             }
-            ridge = if ridge == 0.0 { 1e-12 * hmax.max(1e-300) } else { ridge * 100.0 };
+            ridge = if ridge == 0.0 { st.ridge_start * hmax.max(1e-300) } else { ridge * st.ridge_growth };
             if !ridge.is_finite() {
                 return Quality::Failed;
             }
@@ -258,18 +197,18 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Qu
         if !dec.is_finite() {
             return Quality::Failed;
         }
-        if dec <= 2.0 * DECREMENT_TOL * f {
+        if dec <= 2.0 * st.decrement_tol * f {
             converged = true;
             break;
         }
         let mut t = 1.0;
         let mut accepted = None;
-        for _ in 0..60 {
+        for _ in 0..st.max_halvings {
             for i in 0..r {
                 ws.yt[i] = ws.y[i] + t * ws.d[i];
             }
             let ft = value(grasp, map, &ws.yt[..r], None);
-            if ft <= f - 1e-4 * t * dec {
+            if ft <= f - st.armijo * t * dec {
                 accepted = Some(ft);
                 break;
             }
@@ -281,9 +220,8 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Qu
             break;
         };
         ws.y[..r].copy_from_slice(&ws.yt[..r]);
-        if t == 1.0 && dec <= 2.0 * FINAL_STEP_TOL * ft {
-            // a full step from within FINAL_STEP_TOL of the minimum: in Newton's quadratic
-            // regime it lands within ~FINAL_STEP_TOL² of it, far below DECREMENT_TOL
+        if t == 1.0 && dec <= 2.0 * st.final_step_tol * ft {
+            // a full step from within final_step_tol of the minimum (see NewtonSettings)
             f = ft;
             converged = true;
             break;
@@ -292,8 +230,8 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Qu
         f = value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
         // A minimum on the kink of |λ| at λ = 0 (a contact whose best force is none) is
         // approached only linearly; stop when the decrease has become negligible.
-        stalled = if f_prev - f <= STALL_TOL * f { stalled + 1 } else { 0 };
-        if stalled >= 3 {
+        stalled = if f_prev - f <= st.stall_tol * f { stalled + 1 } else { 0 };
+        if stalled >= st.stall_iterations {
             break;
         }
     }
@@ -311,22 +249,85 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Qu
 /// `s_j ≤ −σ_j` are second-order-cone / linear constraints. Exact when the optimum has every
 /// σ ≤ −k; otherwise (infeasible or a σ in (−k, ∞), quality below ~1e-4) the barrier's
 /// quadratic branch is active and the Newton minimiser gives the answer.
-pub fn conic(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) -> Quality {
-    match super::margin::syngrasp_conic(grasp, map) {
+///
+/// Any status other than `Solved` (infeasible, reduced accuracy, iteration limit, …) also goes
+/// to Newton: it minimises the same V, and its own failures are counted.
+pub fn conic(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, settings: &MinimiserSettings) -> Quality {
+    match conic_form(grasp, map, &settings.conic) {
         Some((v, sig_max)) if sig_max <= -BARRIER_K => Quality::Value(map.kept.len() as f64 / v),
-        _ => newton(grasp, map, ws),
+        _ => newton(grasp, map, ws, &settings.newton),
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn barrier_is_c2_at_the_switch() {
-        let (a, b) = (barrier(-BARRIER_K - 1e-12), barrier(-BARRIER_K + 1e-12));
-        assert!((a.0 - b.0).abs() < 1e-6 * a.0);
-        assert!((a.1 - b.1).abs() < 1e-6 * a.1);
-        assert!((a.2 - b.2).abs() < 1e-3 * a.2);
+/// The conic form of the SynGrasp minimum: minimise `Σ u_j` subject to `u_j s_j² ≥ 1/2`
+/// and `s_j ≤ −σ_j(y)`. Returns `(Σ φ(σ(y*)), max_j σ_j(y*))` at the solver's y*, or None
+/// when Clarabel's status is not a solution (e.g. infeasible: no y makes every σ negative).
+fn conic_form(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings) -> Option<(f64, f64)> {
+    let r = map.r;
+    let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
+    let ns: usize = map.kept.iter().map(|k| if k.state == 1 { 3 } else { 2 }).sum();
+    let n = r + 2 * ns; // (y, s, u)
+    let (s0, u0) = (r, r + ns);
+    let mut rows = Rows::new();
+    let mut n_nonneg = 0;
+    let mut j = 0; // running constraint index
+    let mut first = Vec::with_capacity(map.kept.len());
+    for kc in map.kept {
+        first.push(j);
+        if kc.state == 1 {
+            let nrm = grasp.normals[kc.contact];
+            // λ·n − fmin − s1 ≥ 0
+            let row = rows.affine(dir_offset(map, kc.row, nrm) - grasp.fmin, dir_coef(map, kc.row, nrm));
+            rows.put(row, s0 + j, 1.0);
+            n_nonneg += 1;
+            j += 3;
+        } else {
+            let e = |c| map.e(kc.row, c);
+            let row = rows.affine(map.lam0[kc.row] - grasp.fmin, (0..r).map(e));
+            rows.put(row, s0 + j, 1.0);
+            // fmax ∓ s − s2 ≥ 0
+            let row = rows.affine(grasp.fmax - map.lam0[kc.row], (0..r).map(|c| -e(c)));
+            rows.put(row, s0 + j + 1, 1.0);
+            let row = rows.affine(grasp.fmax + map.lam0[kc.row], (0..r).map(e));
+            rows.put(row, s0 + j + 1, 1.0);
+            n_nonneg += 3;
+            j += 2;
+        }
     }
+    let mut cones = vec![SupportedConeT::NonnegativeConeT(n_nonneg)];
+    for (kc, &jj) in map.kept.iter().zip(&first) {
+        if kc.state != 1 {
+            continue;
+        }
+        let nrm = grasp.normals[kc.contact];
+        // (fmax − s2, λ) ∈ SOC4
+        let row = rows.row(grasp.fmax);
+        rows.put(row, s0 + jj + 1, 1.0);
+        for a in 0..3 {
+            rows.affine(map.lam0[kc.row + a], (0..r).map(|c| map.e(kc.row + a, c)));
+        }
+        cones.push(SupportedConeT::SecondOrderConeT(4));
+        // (sqrt(1+mu²)(λ·n − s3), λ) ∈ SOC4
+        let row = rows.affine(cmu * dir_offset(map, kc.row, nrm), dir_coef(map, kc.row, nrm * cmu));
+        rows.put(row, s0 + jj + 2, cmu);
+        for a in 0..3 {
+            rows.affine(map.lam0[kc.row + a], (0..r).map(|c| map.e(kc.row + a, c)));
+        }
+        cones.push(SupportedConeT::SecondOrderConeT(4));
+    }
+    let zc = 0.5f64.powf(1.0 / 3.0);
+    for jj in 0..ns {
+        let row = rows.row(0.0);
+        rows.put(row, u0 + jj, -1.0);
+        let row = rows.row(0.0);
+        rows.put(row, s0 + jj, -1.0);
+        rows.row(zc);
+        cones.push(SupportedConeT::PowerConeT(1.0 / 3.0));
+    }
+    let mut q = vec![0.0; n];
+    for jj in 0..ns {
+        q[u0 + jj] = 1.0;
+    }
+    let x = conic::solve(n, &q, rows, &cones, settings).x?;
+    Some(value_at(grasp, map, &x[..r]))
 }

@@ -1,15 +1,19 @@
 //! Property-based fuzzing (proptest) of what arrives from the outside: the raw arrays of
-//! [`Grasp::new`] and the inputs of [`kinematics::hand_jacobian`] must give a value or a clean
+//! [`pgr::grasp::Grasp::new`] and the inputs of [`pgr::kinematics::hand_jacobian`] must give a value or a clean
 //! error, never a panic; the search on random small valid grasps must not panic either and
 //! gives NaN-free results (NaN only where documented: margin PGR without admissible
 //! combination).
 
-use crate::grasp::{Array2, Grasp, GraspParts};
-use crate::kinematics::{self, Finger};
-use crate::objective::{Objective, Solver};
-use crate::quasistatic::StateTwoFrame;
-use crate::search::{evaluate_batch, Control, Settings};
-use crate::states::Heuristic;
+mod common;
+
+use pgr::batch::evaluate_batch;
+use pgr::control::Control;
+use pgr::grasp::{Array2, Grasp, GraspParts};
+use pgr::kinematics::{self, Finger};
+use pgr::objective::{Objective, Solver};
+use pgr::quasistatic::StateTwoFrame;
+use pgr::settings::Settings;
+use pgr::states::Heuristic;
 use nalgebra::{Matrix4, Vector3};
 use proptest::collection::vec;
 use proptest::prelude::*;
@@ -204,8 +208,9 @@ proptest! {
         let settings = Settings {
             objective: if margin { Objective::Margin } else { Objective::Syngrasp },
             solver: if clarabel { Solver::Clarabel } else { Solver::Newton },
-            frame: if compat { StateTwoFrame::SyngraspZ } else { StateTwoFrame::Normal },
-            kg: 3,
+            frame: StateTwoFrame::from_compat(compat),
+            kg: 3.min(g.nc),
+            ..Settings::default()
         };
         let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
         let rows = pool.install(|| evaluate_batch(std::slice::from_ref(&g), &hs, &settings, 1 << 20, &Control::default())).unwrap();
@@ -228,9 +233,10 @@ proptest! {
     }
 }
 
+#[cfg(feature = "fault-injection")]
 #[test]
 fn a_panic_in_one_grasp_gives_an_error_row_and_the_batch_goes_on() {
-    use crate::fixtures::vizzy_grasp;
+    use common::vizzy_grasp;
     let gs = [vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5)]), vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5)])];
     let hs = [Heuristic::Bf, Heuristic::H4];
     let st = Settings::default();
@@ -248,7 +254,8 @@ fn a_panic_in_one_grasp_gives_an_error_row_and_the_batch_goes_on() {
         assert_eq!((r.pgr.to_bits(), &r.best_states), (c.pgr.to_bits(), &c.best_states));
     }
     // progress still reaches the total
-    assert_eq!(control.done.load(std::sync::atomic::Ordering::Relaxed), control.total.load(std::sync::atomic::Ordering::Relaxed));
+    let (done, total) = control.progress();
+    assert_eq!(done, total);
 }
 
 #[test]

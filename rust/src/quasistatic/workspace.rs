@@ -1,133 +1,10 @@
-//! From a combination of contact states to its controllable contact forces (SPEC §3).
-//!
-//! [`Model`] is built once per grasp (and per state-2 frame): it holds, for every contact and
-//! kept state, the contact's additive share of the combination matrices
-//! `A = Gc Kc Gcᵀ` (6x6), `B = Gc Kc Jc` (6 x nq) and `C = Jcᵀ Kc Jc` (nq x nq). A
-//! [`Workspace`] (one per thread) keeps prefix sums of these shares over the contacts in index
-//! order, recomputed only from the first contact whose state changed since the previous
-//! combination. Sums are always formed in the same order, so every combination's numbers are
-//! bit-identical whatever path the enumeration took (thread count, chunking). Nothing is
-//! allocated per combination.
+//! The per-thread workspace of the quasistatic maps (SPEC §3 steps 4–5), bound to the
+//! [`GraspTerms`] it serves.
 
-use crate::grasp::Grasp;
+use super::range::{cholesky6, orthonormal_range, FORCE_RANK_TOL};
+use super::terms::GraspTerms;
 use crate::linalg::{self, Chol6};
-use nalgebra::{Matrix3, Matrix6, Matrix6x3, Vector3, Vector6};
-
-/// `Gc` counts as rank-deficient when the smallest eigenvalue of the unit-diagonal scaling of
-/// `A = Gc Kc Gcᵀ` is below this (σ_min/σ_max of the row-scaled `Gc` below 1e-6). On the
-/// reference data singular combinations give ≤ 1e-15 and the worst-conditioned admissible
-/// ones ~1e-7.
-pub const RANK_TOL: f64 = 1e-12;
-/// Internal-force directions are kept above this fraction of `||Kc Jc X S Y||_F` (SPEC §3.5).
-pub const FORCE_RANK_TOL: f64 = 1e-9;
-
-/// How a state-2 contact keeps its one force component.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StateTwoFrame {
-    /// The contact normal (correct mechanics, default).
-    Normal,
-    /// World z, as SynGrasp does (`--compat syngrasp`, SPEC §3 step 2 quirk).
-    SyngraspZ,
-}
-
-/// The per-grasp precomputation.
-pub struct Model<'g> {
-    pub grasp: &'g Grasp,
-    pub frame: StateTwoFrame,
-    /// Contact i's shares for state 1 (index 2i) and state 2 (index 2i+1).
-    a_share: Vec<Matrix6<f64>>,
-    b_share: Vec<f64>,
-    c_share: Vec<f64>,
-    /// G_i = [I; skew(p_i - o)]
-    g: Vec<Matrix6x3<f64>>,
-    /// state-2 kept direction v_i, `G_i v_i` and `v_iᵀ J_i`
-    g2: Vec<Vector6<f64>>,
-    j2: Vec<f64>,
-    /// (Kq S)ᵀ and Sᵀ (nz x nq: one contiguous row per synergy)
-    kqs_t: Vec<f64>,
-    s_t: Vec<f64>,
-    /// the diagonal of Kq when Kq is diagonal
-    kq_diag: Option<Vec<f64>>,
-}
-
-fn skew(d: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -d.z, d.y, d.z, 0.0, -d.x, -d.y, d.x, 0.0)
-}
-
-impl<'g> Model<'g> {
-    pub fn new(grasp: &'g Grasp, frame: StateTwoFrame) -> Self {
-        let (nc, nq, nz) = (grasp.nc, grasp.nq, grasp.nz);
-        let jac = &grasp.jacobian.data;
-        let mut m = Model {
-            grasp,
-            frame,
-            a_share: Vec::with_capacity(2 * nc),
-            b_share: vec![0.0; 2 * nc * 6 * nq],
-            c_share: vec![0.0; 2 * nc * nq * nq],
-            g: Vec::with_capacity(nc),
-            g2: Vec::with_capacity(nc),
-            j2: vec![0.0; nc * nq],
-            kqs_t: vec![0.0; nz * nq],
-            s_t: vec![0.0; nz * nq],
-            kq_diag: None,
-        };
-        for i in 0..nc {
-            let k = grasp.kc[i];
-            let mut gi = Matrix6x3::zeros();
-            gi.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
-            gi.fixed_view_mut::<3, 3>(3, 0).copy_from(&skew(&(grasp.points[i] - grasp.center)));
-            let v = match frame {
-                StateTwoFrame::Normal => grasp.normals[i],
-                StateTwoFrame::SyngraspZ => Vector3::new(0.0, 0.0, 1.0),
-            };
-            let g2 = gi * v;
-            let ji = |r: usize, q: usize| jac[(3 * i + r) * nq + q];
-            for q in 0..nq {
-                m.j2[i * nq + q] = (0..3).map(|r| v[r] * ji(r, q)).sum();
-            }
-            m.a_share.push(gi * gi.transpose() * k);
-            m.a_share.push(g2 * g2.transpose() * k);
-            let b1 = &mut m.b_share[(2 * i) * 6 * nq..(2 * i + 1) * 6 * nq];
-            for r in 0..6 {
-                for q in 0..nq {
-                    b1[r * nq + q] = k * (0..3).map(|c| gi[(r, c)] * ji(c, q)).sum::<f64>();
-                }
-            }
-            let b2 = &mut m.b_share[(2 * i + 1) * 6 * nq..(2 * i + 2) * 6 * nq];
-            for r in 0..6 {
-                for q in 0..nq {
-                    b2[r * nq + q] = k * g2[r] * m.j2[i * nq + q];
-                }
-            }
-            let c1 = &mut m.c_share[(2 * i) * nq * nq..(2 * i + 1) * nq * nq];
-            for p in 0..nq {
-                for q in 0..nq {
-                    c1[p * nq + q] = k * (0..3).map(|c| ji(c, p) * ji(c, q)).sum::<f64>();
-                }
-            }
-            let c2 = &mut m.c_share[(2 * i + 1) * nq * nq..(2 * i + 2) * nq * nq];
-            for p in 0..nq {
-                for q in 0..nq {
-                    c2[p * nq + q] = k * m.j2[i * nq + p] * m.j2[i * nq + q];
-                }
-            }
-            m.g.push(gi);
-            m.g2.push(g2);
-        }
-        let (kq, s) = (&grasp.kq.data, &grasp.synergy.data);
-        for p in 0..nq {
-            for z in 0..nz {
-                m.kqs_t[z * nq + p] = (0..nq).map(|q| kq[p * nq + q] * s[q * nz + z]).sum();
-                m.s_t[z * nq + p] = s[p * nz + z];
-            }
-        }
-        let diagonal = (0..nq).all(|p| (0..nq).all(|q| p == q || kq[p * nq + q] == 0.0));
-        if diagonal {
-            m.kq_diag = Some((0..nq).map(|p| kq[p * nq + p]).collect());
-        }
-        m
-    }
-}
+use nalgebra::Matrix6;
 
 /// One kept contact of the current combination and where its force rows start.
 #[derive(Clone, Copy, Debug)]
@@ -149,38 +26,6 @@ pub enum Forces {
     Ready,
 }
 
-/// Per-thread scratch space for one grasp model.
-pub struct Workspace {
-    nc: usize,
-    nq: usize,
-    nz: usize,
-    a_states: Vec<u8>,
-    a_valid: usize,
-    a_pref: Vec<Matrix6<f64>>,
-    bc_states: Vec<u8>,
-    bc_valid: usize,
-    b_pref: Vec<f64>,
-    c_pref: Vec<f64>,
-    l6: Chol6,
-    y6: Vec<f64>,
-    uq: Vec<f64>,
-    mq: Vec<f64>,
-    w: Vec<f64>,
-    uw: Vec<f64>,
-    zk: Vec<f64>,
-    y: Vec<f64>,
-    piv: Vec<usize>,
-    v: Vec<f64>,
-    t6: Vec<f64>,
-    p: Vec<f64>,
-    e: Vec<f64>,
-    lam0: Vec<f64>,
-    col_used: Vec<bool>,
-    kept: Vec<Kept>,
-    m: usize,
-    r: usize,
-}
-
 /// The reachable forces of a combination: kept contacts, `λ0` (m) and `E` (m x r, row stride
 /// `stride`), rows as described on [`Kept`].
 pub struct ForceMap<'a> {
@@ -200,12 +45,65 @@ impl ForceMap<'_> {
     }
 }
 
+
+/// Per-thread scratch space of the quasistatic maps (nc, nq, nz: the sizes of the grasp of the
+/// terms it is bound to; m ≤ 3nc kept force rows; r ≤ nz internal-force directions).
+pub struct Workspace {
+    /// id of the [`GraspTerms`] whose prefix sums are cached
+    bound: u64,
+    nc: usize,
+    nq: usize,
+    nz: usize,
+    /// states (nc) the prefix sums of A were formed for; valid up to `a_valid`
+    a_states: Vec<u8>,
+    a_valid: usize,
+    /// prefix sums of A over contacts 0..i (nc + 1 blocks of 6x6)
+    a_pref: Vec<Matrix6<f64>>,
+    /// states (nc) the prefix sums of B and C were formed for; valid up to `bc_valid`
+    bc_states: Vec<u8>,
+    bc_valid: usize,
+    /// prefix sums of B ((nc + 1) blocks of 6 x nq) and C ((nc + 1) blocks of nq x nq)
+    b_pref: Vec<f64>,
+    c_pref: Vec<f64>,
+    /// Cholesky factor of A (6x6) of the combination admitted last
+    l6: Chol6,
+    /// L⁻¹ B (6 x nq)
+    y6: Vec<f64>,
+    /// Uq = C − Bᵀ A⁻¹ B and the Cholesky factor of Uq + Kq (nq x nq each)
+    uq: Vec<f64>,
+    mq: Vec<f64>,
+    /// W = (Uq + Kq)⁻¹ Kq S and Uq W, stored transposed (nz x nq each)
+    w: Vec<f64>,
+    uw: Vec<f64>,
+    /// LU factor of Sᵀ Uq X S + Kz, the solution Y = (…)⁻¹ Kz (nz x nz each) and its pivots (nz)
+    zk: Vec<f64>,
+    y: Vec<f64>,
+    piv: Vec<usize>,
+    /// V = X S Y transposed (nz x nq); T = A⁻¹ B V (6 x nz)
+    v: Vec<f64>,
+    t6: Vec<f64>,
+    /// P = F0 − Kc Gcᵀ T (3nc x nz, first m rows used), destroyed by the range computation
+    p: Vec<f64>,
+    /// E: orthonormal basis of range(P) in its first r columns (3nc x nz, row stride nz)
+    e: Vec<f64>,
+    /// λ0 (3nc, first m used)
+    lam0: Vec<f64>,
+    /// pivot bookkeeping of the range computation (nz)
+    col_used: Vec<bool>,
+    /// kept contacts of the current combination (≤ nc)
+    kept: Vec<Kept>,
+    m: usize,
+    r: usize,
+}
+
 impl Workspace {
-    pub fn new(model: &Model<'_>) -> Self {
-        let g = model.grasp;
+    /// A workspace bound to `terms`.
+    pub fn new(terms: &GraspTerms<'_>) -> Self {
+        let g = terms.grasp;
         let (nc, nq, nz) = (g.nc, g.nq, g.nz);
         let mmax = 3 * nc;
         Workspace {
+            bound: terms.id(),
             nc,
             nq,
             nz,
@@ -237,13 +135,34 @@ impl Workspace {
         }
     }
 
+    /// Bind to `terms`: a workspace last used with other terms forgets its cached prefix sums
+    /// (and is rebuilt when the grasp's sizes differ), so it never mixes two grasps.
+    #[inline]
+    pub fn bind(&mut self, terms: &GraspTerms<'_>) {
+        if self.bound != terms.id() {
+            let g = terms.grasp;
+            if (self.nc, self.nq, self.nz) == (g.nc, g.nq, g.nz) {
+                self.a_valid = 0;
+                self.bc_valid = 0;
+                self.bound = terms.id();
+            } else {
+                *self = Workspace::new(terms);
+            }
+        }
+    }
+
+    /// The id of the terms this workspace is bound to.
+    pub fn bound_to(&self) -> u64 {
+        self.bound
+    }
+
     /// The reachable forces of the last combination for which [`Workspace::forces`] returned
     /// [`Forces::Ready`].
     pub fn force_map(&self) -> ForceMap<'_> {
         ForceMap { kept: &self.kept, lam0: &self.lam0[..self.m], e: &self.e, stride: self.nz, r: self.r, m: self.m }
     }
 
-    fn update_a(&mut self, model: &Model<'_>, states: &[u8]) {
+    fn update_a(&mut self, model: &GraspTerms<'_>, states: &[u8]) {
         let mut k = 0;
         while k < self.a_valid && self.a_states[k] == states[k] {
             k += 1;
@@ -259,7 +178,7 @@ impl Workspace {
         self.a_valid = self.nc;
     }
 
-    fn update_bc(&mut self, model: &Model<'_>, states: &[u8]) {
+    fn update_bc(&mut self, model: &GraspTerms<'_>, states: &[u8]) {
         let (nq, nc) = (self.nq, self.nc);
         let mut k = 0;
         while k < self.bc_valid && self.bc_states[k] == states[k] {
@@ -295,7 +214,8 @@ impl Workspace {
     }
 
     /// Structural check (SPEC §3 step 4) and quasistatic maps (step 5) of a combination.
-    pub fn forces(&mut self, model: &Model<'_>, states: &[u8]) -> Forces {
+    pub fn forces(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
+        self.bind(model);
         if !self.structural(model, states) {
             return Forces::Inadmissible;
         }
@@ -303,8 +223,8 @@ impl Workspace {
     }
 
     /// The structural check alone (SPEC §3 step 4): true when the combination is admissible.
-    /// Leaves the factor of A for [`Workspace::maps`].
-    pub fn structural(&mut self, model: &Model<'_>, states: &[u8]) -> bool {
+    /// Leaves the factor of A for [`Workspace::maps`]. The workspace must be bound to `model`.
+    fn structural(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> bool {
         let nc = self.nc;
         debug_assert_eq!(states.len(), nc);
         // kept components
@@ -333,7 +253,7 @@ impl Workspace {
 
     /// The quasistatic maps (SPEC §3 step 5) of the combination that [`Workspace::structural`]
     /// just admitted.
-    pub fn maps(&mut self, model: &Model<'_>, states: &[u8]) -> Forces {
+    fn maps(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
         let (nc, nq, nz, m) = (self.nc, self.nq, self.nz, self.m);
         self.update_bc(model, states);
         let grasp = model.grasp;
@@ -469,94 +389,3 @@ impl Workspace {
     }
 }
 
-/// Cholesky factor of the 6x6 `A`; None when `Gc` is not of rank 6.
-///
-/// The test is scale-free: with D = diag(A), the unit-diagonal `S = D^-½ A D^-½` must have
-/// its smallest eigenvalue above [`RANK_TOL`] (estimated by three steps of inverse iteration
-/// on the Cholesky factor of S, which can only overestimate λ_min, by a factor the steps
-/// make negligible next to the ~1e-16 of a singular S). `L_A = D^½ L_S`.
-fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
-    let mut d = [0.0; 6];
-    for i in 0..6 {
-        let aii = a[(i, i)];
-        if !(aii > 0.0) || !aii.is_finite() {
-            return None;
-        }
-        d[i] = aii.sqrt();
-    }
-    let s: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)] / (d[i] * d[j])));
-    let mut c = Chol6::new(&s)?;
-    // inverse iteration: x ← S⁻¹ x / |S⁻¹ x|, λ_min ≈ 1 / |S⁻¹ x| for unit x
-    let mut x = [0.41, -0.32, 0.47, 0.29, -0.44, 0.49];
-    let mut growth = 0.0;
-    for _ in 0..3 {
-        let n: f64 = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-        x.iter_mut().for_each(|v| *v /= n);
-        c.solve(&mut x);
-        growth = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !growth.is_finite() {
-            return None;
-        }
-    }
-    if !(1.0 / growth > RANK_TOL) {
-        return None;
-    }
-    for i in 0..6 {
-        for j in 0..=i {
-            c.l[i][j] *= d[i];
-        }
-    }
-    Some(c)
-}
-
-/// Orthonormal basis of the range of `p` (m x nz, row-major; destroyed) by modified
-/// Gram–Schmidt with column pivoting and re-orthogonalisation; directions whose residual norm
-/// is at most `tol` are dropped. Writes the basis into the first r columns of `e` (stride nz),
-/// returns r.
-fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usize, tol: f64, used: &mut [bool]) -> usize {
-    used.iter_mut().for_each(|u| *u = false);
-    let mut r = 0;
-    while r < nz {
-        let mut best = usize::MAX;
-        let mut best_norm = 0.0;
-        for c in 0..nz {
-            if used[c] {
-                continue;
-            }
-            let n2: f64 = (0..m).map(|i| p[i * nz + c] * p[i * nz + c]).sum();
-            if best == usize::MAX || n2 > best_norm {
-                best = c;
-                best_norm = n2;
-            }
-        }
-        if best == usize::MAX || !(best_norm.sqrt() > tol) {
-            break;
-        }
-        used[best] = true;
-        // re-orthogonalise the chosen column against the basis so far
-        for j in 0..r {
-            let d: f64 = (0..m).map(|i| e[i * nz + j] * p[i * nz + best]).sum();
-            for i in 0..m {
-                p[i * nz + best] -= d * e[i * nz + j];
-            }
-        }
-        let nrm: f64 = (0..m).map(|i| p[i * nz + best] * p[i * nz + best]).sum::<f64>().sqrt();
-        if !(nrm > tol) {
-            break;
-        }
-        for i in 0..m {
-            e[i * nz + r] = p[i * nz + best] / nrm;
-        }
-        for c in 0..nz {
-            if used[c] {
-                continue;
-            }
-            let d: f64 = (0..m).map(|i| e[i * nz + r] * p[i * nz + c]).sum();
-            for i in 0..m {
-                p[i * nz + c] -= d * e[i * nz + r];
-            }
-        }
-        r += 1;
-    }
-    r
-}

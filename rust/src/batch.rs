@@ -1,0 +1,156 @@
+//! The batch service behind `pgr evaluate`: every (grasp, heuristic) pair of a call, grasp-major,
+//! with the combination limit checked before any work, progress, timing, and a panic inside
+//! one grasp caught there (that pair gets an error row and the batch goes on).
+//!
+//! Grasps are scored one after the other, each pair parallel over its combinations (so
+//! `seconds` is the wall time of that pair alone); a grasp's quasistatic terms exist only while
+//! it is scored, so the memory of a call is that of its grasps plus one grasp's terms.
+
+use crate::control::Control;
+use crate::grasp::Grasp;
+use crate::score::{check_limit, Scorer};
+use crate::settings::Settings;
+use crate::states::{CombinationSet, Heuristic};
+use std::any::Any;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
+
+/// One row of a batch evaluation.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub grasp_index: usize,
+    pub heuristic: Heuristic,
+    pub pgr: f64,
+    pub pcr: f64,
+    pub best_states: String,
+    pub n_contacts: usize,
+    pub n_combinations: u64,
+    pub n_admissible: u64,
+    pub n_failed: u64,
+    pub seconds: f64,
+    /// Why this (grasp, heuristic) pair has no result (an internal error caught in it); the
+    /// numbers are then NaN / 0 and the batch goes on.
+    pub error: Option<String>,
+}
+
+/// Why a batch did not finish.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BatchError {
+    /// A set larger than the allowed number of combinations (nothing was evaluated, or, for an
+    /// H1 set, which is known only once its grasp's PCR is, nothing after it).
+    Limit { index: usize, heuristic: Heuristic, count: u64, limit: u64 },
+    /// H2 / H3 put `kg` contacts in state 1, more than grasp `index` has.
+    TooFewContacts { index: usize, heuristic: Heuristic, nc: usize, kg: usize },
+    Cancelled,
+}
+
+/// The message of a caught panic payload.
+pub fn panic_message(p: &(dyn Any + Send)) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
+}
+
+/// Run `f`, turning a panic into the error text of a results row.
+fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+    catch_unwind(AssertUnwindSafe(f)).map_err(|p| format!("internal error: {}", panic_message(p.as_ref())))
+}
+
+/// The combinations the grasp-independent sets of a batch need, refused above `limit`: grasps
+/// given by their contact counts. H1 sets (≤ BF) are known only when evaluated.
+pub fn plan(contacts: &[usize], heuristics: &[Heuristic], kg: usize, limit: u64) -> Result<u64, BatchError> {
+    let mut total: u64 = 0;
+    for (index, &nc) in contacts.iter().enumerate() {
+        for &h in heuristics {
+            if matches!(h, Heuristic::H2 | Heuristic::H3) && kg > nc {
+                return Err(BatchError::TooFewContacts { index, heuristic: h, nc, kg });
+            }
+            if let Some(set) = CombinationSet::for_heuristic(h, nc, kg) {
+                check_limit(h, set.count(), limit).map_err(|_| BatchError::Limit { index, heuristic: h, count: set.count(), limit })?;
+                total = total.saturating_add(set.count());
+            }
+        }
+    }
+    Ok(total)
+}
+
+fn error_row(i: usize, h: Heuristic, nc: usize, pcr: f64, n_combinations: u64, seconds: f64, e: String) -> Row {
+    Row {
+        grasp_index: i,
+        heuristic: h,
+        pgr: f64::NAN,
+        pcr,
+        best_states: String::new(),
+        n_contacts: nc,
+        n_combinations,
+        n_admissible: 0,
+        n_failed: 0,
+        seconds,
+        error: Some(e),
+    }
+}
+
+/// Evaluate every (grasp, heuristic) pair, grasp-major.
+pub fn evaluate_batch(grasps: &[Grasp], heuristics: &[Heuristic], settings: &Settings, max_combinations: u64, control: &Control) -> Result<Vec<Row>, BatchError> {
+    let contacts: Vec<usize> = grasps.iter().map(|g| g.nc).collect();
+    control.add_total(plan(&contacts, heuristics, settings.kg, max_combinations)?);
+    let mut rows = Vec::with_capacity(grasps.len() * heuristics.len());
+    for (i, g) in grasps.iter().enumerate() {
+        if control.cancelled() {
+            return Err(BatchError::Cancelled);
+        }
+        let scorer = caught(|| Scorer::new(g, settings));
+        for &h in heuristics {
+            let t = Instant::now();
+            let done_before = control.progress().0;
+            let (pcr, set) = match &scorer {
+                Ok(s) => (s.pcr.value, caught(|| s.set(h, settings.kg))),
+                Err(e) => (f64::NAN, if h == Heuristic::H1 { Err(e.clone()) } else { Ok(CombinationSet::for_heuristic(h, g.nc, settings.kg).expect("grasp-independent set")) }),
+            };
+            let count = set.as_ref().map_or(0, |s| s.count());
+            if h == Heuristic::H1 {
+                if let Ok(set) = &set {
+                    check_limit(h, set.count(), max_combinations).map_err(|_| BatchError::Limit { index: i, heuristic: h, count, limit: max_combinations })?;
+                    control.add_total(count);
+                }
+            }
+            let out = match (&scorer, &set) {
+                (Ok(s), Ok(set)) => caught(|| {
+                    if control.fault_at(i) {
+                        panic!("injected fault in grasp {} ({})", i, h);
+                    }
+                    crate::search::search(&s.terms, set, settings, control)
+                }),
+                (Err(e), _) | (_, Err(e)) => Err(e.clone()),
+            };
+            let mut seconds = t.elapsed().as_secs_f64();
+            if let (Ok(s), Heuristic::H1) = (&scorer, h) {
+                seconds += s.pcr_seconds;
+            }
+            rows.push(match out {
+                Ok(Ok(out)) => Row {
+                    grasp_index: i,
+                    heuristic: h,
+                    pgr: out.pgr,
+                    pcr,
+                    best_states: out.best_string(),
+                    n_contacts: g.nc,
+                    n_combinations: out.n_combinations,
+                    n_admissible: out.n_admissible,
+                    n_failed: out.n_failed,
+                    seconds,
+                    error: None,
+                },
+                Ok(Err(_)) => return Err(BatchError::Cancelled),
+                Err(e) => {
+                    // count the pair's combinations as done, so that progress still reaches the total
+                    let seen = control.progress().0 - done_before;
+                    control.add_done(count.saturating_sub(seen));
+                    error_row(i, h, g.nc, pcr, count, seconds, e)
+                }
+            });
+        }
+    }
+    Ok(rows)
+}

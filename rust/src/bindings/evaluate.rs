@@ -1,0 +1,160 @@
+//! `evaluate` (the batch service), `check_grasp`, and the per-combination probes
+//! `combination_quality` / `combination_basis` used by tests and diagnosis.
+
+use super::convert::{self, call_options};
+use super::errors::{input_error, limit_error, located, option_error};
+use super::run::{guarded, run_interruptible};
+use crate::batch::{self, BatchError, Row};
+use crate::control::Control;
+use crate::error::{FieldError, Input};
+use crate::grasp::Grasp;
+use crate::quasistatic::{Forces, GraspTerms};
+use crate::search::{self, Eval, Scratch};
+use crate::states::Heuristic;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyKeyboardInterrupt;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The grasp of a grasp dict, with its warnings.
+fn grasp(py: Python<'_>, d: &Bound<'_, PyAny>, index: usize) -> PyResult<(Grasp, Vec<String>)> {
+    convert::grasp_parts(d).and_then(Grasp::new).map_err(|e| input_error(py, e.of(Input::Grasp(index))))
+}
+
+/// A combination's states from its digit string.
+fn parse_states(py: Python<'_>, states: &str, nc: usize) -> PyResult<Vec<u8>> {
+    let v: Vec<u8> = states.bytes().map(|b| b.wrapping_sub(b'0')).collect();
+    if v.len() != nc || v.iter().any(|&s| !(1..=3).contains(&s)) {
+        return Err(option_error(py, "states", format!("'{}' must be {} digits from 1 to 3", states, nc)));
+    }
+    Ok(v)
+}
+
+const PROBE_OPTIONS: [&str; 3] = ["objective", "compat", "solver"];
+const EVALUATE_OPTIONS: [&str; 6] = ["objective", "compat", "kg", "solver", "threads", "max_combinations"];
+
+#[pyfunction]
+fn version() -> &'static str {
+    env!("CARGO_PKG_VERSION") // cannot panic
+}
+
+#[pyfunction]
+fn check_grasp(py: Python<'_>, grasp: &Bound<'_, PyAny>) -> PyResult<Vec<String>> {
+    guarded(|| self::grasp(py, grasp, 0).map(|(_, w)| w))
+}
+
+#[pyfunction]
+#[pyo3(signature = (grasp, states, **options))]
+fn combination_quality(py: Python<'_>, grasp: &Bound<'_, PyAny>, states: &str, options: Option<&Bound<'_, PyDict>>) -> PyResult<Option<f64>> {
+    guarded(|| {
+        let (g, _) = self::grasp(py, grasp, 0)?;
+        let st = call_options(options, &PROBE_OPTIONS).map_err(located(py, Input::Options))?.settings;
+        let s = parse_states(py, states, g.nc)?;
+        let terms = GraspTerms::new(&g, st.frame);
+        let mut scratch = Scratch::new(&terms);
+        Ok(match search::evaluate_combination(&terms, &s, &st, &mut scratch) {
+            Eval::Value(v) => Some(v),
+            _ => None,
+        })
+    })
+}
+
+type Basis<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
+#[pyfunction]
+#[pyo3(signature = (grasp, states, **options))]
+fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &str, options: Option<&Bound<'py, PyDict>>) -> PyResult<Option<Basis<'py>>> {
+    guarded(|| {
+        let (g, _) = self::grasp(py, grasp, 0)?;
+        let st = call_options(options, &["compat"]).map_err(located(py, Input::Options))?.settings;
+        let s = parse_states(py, states, g.nc)?;
+        let terms = GraspTerms::new(&g, st.frame);
+        let mut scratch = Scratch::new(&terms);
+        if scratch.forces.forces(&terms, &s) != Forces::Ready {
+            return Ok(None);
+        }
+        let map = scratch.forces.force_map();
+        let e = numpy::ndarray::Array2::from_shape_fn((map.m, map.r), |(i, c)| map.e(i, c));
+        Ok(Some((PyArray1::from_slice(py, map.lam0), PyArray2::from_owned_array(py, e))))
+    })
+}
+
+/// Refuse, before any work, grasps (given by their contact counts) whose grasp-independent
+/// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
+/// returns their total number of combinations.
+#[pyfunction]
+#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS))]
+fn plan_combinations(py: Python<'_>, contacts: Vec<usize>, heuristics: Vec<String>, kg: usize, max_combinations: u64) -> PyResult<u64> {
+    guarded(|| {
+        let hs = heuristics_of(py, &heuristics)?;
+        batch::plan(&contacts, &hs, kg, max_combinations).map_err(|e| batch_error(py, e))
+    })
+}
+
+fn heuristics_of(py: Python<'_>, names: &[String]) -> PyResult<Vec<Heuristic>> {
+    if names.is_empty() {
+        return Err(option_error(py, "heuristic", "no heuristic given"));
+    }
+    names.iter().map(|h| convert::heuristic(h).map_err(located(py, Input::Options))).collect()
+}
+
+fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
+    match e {
+        BatchError::Limit { index, heuristic, count, limit } => limit_error(py, index, heuristic, count, limit),
+        BatchError::TooFewContacts { index, heuristic, nc, kg } => {
+            let msg = format!("{} puts kg = {} contacts in state 1, the grasp has {}; lower --kg", heuristic, kg, nc);
+            input_error(py, FieldError::new("kg", msg).of(Input::Grasp(index)))
+        }
+        BatchError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
+    }
+}
+
+#[pyfunction]
+#[pyo3(signature = (grasps, heuristics, *, progress = None, **options))]
+fn evaluate<'py>(
+    py: Python<'py>,
+    grasps: Vec<Bound<'py, PyAny>>,
+    heuristics: Vec<String>,
+    progress: Option<Bound<'py, PyAny>>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let opts = call_options(options, &EVALUATE_OPTIONS).map_err(located(py, Input::Options))?;
+        let hs = heuristics_of(py, &heuristics)?;
+        let gs = grasps.iter().enumerate().map(|(i, g)| self::grasp(py, g, i).map(|(g, _)| g)).collect::<PyResult<Vec<_>>>()?;
+        let control = Control::from_env();
+        let rows = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
+            batch::evaluate_batch(&gs, &hs, &opts.settings, opts.max_combinations, c)
+        })?
+        .map_err(|e| batch_error(py, e))?;
+        rows_dict(py, &rows)
+    })
+}
+
+fn rows_dict<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    let ints = |f: &dyn Fn(&Row) -> i64| PyArray1::from_iter(py, rows.iter().map(f));
+    let floats = |f: &dyn Fn(&Row) -> f64| PyArray1::from_iter(py, rows.iter().map(f));
+    out.set_item("grasp_index", ints(&|r| r.grasp_index as i64))?;
+    out.set_item("heuristic", rows.iter().map(|r| r.heuristic.name()).collect::<Vec<_>>())?;
+    out.set_item("pgr", floats(&|r| r.pgr))?;
+    out.set_item("pcr", floats(&|r| r.pcr))?;
+    out.set_item("best_states", rows.iter().map(|r| r.best_states.clone()).collect::<Vec<_>>())?;
+    out.set_item("n_contacts", ints(&|r| r.n_contacts as i64))?;
+    out.set_item("n_combinations", ints(&|r| r.n_combinations as i64))?;
+    out.set_item("n_admissible", ints(&|r| r.n_admissible as i64))?;
+    out.set_item("n_failed", ints(&|r| r.n_failed as i64))?;
+    out.set_item("seconds", floats(&|r| r.seconds))?;
+    out.set_item("error", rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>())?;
+    Ok(out)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_function(wrap_pyfunction!(check_grasp, m)?)?;
+    m.add_function(wrap_pyfunction!(combination_quality, m)?)?;
+    m.add_function(wrap_pyfunction!(combination_basis, m)?)?;
+    m.add_function(wrap_pyfunction!(plan_combinations, m)?)?;
+    m.add_function(wrap_pyfunction!(evaluate, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,275 @@
+//! Hands at work: link points and the hand Jacobian (SynGrasp import), grasp execution
+//! (`execute_grasps`), grasps given by their contacts (`contact_grasps`) and the pose grid
+//! (`posegrid`). Every grasp these produce has passed [`Grasp::new`], the validator of
+//! `pgr evaluate`, so what they write `evaluate` accepts.
+
+use super::convert::{self, call_options, int_vector, matrix, matrix_cols, vector};
+use super::errors::{input_error, limit_error, located};
+use super::run::{guarded, run_interruptible};
+use crate::control::Control;
+use crate::error::{FieldError, Input};
+use crate::execution::{self, Execution, Label};
+use crate::grasp::{Array2, Grasp, GraspParts, DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU};
+use crate::kinematics;
+use crate::posevar::{Cell, GridError, Study};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyKeyboardInterrupt;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use rayon::prelude::*;
+
+fn rows3(v: &[Vector3<f64>]) -> numpy::ndarray::Array2<f64> {
+    numpy::ndarray::Array2::from_shape_fn((v.len(), 3), |(i, k)| v[i][k])
+}
+
+fn array2<'py>(py: Python<'py>, a: &Array2) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let arr = numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone()).map_err(|e| super::errors::internal_error(&e.to_string()))?;
+    Ok(PyArray2::from_owned_array(py, arr))
+}
+
+/// Validate produced grasp parts with `evaluate`'s validator: a bound (mu, fmin, fmax) is an
+/// option of the call, anything else belongs to `input`.
+fn validated(py: Python<'_>, parts: &GraspParts, input: Input) -> PyResult<()> {
+    match Grasp::new(parts.clone()) {
+        Ok(_) => Ok(()),
+        Err(e) if ["mu", "fmin", "fmax"].contains(&e.field.as_str()) => Err(input_error(py, e.of(Input::Options))),
+        Err(e) => Err(input_error(py, e.of(input))),
+    }
+}
+
+#[pyfunction]
+fn link_points<'py>(
+    py: Python<'py>,
+    bases: Vec<Bound<'py, PyAny>>,
+    dh: Vec<Bound<'py, PyAny>>,
+    finger: &Bound<'py, PyAny>,
+    link: &Bound<'py, PyAny>,
+    alpha: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guarded(|| {
+        let inner = || -> Result<Vec<Vector3<f64>>, FieldError> {
+            let fs = convert::fingers(&bases, &dh)?;
+            let (f, l, a) = (int_vector(finger, "finger")?, int_vector(link, "link")?, vector(alpha, "alpha")?);
+            if f.len() != l.len() || f.len() != a.len() {
+                return Err(FieldError::new("finger", "finger, link and alpha need the same length"));
+            }
+            (0..f.len()).map(|i| kinematics::link_point(&fs, f[i], l[i], a[i], i)).collect()
+        };
+        let points = inner().map_err(located(py, Input::Hand))?;
+        Ok(PyArray2::from_owned_array(py, rows3(&points)))
+    })
+}
+
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn hand_jacobian<'py>(
+    py: Python<'py>,
+    bases: Vec<Bound<'py, PyAny>>,
+    dh: Vec<Bound<'py, PyAny>>,
+    joint_finger: &Bound<'py, PyAny>,
+    joint_index: &Bound<'py, PyAny>,
+    points: &Bound<'py, PyAny>,
+    finger: &Bound<'py, PyAny>,
+    link: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    guarded(|| {
+        let inner = || -> Result<Array2, FieldError> {
+            let fs = convert::fingers(&bases, &dh)?;
+            let p = matrix_cols(points, "points", 3, "nc x 3")?;
+            let pts: Vec<Vector3<f64>> = (0..p.rows).map(|i| Vector3::new(p.at(i, 0), p.at(i, 1), p.at(i, 2))).collect();
+            kinematics::hand_jacobian(
+                &fs,
+                &int_vector(joint_finger, "joint_finger")?,
+                &int_vector(joint_index, "joint_index")?,
+                &pts,
+                &int_vector(finger, "finger")?,
+                &int_vector(link, "link")?,
+            )
+        };
+        let j = inner().map_err(located(py, Input::Hand))?;
+        array2(py, &j)
+    })
+}
+
+/// The keys shared by executed and contact grasps: points, normals, center, finger, link, alpha,
+/// motors, and (when there is a grasp) its jacobian and synergy.
+#[allow(clippy::too_many_arguments)]
+fn grasp_dict<'py>(
+    py: Python<'py>,
+    points: &[Vector3<f64>],
+    normals: &[Vector3<f64>],
+    center: &[f64],
+    labels: &[Label],
+    motors: &[f64],
+    parts: Option<&GraspParts>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("points", PyArray2::from_owned_array(py, rows3(points)))?;
+    d.set_item("normals", PyArray2::from_owned_array(py, rows3(normals)))?;
+    d.set_item("center", PyArray1::from_slice(py, center))?;
+    d.set_item("finger", PyArray1::from_iter(py, labels.iter().map(|l| l.finger)))?;
+    d.set_item("link", PyArray1::from_iter(py, labels.iter().map(|l| l.link)))?;
+    d.set_item("alpha", PyArray1::from_iter(py, labels.iter().map(|l| l.alpha)))?;
+    d.set_item("motors", PyArray1::from_slice(py, motors))?;
+    if let Some(g) = parts {
+        d.set_item("jacobian", array2(py, &g.jacobian)?)?;
+        d.set_item("synergy", array2(py, &g.synergy)?)?;
+    }
+    Ok(d)
+}
+
+/// Close the hand on each object; one dict per object: the grasp fields of `pgr evaluate`
+/// (`points`, `normals`, `center`, `jacobian`, `synergy`, `finger`, `link`, `alpha`) plus
+/// `motors`, `rounds` and `origins` (per finger, its joint origins at the final pose). A grasp
+/// without contacts has empty `points` and no `jacobian`/`synergy`.
+#[pyfunction]
+#[pyo3(signature = (hand, objects, closing = None, mu = DEFAULT_MU, fmin = DEFAULT_FMIN, fmax = DEFAULT_FMAX, *, threads = 0, progress = None))]
+#[allow(clippy::too_many_arguments)]
+fn execute_grasps<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    objects: Vec<Bound<'py, PyAny>>,
+    closing: Option<Bound<'py, PyAny>>,
+    mu: f64,
+    fmin: f64,
+    fmax: f64,
+    threads: usize,
+    progress: Option<Bound<'py, PyAny>>,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    guarded(|| {
+        let h = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let c = convert::closing(closing.as_ref(), h.n_motors).map_err(located(py, Input::Closing))?;
+        let threads = crate::control::thread_count(threads).map_err(located(py, Input::Options))?;
+        let objs = objects.iter().enumerate().map(|(i, o)| convert::object(o).map_err(located(py, Input::Object(i)))).collect::<PyResult<Vec<_>>>()?;
+        let control = Control::default();
+        control.add_total(objs.len() as u64);
+        type Run = (Execution, Option<GraspParts>);
+        let runs: Option<Vec<Run>> = run_interruptible(py, threads, &control, progress.as_ref(), |control| {
+            objs.par_iter()
+                .map(|o| {
+                    let e = execution::execute(&h, o, &c, control)?;
+                    let g = execution::grasp_parts(&h, o, &e, mu, fmin, fmax).ok();
+                    control.add_done(1);
+                    Some((e, g))
+                })
+                .collect()
+        })?;
+        let runs = runs.ok_or_else(|| PyKeyboardInterrupt::new_err("interrupted"))?;
+        let mut out = Vec::with_capacity(runs.len());
+        for (i, ((e, g), o)) in runs.into_iter().zip(&objs).enumerate() {
+            if let Some(g) = &g {
+                validated(py, g, Input::Object(i))?;
+            }
+            let center: Vec<f64> = o.center.iter().copied().collect();
+            let d = grasp_dict(py, &e.points, &e.normals, &center, &e.labels, &e.motors, g.as_ref())?;
+            d.set_item("rounds", e.rounds)?;
+            let origins: Vec<_> = h.fingers_at(&e.motors).iter().map(|f| PyArray2::from_owned_array(py, rows3(&f.origins()))).collect();
+            d.set_item("origins", origins)?;
+            out.push(d);
+        }
+        Ok(out)
+    })
+}
+
+/// Grasps given by their contacts (SPEC §11): `grasps` = [{"contacts": nc x 3 (finger, link,
+/// alpha), "center": 3 (optional), "normals": nc x 3 (optional)}], the hand at `motors`.
+#[pyfunction]
+#[pyo3(signature = (hand, motors, grasps, mu = DEFAULT_MU, fmin = DEFAULT_FMIN, fmax = DEFAULT_FMAX))]
+fn contact_grasps<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    motors: &Bound<'py, PyAny>,
+    grasps: Vec<Bound<'py, PyAny>>,
+    mu: f64,
+    fmin: f64,
+    fmax: f64,
+) -> PyResult<Vec<Bound<'py, PyDict>>> {
+    guarded(|| {
+        let h = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let m = vector(motors, "motors").map_err(located(py, Input::Options))?;
+        let mut out = Vec::with_capacity(grasps.len());
+        for (i, g) in grasps.iter().enumerate() {
+            let input = Input::Grasp(i);
+            let cg = convert::contact_grasp(g, &m).map_err(located(py, input))?;
+            let (parts, points) = execution::contact_grasp_parts(&h, &cg, mu, fmin, fmax).map_err(located(py, input))?;
+            validated(py, &parts, input)?;
+            let n = &parts.normals;
+            let normals: Vec<Vector3<f64>> = (0..n.rows).map(|r| Vector3::new(n.at(r, 0), n.at(r, 1), n.at(r, 2))).collect();
+            out.push(grasp_dict(py, &points, &normals, &parts.center, &cg.labels, &cg.motors, Some(&parts))?);
+        }
+        Ok(out)
+    })
+}
+
+/// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
+#[pyfunction]
+#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, progress = None, **options))]
+#[allow(clippy::too_many_arguments)]
+fn posegrid<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    object: &Bound<'py, PyAny>,
+    centers: &Bound<'py, PyAny>,
+    closing: Option<Bound<'py, PyAny>>,
+    variation: Option<Bound<'py, PyAny>>,
+    heuristic: &str,
+    progress: Option<Bound<'py, PyAny>>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let opts = call_options(options, &convert::OPTION_NAMES).map_err(located(py, Input::Options))?;
+        let h = convert::heuristic(heuristic).map_err(located(py, Input::Options))?;
+        let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
+        let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
+        let rpy = convert::three(od, "rpy", [0.0; 3]).map_err(located(py, Input::Object(0)))?;
+        let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
+        let variation = convert::variation(variation.as_ref()).map_err(located(py, Input::Variation))?;
+        let c = matrix(centers, "centers").map_err(located(py, Input::Centers))?;
+        if c.cols != 3 && !c.data.is_empty() {
+            return Err(input_error(py, FieldError::new("centers", "must be n x 3").of(Input::Centers)));
+        }
+        let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
+        let b = opts.bounds;
+        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations };
+        study.validate().map_err(located(py, Input::Options))?;
+        let control = Control::default();
+        let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid(&cs, c))?.map_err(|e| match e {
+            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
+            GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
+        })?;
+        grid_dict(py, &cells)
+    })
+}
+
+fn grid_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    let col = |f: &dyn Fn(&Cell) -> f64| PyArray1::from_iter(py, cells.iter().map(f));
+    out.set_item("x_mm", col(&|c| c.center[0]))?;
+    out.set_item("y_mm", col(&|c| c.center[1]))?;
+    out.set_item("z_mm", col(&|c| c.center[2]))?;
+    out.set_item("n_contacts", PyArray1::from_iter(py, cells.iter().map(|c| c.score.n_contacts as i64)))?;
+    out.set_item("pgr", col(&|c| c.score.pgr))?;
+    out.set_item("best_states", cells.iter().map(|c| c.score.best_states.clone()).collect::<Vec<_>>())?;
+    out.set_item("pos_var_x_mm", col(&|c| c.pos_var[0]))?;
+    out.set_item("pos_var_y_mm", col(&|c| c.pos_var[1]))?;
+    out.set_item("pos_var_z_mm", col(&|c| c.pos_var[2]))?;
+    out.set_item("pos_var_mm", col(&|c| c.pos_var_norm))?;
+    out.set_item("roll_var_rad", col(&|c| c.rot_var[0]))?;
+    out.set_item("pitch_var_rad", col(&|c| c.rot_var[1]))?;
+    out.set_item("yaw_var_rad", col(&|c| c.rot_var[2]))?;
+    out.set_item("rot_var_rad", col(&|c| c.rot_var_norm))?;
+    out.set_item("pgr_pose_var", col(&|c| c.pgr_pose_var))?;
+    out.set_item("seconds", col(&|c| c.seconds))?;
+    Ok(out)
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(link_points, m)?)?;
+    m.add_function(wrap_pyfunction!(hand_jacobian, m)?)?;
+    m.add_function(wrap_pyfunction!(execute_grasps, m)?)?;
+    m.add_function(wrap_pyfunction!(contact_grasps, m)?)?;
+    m.add_function(wrap_pyfunction!(posegrid, m)?)?;
+    Ok(())
+}

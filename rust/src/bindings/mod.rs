@@ -1,0 +1,29 @@
+//! The pyo3 layer (feature `python`): it converts Python objects to the crate's types and back,
+//! runs long calls interruptibly, and maps every failure (a panic included) to a Python
+//! exception. No numerical logic and no validation beyond type conversion live here.
+//!
+//! * [`errors`] — the exception classes and the mapping of core errors to them;
+//! * [`convert`] — arrays, grasp / hand / object / option dicts → crate types;
+//! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
+//! * [`evaluate`], [`execution`], [`sets`], [`vocabulary`] — the functions of `_core`.
+
+mod convert;
+mod errors;
+mod evaluate;
+mod execution;
+mod run;
+mod sets;
+mod vocabulary;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    run::quiet_panics();
+    errors::register(m)?;
+    evaluate::register(m)?;
+    execution::register(m)?;
+    sets::register(m)?;
+    vocabulary::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,149 @@
+//! Conic programs with Clarabel (the margin index, SPEC §4b, and the conic form of the SynGrasp
+//! minimum): the row builder, the solver settings and the run, and how each solver status
+//! counts.
+//!
+//! Status rule: only `Solved` is a solution. `AlmostSolved` (reduced accuracy) and every other
+//! status is not: the margin objective counts the combination in `n_failed`, the conic form of
+//! the SynGrasp index hands it to Newton (which minimises the same function; see
+//! [`crate::objective::syngrasp::conic`]).
+
+use crate::quasistatic::ForceMap;
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
+use nalgebra::Vector3;
+
+/// Clarabel's settings for these problems (a few tens of rows). The values are Clarabel's
+/// defaults, named here so that every tolerance the results depend on is visible and tested.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConicSettings {
+    /// interior-point iterations before `MaxIterations`
+    pub max_iter: u32,
+    /// absolute and relative duality-gap tolerances
+    pub tol_gap_abs: f64,
+    pub tol_gap_rel: f64,
+    /// primal and dual feasibility tolerance (relative)
+    pub tol_feas: f64,
+    /// infeasibility certificate tolerances (absolute, relative)
+    pub tol_infeas_abs: f64,
+    pub tol_infeas_rel: f64,
+    /// κ/τ ratio below which the homogeneous embedding counts as converged
+    pub tol_ktratio: f64,
+}
+
+impl Default for ConicSettings {
+    fn default() -> Self {
+        ConicSettings {
+            max_iter: 200,
+            tol_gap_abs: 1e-8,
+            tol_gap_rel: 1e-8,
+            tol_feas: 1e-8,
+            tol_infeas_abs: 1e-8,
+            tol_infeas_rel: 1e-8,
+            tol_ktratio: 1e-6,
+        }
+    }
+}
+
+impl ConicSettings {
+    /// Every tolerance finite and > 0, at least one iteration.
+    pub fn validate(&self) -> Result<(), String> {
+        let tols = [self.tol_gap_abs, self.tol_gap_rel, self.tol_feas, self.tol_infeas_abs, self.tol_infeas_rel, self.tol_ktratio];
+        if self.max_iter == 0 || tols.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
+            return Err("conic settings: max_iter >= 1 and every tolerance finite and > 0".into());
+        }
+        Ok(())
+    }
+
+    /// Clarabel's settings with these values (quiet).
+    pub fn clarabel(&self) -> DefaultSettings<f64> {
+        DefaultSettings {
+            max_iter: self.max_iter,
+            tol_gap_abs: self.tol_gap_abs,
+            tol_gap_rel: self.tol_gap_rel,
+            tol_feas: self.tol_feas,
+            tol_infeas_abs: self.tol_infeas_abs,
+            tol_infeas_rel: self.tol_infeas_rel,
+            tol_ktratio: self.tol_ktratio,
+            verbose: false,
+            ..DefaultSettings::default()
+        }
+    }
+}
+
+/// Whether a solver status is a solution (the status rule above).
+pub fn is_solution(status: SolverStatus) -> bool {
+    matches!(status, SolverStatus::Solved)
+}
+
+/// The outcome of one conic solve: the full status and, when it is a solution, x.
+#[derive(Clone, Debug)]
+pub struct ConicSolution {
+    pub status: SolverStatus,
+    pub x: Option<Vec<f64>>,
+}
+
+/// Rows of `b - A x ∈ K` under construction, as triplets.
+pub struct Rows {
+    ri: Vec<usize>,
+    ci: Vec<usize>,
+    v: Vec<f64>,
+    b: Vec<f64>,
+}
+
+impl Rows {
+    pub fn new() -> Self {
+        Rows { ri: vec![], ci: vec![], v: vec![], b: vec![] }
+    }
+    /// Start a row with constant `b`; returns its index.
+    pub fn row(&mut self, b: f64) -> usize {
+        self.b.push(b);
+        self.b.len() - 1
+    }
+    pub fn put(&mut self, row: usize, col: usize, a: f64) {
+        if a != 0.0 {
+            self.ri.push(row);
+            self.ci.push(col);
+            self.v.push(a);
+        }
+    }
+    /// A row for the affine form `offset + coef·y + extra` (the slack is that form):
+    /// A = −coef, b = offset.
+    pub fn affine(&mut self, offset: f64, coef: impl Iterator<Item = f64>) -> usize {
+        let r = self.row(offset);
+        for (c, a) in coef.enumerate() {
+            self.put(r, c, -a);
+        }
+        r
+    }
+}
+
+/// Coefficients of `w·λ` in y for a state-1 contact whose rows start at `row`.
+pub fn dir_coef<'a>(map: &'a ForceMap<'_>, row: usize, w: Vector3<f64>) -> impl Iterator<Item = f64> + 'a {
+    (0..map.r).map(move |c| w.x * map.e(row, c) + w.y * map.e(row + 1, c) + w.z * map.e(row + 2, c))
+}
+
+pub fn dir_offset(map: &ForceMap<'_>, row: usize, w: Vector3<f64>) -> f64 {
+    w.x * map.lam0[row] + w.y * map.lam0[row + 1] + w.z * map.lam0[row + 2]
+}
+
+/// Minimise `qᵀx` subject to `b − A x ∈ K` (the rows) with `n` variables.
+pub fn solve(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>], settings: &ConicSettings) -> ConicSolution {
+    let m = rows.b.len();
+    let a = CscMatrix::new_from_triplets(m, n, rows.ri, rows.ci, rows.v);
+    let p = CscMatrix::<f64>::zeros((n, n));
+    let Ok(mut solver) = DefaultSolver::new(&p, q, &a, &rows.b, cones, settings.clarabel()) else {
+        return ConicSolution { status: SolverStatus::Unsolved, x: None };
+    };
+    solver.solve();
+    let status = solver.solution.status;
+    let x = is_solution(status).then(|| solver.solution.x.clone());
+    ConicSolution { status, x }
+}
+
+/// An orthonormal tangent basis of the plane normal to `n`.
+pub fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+    let a = if n.x.abs() < 0.9 { Vector3::x() } else { Vector3::y() };
+    let t1 = n.cross(&a).normalize();
+    let t2 = n.cross(&t1);
+    (t1, t2)
+}

@@ -1,0 +1,152 @@
+//! The SynGrasp index of SPEC §4a as a function of the internal-force coordinates y:
+//! `V(y) = (1/nk) Σ φ(σ(λ0 + E y))` over the kept contacts' constraint functions
+//! `σ1 = fmin − λ·n`, `σ2 = |λ| − fmax`, `σ3 = |λ|/sqrt(1+mu²) − λ·n` (state 2: σ1, σ2 of the
+//! scalar force s along the kept direction). The quality is `1 / min_y V(y)`; the minimisers
+//! live in [`crate::objective::syngrasp`].
+//!
+//! V is convex and coercive in y (E has orthonormal columns), so its minimum is global.
+
+use crate::grasp::Grasp;
+use crate::linalg;
+use crate::quasistatic::ForceMap;
+use nalgebra::{Matrix3, Vector3};
+
+/// The barrier's switch point k of SPEC §4a.
+pub const BARRIER_K: f64 = 1e-3;
+const BA: f64 = 3.0 / (2.0 * BARRIER_K * BARRIER_K * BARRIER_K * BARRIER_K);
+const BB: f64 = 4.0 / (BARRIER_K * BARRIER_K * BARRIER_K);
+const BC: f64 = 3.0 / (BARRIER_K * BARRIER_K);
+
+/// φ(σ) and its first two derivatives: `1/(2σ²)` for σ < −k, `aσ² + bσ + c` otherwise
+/// (C², convex, increasing).
+#[inline]
+pub fn barrier(s: f64) -> (f64, f64, f64) {
+    if s < -BARRIER_K {
+        let s2 = s * s;
+        (0.5 / s2, -1.0 / (s2 * s), 3.0 / (s2 * s2))
+    } else {
+        (BA * s * s + BB * s + BC, 2.0 * BA * s + BB, 2.0 * BA)
+    }
+}
+
+/// Force of the state-1 contact whose rows start at `row`, at y.
+#[inline]
+pub fn force3(map: &ForceMap<'_>, row: usize, y: &[f64]) -> Vector3<f64> {
+    let (r, st) = (map.r, map.stride);
+    let e = &map.e[row * st..];
+    Vector3::new(
+        map.lam0[row] + linalg::dot(&e[..r], y),
+        map.lam0[row + 1] + linalg::dot(&e[st..st + r], y),
+        map.lam0[row + 2] + linalg::dot(&e[2 * st..2 * st + r], y),
+    )
+}
+
+#[inline]
+pub fn force1(map: &ForceMap<'_>, row: usize, y: &[f64]) -> f64 {
+    map.lam0[row] + linalg::dot(&map.e[row * map.stride..row * map.stride + map.r], y)
+}
+
+/// Σ φ(σ) at y (not divided by nk); with `deriv`, also its gradient `g` and Hessian `h`
+/// (r x r, row-major with stride r).
+pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
+    let (r, st) = (map.r, map.stride);
+    let (fmin, fmax) = (grasp.fmin, grasp.fmax);
+    let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
+    let mut f = 0.0;
+    let mut deriv = deriv;
+    if let Some((g, h)) = deriv.as_mut() {
+        g[..r].iter_mut().for_each(|x| *x = 0.0);
+        h[..r * r].iter_mut().for_each(|x| *x = 0.0);
+    }
+    for kc in map.kept {
+        if kc.state == 1 {
+            let n = grasp.normals[kc.contact];
+            let l = force3(map, kc.row, y);
+            let ln = l.dot(&n);
+            let nr = l.norm();
+            let (p1, d1, dd1) = barrier(fmin - ln);
+            let (p2, d2, dd2) = barrier(nr - fmax);
+            let (p3, d3, dd3) = barrier(nr / cmu - ln);
+            f += p1 + p2 + p3;
+            if let Some((g, h)) = deriv.as_mut() {
+                let u = if nr > 1e-300 { l / nr } else { Vector3::zeros() };
+                let g3 = u / cmu - n;
+                let gl = -n * d1 + u * d2 + g3 * d3;
+                let mut hl: Matrix3<f64> = n * n.transpose() * dd1 + u * u.transpose() * dd2 + g3 * g3.transpose() * dd3;
+                if nr > 1e-300 {
+                    let curv = (d2 + d3 / cmu) / nr;
+                    hl += (Matrix3::identity() - u * u.transpose()) * curv;
+                }
+                // g += Eᵀ gl ; h += Eᵀ hl E over the contact's three rows of E
+                let e = &map.e[kc.row * st..];
+                let (e0, e1, e2) = (&e[..r], &e[st..st + r], &e[2 * st..2 * st + r]);
+                for a in 0..r {
+                    let ea = Vector3::new(e0[a], e1[a], e2[a]);
+                    g[a] += ea.dot(&gl);
+                    let hea = hl * ea;
+                    let ha = &mut h[a * r..(a + 1) * r];
+                    for b in a..r {
+                        ha[b] += hea.x * e0[b] + hea.y * e1[b] + hea.z * e2[b];
+                    }
+                }
+            }
+        } else {
+            let s = force1(map, kc.row, y);
+            let (p1, d1, dd1) = barrier(fmin - s);
+            let (p2, d2, dd2) = barrier(s.abs() - fmax);
+            f += p1 + p2;
+            if let Some((g, h)) = deriv.as_mut() {
+                let gs = -d1 + d2 * s.signum();
+                let hs = dd1 + dd2;
+                let e0 = &map.e[kc.row * st..kc.row * st + r];
+                for a in 0..r {
+                    g[a] += e0[a] * gs;
+                    let ha = &mut h[a * r..(a + 1) * r];
+                    let w = e0[a] * hs;
+                    for b in a..r {
+                        ha[b] += w * e0[b];
+                    }
+                }
+            }
+        }
+    }
+    if let Some((_, h)) = deriv.as_mut() {
+        for a in 0..r {
+            for b in 0..a {
+                h[a * r + b] = h[b * r + a];
+            }
+        }
+    }
+    f
+}
+
+/// `(Σ φ(σ(y)), max σ(y))` at y, for checking a solution found elsewhere.
+pub fn value_at(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64]) -> (f64, f64) {
+    let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
+    let mut smax = f64::NEG_INFINITY;
+    for kc in map.kept {
+        if kc.state == 1 {
+            let n = grasp.normals[kc.contact];
+            let l = force3(map, kc.row, y);
+            let (ln, nr) = (l.dot(&n), l.norm());
+            smax = smax.max(grasp.fmin - ln).max(nr - grasp.fmax).max(nr / cmu - ln);
+        } else {
+            let s = force1(map, kc.row, y);
+            smax = smax.max(grasp.fmin - s).max(s.abs() - grasp.fmax);
+        }
+    }
+    (value(grasp, map, y, None), smax)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn barrier_is_c2_at_the_switch() {
+        let (a, b) = (barrier(-BARRIER_K - 1e-12), barrier(-BARRIER_K + 1e-12));
+        assert!((a.0 - b.0).abs() < 1e-6 * a.0);
+        assert!((a.1 - b.1).abs() < 1e-6 * a.1);
+        assert!((a.2 - b.2).abs() < 1e-3 * a.2);
+    }
+}

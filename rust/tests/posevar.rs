@@ -1,0 +1,61 @@
+//! Pose variation (SPEC §9): palm lift, the headline cell, the per-side count.
+
+mod common;
+
+use common::vizzy;
+use pgr::control::Control;
+use pgr::execution::Closing;
+use pgr::objects::Shape;
+use pgr::posevar::{palm_lift, Method, Study, Variation};
+use pgr::quasistatic::StateTwoFrame;
+use pgr::settings::Settings;
+use pgr::states::Heuristic;
+
+fn study() -> Study {
+    Study {
+        hand: vizzy(),
+        shape: Shape::Cube { dims: [60.0; 3] },
+        rpy: [0.0; 3],
+        closing: Closing::default(),
+        settings: Settings { frame: StateTwoFrame::SyngraspZ, ..Settings::default() },
+        heuristic: Heuristic::Bf,
+        mu: 0.8,
+        fmin: 1.0,
+        fmax: 30.0,
+        variation: Variation::default(),
+        max_combinations: 20_000_000,
+    }
+}
+
+#[test]
+fn palm_lift_keeps_the_lowest_edge() {
+    let s = Shape::Cube { dims: [60.0, 40.0, 60.0] };
+    assert_eq!(palm_lift(&s, 0, 0.0), 0.0);
+    let a: f64 = 0.1;
+    // rolled about x: the lowest corner is at -(20 sin a + 30 cos a) below the centre
+    assert!((palm_lift(&s, 0, a) - (20.0 * a.sin() + 30.0 * a.cos() - 30.0)).abs() < 1e-12);
+    assert!((palm_lift(&s, 1, -a) - (30.0 * a.sin() + 30.0 * a.cos() - 30.0)).abs() < 1e-12);
+}
+
+#[test]
+fn headline_cell_pgr() {
+    // the seed's best PGR cell (83, -5): 49.56
+    let st = study();
+    let s = st.score([83.0, -5.0, 30.5], [0.0; 3], &Control::default()).unwrap();
+    // the paper gives 2 decimals: agreement to its rounding (measured 49.557)
+    assert!((s.pgr - 49.56).abs() <= 0.005, "pgr {}", s.pgr);
+}
+
+#[test]
+fn per_side_counts_each_side() {
+    // (83, -5): x one step on each side, y one step on one side: 6 and 3 mm (paper: 6.7 mm)
+    let mut st = study();
+    st.variation = Variation { method: Method::PerSide, kmax: 5, ..Variation::default() };
+    let c = [83.0, -5.0, 30.5];
+    let control = Control::default();
+    let pgr0 = st.score(c, [0.0; 3], &control).unwrap().pgr;
+    assert_eq!(st.axis_variation(c, 0, pgr0, &control).unwrap(), 6.0);
+    assert_eq!(st.axis_variation(c, 1, pgr0, &control).unwrap(), 3.0);
+    st.variation.method = Method::Symmetric;
+    assert_eq!(st.axis_variation(c, 1, pgr0, &control).unwrap(), 0.0);
+}

@@ -1,0 +1,180 @@
+//! The parallel search (SPEC §4c): BF is the plain maximum whatever the threads, heuristics never
+//! beat it, cancellation; a workspace bound to its terms; the solver-status rule.
+
+mod common;
+
+use common::{six_contacts, vizzy_grasp};
+use pgr::control::Control;
+use pgr::objective::conic::{is_solution, ConicSettings};
+use pgr::objective::syngrasp::MinimiserSettings;
+use pgr::objective::{Objective, Solver};
+use pgr::quasistatic::{GraspTerms, StateTwoFrame};
+use pgr::score::{pcr, Scorer};
+use pgr::search::{evaluate_combination, search, Cancelled, Eval, Outcome, Scratch};
+use pgr::settings::Settings;
+use pgr::states::{CombinationSet, Heuristic};
+
+fn run(terms: &GraspTerms<'_>, set: &CombinationSet, st: &Settings, threads: usize) -> Outcome {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    pool.install(|| search(terms, set, st, &Control::default())).unwrap()
+}
+
+/// Every combination of `set` with its evaluation, each from a fresh scratch.
+fn each(terms: &GraspTerms<'_>, set: &CombinationSet, st: &Settings) -> Vec<(Vec<u8>, Eval)> {
+    let mut out = vec![];
+    let mut cur = set.cursor(0);
+    loop {
+        let mut s = Scratch::new(terms);
+        out.push((cur.states().to_vec(), evaluate_combination(terms, cur.states(), st, &mut s)));
+        if !cur.advance() {
+            break;
+        }
+    }
+    out
+}
+
+fn same(a: Eval, b: Eval) -> bool {
+    match (a, b) {
+        (Eval::Value(x), Eval::Value(y)) => x.to_bits() == y.to_bits(),
+        (x, y) => x == y,
+    }
+}
+
+#[test]
+fn bf_is_the_plain_maximum_whatever_the_threads() {
+    let g = six_contacts();
+    for frame in StateTwoFrame::ALL {
+        let st = Settings { frame, ..Settings::default() };
+        let terms = GraspTerms::new(&g, frame);
+        let set = CombinationSet::bf(g.nc);
+        let one = run(&terms, &set, &st, 1);
+        let two = run(&terms, &set, &st, 2);
+        assert_eq!(one, two);
+        assert!(one.pgr > 1.0, "the fixture should hold: pgr {}", one.pgr);
+        // every combination from a fresh workspace: same bits, same maximum, same arg-max
+        let mut best: Option<(f64, Vec<u8>)> = None;
+        let mut admissible = 0;
+        for (states, e) in each(&terms, &set, &st) {
+            match e {
+                Eval::Value(q) => {
+                    admissible += 1;
+                    if best.as_ref().is_none_or(|b| q > b.0) {
+                        best = Some((q, states));
+                    }
+                }
+                Eval::Failed => admissible += 1,
+                Eval::Inadmissible => {}
+            }
+        }
+        let best = best.unwrap();
+        assert_eq!(one.pgr.to_bits(), best.0.to_bits());
+        assert_eq!(one.best.as_deref(), Some(&best.1[..]));
+        assert_eq!(one.n_admissible, admissible);
+    }
+}
+
+#[test]
+fn heuristics_never_beat_bf() {
+    let g = six_contacts();
+    for objective in Objective::ALL {
+        let st = Settings { objective, ..Settings::default() };
+        let scorer = Scorer::new(&g, &st);
+        let bf = run(&scorer.terms, &CombinationSet::bf(g.nc), &st, 2);
+        for h in [Heuristic::H1, Heuristic::H2, Heuristic::H3, Heuristic::H4] {
+            let o = run(&scorer.terms, &scorer.set(h, 3), &st, 2);
+            assert!(o.pgr.is_nan() || o.pgr <= bf.pgr, "{:?} {} > bf {}", h, o.pgr, bf.pgr);
+        }
+    }
+}
+
+#[test]
+fn cancel_stops_the_search() {
+    let g = six_contacts();
+    let st = Settings::default();
+    let terms = GraspTerms::new(&g, st.frame);
+    let control = Control::default();
+    control.stop();
+    assert_eq!(search(&terms, &CombinationSet::bf(g.nc), &st, &control), Err(Cancelled));
+}
+
+#[test]
+fn a_workspace_used_with_other_terms_is_rebound_not_wrong() {
+    // two grasps of the same size (the posevar reuse case) and one of another size
+    let a = six_contacts();
+    let b = vizzy_grasp(&[(1, 3, 0.7), (2, 3, 0.3), (3, 3, 0.8), (1, 2, 0.6), (2, 2, 0.2), (4, 3, 0.9)]);
+    let c = vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5)]);
+    let st = Settings::default();
+    let (ta, tb, tc) = (GraspTerms::new(&a, st.frame), GraspTerms::new(&b, st.frame), GraspTerms::new(&c, st.frame));
+    assert_ne!(ta.id(), tb.id());
+    let mut shared = Scratch::new(&ta);
+    let mut checked = 0;
+    for (terms, nc) in [(&ta, a.nc), (&tb, b.nc), (&ta, a.nc), (&tc, c.nc)] {
+        for (states, fresh) in each(terms, &CombinationSet::bf(nc), &st) {
+            let reused = evaluate_combination(terms, &states, &st, &mut shared);
+            assert!(same(reused, fresh), "{:?}: {:?} vs {:?}", states, reused, fresh);
+            assert_eq!(shared.forces.bound_to(), terms.id());
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 3 * 729 + 81);
+    // the two same-size grasps really differ, so a stale cache would have been seen
+    let (oa, ob) = (run(&ta, &CombinationSet::bf(6), &st, 1), run(&tb, &CombinationSet::bf(6), &st, 1));
+    assert_ne!(oa.pgr, ob.pgr);
+}
+
+#[test]
+fn only_solved_is_a_solution() {
+    use clarabel::solver::SolverStatus::*;
+    assert!(is_solution(Solved));
+    for s in [AlmostSolved, PrimalInfeasible, DualInfeasible, AlmostPrimalInfeasible, AlmostDualInfeasible, MaxIterations, MaxTime, NumericalError, InsufficientProgress, Unsolved, CallbackTerminated] {
+        assert!(!is_solution(s), "{:?}", s);
+    }
+}
+
+#[test]
+fn conic_settings_are_clarabels_defaults() {
+    let ours = ConicSettings::default().clarabel();
+    let theirs = clarabel::solver::DefaultSettings::<f64>::default();
+    assert_eq!(
+        (ours.max_iter, ours.tol_gap_abs, ours.tol_gap_rel, ours.tol_feas, ours.tol_infeas_abs, ours.tol_infeas_rel, ours.tol_ktratio),
+        (theirs.max_iter, theirs.tol_gap_abs, theirs.tol_gap_rel, theirs.tol_feas, theirs.tol_infeas_abs, theirs.tol_infeas_rel, theirs.tol_ktratio)
+    );
+    assert!(!ours.verbose);
+    assert!(MinimiserSettings::default().validate().is_ok());
+    let bad = ConicSettings { tol_feas: 0.0, ..ConicSettings::default() };
+    assert!(bad.validate().is_err());
+}
+
+/// A solve stopped by the iteration limit (status MaxIterations) is a failure of the margin
+/// objective (counted in n_failed, never a maximum) and goes to Newton for the conic SynGrasp
+/// minimiser (same value as Newton's).
+#[test]
+fn an_unsolved_status_is_counted_not_used() {
+    let g = six_contacts();
+    let starved = MinimiserSettings { conic: ConicSettings { max_iter: 1, ..ConicSettings::default() }, ..MinimiserSettings::default() };
+    let set = CombinationSet::bf(g.nc);
+    let margin = Settings { objective: Objective::Margin, ..Settings::default() };
+    let terms = GraspTerms::new(&g, margin.frame);
+    let full = run(&terms, &set, &margin, 2);
+    let cut = run(&terms, &set, &Settings { minimiser: starved, ..margin }, 2);
+    assert!(full.n_failed == 0 && full.n_admissible > 0);
+    assert_eq!(cut.n_failed, cut.n_admissible, "every starved solve is a failure");
+    assert!(cut.pgr.is_nan() && cut.best.is_none());
+    let newton = run(&terms, &set, &Settings::default(), 2);
+    let conic = run(&terms, &set, &Settings { solver: Solver::Clarabel, minimiser: starved, ..Settings::default() }, 2);
+    assert_eq!(conic.pgr.to_bits(), newton.pgr.to_bits());
+    assert_eq!(conic.best, newton.best);
+}
+
+#[test]
+fn pcr_is_the_all_state_one_quality() {
+    let g = six_contacts();
+    let st = Settings::default();
+    let terms = GraspTerms::new(&g, st.frame);
+    let p = pcr(&terms, &st);
+    let mut s = Scratch::new(&terms);
+    match evaluate_combination(&terms, &[1; 6], &st, &mut s) {
+        Eval::Value(v) => assert_eq!(p.value.to_bits(), v.to_bits()),
+        e => panic!("{:?}", e),
+    }
+}
