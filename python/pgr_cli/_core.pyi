@@ -6,23 +6,28 @@ The extension does all numerical work; this package only converts. Conventions:
   ``numpy.ascontiguousarray``.
 * Units: millimetres, radians, newtons.
 * A *grasp* is a mapping with the keys of :class:`GraspDict`.
-* Errors never panic across the boundary: invalid grasp data raises
-  :class:`GraspInputError`, a refused enumeration :class:`CombinationLimitError`,
-  bad options ``ValueError``, Ctrl-C ``KeyboardInterrupt`` (within ~0.1 s); a panic inside
-  the core is caught in every function and raised as :class:`InternalError` (a
-  ``RuntimeError``: "internal error in pgr's core"), except inside one (grasp, heuristic) search of :func:`evaluate`, where it
-  becomes that pair's ``error`` value. ``PGR_DEBUG`` set: panics are also printed to stderr.
-  ``PGR_INJECT_PANIC=k`` (tests only): every search of grasp k of an :func:`evaluate` call
-  panics.
+* Option names and defaults are the core's: :func:`names`, :func:`defaults` (Python reads them
+  through ``pgr_cli.vocabulary``). Scoring options are keyword arguments, refused when unknown.
+* Errors never panic across the boundary: invalid input raises :class:`InputError` with its
+  structured location, a refused enumeration :class:`CombinationLimitError`, Ctrl-C
+  ``KeyboardInterrupt`` (within ~0.1 s); a panic inside the core is caught in every function
+  and raised as :class:`InternalError` (a ``RuntimeError``: "internal error in pgr's core"),
+  except inside one (grasp, heuristic) search of :func:`evaluate`, where it becomes that pair's
+  ``error`` value. ``PGR_DEBUG`` set: panics are also printed to stderr. With the cargo
+  feature ``fault-injection`` (test builds; ``defaults()["fault_injection"]``),
+  ``PGR_INJECT_PANIC=k`` makes every search of grasp k (from 0) of an :func:`evaluate` call panic.
 """
 
-from typing import Callable, Mapping, Sequence, TypedDict
+from typing import Callable, Literal, Mapping, Sequence, TypedDict, Unpack
 
 import numpy as np
 import numpy.typing as npt
 
+from .vocabulary import Heuristic, Method, ObjectType, Objective, Solver
+
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
+Progress = Callable[[int, int], object]
 
 class _GraspRequired(TypedDict):
     points: F64  # (nc, 3) contact points, world frame
@@ -40,12 +45,16 @@ class GraspDict(_GraspRequired, total=False):
     kc: F64  # (nc,) isotropic contact stiffness per contact, default ones
     wrench: F64  # (6,) external wrench on the object (force, moment), default zeros
 
-class GraspInputError(ValueError):
-    """``args == (index, field, message)``: grasp ``index`` of the call has a bad ``field``."""
+class InputError(ValueError):
+    """An input of the call is invalid. ``args == (index or 0, field, message)``."""
 
-    index: int
+    input: Literal["grasp", "object", "hand", "closing", "variation", "centers", "options"]
+    index: int | None  # the grasp's or object's position in the call
+    item: str | None  # e.g. "finger 2 joint 1", "contact 3" (also prefixed to message)
     field: str
     message: str
+
+GraspInputError = InputError
 
 class CombinationLimitError(ValueError):
     """``args == (index, heuristic, count, limit)``: an enumeration larger than ``max_combinations``."""
@@ -58,56 +67,79 @@ class CombinationLimitError(ValueError):
 class InternalError(RuntimeError):
     """A bug inside the core (a caught panic); the message says where it was caught."""
 
-def version() -> str: ...
-def check_grasp(grasp: Mapping[str, object]) -> list[str]:
-    """Validate one grasp; return warnings (e.g. renormalised normals); raise GraspInputError(0, field, msg)."""
+class ProbeOptions(TypedDict, total=False):
+    objective: Objective  # "syngrasp"
+    compat: bool  # False
+    solver: Solver  # "newton"
 
-def count_combinations(heuristic: str, nc: int, kg: int = 3) -> int:
+class EvaluateOptions(ProbeOptions, total=False):
+    kg: int  # 3
+    threads: int  # 0 = one per core; at most defaults()["max_threads"]
+    max_combinations: int  # 20_000_000
+
+class PosegridOptions(EvaluateOptions, total=False):
+    mu: float  # 0.8
+    fmin: float  # 1
+    fmax: float  # 30
+
+class BasisOptions(TypedDict, total=False):
+    compat: bool
+
+def version() -> str: ...
+def names() -> dict[str, list[str]]:
+    """Every accepted name: keys heuristic, objective, solver, compat, method, object."""
+
+def defaults() -> dict[str, object]:
+    """The defaults of the options, the bounds, ``closing`` and ``variation`` (mm, rad), and
+    ``max_threads`` and ``fault_injection`` of this build."""
+
+def check_grasp(grasp: Mapping[str, object]) -> list[str]:
+    """Validate one grasp; return warnings (e.g. renormalised normals); raise InputError."""
+
+def count_combinations(heuristic: Heuristic, nc: int, kg: int = 3) -> int:
     """Size of the combination set of SPEC §5 (``bf``, ``h2``, ``h3``, ``h4``; ``h1`` depends on the grasp)."""
 
-def list_combinations(
-    heuristic: str, nc: int, kg: int = 3, start: int = 0, limit: int = 100_000
-) -> list[str]:
+def list_combinations(heuristic: Heuristic, nc: int, kg: int = 3, start: int = 0, limit: int = 100_000) -> list[str]:
     """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings."""
 
-def combination_quality(
-    grasp: Mapping[str, object],
-    states: str,
-    objective: str = "syngrasp",
-    compat: bool = False,
-    solver: str = "newton",
-) -> float | None:
+def plan_combinations(contacts: Sequence[int], heuristics: Sequence[Heuristic], kg: int = 3, max_combinations: int = 20_000_000) -> int:
+    """Total combinations of the grasp-independent sets of grasps with these contact counts;
+    CombinationLimitError (index = position in ``contacts``) above ``max_combinations``,
+    InputError (field ``kg``) when h2/h3 need more contacts than a grasp has."""
+
+def combination_quality(grasp: Mapping[str, object], states: str, **options: Unpack[ProbeOptions]) -> float | None:
     """Quality of one combination (SPEC §3-4); ``None`` when it is inadmissible or the solve failed."""
 
-def combination_basis(
-    grasp: Mapping[str, object], states: str, compat: bool = False
-) -> tuple[F64, F64] | None:
+def combination_basis(grasp: Mapping[str, object], states: str, **options: Unpack[BasisOptions]) -> tuple[F64, F64] | None:
     """``(lambda0 (m,), E (m, r))`` of one combination (SPEC §3 step 5-6), ``None`` if inadmissible.
 
     Rows are the kept force components in contact order: 3 world components for state 1,
     the single kept scalar for state 2."""
 
+class EvaluateColumns(TypedDict):
+    grasp_index: I64  # into ``grasps``
+    heuristic: list[str]
+    pgr: F64
+    pcr: F64
+    best_states: list[str]  # digits 1/2/3 in contact order, empty when none is admissible
+    n_contacts: I64
+    n_combinations: I64
+    n_admissible: I64
+    n_failed: I64
+    seconds: F64  # wall time of that pair, all threads
+    error: list[str | None]  # the internal error that stopped that pair (pgr NaN), else None
+
 def evaluate(
     grasps: Sequence[Mapping[str, object]],
-    heuristics: Sequence[str],
-    objective: str = "syngrasp",
-    compat: bool = False,
-    kg: int = 3,
-    solver: str = "newton",
-    threads: int = 0,
-    max_combinations: int = 20_000_000,
-    progress: Callable[[int, int], None] | None = None,
-) -> dict[str, object]:
+    heuristics: Sequence[Heuristic],
+    *,
+    progress: Progress | None = None,
+    **options: Unpack[EvaluateOptions],
+) -> EvaluateColumns:
     """PGR of every (grasp, heuristic) pair, grasp-major, heuristics in the given order.
 
-    Returns columns (lists / 1-D arrays of equal length): ``grasp_index`` (int64, into
-    ``grasps``), ``heuristic`` (str), ``pgr``, ``pcr`` (float64), ``best_states`` (str, digits
-    1/2/3 in contact order, empty when no combination is admissible), ``n_contacts``,
-    ``n_combinations``, ``n_admissible``, ``n_failed`` (int64), ``seconds`` (float64, wall time
-    of that pair with all threads), ``error`` (str or None: the internal error that stopped that
-    pair; its ``pgr`` is then NaN and ``best_states`` empty, and the other pairs go on). ``progress(done, total)`` counts combinations and is called
-    from the calling thread about every 0.1 s. ``threads=0`` uses every core.
-    """
+    ``progress(done, total)`` counts combinations (the total grows when h1 sets become known)
+    and is called from the calling thread about every 0.1 s."""
 
 def link_points(
     bases: Sequence[F64], dh: Sequence[F64], finger: I64, link: I64, alpha: F64
@@ -154,7 +186,7 @@ class HandDict(_HandRequired, total=False):
     palm_origin: Sequence[float]  # start of the palm-contact segments, default the world origin
 
 class _ObjectRequired(TypedDict):
-    type: str  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z)
+    type: ObjectType  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z)
 
 class ObjectDict(_ObjectRequired, total=False):
     dims: Sequence[float]
@@ -180,7 +212,7 @@ class ClosingDict(TypedDict, total=False):
 class VariationDict(TypedDict, total=False):
     """SPEC §9 variation study; missing keys keep the defaults shown."""
 
-    method: str  # "symmetric" (paper) or "window" (reference scripts)
+    method: Method  # "symmetric" (paper), "window" (reference scripts), "per_side" (the paper's figures)
     pos_step: float  # 3 mm
     rot_step: float  # 1.6 deg in rad
     kmax: int  # 10
@@ -212,8 +244,12 @@ def execute_grasps(
     mu: float = 0.8,
     fmin: float = 1.0,
     fmax: float = 30.0,
+    *,
+    threads: int = 0,
+    progress: Progress | None = None,
 ) -> list[ExecutionDict]:
-    """Close the hand on each object (SPEC §8), in parallel; bad dicts raise GraspInputError."""
+    """Close the hand on each object (SPEC §8), in parallel and interruptibly; every produced
+    grasp passes ``check_grasp``'s rules. ``progress(done, total)`` counts objects."""
 
 class ContactGraspDict(TypedDict, total=False):
     contacts: F64  # (nc, 3) rows (finger, link, alpha); link 0 = palm (required)
@@ -224,13 +260,31 @@ def contact_grasps(
     hand: HandDict,
     motors: F64,
     grasps: Sequence[ContactGraspDict],
-    mu: float,
-    fmin: float,
-    fmax: float,
+    mu: float = 0.8,
+    fmin: float = 1.0,
+    fmax: float = 30.0,
 ) -> list[ExecutionDict]:
     """Grasps given by their contacts (SPEC §11), the hand at ``motors``; same keys as
-    execute_grasps (less ``rounds`` and ``origins``). Bad input raises GraspInputError(index,
-    field, message) with 1-based contact numbers in the message."""
+    execute_grasps (less ``rounds`` and ``origins``). Bad input raises InputError (input
+    "grasp", index, item "contact k")."""
+
+class GridColumns(TypedDict):
+    x_mm: F64
+    y_mm: F64
+    z_mm: F64
+    n_contacts: I64
+    pgr: F64
+    best_states: list[str]
+    pos_var_x_mm: F64
+    pos_var_y_mm: F64
+    pos_var_z_mm: F64
+    pos_var_mm: F64
+    roll_var_rad: F64
+    pitch_var_rad: F64
+    yaw_var_rad: F64
+    rot_var_rad: F64
+    pgr_pose_var: F64
+    seconds: F64
 
 def posegrid(
     hand: HandDict,
@@ -238,17 +292,12 @@ def posegrid(
     centers: F64,
     closing: ClosingDict | None = None,
     variation: VariationDict | None = None,
-    heuristic: str = "bf",
-    objective: str = "syngrasp",
-    compat: bool = False,
-    kg: int = 3,
-    solver: str = "newton",
-    mu: float = 0.8,
-    fmin: float = 1.0,
-    fmax: float = 30.0,
-    threads: int = 0,
-    progress: Callable[[int, int], object] | None = None,
-) -> dict[str, np.ndarray | list[str]]:
+    heuristic: Heuristic = "bf",
+    *,
+    progress: Progress | None = None,
+    **options: Unpack[PosegridOptions],
+) -> GridColumns:
     """PGR and pose variations (SPEC §9) of the grasps executed at ``centers`` (n, 3), the object
-    at its ``rpy``; cells in parallel. Returns the GRID columns (``pgr_cli.posegrid.GRID_COLUMNS``):
-    ``x_mm`` … ``seconds``. ``progress(done, total)`` counts cells, about every 0.1 s."""
+    at its ``rpy``; cells in parallel. Returns the GRID columns (``pgr_cli.posegrid.GRID_COLUMNS``).
+    ``progress(done, total)`` counts cells, about every 0.1 s. A pose whose set exceeds
+    ``max_combinations`` raises CombinationLimitError (index = the cell)."""

@@ -27,7 +27,8 @@ pub struct SlowDown {
     pub step: f64,
 }
 
-/// Parameters of the closing procedure; the defaults are the reference's (Vizzy).
+/// Parameters of the closing procedure; the defaults are the reference's, less the Vizzy
+/// thumb's slow-down, which belongs to that hand (its hand file, [`SlowDown`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Closing {
     /// starting motor angles (None: all zero)
@@ -56,7 +57,7 @@ impl Default for Closing {
             max_motor: 3.14,
             restart_step: 0.0175,
             max_rounds: 1000,
-            slow_down: vec![SlowDown { motor: 0, above: 1.5, step: 0.0873 }],
+            slow_down: Vec::new(),
             quirk_previous_pose: true,
             palm: true,
         }
@@ -90,7 +91,7 @@ impl Closing {
             if sd.motor >= n_motors {
                 return Err(FieldError::new("slow_down", format!("motor {} does not exist, the hand has motors 1..{}", sd.motor + 1, n_motors)).at(Item::Entry(i + 1)));
             }
-            if !sd.above.is_finite() || !(sd.step > 0.0 && sd.step.is_finite()) {
+            if !(sd.above.is_finite() && sd.step > 0.0 && sd.step.is_finite()) {
                 return Err(FieldError::new("slow_down", "above must be finite and step finite and > 0").at(Item::Entry(i + 1)));
             }
         }

@@ -51,7 +51,7 @@ pub fn z_axis(t: &Matrix4<f64>) -> Vector3<f64> {
     Vector3::new(t[(0, 2)], t[(1, 2)], t[(2, 2)])
 }
 
-fn finger_of<'a>(fingers: &'a [Finger], f: i64, i: usize) -> Result<&'a Finger, FieldError> {
+fn finger_of(fingers: &[Finger], f: i64, i: usize) -> Result<&Finger, FieldError> {
     if f < 1 || f as usize > fingers.len() {
         return Err(FieldError::new(
             "finger",
@@ -151,7 +151,7 @@ mod tests {
             dh: vec![[1.2, 20.0, q[0], 1.0], [0.0, 30.0, q[1], 0.0], [0.3, 25.0, q[2], 2.0]],
         };
         let f = mk(q);
-        let p = link_point(&[f.clone()], 1, 3, 0.6, 0).unwrap();
+        let p = link_point(std::slice::from_ref(&f), 1, 3, 0.6, 0).unwrap();
         let jac = hand_jacobian(&[f], &[1, 1, 1], &[1, 2, 3], &[p], &[1], &[3]).unwrap();
         for k in 0..3 {
             let h = 1e-6;

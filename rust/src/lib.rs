@@ -26,6 +26,8 @@
 // `!(x > tol)` is used deliberately throughout the numeric kernels: unlike `x <= tol` it is
 // also true for NaN, so a NaN never passes a check.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+// The dense kernels index rows and columns of several arrays at once, as the formulas do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod batch;
 pub mod control;

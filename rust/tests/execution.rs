@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::vizzy;
+use common::{vizzy, vizzy_closing};
 use nalgebra::Vector3;
 use pgr::control::Control;
 use pgr::execution::{execute, grasp_parts, Closing};
@@ -12,7 +12,7 @@ use pgr::objects::{Object, Shape};
 fn vizzy_closes_on_a_cube() {
     let h = vizzy();
     let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [60.0, -10.0, 30.0], [0.0; 3]);
-    let e = execute(&h, &cube, &Closing::default(), &Control::default()).unwrap();
+    let e = execute(&h, &cube, &vizzy_closing(), &Control::default()).unwrap();
     // the reference grasp CubePos2_1: thumb, middle, index tips and three palm contacts
     let got: Vec<(i64, i64)> = e.labels.iter().map(|l| (l.finger, l.link)).collect();
     assert_eq!(got, vec![(1, 3), (3, 3), (2, 3), (2, 0), (3, 0), (4, 0)]);
@@ -29,7 +29,7 @@ fn corrected_ring_test_at_the_tried_pose() {
     let h = vizzy();
     let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [77.0, 3.0, 30.5], [0.0; 3]);
     let labels = |quirk| {
-        let e = execute(&h, &cube, &Closing { quirk_previous_pose: quirk, ..Closing::default() }, &Control::default()).unwrap();
+        let e = execute(&h, &cube, &Closing { quirk_previous_pose: quirk, ..vizzy_closing() }, &Control::default()).unwrap();
         e.labels.iter().map(|l| (l.finger, l.link)).collect::<Vec<_>>()
     };
     assert_eq!(labels(true), vec![(2, 3), (3, 3), (1, 3), (2, 0), (3, 0), (4, 0)]);
@@ -42,5 +42,5 @@ fn closing_stops_when_cancelled() {
     let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [60.0, -10.0, 30.0], [0.0; 3]);
     let control = Control::default();
     control.stop();
-    assert!(execute(&h, &cube, &Closing::default(), &control).is_none());
+    assert!(execute(&h, &cube, &vizzy_closing(), &control).is_none());
 }

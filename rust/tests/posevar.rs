@@ -2,9 +2,8 @@
 
 mod common;
 
-use common::vizzy;
+use common::{vizzy, vizzy_closing};
 use pgr::control::Control;
-use pgr::execution::Closing;
 use pgr::objects::Shape;
 use pgr::posevar::{palm_lift, Method, Study, Variation};
 use pgr::quasistatic::StateTwoFrame;
@@ -16,7 +15,7 @@ fn study() -> Study {
         hand: vizzy(),
         shape: Shape::Cube { dims: [60.0; 3] },
         rpy: [0.0; 3],
-        closing: Closing::default(),
+        closing: vizzy_closing(),
         settings: Settings { frame: StateTwoFrame::SyngraspZ, ..Settings::default() },
         heuristic: Heuristic::Bf,
         mu: 0.8,

@@ -83,6 +83,7 @@ pub struct ConicSolution {
 }
 
 /// Rows of `b - A x ∈ K` under construction, as triplets.
+#[derive(Default)]
 pub struct Rows {
     ri: Vec<usize>,
     ci: Vec<usize>,
@@ -92,7 +93,7 @@ pub struct Rows {
 
 impl Rows {
     pub fn new() -> Self {
-        Rows { ri: vec![], ci: vec![], v: vec![], b: vec![] }
+        Rows::default()
     }
     /// Start a row with constant `b`; returns its index.
     pub fn row(&mut self, b: f64) -> usize {

@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 use nalgebra::{Matrix4, Vector3};
+use pgr::execution::{Closing, SlowDown};
 use pgr::grasp::{Array2, Grasp, GraspParts};
 use pgr::hand::{Coupling, FingerModel, Hand, Segment};
 use pgr::kinematics::{hand_jacobian, link_point, Finger};
@@ -12,7 +13,8 @@ fn seg(t: &[(f64, f64, f64, f64)]) -> Vec<Segment> {
     t.iter().map(|&(xmin, xmax, slope, b)| Segment { xmin, xmax, slope, b }).collect()
 }
 
-/// The Vizzy hand of SPEC §7.
+/// The Vizzy hand of SPEC §7 (its tables end at 3.141593, the reference's rounding, not π).
+#[allow(clippy::approx_constant)]
 pub fn vizzy() -> Hand {
     use std::f64::consts::FRAC_PI_2;
     let thumb = [
@@ -71,6 +73,11 @@ pub fn vizzy() -> Hand {
         3,
     )
     .unwrap()
+}
+
+/// The Vizzy hand's closing procedure (SPEC §8): the defaults and the thumb's slow-down.
+pub fn vizzy_closing() -> Closing {
+    Closing { slow_down: vec![SlowDown { motor: 0, above: 1.5, step: 0.0873 }], ..Closing::default() }
 }
 
 /// The Vizzy fingers with joint angles `q` (three per finger, thumb first).
