@@ -2,16 +2,23 @@
 
 from __future__ import annotations
 
+import io
+import math
+import warnings
 from pathlib import Path
 
+import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 from helpers import assert_one_error_line
 
-from pgr_cli.compare import compare
+from pgr_cli.compare import COMPARE_COLUMNS, COMPARE_SCHEMA, compare, print_comparison
 from pgr_cli.errors import InputError
 from pgr_cli.plots import PLOT_FILES
+from pgr_cli.schema import columns_markdown
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def results(rows: list[tuple[str, str, float, float, int]]) -> pa.Table:
@@ -45,6 +52,52 @@ def test_known_answers() -> None:
     assert five["time_ratio"] == pytest.approx(0.25 / 3)
 
 
+def test_dispersion_known_answers() -> None:
+    """H4's errors are 50, 0, 0 % (A, B, C): sample sd 50 / sqrt(3), median 0, max 50 at A."""
+    stats = _by(compare(results(BF + H4)))
+    h4 = stats[("h4", None)]
+    assert h4["std_error_pct"] == pytest.approx(50 / math.sqrt(3), rel=1e-12)  # n - 1; with n it is 23.57
+    assert (h4["median_error_pct"], h4["max_error_pct"], h4["max_error_grasp"]) == (0.0, 50.0, "A")
+    four = stats[("h4", 4)]  # errors 50, 0
+    assert four["std_error_pct"] == pytest.approx(50 / math.sqrt(2), rel=1e-12)
+    assert (four["median_error_pct"], four["max_error_pct"], four["max_error_grasp"]) == (25.0, 50.0, "A")
+    five = stats[("h4", 5)]  # one grasp: no sample sd; no grasp with an error
+    assert math.isnan(five["std_error_pct"])
+    assert (five["median_error_pct"], five["max_error_pct"], five["max_error_grasp"]) == (0.0, 0.0, None)
+    base = stats[("bf", None)]
+    assert (base["std_error_pct"], base["median_error_pct"], base["max_error_pct"]) == (0.0, 0.0, 0.0)
+    assert base["max_error_grasp"] is None
+
+
+def test_dispersion_of_many_grasps_and_the_first_worst() -> None:
+    """Against numpy on random PGRs; of two grasps with the same largest error, the first in the
+    baseline's order is named."""
+    rng = np.random.default_rng(3)
+    b = rng.uniform(1, 50, 40)
+    h = b * rng.uniform(0.2, 1.0, 40)
+    h[[7, 30]] = b[[7, 30]] * 0.05  # the largest error, 95 %, twice
+    ids = [f"g{k}" for k in range(40)]
+    rows = [(i, "bf", float(x), 1.0, 4) for i, x in zip(ids, b)] + [(i, "h3", float(x), 1.0, 4) for i, x in zip(ids, h)]
+    got = _by(compare(results(rows[40:] + rows[:40])))[("h3", None)]  # heuristic rows first
+    error = np.abs(b - h) / b * 100
+    assert got["mean_error_pct"] == pytest.approx(np.mean(error), rel=1e-12)
+    assert got["std_error_pct"] == pytest.approx(np.std(error, ddof=1), rel=1e-12)
+    assert got["median_error_pct"] == pytest.approx(np.median(error), rel=1e-12)
+    assert got["max_error_pct"] == pytest.approx(95.0, rel=1e-12)
+    assert got["max_error_grasp"] == "g7"
+
+
+def test_error_is_relative_to_the_magnitude_of_the_baseline() -> None:
+    """|B|, not B: margin PGRs (newtons) are negative when no strictly feasible force
+    distribution exists; dividing by B would make their errors negative and cancel others."""
+    bf = [("A", "bf", 2.0, 1.0, 4), ("B", "bf", -2.0, 1.0, 4), ("C", "bf", -4.0, 1.0, 4)]
+    h4 = [("A", "h4", 1.0, 1.0, 4), ("B", "h4", -3.0, 1.0, 4), ("C", "h4", -2.0, 1.0, 4)]
+    h4 = _by(compare(results(bf + h4)))[("h4", None)]
+    assert h4["mean_error_pct"] == pytest.approx(50.0, rel=1e-12)  # 50, 50, 50 (with B: 50, -50, -50)
+    assert h4["std_error_pct"] == pytest.approx(0.0, abs=1e-12)
+    assert h4["max_error_pct"] == pytest.approx(50.0, rel=1e-12)
+
+
 def test_equality_tolerance() -> None:
     rows = BF + [("A", "h2", 10.0 * (1 + 1e-12), 1, 4), ("B", "h2", 0.0, 1, 4), ("C", "h2", 5.0 * (1 - 1e-6), 1, 5)]
     h2 = _by(compare(results(rows)))[("h2", None)]
@@ -64,22 +117,58 @@ def test_rows_in_any_order_and_duplicates() -> None:
 
 
 def test_nan_pgr() -> None:
-    """Margin PGR is NaN when no combination is admissible: NaN = NaN, NaN vs a number = 100 %."""
+    """Margin PGR is NaN when no combination is admissible: NaN = NaN (0 %), and NaN against a
+    number is a 100 % error whichever side the NaN is on (0 included)."""
     nan = float("nan")
-    bf = [("A", "bf", nan, 1.0, 4), ("B", "bf", 2.0, 1.0, 4), ("C", "bf", -1.0, 1.0, 4)]
-    h4 = [("A", "h4", nan, 1.0, 4), ("B", "h4", nan, 1.0, 4), ("C", "h4", -1.5, 1.0, 4)]
+    bf = [("A", "bf", nan, 1.0, 4), ("B", "bf", 2.0, 1.0, 4), ("C", "bf", -1.0, 1.0, 4),
+          ("D", "bf", nan, 1.0, 4), ("E", "bf", 0.0, 1.0, 4)]
+    h4 = [("A", "h4", nan, 1.0, 4), ("B", "h4", nan, 1.0, 4), ("C", "h4", -1.5, 1.0, 4),
+          ("D", "h4", 3.0, 1.0, 4), ("E", "h4", nan, 1.0, 4)]
     stats = _by(compare(results(bf + h4)))
-    assert stats[("h4", None)]["n_grasps"] == 3
-    assert stats[("h4", None)]["equal_pct"] == pytest.approx(100 / 3)
-    assert stats[("h4", None)]["mean_error_pct"] == pytest.approx((0 + 100 + 50) / 3)
+    got = stats[("h4", None)]
+    assert got["n_grasps"] == 5
+    assert got["equal_pct"] == pytest.approx(100 / 5)
+    assert got["mean_error_pct"] == pytest.approx((0 + 100 + 50 + 100 + 100) / 5)
+    assert (got["median_error_pct"], got["max_error_pct"], got["max_error_grasp"]) == (100.0, 100.0, "B")
     assert stats[("bf", None)]["equal_pct"] == 100.0
+    assert stats[("bf", None)]["mean_error_pct"] == 0.0
+    # the rule is symmetric: swapping the roles gives the same errors
+    swapped = [(g, {"bf": "h4", "h4": "bf"}[m], p, s, n) for g, m, p, s, n in bf + h4]
+    assert _by(compare(results(swapped)))[("h4", None)]["mean_error_pct"] == pytest.approx(
+        (0 + 100 + 100 / 3 + 100 + 100) / 5)  # C: |-1.5 - -1| / 1.5
 
 
-def test_missing_grasps_left_out() -> None:
-    stats = _by(compare(results(BF + H4[:2])))
+def test_missing_grasps_left_out(caplog) -> None:
+    with caplog.at_level("WARNING", logger="pgr"):
+        stats = _by(compare(results(BF + H4[:2]), label="res.parquet"))
     assert stats[("h4", None)]["n_grasps"] == 2
     assert ("h4", 5) not in stats
     assert stats[("h4", None)]["baseline_seconds"] == pytest.approx(3.0)
+    assert [r.getMessage() for r in caplog.records] == [
+        "res.parquet: 1 grasp(s) of bf have no h4 result ('C'); left out of h4's statistics"]
+
+
+def test_grasps_missing_from_either_side_are_warned(caplog) -> None:
+    """A heuristic's grasp the baseline lacks, and baseline grasps a heuristic lacks: one warning each."""
+    extra = [("Z", "h4", 1.0, 1.0, 4)]
+    rows = BF + H4[1:] + extra + [("A", "h2", 1.0, 1.0, 4)]
+    with caplog.at_level("WARNING", logger="pgr"):
+        stats = _by(compare(results(rows), label="res.parquet"))
+    assert sorted(r.getMessage() for r in caplog.records) == [
+        "res.parquet: 1 grasp(s) of bf have no h4 result ('A'); left out of h4's statistics",
+        "res.parquet: 1 result(s) of h4 have no bf result ('Z'); left out",
+        "res.parquet: 2 grasp(s) of bf have no h2 result ('B', 'C'); left out of h2's statistics",
+    ]
+    assert (stats[("h4", None)]["n_grasps"], stats[("h2", None)]["n_grasps"]) == (2, 1)
+
+
+def test_cli_warns_once_per_missing_side(pgr, tmp_path: Path) -> None:
+    pq.write_table(results(BF + H4[:2]), tmp_path / "results.parquet")
+    code, _, err = pgr("compare", tmp_path / "results.parquet", "--plots", tmp_path / "figs")
+    assert code == 0, err
+    assert err.strip().splitlines() == [
+        f"pgr: warning: {tmp_path / 'results.parquet'}: 1 grasp(s) of bf have no h4 result ('C'); "
+        "left out of h4's statistics"]
 
 
 def test_bad_tables() -> None:
@@ -100,6 +189,11 @@ def test_cli_table_and_plots(pgr, tmp_path: Path) -> None:
     assert "h4" in out and "16.67" in out
     table = pq.read_table(tmp_path / "cmp.parquet")
     assert table.num_rows == 2 + 2 * 2  # (bf, h4) overall, then per nc 4 and 5
+    assert table.schema.equals(COMPARE_SCHEMA)
+    h4 = _by(table)[("h4", None)]
+    assert h4["std_error_pct"] == pytest.approx(50 / math.sqrt(3), rel=1e-12)
+    assert (h4["median_error_pct"], h4["max_error_pct"], h4["max_error_grasp"]) == (0.0, 50.0, "A")
+    assert "error_distribution.png" in PLOT_FILES
     for name in PLOT_FILES:
         data = (tmp_path / "figs" / name).read_bytes()
         assert data.startswith(b"\x89PNG") and len(data) > 10_000
@@ -150,3 +244,125 @@ def test_cli_bad_results_file(pgr, tmp_path: Path, case: str) -> None:
     code, _, err = pgr("compare", tmp_path / "results.parquet", "-o", out, "--plots", tmp_path / "figs")
     assert_one_error_line(code, err, "results.parquet", needle)
     assert not out.exists() and not (tmp_path / "figs").exists()
+
+
+def _with_objective(rows: list[tuple], objective: str | None) -> pa.Table:
+    table = results(rows)
+    if objective is None:
+        return table
+    return table.append_column("objective", pa.array([objective] * table.num_rows))
+
+
+INF, NAN = float("inf"), float("nan")
+# name -> (rows of bf then h4, objective or None, row of the error, grasp, field, text in the message)
+BAD_VALUES = {
+    "pgr_plus_inf": ([*BF, ("A", "h4", INF, 0.5, 4), *H4[1:]], "syngrasp", 3, "A", "pgr", "+inf"),
+    "pgr_minus_inf_margin": ([*BF, *H4[:2], ("C", "h4", -INF, 0.25, 5)], "margin", 5, "C", "pgr", "-inf"),
+    "pgr_inf_no_objective": ([BF[0], ("B", "bf", INF, 2.0, 4), BF[2], *H4], None, 1, "B", "pgr", "+inf"),
+    "pgr_nan_syngrasp": ([*BF, *H4[:1], ("B", "h4", NAN, 0.25, 4), H4[2]], "syngrasp", 4, "B", "pgr", "NaN"),
+    "pgr_negative_syngrasp": ([BF[0], BF[1], ("C", "bf", -5.0, 3.0, 5), *H4], "syngrasp", 2, "C", "pgr", "negative"),
+    "seconds_nan": ([*BF, *H4[:2], ("C", "h4", 5.0, NAN, 5)], None, 5, "C", "seconds", "nan"),
+    "seconds_inf": ([("A", "bf", 10.0, INF, 4), *BF[1:], *H4], "margin", 0, "A", "seconds", "inf"),
+    "pgr_huge": ([*BF, *H4[:2], ("C", "h4", -1e101, 0.25, 5)], "margin", 5, "C", "pgr", "-1e+101 is beyond"),
+    "seconds_huge": ([*BF, *H4[:1], ("B", "h4", 0.0, 2e100, 4), H4[2]], None, 4, "B", "seconds", "2e+100"),
+    "seconds_negative": ([*BF, ("A", "h4", 5.0, -0.5, 4), *H4[1:]], None, 3, "A", "seconds", "-0.5"),
+    "no_contacts": ([*BF, *H4[:1], ("B", "h4", 0.0, 0.25, 0), H4[2]], None, 4, "B", "n_contacts", "0 contacts"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_VALUES))
+def test_cli_bad_values_in_results_file(pgr, tmp_path: Path, case: str) -> None:
+    """A value no results file can hold: one line naming file, row, grasp and field; exit 2;
+    nothing written; no numpy warning."""
+    rows, objective, row, gid, field, text = BAD_VALUES[case]
+    path, out, figs = tmp_path / "results.parquet", tmp_path / "cmp.parquet", tmp_path / "figs"
+    pq.write_table(_with_objective(rows, objective), path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        code, stdout, err = pgr("compare", path, "-o", out, "--plots", figs)
+    line = assert_one_error_line(code, err, f"{path}: row {row} (grasp '{gid}'): field '{field}': ", text)
+    assert line.startswith(f"pgr: error: {path}: row {row} "), line
+    assert stdout == "" and not out.exists() and not figs.exists()
+
+
+def test_unknown_objective_is_refused(pgr, tmp_path: Path) -> None:
+    table = results(BF + H4).append_column("objective", pa.array(["syngrasp"] * 4 + ["magrin"] * 2))
+    pq.write_table(table, tmp_path / "results.parquet")
+    code, _, err = pgr("compare", tmp_path / "results.parquet")
+    assert_one_error_line(code, err, "row 4 (grasp 'B'): field 'objective': unknown objective 'magrin'")
+
+
+def test_values_that_a_results_file_can_hold() -> None:
+    """NaN under the margin objective (or without an objective column), PGR 0 under syngrasp, a
+    0 s time; and rows with an ``error`` are not checked (their PGR is NaN by design)."""
+    margin = [*BF, *H4[:2], ("C", "h4", NAN, 0.0, 5)]
+    assert _by(compare(_with_objective(margin, "margin")))[("h4", None)]["max_error_grasp"] == "C"
+    assert _by(compare(_with_objective(margin, None)))[("h4", None)]["mean_error_pct"] == pytest.approx(50.0)
+    failed = _with_objective([*BF, *H4[:2], ("C", "h4", NAN, NAN, 5)], "syngrasp")
+    failed = failed.append_column("error", pa.array([None] * 5 + ["internal error: boom"], pa.string()))
+    assert _by(compare(failed))[("h4", None)]["n_grasps"] == 2
+
+
+def test_degenerate_tables_raise_no_numpy_warning(pgr, tmp_path: Path) -> None:
+    """A single grasp (no sample sd), a heuristic with no grasp in common with the baseline, zero
+    baseline times, PGRs near the float limit, NaN everywhere: statistics, table and plots
+    without a single RuntimeWarning."""
+    tables = {
+        "single": results([("A", "bf", 3.0, 0.0, 4), ("A", "h4", 1.0, 0.0, 4)]),
+        "disjoint": results([("A", "bf", 3.0, 1.0, 4), ("B", "h4", 1.0, 1.0, 4)]),
+        "huge": results([("A", "bf", 1e100, 1e100, 4), ("A", "h4", -1e100, 1e100, 4),
+                         ("B", "bf", 5e-324, 1e-300, 5), ("B", "h4", 1e100, 1e100, 5)]),
+        "all_nan": results([("A", "bf", NAN, 1.0, 4), ("A", "h4", NAN, 1.0, 4)]),
+        "baseline_only": results(BF),
+    }
+    for name, table in tables.items():
+        pq.write_table(table, tmp_path / f"{name}.parquet")
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            code, out, err = pgr("compare", tmp_path / f"{name}.parquet", "-o", tmp_path / f"{name}.cmp.parquet",
+                                 "--plots", tmp_path / name)
+        assert code == 0, (name, err)
+        assert "Warning" not in err, (name, err)
+    single = _by(pq.read_table(tmp_path / "single.cmp.parquet"))[("h4", None)]
+    assert math.isnan(single["std_error_pct"]) and math.isnan(single["time_ratio"])
+    assert single["max_error_grasp"] == "A"
+    disjoint = _by(pq.read_table(tmp_path / "disjoint.cmp.parquet"))[("h4", None)]
+    assert disjoint["n_grasps"] == 0 and math.isnan(disjoint["mean_error_pct"])
+    assert disjoint["max_error_grasp"] is None
+    huge = _by(pq.read_table(tmp_path / "huge.cmp.parquet"))[("h4", None)]
+    assert huge["max_error_pct"] == INF and huge["max_error_grasp"] == "B"  # 1e100 against 5e-324
+
+
+def _rendered(table: pa.Table, width: int) -> list[str]:
+    from rich.console import Console
+
+    console = Console(width=width, file=io.StringIO(), color_system=None)
+    print_comparison(table, "bf", console)
+    return console.file.getvalue().splitlines()
+
+
+def test_terminal_tables_fit_80_columns() -> None:
+    """However wide the console, the tables stay within 80 columns: realistic names print whole,
+    long names are cut (with an ellipsis), numbers never are."""
+    rng = np.random.default_rng(1)
+    rows = []
+    for k in range(60):
+        gid, nc, b = f"CubePos2_{k}", 3 + k % 12, float(rng.uniform(1, 50))
+        rows += [(gid, h, b * f, 1.5, nc) for h, f in (("bf", 1), ("h1", 0.1), ("h2", 0.5), ("h3", 0.9), ("h4", 1))]
+    for width in (80, 200, 1000):
+        lines = _rendered(compare(results(rows)), width)
+        assert max(map(len, lines)) <= 80, width
+        assert "…" not in "\n".join(lines)
+        assert any("CubePos2_" in line for line in lines)
+    long_name, long_id = "a-heuristic-with-a-long-name", "a-grasp-id-much-longer-than-any-column"
+    hostile = results([(long_id, "bf", 1e9, 1e4, 12), (long_id, long_name, 1.0, 1e4, 12),
+                       ("b", "bf", 3.0, 1.0, 11), ("b", long_name, 1.0, 1.0, 11)])
+    lines = _rendered(compare(hostile), 1000)
+    assert max(map(len, lines)) <= 80
+    text = "\n".join(lines)
+    assert "…" in text and "100.00" in text and "10001.000" in text  # time ratio 100 %, seconds whole
+
+
+def test_readme_documents_the_compare_table() -> None:
+    assert columns_markdown(COMPARE_COLUMNS) in (REPO / "README.md").read_text(), \
+        "regenerate with pgr_cli.schema.columns_markdown(COMPARE_COLUMNS)"

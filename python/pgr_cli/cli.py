@@ -275,14 +275,14 @@ def compare_cmd(
     results: Annotated[Path, typer.Argument(help="results file of pgr evaluate", show_default=False)],
     baseline: Annotated[str, typer.Option(help="heuristic the others are compared with")] = "bf",
     output: Annotated[Optional[Path], typer.Option("-o", "--output", help="write the table as Parquet")] = None,
-    plots: Annotated[Optional[Path], typer.Option(help="folder for the three PNG plots")] = None,
+    plots: Annotated[Optional[Path], typer.Option(help="folder for the PNG plots")] = None,
 ) -> None:
-    """Mean % error, % equal and time ratio of each heuristic against the baseline."""
-    from .compare import align, compare, print_comparison
+    """% error (mean, sd, median, max), % equal and time ratio of each heuristic against the baseline."""
+    from .compare import align, print_comparison, summarize
     from .io import atomic_write_table, read_table
 
-    table = read_table(results)
-    stats = compare(table, baseline, os.fspath(results))
+    aligned = align(read_table(results), baseline, os.fspath(results))
+    stats = summarize(aligned)
     console = _stdout()
     print_comparison(stats, baseline, console)
     if output is not None:
@@ -291,7 +291,7 @@ def compare_cmd(
     if plots is not None:
         from .plots import write_plots
 
-        for path in write_plots(align(table, baseline, os.fspath(results)), stats, plots):
+        for path in write_plots(aligned, stats, plots):
             console.print(f"wrote {path}")
 
 

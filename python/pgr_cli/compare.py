@@ -10,10 +10,14 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from .errors import InputError
+from .schema import Column
 
 log = logging.getLogger("pgr")
 
 EQUAL_RTOL = 1e-9
+# No PGR (an index bounded by the force limits) or time comes near this; beyond it sums and plots overflow.
+MAX_MAGNITUDE = 1e100
+OBJECTIVES = ("syngrasp", "margin")
 # column -> accepted Arrow types
 REQUIRED_RESULTS_COLUMNS = {
     "grasp_id": pa.types.is_string,
@@ -23,18 +27,22 @@ REQUIRED_RESULTS_COLUMNS = {
     "n_contacts": pa.types.is_integer,
 }
 
-COMPARE_SCHEMA = pa.schema(
-    [
-        pa.field("heuristic", pa.string()),
-        pa.field("n_contacts", pa.int64(), metadata={"doc": "null: all grasps; else the grasps with that nc"}),
-        pa.field("n_grasps", pa.int64()),
-        pa.field("mean_error_pct", pa.float64(), metadata={"doc": "mean of |B - H| / B * 100 (0 when B = 0)"}),
-        pa.field("equal_pct", pa.float64(), metadata={"doc": "% of grasps with the baseline's PGR (1e-9 rel.)"}),
-        pa.field("seconds", pa.float64()),
-        pa.field("baseline_seconds", pa.float64()),
-        pa.field("time_ratio", pa.float64(), metadata={"doc": "seconds / baseline_seconds"}),
-    ]
+_F64 = pa.float64()
+COMPARE_COLUMNS: tuple[Column, ...] = (
+    Column("heuristic", pa.string(), True, "", "", "the heuristic (the baseline is listed too: error 0, ratio 1)"),
+    Column("n_contacts", pa.int64(), False, "", "", "null: all grasps; else the grasps with that number of contacts"),
+    Column("n_grasps", pa.int64(), True, "", "", "grasps compared (both sides have a result); with 0, the % columns are NaN"),
+    Column("mean_error_pct", _F64, True, "", "%", "mean over grasps of the % error 100 · abs(B − H) / abs(B) (0 where B = 0; 100 for NaN against a number)"),
+    Column("std_error_pct", _F64, True, "", "%", "sample standard deviation (n − 1) of the % error; NaN for fewer than 2 grasps"),
+    Column("median_error_pct", _F64, True, "", "%", "median of the % error"),
+    Column("max_error_pct", _F64, True, "", "%", "largest % error"),
+    Column("max_error_grasp", pa.string(), False, "", "", "grasp_id of the largest error (the first in the baseline's order); null when no grasp has an error"),
+    Column("equal_pct", _F64, True, "", "%", "grasps whose PGR equals the baseline's to 1e-9 relative"),
+    Column("seconds", _F64, True, "", "s", "the heuristic's seconds, summed over the compared grasps"),
+    Column("baseline_seconds", _F64, True, "", "s", "the baseline's seconds over the same grasps"),
+    Column("time_ratio", _F64, True, "", "", "seconds / baseline_seconds (a fraction; NaN when baseline_seconds = 0)"),
 )
+COMPARE_SCHEMA = pa.schema([c.field() for c in COMPARE_COLUMNS])
 
 
 @dataclass
@@ -74,8 +82,59 @@ def _rows_of(results: pa.Table, heuristic: str) -> pa.Table:
     return sub.select(["grasp_id", "pgr", "seconds", "n_contacts"]).append_column("occ", pa.array(occ))
 
 
+def _checked_rows(results: pa.Table) -> np.ndarray:
+    """The rows that carry a result: those without an ``error`` (whose PGR is NaN by design)."""
+    if "error" not in results.column_names:
+        return np.ones(results.num_rows, dtype=bool)
+    return pc.is_null(results["error"]).to_numpy(zero_copy_only=False)
+
+
+def _check_values(results: pa.Table, label: str) -> None:
+    """Raise InputError at the first row (0-based, as in the file) whose values no results file
+    can hold: an unknown objective, an infinite PGR, a NaN or negative PGR under the syngrasp
+    objective (1 / min V; only a margin PGR is NaN, when no combination is admissible), a |PGR|
+    or a time beyond MAX_MAGNITUDE, a time that is not a number >= 0, fewer than one contact.
+    Rows with an ``error`` are not checked."""
+    n = results.num_rows
+    pgr = results["pgr"].to_numpy().astype(np.float64)
+    seconds = results["seconds"].to_numpy().astype(np.float64)
+    nc = results["n_contacts"].to_numpy()
+    has_objective = "objective" in results.column_names
+    objective = np.asarray(results["objective"].to_pylist() if has_objective else [None] * n, dtype=object)
+    syngrasp = objective == "syngrasp"
+    rules = (
+        ("objective", ~np.isin(objective, OBJECTIVES) & has_objective,
+         lambda r: f"unknown objective {objective[r]!r} (syngrasp or margin)"),
+        ("pgr", np.isinf(pgr), lambda r: f"PGR is {pgr[r]:+} (a PGR is finite, or NaN under the margin objective)"),
+        ("pgr", np.abs(pgr) > MAX_MAGNITUDE, lambda r: f"PGR {pgr[r]:g} is beyond ±{MAX_MAGNITUDE:g} (a corrupt value?)"),
+        ("pgr", syngrasp & np.isnan(pgr),
+         lambda r: "PGR is NaN under the syngrasp objective (only a margin PGR is NaN: nothing admissible)"),
+        ("pgr", syngrasp & (pgr < 0), lambda r: f"PGR {pgr[r]:g} is negative under the syngrasp objective"),
+        ("seconds", ~((seconds >= 0) & (seconds <= MAX_MAGNITUDE)),
+         lambda r: f"{seconds[r]:g} is not a time (a number from 0 to {MAX_MAGNITUDE:g})"),
+        ("n_contacts", nc < 1, lambda r: f"{nc[r]} contacts (at least 1)"),
+    )
+    bad = np.zeros(n, dtype=bool)
+    for _, mask, _ in rules:
+        bad |= mask
+    bad &= _checked_rows(results)
+    if bad.any():
+        r = int(np.argmax(bad))
+        field, _, message = next(rule for rule in rules if rule[1][r])
+        raise InputError(label, message(r), row=r, field=field, grasp_id=results["grasp_id"][r].as_py())
+
+
+def _some(ids) -> str:
+    """Up to three grasp ids for a warning: "'A', 'B', 'C', ..."."""
+    ids = list(ids)
+    return ", ".join(repr(i) for i in ids[:3]) + (", ..." if len(ids) > 3 else "")
+
+
 def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Aligned:
-    """Check a results table and align every heuristic's PGR and seconds on the baseline."""
+    """Check a results table and align every heuristic's PGR and seconds on the baseline.
+
+    Results without a match on the other side (a heuristic's grasp the baseline lacks, or a
+    baseline grasp the heuristic lacks) are left out, with a warning on the ``pgr`` logger."""
     for name, accepts in REQUIRED_RESULTS_COLUMNS.items():
         if name not in results.column_names:
             raise InputError(label, "required column is missing", field=name)
@@ -83,6 +142,7 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
             raise InputError(label, f"column has the wrong type {results.schema.field(name).type}", field=name)
         if results[name].null_count:
             raise InputError(label, "column has null values", field=name)
+    _check_values(results, label)
     if "error" in results.column_names and results["error"].null_count < results.num_rows:
         failed = results.num_rows - results["error"].null_count
         log.warning("%s: %d result(s) with an error (no PGR) left out", label, failed)
@@ -112,11 +172,16 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
         rows = _rows_of(results, h)
         joined = rows.join(base, keys=["grasp_id", "occ"], join_type="inner")
         if joined.num_rows < rows.num_rows:
-            log.warning("%s: %d result(s) of %s have no %s result; left out", label,
-                        rows.num_rows - joined.num_rows, h, baseline)
+            extra = rows.join(base, keys=["grasp_id", "occ"], join_type="left anti")["grasp_id"].to_pylist()
+            log.warning("%s: %d result(s) of %s have no %s result (%s); left out", label,
+                        len(extra), h, baseline, _some(extra))
         pos = joined["pos"].to_numpy()
         aligned.present[h] = np.zeros(n, dtype=bool)
         aligned.present[h][pos] = True
+        missing = aligned.grasp_id[~aligned.present[h]]
+        if len(missing):
+            log.warning("%s: %d grasp(s) of %s have no %s result (%s); left out of %s's statistics", label,
+                        len(missing), baseline, h, _some(missing), h)
         for target, column in ((aligned.pgr, "pgr"), (aligned.seconds, "seconds")):
             values = np.full(n, np.nan)
             values[pos] = joined[column].to_numpy()
@@ -124,34 +189,58 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
     return aligned
 
 
-def _stats(h: np.ndarray, b: np.ndarray, hs: np.ndarray, bs: np.ndarray) -> dict[str, float | int]:
-    """NaN PGR (nothing admissible): equal to a NaN baseline; against a number, error 100 %."""
+def percent_error(h: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per grasp, the % error of the PGR ``h`` against the baseline's ``b`` (SPEC §6):
+    100 · |B − H| / |B|, 0 where B = 0. |B|, not B: a margin PGR (newtons) is negative when no
+    strictly feasible force distribution exists, and B would make such errors negative. A NaN
+    PGR (margin, nothing admissible) against a number, on either side, is a 100 % error; NaN
+    against NaN is 0 %."""
     h_nan, b_nan = np.isnan(h), np.isnan(b)
     h0, b0 = np.where(h_nan, 0.0, h), np.where(b_nan, 0.0, b)
-    diff = np.abs(b0 - h0)
-    error = np.divide(diff, np.abs(b0), out=np.zeros_like(b0), where=b0 != 0) * 100.0
-    error[h_nan & ~b_nan] = 100.0
-    equal = (diff <= EQUAL_RTOL * np.maximum(np.abs(b0), np.abs(h0))) & (h_nan == b_nan)
-    n = len(h)
+    error = np.zeros(len(b0))
+    with np.errstate(over="ignore"):  # against a baseline near 0 (say 1e-310) the error is +inf
+        np.divide(np.abs(b0 - h0), np.abs(b0), out=error, where=b0 != 0)
+        error *= 100.0
+    error[h_nan != b_nan] = 100.0
+    return error
+
+
+def equal_pgr(h: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Per grasp, whether ``h`` equals ``b`` to EQUAL_RTOL relative; NaN equals NaN only."""
+    close = np.abs(b - h) <= EQUAL_RTOL * np.maximum(np.abs(b), np.abs(h))
+    return close | (np.isnan(h) & np.isnan(b))
+
+
+def _stats(error: np.ndarray, equal: np.ndarray, ids: np.ndarray, hs: np.ndarray, bs: np.ndarray) -> dict:
+    """One row of COMPARE_SCHEMA (without heuristic and n_contacts) from per-grasp values."""
+    n = len(error)
+    nan = float("nan")
     seconds, base_seconds = float(np.sum(hs)), float(np.sum(bs))
-    return {
-        "n_grasps": n,
-        "mean_error_pct": float(np.mean(error)) if n else float("nan"),
-        "equal_pct": float(np.mean(equal) * 100.0) if n else float("nan"),
-        "seconds": seconds,
-        "baseline_seconds": base_seconds,
-        "time_ratio": seconds / base_seconds if base_seconds > 0 else float("nan"),
-    }
+    row = {"n_grasps": n, "mean_error_pct": nan, "std_error_pct": nan, "median_error_pct": nan,
+           "max_error_pct": nan, "max_error_grasp": None, "equal_pct": nan, "seconds": seconds,
+           "baseline_seconds": base_seconds, "time_ratio": seconds / base_seconds if base_seconds > 0 else nan}
+    if n == 0:
+        return row
+    worst = int(np.argmax(error))
+    with np.errstate(invalid="ignore"):  # an infinite error (see percent_error) makes sd NaN
+        row.update(
+            mean_error_pct=float(np.mean(error)),
+            std_error_pct=float(np.std(error, ddof=1)) if n > 1 else nan,
+            median_error_pct=float(np.median(error)),
+            max_error_pct=float(error[worst]),
+            max_error_grasp=ids[worst] if error[worst] > 0 else None,
+            equal_pct=float(np.mean(equal) * 100.0),
+        )
+    return row
 
 
-def compare(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> pa.Table:
-    """The comparison table (COMPARE_SCHEMA): per heuristic, one row over all grasps
-    (``n_contacts`` null), then one row per number of contacts.
-
-    Only grasps that both the heuristic and the baseline have are counted.
-    """
-    a = align(results, baseline, label)
-    b, bs = a.pgr[baseline], a.seconds[baseline]
+def summarize(a: Aligned) -> pa.Table:
+    """The comparison table (COMPARE_SCHEMA) of aligned results: per heuristic, one row over all
+    grasps (``n_contacts`` null), then one row per number of contacts. Only grasps that both the
+    heuristic and the baseline have are counted."""
+    b, bs = a.pgr[a.baseline], a.seconds[a.baseline]
+    error = {h: percent_error(a.pgr[h], b) for h in a.heuristics}
+    equal = {h: equal_pgr(a.pgr[h], b) for h in a.heuristics}
     rows = []
     groups = [None] + [int(nc) for nc in np.unique(a.n_contacts)]
     for nc in groups:
@@ -160,39 +249,62 @@ def compare(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> 
             if nc is not None:
                 mask &= a.n_contacts == nc
             if mask.any() or nc is None:
-                stats = _stats(a.pgr[h][mask], b[mask], a.seconds[h][mask], bs[mask])
+                stats = _stats(error[h][mask], equal[h][mask], a.grasp_id[mask], a.seconds[h][mask], bs[mask])
                 rows.append({"heuristic": h, "n_contacts": nc, **stats})
     return pa.Table.from_pylist(rows, schema=COMPARE_SCHEMA)
 
 
+def compare(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> pa.Table:
+    """:func:`align` then :func:`summarize`: the ``pgr compare`` table of a results table."""
+    return summarize(align(results, baseline, label))
+
+
+TERMINAL_WIDTH = 80  # the terminal tables never get wider (the Parquet table has every column)
+
+
 def print_comparison(table: pa.Table, baseline: str, console) -> None:
-    """Rich tables: the overall statistics, then error and time ratio per number of contacts."""
+    """Two Rich tables, at most TERMINAL_WIDTH wide: the % error of each heuristic over all
+    grasps, then error and time per number of contacts (and over all grasps)."""
     from rich.table import Table
 
     rows = table.to_pylist()
-    overall = [r for r in rows if r["n_contacts"] is None]
-    summary = Table(title=f"Heuristics vs {baseline}")
-    for name in ("heuristic", "grasps", "mean % error", "% equal", "seconds", "time ratio"):
-        summary.add_column(name, justify="left" if name == "heuristic" else "right")
-    for r in overall:
-        summary.add_row(r["heuristic"], str(r["n_grasps"]), f"{r['mean_error_pct']:.2f}", f"{r['equal_pct']:.2f}",
-                        f"{r['seconds']:.3f}", _pct(r["time_ratio"]))
-    console.print(summary)
+    width = min(console.width, TERMINAL_WIDTH)
+    overall = Table(title=f"% error vs {baseline} over all grasps (sd: sample, n − 1)",
+                    caption="n: grasps compared; worst: the grasp with the max error")
+    _add_columns(overall, ["heuristic", "n", "mean", "sd", "median", "max", "worst", "% equal"], text=(0, 6))
+    for r in rows:
+        if r["n_contacts"] is None:
+            numbers = ("mean_error_pct", "std_error_pct", "median_error_pct", "max_error_pct")
+            overall.add_row(r["heuristic"], str(r["n_grasps"]), *(_num(r[key]) for key in numbers),
+                            r["max_error_grasp"] or "-", _num(r["equal_pct"]))
+    console.print(overall, width=width)
 
-    others = [r["heuristic"] for r in overall if r["heuristic"] != baseline]
-    per_nc = Table(title=f"Per number of contacts: mean % error and time in % of {baseline}")
-    for name in ["nc", "grasps", f"{baseline} s"] + [f"{h} {what}" for h in others for what in ("err", "time")]:
-        per_nc.add_column(name, justify="right")
-    by_key = {(r["heuristic"], r["n_contacts"]): r for r in rows}
-    for nc in sorted({r["n_contacts"] for r in rows if r["n_contacts"] is not None}):
-        base = by_key[(baseline, nc)]
-        cells = [str(nc), str(base["n_grasps"]), f"{base['seconds']:.3f}"]
-        for h in others:
-            r = by_key.get((h, nc))
-            cells += [f"{r['mean_error_pct']:.2f}", _pct(r["time_ratio"], sign="")] if r else ["-", "-"]
-        per_nc.add_row(*cells)
-    console.print(per_nc)
+    per_nc = Table(title=f"Per number of contacts: % error, and time in % of {baseline}")
+    _add_columns(per_nc, ["nc", "heuristic", "grasps", "mean", "sd", "max", "seconds", "time %"], text=(1,))
+    groups = sorted({r["n_contacts"] for r in rows if r["n_contacts"] is not None}) + [None]
+    for nc in groups:
+        group = [r for r in rows if r["n_contacts"] == nc]
+        for k, r in enumerate(group):
+            label = ("all" if nc is None else str(nc)) if k == 0 else ""
+            per_nc.add_row(label, r["heuristic"], str(r["n_grasps"]),
+                           *(_num(r[key]) for key in ("mean_error_pct", "std_error_pct", "max_error_pct")),
+                           f"{r['seconds']:.3f}", _num(100.0 * r["time_ratio"]),
+                           end_section=k == len(group) - 1)
+    console.print(per_nc, width=width)
 
 
-def _pct(ratio: float, sign: str = " %") -> str:
-    return "-" if np.isnan(ratio) else f"{100.0 * ratio:.2f}{sign}"
+def _add_columns(table, names: list[str], text: tuple[int, ...]) -> None:
+    """Numbers right-aligned and never cut; the ``text`` columns (names, grasp ids) left-aligned,
+    cut with an ellipsis first when the table would be wider than the console."""
+    for k, name in enumerate(names):
+        if k in text:
+            table.add_column(name, justify="left", overflow="ellipsis")
+        else:
+            table.add_column(name, justify="right", no_wrap=True)
+
+
+def _num(x: float) -> str:
+    """2 decimals (at most 8 characters); '-' for NaN (e.g. the sd of a single grasp)."""
+    if np.isnan(x):
+        return "-"
+    return f"{x:.2f}" if abs(x) < 1e5 else f"{x:.2g}"

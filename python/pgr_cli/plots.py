@@ -7,10 +7,10 @@ import os
 import numpy as np
 import pyarrow as pa
 
-from .compare import Aligned
+from .compare import Aligned, percent_error
 from .io import atomic_output
 
-PLOT_FILES = ("pgr_per_grasp.png", "time_per_grasp.png", "time_ratio_vs_nc.png")
+PLOT_FILES = ("pgr_per_grasp.png", "time_per_grasp.png", "time_ratio_vs_nc.png", "error_distribution.png")
 # The same colour and marker for a heuristic in every plot.
 _STYLES = {"bf": ("C0", "o"), "h1": ("C4", "D"), "h2": ("C1", "s"), "h3": ("C2", "^"), "h4": ("C3", "v")}
 
@@ -54,7 +54,7 @@ def _per_grasp(plt, a: Aligned, values: dict[str, np.ndarray], ylabel: str, titl
     ax.set_xlabel("grasps, grouped by number of contacts")
     ax.set_ylabel(ylabel)
     ax.set_title(title, loc="left")
-    if log:
+    if log and any(np.any(values[h] > 0) for h in a.heuristics):  # a log axis needs a positive value
         ax.set_yscale("log")
     ax.grid(axis="y", alpha=0.3)
     ax.legend(ncol=len(a.heuristics), loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="small", frameon=False)
@@ -78,19 +78,69 @@ def _ratio_vs_nc(plt, a: Aligned, table: pa.Table):
     return fig
 
 
+def _error_distribution(plt, a: Aligned, table: pa.Table):
+    """One row per heuristic: a box plot of the per-grasp % error with every grasp as a point
+    (left), and each grasp's time ratio with the overall one (right, log scale)."""
+    others = a.heuristics[1:]
+    base = a.baseline.upper()
+    fig, (err_ax, time_ax) = plt.subplots(1, 2, sharey=True, figsize=(11, 1.5 + 0.9 * max(len(others), 1)),
+                                          gridspec_kw={"width_ratios": (3, 2)})
+    overall = {r["heuristic"]: r for r in table.to_pylist() if r["n_contacts"] is None}
+    jitter = np.random.default_rng(0)  # the same picture on every run
+    base_seconds = a.seconds[a.baseline]
+    for row, h in enumerate(others):
+        present = a.present[h]
+        error = percent_error(a.pgr[h][present], a.pgr[a.baseline][present])
+        y = row + jitter.uniform(-0.22, 0.22, len(error))
+        style = _style(h)
+        err_ax.boxplot([error], positions=[row], orientation="horizontal", widths=0.6, showfliers=False,
+                       medianprops={"color": style["color"]}, boxprops={"color": "0.4"},
+                       whiskerprops={"color": "0.4"}, capprops={"color": "0.4"})
+        err_ax.scatter(error, y, s=14, alpha=0.6, color=style["color"], marker=style["marker"], zorder=3)
+        err_ax.plot([overall[h]["mean_error_pct"]], [row], marker="D", color="k", markersize=5, linestyle="",
+                    zorder=4, label="mean" if row == 0 else None)
+        seconds, base_s = a.seconds[h][present], base_seconds[present]
+        ratio = np.divide(seconds, base_s, out=np.full(len(seconds), np.nan), where=base_s > 0) * 100.0
+        keep = ratio > 0
+        time_ax.scatter(ratio[keep], y[keep], s=14, alpha=0.6, color=style["color"], marker=style["marker"], zorder=3)
+        if overall[h]["time_ratio"] > 0:
+            time_ax.plot([100.0 * overall[h]["time_ratio"]], [row], marker="|", color="k", markersize=18,
+                         markeredgewidth=2, linestyle="", zorder=4, label="all grasps" if row == 0 else None)
+    if not others:
+        err_ax.text(0.5, 0.5, f"no heuristic besides {base}", ha="center", va="center", transform=err_ax.transAxes)
+    time_ax.axvline(100.0, color="0.5", linewidth=0.8, linestyle="--", label=base)
+    time_ax.set_xscale("log")
+    err_ax.set_yticks(range(len(others)), [h.upper() for h in others])
+    err_ax.set_ylim(len(others) - 0.5 if others else 0.5, -0.5)  # the first heuristic on top
+    err_ax.set_xlabel(f"% error vs {base} per grasp")
+    time_ax.set_xlabel(f"time / {base} time per grasp (%)")
+    err_ax.set_title(f"% error and time vs {base} (box: quartiles, whiskers: 1.5 IQR)", loc="left")
+    err_ax.grid(axis="x", alpha=0.3)
+    time_ax.grid(axis="x", alpha=0.3, which="both")
+    handles, labels = (sum(pair, []) for pair in zip(err_ax.get_legend_handles_labels(),
+                                                     time_ax.get_legend_handles_labels()))
+    time_ax.legend(handles, labels, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="small",
+                   frameon=False)
+    return fig
+
+
 def write_plots(a: Aligned, table: pa.Table, folder: str | os.PathLike[str]) -> list[str]:
-    """Write the three PNGs into ``folder``; ``table`` is the output of ``compare``."""
+    """Write the PNGs of PLOT_FILES into ``folder``; ``table`` is the output of ``compare``."""
     plt = _pyplot()
     os.makedirs(folder, exist_ok=True)
-    figures = (
-        _per_grasp(plt, a, a.pgr, "PGR", "PGR per grasp", log=False),
-        _per_grasp(plt, a, a.seconds, "seconds", "Time per grasp", log=True),
-        _ratio_vs_nc(plt, a, table),
-    )
-    paths = []
-    for fig, name in zip(figures, PLOT_FILES):
-        path = os.path.join(os.fspath(folder), name)
-        _save(fig, path)
-        plt.close(fig)
-        paths.append(path)
+    # extreme values (an error or time ratio against a value near 0) overflow in numpy and in
+    # matplotlib's autoscaling: no numpy warning for them
+    with np.errstate(over="ignore", invalid="ignore"):
+        figures = (
+            _per_grasp(plt, a, a.pgr, "PGR", "PGR per grasp", log=False),
+            _per_grasp(plt, a, a.seconds, "seconds", "Time per grasp", log=True),
+            _ratio_vs_nc(plt, a, table),
+            _error_distribution(plt, a, table),
+        )
+        paths = []
+        for fig, name in zip(figures, PLOT_FILES):
+            path = os.path.join(os.fspath(folder), name)
+            _save(fig, path)
+            plt.close(fig)
+            paths.append(path)
     return paths
