@@ -1,10 +1,13 @@
-"""Test helpers: small valid grasps, grasp files, and checks of a failed CLI run."""
+"""Test helpers: small valid grasps, grasp files, the SPEC's combination counts, and checks of
+a failed CLI run."""
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
+from math import comb
 from pathlib import Path
 from typing import Any
 
@@ -14,10 +17,15 @@ import pyarrow.parquet as pq
 
 from pgr_cli.schema import GRASP_SCHEMA
 
+EXAMPLES = Path(__file__).resolve().parents[1] / "grasps" / "example.parquet"
+
 
 def grasp_row(grasp_id: str = "tri", **overrides: Any) -> dict[str, Any]:
     """A tiny valid 3-contact grasp: contacts around the origin, each moved by its own three
-    joints (nq = 9) driven by three synergies (nz = 3)."""
+    joints (nq = 9) driven by three synergies (nz = 3).
+
+    It does not hold (BF PGR ~3e-12): use it where only validity, shapes, counts or ids matter
+    (hostile-input tests), and :func:`held_grasp_row` where numbers are compared."""
     points = np.array([[30.0, 0.0, 0.0], [-15.0, 26.0, 0.0], [-15.0, -26.0, 0.0]])
     normals = -points / np.linalg.norm(points, axis=1, keepdims=True)
     synergy = np.kron(np.eye(3), np.ones((3, 1))) * 0.5
@@ -32,6 +40,35 @@ def grasp_row(grasp_id: str = "tri", **overrides: Any) -> dict[str, Any]:
     }
     row.update(overrides)
     return row
+
+
+@functools.cache
+def _examples() -> dict[str, dict[str, Any]]:
+    return {r["grasp_id"]: r for r in pq.read_table(EXAMPLES).to_pylist()}
+
+
+# Example grasps that hold in both frames: BF PGR 4.17, 3.36, 2.97, 1.80, 1.15 (default frame),
+# 49.6, 35.5, 46.5, 40.2, 33.7 (--compat syngrasp)
+HELD = ("cube-83-5", "cube-80-25", "cube50", "cube-71-5", "cube-yaw5")
+
+
+def held_grasp_row(grasp_id: str = "held", example: str = "cube-83-5", **overrides: Any) -> dict[str, Any]:
+    """A grasp that holds: one executed cube grasp of ``grasps/example.parquet`` (the Vizzy hand
+    closed on a 60 mm cube, 5-6 contacts, 13 joints, 3 synergies; mu/fmin/fmax 0.8/1/30), renamed
+    ``grasp_id``. The default, ``cube-83-5``, has BF PGR 4.17 (49.6 with ``--compat syngrasp``)."""
+    row = dict(_examples()[example], grasp_id=grasp_id)
+    row.update(overrides)
+    return row
+
+
+def spec_count(h: str, nc: int, kg: int = 3) -> int:
+    """Size of a combination set by the closed forms of SPEC §5 (h4 is bf below 4 contacts)."""
+    return {
+        "bf": 3**nc,
+        "h2": comb(nc, kg),
+        "h3": comb(nc, kg) * 2 ** (nc - kg) if nc >= kg else 0,
+        "h4": comb(nc, 2) * (comb(nc - 2, 2) + comb(nc - 2, 3)) if nc >= 4 else 3**nc,
+    }[h]
 
 
 def write_grasps(path: Path, rows: list[dict[str, Any]], drop: tuple[str, ...] = ()) -> Path:

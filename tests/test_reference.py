@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
+import pyarrow.csv as pa_csv
 import pyarrow.parquet as pq
 import pytest
 
@@ -21,6 +22,7 @@ from pgr_cli import _core
 from pgr_cli.compare import compare
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import import_syngrasp
+from helpers import spec_count
 
 HEURISTICS = ["bf", "h1", "h2", "h3", "h4"]
 N_GRASPS = 132
@@ -49,43 +51,56 @@ def read_csv(path: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
-def close(ours: float, ref: float, rel: float = 0.01) -> bool:
-    return abs(ours - ref) <= rel * abs(ref) or (ours < 1e-3 and ref < 1e-3)
+# reference_visible.csv gives PGR rounded to 6 decimals: |error| <= 5e-7, i.e. <= 1e-5 relative
+# for every value >= 0.05 (the smallest non-zero value is 0.036942; the worst measured
+# agreement is 7.8e-6 there, from the rounding). A reference 0 is any value below 5e-7.
+REF_REL = 1e-5
+REF_ZERO = 5e-7
+
+
+def agrees(ours: float, ref: float, rel: float = REF_REL, zero: float = REF_ZERO) -> bool:
+    """``ours`` equals a rounded reference value: ``rel`` relative, or below ``zero`` where the
+    reference is 0."""
+    return abs(ours) < zero if ref == 0 else abs(ours - ref) <= rel * abs(ref)
+
+
+def _non_stale_cells(path: Path) -> set[tuple[str, str]]:
+    """(grasp, method) of every non-stale value, read by a different parser (pyarrow.csv)."""
+    table = pa_csv.read_csv(path).to_pylist()
+    return {(r["grasp"], h) for r in table for h in ("bf", "h2", "h3", "h4") if r[f"{h}_stale"] != 1}
 
 
 def test_reference_table_is_reproduced(compat_results, data_file):
-    """BF, H2, H3, H4 of every non-stale visible reference value within 1 %, same arg-max."""
-    rows = read_csv(data_file("reference_visible.csv"))
-    checked, mismatches = 0, []
-    for row in rows:
+    """Every non-stale value of reference_visible.csv (BF, H2, H3, H4 over the visible grasps;
+    SPEC §6) at REF_REL, and its arg-max states; exactly the ``*_stale`` values are left out."""
+    path = data_file("reference_visible.csv")
+    compared, mismatches = set(), []
+    for row in read_csv(path):
         for h in ["bf", "h2", "h3", "h4"]:
             if row[f"{h}_stale"] == "1":
                 continue
             ours = compat_results[(row["grasp"], h)]
             ref, ref_states = float(row[h]), row[f"{h}_states"]
-            checked += 1
-            ok = close(ours["pgr"], ref)
-            if ok and ref > 1e-3:
-                ok = ours["best_states"] == ref_states
-            if not ok:
+            compared.add((row["grasp"], h))
+            if not agrees(ours["pgr"], ref) or ours["best_states"] != ref_states:
                 mismatches.append((row["grasp"], h, ours["pgr"], ours["best_states"], ref, ref_states))
-    expected = sum(row[f"{h}_stale"] != "1" for row in rows for h in ["bf", "h2", "h3", "h4"])
-    assert checked == expected and checked > 200
     assert mismatches == []
+    assert compared == _non_stale_cells(path)
+    assert len(compared) == 255  # the README's figure: 66 visible grasps x 4 methods, 9 of them stale
 
 
 def test_section_6_statistics(compat_results):
     """SPEC §6: on the files as they are, H2 78.5 / 6.1, H3 50.8 / 9.8, H4 5.1 / 91.7
-    (mean % error vs BF / % of grasps equal to BF), regenerated through ``pgr compare``."""
+    (mean % error vs BF / % of grasps equal to BF), regenerated through ``pgr compare``; the
+    SPEC rounds to 1 decimal (one grasp is 0.76 % of 132, so the equal counts are exact)."""
     results = pa.Table.from_pylist(list(compat_results.values()))
     table = compare(results, baseline="bf").to_pylist()
     overall = {r["heuristic"]: r for r in table if r["n_contacts"] is None}
     assert all(overall[h]["n_grasps"] == N_GRASPS for h in HEURISTICS)
     expected = {"h2": (78.5, 6.1), "h3": (50.8, 9.8), "h4": (5.1, 91.7)}
     for h, (err, equal) in expected.items():
-        assert overall[h]["mean_error_pct"] == pytest.approx(err, abs=0.1), h
-        # one grasp is 0.76 % of 132
-        assert overall[h]["equal_pct"] == pytest.approx(equal, abs=0.4), h
+        assert overall[h]["mean_error_pct"] == pytest.approx(err, abs=0.05), h
+        assert overall[h]["equal_pct"] == pytest.approx(equal, abs=0.05), h
 
 
 def test_heuristics_never_beat_bf(compat_results):
@@ -98,14 +113,16 @@ def test_heuristics_never_beat_bf(compat_results):
 
 
 def test_counts_follow_the_spec_formulas(compat_results):
+    """n_combinations = the closed forms of SPEC §5 (3^nc, C(nc,3), C(nc,3)·2^(nc−3),
+    C(nc,2)·(C(nc−2,2)+C(nc−2,3))); h1 = 3^free with free <= nc."""
+    assert {h for _, h in compat_results} == set(HEURISTICS)
     for (g, h), r in compat_results.items():
-        nc = r["n_contacts"]
+        nc, n = r["n_contacts"], r["n_combinations"]
         if h == "h1":
-            assert r["n_combinations"] == 3 ** round(math.log(r["n_combinations"], 3))
-            assert r["n_combinations"] <= 3**nc
+            assert n in {3**free for free in range(nc + 1)}, (g, n)
         else:
-            assert r["n_combinations"] == _core.count_combinations(h, nc), (g, h)
-        assert 0 <= r["n_admissible"] <= r["n_combinations"]
+            assert n == spec_count(h, nc), (g, h, n)
+        assert 0 <= r["n_admissible"] <= n
         assert r["n_failed"] == 0
 
 
@@ -122,12 +139,21 @@ def test_bf_is_the_maximum_over_single_combinations(name, grasp_dicts, compat_re
     assert r["pgr"] == best and r["best_states"] == best_states
 
 
+# combination_vectors.csv (SPEC §6, an independent implementation with a precise minimiser)
+# prints 9 significant digits (<= 5e-9 relative). Measured worst relative agreement over all 486
+# admissible values of each column: syngrasp_compat 9.6e-8, syngrasp_normal 1.3e-8 (both at
+# values ~1e-12, where the minimum sits on the barrier's quadratic branch; 4.0e-9 for every value
+# >= 1e-9), margin_normal 4.1e-9. No value is 0, so no absolute floor.
+VECTOR_REL = {"syngrasp_compat": 2e-7, "syngrasp_normal": 5e-8, "margin_normal": 1e-8}
+
+
 def test_combination_vectors(grasp_dicts, data_file):
     """Every BF combination of the debugging table: admissibility and quality of
-    syngrasp_compat, syngrasp_normal (SynGrasp index) and margin_normal (SPEC §4b)."""
-    rows = read_csv(data_file("combination_vectors.csv"))
-    assert len(rows) > 800
-    bad = []
+    syngrasp_compat, syngrasp_normal (SynGrasp index) and margin_normal (SPEC §4b), every
+    admissible value compared relatively."""
+    path = data_file("combination_vectors.csv")
+    rows = read_csv(path)
+    bad, compared = [], {c: 0 for c in VECTOR_REL}
     for row in rows:
         g = grasp_dicts[row["grasp"]]
         for column, objective, compat in [
@@ -141,11 +167,13 @@ def test_combination_vectors(grasp_dicts, data_file):
                 if (ref == "") != (ours is None):
                     bad.append((row["grasp"], row["states"], column, ours, ref))
                 continue
-            ref = float(ref)
-            tol = 1e-6 * max(abs(ref), 1e-3) if objective == "margin" else 1e-6 * ref
-            if abs(ours - ref) > max(tol, 1e-7 * abs(ref)) and abs(ours - ref) > 2e-8 * abs(ref) + 1e-6:
+            compared[column] += 1
+            if not abs(ours - float(ref)) <= VECTOR_REL[column] * abs(float(ref)):
                 bad.append((row["grasp"], row["states"], column, ours, ref))
     assert bad == []
+    table = pa_csv.read_csv(path)
+    assert table.num_rows == sum(3 ** len(grasp_dicts[g]["points"]) for g in ("4cp01", "Sph1_11", "CubePos2_1"))  # every BF combination
+    assert compared == {c: table.num_rows - table[c].null_count for c in VECTOR_REL}
 
 
 def test_newton_and_clarabel_minimise_the_same_index(vizzy_table: pa.Table):
@@ -155,9 +183,8 @@ def test_newton_and_clarabel_minimise_the_same_index(vizzy_table: pa.Table):
     conic = pgr_cli.evaluate(sample, heuristic=["h4"], compat=True, solver="clarabel").to_pylist()
     for a, b in zip(newton, conic):
         assert a["grasp_id"] == b["grasp_id"]
-        assert b["pgr"] == pytest.approx(a["pgr"], rel=1e-6, abs=1e-9)
-        if a["pgr"] > 1e-3:
-            assert a["best_states"] == b["best_states"]
+        assert b["pgr"] == pytest.approx(a["pgr"], rel=1e-8, abs=1e-12)  # measured: 1.8e-9 relative
+        assert a["best_states"] == b["best_states"]
 
 
 # --- an independent margin SOCP (numpy + the clarabel Python package) -------------------------
@@ -266,7 +293,7 @@ def test_margin_agrees_with_an_independent_socp(name, grasp_dicts):
         ours = _core.combination_quality(g, states, objective="margin")
         assert (ref is None) == (ours is None), states
         if ref is not None:
-            assert ours == pytest.approx(ref, abs=1e-6, rel=1e-6), states
+            assert ours == pytest.approx(ref, rel=1e-7), states  # measured: 1.4e-8 (two Clarabel solves)
             checked += 1
     assert checked >= 5
 
@@ -277,4 +304,4 @@ def test_margin_pgr_scales_with_the_force_bounds(grasp_dicts):
     g = dict(grasp_dicts["7cp02"])
     base = _core.combination_quality(g, "1212233", objective="margin")
     g.update(fmin=3.0, fmax=90.0)
-    assert _core.combination_quality(g, "1212233", objective="margin") == pytest.approx(3 * base, rel=1e-6)
+    assert _core.combination_quality(g, "1212233", objective="margin") == pytest.approx(3 * base, rel=1e-9)  # measured 2.8e-11

@@ -3,20 +3,10 @@ each set and the enumeration order (which decides ties)."""
 
 from __future__ import annotations
 
-from math import comb
-
 import pytest
+from helpers import spec_count as formula
 
 from pgr_cli import _core
-
-
-def formula(h: str, nc: int, kg: int = 3) -> int:
-    return {
-        "bf": 3**nc,
-        "h2": comb(nc, kg),
-        "h3": comb(nc, kg) * 2 ** (nc - kg) if nc >= kg else 0,
-        "h4": comb(nc, 2) * (comb(nc - 2, 2) + comb(nc - 2, 3)) if nc >= 4 else 3**nc,
-    }[h]
 
 
 @pytest.mark.parametrize("nc", range(1, 14))
