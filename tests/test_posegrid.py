@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -31,10 +32,15 @@ def _load(path: Path):
     return d["hand"], d["obj"]
 
 
+# Measured agreement with the 60 reference cube grasps: α 2.2e-5 (Cube4_7, thumb tip), points
+# 5.3e-4 mm, normals 2e-16.
+ALPHA_TOL, POINT_TOL_MM, NORMAL_TOL = 5e-5, 1e-3, 1e-12
+
+
 def test_reexecution_reproduces_all_reference_cube_grasps(data_dir: Path, hand) -> None:
     """The 60 cube grasps (`Cube*.mat`, `CubePos*.mat`; not the top-level CubePos.mat) come
-    from the reference closing procedure: same (finger, link) set, α within 1e-4, positions
-    within 0.01 mm, rotated cubes included."""
+    from the reference closing procedure: same (finger, link) set, α, positions and normals
+    within the tolerances above, rotated cubes included."""
     files = sorted((data_dir / "grasps").glob("Cube*.mat"))
     assert len(files) == 60
     objects, refs = [], []
@@ -42,14 +48,16 @@ def test_reexecution_reproduces_all_reference_cube_grasps(data_dir: Path, hand) 
         h, o = _load(path)
         objects.append({"type": "cube", "dims": np.atleast_1d(o.dim).astype(float).tolist(),
                         "matrix": np.asarray(o.Htr, dtype=float)})
-        refs.append(np.atleast_2d(np.asarray(h.cp, dtype=float).T))
+        refs.append((np.atleast_2d(np.asarray(h.cp, dtype=float).T), np.asarray(o.normals, dtype=float).reshape(3, -1).T))
     runs = _core.execute_grasps(hand.core(), objects, hand.closing_core())
     bad = []
-    for path, run, ref in zip(files, runs, refs):
-        got = {(int(f), int(l)): (a, p) for f, l, a, p in zip(run["finger"], run["link"], run["alpha"], run["points"])}
-        want = {(int(r[3]), int(r[4])): (r[5], r[:3]) for r in ref}
+    for path, run, (ref, ref_normals) in zip(files, runs, refs):
+        got = {(int(f), int(l)): (a, p, n)
+               for f, l, a, p, n in zip(run["finger"], run["link"], run["alpha"], run["points"], run["normals"])}
+        want = {(int(r[3]), int(r[4])): (r[5], r[:3], n) for r, n in zip(ref, ref_normals)}
         same = set(got) == set(want) and all(
-            abs(got[k][0] - want[k][0]) <= 1e-4 and np.max(np.abs(got[k][1] - want[k][1])) <= 0.01 for k in want)
+            abs(got[k][0] - want[k][0]) <= ALPHA_TOL and np.max(np.abs(got[k][1] - want[k][1])) <= POINT_TOL_MM
+            and np.max(np.abs(got[k][2] - want[k][2])) <= NORMAL_TOL for k in want)
         if not same:
             bad.append(path.name)
     assert not bad, f"{len(files) - len(bad)} of 60 reproduce; differ: {bad}"
@@ -68,50 +76,73 @@ def _pgr_only(hand, centers, heuristic="bf", compat=True):
                           {"psi": 1e9}, heuristic, compat=compat)
 
 
-# The visible cells whose reference PGR the published files do not give (the reference is
-# higher there; SPEC §9, issue 3): executed contacts are the same kind of power grasp, the
-# reference value came from an older state of the closing code or the noise rank rule.
-EXPECTED_DIFFERENT = {(83, -9), (68, -1), (74, -1), (77, -1), (80, -1)}
+# posegrid_reference_visible.csv prints PGR to 4 decimals (<= 5e-5): <= 5e-6 relative at its
+# smallest non-zero value (10.6882); measured worst 2.0e-6 at the 23 compared cells, and every
+# reference 0 is below 1e-8 here.
+GRID_REL, GRID_ZERO = 1e-5, 5e-5
+# The five visible cells left out of the comparison, for one reason (checked by
+# test_excluded_cells_have_the_thumb_on_a_side_face): the grasp that SPEC §8's closing executes
+# there (the procedure that reproduces all 60 reference cube grasps) has its thumb tip on a side
+# face of the cube (normal ±x or +y, not the bottom face's −z) and scores PGR ≈ 0, while the
+# reference is higher. The reference's grasps at these cells are not in the data, so what the
+# reference executed there cannot be checked.
+EXCLUDED = {(83, -9), (68, -1), (74, -1), (77, -1), (80, -1)}
 
 
 def test_posegrid_reference_visible_pgr(data_dir: Path, hand) -> None:
+    """BF PGR (``--compat syngrasp``) of every visible reference cell but EXCLUDED."""
     rows = _visible(data_dir)
     assert len(rows) == 28
     grid = _pgr_only(hand, [(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in rows])
     differ = set()
     for r, p in zip(rows, grid["pgr"]):
         ref = float(r["pgr_bf"])
-        if not abs(p - ref) <= 0.01 * max(abs(ref), 1e-3):
+        if not (abs(p) < GRID_ZERO if ref == 0 else abs(p - ref) <= GRID_REL * ref):
             differ.add((int(r["x_mm"]), int(r["y_mm"])))
-    assert len(rows) - len(differ) >= 23, sorted(differ)
-    assert differ <= EXPECTED_DIFFERENT, sorted(differ)
+    assert differ == EXCLUDED
+
+
+def test_excluded_cells_have_the_thumb_on_a_side_face(data_dir: Path, hand) -> None:
+    rows = {(int(r["x_mm"]), int(r["y_mm"])): float(r["pgr_bf"]) for r in _visible(data_dir)}
+    cells = sorted(EXCLUDED)
+    objects = []
+    for x, y in cells:
+        pose = np.eye(4)
+        pose[:3, 3] = [x, y, 30.5]
+        objects.append({**CUBE, "matrix": pose})
+    runs = _core.execute_grasps(hand.core(), objects, hand.closing_core())
+    grid = _pgr_only(hand, [(x, y, 30.5) for x, y in cells])
+    for cell, run, pgr in zip(cells, runs, grid["pgr"]):
+        thumb_tip = [n for f, l, n in zip(run["finger"], run["link"], run["normals"]) if (f, l) == (1, 3)]
+        assert len(thumb_tip) == 1, cell
+        assert abs(thumb_tip[0][2]) < 1e-12 and max(abs(thumb_tip[0][0]), abs(thumb_tip[0][1])) == pytest.approx(1.0), (cell, thumb_tip)
+        assert pgr < 1e-6 and rows[cell] > 10, (cell, pgr, rows[cell])
 
 
 def test_headline_cells(hand) -> None:
+    """SPEC §9 (the paper, 2 decimals): PGR 49.56 at (83, −5), 40.22 at (71, −5)."""
     grid = _pgr_only(hand, [(83.0, -5.0, 30.5), (71.0, -5.0, 30.5)])
-    np.testing.assert_allclose(grid["pgr"], [49.56, 40.22], rtol=0.01)
+    np.testing.assert_allclose(grid["pgr"], [49.56, 40.22], rtol=0, atol=0.005)
 
 
-# x/y intervals in mm, roll/pitch/yaw in rad (reference column prefix + heuristic)
-WINDOW_COLUMNS = (("pos_var_x_mm", "xpos_window_mm_", 0.5), ("pos_var_y_mm", "ypos_window_mm_", 0.5),
-                  ("roll_var_rad", "roll_window_rad_", 1e-3), ("pitch_var_rad", "pitch_window_rad_", 1e-3),
-                  ("yaw_var_rad", "yaw_window_rad_", 1e-3))
-# measured agreement: (intervals of 140, cells with all five of 28)
-WINDOW_AGREEMENT = {"bf": (126, 21), "h2": (140, 28), "h3": (140, 28), "h4": (133, 25)}
+# x/y intervals in mm (whole numbers: compared exactly), roll/pitch/yaw in rad (printed to 5
+# decimals: within 5e-6; measured 3.7e-6); (reference column prefix + heuristic, tolerance)
+WINDOW_COLUMNS = (("pos_var_x_mm", "xpos_window_mm_", 0.0), ("pos_var_y_mm", "ypos_window_mm_", 0.0),
+                  ("roll_var_rad", "roll_window_rad_", 5e-6), ("pitch_var_rad", "pitch_window_rad_", 5e-6),
+                  ("yaw_var_rad", "yaw_window_rad_", 5e-6))
 
 
-@pytest.mark.parametrize("heuristic", sorted(WINDOW_AGREEMENT))
-def test_window_variant_against_reference(data_dir: Path, hand, heuristic: str) -> None:
+@pytest.mark.parametrize("heuristic", ["bf", "h2", "h3", "h4"])
+def test_window_variant_against_reference(data_dir: Path, hand, heuristic: str, snapshot) -> None:
+    """The window variant's intervals against posegrid_reference_visible.csv (SPEC §9). Where
+    they differ is the program's own output, kept as a snapshot (cells and columns)."""
     rows = _visible(data_dir)
     centers = np.array([(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in rows])
     grid = _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"method": "window"}, heuristic, compat=True)
-    agree = cells = 0
-    for i, r in enumerate(rows):
-        ok = [abs(grid[a][i] - float(r[b + heuristic])) < tol for a, b, tol in WINDOW_COLUMNS]
-        agree += sum(ok)
-        cells += all(ok)
-    want_agree, want_cells = WINDOW_AGREEMENT[heuristic]
-    assert agree >= want_agree and cells >= want_cells, (agree, cells)
+    differ = [[int(r["x_mm"]), int(r["y_mm"]), a] for i, r in enumerate(rows) for a, b, tol in WINDOW_COLUMNS
+              if not abs(grid[a][i] - float(r[b + heuristic])) <= tol]
+    cells = len(rows) - len({(x, y) for x, y, _ in differ})
+    snapshot(f"window_{heuristic}", {"agree": 5 * len(rows) - len(differ), "cells": cells, "differ": differ})
 
 
 def _moved_hand(core: dict, rot: np.ndarray, t: np.ndarray) -> dict:
@@ -153,9 +184,11 @@ def test_invariance_under_a_rigid_motion_of_hand_and_cube(hand, cell) -> None:
     np.testing.assert_allclose(res["pgr"][1], res["pgr"][0], rtol=1e-6)
 
 
-def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path) -> None:
+def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path, snapshot) -> None:
     """`pgr posegrid grasps/cube60.yaml` (the seed's study, full grid) writes the GRID columns,
-    prints the best poses and draws the plots."""
+    finds the paper's best poses (SPEC §9, 2 decimals: (71, −5) by PGRPoseVar, PGR 40.22,
+    18.97 mm, 0.30 rad; (83, −5) by PGR, 49.56, 6.7 mm), prints them (snapshot) and draws the
+    plots."""
     out, figs = tmp_path / "grid.parquet", tmp_path / "figs"
     code, stdout, err = pgr("posegrid", CUBE60, "-o", out, "--plots", figs)
     assert code == 0, err
@@ -164,10 +197,13 @@ def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path) -> None:
                                       "pos_var_y_mm", "pos_var_z_mm", "pos_var_mm", "roll_var_rad", "pitch_var_rad",
                                       "yaw_var_rad", "rot_var_rad", "pgr_pose_var", "seconds"]
     assert grid.num_rows == 7 * 8
-    # the seed's choice: (71, -5) by PGRPoseVar (PGR 40.22, 18.97 mm, 0.30 rad), (83, -5) by PGR
-    assert "best by PGR: (83, -5, 30.5) mm: PGR 49.56, PosVar 6.708 mm" in stdout, stdout
-    assert "best by PGRPoseVar: (71, -5, 30.5) mm: PGR 40.22, PosVar 18.97 mm, RotVar 0.3008 rad" in " ".join(stdout.split()), stdout
     g = grid.to_pylist()
+    best = {c: max(g, key=lambda r: r[c]) for c in ("pgr", "pgr_pose_var")}
+    assert (best["pgr_pose_var"]["x_mm"], best["pgr_pose_var"]["y_mm"]) == (71, -5)
+    assert [best["pgr_pose_var"][c] for c in ("pgr", "pos_var_mm", "rot_var_rad")] == pytest.approx([40.22, 18.97, 0.30], abs=0.005)
+    assert (best["pgr"]["x_mm"], best["pgr"]["y_mm"]) == (83, -5)
+    assert best["pgr"]["pgr"] == pytest.approx(49.56, abs=0.005) and best["pgr"]["pos_var_mm"] == pytest.approx(6.7, abs=0.05)
+    snapshot("cube60_best_lines", re.findall(r"best by .*?PGRPoseVar [0-9.]+", " ".join(stdout.split())))
     for r in g:
         assert r["pgr_pose_var"] == pytest.approx(r["pgr"] * r["pos_var_mm"] * r["rot_var_rad"])
         assert r["pos_var_z_mm"] == 0.0  # power grasp
@@ -180,14 +216,34 @@ def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path) -> None:
     assert np.all(h4 <= grid["pgr"].to_numpy() * (1 + 1e-9))
 
 
-def test_symmetric_variant_of_spec(hand) -> None:
-    """SPEC §9's symmetric count: even multiples of the step; measured at the headline cells."""
+def test_symmetric_variant_of_spec(hand, snapshot) -> None:
+    """SPEC §9's symmetric count: every variation is an even multiple of its step, 2(k−1)·step
+    with k <= kmax, or 2·kmax·step; the values at the headline cells are a snapshot."""
+    steps = {"pos_var_x_mm": 3.0, "pos_var_y_mm": 3.0, "roll_var_rad": math.radians(1.6),
+             "pitch_var_rad": math.radians(1.6), "yaw_var_rad": math.radians(1.6)}
     grid = _core.posegrid(hand.core(), CUBE, np.array([(71.0, -5.0, 30.5), (83.0, -5.0, 30.5)]), hand.closing_core(),
                           {"method": "symmetric", "kmax": 10}, "bf", compat=True)
-    np.testing.assert_allclose(grid["pos_var_x_mm"], [6.0, 6.0])
-    np.testing.assert_allclose(grid["pos_var_y_mm"], [0.0, 0.0])
-    np.testing.assert_allclose(grid["yaw_var_rad"], [14 * math.radians(1.6), 4 * math.radians(1.6)])
+    for column, step in steps.items():
+        multiples = np.asarray(grid[column]) / step
+        assert np.allclose(multiples, np.round(multiples), atol=1e-9), column
+        assert all(round(m) % 2 == 0 and 0 <= round(m) <= 20 for m in multiples), (column, multiples)
     np.testing.assert_allclose(grid["pgr_pose_var"], grid["pgr"] * grid["pos_var_mm"] * grid["rot_var_rad"])
+    snapshot("symmetric_headline_cells", {c: list(grid[c]) for c in ("pos_var_x_mm", "pos_var_y_mm", "roll_var_rad",
+                                                                      "pitch_var_rad", "yaw_var_rad")})
+
+
+def test_corrected_ring_contact_labels(hand, snapshot) -> None:
+    """At (77, 3) the reference quirk (ring finger tested at the hand's previous pose, SPEC §8)
+    misses the ring-tip contact that ``reference_quirks: false`` finds: both label lists are the
+    program's own output (no reference grasp at this cell)."""
+    pose = np.eye(4)
+    pose[:3, 3] = [77.0, 3.0, 30.5]
+    labels = {}
+    for quirk in (True, False):
+        run = _core.execute_grasps(hand.core(), [{**CUBE, "matrix": pose}], hand.closing_core(quirk))[0]
+        labels["quirk" if quirk else "corrected"] = [[int(f), int(l)] for f, l in zip(run["finger"], run["link"])]
+    assert [4, 3] in labels["corrected"] and [4, 3] not in labels["quirk"]
+    snapshot("ring_labels_77_3", labels)
 
 
 def test_grasp_cli_matches_execution(pgr, tmp_path: Path) -> None:
@@ -197,8 +253,8 @@ def test_grasp_cli_matches_execution(pgr, tmp_path: Path) -> None:
     code, _, err = pgr("evaluate", out, "-H", "bf", "--compat", "syngrasp", "-o", tmp_path / "r.parquet")
     assert code == 0, err
     res = {r["grasp_id"]: r["pgr"] for r in pq.read_table(tmp_path / "r.parquet").to_pylist()}
-    assert res["cube-83-5"] == pytest.approx(49.56, rel=0.01)
-    assert res["cube-71-5"] == pytest.approx(40.22, rel=0.01)
+    assert res["cube-83-5"] == pytest.approx(49.56, abs=0.005)  # SPEC §9
+    assert res["cube-71-5"] == pytest.approx(40.22, abs=0.005)
 
 
 @pytest.mark.parametrize(
