@@ -214,17 +214,17 @@ def test_wrong_column_type(pgr, tmp_path: Path, column: str) -> None:
         (["--solver", "nelder"], "nelder"),
         (["--kg", "0"], "--kg"),
         (["--threads", "-2"], "--threads"),
-        (["--max-combinations", "abc"], "abc"),
-        (["--max-combinations", "0"], "0"),
-        (["--max-combinations", "1.5"], "1.5"),
+        (["--max-combinations", "abc"], ("--max-combinations", "'abc' is not a number")),
+        (["--max-combinations", "0"], ("--max-combinations", "'0' is not a positive integer")),
+        (["--max-combinations", "1.5"], ("--max-combinations", "'1.5' is not a positive integer")),
         (["--max-combinations", "1e30"], "--max-combinations"),
     ],
 )
-def test_bad_option(pgr, tmp_path: Path, options: list[str], needle: str) -> None:
+def test_bad_option(pgr, tmp_path: Path, options: list[str], needle: str | tuple[str, ...]) -> None:
     grasps = write_grasps(tmp_path / "grasps.parquet", [grasp_row()])
     out = tmp_path / "results.parquet"
     code, _, err = pgr("evaluate", grasps, "-o", out, *options)
-    assert_one_error_line(code, err, needle)
+    assert_one_error_line(code, err, *((needle,) if isinstance(needle, str) else needle))
     assert not out.exists()
 
 

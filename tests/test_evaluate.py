@@ -9,7 +9,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from helpers import grasp_row, no_leftovers, write_grasps
+from helpers import HELD, grasp_row, held_grasp_row, no_leftovers, write_grasps
 
 import pgr_cli
 from pgr_cli.io import atomic_parquet_writer, read_grasps
@@ -41,16 +41,29 @@ def test_cli_evaluate_default_output(pgr, tmp_path: Path) -> None:
 
 
 def test_bounds_precedence(tmp_path: Path) -> None:
-    rows = [grasp_row("file", mu=0.5, fmin=2.0, fmax=20.0), grasp_row("default")]
+    """--mu/--fmin/--fmax override the file's values, a file's value the defaults 0.8/1/30, and
+    the bounds used reach the computation: each row's PGR is that of the grasp with those bounds
+    written into the file, and it changes with them (a grasp that holds, 4.17 at 0.8/1/30)."""
+    def pgr_at(mu: float, fmin: float, fmax: float) -> float:
+        table = pa.Table.from_pylist([held_grasp_row(mu=mu, fmin=fmin, fmax=fmax)], schema=GRASP_SCHEMA)
+        return pgr_cli.evaluate(table, heuristic="h2")["pgr"][0].as_py()
+
+    rows = [held_grasp_row("file", mu=1.0, fmin=0.5, fmax=25.0), held_grasp_row("default", mu=None, fmin=None, fmax=None)]
     grasps = write_grasps(tmp_path / "g.parquet", rows)
     res = pgr_cli.evaluate(grasps, heuristic="h2")
-    assert res["mu"].to_pylist() == [0.5, 0.8]
-    assert res["fmin"].to_pylist() == [2.0, 1.0]
-    assert res["fmax"].to_pylist() == [20.0, 30.0]
-    res = pgr_cli.evaluate(grasps, heuristic="h2", mu=0.3, fmax=25.0)
-    assert res["mu"].to_pylist() == [0.3, 0.3]
-    assert res["fmin"].to_pylist() == [2.0, 1.0]
-    assert res["fmax"].to_pylist() == [25.0, 25.0]
+    assert res["mu"].to_pylist() == [1.0, 0.8]
+    assert res["fmin"].to_pylist() == [0.5, 1.0]
+    assert res["fmax"].to_pylist() == [25.0, 30.0]
+    assert res["pgr"].to_pylist() == [pgr_at(1.0, 0.5, 25.0), pgr_at(0.8, 1.0, 30.0)]
+    over = pgr_cli.evaluate(grasps, heuristic="h2", mu=0.9, fmax=20.0)
+    assert over["mu"].to_pylist() == [0.9, 0.9]
+    assert over["fmin"].to_pylist() == [0.5, 1.0]
+    assert over["fmax"].to_pylist() == [20.0, 20.0]
+    assert over["pgr"].to_pylist() == [pgr_at(0.9, 0.5, 20.0), pgr_at(0.9, 1.0, 20.0)]
+    fmax_only = pgr_cli.evaluate(grasps, heuristic="h2", fmax=20.0)["pgr"].to_pylist()
+    assert fmax_only == [pgr_at(1.0, 0.5, 20.0), pgr_at(0.8, 1.0, 20.0)]
+    values = res["pgr"].to_pylist() + over["pgr"].to_pylist() + fmax_only
+    assert len(set(values)) == 6 and min(values) > 1, values  # every setting its own PGR
 
 
 def test_row_to_grasp_arrays() -> None:
@@ -63,12 +76,13 @@ def test_row_to_grasp_arrays() -> None:
 
 
 def test_in_memory_table_matches_file(tmp_path: Path) -> None:
-    rows = [grasp_row("a"), grasp_row("b", mu=0.4)]
+    rows = [held_grasp_row("a", HELD[0]), held_grasp_row("b", HELD[1], mu=1.0)]
     grasps = write_grasps(tmp_path / "g.parquet", rows)
     from_file = pgr_cli.evaluate(grasps, heuristic=["bf", "h3"])
     from_table = pgr_cli.evaluate(pa.Table.from_pylist(rows, schema=GRASP_SCHEMA), heuristic=["bf", "h3"])
     keep = [n for n in RESULTS_SCHEMA.names if n != "seconds"]
     assert from_file.select(keep).equals(from_table.select(keep))
+    assert min(from_file["pgr"].to_pylist()) > 1  # grasps that hold: the numbers compared are not ~0
 
 
 def test_progress_reaches_total(tmp_path: Path) -> None:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
-from helpers import grasp_row, no_leftovers, pgr_command, run_pgr, sphere_grasp, wide_row, write_grasps, write_many
+from helpers import HELD, grasp_row, held_grasp_row, no_leftovers, pgr_command, run_pgr, sphere_grasp, wide_row, write_grasps, write_many
 
 PEAK_RSS = (
     "import resource, sys\n"
@@ -48,12 +48,13 @@ def test_ten_thousand_rows_stream_with_flat_memory(tmp_path: Path) -> None:
 def test_a_failing_grasp_gives_an_error_row_and_exit_1(tmp_path: Path) -> None:
     """A panic inside the core for one grasp (injected through PGR_INJECT_PANIC) becomes an
     `error` value on that grasp's rows; the others are evaluated; exit code 1 and a summary."""
-    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a"), grasp_row("b"), grasp_row("c")])
+    grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row(gid, ex) for gid, ex in zip("abc", HELD)])
     out = tmp_path / "r.parquet"
     clean = run_pgr("evaluate", grasps, "-o", out, "-H", "bf", "-H", "h2")
     assert clean.returncode == 0, clean.stderr
     expected = pq.read_table(out)
     assert expected["error"].null_count == expected.num_rows
+    assert min(expected["pgr"].to_pylist()) > 1  # grasps that hold: the rows compared below are not ~0
     proc = subprocess.run([*pgr_command(), "evaluate", str(grasps), "-o", str(out),
                            "-H", "bf", "-H", "h2"], capture_output=True, text=True, timeout=300,
                           env=dict(os.environ, PGR_INJECT_PANIC="1"))
@@ -97,17 +98,23 @@ def test_set_functions_refuse_absurd_sizes_cleanly() -> None:
 
 
 def test_compare_leaves_error_rows_out(tmp_path: Path, monkeypatch, caplog) -> None:
+    """The statistics without the failed grasp are those of the clean run without it (H2 is
+    35 % below BF on cube-80-25, equal on the others: the mean error depends on who is left out)."""
+    import pyarrow.compute as pc
+
     import pgr_cli
 
-    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a"), grasp_row("b"), grasp_row("c")])
-    clean = pgr_cli.compare(pgr_cli.evaluate(grasps, heuristic=["bf", "h2"]), baseline="bf")
+    grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row(gid, ex) for gid, ex in zip("abc", HELD)])
+    clean = pgr_cli.evaluate(grasps, heuristic=["bf", "h2"])
+    without_b = pgr_cli.compare(clean.filter(pc.not_equal(clean["grasp_id"], "b")), baseline="bf")
     monkeypatch.setenv("PGR_INJECT_PANIC", "1")
     with caplog.at_level("WARNING", logger="pgr"):
         table = pgr_cli.compare(pgr_cli.evaluate(grasps, heuristic=["bf", "h2"]), baseline="bf")
     assert "2 result(s) with an error" in caplog.text
-    assert clean["n_grasps"].to_pylist()[:2] == [3, 3]
     assert table["n_grasps"].to_pylist()[:2] == [2, 2]
-    assert table["mean_error_pct"].to_pylist() == clean["mean_error_pct"].to_pylist()
+    assert table["mean_error_pct"].to_pylist() == without_b["mean_error_pct"].to_pylist()
+    assert table["equal_pct"].to_pylist() == without_b["equal_pct"].to_pylist()
+    assert table["mean_error_pct"].to_pylist() != pgr_cli.compare(clean, baseline="bf")["mean_error_pct"].to_pylist()
 
 
 def test_an_internal_error_outside_a_search_is_one_line_exit_1(pgr, tmp_path: Path, monkeypatch) -> None:
@@ -180,9 +187,11 @@ def test_large_grasps_are_split_into_small_core_calls(tmp_path: Path, monkeypatc
     import pgr_cli
     from pgr_cli import api
 
-    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row(f"g{i}") for i in range(5)])
+    grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row(f"g{i}", ex) for i, ex in enumerate(HELD)])
     whole = pgr_cli.evaluate(grasps, heuristic=["bf", "h1", "h2"])
-    monkeypatch.setattr(api, "MAX_CALL_WEIGHT", 2 * 3 * 9**2)  # two 3-contact, 9-joint grasps per call
+    assert min(whole["pgr"].to_pylist()[::3]) > 1  # BF: grasps that hold
+    # nc = 6, 5, 6, 6, 5 and nq = 13: at most 2 · 6 · 13² per call makes calls of 2, 2, 1 grasps
+    monkeypatch.setattr(api, "MAX_CALL_WEIGHT", 2 * 6 * 13**2)
     calls: list[tuple[int, int]] = []
     batches = list(api.iter_evaluate(grasps, api.Settings(heuristics=["bf", "h1", "h2"]),
                                      progress=lambda d, t: calls.append((d, t))))
