@@ -1,20 +1,28 @@
 """pgr benchmarks: heuristic/BF time ratios, totals against the reference MATLAB, throughput,
-BF scaling with the number of contacts, peak memory and thread scaling.
+BF scaling with the number of contacts, peak memory of a BF call, thread scaling, the largest
+BF, the human-hand study, the pose grid and the shipped examples.
 
-    python benchmarks/run.py [--quick] [--out DIR] [--data DIR]
+    python benchmarks/run.py [--quick] [--out DIR] [--data DIR] [--update-readme]
 
-Writes DIR/bench.parquet (one row per method x grasp) and DIR/summary.md, and prints the
-summary. ``--quick`` (CI) keeps it under two minutes. Timings are ratios against a baseline
-measured in the same run; nothing here asserts a wall-clock limit. The extension is always
-built in release mode (pyproject: maturin profile release).
+Writes DIR/bench.parquet (one row per set x objective x method x grasp) and DIR/summary.md (one
+markdown table per figure), and prints the summary. ``--update-readme`` (full mode only) also
+rewrites the README's measured-results block, between ``<!-- bench:begin -->`` and
+``<!-- bench:end -->``, with summary.md: every timing the README states comes from there.
+``--quick`` (CI, a few seconds) runs smaller instances of the same tables.
+
+Every core call gets an explicit thread count, THREADS (the CPUs this process may run on), and
+the per-thread figures divide by it. Timings are wall-clock seconds of this run; on a machine
+shared with other jobs they are noisy. Nothing here asserts a time limit. The extension is
+always built in release mode (pyproject: maturin profile release).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import os
-import resource
+import re
 import subprocess
 import sys
 import time
@@ -24,17 +32,29 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+import pgr_cli
 from pgr_cli import _core
-from pgr_cli.config import load_hand
+from pgr_cli.config import load_grasp_config, load_hand, load_posegrid_config
+from pgr_cli.posegrid import best_rows, grasp_table, grid_table
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import find_mat_files, mat_to_row
 
-VIZZY = Path(__file__).resolve().parents[1] / "grasps" / "hands" / "vizzy.yaml"
+REPO = Path(__file__).resolve().parents[1]
+VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
+HUMAN_STUDY = REPO / "grasps" / "human_study.yaml"
+CUBE60 = REPO / "grasps" / "cube60.yaml"
+EXAMPLES = REPO / "grasps" / "example.parquet"
+README = REPO / "README.md"
+BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
+
+THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 HEURISTICS = ["bf", "h1", "h2", "h3", "h4"]
 # SPEC §6: reference MATLAB (parfor) seconds
 MATLAB_132 = {"bf": 122.0, "h2": 12.0, "h3": 48.0, "h4": 32.0}
 MATLAB_13 = {"bf": 6351.0, "h3": 1262.0, "h4": 57.08}
+# SPEC §11: reference MATLAB BF seconds of the human study (visible sizes and the 12-contact BF)
+MATLAB_HUMAN_BF = {3: 0.58, 4: 0.47, 6: 2.27, 9: 68.9, 12: 2637.0}
 DRAWN_13 = ["LargeDiameter", "SmallDiameter", "Palmar"]
 
 # Contact sites of the synthetic family (finger, link, alpha): the first nc are used.
@@ -58,37 +78,64 @@ def mat_grasps(folder: Path, names: list[str] | None = None) -> list[tuple[str, 
     return [(Path(f).stem, row_to_grasp(mat_to_row(f))) for f in files]
 
 
-def run(label: str, grasps: list[tuple[str, dict]], methods: list[str], objective: str = "syngrasp", threads: int = 0) -> list[dict]:
-    out = _core.evaluate([g for _, g in grasps], methods, objective=objective, compat=True, threads=threads)
-    rows = []
-    for k in range(len(out["heuristic"])):
-        gid = grasps[int(out["grasp_index"][k])][0]
-        rows.append(
-            {
-                "set": label,
-                "objective": objective,
-                "method": out["heuristic"][k],
-                "grasp": gid,
-                "nc": int(out["n_contacts"][k]),
-                "threads": threads or os.cpu_count(),
-                "seconds": float(out["seconds"][k]),
-                "combinations": int(out["n_combinations"][k]),
-                "admissible": int(out["n_admissible"][k]),
-                "pgr": float(out["pgr"][k]),
-            }
-        )
-    return rows
+def table_grasps(table: pa.Table) -> list[tuple[str, dict]]:
+    return [(r["grasp_id"], row_to_grasp(r)) for r in table.to_pylist()]
 
 
-def peak_rss_mb(nc: int) -> float:
-    """Peak resident memory (MB) of a fresh process running BF on synthetic(nc)."""
-    code = (
-        "import resource, sys; sys.path.insert(0, %r); from run import synthetic; from pgr_cli import _core;"
-        "_core.evaluate([synthetic(%d)], ['bf'], compat=True);"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024)"
-    ) % (str(Path(__file__).parent), nc)
+def run(label: str, grasps: list[tuple[str, dict]], methods: list[str], objective: str = "syngrasp",
+        compat: bool = True, max_combinations: int = 20_000_000) -> list[dict]:
+    """One ``_core.evaluate`` call on THREADS threads; one row per (grasp, method)."""
+    out = _core.evaluate([g for _, g in grasps], methods, objective=objective, compat=compat, threads=THREADS,
+                         max_combinations=max_combinations)
+    return [
+        {
+            "set": label,
+            "objective": objective,
+            "compat": compat,
+            "method": out["heuristic"][k],
+            "grasp": grasps[int(out["grasp_index"][k])][0],
+            "nc": int(out["n_contacts"][k]),
+            "threads": THREADS,
+            "seconds": float(out["seconds"][k]),
+            "combinations": int(out["n_combinations"][k]),
+            "admissible": int(out["n_admissible"][k]),
+            "pgr": float(out["pgr"][k]),
+        }
+        for k in range(len(out["heuristic"]))
+    ]
+
+
+# The child process of peak_memory: imports and the grasp first, then the resident set (VmRSS)
+# as the baseline, the high-water mark (VmHWM) reset to it (Linux /proc/self/clear_refs, 5),
+# the call, and VmHWM again: the peak during the call.
+PEAK_CHILD = """
+import json, re, sys
+sys.path.insert(0, {bench!r})
+from run import synthetic
+from pgr_cli import _core
+status = lambda key: int(re.search(key + r":\\s+(\\d+) kB", open("/proc/self/status").read()).group(1))
+grasp = synthetic({nc})
+before = status("VmRSS")
+with open("/proc/self/clear_refs", "w") as f:
+    f.write("5")
+_core.evaluate([grasp], ["bf"], compat=True, threads={threads})
+print(json.dumps([before, status("VmHWM")]))
+"""
+
+
+def peak_memory(nc: int) -> tuple[float, float]:
+    """(resident set before, peak resident set during) one BF call on synthetic(nc), in MiB, in
+    a fresh process: the difference is the memory the call itself touched (Linux only)."""
+    code = PEAK_CHILD.format(bench=str(Path(__file__).parent), nc=nc, threads=THREADS)
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    return float(res.stdout.strip().splitlines()[-1])
+    before, peak = json.loads(res.stdout.strip().splitlines()[-1])
+    return before / 1024, peak / 1024
+
+
+def timed(call):
+    start = time.perf_counter()
+    out = call()
+    return out, time.perf_counter() - start
 
 
 def table(headers: list[str], rows: list[list]) -> str:
@@ -97,139 +144,227 @@ def table(headers: list[str], rows: list[list]) -> str:
     return "\n".join(lines)
 
 
-def fmt(x: float, digits: int = 3) -> str:
+def fmt(x: float | None, digits: int = 3) -> str:
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "—"
     return f"{x:.{digits}g}" if abs(x) < 1000 else f"{x:,.0f}"
 
 
+def pct(a: float, b: float) -> str:
+    return f"{100 * a / b:.1f} %" if b > 0 else "—"
+
+
 def summarise(rows: list[dict], extra: dict) -> str:
     t = pa.Table.from_pylist(rows)
     df = {c: np.array(t[c].to_pylist()) for c in t.column_names}
-    out = ["# pgr benchmark summary", "", f"{extra['when']}, {extra['cores']} cores, mode {extra['mode']}", ""]
+    sections: list[tuple[str, str]] = []
 
-    def sel(**kw):
+    def sel(**kw) -> np.ndarray:
         m = np.ones(len(df["method"]), bool)
         for k, v in kw.items():
-            m &= df[k] == v
+            m &= np.isin(df[k], v) if isinstance(v, list) else df[k] == v
         return m
 
-    # 1. time ratio heuristic / BF per nc (syngrasp objective, every set)
-    syn = sel(objective="syngrasp")
-    ncs = sorted(set(df["nc"][syn & sel(method="bf")]))
+    def seconds(m: np.ndarray) -> float:
+        return float(df["seconds"][m].sum())
+
+    vizzy_sets = ["vizzy132", "synthetic", "drawn13"]
+    syn = sel(objective="syngrasp", set=vizzy_sets)
+
+    # 1. time ratio heuristic / BF per nc (the Vizzy hand, syngrasp index)
     rat = []
-    for nc in ncs:
-        base = df["seconds"][syn & sel(method="bf") & (df["nc"] == nc)].sum()
-        r = [nc, int((syn & sel(method="bf") & (df["nc"] == nc)).sum()), fmt(base, 3)]
-        for h in HEURISTICS[1:]:
-            s = df["seconds"][syn & sel(method=h) & (df["nc"] == nc)].sum()
-            r.append(f"{100 * s / base:.1f} %" if base > 0 else "—")
-        rat.append(r)
-    out += ["## Time ratio heuristic / BF per number of contacts (syngrasp index; seed Fig. 3)", ""]
-    out += [table(["nc", "grasps", "BF s", "H1", "H2", "H3", "H4"], rat), ""]
+    for nc in sorted(set(df["nc"][syn & sel(method="bf")])):
+        at = syn & (df["nc"] == nc)
+        base = seconds(at & sel(method="bf"))
+        rat.append([nc, int((at & sel(method="bf")).sum()), fmt(base)] + [pct(seconds(at & sel(method=h)), base) for h in HEURISTICS[1:]])
+    sections.append(("Time ratio heuristic / BF per number of contacts (Vizzy hand, syngrasp index; seed Fig. 3)",
+                     table(["nc", "grasps", "BF s", "H1", "H2", "H3", "H4"], rat)))
 
     # 2. totals vs the reference MATLAB
     tot = []
     for h in ["bf", "h2", "h3", "h4"]:
-        s = df["seconds"][syn & sel(set="vizzy132", method=h)].sum()
-        if s > 0:
-            tot.append(["132 Vizzy grasps", h, fmt(s, 3), MATLAB_132[h], f"{MATLAB_132[h] / s:,.0f}x"])
+        s = seconds(syn & sel(set="vizzy132", method=h))
+        tot.append(["132 Vizzy grasps", h, fmt(s), MATLAB_132[h], f"{MATLAB_132[h] / s:,.0f}x"])
     for h in ["bf", "h3", "h4"]:
         m = syn & sel(set="drawn13", method=h)
         if m.any():
-            s = df["seconds"][m].mean()
-            tot.append(["13 contacts (mean of %d)" % m.sum(), h, fmt(s, 3), MATLAB_13[h], f"{MATLAB_13[h] / s:,.0f}x"])
-    out += ["## Totals against the reference MATLAB (SPEC §6)", ""]
-    out += [table(["grasps", "method", "pgr s", "MATLAB s", "speed-up"], tot), ""]
+            s = seconds(m) / m.sum()
+            tot.append([f"13 contacts (mean of {m.sum()})", h, fmt(s), MATLAB_13[h], f"{MATLAB_13[h] / s:,.0f}x"])
+    sections.append(("Totals against the reference MATLAB (SPEC §6)", table(["grasps", "method", "pgr s", "MATLAB s", "speed-up"], tot)))
 
-    # 3. throughput
+    # 3. the 13-contact grasps: quality and time of H3 and H4 against BF
+    d13 = []
+    for g in dict.fromkeys(df["grasp"][sel(set="drawn13")]):
+        val = {h: (df["pgr"][m][0], seconds(m)) if (m := sel(set="drawn13", grasp=g, method=h)).any() else (None, None) for h in ("bf", "h3", "h4")}
+        bf_pgr, bf_s = val["bf"]
+        d13.append([g, fmt(bf_pgr, 6)] + [pct(val[h][0], bf_pgr) if bf_pgr else "—" for h in ("h3", "h4")]
+                   + [pct(val[h][1], bf_s) if bf_s else "—" for h in ("h3", "h4")])
+    sections.append(("13-contact grasps of drawn/ (syngrasp index)",
+                     table(["grasp", "BF PGR", "H3 PGR / BF", "H4 PGR / BF", "H3 time / BF", "H4 time / BF"], d13)))
+
+    # 4. throughput per thread
     thr = []
-    for obj in ["syngrasp", "margin"]:
-        m = sel(objective=obj, method="bf")
-        if m.any():
-            comb, secs = df["combinations"][m].sum(), df["seconds"][m].sum()
-            adm = df["admissible"][m].sum()
-            cores = df["threads"][m][0]
-            thr.append([obj, f"{comb:,}", fmt(secs, 3), f"{comb / secs / cores:,.0f}", f"{1e6 * secs * cores / max(adm, 1):.2f}"])
-    out += ["## Throughput (BF runs)", ""]
-    out += [table(["objective", "combinations", "seconds", "combinations / s / core", "µs·core per admissible"], thr), ""]
+    for obj, sets in (("syngrasp", vizzy_sets), ("margin", ["vizzy132"])):
+        m = sel(objective=obj, method="bf", set=sets)
+        threads = set(df["threads"][m])
+        assert len(threads) == 1, threads
+        n = threads.pop()
+        comb, secs, adm = int(df["combinations"][m].sum()), seconds(m), int(df["admissible"][m].sum())
+        thr.append([obj, n, f"{comb:,}", fmt(secs), f"{comb / secs / n:,.0f}", f"{1e6 * secs * n / max(adm, 1):.2f}"])
+    sections.append(("Throughput of BF (Vizzy hand)",
+                     table(["objective", "threads", "combinations", "seconds", "combinations / s / thread", "µs·thread per admissible"], thr)))
 
-    # 4. BF scaling with nc on the synthetic family
+    # 5. the margin objective's cost per combination
+    mc = extra["margin_cost"]
+    sections.append(("Cost of the margin objective (Vizzy grasps, BF + H4)",
+                     table(["grasps", "margin µs per admissible", "syngrasp µs per admissible", "ratio"],
+                           [[mc["grasps"], f"{mc['margin']:.1f}", f"{mc['syngrasp']:.2f}", f"{mc['margin'] / mc['syngrasp']:.0f}x"]])))
+
+    # 6. BF scaling with nc on the synthetic family
     m = syn & sel(set="synthetic", method="bf")
-    if m.sum() >= 3:
-        nc, s = df["nc"][m], df["seconds"][m]
-        big = nc >= max(6, nc.min())
-        growth = math.exp(np.polyfit(nc[big], np.log(s[big]), 1)[0]) if big.sum() >= 2 else float("nan")
-        out += ["## BF scaling on the synthetic family", ""]
-        out += [table(["nc", "combinations", "seconds"], [[int(a), f"{int(c):,}", fmt(b, 3)] for a, b, c in zip(nc, s, df["combinations"][m])]), ""]
-        out += [f"Measured growth of BF time per added contact (nc ≥ 6): **{growth:.2f}x** (3^nc predicts 3x).", ""]
+    nc, s = df["nc"][m], df["seconds"][m]
+    sections.append(("BF time on the synthetic family (Vizzy hand, one pose, nc contacts)",
+                     table(["nc", "combinations", "seconds"], [[int(a), f"{int(c):,}", fmt(b)] for a, b, c in zip(nc, s, df["combinations"][m])])))
+    big = nc >= 6
+    growth = math.exp(np.polyfit(nc[big], np.log(s[big]), 1)[0])
+    sections.append(("BF time growth per added contact (synthetic family, least-squares fit of log time)",
+                     table(["fitted nc", "growth per contact", "3^nc predicts"], [[f"{nc[big].min()}–{nc[big].max()}", f"{growth:.2f}x", "3x"]])))
 
-    if extra.get("memory"):
-        out += ["## Peak memory of a BF run (fresh process)", ""]
-        out += [table(["nc", "combinations", "peak RSS MB"], [[n, f"{3**n:,}", f"{v:.0f}"] for n, v in extra["memory"]]), ""]
-    if extra.get("threads"):
-        out += ["## Thread scaling", ""]
-        out += [table(["run", "1 thread s", "2 threads s", "speed-up"], extra["threads"]), ""]
-    if extra.get("margin_cost"):
-        out += ["## Margin objective cost", "", extra["margin_cost"], ""]
-    return "\n".join(out)
+    # 7. peak memory of one BF call
+    sections.append(("Peak memory of one BF call (fresh process; peak resident set during the call, /proc VmHWM reset before it)",
+                     table(["nc", "combinations", "threads", "RSS before MiB", "peak RSS during the call MiB", "added by the call MiB"],
+                           [[n, f"{3**n:,}", THREADS, f"{a:.1f}", f"{b:.1f}", f"{b - a:.1f}"] for n, a, b in extra["memory"]])))
+    # 8. thread scaling
+    sections.append(("Thread scaling of one BF call", table(["run", "combinations", "1 thread s", "threads", "all threads s", "speed-up"],
+                                                            extra["threads"])))
+
+    # 9. the largest brute force
+    sections.append(("Largest brute force of the run (synthetic family)",
+                     table(["run", "combinations", "threads", "seconds", "PGR"], extra["largest"])))
+
+    # 10. the human-hand study
+    hum = []
+    for g in dict.fromkeys(df["grasp"][sel(set="human")]):
+        at = sel(set="human", grasp=g)
+        n = int(df["nc"][at][0])
+        hum.append([g, n, f"{int(df['combinations'][at & sel(method='bf')][0]):,}"] + [fmt(seconds(at & sel(method=h))) for h in ("bf", "h2", "h3", "h4")]
+                   + [fmt(MATLAB_HUMAN_BF.get(n))])
+    sections.append(("Human-hand study (grasps/human_study.yaml, --compat syngrasp)",
+                     table(["grasp", "nc", "BF combinations", "BF s", "H2 s", "H3 s", "H4 s", "MATLAB BF s (SPEC §11)"], hum)))
+
+    # 11. pose grid: best cells
+    sections.append(("Pose grid grasps/cube60.yaml (BF, --compat syngrasp): best cells",
+                     table(["variation", "cells", "best by PGR: cell, PGR", "best by PGRPoseVar: cell, PGR, PosVar mm, RotVar rad"], extra["grid_best"])))
+
+    # 12. shipped examples: BF PGR in both frames
+    sections.append(("Shipped examples (grasps/example.parquet): BF PGR, syngrasp index",
+                     table(["grasp", "nc", "default frame", "--compat syngrasp"], extra["examples"])))
+
+    # 13. wall time of whole runs
+    sections.append(("Wall time of whole runs", table(["run", "size", "threads", "seconds"], extra["wall"])))
+
+    head = (f"<!-- generated by benchmarks/run.py ({extra['mode']} mode): do not edit here; "
+            "regenerate with `python benchmarks/run.py --update-readme` -->\n"
+            f"Measured {extra['when']}, {extra['mode']} mode, {THREADS} threads on {extra['cpus']} logical CPUs "
+            "(shared with other jobs: times are noisy), release build.")
+    return head + "\n\n" + "\n\n".join(f"#### {title}\n\n{body}" for title, body in sections) + "\n"
+
+
+def update_readme(summary: str, readme: Path = README) -> None:
+    """Replace the README's block between BEGIN and END with ``summary``."""
+    text = readme.read_text()
+    if text.count(BEGIN) != 1 or text.count(END) != 1:
+        raise SystemExit(f"{readme}: needs exactly one {BEGIN} ... {END} block")
+    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
+    readme.write_text(pattern.sub(lambda _: f"{BEGIN}\n{summary}{END}", text))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="short CI version (< 2 min)")
+    ap.add_argument("--quick", action="store_true", help="short CI version (a few seconds)")
     ap.add_argument("--out", default="benchmarks/out", help="output folder")
     ap.add_argument("--data", default=os.environ.get("PGR_REFERENCE_DATA", "../shared/data/syngrasp-vizzy"))
+    ap.add_argument("--update-readme", action="store_true", help="rewrite the README's measured-results block (full mode)")
     args = ap.parse_args()
-    data = Path(args.data)
+    if args.update_readme and args.quick:
+        ap.error("--update-readme: the README's figures come from the full mode")
+    data, quick = Path(args.data), args.quick
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
-    t_start = time.time()
+    t_start = time.perf_counter()
     rows: list[dict] = []
-    extra: dict = {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cores": os.cpu_count(), "mode": "quick" if args.quick else "full"}
+    extra: dict = {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cpus": os.cpu_count(),
+                   "mode": "quick" if quick else "full", "wall": []}
 
     vizzy = mat_grasps(data / "grasps")
     rows += run("vizzy132", vizzy, HEURISTICS)
-    syn_max = 10 if args.quick else 14
-    syn = [(f"syn{n:02d}", synthetic(n)) for n in range(3, syn_max + 1)]
-    rows += run("synthetic", syn, HEURISTICS)
-    drawn = mat_grasps(data / "drawn", DRAWN_13[:1] if args.quick else DRAWN_13)
-    rows += run("drawn13", drawn, ["h4", "h3"] if args.quick else HEURISTICS)
+    syn_max = 10 if quick else 14
+    rows += run("synthetic", [(f"syn{n:02d}", synthetic(n)) for n in range(3, syn_max + 1)], HEURISTICS)
+    drawn = mat_grasps(data / "drawn", DRAWN_13[:1] if quick else DRAWN_13)
+    rows += run("drawn13", drawn, ["h4", "h3"] if quick else HEURISTICS)
 
     # margin objective: its cost per combination against the syngrasp one
-    sample = vizzy[:: 13 if args.quick else 1]
+    sample = vizzy[:: 13 if quick else 1]
     margin = run("vizzy132", sample, ["bf", "h4"], objective="margin")
     rows += margin
-    syn_rows = [r for r in rows if r["set"] == "vizzy132" and r["objective"] == "syngrasp" and r["method"] in ("bf", "h4") and r["grasp"] in {g for g, _ in sample}]
-    per = lambda rs: sum(r["seconds"] for r in rs) / max(1, sum(r["admissible"] for r in rs))  # noqa: E731
-    extra["margin_cost"] = (
-        f"On {len(sample)} Vizzy grasps (BF + H4): margin {1e6 * per(margin):.1f} µs per admissible combination, "
-        f"syngrasp {1e6 * per(syn_rows):.2f} µs ({per(margin) / per(syn_rows):.0f}x)."
-    )
+    names = {g for g, _ in sample}
+    syn_rows = [r for r in rows if r["set"] == "vizzy132" and r["objective"] == "syngrasp" and r["method"] in ("bf", "h4") and r["grasp"] in names]
+    per = lambda rs: 1e6 * sum(r["seconds"] for r in rs) / max(1, sum(r["admissible"] for r in rs))  # noqa: E731
+    extra["margin_cost"] = {"grasps": len(sample), "margin": per(margin), "syngrasp": per(syn_rows)}
 
-    # thread scaling
-    scal = [("synthetic nc=10 BF" if args.quick else "LargeDiameter BF", [synthetic(10)] if args.quick else [drawn[0][1]])]
-    extra["threads"] = []
-    for name, gs in scal:
-        secs = []
-        for th in (1, 2):
-            t = time.perf_counter()
-            _core.evaluate(gs, ["bf"], compat=True, threads=th)
-            secs.append(time.perf_counter() - t)
-        extra["threads"].append([name, fmt(secs[0]), fmt(secs[1]), f"{secs[0] / secs[1]:.2f}x"])
+    # thread scaling: one BF call on 1 thread, then on THREADS
+    name, grasp = ("synthetic nc=9 BF", synthetic(9)) if quick else ("LargeDiameter BF", drawn[0][1])
+    secs = [timed(lambda: _core.evaluate([grasp], ["bf"], compat=True, threads=th))[1] for th in (1, THREADS)]
+    extra["threads"] = [[name, f"{3 ** len(grasp['points']):,}", fmt(secs[0]), THREADS, fmt(secs[1]), f"{secs[0] / secs[1]:.2f}x"]]
 
-    if not args.quick:
-        extra["memory"] = [(n, peak_rss_mb(n)) for n in (8, 11, 14)]
-        # the 16-contact BF (43 M combinations)
-        t = time.perf_counter()
-        big = _core.evaluate([synthetic(16)], ["bf"], compat=True, max_combinations=3**16)
-        extra["threads"].append(["synthetic nc=16 BF (43,046,721 combinations)", "", fmt(time.perf_counter() - t), f"PGR {big['pgr'][0]:.4f}"])
+    extra["memory"] = [(n, *peak_memory(n)) for n in ((9,) if quick else (8, 11, 14))]
 
+    # the largest brute force: above the default --max-combinations in full mode
+    nc = 9 if quick else 16
+    big = run("largest", [(f"syn{nc}", synthetic(nc))], ["bf"], max_combinations=3**nc)[0]
+    extra["largest"] = [[f"synthetic nc={nc} BF", f"{big['combinations']:,}", THREADS, fmt(big["seconds"]), f"{big['pgr']:.4f}"]]
+
+    # the human-hand study: grasp table, then BF, H2, H3, H4 (the 12-contact BF in full mode)
+    cfg, hand = load_grasp_config(HUMAN_STUDY)
+    human = table_grasps(grasp_table(cfg, hand))
+    if quick:
+        human = [(g, d) for g, d in human if len(d["points"]) <= 9]
+    hum_rows, wall = timed(lambda: run("human", human, ["bf", "h2", "h3", "h4"]))
+    rows += hum_rows
+    extra["wall"].append(["human study, BF + H2 + H3 + H4", f"{len(human)} grasps, nc ≤ {max(len(d['points']) for _, d in human)}", THREADS, fmt(wall)])
+
+    # the pose grid, as shipped (per_side, kmax 5) and SPEC §9's symmetric count (kmax 10)
+    grid_cfg, grid_hand = load_posegrid_config(CUBE60)
+    if quick:  # the first row of cells (y = -25)
+        grid_cfg = grid_cfg.model_copy(update={"grid": grid_cfg.grid.model_copy(update={"y": grid_cfg.grid.y.model_copy(update={"stop": grid_cfg.grid.y.start})})})
+    extra["grid_best"] = []
+    for label, variation in (("per_side, kmax 5 (as shipped)", {}), ("symmetric, kmax 10 (SPEC §9)", {"method": "symmetric", "kmax": 10})):
+        cfg_v = grid_cfg.model_copy(update={"variation": grid_cfg.variation.model_copy(update=variation)})
+        grid, wall = timed(lambda: grid_table(cfg_v, grid_hand, threads=THREADS))
+        cells = f"{grid.num_rows} of 56" if quick else str(grid.num_rows)
+        extra["wall"].append([f"cube60.yaml grid, {label}", f"{cells} cells", THREADS, fmt(wall)])
+        b = best_rows(grid)
+        at = lambda r: f"({r['x_mm']:g}, {r['y_mm']:g})"  # noqa: E731
+        extra["grid_best"].append([label, cells, f"{at(b['pgr'])}, {b['pgr']['pgr']:.2f}",
+                                   f"{at(b['pgr_pose_var'])}, {b['pgr_pose_var']['pgr']:.2f}, {b['pgr_pose_var']['pos_var_mm']:.2f}, "
+                                   f"{b['pgr_pose_var']['rot_var_rad']:.2f}"])
+
+    # the shipped examples: BF in both frames, and the whole pgr_cli.evaluate of the file
+    examples = pq.read_table(EXAMPLES)
+    ex = table_grasps(examples)
+    pgr_by = {c: {r["grasp"]: r["pgr"] for r in run("examples", ex, ["bf"], compat=c)} for c in (False, True)}
+    extra["examples"] = [[g, len(d["points"]), f"{pgr_by[False][g]:.2f}", f"{pgr_by[True][g]:.2f}"] for g, d in ex]
+    _, wall = timed(lambda: pgr_cli.evaluate(EXAMPLES, heuristic=["bf", "h2", "h3", "h4"], threads=THREADS))
+    extra["wall"].append(["pgr_cli.evaluate(grasps/example.parquet), BF + H2 + H3 + H4", f"{examples.num_rows} grasps", THREADS, fmt(wall)])
+
+    extra["wall"].append(["this benchmark", extra["mode"] + " mode", THREADS, fmt(time.perf_counter() - t_start)])
     pq.write_table(pa.Table.from_pylist(rows), out_dir / "bench.parquet")
-    summary = summarise(rows, extra) + f"\nBenchmark wall time: {time.time() - t_start:.1f} s.\n"
+    summary = summarise(rows, extra)
     (out_dir / "summary.md").write_text(summary)
     print(summary)
-    print(f"peak RSS of this process: {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB", file=sys.stderr)
+    if args.update_readme:
+        update_readme(summary)
+        print(f"rewrote the {BEGIN} block of {README}", file=sys.stderr)
 
 
 if __name__ == "__main__":
