@@ -3,7 +3,6 @@ the Vizzy hand file (grasps/hands/vizzy.yaml)."""
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 import numpy as np
@@ -37,15 +36,15 @@ def test_hand_file_matches_reference(data_dir: Path) -> None:
         np.testing.assert_allclose(np.delete(hand["fingers"][f]["dh"], 2, axis=1), np.delete(finger.DHpars, 2, axis=1))
 
 
-def test_examples_valid_and_fast() -> None:
+def test_examples_valid() -> None:
+    """Every example row passes validation and evaluates (its wall time is a benchmark figure:
+    "Wall time of whole runs" in benchmarks/run.py)."""
     table = _fresh()
     assert 6 <= table.num_rows <= 8
     batches = list(read_grasps(table))  # every row passes validation
     ncs = [g["points"].shape[0] for b in batches for _, _, g in b]
     assert min(ncs) >= 4 and max(ncs) <= 8
-    start = time.perf_counter()
     res = pgr_cli.evaluate(table, heuristic=["bf", "h2", "h3", "h4"])
-    assert time.perf_counter() - start < 10
     pgr = {h: res.filter(pc.equal(res["heuristic"], h))["pgr"].to_numpy() for h in ("bf", "h2", "h3", "h4")}
     for h in ("h2", "h3", "h4"):
         assert np.all(pgr[h] <= pgr["bf"] * (1 + 1e-9))

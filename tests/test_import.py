@@ -45,7 +45,8 @@ def test_jacobian_equals_stored(imported) -> None:
     for path in paths:
         hand = _load(path)["hand"]
         row = rows[path.stem]
-        np.testing.assert_allclose(np.array(row["jacobian"]), hand.J, rtol=0, atol=1e-9, err_msg=path.name)
+        # measured over all 138 reference files: 2.9e-14 mm/rad
+        np.testing.assert_allclose(np.array(row["jacobian"]), hand.J, rtol=0, atol=1e-12, err_msg=path.name)
 
 
 def test_fields(imported) -> None:
