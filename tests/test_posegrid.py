@@ -103,6 +103,8 @@ def test_posegrid_reference_visible_pgr(data_dir: Path, hand) -> None:
 
 
 def test_excluded_cells_have_the_thumb_on_a_side_face(data_dir: Path, hand) -> None:
+    """The reason EXCLUDED gives, at each of its cells: the executed thumb tip (finger 1, link 3)
+    has a side-face normal (no z component), PGR is ~0, the reference above 10."""
     rows = {(int(r["x_mm"]), int(r["y_mm"])): float(r["pgr_bf"]) for r in _visible(data_dir)}
     cells = sorted(EXCLUDED)
     objects = []
