@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import signal
+import sys
 
 
 class PgrError(Exception):
@@ -63,8 +65,71 @@ class OptionError(PgrError):
         super().__init__(f"option {option}: {message}")
 
 
+class OutputError(PgrError):
+    """An output that could not be written, e.g. ``results.parquet: cannot write (No space left on device)``."""
+
+    def __init__(self, file: str | os.PathLike[str], message: str) -> None:
+        self.file = os.fspath(file)
+        self.message = message
+        super().__init__(f"{self.file}: {' '.join(message.split())}")
+
+
 class EvaluationFailed(PgrError):
     """Some (grasp, heuristic) pairs failed inside the core; their rows carry an ``error``
     (exit code 1, after the results file has been written)."""
 
     exit_code = 1
+
+
+# --- signals --------------------------------------------------------------------------------------
+
+STOP_SIGNALS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
+
+
+class Stopped(BaseException):
+    """SIGINT or SIGTERM, raised from the signal handler: outputs are cleaned up as the exception
+    unwinds (a BaseException, so no ``except Exception`` swallows it, and unlike
+    KeyboardInterrupt no library turns it into something else)."""
+
+    def __init__(self, signum: int = signal.SIGINT) -> None:
+        self.signum = signum
+        super().__init__(STOP_SIGNALS.get(signum, "stopped"))
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + int(self.signum)
+
+
+def _raise_stopped(signum: int, frame: object) -> None:
+    raise Stopped(signum)
+
+
+def catch_stop_signals() -> dict[int, object]:
+    """Make SIGINT and SIGTERM raise :class:`Stopped`; return the previous handlers (nothing
+    is changed outside the main thread, or for a signal the parent set to be ignored)."""
+    previous: dict[int, object] = {}
+    for signum in STOP_SIGNALS:
+        try:
+            if signal.getsignal(signum) is not signal.SIG_IGN:
+                previous[signum] = signal.signal(signum, _raise_stopped)
+        except ValueError:  # not the main thread
+            break
+    return previous
+
+
+def restore_signals(previous: dict[int, object]) -> None:
+    for signum, handler in previous.items():
+        signal.signal(signum, handler)  # type: ignore[arg-type]
+
+
+def report_stop(exc: BaseException) -> int:
+    """Print ``pgr: interrupted`` / ``pgr: terminated`` for a Stopped (or KeyboardInterrupt)
+    and return the exit code, 130 / 143. Further signals are ignored from here on."""
+    for signum in STOP_SIGNALS:
+        try:
+            signal.signal(signum, signal.SIG_IGN)
+        except ValueError:
+            break
+    stop = exc if isinstance(exc, Stopped) else Stopped(signal.SIGINT)
+    sys.stderr.write(f"pgr: {stop}\n")
+    return stop.exit_code

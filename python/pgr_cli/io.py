@@ -5,7 +5,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import tempfile
 from collections.abc import Iterator
 from typing import Any, Union
 
@@ -13,7 +12,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import _core
-from .errors import InputError
+from .errors import InputError, OutputError
+from .paths import check_input, make_folders, remove_folders, temp_name
 from .schema import GRASP_COLUMNS, check_grasp_schema, row_to_grasp
 
 log = logging.getLogger("pgr")
@@ -29,16 +29,20 @@ def source_label(source: GraspSource) -> str:
 
 
 def open_parquet(path: str | os.PathLike[str]) -> pq.ParquetFile:
-    """Open a Parquet file; InputError naming the file when it is missing or not Parquet."""
+    """Open a Parquet file; InputError naming the file when it is missing, not a regular file,
+    not Parquet, or has two columns of the same name."""
     label = os.fspath(path)
-    if not os.path.exists(label):
-        raise InputError(label, "no such file")
-    if os.path.isdir(label):
-        raise InputError(label, "is a directory, not a Parquet file")
+    check_input(label)
     try:
-        return pq.ParquetFile(label)
+        pf = pq.ParquetFile(label)
     except (pa.ArrowException, OSError) as e:
         raise InputError(label, f"not a Parquet file ({e})") from None
+    seen: set[str] = set()
+    for name in pf.schema_arrow.names:
+        if name in seen:
+            raise InputError(label, "the file has two columns of this name", field=name)
+        seen.add(name)
+    return pf
 
 
 def read_table(path: str | os.PathLike[str]) -> pa.Table:
@@ -133,25 +137,52 @@ def _umask() -> int:
     return mask
 
 
+def _new_temp(target: str) -> str:
+    """Create the (empty) temporary file of ``target``, beside it."""
+    folder, name = os.path.split(target)
+    while True:
+        tmp = os.path.join(folder, temp_name(name))
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+            return tmp
+        except FileExistsError:
+            continue
+
+
+@contextlib.contextmanager
+def _as_output_error(label: str, doing: str) -> Iterator[None]:
+    try:
+        yield
+    except OSError as e:
+        raise OutputError(label, f"cannot {doing} ({e.strerror or e})") from None
+
+
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike[str]) -> Iterator[str]:
     """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically.
 
-    On any exception (KeyboardInterrupt included) the temporary file is removed and a previous
-    ``path`` is left untouched.
+    Missing folders are created here, when the output is written. On any exception
+    (KeyboardInterrupt and signals included) the temporary file and the folders this call
+    created are removed, and a previous ``path`` is left untouched. The path should have passed
+    ``paths.check_output`` before any work; an OSError here still becomes one OutputError line.
     """
-    target = os.path.abspath(os.fspath(path))
-    folder = os.path.dirname(target)
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=os.path.basename(target) + ".tmp", dir=folder)
-    os.close(fd)
+    label = os.fspath(path)
+    target = os.path.abspath(label)
+    with _as_output_error(label, "create its folder"):
+        created = make_folders(os.path.dirname(target))
     try:
-        yield tmp
-        os.chmod(tmp, 0o666 & ~_umask())
-        os.replace(tmp, target)
+        with _as_output_error(label, "write"):
+            tmp = _new_temp(target)
+        try:
+            yield tmp
+            with _as_output_error(label, "write"):  # e.g. a directory made at that name since the check
+                os.chmod(tmp, 0o666 & ~_umask())
+                os.replace(tmp, target)
+        finally:
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
     except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
+        remove_folders(created)
         raise
 
 

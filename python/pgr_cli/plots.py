@@ -81,7 +81,6 @@ def _ratio_vs_nc(plt, a: Aligned, table: pa.Table):
 def write_plots(a: Aligned, table: pa.Table, folder: str | os.PathLike[str]) -> list[str]:
     """Write the three PNGs into ``folder``; ``table`` is the output of ``compare``."""
     plt = _pyplot()
-    os.makedirs(folder, exist_ok=True)
     figures = (
         _per_grasp(plt, a, a.pgr, "PGR", "PGR per grasp", log=False),
         _per_grasp(plt, a, a.seconds, "seconds", "Time per grasp", log=True),

@@ -17,6 +17,7 @@ import pyarrow as pa
 from . import _core
 from .errors import InputError
 from .io import atomic_parquet_writer, checked_grasp
+from .paths import check_input, check_output
 from .schema import GRASP_SCHEMA
 
 log = logging.getLogger("pgr")
@@ -36,6 +37,8 @@ def find_mat_files(paths: Iterable[str | os.PathLike[str]]) -> list[str]:
             files.append(p)
         else:
             raise InputError(p, "no such file or folder")
+    for f in files:
+        check_input(f)
     return files
 
 
@@ -177,9 +180,11 @@ def import_syngrasp(
 ) -> int:
     """Convert ``.mat`` files / folders to one grasp Parquet file (written atomically).
 
-    Returns the number of grasps. Raises InputError (nothing written) on any bad file.
+    Returns the number of grasps. Raises InputError (nothing written) on any bad file, and
+    OptionError for an output that may not be written (e.g. one of the inputs).
     """
     files = find_mat_files(paths)
+    check_output(output, {f: "the input file" for f in files})
     count = 0
     with atomic_parquet_writer(output, GRASP_SCHEMA) as writer:
         for chunk in _chunks(iter_rows(files, advance), _BATCH):
