@@ -50,17 +50,25 @@ def compat_flag(compat: bool | str | None) -> bool:
     return bool(compat)
 
 
-def check_bounds(mu: float | None, fmin: float | None, fmax: float | None) -> None:
-    """Reject out-of-range friction/force options (None = take them from the file)."""
+BOUND_OPTIONS = {"mu": "--mu", "fmin": "--fmin", "fmax": "--fmax"}
+
+
+def check_bounds(
+    mu: float | None, fmin: float | None, fmax: float | None, names: dict[str, str] = BOUND_OPTIONS
+) -> None:
+    """Reject out-of-range friction/force values (None = take them from the file).
+
+    The one rule for the options of ``evaluate`` and the keys of a ``grasp``/``posegrid``
+    config; ``names`` says how the OptionError names them (the options, or a config's keys)."""
     if mu is not None and not (math.isfinite(mu) and mu > 0):
-        raise OptionError("--mu", f"must be a finite number > 0, got {mu}")
+        raise OptionError(names["mu"], f"must be a finite number > 0, got {mu}")
     if fmin is not None and not (math.isfinite(fmin) and fmin >= 0):
-        raise OptionError("--fmin", f"must be a finite number >= 0, got {fmin}")
+        raise OptionError(names["fmin"], f"must be a finite number >= 0, got {fmin}")
     if fmax is not None and not math.isfinite(fmax):
-        raise OptionError("--fmax", f"must be a finite number, got {fmax}")
+        raise OptionError(names["fmax"], f"must be a finite number, got {fmax}")
     if fmax is not None and fmax <= (fmin if fmin is not None else 0.0):
-        lower = f"--fmin {fmin}" if fmin is not None else "0"
-        raise OptionError("--fmax", f"must be > {lower}, got {fmax}")
+        lower = f"{names['fmin']} {fmin}" if fmin is not None else "0"
+        raise OptionError(names["fmax"], f"must be > {lower}, got {fmax}")
 
 
 @dataclass(frozen=True)

@@ -7,55 +7,143 @@ exit code 2). The models convert to the plain dicts the Rust core takes (``_core
 
 from __future__ import annotations
 
+import codecs
 import math
 import os
 from pathlib import Path
-from typing import Any, Literal, Optional
+from typing import Annotated, Any, Literal, Optional
 
 import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, ValidationError, field_validator, model_validator
 
-from .errors import InputError
+from .api import check_bounds
+from .errors import InputError, OptionError
+from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES, MAX_ALIAS_VALUES, MAX_YAML_BYTES
+from .paths import check_input
+from .schema import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU
 
 Path3 = tuple[float, float, float]
 
 
 # --- YAML with line numbers -------------------------------------------------------------------
 
-def _construct(node: yaml.Node, path: tuple, lines: dict[tuple, int], loader: yaml.SafeLoader) -> Any:
-    lines.setdefault(path, node.start_mark.line + 1)
-    if isinstance(node, yaml.MappingNode):
-        out = {}
-        for k, v in node.value:
-            key = loader.construct_object(k, deep=True)
-            lines[path + (key,)] = k.start_mark.line + 1
-            out[key] = _construct(v, path + (key,), lines, loader)
-        return out
-    if isinstance(node, yaml.SequenceNode):
-        return [_construct(v, path + (i,), lines, loader) for i, v in enumerate(node.value)]
-    return loader.construct_object(node, deep=True)
+_MAP_TAG, _SEQ_TAG = "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"
+
+
+class _YamlProblem(Exception):
+    def __init__(self, line: int, message: str) -> None:
+        super().__init__(f"line {line}: {message}")
+
+
+class _Builder:
+    """The Python value of a composed YAML node graph, with the line of every key path.
+
+    PyYAML's SafeLoader parses (and constructs the scalars); the collections are built here,
+    so that a duplicate key (refused, naming both lines), a non-scalar key, a collection that
+    contains itself (a recursive alias) and an alias bomb (aliases repeating more than
+    MAX_ALIAS_VALUES values) stop with one located line instead of silently or by exhaustion.
+    """
+
+    def __init__(self, loader: yaml.SafeLoader) -> None:
+        self.loader = loader
+        self.lines: dict[tuple, int] = {}
+        self.seen: set[int] = set()  # nodes built at least once
+        self.open: set[int] = set()  # collections being built (the current branch)
+        self.built = 0  # values built, alias repeats included
+
+    def build(self, node: yaml.Node, path: tuple = ()) -> Any:
+        line = node.start_mark.line + 1
+        self.lines.setdefault(path, line)
+        self.built += 1
+        self.seen.add(id(node))
+        if self.built - len(self.seen) > MAX_ALIAS_VALUES:
+            raise _YamlProblem(line, f"aliases repeat more than {MAX_ALIAS_VALUES:,} values (an alias bomb?); refused")
+        if isinstance(node, yaml.ScalarNode):
+            return self.scalar(node)
+        if id(node) in self.open:
+            raise _YamlProblem(line, "recursive alias: a list or mapping contains itself")
+        if node.tag not in (_MAP_TAG, _SEQ_TAG):
+            raise _YamlProblem(line, f"tag {node.tag!r} is not supported here")
+        self.open.add(id(node))
+        try:
+            if isinstance(node, yaml.SequenceNode):
+                return [self.build(v, path + (i,)) for i, v in enumerate(node.value)]
+            out: dict[Any, Any] = {}
+            first: dict[Any, int] = {}
+            for k, v in node.value:
+                key_line = k.start_mark.line + 1
+                if not isinstance(k, yaml.ScalarNode):
+                    raise _YamlProblem(key_line, "a key must be a plain value (a name or a number), not a list or mapping")
+                key = self.scalar(k)
+                if key in first:
+                    raise _YamlProblem(key_line, f"key {key!r} is repeated (first at line {first[key]})")
+                first[key] = key_line
+                self.lines[path + (key,)] = key_line
+                out[key] = self.build(v, path + (key,))
+            return out
+        finally:
+            self.open.discard(id(node))
+
+    def scalar(self, node: yaml.ScalarNode) -> Any:
+        try:
+            return self.loader.construct_object(node, deep=True)
+        except (ValueError, OverflowError) as e:  # e.g. the date 2001-13-01
+            raise _YamlProblem(node.start_mark.line + 1, f"cannot read the value {node.value!r}: {e}") from None
+
+
+def _read_text(path: str | os.PathLike[str]) -> str:
+    check_input(path)
+    try:
+        with open(path, "rb") as f:
+            data = f.read(MAX_YAML_BYTES + 1)
+    except OSError as e:
+        raise InputError(path, f"cannot read: {e.strerror or e}") from None
+    if len(data) > MAX_YAML_BYTES:
+        raise InputError(path, f"larger than {MAX_YAML_BYTES // 2**20} MiB: refused (not a config or hand file?)")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        utf16 = data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE))
+        hint = "the file is UTF-16: save it as UTF-8" if utf16 else "save the file as UTF-8"
+        raise InputError(path, f"line {line}: not UTF-8 text (byte 0x{data[e.start]:02x}); {hint}") from None
+
+
+def _yaml_problem(e: yaml.YAMLError, text: str) -> str:
+    mark = getattr(e, "problem_mark", None)
+    if mark is not None:
+        context, where = getattr(e, "context", None), getattr(e, "context_mark", None)
+        if context and where is not None:
+            context += f" (line {where.line + 1})"
+        problem = ", ".join(p for p in (context, getattr(e, "problem", None)) if p) or str(e)
+        return f"line {mark.line + 1}: not valid YAML: {problem}"
+    if isinstance(e, yaml.reader.ReaderError):
+        line = text.count("\n", 0, e.position) + 1
+        return f"line {line}: character {e.character:#06x} is not allowed in YAML"
+    return f"not valid YAML: {e}"
 
 
 def load_yaml(path: str | os.PathLike[str]) -> tuple[Any, dict[tuple, int]]:
-    """The document of ``path`` and the line of every key path in it."""
+    """The document of ``path`` and the line of every key path in it (InputError otherwise)."""
+    text = _read_text(path)
+    loader = None
     try:
-        text = Path(path).read_text()
-    except OSError as e:
-        raise InputError(path, f"cannot read: {e.strerror or e}") from None
-    loader = yaml.SafeLoader(text)
-    try:
+        loader = yaml.SafeLoader(text)
         node = loader.get_single_node()
         if node is None:
             raise InputError(path, "line 1: the file is empty")
-        lines: dict[tuple, int] = {}
-        return _construct(node, (), lines, loader), lines
+        builder = _Builder(loader)
+        return builder.build(node), builder.lines
     except yaml.YAMLError as e:
-        mark = getattr(e, "problem_mark", None)
-        where = f"line {mark.line + 1}: " if mark is not None else ""
-        raise InputError(path, f"{where}not valid YAML: {getattr(e, 'problem', None) or e}") from None
+        raise InputError(path, _yaml_problem(e, text)) from None
+    except _YamlProblem as e:
+        raise InputError(path, str(e)) from None
+    except RecursionError:
+        raise InputError(path, "lists or mappings nested too deeply") from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def _config_error(file: str | os.PathLike[str], lines: dict[tuple, int], loc: tuple, message: str) -> InputError:
@@ -78,8 +166,17 @@ def _validate(model: type[BaseModel], file: str | os.PathLike[str]) -> tuple[Any
         raise _config_error(file, lines, loc, msg) from None
 
 
+MAX_INT = 2**31 - 1  # every integer key is bounded (the core takes 32-bit counts and labels)
+Count = Annotated[int, Field(ge=1, le=MAX_INT)]
+Label = Annotated[int, Field(ge=0, le=MAX_INT)]
+Alpha = Annotated[float, Field(ge=0, le=1, description="fraction of a link in [0, 1]; SPEC §11 puts contacts at 0, a link's start")]
+
+
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    """Base of every config and hand-file model: unknown keys are refused, and so is a
+    non-finite number (.nan, .inf) in any float, at any depth."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 # --- hand files --------------------------------------------------------------------------------
@@ -146,7 +243,7 @@ class ClosingSpec(_Strict):
     stop_step: float = Field(0.00875, gt=0)
     max_motor: float = 3.14
     restart_step: float = Field(0.0175, gt=0)
-    max_rounds: int = Field(1000, ge=1)
+    max_rounds: Count = Field(1000, le=1_000_000)
     slow_down: list[SlowDownSpec] = []
     palm: bool = True
 
@@ -258,23 +355,22 @@ class ObjectSpec(_Strict):
 class _Common(_Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
+    _hand_file: str = PrivateAttr("")
 
     hand: str = Field(description="hand file, relative to this file")
     object: Optional[ObjectSpec] = None
-    mu: float = Field(0.8, gt=0)
-    fmin: float = Field(1.0, ge=0)
-    fmax: float = Field(30.0, gt=0)
+    mu: float = Field(DEFAULT_MU, description="checked by api.check_bounds, as the options of pgr evaluate")
+    fmin: float = DEFAULT_FMIN
+    fmax: float = DEFAULT_FMAX
     reference_quirks: bool = Field(True, description="ring finger tested at the previous pose (SPEC §8)")
-
-    @model_validator(mode="after")
-    def _forces(self) -> "_Common":
-        if self.fmax <= self.fmin:
-            raise ValueError("fmax must be > fmin")
-        return self
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the file this config was read from."""
         return _config_error(self._file, self._lines, loc, message)
+
+    def inputs(self) -> dict[str, str]:
+        """The files the run reads, with their roles (for ``paths.check_output``)."""
+        return {self._file: "the config", self._hand_file: "the hand file"}
 
 
 class PoseSpec(_Strict):
@@ -286,7 +382,7 @@ class PoseSpec(_Strict):
 
 class ContactGraspSpec(_Strict):
     id: str
-    contacts: list[tuple[int, int, float]] = Field(min_length=1, description="(finger, link, alpha); link 0 = palm")
+    contacts: list[tuple[Label, Label, Alpha]] = Field(min_length=1, description="(finger, link, alpha); link 0 = palm")
     center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
     normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
 
@@ -295,6 +391,21 @@ class ContactGraspSpec(_Strict):
         if self.normals is not None and len(self.normals) != len(self.contacts):
             raise ValueError(f"{len(self.normals)} normals for {len(self.contacts)} contacts")
         return self
+
+
+def _whole_steps(span: float, step: float) -> int | float:
+    """floor(span / step), as the core counts steps (1e-9 slack); +inf when it overflows."""
+    ratio = span / step
+    return math.floor(ratio + 1e-9) if math.isfinite(ratio) else math.inf
+
+
+def _shown(n: int | float) -> str:
+    return f"{n:,}" if n < 10**15 else "more than 10^15"
+
+
+def _check_limit(cfg: "_Common", loc: tuple, count: int | float, limit: int, what: str, option: str) -> None:
+    if count > limit:
+        raise cfg.error(loc, f"{what.format(_shown(count))}, over {option} {limit:,}; raise the option to run it")
 
 
 class GraspConfig(_Common):
@@ -313,6 +424,11 @@ class GraspConfig(_Common):
             raise ValueError("'poses' need an 'object' (at the top or in every pose)")
         return self
 
+    def check_limits(self, max_poses: int = DEFAULT_MAX_POSES) -> None:
+        """Refuse more than ``max_poses`` poses (or contact grasps)."""
+        key, items = ("poses", self.poses) if self.poses is not None else ("contact_grasps", self.contact_grasps)
+        _check_limit(self, (key,), len(items or ()), max_poses, f"{{}} {key.replace('_', ' ')}", "--max-poses")
+
 
 class RangeSpec(_Strict):
     start: float
@@ -325,9 +441,12 @@ class RangeSpec(_Strict):
             raise ValueError("stop must be >= start")
         return self
 
+    def count(self) -> int | float:
+        """Number of values (stop included), computed, not listed: +inf when it overflows."""
+        return _whole_steps(self.stop - self.start, self.step) + 1
+
     def values(self) -> np.ndarray:
-        n = int(math.floor((self.stop - self.start) / self.step + 1e-9))
-        return self.start + self.step * np.arange(n + 1)
+        return self.start + self.step * np.arange(self.count())
 
 
 class GridSpec(_Strict):
@@ -340,13 +459,23 @@ class VariationSpec(_Strict):
     method: Literal["symmetric", "window", "per_side"] = "symmetric"
     pos_step_mm: float = Field(3.0, gt=0)
     rot_step_deg: float = Field(1.6, gt=0)
-    kmax: int = Field(10, ge=1)
+    kmax: Count = 10
     psi: float = Field(3.0, ge=0)
     palm_lift: Optional[bool] = Field(None, description="default: true for power grasps (object on the palm)")
     window_pos_half_mm: float = Field(5.0, gt=0)
     window_pos_step_mm: float = Field(1.0, gt=0)
     window_rot_half_deg: float = Field(5.0, gt=0)
     window_rot_step_deg: float = Field(1.0, gt=0)
+
+    def samples_per_cell(self, precision: bool) -> int | float:
+        """Most grasp executions of one cell: the initial pose, then up to n displaced poses on
+        each side of each varied axis (x, y, z if precision; roll, pitch, yaw)."""
+        if self.method == "window":
+            n_pos = _whole_steps(self.window_pos_half_mm, self.window_pos_step_mm)
+            n_rot = _whole_steps(self.window_rot_half_deg, self.window_rot_step_deg)
+        else:
+            n_pos = n_rot = self.kmax
+        return 1 + 2 * ((3 if precision else 2) * n_pos + 3 * n_rot)
 
 
 class PosegridConfig(_Common):
@@ -358,6 +487,18 @@ class PosegridConfig(_Common):
     objective: Literal["syngrasp", "margin"] = "syngrasp"
     compat: Optional[Literal["syngrasp"]] = None
     plot_cell: Optional[tuple[float, float]] = Field(None, description="(x, y) of the 3D picture; default: best PGRPoseVar")
+
+    def n_cells(self) -> int | float:
+        return self.grid.x.count() * self.grid.y.count()
+
+    def check_limits(self, max_cells: int = DEFAULT_MAX_CELLS, max_samples: int = DEFAULT_MAX_SAMPLES) -> None:
+        """Refuse, before anything is allocated, a grid with more than ``max_cells`` cells or a
+        variation of more than ``max_samples`` grasp executions per cell."""
+        x, y = self.grid.x.count(), self.grid.y.count()
+        sizes = f"{x:,} x {y:,} = " if x * y < 10**15 else ""
+        _check_limit(self, ("grid",), x * y, max_cells, sizes + "{} cells", "--max-cells")
+        samples = self.variation.samples_per_cell(self.grasp_type == "precision")
+        _check_limit(self, ("variation",), samples, max_samples, "up to {} grasp executions per cell", "--max-samples")
 
     def centers(self) -> np.ndarray:
         xs, ys = self.grid.x.values(), self.grid.y.values()
@@ -383,9 +524,16 @@ class PosegridConfig(_Common):
 def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
     cfg, lines = _validate(model, path)
     cfg._file, cfg._lines = os.fspath(path), lines
+    try:
+        check_bounds(cfg.mu, cfg.fmin, cfg.fmax, names={k: k for k in ("mu", "fmin", "fmax")})
+    except OptionError as e:
+        raise cfg.error((e.option,), e.message) from None
     hand_path = Path(path).parent / cfg.hand
-    if not hand_path.is_file():
-        raise _config_error(path, lines, ("hand",), f"hand file {hand_path} not found")
+    try:
+        check_input(hand_path)
+    except InputError as e:
+        raise cfg.error(("hand",), f"hand file {hand_path}: {e.message}") from None
+    cfg._hand_file = os.fspath(hand_path)
     return cfg, load_hand(hand_path)
 
 

@@ -3,6 +3,7 @@ plots. No numerical work here: grasp execution, PGR and the variations run in ``
 
 from __future__ import annotations
 
+import logging
 import os
 from typing import Any, Callable, Optional
 
@@ -11,8 +12,12 @@ import pyarrow as pa
 
 from . import _core
 from .config import GraspConfig, HandSpec, PosegridConfig
+from .errors import InputError
+from .io import checked_grasp
+from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .schema import GRASP_SCHEMA, Column
 
+log = logging.getLogger("pgr")
 _F64 = pa.float64()
 
 GRID_COLUMNS: tuple[Column, ...] = (
@@ -68,6 +73,28 @@ def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig
     }
 
 
+# contact-grasp fields of the core -> the key of a contact_grasps entry that holds them
+_CONTACT_KEYS = {"contacts": "contacts", "points": "contacts", "center": "center", "normals": "normals"}
+
+
+def _contact_loc(index: int, field: str | None) -> tuple:
+    key = _CONTACT_KEYS.get(field or "")
+    return ("contact_grasps", index) + ((key,) if key else ())
+
+
+def _checked_row(cfg: GraspConfig, loc: tuple, row: dict[str, Any]) -> dict[str, Any]:
+    """``row`` after the very check ``pgr evaluate`` makes of every grasp-file row
+    (``io.checked_grasp``): what ``pgr grasp`` writes, ``pgr evaluate`` accepts."""
+    try:
+        _, warnings = checked_grasp(row)
+    except InputError as e:
+        where = _contact_loc(loc[1], e.field) if loc[0] == "contact_grasps" else loc
+        raise cfg.error(where, f"grasp '{row['grasp_id']}': field '{e.field}': {e.message}") from None
+    for w in warnings:
+        log.warning("%s", cfg.error(loc, f"grasp '{row['grasp_id']}': {w}"))
+    return row
+
+
 def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str, Any], str]]:
     """(id, run, source) of the contact grasps of a config (``_core.contact_grasps``)."""
     motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(hand.motors))
@@ -84,19 +111,20 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
     try:
         runs = _core.contact_grasps(hand.core(), np.array(motors, dtype=np.float64), grasps, cfg.mu, cfg.fmin, cfg.fmax)
     except _core.GraspInputError as e:
-        key = e.field if e.field in ("contacts", "center", "normals") else None
-        loc = ("contact_grasps", e.index) + ((key,) if key else ())
-        raise cfg.error(loc, f"grasp '{cfg.contact_grasps[e.index].id}': {e.message}") from None
+        raise cfg.error(_contact_loc(e.index, e.field), f"grasp '{cfg.contact_grasps[e.index].id}': {e.message}") from None
     pose = "({})".format(", ".join(f"{m:g}" for m in motors))
     return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
 
 
-def grasp_table(cfg: GraspConfig, hand: HandSpec) -> pa.Table:
+def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_POSES) -> pa.Table:
     """Execute every pose of a ``pgr grasp`` config (or build its contact grasps); rows in the
-    grasp schema."""
+    grasp schema, each checked as ``pgr evaluate`` checks it."""
+    cfg.check_limits(max_poses)
     nq = 1 + sum(len(f.joints) for f in hand.fingers)
     if cfg.contact_grasps is not None:
-        return pa.Table.from_pylist([_grasp_row(gid, run, nq, len(hand.motors), cfg, src) for gid, run, src in _contact_rows(cfg, hand)], schema=GRASP_SCHEMA)
+        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, nq, len(hand.motors), cfg, src))
+                for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
+        return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
     runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)
     rows = []
@@ -107,13 +135,15 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec) -> pa.Table:
         obj = pose.object or cfg.object
         src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
             hand.name, obj.type, *pose.center, *pose.rpy_deg)
-        rows.append(_grasp_row(pose.id, run, nq, len(hand.motors), cfg, src))
+        rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, nq, len(hand.motors), cfg, src)))
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
 
 
 def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
-               progress: Optional[Callable[[int, int], None]] = None) -> pa.Table:
-    """Run the pose-variation study of a ``pgr posegrid`` config."""
+               progress: Optional[Callable[[int, int], None]] = None,
+               max_cells: int = DEFAULT_MAX_CELLS, max_samples: int = DEFAULT_MAX_SAMPLES) -> pa.Table:
+    """Run the pose-variation study of a ``pgr posegrid`` config (sizes checked first)."""
+    cfg.check_limits(max_cells, max_samples)
     cols = _core.posegrid(
         hand.core(),
         cfg.object.core(),
@@ -242,7 +272,6 @@ def write_grid_plots(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table, folder
     from .plots import _pyplot
 
     plt = _pyplot()
-    os.makedirs(folder, exist_ok=True)
     paths = [os.path.join(folder, name) for name in PLOT_FILES]
     specs = (("pgr_pose_var", "PGRPoseVar", "mm rad"), ("pgr", "PGR", ""), ("pos_var_mm", "position variation", "mm"),
              ("rot_var_rad", "rotation variation", "rad"))

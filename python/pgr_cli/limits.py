@@ -1,0 +1,9 @@
+"""The caps on what one run reads and computes (README, "Exit codes"). The per-run caps are
+the defaults of the options of the same names (``--max-poses`` ...), which raise them."""
+
+MAX_YAML_BYTES = 16 * 2**20  # a config or hand file is a few kB: refuse anything over 16 MiB
+MAX_ALIAS_VALUES = 100_000  # values that YAML aliases may add by repeating what they point to
+
+DEFAULT_MAX_POSES = 100_000  # pgr grasp: poses (or contact grasps) of a config
+DEFAULT_MAX_CELLS = 100_000  # pgr posegrid: cells of the grid
+DEFAULT_MAX_SAMPLES = 10_000  # pgr posegrid: grasp executions per cell (initial + displaced poses)
