@@ -4,31 +4,49 @@ Python API::
 
     import pgr_cli
     results = pgr_cli.evaluate("grasps.parquet", heuristic=["bf", "h4"])  # -> pyarrow.Table
+
+The names below are imported on first use, so that ``pgr`` starts (and installs its signal
+handlers) before numpy and pyarrow are loaded.
 """
 
-from importlib.metadata import PackageNotFoundError, version as _version
+from importlib import import_module
 
-from .api import Settings, evaluate, iter_evaluate
-from .compare import compare
-from .errors import InputError, OptionError, PgrError
-from .io import read_grasps
-from .schema import GRASP_SCHEMA, RESULTS_SCHEMA, row_to_grasp
+_EXPORTS = {
+    "GRASP_SCHEMA": "schema",
+    "RESULTS_SCHEMA": "schema",
+    "row_to_grasp": "schema",
+    "InputError": "errors",
+    "OptionError": "errors",
+    "PgrError": "errors",
+    "Settings": "api",
+    "evaluate": "api",
+    "iter_evaluate": "api",
+    "compare": "compare",
+    "read_grasps": "io",
+}
 
-try:
-    __version__ = _version("pgr")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0+unknown"
+__all__ = sorted(_EXPORTS)
 
-__all__ = [
-    "GRASP_SCHEMA",
-    "RESULTS_SCHEMA",
-    "InputError",
-    "OptionError",
-    "PgrError",
-    "Settings",
-    "compare",
-    "evaluate",
-    "iter_evaluate",
-    "read_grasps",
-    "row_to_grasp",
-]
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("pgr")
+    except PackageNotFoundError:  # running from a source tree
+        return "0+unknown"
+
+
+def __getattr__(name: str) -> object:
+    if name == "__version__":
+        value = _version()
+    elif name in _EXPORTS:
+        value = getattr(import_module(f".{_EXPORTS[name]}", __name__), name)
+    else:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_EXPORTS, "__version__"])

@@ -1,11 +1,11 @@
-"""The ``pgr`` command line (Typer). Exit codes: 0 ok, 2 bad input or options, 130 interrupted."""
+"""The ``pgr`` command line (Typer). Exit codes: 0 ok, 2 bad input or options, 130 interrupted,
+143 terminated. The program's entry point is ``__main__.main``."""
 
 from __future__ import annotations
 
 import functools
 import logging
 import os
-import signal
 import sys
 import time
 from enum import Enum
@@ -14,7 +14,8 @@ from typing import Annotated, Any, Callable, Optional
 
 import typer
 
-from .errors import EvaluationFailed, InputError, OptionError, PgrError
+from .errors import EvaluationFailed, InputError, PgrError, Stopped, catch_stop_signals, report_stop, restore_signals
+from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
     from typer import TyperException as _ClickError
@@ -32,27 +33,14 @@ app = typer.Typer(
 )
 
 
-class Interrupted(Exception):
-    """Ctrl-C inside a command (kept apart from KeyboardInterrupt, which Typer swallows)."""
-
-
-class Terminated(BaseException):
-    """SIGTERM: raised from the signal handler, so outputs are cleaned up as on Ctrl-C (a
-    BaseException, so that no ``except Exception`` turns it into another error)."""
-
-
-def _terminate(signum, frame) -> None:
-    raise Terminated()
-
-
 def _command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     def register(func: Callable[..., Any]) -> Callable[..., Any]:
         @functools.wraps(func)
         def wrapper(*args: Any, **kwargs: Any) -> Any:
             try:
                 return func(*args, **kwargs)
-            except KeyboardInterrupt:
-                raise Interrupted() from None
+            except KeyboardInterrupt:  # the core's own cancellation; Typer would swallow it
+                raise Stopped() from None
 
         return app.command(name)(wrapper)
 
@@ -65,10 +53,28 @@ def _stderr():
     return Console(stderr=True)
 
 
+# Off a terminal (a file, a pipe) tables are printed whole: rich would cut them to 80 columns.
+_FILE_WIDTH = 1000
+
+
 def _stdout():
     from rich.console import Console
 
-    return Console()
+    class Stdout(Console):
+        def on_broken_pipe(self) -> None:
+            """The reader has gone (``pgr compare ... | head -1``): go quiet and let the run
+            finish (its files) with its own exit code, as CLI tools do on EPIPE (rich's
+            default exits with code 1)."""
+            self.quiet = True
+            try:
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())  # the interpreter's last flush too
+                os.close(devnull)
+            except (OSError, ValueError, AttributeError):  # a stdout without a descriptor (tests)
+                pass
+
+    console = Stdout()
+    return console if console.is_terminal else Stdout(width=_FILE_WIDTH)
 
 
 class Heuristic(str, Enum):
@@ -122,10 +128,6 @@ def _progress(console):
     )
 
 
-def _same_file(a: Path, b: Path) -> bool:
-    return a.exists() and b.exists() and os.path.samefile(a, b)
-
-
 @_command("evaluate")
 def evaluate_cmd(
     grasps: Annotated[Path, typer.Argument(help="grasp file (Parquet, see README)", show_default=False)],
@@ -153,6 +155,7 @@ def evaluate_cmd(
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
     from .io import atomic_parquet_writer, count_rows
+    from .paths import check_output
     from .schema import RESULTS_SCHEMA
 
     settings = Settings(
@@ -168,8 +171,7 @@ def evaluate_cmd(
         max_combinations=max_combinations,
     )
     out = output if output is not None else grasps.with_name(f"{grasps.stem}_results.parquet")
-    if _same_file(out, grasps):
-        raise OptionError("-o", f"{out} is the input file")
+    check_output(out, {grasps: "the input file"})
     n_grasps = count_rows(grasps)
     if n_grasps == 0:
         raise InputError(os.fspath(grasps), "the file holds no grasps (0 rows)")
@@ -280,7 +282,14 @@ def compare_cmd(
     """Mean % error, % equal and time ratio of each heuristic against the baseline."""
     from .compare import align, compare, print_comparison
     from .io import atomic_write_table, read_table
+    from .paths import check_output, check_plots
+    from .plots import PLOT_FILES
 
+    inputs = {results: "the results file"}
+    if output is not None:
+        check_output(output, inputs)
+    if plots is not None:
+        check_plots(plots, PLOT_FILES, {**inputs, **({output: "the -o output"} if output is not None else {})})
     table = read_table(results)
     stats = compare(table, baseline, os.fspath(results))
     console = _stdout()
@@ -299,14 +308,19 @@ def compare_cmd(
 def grasp_cmd(
     config: Annotated[Path, typer.Argument(help="grasp config (YAML: hand, object, poses; see README)", show_default=False)],
     output: Annotated[Path, typer.Option("-o", "--output", help="grasp file to write", show_default=False)],
+    max_poses: Annotated[
+        int, typer.Option(parser=parse_count, metavar="N", help="refuse configs with more poses (or contact grasps)")
+    ] = DEFAULT_MAX_POSES,
 ) -> None:
     """Close the hand on the object at each pose of CONFIG; write the grasps (grasp schema)."""
     from .config import load_grasp_config
     from .io import atomic_write_table
+    from .paths import check_output
     from .posegrid import grasp_table
 
     cfg, hand = load_grasp_config(config)
-    table = grasp_table(cfg, hand)
+    check_output(output, cfg.inputs())
+    table = grasp_table(cfg, hand, max_poses)
     atomic_write_table(table, output)
     _stdout().print(f"wrote {table.num_rows} grasps to {output}")
 
@@ -322,21 +336,30 @@ def posegrid_cmd(
         Optional[Compat], typer.Option(help="syngrasp: reference quirk (state-2 keeps world z); none: off (default: the file)")
     ] = None,
     threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
+    max_cells: Annotated[int, typer.Option(parser=parse_count, metavar="N", help="refuse larger grids")] = DEFAULT_MAX_CELLS,
+    max_samples: Annotated[
+        int, typer.Option(parser=parse_count, metavar="N", help="refuse variations with more grasp executions per cell")
+    ] = DEFAULT_MAX_SAMPLES,
 ) -> None:
     """PGR, PosVar, RotVar and PGRPoseVar of the grasps executed over a grid of object poses."""
     from .config import load_posegrid_config
     from .io import atomic_write_table
-    from .posegrid import best_rows, grid_table, write_grid_plots
+    from .paths import check_output, check_plots
+    from .posegrid import PLOT_FILES, best_rows, grid_table, write_grid_plots
 
     cfg, hand = load_posegrid_config(config)
+    check_output(output, cfg.inputs())
+    if plots is not None:
+        check_plots(plots, PLOT_FILES, {**cfg.inputs(), output: "the -o output"})
     overrides = {k: v.value for k, v in (("heuristic", heuristic), ("objective", objective), ("compat", compat)) if v is not None}
     if overrides.get("compat") == "none":
         overrides["compat"] = None  # --compat none switches off a quirk the file asks for
     cfg = cfg.model_copy(update=overrides)
     started = time.perf_counter()
     with _progress(_stderr()) as bar:
-        task = bar.add_task("cells", total=len(cfg.centers()))
-        grid = grid_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total))
+        task = bar.add_task("cells", total=None)
+        grid = grid_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total),
+                          max_cells, max_samples)
     atomic_write_table(grid, output)
     console = _stdout()
     for col, name in (("pgr", "PGR"), ("pgr_pose_var", "PGRPoseVar")):
@@ -384,11 +407,7 @@ def run(argv: list[str] | None = None) -> int:
     log.addHandler(handler)
     log.setLevel(logging.INFO)
     log.propagate = False
-    previous_term = None
-    try:
-        previous_term = signal.signal(signal.SIGTERM, _terminate)
-    except ValueError:  # not the main thread: leave signals alone
-        pass
+    previous = catch_stop_signals()
     try:
         rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
     except PgrError as e:
@@ -397,12 +416,8 @@ def run(argv: list[str] | None = None) -> int:
     except _ClickError as e:
         _fail(e.format_message())
         return getattr(e, "exit_code", 2)
-    except (Interrupted, KeyboardInterrupt, typer.Abort):
-        sys.stderr.write("pgr: interrupted\n")
-        return 130
-    except Terminated:
-        sys.stderr.write("pgr: terminated\n")
-        return 143
+    except (Stopped, KeyboardInterrupt, typer.Abort) as e:
+        return report_stop(e)
     except RuntimeError as e:
         from . import _core
 
@@ -411,12 +426,14 @@ def run(argv: list[str] | None = None) -> int:
         _fail(str(e))
         return 1
     finally:
-        if previous_term is not None:
-            signal.signal(signal.SIGTERM, previous_term)
+        restore_signals(previous)
         log.removeHandler(handler)
         log.propagate = True
     return rv if isinstance(rv, int) else 0
 
 
 def main() -> None:
-    sys.exit(run())
+    """The entry point of older installs; ``pgr_cli.__main__.main`` is the program's."""
+    from .__main__ import main as entry
+
+    entry()
