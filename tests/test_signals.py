@@ -1,0 +1,98 @@
+"""Signals and pipes (issue 10, class 14): Ctrl-C or SIGTERM at any moment of the start-up (the
+imports take a few tenths of a second) gives the one line and 130 / 143 within a second; a
+reader that goes away (``pgr compare ... | head -1``) ends the report quietly with the files
+written; off a terminal the tables are printed whole, not cut to 80 columns."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+from helpers import grasp_row, no_leftovers, pgr_command, run_pgr, wide_row, write_grasps
+
+import pgr_cli
+
+
+def _handles_sigterm(pid: int) -> bool:
+    """The process has installed its SIGTERM handler (the first thing ``pgr`` does)."""
+    try:
+        with open(f"/proc/{pid}/status") as f:
+            caught = next(line for line in f if line.startswith("SigCgt:"))
+    except (FileNotFoundError, StopIteration):
+        return False
+    return bool(int(caught.split()[1], 16) >> (signal.SIGTERM - 1) & 1)
+
+
+@pytest.fixture(scope="module")
+def big(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("signals")
+    return write_grasps(folder / "big.parquet", [wide_row("big", nc=13, nq=40)])  # minutes of brute force
+
+
+@pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "pgr: interrupted"),
+                                             (signal.SIGTERM, 143, "pgr: terminated")])
+@pytest.mark.parametrize("delay", [0.0, 0.02, 0.05, 0.1, 0.2, 0.35])
+def test_a_signal_during_start_up_is_one_line(big: Path, tmp_path: Path, sig: int, code: int, line: str,
+                                              delay: float) -> None:
+    """From the moment ``pgr`` can catch signals (its handlers are installed before numpy,
+    pyarrow and typer are imported), through the imports and the argument parsing into the
+    run: the one line, the exit code, within a second, the previous output intact."""
+    out = tmp_path / "results.parquet"
+    out.write_bytes(b"previous results")
+    child = subprocess.Popen([*pgr_command(), "evaluate", big, "-o", out, "-H", "bf", "--threads", "1"],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 30
+    while not _handles_sigterm(child.pid) and child.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.001)
+    time.sleep(delay)
+    assert child.poll() is None, child.communicate()
+    sent = time.monotonic()
+    child.send_signal(sig)
+    _, err = child.communicate(timeout=30)
+    assert child.returncode == code, err
+    assert err.strip().splitlines() == [line]
+    assert time.monotonic() - sent < 1.0
+    assert out.read_bytes() == b"previous results"
+    assert no_leftovers(tmp_path)
+
+
+@pytest.fixture(scope="module")
+def results(tmp_path_factory) -> Path:
+    folder = tmp_path_factory.mktemp("pipe")
+    grasps = write_grasps(folder / "g.parquet", [grasp_row(f"grasp-with-a-long-name-{k}") for k in range(3)])
+    table = pgr_cli.evaluate(grasps, heuristic=["bf", "h1", "h2", "h3", "h4"])
+    pq.write_table(table, folder / "r.parquet")
+    return folder / "r.parquet"
+
+
+@pytest.mark.parametrize("command", ["compare", "evaluate"])
+def test_a_closed_pipe_ends_the_report_quietly(results: Path, tmp_path: Path, command: str) -> None:
+    """``pgr compare r.parquet -o t.parquet | head -0``: exit 0, nothing on stderr, the file written."""
+    args = ([results, "-o", tmp_path / "t.parquet"] if command == "compare"
+            else [results.with_name("g.parquet"), "-o", tmp_path / "t.parquet", "-H", "bf"])
+    read, write = os.pipe()
+    os.close(read)  # the reader is gone before pgr writes a byte
+    try:
+        proc = subprocess.run([*pgr_command(), command, *map(str, args)], stdout=write, stderr=subprocess.PIPE,
+                              text=True, timeout=120)
+    finally:
+        os.close(write)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    assert pq.read_metadata(tmp_path / "t.parquet").num_rows > 0
+
+
+def test_tables_are_printed_whole_off_a_terminal(results: Path) -> None:
+    """Redirected to a file, rich would cut the tables to 80 columns ("gra…", "0.0…")."""
+    for args in (("compare", results), ("evaluate", results.with_name("g.parquet"), "-o", results.with_name("x.parquet"),
+                                        "-H", "bf", "-H", "h1", "-H", "h2", "-H", "h3", "-H", "h4")):
+        proc = run_pgr(*args, timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        assert "…" not in proc.stdout, proc.stdout
+        assert max(map(len, proc.stdout.splitlines())) > 80
+    assert "h4 time" in run_pgr("compare", results).stdout
