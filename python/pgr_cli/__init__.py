@@ -9,6 +9,8 @@ The names below are imported on first use, so that ``pgr`` starts (and installs 
 handlers) before numpy and pyarrow are loaded.
 """
 
+import sys
+import types
 from importlib import import_module
 
 _EXPORTS = {
@@ -50,3 +52,16 @@ def __getattr__(name: str) -> object:
 
 def __dir__() -> list[str]:
     return sorted([*globals(), *_EXPORTS, "__version__"])
+
+
+class _Package(types.ModuleType):
+    def __setattr__(self, name: str, value: object) -> None:
+        # Importing the submodule pgr_cli.compare binds it as the package attribute 'compare'
+        # (an eager ``from .compare import compare`` used to bind the function over it): keep
+        # the exported function instead.
+        if name in _EXPORTS and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package
