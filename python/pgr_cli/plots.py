@@ -127,7 +127,6 @@ def _error_distribution(plt, a: Aligned, table: pa.Table):
 def write_plots(a: Aligned, table: pa.Table, folder: str | os.PathLike[str]) -> list[str]:
     """Write the PNGs of PLOT_FILES into ``folder``; ``table`` is the output of ``compare``."""
     plt = _pyplot()
-    os.makedirs(folder, exist_ok=True)
     # extreme values (an error or time ratio against a value near 0) overflow in numpy and in
     # matplotlib's autoscaling: no numpy warning for them
     with np.errstate(over="ignore", invalid="ignore"):
