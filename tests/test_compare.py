@@ -336,7 +336,7 @@ def test_degenerate_tables_raise_no_numpy_warning(pgr, tmp_path: Path) -> None:
 def _rendered(table: pa.Table, width: int) -> list[str]:
     from rich.console import Console
 
-    console = Console(width=width, file=io.StringIO(), color_system=None)
+    console = Console(width=width, file=io.StringIO(), color_system=None, force_terminal=True)
     print_comparison(table, "bf", console)
     return console.file.getvalue().splitlines()
 

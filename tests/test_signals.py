@@ -94,5 +94,6 @@ def test_tables_are_printed_whole_off_a_terminal(results: Path) -> None:
         proc = run_pgr(*args, timeout=120)
         assert proc.returncode == 0, proc.stderr
         assert "…" not in proc.stdout, proc.stdout
-        assert max(map(len, proc.stdout.splitlines())) > 80
-    assert "h4 time" in run_pgr("compare", results).stdout
+        if args[0] == "evaluate":  # five heuristics do not fit in 80 columns
+            assert max(map(len, proc.stdout.splitlines())) > 80
+    assert "grasp-with-a-long-name-" in run_pgr("compare", results).stdout

@@ -263,12 +263,13 @@ TERMINAL_WIDTH = 80  # the terminal tables never get wider (the Parquet table ha
 
 
 def print_comparison(table: pa.Table, baseline: str, console) -> None:
-    """Two Rich tables, at most TERMINAL_WIDTH wide: the % error of each heuristic over all
-    grasps, then error and time per number of contacts (and over all grasps)."""
+    """Two Rich tables: the % error of each heuristic over all grasps, then error and time per
+    number of contacts (and over all grasps). On a terminal at most TERMINAL_WIDTH wide (long
+    names cut); off a terminal (a file, a pipe) printed whole."""
     from rich.table import Table
 
     rows = table.to_pylist()
-    width = min(console.width, TERMINAL_WIDTH)
+    width = min(console.width, TERMINAL_WIDTH) if console.is_terminal else console.width
     overall = Table(title=f"% error vs {baseline} over all grasps (sd: sample, n − 1)",
                     caption="n: grasps compared; worst: the grasp with the max error")
     _add_columns(overall, ["heuristic", "n", "mean", "sd", "median", "max", "worst", "% equal"], text=(0, 6))
