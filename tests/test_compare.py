@@ -15,7 +15,7 @@ from helpers import assert_one_error_line
 
 from pgr_cli.compare import COMPARE_COLUMNS, COMPARE_SCHEMA, compare, print_comparison
 from pgr_cli.errors import InputError
-from pgr_cli.plots import PLOT_FILES
+from pgr_cli.plots import COMPARE_PLOT_FILES as PLOT_FILES
 from pgr_cli.schema import columns_markdown
 
 REPO = Path(__file__).resolve().parents[1]

@@ -179,9 +179,9 @@ def test_a_huge_jacobian_is_refused_not_an_abort(tmp_path: Path) -> None:
     assert not (tmp_path / "r.parquet").exists()
 
 
-def test_large_grasps_are_split_into_small_core_calls(tmp_path: Path, monkeypatch) -> None:
-    """Batches are split so that the core's per-grasp models stay small; the results and the
-    progress are those of one call."""
+def test_results_do_not_depend_on_the_core_calls(tmp_path: Path) -> None:
+    """Read in batches of 2 (core calls of 2, 2, 1 grasps; the core builds each grasp's model
+    only while it scores it), the results and the progress are those of one call."""
     import pyarrow as pa
 
     import pgr_cli
@@ -190,11 +190,9 @@ def test_large_grasps_are_split_into_small_core_calls(tmp_path: Path, monkeypatc
     grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row(f"g{i}", ex) for i, ex in enumerate(HELD)])
     whole = pgr_cli.evaluate(grasps, heuristic=["bf", "h1", "h2"])
     assert min(whole["pgr"].to_pylist()[::3]) > 1  # BF: grasps that hold
-    # nc = 6, 5, 6, 6, 5 and nq = 13: at most 2 · 6 · 13² per call makes calls of 2, 2, 1 grasps
-    monkeypatch.setattr(api, "MAX_CALL_WEIGHT", 2 * 6 * 13**2)
     calls: list[tuple[int, int]] = []
     batches = list(api.iter_evaluate(grasps, api.Settings(heuristics=["bf", "h1", "h2"]),
-                                     progress=lambda d, t: calls.append((d, t))))
+                                     progress=lambda d, t: calls.append((d, t)), batch_size=2))
     assert [b.num_rows for b in batches] == [6, 6, 3]
     split = pa.Table.from_batches(batches)
     keep = [n for n in split.schema.names if n != "seconds"]

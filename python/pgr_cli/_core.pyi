@@ -233,6 +233,7 @@ class ExecutionDict(TypedDict, total=False):
     alpha: F64  # (nc,) fraction of the link
     motors: F64  # final motor angles
     rounds: int
+    rotation: F64  # (3, 3) the object's orientation R (world from object)
     origins: list[F64]  # per finger (n+1, 3) joint origins at the final pose
     jacobian: F64  # (3nc, nq), absent when nc = 0
     synergy: F64  # (nq, n_motors), absent when nc = 0

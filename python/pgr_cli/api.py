@@ -1,7 +1,9 @@
 """Python API: ``pgr_cli.evaluate(table_or_path, ...) -> pyarrow.Table``.
 
-Python only converts: rows become GraspDicts, each batch of grasps goes to ``_core.evaluate``
-once, and its columns come back as a RESULTS record batch.
+Python only parses, validates what it reads, and wraps: rows become GraspDicts, each batch of
+grasps goes to ``_core.evaluate`` once (the core builds each grasp's model only while it scores
+it, so a call's memory is its grasps plus one model), and its columns come back as a RESULTS
+record batch. Option names, defaults and the rules of the options are the core's.
 """
 
 from __future__ import annotations
@@ -19,10 +21,8 @@ from .errors import InputError, OptionError
 from .io import GraspBatch, GraspSource, read_grasps, source_label
 from .schema import RESULTS_SCHEMA
 
-HEURISTICS = ("bf", "h1", "h2", "h3", "h4")
-OBJECTIVES = ("syngrasp", "margin")
-SOLVERS = ("newton", "clarabel")
-DEFAULT_MAX_COMBINATIONS = 20_000_000
+from .vocabulary import COMPAT, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
+
 _SATURATED = 2**64 - 1  # u64::MAX: the core's counts saturate there
 
 Progress = Callable[[int, int], None]
@@ -46,7 +46,7 @@ def _heuristics(heuristic: str | Sequence[str]) -> tuple[str, ...]:
 def compat_flag(compat: bool | str | None) -> bool:
     """``True``/``"syngrasp"``: the reference's state-2 quirk; ``False``/``None``/``"none"``: off."""
     if isinstance(compat, str):
-        return _choice(compat, ("syngrasp", "none"), "--compat") == "syngrasp"
+        return _choice(compat, COMPAT, "--compat") == "syngrasp"
     return bool(compat)
 
 
@@ -78,7 +78,7 @@ class Settings:
     heuristics: Sequence[str] = ("h4",)  # one name (str) or several; stored as a tuple
     objective: str = "syngrasp"
     compat: bool | str = False  # stored as a bool
-    kg: int = 3
+    kg: int = DEFAULT_KG
     solver: str = "newton"
     mu: float | None = None
     fmin: float | None = None
@@ -94,8 +94,8 @@ class Settings:
         check_bounds(self.mu, self.fmin, self.fmax)
         if not 1 <= self.kg <= 2**32:
             raise OptionError("--kg", f"must be between 1 and {2**32}, got {self.kg}")
-        if not 0 <= self.threads <= 2**16:
-            raise OptionError("--threads", f"must be between 0 (all cores) and 65536, got {self.threads}")
+        if not 0 <= self.threads <= MAX_THREADS:
+            raise OptionError("--threads", f"must be between 0 (one per core) and {MAX_THREADS} ({MAX_THREADS_PER_CORE} per core), got {self.threads}")
         if not 1 <= self.max_combinations <= _SATURATED:
             raise OptionError("--max-combinations", f"must be between 1 and {_SATURATED}, got {self.max_combinations}")
 
@@ -111,45 +111,31 @@ def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, coun
     return InputError(label, msg, row=row, grasp_id=gid)
 
 
-def _precount(source: GraspSource, settings: Settings, batch_size: int) -> list[np.ndarray]:
-    """First pass: validate every row and refuse too large enumerations before any work.
+def _core_error(label: str, batch: GraspBatch, e: Exception) -> Exception:
+    """A core error of a call on ``batch``, located at its row (or the option it names)."""
+    if isinstance(e, _core.CombinationLimitError):
+        return _limit_error(label, batch, e.index, e.heuristic, e.count, e.limit)
+    if isinstance(e, _core.InputError) and e.input == "options":
+        return OptionError("--" + e.field.replace("_", "-"), e.message)
+    if isinstance(e, _core.InputError) and e.index is not None:
+        row, gid, _ = batch[e.index]
+        return InputError(label, e.message, row=row, field=e.field, grasp_id=gid)
+    return e
 
-    Returns, per batch, the number of combinations of each grasp known in advance (h1 sets
-    depend on the grasp and are only known when evaluated)."""
+
+def _plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
+    """First pass: validate every row and let the core refuse too large enumerations (or an h2 /
+    h3 that needs more contacts than a grasp has) before any work. Returns, per batch, the
+    combinations known in advance (h1 sets depend on the grasp, known when evaluated)."""
     label = source_label(source)
-    known = [h for h in settings.heuristics if h != "h1"]
-    limit = settings.max_combinations
     totals = []
     for batch in read_grasps(source, batch_size=batch_size, **settings.bounds):
-        counts = np.zeros(len(batch), dtype=object)  # Python ints: sums may pass 2**63
-        for k, (_, _, grasp) in enumerate(batch):
-            nc = grasp["points"].shape[0]
-            for h in known:
-                count = _core.count_combinations(h, nc, settings.kg)
-                if count > limit:
-                    raise _limit_error(label, batch, k, h, count, limit)
-                counts[k] += count
-        totals.append(counts)
+        contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
+        try:
+            totals.append(_core.plan_combinations(contacts, settings.heuristics, settings.kg, settings.max_combinations))
+        except (_core.CombinationLimitError, _core.InputError) as e:
+            raise _core_error(label, batch, e) from None
     return totals
-
-
-# Most nc·nq² summed over the grasps of one core call: the core holds a model of ~16·nc·nq²
-# bytes per grasp of the call, so this bounds its memory (~64 MiB) whatever the grasps' size.
-MAX_CALL_WEIGHT = 1 << 22
-
-
-def _calls(batch: GraspBatch) -> Iterator[tuple[int, int]]:
-    """Split a batch into ranges [lo, hi) of grasps whose summed weight stays under
-    MAX_CALL_WEIGHT (one grasp at least)."""
-    lo, weight = 0, 0
-    for k, (_, _, grasp) in enumerate(batch):
-        w = grasp["points"].shape[0] * grasp["jacobian"].shape[1] ** 2
-        if k > lo and weight + w > MAX_CALL_WEIGHT:
-            yield lo, k
-            lo, weight = k, 0
-        weight += w
-    if lo < len(batch):
-        yield lo, len(batch)
 
 
 def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
@@ -174,47 +160,43 @@ def iter_evaluate(
     batch_size: int = 256,
 ) -> Iterator[pa.RecordBatch]:
     """Like :func:`evaluate`, yielding one RESULTS record batch per core call (a batch of
-    ``batch_size`` grasps, split further when its grasps are large: see MAX_CALL_WEIGHT).
+    ``batch_size`` grasps).
 
     The whole input is validated (and the enumeration sizes checked) before the first batch is
     evaluated, so bad input fails fast whatever its position in the file.
     """
     label = source_label(table_or_path)
-    ahead = _precount(table_or_path, settings, batch_size)
-    remaining = sum(int(a.sum()) for a in ahead)  # known combinations not yet started
+    ahead = _plan(table_or_path, settings, batch_size)
+    remaining = sum(ahead)  # known combinations not yet started
     finished = 0  # combinations of the calls already evaluated
-    batches = read_grasps(table_or_path, batch_size=batch_size, warn=False, **settings.bounds)
-    for b, read_batch in enumerate(batches):
-        for lo, hi in _calls(read_batch):
-            batch = read_batch[lo:hi]
-            remaining -= int(ahead[b][lo:hi].sum())
-            seen = [0]
+    # rows were validated by the first pass: the core converts each one once more, here
+    batches = read_grasps(table_or_path, batch_size=batch_size, warn=False, check=False, **settings.bounds)
+    for b, batch in enumerate(batches):
+        remaining -= ahead[b]
+        seen = [0]
 
-            def report(done: int, total: int) -> None:
-                seen[0] = total
-                progress(finished + done, finished + total + remaining)  # type: ignore[misc]
+        def report(done: int, total: int) -> None:
+            seen[0] = total
+            progress(finished + done, finished + total + remaining)  # type: ignore[misc]
 
-            try:
-                out = _core.evaluate(
-                    [g for _, _, g in batch],
-                    settings.heuristics,
-                    objective=settings.objective,
-                    compat=settings.compat,
-                    kg=settings.kg,
-                    solver=settings.solver,
-                    threads=settings.threads,
-                    max_combinations=settings.max_combinations,
-                    progress=report if progress is not None else None,
-                )
-            except _core.CombinationLimitError as e:
-                raise _limit_error(label, batch, e.index, e.heuristic, e.count, e.limit) from None
-            except _core.GraspInputError as e:
-                row, gid, _ = batch[e.index]
-                raise InputError(label, e.message, row=row, field=e.field, grasp_id=gid) from None
-            finished += max(seen[0], int(np.sum(out["n_combinations"])))
-            if progress is not None:
-                progress(finished, finished + remaining)
-            yield _results_batch(batch, out, settings)
+        try:
+            out = _core.evaluate(
+                [g for _, _, g in batch],
+                settings.heuristics,
+                objective=settings.objective,
+                compat=settings.compat,
+                kg=settings.kg,
+                solver=settings.solver,
+                threads=settings.threads,
+                max_combinations=settings.max_combinations,
+                progress=report if progress is not None else None,
+            )
+        except (_core.CombinationLimitError, _core.InputError) as e:
+            raise _core_error(label, batch, e) from None
+        finished += max(seen[0], int(np.sum(out["n_combinations"])))
+        if progress is not None:
+            progress(finished, finished + remaining)
+        yield _results_batch(batch, out, settings)
 
 
 def evaluate(

@@ -14,6 +14,7 @@ from typing import Annotated, Any, Callable, Optional
 
 import typer
 
+from . import vocabulary
 from .errors import EvaluationFailed, InputError, PgrError, Stopped, catch_stop_signals, report_stop, restore_signals
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
@@ -77,27 +78,11 @@ def _stdout():
     return console if console.is_terminal else Stdout(width=_FILE_WIDTH)
 
 
-class Heuristic(str, Enum):
-    bf = "bf"
-    h1 = "h1"
-    h2 = "h2"
-    h3 = "h3"
-    h4 = "h4"
-
-
-class Objective(str, Enum):
-    syngrasp = "syngrasp"
-    margin = "margin"
-
-
-class Solver(str, Enum):
-    newton = "newton"
-    clarabel = "clarabel"
-
-
-class Compat(str, Enum):
-    syngrasp = "syngrasp"
-    none = "none"
+# The choices of the options, from the core's vocabulary (``pgr_cli.vocabulary``).
+Heuristic = Enum("Heuristic", [(n, n) for n in vocabulary.HEURISTICS], type=str)
+Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
+Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
+Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
 
 
 def parse_count(value: str | int) -> int:
@@ -137,20 +122,20 @@ def evaluate_cmd(
     ] = None,
     heuristic: Annotated[
         list[Heuristic], typer.Option("--heuristic", "-H", help="combination set, repeatable")
-    ] = [Heuristic.h4],  # noqa: B006 - Typer reads the default from here
-    objective: Annotated[Objective, typer.Option(help="quality index (SPEC §4a / §4b)")] = Objective.syngrasp,
+    ] = [Heuristic(vocabulary.DEFAULTS["heuristic"])],  # noqa: B006 - Typer reads the default from here
+    objective: Annotated[Objective, typer.Option(help="quality index (SPEC §4a / §4b)")] = Objective(vocabulary.DEFAULTS["objective"]),
     compat: Annotated[
         Optional[Compat], typer.Option(help="syngrasp: the reference quirk, state-2 keeps world z (reproduces the paper); none: off")
     ] = None,
-    solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index")] = Solver.newton,
-    kg: Annotated[int, typer.Option(help="contacts in state 1 for h2/h3")] = 3,
-    mu: Annotated[Optional[float], typer.Option(help="friction coefficient (default: the file, else 0.8)")] = None,
-    fmin: Annotated[Optional[float], typer.Option(help="minimum normal force, N (default: the file, else 1)")] = None,
-    fmax: Annotated[Optional[float], typer.Option(help="maximum force, N (default: the file, else 30)")] = None,
+    solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index")] = Solver(vocabulary.DEFAULTS["solver"]),
+    kg: Annotated[int, typer.Option(help="contacts in state 1 for h2/h3")] = vocabulary.DEFAULT_KG,
+    mu: Annotated[Optional[float], typer.Option(help=f"friction coefficient (default: the file, else {vocabulary.DEFAULT_MU:g})")] = None,
+    fmin: Annotated[Optional[float], typer.Option(help=f"minimum normal force, N (default: the file, else {vocabulary.DEFAULT_FMIN:g})")] = None,
+    fmax: Annotated[Optional[float], typer.Option(help=f"maximum force, N (default: the file, else {vocabulary.DEFAULT_FMAX:g})")] = None,
     threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
     max_combinations: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse larger enumerations (2e7 style accepted)")
-    ] = 20_000_000,
+    ] = vocabulary.DEFAULT_MAX_COMBINATIONS,
 ) -> None:
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
@@ -161,7 +146,7 @@ def evaluate_cmd(
     settings = Settings(
         heuristics=[h.value for h in heuristic],
         objective=objective.value,
-        compat=compat is Compat.syngrasp,
+        compat=compat is Compat("syngrasp"),
         kg=kg,
         solver=solver.value,
         mu=mu,
@@ -283,13 +268,13 @@ def compare_cmd(
     from .compare import align, print_comparison, summarize
     from .io import atomic_write_table, read_table
     from .paths import check_output, check_plots
-    from .plots import PLOT_FILES
+    from .plots import COMPARE_PLOT_FILES
 
     inputs = {results: "the results file"}
     if output is not None:
         check_output(output, inputs)
     if plots is not None:
-        check_plots(plots, PLOT_FILES, {**inputs, **({output: "the -o output"} if output is not None else {})})
+        check_plots(plots, COMPARE_PLOT_FILES, {**inputs, **({output: "the -o output"} if output is not None else {})})
     aligned = align(read_table(results), baseline, os.fspath(results))
     stats = summarize(aligned)
     console = _stdout()
@@ -345,12 +330,13 @@ def posegrid_cmd(
     from .config import load_posegrid_config
     from .io import atomic_write_table
     from .paths import check_output, check_plots
-    from .posegrid import PLOT_FILES, best_rows, grid_table, write_grid_plots
+    from .plots import GRID_PLOT_FILES
+    from .posegrid import best_rows, cell_picture, grid_table
 
     cfg, hand = load_posegrid_config(config)
     check_output(output, cfg.inputs())
     if plots is not None:
-        check_plots(plots, PLOT_FILES, {**cfg.inputs(), output: "the -o output"})
+        check_plots(plots, GRID_PLOT_FILES, {**cfg.inputs(), output: "the -o output"})
     overrides = {k: v.value for k, v in (("heuristic", heuristic), ("objective", objective), ("compat", compat)) if v is not None}
     if overrides.get("compat") == "none":
         overrides["compat"] = None  # --compat none switches off a quirk the file asks for
@@ -370,7 +356,9 @@ def posegrid_cmd(
         )
     console.print(f"wrote {grid.num_rows} cells to {output} ({time.perf_counter() - started:.1f} s)")
     if plots is not None:
-        for path in write_grid_plots(cfg, hand, grid, plots):
+        from .plots import write_grid_plots
+
+        for path in write_grid_plots(grid, plots, cell_picture(cfg, hand, grid)):
             console.print(f"wrote {path}")
 
 

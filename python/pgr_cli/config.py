@@ -21,7 +21,7 @@ from .api import check_bounds
 from .errors import InputError, OptionError
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES, MAX_ALIAS_VALUES, MAX_YAML_BYTES
 from .paths import check_input
-from .schema import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
 
 Path3 = tuple[float, float, float]
 
@@ -277,15 +277,11 @@ class HandSpec(_Strict):
         c = self.closing
         index = {m: i for i, m in enumerate(self.motors)}
         out: dict[str, Any] = {
-            "step": c.step,
-            "stop_step": c.stop_step,
-            "max_motor": c.max_motor,
-            "restart_step": c.restart_step,
-            "max_rounds": c.max_rounds,
-            "palm": c.palm,
-            "quirk_previous_pose": reference_quirks,
-            "slow_down": np.array([[index[s.motor], s.above, s.step] for s in c.slow_down], dtype=np.float64).reshape(-1, 3),
+            k: getattr(c, k) for k in ("step", "stop_step", "max_motor", "restart_step", "max_rounds", "palm")
+            if getattr(c, k) is not None
         }
+        out["quirk_previous_pose"] = reference_quirks
+        out["slow_down"] = np.array([[index[s.motor], s.above, s.step] for s in c.slow_down], dtype=np.float64).reshape(-1, 3)
         if c.start is not None:
             out["start"] = np.array(c.start, dtype=np.float64)
         return out
@@ -322,7 +318,7 @@ def load_hand(path: str | os.PathLike[str]) -> HandSpec:
 # --- objects, pose lists, grids ----------------------------------------------------------------
 
 class ObjectSpec(_Strict):
-    type: Literal["cube", "sphere", "cylinder"]
+    type: ObjectType
     dims: Optional[Path3] = None
     radius: Optional[float] = Field(None, gt=0)
     height: Optional[float] = Field(None, gt=0)
@@ -456,25 +452,38 @@ class GridSpec(_Strict):
 
 
 class VariationSpec(_Strict):
-    method: Literal["symmetric", "window", "per_side"] = "symmetric"
-    pos_step_mm: float = Field(3.0, gt=0)
-    rot_step_deg: float = Field(1.6, gt=0)
-    kmax: Count = 10
-    psi: float = Field(3.0, ge=0)
+    """SPEC §9's variation study; a missing key keeps the core's default
+    (``vocabulary.VARIATION_DEFAULTS``: symmetric, 3 mm, 1.6°, kmax 10, psi 3; window 5 mm / 1 mm,
+    5° / 1°)."""
+
+    method: Optional[Method] = None
+    pos_step_mm: Optional[float] = Field(None, gt=0)
+    rot_step_deg: Optional[float] = Field(None, gt=0)
+    kmax: Optional[Count] = None
+    psi: Optional[float] = Field(None, ge=0)
     palm_lift: Optional[bool] = Field(None, description="default: true for power grasps (object on the palm)")
-    window_pos_half_mm: float = Field(5.0, gt=0)
-    window_pos_step_mm: float = Field(1.0, gt=0)
-    window_rot_half_deg: float = Field(5.0, gt=0)
-    window_rot_step_deg: float = Field(1.0, gt=0)
+    window_pos_half_mm: Optional[float] = Field(None, gt=0)
+    window_pos_step_mm: Optional[float] = Field(None, gt=0)
+    window_rot_half_deg: Optional[float] = Field(None, gt=0)
+    window_rot_step_deg: Optional[float] = Field(None, gt=0)
+
+    def value(self, key: str) -> Any:
+        """The value of ``key`` (config units: mm, deg), the core's default when not given."""
+        v = getattr(self, key)
+        if v is not None:
+            return v
+        core_key = key.removesuffix("_mm").removesuffix("_deg")
+        d = VARIATION_DEFAULTS[core_key]
+        return math.degrees(d) if key.endswith("_deg") else d
 
     def samples_per_cell(self, precision: bool) -> int | float:
         """Most grasp executions of one cell: the initial pose, then up to n displaced poses on
         each side of each varied axis (x, y, z if precision; roll, pitch, yaw)."""
-        if self.method == "window":
-            n_pos = _whole_steps(self.window_pos_half_mm, self.window_pos_step_mm)
-            n_rot = _whole_steps(self.window_rot_half_deg, self.window_rot_step_deg)
+        if self.value("method") == "window":
+            n_pos = _whole_steps(self.value("window_pos_half_mm"), self.value("window_pos_step_mm"))
+            n_rot = _whole_steps(self.value("window_rot_half_deg"), self.value("window_rot_step_deg"))
         else:
-            n_pos = n_rot = self.kmax
+            n_pos = n_rot = self.value("kmax")
         return 1 + 2 * ((3 if precision else 2) * n_pos + 3 * n_rot)
 
 
@@ -483,8 +492,8 @@ class PosegridConfig(_Common):
     grid: GridSpec
     grasp_type: Literal["power", "precision"] = "power"
     variation: VariationSpec = VariationSpec()
-    heuristic: Literal["bf", "h1", "h2", "h3", "h4"] = "bf"
-    objective: Literal["syngrasp", "margin"] = "syngrasp"
+    heuristic: Heuristic = "bf"
+    objective: Objective = "syngrasp"
     compat: Optional[Literal["syngrasp"]] = None
     plot_cell: Optional[tuple[float, float]] = Field(None, description="(x, y) of the 3D picture; default: best PGRPoseVar")
 
@@ -505,20 +514,18 @@ class PosegridConfig(_Common):
         return np.array([(x, y, self.grid.z) for y in ys for x in xs], dtype=np.float64).reshape(-1, 3)
 
     def variation_core(self) -> dict[str, Any]:
+        """The variation dict of ``_core.posegrid``: the keys given, in mm and rad (the core
+        keeps its defaults for the others), the grasp type and the palm lift."""
         v = self.variation
-        return {
-            "method": v.method,
-            "pos_step": v.pos_step_mm,
-            "rot_step": math.radians(v.rot_step_deg),
-            "kmax": v.kmax,
-            "psi": v.psi,
-            "palm_lift": v.palm_lift if v.palm_lift is not None else self.grasp_type == "power",
-            "precision": self.grasp_type == "precision",
-            "window_pos_half": v.window_pos_half_mm,
-            "window_pos_step": v.window_pos_step_mm,
-            "window_rot_half": math.radians(v.window_rot_half_deg),
-            "window_rot_step": math.radians(v.window_rot_step_deg),
-        }
+        out: dict[str, Any] = {}
+        for key in ("method", "pos_step_mm", "rot_step_deg", "kmax", "psi", "window_pos_half_mm", "window_pos_step_mm",
+                    "window_rot_half_deg", "window_rot_step_deg"):
+            value = getattr(v, key)
+            if value is not None:
+                out[key.removesuffix("_mm").removesuffix("_deg")] = math.radians(value) if key.endswith("_deg") else value
+        out["palm_lift"] = v.palm_lift if v.palm_lift is not None else self.grasp_type == "power"
+        out["precision"] = self.grasp_type == "precision"
+        return out
 
 
 def _with_hand(model: type[_Common], path: str | os.PathLike[str]):

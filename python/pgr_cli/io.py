@@ -97,13 +97,15 @@ def read_grasps(
     fmax: float | None = None,
     batch_size: int = 256,
     warn: bool = True,
+    check: bool = True,
 ) -> Iterator[GraspBatch]:
     """Stream a grasp file (or an in-memory table) as validated GraspDict batches.
 
     Every row goes through :func:`row_to_grasp` and ``_core.check_grasp``; any problem raises
     InputError with the file, the 0-based row, the grasp id and the field. With ``warn``, the
     checker's warnings (e.g. renormalised normals) and duplicate grasp ids are logged on the
-    ``pgr`` logger, once per row.
+    ``pgr`` logger, once per row. ``check=False`` skips ``_core.check_grasp`` for a source
+    already read once with it (a second pass; the core validates again what it evaluates).
     """
     label = source_label(source)
     first_row: dict[str, int] = {}
@@ -115,7 +117,7 @@ def read_grasps(
             try:
                 if gid is None:
                     raise InputError(None, "required value is null", field="grasp_id")
-                grasp, warnings = checked_grasp(row, mu, fmin, fmax)
+                grasp, warnings = checked_grasp(row, mu, fmin, fmax) if check else (row_to_grasp(row, mu, fmin, fmax), [])
             except InputError as e:
                 raise e.located(label, row=i, grasp_id=gid) from None
             if warn:

@@ -4,7 +4,6 @@ plots. No numerical work here: grasp execution, PGR and the variations run in ``
 from __future__ import annotations
 
 import logging
-import os
 from typing import Any, Callable, Optional
 
 import numpy as np
@@ -171,112 +170,9 @@ def best_rows(grid: pa.Table) -> dict[str, dict[str, Any]]:
     return out
 
 
-# --- plots ------------------------------------------------------------------------------------
-
-PLOT_FILES = ("pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", "grasp3d.png")
-
-
-def _heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> None:
-    from .plots import _save
-
-    xs, ys = np.unique(grid["x_mm"].to_numpy()), np.unique(grid["y_mm"].to_numpy())
-    z = np.full((len(ys), len(xs)), np.nan)
-    for x, y, v in zip(grid["x_mm"].to_numpy(), grid["y_mm"].to_numpy(), grid[col].to_numpy()):
-        z[np.searchsorted(ys, y), np.searchsorted(xs, x)] = v
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    im = ax.pcolormesh(_edges(xs), _edges(ys), z, cmap="viridis", shading="flat")
-    for i, y in enumerate(ys):
-        for j, x in enumerate(xs):
-            if np.isfinite(z[i, j]):
-                ax.text(x, y, f"{z[i, j]:.3g}" if abs(z[i, j]) >= 0.01 else "0", ha="center", va="center", fontsize=6, color="w")
-    fig.colorbar(im, ax=ax, label=f"{title} ({unit})" if unit else title)
-    ax.set_xlabel("object x (mm)")
-    ax.set_ylabel("object y (mm)")
-    ax.set_title(title)
-    _save(fig, path)
-    plt.close(fig)
-
-
-def _edges(v: np.ndarray) -> np.ndarray:
-    if len(v) == 1:
-        return np.array([v[0] - 0.5, v[0] + 0.5])
-    mid = (v[1:] + v[:-1]) / 2
-    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
-
-
-def _cube_faces(dims, center, rpy_rad):
-    from itertools import product
-
-    cr, sr = np.cos(rpy_rad), np.sin(rpy_rad)
-    rx = np.array([[1, 0, 0], [0, cr[0], -sr[0]], [0, sr[0], cr[0]]])
-    ry = np.array([[cr[1], 0, sr[1]], [0, 1, 0], [-sr[1], 0, cr[1]]])
-    rz = np.array([[cr[2], -sr[2], 0], [sr[2], cr[2], 0], [0, 0, 1]])
-    r = rx @ ry @ rz
-    h = np.asarray(dims) / 2
-    corners = {s: r @ (np.array(s) * h) + center for s in product((-1, 1), repeat=3)}
-    faces = []
-    for axis in range(3):
-        for sign in (-1, 1):
-            quad = [s for s in product((-1, 1), repeat=3) if s[axis] == sign]
-            quad = [quad[0], quad[1], quad[3], quad[2]]
-            faces.append([corners[s] for s in quad])
-    return faces
-
-
-def grasp_picture(plt, hand: HandSpec, obj: dict[str, Any], run: dict[str, Any], title: str, path: str) -> None:
-    """3D picture of one executed grasp: hand links, object, contacts and normals."""
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
-    from .plots import _save
-
-    fig = plt.figure(figsize=(7, 6))
-    ax = fig.add_subplot(projection="3d")
-    for f, origins in enumerate(run["origins"]):
-        o = np.vstack([[0.0, 0.0, 0.0], origins])  # palm (world origin) to the base, then the links
-        ax.plot(o[:, 0], o[:, 1], o[:, 2], "-o", color=f"C{f}", ms=3, lw=2, label=hand.fingers[f].name)
-    center = np.asarray(obj["center"], dtype=float)
-    if obj["type"] == "cube":
-        ax.add_collection3d(Poly3DCollection(_cube_faces(obj["dims"], center, np.asarray(obj["rpy"])),
-                                             alpha=0.15, facecolor="C7", edgecolor="k", lw=0.5))
-    else:
-        u, v = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
-        r = obj["radius"]
-        if obj["type"] == "sphere":
-            xyz = (r * np.cos(u) * np.sin(v), r * np.sin(u) * np.sin(v), r * np.cos(v))
-        else:
-            hgt = obj["height"]
-            xyz = (r * np.cos(u), r * np.sin(u), hgt * (v / np.pi - 0.5))
-        ax.plot_wireframe(xyz[0] + center[0], xyz[1] + center[1], xyz[2] + center[2], color="C7", lw=0.3)
-    p, n = np.asarray(run["points"]), np.asarray(run["normals"])
-    if len(p):
-        ax.scatter(p[:, 0], p[:, 1], p[:, 2], color="r", s=25, label="contacts")
-        ax.quiver(p[:, 0], p[:, 1], p[:, 2], n[:, 0], n[:, 1], n[:, 2], length=15, color="r", lw=1)
-    pts = np.vstack([np.vstack(run["origins"]), center[None, :], np.zeros((1, 3))])
-    lo, hi = pts.min(axis=0) - 20, pts.max(axis=0) + 20
-    span = (hi - lo).max() / 2
-    mid = (hi + lo) / 2
-    ax.set_xlim(mid[0] - span, mid[0] + span)
-    ax.set_ylim(mid[1] - span, mid[1] + span)
-    ax.set_zlim(mid[2] - span, mid[2] + span)
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_zlabel("z (mm)")
-    ax.set_title(title)
-    ax.legend(loc="upper left", fontsize=7)
-    _save(fig, path)
-    plt.close(fig)
-
-
-def write_grid_plots(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table, folder: str | os.PathLike[str]) -> list[str]:
-    """The seed's Figs. 4-7 (heatmaps) and a 3D picture of the chosen cell's grasp."""
-    from .plots import _pyplot
-
-    plt = _pyplot()
-    paths = [os.path.join(folder, name) for name in PLOT_FILES]
-    specs = (("pgr_pose_var", "PGRPoseVar", "mm rad"), ("pgr", "PGR", ""), ("pos_var_mm", "position variation", "mm"),
-             ("rot_var_rad", "rotation variation", "rad"))
-    for (col, title, unit), path in zip(specs, paths):
-        _heatmap(plt, grid, col, title, unit, path)
+def cell_picture(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table) -> tuple[list[str], dict[str, Any], dict[str, Any], str]:
+    """The grasp of the config's ``plot_cell`` (default: the best by PGRPoseVar), executed again
+    for the 3D picture: (finger names, object dict, execution dict, title)."""
     if cfg.plot_cell is not None:
         x, y = cfg.plot_cell
     else:
@@ -284,5 +180,4 @@ def write_grid_plots(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table, folder
         x, y = best["x_mm"], best["y_mm"]
     obj = cfg.object.core((x, y, cfg.grid.z))
     run = execute(hand, [obj], cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)[0]
-    grasp_picture(plt, hand, obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm", paths[-1])
-    return paths
+    return [f.name for f in hand.fingers], obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm"

@@ -15,9 +15,7 @@ import pyarrow as pa
 
 from .errors import InputError
 
-DEFAULT_MU = 0.8
-DEFAULT_FMIN = 1.0
-DEFAULT_FMAX = 30.0
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU
 
 _F64 = pa.float64()
 _VEC = pa.list_(_F64)

@@ -121,7 +121,8 @@ fn grasp_dict<'py>(
 
 /// Close the hand on each object; one dict per object: the grasp fields of `pgr evaluate`
 /// (`points`, `normals`, `center`, `jacobian`, `synergy`, `finger`, `link`, `alpha`) plus
-/// `motors`, `rounds` and `origins` (per finger, its joint origins at the final pose). A grasp
+/// `motors`, `rounds`, `rotation` (the object's 3x3 orientation) and `origins` (per finger, its
+/// joint origins at the final pose). A grasp
 /// without contacts has empty `points` and no `jacobian`/`synergy`.
 #[pyfunction]
 #[pyo3(signature = (hand, objects, closing = None, mu = DEFAULT_MU, fmin = DEFAULT_FMIN, fmax = DEFAULT_FMAX, *, threads = 0, progress = None))]
@@ -164,6 +165,8 @@ fn execute_grasps<'py>(
             let center: Vec<f64> = o.center.iter().copied().collect();
             let d = grasp_dict(py, &e.points, &e.normals, &center, &e.labels, &e.motors, g.as_ref())?;
             d.set_item("rounds", e.rounds)?;
+            let r = &o.rot;
+            d.set_item("rotation", PyArray2::from_owned_array(py, numpy::ndarray::Array2::from_shape_fn((3, 3), |(i, j)| r[(i, j)])))?;
             let origins: Vec<_> = h.fingers_at(&e.motors).iter().map(|f| PyArray2::from_owned_array(py, rows3(&f.origins()))).collect();
             d.set_item("origins", origins)?;
             out.push(d);

@@ -36,6 +36,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("kg", DEFAULT_KG)?;
     d.set_item("threads", 0)?;
     d.set_item("max_threads", crate::control::MAX_THREADS_PER_CORE * crate::control::cores())?;
+    d.set_item("max_threads_per_core", crate::control::MAX_THREADS_PER_CORE)?;
     d.set_item("max_combinations", DEFAULT_MAX_COMBINATIONS)?;
     d.set_item("mu", crate::grasp::DEFAULT_MU)?;
     d.set_item("fmin", crate::grasp::DEFAULT_FMIN)?;
