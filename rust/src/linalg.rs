@@ -54,6 +54,7 @@ pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
 }
 
 /// Solve L Lᵀ X = B in place for `nrhs` right-hand sides (B is n x nrhs, row-major).
+#[inline]
 pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
     forward_solve(l, n, b, nrhs);
     let b = &mut b[..n * nrhs];

@@ -48,6 +48,7 @@ pub fn force1(map: &ForceMap<'_>, row: usize, y: &[f64]) -> f64 {
 
 /// Σ φ(σ) at y (not divided by nk); with `deriv`, also its gradient `g` and Hessian `h`
 /// (r x r, row-major with stride r).
+#[inline]
 pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
     let (r, st) = (map.r, map.stride);
     let (fmin, fmax) = (grasp.fmin, grasp.fmax);

@@ -18,6 +18,7 @@ pub const FORCE_RANK_TOL: f64 = 1e-9;
 /// its smallest eigenvalue above [`RANK_TOL`] (estimated by three steps of inverse iteration
 /// on the Cholesky factor of S, which can only overestimate λ_min, by a factor the steps
 /// make negligible next to the ~1e-16 of a singular S). `L_A = D^½ L_S`.
+#[inline]
 pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
     let mut d = [0.0; 6];
     for i in 0..6 {
