@@ -51,6 +51,7 @@ class InputError(ValueError):
     input: Literal["grasp", "object", "hand", "closing", "variation", "centers", "options"]
     index: int | None  # the grasp's or object's position in the call
     item: str | None  # e.g. "finger 2 joint 1", "contact 3" (also prefixed to message)
+    where_: tuple[str, int] | tuple[str, int, int] | None  # ("finger", 2), ("joint", 2, 1), ("contact", 3), ("entry", 1)
     field: str
     message: str
 

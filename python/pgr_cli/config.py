@@ -249,6 +249,9 @@ class ClosingSpec(_Strict):
 
 
 class HandSpec(_Strict):
+    _file: str = PrivateAttr("")
+    _lines: dict = PrivateAttr(default_factory=dict)
+
     name: str = "hand"
     motors: list[str] = Field(min_length=1)
     fingers: list[FingerSpec] = Field(min_length=1)
@@ -272,6 +275,21 @@ class HandSpec(_Strict):
                 for f in self.fingers
             ],
         }
+
+    def error(self, loc: tuple, message: str) -> InputError:
+        """An InputError located at key ``loc`` of the hand file."""
+        return _config_error(self._file, self._lines, loc, message)
+
+    def core_error_loc(self, e: Any) -> tuple:
+        """The hand-file key of a core error about the hand or its closing options."""
+        if e.input == "closing":
+            return ("closing", e.field)
+        where = e.where_ or ()
+        if where and where[0] == "joint":
+            return ("fingers", where[1] - 1, "joints", where[2] - 1) + ((e.field,) if e.field in ("dh", "motor", "segments", "linear", "synergies") else ())
+        if where and where[0] == "finger":
+            return ("fingers", where[1] - 1) + ((e.field,) if e.field == "base" else ())
+        return (e.field,) if e.field in ("palm_origin", "motors", "fingers") else ()
 
     def closing_core(self, reference_quirks: bool = True) -> dict[str, Any]:
         c = self.closing
@@ -312,6 +330,7 @@ def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, in
 def load_hand(path: str | os.PathLike[str]) -> HandSpec:
     spec, lines = _validate(HandSpec, path)
     _check_hand(spec, path, lines)
+    spec._file, spec._lines = os.fspath(path), lines
     return spec
 
 

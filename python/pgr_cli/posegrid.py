@@ -3,6 +3,7 @@ plots. No numerical work here: grasp execution, PGR and the variations run in ``
 
 from __future__ import annotations
 
+import contextlib
 import logging
 from typing import Any, Callable, Optional
 
@@ -11,10 +12,11 @@ import pyarrow as pa
 
 from . import _core
 from .config import GraspConfig, HandSpec, PosegridConfig
-from .errors import InputError
+from .errors import InputError, OptionError
 from .io import checked_grasp
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .schema import GRASP_SCHEMA, Column
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU
 
 log = logging.getLogger("pgr")
 _F64 = pa.float64()
@@ -44,8 +46,34 @@ def _mat(a: np.ndarray) -> list:
     return np.asarray(a, dtype=np.float64).tolist()
 
 
+@contextlib.contextmanager
+def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tuple = ("object",)):
+    """Core errors of a ``grasp``/``posegrid`` run, located in the config or the hand file: the
+    hand and its closing options at their key of the hand file; the k-th object at
+    ``objects + (k,)`` (a pose list) or ``objects`` (posegrid's one object); the variation,
+    the options (mu, fmin, fmax), a contact grasp and the grid at their config keys."""
+    try:
+        yield
+    except _core.InputError as e:
+        if e.input in ("hand", "closing"):
+            raise hand.error(hand.core_error_loc(e), e.message) from None
+        if e.input == "options" and e.field in ("threads", "max_combinations"):
+            raise OptionError("--" + e.field.replace("_", "-"), e.message) from None
+        loc = {
+            "object": objects + ((e.index,) if objects != ("object",) and e.index is not None else ()),
+            "variation": ("variation", e.field),
+            "options": (e.field,),
+            "grasp": _contact_loc(e.index or 0, e.field),
+            "centers": ("grid",),
+        }.get(e.input, ())
+        raise cfg.error(loc, e.message) from None
+    except _core.CombinationLimitError as e:
+        raise cfg.error(("heuristic",), f"grid cell {e.index + 1}: {e.heuristic} needs {e.count} combinations, more than "
+                        f"{e.limit} are evaluated; choose a heuristic with a smaller set") from None
+
+
 def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: bool = True,
-            mu: float = 0.8, fmin: float = 1.0, fmax: float = 30.0) -> list[dict[str, Any]]:
+            mu: float = DEFAULT_MU, fmin: float = DEFAULT_FMIN, fmax: float = DEFAULT_FMAX) -> list[dict[str, Any]]:
     """Close the hand on each object (``_core.execute_grasps``)."""
     return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax)
 
@@ -109,7 +137,10 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
         grasps.append(d)
     try:
         runs = _core.contact_grasps(hand.core(), np.array(motors, dtype=np.float64), grasps, cfg.mu, cfg.fmin, cfg.fmax)
-    except _core.GraspInputError as e:
+    except _core.InputError as e:
+        if e.input != "grasp":
+            with core_errors(cfg, hand):
+                raise
         raise cfg.error(_contact_loc(e.index, e.field), f"grasp '{cfg.contact_grasps[e.index].id}': {e.message}") from None
     pose = "({})".format(", ".join(f"{m:g}" for m in motors))
     return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
@@ -125,7 +156,8 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
                 for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
-    runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)
+    with core_errors(cfg, hand, objects=("poses",)):
+        runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)
     rows = []
     for i, (pose, run) in enumerate(zip(cfg.poses, runs)):
         nc = len(run["points"])
@@ -143,21 +175,22 @@ def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
                max_cells: int = DEFAULT_MAX_CELLS, max_samples: int = DEFAULT_MAX_SAMPLES) -> pa.Table:
     """Run the pose-variation study of a ``pgr posegrid`` config (sizes checked first)."""
     cfg.check_limits(max_cells, max_samples)
-    cols = _core.posegrid(
-        hand.core(),
-        cfg.object.core(),
-        cfg.centers(),
-        hand.closing_core(cfg.reference_quirks),
-        cfg.variation_core(),
-        heuristic=cfg.heuristic,
-        objective=cfg.objective,
-        compat=cfg.compat is not None,
-        mu=cfg.mu,
-        fmin=cfg.fmin,
-        fmax=cfg.fmax,
-        threads=threads,
-        progress=progress,
-    )
+    with core_errors(cfg, hand):
+        cols = _core.posegrid(
+            hand.core(),
+            cfg.object.core(),
+            cfg.centers(),
+            hand.closing_core(cfg.reference_quirks),
+            cfg.variation_core(),
+            heuristic=cfg.heuristic,
+            objective=cfg.objective,
+            compat=cfg.compat is not None,
+            mu=cfg.mu,
+            fmin=cfg.fmin,
+            fmax=cfg.fmax,
+            threads=threads,
+            progress=progress,
+        )
     return pa.table({c.name: cols[c.name] for c in GRID_COLUMNS}, schema=GRID_SCHEMA)
 
 

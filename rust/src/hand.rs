@@ -135,6 +135,14 @@ impl Hand {
                 joint_index.push(j as i64 + 1);
             }
         }
+        // the grasps of this hand have one Jacobian column per joint and S one per motor
+        let max = crate::grasp::MAX_JOINTS;
+        if joint_finger.len() > max {
+            return Err(FieldError::new("fingers", format!("{} joints (the wrist included); at most {} are supported", joint_finger.len(), max)));
+        }
+        if n_motors > max {
+            return Err(FieldError::new("motors", format!("{} motors; at most {} are supported", n_motors, max)));
+        }
         Ok(Hand { fingers, n_motors, joint_finger, joint_index, palm_origin: Vector3::zeros() })
     }
 

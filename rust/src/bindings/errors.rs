@@ -2,11 +2,11 @@
 //!
 //! `InputError` carries the structured location of [`crate::error::InputError`]: `input` (grasp,
 //! object, hand, closing, variation, centers, options), `index` (of a grasp or object, else
-//! None), `item` (e.g. "finger 2 joint 1", or None), `field` and `message`; the front end turns
-//! them into file, row or line and key. `GraspInputError` is the same class (its old name).
+//! None), `item` (e.g. "finger 2 joint 1", or None) and `where_` (the same as a tuple:
+//! ("joint", 2, 1)), `field` and `message`; the front end turns them into file, row or line and key. `GraspInputError` is the same class (its old name).
 
 use crate::batch::panic_message;
-use crate::error::{FieldError, Input, InputError as CoreInputError};
+use crate::error::{FieldError, Input, InputError as CoreInputError, Item};
 use crate::states::Heuristic;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
@@ -46,9 +46,25 @@ pub fn input_error(py: Python<'_>, e: CoreInputError) -> PyErr {
     let _ = v.setattr("input", e.input.kind());
     let _ = v.setattr("index", index);
     let _ = v.setattr("item", e.error.item.as_ref().map(|i| i.to_string()));
+    let _ = v.setattr("where_", item_tuple(py, e.error.item.as_ref()));
     let _ = v.setattr("field", e.error.field);
     let _ = v.setattr("message", message);
     err
+}
+
+/// The item as a tuple: ("finger", f), ("joint", f, j), ("contact", c), ("entry", k), or None.
+fn item_tuple<'py>(py: Python<'py>, item: Option<&Item>) -> Option<Bound<'py, pyo3::types::PyTuple>> {
+    use pyo3::types::PyTuple;
+    let t = match item? {
+        Item::Finger(f) => PyTuple::new(py, [("finger").into_pyobject(py).ok()?.into_any(), f.into_pyobject(py).ok()?.into_any()]),
+        Item::Joint { finger, joint } => PyTuple::new(
+            py,
+            [("joint").into_pyobject(py).ok()?.into_any(), finger.into_pyobject(py).ok()?.into_any(), joint.into_pyobject(py).ok()?.into_any()],
+        ),
+        Item::Contact(c) => PyTuple::new(py, [("contact").into_pyobject(py).ok()?.into_any(), c.into_pyobject(py).ok()?.into_any()]),
+        Item::Entry(k) => PyTuple::new(py, [("entry").into_pyobject(py).ok()?.into_any(), k.into_pyobject(py).ok()?.into_any()]),
+    };
+    t.ok()
 }
 
 /// `f` on a field error of `input`.
