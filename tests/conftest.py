@@ -117,3 +117,13 @@ def pgr(capsys) -> Callable[..., tuple[int, str, str]]:
         return code, out, err
 
     return call
+
+
+@pytest.fixture
+def fault_injection() -> None:
+    """The tests of the failure path inject panics (``PGR_INJECT_PANIC``): the extension must be
+    built with the cargo feature ``fault-injection``, as ``.ci/run`` builds it."""
+    from pgr_cli import _core
+
+    if not _core.defaults()["fault_injection"]:
+        pytest.fail('this build has no fault injection: install with MATURIN_PEP517_ARGS="--features python,fault-injection"')

@@ -105,6 +105,15 @@ def test_equality_tolerance() -> None:
     assert h2["mean_error_pct"] == pytest.approx(1e-4 / 3, rel=1e-3)
 
 
+@pytest.mark.parametrize("deviation, equal", [(5e-10, True), (9e-10, True), (2e-9, False), (5e-9, False), (5e-8, False)])
+def test_equality_is_at_1e_9_relative(deviation: float, equal: bool) -> None:
+    """% equal uses |B − H| ≤ 1e-9 · max(|B|, |H|): 9e-10 is equal, 2e-9 is not (a 1e-8 or
+    1e-10 rule would fail one of them)."""
+    rows = BF + [("A", "h2", 10.0 * (1 + deviation), 1, 4), ("B", "h2", 0.0, 1, 4), ("C", "h2", 5.0, 1, 5)]
+    h2 = _by(compare(results(rows)))[("h2", None)]
+    assert h2["equal_pct"] == pytest.approx(100.0 if equal else 200 / 3)
+
+
 def test_rows_in_any_order_and_duplicates() -> None:
     """Grasps are matched by id (and by occurrence for a repeated id), not by row position."""
     bf = BF + [("A", "bf", 8.0, 1.0, 4)]

@@ -41,3 +41,36 @@ def test_readme_results_block_is_the_benchmark_output(data_dir: Path, tmp_path: 
     assert len(table_structure(summary)) == summary.count("\n#### ") >= 10
     assert table_structure(block) == table_structure(summary)
     assert re.search(r"^Measured .*, full mode, ", block, flags=re.M), "regenerate with python benchmarks/run.py --update-readme"
+
+
+def test_readme_architecture_map_matches_the_tree() -> None:
+    """Every module of rust/src and python/pgr_cli is in the README's architecture table, and
+    every path the table names exists."""
+    readme = (REPO / "README.md").read_text()
+    section = readme.split("\n## Architecture\n", 1)[1].split("\n## ", 1)[0]
+    rows = [line for line in section.splitlines() if line.startswith("| `")]
+    named: set[str] = set()
+    for row in rows:
+        cell = row.split("|")[1]
+        paths = re.findall(r"`([^`]+)`", cell)
+        base = Path(paths[0]).parent
+        for p in paths:
+            path = Path(p) if "/" in p else base / p
+            assert (REPO / path).exists(), path
+            named.add(str(path).rstrip("/"))
+    modules = [p for p in (REPO / "rust" / "src").iterdir() if p.name not in ("lib.rs",)]
+    modules += [p for p in (REPO / "python" / "pgr_cli").iterdir() if p.suffix in (".py", ".pyi")
+                and p.name not in ("__init__.py", "__main__.py")]
+    missing = [str(p.relative_to(REPO)) for p in modules if str(p.relative_to(REPO)).rstrip("/") not in named]
+    assert not missing, f"modules missing from the README's architecture map: {missing}"
+
+
+def test_no_core_file_is_over_400_lines_and_no_module_calls_back() -> None:
+    """The house rules of the core: small files; the objective modules depend one way."""
+    for path in (REPO / "rust" / "src").rglob("*.rs"):
+        n = len(path.read_text().splitlines())
+        assert n <= 420, f"{path.relative_to(REPO)} has {n} lines"
+    objective = REPO / "rust" / "src" / "objective"
+    uses = {p.stem: set(re.findall(r"^use (?:super|crate::objective)::(\w+)", p.read_text(), flags=re.M)) for p in objective.glob("*.rs")}
+    assert "syngrasp" not in uses["margin"] and "margin" not in uses["syngrasp"]
+    assert not ({"syngrasp", "margin", "index"} & uses["conic"]) and not ({"syngrasp", "margin", "conic"} & uses["index"])

@@ -45,7 +45,7 @@ def test_ten_thousand_rows_stream_with_flat_memory(tmp_path: Path) -> None:
     assert growth_mib < 40, f"peak RSS grew by {growth_mib:.1f} MiB from 1,000 to 10,000 rows"
 
 
-def test_a_failing_grasp_gives_an_error_row_and_exit_1(tmp_path: Path) -> None:
+def test_a_failing_grasp_gives_an_error_row_and_exit_1(tmp_path: Path, fault_injection) -> None:
     """A panic inside the core for one grasp (injected through PGR_INJECT_PANIC) becomes an
     `error` value on that grasp's rows; the others are evaluated; exit code 1 and a summary."""
     grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row(gid, ex) for gid, ex in zip("abc", HELD)])
@@ -77,7 +77,7 @@ def test_a_failing_grasp_gives_an_error_row_and_exit_1(tmp_path: Path) -> None:
     assert no_leftovers(tmp_path)
 
 
-def test_api_reports_the_error_column(tmp_path: Path, monkeypatch) -> None:
+def test_api_reports_the_error_column(tmp_path: Path, monkeypatch, fault_injection) -> None:
     import pgr_cli
 
     monkeypatch.setenv("PGR_INJECT_PANIC", "0")
@@ -97,7 +97,7 @@ def test_set_functions_refuse_absurd_sizes_cleanly() -> None:
     assert _core.count_combinations("bf", 64) == 2**64 - 1  # saturated: over any limit
 
 
-def test_compare_leaves_error_rows_out(tmp_path: Path, monkeypatch, caplog) -> None:
+def test_compare_leaves_error_rows_out(tmp_path: Path, monkeypatch, caplog, fault_injection) -> None:
     """The statistics without the failed grasp are those of the clean run without it (H2 is
     35 % below BF on cube-80-25, equal on the others: the mean error depends on who is left out)."""
     import pyarrow.compute as pc

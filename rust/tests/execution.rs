@@ -23,6 +23,9 @@ fn vizzy_closes_on_a_cube() {
     assert_eq!((g.synergy.rows, g.synergy.cols), (13, 3));
 }
 
+/// Snapshot (the program's own output, not a reference): which contacts the corrected ring test
+/// adds at (77, 3). The reference data has no grasp there; `tests/snapshots/` keeps the same
+/// labels for the Python side.
 #[test]
 fn corrected_ring_test_at_the_tried_pose() {
     // at (77, 3) the reference tests the ring at the previous pose and misses its contact
