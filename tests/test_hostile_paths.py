@@ -145,17 +145,26 @@ def test_an_output_that_cannot_be_written_is_refused_first(study: Path, args: tu
     assert stat.S_ISCHR(os.stat("/dev/null").st_mode)
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def _lock(folder: Path, locked: bool) -> None:
+    """Make ``folder`` unwritable (or writable again): mode 555, and for root, who writes through
+    modes, the immutable attribute (``chattr +i``, ext4 and most Linux file systems)."""
+    if os.geteuid() == 0:
+        subprocess.run(["chattr", "+i" if locked else "-i", str(folder)], check=True)
+    else:
+        folder.chmod(0o555 if locked else 0o755)
+
+
 def test_a_read_only_folder_is_refused_first(study: Path, tmp_path: Path) -> None:
     locked = tmp_path / "locked"
     locked.mkdir()
-    locked.chmod(0o555)
+    _lock(locked, True)
     try:
         for args in (("grasp", "grasp.yaml", "-o", locked / "g.parquet"),
                      ("evaluate", "big.parquet", "-H", "bf", "-o", locked / "sub" / "r.parquet")):
             refused(study, *args, needles=("cannot write in",))
+        assert not list(locked.iterdir())
     finally:
-        locked.chmod(0o755)
+        _lock(locked, False)
 
 
 # --- 3. inputs that are not regular files never block ---------------------------------------------

@@ -10,6 +10,11 @@ use crate::states::Heuristic;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// `d[name] = s.name` for each listed field.
+macro_rules! fields_dict {
+    ($d:expr, $s:expr, $($f:ident),*) => { $( $d.set_item(stringify!($f), $s.$f)?; )* };
+}
+
 /// `{"heuristic": [...], "objective": [...], "solver": [...], "compat": [...], "method": [...],
 /// "object": [...]}`: every accepted name, in documentation order.
 #[pyfunction]
@@ -43,28 +48,13 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("fmax", crate::grasp::DEFAULT_FMAX)?;
     let c = Closing::default();
     let closing = PyDict::new(py);
-    closing.set_item("step", c.step)?;
-    closing.set_item("stop_step", c.stop_step)?;
-    closing.set_item("max_motor", c.max_motor)?;
-    closing.set_item("restart_step", c.restart_step)?;
-    closing.set_item("max_rounds", c.max_rounds)?;
-    closing.set_item("quirk_previous_pose", c.quirk_previous_pose)?;
-    closing.set_item("palm", c.palm)?;
+    fields_dict!(closing, c, step, stop_step, max_motor, restart_step, max_rounds, quirk_previous_pose, palm);
     closing.set_item("slow_down", c.slow_down.iter().map(|s| (s.motor, s.above, s.step)).collect::<Vec<_>>())?;
     d.set_item("closing", closing)?;
     let v = Variation::default();
     let variation = PyDict::new(py);
     variation.set_item("method", v.method.name())?;
-    variation.set_item("pos_step", v.pos_step)?;
-    variation.set_item("rot_step", v.rot_step)?;
-    variation.set_item("kmax", v.kmax)?;
-    variation.set_item("window_pos_half", v.window_pos_half)?;
-    variation.set_item("window_pos_step", v.window_pos_step)?;
-    variation.set_item("window_rot_half", v.window_rot_half)?;
-    variation.set_item("window_rot_step", v.window_rot_step)?;
-    variation.set_item("psi", v.psi)?;
-    variation.set_item("precision", v.precision)?;
-    variation.set_item("palm_lift", v.palm_lift)?;
+    fields_dict!(variation, v, pos_step, rot_step, kmax, window_pos_half, window_pos_step, window_rot_half, window_rot_step, psi, precision, palm_lift);
     d.set_item("variation", variation)?;
     d.set_item("fault_injection", crate::control::Control::FAULT_INJECTION)?;
     Ok(d)
