@@ -231,3 +231,27 @@ def test_a_duplicated_column_name_is_one_line(study: Path, tmp_path: Path) -> No
         name = f"{command}-{column}.parquet"
         pq.write_table(pa.Table.from_arrays([*table.columns, extra], names=[*table.column_names, column]), tmp_path / name)
         refused(tmp_path, command, name, "-o", "out.parquet", needles=(name, f"field '{column}'", "two columns"))
+
+
+def test_a_full_disk_while_writing_is_one_line(pgr, tmp_path: Path, monkeypatch) -> None:
+    """An OSError raised by pyarrow while the output is written (ENOSPC, EDQUOT) is one line,
+    exit 2, no temporary file left, a previous output intact."""
+    import errno
+
+    import pyarrow.parquet as pq
+    from helpers import held_grasp_row, write_grasps
+
+    grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row("a"), held_grasp_row("b", "cube-71-5")])
+    out = tmp_path / "r.parquet"
+    out.write_bytes(b"previous")
+
+    def full(self, *args, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    for method in ("write_batch", "write_table"):
+        monkeypatch.setattr(pq.ParquetWriter, method, full)
+    code, _, err = pgr("evaluate", grasps, "-o", out, "-H", "bf")
+    lines = err.strip().splitlines()
+    assert code == 2 and len(lines) == 1 and "No space left on device" in lines[0] and str(out) in lines[0], err
+    assert out.read_bytes() == b"previous"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.parquet", "r.parquet"]

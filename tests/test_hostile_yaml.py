@@ -8,6 +8,7 @@ new). Refusals of sizes come before anything is allocated: they are quick.
 from __future__ import annotations
 
 import codecs
+import json
 import time
 from pathlib import Path
 
@@ -212,3 +213,17 @@ def test_utf8_with_a_bom_and_non_ascii_text_is_read(tmp_path: Path) -> None:
     proc = run_pgr("grasp", "cfg.yaml", "-o", "g.parquet", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert pq.read_table(tmp_path / "g.parquet")["grasp_id"].to_pylist() == ["café"]
+
+
+@pytest.mark.parametrize("name", ["hand\x00.yaml", "hand\x1b[31m.yaml", "hand\x07.yaml"])
+def test_control_characters_in_names_are_escaped_in_the_line(tmp_path: Path, name: str) -> None:
+    """A config naming a hand file with a NUL, an escape or a bell: the error line shows the
+    character escaped (no raw control byte reaches the terminal), exit 2."""
+    cfg = tmp_path / "g.yaml"
+    cfg.write_text(f"hand: {json.dumps(name)}\nobject: {{type: cube, dims: [60, 60, 60]}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n")
+    proc = run_pgr("grasp", cfg, "-o", tmp_path / "out.parquet")
+    assert proc.returncode == 2, proc.stderr
+    line = proc.stderr.strip()
+    assert len(line.splitlines()) == 1 and line.startswith("pgr: error: ")
+    assert all(c.isprintable() for c in line), repr(line)
+    assert repr(name[4])[1:-1] in line

@@ -379,13 +379,20 @@ def _main(
     """Potential Grasp Robustness (PGR) of robot grasps: brute force and heuristics."""
 
 
+def _one_line(message: str) -> str:
+    """A message as one printable line: white space folded, other control characters (a NUL
+    or an escape in a file name) shown escaped, as Python writes them."""
+    text = " ".join(message.split())
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 def _fail(message: str) -> None:
-    sys.stderr.write(f"pgr: error: {' '.join(message.split())}\n")
+    sys.stderr.write(f"pgr: error: {_one_line(message)}\n")
 
 
 class _WarningFormatter(logging.Formatter):
     def format(self, record: logging.LogRecord) -> str:
-        return f"pgr: {record.levelname.lower()}: {record.getMessage()}"
+        return f"pgr: {record.levelname.lower()}: {_one_line(record.getMessage())}"
 
 
 def run(argv: list[str] | None = None) -> int:

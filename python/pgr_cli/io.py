@@ -192,11 +192,14 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[str]:
 def atomic_parquet_writer(path: str | os.PathLike[str], schema: pa.Schema) -> Iterator[pq.ParquetWriter]:
     """A ParquetWriter whose file appears at ``path`` only if the block succeeds."""
     with atomic_output(path) as tmp:
-        writer = pq.ParquetWriter(tmp, schema)
-        try:
-            yield writer
-        finally:
-            writer.close()
+        # the writes happen in the caller's block: an OSError there (a full disk, a quota) is
+        # this output's, one line
+        with _as_output_error(os.fspath(path), "write"):
+            writer = pq.ParquetWriter(tmp, schema)
+            try:
+                yield writer
+            finally:
+                writer.close()
 
 
 def atomic_write_table(table: pa.Table, path: str | os.PathLike[str]) -> None:
