@@ -94,6 +94,16 @@ def defaults() -> dict[str, object]:
     """The defaults of the options, the bounds, ``closing`` and ``variation`` (mm, rad), and
     ``max_threads`` and ``fault_injection`` of this build."""
 
+def weight_wrench(mass_kg: float, gravity: Sequence[float] = (0.0, 0.0, -9.81), com_offset_mm: Sequence[float] = (0.0, 0.0, 0.0)) -> list[float]:
+    """The wrench (fx, fy, fz in N, mx, my, mz in N·mm about the object centre) of a mass (kg)
+    under gravity (m/s²) whose centre of mass is ``com_offset_mm`` from the centre (world
+    frame): ``(m g, r × m g)``. InputError (input "options") for a negative or non-finite mass."""
+
+class WeightDict(TypedDict, total=False):
+    mass_kg: float  # 0: no load
+    gravity: Sequence[float]  # m/s², world frame, default (0, 0, -9.81)
+    com_offset_mm: Sequence[float]  # centre of mass from the object centre, object frame
+
 def check_grasp(grasp: Mapping[str, object]) -> list[str]:
     """Validate one grasp; return warnings (e.g. renormalised normals); raise InputError."""
 
@@ -238,6 +248,7 @@ class ExecutionDict(TypedDict, total=False):
     origins: list[F64]  # per finger (n+1, 3) joint origins at the final pose
     jacobian: F64  # (3nc, nq), absent when nc = 0
     synergy: F64  # (nq, n_motors), absent when nc = 0
+    wrench: F64  # (6,) the weight's wrench, only with a weight of mass > 0
 
 def execute_grasps(
     hand: HandDict,
@@ -247,6 +258,7 @@ def execute_grasps(
     fmin: float = 1.0,
     fmax: float = 30.0,
     *,
+    weight: WeightDict | None = None,
     threads: int = 0,
     progress: Progress | None = None,
 ) -> list[ExecutionDict]:
@@ -296,6 +308,7 @@ def posegrid(
     variation: VariationDict | None = None,
     heuristic: Heuristic = "bf",
     *,
+    weight: WeightDict | None = None,
     progress: Progress | None = None,
     **options: Unpack[PosegridOptions],
 ) -> GridColumns:

@@ -21,7 +21,7 @@ from .errors import InputError, OptionError
 from .io import GraspBatch, GraspSource, read_grasps, source_label
 from .schema import RESULTS_SCHEMA
 
-from .vocabulary import COMPAT, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
+from .vocabulary import COMPAT, DEFAULT_GRAVITY, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
 
 _SATURATED = 2**64 - 1  # u64::MAX: the core's counts saturate there
 
@@ -85,6 +85,9 @@ class Settings:
     fmax: float | None = None
     threads: int = 0
     max_combinations: int = DEFAULT_MAX_COMBINATIONS
+    wrench: Sequence[float] | None = None  # N, N·mm, world frame, about each grasp's centre
+    mass: float | None = None  # kg: the wrench of its weight under ``gravity``
+    gravity: Sequence[float] = DEFAULT_GRAVITY  # m/s², world frame
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "heuristics", _heuristics(self.heuristics))
@@ -98,10 +101,34 @@ class Settings:
             raise OptionError("--threads", f"must be between 0 (one per core) and {MAX_THREADS} ({MAX_THREADS_PER_CORE} per core), got {self.threads}")
         if not 1 <= self.max_combinations <= _SATURATED:
             raise OptionError("--max-combinations", f"must be between 1 and {_SATURATED}, got {self.max_combinations}")
+        object.__setattr__(self, "wrench", _load(self.wrench, self.mass, self.gravity))
 
     @property
-    def bounds(self) -> dict[str, float | None]:
-        return {"mu": self.mu, "fmin": self.fmin, "fmax": self.fmax}
+    def bounds(self) -> dict[str, Any]:
+        """What the options override in every grasp row: the bounds and the wrench."""
+        return {"mu": self.mu, "fmin": self.fmin, "fmax": self.fmax, "wrench": self.wrench}
+
+
+def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[float]) -> tuple[float, ...] | None:
+    """The wrench that replaces every grasp's: ``--wrench`` as given, or the weight of
+    ``--mass`` under ``--gravity`` (the core's formula, ``_core.weight_wrench``); None keeps
+    each row's own."""
+    if wrench is not None and mass is not None:
+        raise OptionError("--wrench", "give the load as --wrench or as --mass, not both")
+    if wrench is not None:
+        w = tuple(float(v) for v in wrench)
+        if len(w) != 6 or not all(math.isfinite(v) for v in w):
+            raise OptionError("--wrench", f"six finite numbers fx,fy,fz (N),mx,my,mz (N mm), got {','.join(map(str, wrench))}")
+        return w
+    g = tuple(float(v) for v in gravity)
+    if len(g) != 3:
+        raise OptionError("--gravity", f"three numbers gx,gy,gz (m/s²), got {len(g)}")
+    if mass is None:
+        return None
+    try:
+        return tuple(_core.weight_wrench(mass, g))
+    except _core.InputError as e:
+        raise OptionError({"mass_kg": "--mass", "gravity": "--gravity"}.get(e.field, "--mass"), e.message) from None
 
 
 def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count: int, limit: int) -> InputError:
@@ -212,6 +239,9 @@ def evaluate(
     threads: int = 0,
     max_combinations: int = DEFAULT_MAX_COMBINATIONS,
     progress: Progress | None = None,
+    wrench: Sequence[float] | None = None,
+    mass: float | None = None,
+    gravity: Sequence[float] = DEFAULT_GRAVITY,
 ) -> pa.Table:
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.
 
@@ -233,6 +263,9 @@ def evaluate(
         fmax=fmax,
         threads=threads,
         max_combinations=max_combinations,
+        wrench=wrench,
+        mass=mass,
+        gravity=gravity,
     )
     batches = list(iter_evaluate(table_or_path, settings, progress))
     return pa.Table.from_batches(batches, schema=RESULTS_SCHEMA)

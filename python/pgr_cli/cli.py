@@ -85,6 +85,16 @@ Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
 Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
 
 
+def parse_numbers(value: str, option: str) -> list[float]:
+    """``"1,2,-3.5"`` → [1, 2, -3.5] (OptionError naming the option otherwise)."""
+    from .errors import OptionError
+
+    try:
+        return [float(v) for v in value.split(",")]
+    except ValueError:
+        raise OptionError(option, f"comma-separated numbers, got {value!r}") from None
+
+
 def parse_count(value: str | int) -> int:
     """A positive integer, also written as ``2e7`` or ``20_000_000``."""
     if isinstance(value, int):
@@ -136,6 +146,14 @@ def evaluate_cmd(
     max_combinations: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse larger enumerations (2e7 style accepted)")
     ] = vocabulary.DEFAULT_MAX_COMBINATIONS,
+    wrench: Annotated[
+        Optional[str], typer.Option(metavar="FX,FY,FZ,MX,MY,MZ",
+                                    help="external wrench on every object (N, N mm; world frame, about its centre); default: the file's")
+    ] = None,
+    mass: Annotated[Optional[float], typer.Option(metavar="KG", help="load every object with its weight: mass in kg under --gravity")] = None,
+    gravity: Annotated[
+        str, typer.Option(metavar="GX,GY,GZ", help="gravity for --mass, m/s², world frame")
+    ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
 ) -> None:
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
@@ -154,6 +172,9 @@ def evaluate_cmd(
         fmax=fmax,
         threads=threads,
         max_combinations=max_combinations,
+        wrench=None if wrench is None else parse_numbers(wrench, "--wrench"),
+        mass=mass,
+        gravity=parse_numbers(gravity, "--gravity"),
     )
     out = output if output is not None else grasps.with_name(f"{grasps.stem}_results.parquet")
     check_output(out, {grasps: "the input file"})

@@ -21,7 +21,7 @@ from .api import check_bounds
 from .errors import InputError, OptionError
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES, MAX_ALIAS_VALUES, MAX_YAML_BYTES
 from .paths import check_input
-from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
 
 Path3 = tuple[float, float, float]
 
@@ -378,10 +378,19 @@ class _Common(_Strict):
     fmin: float = DEFAULT_FMIN
     fmax: float = DEFAULT_FMAX
     reference_quirks: bool = Field(True, description="ring finger tested at the previous pose (SPEC §8)")
+    mass_kg: float = Field(0.0, ge=0, description="the object's mass: executed grasps carry its weight as their wrench")
+    com_offset_mm: Path3 = Field((0.0, 0.0, 0.0), description="centre of mass from the object centre, object frame")
+    gravity: Path3 = Field(DEFAULT_GRAVITY, description="m/s², world frame")
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the file this config was read from."""
         return _config_error(self._file, self._lines, loc, message)
+
+    def weight_core(self) -> dict[str, Any] | None:
+        """The weight dict of ``_core.execute_grasps`` / ``_core.posegrid`` (None: no load)."""
+        if self.mass_kg == 0:
+            return None
+        return {"mass_kg": self.mass_kg, "gravity": list(self.gravity), "com_offset_mm": list(self.com_offset_mm)}
 
     def inputs(self) -> dict[str, str]:
         """The files the run reads, with their roles (for ``paths.check_output``)."""

@@ -5,7 +5,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from typing import Any, Union
 
 import pyarrow as pa
@@ -78,12 +78,13 @@ def _record_batches(source: GraspSource, batch_size: int) -> Iterator[pa.RecordB
 
 
 def checked_grasp(
-    row: dict[str, Any], mu: float | None = None, fmin: float | None = None, fmax: float | None = None
+    row: dict[str, Any], mu: float | None = None, fmin: float | None = None, fmax: float | None = None,
+    wrench: Sequence[float] | None = None,
 ) -> tuple[dict[str, Any], list[str]]:
     """:func:`row_to_grasp` then ``_core.check_grasp``: (GraspDict, warnings).
 
     Raises InputError naming the field (the caller adds the location)."""
-    grasp = row_to_grasp(row, mu, fmin, fmax)
+    grasp = row_to_grasp(row, mu, fmin, fmax, wrench)
     try:
         return grasp, _core.check_grasp(grasp)
     except _core.GraspInputError as e:
@@ -98,6 +99,7 @@ def read_grasps(
     batch_size: int = 256,
     warn: bool = True,
     check: bool = True,
+    wrench: Sequence[float] | None = None,
 ) -> Iterator[GraspBatch]:
     """Stream a grasp file (or an in-memory table) as validated GraspDict batches.
 
@@ -117,7 +119,8 @@ def read_grasps(
             try:
                 if gid is None:
                     raise InputError(None, "required value is null", field="grasp_id")
-                grasp, warnings = checked_grasp(row, mu, fmin, fmax) if check else (row_to_grasp(row, mu, fmin, fmax), [])
+                grasp, warnings = (checked_grasp(row, mu, fmin, fmax, wrench) if check
+                                   else (row_to_grasp(row, mu, fmin, fmax, wrench), []))
             except InputError as e:
                 raise e.located(label, row=i, grasp_id=gid) from None
             if warn:

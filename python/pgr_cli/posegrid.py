@@ -73,9 +73,10 @@ def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tupl
 
 
 def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: bool = True,
-            mu: float = DEFAULT_MU, fmin: float = DEFAULT_FMIN, fmax: float = DEFAULT_FMAX) -> list[dict[str, Any]]:
-    """Close the hand on each object (``_core.execute_grasps``)."""
-    return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax)
+            mu: float = DEFAULT_MU, fmin: float = DEFAULT_FMIN, fmax: float = DEFAULT_FMAX,
+            weight: dict[str, Any] | None = None) -> list[dict[str, Any]]:
+    """Close the hand on each object (``_core.execute_grasps``), loaded with ``weight``."""
+    return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax, weight=weight)
 
 
 def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig, source: str) -> dict[str, Any]:
@@ -96,6 +97,7 @@ def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig
         "finger": run["finger"].tolist(),
         "link": run["link"].tolist(),
         "alpha": run["alpha"].tolist(),
+        "wrench": run["wrench"].tolist() if "wrench" in run else None,
         "source": source,
     }
 
@@ -142,6 +144,10 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
             with core_errors(cfg, hand):
                 raise
         raise cfg.error(_contact_loc(e.index, e.field), f"grasp '{cfg.contact_grasps[e.index].id}': {e.message}") from None
+    if cfg.mass_kg > 0:  # contact grasps have no object pose: the offset is in the world frame
+        wrench = np.asarray(_core.weight_wrench(cfg.mass_kg, cfg.gravity, cfg.com_offset_mm))
+        for run in runs:
+            run["wrench"] = wrench
     pose = "({})".format(", ".join(f"{m:g}" for m in motors))
     return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
 
@@ -157,7 +163,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
-        runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)
+        runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax, cfg.weight_core())
     rows = []
     for i, (pose, run) in enumerate(zip(cfg.poses, runs)):
         nc = len(run["points"])
@@ -183,6 +189,7 @@ def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
             hand.closing_core(cfg.reference_quirks),
             cfg.variation_core(),
             heuristic=cfg.heuristic,
+            weight=cfg.weight_core(),
             objective=cfg.objective,
             compat=cfg.compat is not None,
             mu=cfg.mu,
@@ -212,5 +219,5 @@ def cell_picture(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table) -> tuple[l
         best = best_rows(grid)["pgr_pose_var"]
         x, y = best["x_mm"], best["y_mm"]
     obj = cfg.object.core((x, y, cfg.grid.z))
-    run = execute(hand, [obj], cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax)[0]
+    run = execute(hand, [obj], cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax, cfg.weight_core())[0]
     return [f.name for f in hand.fingers], obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm"

@@ -7,6 +7,8 @@ lists); shapes, finiteness and unit normals are checked by ``_core.check_grasp``
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from dataclasses import dataclass
 from typing import Any, Mapping
 
@@ -173,12 +175,14 @@ def row_to_grasp(
     mu: float | None = None,
     fmin: float | None = None,
     fmax: float | None = None,
+    wrench: Sequence[float] | None = None,
 ) -> dict[str, Any]:
     """Convert one grasp-file row (a ``to_pylist()`` dict) to the GraspDict of ``_core.pyi``.
 
     ``mu``/``fmin``/``fmax`` given here (CLI options) win over the row's values, which win
-    over the defaults 0.8 / 1 / 30. Optional matrices that are null are left out (the core
-    uses its defaults). Raises InputError (without file/row) naming the field.
+    over the defaults 0.8 / 1 / 30; likewise ``wrench`` (``--wrench``, ``--mass``) over the
+    row's ``wrench``. Optional matrices that are null are left out (the core uses its
+    defaults). Raises InputError (without file/row) naming the field.
     """
     for name in REQUIRED_GRASP_COLUMNS:
         if row.get(name) is None:
@@ -201,6 +205,8 @@ def row_to_grasp(
     for name in ("kc", "wrench"):
         if row.get(name) is not None:
             grasp[name] = _vector(row[name], name)
+    if wrench is not None:
+        grasp["wrench"] = np.asarray(wrench, dtype=np.float64)
     return grasp
 
 

@@ -31,6 +31,7 @@ OBJECT_TYPES = NAMES["object"]
 DEFAULT_MU: float = DEFAULTS["mu"]
 DEFAULT_FMIN: float = DEFAULTS["fmin"]
 DEFAULT_FMAX: float = DEFAULTS["fmax"]
+DEFAULT_GRAVITY: tuple[float, float, float] = tuple(DEFAULTS["gravity"])  # m/s², world frame
 DEFAULT_KG: int = DEFAULTS["kg"]
 DEFAULT_MAX_COMBINATIONS: int = DEFAULTS["max_combinations"]
 MAX_THREADS: int = DEFAULTS["max_threads"]

@@ -12,6 +12,7 @@
 //!   terms, that turns one combination of contact states into its reachable forces (§3);
 //! * [`objective`] — the quality of one combination: the SynGrasp index (§4a), its minimisers,
 //!   and the conic margin index (§4b);
+//! * [`load`] — the external wrench on the object and the weight of a mass (§2, §3 step 6);
 //! * [`settings`] — how combinations are scored, with the defaults;
 //! * [`search`] — the parallel maximum over a combination set (§4c);
 //! * [`score`] — one grasp: PCR, the heuristic's set, the combination limit, the search;
@@ -37,6 +38,7 @@ pub mod grasp;
 pub mod hand;
 pub mod kinematics;
 pub mod linalg;
+pub mod load;
 pub mod objective;
 pub mod objects;
 pub mod posevar;

@@ -10,6 +10,7 @@ use crate::error::FieldError;
 use crate::execution::{self, Closing};
 use crate::grasp::Grasp;
 use crate::hand::Hand;
+use crate::load::{load_grasp, Weight};
 use crate::objects::{Object, Shape};
 use crate::score::{score_grasp, ScoreError};
 use crate::settings::Settings;
@@ -125,6 +126,8 @@ pub struct Study {
     pub variation: Variation,
     /// the combination limit of every pose's search
     pub max_combinations: u64,
+    /// the object's weight (zero mass: no load)
+    pub weight: Weight,
 }
 
 impl Study {
@@ -132,6 +135,7 @@ impl Study {
     pub fn validate(&self) -> Result<(), FieldError> {
         self.settings.validate()?;
         crate::grasp::check_bounds(self.mu, self.fmin, self.fmax)?;
+        self.weight.validate()?;
         Ok(())
     }
 }
@@ -188,9 +192,10 @@ impl Study {
         let e = execution::execute(&self.hand, &object, &self.closing, control).ok_or(ScoreError::Cancelled)?;
         let nc = e.points.len();
         let zero = PoseScore { pgr: 0.0, best_states: String::new(), n_contacts: nc };
-        let Ok(parts) = execution::grasp_parts(&self.hand, &object, &e, self.mu, self.fmin, self.fmax) else {
+        let Ok(mut parts) = execution::grasp_parts(&self.hand, &object, &e, self.mu, self.fmin, self.fmax) else {
             return Ok(zero);
         };
+        load_grasp(&mut parts, &self.weight, &object);
         let Ok((g, _)) = Grasp::new(parts) else { return Ok(zero) };
         let o = score_grasp(&g, self.heuristic, &self.settings, self.max_combinations, control)?;
         Ok(PoseScore { pgr: o.pgr, best_states: o.best_string(), n_contacts: g.nc })

@@ -23,6 +23,7 @@ fn study() -> Study {
         fmax: 30.0,
         variation: Variation::default(),
         max_combinations: 20_000_000,
+        weight: Default::default(),
     }
 }
 

@@ -6,6 +6,7 @@ use crate::execution::{Closing, ContactGrasp, Label, SlowDown};
 use crate::grasp::{Array2, GraspParts};
 use crate::hand::{Coupling, FingerModel, Hand, Segment};
 use crate::kinematics::Finger;
+use crate::load::Weight;
 use crate::objective::{Objective, Solver};
 use crate::objects::{Object, Shape};
 use crate::posevar::{Method, Variation};
@@ -320,6 +321,20 @@ impl Default for Bounds {
     fn default() -> Self {
         Bounds { mu: crate::grasp::DEFAULT_MU, fmin: crate::grasp::DEFAULT_FMIN, fmax: crate::grasp::DEFAULT_FMAX }
     }
+}
+
+/// `{"mass_kg": m, "gravity": [gx, gy, gz] (m/s², default 0, 0, −9.81), "com_offset_mm": [x, y, z]
+/// (object frame, default 0)}` or None (no load).
+pub fn weight(d: Option<&Bound<'_, PyAny>>) -> Conv<Weight> {
+    let mut w = Weight::default();
+    if let Some(d) = d.filter(|d| !d.is_none()) {
+        let d = dict(d, "weight")?;
+        w.mass_kg = num(d, "mass_kg", 0.0)?;
+        w.gravity = three(d, "gravity", w.gravity)?;
+        w.com_offset_mm = three(d, "com_offset_mm", [0.0; 3])?;
+    }
+    w.validate()?;
+    Ok(w)
 }
 
 /// The option names [`call_options`] takes (a call takes the subset it documents).

@@ -149,7 +149,20 @@ fn rows_dict<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>>
     Ok(out)
 }
 
+/// The wrench (N, N·mm; force, moment about the object centre) of a mass under gravity whose
+/// centre of mass is `com_offset_mm` from the centre (world frame): [`crate::load::Weight`].
+#[pyfunction]
+#[pyo3(signature = (mass_kg, gravity = crate::load::DEFAULT_GRAVITY, com_offset_mm = [0.0; 3]))]
+fn weight_wrench(py: Python<'_>, mass_kg: f64, gravity: [f64; 3], com_offset_mm: [f64; 3]) -> PyResult<[f64; 6]> {
+    guarded(|| {
+        let w = crate::load::Weight { mass_kg, gravity, com_offset_mm };
+        w.validate().map_err(located(py, Input::Options))?;
+        Ok(w.wrench())
+    })
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(weight_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(check_grasp, m)?)?;
     m.add_function(wrap_pyfunction!(combination_quality, m)?)?;

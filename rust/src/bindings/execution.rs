@@ -11,6 +11,7 @@ use crate::error::{FieldError, Input};
 use crate::execution::{self, Execution, Label};
 use crate::grasp::{Array2, Grasp, GraspParts, DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU};
 use crate::kinematics;
+use crate::load::load_grasp;
 use crate::posevar::{Cell, GridError, Study};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
@@ -117,6 +118,9 @@ fn grasp_dict<'py>(
     if let Some(g) = parts {
         d.set_item("jacobian", array2(py, &g.jacobian)?)?;
         d.set_item("synergy", array2(py, &g.synergy)?)?;
+        if let Some(w) = &g.wrench {
+            d.set_item("wrench", PyArray1::from_slice(py, w))?;
+        }
     }
     Ok(d)
 }
@@ -127,7 +131,7 @@ fn grasp_dict<'py>(
 /// joint origins at the final pose). A grasp
 /// without contacts has empty `points` and no `jacobian`/`synergy`.
 #[pyfunction]
-#[pyo3(signature = (hand, objects, closing = None, mu = DEFAULT_MU, fmin = DEFAULT_FMIN, fmax = DEFAULT_FMAX, *, threads = 0, progress = None))]
+#[pyo3(signature = (hand, objects, closing = None, mu = DEFAULT_MU, fmin = DEFAULT_FMIN, fmax = DEFAULT_FMAX, *, weight = None, threads = 0, progress = None))]
 #[allow(clippy::too_many_arguments)]
 fn execute_grasps<'py>(
     py: Python<'py>,
@@ -137,11 +141,13 @@ fn execute_grasps<'py>(
     mu: f64,
     fmin: f64,
     fmax: f64,
+    weight: Option<Bound<'py, PyAny>>,
     threads: usize,
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     guarded(|| {
         let h = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let weight = convert::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
         let c = convert::closing(closing.as_ref(), h.n_motors).map_err(located(py, Input::Closing))?;
         let threads = crate::control::thread_count(threads).map_err(located(py, Input::Options))?;
         let objs = objects.iter().enumerate().map(|(i, o)| convert::object(o).map_err(located(py, Input::Object(i)))).collect::<PyResult<Vec<_>>>()?;
@@ -152,7 +158,10 @@ fn execute_grasps<'py>(
             objs.par_iter()
                 .map(|o| {
                     let e = execution::execute(&h, o, &c, control)?;
-                    let g = execution::grasp_parts(&h, o, &e, mu, fmin, fmax).ok();
+                    let g = execution::grasp_parts(&h, o, &e, mu, fmin, fmax).ok().map(|mut g| {
+                        load_grasp(&mut g, &weight, o);
+                        g
+                    });
                     control.add_done(1);
                     Some((e, g))
                 })
@@ -209,7 +218,7 @@ fn contact_grasps<'py>(
 
 /// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
 #[pyfunction]
-#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, progress = None, **options))]
+#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, weight = None, progress = None, **options))]
 #[allow(clippy::too_many_arguments)]
 fn posegrid<'py>(
     py: Python<'py>,
@@ -219,10 +228,12 @@ fn posegrid<'py>(
     closing: Option<Bound<'py, PyAny>>,
     variation: Option<Bound<'py, PyAny>>,
     heuristic: &str,
+    weight: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
+        let weight = convert::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
         let opts = call_options(options, &convert::OPTION_NAMES).map_err(located(py, Input::Options))?;
         let h = convert::heuristic(heuristic).map_err(located(py, Input::Options))?;
         let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
@@ -237,7 +248,7 @@ fn posegrid<'py>(
         }
         let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
         let b = opts.bounds;
-        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations };
+        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight };
         study.validate().map_err(located(py, Input::Options))?;
         let control = Control::default();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid(&cs, c))?.map_err(|e| match e {

@@ -46,6 +46,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("mu", crate::grasp::DEFAULT_MU)?;
     d.set_item("fmin", crate::grasp::DEFAULT_FMIN)?;
     d.set_item("fmax", crate::grasp::DEFAULT_FMAX)?;
+    d.set_item("gravity", crate::load::DEFAULT_GRAVITY.to_vec())?;
     let c = Closing::default();
     let closing = PyDict::new(py);
     fields_dict!(closing, c, step, stop_step, max_motor, restart_step, max_rounds, quirk_previous_pose, palm);
