@@ -282,7 +282,14 @@ def contact_grasps(
     execute_grasps (less ``rounds`` and ``origins``). Bad input raises InputError (input
     "grasp", index, item "contact k")."""
 
-class GridColumns(TypedDict):
+class NoiseDict(TypedDict):
+    pos_sigma_mm: Sequence[float]  # σ of x, y, z, mm
+    rot_sigma: Sequence[float]  # σ of roll, pitch, yaw, rad
+    samples: int  # 1 .. 100_000
+    seed: int
+    psi: float  # success: PGR >= PGR0 - psi
+
+class _GridRequired(TypedDict):
     x_mm: F64
     y_mm: F64
     z_mm: F64
@@ -300,6 +307,19 @@ class GridColumns(TypedDict):
     pgr_pose_var: F64
     seconds: F64
 
+class GridColumns(_GridRequired, total=False):
+    # with ``noise``
+    noise_pgr_mean: F64
+    noise_pgr_q05: F64
+    noise_pgr_q50: F64
+    noise_pgr_q95: F64
+    p_success: F64
+    p_success_lo: F64
+    p_success_hi: F64
+    p_hold: F64
+    p_hold_lo: F64
+    p_hold_hi: F64
+
 def posegrid(
     hand: HandDict,
     object: ObjectDict,
@@ -309,6 +329,7 @@ def posegrid(
     heuristic: Heuristic = "bf",
     *,
     weight: WeightDict | None = None,
+    noise: NoiseDict | None = None,
     progress: Progress | None = None,
     **options: Unpack[PosegridOptions],
 ) -> GridColumns:

@@ -346,22 +346,30 @@ def posegrid_cmd(
     max_samples: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse variations with more grasp executions per cell")
     ] = DEFAULT_MAX_SAMPLES,
+    noise: Annotated[
+        bool, typer.Option("--noise", help="Monte Carlo pose noise per cell (the config's noise section, else its defaults)")
+    ] = False,
 ) -> None:
     """PGR, PosVar, RotVar and PGRPoseVar of the grasps executed over a grid of object poses."""
     from .config import load_posegrid_config
     from .io import atomic_write_table
     from .paths import check_output, check_plots
-    from .plots import GRID_PLOT_FILES
+    from .plots import GRID_PLOT_FILES, NOISE_PLOT_FILE
     from .posegrid import best_rows, cell_picture, grid_table
 
     cfg, hand = load_posegrid_config(config)
     check_output(output, cfg.inputs())
-    if plots is not None:
-        check_plots(plots, GRID_PLOT_FILES, {**cfg.inputs(), output: "the -o output"})
     overrides = {k: v.value for k, v in (("heuristic", heuristic), ("objective", objective), ("compat", compat)) if v is not None}
     if overrides.get("compat") == "none":
         overrides["compat"] = None  # --compat none switches off a quirk the file asks for
+    if noise and cfg.noise is None:
+        from .config import NoiseSpec
+
+        overrides["noise"] = NoiseSpec()
     cfg = cfg.model_copy(update=overrides)
+    if plots is not None:
+        files = GRID_PLOT_FILES + ((NOISE_PLOT_FILE,) if cfg.noise is not None else ())
+        check_plots(plots, files, {**cfg.inputs(), output: "the -o output"})
     started = time.perf_counter()
     with _progress(_stderr()) as bar:
         task = bar.add_task("cells", total=None)
@@ -369,12 +377,16 @@ def posegrid_cmd(
                           max_cells, max_samples)
     atomic_write_table(grid, output)
     console = _stdout()
-    for col, name in (("pgr", "PGR"), ("pgr_pose_var", "PGRPoseVar")):
-        b = best_rows(grid)[col]
-        console.print(
-            f"best by {name}: ({b['x_mm']:g}, {b['y_mm']:g}, {b['z_mm']:g}) mm: PGR {b['pgr']:.4g}, "
-            f"PosVar {b['pos_var_mm']:.4g} mm, RotVar {b['rot_var_rad']:.4g} rad, PGRPoseVar {b['pgr_pose_var']:.4g}"
-        )
+    best = best_rows(grid)
+    for col, name in (("pgr", "PGR"), ("pgr_pose_var", "PGRPoseVar"), ("p_success", "success probability")):
+        if col not in best:
+            continue
+        b = best[col]
+        line = (f"best by {name}: ({b['x_mm']:g}, {b['y_mm']:g}, {b['z_mm']:g}) mm: PGR {b['pgr']:.4g}, "
+                f"PosVar {b['pos_var_mm']:.4g} mm, RotVar {b['rot_var_rad']:.4g} rad, PGRPoseVar {b['pgr_pose_var']:.4g}")
+        if b["p_success"] is not None:
+            line += f", P(success) {b['p_success']:.3f} [{b['p_success_lo']:.3f}, {b['p_success_hi']:.3f}]"
+        console.print(line)
     console.print(f"wrote {grid.num_rows} cells to {output} ({time.perf_counter() - started:.1f} s)")
     if plots is not None:
         from .plots import write_grid_plots

@@ -515,6 +515,23 @@ class VariationSpec(_Strict):
         return 1 + 2 * ((3 if precision else 2) * n_pos + 3 * n_rot)
 
 
+class NoiseSpec(_Strict):
+    """Monte Carlo pose noise of every cell (issue 13): Gaussian σ per axis, samples, seed, ψ."""
+
+    pos_sigma_mm: Path3 = Field((1.0, 1.0, 0.0), description="σ of x, y, z, mm")
+    rot_sigma_deg: Path3 = Field((1.0, 1.0, 1.0), description="σ of roll, pitch, yaw, degrees")
+    samples: int = Field(100, ge=1, le=100_000)
+    seed: int = Field(0, ge=0, lt=2**63)
+    psi: Optional[float] = Field(None, ge=0, description="success: PGR >= PGR - psi; default the variation's psi")
+
+    @field_validator("pos_sigma_mm", "rot_sigma_deg")
+    @classmethod
+    def _non_negative(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if any(x < 0 for x in v):
+            raise ValueError("a σ is >= 0")
+        return v
+
+
 class PosegridConfig(_Common):
     object: ObjectSpec
     grid: GridSpec
@@ -524,6 +541,15 @@ class PosegridConfig(_Common):
     objective: Objective = "syngrasp"
     compat: Optional[Literal["syngrasp"]] = None
     plot_cell: Optional[tuple[float, float]] = Field(None, description="(x, y) of the 3D picture; default: best PGRPoseVar")
+    noise: Optional[NoiseSpec] = None
+
+    def noise_core(self) -> dict[str, Any] | None:
+        """The noise dict of ``_core.posegrid`` (rad), None without a ``noise`` section."""
+        n = self.noise
+        if n is None:
+            return None
+        return {"pos_sigma_mm": list(n.pos_sigma_mm), "rot_sigma": [math.radians(v) for v in n.rot_sigma_deg],
+                "samples": n.samples, "seed": n.seed, "psi": n.psi if n.psi is not None else self.variation.value("psi")}
 
     def n_cells(self) -> int | float:
         return self.grid.x.count() * self.grid.y.count()

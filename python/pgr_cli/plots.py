@@ -149,6 +149,7 @@ def write_plots(a: Aligned, table: pa.Table, folder: str | os.PathLike[str]) -> 
 # --- the pose grid (pgr posegrid --plots) -----------------------------------------------------
 
 GRID_PLOT_FILES = ("pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", "grasp3d.png")
+NOISE_PLOT_FILE = "p_success.png"  # with pose noise
 
 
 def _heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> None:
@@ -246,6 +247,10 @@ def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tu
              ("rot_var_rad", "rotation variation", "rad"))
     for (col, title, unit), path in zip(specs, paths):
         _heatmap(plt, grid, col, title, unit, path)
+    if grid["p_success"].null_count < grid.num_rows:  # pose noise: the success probability too
+        path = os.path.join(folder, NOISE_PLOT_FILE)
+        _heatmap(plt, grid, "p_success", "success probability P(PGR ≥ PGR₀ − ψ)", "", path)
+        paths.insert(len(specs), path)
     names, obj, run, title = picture
     grasp_picture(plt, names, obj, run, title, paths[-1])
     return paths

@@ -38,6 +38,17 @@ GRID_COLUMNS: tuple[Column, ...] = (
     Column("rot_var_rad", _F64, True, "", "rad", "RotVar = norm of the rotation variations"),
     Column("pgr_pose_var", _F64, True, "", "mm rad", "PGRPoseVar = PGR * PosVar * RotVar"),
     Column("seconds", _F64, True, "", "s", "wall time of the cell"),
+    # pose noise (config section ``noise``; null without it)
+    Column("noise_pgr_mean", _F64, False, "", "", "mean PGR of the noisy poses"),
+    Column("noise_pgr_q05", _F64, False, "", "", "5 % quantile of their PGR (linear interpolation)"),
+    Column("noise_pgr_q50", _F64, False, "", "", "median of their PGR"),
+    Column("noise_pgr_q95", _F64, False, "", "", "95 % quantile of their PGR"),
+    Column("p_success", _F64, False, "", "", "share of noisy poses with PGR >= PGR - psi (noise psi)"),
+    Column("p_success_lo", _F64, False, "", "", "95 % Wilson interval of p_success, low end"),
+    Column("p_success_hi", _F64, False, "", "", "95 % Wilson interval of p_success, high end"),
+    Column("p_hold", _F64, False, "", "", "share of noisy poses with PGR > 0"),
+    Column("p_hold_lo", _F64, False, "", "", "95 % Wilson interval of p_hold, low end"),
+    Column("p_hold_hi", _F64, False, "", "", "95 % Wilson interval of p_hold, high end"),
 )
 GRID_SCHEMA = pa.schema([c.field() for c in GRID_COLUMNS])
 
@@ -190,6 +201,7 @@ def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
             cfg.variation_core(),
             heuristic=cfg.heuristic,
             weight=cfg.weight_core(),
+            noise=cfg.noise_core(),
             objective=cfg.objective,
             compat=cfg.compat is not None,
             mu=cfg.mu,
@@ -198,13 +210,15 @@ def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
             threads=threads,
             progress=progress,
         )
-    return pa.table({c.name: cols[c.name] for c in GRID_COLUMNS}, schema=GRID_SCHEMA)
+    n = len(cols["pgr"])
+    return pa.table({c.name: cols.get(c.name, pa.nulls(n, c.type)) for c in GRID_COLUMNS}, schema=GRID_SCHEMA)
 
 
 def best_rows(grid: pa.Table) -> dict[str, dict[str, Any]]:
-    """The best cell by PGR and by PGRPoseVar (first on ties, NaN never wins)."""
+    """The best cell by PGR, by PGRPoseVar and (with noise) by success probability (first on
+    ties, NaN never wins)."""
     out = {}
-    for col in ("pgr", "pgr_pose_var"):
+    for col in ("pgr", "pgr_pose_var") + (("p_success",) if grid["p_success"].null_count < grid.num_rows else ()):
         v = np.nan_to_num(grid[col].to_numpy(), nan=-np.inf)
         out[col] = grid.slice(int(np.argmax(v)), 1).to_pylist()[0]
     return out

@@ -74,6 +74,7 @@ pub enum Input {
     Hand,
     Closing,
     Variation,
+    Noise,
     Centers,
     Options,
 }
@@ -87,6 +88,7 @@ impl Input {
             Input::Hand => "hand",
             Input::Closing => "closing",
             Input::Variation => "variation",
+            Input::Noise => "noise",
             Input::Centers => "centers",
             Input::Options => "options",
         }

@@ -22,6 +22,7 @@
 //! * [`objects`] — cube, sphere, cylinder with a pose; inflated entry and normals (§8);
 //! * [`execution`] — closing a hand on an object: contacts, normals, Jacobian, S (§8);
 //! * [`posevar`] — pose variation: PosVar, RotVar, PGRPoseVar over a grid of poses (§9);
+//! * [`noise`] — Monte Carlo pose noise: sample statistics and Wilson intervals;
 //! * `bindings` — the thin pyo3 layer (feature `python`): conversions and error mapping only.
 
 // `!(x > tol)` is used deliberately throughout the numeric kernels: unlike `x <= tol` it is
@@ -39,6 +40,7 @@ pub mod hand;
 pub mod kinematics;
 pub mod linalg;
 pub mod load;
+pub mod noise;
 pub mod objective;
 pub mod objects;
 pub mod posevar;

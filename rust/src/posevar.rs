@@ -11,6 +11,7 @@ use crate::execution::{self, Closing};
 use crate::grasp::Grasp;
 use crate::hand::Hand;
 use crate::load::{load_grasp, Weight};
+use crate::noise::{Noise, NoiseStats};
 use crate::objects::{Object, Shape};
 use crate::score::{score_grasp, ScoreError};
 use crate::settings::Settings;
@@ -128,6 +129,8 @@ pub struct Study {
     pub max_combinations: u64,
     /// the object's weight (zero mass: no load)
     pub weight: Weight,
+    /// Monte Carlo pose noise of every cell (None: none)
+    pub noise: Option<Noise>,
 }
 
 impl Study {
@@ -136,6 +139,9 @@ impl Study {
         self.settings.validate()?;
         crate::grasp::check_bounds(self.mu, self.fmin, self.fmax)?;
         self.weight.validate()?;
+        if let Some(n) = &self.noise {
+            n.validate()?;
+        }
         Ok(())
     }
 }
@@ -168,6 +174,8 @@ pub struct Cell {
     pub rot_var: [f64; 3],
     pub rot_var_norm: f64,
     pub pgr_pose_var: f64,
+    /// the statistics of the noisy poses, when the study has noise
+    pub noise: Option<NoiseStats>,
     pub seconds: f64,
 }
 
@@ -260,7 +268,17 @@ impl Study {
     }
 
     /// Score one cell: PGR, the variations and PGRPoseVar.
-    pub fn cell(&self, c: [f64; 3], control: &Control) -> Result<Cell, ScoreError> {
+    /// The noise statistics of pose `k` (the `k`-th cell of a grid) at `c`, nominal PGR `pgr0`.
+    pub fn noise_stats(&self, noise: &Noise, k: u64, c: [f64; 3], pgr0: f64, control: &Control) -> Result<NoiseStats, ScoreError> {
+        let mut pgrs = Vec::with_capacity(noise.samples);
+        for d in noise.draws(k) {
+            let center = [c[0] + d[0], c[1] + d[1], c[2] + d[2]];
+            pgrs.push(self.score(center, [d[3], d[4], d[5]], control)?.pgr);
+        }
+        Ok(NoiseStats::of(&pgrs, pgr0, noise.psi))
+    }
+
+    pub fn cell(&self, k: usize, c: [f64; 3], control: &Control) -> Result<Cell, ScoreError> {
         let t = Instant::now();
         let score = self.score(c, [0.0; 3], control)?;
         let mut pos_var = [0.0; 3];
@@ -272,6 +290,10 @@ impl Study {
         for (k, rv) in rot_var.iter_mut().enumerate() {
             *rv = self.axis_variation(c, 3 + k, score.pgr, control)?;
         }
+        let noise = match &self.noise {
+            Some(n) => Some(self.noise_stats(n, k as u64, c, score.pgr, control)?),
+            None => None,
+        };
         let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
         let (pn, rn) = (norm(&pos_var), norm(&rot_var));
         Ok(Cell {
@@ -282,6 +304,7 @@ impl Study {
             pos_var_norm: pn,
             rot_var,
             rot_var_norm: rn,
+            noise,
             seconds: t.elapsed().as_secs_f64(),
         })
     }
@@ -292,8 +315,9 @@ impl Study {
         control.add_total(centers.len() as u64);
         let cells: Vec<Result<Cell, ScoreError>> = centers
             .par_iter()
-            .map(|&c| {
-                let cell = self.cell(c, control);
+            .enumerate()
+            .map(|(k, &c)| {
+                let cell = self.cell(k, c, control);
                 if let Err(ScoreError::Limit { .. }) = cell {
                     control.stop();
                 }

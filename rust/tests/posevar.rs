@@ -24,6 +24,7 @@ fn study() -> Study {
         variation: Variation::default(),
         max_combinations: 20_000_000,
         weight: Default::default(),
+        noise: None,
     }
 }
 

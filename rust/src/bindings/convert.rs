@@ -7,6 +7,7 @@ use crate::grasp::{Array2, GraspParts};
 use crate::hand::{Coupling, FingerModel, Hand, Segment};
 use crate::kinematics::Finger;
 use crate::load::Weight;
+use crate::noise::Noise;
 use crate::objective::{Objective, Solver};
 use crate::objects::{Object, Shape};
 use crate::posevar::{Method, Variation};
@@ -335,6 +336,21 @@ pub fn weight(d: Option<&Bound<'_, PyAny>>) -> Conv<Weight> {
     }
     w.validate()?;
     Ok(w)
+}
+
+/// `{"pos_sigma_mm": [3], "rot_sigma": [3] (rad), "samples": n, "seed": s, "psi": ψ}` or None.
+pub fn noise(d: Option<&Bound<'_, PyAny>>) -> Conv<Option<Noise>> {
+    let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(None) };
+    let d = dict(d, "noise")?;
+    let n = Noise {
+        pos_sigma_mm: three(d, "pos_sigma_mm", [0.0; 3])?,
+        rot_sigma: three(d, "rot_sigma", [0.0; 3])?,
+        samples: num(d, "samples", 0)?,
+        seed: num(d, "seed", 0)?,
+        psi: num(d, "psi", 0.0)?,
+    };
+    n.validate()?;
+    Ok(Some(n))
 }
 
 /// The option names [`call_options`] takes (a call takes the subset it documents).

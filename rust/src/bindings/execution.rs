@@ -218,7 +218,7 @@ fn contact_grasps<'py>(
 
 /// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
 #[pyfunction]
-#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, weight = None, progress = None, **options))]
+#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, weight = None, noise = None, progress = None, **options))]
 #[allow(clippy::too_many_arguments)]
 fn posegrid<'py>(
     py: Python<'py>,
@@ -229,11 +229,13 @@ fn posegrid<'py>(
     variation: Option<Bound<'py, PyAny>>,
     heuristic: &str,
     weight: Option<Bound<'py, PyAny>>,
+    noise: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let weight = convert::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
+        let noise = convert::noise(noise.as_ref()).map_err(located(py, Input::Noise))?;
         let opts = call_options(options, &convert::OPTION_NAMES).map_err(located(py, Input::Options))?;
         let h = convert::heuristic(heuristic).map_err(located(py, Input::Options))?;
         let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
@@ -248,7 +250,7 @@ fn posegrid<'py>(
         }
         let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
         let b = opts.bounds;
-        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight };
+        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight, noise };
         study.validate().map_err(located(py, Input::Options))?;
         let control = Control::default();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid(&cs, c))?.map_err(|e| match e {
@@ -277,6 +279,19 @@ fn grid_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict
     out.set_item("yaw_var_rad", col(&|c| c.rot_var[2]))?;
     out.set_item("rot_var_rad", col(&|c| c.rot_var_norm))?;
     out.set_item("pgr_pose_var", col(&|c| c.pgr_pose_var))?;
+    if cells.iter().any(|c| c.noise.is_some()) {
+        let nz = |f: &dyn Fn(&crate::noise::NoiseStats) -> f64| col(&|c: &Cell| c.noise.as_ref().map_or(f64::NAN, f));
+        out.set_item("noise_pgr_mean", nz(&|n| n.mean))?;
+        out.set_item("noise_pgr_q05", nz(&|n| n.q05))?;
+        out.set_item("noise_pgr_q50", nz(&|n| n.q50))?;
+        out.set_item("noise_pgr_q95", nz(&|n| n.q95))?;
+        out.set_item("p_success", nz(&|n| n.p_success))?;
+        out.set_item("p_success_lo", nz(&|n| n.p_success_ci.0))?;
+        out.set_item("p_success_hi", nz(&|n| n.p_success_ci.1))?;
+        out.set_item("p_hold", nz(&|n| n.p_hold))?;
+        out.set_item("p_hold_lo", nz(&|n| n.p_hold_ci.0))?;
+        out.set_item("p_hold_hi", nz(&|n| n.p_hold_ci.1))?;
+    }
     out.set_item("seconds", col(&|c| c.seconds))?;
     Ok(out)
 }

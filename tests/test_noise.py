@@ -1,0 +1,135 @@
+"""Probabilistic pose noise (issue 13, second part): per cell, N Gaussian perturbations of the
+pose, each grasped anew and scored; mean and quantiles of PGR, P(PGR >= PGR0 - psi) and
+P(PGR > 0) with 95 % Wilson intervals."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from helpers import assert_one_error_line, run_pgr
+
+from pgr_cli import _core
+from pgr_cli.config import load_hand
+
+REPO = Path(__file__).resolve().parents[1]
+VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
+CUBE = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
+CELLS = np.array([(71.0, -5.0, 30.5), (83.0, -5.0, 30.5)])
+NOISE_COLUMNS = ("noise_pgr_mean", "noise_pgr_q05", "noise_pgr_q50", "noise_pgr_q95", "p_success", "p_success_lo",
+                 "p_success_hi", "p_hold", "p_hold_lo", "p_hold_hi")
+
+
+def _grid(noise: dict | None, threads: int = 0, objective: str = "syngrasp", centers: np.ndarray = CELLS) -> dict:
+    hand = load_hand(VIZZY)
+    return _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"method": "per_side", "kmax": 1}, "bf",
+                          noise=noise, compat=True, threads=threads, objective=objective)
+
+
+def _noise(samples: int = 40, seed: int = 1, pos=(2.0, 2.0, 0.0), rot_deg=(0.5, 0.5, 1.0), psi: float = 3.0) -> dict:
+    return {"pos_sigma_mm": list(pos), "rot_sigma": [math.radians(r) for r in rot_deg], "samples": samples, "seed": seed, "psi": psi}
+
+
+def _wilson(k: int, n: int, z: float = 1.959963984540054) -> tuple[float, float]:
+    """The Wilson score interval, written out from its textbook definition."""
+    p = k / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def test_no_noise_means_no_noise_columns() -> None:
+    assert not set(NOISE_COLUMNS) & set(_grid(None))
+
+
+def test_zero_sigma_gives_the_nominal_grasp_every_time() -> None:
+    """σ = 0: every sample is the nominal pose, so every statistic is its PGR and the
+    probabilities are exactly 1 (PGR0 >= PGR0 - psi; PGR0 > 0 here)."""
+    g = _grid(_noise(samples=7, pos=(0, 0, 0), rot_deg=(0, 0, 0)))
+    for k in range(len(CELLS)):
+        assert g["pgr"][k] > 1
+        for col in ("noise_pgr_mean", "noise_pgr_q05", "noise_pgr_q50", "noise_pgr_q95"):
+            assert g[col][k] == pytest.approx(g["pgr"][k], rel=1e-15), col
+        assert g["p_success"][k] == 1.0 and g["p_hold"][k] == 1.0
+        assert (g["p_success_lo"][k], g["p_success_hi"][k]) == pytest.approx(_wilson(7, 7), abs=1e-12)
+
+
+def test_margin_objective_zero_sigma_fails_exactly_where_the_nominal_fails() -> None:
+    g = _grid(_noise(samples=3, pos=(0, 0, 0), rot_deg=(0, 0, 0), psi=0.0), objective="margin")
+    for k in range(len(CELLS)):
+        assert g["p_hold"][k] == (1.0 if g["pgr"][k] > 0 else 0.0)
+        assert g["p_success"][k] == 1.0
+
+
+def test_same_seed_same_columns_whatever_the_threads() -> None:
+    a, b, c = _grid(_noise(seed=5), threads=1), _grid(_noise(seed=5), threads=2), _grid(_noise(seed=6), threads=2)
+    for col in NOISE_COLUMNS:
+        assert np.array_equal(a[col], b[col], equal_nan=True), col
+    assert not np.array_equal(a["noise_pgr_mean"], c["noise_pgr_mean"])
+
+
+def test_the_intervals_are_wilsons_and_shrink_as_one_over_root_n() -> None:
+    """The interval is the Wilson score interval of the observed count; on a fixed cell its
+    width falls about as 1/√N (N 40 → 160: about half)."""
+    widths = {}
+    for n in (40, 160):
+        g = _grid(_noise(samples=n, seed=11), centers=CELLS[1:])
+        k = round(g["p_success"][0] * n)
+        assert g["p_success"][0] == k / n
+        assert (g["p_success_lo"][0], g["p_success_hi"][0]) == pytest.approx(_wilson(k, n), abs=1e-12)
+        assert 0 < k < n, "the cell should be uncertain under this noise"
+        widths[n] = g["p_success_hi"][0] - g["p_success_lo"][0]
+    assert 0.35 < widths[160] / widths[40] < 0.7, widths
+
+
+def test_quantiles_are_ordered_and_bound_the_mean() -> None:
+    g = _grid(_noise(samples=60, seed=2))
+    for k in range(len(CELLS)):
+        q = [g["noise_pgr_q05"][k], g["noise_pgr_q50"][k], g["noise_pgr_q95"][k]]
+        assert q == sorted(q) and q[0] <= g["noise_pgr_mean"][k] <= q[2] + 1e-12
+
+
+def _config(tmp_path: Path, noise: str | None) -> Path:
+    cfg = tmp_path / "grid.yaml"
+    cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\n"
+                   "grid: {x: {start: 71, stop: 83, step: 12}, y: {start: -5, stop: -5, step: 1}, z: 30.5}\n"
+                   "compat: syngrasp\nvariation: {method: per_side, kmax: 1}\n" + (f"noise: {noise}\n" if noise else ""))
+    return cfg
+
+
+def test_the_cli_writes_the_noise_columns_and_the_best_by_success(tmp_path: Path) -> None:
+    cfg = _config(tmp_path, "{samples: 30, seed: 4, pos_sigma_mm: [2, 2, 0]}")
+    out = tmp_path / "g.parquet"
+    proc = run_pgr("posegrid", cfg, "-o", out, "--plots", tmp_path / "figs")
+    assert proc.returncode == 0, proc.stderr
+    grid = pq.read_table(out)
+    assert all(grid[c].null_count == 0 for c in NOISE_COLUMNS)
+    assert "best by success probability" in proc.stdout
+    assert (tmp_path / "figs" / "p_success.png").stat().st_size > 0
+    # without the section the columns are null; --noise turns the defaults on
+    plain = _config(tmp_path, None)
+    assert run_pgr("posegrid", plain, "-o", tmp_path / "p.parquet").returncode == 0
+    assert pq.read_table(tmp_path / "p.parquet")["p_success"].null_count == 2
+    assert run_pgr("posegrid", plain, "-o", tmp_path / "n.parquet", "--noise").returncode == 0
+    assert pq.read_table(tmp_path / "n.parquet")["p_success"].null_count == 0
+
+
+@pytest.mark.parametrize("noise, key", [
+    ("{pos_sigma_mm: [-1, 0, 0]}", "pos_sigma_mm"),
+    ("{rot_sigma_deg: [0, .nan, 0]}", "rot_sigma_deg"),
+    ("{samples: 0}", "samples"),
+    ("{samples: 100001}", "samples"),
+    ("{seed: -1}", "seed"),
+    ("{seed: 1.5}", "seed"),
+    ("{psi: -2}", "psi"),
+    ("{sigma: 1}", "sigma"),
+])
+def test_bad_noise_is_one_line(tmp_path: Path, noise: str, key: str) -> None:
+    out = tmp_path / "g.parquet"
+    proc = run_pgr("posegrid", _config(tmp_path, noise), "-o", out)
+    assert_one_error_line(proc.returncode, proc.stderr, "grid.yaml", key)
+    assert not out.exists()
