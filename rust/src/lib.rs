@@ -6,7 +6,8 @@
 //! * [`grasp`] — the immutable grasp model and its validation (§2);
 //! * [`error`] — input errors with a structured location (which input, item and field);
 //! * [`kinematics`] — Denavit–Hartenberg chains, link points and the hand Jacobian (§2);
-//! * [`states`] — the combination sets of the heuristics as lazy, seekable enumerations, and
+//! * [`states`] — the combination sets of the heuristics (and the pattern sets of a learned one)
+//!   as lazy, seekable enumerations, and
 //!   H1's rule (§5);
 //! * [`quasistatic`] — per-grasp precomputed terms and the per-thread workspace, bound to its
 //!   terms, that turns one combination of contact states into its reachable forces (§3);

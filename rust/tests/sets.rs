@@ -1,6 +1,6 @@
 //! The combination sets of SPEC §5: counts, rules, seeking, the reference order.
 
-use pgr::states::{binomial, states_string, CombinationSet, COUNT_OVERFLOW};
+use pgr::states::{binomial, states_string, CombinationSet, Pattern, COUNT_OVERFLOW};
 use std::collections::HashSet;
 
 fn all(set: &CombinationSet) -> Vec<String> {
@@ -68,4 +68,70 @@ fn counts_up_to_13_contacts() {
     assert_eq!(CombinationSet::h3(13, 3).count(), 286 * 1024);
     assert_eq!(CombinationSet::h4(13).count(), 78 * (55 + 165));
     assert_eq!(CombinationSet::bf(41).count(), COUNT_OVERFLOW);
+}
+
+/// The pattern families of these tests: rest-detached, exact, repeated and unfitting ones.
+fn families() -> Vec<Vec<Pattern>> {
+    let exact = |n1, n2, n3| Pattern { n1, n2, n3: Some(n3) };
+    vec![
+        vec![Pattern::rest(2, 2), Pattern::rest(2, 3)],
+        vec![Pattern::rest(3, 0), Pattern::rest(0, 0), exact(1, 2, 3), Pattern::rest(2, 2), Pattern::rest(9, 9)],
+        // (2, 2, rest) and (2, 2, nc-4) coincide at every nc: the second is skipped
+        vec![Pattern::rest(2, 2), exact(2, 2, 1), exact(2, 2, 2), Pattern::rest(2, 2), Pattern::rest(1, 4)],
+        vec![Pattern::rest(0, 5), exact(0, 0, 6), Pattern::rest(4, 1)],
+    ]
+}
+
+/// Σ C(nc, n1) · C(nc − n1, n2) over the distinct fitting (n1, n2), computed independently.
+fn formula(nc: usize, family: &[Pattern]) -> u64 {
+    let mut seen = HashSet::new();
+    family
+        .iter()
+        .filter(|p| p.n1 + p.n2 <= nc && p.n3.is_none_or(|n3| p.n1 + p.n2 + n3 == nc))
+        .filter(|p| seen.insert((p.n1, p.n2)))
+        .map(|p| binomial(nc, p.n1).unwrap() * binomial(nc - p.n1, p.n2).unwrap())
+        .sum()
+}
+
+#[test]
+fn pattern_sets_count_seek_and_keep_their_patterns_for_1_to_9_contacts() {
+    for family in families() {
+        for nc in 1..=9usize {
+            let set = CombinationSet::patterns(nc, &family);
+            let fits = |s: &str| {
+                family.iter().any(|p| {
+                    n_of(s, '1') == p.n1 && n_of(s, '2') == p.n2 && p.n3.is_none_or(|n3| n_of(s, '3') == n3)
+                })
+            };
+            check(&set, formula(nc, &family), fits);
+            // patterns in the given order: each combination's pattern comes no earlier than the last
+            let first_of = |s: &str| family.iter().position(|p| p.n1 == n_of(s, '1') && p.n2 == n_of(s, '2')).unwrap();
+            let order: Vec<usize> = all(&set).iter().map(|s| first_of(s)).collect();
+            assert!(order.windows(2).all(|w| w[0] <= w[1]), "nc {}: patterns out of order", nc);
+        }
+    }
+}
+
+#[test]
+fn h4_is_the_pattern_family_two_sticking_two_or_three_sliding() {
+    for nc in 4..=9usize {
+        let family = CombinationSet::patterns(nc, &[Pattern::rest(2, 2), Pattern::rest(2, 3)]);
+        let h4 = CombinationSet::h4(nc);
+        assert_eq!(family.count(), h4.count());
+        let a: HashSet<String> = all(&family).into_iter().collect();
+        let b: HashSet<String> = all(&h4).into_iter().collect();
+        assert_eq!(a, b, "nc {}", nc);
+    }
+}
+
+#[test]
+fn pattern_sets_order_within_a_pattern_and_at_13_contacts() {
+    // state-1 subset slowest, then the state-2 subset of the remaining contacts, lexicographic
+    assert_eq!(all(&CombinationSet::patterns(3, &[Pattern::rest(1, 1)])), ["123", "132", "213", "312", "231", "321"]);
+    let set = CombinationSet::patterns(13, &[Pattern::rest(2, 3), Pattern::rest(2, 2)]);
+    assert_eq!(set.count(), CombinationSet::h4(13).count());
+    assert_eq!(states_string(set.cursor(0).states()), "1122233333333");
+    assert_eq!(states_string(set.cursor(set.count() - 1).states()), "3333333332211");
+    assert_eq!(CombinationSet::patterns(5, &[Pattern::rest(3, 3)]).count(), 0);
+    assert_eq!(CombinationSet::patterns(60, &[Pattern::rest(20, 20)]).count(), COUNT_OVERFLOW);
 }

@@ -7,7 +7,10 @@
 
 use std::fmt;
 
-/// The heuristics of SPEC §5.
+mod patterns;
+pub use patterns::Pattern;
+
+/// The heuristics of SPEC §5, and `Learned`: a pattern set given with the call (issue 11).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Heuristic {
     Bf,
@@ -15,10 +18,13 @@ pub enum Heuristic {
     H2,
     H3,
     H4,
+    /// A learned heuristic: the set of its patterns (not in [`Heuristic::ALL`], not parsed:
+    /// it exists only with its patterns).
+    Learned,
 }
 
 impl Heuristic {
-    /// Every heuristic, by name (the front end's vocabulary).
+    /// Every fixed heuristic, by name (the front end's vocabulary).
     pub const ALL: [Heuristic; 5] = [Heuristic::Bf, Heuristic::H1, Heuristic::H2, Heuristic::H3, Heuristic::H4];
 
     /// The heuristic of a name (case-insensitive).
@@ -33,6 +39,7 @@ impl Heuristic {
             Heuristic::H2 => "h2",
             Heuristic::H3 => "h3",
             Heuristic::H4 => "h4",
+            Heuristic::Learned => "learned",
         }
     }
 }
@@ -79,6 +86,8 @@ enum Kind {
     /// Two contacts in state 1 (lexicographic); inside, all 2-subsets then all 3-subsets
     /// of the remaining contacts in state 2; the rest state 3.
     H4,
+    /// The fitted patterns, in order (see [`patterns`]).
+    Patterns(patterns::Fitted),
 }
 
 /// A combination set for `nc` contacts.
@@ -142,11 +151,20 @@ impl CombinationSet {
         CombinationSet { nc, kind: Kind::H4, count }
     }
 
-    /// The set of a heuristic that does not depend on the grasp (not H1).
+    /// The set of a heuristic that does not depend on the grasp (not H1); a learned one's is
+    /// the set of `patterns`, BF when none fits `nc` (as H4's below 4 contacts).
+    pub fn for_heuristic_with(h: Heuristic, nc: usize, kg: usize, patterns: &[Pattern]) -> Option<Self> {
+        match h {
+            Heuristic::Learned => Some(Some(Self::patterns(nc, patterns)).filter(|s| s.count() > 0).unwrap_or_else(|| Self::bf(nc))),
+            _ => Self::for_heuristic(h, nc, kg),
+        }
+    }
+
+    /// The set of a fixed heuristic that does not depend on the grasp (not H1, not learned).
     pub fn for_heuristic(h: Heuristic, nc: usize, kg: usize) -> Option<Self> {
         match h {
             Heuristic::Bf => Some(Self::bf(nc)),
-            Heuristic::H1 => None,
+            Heuristic::H1 | Heuristic::Learned => None,
             Heuristic::H2 => Some(Self::h2(nc, kg)),
             Heuristic::H3 => Some(Self::h3(nc, kg)),
             Heuristic::H4 => Some(Self::h4(nc)),
@@ -175,11 +193,11 @@ pub struct Cursor<'s> {
     states: Vec<u8>,
     /// odometer digits (0..3 / 0..2) or the outer subset
     a: Vec<usize>,
-    /// inner subset (H4)
+    /// inner subset (H4, patterns: the state-2 subset of `rest`)
     b: Vec<usize>,
     /// contacts not in the outer subset
     rest: Vec<usize>,
-    /// H4: size of the inner subset (2 or 3)
+    /// H4: size of the inner subset (2 or 3); patterns: the current pattern
     phase: usize,
 }
 
@@ -259,7 +277,7 @@ impl<'s> Cursor<'s> {
                     self.states[p] = *d as u8 + 2;
                 }
             }
-            Kind::H4 => {
+            Kind::H4 | Kind::Patterns(_) => {
                 self.states.fill(3);
                 for &i in &self.a {
                     self.states[i] = 1;
@@ -309,6 +327,7 @@ impl<'s> Cursor<'s> {
                     unrank_subset(m, 3, r - c2, &mut self.b);
                 }
             }
+            Kind::Patterns(f) => self.seek_pattern(f, idx),
         }
         self.write_states();
     }
@@ -350,6 +369,7 @@ impl<'s> Cursor<'s> {
                     false
                 }
             }
+            Kind::Patterns(f) => self.advance_pattern(f),
         };
         if more {
             self.write_states();

@@ -1,0 +1,112 @@
+//! Pattern sets (issue 11): every combination with given numbers of contacts per state.
+//!
+//! A [`Pattern`] is (n1, n2, n3), n1 contacts in state 1, n2 in state 2 and n3 in state 3, with
+//! n1 + n2 + n3 = nc; or (n1, n2, rest), the rest detached, which fits any nc ≥ n1 + n2. A
+//! pattern set enumerates its patterns in the given order; inside one, the state-1 subset
+//! (lexicographic over all contacts) runs slowest, then the state-2 subset of the remaining
+//! contacts (lexicographic over them). Patterns that do not fit nc, or that repeat one before
+//! them once fitted (say (2, 2, rest) and (2, 2, 1) at nc = 5), are skipped, so the set has
+//! no duplicates: distinct (n1, n2) have disjoint sets.
+
+use super::{binomial, next_subset, unrank_subset, CombinationSet, Cursor, Kind, COUNT_OVERFLOW};
+
+/// Numbers of contacts per state; `n3: None` means the rest (nc − n1 − n2) are detached.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Pattern {
+    pub n1: usize,
+    pub n2: usize,
+    pub n3: Option<usize>,
+}
+
+impl Pattern {
+    /// n1 in state 1, n2 in state 2, the rest detached.
+    pub fn rest(n1: usize, n2: usize) -> Self {
+        Pattern { n1, n2, n3: None }
+    }
+
+    /// (n1, n2) for `nc` contacts, `None` when the pattern does not fit.
+    pub fn fit(&self, nc: usize) -> Option<(usize, usize)> {
+        let used = self.n1.checked_add(self.n2)?;
+        let fits = match self.n3 {
+            None => used <= nc,
+            Some(n3) => used.checked_add(n3) == Some(nc),
+        };
+        fits.then_some((self.n1, self.n2))
+    }
+
+    /// C(nc, n1) · C(nc − n1, n2) combinations for `nc` contacts (0 when it does not fit).
+    pub fn count(&self, nc: usize) -> u64 {
+        self.fit(nc).map_or(0, |(n1, n2)| fitted_count(nc, n1, n2))
+    }
+}
+
+fn fitted_count(nc: usize, n1: usize, n2: usize) -> u64 {
+    binomial(nc, n1).and_then(|a| a.checked_mul(binomial(nc - n1, n2)?)).unwrap_or(COUNT_OVERFLOW)
+}
+
+/// The fitted, distinct patterns of a set and the index of each one's first combination.
+#[derive(Clone, Debug)]
+pub(super) struct Fitted {
+    counts: Vec<(usize, usize)>,
+    starts: Vec<u64>,
+}
+
+impl CombinationSet {
+    /// Every combination of the patterns that fit `nc` contacts, in the patterns' order,
+    /// without duplicates: Σ C(nc, n1) · C(nc − n1, n2) over the distinct fitted patterns.
+    pub fn patterns(nc: usize, patterns: &[Pattern]) -> Self {
+        let (mut counts, mut starts) = (Vec::new(), Vec::new());
+        let mut total: u64 = 0;
+        for p in patterns {
+            let Some(c) = p.fit(nc) else { continue };
+            if counts.contains(&c) {
+                continue;
+            }
+            starts.push(total);
+            counts.push(c);
+            total = total.saturating_add(fitted_count(nc, c.0, c.1));
+        }
+        CombinationSet { nc, kind: Kind::Patterns(Fitted { counts, starts }), count: total }
+    }
+}
+
+impl Cursor<'_> {
+    fn start_pattern(&mut self, (n1, n2): (usize, usize), outer: u64, inner: u64) {
+        let nc = self.set.nc;
+        unrank_subset(nc, n1, outer, &mut self.a);
+        self.rebuild_rest();
+        unrank_subset(nc - n1, n2, inner, &mut self.b);
+    }
+
+    /// Seek in a pattern set: the pattern, then the state-1 subset, then the state-2 subset.
+    pub(super) fn seek_pattern(&mut self, f: &Fitted, idx: u64) {
+        let p = f.starts.partition_point(|&s| s <= idx).saturating_sub(1);
+        let (n1, n2) = f.counts[p];
+        let inner = binomial(self.set.nc - n1, n2).unwrap_or(u64::MAX);
+        let r = idx - f.starts[p];
+        self.phase = p;
+        self.start_pattern((n1, n2), r / inner, r % inner);
+    }
+
+    /// Step in a pattern set; false after the last combination of the last pattern.
+    pub(super) fn advance_pattern(&mut self, f: &Fitted) -> bool {
+        let m = self.rest.len();
+        if next_subset(m, &mut self.b) {
+            return true;
+        }
+        let nc = self.set.nc;
+        if next_subset(nc, &mut self.a) {
+            self.rebuild_rest();
+            let n2 = self.b.len();
+            self.b.clear();
+            self.b.extend(0..n2);
+            return true;
+        }
+        if self.phase + 1 < f.counts.len() {
+            self.phase += 1;
+            self.start_pattern(f.counts[self.phase], 0, 0);
+            return true;
+        }
+        false
+    }
+}
