@@ -28,6 +28,10 @@ from .vocabulary import Heuristic, Method, ObjectType, Objective, Solver
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 Progress = Callable[[int, int], object]
+# A learned heuristic's pattern: (n1, n2, n3) contacts in states 1, 2, 3; n3 None = the rest.
+Pattern = tuple[int, int, int | None]
+# "learned": the set of the patterns given with the call (issue 11)
+Heuristics = Sequence[Heuristic | Literal["learned"]]
 
 class _GraspRequired(TypedDict):
     points: F64  # (nc, 3) contact points, world frame
@@ -103,10 +107,13 @@ def count_combinations(heuristic: Heuristic, nc: int, kg: int = 3) -> int:
 def list_combinations(heuristic: Heuristic, nc: int, kg: int = 3, start: int = 0, limit: int = 100_000) -> list[str]:
     """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings."""
 
-def plan_combinations(contacts: Sequence[int], heuristics: Sequence[Heuristic], kg: int = 3, max_combinations: int = 20_000_000) -> int:
+def plan_combinations(
+    contacts: Sequence[int], heuristics: Heuristics, kg: int = 3, max_combinations: int = 20_000_000, *, patterns: Sequence[Pattern] | None = None
+) -> int:
     """Total combinations of the grasp-independent sets of grasps with these contact counts;
     CombinationLimitError (index = position in ``contacts``) above ``max_combinations``,
-    InputError (field ``kg``) when h2/h3 need more contacts than a grasp has."""
+    InputError (field ``kg``) when h2/h3 need more contacts than a grasp has. ``patterns`` go
+    with, and only with, the heuristic "learned"."""
 
 def combination_quality(grasp: Mapping[str, object], states: str, **options: Unpack[ProbeOptions]) -> float | None:
     """Quality of one combination (SPEC §3-4); ``None`` when it is inadmissible or the solve failed."""
@@ -132,12 +139,17 @@ class EvaluateColumns(TypedDict):
 
 def evaluate(
     grasps: Sequence[Mapping[str, object]],
-    heuristics: Sequence[Heuristic],
+    heuristics: Heuristics,
     *,
     progress: Progress | None = None,
+    patterns: Sequence[Pattern] | None = None,
     **options: Unpack[EvaluateOptions],
 ) -> EvaluateColumns:
     """PGR of every (grasp, heuristic) pair, grasp-major, heuristics in the given order.
+
+    "learned" enumerates the combinations of ``patterns`` (in their order, each pattern's
+    state-1 subset then state-2 subset lexicographic, no duplicates; BF for a grasp that no
+    pattern fits); its rows say "learned".
 
     ``progress(done, total)`` counts combinations (the total grows when h1 sets become known)
     and is called from the calling thread about every 0.1 s."""

@@ -10,7 +10,7 @@ use crate::control::Control;
 use crate::grasp::Grasp;
 use crate::score::{check_limit, Scorer};
 use crate::settings::Settings;
-use crate::states::{CombinationSet, Heuristic};
+use crate::states::{CombinationSet, Heuristic, Pattern};
 use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
@@ -58,15 +58,16 @@ fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
 }
 
 /// The combinations the grasp-independent sets of a batch need, refused above `limit`: grasps
-/// given by their contact counts. H1 sets (≤ BF) are known only when evaluated.
-pub fn plan(contacts: &[usize], heuristics: &[Heuristic], kg: usize, limit: u64) -> Result<u64, BatchError> {
+/// given by their contact counts, a learned heuristic's set from `patterns`. H1 sets (≤ BF)
+/// are known only when evaluated.
+pub fn plan(contacts: &[usize], heuristics: &[Heuristic], patterns: &[Pattern], kg: usize, limit: u64) -> Result<u64, BatchError> {
     let mut total: u64 = 0;
     for (index, &nc) in contacts.iter().enumerate() {
         for &h in heuristics {
             if matches!(h, Heuristic::H2 | Heuristic::H3) && kg > nc {
                 return Err(BatchError::TooFewContacts { index, heuristic: h, nc, kg });
             }
-            if let Some(set) = CombinationSet::for_heuristic(h, nc, kg) {
+            if let Some(set) = CombinationSet::for_heuristic_with(h, nc, kg, patterns) {
                 check_limit(h, set.count(), limit).map_err(|_| BatchError::Limit { index, heuristic: h, count: set.count(), limit })?;
                 total = total.saturating_add(set.count());
             }
@@ -93,8 +94,20 @@ fn error_row(i: usize, h: Heuristic, nc: usize, pcr: f64, n_combinations: u64, s
 
 /// Evaluate every (grasp, heuristic) pair, grasp-major.
 pub fn evaluate_batch(grasps: &[Grasp], heuristics: &[Heuristic], settings: &Settings, max_combinations: u64, control: &Control) -> Result<Vec<Row>, BatchError> {
+    evaluate_batch_with(grasps, heuristics, &[], settings, max_combinations, control)
+}
+
+/// [`evaluate_batch`] with the patterns of a learned heuristic ([`Heuristic::Learned`]).
+pub fn evaluate_batch_with(
+    grasps: &[Grasp],
+    heuristics: &[Heuristic],
+    patterns: &[Pattern],
+    settings: &Settings,
+    max_combinations: u64,
+    control: &Control,
+) -> Result<Vec<Row>, BatchError> {
     let contacts: Vec<usize> = grasps.iter().map(|g| g.nc).collect();
-    control.add_total(plan(&contacts, heuristics, settings.kg, max_combinations)?);
+    control.add_total(plan(&contacts, heuristics, patterns, settings.kg, max_combinations)?);
     let mut rows = Vec::with_capacity(grasps.len() * heuristics.len());
     for (i, g) in grasps.iter().enumerate() {
         if control.cancelled() {
@@ -105,8 +118,11 @@ pub fn evaluate_batch(grasps: &[Grasp], heuristics: &[Heuristic], settings: &Set
             let t = Instant::now();
             let done_before = control.progress().0;
             let (pcr, set) = match &scorer {
-                Ok(s) => (s.pcr.value, caught(|| s.set(h, settings.kg))),
-                Err(e) => (f64::NAN, if h == Heuristic::H1 { Err(e.clone()) } else { Ok(CombinationSet::for_heuristic(h, g.nc, settings.kg).expect("grasp-independent set")) }),
+                Ok(s) => (s.pcr.value, caught(|| s.set_with(h, settings.kg, patterns))),
+                Err(e) => (
+                    f64::NAN,
+                    if h == Heuristic::H1 { Err(e.clone()) } else { Ok(CombinationSet::for_heuristic_with(h, g.nc, settings.kg, patterns).expect("grasp-independent set")) },
+                ),
             };
             let count = set.as_ref().map_or(0, |s| s.count());
             if h == Heuristic::H1 {

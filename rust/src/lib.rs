@@ -7,8 +7,7 @@
 //! * [`error`] — input errors with a structured location (which input, item and field);
 //! * [`kinematics`] — Denavit–Hartenberg chains, link points and the hand Jacobian (§2);
 //! * [`states`] — the combination sets of the heuristics (and the pattern sets of a learned one)
-//!   as lazy, seekable enumerations, and
-//!   H1's rule (§5);
+//!   as lazy, seekable enumerations, and H1's rule (§5);
 //! * [`quasistatic`] — per-grasp precomputed terms and the per-thread workspace, bound to its
 //!   terms, that turns one combination of contact states into its reachable forces (§3);
 //! * [`objective`] — the quality of one combination: the SynGrasp index (§4a), its minimisers,

@@ -8,7 +8,7 @@ use crate::objective::{syngrasp, Quality};
 use crate::quasistatic::{Forces, GraspTerms};
 use crate::search::{self, evaluate_combination, Cancelled, Eval, Outcome, Scratch};
 use crate::settings::Settings;
-use crate::states::{h1_fixes, CombinationSet, Heuristic};
+use crate::states::{h1_fixes, CombinationSet, Heuristic, Pattern};
 use nalgebra::Vector3;
 
 /// The PCR (quality of the all-state-1 combination) and, for H1, which contacts the PCR
@@ -50,10 +50,15 @@ impl<'g> Scorer<'g> {
 
     /// The combination set of heuristic `h` for this grasp.
     pub fn set(&self, h: Heuristic, kg: usize) -> CombinationSet {
+        self.set_with(h, kg, &[])
+    }
+
+    /// The combination set of heuristic `h` for this grasp, a learned one's from `patterns`.
+    pub fn set_with(&self, h: Heuristic, kg: usize, patterns: &[Pattern]) -> CombinationSet {
         let nc = self.terms.grasp.nc;
         match h {
             Heuristic::H1 => CombinationSet::h1(&self.pcr.h1_fixed),
-            _ => CombinationSet::for_heuristic(h, nc, kg).expect("set of a grasp-independent heuristic"),
+            _ => CombinationSet::for_heuristic_with(h, nc, kg, patterns).expect("set of a grasp-independent heuristic"),
         }
     }
 

@@ -10,7 +10,7 @@ use crate::error::{FieldError, Input};
 use crate::grasp::Grasp;
 use crate::quasistatic::{Forces, GraspTerms};
 use crate::search::{self, Eval, Scratch};
-use crate::states::Heuristic;
+use crate::states::{Heuristic, Pattern};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
@@ -79,23 +79,36 @@ fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &s
     })
 }
 
+/// A learned heuristic's patterns: (n1, n2, n3), n3 `None` for the rest detached.
+type PatternArg = Option<Vec<(usize, usize, Option<usize>)>>;
+
 /// Refuse, before any work, grasps (given by their contact counts) whose grasp-independent
 /// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
 /// returns their total number of combinations.
 #[pyfunction]
-#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS))]
-fn plan_combinations(py: Python<'_>, contacts: Vec<usize>, heuristics: Vec<String>, kg: usize, max_combinations: u64) -> PyResult<u64> {
+#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, patterns = None))]
+fn plan_combinations(py: Python<'_>, contacts: Vec<usize>, heuristics: Vec<String>, kg: usize, max_combinations: u64, patterns: PatternArg) -> PyResult<u64> {
     guarded(|| {
-        let hs = heuristics_of(py, &heuristics)?;
-        batch::plan(&contacts, &hs, kg, max_combinations).map_err(|e| batch_error(py, e))
+        let (hs, ps) = heuristics_of(py, &heuristics, patterns)?;
+        batch::plan(&contacts, &hs, &ps, kg, max_combinations).map_err(|e| batch_error(py, e))
     })
 }
 
-fn heuristics_of(py: Python<'_>, names: &[String]) -> PyResult<Vec<Heuristic>> {
+/// The heuristics of a call; "learned" names the set of `patterns` (and needs them).
+fn heuristics_of(py: Python<'_>, names: &[String], patterns: PatternArg) -> PyResult<(Vec<Heuristic>, Vec<Pattern>)> {
     if names.is_empty() {
         return Err(option_error(py, "heuristic", "no heuristic given"));
     }
-    names.iter().map(|h| convert::heuristic(h).map_err(located(py, Input::Options))).collect()
+    let learned = Heuristic::Learned.name();
+    if patterns.is_some() != names.iter().any(|h| h == learned) {
+        return Err(option_error(py, "patterns", format!("patterns are given with, and only with, the heuristic '{}'", learned)));
+    }
+    let hs = names
+        .iter()
+        .map(|h| if h == learned { Ok(Heuristic::Learned) } else { convert::heuristic(h).map_err(located(py, Input::Options)) })
+        .collect::<PyResult<Vec<_>>>()?;
+    let ps = patterns.unwrap_or_default().into_iter().map(|(n1, n2, n3)| Pattern { n1, n2, n3 }).collect();
+    Ok((hs, ps))
 }
 
 fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
@@ -110,21 +123,22 @@ fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
 }
 
 #[pyfunction]
-#[pyo3(signature = (grasps, heuristics, *, progress = None, **options))]
+#[pyo3(signature = (grasps, heuristics, *, progress = None, patterns = None, **options))]
 fn evaluate<'py>(
     py: Python<'py>,
     grasps: Vec<Bound<'py, PyAny>>,
     heuristics: Vec<String>,
     progress: Option<Bound<'py, PyAny>>,
+    patterns: PatternArg,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let opts = call_options(options, &EVALUATE_OPTIONS).map_err(located(py, Input::Options))?;
-        let hs = heuristics_of(py, &heuristics)?;
+        let (hs, ps) = heuristics_of(py, &heuristics, patterns)?;
         let gs = grasps.iter().enumerate().map(|(i, g)| self::grasp(py, g, i).map(|(g, _)| g)).collect::<PyResult<Vec<_>>>()?;
         let control = Control::from_env();
         let rows = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
-            batch::evaluate_batch(&gs, &hs, &opts.settings, opts.max_combinations, c)
+            batch::evaluate_batch_with(&gs, &hs, &ps, &opts.settings, opts.max_combinations, c)
         })?
         .map_err(|e| batch_error(py, e))?;
         rows_dict(py, &rows)
