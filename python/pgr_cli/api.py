@@ -9,6 +9,7 @@ record batch. Option names, defaults and the rules of the options are the core's
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -34,13 +35,30 @@ def _choice(value: str, allowed: Sequence[str], option: str) -> str:
     return value
 
 
-def _heuristics(heuristic: str | Sequence[str]) -> tuple[str, ...]:
-    names = (heuristic,) if isinstance(heuristic, str) else tuple(heuristic)
-    if not names:
+def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], Any]:
+    """The heuristics' names (a learned one's ``learned:NAME@HASH``) and the learned heuristic
+    (a ``learn.LearnedHeuristic``, or None): a value that is not bf/h1..h4 must name an
+    existing heuristic file (``pgr learn``); one learned heuristic per run."""
+    from .learn import LearnedHeuristic, load_heuristic
+
+    values = (heuristic,) if isinstance(heuristic, (str, os.PathLike, LearnedHeuristic)) else tuple(heuristic)
+    if not values:
         raise OptionError("--heuristic", "give at least one heuristic")
-    for h in names:
-        _choice(h, HEURISTICS, "--heuristic")
-    return tuple(dict.fromkeys(names))  # repeated names run once
+    names, learned = [], []
+    for h in values:
+        if isinstance(h, str) and h in HEURISTICS:
+            names.append(h)
+            continue
+        if not isinstance(h, LearnedHeuristic):
+            if not os.path.exists(h):
+                raise OptionError("--heuristic", f"unknown value {os.fspath(h)!r}: neither one of {', '.join(HEURISTICS)} nor an existing heuristic file (pgr learn)")
+            h = load_heuristic(h)
+        if all(h.label != x.label for x in learned):
+            learned.append(h)
+        names.append(h.label)
+    if len(learned) > 1:
+        raise OptionError("--heuristic", f"one learned heuristic per run, got {', '.join(x.path for x in learned)}")
+    return tuple(dict.fromkeys(names)), (learned[0] if learned else None)  # repeated names run once
 
 
 def compat_flag(compat: bool | str | None) -> bool:
@@ -75,7 +93,9 @@ def check_bounds(
 class Settings:
     """Validated options of one evaluation run (see :func:`evaluate`)."""
 
-    heuristics: Sequence[str] = ("h4",)  # one name (str) or several; stored as a tuple
+    # one name (str), a heuristic file, or several; stored as a tuple of names (a heuristic
+    # file's ``learned:NAME@HASH``), the file's heuristic in ``learned``
+    heuristics: Sequence[str] = ("h4",)
     objective: str = "syngrasp"
     compat: bool | str = False  # stored as a bool
     kg: int = DEFAULT_KG
@@ -85,9 +105,12 @@ class Settings:
     fmax: float | None = None
     threads: int = 0
     max_combinations: int = DEFAULT_MAX_COMBINATIONS
+    learned: Any = None  # set from ``heuristics``
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "heuristics", _heuristics(self.heuristics))
+        names, learned = _heuristics(self.heuristics)
+        object.__setattr__(self, "heuristics", names)
+        object.__setattr__(self, "learned", learned)
         object.__setattr__(self, "compat", compat_flag(self.compat))
         _choice(self.objective, OBJECTIVES, "--objective")
         _choice(self.solver, SOLVERS, "--solver")
@@ -103,6 +126,14 @@ class Settings:
     def bounds(self) -> dict[str, float | None]:
         return {"mu": self.mu, "fmin": self.fmin, "fmax": self.fmax}
 
+    def core_heuristics(self) -> dict[str, Any]:
+        """The heuristics and patterns arguments of the core's calls (a learned heuristic is
+        the core's "learned" with its patterns)."""
+        if self.learned is None:
+            return {"heuristics": list(self.heuristics), "patterns": None}
+        names = ["learned" if h == self.learned.label else h for h in self.heuristics]
+        return {"heuristics": names, "patterns": list(self.learned.patterns)}
+
 
 def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count: int, limit: int) -> InputError:
     row, gid, _ = batch[index]
@@ -111,10 +142,11 @@ def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, coun
     return InputError(label, msg, row=row, grasp_id=gid)
 
 
-def _core_error(label: str, batch: GraspBatch, e: Exception) -> Exception:
+def _core_error(label: str, batch: GraspBatch, e: Exception, settings: Settings) -> Exception:
     """A core error of a call on ``batch``, located at its row (or the option it names)."""
     if isinstance(e, _core.CombinationLimitError):
-        return _limit_error(label, batch, e.index, e.heuristic, e.count, e.limit)
+        shown = settings.learned.label if e.heuristic == "learned" and settings.learned is not None else e.heuristic
+        return _limit_error(label, batch, e.index, shown, e.count, e.limit)
     if isinstance(e, _core.InputError) and e.input == "options":
         return OptionError("--" + e.field.replace("_", "-"), e.message)
     if isinstance(e, _core.InputError) and e.index is not None:
@@ -129,21 +161,29 @@ def _plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]
     combinations known in advance (h1 sets depend on the grasp, known when evaluated)."""
     label = source_label(source)
     totals = []
+    first: dict[int, tuple[int, str]] = {}  # contact count -> (row, grasp id) of its first grasp
     for batch in read_grasps(source, batch_size=batch_size, **settings.bounds):
         contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
+        for (row, gid, _), nc in zip(batch, contacts):
+            first.setdefault(nc, (row, gid))
         try:
-            totals.append(_core.plan_combinations(contacts, settings.heuristics, settings.kg, settings.max_combinations))
+            core = settings.core_heuristics()
+            totals.append(_core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"]))
         except (_core.CombinationLimitError, _core.InputError) as e:
-            raise _core_error(label, batch, e) from None
+            raise _core_error(label, batch, e, settings) from None
+    if settings.learned is not None:
+        settings.learned.check_fit(first, label)
     return totals
 
 
 def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
     index = np.asarray(out["grasp_index"], dtype=np.int64)
     n = len(index)
+    learned = settings.learned.label if settings.learned is not None else None
     cols: dict[str, Any] = {
         "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
-        **{k: out[k] for k in ("heuristic", "pgr", "pcr", "best_states", "n_contacts")},
+        "heuristic": [learned if h == "learned" else h for h in out["heuristic"]],
+        **{k: out[k] for k in ("pgr", "pcr", "best_states", "n_contacts")},
         **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "error")},
     }
     for key in ("mu", "fmin", "fmax"):
@@ -180,9 +220,11 @@ def iter_evaluate(
             progress(finished + done, finished + total + remaining)  # type: ignore[misc]
 
         try:
+            core = settings.core_heuristics()
             out = _core.evaluate(
                 [g for _, _, g in batch],
-                settings.heuristics,
+                core["heuristics"],
+                patterns=core["patterns"],
                 objective=settings.objective,
                 compat=settings.compat,
                 kg=settings.kg,
@@ -192,7 +234,7 @@ def iter_evaluate(
                 progress=report if progress is not None else None,
             )
         except (_core.CombinationLimitError, _core.InputError) as e:
-            raise _core_error(label, batch, e) from None
+            raise _core_error(label, batch, e, settings) from None
         finished += max(seen[0], int(np.sum(out["n_combinations"])))
         if progress is not None:
             progress(finished, finished + remaining)
@@ -216,7 +258,8 @@ def evaluate(
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.
 
     Returns a table with the RESULTS schema, one row per (grasp, heuristic), grasp-major.
-    ``heuristic``: one name or several of bf, h1, h2, h3, h4. ``compat=True`` (or
+    ``heuristic``: one name or several of bf, h1, h2, h3, h4, or a heuristic file of
+    ``pgr learn`` (at most one; its rows say ``learned:NAME@HASH``). ``compat=True`` (or
     ``"syngrasp"``) reproduces the reference's state-2 quirk. ``mu``/``fmin``/``fmax``
     override the file's values when given (defaults 0.8 / 1 / 30). ``threads=0`` uses every
     core. ``progress(done, total)`` counts combinations over the whole run (the total grows

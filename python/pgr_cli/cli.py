@@ -121,8 +121,9 @@ def evaluate_cmd(
         typer.Option("-o", "--output", help="results file; default: <grasps stem>_results.parquet beside it"),
     ] = None,
     heuristic: Annotated[
-        list[Heuristic], typer.Option("--heuristic", "-H", help="combination set, repeatable")
-    ] = [Heuristic(vocabulary.DEFAULTS["heuristic"])],  # noqa: B006 - Typer reads the default from here
+        list[str],
+        typer.Option("--heuristic", "-H", help=f"combination set: {', '.join(vocabulary.HEURISTICS)} or a heuristic file of pgr learn; repeatable"),
+    ] = [vocabulary.DEFAULTS["heuristic"]],  # noqa: B006 - Typer reads the default from here
     objective: Annotated[Objective, typer.Option(help="quality index (SPEC §4a / §4b)")] = Objective(vocabulary.DEFAULTS["objective"]),
     compat: Annotated[
         Optional[Compat], typer.Option(help="syngrasp: the reference quirk, state-2 keeps world z (reproduces the paper); none: off")
@@ -144,7 +145,7 @@ def evaluate_cmd(
     from .schema import RESULTS_SCHEMA
 
     settings = Settings(
-        heuristics=[h.value for h in heuristic],
+        heuristics=heuristic,
         objective=objective.value,
         compat=compat is Compat("syngrasp"),
         kg=kg,
@@ -155,8 +156,17 @@ def evaluate_cmd(
         threads=threads,
         max_combinations=max_combinations,
     )
+    if settings.learned is not None:
+        from .learn import warn_mismatch
+
+        mismatch = warn_mismatch(settings.learned, settings.compat, settings.objective)
+        if mismatch:
+            log.warning(mismatch)
     out = output if output is not None else grasps.with_name(f"{grasps.stem}_results.parquet")
-    check_output(out, {grasps: "the input file"})
+    inputs: dict[Path, str] = {grasps: "the input file"}
+    if settings.learned is not None:
+        inputs[Path(settings.learned.path)] = "the heuristic file"
+    check_output(out, inputs)
     n_grasps = count_rows(grasps)
     if n_grasps == 0:
         raise InputError(os.fspath(grasps), "the file holds no grasps (0 rows)")
@@ -287,6 +297,35 @@ def compare_cmd(
 
         for path in write_plots(aligned, stats, plots):
             console.print(f"wrote {path}")
+
+
+@_command("learn")
+def learn_cmd(
+    results: Annotated[Path, typer.Argument(help="results file of pgr evaluate with -H bf", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="heuristic file to write (YAML)", show_default=False)],
+    coverage: Annotated[float, typer.Option(help="fraction of the training optima the patterns must cover, in (0, 1]")] = 0.95,
+) -> None:
+    """Learn a heuristic from the BF optima of RESULTS: the most frequent patterns of contact
+    states until --coverage of the optima is covered; write it as YAML for pgr evaluate -H."""
+    from .errors import OptionError
+    from .io import atomic_output
+    from .learn import heuristic_text, learn
+    from .paths import check_output
+
+    if not 0 < coverage <= 1:
+        raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
+    check_output(output, {results: "the results file"})
+    started = time.perf_counter()
+    learned = learn(results, coverage)
+    text = heuristic_text(learned.document, output)
+    with atomic_output(output) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        f.write(text)
+    console = _stdout()
+    console.print(f"learned from {learned.n_grasps} bf optima of {results} ({learned.n_skipped} grasps with PGR 0 left out)")
+    for n1, n2, freq in learned.chosen:
+        console.print(f"  state1 {n1}, state2 {n2}, rest detached: {100 * freq:.1f} %")
+    console.print(f"coverage {100 * learned.reached:.1f} % (target {100 * coverage:g} %) in {time.perf_counter() - started:.2f} s")
+    console.print(f"wrote {output}")
 
 
 @_command("grasp")

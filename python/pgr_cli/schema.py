@@ -59,7 +59,7 @@ GRASP_COLUMNS: tuple[Column, ...] = (
 
 RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("grasp_id", pa.string(), True, "", "", "grasp_id of the input row"),
-    Column("heuristic", pa.string(), True, "", "", "combination set: bf, h1, h2, h3 or h4"),
+    Column("heuristic", pa.string(), True, "", "", "combination set: bf, h1, h2, h3, h4, or learned:NAME@HASH (a heuristic file of pgr learn: its stem and the first 6 hex digits of its sha256)"),
     Column("objective", pa.string(), True, "", "", "quality index: syngrasp or margin"),
     Column("pgr", _F64, True, "", "1 (syngrasp) / N (margin)", "Potential Grasp Robustness: best quality over the set (margin: NaN if none admissible)"),
     Column("pcr", _F64, True, "", "as pgr", "Potential Contact Robustness: quality of the all-state-1 combination"),
