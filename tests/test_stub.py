@@ -35,6 +35,6 @@ def test_defaults_are_the_cores_and_the_clis() -> None:
     assert (settings.kg, settings.max_combinations) == (d["kg"], d["max_combinations"])
     params = inspect.signature(cli.evaluate_cmd).parameters
     assert params["kg"].default == d["kg"] and params["max_combinations"].default == d["max_combinations"]
-    assert [h.value for h in params["heuristic"].default] == [d["heuristic"]]
+    assert params["heuristic"].default == [d["heuristic"]]  # names or heuristic files (pgr learn): strings
     assert params["objective"].default.value == d["objective"] and params["solver"].default.value == d["solver"]
     assert d["closing"]["slow_down"] == []  # a hand's own slow-down lives in its hand file
