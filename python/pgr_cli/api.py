@@ -131,6 +131,14 @@ class Settings:
         """What the options override in every grasp row: the bounds and the wrench."""
         return {"mu": self.mu, "fmin": self.fmin, "fmax": self.fmax, "wrench": self.wrench}
 
+    def core_heuristics(self) -> dict[str, Any]:
+        """The heuristics and patterns arguments of the core's calls (a learned heuristic is
+        the core's "learned" with its patterns)."""
+        if self.learned is None:
+            return {"heuristics": list(self.heuristics), "patterns": None}
+        names = ["learned" if h == self.learned.label else h for h in self.heuristics]
+        return {"heuristics": names, "patterns": list(self.learned.patterns)}
+
 
 def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[float]) -> tuple[float, ...] | None:
     """The wrench that replaces every grasp's: ``--wrench`` as given, or the weight of
@@ -152,15 +160,6 @@ def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[
         return tuple(_core.weight_wrench(mass, g))
     except _core.InputError as e:
         raise OptionError({"mass_kg": "--mass", "gravity": "--gravity"}.get(e.field, "--mass"), e.message) from None
-
-    def core_heuristics(self) -> dict[str, Any]:
-        """The heuristics and patterns arguments of the core's calls (a learned heuristic is
-        the core's "learned" with its patterns)."""
-        if self.learned is None:
-            return {"heuristics": list(self.heuristics), "patterns": None}
-        names = ["learned" if h == self.learned.label else h for h in self.heuristics]
-        return {"heuristics": names, "patterns": list(self.learned.patterns)}
-
 
 def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count: int, limit: int) -> InputError:
     row, gid, _ = batch[index]
