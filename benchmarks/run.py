@@ -34,7 +34,7 @@ import pyarrow.parquet as pq
 
 import pgr_cli
 from pgr_cli import _core
-from pgr_cli.config import load_grasp_config, load_hand, load_posegrid_config
+from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.posegrid import best_rows, grasp_table, grid_table
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import find_mat_files, mat_to_row
@@ -348,6 +348,13 @@ def main() -> None:
         extra["grid_best"].append([label, cells, f"{at(b['pgr'])}, {b['pgr']['pgr']:.2f}",
                                    f"{at(b['pgr_pose_var'])}, {b['pgr_pose_var']['pgr']:.2f}, {b['pgr_pose_var']['pos_var_mm']:.2f}, "
                                    f"{b['pgr_pose_var']['rot_var_rad']:.2f}"])
+
+    # the pose grid with Monte Carlo pose noise (issue 13's goal: 56 cells x 200 samples, BF, <= 60 s)
+    samples = 10 if quick else 200
+    cfg_n = grid_cfg.model_copy(update={"noise": NoiseSpec(samples=samples, seed=1)})
+    grid, wall = timed(lambda: grid_table(cfg_n, grid_hand, threads=THREADS))
+    extra["wall"].append([f"cube60.yaml grid with pose noise, {samples} samples per cell (as shipped)",
+                          f"{grid.num_rows} cells", THREADS, fmt(wall)])
 
     # the shipped examples: BF in both frames, and the whole pgr_cli.evaluate of the file
     examples = pq.read_table(EXAMPLES)

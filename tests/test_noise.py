@@ -62,7 +62,15 @@ def test_margin_objective_zero_sigma_fails_exactly_where_the_nominal_fails() -> 
     g = _grid(_noise(samples=3, pos=(0, 0, 0), rot_deg=(0, 0, 0), psi=0.0), objective="margin")
     for k in range(len(CELLS)):
         assert g["p_hold"][k] == (1.0 if g["pgr"][k] > 0 else 0.0)
-        assert g["p_success"][k] == 1.0
+        assert g["p_success"][k] == 1.0 if g["pgr"][k] > 0 else math.isnan(g["p_success"][k])
+
+
+def test_success_is_undefined_where_the_nominal_grasp_is_within_psi() -> None:
+    """PGR0 <= psi: every sample would count as a success, so p_success is NaN there (and such
+    a cell is never the best by success probability)."""
+    g = _grid(_noise(samples=5, psi=1e9))
+    assert all(math.isnan(v) for v in g["p_success"]) and all(math.isnan(v) for v in g["p_success_lo"])
+    assert all(not math.isnan(v) for v in g["p_hold"])
 
 
 def test_same_seed_same_columns_whatever_the_threads() -> None:
@@ -108,6 +116,8 @@ def test_the_cli_writes_the_noise_columns_and_the_best_by_success(tmp_path: Path
     assert proc.returncode == 0, proc.stderr
     grid = pq.read_table(out)
     assert all(grid[c].null_count == 0 for c in NOISE_COLUMNS)
+    best = next(line for line in proc.stdout.splitlines() if line.startswith("best by success probability"))
+    assert "PGR 0" not in best and "e-" not in best.split("PGR ")[1].split(",")[0]
     assert "best by success probability" in proc.stdout
     assert (tmp_path / "figs" / "p_success.png").stat().st_size > 0
     # without the section the columns are null; --noise turns the defaults on

@@ -2,8 +2,8 @@
 //! pose, `samples` perturbed poses are drawn from a Gaussian (independent per axis: position
 //! σ in mm, roll/pitch/yaw σ in rad), each is grasped anew (SPEC §8) and scored like the pose
 //! itself. The statistics: mean and 5/50/95 % quantiles of PGR, the success probability
-//! `P(PGR ≥ PGR₀ − ψ)` (PGR₀: the nominal pose's) and `P(PGR > 0)`, each with its 95 % Wilson
-//! score interval.
+//! `P(PGR ≥ PGR₀ − ψ)` (PGR₀: the nominal pose's; NaN where PGR₀ ≤ ψ) and `P(PGR > 0)`, each
+//! with its 95 % Wilson score interval.
 //!
 //! Reproducible: the draws of the k-th pose of a grid come from a ChaCha generator
 //! (`rand::rngs::StdRng`, the version pinned in Cargo.lock) keyed by (seed, k), all drawn before
@@ -108,13 +108,16 @@ impl NoiseStats {
             let mean = finite.iter().sum::<f64>() / finite.len() as f64;
             (mean, quantile(&finite, 0.05), quantile(&finite, 0.5), quantile(&finite, 0.95))
         };
+        // success is undefined where the nominal grasp is itself within ψ of nothing (PGR₀ ≤ ψ:
+        // every sample would "succeed"), as the variation study gives such a pose no variation
+        let (p_success, p_success_ci) = if pgr0 > psi { (success as f64 / n as f64, wilson(success, n)) } else { (f64::NAN, (f64::NAN, f64::NAN)) };
         NoiseStats {
             mean,
             q05,
             q50,
             q95,
-            p_success: success as f64 / n as f64,
-            p_success_ci: wilson(success, n),
+            p_success,
+            p_success_ci,
             p_hold: hold as f64 / n as f64,
             p_hold_ci: wilson(hold, n),
         }
