@@ -207,3 +207,32 @@ def test_a_grasp_no_pattern_fits_is_enumerated_by_bf_with_a_warning(tmp_path: Pa
     t = pq.read_table(out).to_pylist()
     assert t[1]["n_combinations"] == t[0]["n_combinations"] == 27  # the 3-contact grasp: bf
     assert 0 < t[3]["n_combinations"] < t[2]["n_combinations"]
+
+
+def test_a_posegrid_config_takes_a_learned_heuristic(vizzy, tmp_path: Path) -> None:
+    """``heuristic: FILE.yaml`` in a posegrid config (relative to it): the 90 % file learned
+    with --compat syngrasp is H4's family, so its grid PGR is H4's; the file is an input of
+    the run (an -o naming it is refused), and -H on the command line wins over it."""
+    import shutil
+
+    learned = tmp_path / "myhand.yaml"
+    shutil.copy(vizzy["0.90"], learned)
+    repo = Path(__file__).resolve().parents[1]
+    body = (f"hand: {repo / 'grasps' / 'hands' / 'vizzy.yaml'}\nobject: {{type: cube, dims: [60, 60, 60]}}\n"
+            "grid: {x: {start: 71, stop: 83, step: 6}, y: {start: -5, stop: -5, step: 1}, z: 30.5}\n"
+            "compat: syngrasp\nvariation: {method: per_side, kmax: 1}\n")
+    (tmp_path / "learned.yaml").write_text(body + "heuristic: myhand.yaml\n")
+    (tmp_path / "h4.yaml").write_text(body + "heuristic: h4\n")
+    _ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "l.parquet")
+    _ok("posegrid", tmp_path / "h4.yaml", "-o", tmp_path / "h.parquet")
+    a, b = (pq.read_table(tmp_path / f) for f in ("l.parquet", "h.parquet"))
+    assert a["pgr"].to_pylist() == b["pgr"].to_pylist()
+    assert min(a["pgr"].to_pylist()) > 1
+    proc = run_pgr("posegrid", tmp_path / "learned.yaml", "-o", learned)
+    assert_one_error_line(proc.returncode, proc.stderr, "heuristic file")
+    _ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "bf.parquet", "-H", "bf")
+    bf = pq.read_table(tmp_path / "bf.parquet")["pgr"].to_pylist()
+    assert all(x >= y for x, y in zip(bf, a["pgr"].to_pylist())) and bf != a["pgr"].to_pylist()
+    (tmp_path / "missing.yaml").write_text(body + "heuristic: nowhere.yaml\n")
+    proc = run_pgr("posegrid", tmp_path / "missing.yaml", "-o", tmp_path / "m.parquet")
+    assert_one_error_line(proc.returncode, proc.stderr, "key 'heuristic'", "nowhere.yaml")

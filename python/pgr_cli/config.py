@@ -11,7 +11,7 @@ import codecs
 import math
 import os
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
 import yaml
@@ -21,7 +21,7 @@ from .api import check_bounds
 from .errors import InputError, OptionError
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES, MAX_ALIAS_VALUES, MAX_YAML_BYTES
 from .paths import check_input
-from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
 
 Path3 = tuple[float, float, float]
 
@@ -537,11 +537,24 @@ class PosegridConfig(_Common):
     grid: GridSpec
     grasp_type: Literal["power", "precision"] = "power"
     variation: VariationSpec = VariationSpec()
-    heuristic: Heuristic = "bf"
+    heuristic: Union[Heuristic, str] = Field("bf", description="bf, h1..h4, or a heuristic file of pgr learn (relative to this file)")
     objective: Objective = "syngrasp"
     compat: Optional[Literal["syngrasp"]] = None
     plot_cell: Optional[tuple[float, float]] = Field(None, description="(x, y) of the 3D picture; default: best PGRPoseVar")
     noise: Optional[NoiseSpec] = None
+    _learned: Any = PrivateAttr(None)  # the LearnedHeuristic of a heuristic file
+
+    def heuristic_core(self) -> dict[str, Any]:
+        """The heuristic arguments of ``_core.posegrid``: a name, or "learned" and its patterns."""
+        if self._learned is None or self.heuristic in HEURISTICS:  # (-H on the command line wins)
+            return {"heuristic": self.heuristic}
+        return {"heuristic": "learned", "patterns": list(self._learned.patterns)}
+
+    def inputs(self) -> dict[str, str]:
+        files = super().inputs()
+        if self._learned is not None and self.heuristic not in HEURISTICS:
+            files[self._learned.path] = "the heuristic file"
+        return files
 
     def noise_core(self) -> dict[str, Any] | None:
         """The noise dict of ``_core.posegrid`` (rad), None without a ``noise`` section."""
@@ -603,4 +616,12 @@ def load_grasp_config(path: str | os.PathLike[str]) -> tuple[GraspConfig, HandSp
 
 
 def load_posegrid_config(path: str | os.PathLike[str]) -> tuple[PosegridConfig, HandSpec]:
-    return _with_hand(PosegridConfig, path)
+    cfg, hand = _with_hand(PosegridConfig, path)
+    if cfg.heuristic not in HEURISTICS:  # a learned heuristic's file (pgr learn)
+        from .learn import load_heuristic
+
+        learned = Path(path).parent / cfg.heuristic
+        if not learned.is_file():
+            raise cfg.error(("heuristic",), f"{cfg.heuristic!r} is neither {', '.join(HEURISTICS)} nor a heuristic file ({learned}: no such file)")
+        cfg._learned = load_heuristic(learned)
+    return cfg, hand

@@ -15,7 +15,7 @@ use crate::noise::{Noise, NoiseStats};
 use crate::objects::{Object, Shape};
 use crate::score::{score_grasp, ScoreError};
 use crate::settings::Settings;
-use crate::states::Heuristic;
+use crate::states::{Heuristic, Pattern};
 use rayon::prelude::*;
 use std::time::Instant;
 
@@ -121,6 +121,8 @@ pub struct Study {
     pub closing: Closing,
     pub settings: Settings,
     pub heuristic: Heuristic,
+    /// the patterns of a learned heuristic ([`Heuristic::Learned`]), else empty
+    pub patterns: Vec<Pattern>,
     pub mu: f64,
     pub fmin: f64,
     pub fmax: f64,
@@ -205,7 +207,7 @@ impl Study {
         };
         load_grasp(&mut parts, &self.weight, &object);
         let Ok((g, _)) = Grasp::new(parts) else { return Ok(zero) };
-        let o = score_grasp(&g, self.heuristic, &self.settings, self.max_combinations, control)?;
+        let o = score_grasp(&g, self.heuristic, &self.patterns, &self.settings, self.max_combinations, control)?;
         Ok(PoseScore { pgr: o.pgr, best_states: o.best_string(), n_contacts: g.nc })
     }
 

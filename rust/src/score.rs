@@ -64,7 +64,12 @@ impl<'g> Scorer<'g> {
 
     /// PGR and arg-max over the set of `h`, refused above `limit` combinations.
     pub fn score(&self, h: Heuristic, settings: &Settings, limit: u64, control: &Control) -> Result<Outcome, ScoreError> {
-        let set = self.set(h, settings.kg);
+        self.score_with(h, &[], settings, limit, control)
+    }
+
+    /// [`Scorer::score`] with the patterns of a learned heuristic.
+    pub fn score_with(&self, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, control: &Control) -> Result<Outcome, ScoreError> {
+        let set = self.set_with(h, settings.kg, patterns);
         check_limit(h, set.count(), limit)?;
         Ok(search::search(&self.terms, &set, settings, control)?)
     }
@@ -79,8 +84,8 @@ pub fn check_limit(heuristic: Heuristic, count: u64, limit: u64) -> Result<(), S
 }
 
 /// PGR of one grasp for one heuristic (PCR, set, limit, search).
-pub fn score_grasp(grasp: &Grasp, h: Heuristic, settings: &Settings, limit: u64, control: &Control) -> Result<Outcome, ScoreError> {
-    Scorer::new(grasp, settings).score(h, settings, limit, control)
+pub fn score_grasp(grasp: &Grasp, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, control: &Control) -> Result<Outcome, ScoreError> {
+    Scorer::new(grasp, settings).score_with(h, patterns, settings, limit, control)
 }
 
 /// The PCR and H1's fixed contacts (SPEC §4c, §5).

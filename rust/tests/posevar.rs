@@ -18,6 +18,7 @@ fn study() -> Study {
         closing: vizzy_closing(),
         settings: Settings { frame: StateTwoFrame::SyngraspZ, ..Settings::default() },
         heuristic: Heuristic::Bf,
+        patterns: Vec::new(),
         mu: 0.8,
         fmin: 1.0,
         fmax: 30.0,

@@ -80,7 +80,7 @@ fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &s
 }
 
 /// A learned heuristic's patterns: (n1, n2, n3), n3 `None` for the rest detached.
-type PatternArg = Option<Vec<(usize, usize, Option<usize>)>>;
+pub(super) type PatternArg = Option<Vec<(usize, usize, Option<usize>)>>;
 
 /// Refuse, before any work, grasps (given by their contact counts) whose grasp-independent
 /// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
@@ -95,7 +95,7 @@ fn plan_combinations(py: Python<'_>, contacts: Vec<usize>, heuristics: Vec<Strin
 }
 
 /// The heuristics of a call; "learned" names the set of `patterns` (and needs them).
-fn heuristics_of(py: Python<'_>, names: &[String], patterns: PatternArg) -> PyResult<(Vec<Heuristic>, Vec<Pattern>)> {
+pub(super) fn heuristics_of(py: Python<'_>, names: &[String], patterns: PatternArg) -> PyResult<(Vec<Heuristic>, Vec<Pattern>)> {
     if names.is_empty() {
         return Err(option_error(py, "heuristic", "no heuristic given"));
     }

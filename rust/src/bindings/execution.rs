@@ -218,7 +218,7 @@ fn contact_grasps<'py>(
 
 /// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
 #[pyfunction]
-#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, weight = None, noise = None, progress = None, **options))]
+#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, progress = None, **options))]
 #[allow(clippy::too_many_arguments)]
 fn posegrid<'py>(
     py: Python<'py>,
@@ -228,6 +228,7 @@ fn posegrid<'py>(
     closing: Option<Bound<'py, PyAny>>,
     variation: Option<Bound<'py, PyAny>>,
     heuristic: &str,
+    patterns: super::evaluate::PatternArg,
     weight: Option<Bound<'py, PyAny>>,
     noise: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
@@ -237,7 +238,8 @@ fn posegrid<'py>(
         let weight = convert::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
         let noise = convert::noise(noise.as_ref()).map_err(located(py, Input::Noise))?;
         let opts = call_options(options, &convert::OPTION_NAMES).map_err(located(py, Input::Options))?;
-        let h = convert::heuristic(heuristic).map_err(located(py, Input::Options))?;
+        let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
+        let h = hs[0];
         let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
         let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
         let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
@@ -250,7 +252,7 @@ fn posegrid<'py>(
         }
         let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
         let b = opts.bounds;
-        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight, noise };
+        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, patterns, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight, noise };
         study.validate().map_err(located(py, Input::Options))?;
         let control = Control::default();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid(&cs, c))?.map_err(|e| match e {
