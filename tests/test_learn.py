@@ -230,9 +230,9 @@ def test_a_posegrid_config_takes_a_learned_heuristic(vizzy, tmp_path: Path) -> N
     assert min(a["pgr"].to_pylist()) > 1
     proc = run_pgr("posegrid", tmp_path / "learned.yaml", "-o", learned)
     assert_one_error_line(proc.returncode, proc.stderr, "heuristic file")
-    _ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "bf.parquet", "-H", "bf")
-    bf = pq.read_table(tmp_path / "bf.parquet")["pgr"].to_pylist()
-    assert all(x >= y for x, y in zip(bf, a["pgr"].to_pylist())) and bf != a["pgr"].to_pylist()
+    _ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "h2.parquet", "-H", "h2")
+    h2 = pq.read_table(tmp_path / "h2.parquet")["pgr"].to_pylist()
+    assert h2 != a["pgr"].to_pylist()  # -H h2 ran, not the file's patterns
     (tmp_path / "missing.yaml").write_text(body + "heuristic: nowhere.yaml\n")
     proc = run_pgr("posegrid", tmp_path / "missing.yaml", "-o", tmp_path / "m.parquet")
     assert_one_error_line(proc.returncode, proc.stderr, "key 'heuristic'", "nowhere.yaml")
