@@ -178,3 +178,70 @@ fn pcr_is_the_all_state_one_quality() {
         e => panic!("{:?}", e),
     }
 }
+
+/// Partials merge to the better best, ties to the lower index (the first best combination in
+/// enumeration order), whatever the order of the merge; counts add.
+#[test]
+fn partials_merge_to_the_first_best() {
+    use pgr::search::Partial;
+    let p = |best: Option<(f64, u64)>, admissible, failed| Partial { best, admissible, failed };
+    let (a, b, c) = (p(Some((2.0, 7)), 3, 1), p(Some((2.0, 3)), 5, 2), p(Some((1.0, 0)), 1, 0));
+    for (x, y) in [(a, b), (b, a)] {
+        assert_eq!(x.merge(y), p(Some((2.0, 3)), 8, 3));
+    }
+    for (x, y) in [(a, c), (c, a)] {
+        assert_eq!(x.merge(y), p(Some((2.0, 7)), 4, 1));
+    }
+    let none = p(None, 4, 4);
+    assert_eq!(none.merge(c), p(Some((1.0, 0)), 5, 4));
+    assert_eq!(c.merge(none), p(Some((1.0, 0)), 5, 4));
+    assert_eq!(none.merge(none), p(None, 8, 8));
+    assert_eq!(Partial::default(), p(None, 0, 0));
+}
+
+/// An empty set (H3 with kg above the contacts): no combination, the objective's empty value.
+#[test]
+fn an_empty_set_gives_the_empty_value() {
+    let g = six_contacts();
+    for objective in Objective::ALL {
+        let st = Settings { objective, ..Settings::default() };
+        let terms = GraspTerms::new(&g, st.frame);
+        let o = run(&terms, &CombinationSet::h3(g.nc, 7), &st, 1);
+        assert_eq!((o.n_combinations, o.n_admissible, o.n_failed, o.best.as_deref()), (0, 0, 0, None));
+        assert_eq!(o.pgr.to_bits(), objective.empty_value().to_bits());
+        assert_eq!(o.best_string(), "");
+    }
+}
+
+/// Progress counts every combination once, across chunks and threads.
+#[test]
+fn progress_counts_every_combination() {
+    let g = six_contacts();
+    let st = Settings::default();
+    let terms = GraspTerms::new(&g, st.frame);
+    for set in [CombinationSet::bf(6), CombinationSet::h4(6), CombinationSet::h2(6, 3)] {
+        for threads in [1, 2] {
+            let control = Control::default();
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let o = pool.install(|| search(&terms, &set, &st, &control)).unwrap();
+            assert_eq!(control.progress().0, set.count());
+            assert_eq!(o.n_combinations, set.count());
+        }
+    }
+}
+
+/// The combination limit is inclusive, and a refused set is reported with its numbers.
+#[test]
+fn the_limit_is_inclusive() {
+    use pgr::score::{check_limit, score_grasp, ScoreError};
+    assert_eq!(check_limit(Heuristic::Bf, 729, 729), Ok(()));
+    assert_eq!(check_limit(Heuristic::H4, 730, 729), Err(ScoreError::Limit { heuristic: Heuristic::H4, count: 730, limit: 729 }));
+    let g = six_contacts();
+    let st = Settings::default();
+    assert_eq!(score_grasp(&g, Heuristic::Bf, &st, 728, &Control::default()), Err(ScoreError::Limit { heuristic: Heuristic::Bf, count: 729, limit: 728 }));
+    let o = score_grasp(&g, Heuristic::Bf, &st, 729, &Control::default()).unwrap();
+    assert_eq!(o, run(&GraspTerms::new(&g, st.frame), &CombinationSet::bf(6), &st, 2));
+    let control = Control::default();
+    control.stop();
+    assert_eq!(score_grasp(&g, Heuristic::Bf, &st, 729, &control), Err(ScoreError::Cancelled));
+}

@@ -22,6 +22,7 @@ fn check(set: &CombinationSet, expected: u64, rule: impl Fn(&str) -> bool) {
     let v = all(set);
     assert_eq!(v.len() as u64, expected);
     assert_eq!(set.count(), expected);
+    assert_eq!(set.nc(), v.first().map_or(set.nc(), |s| s.len()));
     let uniq: HashSet<_> = v.iter().collect();
     assert_eq!(uniq.len(), v.len(), "duplicates");
     for (i, s) in v.iter().enumerate() {
@@ -39,6 +40,7 @@ fn n_of(s: &str, d: char) -> usize {
 fn counts_and_rules_for_1_to_9_contacts() {
     for nc in 1..=9usize {
         check(&CombinationSet::bf(nc), 3u64.pow(nc as u32), |_| true);
+        assert_eq!(CombinationSet::bf(nc).nc(), nc);
         check(&CombinationSet::h2(nc, 3), binomial(nc, 3).unwrap(), |s| n_of(s, '1') == 3 && n_of(s, '3') == nc - 3);
         let h3 = if nc >= 3 { binomial(nc, 3).unwrap() << (nc - 3) } else { 0 };
         check(&CombinationSet::h3(nc, 3), h3, |s| n_of(s, '1') == 3);
@@ -68,4 +70,43 @@ fn counts_up_to_13_contacts() {
     assert_eq!(CombinationSet::h3(13, 3).count(), 286 * 1024);
     assert_eq!(CombinationSet::h4(13).count(), 78 * (55 + 165));
     assert_eq!(CombinationSet::bf(41).count(), COUNT_OVERFLOW);
+}
+
+/// The heuristic names of SPEC §5 (the front end's vocabulary), case-insensitive.
+#[test]
+fn heuristic_names_are_the_specs() {
+    use pgr::states::Heuristic;
+    let names: Vec<String> = Heuristic::ALL.iter().map(|h| h.to_string()).collect();
+    assert_eq!(names, ["bf", "h1", "h2", "h3", "h4"]);
+    for h in Heuristic::ALL {
+        assert_eq!(h.to_string(), h.name());
+        assert_eq!(Heuristic::parse(h.name()), Some(h));
+        assert_eq!(Heuristic::parse(&h.name().to_uppercase()), Some(h));
+    }
+    for bad in ["", "h5", "b", "bf ", "xyzzy"] {
+        assert_eq!(Heuristic::parse(bad), None, "{:?}", bad);
+    }
+}
+
+/// `binomial` against Pascal's triangle (an independent computation in u128): `None` exactly
+/// when C(n, k) does not fit in 64 bits, also when k > n/2 (the product is run with the smaller
+/// of k, n - k: the larger would overflow in between, C(68, 34) > 2^64 > C(68, 66)).
+#[test]
+fn binomial_is_pascals_triangle() {
+    let mut row: Vec<u128> = vec![1];
+    for n in 0..=130usize {
+        for k in 0..=n + 2 {
+            let want = if k > n { Some(0) } else { u64::try_from(row[k]).ok() };
+            assert_eq!(binomial(n, k), want, "C({}, {})", n, k);
+        }
+        let mut next = vec![1u128; n + 2];
+        for k in 1..=n {
+            next[k] = row[k - 1] + row[k];
+        }
+        row = next;
+    }
+    assert_eq!(binomial(68, 66), Some(2278));
+    // the largest value that fits is not an overflow
+    assert_eq!(binomial(u64::MAX as usize, 1), Some(u64::MAX));
+    assert_eq!(binomial(u64::MAX as usize, u64::MAX as usize - 1), Some(u64::MAX));
 }

@@ -1,0 +1,117 @@
+//! The batch service (`pgr evaluate`): the plan refuses before any work, rows are grasp-major
+//! and carry the search's own numbers, progress reaches the total, a too-large H1 set stops
+//! the batch at its grasp.
+
+mod common;
+
+use common::{six_contacts, vizzy_grasp};
+use pgr::batch::{evaluate_batch, plan, BatchError};
+use pgr::control::Control;
+use pgr::score::{score_grasp, Scorer};
+use pgr::settings::Settings;
+use pgr::states::{binomial, Heuristic};
+
+const ALL: [Heuristic; 5] = Heuristic::ALL;
+
+/// Counts of SPEC §5's table, written from the formulas (kg = 3).
+fn spec_count(h: Heuristic, nc: u64) -> u64 {
+    let c = |n: u64, k: u64| binomial(n as usize, k as usize).unwrap();
+    match h {
+        Heuristic::Bf => 3u64.pow(nc as u32),
+        Heuristic::H2 => c(nc, 3),
+        Heuristic::H3 => c(nc, 3) * 2u64.pow((nc - 3) as u32),
+        Heuristic::H4 if nc < 4 => 3u64.pow(nc as u32),
+        Heuristic::H4 => c(nc, 2) * (c(nc - 2, 2) + c(nc - 2, 3)),
+        Heuristic::H1 => unreachable!(),
+    }
+}
+
+#[test]
+fn the_plan_is_the_sum_of_the_spec_counts() {
+    let hs = [Heuristic::Bf, Heuristic::H1, Heuristic::H2, Heuristic::H3, Heuristic::H4];
+    let contacts = [3usize, 4, 6, 7];
+    let want: u64 = contacts.iter().flat_map(|&nc| hs.iter().filter(|h| **h != Heuristic::H1).map(move |&h| spec_count(h, nc as u64))).sum();
+    assert_eq!(plan(&contacts, &hs, 3, u64::MAX), Ok(want));
+    // the limit is inclusive: the largest set (3^7) passes at its own size, not one below
+    assert_eq!(plan(&contacts, &hs, 3, 2187), Ok(want));
+    assert_eq!(plan(&contacts, &hs, 3, 2186), Err(BatchError::Limit { index: 3, heuristic: Heuristic::Bf, count: 2187, limit: 2186 }));
+    // the first offending pair, grasp-major
+    assert_eq!(plan(&contacts, &hs, 3, 80), Err(BatchError::Limit { index: 1, heuristic: Heuristic::Bf, count: 81, limit: 80 }));
+    assert_eq!(plan(&[], &hs, 3, 0), Ok(0));
+    assert_eq!(plan(&contacts, &[Heuristic::H1], 3, 0), Ok(0), "H1 sets are counted when evaluated");
+    // sums that do not fit saturate (and are refused by any limit below u64::MAX)
+    assert_eq!(plan(&[40, 40], &[Heuristic::Bf], 3, u64::MAX), Ok(u64::MAX));
+}
+
+#[test]
+fn kg_above_the_contacts_is_refused_for_h2_and_h3_only() {
+    for h in [Heuristic::H2, Heuristic::H3] {
+        assert_eq!(plan(&[5, 2, 1], &[Heuristic::Bf, h], 3, u64::MAX), Err(BatchError::TooFewContacts { index: 1, heuristic: h, nc: 2, kg: 3 }));
+        // kg == nc is allowed: one combination for H2, 2^0 = 1 for H3
+        assert_eq!(plan(&[3], &[h], 3, u64::MAX), Ok(1));
+    }
+    assert_eq!(plan(&[2, 1], &[Heuristic::Bf, Heuristic::H1, Heuristic::H4], 3, u64::MAX), Ok(9 + 3 + 9 + 3));
+}
+
+#[test]
+fn rows_are_grasp_major_with_the_searchs_numbers() {
+    let gs = [six_contacts(), vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5)])];
+    let st = Settings::default();
+    let control = Control::default();
+    let rows = evaluate_batch(&gs, &ALL, &st, 1000, &control).unwrap();
+    assert_eq!(rows.len(), gs.len() * ALL.len());
+    let mut h1_total = 0;
+    for (k, r) in rows.iter().enumerate() {
+        let (i, h) = (k / ALL.len(), ALL[k % ALL.len()]);
+        assert_eq!((r.grasp_index, r.heuristic), (i, h));
+        let g = &gs[i];
+        let scorer = Scorer::new(g, &st);
+        let want = score_grasp(g, h, &st, 1000, &Control::default()).unwrap();
+        assert!(r.error.is_none());
+        assert_eq!(r.n_contacts, g.nc);
+        assert_eq!(r.pgr.to_bits(), want.pgr.to_bits());
+        assert_eq!(r.best_states, want.best_string());
+        assert_eq!((r.n_combinations, r.n_admissible, r.n_failed), (want.n_combinations, want.n_admissible, want.n_failed));
+        assert_eq!(r.pcr.to_bits(), scorer.pcr.value.to_bits());
+        assert!(r.seconds > 0.0 && r.seconds < 60.0, "{}", r.seconds);
+        if h == Heuristic::H1 {
+            h1_total += r.n_combinations;
+        } else {
+            assert_eq!(r.n_combinations, spec_count(h, g.nc as u64));
+        }
+    }
+    assert!(rows[0].pgr > 1.0, "the six-contact fixture holds");
+    // progress: every pair's combinations, H1's included once known
+    let planned = plan(&[6, 4], &ALL, 3, 1000).unwrap();
+    assert_eq!(control.progress(), (planned + h1_total, planned + h1_total));
+}
+
+#[test]
+fn an_h1_set_above_the_limit_stops_the_batch_at_its_grasp() {
+    let st = Settings::default();
+    let mut gs = vec![six_contacts(), vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5)])];
+    let h1 = |g: &pgr::grasp::Grasp| Scorer::new(g, &st).set(Heuristic::H1, 3).count();
+    gs.sort_by_key(|g| h1(g));
+    let (small, large) = (h1(&gs[0]), h1(&gs[1]));
+    assert!(small < large, "two H1 sizes: {} {}", small, large);
+    let r = evaluate_batch(&gs, &[Heuristic::H1], &st, large - 1, &Control::default());
+    assert_eq!(r.unwrap_err(), BatchError::Limit { index: 1, heuristic: Heuristic::H1, count: large, limit: large - 1 });
+    // at the limit it runs
+    let rows = evaluate_batch(&gs, &[Heuristic::H1], &st, large, &Control::default()).unwrap();
+    assert_eq!((rows[0].n_combinations, rows[1].n_combinations), (small, large));
+}
+
+#[test]
+fn a_cancelled_batch_is_an_error() {
+    let control = Control::default();
+    control.stop();
+    assert_eq!(evaluate_batch(&[six_contacts()], &ALL, &Settings::default(), 1000, &control).unwrap_err(), BatchError::Cancelled);
+}
+
+#[test]
+fn a_panic_message_is_the_payloads() {
+    use pgr::batch::panic_message;
+    assert_eq!(panic_message(&"static text"), "static text");
+    assert_eq!(panic_message(&String::from("owned text")), "owned text");
+    assert_eq!(panic_message(&42u8), "unknown panic");
+}
