@@ -110,3 +110,28 @@ fn binomial_is_pascals_triangle() {
     assert_eq!(binomial(u64::MAX as usize, 1), Some(u64::MAX));
     assert_eq!(binomial(u64::MAX as usize, u64::MAX as usize - 1), Some(u64::MAX));
 }
+
+/// H1's rule (SPEC §5): fixed to state 2 when the force is within 1° of the normal or within
+/// 1° of the cone surface (angle from the normal > atan(mu) − 1°); a zero force fixes nothing.
+#[test]
+fn h1_rule_is_the_specs() {
+    use nalgebra::Vector3;
+    use pgr::states::{h1_fixes, H1_MARGIN};
+    assert!((H1_MARGIN.to_degrees() - 1.0).abs() < 1e-12);
+    let normal = Vector3::new(0.0, 0.0, 1.0);
+    // a force at `deg` degrees from the normal, of magnitude 5
+    let at = |deg: f64| {
+        let t = deg.to_radians();
+        Vector3::new(5.0 * t.sin(), 0.0, 5.0 * t.cos())
+    };
+    let mu: f64 = 0.8; // cone half-angle atan(0.8) = 38.66°
+    let surface = mu.atan().to_degrees();
+    for (deg, fixed) in [(0.0, true), (0.5, true), (0.99, true), (1.01, false), (10.0, false), (surface - 1.01, false),
+        (surface - 0.99, true), (surface, true), (60.0, true), (180.0, true)] {
+        assert_eq!(h1_fixes(&at(deg), &normal, mu), fixed, "{} degrees", deg);
+    }
+    assert!(!h1_fixes(&Vector3::zeros(), &normal, mu));
+    assert!(!h1_fixes(&Vector3::new(f64::NAN, 0.0, 1.0), &normal, mu));
+    // a wider cone moves the surface band, not the normal one
+    assert!(!h1_fixes(&at(38.5), &normal, 1.5) && h1_fixes(&at(55.5), &normal, 1.5));
+}
