@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{six_contacts, vizzy_grasp};
+use common::{six_contacts, vizzy_grasp, vizzy_parts};
 use pgr::control::Control;
 use pgr::objective::conic::{is_solution, ConicSettings};
 use pgr::objective::syngrasp::MinimiserSettings;
@@ -95,6 +95,7 @@ fn cancel_stops_the_search() {
     let control = Control::default();
     control.stop();
     assert_eq!(search(&terms, &CombinationSet::bf(g.nc), &st, &control), Err(Cancelled));
+    assert_eq!(control.progress().0, 0, "a search stopped before it starts evaluates nothing");
 }
 
 #[test]
@@ -244,4 +245,80 @@ fn the_limit_is_inclusive() {
     let control = Control::default();
     control.stop();
     assert_eq!(score_grasp(&g, Heuristic::Bf, &st, 729, &control), Err(ScoreError::Cancelled));
+}
+
+const SIX: [(i64, i64, f64); 6] = [(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (1, 2, 0.4), (2, 2, 0.5), (4, 3, 0.5)];
+
+/// A scratch made for a grasp with 3 synergies serves one with 4 (its objective workspace
+/// grows): every combination as from a fresh scratch.
+#[test]
+fn a_scratch_grows_for_a_grasp_with_more_synergies() {
+    use pgr::grasp::{Array2, Grasp};
+    let a = six_contacts();
+    let mut p = vizzy_parts(&SIX);
+    // the ring finger's joints (rows 10..13) get their own, fourth synergy
+    let mut syn = vec![0.0; 13 * 4];
+    for r in 0..13 {
+        for c in 0..3 {
+            let c4 = if r >= 10 && c == 2 { 3 } else { c };
+            syn[r * 4 + c4] = p.synergy.at(r, c);
+        }
+    }
+    p.synergy = Array2::new(syn, 13, 4);
+    let b = Grasp::new(p).unwrap().0;
+    assert_eq!((a.nz, b.nz), (3, 4));
+    let st = Settings::default();
+    let (ta, tb) = (GraspTerms::new(&a, st.frame), GraspTerms::new(&b, st.frame));
+    let mut shared = Scratch::new(&ta);
+    let mut values = 0;
+    for (states, fresh) in each(&tb, &CombinationSet::bf(6), &st) {
+        let reused = evaluate_combination(&tb, &states, &st, &mut shared);
+        assert!(same(reused, fresh), "{:?}: {:?} vs {:?}", states, reused, fresh);
+        values += matches!(fresh, Eval::Value(v) if v > 0.0) as usize;
+    }
+    assert!(values > 0);
+}
+
+/// H1's fixed contacts (SPEC §5) from the forces λ = λ0 + E y* at the PCR optimum, computed
+/// here with matrices, without and with an external wrench (then λ0 ≠ 0); the forces
+/// balance the wrench, G λ = −w (SPEC §3: λ0 = −GK+ w, E in ker Gc).
+#[test]
+fn h1_fixes_the_contacts_whose_pcr_forces_meet_the_rule() {
+    use nalgebra::{DMatrix, DVector, Vector3};
+    use pgr::grasp::{Grasp, GraspParts};
+    use pgr::objective::syngrasp::{newton, NewtonWorkspace};
+    use pgr::objective::Quality;
+    use pgr::quasistatic::{Forces, Workspace};
+    use pgr::states::h1_fixes;
+    let (mut fixed, mut free) = (0, 0);
+    for (wrench, frame) in [[0.0; 6], [0.0, 0.0, -1.0, 0.0, 0.0, 0.0], [0.5, -1.0, -5.0, 20.0, -10.0, 5.0]].into_iter().flat_map(|w| StateTwoFrame::ALL.map(|f| (w, f))) {
+        let g = Grasp::new(GraspParts { wrench: Some(wrench.to_vec()), ..vizzy_parts(&SIX) }).unwrap().0;
+        let st = Settings { frame, ..Settings::default() };
+        let scorer = Scorer::new(&g, &st);
+        let terms = &scorer.terms;
+        let mut ws = Workspace::new(terms);
+        assert_eq!(ws.forces(terms, &[1; 6]), Forces::Ready);
+        let map = ws.force_map();
+        assert_eq!((map.m, map.kept.len()), (18, 6));
+        let mut nw = NewtonWorkspace::new(g.nz);
+        assert!(matches!(newton(&g, &map, &mut nw, &st.minimiser.newton), Quality::Value(_)));
+        let e = DMatrix::from_fn(map.m, map.r, |i, c| map.e(i, c));
+        let lam = DVector::from_column_slice(&map.lam0[..map.m]) + e * DVector::from_column_slice(&nw.y[..map.r]);
+        let force = |k: usize| Vector3::new(lam[3 * k], lam[3 * k + 1], lam[3 * k + 2]);
+        let (mut f, mut m) = (Vector3::zeros(), Vector3::zeros());
+        for k in 0..6 {
+            assert_eq!((map.kept[k].contact, map.kept[k].row), (k, 3 * k));
+            f += force(k);
+            m += (g.points[k] - g.center).cross(&force(k));
+        }
+        let w = g.wrench;
+        assert!((f + Vector3::new(w[0], w[1], w[2])).norm() < 1e-9 * (1.0 + lam.norm()), "forces {:?}", f);
+        assert!((m + Vector3::new(w[3], w[4], w[5])).norm() < 1e-9 * (1.0 + 100.0 * lam.norm()), "moments {:?}", m);
+        let want: Vec<bool> = (0..6).map(|k| h1_fixes(&force(k), &g.normals[k], g.mu)).collect();
+        assert_eq!(scorer.pcr.h1_fixed, want, "{:?} {:?}", wrench, frame);
+        fixed += want.iter().filter(|&&x| x).count();
+        free += want.iter().filter(|&&x| !x).count();
+        assert_eq!(scorer.set(Heuristic::H1, 3).count(), 3u64.pow(want.iter().filter(|&&x| !x).count() as u32));
+    }
+    assert!(fixed > 0 && free > 0, "both outcomes of the rule occur: {} fixed, {} free", fixed, free);
 }

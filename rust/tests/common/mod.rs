@@ -92,6 +92,11 @@ pub fn vizzy_fingers(q: &[f64; 12]) -> Vec<Finger> {
 
 /// A grasp with the given (finger, link, alpha) contacts.
 pub fn vizzy_grasp(contacts: &[(i64, i64, f64)]) -> Grasp {
+    Grasp::new(vizzy_parts(contacts)).unwrap().0
+}
+
+/// The arrays of [`vizzy_grasp`] (to vary the synergies or the wrench).
+pub fn vizzy_parts(contacts: &[(i64, i64, f64)]) -> GraspParts {
     let q = [1.3687, 0.7615, 0.1359, 1.5976, 0.5564, 0.3908, 1.6263, 0.6641, 0.4596, 1.6263, 0.6641, 0.4596];
     let fingers = vizzy_fingers(&q);
     let pts: Vec<Vector3<f64>> = contacts.iter().enumerate().map(|(i, &(f, l, a))| link_point(&fingers, f, l, a, i).unwrap()).collect();
@@ -107,7 +112,7 @@ pub fn vizzy_grasp(contacts: &[(i64, i64, f64)]) -> Grasp {
         syn[(j + 1) * 3 + (j / 3).min(2)] = slopes[j];
     }
     let nc = pts.len();
-    let parts = GraspParts {
+    GraspParts {
         points: Array2::new(pts.iter().flat_map(|p| p.iter().copied().collect::<Vec<_>>()).collect(), nc, 3),
         normals: Array2::new(pts.iter().flat_map(|p| (center - p).normalize().iter().copied().collect::<Vec<_>>()).collect(), nc, 3),
         center: center.iter().copied().collect(),
@@ -117,8 +122,7 @@ pub fn vizzy_grasp(contacts: &[(i64, i64, f64)]) -> Grasp {
         fmin: 1.0,
         fmax: 30.0,
         ..Default::default()
-    };
-    Grasp::new(parts).unwrap().0
+    }
 }
 
 /// Six contacts: thumb, index, middle at links 2 and 3.
