@@ -322,3 +322,17 @@ fn h1_fixes_the_contacts_whose_pcr_forces_meet_the_rule() {
     }
     assert!(fixed > 0 && free > 0, "both outcomes of the rule occur: {} fixed, {} free", fixed, free);
 }
+
+/// Progress over chunks longer than the reporting period (256): a set of 3^11 = 177147
+/// combinations (chunks of 691) is counted exactly once.
+#[test]
+fn progress_counts_long_chunks_exactly() {
+    let g = vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5), (1, 2, 0.4), (2, 2, 0.5), (3, 2, 0.5), (4, 2, 0.5), (2, 1, 0.5), (3, 1, 0.5), (4, 1, 0.5)]);
+    let st = Settings::default();
+    let terms = GraspTerms::new(&g, st.frame);
+    let set = CombinationSet::bf(11);
+    let control = Control::default();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let o = pool.install(|| search(&terms, &set, &st, &control)).unwrap();
+    assert_eq!((o.n_combinations, control.progress().0), (177_147, 177_147));
+}
