@@ -335,4 +335,16 @@ fn progress_counts_long_chunks_exactly() {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
     let o = pool.install(|| search(&terms, &set, &st, &control)).unwrap();
     assert_eq!((o.n_combinations, control.progress().0), (177_147, 177_147));
+    // the arg-max is a combination of the set with that quality
+    let best = o.best.expect("an admissible combination");
+    let (mut cur, mut at) = (set.cursor(0), 0u64);
+    while cur.states() != &best[..] {
+        assert!(cur.advance(), "the arg-max {:?} is not in the set", best);
+        at += 1;
+    }
+    assert_ne!(at % 691, 0, "the arg-max is inside its chunk, not at its start");
+    match evaluate_combination(&terms, &best, &st, &mut Scratch::new(&terms)) {
+        Eval::Value(v) => assert_eq!(v.to_bits(), o.pgr.to_bits()),
+        e => panic!("{:?}", e),
+    }
 }
