@@ -348,3 +348,59 @@ fn progress_counts_long_chunks_exactly() {
         e => panic!("{:?}", e),
     }
 }
+
+/// The margin index (SPEC §4b) against its definition: t* is at least the smallest constraint
+/// margin at λ0 (y = 0 is feasible), computed here from the SPEC's formulas, and equal to it
+/// when there is no internal force (r = 0). On a grasp with an external wrench, every BF
+/// combination, both frames (this fixture has no admissible r = 0 combination: a lower bound
+/// only, which sees sign errors in the constant terms, not the optimum itself).
+#[test]
+fn the_margin_is_the_smallest_constraint_margin() {
+    use nalgebra::Vector3;
+    use pgr::grasp::{Grasp, GraspParts};
+    use pgr::objective::margin;
+    use pgr::objective::Quality;
+    use pgr::quasistatic::{Forces, Workspace};
+    let g = Grasp::new(GraspParts { wrench: Some(vec![0.5, -1.0, -5.0, 20.0, -10.0, 5.0]), ..vizzy_parts(&SIX) }).unwrap().0;
+    let (mut exact, mut bounded) = (0, 0);
+    for frame in StateTwoFrame::ALL {
+        let terms = GraspTerms::new(&g, frame);
+        let mut ws = Workspace::new(&terms);
+        let set = CombinationSet::bf(6);
+        let mut cur = set.cursor(0);
+        loop {
+            if ws.forces(&terms, cur.states()) == Forces::Ready {
+                let map = ws.force_map();
+                let mut smallest = f64::INFINITY;
+                for k in map.kept {
+                    let n = g.normals[k.contact];
+                    let mut margins = vec![];
+                    if k.state == 1 {
+                        let l = Vector3::new(map.lam0[k.row], map.lam0[k.row + 1], map.lam0[k.row + 2]);
+                        let ln = l.dot(&n);
+                        margins.extend([ln - g.fmin, g.fmax - l.norm(), (g.mu * ln - (l - ln * n).norm()) / (1.0 + g.mu * g.mu).sqrt()]);
+                    } else {
+                        let s = map.lam0[k.row];
+                        margins.extend([s - g.fmin, g.fmax - s]);
+                    }
+                    smallest = margins.into_iter().fold(smallest, f64::min);
+                }
+                match margin::solve(&g, &map, &Default::default()) {
+                    Quality::Value(t) if map.r == 0 => {
+                        assert!((t - smallest).abs() <= 1e-6 * (1.0 + smallest.abs()), "{:?}: {} vs {}", cur.states(), t, smallest);
+                        exact += 1;
+                    }
+                    Quality::Value(t) => {
+                        assert!(t >= smallest - 1e-6 * (1.0 + smallest.abs()), "{:?}: {} < {}", cur.states(), t, smallest);
+                        bounded += (t > smallest + 1e-3) as usize;
+                    }
+                    Quality::Failed => {} // counted as a failure by the search (n_failed)
+                }
+            }
+            if !cur.advance() {
+                break;
+            }
+        }
+    }
+    assert!(bounded > 100, "{} exact, {} bounded", exact, bounded);
+}
