@@ -291,7 +291,15 @@ fn h1_fixes_the_contacts_whose_pcr_forces_meet_the_rule() {
     use pgr::quasistatic::{Forces, Workspace};
     use pgr::states::h1_fixes;
     let (mut fixed, mut free) = (0, 0);
-    for (wrench, frame) in [[0.0; 6], [0.0, 0.0, -1.0, 0.0, 0.0, 0.0], [0.5, -1.0, -5.0, 20.0, -10.0, 5.0]].into_iter().flat_map(|w| StateTwoFrame::ALL.map(|f| (w, f))) {
+    for (wrench, frame) in [
+        [0.0; 6],
+        [0.0, 0.0, -1.0, 0.0, 0.0, 0.0],
+        [0.5, -1.0, -5.0, 20.0, -10.0, 5.0],
+        [3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 4.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 2.0, 50.0, 0.0, 0.0],
+        [-2.0, 1.0, 0.0, 0.0, -40.0, 10.0],
+    ].into_iter().flat_map(|w| StateTwoFrame::ALL.map(|f| (w, f))) {
         let g = Grasp::new(GraspParts { wrench: Some(wrench.to_vec()), ..vizzy_parts(&SIX) }).unwrap().0;
         let st = Settings { frame, ..Settings::default() };
         let scorer = Scorer::new(&g, &st);
