@@ -151,3 +151,32 @@ def test_api_errors(tmp_path: Path) -> None:
     with pytest.raises(pgr_cli.InputError) as info:
         pgr_cli.evaluate(pa.Table.from_pylist([grasp_row(mu=-1.0)], schema=GRASP_SCHEMA))
     assert (info.value.file, info.value.row, info.value.field) == ("<table>", 0, "mu")
+
+
+@pytest.mark.parametrize("check", [True, False])
+def test_read_grasps_applies_the_bounds(check: bool) -> None:
+    """The GraspDicts that ``read_grasps`` yields carry the bounds: options over the row's
+    values over the defaults 0.8/1/30, with and without the core's check (both paths of
+    ``pgr evaluate``: the validating pass and the evaluating one)."""
+    table = pa.Table.from_pylist([grasp_row("a"), grasp_row("b", mu=0.5, fmin=2.0, fmax=20.0)], schema=GRASP_SCHEMA)
+    bounds = lambda **options: [(g["mu"], g["fmin"], g["fmax"])  # noqa: E731
+                                for batch in read_grasps(table, check=check, **options) for _, _, g in batch]
+    assert bounds() == [(0.8, 1.0, 30.0), (0.5, 2.0, 20.0)]
+    assert bounds(mu=0.3, fmin=3.0, fmax=12.0) == [(0.3, 3.0, 12.0)] * 2
+    assert bounds(fmax=12.0) == [(0.8, 1.0, 12.0), (0.5, 2.0, 12.0)]
+    assert bounds(mu=0.3) == [(0.3, 1.0, 30.0), (0.3, 2.0, 20.0)]
+    assert bounds(fmin=3.0) == [(0.8, 3.0, 30.0), (0.5, 3.0, 20.0)]
+
+
+def test_a_null_and_a_nan_are_told_apart() -> None:
+    """A null inside a matrix row or a vector is "a null value"; a NaN is a number (the core
+    refuses it as not finite, with its own message)."""
+    from pgr_cli.errors import InputError
+
+    points = grasp_row()["points"]
+    for field, value in (("points", [[0.0, None, 0.0]] + points[1:]), ("center", [0.0, None, 0.0])):
+        with pytest.raises(InputError, match="contains a null value") as e:
+            row_to_grasp(grasp_row(**{field: value}))
+        assert e.value.field == field
+    g = row_to_grasp(grasp_row(points=[[0.0, float("nan"), 0.0]] + points[1:], center=[float("nan"), 0.0, 0.0]))
+    assert np.isnan(g["points"][0, 1]) and np.isnan(g["center"][0])
