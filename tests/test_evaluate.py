@@ -180,3 +180,23 @@ def test_a_null_and_a_nan_are_told_apart() -> None:
         assert e.value.field == field
     g = row_to_grasp(grasp_row(points=[[0.0, float("nan"), 0.0]] + points[1:], center=[float("nan"), 0.0, 0.0]))
     assert np.isnan(g["points"][0, 1]) and np.isnan(g["center"][0])
+
+
+def test_grasp_schema_accepts_list_variants_and_refuses_a_wrong_depth() -> None:
+    """List, large-list and fixed-size-list columns are all lists; integers are accepted for
+    floats (not the reverse); a matrix where a vector is expected (or the reverse) is refused."""
+    from pgr_cli.errors import InputError
+    from pgr_cli.schema import check_grasp_schema
+
+    def with_type(name: str, t: pa.DataType) -> pa.Schema:
+        return GRASP_SCHEMA.set(GRASP_SCHEMA.get_field_index(name), pa.field(name, t))
+
+    check_grasp_schema(GRASP_SCHEMA, "g.parquet")
+    for name, t in (("center", pa.large_list(pa.float64())), ("center", pa.list_(pa.float64(), 3)),
+                    ("points", pa.large_list(pa.list_(pa.float32()))), ("center", pa.list_(pa.int64()))):
+        check_grasp_schema(with_type(name, t), "g.parquet")
+    for name, t in (("center", pa.list_(pa.list_(pa.float64()))), ("points", pa.list_(pa.float64())),
+                    ("finger", pa.list_(pa.float64())), ("mu", pa.string())):
+        with pytest.raises(InputError, match="expected") as e:
+            check_grasp_schema(with_type(name, t), "g.parquet")
+        assert e.value.field == name
