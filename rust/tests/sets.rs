@@ -96,7 +96,7 @@ fn binomial_is_pascals_triangle() {
     let mut row: Vec<u128> = vec![1];
     for n in 0..=130usize {
         for k in 0..=n + 2 {
-            let want = if k > n { Some(0) } else { u64::try_from(row[k]).ok() };
+            let want = row.get(k).map_or(Some(0), |&c| u64::try_from(c).ok());
             assert_eq!(binomial(n, k), want, "C({}, {})", n, k);
         }
         let mut next = vec![1u128; n + 2];
