@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{six_contacts, vizzy_grasp};
+use common::{six_contacts, vizzy_grasp, vizzy_parts};
 use pgr::control::Control;
 use pgr::objective::conic::{is_solution, ConicSettings};
 use pgr::objective::syngrasp::MinimiserSettings;
@@ -95,6 +95,7 @@ fn cancel_stops_the_search() {
     let control = Control::default();
     control.stop();
     assert_eq!(search(&terms, &CombinationSet::bf(g.nc), &st, &control), Err(Cancelled));
+    assert_eq!(control.progress().0, 0, "a search stopped before it starts evaluates nothing");
 }
 
 #[test]
@@ -177,4 +178,237 @@ fn pcr_is_the_all_state_one_quality() {
         Eval::Value(v) => assert_eq!(p.value.to_bits(), v.to_bits()),
         e => panic!("{:?}", e),
     }
+}
+
+/// Partials merge to the better best, ties to the lower index (the first best combination in
+/// enumeration order), whatever the order of the merge; counts add.
+#[test]
+fn partials_merge_to_the_first_best() {
+    use pgr::search::Partial;
+    let p = |best: Option<(f64, u64)>, admissible, failed| Partial { best, admissible, failed };
+    let (a, b, c) = (p(Some((2.0, 7)), 3, 1), p(Some((2.0, 3)), 5, 2), p(Some((1.0, 0)), 1, 0));
+    for (x, y) in [(a, b), (b, a)] {
+        assert_eq!(x.merge(y), p(Some((2.0, 3)), 8, 3));
+    }
+    for (x, y) in [(a, c), (c, a)] {
+        assert_eq!(x.merge(y), p(Some((2.0, 7)), 4, 1));
+    }
+    let none = p(None, 4, 4);
+    assert_eq!(none.merge(c), p(Some((1.0, 0)), 5, 4));
+    assert_eq!(c.merge(none), p(Some((1.0, 0)), 5, 4));
+    assert_eq!(none.merge(none), p(None, 8, 8));
+    assert_eq!(Partial::default(), p(None, 0, 0));
+}
+
+/// An empty set (H3 with kg above the contacts): no combination, the objective's empty value.
+#[test]
+fn an_empty_set_gives_the_empty_value() {
+    let g = six_contacts();
+    for objective in Objective::ALL {
+        let st = Settings { objective, ..Settings::default() };
+        let terms = GraspTerms::new(&g, st.frame);
+        let o = run(&terms, &CombinationSet::h3(g.nc, 7), &st, 1);
+        assert_eq!((o.n_combinations, o.n_admissible, o.n_failed, o.best.as_deref()), (0, 0, 0, None));
+        assert_eq!(o.pgr.to_bits(), objective.empty_value().to_bits());
+        assert_eq!(o.best_string(), "");
+    }
+}
+
+/// Progress counts every combination once, across chunks and threads.
+#[test]
+fn progress_counts_every_combination() {
+    let g = six_contacts();
+    let st = Settings::default();
+    let terms = GraspTerms::new(&g, st.frame);
+    for set in [CombinationSet::bf(6), CombinationSet::h4(6), CombinationSet::h2(6, 3)] {
+        for threads in [1, 2] {
+            let control = Control::default();
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            let o = pool.install(|| search(&terms, &set, &st, &control)).unwrap();
+            assert_eq!(control.progress().0, set.count());
+            assert_eq!(o.n_combinations, set.count());
+        }
+    }
+}
+
+/// The combination limit is inclusive, and a refused set is reported with its numbers.
+#[test]
+fn the_limit_is_inclusive() {
+    use pgr::score::{check_limit, score_grasp, ScoreError};
+    assert_eq!(check_limit(Heuristic::Bf, 729, 729), Ok(()));
+    assert_eq!(check_limit(Heuristic::H4, 730, 729), Err(ScoreError::Limit { heuristic: Heuristic::H4, count: 730, limit: 729 }));
+    let g = six_contacts();
+    let st = Settings::default();
+    assert_eq!(score_grasp(&g, Heuristic::Bf, &[], &st, 728, &Control::default()), Err(ScoreError::Limit { heuristic: Heuristic::Bf, count: 729, limit: 728 }));
+    let o = score_grasp(&g, Heuristic::Bf, &[], &st, 729, &Control::default()).unwrap();
+    assert_eq!(o, run(&GraspTerms::new(&g, st.frame), &CombinationSet::bf(6), &st, 2));
+    let control = Control::default();
+    control.stop();
+    assert_eq!(score_grasp(&g, Heuristic::Bf, &[], &st, 729, &control), Err(ScoreError::Cancelled));
+}
+
+const SIX: [(i64, i64, f64); 6] = [(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (1, 2, 0.4), (2, 2, 0.5), (4, 3, 0.5)];
+
+/// A scratch made for a grasp with 3 synergies serves one with 4 (its objective workspace
+/// grows): every combination as from a fresh scratch.
+#[test]
+fn a_scratch_grows_for_a_grasp_with_more_synergies() {
+    use pgr::grasp::{Array2, Grasp};
+    let a = six_contacts();
+    let mut p = vizzy_parts(&SIX);
+    // the ring finger's joints (rows 10..13) get their own, fourth synergy
+    let mut syn = vec![0.0; 13 * 4];
+    for r in 0..13 {
+        for c in 0..3 {
+            let c4 = if r >= 10 && c == 2 { 3 } else { c };
+            syn[r * 4 + c4] = p.synergy.at(r, c);
+        }
+    }
+    p.synergy = Array2::new(syn, 13, 4);
+    let b = Grasp::new(p).unwrap().0;
+    assert_eq!((a.nz, b.nz), (3, 4));
+    let st = Settings::default();
+    let (ta, tb) = (GraspTerms::new(&a, st.frame), GraspTerms::new(&b, st.frame));
+    let mut shared = Scratch::new(&ta);
+    let mut values = 0;
+    for (states, fresh) in each(&tb, &CombinationSet::bf(6), &st) {
+        let reused = evaluate_combination(&tb, &states, &st, &mut shared);
+        assert!(same(reused, fresh), "{:?}: {:?} vs {:?}", states, reused, fresh);
+        values += matches!(fresh, Eval::Value(v) if v > 0.0) as usize;
+    }
+    assert!(values > 0);
+}
+
+/// H1's fixed contacts (SPEC §5) from the forces λ = λ0 + E y* at the PCR optimum, computed
+/// here with matrices, without and with an external wrench (then λ0 ≠ 0); the forces
+/// balance the wrench, G λ = −w (SPEC §3: λ0 = −GK+ w, E in ker Gc).
+#[test]
+fn h1_fixes_the_contacts_whose_pcr_forces_meet_the_rule() {
+    use nalgebra::{DMatrix, DVector, Vector3};
+    use pgr::grasp::{Grasp, GraspParts};
+    use pgr::objective::syngrasp::{newton, NewtonWorkspace};
+    use pgr::objective::Quality;
+    use pgr::quasistatic::{Forces, Workspace};
+    use pgr::states::h1_fixes;
+    let (mut fixed, mut free) = (0, 0);
+    for (wrench, frame) in [
+        [0.0; 6],
+        [0.0, 0.0, -1.0, 0.0, 0.0, 0.0],
+        [0.5, -1.0, -5.0, 20.0, -10.0, 5.0],
+        [3.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 4.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 2.0, 50.0, 0.0, 0.0],
+        [-2.0, 1.0, 0.0, 0.0, -40.0, 10.0],
+    ].into_iter().flat_map(|w| StateTwoFrame::ALL.map(|f| (w, f))) {
+        let g = Grasp::new(GraspParts { wrench: Some(wrench.to_vec()), ..vizzy_parts(&SIX) }).unwrap().0;
+        let st = Settings { frame, ..Settings::default() };
+        let scorer = Scorer::new(&g, &st);
+        let terms = &scorer.terms;
+        let mut ws = Workspace::new(terms);
+        assert_eq!(ws.forces(terms, &[1; 6]), Forces::Ready);
+        let map = ws.force_map();
+        assert_eq!((map.m, map.kept.len()), (18, 6));
+        let mut nw = NewtonWorkspace::new(g.nz);
+        assert!(matches!(newton(&g, &map, &mut nw, &st.minimiser.newton), Quality::Value(_)));
+        let e = DMatrix::from_fn(map.m, map.r, |i, c| map.e(i, c));
+        let lam = DVector::from_column_slice(&map.lam0[..map.m]) + e * DVector::from_column_slice(&nw.y[..map.r]);
+        let force = |k: usize| Vector3::new(lam[3 * k], lam[3 * k + 1], lam[3 * k + 2]);
+        let (mut f, mut m) = (Vector3::zeros(), Vector3::zeros());
+        for k in 0..6 {
+            assert_eq!((map.kept[k].contact, map.kept[k].row), (k, 3 * k));
+            f += force(k);
+            m += (g.points[k] - g.center).cross(&force(k));
+        }
+        let w = g.wrench;
+        assert!((f + Vector3::new(w[0], w[1], w[2])).norm() < 1e-9 * (1.0 + lam.norm()), "forces {:?}", f);
+        assert!((m + Vector3::new(w[3], w[4], w[5])).norm() < 1e-9 * (1.0 + 100.0 * lam.norm()), "moments {:?}", m);
+        let want: Vec<bool> = (0..6).map(|k| h1_fixes(&force(k), &g.normals[k], g.mu)).collect();
+        assert_eq!(scorer.pcr.h1_fixed, want, "{:?} {:?}", wrench, frame);
+        fixed += want.iter().filter(|&&x| x).count();
+        free += want.iter().filter(|&&x| !x).count();
+        assert_eq!(scorer.set(Heuristic::H1, 3).count(), 3u64.pow(want.iter().filter(|&&x| !x).count() as u32));
+    }
+    assert!(fixed > 0 && free > 0, "both outcomes of the rule occur: {} fixed, {} free", fixed, free);
+}
+
+/// Progress over chunks longer than the reporting period (256): a set of 3^11 = 177147
+/// combinations (chunks of 691) is counted exactly once.
+#[test]
+fn progress_counts_long_chunks_exactly() {
+    let g = vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5), (1, 2, 0.4), (2, 2, 0.5), (3, 2, 0.5), (4, 2, 0.5), (2, 1, 0.5), (3, 1, 0.5), (4, 1, 0.5)]);
+    let st = Settings::default();
+    let terms = GraspTerms::new(&g, st.frame);
+    let set = CombinationSet::bf(11);
+    let control = Control::default();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let o = pool.install(|| search(&terms, &set, &st, &control)).unwrap();
+    assert_eq!((o.n_combinations, control.progress().0), (177_147, 177_147));
+    // the arg-max is a combination of the set with that quality
+    let best = o.best.expect("an admissible combination");
+    let (mut cur, mut at) = (set.cursor(0), 0u64);
+    while cur.states() != &best[..] {
+        assert!(cur.advance(), "the arg-max {:?} is not in the set", best);
+        at += 1;
+    }
+    assert_ne!(at % 691, 0, "the arg-max is inside its chunk, not at its start");
+    match evaluate_combination(&terms, &best, &st, &mut Scratch::new(&terms)) {
+        Eval::Value(v) => assert_eq!(v.to_bits(), o.pgr.to_bits()),
+        e => panic!("{:?}", e),
+    }
+}
+
+/// The margin index (SPEC §4b) against its definition: t* is at least the smallest constraint
+/// margin at λ0 (y = 0 is feasible), computed here from the SPEC's formulas, and equal to it
+/// when there is no internal force (r = 0). On a grasp with an external wrench, every BF
+/// combination, both frames (this fixture has no admissible r = 0 combination: a lower bound
+/// only, which sees sign errors in the constant terms, not the optimum itself).
+#[test]
+fn the_margin_is_the_smallest_constraint_margin() {
+    use nalgebra::Vector3;
+    use pgr::grasp::{Grasp, GraspParts};
+    use pgr::objective::margin;
+    use pgr::objective::Quality;
+    use pgr::quasistatic::{Forces, Workspace};
+    let g = Grasp::new(GraspParts { wrench: Some(vec![0.5, -1.0, -5.0, 20.0, -10.0, 5.0]), ..vizzy_parts(&SIX) }).unwrap().0;
+    let (mut exact, mut bounded) = (0, 0);
+    for frame in StateTwoFrame::ALL {
+        let terms = GraspTerms::new(&g, frame);
+        let mut ws = Workspace::new(&terms);
+        let set = CombinationSet::bf(6);
+        let mut cur = set.cursor(0);
+        loop {
+            if ws.forces(&terms, cur.states()) == Forces::Ready {
+                let map = ws.force_map();
+                let mut smallest = f64::INFINITY;
+                for k in map.kept {
+                    let n = g.normals[k.contact];
+                    let mut margins = vec![];
+                    if k.state == 1 {
+                        let l = Vector3::new(map.lam0[k.row], map.lam0[k.row + 1], map.lam0[k.row + 2]);
+                        let ln = l.dot(&n);
+                        margins.extend([ln - g.fmin, g.fmax - l.norm(), (g.mu * ln - (l - ln * n).norm()) / (1.0 + g.mu * g.mu).sqrt()]);
+                    } else {
+                        let s = map.lam0[k.row];
+                        margins.extend([s - g.fmin, g.fmax - s]);
+                    }
+                    smallest = margins.into_iter().fold(smallest, f64::min);
+                }
+                match margin::solve(&g, &map, &Default::default()) {
+                    Quality::Value(t) if map.r == 0 => {
+                        assert!((t - smallest).abs() <= 1e-6 * (1.0 + smallest.abs()), "{:?}: {} vs {}", cur.states(), t, smallest);
+                        exact += 1;
+                    }
+                    Quality::Value(t) => {
+                        assert!(t >= smallest - 1e-6 * (1.0 + smallest.abs()), "{:?}: {} < {}", cur.states(), t, smallest);
+                        bounded += (t > smallest + 1e-3) as usize;
+                    }
+                    Quality::Failed => {} // counted as a failure by the search (n_failed)
+                }
+            }
+            if !cur.advance() {
+                break;
+            }
+        }
+    }
+    assert!(bounded > 100, "{} exact, {} bounded", exact, bounded);
 }
