@@ -33,7 +33,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 import pgr_cli
-from pgr_cli import _core
+from pgr_cli import _core, vocabulary
 from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.posegrid import best_rows, grasp_table, grid_table
 from pgr_cli.schema import row_to_grasp
@@ -49,7 +49,7 @@ BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
 
 THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
-HEURISTICS = ["bf", "h1", "h2", "h3", "h4"]
+HEURISTICS = list(vocabulary.HEURISTICS)
 # SPEC §6: reference MATLAB (parfor) seconds
 MATLAB_132 = {"bf": 122.0, "h2": 12.0, "h3": 48.0, "h4": 32.0}
 MATLAB_13 = {"bf": 6351.0, "h3": 1262.0, "h4": 57.08}
@@ -69,8 +69,8 @@ MOTORS = (2.0, 1.6, 1.6)
 def synthetic(nc: int) -> dict:
     """The synthetic family: the Vizzy hand at one pose, the first nc contact sites (object
     centre at their mean, normals towards it)."""
-    run = _core.contact_grasps(load_hand(VIZZY).core(), np.array(MOTORS), [{"contacts": np.array(SITES[:nc], dtype=float)}], 0.8, 1.0, 30.0)[0]
-    return {k: run[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {"mu": 0.8, "fmin": 1.0, "fmax": 30.0}
+    run = _core.contact_grasps(load_hand(VIZZY).core(), np.array(MOTORS), [{"contacts": np.array(SITES[:nc], dtype=float)}])[0]
+    return {k: run[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {"mu": vocabulary.DEFAULT_MU, "fmin": vocabulary.DEFAULT_FMIN, "fmax": vocabulary.DEFAULT_FMAX}
 
 
 def mat_grasps(folder: Path, names: list[str] | None = None) -> list[tuple[str, dict]]:

@@ -11,13 +11,13 @@ import pyarrow.compute as pc
 
 from .errors import InputError
 from .schema import Column
+from .vocabulary import OBJECTIVES
 
 log = logging.getLogger("pgr")
 
 EQUAL_RTOL = 1e-9
 # No PGR (an index bounded by the force limits) or time comes near this; beyond it sums and plots overflow.
 MAX_MAGNITUDE = 1e100
-OBJECTIVES = ("syngrasp", "margin")
 # column -> accepted Arrow types
 REQUIRED_RESULTS_COLUMNS = {
     "grasp_id": pa.types.is_string,
