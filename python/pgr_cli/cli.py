@@ -15,7 +15,8 @@ from typing import Annotated, Any, Callable, Optional
 import typer
 
 from . import vocabulary
-from .errors import EvaluationFailed, InputError, PgrError, Stopped, catch_stop_signals, report_stop, restore_signals
+from .console import Summary, WarningFormatter, error_line, progress_bar, stderr_console, stdout_console
+from .errors import InputError, PgrError, Stopped, catch_stop_signals, report_stop, restore_signals
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
@@ -48,36 +49,6 @@ def _command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     return register
 
 
-def _stderr():
-    from rich.console import Console
-
-    return Console(stderr=True)
-
-
-# Off a terminal (a file, a pipe) tables are printed whole: rich would cut them to 80 columns.
-_FILE_WIDTH = 1000
-
-
-def _stdout():
-    from rich.console import Console
-
-    class Stdout(Console):
-        def on_broken_pipe(self) -> None:
-            """The reader has gone (``pgr compare ... | head -1``): go quiet and let the run
-            finish (its files) with its own exit code, as CLI tools do on EPIPE (rich's
-            default exits with code 1)."""
-            self.quiet = True
-            try:
-                devnull = os.open(os.devnull, os.O_WRONLY)
-                os.dup2(devnull, sys.stdout.fileno())  # the interpreter's last flush too
-                os.close(devnull)
-            except (OSError, ValueError, AttributeError):  # a stdout without a descriptor (tests)
-                pass
-
-    console = Stdout()
-    return console if console.is_terminal else Stdout(width=_FILE_WIDTH)
-
-
 # The choices of the options, from the core's vocabulary (``pgr_cli.vocabulary``).
 Heuristic = Enum("Heuristic", [(n, n) for n in vocabulary.HEURISTICS], type=str)
 Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
@@ -106,21 +77,6 @@ def parse_count(value: str | int) -> int:
     if not number.is_integer() or number < 1:
         raise typer.BadParameter(f"{value!r} is not a positive integer")
     return int(number)
-
-
-def _progress(console):
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
-
-    return Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        disable=not console.is_terminal,
-        transient=False,
-    )
 
 
 @_command("evaluate")
@@ -191,10 +147,10 @@ def evaluate_cmd(
     n_grasps = count_rows(grasps)
     if n_grasps == 0:
         raise InputError(os.fspath(grasps), "the file holds no grasps (0 rows)")
-    summary = _Summary(settings.heuristics, os.fspath(grasps))
+    summary = Summary(settings.heuristics, os.fspath(grasps))
     started = time.perf_counter()
-    console = _stderr()
-    with _progress(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
+    console = stderr_console()
+    with progress_bar(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
         combos = bar.add_task("combinations", total=None)
         rows = bar.add_task("grasps", total=n_grasps)
 
@@ -205,72 +161,8 @@ def evaluate_cmd(
             writer.write_batch(batch)
             summary.add(batch)
             bar.advance(rows, batch.num_rows // len(settings.heuristics))
-    summary.print(_stdout(), time.perf_counter() - started, out)
+    summary.print(stdout_console(), time.perf_counter() - started, out)
     summary.check(out)
-
-
-class _Summary:
-    """Per heuristic: grasps, mean PGR (over finite values), seconds, combinations, admissible,
-    failed solves; and the (grasp, heuristic) pairs that failed as a whole."""
-
-    COLUMNS = ("grasps", "pgr_count", "pgr_sum", "seconds", "combinations", "admissible", "failed")
-    SHOWN_ERRORS = 20
-
-    def __init__(self, heuristics: tuple[str, ...], label: str) -> None:
-        self.totals = {h: dict.fromkeys(self.COLUMNS, 0) for h in heuristics}
-        self.label = label
-        self.rows = 0  # results rows so far: grasp-major, one per heuristic
-        self.errors = 0
-        self.pairs_with_failed_solves = 0
-
-    def add(self, batch) -> None:
-        import numpy as np
-
-        names = np.asarray(batch.column("heuristic").to_pylist())
-        n_failed = batch.column("n_failed").to_numpy()
-        self.pairs_with_failed_solves += int((n_failed > 0).sum())
-        for k, (gid, h, message) in enumerate(zip(batch.column("grasp_id").to_pylist(), names,
-                                                  batch.column("error").to_pylist())):
-            if message is not None:
-                self.errors += 1
-                if self.errors <= self.SHOWN_ERRORS:
-                    row = (self.rows + k) // len(self.totals)
-                    log.warning("%s", InputError(self.label, f"heuristic {h}: {message}", row=row, grasp_id=gid))
-        self.rows += batch.num_rows
-        pgr = batch.column("pgr").to_numpy()
-        for h, t in self.totals.items():
-            rows = names == h
-            finite = pgr[rows][np.isfinite(pgr[rows])]
-            t["grasps"] += int(rows.sum())
-            t["pgr_count"] += len(finite)
-            t["pgr_sum"] += float(finite.sum())
-            t["seconds"] += float(batch.column("seconds").to_numpy()[rows].sum())
-            t["combinations"] += int(batch.column("n_combinations").to_numpy()[rows].sum())
-            t["admissible"] += int(batch.column("n_admissible").to_numpy()[rows].sum())
-            t["failed"] += int(n_failed[rows].sum())
-
-    def print(self, console, wall: float, out: Path) -> None:
-        from rich.table import Table
-
-        table = Table(title=f"PGR summary ({wall:.2f} s wall)")
-        for name in ("heuristic", "grasps", "mean PGR", "seconds", "combinations", "admissible", "failed"):
-            table.add_column(name, justify="left" if name == "heuristic" else "right")
-        for h, t in self.totals.items():
-            mean = f"{t['pgr_sum'] / t['pgr_count']:.4g}" if t["pgr_count"] else "-"
-            table.add_row(h, str(t["grasps"]), mean, f"{t['seconds']:.3f}", f"{t['combinations']:,}",
-                          f"{t['admissible']:,}", f"{t['failed']:,}")
-        console.print(table)
-        console.print(f"wrote {out}")
-
-    def check(self, out: Path) -> None:
-        """Warn about failed solves; raise EvaluationFailed (exit 1) if any pair failed."""
-        if self.pairs_with_failed_solves:
-            log.warning("%d (grasp, heuristic) pairs have combinations whose solve failed; they were scored as "
-                        "inadmissible (column n_failed of %s)", self.pairs_with_failed_solves, out)
-        if self.errors:
-            more = f" ({self.errors - self.SHOWN_ERRORS} not listed above)" if self.errors > self.SHOWN_ERRORS else ""
-            raise EvaluationFailed(f"{self.errors} of {self.rows} (grasp, heuristic) evaluations failed{more}; "
-                                   f"their rows in {out} have the error column set and PGR NaN")
 
 
 @_command("import-syngrasp")
@@ -282,10 +174,10 @@ def import_syngrasp_cmd(
     from .syngrasp import find_mat_files, import_syngrasp
 
     files = find_mat_files(paths)
-    with _progress(_stderr()) as bar:
+    with progress_bar(stderr_console()) as bar:
         task = bar.add_task("files", total=len(files))
         count = import_syngrasp(files, output, advance=lambda: bar.advance(task))
-    _stdout().print(f"wrote {count} grasps to {output}")
+    stdout_console().print(f"wrote {count} grasps to {output}")
 
 
 @_command("compare")
@@ -308,7 +200,7 @@ def compare_cmd(
         check_plots(plots, COMPARE_PLOT_FILES, {**inputs, **({output: "the -o output"} if output is not None else {})})
     aligned = align(read_table(results), baseline, os.fspath(results))
     stats = summarize(aligned)
-    console = _stdout()
+    console = stdout_console()
     print_comparison(stats, baseline, console)
     if output is not None:
         atomic_write_table(stats, output)
@@ -341,7 +233,7 @@ def learn_cmd(
     text = heuristic_text(learned.document, output)
     with atomic_output(output) as tmp, open(tmp, "w", encoding="utf-8") as f:
         f.write(text)
-    console = _stdout()
+    console = stdout_console()
     console.print(f"learned from {learned.n_grasps} bf optima of {results} ({learned.n_skipped} grasps with PGR 0 left out)")
     for n1, n2, freq in learned.chosen:
         console.print(f"  state1 {n1}, state2 {n2}, rest detached: {100 * freq:.1f} %")
@@ -367,7 +259,7 @@ def grasp_cmd(
     check_output(output, cfg.inputs())
     table = grasp_table(cfg, hand, max_poses)
     atomic_write_table(table, output)
-    _stdout().print(f"wrote {table.num_rows} grasps to {output}")
+    stdout_console().print(f"wrote {table.num_rows} grasps to {output}")
 
 
 @_command("posegrid")
@@ -410,12 +302,12 @@ def posegrid_cmd(
         files = GRID_PLOT_FILES + ((NOISE_PLOT_FILE,) if cfg.noise is not None else ())
         check_plots(plots, files, {**cfg.inputs(), output: "the -o output"})
     started = time.perf_counter()
-    with _progress(_stderr()) as bar:
+    with progress_bar(stderr_console()) as bar:
         task = bar.add_task("cells", total=None)
         grid = grid_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total),
                           max_cells, max_samples)
     atomic_write_table(grid, output)
-    console = _stdout()
+    console = stdout_console()
     best = best_rows(grid)
     for col, name in (("pgr", "PGR"), ("pgr_pose_var", "PGRPoseVar"), ("p_success", "success probability")):
         if col not in best:
@@ -451,26 +343,10 @@ def _main(
     """Potential Grasp Robustness (PGR) of robot grasps: brute force and heuristics."""
 
 
-def _one_line(message: str) -> str:
-    """A message as one printable line: white space folded, other control characters (a NUL
-    or an escape in a file name) shown escaped, as Python writes them."""
-    text = " ".join(message.split())
-    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
-
-
-def _fail(message: str) -> None:
-    sys.stderr.write(f"pgr: error: {_one_line(message)}\n")
-
-
-class _WarningFormatter(logging.Formatter):
-    def format(self, record: logging.LogRecord) -> str:
-        return f"pgr: {record.levelname.lower()}: {_one_line(record.getMessage())}"
-
-
 def run(argv: list[str] | None = None) -> int:
     """Run the CLI on ``argv``; return the exit code (errors are printed as one line)."""
     handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(_WarningFormatter())
+    handler.setFormatter(WarningFormatter())
     log.addHandler(handler)
     log.setLevel(logging.INFO)
     log.propagate = False
@@ -478,10 +354,10 @@ def run(argv: list[str] | None = None) -> int:
     try:
         rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
     except PgrError as e:
-        _fail(str(e))
+        error_line(str(e))
         return e.exit_code
     except _ClickError as e:
-        _fail(e.format_message())
+        error_line(e.format_message())
         return getattr(e, "exit_code", 2)
     except (Stopped, KeyboardInterrupt, typer.Abort) as e:
         return report_stop(e)
@@ -490,7 +366,7 @@ def run(argv: list[str] | None = None) -> int:
 
         if not isinstance(e, _core.InternalError):
             raise
-        _fail(str(e))
+        error_line(str(e))
         return 1
     finally:
         restore_signals(previous)

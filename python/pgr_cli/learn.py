@@ -29,7 +29,7 @@ import yaml
 from pydantic import Field, model_validator
 
 from . import _core
-from .config import MAX_INT, _Strict, _validate
+from .yamlfile import MAX_INT, Strict, validate_file
 from .errors import InputError, OptionError
 from .io import read_table
 
@@ -52,7 +52,7 @@ _HEADER = """\
 """
 
 
-class PatternSpec(_Strict):
+class PatternSpec(Strict):
     state1: Counts
     state2: Counts
     rest: Optional[Literal["detached"]] = None
@@ -73,12 +73,12 @@ class PatternSpec(_Strict):
         return used <= nc if self.state3 is None else used + self.state3 == nc
 
 
-class CoverageSpec(_Strict):
+class CoverageSpec(Strict):
     target: float = Field(gt=0, le=1)
     reached: float = Field(ge=0, le=1)
 
 
-class TrainingSpec(_Strict):
+class TrainingSpec(Strict):
     file: Optional[str] = None
     sha256: Optional[str] = None
     compat: Optional[Literal["none", "syngrasp"]] = None
@@ -92,7 +92,7 @@ class TrainingSpec(_Strict):
     skipped_pgr0: Optional[int] = None
 
 
-class HeuristicFile(_Strict):
+class HeuristicFile(Strict):
     pgr_heuristic: Literal[1] = FORMAT
     patterns: list[PatternSpec] = Field(min_length=1)
     coverage: Optional[CoverageSpec] = None
@@ -138,7 +138,7 @@ def _sha256(path: str | os.PathLike[str]) -> str:
 
 def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
     """A heuristic file (InputError, located at its line and key, when it is not one)."""
-    spec, _ = _validate(HeuristicFile, path)
+    spec, _ = validate_file(HeuristicFile, path)
     label = f"learned:{Path(path).stem}@{_sha256(path)[:6]}"
     return LearnedHeuristic(os.fspath(path), label, tuple(p.core() for p in spec.patterns), spec)
 

@@ -11,7 +11,8 @@ import numpy as np
 import pyarrow as pa
 
 from . import _core
-from .config import GraspConfig, HandSpec, PosegridConfig
+from .config import GraspConfig, PosegridConfig
+from .handfile import HandSpec
 from .errors import InputError, OptionError
 from .io import checked_grasp
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES

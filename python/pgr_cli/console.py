@@ -1,0 +1,139 @@
+"""What ``pgr`` prints: the stdout and stderr consoles (tables whole off a terminal, quiet on
+a closed pipe), the progress bars, the one-line ``pgr: error:`` / ``pgr: warning:`` format, and
+the summary table of ``pgr evaluate``."""
+
+from __future__ import annotations
+
+import logging
+import os
+import sys
+from pathlib import Path
+
+from .errors import EvaluationFailed, InputError
+
+log = logging.getLogger("pgr")
+
+
+def stderr_console():
+    from rich.console import Console
+
+    return Console(stderr=True)
+
+
+# Off a terminal (a file, a pipe) tables are printed whole: rich would cut them to 80 columns.
+_FILE_WIDTH = 1000
+
+
+def stdout_console():
+    from rich.console import Console
+
+    class Stdout(Console):
+        def on_broken_pipe(self) -> None:
+            """The reader has gone (``pgr compare ... | head -1``): go quiet and let the run
+            finish (its files) with its own exit code, as CLI tools do on EPIPE (rich's
+            default exits with code 1)."""
+            self.quiet = True
+            try:
+                devnull = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(devnull, sys.stdout.fileno())  # the interpreter's last flush too
+                os.close(devnull)
+            except (OSError, ValueError, AttributeError):  # a stdout without a descriptor (tests)
+                pass
+
+    console = Stdout()
+    return console if console.is_terminal else Stdout(width=_FILE_WIDTH)
+
+
+def progress_bar(console):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    return Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        disable=not console.is_terminal,
+        transient=False,
+    )
+
+
+def one_line(message: str) -> str:
+    """A message as one printable line: white space folded, other control characters (a NUL
+    or an escape in a file name) shown escaped, as Python writes them."""
+    text = " ".join(message.split())
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+def error_line(message: str) -> None:
+    sys.stderr.write(f"pgr: error: {one_line(message)}\n")
+
+
+class WarningFormatter(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        return f"pgr: {record.levelname.lower()}: {one_line(record.getMessage())}"
+
+
+class Summary:
+    """Per heuristic: grasps, mean PGR (over finite values), seconds, combinations, admissible,
+    failed solves; and the (grasp, heuristic) pairs that failed as a whole."""
+
+    COLUMNS = ("grasps", "pgr_count", "pgr_sum", "seconds", "combinations", "admissible", "failed")
+    SHOWN_ERRORS = 20
+
+    def __init__(self, heuristics: tuple[str, ...], label: str) -> None:
+        self.totals = {h: dict.fromkeys(self.COLUMNS, 0) for h in heuristics}
+        self.label = label
+        self.rows = 0  # results rows so far: grasp-major, one per heuristic
+        self.errors = 0
+        self.pairs_with_failed_solves = 0
+
+    def add(self, batch) -> None:
+        import numpy as np
+
+        names = np.asarray(batch.column("heuristic").to_pylist())
+        n_failed = batch.column("n_failed").to_numpy()
+        self.pairs_with_failed_solves += int((n_failed > 0).sum())
+        for k, (gid, h, message) in enumerate(zip(batch.column("grasp_id").to_pylist(), names,
+                                                  batch.column("error").to_pylist())):
+            if message is not None:
+                self.errors += 1
+                if self.errors <= self.SHOWN_ERRORS:
+                    row = (self.rows + k) // len(self.totals)
+                    log.warning("%s", InputError(self.label, f"heuristic {h}: {message}", row=row, grasp_id=gid))
+        self.rows += batch.num_rows
+        pgr = batch.column("pgr").to_numpy()
+        for h, t in self.totals.items():
+            rows = names == h
+            finite = pgr[rows][np.isfinite(pgr[rows])]
+            t["grasps"] += int(rows.sum())
+            t["pgr_count"] += len(finite)
+            t["pgr_sum"] += float(finite.sum())
+            t["seconds"] += float(batch.column("seconds").to_numpy()[rows].sum())
+            t["combinations"] += int(batch.column("n_combinations").to_numpy()[rows].sum())
+            t["admissible"] += int(batch.column("n_admissible").to_numpy()[rows].sum())
+            t["failed"] += int(n_failed[rows].sum())
+
+    def print(self, console, wall: float, out: Path) -> None:
+        from rich.table import Table
+
+        table = Table(title=f"PGR summary ({wall:.2f} s wall)")
+        for name in ("heuristic", "grasps", "mean PGR", "seconds", "combinations", "admissible", "failed"):
+            table.add_column(name, justify="left" if name == "heuristic" else "right")
+        for h, t in self.totals.items():
+            mean = f"{t['pgr_sum'] / t['pgr_count']:.4g}" if t["pgr_count"] else "-"
+            table.add_row(h, str(t["grasps"]), mean, f"{t['seconds']:.3f}", f"{t['combinations']:,}",
+                          f"{t['admissible']:,}", f"{t['failed']:,}")
+        console.print(table)
+        console.print(f"wrote {out}")
+
+    def check(self, out: Path) -> None:
+        """Warn about failed solves; raise EvaluationFailed (exit 1) if any pair failed."""
+        if self.pairs_with_failed_solves:
+            log.warning("%d (grasp, heuristic) pairs have combinations whose solve failed; they were scored as "
+                        "inadmissible (column n_failed of %s)", self.pairs_with_failed_solves, out)
+        if self.errors:
+            more = f" ({self.errors - self.SHOWN_ERRORS} not listed above)" if self.errors > self.SHOWN_ERRORS else ""
+            raise EvaluationFailed(f"{self.errors} of {self.rows} (grasp, heuristic) evaluations failed{more}; "
+                                   f"their rows in {out} have the error column set and PGR NaN")
