@@ -59,8 +59,6 @@ class InputError(ValueError):
     field: str
     message: str
 
-GraspInputError = InputError
-
 class CombinationLimitError(ValueError):
     """``args == (index, heuristic, count, limit)``: an enumeration larger than ``max_combinations``."""
 

@@ -87,7 +87,7 @@ def checked_grasp(
     grasp = row_to_grasp(row, mu, fmin, fmax, wrench)
     try:
         return grasp, _core.check_grasp(grasp)
-    except _core.GraspInputError as e:
+    except _core.InputError as e:
         raise InputError(None, e.message, field=e.field) from None
 
 

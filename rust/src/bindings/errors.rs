@@ -3,7 +3,7 @@
 //! `InputError` carries the structured location of [`crate::error::InputError`]: `input` (grasp,
 //! object, hand, closing, variation, centers, options), `index` (of a grasp or object, else
 //! None), `item` (e.g. "finger 2 joint 1", or None) and `where_` (the same as a tuple:
-//! ("joint", 2, 1)), `field` and `message`; the front end turns them into file, row or line and key. `GraspInputError` is the same class (its old name).
+//! ("joint", 2, 1)), `field` and `message`; the front end turns them into file, row or line and key.
 
 use crate::batch::panic_message;
 use crate::error::{FieldError, Input, InputError as CoreInputError, Item};
@@ -28,7 +28,6 @@ pyo3::create_exception!(_core, InternalError, PyRuntimeError, "A bug inside pgr'
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("InputError", py.get_type::<InputError>())?;
-    m.add("GraspInputError", py.get_type::<InputError>())?;
     m.add("CombinationLimitError", py.get_type::<CombinationLimitError>())?;
     m.add("InternalError", py.get_type::<InternalError>())?;
     Ok(())

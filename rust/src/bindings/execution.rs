@@ -35,8 +35,6 @@ fn validated(py: Python<'_>, parts: &GraspParts, input: Input) -> PyResult<()> {
     match Grasp::new(parts.clone()) {
         Ok(_) => Ok(()),
         Err(e) if ["mu", "fmin", "fmax"].contains(&e.field.as_str()) => Err(input_error(py, e.of(Input::Options))),
-        // the sizes of the Jacobian and of S are the hand's (joints, synergies)
-        Err(e) if ["jacobian", "synergy"].contains(&e.field.as_str()) && e.message.contains("supported") => Err(input_error(py, e.of(Input::Hand))),
         Err(e) => Err(input_error(py, e.of(input))),
     }
 }
