@@ -35,6 +35,8 @@ import pyarrow.parquet as pq
 import pgr_cli
 from pgr_cli import _core, vocabulary
 from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
+from pgr_cli.compare import equal_pgr, percent_error
+from pgr_cli.learn import choose, heuristic_text, held_out, learn, load_heuristic, mean_figures, training_data
 from pgr_cli.posegrid import best_rows, grasp_table, grid_table
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import find_mat_files, mat_to_row
@@ -83,10 +85,11 @@ def table_grasps(table: pa.Table) -> list[tuple[str, dict]]:
 
 
 def run(label: str, grasps: list[tuple[str, dict]], methods: list[str], objective: str = "syngrasp",
-        compat: bool = True, max_combinations: int = 20_000_000) -> list[dict]:
-    """One ``_core.evaluate`` call on THREADS threads; one row per (grasp, method)."""
+        compat: bool = True, max_combinations: int = 20_000_000, patterns: list | None = None) -> list[dict]:
+    """One ``_core.evaluate`` call on THREADS threads; one row per (grasp, method); a learned
+    heuristic is the method "learned" with its ``patterns``."""
     out = _core.evaluate([g for _, g in grasps], methods, objective=objective, compat=compat, threads=THREADS,
-                         max_combinations=max_combinations)
+                         max_combinations=max_combinations, patterns=None if patterns is None else [patterns])
     return [
         {
             "set": label,
@@ -154,6 +157,41 @@ def pct(a: float, b: float) -> str:
     return f"{100 * a / b:.1f} %" if b > 0 else "—"
 
 
+def as_table(grasps: list[tuple[str, dict]]) -> pa.Table:
+    """Grasp dicts (numpy arrays) as a grasp table."""
+    return pa.Table.from_pylist([{"grasp_id": g, **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in d.items()}} for g, d in grasps])
+
+
+def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Path) -> tuple[object, list]:
+    """``pgr evaluate -H bf --pattern-profile`` then ``pgr learn --coverage 0.9`` (5 folds) on
+    ``grasps``: the Learned result and the heuristic's core patterns (file in ``out_dir``)."""
+    frame = "syngrasp" if compat else "none"
+    results = out_dir / f"learn_bf_{frame}.parquet"
+    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf", "h4"], compat=compat,
+                             threads=THREADS, pattern_profile=True)
+    pq.write_table(table, results)
+    learned = learn(results, 0.9, folds=5, seed=0)
+    path = out_dir / f"learned_{frame}.yaml"
+    path.write_text(heuristic_text(learned.document, path))
+    return learned, list(load_heuristic(path).patterns)
+
+
+def leave_one_out(grasps: list[tuple[str, dict]], compat: bool) -> list[list]:
+    """The human study, leave one grasp (size) out: learn at 90 % coverage on the others (from
+    bf with the pattern profile), score the left-out one from its profile."""
+    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf"], compat=compat,
+                             threads=THREADS, pattern_profile=True)
+    t, _ = training_data(table, "human")
+    out = []
+    every = np.arange(len(t.best))
+    for i in every:
+        family = choose(t, np.delete(every, i), 0.9).patterns
+        h = held_out(t, np.array([i]), family)
+        out.append(["syngrasp" if compat else "none", t.ids[i], int(t.contacts[i]), " ".join(f"({a},{b})" for a, b in family),
+                    "yes" if h.equal_pct == 100 else "no", fmt(h.mean_error_pct, 2), f"{100 * h.combination_ratio:.2f} %"])
+    return out
+
+
 def summarise(rows: list[dict], extra: dict) -> str:
     t = pa.Table.from_pylist(rows)
     df = {c: np.array(t[c].to_pylist()) for c in t.column_names}
@@ -176,9 +214,9 @@ def summarise(rows: list[dict], extra: dict) -> str:
     for nc in sorted(set(df["nc"][syn & sel(method="bf")])):
         at = syn & (df["nc"] == nc)
         base = seconds(at & sel(method="bf"))
-        rat.append([nc, int((at & sel(method="bf")).sum()), fmt(base)] + [pct(seconds(at & sel(method=h)), base) for h in HEURISTICS[1:]])
-    sections.append(("Time ratio heuristic / BF per number of contacts (Vizzy hand, syngrasp index; seed Fig. 3)",
-                     table(["nc", "grasps", "BF s", "H1", "H2", "H3", "H4"], rat)))
+        rat.append([nc, int((at & sel(method="bf")).sum()), fmt(base)] + [pct(seconds(at & sel(method=h)), base) for h in HEURISTICS[1:] + ["learned"]])
+    sections.append(("Time ratio heuristic / BF per number of contacts (Vizzy hand, syngrasp index; seed Fig. 3; learned: pgr learn at 90 % on the 132 grasps)",
+                     table(["nc", "grasps", "BF s", "H1", "H2", "H3", "H4", "learned"], rat)))
 
     # 2. totals vs the reference MATLAB
     tot = []
@@ -201,6 +239,17 @@ def summarise(rows: list[dict], extra: dict) -> str:
                    + [pct(val[h][1], bf_s) if bf_s else "—" for h in ("h3", "h4")])
     sections.append(("13-contact grasps of drawn/ (syngrasp index)",
                      table(["grasp", "BF PGR", "H3 PGR / BF", "H4 PGR / BF", "H3 time / BF", "H4 time / BF"], d13)))
+
+    # 3b. learned heuristics: cross-validation, in-sample time, cost per combination
+    sections.append(("pgr learn on the 132 Vizzy grasps (--coverage 0.9; 5-fold cross-validation by grasp, held-out figures; time: in-sample seconds)",
+                     table(["frame", "learned patterns (n1, n2)", "CV % equal", "CV mean % error", "CV combinations % of BF",
+                            "learned time / BF", "H4 % equal", "H4 mean % error", "H4 time / BF", "µs·thread per combination: learned, H4"],
+                           extra["learned"])))
+    sections.append(("Transfer: the heuristic learned on the 132 Vizzy grasps (3–8 contacts) on larger grasps (syngrasp index)",
+                     table(["frame", "set", "grasp", "nc", "learned PGR / BF", "H4 PGR / BF", "learned time / BF", "H4 time / BF"], extra["transfer"])))
+    sections.append(("Human hand, leave one size out (grasps/human_study.yaml; learned on the other sizes at 90 %, bf with the pattern profile)",
+                     table(["frame", "left out", "nc", "patterns learned on the others", "equal to BF", "% error", "combinations % of BF"],
+                           extra["loso"])))
 
     # 4. throughput per thread
     thr = []
@@ -303,6 +352,33 @@ def main() -> None:
     drawn = mat_grasps(data / "drawn", DRAWN_13[:1] if quick else DRAWN_13)
     rows += run("drawn13", drawn, ["h4", "h3"] if quick else HEURISTICS)
 
+    # pgr learn: a heuristic per frame from the 132 grasps; the syngrasp-frame one in the
+    # time-ratio table; cross-validation, in-sample time and transfer to larger grasps
+    extra["learned"], extra["transfer"] = [], []
+    larger = [("synthetic", "syn10", synthetic(10))] if quick else [("drawn", g, d) for g, d in drawn]
+    for compat in (True, False):
+        learned, patterns = learned_heuristic(vizzy, compat, out_dir)
+        frame = "syngrasp" if compat else "none"
+        timing = run("vizzy132", vizzy, ["bf", "learned", "h4"], compat=compat, patterns=patterns)
+        if compat:
+            rows += [r for r in timing if r["method"] == "learned"]
+            rows += run("synthetic", [(f"syn{n:02d}", synthetic(n)) for n in range(3, syn_max + 1)], ["learned"], patterns=patterns)
+            rows += run("drawn13", drawn, ["learned"], patterns=patterns)
+        secs = {m: sum(r["seconds"] for r in timing if r["method"] == m) for m in ("bf", "learned", "h4")}
+        combos = {m: sum(r["combinations"] for r in timing if r["method"] == m) for m in ("bf", "learned", "h4")}
+        bf_pgr = np.array([r["pgr"] for r in timing if r["method"] == "bf"])
+        h4_pgr = np.array([r["pgr"] for r in timing if r["method"] == "h4"])
+        m = mean_figures(learned.folds)
+        extra["learned"].append([frame, " ".join(f"({a},{b})" for a, b, _ in learned.chosen), f"{m['equal_pct']:.1f}", f"{m['mean_error_pct']:.2f}",
+                                 f"{m['combination_pct']:.1f}", pct(secs["learned"], secs["bf"]), f"{100 * equal_pgr(h4_pgr, bf_pgr).mean():.1f}",
+                                 f"{percent_error(h4_pgr, bf_pgr).mean():.2f}", pct(secs["h4"], secs["bf"]),
+                                 f"{1e6 * THREADS * secs['learned'] / combos['learned']:.2f}, {1e6 * THREADS * secs['h4'] / combos['h4']:.2f}"])
+        for label, g, d in larger:
+            rs = {r["method"]: r for r in run(label, [(g, d)], ["bf", "learned", "h4"], compat=compat, patterns=patterns)}
+            b = rs["bf"]
+            extra["transfer"].append([frame, label, g, b["nc"]] + [pct(rs[h]["pgr"], b["pgr"]) for h in ("learned", "h4")]
+                                     + [pct(rs[h]["seconds"], b["seconds"]) for h in ("learned", "h4")])
+
     # margin objective: its cost per combination against the syngrasp one
     sample = vizzy[:: 13 if quick else 1]
     margin = run("vizzy132", sample, ["bf", "h4"], objective="margin")
@@ -331,6 +407,7 @@ def main() -> None:
         human = [(g, d) for g, d in human if len(d["points"]) <= 9]
     hum_rows, wall = timed(lambda: run("human", human, ["bf", "h2", "h3", "h4"]))
     rows += hum_rows
+    extra["loso"] = leave_one_out(human, True) + leave_one_out(human, False)
     extra["wall"].append(["human study, BF + H2 + H3 + H4", f"{len(human)} grasps, nc ≤ {max(len(d['points']) for _, d in human)}", THREADS, fmt(wall)])
 
     # the pose grid, as shipped (per_side, kmax 5) and SPEC §9's symmetric count (kmax 10)

@@ -113,6 +113,13 @@ def run_pgr(*args: object, cwd: Path | None = None, timeout: float = 300) -> sub
     )
 
 
+def run_ok(*args: object) -> str:
+    """:func:`run_pgr` that must succeed; its stdout."""
+    done = run_pgr(*args)
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
 def wide_row(grasp_id: str, nc: int = 5, nq: int = 30, seed: int = 0) -> dict[str, Any]:
     """A valid grasp with a wide Jacobian (3nc x nq), to make rows heavy: contacts on a sphere
     of radius 30 around the origin, normals towards it, a random Jacobian and synergy (nz = 3)."""

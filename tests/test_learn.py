@@ -13,18 +13,12 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from helpers import assert_one_error_line, grasp_row, held_grasp_row, run_pgr, write_grasps
+from helpers import assert_one_error_line, grasp_row, held_grasp_row, run_ok, run_pgr, write_grasps
 
 from pgr_cli.compare import compare, equal_pgr
 from pgr_cli.learn import load_heuristic
 
 H4_PATTERNS = {(2, 2), (2, 3)}  # the seed's H4: 2 sticking, 2 or 3 sliding, the rest detached
-
-
-def _ok(*args: object) -> str:
-    done = run_pgr(*args)
-    assert done.returncode == 0, done.stderr
-    return done.stdout
 
 
 @pytest.fixture(scope="module")
@@ -33,13 +27,13 @@ def vizzy(tmp_path_factory, data_dir: Path) -> dict[str, Path]:
     from them at 90 % and 95 % coverage."""
     d = tmp_path_factory.mktemp("learn")
     grasps = d / "vizzy.parquet"
-    _ok("import-syngrasp", data_dir / "grasps", "-o", grasps)
+    run_ok("import-syngrasp", data_dir / "grasps", "-o", grasps)
     results = d / "bf.parquet"
-    _ok("evaluate", grasps, "-H", "bf", "-H", "h4", "--compat", "syngrasp", "-o", results)
+    run_ok("evaluate", grasps, "-H", "bf", "-H", "h4", "--compat", "syngrasp", "-o", results)
     out = {"grasps": grasps, "results": results}
     for cov in ("0.90", "0.95"):
         out[cov] = d / f"vizzy{cov[2:]}.yaml"
-        _ok("learn", results, "-o", out[cov], "--coverage", cov)
+        run_ok("learn", results, "-o", out[cov], "--coverage", cov)
     return out
 
 
@@ -79,7 +73,7 @@ def test_more_coverage_extends_the_family(vizzy) -> None:
 
 def test_evaluating_with_the_learned_heuristic_is_at_least_as_good_as_h4(vizzy, tmp_path: Path) -> None:
     out = tmp_path / "learned.parquet"
-    _ok("evaluate", vizzy["grasps"], "-H", "bf", "-H", "h4", "-H", vizzy["0.90"], "--compat", "syngrasp", "-o", out)
+    run_ok("evaluate", vizzy["grasps"], "-H", "bf", "-H", "h4", "-H", vizzy["0.90"], "--compat", "syngrasp", "-o", out)
     label = f"learned:vizzy90@{hashlib.sha256(vizzy['0.90'].read_bytes()).hexdigest()[:6]}"
     stats = {r["heuristic"]: r for r in compare(pq.read_table(out)).to_pylist() if r["n_contacts"] is None}
     assert set(stats) == {"bf", "h4", label}
@@ -96,7 +90,7 @@ def test_a_family_of_h4s_two_patterns_scores_as_h4(vizzy, tmp_path: Path) -> Non
     path = tmp_path / "h4like.yaml"
     path.write_text("patterns:\n  - {state1: 2, state2: 2, rest: detached}\n  - {state1: 2, state2: 3, rest: detached}\n")
     out = tmp_path / "h4like.parquet"
-    _ok("evaluate", vizzy["grasps"], "-H", "h4", "-H", path, "--compat", "syngrasp", "-o", out)
+    run_ok("evaluate", vizzy["grasps"], "-H", "h4", "-H", path, "--compat", "syngrasp", "-o", out)
     t = pq.read_table(out)
     h4 = t.filter(pc.equal(t["heuristic"], "h4"))
     learned = t.filter(pc.invert(pc.equal(t["heuristic"], "h4")))
@@ -223,14 +217,14 @@ def test_a_posegrid_config_takes_a_learned_heuristic(vizzy, tmp_path: Path) -> N
             "compat: syngrasp\nvariation: {method: per_side, kmax: 1}\n")
     (tmp_path / "learned.yaml").write_text(body + "heuristic: myhand.yaml\n")
     (tmp_path / "h4.yaml").write_text(body + "heuristic: h4\n")
-    _ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "l.parquet")
-    _ok("posegrid", tmp_path / "h4.yaml", "-o", tmp_path / "h.parquet")
+    run_ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "l.parquet")
+    run_ok("posegrid", tmp_path / "h4.yaml", "-o", tmp_path / "h.parquet")
     a, b = (pq.read_table(tmp_path / f) for f in ("l.parquet", "h.parquet"))
     assert a["pgr"].to_pylist() == b["pgr"].to_pylist()
     assert min(a["pgr"].to_pylist()) > 1
     proc = run_pgr("posegrid", tmp_path / "learned.yaml", "-o", learned)
     assert_one_error_line(proc.returncode, proc.stderr, "heuristic file")
-    _ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "h2.parquet", "-H", "h2")
+    run_ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "h2.parquet", "-H", "h2")
     h2 = pq.read_table(tmp_path / "h2.parquet")["pgr"].to_pylist()
     assert h2 != a["pgr"].to_pylist()  # -H h2 ran, not the file's patterns
     (tmp_path / "missing.yaml").write_text(body + "heuristic: nowhere.yaml\n")

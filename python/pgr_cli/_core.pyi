@@ -79,6 +79,10 @@ class EvaluateOptions(ProbeOptions, total=False):
     kg: int  # 3
     threads: int  # 0 = one per core; at most defaults()["max_threads"]
     max_combinations: int  # 20_000_000
+    # at most this many combinations of each set / this fraction (0, 1] of BF's 3^nc (rounded
+    # down, at least 1), in the set's order; at most one of the two
+    budget_combinations: int | None
+    budget_fraction: float | None
 
 class PosegridOptions(EvaluateOptions, total=False):
     mu: float  # 0.8
@@ -116,12 +120,20 @@ def list_combinations(heuristic: Heuristic, nc: int, kg: int = 3, start: int = 0
     """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings."""
 
 def plan_combinations(
-    contacts: Sequence[int], heuristics: Heuristics, kg: int = 3, max_combinations: int = 20_000_000, *, patterns: Sequence[Pattern] | None = None
+    contacts: Sequence[int],
+    heuristics: Heuristics,
+    kg: int = 3,
+    max_combinations: int = 20_000_000,
+    *,
+    patterns: Sequence[Sequence[Pattern]] | None = None,
+    budget_combinations: int | None = None,
+    budget_fraction: float | None = None,
 ) -> int:
-    """Total combinations of the grasp-independent sets of grasps with these contact counts;
+    """Total combinations the grasp-independent sets of grasps with these contact counts
+    enumerate (within the budget, as :func:`evaluate`'s options);
     CombinationLimitError (index = position in ``contacts``) above ``max_combinations``,
-    InputError (field ``kg``) when h2/h3 need more contacts than a grasp has. ``patterns`` go
-    with, and only with, the heuristic "learned"."""
+    InputError (field ``kg``) when h2/h3 need more contacts than a grasp has. ``patterns``: one
+    list per "learned" entry of ``heuristics``, in order (and only with them)."""
 
 def combination_quality(grasp: Mapping[str, object], states: str, **options: Unpack[ProbeOptions]) -> float | None:
     """Quality of one combination (SPEC §3-4); ``None`` when it is inadmissible or the solve failed."""
@@ -143,6 +155,10 @@ class EvaluateColumns(TypedDict):
     n_admissible: I64
     n_failed: I64
     seconds: F64  # wall time of that pair, all threads
+    exhaustive: npt.NDArray[np.bool_]  # the whole set was enumerated (false: the budget stopped it)
+    # with ``profile=True``, bf rows: the best quality of each pattern (n1, n2, nc-n1-n2), n1 =
+    # 0..nc slowest, n2 = 0..nc-n1, NaN where none is admissible; other rows None
+    pattern_pgr: list[F64 | None]
     error: list[str | None]  # the internal error that stopped that pair (pgr NaN), else None
 
 def evaluate(
@@ -150,12 +166,13 @@ def evaluate(
     heuristics: Heuristics,
     *,
     progress: Progress | None = None,
-    patterns: Sequence[Pattern] | None = None,
+    patterns: Sequence[Sequence[Pattern]] | None = None,
+    profile: bool = False,
     **options: Unpack[EvaluateOptions],
 ) -> EvaluateColumns:
     """PGR of every (grasp, heuristic) pair, grasp-major, heuristics in the given order.
 
-    "learned" enumerates the combinations of ``patterns`` (in their order, each pattern's
+    The k-th "learned" enumerates the combinations of ``patterns[k]`` (in their order, each pattern's
     state-1 subset then state-2 subset lexicographic, no duplicates; BF for a grasp that no
     pattern fits); its rows say "learned".
 

@@ -35,10 +35,10 @@ def _choice(value: str, allowed: Sequence[str], option: str) -> str:
     return value
 
 
-def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], Any]:
-    """The heuristics' names (a learned one's ``learned:NAME@HASH``) and the learned heuristic
-    (a ``learn.LearnedHeuristic``, or None): a value that is not bf/h1..h4 must name an
-    existing heuristic file (``pgr learn``); one learned heuristic per run."""
+def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], tuple[Any, ...]]:
+    """The heuristics' names (a learned one's ``learned:NAME@HASH``) and the learned heuristics
+    (``learn.LearnedHeuristic``, in order): a value that is not bf/h1..h4 must name an existing
+    heuristic file (``pgr learn``). A file given twice (same name and hash) runs once."""
     from .learn import LearnedHeuristic, load_heuristic
 
     values = (heuristic,) if isinstance(heuristic, (str, os.PathLike, LearnedHeuristic)) else tuple(heuristic)
@@ -56,9 +56,7 @@ def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], Any]:
         if all(h.label != x.label for x in learned):
             learned.append(h)
         names.append(h.label)
-    if len(learned) > 1:
-        raise OptionError("--heuristic", f"one learned heuristic per run, got {', '.join(x.path for x in learned)}")
-    return tuple(dict.fromkeys(names)), (learned[0] if learned else None)  # repeated names run once
+    return tuple(dict.fromkeys(names)), tuple(learned)  # repeated names run once
 
 
 def compat_flag(compat: bool | str | None) -> bool:
@@ -94,7 +92,7 @@ class Settings:
     """Validated options of one evaluation run (see :func:`evaluate`)."""
 
     # one name (str), a heuristic file, or several; stored as a tuple of names (a heuristic
-    # file's ``learned:NAME@HASH``), the file's heuristic in ``learned``
+    # file's ``learned:NAME@HASH``), the files' heuristics in ``learned``
     heuristics: Sequence[str] = ("h4",)
     objective: str = "syngrasp"
     compat: bool | str = False  # stored as a bool
@@ -108,7 +106,10 @@ class Settings:
     wrench: Sequence[float] | None = None  # N, N·mm, world frame, about each grasp's centre
     mass: float | None = None  # kg: the wrench of its weight under ``gravity``
     gravity: Sequence[float] = DEFAULT_GRAVITY  # m/s², world frame
-    learned: Any = None  # set from ``heuristics``
+    # at most N combinations (int) or the fraction F (float in (0, 1]) of BF's 3^nc per pair
+    budget: int | float | None = None
+    pattern_profile: bool = False  # bf rows carry ``pattern_pgr`` (one more bf per grasp)
+    learned: tuple[Any, ...] = ()  # set from ``heuristics``: the LearnedHeuristic of each file
 
     def __post_init__(self) -> None:
         names, learned = _heuristics(self.heuristics)
@@ -125,6 +126,17 @@ class Settings:
         if not 1 <= self.max_combinations <= _SATURATED:
             raise OptionError("--max-combinations", f"must be between 1 and {_SATURATED}, got {self.max_combinations}")
         object.__setattr__(self, "wrench", _load(self.wrench, self.mass, self.gravity))
+        _check_budget(self.budget)
+        if self.pattern_profile and "bf" not in self.heuristics:
+            raise OptionError("--pattern-profile", "the pattern profile comes with the bf rows: add -H bf")
+        if self.pattern_profile and self.budget is not None:
+            raise OptionError("--pattern-profile", "the pattern profile needs every combination: drop --budget")
+
+    @property
+    def core_budget(self) -> dict[str, Any]:
+        """The budget options of the core's calls."""
+        b = self.budget
+        return {"budget_combinations": b if isinstance(b, int) else None, "budget_fraction": b if isinstance(b, float) else None}
 
     @property
     def bounds(self) -> dict[str, Any]:
@@ -133,11 +145,27 @@ class Settings:
 
     def core_heuristics(self) -> dict[str, Any]:
         """The heuristics and patterns arguments of the core's calls (a learned heuristic is
-        the core's "learned" with its patterns)."""
-        if self.learned is None:
+        the core's "learned", with one list of patterns per "learned", in order)."""
+        if not self.learned:
             return {"heuristics": list(self.heuristics), "patterns": None}
-        names = ["learned" if h == self.learned.label else h for h in self.heuristics]
-        return {"heuristics": names, "patterns": list(self.learned.patterns)}
+        by_label = {x.label: x for x in self.learned}
+        names = ["learned" if h in by_label else h for h in self.heuristics]
+        return {"heuristics": names, "patterns": [list(by_label[h].patterns) for h in self.heuristics if h in by_label]}
+
+    def label(self, position: int) -> str:
+        """The results' heuristic name of the heuristic at ``position``."""
+        return self.heuristics[position]
+
+
+def _check_budget(budget: int | float | None) -> None:
+    if budget is None:
+        return
+    if isinstance(budget, bool) or not isinstance(budget, (int, float)):
+        raise OptionError("--budget", f"a number of combinations N or a fraction F of BF's, got {budget!r}")
+    if isinstance(budget, int) and not 1 <= budget <= _SATURATED:
+        raise OptionError("--budget", f"a number of combinations must be between 1 and {_SATURATED}, got {budget}")
+    if isinstance(budget, float) and not 0 < budget <= 1:
+        raise OptionError("--budget", f"a fraction of BF's combinations must be in (0, 1], got {budget}")
 
 
 def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[float]) -> tuple[float, ...] | None:
@@ -171,7 +199,11 @@ def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, coun
 def _core_error(label: str, batch: GraspBatch, e: Exception, settings: Settings) -> Exception:
     """A core error of a call on ``batch``, located at its row (or the option it names)."""
     if isinstance(e, _core.CombinationLimitError):
-        shown = settings.learned.label if e.heuristic == "learned" and settings.learned is not None else e.heuristic
+        shown = e.heuristic
+        if e.heuristic == "learned":  # the first learned heuristic with that count at this grasp
+            nc = batch[e.index][2]["points"].shape[0]
+            counts = {x.label: x.count(nc) for x in settings.learned}
+            shown = next((k for k, c in counts.items() if c == e.count), settings.learned[0].label)
         return _limit_error(label, batch, e.index, shown, e.count, e.limit)
     if isinstance(e, _core.InputError) and e.input == "options":
         return OptionError("--" + e.field.replace("_", "-"), e.message)
@@ -194,23 +226,33 @@ def _plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]
             first.setdefault(nc, (row, gid))
         try:
             core = settings.core_heuristics()
-            totals.append(_core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"]))
+            totals.append(_core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"],
+                                                  **settings.core_budget))
         except (_core.CombinationLimitError, _core.InputError) as e:
             raise _core_error(label, batch, e, settings) from None
-    if settings.learned is not None:
-        settings.learned.check_fit(first, label)
+    for learned in settings.learned:
+        learned.check_fit(first, label)
     return totals
+
+
+def _labels(core_names: list[str], settings: Settings) -> list[str]:
+    """The results' heuristic names: rows are grasp-major, one per heuristic of the call, so
+    row k is heuristic k mod len (a learned one's ``learned:NAME@HASH``)."""
+    names = [settings.label(k % len(settings.heuristics)) for k in range(len(core_names))]
+    if any((c == "learned") != h.startswith("learned:") or (c != "learned" and c != h) for c, h in zip(core_names, names)):
+        raise RuntimeError("the core's rows are not grasp-major in the heuristics' order")
+    return names
 
 
 def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
     index = np.asarray(out["grasp_index"], dtype=np.int64)
     n = len(index)
-    learned = settings.learned.label if settings.learned is not None else None
     cols: dict[str, Any] = {
         "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
-        "heuristic": [learned if h == "learned" else h for h in out["heuristic"]],
+        "heuristic": _labels(out["heuristic"], settings),
         **{k: out[k] for k in ("pgr", "pcr", "best_states", "n_contacts")},
-        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "error")},
+        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "exhaustive", "error")},
+        "pattern_pgr": pa.array(out["pattern_pgr"], pa.list_(pa.float64())),
     }
     for key in ("mu", "fmin", "fmax"):
         cols[key] = np.array([g[key] for _, _, g in batch], dtype=np.float64)[index]
@@ -258,6 +300,8 @@ def iter_evaluate(
                 threads=settings.threads,
                 max_combinations=settings.max_combinations,
                 progress=report if progress is not None else None,
+                profile=settings.pattern_profile,
+                **settings.core_budget,
             )
         except (_core.CombinationLimitError, _core.InputError) as e:
             raise _core_error(label, batch, e, settings) from None
@@ -283,14 +327,19 @@ def evaluate(
     wrench: Sequence[float] | None = None,
     mass: float | None = None,
     gravity: Sequence[float] = DEFAULT_GRAVITY,
+    budget: int | float | None = None,
+    pattern_profile: bool = False,
 ) -> pa.Table:
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.
 
     Returns a table with the RESULTS schema, one row per (grasp, heuristic), grasp-major.
     ``heuristic``: one name or several of bf, h1, h2, h3, h4, or a heuristic file of
-    ``pgr learn`` (at most one; its rows say ``learned:NAME@HASH``). ``compat=True`` (or
+    ``pgr learn`` (its rows say ``learned:NAME@HASH``). ``compat=True`` (or
     ``"syngrasp"``) reproduces the reference's state-2 quirk. ``mu``/``fmin``/``fmax``
-    override the file's values when given (defaults 0.8 / 1 / 30). ``threads=0`` uses every
+    override the file's values when given (defaults 0.8 / 1 / 30). ``budget``: enumerate at
+    most N (int) combinations or the fraction F (float) of BF's 3^nc of each set, in the set's
+    order (column ``exhaustive``). ``pattern_profile``: bf rows carry ``pattern_pgr`` (the
+    input of ``pgr learn``'s cross-validation). ``threads=0`` uses every
     core. ``progress(done, total)`` counts combinations over the whole run (the total grows
     when h1 sets become known). Raises InputError for bad data, OptionError for bad options.
     """
@@ -308,6 +357,8 @@ def evaluate(
         wrench=wrench,
         mass=mass,
         gravity=gravity,
+        budget=budget,
+        pattern_profile=pattern_profile,
     )
     batches = list(iter_evaluate(table_or_path, settings, progress))
     return pa.Table.from_batches(batches, schema=RESULTS_SCHEMA)

@@ -79,6 +79,25 @@ def parse_count(value: str | int) -> int:
     return int(number)
 
 
+def parse_budget(value: str) -> int | float:
+    """``--budget``: a fraction of BF's combinations when written with a point or a percent sign
+    (``0.05``, ``5%``), else a number of combinations (``1000``, ``1e6``)."""
+    from .errors import OptionError
+
+    text = value.strip().replace("_", "")
+    try:
+        if text.endswith("%"):
+            return float(text[:-1]) / 100
+        if "." in text:
+            return float(text)
+        number = float(text)
+    except ValueError:
+        raise OptionError("--budget", f"a number of combinations (1000, 1e6) or a fraction of BF's (0.05, 5%), got {value!r}") from None
+    if not number.is_integer():
+        raise OptionError("--budget", f"a number of combinations must be an integer, got {value!r}")
+    return int(number)
+
+
 @_command("evaluate")
 def evaluate_cmd(
     grasps: Annotated[Path, typer.Argument(help="grasp file (Parquet, see README)", show_default=False)],
@@ -111,6 +130,12 @@ def evaluate_cmd(
     gravity: Annotated[
         str, typer.Option(metavar="GX,GY,GZ", help="gravity for --mass, m/s², world frame")
     ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
+    budget: Annotated[
+        Optional[str], typer.Option(metavar="F|N", help="anytime: enumerate at most N combinations, or the fraction F (0.05, 5%) of BF's, of each set, in its order")
+    ] = None,
+    pattern_profile: Annotated[
+        bool, typer.Option("--pattern-profile", help="bf rows also carry the best quality of every contact-state pattern (one more bf; for pgr learn)")
+    ] = False,
 ) -> None:
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
@@ -132,17 +157,19 @@ def evaluate_cmd(
         wrench=None if wrench is None else parse_numbers(wrench, "--wrench"),
         mass=mass,
         gravity=parse_numbers(gravity, "--gravity"),
+        budget=None if budget is None else parse_budget(budget),
+        pattern_profile=pattern_profile,
     )
-    if settings.learned is not None:
-        from .learn import warn_mismatch
+    from .learn import warn_mismatch
 
-        mismatch = warn_mismatch(settings.learned, settings.compat, settings.objective)
+    for learned in settings.learned:
+        mismatch = warn_mismatch(learned, settings.compat, settings.objective)
         if mismatch:
             log.warning(mismatch)
     out = output if output is not None else grasps.with_name(f"{grasps.stem}_results.parquet")
     inputs: dict[Path, str] = {grasps: "the input file"}
-    if settings.learned is not None:
-        inputs[Path(settings.learned.path)] = "the heuristic file"
+    for learned in settings.learned:
+        inputs[Path(learned.path)] = "the heuristic file"
     check_output(out, inputs)
     n_grasps = count_rows(grasps)
     if n_grasps == 0:
@@ -214,31 +241,50 @@ def compare_cmd(
 
 @_command("learn")
 def learn_cmd(
-    results: Annotated[Path, typer.Argument(help="results file of pgr evaluate with -H bf", show_default=False)],
+    results: Annotated[Path, typer.Argument(help="results file of pgr evaluate with -H bf (best with --pattern-profile)", show_default=False)],
     output: Annotated[Path, typer.Option("-o", "--output", help="heuristic file to write (YAML)", show_default=False)],
     coverage: Annotated[float, typer.Option(help="fraction of the training optima the patterns must cover, in (0, 1]")] = 0.95,
+    budget: Annotated[
+        Optional[float], typer.Option(metavar="F", help="instead of --coverage: the most coverage within this fraction of BF's combinations")
+    ] = None,
+    folds: Annotated[int, typer.Option(help="k-fold cross-validation by grasp (0: none)")] = 5,
+    seed: Annotated[int, typer.Option(help="seed of the folds")] = 0,
+    plots: Annotated[Optional[Path], typer.Option(help="directory for the coverage-vs-cost plot")] = None,
 ) -> None:
-    """Learn a heuristic from the BF optima of RESULTS: the most frequent patterns of contact
-    states until --coverage of the optima is covered; write it as YAML for pgr evaluate -H."""
+    """Learn a heuristic from the BF optima of RESULTS: greedily the contact-state patterns that
+    cover most optima until --coverage (or within --budget); cross-validate it; write it as
+    YAML for pgr evaluate -H."""
+    from .console import print_learned
     from .errors import OptionError
     from .io import atomic_output
     from .learn import heuristic_text, learn
-    from .paths import check_output
+    from .paths import check_output, check_plots
+    from .plots import LEARN_PLOT_FILES
 
     if not 0 < coverage <= 1:
         raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
+    if folds < 0 or folds == 1:
+        raise OptionError("--folds", f"0 (none) or at least 2, got {folds}")
     check_output(output, {results: "the results file"})
+    if plots is not None:
+        check_plots(plots, LEARN_PLOT_FILES, {results: "the results file", output: "the -o output"})
     started = time.perf_counter()
-    learned = learn(results, coverage)
+    learned = learn(results, coverage, budget, folds, seed)
+    seconds = time.perf_counter() - started
     text = heuristic_text(learned.document, output)
+    console = stdout_console()
+    written = []
     with atomic_output(output) as tmp, open(tmp, "w", encoding="utf-8") as f:
         f.write(text)
-    console = stdout_console()
-    console.print(f"learned from {learned.n_grasps} bf optima of {results} ({learned.n_skipped} grasps with PGR 0 left out)")
-    for n1, n2, freq in learned.chosen:
-        console.print(f"  state1 {n1}, state2 {n2}, rest detached: {100 * freq:.1f} %")
-    console.print(f"coverage {100 * learned.reached:.1f} % (target {100 * coverage:g} %) in {time.perf_counter() - started:.2f} s")
-    console.print(f"wrote {output}")
+        if plots is not None:
+            from .plots import write_learn_plot
+
+            from .io import read_table
+
+            written = write_learn_plot(learned, read_table(results), plots)
+    print_learned(learned, results, coverage, budget, seconds, console)
+    for path in [output, *written]:
+        console.print(f"wrote {path}")
 
 
 @_command("grasp")

@@ -137,3 +137,29 @@ class Summary:
             more = f" ({self.errors - self.SHOWN_ERRORS} not listed above)" if self.errors > self.SHOWN_ERRORS else ""
             raise EvaluationFailed(f"{self.errors} of {self.rows} (grasp, heuristic) evaluations failed{more}; "
                                    f"their rows in {out} have the error column set and PGR NaN")
+
+
+def print_learned(learned, results, coverage: float, budget: float | None, seconds: float, console) -> None:
+    """What ``pgr learn`` prints: the training, the chosen patterns, the cross-validation."""
+    from rich.table import Table
+
+    t = learned.training
+    source = "bf optima and pattern profiles" if t.profile is not None else "bf optima (no pattern_pgr: ties unseen, no held-out error)"
+    console.print(f"learned from {learned.n_grasps} {source} of {results} ({learned.n_skipped} grasps with PGR 0 left out)")
+    for n1, n2, freq in learned.chosen:
+        console.print(f"  state1 {n1}, state2 {n2}, rest detached: {100 * freq:.1f} % of the optima")
+    goal = f"budget {100 * budget:g} % of bf" if budget is not None else f"target {100 * coverage:g} %"
+    console.print(f"coverage {100 * learned.reached:.1f} % ({goal}), combinations {100 * learned.in_sample.combination_ratio:.2f} % of bf, in {seconds:.2f} s")
+    if not learned.folds:
+        return
+    from .learn import mean_figures
+
+    table = Table(title=f"{len(learned.folds)}-fold cross-validation by grasp (held out)")
+    for name in ("fold", "grasps", "covered %", "equal %", "mean error %", "combinations % of bf"):
+        table.add_column(name, justify="right")
+    num = lambda x, d=2: "-" if x is None else f"{x:.{d}f}"  # noqa: E731
+    for k, f in enumerate(learned.folds, 1):
+        table.add_row(str(k), str(f.grasps), num(f.covered_pct, 1), num(f.equal_pct, 1), num(f.mean_error_pct), num(100 * f.combination_ratio))
+    m = mean_figures(learned.folds)
+    table.add_row("mean", str(m["grasps"]), num(m["covered_pct"], 1), num(m["equal_pct"], 1), num(m["mean_error_pct"]), num(m["combination_pct"]))
+    console.print(table)

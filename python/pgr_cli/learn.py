@@ -31,6 +31,7 @@ from pydantic import Field, model_validator
 from . import _core
 from .yamlfile import MAX_INT, Strict, validate_file
 from .errors import InputError, OptionError
+from .compare import equal_pgr, percent_error
 from .io import read_table
 
 log = logging.getLogger("pgr")
@@ -46,7 +47,11 @@ _HEADER = """\
 #   state 2 (along the normal) and the rest detached (state 3), for any number of contacts
 #   nc >= state1 + state2 (`state3: N` instead of `rest: detached` fits nc = state1 + state2 + N
 #   only). `frequency`: the fraction of the training optima with that pattern.
-# coverage: the target and the fraction of the training optima the patterns cover.
+# coverage: the target and the fraction of the training optima the patterns cover (budget: the
+#   fraction of BF's combinations the learner was allowed, when given).
+# cross_validation: k folds by grasp (seeded); per held-out fold and weighted mean: % of optima
+#   covered, % of grasps whose PGR equals BF's (1e-9 relative), mean % error against BF and the
+#   combinations as % of BF's (equal and error need bf rows with pattern_pgr, else null).
 # training: where the patterns come from (results file and its sha256, frame, objective,
 #   friction and force bounds, kg, grasps learned from and grasps left out with PGR 0).
 """
@@ -76,6 +81,23 @@ class PatternSpec(Strict):
 class CoverageSpec(Strict):
     target: float = Field(gt=0, le=1)
     reached: float = Field(ge=0, le=1)
+    budget: Optional[float] = Field(None, gt=0, le=1)
+
+
+class FoldSpec(Strict):
+    grasps: int = Field(ge=0)
+    covered_pct: float = Field(ge=0, le=100)
+    equal_pct: Optional[float] = Field(None, ge=0, le=100)
+    mean_error_pct: Optional[float] = Field(None, ge=0)
+    combination_pct: float = Field(ge=0)
+
+
+class CrossValidationSpec(Strict):
+    folds: int = Field(ge=2)
+    seed: int
+    by: Literal["grasp"] = "grasp"
+    held_out: list[FoldSpec]
+    mean: FoldSpec
 
 
 class TrainingSpec(Strict):
@@ -96,6 +118,7 @@ class HeuristicFile(Strict):
     pgr_heuristic: Literal[1] = FORMAT
     patterns: list[PatternSpec] = Field(min_length=1)
     coverage: Optional[CoverageSpec] = None
+    cross_validation: Optional[CrossValidationSpec] = None
     training: Optional[TrainingSpec] = None
     pgr_version: Optional[str] = None
     date: Optional[str] = None
@@ -109,6 +132,11 @@ class LearnedHeuristic:
     label: str  # ``learned:NAME@HASH``: the results' heuristic column
     patterns: tuple[tuple[int, int, int | None], ...]
     spec: HeuristicFile
+
+    def count(self, nc: int) -> int:
+        """Combinations of its set for ``nc`` contacts (distinct fitting patterns; BF if none fits)."""
+        fitted = {(p.state1, p.state2) for p in self.spec.patterns if p.fits(nc)}
+        return sum(pattern_count(k, nc) for k in fitted) if fitted else 3**nc
 
     def check_fit(self, first: dict[int, tuple[int, str]], source: str) -> None:
         """``first``: contact count -> (row, grasp id) of the input's first grasp with it.
@@ -145,6 +173,190 @@ def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
 
 # --- learning ----------------------------------------------------------------------------------
 
+Key = tuple[int, int]  # (n1, n2), the rest detached
+
+
+@dataclass
+class Training:
+    """The informative BF optima of a results file (grasps with an admissible combination).
+
+    ``optima[i]``: the patterns at which grasp i reaches its BF PGR. From ``best_states`` alone
+    that is the arg-max's pattern; with the ``pattern_pgr`` profile it is every pattern whose best
+    equals the PGR to EQUAL_RTOL (ties at the optimum), and ``profile[i]`` holds each pattern's best.
+    """
+
+    ids: list[str]
+    contacts: np.ndarray
+    pgr: np.ndarray
+    best: list[Key]
+    optima: list[frozenset[Key]]
+    profile: list[dict[Key, float]] | None
+    objective: str
+
+
+def _key_of(states: str) -> Key:
+    return (states.count("1"), states.count("2"))
+
+
+def profile_keys(nc: int) -> list[Key]:
+    """The patterns of a ``pattern_pgr`` list, in its order (the core's profile order)."""
+    return [(n1, n2) for n1 in range(nc + 1) for n2 in range(nc - n1 + 1)]
+
+
+def pattern_count(key: Key, nc: int) -> int:
+    n1, n2 = key
+    return math.comb(nc, n1) * math.comb(nc - n1, n2) if n1 + n2 <= nc else 0
+
+
+def training_data(bf: pa.Table, label: str) -> tuple[Training, int]:
+    """The informative rows of the BF rows ``bf`` and the number left out (PGR 0)."""
+    states = bf["best_states"].to_pylist()
+    informative = np.array([bool(s) for s in states])
+    n_skipped = int((~informative).sum())
+    if not informative.any():
+        raise InputError(label, f"all {bf.num_rows} bf rows have PGR 0 (no admissible combination): nothing to learn from")
+    rows = np.flatnonzero(informative)
+    contacts = bf["n_contacts"].to_numpy()[rows].astype(np.int64)
+    pgr = bf["pgr"].to_numpy()[rows].astype(np.float64)
+    ids = [bf["grasp_id"][int(i)].as_py() for i in rows] if "grasp_id" in bf.column_names else [str(i) for i in rows]
+    best = [_key_of(states[i]) for i in rows]
+    profile = None
+    optima = [frozenset([b]) for b in best]
+    if "pattern_pgr" in bf.column_names and bf["pattern_pgr"].null_count < bf.num_rows:
+        column = bf["pattern_pgr"].to_pylist()
+        profile = []
+        for k, i in enumerate(rows):
+            values = column[i]
+            keys = profile_keys(int(contacts[k]))
+            if values is None or len(values) != len(keys):
+                raise InputError(label, f"pattern_pgr of bf row {i} has {0 if values is None else len(values)} values, "
+                                 f"its {contacts[k]} contacts have {len(keys)} patterns: rerun pgr evaluate -H bf --pattern-profile",
+                                 field="pattern_pgr")
+            prof = {key: float(v) for key, v in zip(keys, values) if v is not None and not math.isnan(v)}
+            vals = np.array(list(prof.values()))
+            at_optimum = equal_pgr(vals, np.full(len(vals), pgr[k]))
+            optima[k] = frozenset(key for key, hit in zip(prof, at_optimum) if hit) | {best[k]}
+            profile.append(prof)
+    objective = _distinct(bf["objective"])[0] if "objective" in bf.column_names else "syngrasp"
+    return Training(ids, contacts, pgr, best, optima, profile, objective), n_skipped
+
+
+@dataclass
+class Choice:
+    """Patterns chosen greedily on some training grasps, and the coverage-vs-cost curve."""
+
+    patterns: list[Key]
+    reached: float  # fraction of the grasps covered
+    curve: list[tuple[float, float]]  # (cost as a fraction of BF's, coverage) after each pattern
+
+
+def choose(t: Training, rows: np.ndarray, coverage: float = 1.0, budget: float | None = None) -> Choice:
+    """Greedy choice of patterns on the grasps ``rows``. Each step adds the pattern at the
+    optimum of most grasps not yet covered (ties: the lower family cost, then the lower
+    (n1, n2)), until the coverage reaches ``coverage``; with ``budget`` (a fraction of BF's
+    combinations over these grasps) patterns that would take the family's cost above it are
+    passed over (the most coverage within the budget). Costs and coverage are the family's as
+    the core enumerates it: a grasp that no chosen pattern fits is enumerated by BF (covered,
+    at 3^nc combinations)."""
+    keys = sorted({k for i in rows for k in t.optima[i]})
+    member = np.array([[k in t.optima[i] for k in keys] for i in rows], dtype=bool).reshape(len(rows), len(keys))
+    nc = t.contacts[rows]
+    count = np.array([[pattern_count(k, int(c)) for k in keys] for c in nc], dtype=np.float64).reshape(len(rows), len(keys))
+    fits = count > 0
+    full = np.array([3.0 ** int(c) for c in nc])
+    bf_cost = float(full.sum())
+    hit = np.zeros(len(rows), dtype=bool)  # a chosen pattern is at the grasp's optimum
+    fitted = np.zeros(len(rows), dtype=bool)  # a chosen pattern fits the grasp
+    spent = np.zeros(len(rows))  # combinations of the chosen patterns that fit
+    used = np.zeros(len(keys), dtype=bool)
+    chosen: list[Key] = []
+    curve: list[tuple[float, float]] = []
+    limit = None if budget is None else budget * bf_cost * (1 + 1e-12)
+    reached = 0.0
+    while True:
+        if budget is None and chosen and reached >= coverage - 1e-12:
+            break
+        gain = member[~hit].sum(axis=0)
+        new_fitted = fitted[:, None] | fits
+        new_cost = np.where(new_fitted, spent[:, None] + count, full[:, None]).sum(axis=0)
+        ok = ~used & (gain > 0)
+        if limit is not None:
+            ok &= new_cost <= limit
+        if not ok.any():
+            break
+        j = min(np.flatnonzero(ok), key=lambda j: (-gain[j], new_cost[j], keys[j]))
+        used[j] = True
+        chosen.append(keys[j])
+        hit |= member[:, j]
+        fitted |= fits[:, j]
+        spent += count[:, j]
+        reached = float((hit | ~fitted).mean())
+        curve.append((float(new_cost[j]) / bf_cost, reached))
+    return Choice(chosen, reached, curve)
+
+
+# budgets of the coverage-vs-cost curve: fractions of BF's combinations, 0.1 % to 100 %
+CURVE_BUDGETS = tuple(float(b) for b in np.geomspace(1e-3, 1.0, 61))
+
+
+def coverage_curve(t: Training, rows: np.ndarray) -> list[tuple[float, float]]:
+    """The learner's coverage-vs-cost curve on grasps ``rows``: (cost, coverage) of the family
+    it learns within each budget of CURVE_BUDGETS and of its greedy sequence to full coverage,
+    reduced to the points that no cheaper point covers as much (ascending cost)."""
+    points = set(choose(t, rows).curve)
+    for b in CURVE_BUDGETS:
+        c = choose(t, rows, budget=b)
+        if c.curve:
+            points.add(c.curve[-1])
+    frontier: list[tuple[float, float]] = []
+    for cost, cov in sorted(points, key=lambda p: (p[0], -p[1])):
+        if not frontier or cov > frontier[-1][1]:
+            frontier.append((cost, cov))
+    return frontier
+
+
+@dataclass
+class HeldOut:
+    """A family's figures on some grasps (held out or not)."""
+
+    grasps: int
+    covered_pct: float  # optima whose pattern is in the family (with the profile: % equal)
+    equal_pct: float | None  # % of grasps whose PGR equals BF's (None without the profile)
+    mean_error_pct: float | None
+    combination_ratio: float  # the family's combinations / BF's over these grasps
+
+
+def held_out(t: Training, rows: np.ndarray, family: list[Key]) -> HeldOut:
+    """The family (enumerated by the core: grasps no pattern fits by BF) on grasps ``rows``;
+    its PGR from the profile: the maximum of its patterns' bests (each combination is scored the
+    same way on every path, so this is the evaluation's value bit for bit)."""
+    chosen = set(family)
+    spent = bf = 0.0
+    h = np.empty(len(rows))
+    for k, i in enumerate(rows):
+        nc = int(t.contacts[i])
+        fitted = [p for p in family if p[0] + p[1] <= nc]
+        bf += 3**nc
+        if not fitted:
+            spent += 3**nc
+            h[k] = t.pgr[i]
+            continue
+        spent += sum(pattern_count(p, nc) for p in fitted)
+        if t.profile is not None:
+            values = [t.profile[i][p] for p in fitted if p in t.profile[i]]
+            h[k] = max(values) if values else (math.nan if t.objective == "margin" else 0.0)
+    covered = 100 * float(np.mean([bool(t.optima[i] & chosen) or not any(p[0] + p[1] <= t.contacts[i] for p in family) for i in rows]))
+    if t.profile is None:
+        return HeldOut(len(rows), covered, None, None, spent / bf)
+    b = t.pgr[rows]
+    return HeldOut(len(rows), covered, 100 * float(equal_pgr(h, b).mean()), float(percent_error(h, b).mean()), spent / bf)
+
+
+def folds_of(n: int, k: int, seed: int) -> list[np.ndarray]:
+    """k folds of n grasps by a seeded permutation (numpy's default generator)."""
+    perm = np.random.default_rng(seed).permutation(n)
+    return [np.sort(perm[f::k]) for f in range(k)]
+
 
 @dataclass
 class Learned:
@@ -155,6 +367,10 @@ class Learned:
     reached: float
     n_grasps: int
     n_skipped: int
+    training: Training
+    curve: list[tuple[float, float]]  # coverage_curve on every training grasp
+    folds: list[HeldOut]
+    in_sample: HeldOut
 
 
 def _distinct(column: pa.ChunkedArray) -> list[Any]:
@@ -162,7 +378,7 @@ def _distinct(column: pa.ChunkedArray) -> list[Any]:
 
 
 def _bf_rows(results: pa.Table, label: str) -> pa.Table:
-    missing = [c for c in ("heuristic", "best_states", "n_contacts") if c not in results.column_names]
+    missing = [c for c in ("heuristic", "best_states", "n_contacts", "pgr") if c not in results.column_names]
     if missing:
         raise InputError(label, f"not a results file of pgr evaluate (no column {missing[0]!r})")
     bf = results.filter(pc.equal(results["heuristic"], "bf"))
@@ -173,49 +389,98 @@ def _bf_rows(results: pa.Table, label: str) -> pa.Table:
     for key in ("compat", "objective"):
         if key in bf.column_names and len(_distinct(bf[key])) > 1:
             raise InputError(label, f"the bf rows mix {key} values {_distinct(bf[key])}: learn from one frame and objective at a time", field=key)
+    if "exhaustive" in bf.column_names and not all(bf["exhaustive"].to_pylist()):
+        raise InputError(label, "bf rows evaluated with --budget are not optima: rerun pgr evaluate -H bf without it", field="exhaustive")
     return bf
 
 
-def _cost(n1: int, n2: int, contacts: np.ndarray) -> int:
-    """Combinations of pattern (n1, n2, rest) over the training grasps."""
-    return sum(math.comb(int(nc), n1) * math.comb(int(nc) - n1, n2) for nc in contacts)
-
-
-def learn(results_path: str | os.PathLike[str], coverage: float = 0.95) -> Learned:
-    """Learn the patterns of the BF optima of a results file (see the module docstring)."""
+def learn(
+    results_path: str | os.PathLike[str],
+    coverage: float = 0.95,
+    budget: float | None = None,
+    folds: int = 5,
+    seed: int = 0,
+) -> Learned:
+    """Learn the patterns of the BF optima of a results file (see the module docstring), with a
+    ``folds``-fold cross-validation by grasp (``folds`` < 2: none)."""
     if not (isinstance(coverage, (int, float)) and 0 < coverage <= 1):
         raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
+    if budget is not None and not 0 < budget <= 1:
+        raise OptionError("--budget", f"a fraction of BF's combinations in (0, 1], got {budget}")
     label = os.fspath(results_path)
     bf = _bf_rows(read_table(results_path), label)
-    states = bf["best_states"].combine_chunks()
-    informative = pc.fill_null(pc.greater(pc.utf8_length(states), 0), False).to_numpy(zero_copy_only=False)
-    n_skipped = int((~informative).sum())
-    if not informative.any():
-        raise InputError(label, f"all {bf.num_rows} bf rows have PGR 0 (no admissible combination): nothing to learn from")
-    kept = states.filter(pa.array(informative))
-    n1 = pc.count_substring(kept, "1").to_numpy(zero_copy_only=False)
-    n2 = pc.count_substring(kept, "2").to_numpy(zero_copy_only=False)
-    contacts = bf["n_contacts"].to_numpy()[informative]
-    freq = Counter(zip(n1.tolist(), n2.tolist()))
-    n = int(informative.sum())
-    ranked = sorted(freq, key=lambda p: (-freq[p], _cost(p[0], p[1], contacts), p))
-    chosen: list[tuple[int, int, float]] = []
-    covered = 0
-    for p in ranked:
-        if chosen and covered / n >= coverage - 1e-12:
-            break
-        covered += freq[p]
-        chosen.append((p[0], p[1], freq[p] / n))
-    reached = covered / n
+    t, n_skipped = training_data(bf, label)
+    n = len(t.best)
+    if folds > n:
+        raise OptionError("--folds", f"{folds} folds of {n} grasps: at most one fold per grasp")
+    every = np.arange(n)
+    choice = choose(t, every, coverage, budget)
+    freq = Counter(t.best)
+    chosen = [(a, b, freq[(a, b)] / n) for a, b in choice.patterns]
+    cv = [held_out(t, test, choose(t, np.setdiff1d(every, test), coverage, budget).patterns) for test in folds_of(n, folds, seed)] if folds >= 2 else []
+    in_sample = held_out(t, every, choice.patterns)
+    curve = coverage_curve(t, every)
     document = {
         "pgr_heuristic": FORMAT,
         "patterns": [{"state1": a, "state2": b, "rest": "detached", "frequency": round(f, 6)} for a, b, f in chosen],
-        "coverage": {"target": float(coverage), "reached": round(reached, 6)},
-        "training": _provenance(results_path, bf, contacts, n, n_skipped),
+        "coverage": {"target": float(coverage), "reached": round(choice.reached, 6), **({"budget": float(budget)} if budget is not None else {})},
+        "cross_validation": _cv_document(cv, folds, seed) if cv else None,
+        "training": _provenance(results_path, bf, t.contacts, n, n_skipped),
         "pgr_version": _core.version(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
-    return Learned(document, chosen, reached, n, n_skipped)
+    if not cv:
+        del document["cross_validation"]
+    return Learned(document, chosen, choice.reached, n, n_skipped, t, curve, cv, in_sample)
+
+
+def fixed_points(results: pa.Table, t: Training) -> dict[str, tuple[float, float]]:
+    """Each other heuristic of the results file on the training grasps: (combinations as a
+    fraction of BF's, % of grasps whose PGR equals BF's), from its own rows (aligned with the
+    bf rows by grasp id and occurrence, as pgr compare does)."""
+    from .compare import align
+
+    a = align(results.filter(pc.is_null(results["error"])) if "error" in results.column_names else results, "bf")
+    keep = np.isin(a.grasp_id, np.array(t.ids, dtype=object))
+    combos = {}
+    for h in a.heuristics:
+        rows = results.filter(pc.equal(results["heuristic"], h))
+        by_id: dict[str, int] = {}
+        for gid, n in zip(rows["grasp_id"].to_pylist(), rows["n_combinations"].to_pylist()):
+            by_id.setdefault(gid, n)
+        combos[h] = np.array([by_id.get(g, 0) for g in a.grasp_id[keep]], dtype=np.float64)
+    out = {}
+    for h in a.heuristics[1:]:
+        present = a.present[h][keep]
+        if not present.any() or h.startswith("learned:"):
+            continue
+        equal = equal_pgr(a.pgr[h][keep][present], a.pgr["bf"][keep][present])
+        out[h] = (float(combos[h][present].sum() / combos["bf"][present].sum()), 100 * float(equal.mean()))
+    return out
+
+
+def coverage_at(curve: list[tuple[float, float]], cost: float) -> float:
+    """The coverage a curve of :func:`coverage_curve` reaches within ``cost`` (a fraction of BF's)."""
+    return max([c for x, c in curve if x <= cost * (1 + 1e-12)], default=0.0)
+
+
+def _figures(h: HeldOut) -> dict[str, Any]:
+    r = lambda x: None if x is None else round(x, 4)  # noqa: E731
+    return {"grasps": h.grasps, "covered_pct": r(h.covered_pct), "equal_pct": r(h.equal_pct),
+            "mean_error_pct": r(h.mean_error_pct), "combination_pct": r(100 * h.combination_ratio)}
+
+
+def mean_figures(folds: list[HeldOut]) -> dict[str, Any]:
+    """Fold figures averaged with each fold weighted by its grasps."""
+    w = np.array([f.grasps for f in folds], dtype=np.float64)
+    avg = lambda xs: None if any(x is None for x in xs) else float(np.dot(w, xs) / w.sum())  # noqa: E731
+    return {"grasps": int(w.sum()), "covered_pct": avg([f.covered_pct for f in folds]), "equal_pct": avg([f.equal_pct for f in folds]),
+            "mean_error_pct": avg([f.mean_error_pct for f in folds]), "combination_pct": avg([100 * f.combination_ratio for f in folds])}
+
+
+def _cv_document(cv: list[HeldOut], folds: int, seed: int) -> dict[str, Any]:
+    mean = {k: (round(v, 4) if isinstance(v, float) else v) for k, v in mean_figures(cv).items()}
+    return {"folds": folds, "seed": seed, "by": "grasp", "held_out": [_figures(f) for f in cv], "mean": mean}
 
 
 def _provenance(path: str | os.PathLike[str], bf: pa.Table, contacts: np.ndarray, n: int, n_skipped: int) -> dict[str, Any]:

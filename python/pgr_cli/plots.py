@@ -146,6 +146,45 @@ def write_plots(a: Aligned, table: pa.Table, folder: str | os.PathLike[str]) -> 
     return paths
 
 
+# --- pgr learn --plots ----------------------------------------------------------------------
+
+LEARN_PLOT_FILES = ("coverage_vs_cost.png",)
+
+
+def write_learn_plot(learned: Any, results: pa.Table, folder: str | os.PathLike[str]) -> list[str]:
+    """The greedy coverage-vs-cost curve of a learned heuristic (``learn.Learned``) on its
+    training grasps, the chosen family, its held-out folds, and the point of every fixed
+    heuristic in the results file (% equal to BF against combinations as % of BF's)."""
+    from .learn import fixed_points
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    xs = [100 * x for x, _ in learned.curve]
+    ys = [100 * c for _, c in learned.curve]
+    exact = learned.training.profile is not None
+    ax.step(xs, ys, where="post", color="C0", label="greedy patterns (training)" + ("" if exact else ", coverage"))
+    s = learned.in_sample
+    ax.plot([100 * s.combination_ratio], [s.equal_pct if exact else s.covered_pct], "*", ms=14, color="C0", label="learned family")
+    for f in learned.folds:
+        ax.plot([100 * f.combination_ratio], [f.equal_pct if exact else f.covered_pct], ".", color="C9")
+    if learned.folds:
+        ax.plot([], [], ".", color="C9", label="held-out folds")
+    for h, (ratio, equal) in fixed_points(results, learned.training).items():
+        ax.plot([100 * ratio], [equal], linestyle="none", ms=9, **_style(h))
+    ax.set_xscale("log")
+    ax.set_xlabel("combinations, % of BF's")
+    ax.set_ylabel("% of grasps equal to BF" if exact else "% of BF optima covered")
+    ax.set_ylim(0, 101)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    ax.set_title("Coverage vs cost")
+    path = os.path.join(os.fspath(folder), LEARN_PLOT_FILES[0])
+    os.makedirs(os.fspath(folder), exist_ok=True)
+    _save(fig, path)
+    plt.close(fig)
+    return [path]
+
+
 # --- the pose grid (pgr posegrid --plots) -----------------------------------------------------
 
 GRID_PLOT_FILES = ("pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", "grasp3d.png")

@@ -9,6 +9,7 @@
 use crate::control::Control;
 use crate::grasp::Grasp;
 use crate::score::{check_limit, Scorer};
+use crate::search::Budget;
 use crate::settings::Settings;
 use crate::states::{CombinationSet, Heuristic, Pattern};
 use std::any::Any;
@@ -28,6 +29,10 @@ pub struct Row {
     pub n_admissible: u64,
     pub n_failed: u64,
     pub seconds: f64,
+    /// whether the whole set was enumerated (false: the budget stopped it)
+    pub exhaustive: bool,
+    /// BF rows of a profiled batch: the grasp's pattern profile ([`Scorer::profile`])
+    pub profile: Option<Vec<f64>>,
     /// Why this (grasp, heuristic) pair has no result (an internal error caught in it); the
     /// numbers are then NaN / 0 and the batch goes on.
     pub error: Option<String>,
@@ -57,19 +62,28 @@ fn caught<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     catch_unwind(AssertUnwindSafe(f)).map_err(|p| format!("internal error: {}", panic_message(p.as_ref())))
 }
 
-/// The combinations the grasp-independent sets of a batch need, refused above `limit`: grasps
-/// given by their contact counts, a learned heuristic's set from `patterns`. H1 sets (≤ BF)
-/// are known only when evaluated.
-pub fn plan(contacts: &[usize], heuristics: &[Heuristic], patterns: &[Pattern], kg: usize, limit: u64) -> Result<u64, BatchError> {
+/// The patterns of each heuristic of a batch: the k-th [`Heuristic::Learned`] takes
+/// `patterns[k]` (none left: no patterns, the set is BF), the others none.
+pub fn learned_patterns<'p>(heuristics: &[Heuristic], patterns: &'p [Vec<Pattern>]) -> Vec<&'p [Pattern]> {
+    let mut next = patterns.iter();
+    heuristics.iter().map(|&h| if h == Heuristic::Learned { next.next().map_or(&[][..], |p| p.as_slice()) } else { &[][..] }).collect()
+}
+
+/// The combinations the grasp-independent sets of a batch enumerate (within `budget`), refused
+/// above `limit`: grasps given by their contact counts, the k-th learned heuristic's set from
+/// `patterns[k]`. H1 sets (≤ BF) are known only when evaluated.
+pub fn plan(contacts: &[usize], heuristics: &[Heuristic], patterns: &[Vec<Pattern>], kg: usize, budget: Budget, limit: u64) -> Result<u64, BatchError> {
+    let sets = learned_patterns(heuristics, patterns);
     let mut total: u64 = 0;
     for (index, &nc) in contacts.iter().enumerate() {
-        for &h in heuristics {
+        for (&h, patterns) in heuristics.iter().zip(&sets) {
             if matches!(h, Heuristic::H2 | Heuristic::H3) && kg > nc {
                 return Err(BatchError::TooFewContacts { index, heuristic: h, nc, kg });
             }
             if let Some(set) = CombinationSet::for_heuristic_with(h, nc, kg, patterns) {
-                check_limit(h, set.count(), limit).map_err(|_| BatchError::Limit { index, heuristic: h, count: set.count(), limit })?;
-                total = total.saturating_add(set.count());
+                let n = budget.enumerated(set.count(), nc);
+                check_limit(h, n, limit).map_err(|_| BatchError::Limit { index, heuristic: h, count: n, limit })?;
+                total = total.saturating_add(n);
             }
         }
     }
@@ -88,6 +102,8 @@ fn error_row(i: usize, h: Heuristic, nc: usize, pcr: f64, n_combinations: u64, s
         n_admissible: 0,
         n_failed: 0,
         seconds,
+        exhaustive: false,
+        profile: None,
         error: Some(e),
     }
 }
@@ -97,24 +113,41 @@ pub fn evaluate_batch(grasps: &[Grasp], heuristics: &[Heuristic], settings: &Set
     evaluate_batch_with(grasps, heuristics, &[], settings, max_combinations, control)
 }
 
-/// [`evaluate_batch`] with the patterns of a learned heuristic ([`Heuristic::Learned`]).
+/// [`evaluate_batch`] with the patterns of the learned heuristics ([`learned_patterns`]).
 pub fn evaluate_batch_with(
     grasps: &[Grasp],
     heuristics: &[Heuristic],
-    patterns: &[Pattern],
+    patterns: &[Vec<Pattern>],
     settings: &Settings,
     max_combinations: u64,
     control: &Control,
 ) -> Result<Vec<Row>, BatchError> {
+    evaluate_batch_profiled(grasps, heuristics, patterns, settings, max_combinations, false, control)
+}
+
+/// [`evaluate_batch_with`]; with `profile`, every BF row also carries its grasp's pattern
+/// profile (one more BF per grasp, outside the row's `seconds`; refused with a budget).
+pub fn evaluate_batch_profiled(
+    grasps: &[Grasp],
+    heuristics: &[Heuristic],
+    patterns: &[Vec<Pattern>],
+    settings: &Settings,
+    max_combinations: u64,
+    profile: bool,
+    control: &Control,
+) -> Result<Vec<Row>, BatchError> {
     let contacts: Vec<usize> = grasps.iter().map(|g| g.nc).collect();
-    control.add_total(plan(&contacts, heuristics, patterns, settings.kg, max_combinations)?);
+    let planned = plan(&contacts, heuristics, patterns, settings.kg, settings.budget, max_combinations)?;
+    let profiled = if profile && heuristics.contains(&Heuristic::Bf) { contacts.iter().map(|&nc| CombinationSet::bf(nc).count()).fold(0u64, u64::saturating_add) } else { 0 };
+    control.add_total(planned.saturating_add(profiled));
+    let sets = learned_patterns(heuristics, patterns);
     let mut rows = Vec::with_capacity(grasps.len() * heuristics.len());
     for (i, g) in grasps.iter().enumerate() {
         if control.cancelled() {
             return Err(BatchError::Cancelled);
         }
         let scorer = caught(|| Scorer::new(g, settings));
-        for &h in heuristics {
+        for (&h, &patterns) in heuristics.iter().zip(&sets) {
             let t = Instant::now();
             let done_before = control.progress().0;
             let (pcr, set) = match &scorer {
@@ -124,7 +157,7 @@ pub fn evaluate_batch_with(
                     if h == Heuristic::H1 { Err(e.clone()) } else { Ok(CombinationSet::for_heuristic_with(h, g.nc, settings.kg, patterns).expect("grasp-independent set")) },
                 ),
             };
-            let count = set.as_ref().map_or(0, |s| s.count());
+            let count = set.as_ref().map_or(0, |s| settings.budget.enumerated(s.count(), g.nc));
             if h == Heuristic::H1 {
                 if let Ok(set) = &set {
                     check_limit(h, set.count(), max_combinations).map_err(|_| BatchError::Limit { index: i, heuristic: h, count, limit: max_combinations })?;
@@ -136,7 +169,7 @@ pub fn evaluate_batch_with(
                     if control.fault_at(i) {
                         panic!("injected fault in grasp {} ({})", i, h);
                     }
-                    crate::search::search(&s.terms, set, settings, control)
+                    crate::search::search_prefix(&s.terms, set, count, settings, control)
                 }),
                 (Err(e), _) | (_, Err(e)) => Err(e.clone()),
             };
@@ -144,7 +177,7 @@ pub fn evaluate_batch_with(
             if let (Ok(s), Heuristic::H1) = (&scorer, h) {
                 seconds += s.pcr_seconds;
             }
-            rows.push(match out {
+            let mut row = match out {
                 Ok(Ok(out)) => Row {
                     grasp_index: i,
                     heuristic: h,
@@ -156,6 +189,8 @@ pub fn evaluate_batch_with(
                     n_admissible: out.n_admissible,
                     n_failed: out.n_failed,
                     seconds,
+                    exhaustive: out.exhaustive,
+                    profile: None,
                     error: None,
                 },
                 Ok(Err(_)) => return Err(BatchError::Cancelled),
@@ -165,7 +200,19 @@ pub fn evaluate_batch_with(
                     control.add_done(count.saturating_sub(seen));
                     error_row(i, h, g.nc, pcr, count, seconds, e)
                 }
-            });
+            };
+            if profile && h == Heuristic::Bf {
+                match (&scorer, row.error.is_none()) {
+                    (Ok(s), true) => match caught(|| s.profile(settings, control)) {
+                        Ok(Ok(p)) => row.profile = Some(p),
+                        Ok(Err(_)) => return Err(BatchError::Cancelled),
+                        Err(e) => row = error_row(i, h, g.nc, pcr, count, seconds, e),
+                    },
+                    // an error row has no profile; its combinations count as done
+                    _ => control.add_done(CombinationSet::bf(g.nc).count()),
+                }
+            }
+            rows.push(row);
         }
     }
     Ok(rows)

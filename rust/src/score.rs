@@ -8,7 +8,7 @@ use crate::objective::{syngrasp, Quality};
 use crate::quasistatic::{Forces, GraspTerms};
 use crate::search::{self, evaluate_combination, Cancelled, Eval, Outcome, Scratch};
 use crate::settings::Settings;
-use crate::states::{h1_fixes, CombinationSet, Heuristic, Pattern};
+use crate::states::{h1_fixes, profile_patterns, CombinationSet, Heuristic, Pattern};
 use nalgebra::Vector3;
 
 /// The PCR (quality of the all-state-1 combination) and, for H1, which contacts the PCR
@@ -70,8 +70,29 @@ impl<'g> Scorer<'g> {
     /// [`Scorer::score`] with the patterns of a learned heuristic.
     pub fn score_with(&self, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, control: &Control) -> Result<Outcome, ScoreError> {
         let set = self.set_with(h, settings.kg, patterns);
-        check_limit(h, set.count(), limit)?;
-        Ok(search::search(&self.terms, &set, settings, control)?)
+        self.search_set(h, &set, settings, limit, control)
+    }
+
+    /// The search over `set` (the set of `h`) within the settings' budget, refused when it
+    /// would enumerate more than `limit` combinations.
+    pub fn search_set(&self, h: Heuristic, set: &CombinationSet, settings: &Settings, limit: u64, control: &Control) -> Result<Outcome, ScoreError> {
+        let n = settings.budget.enumerated(set.count(), set.nc());
+        check_limit(h, n, limit)?;
+        Ok(search::search_prefix(&self.terms, set, n, settings, control)?)
+    }
+
+    /// The pattern profile of the grasp: the best quality over each pattern's set, for every
+    /// pattern (n1, n2, nc − n1 − n2) in [`profile_patterns`] order, NaN where no combination
+    /// of the pattern is admissible (or every one failed). The pattern sets partition BF's, so
+    /// this costs one BF (the settings' budget does not apply).
+    pub fn profile(&self, settings: &Settings, control: &Control) -> Result<Vec<f64>, Cancelled> {
+        let nc = self.terms.grasp.nc;
+        profile_patterns(nc)
+            .map(|p| {
+                let set = CombinationSet::patterns(nc, &[p]);
+                search::search(&self.terms, &set, settings, control).map(|o| if o.best.is_some() { o.pgr } else { f64::NAN })
+            })
+            .collect()
     }
 }
 

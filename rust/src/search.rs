@@ -71,6 +71,8 @@ pub struct Outcome {
     pub n_admissible: u64,
     /// admissible combinations whose maps or solve failed (scored as inadmissible)
     pub n_failed: u64,
+    /// whether the whole set was enumerated (false: a budget stopped it)
+    pub exhaustive: bool,
 }
 
 impl Outcome {
@@ -143,9 +145,49 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
     p
 }
 
+/// How much of a set a search enumerates (`--budget`): all of it, or a prefix of it in its
+/// enumeration order (a learned heuristic's order is by training frequency, so a prefix is an
+/// anytime estimate).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Budget {
+    /// the whole set
+    #[default]
+    Exhaustive,
+    /// at most this many combinations (≥ 1)
+    Combinations(u64),
+    /// at most this fraction (0 < f ≤ 1) of BF's 3^nc combinations, rounded down, at least 1
+    FractionOfBf(f64),
+}
+
+impl Budget {
+    /// The combinations enumerated of a set of `count` combinations of `nc` contacts.
+    pub fn enumerated(&self, count: u64, nc: usize) -> u64 {
+        let cap = match *self {
+            Budget::Exhaustive => return count,
+            Budget::Combinations(n) => n.max(1),
+            // a u64 cast saturates; 3^nc is exact in f64 up to nc = 33
+            Budget::FractionOfBf(f) => ((CombinationSet::bf(nc).count() as f64 * f).floor() as u64).max(1),
+        };
+        count.min(cap)
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        match *self {
+            Budget::Combinations(0) => Err("must be at least 1 combination".into()),
+            Budget::FractionOfBf(f) if !(f > 0.0 && f <= 1.0) => Err(format!("a fraction must be in (0, 1], got {}", f)),
+            _ => Ok(()),
+        }
+    }
+}
+
 /// Maximise the quality over `set` (in the current rayon pool).
 pub fn search(terms: &GraspTerms<'_>, set: &CombinationSet, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
-    let n = set.count();
+    search_prefix(terms, set, set.count(), settings, control)
+}
+
+/// Maximise the quality over the first `n` (≤ `set.count()`) combinations of `set`.
+pub fn search_prefix(terms: &GraspTerms<'_>, set: &CombinationSet, n: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
+    debug_assert!(n <= set.count());
     // chunks do not depend on the thread count
     let chunk = (n / 256).clamp(64, 1 << 14);
     let nchunks = n.div_ceil(chunk);
@@ -166,5 +208,5 @@ pub fn search(terms: &GraspTerms<'_>, set: &CombinationSet, settings: &Settings,
         Some((q, idx)) => (q, Some(set.cursor(idx).states().to_vec())),
         None => (settings.objective.empty_value(), None),
     };
-    Ok(Outcome { pgr, best, n_combinations: n, n_admissible: partial.admissible, n_failed: partial.failed })
+    Ok(Outcome { pgr, best, n_combinations: n, n_admissible: partial.admissible, n_failed: partial.failed, exhaustive: n == set.count() })
 }

@@ -6,6 +6,7 @@ use crate::error::FieldError;
 use crate::objective::syngrasp::MinimiserSettings;
 use crate::objective::{Objective, Solver};
 use crate::quasistatic::StateTwoFrame;
+use crate::search::Budget;
 
 /// Contacts in state 1 for H2 / H3 by default (SPEC §5).
 pub const DEFAULT_KG: usize = 3;
@@ -23,6 +24,8 @@ pub struct Settings {
     pub kg: usize,
     /// tolerances of the minimisers and the conic solver
     pub minimiser: MinimiserSettings,
+    /// how much of each set is enumerated (`--budget`; default all of it)
+    pub budget: Budget,
 }
 
 impl Default for Settings {
@@ -33,6 +36,7 @@ impl Default for Settings {
             frame: StateTwoFrame::Normal,
             kg: DEFAULT_KG,
             minimiser: MinimiserSettings::default(),
+            budget: Budget::Exhaustive,
         }
     }
 }
@@ -42,6 +46,7 @@ impl Settings {
         if self.kg == 0 {
             return Err(FieldError::new("kg", "must be at least 1"));
         }
+        self.budget.validate().map_err(|m| FieldError::new("budget", m))?;
         self.minimiser.validate().map_err(|m| FieldError::new("minimiser", m))
     }
 }

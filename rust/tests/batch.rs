@@ -5,11 +5,12 @@
 mod common;
 
 use common::{six_contacts, vizzy_grasp};
-use pgr::batch::{evaluate_batch, plan, BatchError};
+use pgr::batch::{evaluate_batch, evaluate_batch_profiled, plan, BatchError};
+use pgr::search::Budget;
 use pgr::control::Control;
 use pgr::score::{score_grasp, Scorer};
 use pgr::settings::Settings;
-use pgr::states::{binomial, Heuristic};
+use pgr::states::{binomial, profile_patterns, CombinationSet, Heuristic, Pattern};
 
 const ALL: [Heuristic; 5] = Heuristic::ALL;
 
@@ -31,26 +32,26 @@ fn the_plan_is_the_sum_of_the_spec_counts() {
     let hs = [Heuristic::Bf, Heuristic::H1, Heuristic::H2, Heuristic::H3, Heuristic::H4];
     let contacts = [3usize, 4, 6, 7];
     let want: u64 = contacts.iter().flat_map(|&nc| hs.iter().filter(|h| **h != Heuristic::H1).map(move |&h| spec_count(h, nc as u64))).sum();
-    assert_eq!(plan(&contacts, &hs, &[], 3, u64::MAX), Ok(want));
+    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, u64::MAX), Ok(want));
     // the limit is inclusive: the largest set (3^7) passes at its own size, not one below
-    assert_eq!(plan(&contacts, &hs, &[], 3, 2187), Ok(want));
-    assert_eq!(plan(&contacts, &hs, &[], 3, 2186), Err(BatchError::Limit { index: 3, heuristic: Heuristic::Bf, count: 2187, limit: 2186 }));
+    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 2187), Ok(want));
+    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 2186), Err(BatchError::Limit { index: 3, heuristic: Heuristic::Bf, count: 2187, limit: 2186 }));
     // the first offending pair, grasp-major
-    assert_eq!(plan(&contacts, &hs, &[], 3, 80), Err(BatchError::Limit { index: 1, heuristic: Heuristic::Bf, count: 81, limit: 80 }));
-    assert_eq!(plan(&[], &hs, &[], 3, 0), Ok(0));
-    assert_eq!(plan(&contacts, &[Heuristic::H1], &[], 3, 0), Ok(0), "H1 sets are counted when evaluated");
+    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 80), Err(BatchError::Limit { index: 1, heuristic: Heuristic::Bf, count: 81, limit: 80 }));
+    assert_eq!(plan(&[], &hs, &[], 3, Budget::Exhaustive, 0), Ok(0));
+    assert_eq!(plan(&contacts, &[Heuristic::H1], &[], 3, Budget::Exhaustive, 0), Ok(0), "H1 sets are counted when evaluated");
     // sums that do not fit saturate (and are refused by any limit below u64::MAX)
-    assert_eq!(plan(&[40, 40], &[Heuristic::Bf], &[], 3, u64::MAX), Ok(u64::MAX));
+    assert_eq!(plan(&[40, 40], &[Heuristic::Bf], &[], 3, Budget::Exhaustive, u64::MAX), Ok(u64::MAX));
 }
 
 #[test]
 fn kg_above_the_contacts_is_refused_for_h2_and_h3_only() {
     for h in [Heuristic::H2, Heuristic::H3] {
-        assert_eq!(plan(&[5, 2, 1], &[Heuristic::Bf, h], &[], 3, u64::MAX), Err(BatchError::TooFewContacts { index: 1, heuristic: h, nc: 2, kg: 3 }));
+        assert_eq!(plan(&[5, 2, 1], &[Heuristic::Bf, h], &[], 3, Budget::Exhaustive, u64::MAX), Err(BatchError::TooFewContacts { index: 1, heuristic: h, nc: 2, kg: 3 }));
         // kg == nc is allowed: one combination for H2, 2^0 = 1 for H3
-        assert_eq!(plan(&[3], &[h], &[], 3, u64::MAX), Ok(1));
+        assert_eq!(plan(&[3], &[h], &[], 3, Budget::Exhaustive, u64::MAX), Ok(1));
     }
-    assert_eq!(plan(&[2, 1], &[Heuristic::Bf, Heuristic::H1, Heuristic::H4], &[], 3, u64::MAX), Ok(9 + 3 + 9 + 3));
+    assert_eq!(plan(&[2, 1], &[Heuristic::Bf, Heuristic::H1, Heuristic::H4], &[], 3, Budget::Exhaustive, u64::MAX), Ok(9 + 3 + 9 + 3));
 }
 
 #[test]
@@ -82,7 +83,7 @@ fn rows_are_grasp_major_with_the_searchs_numbers() {
     }
     assert!(rows[0].pgr > 1.0, "the six-contact fixture holds");
     // progress: every pair's combinations, H1's included once known
-    let planned = plan(&[6, 4], &ALL, &[], 3, 1000).unwrap();
+    let planned = plan(&[6, 4], &ALL, &[], 3, Budget::Exhaustive, 1000).unwrap();
     assert_eq!(control.progress(), (planned + h1_total, planned + h1_total));
 }
 
@@ -114,4 +115,92 @@ fn a_panic_message_is_the_payloads() {
     assert_eq!(panic_message(&"static text"), "static text");
     assert_eq!(panic_message(&String::from("owned text")), "owned text");
     assert_eq!(panic_message(&42u8), "unknown panic");
+}
+
+#[test]
+fn a_budget_enumerates_a_prefix_of_the_set() {
+    let g = six_contacts();
+    let bf = 729u64;
+    for (budget, n) in [(Budget::Combinations(100), 100), (Budget::Combinations(5000), bf), (Budget::FractionOfBf(0.5), 364), (Budget::FractionOfBf(1.0), bf), (Budget::FractionOfBf(1e-9), 1)] {
+        assert_eq!(budget.enumerated(bf, 6), n, "{:?}", budget);
+        let st = Settings { budget, ..Settings::default() };
+        let rows = evaluate_batch(std::slice::from_ref(&g), &[Heuristic::Bf, Heuristic::H4], &st, 1000, &Control::default()).unwrap();
+        assert_eq!((rows[0].n_combinations, rows[0].exhaustive), (n, n == bf));
+        let h4 = CombinationSet::h4(6).count();
+        assert_eq!((rows[1].n_combinations, rows[1].exhaustive), (budget.enumerated(h4, 6), budget.enumerated(h4, 6) == h4));
+        // the prefix's maximum, checked combination by combination
+        let scorer = Scorer::new(&g, &st);
+        let set = CombinationSet::bf(6);
+        let mut s = pgr::search::Scratch::new(&scorer.terms);
+        let mut best: Option<(f64, String)> = None;
+        let mut cur = set.cursor(0);
+        for k in 0..n {
+            if k > 0 {
+                cur.advance();
+            }
+            if let pgr::search::Eval::Value(q) = pgr::search::evaluate_combination(&scorer.terms, cur.states(), &st, &mut s) {
+                if best.as_ref().is_none_or(|b| q > b.0) {
+                    best = Some((q, pgr::states::states_string(cur.states())));
+                }
+            }
+        }
+        let (q, states) = best.unwrap_or((0.0, String::new()));
+        assert_eq!((rows[0].pgr.to_bits(), rows[0].best_states.as_str()), (q.to_bits(), states.as_str()), "{:?}", budget);
+    }
+    assert!(Budget::Combinations(0).validate().is_err() && Budget::FractionOfBf(0.0).validate().is_err() && Budget::FractionOfBf(1.5).validate().is_err());
+    // the plan counts what is enumerated, and the limit applies to it
+    let st = Budget::Combinations(100);
+    assert_eq!(plan(&[6, 4], &[Heuristic::Bf], &[], 3, st, 100), Ok(100 + 81));
+    assert_eq!(plan(&[6], &[Heuristic::Bf], &[], 3, st, 99), Err(BatchError::Limit { index: 0, heuristic: Heuristic::Bf, count: 100, limit: 99 }));
+}
+
+#[test]
+fn the_pattern_profile_partitions_bf() {
+    let gs = [six_contacts(), vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5)])];
+    let st = Settings::default();
+    let control = Control::default();
+    let rows = evaluate_batch_profiled(&gs, &[Heuristic::H4, Heuristic::Bf], &[], &st, 1000, true, &control).unwrap();
+    let planned = plan(&[6, 4], &[Heuristic::H4, Heuristic::Bf], &[], 3, Budget::Exhaustive, 1000).unwrap();
+    assert_eq!(control.progress(), (planned + 729 + 81, planned + 729 + 81), "the profile is one more bf per grasp");
+    for (i, g) in gs.iter().enumerate() {
+        assert!(rows[2 * i].profile.is_none(), "only bf rows carry it");
+        let bf = &rows[2 * i + 1];
+        let profile = bf.profile.as_ref().unwrap();
+        let patterns: Vec<Pattern> = profile_patterns(g.nc).collect();
+        assert_eq!(profile.len(), (g.nc + 1) * (g.nc + 2) / 2);
+        assert_eq!(patterns.iter().map(|p| p.count(g.nc)).sum::<u64>(), 3u64.pow(g.nc as u32));
+        // each entry is the search over that pattern's set; their maximum is BF's PGR, bit for bit
+        for (p, &v) in patterns.iter().zip(profile) {
+            let want = score_grasp(g, Heuristic::Learned, &[*p], &st, 1000, &Control::default()).unwrap();
+            assert!(if want.best.is_some() { v.to_bits() == want.pgr.to_bits() } else { v.is_nan() }, "{:?}: {} vs {:?}", p, v, want);
+        }
+        let best = profile.iter().copied().filter(|v| !v.is_nan()).fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(best.to_bits(), bf.pgr.to_bits());
+        // the arg-max's pattern has the maximum
+        let n1 = bf.best_states.matches('1').count();
+        let n2 = bf.best_states.matches('2').count();
+        let k = patterns.iter().position(|p| (p.n1, p.n2) == (n1, n2)).unwrap();
+        assert_eq!(profile[k].to_bits(), bf.pgr.to_bits());
+    }
+    assert!(rows[1].pgr > 1.0, "the six-contact fixture holds");
+}
+
+#[test]
+fn each_learned_heuristic_of_a_batch_takes_its_own_patterns() {
+    let gs = [six_contacts(), vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5)])];
+    let st = Settings::default();
+    let a = vec![Pattern::rest(3, 0)];
+    let b = vec![Pattern::rest(2, 2), Pattern::rest(2, 1)];
+    let hs = [Heuristic::Learned, Heuristic::H4, Heuristic::Learned];
+    let rows = evaluate_batch_profiled(&gs, &hs, &[a.clone(), b.clone()], &st, 1000, false, &Control::default()).unwrap();
+    for (i, g) in gs.iter().enumerate() {
+        for (k, pats) in [(0, &a), (2, &b)] {
+            let want = score_grasp(g, Heuristic::Learned, pats, &st, 1000, &Control::default()).unwrap();
+            let r = &rows[3 * i + k];
+            assert_eq!((r.pgr.to_bits(), r.n_combinations), (want.pgr.to_bits(), want.n_combinations));
+            assert_eq!(r.n_combinations, pats.iter().map(|p| p.count(g.nc)).sum::<u64>());
+        }
+    }
+    let planned = plan(&[6], &hs, &[a, b], 3, Budget::Exhaustive, 1000).unwrap();
+    assert_eq!(planned, 20 + CombinationSet::h4(6).count() + (15 * 6 + 15 * 4));
 }

@@ -12,6 +12,7 @@ use crate::objective::{Objective, Solver};
 use crate::objects::{Object, Shape};
 use crate::posevar::{Method, Variation};
 use crate::quasistatic::StateTwoFrame;
+use crate::search::Budget;
 use crate::settings::{Settings, DEFAULT_MAX_COMBINATIONS};
 use crate::states::Heuristic;
 use nalgebra::{Matrix4, Vector3};
@@ -354,11 +355,25 @@ pub fn noise(d: Option<&Bound<'_, PyAny>>) -> Conv<Option<Noise>> {
 }
 
 /// The option names [`call_options`] takes (a call takes the subset it documents).
-pub const OPTION_NAMES: [&str; 9] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "mu", "fmin", "fmax"];
+pub const OPTION_NAMES: [&str; 11] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "mu", "fmin", "fmax", "budget_combinations", "budget_fraction"];
+
+/// The budget of `--budget N` (`combinations`) or `--budget F` (`fraction` of BF's count);
+/// neither: the whole set.
+pub fn budget(combinations: Option<u64>, fraction: Option<f64>) -> Conv<Budget> {
+    let b = match (combinations, fraction) {
+        (None, None) => Budget::Exhaustive,
+        (Some(n), None) => Budget::Combinations(n),
+        (None, Some(f)) => Budget::FractionOfBf(f),
+        (Some(_), Some(_)) => return Err(FieldError::new("budget", "give a number of combinations or a fraction, not both")),
+    };
+    b.validate().map_err(|m| FieldError::new("budget", m))?;
+    Ok(b)
+}
 
 pub fn call_options(options: Option<&Bound<'_, PyDict>>, allowed: &[&str]) -> Conv<CallOptions> {
     let mut out = CallOptions { settings: Settings::default(), threads: 0, max_combinations: DEFAULT_MAX_COMBINATIONS, bounds: Bounds::default() };
     let Some(d) = options else { return Ok(out) };
+    let (mut budget_n, mut budget_f) = (None, None);
     for (k, v) in d.iter() {
         let k: String = k.extract().map_err(|_| FieldError::new("options", "option names are strings"))?;
         if !allowed.contains(&k.as_str()) {
@@ -384,9 +399,12 @@ pub fn call_options(options: Option<&Bound<'_, PyDict>>, allowed: &[&str]) -> Co
             "mu" => out.bounds.mu = v.extract().map_err(|_| wrong("a number"))?,
             "fmin" => out.bounds.fmin = v.extract().map_err(|_| wrong("a number"))?,
             "fmax" => out.bounds.fmax = v.extract().map_err(|_| wrong("a number"))?,
+            "budget_combinations" => budget_n = v.extract::<Option<u64>>().map_err(|_| wrong("a non-negative integer"))?,
+            "budget_fraction" => budget_f = v.extract::<Option<f64>>().map_err(|_| wrong("a number"))?,
             _ => unreachable!("listed in OPTION_NAMES"),
         }
     }
+    out.settings.budget = budget(budget_n, budget_f)?;
     out.settings.validate()?;
     out.threads = crate::control::thread_count(out.threads)?;
     Ok(out)

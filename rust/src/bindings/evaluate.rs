@@ -9,7 +9,7 @@ use crate::control::Control;
 use crate::error::{FieldError, Input};
 use crate::grasp::Grasp;
 use crate::quasistatic::{Forces, GraspTerms};
-use crate::search::{self, Eval, Scratch};
+use crate::search::{self, Budget, Eval, Scratch};
 use crate::states::{Heuristic, Pattern};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -31,7 +31,7 @@ fn parse_states(py: Python<'_>, states: &str, nc: usize) -> PyResult<Vec<u8>> {
 }
 
 const PROBE_OPTIONS: [&str; 3] = ["objective", "compat", "solver"];
-const EVALUATE_OPTIONS: [&str; 6] = ["objective", "compat", "kg", "solver", "threads", "max_combinations"];
+const EVALUATE_OPTIONS: [&str; 8] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "budget_combinations", "budget_fraction"];
 
 #[pyfunction]
 fn version() -> &'static str {
@@ -81,33 +81,55 @@ fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &s
 
 /// A learned heuristic's patterns: (n1, n2, n3), n3 `None` for the rest detached.
 pub(super) type PatternArg = Option<Vec<(usize, usize, Option<usize>)>>;
+/// The patterns of each learned heuristic of a call, in the order of its "learned" entries.
+pub(super) type PatternsArg = Option<Vec<Vec<(usize, usize, Option<usize>)>>>;
 
 /// Refuse, before any work, grasps (given by their contact counts) whose grasp-independent
 /// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
 /// returns their total number of combinations.
 #[pyfunction]
-#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, patterns = None))]
-fn plan_combinations(py: Python<'_>, contacts: Vec<usize>, heuristics: Vec<String>, kg: usize, max_combinations: u64, patterns: PatternArg) -> PyResult<u64> {
+#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, patterns = None, budget_combinations = None, budget_fraction = None))]
+#[allow(clippy::too_many_arguments)] // the Python signature
+fn plan_combinations(
+    py: Python<'_>,
+    contacts: Vec<usize>,
+    heuristics: Vec<String>,
+    kg: usize,
+    max_combinations: u64,
+    patterns: PatternsArg,
+    budget_combinations: Option<u64>,
+    budget_fraction: Option<f64>,
+) -> PyResult<u64> {
     guarded(|| {
-        let (hs, ps) = heuristics_of(py, &heuristics, patterns)?;
-        batch::plan(&contacts, &hs, &ps, kg, max_combinations).map_err(|e| batch_error(py, e))
+        let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
+        let budget = convert::budget(budget_combinations, budget_fraction).map_err(located(py, Input::Options))?;
+        batch::plan(&contacts, &hs, &ps, kg, budget, max_combinations).map_err(|e| batch_error(py, e))
     })
 }
 
-/// The heuristics of a call; "learned" names the set of `patterns` (and needs them).
+/// The heuristic of a single-heuristic call; "learned" names the set of `patterns`.
 pub(super) fn heuristics_of(py: Python<'_>, names: &[String], patterns: PatternArg) -> PyResult<(Vec<Heuristic>, Vec<Pattern>)> {
+    let (hs, mut ps) = heuristics_with(py, names, patterns.map(|p| vec![p]))?;
+    Ok((hs, ps.pop().unwrap_or_default()))
+}
+
+/// The heuristics of a call; the k-th "learned" names the set of `patterns[k]`, one list per
+/// "learned" entry.
+pub(super) fn heuristics_with(py: Python<'_>, names: &[String], patterns: PatternsArg) -> PyResult<(Vec<Heuristic>, Vec<Vec<Pattern>>)> {
     if names.is_empty() {
         return Err(option_error(py, "heuristic", "no heuristic given"));
     }
     let learned = Heuristic::Learned.name();
-    if patterns.is_some() != names.iter().any(|h| h == learned) {
-        return Err(option_error(py, "patterns", format!("patterns are given with, and only with, the heuristic '{}'", learned)));
+    let n_learned = names.iter().filter(|h| *h == learned).count();
+    let given = patterns.as_ref().map_or(0, |p| p.len());
+    if given != n_learned || (patterns.is_some() && n_learned == 0) {
+        return Err(option_error(py, "patterns", format!("one list of patterns per heuristic '{}' ({} given for {})", learned, given, n_learned)));
     }
     let hs = names
         .iter()
         .map(|h| if h == learned { Ok(Heuristic::Learned) } else { convert::heuristic(h).map_err(located(py, Input::Options)) })
         .collect::<PyResult<Vec<_>>>()?;
-    let ps = patterns.unwrap_or_default().into_iter().map(|(n1, n2, n3)| Pattern { n1, n2, n3 }).collect();
+    let ps = patterns.unwrap_or_default().into_iter().map(|l| l.into_iter().map(|(n1, n2, n3)| Pattern { n1, n2, n3 }).collect()).collect();
     Ok((hs, ps))
 }
 
@@ -123,22 +145,29 @@ fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
 }
 
 #[pyfunction]
-#[pyo3(signature = (grasps, heuristics, *, progress = None, patterns = None, **options))]
+#[pyo3(signature = (grasps, heuristics, *, progress = None, patterns = None, profile = false, **options))]
 fn evaluate<'py>(
     py: Python<'py>,
     grasps: Vec<Bound<'py, PyAny>>,
     heuristics: Vec<String>,
     progress: Option<Bound<'py, PyAny>>,
-    patterns: PatternArg,
+    patterns: PatternsArg,
+    profile: bool,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let opts = call_options(options, &EVALUATE_OPTIONS).map_err(located(py, Input::Options))?;
-        let (hs, ps) = heuristics_of(py, &heuristics, patterns)?;
+        let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
+        if profile && !hs.contains(&Heuristic::Bf) {
+            return Err(option_error(py, "profile", "the pattern profile is computed with the bf rows: add the heuristic bf"));
+        }
+        if profile && opts.settings.budget != Budget::Exhaustive {
+            return Err(option_error(py, "profile", "the pattern profile needs every combination: drop the budget"));
+        }
         let gs = grasps.iter().enumerate().map(|(i, g)| self::grasp(py, g, i).map(|(g, _)| g)).collect::<PyResult<Vec<_>>>()?;
         let control = Control::from_env();
         let rows = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
-            batch::evaluate_batch_with(&gs, &hs, &ps, &opts.settings, opts.max_combinations, c)
+            batch::evaluate_batch_profiled(&gs, &hs, &ps, &opts.settings, opts.max_combinations, profile, c)
         })?
         .map_err(|e| batch_error(py, e))?;
         rows_dict(py, &rows)
@@ -159,6 +188,8 @@ fn rows_dict<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>>
     out.set_item("n_admissible", ints(&|r| r.n_admissible as i64))?;
     out.set_item("n_failed", ints(&|r| r.n_failed as i64))?;
     out.set_item("seconds", floats(&|r| r.seconds))?;
+    out.set_item("exhaustive", PyArray1::from_iter(py, rows.iter().map(|r| r.exhaustive)))?;
+    out.set_item("pattern_pgr", rows.iter().map(|r| r.profile.as_ref().map(|p| PyArray1::from_slice(py, p))).collect::<Vec<_>>())?;
     out.set_item("error", rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>())?;
     Ok(out)
 }

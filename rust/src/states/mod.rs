@@ -8,7 +8,7 @@
 use std::fmt;
 
 mod patterns;
-pub use patterns::Pattern;
+pub use patterns::{profile_patterns, Pattern};
 
 /// The heuristics of SPEC §5, and `Learned`: a pattern set given with the call (issue 11).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

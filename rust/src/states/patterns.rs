@@ -40,6 +40,13 @@ impl Pattern {
     }
 }
 
+/// Every pattern of `nc` contacts, (n1, n2, nc − n1 − n2) for n1 = 0..=nc and n2 = 0..=nc − n1
+/// (n1 slowest): the order of a pattern profile ([`crate::score::Scorer::profile`], the
+/// results' `pattern_pgr`), (nc + 1)(nc + 2)/2 patterns.
+pub fn profile_patterns(nc: usize) -> impl Iterator<Item = Pattern> {
+    (0..=nc).flat_map(move |n1| (0..=nc - n1).map(move |n2| Pattern { n1, n2, n3: Some(nc - n1 - n2) }))
+}
+
 fn fitted_count(nc: usize, n1: usize, n2: usize) -> u64 {
     binomial(nc, n1).and_then(|a| a.checked_mul(binomial(nc - n1, n2)?)).unwrap_or(COUNT_OVERFLOW)
 }
