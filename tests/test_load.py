@@ -215,3 +215,101 @@ def test_bad_weights_in_configs_are_one_line(tmp_path: Path, line: str, key: str
 
 def test_the_wrench_column_of_a_grasp_file() -> None:
     assert GRASP_SCHEMA.field("wrench").type == pa.list_(pa.float64())
+
+
+# --- the largest mass a grasp holds (--max-mass) and the load curve ---------------------------
+
+
+@pytest.fixture(scope="module")
+def examples_max_mass(tmp_path_factory) -> tuple[Path, list[dict]]:
+    d = tmp_path_factory.mktemp("maxmass")
+    out = d / "mm.parquet"
+    proc = run_pgr("evaluate", REPO / "grasps" / "example.parquet", "-H", "h2", "-H", "h3", "--max-mass", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    return d, pq.read_table(out).to_pylist()
+
+
+def _margins_loaded(tmp_path: Path, masses: dict[str, float], heuristic: str) -> dict[str, float]:
+    """The margin PGR of each example grasp loaded, through its own ``wrench`` column, with the
+    weight of ``masses[grasp_id]`` (an independent path: no --max-mass, no --mass)."""
+    t = pq.read_table(REPO / "grasps" / "example.parquet")
+    assert t["wrench"].null_count == t.num_rows  # the examples carry no load of their own
+    wrench = [[*(masses[g] * G).tolist(), 0.0, 0.0, 0.0] for g in t["grasp_id"].to_pylist()]
+    src = tmp_path / "loaded.parquet"
+    pq.write_table(t.set_column(t.column_names.index("wrench"), "wrench", pa.array(wrench, pa.list_(pa.float64()))), src)
+    out = tmp_path / "loaded_r.parquet"
+    proc = run_pgr("evaluate", src, "-H", heuristic, "--objective", "margin", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    return {r["grasp_id"]: r["pgr"] for r in pq.read_table(out).to_pylist()}
+
+
+def test_just_below_the_max_mass_the_margin_holds_and_1g_above_it_fails(examples_max_mass, tmp_path: Path) -> None:
+    """The constraints can be met (margin >= 0) at max_mass_kg and no longer 1 g above it."""
+    _, rows = examples_max_mass
+    for h in ("h2", "h3"):
+        mine = {r["grasp_id"]: r["max_mass_kg"] for r in rows if r["heuristic"] == h}
+        assert all(0.0 <= kg < 5.0 for kg in mine.values()) and sum(kg > 0.1 for kg in mine.values()) >= 3, mine
+        at = _margins_loaded(tmp_path, mine, h)
+        above = _margins_loaded(tmp_path, {g: kg + 0.001 for g, kg in mine.items()}, h)
+        for gid in mine:
+            assert at[gid] >= 0.0 and not above[gid] >= 0.0, (h, gid, mine[gid], at[gid], above[gid])
+
+
+def test_max_mass_leaves_the_pgr_alone_and_a_superset_holds_at_least_as_much(examples_max_mass) -> None:
+    _, rows = examples_max_mass
+    plain = pq.read_table(REPO / "grasps" / "example.parquet")
+    import pgr_cli
+
+    ref = pgr_cli.evaluate(plain, heuristic=["h2", "h3"]).to_pylist()
+    assert [r["pgr"] for r in rows] == [r["pgr"] for r in ref]
+    assert all(r["max_mass_kg"] is None for r in ref)
+    for h2, h3 in zip(rows[::2], rows[1::2]):
+        assert h3["max_mass_kg"] >= h2["max_mass_kg"] - 0.001  # h2's set is part of h3's
+
+
+def test_a_grasp_that_holds_the_cap_is_reported_at_it(tmp_path: Path) -> None:
+    out = tmp_path / "cap.parquet"
+    proc = run_pgr("evaluate", REPO / "grasps" / "example.parquet", "-H", "h3", "--max-mass", "--max-mass-cap", "0.05", "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    assert {r["max_mass_kg"] for r in pq.read_table(out).to_pylist()} == {0.05}
+
+
+def test_the_load_curve_crosses_zero_at_the_max_mass(examples_max_mass, tmp_path: Path) -> None:
+    from pgr_cli.api import Settings, load_curve
+
+    _, rows = examples_max_mass
+    settings = Settings(heuristics=["h3"], objective="margin", max_mass=True)
+    curve = load_curve(REPO / "grasps" / "example.parquet", ["cube-83-5", "cube50"], settings, to=1.2, points=25)
+    want = {r["grasp_id"]: r["max_mass_kg"] for r in rows if r["heuristic"] == "h3"}
+    for gid, pgr in curve.pgr.items():
+        assert curve.max_mass[gid] == want[gid]
+        assert np.all(pgr[curve.masses <= want[gid]] >= 0) and np.all(pgr[curve.masses > want[gid] + 0.001] < 0)
+    png = tmp_path / "curve.png"
+    proc = run_pgr("load-curve", REPO / "grasps" / "example.parquet", "-g", "cube50", "-H", "h3", "-o", png)
+    assert proc.returncode == 0, proc.stderr
+    assert png.stat().st_size > 10_000 and "cube50: holds" in proc.stdout
+
+
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (("--max-mass", "--mass", "0.2"), "--mass"),
+        (("--max-mass", "--gravity", "0,0,0"), "--gravity"),
+        (("--max-mass", "--max-mass-cap", "0"), "--max-mass-cap"),
+        (("--max-mass", "--max-mass-cap", "nan"), "--max-mass-cap"),
+    ],
+)
+def test_bad_max_mass_options_are_one_line(tmp_path: Path, args: tuple[str, ...], needle: str) -> None:
+    out = tmp_path / "r.parquet"
+    proc = run_pgr("evaluate", REPO / "grasps" / "example.parquet", *args, "-o", out)
+    assert_one_error_line(proc.returncode, proc.stderr, needle)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("args, needle", [(("-g", "nosuch"), "nosuch"), (("-g", "cube50", "--points", "1"), "--points"),
+                                          (("-g", "cube50", "--to", "-1"), "--to")])
+def test_bad_load_curves_are_one_line(tmp_path: Path, args: tuple[str, ...], needle: str) -> None:
+    out = tmp_path / "c.png"
+    proc = run_pgr("load-curve", REPO / "grasps" / "example.parquet", *args, "-o", out)
+    assert_one_error_line(proc.returncode, proc.stderr, needle)
+    assert not out.exists()

@@ -180,7 +180,7 @@ def test_identical_with_one_and_two_threads_and_across_runs(grasp: dict) -> None
         for key, column in runs[0].items():
             if key == "seconds":
                 continue
-            assert np.array_equal(np.asarray(column), np.asarray(other[key]), equal_nan=key in ("pgr", "pcr")), key
+            assert np.array_equal(np.asarray(column), np.asarray(other[key]), equal_nan=key in ("pgr", "pcr", "max_mass_kg")), key
 
 
 @PROPERTY

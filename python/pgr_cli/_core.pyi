@@ -89,6 +89,17 @@ class PosegridOptions(EvaluateOptions, total=False):
     fmin: float  # 1
     fmax: float  # 30
 
+class MaxMass(TypedDict, total=False):
+    """The search of ``evaluate(max_mass=...)``: the weight grows from 0 along ``gravity``
+    (m/s², world frame; default 0, 0, -9.81) with its centre of mass ``com_offset_mm`` from each
+    grasp's centre (world frame), on top of the grasp's own wrench; the largest mass for which
+    the heuristic's set still has a force distribution within the constraints (margin >= 0),
+    by a march from 1 g (x1.25) and a bisection to 1 g, up to ``cap_kg`` (default 100)."""
+
+    gravity: Sequence[float]
+    com_offset_mm: Sequence[float]
+    cap_kg: float
+
 class BasisOptions(TypedDict, total=False):
     compat: bool
 
@@ -159,6 +170,7 @@ class EvaluateColumns(TypedDict):
     # with ``profile=True``, bf rows: the best quality of each pattern (n1, n2, nc-n1-n2), n1 =
     # 0..nc slowest, n2 = 0..nc-n1, NaN where none is admissible; other rows None
     pattern_pgr: list[F64 | None]
+    max_mass_kg: F64  # with ``max_mass``: the largest mass the pair holds (the cap if it never fails), else NaN
     error: list[str | None]  # the internal error that stopped that pair (pgr NaN), else None
 
 def evaluate(
@@ -168,6 +180,7 @@ def evaluate(
     progress: Progress | None = None,
     patterns: Sequence[Sequence[Pattern]] | None = None,
     profile: bool = False,
+    max_mass: MaxMass | None = None,
     **options: Unpack[EvaluateOptions],
 ) -> EvaluateColumns:
     """PGR of every (grasp, heuristic) pair, grasp-major, heuristics in the given order.

@@ -109,6 +109,8 @@ class Settings:
     # at most N combinations (int) or the fraction F (float in (0, 1]) of BF's 3^nc per pair
     budget: int | float | None = None
     pattern_profile: bool = False  # bf rows carry ``pattern_pgr`` (one more bf per grasp)
+    max_mass: bool = False  # every row carries ``max_mass_kg`` (along ``gravity``)
+    max_mass_cap: float = 100.0  # kg
     learned: tuple[Any, ...] = ()  # set from ``heuristics``: the LearnedHeuristic of each file
 
     def __post_init__(self) -> None:
@@ -131,6 +133,18 @@ class Settings:
             raise OptionError("--pattern-profile", "the pattern profile comes with the bf rows: add -H bf")
         if self.pattern_profile and self.budget is not None:
             raise OptionError("--pattern-profile", "the pattern profile needs every combination: drop --budget")
+        if self.max_mass:
+            if self.mass is not None:
+                raise OptionError("--max-mass", "searches the mass itself: drop --mass (a --wrench, or the rows' own, is the load it starts from)")
+            if not all(math.isfinite(g) for g in self.gravity) or not any(self.gravity):
+                raise OptionError("--gravity", f"--max-mass needs a non-zero finite gravity, got {','.join(f'{g:g}' for g in self.gravity)}")
+            if not (0.001 <= self.max_mass_cap <= 1e9):
+                raise OptionError("--max-mass-cap", f"must be between 0.001 and 1e9 kg, got {self.max_mass_cap}")
+
+    @property
+    def core_max_mass(self) -> dict[str, Any] | None:
+        """The ``max_mass`` argument of the core's evaluate."""
+        return {"gravity": list(self.gravity), "cap_kg": self.max_mass_cap} if self.max_mass else None
 
     @property
     def core_budget(self) -> dict[str, Any]:
@@ -151,6 +165,14 @@ class Settings:
         by_label = {x.label: x for x in self.learned}
         names = ["learned" if h in by_label else h for h in self.heuristics]
         return {"heuristics": names, "patterns": [list(by_label[h].patterns) for h in self.heuristics if h in by_label]}
+
+    def replaced(self, **changes: Any) -> "Settings":
+        """These settings with ``changes`` (validated again; learned heuristics kept)."""
+        import dataclasses
+
+        by_label = {x.label: x for x in self.learned}
+        heuristics = [by_label.get(h, h) for h in self.heuristics]
+        return dataclasses.replace(self, heuristics=heuristics, learned=(), **changes)
 
     def label(self, position: int) -> str:
         """The results' heuristic name of the heuristic at ``position``."""
@@ -253,6 +275,7 @@ def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -
         **{k: out[k] for k in ("pgr", "pcr", "best_states", "n_contacts")},
         **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "exhaustive", "error")},
         "pattern_pgr": pa.array(out["pattern_pgr"], pa.list_(pa.float64())),
+        "max_mass_kg": pa.array(out["max_mass_kg"], pa.float64(), mask=np.isnan(out["max_mass_kg"]) if not settings.max_mass else None),
     }
     for key in ("mu", "fmin", "fmax"):
         cols[key] = np.array([g[key] for _, _, g in batch], dtype=np.float64)[index]
@@ -301,6 +324,7 @@ def iter_evaluate(
                 max_combinations=settings.max_combinations,
                 progress=report if progress is not None else None,
                 profile=settings.pattern_profile,
+                max_mass=settings.core_max_mass,
                 **settings.core_budget,
             )
         except (_core.CombinationLimitError, _core.InputError) as e:
@@ -329,6 +353,8 @@ def evaluate(
     gravity: Sequence[float] = DEFAULT_GRAVITY,
     budget: int | float | None = None,
     pattern_profile: bool = False,
+    max_mass: bool = False,
+    max_mass_cap: float = 100.0,
 ) -> pa.Table:
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.
 
@@ -339,7 +365,9 @@ def evaluate(
     override the file's values when given (defaults 0.8 / 1 / 30). ``budget``: enumerate at
     most N (int) combinations or the fraction F (float) of BF's 3^nc of each set, in the set's
     order (column ``exhaustive``). ``pattern_profile``: bf rows carry ``pattern_pgr`` (the
-    input of ``pgr learn``'s cross-validation). ``threads=0`` uses every
+    input of ``pgr learn``'s cross-validation). ``max_mass``: every row carries
+    ``max_mass_kg``, the largest mass (along ``gravity``, to 1 g, at most ``max_mass_cap``)
+    the set holds. ``threads=0`` uses every
     core. ``progress(done, total)`` counts combinations over the whole run (the total grows
     when h1 sets become known). Raises InputError for bad data, OptionError for bad options.
     """
@@ -359,6 +387,59 @@ def evaluate(
         gravity=gravity,
         budget=budget,
         pattern_profile=pattern_profile,
+        max_mass=max_mass,
+        max_mass_cap=max_mass_cap,
     )
-    batches = list(iter_evaluate(table_or_path, settings, progress))
-    return pa.Table.from_batches(batches, schema=RESULTS_SCHEMA)
+    return pa.Table.from_batches(list(iter_evaluate(table_or_path, settings, progress)), schema=RESULTS_SCHEMA)
+
+
+@dataclass
+class LoadCurve:
+    """PGR of chosen grasps against the mass of their object (``pgr load-curve``)."""
+
+    masses: np.ndarray  # kg
+    pgr: dict[str, np.ndarray]  # grasp_id -> PGR at each mass
+    max_mass: dict[str, float]  # grasp_id -> max_mass_kg
+
+
+MAX_CURVES, MAX_POINTS = 8, 1000
+
+
+def load_curve(source: GraspSource, grasp_ids: Sequence[str], settings: Settings, to: float | None = None, points: int = 41) -> LoadCurve:
+    """The PGR of the grasps ``grasp_ids`` (their first rows) of ``source`` at ``points`` masses
+    from 0 to ``to`` (default 1.25 x the largest max mass, at least 0.1 kg), each a core
+    evaluation of every chosen grasp, plus their max mass (``settings.max_mass``)."""
+    from .io import read_table
+
+    label = source_label(source)
+    ids = list(dict.fromkeys(grasp_ids))
+    if not 1 <= len(ids) <= MAX_CURVES:
+        raise OptionError("--grasp", f"give 1 to {MAX_CURVES} grasp ids, got {len(ids)}")
+    if not 2 <= points <= MAX_POINTS:
+        raise OptionError("--points", f"must be between 2 and {MAX_POINTS}, got {points}")
+    if to is not None and not (0 < to <= 1e9):
+        raise OptionError("--to", f"a mass in (0, 1e9] kg, got {to}")
+    table = source if isinstance(source, pa.Table) else read_table(source)
+    present = table["grasp_id"].to_pylist() if "grasp_id" in table.column_names else []
+    rows = []
+    for gid in ids:
+        if gid not in present:
+            raise InputError(label, f"no grasp with grasp_id {gid!r}", field="grasp_id")
+        rows.append(present.index(gid))
+    chosen = table.take(pa.array(rows))
+    first = evaluate_settings(chosen, settings)
+    max_mass = dict(zip(ids, first["max_mass_kg"].to_pylist()))
+    top = to if to is not None else max(0.1, 1.25 * max(max_mass.values()))
+    masses = np.linspace(0.0, top, points)
+    plain = settings.replaced(max_mass=False)
+    pgr = {gid: np.empty(points) for gid in ids}
+    for k, m in enumerate(masses):
+        out = evaluate_settings(chosen, plain.replaced(mass=float(m), wrench=None) if m > 0 else plain)
+        for gid, v in zip(ids, out["pgr"].to_numpy()):
+            pgr[gid][k] = v
+    return LoadCurve(masses, pgr, max_mass)
+
+
+def evaluate_settings(source: GraspSource, settings: Settings) -> pa.Table:
+    """:func:`evaluate` with ready settings."""
+    return pa.Table.from_batches(list(iter_evaluate(source, settings)), schema=RESULTS_SCHEMA)

@@ -136,6 +136,10 @@ def evaluate_cmd(
     pattern_profile: Annotated[
         bool, typer.Option("--pattern-profile", help="bf rows also carry the best quality of every contact-state pattern (one more bf; for pgr learn)")
     ] = False,
+    max_mass: Annotated[
+        bool, typer.Option("--max-mass", help="also the largest mass each grasp holds (weight along --gravity, to 1 g): column max_mass_kg")
+    ] = False,
+    max_mass_cap: Annotated[float, typer.Option(metavar="KG", help="--max-mass: largest mass searched")] = 100.0,
 ) -> None:
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
@@ -159,6 +163,8 @@ def evaluate_cmd(
         gravity=parse_numbers(gravity, "--gravity"),
         budget=None if budget is None else parse_budget(budget),
         pattern_profile=pattern_profile,
+        max_mass=max_mass,
+        max_mass_cap=max_mass_cap,
     )
     from .learn import warn_mismatch
 
@@ -277,14 +283,45 @@ def learn_cmd(
     with atomic_output(output) as tmp, open(tmp, "w", encoding="utf-8") as f:
         f.write(text)
         if plots is not None:
-            from .plots import write_learn_plot
-
             from .io import read_table
+            from .plots import write_learn_plot
 
             written = write_learn_plot(learned, read_table(results), plots)
     print_learned(learned, results, coverage, budget, seconds, console)
     for path in [output, *written]:
         console.print(f"wrote {path}")
+
+
+@_command("load-curve")
+def load_curve_cmd(
+    grasps: Annotated[Path, typer.Argument(help="grasp file (Parquet)", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", help="the plot to write (PNG)", show_default=False)],
+    grasp_id: Annotated[list[str], typer.Option("--grasp", "-g", help="grasp_id of a grasp to plot; repeatable (at most 8)", show_default=False)],
+    heuristic: Annotated[str, typer.Option("--heuristic", "-H", help="combination set (as evaluate)")] = "bf",
+    objective: Annotated[Objective, typer.Option(help="quality index plotted")] = Objective(vocabulary.DEFAULTS["objective"]),
+    compat: Annotated[Optional[Compat], typer.Option(help="as evaluate")] = None,
+    to: Annotated[Optional[float], typer.Option(metavar="KG", help="largest mass plotted; default 1.25 x the largest max mass, at least 0.1")] = None,
+    points: Annotated[int, typer.Option(help="masses plotted, evenly spaced from 0")] = 41,
+    gravity: Annotated[
+        str, typer.Option(metavar="GX,GY,GZ", help="gravity, m/s², world frame")
+    ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
+    threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
+) -> None:
+    """Plot PGR against the object's mass for chosen grasps, with each one's max mass (the
+    mass at which no force distribution within the constraints is left, as evaluate --max-mass)."""
+    from .api import Settings, load_curve
+    from .paths import check_output
+    from .plots import write_load_curve
+
+    settings = Settings(heuristics=[heuristic], objective=objective.value, compat=compat is Compat("syngrasp"), threads=threads,
+                        gravity=parse_numbers(gravity, "--gravity"), max_mass=True)
+    check_output(output, {grasps: "the grasp file", **{Path(x.path): "the heuristic file" for x in settings.learned}})
+    curve = load_curve(grasps, grasp_id, settings, to, points)
+    write_load_curve(curve, settings, output)
+    console = stdout_console()
+    for gid, kg in curve.max_mass.items():
+        console.print(f"{gid}: holds {kg:.3f} kg ({settings.heuristics[0]}, along gravity {','.join(f'{g:g}' for g in settings.gravity)})")
+    console.print(f"wrote {output}")
 
 
 @_command("grasp")

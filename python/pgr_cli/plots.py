@@ -185,6 +185,31 @@ def write_learn_plot(learned: Any, results: pa.Table, folder: str | os.PathLike[
     return [path]
 
 
+# --- pgr load-curve ------------------------------------------------------------------------
+
+
+def write_load_curve(curve: Any, settings: Any, path: str | os.PathLike[str]) -> None:
+    """PGR against the mass (``api.LoadCurve``), one line per grasp, its max mass dashed."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    for k, (gid, pgr) in enumerate(curve.pgr.items()):
+        color = f"C{k}"
+        ax.plot(curve.masses, pgr, "-", color=color, label=f"{gid} (max {curve.max_mass[gid]:.3f} kg)")
+        ax.axvline(curve.max_mass[gid], color=color, linestyle="--", linewidth=0.8)
+    if settings.objective == "margin":
+        ax.axhline(0.0, color="k", linewidth=0.6)
+        ax.set_ylabel("PGR, margin index (N)")
+    else:
+        ax.set_yscale("log")
+        ax.set_ylabel("PGR, SynGrasp index")
+    ax.set_xlabel("mass of the object (kg), weight along " + ",".join(f"{g:g}" for g in settings.gravity) + " m/s²")
+    ax.set_title(f"PGR vs load ({settings.heuristics[0]}; dashed: max mass, margin < 0 beyond)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    _save(fig, os.fspath(path))
+    plt.close(fig)
+
+
 # --- the pose grid (pgr posegrid --plots) -----------------------------------------------------
 
 GRID_PLOT_FILES = ("pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", "grasp3d.png")

@@ -79,6 +79,7 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("kg", pa.int64(), True, "", "", "contacts in state 1 for h2/h3"),
     Column("exhaustive", pa.bool_(), True, "", "", "true: the whole set was enumerated; false: --budget stopped it (pgr is then a lower bound of the set's)"),
     Column("pattern_pgr", _VEC, False, "(nc+1)(nc+2)/2", "as pgr", "bf rows of evaluate --pattern-profile: the best quality of each pattern (n1 in state 1, n2 in state 2, the rest detached) for n1 = 0..nc (slowest), n2 = 0..nc-n1; NaN where none is admissible; null otherwise"),
+    Column("max_mass_kg", _F64, False, "", "kg", "evaluate --max-mass: the largest mass whose weight (along --gravity, on top of the grasp's wrench) the set still holds, to 1 g: some combination has forces within the constraints (margin >= 0); the cap (--max-mass-cap) when it never fails; null otherwise"),
     Column("error", pa.string(), False, "", "", "why this (grasp, heuristic) pair has no result (an internal error, the run exits with code 1); null when fine"),
 )
 

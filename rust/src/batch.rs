@@ -8,7 +8,8 @@
 
 use crate::control::Control;
 use crate::grasp::Grasp;
-use crate::score::{check_limit, Scorer};
+use crate::capacity::{max_mass, MassSearch, MaxMass};
+use crate::score::{check_limit, ScoreError, Scorer};
 use crate::search::Budget;
 use crate::settings::Settings;
 use crate::states::{CombinationSet, Heuristic, Pattern};
@@ -33,6 +34,8 @@ pub struct Row {
     pub exhaustive: bool,
     /// BF rows of a profiled batch: the grasp's pattern profile ([`Scorer::profile`])
     pub profile: Option<Vec<f64>>,
+    /// with [`Extras::max_mass`]: the largest mass the pair holds ([`crate::capacity`])
+    pub max_mass: Option<MaxMass>,
     /// Why this (grasp, heuristic) pair has no result (an internal error caught in it); the
     /// numbers are then NaN / 0 and the batch goes on.
     pub error: Option<String>,
@@ -104,6 +107,7 @@ fn error_row(i: usize, h: Heuristic, nc: usize, pcr: f64, n_combinations: u64, s
         seconds,
         exhaustive: false,
         profile: None,
+        max_mass: None,
         error: Some(e),
     }
 }
@@ -122,20 +126,30 @@ pub fn evaluate_batch_with(
     max_combinations: u64,
     control: &Control,
 ) -> Result<Vec<Row>, BatchError> {
-    evaluate_batch_profiled(grasps, heuristics, patterns, settings, max_combinations, false, control)
+    evaluate_batch_full(grasps, heuristics, patterns, settings, max_combinations, &Extras::default(), control)
 }
 
-/// [`evaluate_batch_with`]; with `profile`, every BF row also carries its grasp's pattern
-/// profile (one more BF per grasp, outside the row's `seconds`; refused with a budget).
-pub fn evaluate_batch_profiled(
+/// What a batch computes beyond the PGR of each pair.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Extras {
+    /// every BF row also carries its grasp's pattern profile (one more BF per grasp, outside
+    /// the row's `seconds`; not with a budget)
+    pub profile: bool,
+    /// every row also carries the largest mass its pair holds (outside the row's `seconds`)
+    pub max_mass: Option<MassSearch>,
+}
+
+/// [`evaluate_batch_with`] with the [`Extras`].
+pub fn evaluate_batch_full(
     grasps: &[Grasp],
     heuristics: &[Heuristic],
     patterns: &[Vec<Pattern>],
     settings: &Settings,
     max_combinations: u64,
-    profile: bool,
+    extras: &Extras,
     control: &Control,
 ) -> Result<Vec<Row>, BatchError> {
+    let profile = extras.profile;
     let contacts: Vec<usize> = grasps.iter().map(|g| g.nc).collect();
     let planned = plan(&contacts, heuristics, patterns, settings.kg, settings.budget, max_combinations)?;
     let profiled = if profile && heuristics.contains(&Heuristic::Bf) { contacts.iter().map(|&nc| CombinationSet::bf(nc).count()).fold(0u64, u64::saturating_add) } else { 0 };
@@ -191,6 +205,7 @@ pub fn evaluate_batch_profiled(
                     seconds,
                     exhaustive: out.exhaustive,
                     profile: None,
+                    max_mass: None,
                     error: None,
                 },
                 Ok(Err(_)) => return Err(BatchError::Cancelled),
@@ -210,6 +225,14 @@ pub fn evaluate_batch_profiled(
                     },
                     // an error row has no profile; its combinations count as done
                     _ => control.add_done(CombinationSet::bf(g.nc).count()),
+                }
+            }
+            if let (Some(search), Ok(_), None) = (&extras.max_mass, &scorer, &row.error) {
+                match caught(|| max_mass(g, h, patterns, settings, search, max_combinations, control)) {
+                    Ok(Ok(m)) => row.max_mass = Some(m),
+                    Ok(Err(ScoreError::Cancelled)) => return Err(BatchError::Cancelled),
+                    Ok(Err(ScoreError::Limit { heuristic, count, limit })) => return Err(BatchError::Limit { index: i, heuristic, count, limit }),
+                    Err(e) => row = error_row(i, h, g.nc, pcr, count, seconds, e),
                 }
             }
             rows.push(row);

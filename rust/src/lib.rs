@@ -13,6 +13,7 @@
 //! * [`objective`] — the quality of one combination: the SynGrasp index (§4a), its minimisers,
 //!   and the conic margin index (§4b);
 //! * [`load`] — the external wrench on the object and the weight of a mass (§2, §3 step 6);
+//! * [`capacity`] — the largest mass a grasp holds (`--max-mass`);
 //! * [`settings`] — how combinations are scored, with the defaults;
 //! * [`search`] — the parallel maximum over a combination set (§4c);
 //! * [`score`] — one grasp: PCR, the heuristic's set, the combination limit, the search;
@@ -32,6 +33,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod batch;
+pub mod capacity;
 pub mod control;
 pub mod error;
 pub mod execution;

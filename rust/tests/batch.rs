@@ -5,7 +5,7 @@
 mod common;
 
 use common::{six_contacts, vizzy_grasp};
-use pgr::batch::{evaluate_batch, evaluate_batch_profiled, plan, BatchError};
+use pgr::batch::{evaluate_batch, evaluate_batch_full, plan, BatchError, Extras};
 use pgr::search::Budget;
 use pgr::control::Control;
 use pgr::score::{score_grasp, Scorer};
@@ -159,7 +159,7 @@ fn the_pattern_profile_partitions_bf() {
     let gs = [six_contacts(), vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5)])];
     let st = Settings::default();
     let control = Control::default();
-    let rows = evaluate_batch_profiled(&gs, &[Heuristic::H4, Heuristic::Bf], &[], &st, 1000, true, &control).unwrap();
+    let rows = evaluate_batch_full(&gs, &[Heuristic::H4, Heuristic::Bf], &[], &st, 1000, &Extras { profile: true, ..Extras::default() }, &control).unwrap();
     let planned = plan(&[6, 4], &[Heuristic::H4, Heuristic::Bf], &[], 3, Budget::Exhaustive, 1000).unwrap();
     assert_eq!(control.progress(), (planned + 729 + 81, planned + 729 + 81), "the profile is one more bf per grasp");
     for (i, g) in gs.iter().enumerate() {
@@ -192,7 +192,7 @@ fn each_learned_heuristic_of_a_batch_takes_its_own_patterns() {
     let a = vec![Pattern::rest(3, 0)];
     let b = vec![Pattern::rest(2, 2), Pattern::rest(2, 1)];
     let hs = [Heuristic::Learned, Heuristic::H4, Heuristic::Learned];
-    let rows = evaluate_batch_profiled(&gs, &hs, &[a.clone(), b.clone()], &st, 1000, false, &Control::default()).unwrap();
+    let rows = evaluate_batch_full(&gs, &hs, &[a.clone(), b.clone()], &st, 1000, &Extras::default(), &Control::default()).unwrap();
     for (i, g) in gs.iter().enumerate() {
         for (k, pats) in [(0, &a), (2, &b)] {
             let want = score_grasp(g, Heuristic::Learned, pats, &st, 1000, &Control::default()).unwrap();
@@ -203,4 +203,34 @@ fn each_learned_heuristic_of_a_batch_takes_its_own_patterns() {
     }
     let planned = plan(&[6], &hs, &[a, b], 3, Budget::Exhaustive, 1000).unwrap();
     assert_eq!(planned, 20 + CombinationSet::h4(6).count() + (15 * 6 + 15 * 4));
+}
+
+#[test]
+fn the_max_mass_is_bracketed_to_the_resolution() {
+    use pgr::capacity::{margin_under, max_mass, MassSearch};
+    let g = six_contacts();
+    let st = Settings::default();
+    let c = Control::default();
+    let search = MassSearch::default();
+    for h in [Heuristic::Bf, Heuristic::H4] {
+        let m = max_mass(&g, h, &[], &st, &search, 1000, &c).unwrap();
+        assert!(!m.capped && m.kg > 0.01, "{:?}", m);
+        assert!(m.fails_kg > m.kg && m.fails_kg - m.kg <= search.resolution_kg);
+        assert!(margin_under(&g, m.kg, &search, h, &[], &st, 1000, &c).unwrap() >= 0.0);
+        let above = margin_under(&g, m.fails_kg, &search, h, &[], &st, 1000, &c).unwrap();
+        assert!(above < 0.0 || above.is_nan(), "{}", above);
+        // a cap below it: held at the cap
+        let capped = max_mass(&g, h, &[], &st, &MassSearch { cap_kg: m.kg / 2.0, ..search }, 1000, &c).unwrap();
+        assert!(capped.capped && capped.kg == m.kg / 2.0);
+    }
+    // the batch carries it on every row, outside the rows' own numbers
+    let extras = Extras { max_mass: Some(search), ..Extras::default() };
+    let rows = evaluate_batch_full(std::slice::from_ref(&g), &[Heuristic::Bf, Heuristic::H4], &[], &st, 1000, &extras, &c).unwrap();
+    let plain = evaluate_batch(std::slice::from_ref(&g), &[Heuristic::Bf, Heuristic::H4], &st, 1000, &Control::default()).unwrap();
+    for (r, p) in rows.iter().zip(&plain) {
+        assert_eq!(r.max_mass.unwrap(), max_mass(&g, r.heuristic, &[], &st, &search, 1000, &Control::default()).unwrap());
+        assert_eq!(r.pgr.to_bits(), p.pgr.to_bits());
+    }
+    assert!(MassSearch { gravity: [0.0; 3], ..search }.validate().is_err());
+    assert!(MassSearch { cap_kg: -1.0, ..search }.validate().is_err());
 }

@@ -1,7 +1,8 @@
 //! `evaluate` (the batch service), `check_grasp`, and the per-combination probes
 //! `combination_quality` / `combination_basis` used by tests and diagnosis.
 
-use super::convert::{self, call_options};
+use super::convert;
+use super::options::{self, call_options};
 use super::errors::{input_error, limit_error, located, option_error};
 use super::run::{guarded, run_interruptible};
 use crate::batch::{self, BatchError, Row};
@@ -102,7 +103,7 @@ fn plan_combinations(
 ) -> PyResult<u64> {
     guarded(|| {
         let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
-        let budget = convert::budget(budget_combinations, budget_fraction).map_err(located(py, Input::Options))?;
+        let budget = options::budget(budget_combinations, budget_fraction).map_err(located(py, Input::Options))?;
         batch::plan(&contacts, &hs, &ps, kg, budget, max_combinations).map_err(|e| batch_error(py, e))
     })
 }
@@ -145,7 +146,8 @@ fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
 }
 
 #[pyfunction]
-#[pyo3(signature = (grasps, heuristics, *, progress = None, patterns = None, profile = false, **options))]
+#[pyo3(signature = (grasps, heuristics, *, progress = None, patterns = None, profile = false, max_mass = None, **options))]
+#[allow(clippy::too_many_arguments)] // the Python signature
 fn evaluate<'py>(
     py: Python<'py>,
     grasps: Vec<Bound<'py, PyAny>>,
@@ -153,9 +155,11 @@ fn evaluate<'py>(
     progress: Option<Bound<'py, PyAny>>,
     patterns: PatternsArg,
     profile: bool,
+    max_mass: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
+        let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
         let opts = call_options(options, &EVALUATE_OPTIONS).map_err(located(py, Input::Options))?;
         let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
         if profile && !hs.contains(&Heuristic::Bf) {
@@ -164,10 +168,11 @@ fn evaluate<'py>(
         if profile && opts.settings.budget != Budget::Exhaustive {
             return Err(option_error(py, "profile", "the pattern profile needs every combination: drop the budget"));
         }
+        let extras = batch::Extras { profile, max_mass };
         let gs = grasps.iter().enumerate().map(|(i, g)| self::grasp(py, g, i).map(|(g, _)| g)).collect::<PyResult<Vec<_>>>()?;
         let control = Control::from_env();
         let rows = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
-            batch::evaluate_batch_profiled(&gs, &hs, &ps, &opts.settings, opts.max_combinations, profile, c)
+            batch::evaluate_batch_full(&gs, &hs, &ps, &opts.settings, opts.max_combinations, &extras, c)
         })?
         .map_err(|e| batch_error(py, e))?;
         rows_dict(py, &rows)
@@ -189,6 +194,7 @@ fn rows_dict<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>>
     out.set_item("n_failed", ints(&|r| r.n_failed as i64))?;
     out.set_item("seconds", floats(&|r| r.seconds))?;
     out.set_item("exhaustive", PyArray1::from_iter(py, rows.iter().map(|r| r.exhaustive)))?;
+    out.set_item("max_mass_kg", floats(&|r| r.max_mass.map_or(f64::NAN, |m| m.kg)))?;
     out.set_item("pattern_pgr", rows.iter().map(|r| r.profile.as_ref().map(|p| PyArray1::from_slice(py, p))).collect::<Vec<_>>())?;
     out.set_item("error", rows.iter().map(|r| r.error.clone()).collect::<Vec<_>>())?;
     Ok(out)

@@ -3,7 +3,8 @@
 //! (`posegrid`). Every grasp these produce has passed [`Grasp::new`], the validator of
 //! `pgr evaluate`, so what they write `evaluate` accepts.
 
-use super::convert::{self, call_options, int_vector, matrix, matrix_cols, vector};
+use super::convert::{self, int_vector, matrix, matrix_cols, vector};
+use super::options::{self, call_options};
 use super::errors::{input_error, limit_error, located};
 use super::run::{guarded, run_interruptible};
 use crate::control::Control;
@@ -145,7 +146,7 @@ fn execute_grasps<'py>(
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     guarded(|| {
         let h = convert::hand(hand).map_err(located(py, Input::Hand))?;
-        let weight = convert::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
+        let weight = options::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
         let c = convert::closing(closing.as_ref(), h.n_motors).map_err(located(py, Input::Closing))?;
         let threads = crate::control::thread_count(threads).map_err(located(py, Input::Options))?;
         let objs = objects.iter().enumerate().map(|(i, o)| convert::object(o).map_err(located(py, Input::Object(i)))).collect::<PyResult<Vec<_>>>()?;
@@ -233,9 +234,9 @@ fn posegrid<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let weight = convert::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
-        let noise = convert::noise(noise.as_ref()).map_err(located(py, Input::Noise))?;
-        let opts = call_options(options, &convert::OPTION_NAMES).map_err(located(py, Input::Options))?;
+        let weight = options::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
+        let noise = options::noise(noise.as_ref()).map_err(located(py, Input::Noise))?;
+        let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
         let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
         let h = hs[0];
         let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;

@@ -3,7 +3,8 @@
 //! exception. No numerical logic and no validation beyond type conversion live here.
 //!
 //! * [`errors`] — the exception classes and the mapping of core errors to them;
-//! * [`convert`] — arrays, grasp / hand / object / option dicts → crate types;
+//! * [`convert`] — arrays, grasp / hand / object dicts → crate types;
+//! * [`options`] — the calls' options: scoring options, budget, load, `--max-mass`, noise;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
 //! * [`evaluate`], [`execution`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
@@ -11,6 +12,7 @@ mod convert;
 mod errors;
 mod evaluate;
 mod execution;
+mod options;
 mod run;
 mod sets;
 mod vocabulary;
