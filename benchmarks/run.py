@@ -47,6 +47,7 @@ HUMAN_STUDY = REPO / "grasps" / "human_study.yaml"
 CUBE60 = REPO / "grasps" / "cube60.yaml"
 EXAMPLES = REPO / "grasps" / "example.parquet"
 README = REPO / "README.md"
+FIGURES = REPO / "docs" / "figures"  # maps the README shows (full mode with --update-readme)
 BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
 
 THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
@@ -305,6 +306,11 @@ def summarise(rows: list[dict], extra: dict) -> str:
     sections.append(("Pose grid grasps/cube60.yaml (BF, --compat syngrasp): best cells",
                      table(["variation", "cells", "best by PGR: cell, PGR", "best by PGRPoseVar: cell, PGR, PosVar mm, RotVar rad"], extra["grid_best"])))
 
+    # 11b. the three criteria under pose noise, both frames
+    sections.append(("Pose grid grasps/cube60.yaml with pose noise (BF): the best cell by PGR, by PGRPoseVar and by success probability",
+                     table(["frame", "cells", "samples per cell", "by PGR: cell, PGR", "by PGRPoseVar: cell, value",
+                            "by success: cell, P [95 % Wilson]", "same pose?"], extra["criteria"])))
+
     # 12. shipped examples: BF PGR in both frames
     sections.append(("Shipped examples (grasps/example.parquet): BF PGR, syngrasp index",
                      table(["grasp", "nc", "default frame", "--compat syngrasp"], extra["examples"])))
@@ -338,6 +344,9 @@ def main() -> None:
     if args.update_readme and args.quick:
         ap.error("--update-readme: the README's figures come from the full mode")
     data, quick = Path(args.data), args.quick
+    write_maps = args.update_readme
+    if write_maps:
+        FIGURES.mkdir(parents=True, exist_ok=True)
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
     t_start = time.perf_counter()
@@ -426,12 +435,27 @@ def main() -> None:
                                    f"{at(b['pgr_pose_var'])}, {b['pgr_pose_var']['pgr']:.2f}, {b['pgr_pose_var']['pos_var_mm']:.2f}, "
                                    f"{b['pgr_pose_var']['rot_var_rad']:.2f}"])
 
-    # the pose grid with Monte Carlo pose noise (issue 13's goal: 56 cells x 200 samples, BF, <= 60 s)
+    # the pose grid with Monte Carlo pose noise, both frames: do PGR, PGRPoseVar and the
+    # success probability pick the same pose? (full mode, --update-readme: the maps too)
     samples = 10 if quick else 200
-    cfg_n = grid_cfg.model_copy(update={"noise": NoiseSpec(samples=samples, seed=1)})
-    grid, wall = timed(lambda: grid_table(cfg_n, grid_hand, threads=THREADS))
-    extra["wall"].append([f"cube60.yaml grid with pose noise, {samples} samples per cell (as shipped)",
-                          f"{grid.num_rows} cells", THREADS, fmt(wall)])
+    extra["criteria"] = []
+    for frame, compat in (("syngrasp (as shipped)", "syngrasp"), ("none", None)):
+        cfg_n = grid_cfg.model_copy(update={"noise": NoiseSpec(samples=samples, seed=1), "compat": compat})
+        grid, wall = timed(lambda: grid_table(cfg_n, grid_hand, threads=THREADS))
+        extra["wall"].append([f"cube60.yaml grid with pose noise, {samples} samples per cell, --compat {compat or 'none'}",
+                              f"{grid.num_rows} cells", THREADS, fmt(wall)])
+        b = best_rows(grid)
+        at = lambda r: f"({r['x_mm']:g}, {r['y_mm']:g})"  # noqa: E731
+        picks = [at(b[c]) for c in ("pgr", "pgr_pose_var", "p_success")]
+        s = b["p_success"]
+        extra["criteria"].append([frame, f"{grid.num_rows}", samples, f"{picks[0]}, {b['pgr']['pgr']:.2f}", f"{picks[1]}, {b['pgr_pose_var']['pgr_pose_var']:.1f}",
+                                  f"{picks[2]}, {s['p_success']:.3f} [{s['p_success_lo']:.3f}, {s['p_success_hi']:.3f}]",
+                                  "all three" if len(set(picks)) == 1 else ("PGRPoseVar = success" if picks[1] == picks[2] else "no")])
+        if write_maps:
+            from pgr_cli.plots import _pyplot, heatmap
+
+            for col, title in (("p_success", "success probability P(PGR ≥ PGR₀ − ψ)"), ("pgr_pose_var", "PGRPoseVar")):
+                heatmap(_pyplot(), grid, col, f"{title}, --compat {compat or 'none'}", "", str(FIGURES / f"cube60_{col}_{compat or 'none'}.png"))
 
     # the shipped examples: BF in both frames, and the whole pgr_cli.evaluate of the file
     examples = pq.read_table(EXAMPLES)

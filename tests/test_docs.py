@@ -74,3 +74,11 @@ def test_no_core_file_is_over_400_lines_and_no_module_calls_back() -> None:
     uses = {p.stem: set(re.findall(r"^use (?:super|crate::objective)::(\w+)", p.read_text(), flags=re.M)) for p in objective.glob("*.rs")}
     assert "syngrasp" not in uses["margin"] and "margin" not in uses["syngrasp"]
     assert not ({"syngrasp", "margin", "index"} & uses["conic"]) and not ({"syngrasp", "margin", "conic"} & uses["index"])
+
+
+def test_every_image_the_readme_shows_exists() -> None:
+    readme = (REPO / "README.md").read_text()
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme)
+    assert images, "the README shows the pose-noise maps"
+    missing = [p for p in images if not (REPO / p).is_file()]
+    assert not missing, f"regenerate with python benchmarks/run.py --update-readme: {missing}"

@@ -143,3 +143,80 @@ def test_bad_noise_is_one_line(tmp_path: Path, noise: str, key: str) -> None:
     proc = run_pgr("posegrid", _config(tmp_path, noise), "-o", out)
     assert_one_error_line(proc.returncode, proc.stderr, "grid.yaml", key)
     assert not out.exists()
+
+
+# --- single poses: pgr grasp with a noise section ---------------------------------------------
+
+POSES = ("poses:\n  - {id: a, center: [71, -5, 30.5]}\n  - {id: b, center: [83, -5, 30.5], rpy_deg: [0, 0, 4]}\n"
+         "  - {id: c, center: [70, -5, 35], object: {type: cylinder, radius: 30, height: 80}}\n")
+
+
+def _grasp_config(tmp_path: Path, noise: str | None, extra: str = "compat: syngrasp\n") -> Path:
+    path = tmp_path / "poses.yaml"
+    body = f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\n" + POSES + extra
+    path.write_text(body + (f"noise: {noise}\n" if noise else ""))
+    return path
+
+
+def test_pgr_grasp_scores_single_poses_under_noise_as_a_grid_does(tmp_path: Path) -> None:
+    """Pose k's draws are keyed by k, as grid cell k's: pose a (k = 0) equals the one-cell grid
+    at its centre, and b equals cell 1 of a two-cell grid once its yaw is the grid's; the nominal
+    PGR is the BF evaluation of the grasp file written beside it; threads do not matter."""
+    cfg = _grasp_config(tmp_path, "{samples: 25, seed: 5, pos_sigma_mm: [2, 2, 0], rot_sigma_deg: [0.5, 0.5, 1], psi: 3}")
+    out = tmp_path / "g.parquet"
+    proc = run_pgr("grasp", cfg, "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    assert "Pose noise: 25 samples" in proc.stdout
+    stats = pq.read_table(tmp_path / "g_noise.parquet")
+    assert stats["grasp_id"].to_pylist() == ["a", "b", "c"] and stats["yaw_deg"].to_pylist() == [0, 4, 0]
+    noise = _noise(samples=25, seed=5)
+    cell = _grid(noise, centers=CELLS[:1])
+    row = stats.to_pylist()[0]
+    assert row["pgr"] == cell["pgr"][0]
+    for c in NOISE_COLUMNS:
+        assert row[c] == pytest.approx(cell[c][0], rel=0, abs=0, nan_ok=True), c
+    hand = load_hand(VIZZY)
+    turned = _core.posegrid(hand.core(), {**CUBE, "rpy": [0.0, 0.0, math.radians(4)]}, CELLS, hand.closing_core(),
+                            {"method": "per_side", "kmax": 1}, "bf", noise=noise, compat=True)
+    row = stats.to_pylist()[1]
+    assert [row[c] for c in ("pgr", *NOISE_COLUMNS)] == pytest.approx([turned[c][1] for c in ("pgr", *NOISE_COLUMNS)], rel=0, abs=0, nan_ok=True)
+    res = tmp_path / "r.parquet"
+    assert run_pgr("evaluate", out, "-H", "bf", "--compat", "syngrasp", "-o", res).returncode == 0
+    assert pq.read_table(res)["pgr"].to_pylist() == stats["pgr"].to_pylist()
+    again = tmp_path / "g1.parquet"
+    assert run_pgr("grasp", cfg, "-o", again, "--threads", "1", "--noise-output", tmp_path / "n1.parquet").returncode == 0
+    one = pq.read_table(tmp_path / "n1.parquet")
+    for c in stats.column_names:
+        assert one[c].to_pylist() == pytest.approx(stats[c].to_pylist(), rel=0, abs=0, nan_ok=True) if c not in ("grasp_id", "best_states") \
+            else one[c].to_pylist() == stats[c].to_pylist()
+    # without noise: the grasp file alone; --noise turns the defaults on
+    plain = _grasp_config(tmp_path, None)
+    assert run_pgr("grasp", plain, "-o", tmp_path / "p.parquet").returncode == 0
+    assert not (tmp_path / "p_noise.parquet").exists()
+    assert run_pgr("grasp", plain, "-o", tmp_path / "d.parquet", "--noise").returncode == 0
+    assert pq.read_table(tmp_path / "d_noise.parquet").num_rows == 3
+
+
+@pytest.mark.parametrize("noise, extra, key", [
+    ("{samples: 0}", "", "samples"),
+    ("{pos_sigma_mm: [-1, 0, 0]}", "", "pos_sigma_mm"),
+    ("{seed: 1.5}", "", "seed"),
+    ("{samples: 5}", "heuristic: nosuch.yaml\n", "heuristic"),
+    ("{samples: 5}", "objective: best\n", "objective"),
+])
+def test_bad_pose_noise_is_one_line_and_writes_nothing(tmp_path: Path, noise: str, extra: str, key: str) -> None:
+    out = tmp_path / "g.parquet"
+    proc = run_pgr("grasp", _grasp_config(tmp_path, noise, extra), "-o", out)
+    assert_one_error_line(proc.returncode, proc.stderr, "poses.yaml", key)
+    assert not out.exists() and not (tmp_path / "g_noise.parquet").exists()
+
+
+def test_noise_needs_poses(tmp_path: Path) -> None:
+    path = tmp_path / "cg.yaml"
+    path.write_text(f"hand: {VIZZY}\ncontact_grasps:\n  - {{id: t, contacts: [[1, 3, 0.5], [2, 3, 0.5], [3, 3, 0.5]]}}\nnoise: {{samples: 3}}\n")
+    proc = run_pgr("grasp", path, "-o", tmp_path / "g.parquet")
+    assert_one_error_line(proc.returncode, proc.stderr, "cg.yaml", "noise")
+    path.write_text(f"hand: {VIZZY}\ncontact_grasps:\n  - {{id: t, contacts: [[1, 3, 0.5], [2, 3, 0.5], [3, 3, 0.5]]}}\n")
+    proc = run_pgr("grasp", path, "-o", tmp_path / "g.parquet", "--noise")
+    assert_one_error_line(proc.returncode, proc.stderr, "cg.yaml", "--noise")
+    assert not (tmp_path / "g.parquet").exists()

@@ -347,8 +347,7 @@ class _GridRequired(TypedDict):
     pgr_pose_var: F64
     seconds: F64
 
-class GridColumns(_GridRequired, total=False):
-    # with ``noise``
+class NoiseColumns(TypedDict):
     noise_pgr_mean: F64
     noise_pgr_q05: F64
     noise_pgr_q50: F64
@@ -359,6 +358,14 @@ class GridColumns(_GridRequired, total=False):
     p_hold: F64
     p_hold_lo: F64
     p_hold_hi: F64
+
+class GridColumns(_GridRequired, NoiseColumns, total=False):
+    pass  # the NoiseColumns only with ``noise``
+
+class PoseNoiseColumns(NoiseColumns):
+    pgr: F64  # of the nominal pose
+    best_states: list[str]
+    n_contacts: I64
 
 def posegrid(
     hand: HandDict,
@@ -378,3 +385,20 @@ def posegrid(
     at its ``rpy``; cells in parallel. Returns the GRID columns (``pgr_cli.posegrid.GRID_COLUMNS``).
     ``progress(done, total)`` counts cells, about every 0.1 s. A pose whose set exceeds
     ``max_combinations`` raises CombinationLimitError (index = the cell)."""
+
+def pose_noise(
+    hand: HandDict,
+    objects: Sequence[ObjectDict],
+    noise: NoiseDict,
+    closing: ClosingDict | None = None,
+    heuristic: Heuristic | Literal["learned"] = "bf",
+    *,
+    patterns: Sequence[Pattern] | None = None,
+    weight: WeightDict | None = None,
+    progress: Progress | None = None,
+    **options: Unpack[PosegridOptions],
+) -> PoseNoiseColumns:
+    """Single poses under Monte Carlo noise (``pgr grasp`` with ``noise``): each object (shape,
+    ``center``, ``rpy`` rad) grasped and scored, and ``noise["samples"]`` perturbed poses of it
+    (the draws of pose k keyed by (seed, k), as grid cell k) grasped anew and scored; poses in
+    parallel. ``progress`` counts poses; CombinationLimitError's index is the pose."""

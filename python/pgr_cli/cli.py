@@ -15,7 +15,7 @@ from typing import Annotated, Any, Callable, Optional
 import typer
 
 from . import vocabulary
-from .console import Summary, WarningFormatter, error_line, progress_bar, stderr_console, stdout_console
+from .console import Summary, WarningFormatter, error_line, print_pose_noise, progress_bar, stderr_console, stdout_console
 from .errors import InputError, PgrError, Stopped, catch_stop_signals, report_stop, restore_signals
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
@@ -331,18 +331,45 @@ def grasp_cmd(
     max_poses: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse configs with more poses (or contact grasps)")
     ] = DEFAULT_MAX_POSES,
+    noise: Annotated[bool, typer.Option("--noise", help="also score each pose under Monte Carlo pose noise (the config's noise section, else its defaults)")] = False,
+    noise_output: Annotated[
+        Optional[Path], typer.Option("--noise-output", help="the pose-noise table (Parquet); default <output stem>_noise.parquet beside it")
+    ] = None,
+    threads: Annotated[int, typer.Option(help="worker threads of the noise study, 0 = all cores")] = 0,
 ) -> None:
-    """Close the hand on the object at each pose of CONFIG; write the grasps (grasp schema)."""
-    from .config import load_grasp_config
-    from .io import atomic_write_table
+    """Close the hand on the object at each pose of CONFIG; write the grasps (grasp schema).
+    With noise, also each pose's PGR under Monte Carlo pose noise (a second table)."""
+    from .config import NoiseSpec, load_grasp_config
+    from .io import atomic_output, atomic_write_table
     from .paths import check_output
-    from .posegrid import grasp_table
+    from .posegrid import grasp_table, pose_noise_table
 
     cfg, hand = load_grasp_config(config)
+    if noise and cfg.noise is None:
+        if cfg.poses is None:
+            raise cfg.error(("contact_grasps",), "--noise perturbs object poses: it needs 'poses', not 'contact_grasps'")
+        cfg = cfg.model_copy(update={"noise": NoiseSpec()})
     check_output(output, cfg.inputs())
+    noise_out = None
+    if cfg.noise is not None:
+        noise_out = noise_output if noise_output is not None else output.with_name(f"{output.stem}_noise.parquet")
+        check_output(noise_out, {**cfg.inputs(), output: "the -o output"}, "--noise-output")
     table = grasp_table(cfg, hand, max_poses)
-    atomic_write_table(table, output)
-    stdout_console().print(f"wrote {table.num_rows} grasps to {output}")
+    console = stdout_console()
+    if noise_out is None:
+        atomic_write_table(table, output)
+        console.print(f"wrote {table.num_rows} grasps to {output}")
+        return
+    with progress_bar(stderr_console()) as bar:
+        task = bar.add_task("noisy poses", total=None)
+        stats = pose_noise_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total))
+    with atomic_output(output) as tmp:  # both files or neither
+        import pyarrow.parquet as pq
+
+        pq.write_table(table, tmp)
+        atomic_write_table(stats, noise_out)
+    print_pose_noise(stats, cfg, console)
+    console.print(f"wrote {table.num_rows} grasps to {output} and their noise statistics to {noise_out}")
 
 
 @_command("posegrid")

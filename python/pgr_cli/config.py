@@ -123,28 +123,6 @@ def _check_limit(cfg: "_Common", loc: tuple, count: int | float, limit: int, wha
         raise cfg.error(loc, f"{what.format(_shown(count))}, over {option} {limit:,}; raise the option to run it")
 
 
-class GraspConfig(_Common):
-    """``pgr grasp``: either ``poses`` of the object (the hand closes on it, SPEC §8) or
-    ``contact_grasps`` given by their contacts (SPEC §11) with the hand at ``motors``."""
-
-    poses: Optional[list[PoseSpec]] = Field(None, min_length=1)
-    contact_grasps: Optional[list[ContactGraspSpec]] = Field(None, min_length=1)
-    motors: Optional[list[float]] = Field(None, description="hand pose of contact_grasps; default the closing start, else zeros")
-
-    @model_validator(mode="after")
-    def _one_kind(self) -> "GraspConfig":
-        if (self.poses is None) == (self.contact_grasps is None):
-            raise ValueError("give either 'poses' (hand closing on the object) or 'contact_grasps' (explicit contacts)")
-        if self.poses is not None and self.object is None and any(p.object is None for p in self.poses):
-            raise ValueError("'poses' need an 'object' (at the top or in every pose)")
-        return self
-
-    def check_limits(self, max_poses: int = DEFAULT_MAX_POSES) -> None:
-        """Refuse more than ``max_poses`` poses (or contact grasps)."""
-        key, items = ("poses", self.poses) if self.poses is not None else ("contact_grasps", self.contact_grasps)
-        _check_limit(self, (key,), len(items or ()), max_poses, f"{{}} {key.replace('_', ' ')}", "--max-poses")
-
-
 class RangeSpec(Strict):
     start: float
     stop: float
@@ -223,20 +201,17 @@ class NoiseSpec(Strict):
         return v
 
 
-class PosegridConfig(_Common):
-    object: ObjectSpec
-    grid: GridSpec
-    grasp_type: Literal["power", "precision"] = "power"
-    variation: VariationSpec = VariationSpec()
+class _Scored(_Common):
+    """What scores the executed poses: the heuristic, objective and frame, and the noise."""
+
     heuristic: Union[Heuristic, str] = Field("bf", description="bf, h1..h4, or a heuristic file of pgr learn (relative to this file)")
     objective: Objective = "syngrasp"
     compat: Optional[Literal["syngrasp"]] = None
-    plot_cell: Optional[tuple[float, float]] = Field(None, description="(x, y) of the 3D picture; default: best PGRPoseVar")
     noise: Optional[NoiseSpec] = None
     _learned: Any = PrivateAttr(None)  # the LearnedHeuristic of a heuristic file
 
     def heuristic_core(self) -> dict[str, Any]:
-        """The heuristic arguments of ``_core.posegrid``: a name, or "learned" and its patterns."""
+        """The heuristic arguments of the core's calls: a name, or "learned" and its patterns."""
         if self._learned is None or self.heuristic in HEURISTICS:  # (-H on the command line wins)
             return {"heuristic": self.heuristic}
         return {"heuristic": "learned", "patterns": list(self._learned.patterns)}
@@ -247,13 +222,27 @@ class PosegridConfig(_Common):
             files[self._learned.path] = "the heuristic file"
         return files
 
+    def default_psi(self) -> float:
+        return VariationSpec().value("psi")
+
     def noise_core(self) -> dict[str, Any] | None:
-        """The noise dict of ``_core.posegrid`` (rad), None without a ``noise`` section."""
+        """The noise dict of the core's calls (rad), None without a ``noise`` section."""
         n = self.noise
         if n is None:
             return None
         return {"pos_sigma_mm": list(n.pos_sigma_mm), "rot_sigma": [math.radians(v) for v in n.rot_sigma_deg],
-                "samples": n.samples, "seed": n.seed, "psi": n.psi if n.psi is not None else self.variation.value("psi")}
+                "samples": n.samples, "seed": n.seed, "psi": n.psi if n.psi is not None else self.default_psi()}
+
+
+class PosegridConfig(_Scored):
+    object: ObjectSpec
+    grid: GridSpec
+    grasp_type: Literal["power", "precision"] = "power"
+    variation: VariationSpec = VariationSpec()
+    plot_cell: Optional[tuple[float, float]] = Field(None, description="(x, y) of the 3D picture; default: best PGRPoseVar")
+
+    def default_psi(self) -> float:
+        return self.variation.value("psi")
 
     def n_cells(self) -> int | float:
         return self.grid.x.count() * self.grid.y.count()
@@ -286,6 +275,32 @@ class PosegridConfig(_Common):
         return out
 
 
+class GraspConfig(_Scored):
+    """``pgr grasp``: either ``poses`` of the object (the hand closes on it, SPEC §8) or
+    ``contact_grasps`` given by their contacts (SPEC §11) with the hand at ``motors``. With
+    ``noise``, each pose is also scored under Monte Carlo pose noise (``heuristic``,
+    ``objective``, ``compat`` score them; ψ defaults to the variation's default)."""
+
+    poses: Optional[list[PoseSpec]] = Field(None, min_length=1)
+    contact_grasps: Optional[list[ContactGraspSpec]] = Field(None, min_length=1)
+    motors: Optional[list[float]] = Field(None, description="hand pose of contact_grasps; default the closing start, else zeros")
+
+    @model_validator(mode="after")
+    def _one_kind(self) -> "GraspConfig":
+        if (self.poses is None) == (self.contact_grasps is None):
+            raise ValueError("give either 'poses' (hand closing on the object) or 'contact_grasps' (explicit contacts)")
+        if self.poses is not None and self.object is None and any(p.object is None for p in self.poses):
+            raise ValueError("'poses' need an 'object' (at the top or in every pose)")
+        if self.noise is not None and self.poses is None:
+            raise ValueError("'noise' perturbs object poses: it needs 'poses', not 'contact_grasps'")
+        return self
+
+    def check_limits(self, max_poses: int = DEFAULT_MAX_POSES) -> None:
+        """Refuse more than ``max_poses`` poses (or contact grasps)."""
+        key, items = ("poses", self.poses) if self.poses is not None else ("contact_grasps", self.contact_grasps)
+        _check_limit(self, (key,), len(items or ()), max_poses, f"{{}} {key.replace('_', ' ')}", "--max-poses")
+
+
 def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
     cfg, lines = validate_file(model, path)
     cfg._file, cfg._lines = os.fspath(path), lines
@@ -303,11 +318,14 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
 
 
 def load_grasp_config(path: str | os.PathLike[str]) -> tuple[GraspConfig, HandSpec]:
-    return _with_hand(GraspConfig, path)
+    return _with_learned(*_with_hand(GraspConfig, path), path)
 
 
 def load_posegrid_config(path: str | os.PathLike[str]) -> tuple[PosegridConfig, HandSpec]:
-    cfg, hand = _with_hand(PosegridConfig, path)
+    return _with_learned(*_with_hand(PosegridConfig, path), path)
+
+
+def _with_learned(cfg: Any, hand: HandSpec, path: str | os.PathLike[str]) -> tuple[Any, HandSpec]:
     if cfg.heuristic not in HEURISTICS:  # a learned heuristic's file (pgr learn)
         from .learn import load_heuristic
 

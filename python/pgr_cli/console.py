@@ -163,3 +163,19 @@ def print_learned(learned, results, coverage: float, budget: float | None, secon
     m = mean_figures(learned.folds)
     table.add_row("mean", str(m["grasps"]), num(m["covered_pct"], 1), num(m["equal_pct"], 1), num(m["mean_error_pct"]), num(m["combination_pct"]))
     console.print(table)
+
+
+def print_pose_noise(stats, cfg, console) -> None:
+    """What ``pgr grasp`` prints with noise: per pose, PGR0 and the statistics of its noisy poses."""
+    from rich.table import Table
+
+    n = cfg.noise
+    table = Table(title=f"Pose noise: {n.samples} samples per pose, σ {tuple(n.pos_sigma_mm)} mm, {tuple(n.rot_sigma_deg)} deg, seed {n.seed}")
+    for name in ("pose", "nc", "PGR", "mean", "q05", "q50", "q95", "P(success) [95 %]", "P(PGR > 0) [95 %]"):
+        table.add_column(name, justify="right")
+    num = lambda x: "nan" if x is None or x != x else f"{x:.4g}"  # noqa: E731
+    ci = lambda p, lo, hi: "nan" if p is None or p != p else f"{p:.3f} [{lo:.3f}, {hi:.3f}]"  # noqa: E731
+    for r in stats.to_pylist():
+        table.add_row(r["grasp_id"], str(r["n_contacts"]), num(r["pgr"]), num(r["noise_pgr_mean"]), num(r["noise_pgr_q05"]), num(r["noise_pgr_q50"]),
+                      num(r["noise_pgr_q95"]), ci(r["p_success"], r["p_success_lo"], r["p_success_hi"]), ci(r["p_hold"], r["p_hold_lo"], r["p_hold_hi"]))
+    console.print(table)

@@ -216,7 +216,7 @@ GRID_PLOT_FILES = ("pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", 
 NOISE_PLOT_FILE = "p_success.png"  # with pose noise
 
 
-def _heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> None:
+def heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> None:
     xs, ys = np.unique(grid["x_mm"].to_numpy()), np.unique(grid["y_mm"].to_numpy())
     z = np.full((len(ys), len(xs)), np.nan)
     for x, y, v in zip(grid["x_mm"].to_numpy(), grid["y_mm"].to_numpy(), grid[col].to_numpy()):
@@ -310,10 +310,10 @@ def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tu
     specs = (("pgr_pose_var", "PGRPoseVar", "mm rad"), ("pgr", "PGR", ""), ("pos_var_mm", "position variation", "mm"),
              ("rot_var_rad", "rotation variation", "rad"))
     for (col, title, unit), path in zip(specs, paths):
-        _heatmap(plt, grid, col, title, unit, path)
+        heatmap(plt, grid, col, title, unit, path)
     if grid["p_success"].null_count < grid.num_rows:  # pose noise: the success probability too
         path = os.path.join(folder, NOISE_PLOT_FILE)
-        _heatmap(plt, grid, "p_success", "success probability P(PGR ≥ PGR₀ − ψ)", "", path)
+        heatmap(plt, grid, "p_success", "success probability P(PGR ≥ PGR₀ − ψ)", "", path)
         paths.insert(len(specs), path)
     names, obj, run, title = picture
     grasp_picture(plt, names, obj, run, title, paths[-1])

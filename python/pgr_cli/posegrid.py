@@ -52,6 +52,23 @@ GRID_COLUMNS: tuple[Column, ...] = (
     Column("p_hold_hi", _F64, False, "", "", "95 % Wilson interval of p_hold, high end"),
 )
 GRID_SCHEMA = pa.schema([c.field() for c in GRID_COLUMNS])
+NOISE_COLUMNS = tuple(c for c in GRID_COLUMNS if c.name.startswith(("noise_", "p_")))
+
+# pgr grasp with a noise section: one row per pose
+POSE_NOISE_COLUMNS: tuple[Column, ...] = (
+    Column("grasp_id", pa.string(), True, "", "", "the pose's id"),
+    Column("x_mm", _F64, True, "", "mm", "object centre x"),
+    Column("y_mm", _F64, True, "", "mm", "object centre y"),
+    Column("z_mm", _F64, True, "", "mm", "object centre z"),
+    Column("roll_deg", _F64, True, "", "deg", "object roll"),
+    Column("pitch_deg", _F64, True, "", "deg", "object pitch"),
+    Column("yaw_deg", _F64, True, "", "deg", "object yaw"),
+    Column("n_contacts", pa.int64(), True, "", "", "contacts of the grasp executed at the pose"),
+    Column("pgr", _F64, True, "", "", "PGR of that grasp (PGR0)"),
+    Column("best_states", pa.string(), True, "", "", "arg-max combination"),
+    *(Column(c.name, c.type, True, c.shape, c.unit, c.doc) for c in NOISE_COLUMNS),
+)
+POSE_NOISE_SCHEMA = pa.schema([c.field() for c in POSE_NOISE_COLUMNS])
 
 
 def _mat(a: np.ndarray) -> list:
@@ -186,6 +203,36 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
             hand.name, obj.type, *pose.center, *pose.rpy_deg)
         rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, nq, len(hand.motors), cfg, src)))
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
+
+
+def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0,
+                     progress: Optional[Callable[[int, int], None]] = None) -> pa.Table:
+    """The poses of a ``pgr grasp`` config with a ``noise`` section, scored nominally and under
+    Monte Carlo pose noise (POSE_NOISE_COLUMNS, one row per pose)."""
+    assert cfg.poses is not None and cfg.noise is not None
+    objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
+    with core_errors(cfg, hand, objects=("poses",)):
+        cols = _core.pose_noise(
+            hand.core(),
+            objects,
+            cfg.noise_core(),
+            hand.closing_core(cfg.reference_quirks),
+            **cfg.heuristic_core(),
+            weight=cfg.weight_core(),
+            objective=cfg.objective,
+            compat=cfg.compat is not None,
+            mu=cfg.mu,
+            fmin=cfg.fmin,
+            fmax=cfg.fmax,
+            threads=threads,
+            progress=progress,
+        )
+    poses = {"grasp_id": [p.id for p in cfg.poses]}
+    for k, axis in enumerate(("x_mm", "y_mm", "z_mm")):
+        poses[axis] = [p.center[k] for p in cfg.poses]
+    for k, axis in enumerate(("roll_deg", "pitch_deg", "yaw_deg")):
+        poses[axis] = [p.rpy_deg[k] for p in cfg.poses]
+    return pa.table({c.name: poses.get(c.name, cols.get(c.name)) for c in POSE_NOISE_COLUMNS}, schema=POSE_NOISE_SCHEMA)
 
 
 def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,

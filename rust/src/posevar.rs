@@ -342,3 +342,48 @@ impl Study {
         Ok(out)
     }
 }
+
+/// One pose of `pgr grasp` under Monte Carlo noise: the object's shape, centre and orientation.
+#[derive(Clone, Copy, Debug)]
+pub struct NoisyPose {
+    pub shape: Shape,
+    pub center: [f64; 3],
+    pub rpy: [f64; 3],
+}
+
+impl Study {
+    /// Each pose grasped and scored, with the statistics of its noisy poses (the draws of pose
+    /// k keyed by k, as a grid's cell k), parallel over poses. The study's own shape and
+    /// orientation are replaced by each pose's; `control.done` counts finished poses.
+    pub fn noisy_poses(&self, noise: &Noise, poses: &[NoisyPose], control: &Control) -> Result<Vec<(PoseScore, NoiseStats)>, GridError> {
+        control.add_total(poses.len() as u64);
+        let out: Vec<Result<(PoseScore, NoiseStats), ScoreError>> = poses
+            .par_iter()
+            .enumerate()
+            .map(|(k, p)| {
+                let study = Study { shape: p.shape, rpy: p.rpy, ..self.clone() };
+                let r = study.score(p.center, [0.0; 3], control).and_then(|s| {
+                    let stats = study.noise_stats(noise, k as u64, p.center, s.pgr, control)?;
+                    Ok((s, stats))
+                });
+                if let Err(ScoreError::Limit { .. }) = r {
+                    control.stop();
+                }
+                control.add_done(1);
+                r
+            })
+            .collect();
+        let mut cells = Vec::with_capacity(out.len());
+        for (k, r) in out.into_iter().enumerate() {
+            match r {
+                Ok(c) => cells.push(c),
+                Err(ScoreError::Limit { heuristic, count, limit }) => return Err(GridError::Limit { cell: k, heuristic, count, limit }),
+                Err(ScoreError::Cancelled) => return Err(GridError::Cancelled),
+            }
+        }
+        if control.cancelled() {
+            return Err(GridError::Cancelled);
+        }
+        Ok(cells)
+    }
+}

@@ -3,9 +3,9 @@
 //! (`posegrid`). Every grasp these produce has passed [`Grasp::new`], the validator of
 //! `pgr evaluate`, so what they write `evaluate` accepts.
 
-use super::convert::{self, int_vector, matrix, matrix_cols, vector};
-use super::options::{self, call_options};
-use super::errors::{input_error, limit_error, located};
+use super::convert::{self, int_vector, matrix_cols, vector};
+use super::options;
+use super::errors::{input_error, located};
 use super::run::{guarded, run_interruptible};
 use crate::control::Control;
 use crate::error::{FieldError, Input};
@@ -13,7 +13,6 @@ use crate::execution::{self, Execution, Label};
 use crate::grasp::{Array2, Grasp, GraspParts, DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU};
 use crate::kinematics;
 use crate::load::load_grasp;
-use crate::posevar::{Cell, GridError, Study};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -215,93 +214,10 @@ fn contact_grasps<'py>(
     })
 }
 
-/// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
-#[pyfunction]
-#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, progress = None, **options))]
-#[allow(clippy::too_many_arguments)]
-fn posegrid<'py>(
-    py: Python<'py>,
-    hand: &Bound<'py, PyAny>,
-    object: &Bound<'py, PyAny>,
-    centers: &Bound<'py, PyAny>,
-    closing: Option<Bound<'py, PyAny>>,
-    variation: Option<Bound<'py, PyAny>>,
-    heuristic: &str,
-    patterns: super::evaluate::PatternArg,
-    weight: Option<Bound<'py, PyAny>>,
-    noise: Option<Bound<'py, PyAny>>,
-    progress: Option<Bound<'py, PyAny>>,
-    options: Option<&Bound<'py, PyDict>>,
-) -> PyResult<Bound<'py, PyDict>> {
-    guarded(|| {
-        let weight = options::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
-        let noise = options::noise(noise.as_ref()).map_err(located(py, Input::Noise))?;
-        let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
-        let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
-        let h = hs[0];
-        let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
-        let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
-        let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
-        let rpy = convert::three(od, "rpy", [0.0; 3]).map_err(located(py, Input::Object(0)))?;
-        let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
-        let variation = convert::variation(variation.as_ref()).map_err(located(py, Input::Variation))?;
-        let c = matrix(centers, "centers").map_err(located(py, Input::Centers))?;
-        if c.cols != 3 && !c.data.is_empty() {
-            return Err(input_error(py, FieldError::new("centers", "must be n x 3").of(Input::Centers)));
-        }
-        let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
-        let b = opts.bounds;
-        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, patterns, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight, noise };
-        study.validate().map_err(located(py, Input::Options))?;
-        let control = Control::default();
-        let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid(&cs, c))?.map_err(|e| match e {
-            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
-            GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
-        })?;
-        grid_dict(py, &cells)
-    })
-}
-
-fn grid_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    let col = |f: &dyn Fn(&Cell) -> f64| PyArray1::from_iter(py, cells.iter().map(f));
-    out.set_item("x_mm", col(&|c| c.center[0]))?;
-    out.set_item("y_mm", col(&|c| c.center[1]))?;
-    out.set_item("z_mm", col(&|c| c.center[2]))?;
-    out.set_item("n_contacts", PyArray1::from_iter(py, cells.iter().map(|c| c.score.n_contacts as i64)))?;
-    out.set_item("pgr", col(&|c| c.score.pgr))?;
-    out.set_item("best_states", cells.iter().map(|c| c.score.best_states.clone()).collect::<Vec<_>>())?;
-    out.set_item("pos_var_x_mm", col(&|c| c.pos_var[0]))?;
-    out.set_item("pos_var_y_mm", col(&|c| c.pos_var[1]))?;
-    out.set_item("pos_var_z_mm", col(&|c| c.pos_var[2]))?;
-    out.set_item("pos_var_mm", col(&|c| c.pos_var_norm))?;
-    out.set_item("roll_var_rad", col(&|c| c.rot_var[0]))?;
-    out.set_item("pitch_var_rad", col(&|c| c.rot_var[1]))?;
-    out.set_item("yaw_var_rad", col(&|c| c.rot_var[2]))?;
-    out.set_item("rot_var_rad", col(&|c| c.rot_var_norm))?;
-    out.set_item("pgr_pose_var", col(&|c| c.pgr_pose_var))?;
-    if cells.iter().any(|c| c.noise.is_some()) {
-        let nz = |f: &dyn Fn(&crate::noise::NoiseStats) -> f64| col(&|c: &Cell| c.noise.as_ref().map_or(f64::NAN, f));
-        out.set_item("noise_pgr_mean", nz(&|n| n.mean))?;
-        out.set_item("noise_pgr_q05", nz(&|n| n.q05))?;
-        out.set_item("noise_pgr_q50", nz(&|n| n.q50))?;
-        out.set_item("noise_pgr_q95", nz(&|n| n.q95))?;
-        out.set_item("p_success", nz(&|n| n.p_success))?;
-        out.set_item("p_success_lo", nz(&|n| n.p_success_ci.0))?;
-        out.set_item("p_success_hi", nz(&|n| n.p_success_ci.1))?;
-        out.set_item("p_hold", nz(&|n| n.p_hold))?;
-        out.set_item("p_hold_lo", nz(&|n| n.p_hold_ci.0))?;
-        out.set_item("p_hold_hi", nz(&|n| n.p_hold_ci.1))?;
-    }
-    out.set_item("seconds", col(&|c| c.seconds))?;
-    Ok(out)
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(link_points, m)?)?;
     m.add_function(wrap_pyfunction!(hand_jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(execute_grasps, m)?)?;
     m.add_function(wrap_pyfunction!(contact_grasps, m)?)?;
-    m.add_function(wrap_pyfunction!(posegrid, m)?)?;
     Ok(())
 }

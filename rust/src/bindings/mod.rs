@@ -6,13 +6,14 @@
 //! * [`convert`] — arrays, grasp / hand / object dicts → crate types;
 //! * [`options`] — the calls' options: scoring options, budget, load, `--max-mass`, noise;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
-//! * [`evaluate`], [`execution`], [`sets`], [`vocabulary`] — the functions of `_core`.
+//! * [`evaluate`], [`execution`], [`posegrid`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
 mod convert;
 mod errors;
 mod evaluate;
 mod execution;
 mod options;
+mod posegrid;
 mod run;
 mod sets;
 mod vocabulary;
@@ -25,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     evaluate::register(m)?;
     execution::register(m)?;
+    posegrid::register(m)?;
     sets::register(m)?;
     vocabulary::register(m)?;
     Ok(())
