@@ -225,6 +225,11 @@ class _Scored(_Common):
     def default_psi(self) -> float:
         return VariationSpec().value("psi")
 
+    def scoring_core(self) -> dict[str, Any]:
+        """The keyword arguments of ``_core.posegrid`` / ``_core.pose_noise`` that score the poses."""
+        return {**self.heuristic_core(), "weight": self.weight_core(), "objective": self.objective, "compat": self.compat is not None,
+                "mu": self.mu, "fmin": self.fmin, "fmax": self.fmax}
+
     def noise_core(self) -> dict[str, Any] | None:
         """The noise dict of the core's calls (rad), None without a ``noise`` section."""
         n = self.noise
