@@ -270,13 +270,15 @@ def _edited(tmp_path: Path, source: Path, edit) -> Path:
 
 
 @pytest.mark.parametrize("case, needle", [("budget0", "--budget"), ("budget2", "--budget"), ("folds1", "--folds"), ("folds999", "--folds"),
-                                          ("budget_rows", "--budget"), ("short_profile", "pattern_pgr")])
+                                          ("folds-3", "--folds"), ("seed", "--seed"), ("budget_rows", "--budget"), ("short_profile", "pattern_pgr")])
 def test_learn_refuses(profiled, tmp_path: Path, pgr, case: str, needle: str) -> None:
     src, args = profiled["none"], []
     if case.startswith("budget") and case != "budget_rows":
         args = ["--budget", "0" if case == "budget0" else "2"]
     elif case.startswith("folds"):
         args = ["--folds", case[5:]]
+    elif case == "seed":
+        args = ["--seed", "-1"]
     elif case == "budget_rows":
         src = _edited(tmp_path, src, lambda t: t.set_column(t.column_names.index("exhaustive"), "exhaustive", pa.array([False] * t.num_rows)))
     else:

@@ -269,8 +269,6 @@ def learn_cmd(
 
     if not 0 < coverage <= 1:
         raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
-    if folds < 0 or folds == 1:
-        raise OptionError("--folds", f"0 (none) or at least 2, got {folds}")
     check_output(output, {results: "the results file"})
     if plots is not None:
         check_plots(plots, LEARN_PLOT_FILES, {results: "the results file", output: "the -o output"})

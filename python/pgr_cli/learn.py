@@ -407,6 +407,10 @@ def learn(
         raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
     if budget is not None and not 0 < budget <= 1:
         raise OptionError("--budget", f"a fraction of BF's combinations in (0, 1], got {budget}")
+    if not (isinstance(folds, int) and (folds == 0 or folds >= 2)):
+        raise OptionError("--folds", f"0 (none) or at least 2, got {folds}")
+    if not (isinstance(seed, int) and 0 <= seed < 2**63):
+        raise OptionError("--seed", f"an integer from 0 to 2^63 - 1, got {seed}")
     label = os.fspath(results_path)
     bf = _bf_rows(read_table(results_path), label)
     t, n_skipped = training_data(bf, label)
@@ -417,7 +421,7 @@ def learn(
     choice = choose(t, every, coverage, budget)
     freq = Counter(t.best)
     chosen = [(a, b, freq[(a, b)] / n) for a, b in choice.patterns]
-    cv = [held_out(t, test, choose(t, np.setdiff1d(every, test), coverage, budget).patterns) for test in folds_of(n, folds, seed)] if folds >= 2 else []
+    cv = [held_out(t, test, choose(t, np.setdiff1d(every, test), coverage, budget).patterns) for test in folds_of(n, folds, seed)] if folds else []
     in_sample = held_out(t, every, choice.patterns)
     curve = coverage_curve(t, every)
     document = {
