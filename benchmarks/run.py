@@ -163,18 +163,21 @@ def as_table(grasps: list[tuple[str, dict]]) -> pa.Table:
     return pa.Table.from_pylist([{"grasp_id": g, **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in d.items()}} for g, d in grasps])
 
 
-def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Path) -> tuple[object, list]:
+def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Path) -> tuple[object, list, float]:
     """``pgr evaluate -H bf --pattern-profile`` then ``pgr learn --coverage 0.9`` (5 folds) on
-    ``grasps``: the Learned result and the heuristic's core patterns (file in ``out_dir``)."""
+    ``grasps``: the Learned result, the heuristic's core patterns (file in ``out_dir``) and the
+    seconds learning took."""
     frame = "syngrasp" if compat else "none"
     results = out_dir / f"learn_bf_{frame}.parquet"
     table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf", "h4"], compat=compat,
                              threads=THREADS, pattern_profile=True)
     pq.write_table(table, results)
+    started = time.perf_counter()
     learned = learn(results, 0.9, folds=5, seed=0)
+    seconds = time.perf_counter() - started
     path = out_dir / f"learned_{frame}.yaml"
     path.write_text(heuristic_text(learned.document, path))
-    return learned, list(load_heuristic(path).patterns)
+    return learned, list(load_heuristic(path).patterns), seconds
 
 
 def leave_one_out(grasps: list[tuple[str, dict]], compat: bool) -> list[list]:
@@ -244,7 +247,8 @@ def summarise(rows: list[dict], extra: dict) -> str:
     # 3b. learned heuristics: cross-validation, in-sample time, cost per combination
     sections.append(("pgr learn on the 132 Vizzy grasps (--coverage 0.9; 5-fold cross-validation by grasp, held-out figures; time: in-sample seconds)",
                      table(["frame", "learned patterns (n1, n2)", "CV % equal", "CV mean % error", "CV combinations % of BF",
-                            "learned time / BF", "H4 % equal", "H4 mean % error", "H4 time / BF", "µs·thread per combination: learned, H4"],
+                            "learned time / BF", "H4 % equal", "H4 mean % error", "H4 time / BF", "µs·thread per combination: learned, H4",
+                            "pgr learn s (CV included)"],
                            extra["learned"])))
     sections.append(("Transfer: the heuristic learned on the 132 Vizzy grasps (3–8 contacts) on larger grasps (syngrasp index)",
                      table(["frame", "set", "grasp", "nc", "learned PGR / BF", "H4 PGR / BF", "learned time / BF", "H4 time / BF"], extra["transfer"])))
@@ -366,7 +370,7 @@ def main() -> None:
     extra["learned"], extra["transfer"] = [], []
     larger = [("synthetic", "syn10", synthetic(10))] if quick else [("drawn", g, d) for g, d in drawn]
     for compat in (True, False):
-        learned, patterns = learned_heuristic(vizzy, compat, out_dir)
+        learned, patterns, learn_seconds = learned_heuristic(vizzy, compat, out_dir)
         frame = "syngrasp" if compat else "none"
         timing = run("vizzy132", vizzy, ["bf", "learned", "h4"], compat=compat, patterns=patterns)
         if compat:
@@ -381,7 +385,8 @@ def main() -> None:
         extra["learned"].append([frame, " ".join(f"({a},{b})" for a, b, _ in learned.chosen), f"{m['equal_pct']:.1f}", f"{m['mean_error_pct']:.2f}",
                                  f"{m['combination_pct']:.1f}", pct(secs["learned"], secs["bf"]), f"{100 * equal_pgr(h4_pgr, bf_pgr).mean():.1f}",
                                  f"{percent_error(h4_pgr, bf_pgr).mean():.2f}", pct(secs["h4"], secs["bf"]),
-                                 f"{1e6 * THREADS * secs['learned'] / combos['learned']:.2f}, {1e6 * THREADS * secs['h4'] / combos['h4']:.2f}"])
+                                 f"{1e6 * THREADS * secs['learned'] / combos['learned']:.2f}, {1e6 * THREADS * secs['h4'] / combos['h4']:.2f}",
+                                 fmt(learn_seconds)])
         for label, g, d in larger:
             rs = {r["method"]: r for r in run(label, [(g, d)], ["bf", "learned", "h4"], compat=compat, patterns=patterns)}
             b = rs["bf"]
