@@ -212,7 +212,7 @@ fn the_max_mass_is_bracketed_to_the_resolution() {
     let st = Settings::default();
     let c = Control::default();
     let search = MassSearch::default();
-    for h in [Heuristic::Bf, Heuristic::H4] {
+    for h in [Heuristic::H2, Heuristic::H4] {
         let m = max_mass(&g, h, &[], &st, &search, 1000, &c).unwrap();
         assert!(!m.capped && m.kg > 0.01, "{:?}", m);
         assert!(m.fails_kg > m.kg && m.fails_kg - m.kg <= search.resolution_kg);
@@ -225,8 +225,8 @@ fn the_max_mass_is_bracketed_to_the_resolution() {
     }
     // the batch carries it on every row, outside the rows' own numbers
     let extras = Extras { max_mass: Some(search), ..Extras::default() };
-    let rows = evaluate_batch_full(std::slice::from_ref(&g), &[Heuristic::Bf, Heuristic::H4], &[], &st, 1000, &extras, &c).unwrap();
-    let plain = evaluate_batch(std::slice::from_ref(&g), &[Heuristic::Bf, Heuristic::H4], &st, 1000, &Control::default()).unwrap();
+    let rows = evaluate_batch_full(std::slice::from_ref(&g), &[Heuristic::H2, Heuristic::H4], &[], &st, 1000, &extras, &c).unwrap();
+    let plain = evaluate_batch(std::slice::from_ref(&g), &[Heuristic::H2, Heuristic::H4], &st, 1000, &Control::default()).unwrap();
     for (r, p) in rows.iter().zip(&plain) {
         assert_eq!(r.max_mass.unwrap(), max_mass(&g, r.heuristic, &[], &st, &search, 1000, &Control::default()).unwrap());
         assert_eq!(r.pgr.to_bits(), p.pgr.to_bits());
