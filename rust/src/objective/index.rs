@@ -32,8 +32,14 @@ pub fn barrier(s: f64) -> (f64, f64, f64) {
 /// Force of the state-1 contact whose rows start at `row`, at y.
 #[inline]
 pub fn force3(map: &ForceMap<'_>, row: usize, y: &[f64]) -> Vector3<f64> {
-    let (r, st) = (map.r, map.stride);
+    force3_r(map, map.r, row, y)
+}
+
+#[inline(always)]
+fn force3_r(map: &ForceMap<'_>, r: usize, row: usize, y: &[f64]) -> Vector3<f64> {
+    let st = map.stride;
     let e = &map.e[row * st..];
+    let y = &y[..r];
     Vector3::new(
         map.lam0[row] + linalg::dot(&e[..r], y),
         map.lam0[row + 1] + linalg::dot(&e[st..st + r], y),
@@ -43,14 +49,34 @@ pub fn force3(map: &ForceMap<'_>, row: usize, y: &[f64]) -> Vector3<f64> {
 
 #[inline]
 pub fn force1(map: &ForceMap<'_>, row: usize, y: &[f64]) -> f64 {
-    map.lam0[row] + linalg::dot(&map.e[row * map.stride..row * map.stride + map.r], y)
+    force1_r(map, map.r, row, y)
+}
+
+#[inline(always)]
+fn force1_r(map: &ForceMap<'_>, r: usize, row: usize, y: &[f64]) -> f64 {
+    map.lam0[row] + linalg::dot(&map.e[row * map.stride..row * map.stride + r], &y[..r])
 }
 
 /// Σ φ(σ) at y (not divided by nk); with `deriv`, also its gradient `g` and Hessian `h`
 /// (r x r, row-major with stride r).
+///
+/// The common sizes r = 1, 2, 3 (a hand with up to 3 synergies) run a copy of the same code
+/// with r known at compile time (its loops unrolled); the arithmetic, and so every bit of the
+/// result, is the same as the general version's.
 #[inline]
 pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
-    let (r, st) = (map.r, map.stride);
+    match map.r {
+        1 => value_r::<1>(grasp, map, y, deriv),
+        2 => value_r::<2>(grasp, map, y, deriv),
+        3 => value_r::<3>(grasp, map, y, deriv),
+        _ => value_r::<0>(grasp, map, y, deriv),
+    }
+}
+
+/// [`value`] for r = R (R = 0: r from the map).
+#[inline(always)]
+fn value_r<const R: usize>(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
+    let (r, st) = (if R == 0 { map.r } else { R }, map.stride);
     let (fmin, fmax) = (grasp.fmin, grasp.fmax);
     let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
     let mut f = 0.0;
@@ -62,7 +88,7 @@ pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [
     for kc in map.kept {
         if kc.state == 1 {
             let n = grasp.normals[kc.contact];
-            let l = force3(map, kc.row, y);
+            let l = force3_r(map, r, kc.row, y);
             let ln = l.dot(&n);
             let nr = l.norm();
             let (p1, d1, dd1) = barrier(fmin - ln);
@@ -92,7 +118,7 @@ pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [
                 }
             }
         } else {
-            let s = force1(map, kc.row, y);
+            let s = force1_r(map, r, kc.row, y);
             let (p1, d1, dd1) = barrier(fmin - s);
             let (p2, d2, dd2) = barrier(s.abs() - fmax);
             f += p1 + p2;
