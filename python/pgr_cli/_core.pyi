@@ -162,6 +162,46 @@ def evaluate(
     ``progress(done, total)`` counts combinations (the total grows when h1 sets become known)
     and is called from the calling thread about every 0.1 s."""
 
+class RangeResult(TypedDict):
+    best: float | None  # best quality of the range, None when none of it is admissible
+    best_index: int | None  # its index in the set (the first best of the range)
+    best_states: str  # its states, digits 1/2/3; empty with best None
+    n_admissible: int
+    n_failed: int
+    n_combinations: int  # of the whole set
+    pcr: float
+    n_contacts: int
+    seconds: float  # wall time of the call
+
+def search_range(
+    grasp: Mapping[str, object],
+    heuristic: Heuristic | Literal["learned"],
+    start: int,
+    stop: int,
+    *,
+    patterns: Sequence[Pattern] | None = None,
+    **options: Unpack[EvaluateOptions],
+) -> RangeResult:
+    """The search of combinations ``start..stop`` (clamped to the set) of the grasp's set of
+    ``heuristic``: one unit of a split search. :func:`merge_ranges` of the results of ranges
+    that cover the set gives :func:`evaluate`'s pgr, best_states, n_admissible and n_failed bit
+    for bit, whatever the split (ties: the first best index). ``start == stop`` only sizes the
+    set (h1's needs the grasp's PCR). A set over ``max_combinations`` raises
+    CombinationLimitError (index 0)."""
+
+class MergedRanges(TypedDict):
+    pgr: float  # with no admissible combination 0 (syngrasp) or NaN (margin)
+    best_states: str
+    n_admissible: int
+    n_failed: int
+
+class ObjectiveOption(TypedDict, total=False):
+    objective: Objective
+
+def merge_ranges(ranges: Sequence[Mapping[str, object]], **options: Unpack[ObjectiveOption]) -> MergedRanges:
+    """The merge of :func:`search_range` results (any order): the best value, the first best
+    index's states, the counts added."""
+
 def link_points(
     bases: Sequence[F64], dh: Sequence[F64], finger: I64, link: I64, alpha: F64
 ) -> F64:
@@ -342,9 +382,12 @@ def posegrid(
     weight: WeightDict | None = None,
     noise: NoiseDict | None = None,
     progress: Progress | None = None,
+    first_cell: int = 0,
     **options: Unpack[PosegridOptions],
 ) -> GridColumns:
     """PGR and pose variations (SPEC §9) of the grasps executed at ``centers`` (n, 3), the object
     at its ``rpy``; cells in parallel. Returns the GRID columns (``pgr_cli.posegrid.GRID_COLUMNS``).
     ``progress(done, total)`` counts cells, about every 0.1 s. A pose whose set exceeds
-    ``max_combinations`` raises CombinationLimitError (index = the cell)."""
+    ``max_combinations`` raises CombinationLimitError (index = the cell). ``first_cell``: the
+    index of ``centers[0]`` in a larger grid cut into parts (noise draws and error indices
+    follow it, so the parts give the cells of the whole)."""

@@ -314,12 +314,19 @@ impl Study {
     /// Score every cell (in the current rayon pool); `control.done` counts finished cells. The
     /// first cell over the combination limit (in cell order) or a cancellation stops the grid.
     pub fn grid(&self, centers: &[[f64; 3]], control: &Control) -> Result<Vec<Cell>, GridError> {
+        self.grid_from(centers, 0, control)
+    }
+
+    /// [`Study::grid`] of the cells `first..` of a larger grid (`centers` are theirs): cell k
+    /// of `centers` is cell `first + k` of the grid (its noise draws, its index in a limit
+    /// error), so a grid cut into parts gives the cells of the whole.
+    pub fn grid_from(&self, centers: &[[f64; 3]], first: usize, control: &Control) -> Result<Vec<Cell>, GridError> {
         control.add_total(centers.len() as u64);
         let cells: Vec<Result<Cell, ScoreError>> = centers
             .par_iter()
             .enumerate()
             .map(|(k, &c)| {
-                let cell = self.cell(k, c, control);
+                let cell = self.cell(first + k, c, control);
                 if let Err(ScoreError::Limit { .. }) = cell {
                     control.stop();
                 }
@@ -332,7 +339,7 @@ impl Study {
         for (k, cell) in cells.into_iter().enumerate() {
             match cell {
                 Ok(c) => out.push(c),
-                Err(ScoreError::Limit { heuristic, count, limit }) => return Err(GridError::Limit { cell: k, heuristic, count, limit }),
+                Err(ScoreError::Limit { heuristic, count, limit }) => return Err(GridError::Limit { cell: first + k, heuristic, count, limit }),
                 Err(ScoreError::Cancelled) => cancelled = true,
             }
         }

@@ -6,7 +6,7 @@ use crate::control::Control;
 use crate::grasp::Grasp;
 use crate::objective::{syngrasp, Quality};
 use crate::quasistatic::{Forces, GraspTerms};
-use crate::search::{self, evaluate_combination, Cancelled, Eval, Outcome, Scratch};
+use crate::search::{self, evaluate_combination, Cancelled, Eval, Outcome, Scratch, Span};
 use crate::settings::Settings;
 use crate::states::{h1_fixes, CombinationSet, Heuristic, Pattern};
 use nalgebra::Vector3;
@@ -72,6 +72,16 @@ impl<'g> Scorer<'g> {
         let set = self.set_with(h, settings.kg, patterns);
         check_limit(h, set.count(), limit)?;
         Ok(search::search(&self.terms, &set, settings, control)?)
+    }
+
+    /// The search of combinations `start..stop` of the set of `h` (clamped to the set; refused
+    /// above `limit` combinations) and the set's size: one range of a split search, whose spans
+    /// merge ([`Span::merge`]) into [`Scorer::score_with`]'s outcome whatever the split.
+    pub fn score_span(&self, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, start: u64, stop: u64, control: &Control) -> Result<(Span, u64), ScoreError> {
+        let set = self.set_with(h, settings.kg, patterns);
+        check_limit(h, set.count(), limit)?;
+        let partial = search::search_span(&self.terms, &set, start, stop, settings, control)?;
+        Ok((Span { best: search::best_states(&set, &partial), partial }, set.count()))
     }
 }
 

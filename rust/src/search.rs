@@ -143,28 +143,63 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
     p
 }
 
-/// Maximise the quality over `set` (in the current rayon pool).
-pub fn search(terms: &GraspTerms<'_>, set: &CombinationSet, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
+/// The partial of combinations `start..stop` of `set` (clamped to the set), in the current rayon
+/// pool: a unit of work whose partials merge ([`Partial::merge`]) into the search of the whole
+/// set, bit for bit, however the set is split.
+pub fn search_span(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, stop: u64, settings: &Settings, control: &Control) -> Result<Partial, Cancelled> {
     let n = set.count();
-    // chunks do not depend on the thread count
+    let stop = stop.min(n);
+    let start = start.min(stop);
+    // chunks do not depend on the thread count (nor on the span: they follow the set's grid)
     let chunk = (n / 256).clamp(64, 1 << 14);
-    let nchunks = n.div_ceil(chunk);
-    let partial = (0..nchunks)
+    let partial = (start / chunk..stop.div_ceil(chunk))
         .into_par_iter()
         .map_init(
             || Scratch::new(terms),
             |scratch, ci| {
-                let start = ci * chunk;
-                search_range(terms, set, start, chunk.min(n - start), settings, control, scratch)
+                let a = (ci * chunk).max(start);
+                let b = ci.saturating_add(1).saturating_mul(chunk).min(stop);
+                search_range(terms, set, a, b - a, settings, control, scratch)
             },
         )
         .reduce(Partial::default, Partial::merge);
     if control.cancelled() {
         return Err(Cancelled);
     }
-    let (pgr, best) = match partial.best {
-        Some((q, idx)) => (q, Some(set.cursor(idx).states().to_vec())),
-        None => (settings.objective.empty_value(), None),
-    };
-    Ok(Outcome { pgr, best, n_combinations: n, n_admissible: partial.admissible, n_failed: partial.failed })
+    Ok(partial)
+}
+
+/// The states of a partial's best combination in `set`.
+pub fn best_states(set: &CombinationSet, partial: &Partial) -> Option<Vec<u8>> {
+    partial.best.map(|(_, idx)| set.cursor(idx).states().to_vec())
+}
+
+/// A partial with the states of its best combination: what the search of a range hands back,
+/// merged without the set (for ranges searched apart, e.g. on the workers of a cluster).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Span {
+    pub partial: Partial,
+    pub best: Option<Vec<u8>>,
+}
+
+impl Span {
+    /// [`Partial::merge`], the winner's states carried along.
+    pub fn merge(self, other: Span) -> Span {
+        let partial = self.partial.merge(other.partial);
+        let best = if partial.best == self.partial.best { self.best } else { other.best };
+        Span { partial, best }
+    }
+
+    /// The outcome of the search of a set of `n_combinations` whose ranges merged into this span.
+    pub fn outcome(self, n_combinations: u64, settings: &Settings) -> Outcome {
+        let pgr = self.partial.best.map_or(settings.objective.empty_value(), |(q, _)| q);
+        Outcome { pgr, best: self.best, n_combinations, n_admissible: self.partial.admissible, n_failed: self.partial.failed }
+    }
+}
+
+/// Maximise the quality over `set` (in the current rayon pool).
+pub fn search(terms: &GraspTerms<'_>, set: &CombinationSet, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
+    let n = set.count();
+    let partial = search_span(terms, set, 0, n, settings, control)?;
+    Ok(Span { best: best_states(set, &partial), partial }.outcome(n, settings))
 }

@@ -61,3 +61,22 @@ fn per_side_counts_each_side() {
     st.variation.method = Method::Symmetric;
     assert_eq!(st.axis_variation(c, 1, pgr0, &control).unwrap(), 0.0);
 }
+
+#[test]
+fn a_grid_cut_into_parts_gives_the_cells_of_the_whole() {
+    // cell k draws its noise from (seed, k): the parts say where they start
+    let mut st = study();
+    st.heuristic = Heuristic::H4;
+    st.variation = Variation { kmax: 2, ..Variation::default() };
+    st.noise = Some(pgr::noise::Noise { pos_sigma_mm: [1.0, 1.0, 0.0], rot_sigma: [0.02; 3], samples: 3, seed: 7, psi: 3.0 });
+    let centers = [[71.0, -5.0, 30.5], [74.0, -5.0, 30.5], [77.0, -5.0, 30.5]];
+    let control = Control::default();
+    let key = |c: &pgr::posevar::Cell| (c.score.pgr.to_bits(), c.pos_var, c.rot_var, c.noise.map(|n| (n.mean.to_bits(), n.p_success.to_bits())));
+    let whole: Vec<_> = st.grid(&centers, &control).unwrap().iter().map(key).collect();
+    let mut parts: Vec<_> = st.grid_from(&centers[..1], 0, &control).unwrap().iter().map(key).collect();
+    parts.extend(st.grid_from(&centers[1..], 1, &control).unwrap().iter().map(key));
+    assert_eq!(whole, parts);
+    // the offset matters: the same cells numbered from 0 draw other noise
+    let shifted: Vec<_> = st.grid_from(&centers[1..], 0, &control).unwrap().iter().map(key).collect();
+    assert_ne!(whole[1..], shifted[..]);
+}

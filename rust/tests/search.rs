@@ -10,7 +10,7 @@ use pgr::objective::syngrasp::MinimiserSettings;
 use pgr::objective::{Objective, Solver};
 use pgr::quasistatic::{GraspTerms, StateTwoFrame};
 use pgr::score::{pcr, Scorer};
-use pgr::search::{evaluate_combination, search, Cancelled, Eval, Outcome, Scratch};
+use pgr::search::{evaluate_combination, search, search_span, Cancelled, Eval, Outcome, Scratch, Span};
 use pgr::settings::Settings;
 use pgr::states::{CombinationSet, Heuristic};
 
@@ -411,4 +411,58 @@ fn the_margin_is_the_smallest_constraint_margin() {
         }
     }
     assert!(bounded > 100, "{} exact, {} bounded", exact, bounded);
+}
+
+/// The search of `set` split at `cuts` (range ends), each range searched apart (in its own
+/// pool of `threads`), the spans merged in the order given by `order`.
+fn split(scorer: &Scorer<'_>, h: Heuristic, st: &Settings, cuts: &[u64], order: &[usize], threads: usize) -> Outcome {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let mut starts = vec![0];
+    starts.extend_from_slice(&cuts[..cuts.len() - 1]);
+    let spans: Vec<(Span, u64)> = starts
+        .iter()
+        .zip(cuts)
+        .map(|(&a, &b)| pool.install(|| scorer.score_span(h, &[], st, u64::MAX, a, b, &Control::default())).unwrap())
+        .collect();
+    let n = spans[0].1;
+    assert!(spans.iter().all(|s| s.1 == n), "every range reports the set's size");
+    order.iter().map(|&k| spans[k].0.clone()).fold(Span::default(), Span::merge).outcome(n, st)
+}
+
+#[test]
+fn a_split_search_merges_into_the_whole_bit_for_bit() {
+    let g = six_contacts();
+    for objective in [Objective::Syngrasp, Objective::Margin] {
+        let st = Settings { objective, ..Settings::default() };
+        let scorer = Scorer::new(&g, &st);
+        for h in [Heuristic::Bf, Heuristic::H1, Heuristic::H3, Heuristic::H4] {
+            let whole = scorer.score(h, &st, u64::MAX, &Control::default()).unwrap();
+            let n = whole.n_combinations;
+            // uneven ranges, an empty one, one past the end; merged forwards and backwards
+            let mut cuts = [1, 7, 7, n / 2, n - 1, n + 5];
+            cuts.sort();
+            let fwd: Vec<usize> = (0..cuts.len()).collect();
+            let back: Vec<usize> = fwd.iter().rev().copied().collect();
+            for (order, threads) in [(&fwd, 1), (&back, 2)] {
+                let got = split(&scorer, h, &st, &cuts, order, threads);
+                assert_eq!(got.pgr.to_bits(), whole.pgr.to_bits(), "{:?} {:?}", objective, h);
+                assert_eq!(got, Outcome { pgr: got.pgr, ..whole.clone() });
+            }
+        }
+    }
+}
+
+#[test]
+fn ties_go_to_the_first_index_across_ranges() {
+    // the same value in two ranges: the lower index wins, in whatever order they merge
+    let a = Span { partial: pgr::search::Partial { best: Some((2.0, 9)), admissible: 1, failed: 0 }, best: Some(vec![1]) };
+    let b = Span { partial: pgr::search::Partial { best: Some((2.0, 3)), admissible: 2, failed: 1 }, best: Some(vec![2]) };
+    for m in [a.clone().merge(b.clone()), b.clone().merge(a.clone())] {
+        assert_eq!(m.partial.best, Some((2.0, 3)));
+        assert_eq!(m.best, Some(vec![2]));
+        assert_eq!((m.partial.admissible, m.partial.failed), (3, 1));
+    }
+    let empty = Span::default().merge(Span::default()).outcome(0, &Settings { objective: Objective::Margin, ..Settings::default() });
+    assert!(empty.pgr.is_nan() && empty.best.is_none());
+    let _ = search_span; // the span search itself is exercised through Scorer::score_span above
 }

@@ -17,7 +17,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 /// The grasp of a grasp dict, with its warnings.
-fn grasp(py: Python<'_>, d: &Bound<'_, PyAny>, index: usize) -> PyResult<(Grasp, Vec<String>)> {
+pub(super) fn grasp(py: Python<'_>, d: &Bound<'_, PyAny>, index: usize) -> PyResult<(Grasp, Vec<String>)> {
     convert::grasp_parts(d).and_then(Grasp::new).map_err(|e| input_error(py, e.of(Input::Grasp(index))))
 }
 

@@ -216,7 +216,7 @@ fn contact_grasps<'py>(
 
 /// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
 #[pyfunction]
-#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, progress = None, **options))]
+#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, progress = None, first_cell = 0, **options))]
 #[allow(clippy::too_many_arguments)]
 fn posegrid<'py>(
     py: Python<'py>,
@@ -230,6 +230,7 @@ fn posegrid<'py>(
     weight: Option<Bound<'py, PyAny>>,
     noise: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
+    first_cell: usize,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
@@ -253,7 +254,7 @@ fn posegrid<'py>(
         let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, patterns, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight, noise };
         study.validate().map_err(located(py, Input::Options))?;
         let control = Control::default();
-        let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid(&cs, c))?.map_err(|e| match e {
+        let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid_from(&cs, first_cell, c))?.map_err(|e| match e {
             GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;

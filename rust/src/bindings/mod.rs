@@ -5,12 +5,13 @@
 //! * [`errors`] — the exception classes and the mapping of core errors to them;
 //! * [`convert`] — arrays, grasp / hand / object / option dicts → crate types;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
-//! * [`evaluate`], [`execution`], [`sets`], [`vocabulary`] — the functions of `_core`.
+//! * [`evaluate`], [`ranges`], [`execution`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
 mod convert;
 mod errors;
 mod evaluate;
 mod execution;
+mod ranges;
 mod run;
 mod sets;
 mod vocabulary;
@@ -23,6 +24,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     evaluate::register(m)?;
     execution::register(m)?;
+    ranges::register(m)?;
     sets::register(m)?;
     vocabulary::register(m)?;
     Ok(())
