@@ -219,18 +219,49 @@ def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -
     return pa.RecordBatch.from_pydict({f.name: cols[f.name] for f in RESULTS_SCHEMA}, schema=RESULTS_SCHEMA)
 
 
+def evaluate_batch(
+    label: str, batch: GraspBatch, settings: Settings, report: Progress | None = None, threads: int | None = None
+) -> pa.RecordBatch:
+    """One core call on ``batch`` (``threads`` replaces the settings' count): its RESULTS
+    record batch; a core error becomes the InputError / OptionError at its row."""
+    try:
+        core = settings.core_heuristics()
+        out = _core.evaluate(
+            [g for _, _, g in batch],
+            core["heuristics"],
+            patterns=core["patterns"],
+            objective=settings.objective,
+            compat=settings.compat,
+            kg=settings.kg,
+            solver=settings.solver,
+            threads=settings.threads if threads is None else threads,
+            max_combinations=settings.max_combinations,
+            progress=report,
+        )
+    except (_core.CombinationLimitError, _core.InputError) as e:
+        raise _core_error(label, batch, e, settings) from None
+    return _results_batch(batch, out, settings)
+
+
 def iter_evaluate(
     table_or_path: GraspSource,
     settings: Settings,
     progress: Progress | None = None,
     batch_size: int = 256,
+    client: Any = None,
 ) -> Iterator[pa.RecordBatch]:
     """Like :func:`evaluate`, yielding one RESULTS record batch per core call (a batch of
-    ``batch_size`` grasps).
+    ``batch_size`` grasps); with a Dask ``client``, per unit of work of the cluster
+    (:func:`pgr_cli.cluster.iter_evaluate_on`), in the same order.
 
     The whole input is validated (and the enumeration sizes checked) before the first batch is
     evaluated, so bad input fails fast whatever its position in the file.
     """
+    if client is not None:
+        from .cluster import iter_evaluate_on
+
+        yield from iter_evaluate_on(client, table_or_path, settings, progress, batch_size)
+        return
     label = source_label(table_or_path)
     ahead = _plan(table_or_path, settings, batch_size)
     remaining = sum(ahead)  # known combinations not yet started
@@ -245,26 +276,11 @@ def iter_evaluate(
             seen[0] = total
             progress(finished + done, finished + total + remaining)  # type: ignore[misc]
 
-        try:
-            core = settings.core_heuristics()
-            out = _core.evaluate(
-                [g for _, _, g in batch],
-                core["heuristics"],
-                patterns=core["patterns"],
-                objective=settings.objective,
-                compat=settings.compat,
-                kg=settings.kg,
-                solver=settings.solver,
-                threads=settings.threads,
-                max_combinations=settings.max_combinations,
-                progress=report if progress is not None else None,
-            )
-        except (_core.CombinationLimitError, _core.InputError) as e:
-            raise _core_error(label, batch, e, settings) from None
-        finished += max(seen[0], int(np.sum(out["n_combinations"])))
+        rb = evaluate_batch(label, batch, settings, report if progress is not None else None)
+        finished += max(seen[0], int(np.sum(rb.column("n_combinations").to_numpy())))
         if progress is not None:
             progress(finished, finished + remaining)
-        yield _results_batch(batch, out, settings)
+        yield rb
 
 
 def evaluate(
@@ -283,6 +299,7 @@ def evaluate(
     wrench: Sequence[float] | None = None,
     mass: float | None = None,
     gravity: Sequence[float] = DEFAULT_GRAVITY,
+    client: Any = None,
 ) -> pa.Table:
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.
 
@@ -292,7 +309,9 @@ def evaluate(
     ``"syngrasp"``) reproduces the reference's state-2 quirk. ``mu``/``fmin``/``fmax``
     override the file's values when given (defaults 0.8 / 1 / 30). ``threads=0`` uses every
     core. ``progress(done, total)`` counts combinations over the whole run (the total grows
-    when h1 sets become known). Raises InputError for bad data, OptionError for bad options.
+    when h1 sets become known). ``client``: a ``distributed.Client``: the work runs on its Dask
+    cluster (``pgr_cli.cluster``; the same results). Raises InputError for bad data,
+    OptionError for bad options.
     """
     settings = Settings(
         heuristics=heuristic,
@@ -309,5 +328,5 @@ def evaluate(
         mass=mass,
         gravity=gravity,
     )
-    batches = list(iter_evaluate(table_or_path, settings, progress))
+    batches = list(iter_evaluate(table_or_path, settings, progress, client=client))
     return pa.Table.from_batches(batches, schema=RESULTS_SCHEMA)

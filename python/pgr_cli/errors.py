@@ -37,6 +37,9 @@ class InputError(PgrError):
         self.message = message
         super().__init__(str(self))
 
+    def __reduce__(self):  # picklable (an error raised on a Dask worker reaches the client whole)
+        return _input_error, (self.file, self.message, self.row, self.field, self.grasp_id)
+
     def located(self, file: str | os.PathLike[str] | None, row: int | None = None, grasp_id: str | None = None) -> "InputError":
         """The same error, placed in ``file`` (and ``row``/``grasp_id``)."""
         return InputError(file, self.message, row=row, field=self.field, grasp_id=grasp_id)
@@ -56,6 +59,10 @@ class InputError(PgrError):
         return ": ".join(parts)
 
 
+def _input_error(file: str | None, message: str, row: int | None, field: str | None, grasp_id: str | None) -> InputError:
+    return InputError(file, message, row=row, field=field, grasp_id=grasp_id)
+
+
 class OptionError(PgrError):
     """An option value that is out of range, e.g. ``--mu 0``."""
 
@@ -63,6 +70,9 @@ class OptionError(PgrError):
         self.option = option
         self.message = message
         super().__init__(f"option {option}: {message}")
+
+    def __reduce__(self):
+        return OptionError, (self.option, self.message)
 
 
 class OutputError(PgrError):

@@ -60,7 +60,7 @@ def count_rows(source: GraspSource) -> int:
     return open_parquet(source).metadata.num_rows
 
 
-def _record_batches(source: GraspSource, batch_size: int) -> Iterator[pa.RecordBatch]:
+def record_batches(source: GraspSource, batch_size: int) -> Iterator[pa.RecordBatch]:
     """The known grasp columns, in batches, after the schema check."""
     label = source_label(source)
     if isinstance(source, pa.Table):
@@ -112,7 +112,7 @@ def read_grasps(
     label = source_label(source)
     first_row: dict[str, int] = {}
     start = 0
-    for rb in _record_batches(source, batch_size):
+    for rb in record_batches(source, batch_size):
         batch: GraspBatch = []
         for k, row in enumerate(rb.to_pylist()):
             i, gid = start + k, row["grasp_id"]

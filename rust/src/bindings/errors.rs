@@ -12,18 +12,18 @@ use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 pyo3::create_exception!(
-    _core,
+    pgr_cli._core,
     InputError,
     PyValueError,
     "An input of the call is invalid: attributes input, index, item, field, message; args = (index, field, message)."
 );
 pyo3::create_exception!(
-    _core,
+    pgr_cli._core,
     CombinationLimitError,
     PyValueError,
     "An enumeration is larger than max_combinations: args = (index, heuristic, count, limit)."
 );
-pyo3::create_exception!(_core, InternalError, PyRuntimeError, "A bug inside pgr's core (a caught panic); please report it.");
+pyo3::create_exception!(pgr_cli._core, InternalError, PyRuntimeError, "A bug inside pgr's core (a caught panic); please report it.");
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();

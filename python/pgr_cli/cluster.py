@@ -1,0 +1,410 @@
+"""``evaluate`` and ``posegrid`` on a Dask cluster (``--cluster ADDRESS``, ``client=``).
+
+The one place that knows Dask (``dask.distributed``, the optional extra ``pgr[cluster]``); it
+is imported only when a cluster is asked for. The client validates everything first (the
+local path's checks), then cuts the work into units whose results do not depend on the
+cluster: consecutive grasps in Arrow record batches of at most :data:`GRASPS_PER_TASK` (one
+``_core.evaluate`` call each), except a grasp with a (grasp, heuristic) set larger than
+:data:`RANGE_SIZE` combinations, whose sets are searched in index ranges of that size
+(``_core.search_range``) and merged by the core (``_core.merge_ranges``: the first best by
+enumeration order, so bit-identical to the local search); pose-grid cells in runs of
+:data:`CELLS_PER_TASK` that keep their index in the grid. Dask schedules the units, reruns
+those of a worker that dies, and the client puts the results back in input order. Ctrl-C /
+SIGTERM (``errors.Stopped``) or any error cancels every unit not yet finished.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import time
+from collections import deque
+from collections.abc import Iterator
+from typing import Any, Callable, Optional
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+
+from . import _core
+from .errors import OptionError, PgrError
+
+RANGE_SIZE = 1 << 16  # combinations per range unit; a larger (grasp, heuristic) set is split
+GRASPS_PER_TASK = 16  # grasps per evaluate unit
+CELLS_PER_TASK = 4  # pose-grid cells per unit
+MIN_IN_FLIGHT = 256  # units submitted ahead of the results (at least 4 per worker thread)
+
+Progress = Callable[[int, int], None]
+
+
+class ClusterError(PgrError):
+    """The cluster cannot run the job: no answer, no workers, another pgr on a worker, a unit
+    lost with its workers (one line, exit code 2)."""
+
+
+def _distributed():
+    try:
+        import distributed
+    except ImportError:
+        raise ClusterError("--cluster needs dask.distributed: pip install 'pgr[cluster]'") from None
+    logging.getLogger("distributed").setLevel(logging.ERROR)  # the one-line contract on stderr
+    return distributed
+
+
+@contextlib.contextmanager
+def connect(address: str) -> Iterator[Any]:
+    """A ``distributed.Client`` of ``address``: ``local:N`` starts a LocalCluster of N worker
+    processes (one thread each); else the scheduler at ``address`` (e.g. ``tcp://host:8786``),
+    which must answer within Dask's connect timeout (``distributed.comm.timeouts.connect``,
+    e.g. ``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s``)."""
+    distributed = _distributed()
+    cluster = None
+    if address.startswith("local:"):
+        n = address[len("local:"):]
+        if not n.isdigit() or not 1 <= int(n) <= 1024:
+            raise OptionError("--cluster", f"local:N takes 1 to 1024 worker processes, got {address!r}")
+        cluster = distributed.LocalCluster(n_workers=int(n), threads_per_worker=1, processes=True,
+                                           dashboard_address=None, silence_logs=logging.ERROR)
+        client = distributed.Client(cluster)
+    else:
+        try:
+            client = distributed.Client(address)
+        except (OSError, TimeoutError, ValueError, TypeError) as e:
+            raise ClusterError(f"the Dask scheduler {address} does not answer within {connect_timeout():g} s "
+                               f"({' '.join(str(e).split())[:200]})") from None
+    try:
+        yield client
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def connect_timeout() -> float:
+    """Dask's connect timeout (``distributed.comm.timeouts.connect``), seconds."""
+    import dask
+    from dask.utils import parse_timedelta
+
+    return float(parse_timedelta(dask.config.get("distributed.comm.timeouts.connect")))
+
+
+def versions() -> tuple[str, str]:
+    """(pgr version, core version) of this process: what every worker must have too."""
+    from . import __version__
+
+    return __version__, _core.version()
+
+
+def check_workers(client: Any) -> int:
+    """The number of workers, after checking that there is one and that every worker runs this
+    client's pgr (package and core versions); ClusterError otherwise."""
+    distributed = _distributed()
+    timeout = connect_timeout()
+    try:
+        client.wait_for_workers(1, timeout=timeout)
+    except (TimeoutError, OSError):
+        raise ClusterError(f"no Dask worker joined the scheduler within {timeout:g} s") from None
+    try:
+        found = client.run(versions)
+    except Exception as e:  # a worker without pgr: ModuleNotFoundError, pickling errors, ...
+        raise ClusterError(f"a Dask worker cannot run pgr ({type(e).__name__}: {e}); install the same pgr wheel on every worker") from None
+    mine = versions()
+    for worker, theirs in sorted(found.items()):
+        if tuple(theirs) != mine:
+            raise ClusterError(f"Dask worker {worker} runs pgr {theirs[0]} (core {theirs[1]}), this client pgr {mine[0]} "
+                               f"(core {mine[1]}); install the same pgr wheel on every worker")
+    return len(found)
+
+
+def workers(client: Any) -> int:
+    return len(client.scheduler_info(n_workers=-1)["workers"])
+
+
+def _threads(client: Any) -> int:
+    return sum(w["nthreads"] for w in client.scheduler_info(n_workers=-1)["workers"].values())
+
+
+# --- Arrow record batches on the wire -----------------------------------------------------------
+
+def to_ipc(rb: pa.RecordBatch) -> bytes:
+    sink = pa.BufferOutputStream()
+    with pa.ipc.new_stream(sink, rb.schema) as w:
+        w.write_batch(rb)
+    return sink.getvalue().to_pybytes()
+
+
+def from_ipc(data: bytes) -> pa.Table:
+    return pa.ipc.open_stream(data).read_all()
+
+
+# --- the units, on the workers ------------------------------------------------------------------
+
+def task_threads(settings: Any) -> int:
+    """Core threads per unit: ``--threads``, else 1 (a worker runs one unit per Dask thread)."""
+    return settings.threads or 1
+
+
+def _grasps(ipc: bytes, first_row: int, settings: Any) -> list:
+    from .io import read_grasps
+
+    table = from_ipc(ipc)
+    return [(first_row + i, gid, g) for batch in read_grasps(table, batch_size=max(table.num_rows, 1), warn=False,
+                                                             check=False, **settings.bounds) for i, gid, g in batch]
+
+
+def evaluate_unit(ipc: bytes, first_row: int, settings: Any, label: str) -> bytes:
+    """The RESULTS rows of a record batch of grasps (Arrow IPC in and out)."""
+    from .api import evaluate_batch
+
+    return to_ipc(evaluate_batch(label, _grasps(ipc, first_row, settings), settings, threads=task_threads(settings)))
+
+
+def range_unit(ipc: bytes, heuristic: str, start: int, stop: int, settings: Any) -> dict[str, Any]:
+    """``_core.search_range`` of one grasp (a one-row record batch); a panic in the core is the
+    pair's ``error``, as in a local run."""
+    started = time.time()
+    grasp = _grasps(ipc, 0, settings)[0][2]
+    try:
+        r = dict(_core.search_range(grasp, heuristic, start, stop, **_search_options(settings)))
+    except _core.InternalError as e:
+        r = {"error": f"internal error: {e}"}
+    r["started"], r["ended"] = started, time.time()
+    return r
+
+
+def _search_options(settings: Any, threads: Optional[int] = None) -> dict[str, Any]:
+    core = settings.core_heuristics()
+    return {"patterns": core["patterns"], "objective": settings.objective, "compat": settings.compat, "kg": settings.kg,
+            "solver": settings.solver, "threads": task_threads(settings) if threads is None else threads,
+            "max_combinations": settings.max_combinations}
+
+
+def _identity(x: Any) -> Any:
+    return x
+
+
+def grid_unit(kwargs: dict[str, Any], centers: np.ndarray, first_cell: int) -> dict[str, Any]:
+    return dict(_core.posegrid(centers=centers, first_cell=first_cell, **kwargs))
+
+
+# --- the plan, on the client --------------------------------------------------------------------
+
+class _Slot:
+    """A run of results rows in input order and the futures that make them."""
+
+    futures: list
+
+    def ready(self) -> bool:
+        return all(f.done() for f in self.futures)
+
+
+class _Batch(_Slot):
+    def __init__(self, client: Any, rb: pa.RecordBatch, first_row: int, settings: Any, label: str) -> None:
+        self.futures = [client.submit(evaluate_unit, to_ipc(rb), first_row, settings, label, pure=False)]
+        self.result: Optional[pa.RecordBatch] = None
+
+    def combinations(self, future: Any) -> tuple[int, int]:
+        """(combinations done, h1 combinations: not in the plan's total)."""
+        n = self.batch().column("n_combinations").to_numpy()
+        return int(n.sum()), int(n[np.asarray(self.batch().column("heuristic").to_pylist()) == "h1"].sum())
+
+    def batch(self) -> pa.RecordBatch:
+        if self.result is None:
+            self.result = from_ipc(self.futures[0].result()).combine_chunks().to_batches()[0]
+        return self.result
+
+
+class _Ranges(_Slot):
+    """Every heuristic of one large grasp, each set in ranges of ``range_size``."""
+
+    def __init__(self, client: Any, one: pa.RecordBatch, grasp: dict[str, Any], index: int, counts: list[int],
+                 settings: Any, range_size: int) -> None:
+        # a task, not scattered data: the scheduler can make it again when its worker dies
+        ipc = client.submit(_identity, to_ipc(one), pure=False)
+        self.batch_meta = [(index, one.column("grasp_id")[0].as_py(), grasp)]
+        self.settings = settings
+        self.counts = counts
+        self.names = settings.core_heuristics()["heuristics"]
+        self.parts: list[list] = []
+        self.length: dict[str, int] = {}
+        for h, n in zip(self.names, counts):
+            bounds = [(a, min(a + range_size, n)) for a in range(0, n, range_size)] or [(0, 0)]
+            fs = [client.submit(range_unit, ipc, h, a, b, settings, pure=False) for a, b in bounds]
+            self.parts.append(fs)
+            self.length.update({f.key: b - a for f, (a, b) in zip(fs, bounds)})
+        self.futures = [f for fs in self.parts for f in fs]
+
+    def combinations(self, future: Any) -> tuple[int, int]:
+        return self.length[future.key], 0
+
+    def batch(self) -> pa.RecordBatch:
+        from .api import _results_batch
+
+        cols: dict[str, list] = {k: [] for k in ("pgr", "pcr", "best_states", "n_contacts", "n_combinations",
+                                                 "n_admissible", "n_failed", "seconds", "error")}
+        nc = len(self.batch_meta[0][2]["points"])
+        for fs, n in zip(self.parts, self.counts):
+            parts = [f.result() for f in fs]
+            seconds = max(p["ended"] for p in parts) - min(p["started"] for p in parts)
+            errors = [p["error"] for p in parts if "error" in p]
+            pcr = next((p["pcr"] for p in parts if "error" not in p), float("nan"))
+            if errors:
+                merged = {"pgr": float("nan"), "best_states": "", "n_admissible": 0, "n_failed": 0}
+            else:
+                merged = _core.merge_ranges(parts, objective=self.settings.objective)
+            for k, v in (*merged.items(), ("pcr", pcr), ("n_contacts", nc), ("n_combinations", n), ("seconds", seconds),
+                         ("error", errors[0] if errors else None)):
+                cols[k].append(v)
+        out = {"grasp_index": np.zeros(len(self.names), dtype=np.int64), "heuristic": self.names, **cols}
+        return _results_batch(self.batch_meta, out, self.settings)
+
+
+def _counts(nc: int, settings: Any, range_size: int) -> list[int | None]:
+    """The set size of each heuristic for nc contacts (the core's); h1's is known per grasp:
+    None when it may exceed ``range_size`` (3^nc does), else 0 (it stays in an evaluate unit)."""
+    core = settings.core_heuristics()
+    out: list[int | None] = []
+    for h in core["heuristics"]:
+        if h == "h1":
+            out.append(None if _core.count_combinations("bf", nc) > range_size else 0)
+        else:
+            out.append(_core.plan_combinations([nc], [h], settings.kg, settings.max_combinations, patterns=core["patterns"]))
+    return out
+
+
+def _slots(client: Any, source: Any, settings: Any, label: str, range_size: int, added: list[int]) -> Iterator[_Slot]:
+    """The units of an evaluation, in input order (submitted as they are made). ``added[0]``
+    gathers the h1 combinations that the plan's total does not hold."""
+    from .api import _core_error
+    from .io import record_batches
+    from .schema import row_to_grasp
+
+    known: dict[int, list[int | None]] = {}
+    first_row = 0
+    for rb in record_batches(source, GRASPS_PER_TASK):
+        contacts = pc.list_value_length(rb.column("points")).to_numpy(zero_copy_only=False)
+        for nc in set(contacts.tolist()) - known.keys():
+            known[nc] = _counts(nc, settings, range_size)
+        large = [any(c is None or c > range_size for c in known[nc]) for nc in contacts.tolist()]
+        start = 0
+        for i in [*[k for k, big in enumerate(large) if big], rb.num_rows]:
+            if i > start:
+                yield _Batch(client, rb.slice(start, i - start), first_row + start, settings, label)
+            if i < rb.num_rows:
+                one = rb.slice(i, 1)
+                row = one.to_pylist()[0]
+                grasp = row_to_grasp(row, **settings.bounds)
+                counts = []
+                for h, c in zip(settings.core_heuristics()["heuristics"], known[contacts[i]]):
+                    if c is None:  # h1: its set needs the grasp's PCR (the core sizes it, and checks the limit)
+                        try:
+                            c = _core.search_range(grasp, "h1", 0, 0, **_search_options(settings, threads=1))["n_combinations"]
+                        except _core.CombinationLimitError as e:
+                            raise _core_error(label, [(first_row + i, row["grasp_id"], grasp)], e, settings) from None
+                        added[0] += c
+                    counts.append(c)
+                yield _Ranges(client, one, grasp, first_row + i, counts, settings, range_size)
+            start = i + 1
+        first_row += rb.num_rows
+
+
+def _run(client: Any, slots: Iterator[_Slot], on_done: Callable[[_Slot, Any], None]) -> Iterator[_Slot]:
+    """Submit the units of ``slots`` ahead of the results (a bounded window), call
+    ``on_done(slot, future)`` as each unit finishes, and yield the slots in order once all their
+    units are done. Whatever stops it (an error, Ctrl-C, the consumer) cancels the rest."""
+    distributed = _distributed()
+    window = max(MIN_IN_FLIGHT, 4 * _threads(client))
+    pending: deque[_Slot] = deque()
+    owner: dict[str, _Slot] = {}
+    done = distributed.as_completed()
+    in_flight = 0
+    exhausted = False
+    finished = False
+    try:
+        while True:
+            while not exhausted and in_flight < window:
+                slot = next(slots, None)
+                if slot is None:
+                    exhausted = True
+                    break
+                pending.append(slot)
+                for f in slot.futures:
+                    owner[f.key] = slot
+                    done.add(f)
+                in_flight += len(slot.futures)
+            while pending and pending[0].ready():
+                head = pending.popleft()
+                for f in head.futures:
+                    if f.status != "finished":
+                        _raise_unit_error(f)  # a unit's error, in input order
+                yield head
+            if not in_flight:
+                break
+            f = next(done)
+            in_flight -= 1
+            slot = owner.pop(f.key)
+            if f.status == "finished":
+                on_done(slot, f)
+        finished = True
+    finally:
+        if not finished:
+            client.cancel([f for s in pending for f in s.futures])
+
+
+def _raise_unit_error(future: Any) -> None:
+    distributed = _distributed()
+    exc = future.exception()
+    if isinstance(exc, distributed.KilledWorker):
+        raise ClusterError(f"a unit of work was lost with the workers that ran it ({exc}); the cluster is unstable") from None
+    future.result()  # the unit's own exception
+
+
+def iter_evaluate_on(client: Any, source: Any, settings: Any, progress: Optional[Progress] = None,
+                     batch_size: int = 256, range_size: int = RANGE_SIZE) -> Iterator[pa.RecordBatch]:
+    """:func:`pgr_cli.api.iter_evaluate` on the Dask cluster of ``client``: the same rows in the
+    same order, the same values (bit for bit), whatever the workers. ``range_size`` (a test
+    knob) is the largest set searched in one unit, and the size of the ranges of larger ones."""
+    from .api import _plan
+    from .io import source_label
+
+    label = source_label(source)
+    total = sum(_plan(source, settings, batch_size))  # every check of a local run, before any unit
+    check_workers(client)
+    added = [0]
+    state = {"done": 0}
+
+    def on_done(slot: _Slot, future: Any) -> None:
+        n, h1 = slot.combinations(future)
+        state["done"] += n
+        added[0] += h1
+        if progress is not None:
+            progress(state["done"], total + added[0])
+
+    for slot in _run(client, _slots(client, source, settings, label, range_size, added), on_done):
+        yield slot.batch()
+
+
+def grid_on(client: Any, kwargs: dict[str, Any], centers: np.ndarray, progress: Optional[Progress] = None) -> dict[str, Any]:
+    """``_core.posegrid(centers=centers, **kwargs)`` on the cluster, :data:`CELLS_PER_TASK`
+    cells per unit (each with its index in the grid): the columns of the whole grid. The
+    caller has validated the study (``_core.posegrid`` of no cells)."""
+    check_workers(client)
+    kw = client.submit(_identity, kwargs, pure=False)  # made again if its worker dies
+    n = len(centers)
+    state = {"done": 0}
+
+    class Cells(_Slot):
+        def __init__(self, k: int) -> None:
+            self.futures = [client.submit(grid_unit, kw, centers[k:k + CELLS_PER_TASK], k, pure=False)]
+            self.cells = len(centers[k:k + CELLS_PER_TASK])
+
+    def on_done(slot: Any, future: Any) -> None:
+        state["done"] += slot.cells
+        if progress is not None:
+            progress(state["done"], n)
+
+    parts = [s.futures[0].result() for s in _run(client, (Cells(k) for k in range(0, n, CELLS_PER_TASK)), on_done)]
+    if not parts:
+        return {}
+    return {k: (np.concatenate([p[k] for p in parts]) if isinstance(parts[0][k], np.ndarray) else sum((list(p[k]) for p in parts), []))
+            for k in parts[0]}
