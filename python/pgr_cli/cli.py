@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import os
@@ -66,6 +67,21 @@ def parse_numbers(value: str, option: str) -> list[float]:
         raise OptionError(option, f"comma-separated numbers, got {value!r}") from None
 
 
+CLUSTER_HELP = "run on a Dask cluster: local:N (a LocalCluster of N worker processes) or a scheduler address (tcp://host:8786)"
+
+
+@contextlib.contextmanager
+def cluster_client(address: str | None):
+    """The Dask client of ``--cluster`` (None without it: dask is not imported)."""
+    if address is None:
+        yield None
+        return
+    from .cluster import connect
+
+    with connect(address) as client:
+        yield client
+
+
 def parse_count(value: str | int) -> int:
     """A positive integer, also written as ``2e7`` or ``20_000_000``."""
     if isinstance(value, int):
@@ -111,6 +127,7 @@ def evaluate_cmd(
     gravity: Annotated[
         str, typer.Option(metavar="GX,GY,GZ", help="gravity for --mass, m/s², world frame")
     ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
+    cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP)] = None,
 ) -> None:
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
@@ -150,17 +167,21 @@ def evaluate_cmd(
     summary = Summary(settings.heuristics, os.fspath(grasps))
     started = time.perf_counter()
     console = stderr_console()
-    with progress_bar(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
+    with cluster_client(cluster) as client, progress_bar(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
         combos = bar.add_task("combinations", total=None)
         rows = bar.add_task("grasps", total=n_grasps)
 
         def progress(done: int, total: int) -> None:
             bar.update(combos, completed=done, total=total)
 
-        for batch in iter_evaluate(grasps, settings, progress):
+        for batch in iter_evaluate(grasps, settings, progress, client=client):
             writer.write_batch(batch)
             summary.add(batch)
             bar.advance(rows, batch.num_rows // len(settings.heuristics))
+        if client is not None:
+            from .cluster import workers
+
+            summary.workers = workers(client)
     summary.print(stdout_console(), time.perf_counter() - started, out)
     summary.check(out)
 
@@ -280,6 +301,7 @@ def posegrid_cmd(
     noise: Annotated[
         bool, typer.Option("--noise", help="Monte Carlo pose noise per cell (the config's noise section, else its defaults)")
     ] = False,
+    cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP)] = None,
 ) -> None:
     """PGR, PosVar, RotVar and PGRPoseVar of the grasps executed over a grid of object poses."""
     from .config import load_posegrid_config
@@ -302,10 +324,10 @@ def posegrid_cmd(
         files = GRID_PLOT_FILES + ((NOISE_PLOT_FILE,) if cfg.noise is not None else ())
         check_plots(plots, files, {**cfg.inputs(), output: "the -o output"})
     started = time.perf_counter()
-    with progress_bar(stderr_console()) as bar:
+    with cluster_client(cluster) as client, progress_bar(stderr_console()) as bar:
         task = bar.add_task("cells", total=None)
         grid = grid_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total),
-                          max_cells, max_samples)
+                          max_cells, max_samples, client=client)
     atomic_write_table(grid, output)
     console = stdout_console()
     best = best_rows(grid)

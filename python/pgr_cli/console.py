@@ -88,6 +88,7 @@ class Summary:
         self.rows = 0  # results rows so far: grasp-major, one per heuristic
         self.errors = 0
         self.pairs_with_failed_solves = 0
+        self.workers: int | None = None  # the Dask cluster's workers (--cluster)
 
     def add(self, batch) -> None:
         import numpy as np
@@ -118,7 +119,8 @@ class Summary:
     def print(self, console, wall: float, out: Path) -> None:
         from rich.table import Table
 
-        table = Table(title=f"PGR summary ({wall:.2f} s wall)")
+        on = f", {self.workers} Dask workers" if self.workers is not None else ""
+        table = Table(title=f"PGR summary ({wall:.2f} s wall{on})")
         for name in ("heuristic", "grasps", "mean PGR", "seconds", "combinations", "admissible", "failed"):
             table.add_column(name, justify="left" if name == "heuristic" else "right")
         for h, t in self.totals.items():

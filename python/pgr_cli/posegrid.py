@@ -190,27 +190,33 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
 
 def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
                progress: Optional[Callable[[int, int], None]] = None,
-               max_cells: int = DEFAULT_MAX_CELLS, max_samples: int = DEFAULT_MAX_SAMPLES) -> pa.Table:
-    """Run the pose-variation study of a ``pgr posegrid`` config (sizes checked first)."""
+               max_cells: int = DEFAULT_MAX_CELLS, max_samples: int = DEFAULT_MAX_SAMPLES,
+               client: Any = None) -> pa.Table:
+    """Run the pose-variation study of a ``pgr posegrid`` config (sizes checked first); with a
+    Dask ``client`` on its cluster (``pgr_cli.cluster.grid_on``: the same grid)."""
     cfg.check_limits(max_cells, max_samples)
+    study = {
+        "hand": hand.core(),
+        "object": cfg.object.core(),
+        "closing": hand.closing_core(cfg.reference_quirks),
+        "variation": cfg.variation_core(),
+        **cfg.heuristic_core(),
+        "weight": cfg.weight_core(),
+        "noise": cfg.noise_core(),
+        "objective": cfg.objective,
+        "compat": cfg.compat is not None,
+        "mu": cfg.mu,
+        "fmin": cfg.fmin,
+        "fmax": cfg.fmax,
+    }
     with core_errors(cfg, hand):
-        cols = _core.posegrid(
-            hand.core(),
-            cfg.object.core(),
-            cfg.centers(),
-            hand.closing_core(cfg.reference_quirks),
-            cfg.variation_core(),
-            **cfg.heuristic_core(),
-            weight=cfg.weight_core(),
-            noise=cfg.noise_core(),
-            objective=cfg.objective,
-            compat=cfg.compat is not None,
-            mu=cfg.mu,
-            fmin=cfg.fmin,
-            fmax=cfg.fmax,
-            threads=threads,
-            progress=progress,
-        )
+        if client is None:
+            cols = _core.posegrid(centers=cfg.centers(), threads=threads, progress=progress, **study)
+        else:
+            from .cluster import grid_on
+
+            _core.posegrid(centers=np.zeros((0, 3)), threads=threads, **study)  # every check, before any unit
+            cols = grid_on(client, {**study, "threads": threads or 1}, cfg.centers(), progress)
     n = len(cols["pgr"])
     return pa.table({c.name: cols.get(c.name, pa.nulls(n, c.type)) for c in GRID_COLUMNS}, schema=GRID_SCHEMA)
 
