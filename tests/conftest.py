@@ -127,3 +127,15 @@ def fault_injection() -> None:
 
     if not _core.defaults()["fault_injection"]:
         pytest.fail('this build has no fault injection: install with MATURIN_PEP517_ARGS="--features python,fault-injection"')
+
+
+@pytest.fixture(scope="session")
+def vizzy_table(data_dir: Path, tmp_path_factory):
+    """The 132 Vizzy grasps of the reference data, imported (``pgr import-syngrasp``)."""
+    import pyarrow.parquet as pq
+
+    from pgr_cli.syngrasp import import_syngrasp
+
+    out = tmp_path_factory.mktemp("vizzy") / "vizzy.parquet"
+    assert import_syngrasp([data_dir / "grasps"], out) == 132
+    return pq.read_table(out)

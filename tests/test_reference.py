@@ -14,25 +14,16 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pa_csv
-import pyarrow.parquet as pq
 import pytest
 
 import pgr_cli
 from pgr_cli import _core
 from pgr_cli.compare import compare
 from pgr_cli.schema import row_to_grasp
-from pgr_cli.syngrasp import import_syngrasp
 from helpers import spec_count
 
 HEURISTICS = ["bf", "h1", "h2", "h3", "h4"]
-N_GRASPS = 132
-
-
-@pytest.fixture(scope="session")
-def vizzy_table(data_dir: Path, tmp_path_factory) -> pa.Table:
-    out = tmp_path_factory.mktemp("vizzy") / "vizzy.parquet"
-    assert import_syngrasp([data_dir / "grasps"], out) == N_GRASPS
-    return pq.read_table(out)
+N_GRASPS = 132  # the vizzy_table fixture (conftest.py) holds them
 
 
 @pytest.fixture(scope="session")
