@@ -272,11 +272,75 @@ def summarise(rows: list[dict], extra: dict) -> str:
 
 def update_readme(summary: str, readme: Path = README) -> None:
     """Replace the README's block between BEGIN and END with ``summary``."""
-    text = readme.read_text()
-    if text.count(BEGIN) != 1 or text.count(END) != 1:
-        raise SystemExit(f"{readme}: needs exactly one {BEGIN} ... {END} block")
-    pattern = re.compile(re.escape(BEGIN) + ".*?" + re.escape(END), re.S)
-    readme.write_text(pattern.sub(lambda _: f"{BEGIN}\n{summary}{END}", text))
+    update_block(summary, BEGIN, END, readme)
+
+
+CLUSTER_BEGIN, CLUSTER_END = "<!-- cluster-bench:begin -->", "<!-- cluster-bench:end -->"
+
+
+def cluster_bench(data: Path, quick: bool) -> str:
+    """Issue 14: one BF on a LocalCluster of THREADS worker processes (1 thread each) against
+    the same BF on THREADS local threads, in this run; the per-unit scheduling cost (no-op units
+    through the scheduler); the projected time of 18- and 20-contact BFs on 10 and 100 workers.
+    Full: the 13-contact LargeDiameter (25 ranges of cluster.RANGE_SIZE); quick: the largest
+    Vizzy grasp in ranges of 512."""
+    import distributed
+
+    from pgr_cli import cluster
+    from pgr_cli.schema import GRASP_SCHEMA
+
+    if quick:
+        rows = [mat_to_row(f) for f in find_mat_files([data / "grasps"])]
+        row, range_size = max(rows, key=lambda r: len(r["points"])), 512
+    else:
+        row, range_size = mat_to_row(str(data / "drawn" / "LargeDiameter.mat")), cluster.RANGE_SIZE
+    grasps = pa.Table.from_pylist([row], schema=GRASP_SCHEMA)
+    settings = pgr_cli.Settings(heuristics=("bf",), compat=True)
+    local, t_local = timed(lambda: pgr_cli.evaluate(grasps, heuristic="bf", compat=True, threads=THREADS))
+    n = local["n_combinations"][0].as_py()
+    with distributed.LocalCluster(n_workers=THREADS, threads_per_worker=1, processes=True, dashboard_address=None,
+                                  silence_logs=40) as lc, distributed.Client(lc) as client:
+        cluster.check_workers(client)
+        pgr_cli.evaluate(EXAMPLES, heuristic="h4", client=client)  # warm: every worker has imported pgr
+        on, t_cluster = timed(lambda: list(cluster.iter_evaluate_on(client, grasps, settings, range_size=range_size)))
+        units = 200 if quick else 2000
+        _, t_units = timed(lambda: client.gather(client.map(cluster._identity, range(units), pure=False)))
+    same = on[0].column("pgr")[0].as_py() == local["pgr"][0].as_py() and on[0].column("best_states")[0].as_py() == local["best_states"][0].as_py()
+    ranges = math.ceil(n / range_size)
+    per_comb = t_cluster * THREADS / n  # worker-seconds per combination on the cluster (engine overhead included)
+    per_unit = t_units / units
+    overhead = t_cluster / t_local - 1
+    title = f"{row['grasp_id']} BF ({len(row['points'])} contacts)"
+    out = [f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {'quick' if quick else 'full'} mode, "
+           f"{THREADS} logical CPUs (shared with other jobs: times are noisy), release build.\n",
+           "#### One BF on a LocalCluster against local threads (same run)\n",
+           table(["run", "combinations", "ranges", "local threads", "local s", "workers x threads", "cluster s", "overhead", "same result"],
+                 [[title, f"{n:,}", ranges, THREADS, fmt(t_local), f"{THREADS} x 1", fmt(t_cluster), f"{100 * overhead:+.1f} %", "yes" if same else "NO"]]) + "\n",
+           f"#### Scheduling cost per unit (no-op units through the scheduler, {THREADS} workers)\n",
+           table(["units", "seconds", "ms per unit"], [[units, fmt(t_units), f"{1000 * per_unit:.2f}"]]) + "\n",
+           f"#### Projected BF time on a cluster ({1e6 * per_comb:.2f} µs per combination and worker thread, measured above)\n",
+           table(["nc", "combinations", "ranges", "10 workers x 1 thread", "100 workers x 1 thread"],
+                 [[nc, f"{3**nc:,}", f"{math.ceil(3**nc / cluster.RANGE_SIZE):,}",
+                   *(_duration(max(3**nc * per_comb / w, math.ceil(3**nc / cluster.RANGE_SIZE) * per_unit)) for w in (10, 100))]
+                  for nc in (16, 18, 20)]) + "\n"]
+    return "\n".join(out)
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def update_block(text: str, begin: str, end: str, readme: Path = README) -> None:
+    """Replace the README's block between ``begin`` and ``end`` with ``text``."""
+    content = readme.read_text()
+    if content.count(begin) != 1 or content.count(end) != 1:
+        raise SystemExit(f"{readme}: needs exactly one {begin} ... {end} block")
+    pattern = re.compile(re.escape(begin) + ".*?" + re.escape(end), re.S)
+    readme.write_text(pattern.sub(lambda _: f"{begin}\n{text}{end}", content))
 
 
 def main() -> None:
@@ -285,12 +349,21 @@ def main() -> None:
     ap.add_argument("--out", default="benchmarks/out", help="output folder")
     ap.add_argument("--data", default=os.environ.get("PGR_REFERENCE_DATA", "../shared/data/syngrasp-vizzy"))
     ap.add_argument("--update-readme", action="store_true", help="rewrite the README's measured-results block (full mode)")
+    ap.add_argument("--cluster", action="store_true", help="only the Dask cluster figures (cluster.md; the README's cluster block)")
     args = ap.parse_args()
     if args.update_readme and args.quick:
         ap.error("--update-readme: the README's figures come from the full mode")
     data, quick = Path(args.data), args.quick
     out_dir = Path(args.out)
     out_dir.mkdir(parents=True, exist_ok=True)
+    if args.cluster:
+        text = cluster_bench(data, quick)
+        (out_dir / "cluster.md").write_text(text)
+        print(text)
+        if args.update_readme:
+            update_block(text, CLUSTER_BEGIN, CLUSTER_END)
+            print(f"rewrote the {CLUSTER_BEGIN} block of {README}", file=sys.stderr)
+        return
     t_start = time.perf_counter()
     rows: list[dict] = []
     extra: dict = {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cpus": os.cpu_count(),
