@@ -74,13 +74,13 @@ impl<'g> Scorer<'g> {
         Ok(search::search(&self.terms, &set, settings, control)?)
     }
 
-    /// The search of combinations `start..stop` of the set of `h` (clamped to the set; refused
+    /// The search of the combinations `range` of the set of `h` (clamped to the set; refused
     /// above `limit` combinations) and the set's size: one range of a split search, whose spans
     /// merge ([`Span::merge`]) into [`Scorer::score_with`]'s outcome whatever the split.
-    pub fn score_span(&self, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, start: u64, stop: u64, control: &Control) -> Result<(Span, u64), ScoreError> {
+    pub fn score_span(&self, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, range: std::ops::Range<u64>, control: &Control) -> Result<(Span, u64), ScoreError> {
         let set = self.set_with(h, settings.kg, patterns);
         check_limit(h, set.count(), limit)?;
-        let partial = search::search_span(&self.terms, &set, start, stop, settings, control)?;
+        let partial = search::search_span(&self.terms, &set, range.start, range.end, settings, control)?;
         Ok((Span { best: search::best_states(&set, &partial), partial }, set.count()))
     }
 }

@@ -231,6 +231,31 @@ proptest! {
             prop_assert!(r.pcr.is_finite() || margin && r.pcr.is_nan());
         }
     }
+
+    #[test]
+    fn a_search_split_anywhere_merges_into_the_whole(g in small_grasp(), margin in any::<bool>(), cuts in vec(any::<u64>(), 0..6), reverse in any::<bool>()) {
+        // random range ends (sorted, some past the set): the merged spans are the whole search, bit for bit
+        let settings = Settings { objective: if margin { Objective::Margin } else { Objective::Syngrasp }, ..Settings::default() };
+        let scorer = pgr::score::Scorer::new(&g, &settings);
+        let control = Control::default();
+        let whole = scorer.score(Heuristic::Bf, &settings, u64::MAX, &control).unwrap();
+        let n = whole.n_combinations;
+        let mut ends: Vec<u64> = cuts.iter().map(|c| c % (n + 2)).chain([n]).collect();
+        ends.sort();
+        let mut spans = Vec::new();
+        let mut start = 0;
+        for end in ends {
+            spans.push(scorer.score_span(Heuristic::Bf, &[], &settings, u64::MAX, start..end, &control).unwrap().0);
+            start = end;
+        }
+        if reverse {
+            spans.reverse();
+        }
+        let merged = spans.into_iter().fold(pgr::search::Span::default(), pgr::search::Span::merge).outcome(n, &settings);
+        prop_assert_eq!(merged.pgr.to_bits(), whole.pgr.to_bits());
+        prop_assert_eq!(&merged.best, &whole.best);
+        prop_assert_eq!((merged.n_admissible, merged.n_failed), (whole.n_admissible, whole.n_failed));
+    }
 }
 
 #[cfg(feature = "fault-injection")]

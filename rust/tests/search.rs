@@ -422,7 +422,7 @@ fn split(scorer: &Scorer<'_>, h: Heuristic, st: &Settings, cuts: &[u64], order: 
     let spans: Vec<(Span, u64)> = starts
         .iter()
         .zip(cuts)
-        .map(|(&a, &b)| pool.install(|| scorer.score_span(h, &[], st, u64::MAX, a, b, &Control::default())).unwrap())
+        .map(|(&a, &b)| pool.install(|| scorer.score_span(h, &[], st, u64::MAX, a..b, &Control::default())).unwrap())
         .collect();
     let n = spans[0].1;
     assert!(spans.iter().all(|s| s.1 == n), "every range reports the set's size");

@@ -39,7 +39,7 @@ fn search_range<'py>(
         let h = hs[0];
         let ((span, count), pcr) = run_interruptible(py, opts.threads, &control, None, |c| {
             let scorer = Scorer::new(&g, &opts.settings);
-            scorer.score_span(h, &ps, &opts.settings, opts.max_combinations, start, stop, c).map(|s| (s, scorer.pcr.value))
+            scorer.score_span(h, &ps, &opts.settings, opts.max_combinations, start..stop, c).map(|s| (s, scorer.pcr.value))
         })?
         .map_err(|e| match e {
             ScoreError::Limit { heuristic, count, limit } => limit_error(py, 0, heuristic, count, limit),
