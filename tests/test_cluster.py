@@ -218,6 +218,25 @@ def test_a_signal_cancels_every_pending_unit(client, large_diameter: Path, tmp_p
     assert _scheduler_tasks(client) == 0
 
 
+def test_the_command_line_on_a_cluster(client, tmp_path: Path) -> None:
+    """``pgr evaluate`` / ``pgr posegrid --cluster tcp://...``: the local files and lines; the
+    summary names the workers."""
+    address = client.scheduler.address
+    ex = REPO / "grasps" / "example.parquet"
+    r = run_pgr("evaluate", ex, "-H", "bf", "-H", "h4", "-o", tmp_path / "remote.parquet", "--cluster", address)
+    assert r.returncode == 0, r.stderr
+    assert "2 Dask workers" in r.stdout
+    assert run_pgr("evaluate", ex, "-H", "bf", "-H", "h4", "-o", tmp_path / "local.parquet").returncode == 0
+    assert_same_results(pq.read_table(tmp_path / "remote.parquet"), pq.read_table(tmp_path / "local.parquet"))
+    grids = []
+    for extra in (("--cluster", address), ()):
+        out = tmp_path / f"grid{len(grids)}.parquet"
+        r = run_pgr("posegrid", REPO / "grasps" / "cube60.yaml", "-o", out, *extra)
+        assert r.returncode == 0, r.stderr
+        grids.append((pq.read_table(out).drop(["seconds"]), [line for line in r.stdout.splitlines() if line.startswith("best by")]))
+    assert grids[0][0].equals(grids[1][0]) and grids[0][1] == grids[1][1] and len(grids[0][1]) == 2
+
+
 def test_a_worker_killed_during_a_split_bf_changes_nothing(client, large_diameter: Path, large_local: pa.Table) -> None:
     """SIGKILL one worker process when the first range is back: Dask reruns its units on the
     other worker and the restarted one; the result is still the local BF. (Last: the cluster
@@ -236,3 +255,4 @@ def test_a_worker_killed_during_a_split_bf_changes_nothing(client, large_diamete
     assert_same_results(got, large_local)
     client.wait_for_workers(2, timeout=60)
     assert victim not in client.run(os.getpid).values()
+
