@@ -178,6 +178,20 @@ def test_workers_must_run_the_clients_pgr() -> None:
         cluster.check_workers(_Workers(ModuleNotFoundError("No module named 'pgr_cli'")))
 
 
+def test_every_unit_checks_the_workers_pgr(client) -> None:
+    """A worker that joins after the start-up check: each unit compares the versions first; a
+    unit that fails for a reason not pgr's is one ClusterError line too."""
+    f = client.submit(cluster.same_pgr, ("0.0.1", "0.0.1"), pure=False)
+    distributed.wait([f])
+    with pytest.raises(cluster.ClusterError, match="runs pgr .* the client pgr 0.0.1"):
+        cluster._raise_unit_error(f)
+    g = client.submit(int, "not a number", pure=False)
+    distributed.wait([g])
+    with pytest.raises(cluster.ClusterError, match="failed on a Dask worker .ValueError"):
+        cluster._raise_unit_error(g)
+    client.cancel([f, g])
+
+
 def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path: Path) -> None:
     out = tmp_path / "r.parquet"
     env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s"}
@@ -194,11 +208,19 @@ def _scheduler_tasks(client) -> int:
     return client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
 
 
+def _wait_idle(client, timeout: float = 60) -> None:
+    """Until the scheduler holds no task (of this or another client); fails after ``timeout``."""
+    deadline = time.monotonic() + timeout
+    while _scheduler_tasks(client) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _scheduler_tasks(client) == 0
+
+
 @pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "pgr: interrupted"), (signal.SIGTERM, 143, "pgr: terminated")])
 def test_a_signal_cancels_every_pending_unit(client, large_diameter: Path, tmp_path: Path, sig: int, code: int, line: str) -> None:
     """``pgr evaluate --cluster tcp://...`` on the module's cluster: stopped once its units are
     on the scheduler, it exits with the one line, writes nothing, and its units go."""
-    assert _scheduler_tasks(client) == 0
+    _wait_idle(client)
     out = tmp_path / "r.parquet"
     out.write_bytes(b"previous results")
     child = subprocess.Popen([*pgr_command(), "evaluate", large_diameter, "-H", "bf", "-o", out, "--cluster", client.scheduler.address],
@@ -212,10 +234,7 @@ def test_a_signal_cancels_every_pending_unit(client, large_diameter: Path, tmp_p
     assert child.returncode == code, err
     assert err.strip().splitlines() == [line]
     assert out.read_bytes() == b"previous results"
-    deadline = time.monotonic() + 60  # a unit already running finishes (about a second), then goes
-    while _scheduler_tasks(client) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    assert _scheduler_tasks(client) == 0
+    _wait_idle(client)  # a unit already running finishes (about a second), then goes
 
 
 def test_the_command_line_on_a_cluster(client, tmp_path: Path) -> None:

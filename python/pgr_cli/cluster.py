@@ -95,6 +95,17 @@ def versions() -> tuple[str, str]:
     return __version__, _core.version()
 
 
+def same_pgr(expected: tuple[str, str]) -> None:
+    """The first step of every unit: a worker that joined after the check of the run's start
+    (:func:`check_workers`) and runs another pgr refuses the unit."""
+    mine = versions()
+    if tuple(expected) != mine:
+        import socket
+
+        raise ClusterError(f"a Dask worker on {socket.gethostname()} runs pgr {mine[0]} (core {mine[1]}), the client pgr "
+                           f"{expected[0]} (core {expected[1]}); install the same pgr wheel on every worker")
+
+
 def check_workers(client: Any) -> int:
     """The number of workers, after checking that there is one and that every worker runs this
     client's pgr (package and core versions); ClusterError otherwise."""
@@ -152,16 +163,18 @@ def _grasps(ipc: bytes, first_row: int, settings: Any) -> list:
                                                              check=False, **settings.bounds) for i, gid, g in batch]
 
 
-def evaluate_unit(ipc: bytes, first_row: int, settings: Any, label: str) -> bytes:
+def evaluate_unit(ipc: bytes, first_row: int, settings: Any, label: str, expected: tuple[str, str]) -> bytes:
     """The RESULTS rows of a record batch of grasps (Arrow IPC in and out)."""
     from .api import evaluate_batch
 
+    same_pgr(expected)
     return to_ipc(evaluate_batch(label, _grasps(ipc, first_row, settings), settings, threads=task_threads(settings)))
 
 
-def range_unit(ipc: bytes, heuristic: str, start: int, stop: int, settings: Any) -> dict[str, Any]:
+def range_unit(ipc: bytes, heuristic: str, start: int, stop: int, settings: Any, expected: tuple[str, str]) -> dict[str, Any]:
     """``_core.search_range`` of one grasp (a one-row record batch); a panic in the core is the
     pair's ``error``, as in a local run."""
+    same_pgr(expected)
     started = time.time()
     grasp = _grasps(ipc, 0, settings)[0][2]
     try:
@@ -183,7 +196,8 @@ def _identity(x: Any) -> Any:
     return x
 
 
-def grid_unit(kwargs: dict[str, Any], centers: np.ndarray, first_cell: int) -> dict[str, Any]:
+def grid_unit(kwargs: dict[str, Any], centers: np.ndarray, first_cell: int, expected: tuple[str, str]) -> dict[str, Any]:
+    same_pgr(expected)
     return dict(_core.posegrid(centers=centers, first_cell=first_cell, **kwargs))
 
 
@@ -200,7 +214,7 @@ class _Slot:
 
 class _Batch(_Slot):
     def __init__(self, client: Any, rb: pa.RecordBatch, first_row: int, settings: Any, label: str) -> None:
-        self.futures = [client.submit(evaluate_unit, to_ipc(rb), first_row, settings, label, pure=False)]
+        self.futures = [client.submit(evaluate_unit, to_ipc(rb), first_row, settings, label, versions(), pure=False)]
         self.result: Optional[pa.RecordBatch] = None
 
     def combinations(self, future: Any) -> tuple[int, int]:
@@ -229,7 +243,7 @@ class _Ranges(_Slot):
         self.length: dict[str, int] = {}
         for h, n in zip(self.names, counts):
             bounds = [(a, min(a + range_size, n)) for a in range(0, n, range_size)] or [(0, 0)]
-            fs = [client.submit(range_unit, ipc, h, a, b, settings, pure=False) for a, b in bounds]
+            fs = [client.submit(range_unit, ipc, h, a, b, settings, versions(), pure=False) for a, b in bounds]
             self.parts.append(fs)
             self.length.update({f.key: b - a for f, (a, b) in zip(fs, bounds)})
         self.futures = [f for fs in self.parts for f in fs]
@@ -352,11 +366,15 @@ def _run(client: Any, slots: Iterator[_Slot], on_done: Callable[[_Slot, Any], No
 
 
 def _raise_unit_error(future: Any) -> None:
+    """The error of a unit: pgr's own (bad input, a core error) as a local run raises it, else
+    one ClusterError line (a unit lost with its workers, a worker that cannot run it)."""
     distributed = _distributed()
     exc = future.exception()
     if isinstance(exc, distributed.KilledWorker):
         raise ClusterError(f"a unit of work was lost with the workers that ran it ({exc}); the cluster is unstable") from None
-    future.result()  # the unit's own exception
+    if isinstance(exc, (PgrError, _core.InputError, _core.CombinationLimitError, _core.InternalError)):
+        raise exc
+    raise ClusterError(f"a unit of work failed on a Dask worker ({type(exc).__name__}: {exc})") from None
 
 
 def iter_evaluate_on(client: Any, source: Any, settings: Any, progress: Optional[Progress] = None,
@@ -395,7 +413,7 @@ def grid_on(client: Any, kwargs: dict[str, Any], centers: np.ndarray, progress: 
 
     class Cells(_Slot):
         def __init__(self, k: int) -> None:
-            self.futures = [client.submit(grid_unit, kw, centers[k:k + CELLS_PER_TASK], k, pure=False)]
+            self.futures = [client.submit(grid_unit, kw, centers[k:k + CELLS_PER_TASK], k, versions(), pure=False)]
             self.cells = len(centers[k:k + CELLS_PER_TASK])
 
     def on_done(slot: Any, future: Any) -> None:
