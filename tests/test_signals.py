@@ -97,3 +97,25 @@ def test_tables_are_printed_whole_off_a_terminal(results: Path) -> None:
         if args[0] == "evaluate":  # five heuristics do not fit in 80 columns
             assert max(map(len, proc.stdout.splitlines())) > 80
     assert "grasp-with-a-long-name-" in run_pgr("compare", results).stdout
+
+
+def test_a_stop_that_cpython_dropped_is_raised_again() -> None:
+    """CPython drops the exception of a signal handler that runs inside compile() (a module
+    imported without its .pyc, e.g. under PYTHONDONTWRITEBYTECODE): the run would go on
+    after Ctrl-C. The long calls' progress reports raise it again (errors.raise_lost_stop)."""
+    from pgr_cli import errors
+
+    previous = errors.catch_stop_signals()
+    try:
+        errors.raise_lost_stop()  # nothing raised yet: nothing to raise again
+        try:
+            errors._raise_stopped(signal.SIGTERM, None)
+        except errors.Stopped:
+            pass  # dropped, as compile() drops it
+        with pytest.raises(errors.Stopped) as e:
+            errors.raise_lost_stop()
+        assert e.value.exit_code == 143
+        errors.restore_signals(errors.catch_stop_signals())  # a new run starts clean
+        errors.raise_lost_stop()
+    finally:
+        errors.restore_signals(previous)

@@ -17,7 +17,7 @@ import typer
 
 from . import vocabulary
 from .console import Summary, WarningFormatter, error_line, progress_bar, stderr_console, stdout_console
-from .errors import InputError, PgrError, Stopped, catch_stop_signals, report_stop, restore_signals
+from .errors import InputError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
@@ -172,6 +172,7 @@ def evaluate_cmd(
         rows = bar.add_task("grasps", total=n_grasps)
 
         def progress(done: int, total: int) -> None:
+            raise_lost_stop()
             bar.update(combos, completed=done, total=total)
 
         for batch in iter_evaluate(grasps, settings, progress, client=client):
@@ -326,8 +327,12 @@ def posegrid_cmd(
     started = time.perf_counter()
     with cluster_client(cluster) as client, progress_bar(stderr_console()) as bar:
         task = bar.add_task("cells", total=None)
-        grid = grid_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total),
-                          max_cells, max_samples, client=client)
+
+        def progress(done: int, total: int) -> None:
+            raise_lost_stop()
+            bar.update(task, completed=done, total=total)
+
+        grid = grid_table(cfg, hand, threads, progress, max_cells, max_samples, client=client)
     atomic_write_table(grid, output)
     console = stdout_console()
     best = best_rows(grid)

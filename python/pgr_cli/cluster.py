@@ -127,12 +127,19 @@ def check_workers(client: Any) -> int:
     return len(found)
 
 
+def _worker_info(client: Any) -> dict[str, Any]:
+    try:
+        return client.scheduler_info(n_workers=-1)["workers"]  # every worker (recent Dask lists 5 by default)
+    except TypeError:  # Dask before n_workers: all of them
+        return client.scheduler_info()["workers"]
+
+
 def workers(client: Any) -> int:
-    return len(client.scheduler_info(n_workers=-1)["workers"])
+    return len(_worker_info(client))
 
 
 def _threads(client: Any) -> int:
-    return sum(w["nthreads"] for w in client.scheduler_info(n_workers=-1)["workers"].values())
+    return sum(w["nthreads"] for w in _worker_info(client).values())
 
 
 # --- Arrow record batches on the wire -----------------------------------------------------------
@@ -204,17 +211,17 @@ def grid_unit(kwargs: dict[str, Any], centers: np.ndarray, first_cell: int, expe
 # --- the plan, on the client --------------------------------------------------------------------
 
 class _Slot:
-    """A run of results rows in input order and the futures that make them."""
+    """A run of results rows in input order and the futures that make them (``remaining``: those
+    not finished yet, counted down by :func:`_run`)."""
 
     futures: list
-
-    def ready(self) -> bool:
-        return all(f.done() for f in self.futures)
+    remaining: int
 
 
 class _Batch(_Slot):
     def __init__(self, client: Any, rb: pa.RecordBatch, first_row: int, settings: Any, label: str) -> None:
         self.futures = [client.submit(evaluate_unit, to_ipc(rb), first_row, settings, label, versions(), pure=False)]
+        self.remaining = 1
         self.result: Optional[pa.RecordBatch] = None
 
     def combinations(self, future: Any) -> tuple[int, int]:
@@ -247,6 +254,7 @@ class _Ranges(_Slot):
             self.parts.append(fs)
             self.length.update({f.key: b - a for f, (a, b) in zip(fs, bounds)})
         self.futures = [f for fs in self.parts for f in fs]
+        self.remaining = len(self.futures)
 
     def combinations(self, future: Any) -> tuple[int, int]:
         return self.length[future.key], 0
@@ -309,7 +317,7 @@ def _slots(client: Any, source: Any, settings: Any, label: str, range_size: int,
                 row = one.to_pylist()[0]
                 grasp = row_to_grasp(row, **settings.bounds)
                 counts = []
-                for h, c in zip(settings.core_heuristics()["heuristics"], known[contacts[i]]):
+                for h, c in zip(settings.core_heuristics()["heuristics"], known[int(contacts[i])]):
                     if c is None:  # h1: its set needs the grasp's PCR (the core sizes it, and checks the limit)
                         try:
                             c = _core.search_range(grasp, "h1", 0, 0, **_search_options(settings, threads=1))["n_combinations"]
@@ -346,7 +354,7 @@ def _run(client: Any, slots: Iterator[_Slot], on_done: Callable[[_Slot, Any], No
                     owner[f.key] = slot
                     done.add(f)
                 in_flight += len(slot.futures)
-            while pending and pending[0].ready():
+            while pending and not pending[0].remaining:
                 head = pending.popleft()
                 for f in head.futures:
                     if f.status != "finished":
@@ -357,6 +365,7 @@ def _run(client: Any, slots: Iterator[_Slot], on_done: Callable[[_Slot, Any], No
             f = next(done)
             in_flight -= 1
             slot = owner.pop(f.key)
+            slot.remaining -= 1
             if f.status == "finished":
                 on_done(slot, f)
         finished = True
@@ -414,6 +423,7 @@ def grid_on(client: Any, kwargs: dict[str, Any], centers: np.ndarray, progress: 
     class Cells(_Slot):
         def __init__(self, k: int) -> None:
             self.futures = [client.submit(grid_unit, kw, centers[k:k + CELLS_PER_TASK], k, versions(), pure=False)]
+            self.remaining = 1
             self.cells = len(centers[k:k + CELLS_PER_TASK])
 
     def on_done(slot: Any, future: Any) -> None:

@@ -110,14 +110,28 @@ class Stopped(BaseException):
         return 128 + int(self.signum)
 
 
+_raised: list[int] = []  # the stop signals of this run whose Stopped was raised
+
+
 def _raise_stopped(signum: int, frame: object) -> None:
+    _raised.append(signum)
     raise Stopped(signum)
+
+
+def raise_lost_stop() -> None:
+    """Raise Stopped again for a signal whose Stopped was raised but lost: CPython drops the
+    exception of a signal handler that runs inside ``compile()`` (a module imported without its
+    ``.pyc``, e.g. under PYTHONDONTWRITEBYTECODE), and the run would go on. The progress
+    reports of the long calls (every 0.1 s) check here."""
+    if _raised:
+        raise Stopped(_raised[0])
 
 
 def catch_stop_signals() -> dict[int, object]:
     """Make SIGINT and SIGTERM raise :class:`Stopped`; return the previous handlers (nothing
     is changed outside the main thread, or for a signal the parent set to be ignored)."""
     previous: dict[int, object] = {}
+    _raised.clear()
     for signum in STOP_SIGNALS:
         try:
             if signal.getsignal(signum) is not signal.SIG_IGN:
