@@ -70,6 +70,16 @@ def assert_same_results(got: pa.Table, want: pa.Table) -> None:
             assert a.tolist() == b.tolist(), name
 
 
+def assert_nothing_held(client, timeout: float = 30) -> None:
+    """The run let go of every unit (no task stays on the scheduler, without waiting for the
+    garbage collector)."""
+    deadline = time.monotonic() + timeout
+    held = lambda: client.run_on_scheduler(lambda dask_scheduler: sorted(str(k) for k in dask_scheduler.tasks))  # noqa: E731
+    while held() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert held() == []
+
+
 def on_cluster(client, source, settings: Settings, **kw) -> pa.Table:
     return pa.Table.from_batches(list(cluster.iter_evaluate_on(client, source, settings, **kw)), schema=RESULTS_SCHEMA)
 
@@ -92,6 +102,7 @@ def test_the_vizzy_grasps_equal_the_local_run(client, vizzy_table: pa.Table, obj
     want = pgr_cli.evaluate(vizzy_table, heuristic=HEURISTICS, objective=objective, threads=2)
     got = on_cluster(client, vizzy_table, settings, range_size=range_size)
     assert_same_results(got, want)
+    assert_nothing_held(client)
     if range_size < cluster.RANGE_SIZE:
         assert (want["n_combinations"].to_numpy() > range_size).sum() > 100  # the split is exercised
     else:  # the API's client= is the same path
@@ -118,6 +129,7 @@ def test_the_posegrid_grid_equals_the_local_grid(client) -> None:
     cfg = cfg.model_copy(update={"grid": grid, "heuristic": "h4", "noise": NoiseSpec(samples=3, seed=5)})
     want = grid_table(cfg, hand, threads=2)
     got = grid_table(cfg, hand, client=client)
+    assert_nothing_held(client)
     assert want.num_rows == 8 > cluster.CELLS_PER_TASK
     assert got.drop(["seconds"]).equals(want.drop(["seconds"]))
     assert want["p_success"].null_count == 0
@@ -204,29 +216,32 @@ def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path: Path) -> None:
     assert not out.exists()
 
 
-def _scheduler_tasks(client) -> int:
-    return client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks))
+def _others_tasks(client) -> list[str]:
+    """The tasks that clients other than this test's want (a ``pgr`` subprocess's units)."""
+    me = client.id
+    return client.run_on_scheduler(lambda dask_scheduler: sorted(
+        str(ts.key) for cid, cs in dask_scheduler.clients.items() if cid != me for ts in cs.wants_what))
 
 
-def _wait_idle(client, timeout: float = 60) -> None:
-    """Until the scheduler holds no task (of this or another client); fails after ``timeout``."""
+def _wait_no_other_tasks(client, timeout: float = 60) -> None:
+    """Until no other client wants a task; fails after ``timeout``."""
     deadline = time.monotonic() + timeout
-    while _scheduler_tasks(client) and time.monotonic() < deadline:
+    while _others_tasks(client) and time.monotonic() < deadline:
         time.sleep(0.1)
-    assert _scheduler_tasks(client) == 0
+    assert _others_tasks(client) == []
 
 
 @pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "pgr: interrupted"), (signal.SIGTERM, 143, "pgr: terminated")])
 def test_a_signal_cancels_every_pending_unit(client, large_diameter: Path, tmp_path: Path, sig: int, code: int, line: str) -> None:
     """``pgr evaluate --cluster tcp://...`` on the module's cluster: stopped once its units are
     on the scheduler, it exits with the one line, writes nothing, and its units go."""
-    _wait_idle(client)
+    _wait_no_other_tasks(client)
     out = tmp_path / "r.parquet"
     out.write_bytes(b"previous results")
     child = subprocess.Popen([*pgr_command(), "evaluate", large_diameter, "-H", "bf", "-o", out, "--cluster", client.scheduler.address],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + 120
-    while _scheduler_tasks(client) < 10 and child.poll() is None and time.monotonic() < deadline:
+    while len(_others_tasks(client)) < 10 and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
     assert child.poll() is None, child.communicate()
     child.send_signal(sig)
@@ -234,7 +249,7 @@ def test_a_signal_cancels_every_pending_unit(client, large_diameter: Path, tmp_p
     assert child.returncode == code, err
     assert err.strip().splitlines() == [line]
     assert out.read_bytes() == b"previous results"
-    _wait_idle(client)  # a unit already running finishes (about a second), then goes
+    _wait_no_other_tasks(client)  # cancelled (a unit already running finishes its range first)
 
 
 def test_the_command_line_on_a_cluster(client, tmp_path: Path) -> None:

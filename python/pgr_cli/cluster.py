@@ -281,6 +281,15 @@ class _Ranges(_Slot):
         return _results_batch(self.batch_meta, out, self.settings)
 
 
+class _Cells(_Slot):
+    """Cells ``k..k + CELLS_PER_TASK`` of a grid (``kw``: the study, a future)."""
+
+    def __init__(self, client: Any, kw: Any, centers: np.ndarray, k: int) -> None:
+        self.futures = [client.submit(grid_unit, kw, centers[k:k + CELLS_PER_TASK], k, versions(), pure=False)]
+        self.remaining = 1
+        self.cells = len(centers[k:k + CELLS_PER_TASK])
+
+
 def _counts(nc: int, settings: Any, range_size: int) -> list[int | None]:
     """The set size of each heuristic for nc contacts (the core's); h1's is known per grasp:
     None when it may exceed ``range_size`` (3^nc does), else 0 (it stays in an evaluate unit)."""
@@ -420,18 +429,12 @@ def grid_on(client: Any, kwargs: dict[str, Any], centers: np.ndarray, progress: 
     n = len(centers)
     state = {"done": 0}
 
-    class Cells(_Slot):
-        def __init__(self, k: int) -> None:
-            self.futures = [client.submit(grid_unit, kw, centers[k:k + CELLS_PER_TASK], k, versions(), pure=False)]
-            self.remaining = 1
-            self.cells = len(centers[k:k + CELLS_PER_TASK])
-
     def on_done(slot: Any, future: Any) -> None:
         state["done"] += slot.cells
         if progress is not None:
             progress(state["done"], n)
 
-    parts = [s.futures[0].result() for s in _run(client, (Cells(k) for k in range(0, n, CELLS_PER_TASK)), on_done)]
+    parts = [s.futures[0].result() for s in _run(client, (_Cells(client, kw, centers, k) for k in range(0, n, CELLS_PER_TASK)), on_done)]
     if not parts:
         return {}
     return {k: (np.concatenate([p[k] for p in parts]) if isinstance(parts[0][k], np.ndarray) else sum((list(p[k]) for p in parts), []))
