@@ -282,8 +282,8 @@ def cluster_bench(data: Path, quick: bool) -> str:
     """Issue 14: one BF on a LocalCluster of THREADS worker processes (1 thread each) against
     the same BF on THREADS local threads, in this run; the per-unit scheduling cost (no-op units
     through the scheduler); the projected time of 18- and 20-contact BFs on 10 and 100 workers.
-    Full: the 13-contact LargeDiameter (25 ranges of cluster.RANGE_SIZE); quick: the largest
-    Vizzy grasp in ranges of 512."""
+    Full: the 13-contact LargeDiameter (in the ranges of cluster.range_size); quick: the
+    largest Vizzy grasp in ranges of 512."""
     import distributed
 
     from pgr_cli import cluster
@@ -293,7 +293,7 @@ def cluster_bench(data: Path, quick: bool) -> str:
         rows = [mat_to_row(f) for f in find_mat_files([data / "grasps"])]
         row, range_size = max(rows, key=lambda r: len(r["points"])), 512
     else:
-        row, range_size = mat_to_row(str(data / "drawn" / "LargeDiameter.mat")), cluster.RANGE_SIZE
+        row, range_size = mat_to_row(str(data / "drawn" / "LargeDiameter.mat")), None
     grasps = pa.Table.from_pylist([row], schema=GRASP_SCHEMA)
     settings = pgr_cli.Settings(heuristics=("bf",), compat=True)
     local, t_local = timed(lambda: pgr_cli.evaluate(grasps, heuristic="bf", compat=True, threads=THREADS))
@@ -306,7 +306,7 @@ def cluster_bench(data: Path, quick: bool) -> str:
         units = 200 if quick else 2000
         _, t_units = timed(lambda: client.gather(client.map(cluster._identity, range(units), pure=False)))
     same = on[0].column("pgr")[0].as_py() == local["pgr"][0].as_py() and on[0].column("best_states")[0].as_py() == local["best_states"][0].as_py()
-    ranges = math.ceil(n / range_size)
+    ranges = math.ceil(n / (range_size or cluster.range_size(n)))
     per_comb = t_cluster * THREADS / n  # worker-seconds per combination on the cluster (engine overhead included)
     per_unit = t_units / units
     overhead = t_cluster / t_local - 1
@@ -320,8 +320,8 @@ def cluster_bench(data: Path, quick: bool) -> str:
            table(["units", "seconds", "ms per unit"], [[units, fmt(t_units), f"{1000 * per_unit:.2f}"]]) + "\n",
            f"#### Projected BF time on a cluster ({1e6 * per_comb:.2f} µs per combination and worker thread, measured above)\n",
            table(["nc", "combinations", "ranges", "10 workers x 1 thread", "100 workers x 1 thread"],
-                 [[nc, f"{3**nc:,}", f"{math.ceil(3**nc / cluster.RANGE_SIZE):,}",
-                   *(_duration(max(3**nc * per_comb / w, math.ceil(3**nc / cluster.RANGE_SIZE) * per_unit)) for w in (10, 100))]
+                 [[nc, f"{3**nc:,}", f"{math.ceil(3**nc / cluster.range_size(3**nc)):,}",
+                   *(_duration(max(3**nc * per_comb / w, math.ceil(3**nc / cluster.range_size(3**nc)) * per_unit)) for w in (10, 100))]
                   for nc in (16, 18, 20)]) + "\n"]
     return "\n".join(out)
 

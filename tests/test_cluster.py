@@ -94,7 +94,7 @@ def test_the_local_path_never_imports_dask(tmp_path: Path) -> None:
     assert r.returncode == 0, r.stderr
 
 
-@pytest.mark.parametrize("objective, range_size", [("syngrasp", cluster.RANGE_SIZE), ("margin", 200)])
+@pytest.mark.parametrize("objective, range_size", [("syngrasp", None), ("margin", 200)])
 def test_the_vizzy_grasps_equal_the_local_run(client, vizzy_table: pa.Table, objective: str, range_size: int) -> None:
     """All 132 grasps with BF and H1-H4; with ranges of 200 combinations every BF of 6 or more
     contacts (and every large H1/H3 set) is split across the workers too."""
@@ -103,7 +103,7 @@ def test_the_vizzy_grasps_equal_the_local_run(client, vizzy_table: pa.Table, obj
     got = on_cluster(client, vizzy_table, settings, range_size=range_size)
     assert_same_results(got, want)
     assert_nothing_held(client)
-    if range_size < cluster.RANGE_SIZE:
+    if range_size is not None:
         assert (want["n_combinations"].to_numpy() > range_size).sum() > 100  # the split is exercised
     else:  # the API's client= is the same path
         assert_same_results(pgr_cli.evaluate(vizzy_table, heuristic=HEURISTICS, objective=objective, client=client), want)
@@ -111,11 +111,12 @@ def test_the_vizzy_grasps_equal_the_local_run(client, vizzy_table: pa.Table, obj
 
 def test_a_13_contact_bf_split_into_ranges_equals_the_local_bf(client, large_diameter: Path, large_local: pa.Table) -> None:
     n = large_local["n_combinations"][0].as_py()
-    assert n == 3**13 and math.ceil(n / cluster.RANGE_SIZE) >= 16  # the split: 25 ranges
+    ranges = math.ceil(n / cluster.range_size(n))
+    assert n == 3**13 and ranges >= 16  # the split: 98 ranges of 16,384
     done = []
     got = on_cluster(client, large_diameter, Settings(heuristics=("bf",)), progress=lambda d, t: done.append((d, t)))
     assert_same_results(got, large_local)
-    assert done[-1] == (n, n) and len(done) == math.ceil(n / cluster.RANGE_SIZE)
+    assert done[-1] == (n, n) and len(done) == ranges
 
 
 def test_the_posegrid_grid_equals_the_local_grid(client) -> None:

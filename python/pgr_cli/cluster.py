@@ -5,8 +5,8 @@ is imported only when a cluster is asked for. The client validates everything fi
 local path's checks), then cuts the work into units whose results do not depend on the
 cluster: consecutive grasps in Arrow record batches of at most :data:`GRASPS_PER_TASK` (one
 ``_core.evaluate`` call each), except a grasp with a (grasp, heuristic) set larger than
-:data:`RANGE_SIZE` combinations, whose sets are searched in index ranges of that size
-(``_core.search_range``) and merged by the core (``_core.merge_ranges``: the first best by
+:data:`MIN_RANGE` combinations, whose sets are searched in index ranges of
+:func:`range_size` (a function of the set's size alone; ``_core.search_range``) and merged by the core (``_core.merge_ranges``: the first best by
 enumeration order, so bit-identical to the local search); pose-grid cells in runs of
 :data:`CELLS_PER_TASK` that keep their index in the grid. Dask schedules the units, reruns
 those of a worker that dies, and the client puts the results back in input order. Ctrl-C /
@@ -29,12 +29,22 @@ import pyarrow.compute as pc
 from . import _core
 from .errors import OptionError, PgrError
 
-RANGE_SIZE = 1 << 16  # combinations per range unit; a larger (grasp, heuristic) set is split
+MIN_RANGE = 1 << 14  # the smallest range of a split set; a (grasp, heuristic) set larger than this is split
+MAX_RANGE = 1 << 20  # the largest range
+RANGES_PER_SET = 1024  # a split set is cut into about this many ranges, within those sizes
 GRASPS_PER_TASK = 16  # grasps per evaluate unit
 CELLS_PER_TASK = 4  # pose-grid cells per unit
 MIN_IN_FLIGHT = 256  # units submitted ahead of the results (at least 4 per worker thread)
 
 Progress = Callable[[int, int], None]
+
+
+def range_size(n: int) -> int:
+    """The size of the ranges a set of ``n`` combinations is cut into: about
+    :data:`RANGES_PER_SET` ranges, at least :data:`MIN_RANGE` and at most :data:`MAX_RANGE`
+    combinations each (3^13: 98 ranges of 16,384; 3^20: 3,326 of 1,048,576). It depends on
+    ``n`` alone, so neither the split nor the result depends on the cluster."""
+    return min(max(n // RANGES_PER_SET, MIN_RANGE), MAX_RANGE)
 
 
 class ClusterError(PgrError):
@@ -236,10 +246,11 @@ class _Batch(_Slot):
 
 
 class _Ranges(_Slot):
-    """Every heuristic of one large grasp, each set in ranges of ``range_size``."""
+    """Every heuristic of one large grasp, each set in ranges of :func:`range_size` (or of
+    ``fixed``)."""
 
     def __init__(self, client: Any, one: pa.RecordBatch, grasp: dict[str, Any], index: int, counts: list[int],
-                 settings: Any, range_size: int) -> None:
+                 settings: Any, fixed: Optional[int]) -> None:
         # a task, not scattered data: the scheduler can make it again when its worker dies
         ipc = client.submit(_identity, to_ipc(one), pure=False)
         self.batch_meta = [(index, one.column("grasp_id")[0].as_py(), grasp)]
@@ -249,7 +260,8 @@ class _Ranges(_Slot):
         self.parts: list[list] = []
         self.length: dict[str, int] = {}
         for h, n in zip(self.names, counts):
-            bounds = [(a, min(a + range_size, n)) for a in range(0, n, range_size)] or [(0, 0)]
+            size = fixed or range_size(n)
+            bounds = [(a, min(a + size, n)) for a in range(0, n, size)] or [(0, 0)]
             fs = [client.submit(range_unit, ipc, h, a, b, settings, versions(), pure=False) for a, b in bounds]
             self.parts.append(fs)
             self.length.update({f.key: b - a for f, (a, b) in zip(fs, bounds)})
@@ -290,20 +302,20 @@ class _Cells(_Slot):
         self.cells = len(centers[k:k + CELLS_PER_TASK])
 
 
-def _counts(nc: int, settings: Any, range_size: int) -> list[int | None]:
+def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
     """The set size of each heuristic for nc contacts (the core's); h1's is known per grasp:
-    None when it may exceed ``range_size`` (3^nc does), else 0 (it stays in an evaluate unit)."""
+    None when it may exceed ``split_above`` (3^nc does), else 0 (it stays in an evaluate unit)."""
     core = settings.core_heuristics()
     out: list[int | None] = []
     for h in core["heuristics"]:
         if h == "h1":
-            out.append(None if _core.count_combinations("bf", nc) > range_size else 0)
+            out.append(None if _core.count_combinations("bf", nc) > split_above else 0)
         else:
             out.append(_core.plan_combinations([nc], [h], settings.kg, settings.max_combinations, patterns=core["patterns"]))
     return out
 
 
-def _slots(client: Any, source: Any, settings: Any, label: str, range_size: int, added: list[int]) -> Iterator[_Slot]:
+def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[int], added: list[int]) -> Iterator[_Slot]:
     """The units of an evaluation, in input order (submitted as they are made). ``added[0]``
     gathers the h1 combinations that the plan's total does not hold."""
     from .api import _core_error
@@ -311,12 +323,13 @@ def _slots(client: Any, source: Any, settings: Any, label: str, range_size: int,
     from .schema import row_to_grasp
 
     known: dict[int, list[int | None]] = {}
+    split_above = fixed or MIN_RANGE
     first_row = 0
     for rb in record_batches(source, GRASPS_PER_TASK):
         contacts = pc.list_value_length(rb.column("points")).to_numpy(zero_copy_only=False)
         for nc in set(contacts.tolist()) - known.keys():
-            known[nc] = _counts(nc, settings, range_size)
-        large = [any(c is None or c > range_size for c in known[nc]) for nc in contacts.tolist()]
+            known[nc] = _counts(nc, settings, split_above)
+        large = [any(c is None or c > split_above for c in known[nc]) for nc in contacts.tolist()]
         start = 0
         for i in [*[k for k, big in enumerate(large) if big], rb.num_rows]:
             if i > start:
@@ -334,7 +347,7 @@ def _slots(client: Any, source: Any, settings: Any, label: str, range_size: int,
                             raise _core_error(label, [(first_row + i, row["grasp_id"], grasp)], e, settings) from None
                         added[0] += c
                     counts.append(c)
-                yield _Ranges(client, one, grasp, first_row + i, counts, settings, range_size)
+                yield _Ranges(client, one, grasp, first_row + i, counts, settings, fixed)
             start = i + 1
         first_row += rb.num_rows
 
@@ -396,10 +409,11 @@ def _raise_unit_error(future: Any) -> None:
 
 
 def iter_evaluate_on(client: Any, source: Any, settings: Any, progress: Optional[Progress] = None,
-                     batch_size: int = 256, range_size: int = RANGE_SIZE) -> Iterator[pa.RecordBatch]:
+                     batch_size: int = 256, range_size: Optional[int] = None) -> Iterator[pa.RecordBatch]:
     """:func:`pgr_cli.api.iter_evaluate` on the Dask cluster of ``client``: the same rows in the
     same order, the same values (bit for bit), whatever the workers. ``range_size`` (a test
-    knob) is the largest set searched in one unit, and the size of the ranges of larger ones."""
+    and benchmark knob) fixes both the largest set searched in one unit and the size of the
+    ranges of larger ones; by default :data:`MIN_RANGE` and :func:`range_size`."""
     from .api import _plan
     from .io import source_label
 
