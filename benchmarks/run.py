@@ -280,7 +280,8 @@ CLUSTER_BEGIN, CLUSTER_END = "<!-- cluster-bench:begin -->", "<!-- cluster-bench
 
 def cluster_bench(data: Path, quick: bool) -> str:
     """Issue 14: one BF on a LocalCluster of THREADS worker processes (1 thread each) against
-    the same BF on THREADS local threads, in this run; the per-unit scheduling cost (no-op units
+    the same BF on THREADS local threads, in this run (alternated, the fastest of 3 kept: the
+    machine is shared); the per-unit scheduling cost (no-op units
     through the scheduler); the projected time of 18- and 20-contact BFs on 10 and 100 workers.
     Full: the 13-contact LargeDiameter (in the ranges of cluster.range_size); quick: the
     largest Vizzy grasp in ranges of 512."""
@@ -296,29 +297,35 @@ def cluster_bench(data: Path, quick: bool) -> str:
         row, range_size = mat_to_row(str(data / "drawn" / "LargeDiameter.mat")), None
     grasps = pa.Table.from_pylist([row], schema=GRASP_SCHEMA)
     settings = pgr_cli.Settings(heuristics=("bf",), compat=True)
-    local, t_local = timed(lambda: pgr_cli.evaluate(grasps, heuristic="bf", compat=True, threads=THREADS))
-    n = local["n_combinations"][0].as_py()
+    repeats = 1 if quick else 3  # alternated, the fastest of each kept (the machine is shared)
+    t_local = t_cluster = math.inf
     with distributed.LocalCluster(n_workers=THREADS, threads_per_worker=1, processes=True, dashboard_address=None,
                                   silence_logs=40) as lc, distributed.Client(lc) as client:
         cluster.check_workers(client)
         pgr_cli.evaluate(EXAMPLES, heuristic="h4", client=client)  # warm: every worker has imported pgr
-        on, t_cluster = timed(lambda: list(cluster.iter_evaluate_on(client, grasps, settings, range_size=range_size)))
+        for _ in range(repeats):
+            local, t = timed(lambda: pgr_cli.evaluate(grasps, heuristic="bf", compat=True, threads=THREADS))
+            t_local = min(t_local, t)
+            on, t = timed(lambda: list(cluster.iter_evaluate_on(client, grasps, settings, range_size=range_size)))
+            t_cluster = min(t_cluster, t)
+        n = local["n_combinations"][0].as_py()
         units = 200 if quick else 2000
         _, t_units = timed(lambda: client.gather(client.map(cluster._identity, range(units), pure=False)))
     same = on[0].column("pgr")[0].as_py() == local["pgr"][0].as_py() and on[0].column("best_states")[0].as_py() == local["best_states"][0].as_py()
     ranges = math.ceil(n / (range_size or cluster.range_size(n)))
-    per_comb = t_cluster * THREADS / n  # worker-seconds per combination on the cluster (engine overhead included)
+    # seconds per combination and thread: the larger of the cluster's (engine overhead included) and the local threads'
+    per_comb = max(t_cluster, t_local) * THREADS / n
     per_unit = t_units / units
     overhead = t_cluster / t_local - 1
     title = f"{row['grasp_id']} BF ({len(row['points'])} contacts)"
     out = [f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {'quick' if quick else 'full'} mode, "
            f"{THREADS} logical CPUs (shared with other jobs: times are noisy), release build.\n",
-           "#### One BF on a LocalCluster against local threads (same run)\n",
+           f"#### One BF on a LocalCluster against local threads (same run, the fastest of {repeats} alternated)\n",
            table(["run", "combinations", "ranges", "local threads", "local s", "workers x threads", "cluster s", "overhead", "same result"],
                  [[title, f"{n:,}", ranges, THREADS, fmt(t_local), f"{THREADS} x 1", fmt(t_cluster), f"{100 * overhead:+.1f} %", "yes" if same else "NO"]]) + "\n",
            f"#### Scheduling cost per unit (no-op units through the scheduler, {THREADS} workers)\n",
            table(["units", "seconds", "ms per unit"], [[units, fmt(t_units), f"{1000 * per_unit:.2f}"]]) + "\n",
-           f"#### Projected BF time on a cluster ({1e6 * per_comb:.2f} µs per combination and worker thread, measured above)\n",
+           f"#### Projected BF time on a cluster ({1e6 * per_comb:.2f} µs per combination and thread: the slower of the two runs above)\n",
            table(["nc", "combinations", "ranges", "10 workers x 1 thread", "100 workers x 1 thread"],
                  [[nc, f"{3**nc:,}", f"{math.ceil(3**nc / cluster.range_size(3**nc)):,}",
                    *(_duration(max(3**nc * per_comb / w, math.ceil(3**nc / cluster.range_size(3**nc)) * per_unit)) for w in (10, 100))]
