@@ -195,21 +195,21 @@ def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
     """Run the pose-variation study of a ``pgr posegrid`` config (sizes checked first); with a
     Dask ``client`` on its cluster (``pgr_cli.cluster.grid_on``: the same grid)."""
     cfg.check_limits(max_cells, max_samples)
-    study = {
-        "hand": hand.core(),
-        "object": cfg.object.core(),
-        "closing": hand.closing_core(cfg.reference_quirks),
-        "variation": cfg.variation_core(),
-        **cfg.heuristic_core(),
-        "weight": cfg.weight_core(),
-        "noise": cfg.noise_core(),
-        "objective": cfg.objective,
-        "compat": cfg.compat is not None,
-        "mu": cfg.mu,
-        "fmin": cfg.fmin,
-        "fmax": cfg.fmax,
-    }
     with core_errors(cfg, hand):
+        study = {
+            "hand": hand.core(),
+            "object": cfg.object.core(),
+            "closing": hand.closing_core(cfg.reference_quirks),
+            "variation": cfg.variation_core(),
+            **cfg.heuristic_core(),
+            "weight": cfg.weight_core(),
+            "noise": cfg.noise_core(),
+            "objective": cfg.objective,
+            "compat": cfg.compat is not None,
+            "mu": cfg.mu,
+            "fmin": cfg.fmin,
+            "fmax": cfg.fmax,
+        }
         if client is None:
             cols = _core.posegrid(centers=cfg.centers(), threads=threads, progress=progress, **study)
         else:
