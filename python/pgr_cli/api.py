@@ -174,6 +174,18 @@ class Settings:
         heuristics = [by_label.get(h, h) for h in self.heuristics]
         return dataclasses.replace(self, heuristics=heuristics, learned=(), **changes)
 
+    def patterns_at(self, position: int) -> list | None:
+        """The core patterns of the heuristic at ``position`` (None unless it is learned)."""
+        by_label = {x.label: x for x in self.learned}
+        h = self.heuristics[position]
+        return list(by_label[h].patterns) if h in by_label else None
+
+    @property
+    def whole_pairs(self) -> bool:
+        """Whether each (grasp, heuristic) pair must run in one core call: a budget, the pattern
+        profile and the max-mass search are not split into index ranges."""
+        return self.budget is not None or self.pattern_profile or self.max_mass
+
     def label(self, position: int) -> str:
         """The results' heuristic name of the heuristic at ``position``."""
         return self.heuristics[position]
@@ -284,18 +296,52 @@ def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -
     return pa.RecordBatch.from_pydict({f.name: cols[f.name] for f in RESULTS_SCHEMA}, schema=RESULTS_SCHEMA)
 
 
+def evaluate_batch(
+    label: str, batch: GraspBatch, settings: Settings, report: Progress | None = None, threads: int | None = None
+) -> pa.RecordBatch:
+    """One core call on ``batch`` (``threads`` replaces the settings' count): its RESULTS
+    record batch; a core error becomes the InputError / OptionError at its row."""
+    try:
+        core = settings.core_heuristics()
+        out = _core.evaluate(
+            [g for _, _, g in batch],
+            core["heuristics"],
+            patterns=core["patterns"],
+            objective=settings.objective,
+            compat=settings.compat,
+            kg=settings.kg,
+            solver=settings.solver,
+            threads=settings.threads if threads is None else threads,
+            max_combinations=settings.max_combinations,
+            progress=report,
+            profile=settings.pattern_profile,
+            max_mass=settings.core_max_mass,
+            **settings.core_budget,
+        )
+    except (_core.CombinationLimitError, _core.InputError) as e:
+        raise _core_error(label, batch, e, settings) from None
+    return _results_batch(batch, out, settings)
+
+
 def iter_evaluate(
     table_or_path: GraspSource,
     settings: Settings,
     progress: Progress | None = None,
     batch_size: int = 256,
+    client: Any = None,
 ) -> Iterator[pa.RecordBatch]:
     """Like :func:`evaluate`, yielding one RESULTS record batch per core call (a batch of
-    ``batch_size`` grasps).
+    ``batch_size`` grasps); with a Dask ``client``, per unit of work of the cluster
+    (:func:`pgr_cli.cluster.iter_evaluate_on`), in the same order.
 
     The whole input is validated (and the enumeration sizes checked) before the first batch is
     evaluated, so bad input fails fast whatever its position in the file.
     """
+    if client is not None:
+        from .cluster import iter_evaluate_on
+
+        yield from iter_evaluate_on(client, table_or_path, settings, progress, batch_size)
+        return
     label = source_label(table_or_path)
     ahead = _plan(table_or_path, settings, batch_size)
     remaining = sum(ahead)  # known combinations not yet started
@@ -310,29 +356,11 @@ def iter_evaluate(
             seen[0] = total
             progress(finished + done, finished + total + remaining)  # type: ignore[misc]
 
-        try:
-            core = settings.core_heuristics()
-            out = _core.evaluate(
-                [g for _, _, g in batch],
-                core["heuristics"],
-                patterns=core["patterns"],
-                objective=settings.objective,
-                compat=settings.compat,
-                kg=settings.kg,
-                solver=settings.solver,
-                threads=settings.threads,
-                max_combinations=settings.max_combinations,
-                progress=report if progress is not None else None,
-                profile=settings.pattern_profile,
-                max_mass=settings.core_max_mass,
-                **settings.core_budget,
-            )
-        except (_core.CombinationLimitError, _core.InputError) as e:
-            raise _core_error(label, batch, e, settings) from None
-        finished += max(seen[0], int(np.sum(out["n_combinations"])))
+        rb = evaluate_batch(label, batch, settings, report if progress is not None else None)
+        finished += max(seen[0], int(np.sum(rb.column("n_combinations").to_numpy())))
         if progress is not None:
             progress(finished, finished + remaining)
-        yield _results_batch(batch, out, settings)
+        yield rb
 
 
 def evaluate(
@@ -355,6 +383,7 @@ def evaluate(
     pattern_profile: bool = False,
     max_mass: bool = False,
     max_mass_cap: float = 100.0,
+    client: Any = None,
 ) -> pa.Table:
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.
 
@@ -369,7 +398,9 @@ def evaluate(
     ``max_mass_kg``, the largest mass (along ``gravity``, to 1 g, at most ``max_mass_cap``)
     the set holds. ``threads=0`` uses every
     core. ``progress(done, total)`` counts combinations over the whole run (the total grows
-    when h1 sets become known). Raises InputError for bad data, OptionError for bad options.
+    when h1 sets become known). ``client``: a ``distributed.Client``: the work runs on its Dask
+    cluster (``pgr_cli.cluster``; the same results). Raises InputError for bad data,
+    OptionError for bad options.
     """
     settings = Settings(
         heuristics=heuristic,
@@ -390,7 +421,7 @@ def evaluate(
         max_mass=max_mass,
         max_mass_cap=max_mass_cap,
     )
-    return pa.Table.from_batches(list(iter_evaluate(table_or_path, settings, progress)), schema=RESULTS_SCHEMA)
+    return pa.Table.from_batches(list(iter_evaluate(table_or_path, settings, progress, client=client)), schema=RESULTS_SCHEMA)
 
 
 @dataclass

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import os
@@ -16,7 +17,7 @@ import typer
 
 from . import vocabulary
 from .console import Summary, WarningFormatter, error_line, print_pose_noise, progress_bar, stderr_console, stdout_console
-from .errors import InputError, PgrError, Stopped, catch_stop_signals, report_stop, restore_signals
+from .errors import InputError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
@@ -64,6 +65,21 @@ def parse_numbers(value: str, option: str) -> list[float]:
         return [float(v) for v in value.split(",")]
     except ValueError:
         raise OptionError(option, f"comma-separated numbers, got {value!r}") from None
+
+
+CLUSTER_HELP = "run on a Dask cluster: local:N (a LocalCluster of N worker processes) or a scheduler address (tcp://host:8786)"
+
+
+@contextlib.contextmanager
+def cluster_client(address: str | None):
+    """The Dask client of ``--cluster`` (None without it: dask is not imported)."""
+    if address is None:
+        yield None
+        return
+    from .cluster import connect
+
+    with connect(address) as client:
+        yield client
 
 
 def parse_count(value: str | int) -> int:
@@ -140,6 +156,7 @@ def evaluate_cmd(
         bool, typer.Option("--max-mass", help="also the largest mass each grasp holds (weight along --gravity, to 1 g): column max_mass_kg")
     ] = False,
     max_mass_cap: Annotated[float, typer.Option(metavar="KG", help="--max-mass: largest mass searched")] = 100.0,
+    cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP)] = None,
 ) -> None:
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
@@ -183,17 +200,22 @@ def evaluate_cmd(
     summary = Summary(settings.heuristics, os.fspath(grasps))
     started = time.perf_counter()
     console = stderr_console()
-    with progress_bar(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
+    with cluster_client(cluster) as client, progress_bar(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
         combos = bar.add_task("combinations", total=None)
         rows = bar.add_task("grasps", total=n_grasps)
 
         def progress(done: int, total: int) -> None:
+            raise_lost_stop()
             bar.update(combos, completed=done, total=total)
 
-        for batch in iter_evaluate(grasps, settings, progress):
+        for batch in iter_evaluate(grasps, settings, progress, client=client):
             writer.write_batch(batch)
             summary.add(batch)
             bar.advance(rows, batch.num_rows // len(settings.heuristics))
+        if client is not None:
+            from .cluster import workers
+
+            summary.workers = workers(client)
     summary.print(stdout_console(), time.perf_counter() - started, out)
     summary.check(out)
 
@@ -388,6 +410,7 @@ def posegrid_cmd(
     noise: Annotated[
         bool, typer.Option("--noise", help="Monte Carlo pose noise per cell (the config's noise section, else its defaults)")
     ] = False,
+    cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP)] = None,
 ) -> None:
     """PGR, PosVar, RotVar and PGRPoseVar of the grasps executed over a grid of object poses."""
     from .config import load_posegrid_config
@@ -410,10 +433,14 @@ def posegrid_cmd(
         files = GRID_PLOT_FILES + ((NOISE_PLOT_FILE,) if cfg.noise is not None else ())
         check_plots(plots, files, {**cfg.inputs(), output: "the -o output"})
     started = time.perf_counter()
-    with progress_bar(stderr_console()) as bar:
+    with cluster_client(cluster) as client, progress_bar(stderr_console()) as bar:
         task = bar.add_task("cells", total=None)
-        grid = grid_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total),
-                          max_cells, max_samples)
+
+        def progress(done: int, total: int) -> None:
+            raise_lost_stop()
+            bar.update(task, completed=done, total=total)
+
+        grid = grid_table(cfg, hand, threads, progress, max_cells, max_samples, client=client)
     atomic_write_table(grid, output)
     console = stdout_console()
     best = best_rows(grid)

@@ -6,7 +6,7 @@
 //! * [`convert`] — arrays, grasp / hand / object dicts → crate types;
 //! * [`options`] — the calls' options: scoring options, budget, load, `--max-mass`, noise;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
-//! * [`evaluate`], [`execution`], [`posegrid`], [`sets`], [`vocabulary`] — the functions of `_core`.
+//! * [`evaluate`], [`ranges`], [`execution`], [`posegrid`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
 mod convert;
 mod errors;
@@ -14,6 +14,7 @@ mod evaluate;
 mod execution;
 mod options;
 mod posegrid;
+mod ranges;
 mod run;
 mod sets;
 mod vocabulary;
@@ -27,6 +28,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     evaluate::register(m)?;
     execution::register(m)?;
     posegrid::register(m)?;
+    ranges::register(m)?;
     sets::register(m)?;
     vocabulary::register(m)?;
     Ok(())
