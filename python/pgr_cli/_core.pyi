@@ -55,7 +55,7 @@ class InputError(ValueError):
     input: Literal["grasp", "object", "hand", "closing", "variation", "centers", "options"]
     index: int | None  # the grasp's or object's position in the call
     item: str | None  # e.g. "finger 2 joint 1", "contact 3" (also prefixed to message)
-    where_: tuple[str, int] | tuple[str, int, int] | None  # ("finger", 2), ("joint", 2, 1), ("contact", 3), ("entry", 1)
+    where_: tuple[str, int] | tuple[str, int, int] | tuple[str, str] | None  # ("finger", 2), ("joint", 2, 1), ("contact", 3), ("entry", 1), ("urdf_joint", "name")
     field: str
     message: str
 
@@ -206,6 +206,47 @@ class _HandRequired(TypedDict):
 class HandDict(_HandRequired, total=False):
     palm_origin: Sequence[float]  # start of the palm-contact segments, default the world origin
 
+class _UrdfHandRequired(TypedDict):
+    urdf: str  # the URDF document (text), parsed by urdf-rs in the core
+    palm: str  # the palm link: root of the fingers; the world frame is its frame (or base)
+
+class UrdfHandDict(_UrdfHandRequired, total=False):
+    """A URDF hand (issue 12). Joints (columns of J, rows of S): the palm subtree's movable
+    joints in file order, mimic joints included, no wrist column. Metres become mm."""
+
+    tips: Sequence[str] | None  # tip links, one finger each; default every leaf below the palm with a movable joint on its path
+    motors: Sequence[tuple[str, Sequence[tuple[str, float]]]] | None  # (name, [(leader joint, weight)]); default one per leader joint
+    fixed: Sequence[tuple[str, float]]  # leader joints held at a value (rad, mm)
+    base: F64 | None  # (4, 4) the palm frame in the world, default identity
+    palm_origin: Sequence[float]  # start of the palm-contact segments
+
+AnyHand = HandDict | UrdfHandDict
+
+class HandInfo(TypedDict, total=False):
+    kind: Literal["dh", "urdf"]
+    n_motors: int
+    joints: list[str]  # joint names in column order ("wrist", "finger f joint j" for a DH hand)
+    joint_kinds: list[str]  # "revolute", "continuous", "prismatic"
+    mimic: list[tuple[str, float, float] | None]  # per joint: (the joint it mimics, multiplier, offset) in mm/rad
+    lower: F64  # (nq,) joint limits (-inf/inf: none)
+    upper: F64
+    finger_joints: list[list[int]]  # per finger, the columns of its movable joints, palm to tip
+    synergy: F64  # (nq, n_motors) S at the motors
+    joint_angles: F64  # (nq,) q at the motors
+    origins: list[F64]  # per finger (n+1, 3): its joints' origins and the tip, at the motors
+    within_limits: bool
+    # URDF hands only
+    motors: list[str]  # motor names (the leader joints by default)
+    tips: list[str]
+    links: list[str]  # the palm subtree's links, palm first
+    link_parents: list[int]  # index of each link's parent link (-1: the palm)
+    link_frames: F64  # (n_links, 4, 4) world frames at the motors
+    has_geometry: bool  # the URDF has visual/collision elements (ignored)
+
+def hand_info(hand: AnyHand, motors: F64 | Sequence[float] | None = None) -> HandInfo:
+    """What a hand is at ``motors`` (default zeros); builds and so checks a URDF hand (InputError,
+    input "hand", item "joint 'name'" / "link 'name'", field "urdf" for a problem of the URDF)."""
+
 class _ObjectRequired(TypedDict):
     type: ObjectType  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z)
 
@@ -261,7 +302,7 @@ class ExecutionDict(TypedDict, total=False):
     wrench: F64  # (6,) the weight's wrench, only with a weight of mass > 0
 
 def execute_grasps(
-    hand: HandDict,
+    hand: AnyHand,
     objects: Sequence[ObjectDict],
     closing: ClosingDict | None = None,
     mu: float = 0.8,
@@ -281,7 +322,7 @@ class ContactGraspDict(TypedDict, total=False):
     normals: F64  # (nc, 3) default from each contact towards the centre
 
 def contact_grasps(
-    hand: HandDict,
+    hand: AnyHand,
     motors: F64,
     grasps: Sequence[ContactGraspDict],
     mu: float = 0.8,
@@ -331,7 +372,7 @@ class GridColumns(_GridRequired, total=False):
     p_hold_hi: F64
 
 def posegrid(
-    hand: HandDict,
+    hand: AnyHand,
     object: ObjectDict,
     centers: F64,
     closing: ClosingDict | None = None,

@@ -1,17 +1,25 @@
 """Hand files (SPEC §7): fingers as DH chains, motors, the joint coupling (piecewise, linear or
-synergies) and the closing procedure of SPEC §8; converted to the dicts of ``_core.pyi``."""
+synergies) and the closing procedure of SPEC §8; or a URDF (``urdf: PATH``, issue 12) with the
+palm, tips, motors and fixed joints it does not carry. Converted to the dicts of ``_core.pyi``;
+a URDF hand is built (and checked) by the core when the file is loaded."""
 
 from __future__ import annotations
 
+import logging
 import math
 import os
+from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
+from . import _core
 from .errors import InputError
-from .yamlfile import Count, Path3, Strict, config_error, validate_file
+from .paths import check_input
+from .yamlfile import Count, Path3, Strict, config_error, read_text, validate_file
+
+log = logging.getLogger("pgr")
 
 
 # --- hand files --------------------------------------------------------------------------------
@@ -86,19 +94,68 @@ class ClosingSpec(Strict):
 class HandSpec(Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
+    _urdf_text: str = PrivateAttr("")
+    _info: dict = PrivateAttr(default_factory=dict)  # _core.hand_info of a URDF hand at rest
 
     name: str = "hand"
-    motors: list[str] = Field(min_length=1)
-    fingers: list[FingerSpec] = Field(min_length=1)
-    palm_origin: Path3 = Field((0.0, 0.0, 0.0), description="start of the palm-contact segments, mm")
+    # DH form: motors and fingers; URDF form: urdf and palm (motors optional: leader joints)
+    motors: Optional[list[str]] = Field(None, min_length=1)
+    fingers: Optional[list[FingerSpec]] = Field(None, min_length=1)
+    urdf: Optional[str] = Field(None, description="URDF file, relative to this file")
+    palm: Optional[str] = Field(None, description="the palm link: the root of the fingers, the grasp's world frame")
+    tips: Optional[list[str]] = Field(None, min_length=1, description="tip links, one per finger")
+    synergies: Optional[dict[str, dict[str, float]]] = Field(None, min_length=1, description="motor -> {leader joint: weight}")
+    fixed: dict[str, float] = Field({}, description="leader joints held at a value (rad, mm)")
+    base: Optional[list[list[float]]] = Field(None, description="the palm frame in the world, 4x4 (mm)")
+    palm_origin: Optional[Path3] = Field(None, description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
+
+    @model_validator(mode="after")
+    def _one_form(self) -> "HandSpec":
+        if self.urdf is None:
+            for k in ("palm", "tips", "synergies", "base"):
+                if getattr(self, k) is not None:
+                    raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
+            if self.fixed:
+                raise ValueError("'fixed' belongs to a URDF hand (give 'urdf')")
+            if self.motors is None or self.fingers is None:
+                raise ValueError("a hand file gives either 'motors' and 'fingers' (DH chains) or 'urdf' and 'palm'")
+        else:
+            if self.fingers is not None:
+                raise ValueError("give either 'fingers' (DH chains) or 'urdf', not both")
+            if self.palm is None:
+                raise ValueError("a URDF hand needs 'palm' (the link the fingers grow from)")
+            if self.motors is not None and self.synergies is not None:
+                raise ValueError("give either 'motors' (leader joints) or 'synergies', not both")
+        if self.base is not None and (len(self.base) not in (3, 4) or any(len(r) != 4 for r in self.base)):
+            raise ValueError("'base': a 4x4 (or 3x4) homogeneous matrix")
+        return self
+
+    @property
+    def is_urdf(self) -> bool:
+        return self.urdf is not None
+
+    def motor_names(self) -> list[str]:
+        return list(self._info["motors"]) if self.is_urdf else list(self.motors or ())
+
+    def finger_names(self) -> list[str]:
+        return list(self._info["tips"]) if self.is_urdf else [f.name for f in self.fingers or ()]
+
+    def nq(self) -> int:
+        """Columns of the hand Jacobian: a DH hand's joints and wrist, a URDF hand's movable joints."""
+        return len(self._info["joints"]) if self.is_urdf else 1 + sum(len(f.joints) for f in self.fingers or ())
+
+    def urdf_path(self) -> str:
+        return os.fspath(Path(self._file).parent / (self.urdf or ""))
 
     def core(self) -> dict[str, Any]:
         """The hand dict of ``_core.execute_grasps`` / ``_core.posegrid``."""
-        index = {m: i for i, m in enumerate(self.motors)}
+        if self.is_urdf:
+            return self._urdf_core()
+        index = {m: i for i, m in enumerate(self.motors or ())}
         return {
             "n_motors": len(self.motors),
-            "palm_origin": list(self.palm_origin),
+            "palm_origin": list(self.palm_origin or (0.0, 0.0, 0.0)),
             "fingers": [
                 {
                     "base": np.array(f.base, dtype=np.float64),
@@ -107,9 +164,23 @@ class HandSpec(Strict):
                     "segments": [j.table() for j in f.joints],
                     "linear": [None if j.synergies is None else np.array([j.offset, *j.synergies]) for j in f.joints],
                 }
-                for f in self.fingers
+                for f in self.fingers or ()
             ],
         }
+
+    def _urdf_core(self) -> dict[str, Any]:
+        base = None
+        if self.base is not None:
+            base = np.array(self.base if len(self.base) == 4 else [*self.base, [0.0, 0.0, 0.0, 1.0]], dtype=np.float64)
+        if self.synergies is not None:
+            motors = [(name, list(w.items())) for name, w in self.synergies.items()]
+        elif self.motors is not None:
+            motors = [(m, [(m, 1.0)]) for m in self.motors]
+        else:
+            motors = None
+        origin = self.palm_origin if self.palm_origin is not None else (tuple(base[:3, 3]) if base is not None else (0.0, 0.0, 0.0))
+        return {"urdf": self._urdf_text, "palm": self.palm, "tips": self.tips, "motors": motors,
+                "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin)}
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -124,11 +195,11 @@ class HandSpec(Strict):
             return ("fingers", where[1] - 1, "joints", where[2] - 1) + ((e.field,) if e.field in ("dh", "motor", "segments", "linear", "synergies") else ())
         if where and where[0] == "finger":
             return ("fingers", where[1] - 1) + ((e.field,) if e.field == "base" else ())
-        return (e.field,) if e.field in ("palm_origin", "motors", "fingers") else ()
+        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base") else ()
 
     def closing_core(self, reference_quirks: bool = True) -> dict[str, Any]:
         c = self.closing
-        index = {m: i for i, m in enumerate(self.motors)}
+        index = {m: i for i, m in enumerate(self.motor_names())}
         out: dict[str, Any] = {
             k: getattr(c, k) for k in ("step", "stop_step", "max_motor", "restart_step", "max_rounds", "palm")
             if getattr(c, k) is not None
@@ -140,30 +211,54 @@ class HandSpec(Strict):
         return out
 
 
+def _load_urdf(h: HandSpec) -> None:
+    """Read the URDF of a hand file and build the hand in the core (every check of the URDF and
+    of palm, tips, motors, fixed, base): a problem of the URDF names the URDF file and the joint
+    or link, one of the hand file its key."""
+    path = h.urdf_path()
+    try:
+        check_input(path)
+    except InputError as e:
+        raise h.error(("urdf",), f"URDF file {path}: {e.message}") from None
+    h._urdf_text = read_text(path)
+    try:
+        h._info = _core.hand_info(h.core())
+    except _core.InputError as e:
+        if e.field == "urdf":
+            raise InputError(path, e.message) from None
+        loc = ("synergies",) if e.field == "motors" and h.synergies is not None else h.core_error_loc(e)
+        raise h.error(loc, e.message) from None
+    if h._info["has_geometry"]:
+        log.warning("%s: visual and collision geometry ignored (pgr models links as segments)", path)
+
+
 def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, int]) -> None:
     """Cross-key checks, located at the offending key."""
     def fail(loc: tuple, msg: str) -> None:
         raise config_error(file, lines, loc, msg)
 
-    if len(set(h.motors)) != len(h.motors):
+    motors = h.motor_names()
+    if len(set(motors)) != len(motors):
         fail(("motors",), "motor names must be unique")
-    known = f"(motors: {', '.join(h.motors)})"
-    for f, finger in enumerate(h.fingers):
+    known = f"(motors: {', '.join(motors)})"
+    for f, finger in enumerate(h.fingers or ()):
         for j, joint in enumerate(finger.joints):
             if joint.synergies is not None:
-                if len(joint.synergies) != len(h.motors):
-                    fail(("fingers", f, "joints", j, "synergies"), f"needs {len(h.motors)} slopes, one per motor {known}")
-            elif joint.motor not in h.motors:
+                if len(joint.synergies) != len(motors):
+                    fail(("fingers", f, "joints", j, "synergies"), f"needs {len(motors)} slopes, one per motor {known}")
+            elif joint.motor not in motors:
                 fail(("fingers", f, "joints", j, "motor"), f"unknown motor {joint.motor!r} {known}")
     for k, s in enumerate(h.closing.slow_down):
-        if s.motor not in h.motors:
+        if s.motor not in motors:
             fail(("closing", "slow_down", k, "motor"), f"unknown motor {s.motor!r} {known}")
-    if h.closing.start is not None and len(h.closing.start) != len(h.motors):
-        fail(("closing", "start"), f"needs {len(h.motors)} motor angles, one per motor")
+    if h.closing.start is not None and len(h.closing.start) != len(motors):
+        fail(("closing", "start"), f"needs {len(motors)} motor angles, one per motor")
 
 
 def load_hand(path: str | os.PathLike[str]) -> HandSpec:
     spec, lines = validate_file(HandSpec, path)
-    _check_hand(spec, path, lines)
     spec._file, spec._lines = os.fspath(path), lines
+    if spec.is_urdf:
+        _load_urdf(spec)
+    _check_hand(spec, path, lines)
     return spec

@@ -138,9 +138,10 @@ def _checked_row(cfg: GraspConfig, loc: tuple, row: dict[str, Any]) -> dict[str,
 
 def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str, Any], str]]:
     """(id, run, source) of the contact grasps of a config (``_core.contact_grasps``)."""
-    motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(hand.motors))
-    if len(motors) != len(hand.motors):
-        raise cfg.error(("motors",), f"needs {len(hand.motors)} motor angles, one per motor ({', '.join(hand.motors)})")
+    names = hand.motor_names()
+    motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(names))
+    if len(motors) != len(names):
+        raise cfg.error(("motors",), f"needs {len(names)} motor angles, one per motor ({', '.join(names)})")
     grasps = []
     for g in cfg.contact_grasps:
         d: dict[str, Any] = {"contacts": np.array(g.contacts, dtype=np.float64).reshape(-1, 3)}
@@ -168,9 +169,9 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
     """Execute every pose of a ``pgr grasp`` config (or build its contact grasps); rows in the
     grasp schema, each checked as ``pgr evaluate`` checks it."""
     cfg.check_limits(max_poses)
-    nq = 1 + sum(len(f.joints) for f in hand.fingers)
+    nq, nz = hand.nq(), len(hand.motor_names())
     if cfg.contact_grasps is not None:
-        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, nq, len(hand.motors), cfg, src))
+        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, nq, nz, cfg, src))
                 for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
@@ -184,7 +185,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
         obj = pose.object or cfg.object
         src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
             hand.name, obj.type, *pose.center, *pose.rpy_deg)
-        rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, nq, len(hand.motors), cfg, src)))
+        rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, nq, nz, cfg, src)))
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
 
 
@@ -235,4 +236,4 @@ def cell_picture(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table) -> tuple[l
         x, y = best["x_mm"], best["y_mm"]
     obj = cfg.object.core((x, y, cfg.grid.z))
     run = execute(hand, [obj], cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax, cfg.weight_core())[0]
-    return [f.name for f in hand.fingers], obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm"
+    return hand.finger_names(), obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm"

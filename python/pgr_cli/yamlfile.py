@@ -86,7 +86,7 @@ class _Builder:
             raise _YamlProblem(node.start_mark.line + 1, f"cannot read the value {node.value!r}: {e}") from None
 
 
-def _read_text(path: str | os.PathLike[str]) -> str:
+def read_text(path: str | os.PathLike[str]) -> str:
     check_input(path)
     try:
         with open(path, "rb") as f:
@@ -120,7 +120,7 @@ def _yaml_problem(e: yaml.YAMLError, text: str) -> str:
 
 def load_yaml(path: str | os.PathLike[str]) -> tuple[Any, dict[tuple, int]]:
     """The document of ``path`` and the line of every key path in it (InputError otherwise)."""
-    text = _read_text(path)
+    text = read_text(path)
     loader = None
     try:
         loader = yaml.SafeLoader(text)

@@ -16,6 +16,8 @@ pub enum Item {
     Joint { finger: usize, joint: usize },
     Contact(usize),
     Entry(usize),
+    /// a named element of a URDF file: ("joint" or "link", its name)
+    Named(&'static str, String),
 }
 
 impl fmt::Display for Item {
@@ -25,6 +27,7 @@ impl fmt::Display for Item {
             Item::Joint { finger, joint } => write!(f, "finger {} joint {}", finger, joint),
             Item::Contact(k) => write!(f, "contact {}", k),
             Item::Entry(k) => write!(f, "entry {}", k),
+            Item::Named(kind, name) => write!(f, "{} '{}'", kind, name),
         }
     }
 }

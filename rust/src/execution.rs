@@ -13,8 +13,7 @@
 use crate::control::Control;
 use crate::error::{FieldError, Item};
 use crate::grasp::{Array2, GraspParts};
-use crate::hand::Hand;
-use crate::kinematics;
+use crate::hand::{Hand, Posed};
 use crate::objects::Object;
 use nalgebra::Vector3;
 
@@ -119,10 +118,9 @@ pub struct Execution {
 
 /// Links of finger `f` (0-based) at motors `m` that enter the object: (link, α).
 fn touching(hand: &Hand, object: &Object, f: usize, m: &[f64], out: &mut Vec<Label>) {
-    let o = hand.finger_at(f, m).origins();
-    for l in 1..o.len() {
-        if let Some(a) = object.entry(&o[l - 1], &o[l]) {
-            out.push(Label { finger: f as i64 + 1, link: l as i64, alpha: a });
+    for (l, (a, b)) in hand.finger_segments(f, m).iter().enumerate() {
+        if let Some(alpha) = object.entry(a, b) {
+            out.push(Label { finger: f as i64 + 1, link: l as i64 + 1, alpha });
         }
     }
 }
@@ -154,6 +152,17 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
                 continue;
             }
             let t = m[i] + step[i];
+            tried.copy_from_slice(&m);
+            tried[i] = t;
+            // a URDF joint limit: the step halves until it is below the stop step
+            if t <= c.max_motor && !hand.within_limits(&tried) {
+                if step[i] < c.stop_step {
+                    active[i] = false;
+                } else {
+                    step[i] /= 2.0;
+                }
+                continue;
+            }
             if t > c.max_motor {
                 if step[i] < c.stop_step {
                     active[i] = false;
@@ -167,8 +176,6 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
                     step[i] = s.step;
                 }
             }
-            tried.copy_from_slice(&m);
-            tried[i] = t;
             touch.clear();
             for (k, &f) in fingers[i].iter().enumerate() {
                 let pose = if k > 0 && c.quirk_previous_pose { &m } else { &tried };
@@ -186,14 +193,14 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
         }
     }
     if c.palm {
-        for f in 0..hand.fingers.len() {
+        for f in 0..hand.n_fingers() {
             let b = hand.base_origin(f);
             if let Some(a) = object.entry(&hand.palm_origin, &b) {
                 labels.push(Label { finger: f as i64 + 1, link: 0, alpha: a });
             }
         }
     }
-    let fs = hand.fingers_at(&m);
+    let fs = hand.posed(&m);
     let points: Vec<Vector3<f64>> =
         labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i).expect("a label of this hand")).collect();
     let normals = points.iter().map(|p| object.normal(p)).collect();
@@ -203,17 +210,17 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
 /// The world point of a contact label with the fingers posed as `fs`: on link l of a finger,
 /// fraction α of the segment between joint origins l-1 and l; on the palm (link 0), fraction α
 /// of the segment from the palm origin to the finger's base.
-pub fn label_point(hand: &Hand, fs: &[kinematics::Finger], l: &Label, i: usize) -> Result<Vector3<f64>, FieldError> {
+pub fn label_point(hand: &Hand, fs: &Posed, l: &Label, i: usize) -> Result<Vector3<f64>, FieldError> {
     if l.link == 0 {
-        if l.finger < 1 || l.finger as usize > hand.fingers.len() {
+        if l.finger < 1 || l.finger as usize > hand.n_fingers() {
             return Err(FieldError::new(
                 "contacts",
-                format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.fingers.len()),
+                format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.n_fingers()),
             ));
         }
         Ok(hand.palm_origin + l.alpha * (hand.base_origin(l.finger as usize - 1) - hand.palm_origin))
     } else {
-        kinematics::link_point(fs, l.finger, l.link, l.alpha, i)
+        fs.link_point(l.finger, l.link, l.alpha, i)
     }
 }
 
@@ -242,7 +249,7 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
     if let Some(i) = g.motors.iter().position(|m| !m.is_finite()) {
         return Err(FieldError::new("motors", format!("{} is not finite", g.motors[i])).at(Item::Entry(i + 1)));
     }
-    let fs = hand.fingers_at(&g.motors);
+    let fs = hand.posed(&g.motors);
     let points = g.labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i)).collect::<Result<Vec<_>, _>>()?;
     let center = g.center.unwrap_or_else(|| points.iter().sum::<Vector3<f64>>() / points.len() as f64);
     let normals = match &g.normals {
@@ -264,7 +271,7 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
     };
     let finger: Vec<i64> = g.labels.iter().map(|l| l.finger).collect();
     let link: Vec<i64> = g.labels.iter().map(|l| l.link).collect();
-    let jacobian = kinematics::hand_jacobian(&fs, &hand.joint_finger, &hand.joint_index, &points, &finger, &link)?;
+    let jacobian = hand.jacobian(&fs, &points, &finger, &link)?;
     let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
     let parts = GraspParts {
         points: flat(&points),
@@ -286,10 +293,10 @@ pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f
     if nc == 0 {
         return Err(FieldError::new("points", "the hand closed without touching the object"));
     }
-    let fs = hand.fingers_at(&e.motors);
+    let fs = hand.posed(&e.motors);
     let finger: Vec<i64> = e.labels.iter().map(|l| l.finger).collect();
     let link: Vec<i64> = e.labels.iter().map(|l| l.link).collect();
-    let jacobian = kinematics::hand_jacobian(&fs, &hand.joint_finger, &hand.joint_index, &e.points, &finger, &link)?;
+    let jacobian = hand.jacobian(&fs, &e.points, &finger, &link)?;
     let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
     Ok(GraspParts {
         points: flat(&e.points),

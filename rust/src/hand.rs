@@ -7,10 +7,14 @@
 //! of SPEC §11 (offset = mean posture, s = Santello's synergies). A fully actuated hand is one
 //! motor per joint with the segment `(-inf, inf, 1, 0)` (identity coupling). The local synergy
 //! matrix S (nq x n_motors) holds the active slopes; row 0 (the wrist) is zero.
+//!
+//! A URDF hand (issue 12, built by [`crate::urdf`]) is an origin/axis tree with one finger chain
+//! per tip link: its joints are the tree's movable joints (no wrist), each with a coupling
+//! (mimic chains and the motors give `Linear` couplings) and limits, which closing respects.
 
 use crate::error::{FieldError, Item};
 use crate::grasp::Array2;
-use crate::kinematics::Finger;
+use crate::kinematics::{self, Chain, Finger, PosedChain, Tree};
 use nalgebra::{Matrix4, Vector3};
 
 /// One linear piece of a coupling table.
@@ -74,11 +78,56 @@ pub struct FingerModel {
     pub coupling: Vec<Coupling>,
 }
 
-/// An immutable hand model. Joint order: the virtual wrist (index 0), then every finger's
-/// joints in finger order.
+/// The joints of a tree hand: its tree, the finger chains, and per movable joint (by column)
+/// its name, coupling and limits `[lower, upper]` (rad or mm).
+#[derive(Clone, Debug)]
+pub struct TreeModel {
+    pub tree: Tree,
+    pub chains: Vec<Chain>,
+    pub names: Vec<String>,
+    pub coupling: Vec<Coupling>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+/// The fingers of a hand: DH chains (the reference hands, with the virtual wrist) or the
+/// chains of an origin/axis tree (URDF hands).
+#[derive(Clone, Debug)]
+pub enum Fingers {
+    Dh(Vec<FingerModel>),
+    Tree(Box<TreeModel>),
+}
+
+/// A hand posed at motor angles: its kinematic fingers.
+#[derive(Clone, Debug)]
+pub enum Posed {
+    Dh(Vec<Finger>),
+    Tree(Vec<PosedChain>),
+}
+
+impl Posed {
+    /// The link-segment end points of finger `f` (0-based): joint origins and the tip.
+    pub fn origins(&self, f: usize) -> Vec<Vector3<f64>> {
+        match self {
+            Posed::Dh(fs) => fs[f].origins(),
+            Posed::Tree(cs) => cs[f].points.clone(),
+        }
+    }
+
+    /// The point at fraction `alpha` of link `link` (1-based) of finger `finger` (1-based).
+    pub fn link_point(&self, finger: i64, link: i64, alpha: f64, i: usize) -> Result<Vector3<f64>, FieldError> {
+        match self {
+            Posed::Dh(fs) => kinematics::link_point(fs, finger, link, alpha, i),
+            Posed::Tree(cs) => kinematics::chain_point(cs, finger, link, alpha, i),
+        }
+    }
+}
+
+/// An immutable hand model. Joint order of a DH hand: the virtual wrist (index 0), then every
+/// finger's joints in finger order; of a tree hand: its movable joints in file order.
 #[derive(Clone, Debug)]
 pub struct Hand {
-    pub fingers: Vec<FingerModel>,
+    pub fingers: Fingers,
     pub n_motors: usize,
     /// finger of joint j (0 = wrist), 1-based
     pub joint_finger: Vec<i64>,
@@ -143,7 +192,77 @@ impl Hand {
         if n_motors > max {
             return Err(FieldError::new("motors", format!("{} motors; at most {} are supported", n_motors, max)));
         }
-        Ok(Hand { fingers, n_motors, joint_finger, joint_index, palm_origin: Vector3::zeros() })
+        Ok(Hand { fingers: Fingers::Dh(fingers), n_motors, joint_finger, joint_index, palm_origin: Vector3::zeros() })
+    }
+
+    /// A tree hand (built and validated by [`crate::urdf`]).
+    pub fn from_tree(model: TreeModel, n_motors: usize) -> Result<Hand, FieldError> {
+        let max = crate::grasp::MAX_JOINTS;
+        if model.names.len() > max {
+            return Err(FieldError::new("joints", format!("{} movable joints; at most {} are supported", model.names.len(), max)));
+        }
+        if n_motors == 0 || n_motors > max {
+            return Err(FieldError::new("motors", format!("{} motors; a hand has 1..{}", n_motors, max)));
+        }
+        if model.chains.is_empty() {
+            return Err(FieldError::new("tips", "a hand needs at least one finger"));
+        }
+        Ok(Hand { fingers: Fingers::Tree(Box::new(model)), n_motors, joint_finger: Vec::new(), joint_index: Vec::new(), palm_origin: Vector3::zeros() })
+    }
+
+    /// The DH fingers (empty for a tree hand).
+    pub fn dh_fingers(&self) -> &[FingerModel] {
+        match &self.fingers {
+            Fingers::Dh(f) => f,
+            Fingers::Tree(_) => &[],
+        }
+    }
+
+    pub fn n_fingers(&self) -> usize {
+        match &self.fingers {
+            Fingers::Dh(f) => f.len(),
+            Fingers::Tree(t) => t.chains.len(),
+        }
+    }
+
+    /// Whether every joint lies within its limits at motor angles `m` (DH hands: no limits).
+    pub fn within_limits(&self, m: &[f64]) -> bool {
+        match &self.fingers {
+            Fingers::Dh(_) => true,
+            Fingers::Tree(t) => t.coupling.iter().zip(t.lower.iter().zip(&t.upper)).all(|(c, (lo, hi))| {
+                let q = c.angle(m);
+                q >= *lo && q <= *hi
+            }),
+        }
+    }
+
+    /// The hand posed at motor angles `m`.
+    pub fn posed(&self, m: &[f64]) -> Posed {
+        match &self.fingers {
+            Fingers::Dh(_) => Posed::Dh(self.fingers_at(m)),
+            Fingers::Tree(t) => {
+                let q = self.joint_angles(m);
+                Posed::Tree(t.chains.iter().map(|c| t.tree.pose(c, &q)).collect())
+            }
+        }
+    }
+
+    /// The link segments (start, end) of finger `f` (0-based) at motor angles `m`, link 1 first.
+    pub fn finger_segments(&self, f: usize, m: &[f64]) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+        match &self.fingers {
+            Fingers::Dh(_) => self.finger_at(f, m).origins().windows(2).map(|w| (w[0], w[1])).collect(),
+            Fingers::Tree(t) => t.tree.pose(&t.chains[f], &self.joint_angles(m)).segments().map(|(a, b)| (*a, *b)).collect(),
+        }
+    }
+
+    /// The translational Jacobian of contacts at `points` on (finger, link) of the posed hand:
+    /// SPEC §2's rule with the wrist column for a DH hand, one column per movable joint for a
+    /// tree hand.
+    pub fn jacobian(&self, posed: &Posed, points: &[Vector3<f64>], finger: &[i64], link: &[i64]) -> Result<Array2, FieldError> {
+        match posed {
+            Posed::Dh(fs) => kinematics::hand_jacobian(fs, &self.joint_finger, &self.joint_index, points, finger, link),
+            Posed::Tree(cs) => kinematics::chain_jacobian(cs, self.nq(), points, finger, link),
+        }
     }
 
     /// The same hand with the palm-contact segments starting at `p` (finite).
@@ -156,17 +275,25 @@ impl Hand {
     }
 
     pub fn nq(&self) -> usize {
-        self.joint_finger.len()
+        match &self.fingers {
+            Fingers::Dh(_) => self.joint_finger.len(),
+            Fingers::Tree(t) => t.coupling.len(),
+        }
     }
 
     /// Fingers (0-based, in finger order) that motor `i` drives.
     pub fn fingers_of(&self, i: usize) -> Vec<usize> {
-        (0..self.fingers.len()).filter(|&f| self.fingers[f].coupling.iter().any(|c| c.drives(i))).collect()
+        match &self.fingers {
+            Fingers::Dh(fs) => (0..fs.len()).filter(|&f| fs[f].coupling.iter().any(|c| c.drives(i))).collect(),
+            Fingers::Tree(t) => (0..t.chains.len())
+                .filter(|&f| t.chains[f].path.iter().any(|&k| t.tree.joints[k].column.is_some_and(|c| t.coupling[c].drives(i))))
+                .collect(),
+        }
     }
 
-    /// Kinematic finger `f` (0-based) at motor angles `m`.
+    /// Kinematic DH finger `f` (0-based) at motor angles `m` (a DH hand's).
     pub fn finger_at(&self, f: usize, m: &[f64]) -> Finger {
-        let fg = &self.fingers[f];
+        let fg = &self.dh_fingers()[f];
         let dh = fg
             .dh
             .iter()
@@ -176,15 +303,18 @@ impl Hand {
         Finger { base: fg.base, dh }
     }
 
-    /// All fingers at motor angles `m`.
+    /// All DH fingers at motor angles `m`.
     pub fn fingers_at(&self, m: &[f64]) -> Vec<Finger> {
-        (0..self.fingers.len()).map(|f| self.finger_at(f, m)).collect()
+        (0..self.dh_fingers().len()).map(|f| self.finger_at(f, m)).collect()
     }
 
-    /// Joint angles q (nq, wrist first) at motor angles `m`.
+    /// Joint angles q (nq; a DH hand's wrist first) at motor angles `m`.
     pub fn joint_angles(&self, m: &[f64]) -> Vec<f64> {
+        if let Fingers::Tree(t) = &self.fingers {
+            return t.coupling.iter().map(|c| c.angle(m)).collect();
+        }
         let mut q = vec![0.0];
-        for fg in &self.fingers {
+        for fg in self.dh_fingers() {
             for c in &fg.coupling {
                 q.push(c.angle(m));
             }
@@ -196,8 +326,14 @@ impl Hand {
     pub fn synergy(&self, m: &[f64]) -> Array2 {
         let nz = self.n_motors;
         let mut s = Array2::new(vec![0.0; self.nq() * nz], self.nq(), nz);
+        if let Fingers::Tree(t) = &self.fingers {
+            for (j, c) in t.coupling.iter().enumerate() {
+                c.slopes_into(m, &mut s.data[j * nz..(j + 1) * nz]);
+            }
+            return s;
+        }
         let mut j = 1;
-        for fg in &self.fingers {
+        for fg in self.dh_fingers() {
             for c in &fg.coupling {
                 c.slopes_into(m, &mut s.data[j * nz..(j + 1) * nz]);
                 j += 1;
@@ -206,8 +342,12 @@ impl Hand {
         s
     }
 
-    /// Origin of finger `f`'s base frame.
+    /// Origin of finger `f`'s base frame (a tree hand: its first movable joint's origin at
+    /// zero joint values).
     pub fn base_origin(&self, f: usize) -> Vector3<f64> {
-        crate::kinematics::origin(&self.fingers[f].base)
+        match &self.fingers {
+            Fingers::Dh(fs) => kinematics::origin(&fs[f].base),
+            Fingers::Tree(t) => t.tree.pose(&t.chains[f], &vec![0.0; t.coupling.len()]).points[0],
+        }
     }
 }

@@ -1,9 +1,11 @@
-//! Serial-chain kinematics of a hand (SPEC §2): standard Denavit–Hartenberg frames, points on
-//! links, and the translational hand Jacobian with the virtual wrist joint.
+//! Kinematics of a hand (SPEC §2): standard Denavit–Hartenberg chains (the reference hands),
+//! points on links and the translational hand Jacobian with the virtual wrist joint; and
+//! origin/axis trees (URDF hands, issue 12): link frames, finger chains posed at joint values
+//! and their Jacobian (one column per movable joint, no wrist).
 
-use crate::error::FieldError;
+use crate::error::{FieldError, Item};
 use crate::grasp::Array2;
-use nalgebra::{Matrix4, Vector3};
+use nalgebra::{Matrix4, Rotation3, Translation3, Unit, Vector3};
 
 /// One finger: its base transform and DH rows `(alpha, a, theta, d)` at the current pose.
 #[derive(Clone, Debug)]
@@ -138,6 +140,169 @@ pub fn hand_jacobian(
     Ok(jac)
 }
 
+/// How an origin/axis joint moves: revolute and continuous joints rotate about the axis,
+/// prismatic joints slide along it (the joint value in rad or mm).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Motion {
+    Revolute,
+    Prismatic,
+}
+
+/// One joint of an origin/axis tree: parent and child link (indices into [`Tree::links`]), the
+/// fixed transform from the parent link's frame to the joint frame (`origin`, mm), the unit axis
+/// in the joint frame, its motion (None: a fixed joint) and, when movable, its column of q.
+#[derive(Clone, Debug)]
+pub struct TreeJoint {
+    pub name: String,
+    pub parent: usize,
+    pub child: usize,
+    pub origin: Matrix4<f64>,
+    pub axis: Vector3<f64>,
+    pub motion: Option<Motion>,
+    pub column: Option<usize>,
+}
+
+impl TreeJoint {
+    /// The joint's own motion at value `q` (identity for a fixed joint).
+    fn motion_at(&self, q: f64) -> Matrix4<f64> {
+        match self.motion {
+            None => Matrix4::identity(),
+            Some(Motion::Revolute) => Rotation3::from_axis_angle(&Unit::new_unchecked(self.axis), q).to_homogeneous(),
+            Some(Motion::Prismatic) => Translation3::from(self.axis * q).to_homogeneous(),
+        }
+    }
+
+    fn value(&self, q: &[f64]) -> f64 {
+        self.column.map_or(0.0, |c| q[c])
+    }
+}
+
+/// A kinematic tree whose root (link 0, the palm) sits at `base` in the world; joints are listed
+/// parent before child, so one pass poses every link.
+#[derive(Clone, Debug)]
+pub struct Tree {
+    pub base: Matrix4<f64>,
+    pub links: Vec<String>,
+    pub joints: Vec<TreeJoint>,
+}
+
+/// One finger of a tree: its tip link and the joints (indices into [`Tree::joints`]) on the path
+/// from the root to it.
+#[derive(Clone, Debug)]
+pub struct Chain {
+    pub tip: usize,
+    pub path: Vec<usize>,
+}
+
+/// A finger chain posed at joint values: `points[k]` is the origin of its k-th movable joint's
+/// frame after the joint's motion (the child link's origin when the two coincide), the last
+/// point the tip link's origin. Link l (1-based) is the segment from `points[l-1]` to `ends[l-1]`,
+/// the next movable joint's origin before its motion (so a link is rigid; for a revolute next
+/// joint, `ends[l-1] == points[l]`) or the tip; it moves with the chain's movable joints
+/// 0..l. `axes[k]` is joint k's axis in the world frame, `columns[k]` its column of q.
+#[derive(Clone, Debug)]
+pub struct PosedChain {
+    pub points: Vec<Vector3<f64>>,
+    pub ends: Vec<Vector3<f64>>,
+    pub axes: Vec<Vector3<f64>>,
+    pub motions: Vec<Motion>,
+    pub columns: Vec<usize>,
+}
+
+fn rotation(t: &Matrix4<f64>) -> nalgebra::Matrix3<f64> {
+    t.fixed_view::<3, 3>(0, 0).into_owned()
+}
+
+impl Tree {
+    /// World frame of every link at joint values `q` (one per movable joint, by column).
+    pub fn frames(&self, q: &[f64]) -> Vec<Matrix4<f64>> {
+        let mut out = vec![Matrix4::identity(); self.links.len()];
+        out[0] = self.base;
+        for j in &self.joints {
+            out[j.child] = out[j.parent] * j.origin * j.motion_at(j.value(q));
+        }
+        out
+    }
+
+    /// `chain` posed at joint values `q` (by column).
+    pub fn pose(&self, chain: &Chain, q: &[f64]) -> PosedChain {
+        let n = chain.path.len();
+        let mut p = PosedChain { points: Vec::with_capacity(n + 1), ends: Vec::with_capacity(n), axes: Vec::with_capacity(n), motions: Vec::with_capacity(n), columns: Vec::with_capacity(n) };
+        let mut t = self.base;
+        for &k in &chain.path {
+            let j = &self.joints[k];
+            t *= j.origin;
+            if let (Some(m), Some(c)) = (j.motion, j.column) {
+                if !p.points.is_empty() {
+                    p.ends.push(origin(&t));
+                }
+                t *= j.motion_at(q[c]);
+                p.points.push(origin(&t));
+                p.axes.push(rotation(&t) * j.axis);
+                p.motions.push(m);
+                p.columns.push(c);
+            }
+        }
+        p.points.push(origin(&t));
+        p.ends.push(origin(&t));
+        p
+    }
+}
+
+impl PosedChain {
+    /// The link segments (start, end), link 1 first.
+    pub fn segments(&self) -> impl Iterator<Item = (&Vector3<f64>, &Vector3<f64>)> {
+        self.points.iter().zip(&self.ends)
+    }
+}
+
+/// The point at fraction `alpha` of link `link` (1-based) of finger `finger` (1-based) of posed
+/// chains (as [`link_point`] for DH fingers).
+pub fn chain_point(chains: &[PosedChain], finger: i64, link: i64, alpha: f64, i: usize) -> Result<Vector3<f64>, FieldError> {
+    let c = chain_of(chains, finger, link, i)?;
+    let l = link as usize - 1;
+    Ok(c.points[l] + alpha * (c.ends[l] - c.points[l]))
+}
+
+fn chain_of(chains: &[PosedChain], finger: i64, link: i64, i: usize) -> Result<&PosedChain, FieldError> {
+    if finger < 1 || finger as usize > chains.len() {
+        return Err(FieldError::new("finger", format!("names finger {}, the hand has fingers 1..{}", finger, chains.len())).at(Item::Contact(i + 1)));
+    }
+    let c = &chains[finger as usize - 1];
+    if link < 1 || link as usize > c.axes.len() {
+        return Err(FieldError::new("link", format!("names link {} of finger {}, which has links 1..{}", link, finger, c.axes.len())).at(Item::Contact(i + 1)));
+    }
+    Ok(c)
+}
+
+/// Translational Jacobian (3nc x nq) of contacts on posed chains: one column per movable joint
+/// of the hand (mimic joints included), no wrist. A contact at `p` on link l of a finger gets,
+/// for each movable joint k < l of the finger's chain, `a_k × (p - o_k)` (revolute) or `a_k`
+/// (prismatic) in column `columns[k]`; a palm contact (link 0) has a zero row block.
+pub fn chain_jacobian(chains: &[PosedChain], nq: usize, points: &[Vector3<f64>], finger: &[i64], link: &[i64]) -> Result<Array2, FieldError> {
+    let nc = points.len();
+    if finger.len() != nc || link.len() != nc {
+        return Err(FieldError::new("finger", "finger and link labels need one entry per contact"));
+    }
+    let mut jac = Array2::new(vec![0.0; 3 * nc * nq], 3 * nc, nq);
+    for (i, p) in points.iter().enumerate() {
+        if link[i] == 0 {
+            continue;
+        }
+        let c = chain_of(chains, finger[i], link[i], i)?;
+        for k in 0..link[i] as usize {
+            let v = match c.motions[k] {
+                Motion::Revolute => c.axes[k].cross(&(p - c.points[k])),
+                Motion::Prismatic => c.axes[k],
+            };
+            for r in 0..3 {
+                jac.data[(3 * i + r) * nq + c.columns[k]] = v[r];
+            }
+        }
+    }
+    Ok(jac)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -161,6 +326,52 @@ mod tests {
             let d = (pp - p) / h;
             for r in 0..3 {
                 assert!((d[r] - jac.at(r, k)).abs() < 1e-4, "joint {} row {}", k, r);
+            }
+        }
+    }
+
+    /// A three-joint tree finger (revolute, prismatic, revolute about skew axes) and a fixed tip.
+    fn tree() -> (Tree, Chain) {
+        let m = |x: f64, y: f64, z: f64, r: f64| {
+            let mut t = Rotation3::from_euler_angles(r, 0.5 * r, -r).to_homogeneous();
+            t[(0, 3)] = x;
+            t[(1, 3)] = y;
+            t[(2, 3)] = z;
+            t
+        };
+        let j = |name: &str, parent, origin, axis: Vector3<f64>, motion, column| TreeJoint { name: name.into(), parent, child: parent + 1, origin, axis: axis.normalize(), motion, column };
+        let joints = vec![
+            j("a", 0, m(10.0, 2.0, 0.0, 0.3), Vector3::new(0.0, 0.0, 1.0), Some(Motion::Revolute), Some(0)),
+            j("b", 1, m(30.0, 0.0, 1.0, -0.2), Vector3::new(1.0, 2.0, 0.5), Some(Motion::Prismatic), Some(1)),
+            j("c", 2, m(20.0, -1.0, 0.0, 0.7), Vector3::new(0.3, -1.0, 0.2), Some(Motion::Revolute), Some(2)),
+            j("tip", 3, m(15.0, 0.0, 0.0, 0.0), Vector3::new(1.0, 0.0, 0.0), None, None),
+        ];
+        let links = ["palm", "l1", "l2", "l3", "tip"].map(String::from).to_vec();
+        (Tree { base: m(1.0, 2.0, 3.0, 0.4), links, joints }, Chain { tip: 4, path: vec![0, 1, 2, 3] })
+    }
+
+    #[test]
+    fn chain_points_are_link_frame_origins_and_the_jacobian_matches_finite_differences() {
+        let (t, ch) = tree();
+        let q = [0.4, 3.0, -0.8];
+        let posed = t.pose(&ch, &q);
+        let frames = t.frames(&q);
+        // a revolute joint's origin is its child link's origin; the tip is the tip link's
+        for (k, l) in [(0, 1), (3, 4)] {
+            assert!((posed.points[k] - origin(&frames[l])).norm() < 1e-12);
+        }
+        for link in 1..=3 {
+            let p = chain_point(std::slice::from_ref(&posed), 1, link, 0.7, 0).unwrap();
+            let jac = chain_jacobian(std::slice::from_ref(&posed), 3, &[p], &[1], &[link]).unwrap();
+            for k in 0..3 {
+                let h = 1e-6;
+                let mut qp = q;
+                qp[k] += h;
+                let pp = chain_point(&[t.pose(&ch, &qp)], 1, link, 0.7, 0).unwrap();
+                let d = (pp - p) / h;
+                for r in 0..3 {
+                    assert!((d[r] - jac.at(r, k)).abs() < 1e-4, "link {} joint {} row {}: {} vs {}", link, k, r, d[r], jac.at(r, k));
+                }
             }
         }
     }

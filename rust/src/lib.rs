@@ -5,7 +5,8 @@
 //!
 //! * [`grasp`] — the immutable grasp model and its validation (§2);
 //! * [`error`] — input errors with a structured location (which input, item and field);
-//! * [`kinematics`] — Denavit–Hartenberg chains, link points and the hand Jacobian (§2);
+//! * [`kinematics`] — Denavit–Hartenberg chains and origin/axis trees, link points and the hand
+//!   Jacobian (§2);
 //! * [`states`] — the combination sets of the heuristics (and the pattern sets of a learned one)
 //!   as lazy, seekable enumerations, and H1's rule (§5);
 //! * [`quasistatic`] — per-grasp precomputed terms and the per-thread workspace, bound to its
@@ -19,6 +20,8 @@
 //! * [`batch`] — the batch service of `pgr evaluate` (rows, limits, progress, error rows);
 //! * [`control`] — progress and cancellation shared by every long call;
 //! * [`hand`] — hand models as data (DH fingers, bases, motor → joint coupling, §7);
+//! * [`urdf`] — URDF hands: a URDF (urdf-rs) and the hand file's palm, tips and motors as a tree
+//!   hand; mimic chains as S (issue 12);
 //! * [`objects`] — cube, sphere, cylinder with a pose; inflated entry and normals (§8);
 //! * [`execution`] — closing a hand on an object: contacts, normals, Jacobian, S (§8);
 //! * [`posevar`] — pose variation: PosVar, RotVar, PGRPoseVar over a grid of poses (§9);
@@ -49,6 +52,7 @@ pub mod score;
 pub mod search;
 pub mod settings;
 pub mod states;
+pub mod urdf;
 
 #[cfg(feature = "python")]
 mod bindings;

@@ -19,7 +19,7 @@ use numpy::{PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-type Conv<T> = Result<T, FieldError>;
+pub type Conv<T> = Result<T, FieldError>;
 
 /// A float array of any shape, in logical (row-major) order, with its shape.
 fn float_array(obj: &Bound<'_, PyAny>, field: &str) -> Conv<(Vec<f64>, Vec<usize>)> {
@@ -77,7 +77,7 @@ fn rows3(m: &Array2) -> Vec<Vector3<f64>> {
     (0..m.rows).map(|r| Vector3::new(m.at(r, 0), m.at(r, 1), m.at(r, 2))).collect()
 }
 
-fn matrix4(obj: &Bound<'_, PyAny>, field: &str) -> Conv<Matrix4<f64>> {
+pub fn matrix4(obj: &Bound<'_, PyAny>, field: &str) -> Conv<Matrix4<f64>> {
     let m = matrix(obj, field)?;
     if (m.rows, m.cols) != (4, 4) {
         return Err(FieldError::new(field, format!("{}x{}, expected 4x4", m.rows, m.cols)));
@@ -95,7 +95,7 @@ pub fn item<'py>(d: &Bound<'py, PyDict>, k: &str) -> Option<Bound<'py, PyAny>> {
     d.get_item(k).ok().flatten().filter(|v| !v.is_none())
 }
 
-fn need<'py>(d: &Bound<'py, PyDict>, k: &str) -> Conv<Bound<'py, PyAny>> {
+pub fn need<'py>(d: &Bound<'py, PyDict>, k: &str) -> Conv<Bound<'py, PyAny>> {
     item(d, k).ok_or_else(|| FieldError::new(k, "missing"))
 }
 

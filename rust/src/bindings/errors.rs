@@ -62,6 +62,7 @@ fn item_tuple<'py>(py: Python<'py>, item: Option<&Item>) -> Option<Bound<'py, py
         ),
         Item::Contact(c) => PyTuple::new(py, [("contact").into_pyobject(py).ok()?.into_any(), c.into_pyobject(py).ok()?.into_any()]),
         Item::Entry(k) => PyTuple::new(py, [("entry").into_pyobject(py).ok()?.into_any(), k.into_pyobject(py).ok()?.into_any()]),
+        Item::Named(kind, name) => PyTuple::new(py, [format!("urdf_{}", kind), name.clone()]),
     };
     t.ok()
 }

@@ -20,11 +20,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
 
-fn rows3(v: &[Vector3<f64>]) -> numpy::ndarray::Array2<f64> {
+pub fn rows3(v: &[Vector3<f64>]) -> numpy::ndarray::Array2<f64> {
     numpy::ndarray::Array2::from_shape_fn((v.len(), 3), |(i, k)| v[i][k])
 }
 
-fn array2<'py>(py: Python<'py>, a: &Array2) -> PyResult<Bound<'py, PyArray2<f64>>> {
+pub fn array2<'py>(py: Python<'py>, a: &Array2) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let arr = numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone()).map_err(|e| super::errors::internal_error(&e.to_string()))?;
     Ok(PyArray2::from_owned_array(py, arr))
 }
@@ -144,7 +144,7 @@ fn execute_grasps<'py>(
     progress: Option<Bound<'py, PyAny>>,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     guarded(|| {
-        let h = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let h = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let weight = convert::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
         let c = convert::closing(closing.as_ref(), h.n_motors).map_err(located(py, Input::Closing))?;
         let threads = crate::control::thread_count(threads).map_err(located(py, Input::Options))?;
@@ -176,7 +176,8 @@ fn execute_grasps<'py>(
             d.set_item("rounds", e.rounds)?;
             let r = &o.rot;
             d.set_item("rotation", PyArray2::from_owned_array(py, numpy::ndarray::Array2::from_shape_fn((3, 3), |(i, j)| r[(i, j)])))?;
-            let origins: Vec<_> = h.fingers_at(&e.motors).iter().map(|f| PyArray2::from_owned_array(py, rows3(&f.origins()))).collect();
+            let posed = h.posed(&e.motors);
+            let origins: Vec<_> = (0..h.n_fingers()).map(|f| PyArray2::from_owned_array(py, rows3(&posed.origins(f)))).collect();
             d.set_item("origins", origins)?;
             out.push(d);
         }
@@ -198,7 +199,7 @@ fn contact_grasps<'py>(
     fmax: f64,
 ) -> PyResult<Vec<Bound<'py, PyDict>>> {
     guarded(|| {
-        let h = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let h = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let m = vector(motors, "motors").map_err(located(py, Input::Options))?;
         let mut out = Vec::with_capacity(grasps.len());
         for (i, g) in grasps.iter().enumerate() {
@@ -238,7 +239,7 @@ fn posegrid<'py>(
         let opts = call_options(options, &convert::OPTION_NAMES).map_err(located(py, Input::Options))?;
         let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
         let h = hs[0];
-        let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
         let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
         let rpy = convert::three(od, "rpy", [0.0; 3]).map_err(located(py, Input::Object(0)))?;

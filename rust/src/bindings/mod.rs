@@ -5,12 +5,14 @@
 //! * [`errors`] — the exception classes and the mapping of core errors to them;
 //! * [`convert`] — arrays, grasp / hand / object / option dicts → crate types;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
+//! * [`hands`] — the hand dict (DH or URDF) and `hand_info`;
 //! * [`evaluate`], [`execution`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
 mod convert;
 mod errors;
 mod evaluate;
 mod execution;
+mod hands;
 mod run;
 mod sets;
 mod vocabulary;
@@ -23,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     errors::register(m)?;
     evaluate::register(m)?;
     execution::register(m)?;
+    hands::register(m)?;
     sets::register(m)?;
     vocabulary::register(m)?;
     Ok(())

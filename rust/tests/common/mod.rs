@@ -83,7 +83,7 @@ pub fn vizzy_closing() -> Closing {
 /// The Vizzy fingers with joint angles `q` (three per finger, thumb first).
 pub fn vizzy_fingers(q: &[f64; 12]) -> Vec<Finger> {
     vizzy()
-        .fingers
+        .dh_fingers()
         .iter()
         .enumerate()
         .map(|(f, fm)| Finger { base: fm.base, dh: fm.dh.iter().enumerate().map(|(j, r)| [r[0], r[1], r[2] + q[3 * f + j], r[3]]).collect() })

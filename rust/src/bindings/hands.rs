@@ -1,0 +1,116 @@
+//! Hands: the hand dict of every call (a DH hand or a URDF hand, issue 12) and `hand_info`,
+//! what a hand is (for `pgr hand show` and the check of a hand file when it is loaded).
+
+use super::convert::{self, item, matrix4, need, three, vector, Conv};
+use super::errors::{input_error, located};
+use super::execution::{array2, rows3};
+use super::run::guarded;
+use crate::error::{FieldError, Input};
+use crate::hand::{Fingers, Hand};
+use crate::urdf::{self, MotorSpec, UrdfHand, UrdfSpec};
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray2};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// The hand of a call: a URDF hand when the dict has "urdf", else a DH hand.
+pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
+    if item(convert::dict(d, "hand")?, "urdf").is_some() {
+        return Ok(urdf_hand(d)?.hand);
+    }
+    convert::hand(d)
+}
+
+/// A URDF hand: `{"urdf": the URDF text, "palm": link, "tips": [links] (optional), "motors":
+/// [(name, [(leader joint, weight), ...]), ...] (optional), "fixed": [(joint, value), ...]
+/// (optional), "base": 4x4 (optional), "palm_origin": [x, y, z] (optional)}`
+pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
+    let d = convert::dict(d, "hand")?;
+    let text: String = need(d, "urdf")?.extract().map_err(|_| FieldError::new("urdf", "not a string"))?;
+    let palm: String = need(d, "palm")?.extract().map_err(|_| FieldError::new("palm", "not a string"))?;
+    let tips = item(d, "tips").map(|v| v.extract::<Vec<String>>().map_err(|_| FieldError::new("tips", "a list of link names"))).transpose()?;
+    let motors = item(d, "motors")
+        .map(|v| v.extract::<Vec<(String, Vec<(String, f64)>)>>().map_err(|_| FieldError::new("motors", "a list of (name, [(joint, weight), ...])")))
+        .transpose()?
+        .map(|m| m.into_iter().map(|(name, weights)| MotorSpec { name, weights }).collect());
+    let fixed = item(d, "fixed").map(|v| v.extract::<Vec<(String, f64)>>().map_err(|_| FieldError::new("fixed", "a list of (joint, value)"))).transpose()?.unwrap_or_default();
+    let base = item(d, "base").map(|v| matrix4(&v, "base")).transpose()?;
+    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base })?;
+    let p = three(d, "palm_origin", [0.0; 3])?;
+    h.hand = h.hand.with_palm_origin(Vector3::from(p))?;
+    Ok(h)
+}
+
+/// What a hand is (for `pgr hand show` and the checks of a hand file): joints, fingers, motors,
+/// limits, S, q and the finger points at `motors` (default zeros); a URDF hand also its link
+/// names, parents and world frames.
+#[pyfunction]
+#[pyo3(signature = (hand, motors = None))]
+fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
+    guarded(|| {
+        let is_urdf = convert::dict(hand, "hand").map(|d| convert::item(d, "urdf").is_some()).unwrap_or(false);
+        let (h, urdf) = if is_urdf {
+            let u = urdf_hand(hand).map_err(located(py, Input::Hand))?;
+            (u.hand.clone(), Some(u))
+        } else {
+            (convert::hand(hand).map_err(located(py, Input::Hand))?, None)
+        };
+        let m = match &motors {
+            Some(v) => vector(v, "motors").map_err(located(py, Input::Options))?,
+            None => vec![0.0; h.n_motors],
+        };
+        if m.len() != h.n_motors || m.iter().any(|v| !v.is_finite()) {
+            return Err(input_error(py, FieldError::new("motors", format!("{} finite motor values for a hand of {} motors", m.len(), h.n_motors)).of(Input::Options)));
+        }
+        let d = PyDict::new(py);
+        let posed = h.posed(&m);
+        d.set_item("n_motors", h.n_motors)?;
+        d.set_item("joint_angles", PyArray1::from_vec(py, h.joint_angles(&m)))?;
+        d.set_item("synergy", array2(py, &h.synergy(&m))?)?;
+        d.set_item("origins", (0..h.n_fingers()).map(|f| PyArray2::from_owned_array(py, rows3(&posed.origins(f)))).collect::<Vec<_>>())?;
+        d.set_item("within_limits", h.within_limits(&m))?;
+        match (&h.fingers, &urdf) {
+            (Fingers::Tree(t), Some(u)) => {
+                d.set_item("kind", "urdf")?;
+                d.set_item("joints", t.names.clone())?;
+                d.set_item("joint_kinds", u.kinds.clone())?;
+                d.set_item("mimic", u.mimic.clone())?;
+                d.set_item("lower", PyArray1::from_slice(py, &t.lower))?;
+                d.set_item("upper", PyArray1::from_slice(py, &t.upper))?;
+                d.set_item("motors", u.motor_names.clone())?;
+                d.set_item("has_geometry", u.has_geometry)?;
+                let finger_joints: Vec<Vec<usize>> = t.chains.iter().map(|c| c.path.iter().filter_map(|&k| t.tree.joints[k].column).collect()).collect();
+                d.set_item("finger_joints", finger_joints)?;
+                d.set_item("tips", t.chains.iter().map(|c| t.tree.links[c.tip].clone()).collect::<Vec<_>>())?;
+                d.set_item("links", t.tree.links.clone())?;
+                let mut parents = vec![-1i64; t.tree.links.len()];
+                for j in &t.tree.joints {
+                    parents[j.child] = j.parent as i64;
+                }
+                d.set_item("link_parents", parents)?;
+                let q = h.joint_angles(&m);
+                let frames = t.tree.frames(&q);
+                let arr = numpy::ndarray::Array3::from_shape_fn((frames.len(), 4, 4), |(l, r, c)| frames[l][(r, c)]);
+                d.set_item("link_frames", numpy::PyArray3::from_owned_array(py, arr))?;
+            }
+            _ => {
+                d.set_item("kind", "dh")?;
+                let nq = h.nq();
+                let names: Vec<String> = (0..nq).map(|j| if h.joint_finger[j] == 0 { "wrist".to_string() } else { format!("finger {} joint {}", h.joint_finger[j], h.joint_index[j]) }).collect();
+                d.set_item("joints", names)?;
+                d.set_item("joint_kinds", vec!["revolute"; nq])?;
+                d.set_item("mimic", vec![None::<(String, f64, f64)>; nq])?;
+                d.set_item("lower", PyArray1::from_vec(py, vec![f64::NEG_INFINITY; nq]))?;
+                d.set_item("upper", PyArray1::from_vec(py, vec![f64::INFINITY; nq]))?;
+                let finger_joints: Vec<Vec<usize>> = (1..=h.n_fingers() as i64).map(|f| (0..nq).filter(|&j| h.joint_finger[j] == f).collect()).collect();
+                d.set_item("finger_joints", finger_joints)?;
+            }
+        }
+        Ok(d)
+    })
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(hand_info, m)?)?;
+    Ok(())
+}

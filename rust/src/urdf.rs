@@ -1,0 +1,397 @@
+//! URDF hands (issue 12): a URDF text (parsed by the `urdf-rs` crate, no XML of our own) and what
+//! a URDF does not carry (palm link, tips, motors, fixed joints, the palm's pose) become a tree
+//! [`Hand`].
+//!
+//! * The hand is the palm link's subtree; its world frame is the palm's frame (or `base`).
+//!   URDF metres become millimetres (origins, prismatic values and limits).
+//! * Its joints (the columns of J, rows of S) are the subtree's movable joints (revolute,
+//!   continuous, prismatic) in file order, mimic joints included.
+//! * Mimic: `q_j = multiplier · q_leader + offset`, chains resolved to the root leader (a mimic
+//!   of a mimic multiplies the multipliers). The leaders (movable, not mimic) are each a motor by
+//!   default, or the named motors, or the synergies over them; a leader may be held fixed at a
+//!   value. Every joint is then `q = offset + Σ_i s_i · m_i` (a linear coupling).
+//! * Fingers: one chain per tip link (default: every leaf below the palm with a movable joint on
+//!   its path, in file order).
+//!
+//! Every problem is a [`FieldError`] naming the joint or link ([`Item::Named`]).
+
+use crate::error::{FieldError, Item};
+use crate::hand::{Coupling, Hand, TreeModel};
+use crate::kinematics::{Chain, Motion, Tree, TreeJoint};
+use nalgebra::{Matrix4, Rotation3, Vector3};
+use std::collections::HashMap;
+
+/// URDF lengths (m) in the hand's unit (mm).
+const MM: f64 = 1000.0;
+
+/// One motor: its name and its weights over leader joints (a named leader: weight 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MotorSpec {
+    pub name: String,
+    pub weights: Vec<(String, f64)>,
+}
+
+/// What a hand file adds to a URDF.
+#[derive(Clone, Debug, Default)]
+pub struct UrdfSpec {
+    pub palm: String,
+    /// tip links (None: every leaf below the palm with a movable joint on its path)
+    pub tips: Option<Vec<String>>,
+    /// motors (None: every leader joint that is not fixed, in file order)
+    pub motors: Option<Vec<MotorSpec>>,
+    /// leader joints held at a value (rad, or mm for a prismatic joint)
+    pub fixed: Vec<(String, f64)>,
+    /// the palm frame in the world (None: the identity)
+    pub base: Option<Matrix4<f64>>,
+}
+
+/// A tree hand and the names a hand file and `pgr hand show` need.
+#[derive(Clone, Debug)]
+pub struct UrdfHand {
+    pub hand: Hand,
+    pub motor_names: Vec<String>,
+    /// per joint (column): the joint it mimics directly, with multiplier and offset (hand units)
+    pub mimic: Vec<Option<(String, f64, f64)>>,
+    /// per joint: "revolute", "continuous" or "prismatic"
+    pub kinds: Vec<&'static str>,
+    /// whether the file has visual or collision geometry (ignored)
+    pub has_geometry: bool,
+}
+
+fn named(kind: &'static str, name: &str) -> Item {
+    Item::Named(kind, name.to_string())
+}
+
+fn joint_err(name: &str, msg: impl Into<String>) -> FieldError {
+    FieldError::new("urdf", msg).at(named("joint", name))
+}
+
+fn link_err(field: &str, name: &str, msg: impl Into<String>) -> FieldError {
+    FieldError::new(field, msg).at(named("link", name))
+}
+
+fn finite(v: &[f64]) -> bool {
+    v.iter().all(|x| x.is_finite())
+}
+
+/// The hand of `text` (a URDF document) with the hand file's `spec`.
+pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| {
+        let msg = e.to_string().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
+        FieldError::new("urdf", format!("not a valid URDF: {}", msg))
+    })?;
+    let has_geometry = robot.links.iter().any(|l| !l.visual.is_empty() || !l.collision.is_empty());
+    let link_index: HashMap<&str, usize> = robot.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
+    if link_index.len() != robot.links.len() {
+        let mut seen = HashMap::new();
+        for l in &robot.links {
+            if seen.insert(l.name.as_str(), ()).is_some() {
+                return Err(link_err("urdf", &l.name, "is defined twice"));
+            }
+        }
+    }
+    // links and joints: every joint's links exist, every link has at most one parent joint
+    let mut parent_of: Vec<Option<usize>> = vec![None; robot.links.len()];
+    let mut joint_index = HashMap::new();
+    for (k, j) in robot.joints.iter().enumerate() {
+        if joint_index.insert(j.name.as_str(), k).is_some() {
+            return Err(joint_err(&j.name, "is defined twice"));
+        }
+        for (role, l) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !link_index.contains_key(l.as_str()) {
+                return Err(joint_err(&j.name, format!("its {} link '{}' does not exist", role, l)));
+            }
+        }
+        let c = link_index[j.child.link.as_str()];
+        if let Some(other) = parent_of[c] {
+            return Err(joint_err(&j.name, format!("link '{}' is already the child of joint '{}' (not a tree)", j.child.link, robot.joints[other].name)));
+        }
+        parent_of[c] = Some(k);
+        use urdf_rs::JointType as T;
+        if matches!(j.joint_type, T::Floating | T::Planar | T::Spherical) {
+            return Err(joint_err(&j.name, format!("type {:?} is not supported (revolute, continuous, prismatic, fixed)", j.joint_type).to_lowercase()));
+        }
+        if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) || !finite(&j.axis.xyz.0) {
+            return Err(joint_err(&j.name, "non-finite number in its origin or axis"));
+        }
+        if j.joint_type != T::Fixed && !(Vector3::from(j.axis.xyz.0).norm() > 1e-12) {
+            return Err(joint_err(&j.name, "its axis is zero"));
+        }
+        if j.limit.lower.is_nan() || j.limit.upper.is_nan() || (matches!(j.joint_type, T::Revolute | T::Prismatic) && j.limit.lower > j.limit.upper) {
+            return Err(joint_err(&j.name, format!("limit lower {} upper {} is not an interval", j.limit.lower, j.limit.upper)));
+        }
+        if let Some(m) = &j.mimic {
+            if !m.multiplier.unwrap_or(1.0).is_finite() || !m.offset.unwrap_or(0.0).is_finite() {
+                return Err(joint_err(&j.name, "non-finite mimic multiplier or offset"));
+            }
+        }
+    }
+    let roots: Vec<&str> = robot.links.iter().enumerate().filter(|(i, _)| parent_of[*i].is_none()).map(|(_, l)| l.name.as_str()).collect();
+    if roots.len() > 1 {
+        return Err(link_err("urdf", roots[1], format!("the file has {} roots ({}): a URDF is one tree", roots.len(), roots.join(", "))));
+    }
+    // children lists; a link unreachable from the root lies on a cycle
+    let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
+    for (k, j) in robot.joints.iter().enumerate() {
+        children[link_index[j.parent.link.as_str()]].push(k);
+    }
+    let reach = |from: usize| -> Vec<usize> {
+        // links below `from` (itself first), breadth first, children in file order
+        let mut out = vec![from];
+        let mut i = 0;
+        while i < out.len() {
+            for &k in &children[out[i]] {
+                out.push(link_index[robot.joints[k].child.link.as_str()]);
+            }
+            i += 1;
+            if out.len() > robot.links.len() {
+                break;
+            }
+        }
+        out
+    };
+    let Some(root) = roots.first() else {
+        let name = robot.links.first().map_or("?", |l| l.name.as_str());
+        return Err(link_err("urdf", name, "lies on a cycle of joints (the file has no root link)"));
+    };
+    let reached = reach(link_index[root]);
+    if reached.len() != robot.links.len() {
+        let lost = (0..robot.links.len()).find(|i| !reached.contains(i)).unwrap_or(0);
+        return Err(link_err("urdf", &robot.links[lost].name, "lies on a cycle of joints"));
+    }
+    // the palm's subtree
+    let Some(&palm) = link_index.get(spec.palm.as_str()) else {
+        return Err(link_err("palm", &spec.palm, "does not exist in the URDF"));
+    };
+    let sub = reach(palm);
+    let local: HashMap<usize, usize> = sub.iter().enumerate().map(|(i, &l)| (l, i)).collect();
+    // the subtree's joints, parent before child (breadth first), and the movable ones in file order
+    let order: Vec<usize> = sub[1..].iter().map(|&l| parent_of[l].expect("below the palm")).collect();
+    let movable: Vec<usize> = (0..robot.joints.len()).filter(|k| order.contains(k) && robot.joints[*k].joint_type != urdf_rs::JointType::Fixed).collect();
+    let max = crate::grasp::MAX_JOINTS;
+    if movable.len() > max {
+        return Err(FieldError::new("urdf", format!("{} movable joints below the palm; at most {} are supported", movable.len(), max)));
+    }
+    let column: HashMap<usize, usize> = movable.iter().enumerate().map(|(c, &k)| (k, c)).collect();
+    let prismatic = |k: usize| robot.joints[k].joint_type == urdf_rs::JointType::Prismatic;
+    let scale = |k: usize| if prismatic(k) { MM } else { 1.0 };
+    // mimic: direct leader, multiplier and offset in hand units
+    let mut direct: Vec<Option<(usize, f64, f64)>> = vec![None; movable.len()];
+    for (c, &k) in movable.iter().enumerate() {
+        let j = &robot.joints[k];
+        let Some(m) = &j.mimic else { continue };
+        let Some(&lk) = joint_index.get(m.joint.as_str()) else {
+            return Err(joint_err(&j.name, format!("mimics joint '{}', which does not exist", m.joint)));
+        };
+        let Some(&lc) = column.get(&lk) else {
+            return Err(joint_err(&j.name, format!("mimics joint '{}', which is not a movable joint below the palm", m.joint)));
+        };
+        let mult = m.multiplier.unwrap_or(1.0) * scale(k) / scale(lk);
+        direct[c] = Some((lc, mult, m.offset.unwrap_or(0.0) * scale(k)));
+    }
+    // root leader of each joint: q_c = ratio · q_root + shift
+    let mut resolved: Vec<(usize, f64, f64)> = Vec::with_capacity(movable.len());
+    for c in 0..movable.len() {
+        let (mut r, mut ratio, mut shift) = (c, 1.0, 0.0);
+        let mut steps = 0;
+        while let Some((l, a, b)) = direct[r] {
+            // q_r = a · q_l + b, so q_c = ratio · (a q_l + b) + shift
+            shift += ratio * b;
+            ratio *= a;
+            r = l;
+            steps += 1;
+            if steps > movable.len() {
+                return Err(joint_err(&robot.joints[movable[c]].name, "its mimic chain is a cycle"));
+            }
+        }
+        resolved.push((r, ratio, shift));
+    }
+    let name_of = |c: usize| robot.joints[movable[c]].name.as_str();
+    let col_of_name: HashMap<&str, usize> = (0..movable.len()).map(|c| (name_of(c), c)).collect();
+    let leader = |field: &str, name: &str| -> Result<usize, FieldError> {
+        match col_of_name.get(name) {
+            None => Err(FieldError::new(field, format!("'{}' is not a movable joint below the palm", name)).at(named("joint", name))),
+            Some(&c) if direct[c].is_some() => Err(FieldError::new(field, format!("'{}' is a mimic joint; name its leader", name)).at(named("joint", name))),
+            Some(&c) => Ok(c),
+        }
+    };
+    let mut fixed = vec![None; movable.len()];
+    for (name, v) in &spec.fixed {
+        let c = leader("fixed", name)?;
+        if !v.is_finite() {
+            return Err(FieldError::new("fixed", format!("{} is not finite", v)).at(named("joint", name)));
+        }
+        fixed[c] = Some(*v);
+    }
+    let leaders: Vec<usize> = (0..movable.len()).filter(|&c| direct[c].is_none()).collect();
+    let motors: Vec<MotorSpec> = match &spec.motors {
+        Some(m) => m.clone(),
+        None => leaders.iter().filter(|&&c| fixed[c].is_none()).map(|&c| MotorSpec { name: name_of(c).to_string(), weights: vec![(name_of(c).to_string(), 1.0)] }).collect(),
+    };
+    if motors.is_empty() {
+        return Err(FieldError::new("motors", "the hand has no motor (no movable leader joint that is not fixed)"));
+    }
+    // weights[leader column][motor]
+    let nz = motors.len();
+    let mut weights = vec![vec![0.0; nz]; movable.len()];
+    for (i, m) in motors.iter().enumerate() {
+        for (name, w) in &m.weights {
+            let c = leader("motors", name)?;
+            if fixed[c].is_some() {
+                return Err(FieldError::new("motors", format!("'{}' is held fixed", name)).at(named("joint", name)));
+            }
+            if !w.is_finite() {
+                return Err(FieldError::new("motors", format!("weight {} is not finite", w)).at(named("joint", name)));
+            }
+            weights[c][i] = *w;
+        }
+    }
+    let coupling: Vec<Coupling> = resolved
+        .iter()
+        .map(|&(r, ratio, shift)| Coupling::Linear { offset: ratio * fixed[r].unwrap_or(0.0) + shift, slopes: weights[r].iter().map(|w| ratio * w).collect() })
+        .collect();
+    let (mut lower, mut upper) = (Vec::new(), Vec::new());
+    for &k in &movable {
+        let j = &robot.joints[k];
+        if j.joint_type == urdf_rs::JointType::Continuous {
+            lower.push(f64::NEG_INFINITY);
+            upper.push(f64::INFINITY);
+        } else {
+            lower.push(j.limit.lower * scale(k));
+            upper.push(j.limit.upper * scale(k));
+        }
+    }
+    // the tree
+    let joints: Vec<TreeJoint> = order
+        .iter()
+        .map(|&k| {
+            let j = &robot.joints[k];
+            let [x, y, z] = j.origin.xyz.0;
+            let [r, p, w] = j.origin.rpy.0;
+            let mut origin = Rotation3::from_euler_angles(r, p, w).to_homogeneous();
+            origin[(0, 3)] = x * MM;
+            origin[(1, 3)] = y * MM;
+            origin[(2, 3)] = z * MM;
+            let motion = match j.joint_type {
+                urdf_rs::JointType::Prismatic => Some(Motion::Prismatic),
+                urdf_rs::JointType::Fixed => None,
+                _ => Some(Motion::Revolute),
+            };
+            TreeJoint {
+                name: j.name.clone(),
+                parent: local[&link_index[j.parent.link.as_str()]],
+                child: local[&link_index[j.child.link.as_str()]],
+                origin,
+                axis: Vector3::from(j.axis.xyz.0).normalize(),
+                motion,
+                column: column.get(&k).copied(),
+            }
+        })
+        .collect();
+    let base = spec.base.unwrap_or_else(Matrix4::identity);
+    if !finite(base.as_slice()) {
+        return Err(FieldError::new("base", "non-finite entries"));
+    }
+    let links: Vec<String> = sub.iter().map(|&l| robot.links[l].name.clone()).collect();
+    let tree = Tree { base, links, joints };
+    // the fingers: the path from the palm to each tip
+    let path_to = |tip: usize| -> Vec<usize> {
+        let mut path = Vec::new();
+        let mut l = tip;
+        while l != palm {
+            let k = parent_of[l].expect("below the palm");
+            path.push(order.iter().position(|&o| o == k).expect("a subtree joint"));
+            l = link_index[robot.joints[k].parent.link.as_str()];
+        }
+        path.reverse();
+        path
+    };
+    let has_movable = |path: &[usize]| path.iter().any(|&k| tree.joints[k].motion.is_some());
+    let tips: Vec<usize> = match &spec.tips {
+        Some(names) => {
+            let mut out = Vec::new();
+            for n in names {
+                let Some(&l) = link_index.get(n.as_str()) else {
+                    return Err(link_err("tips", n, "does not exist in the URDF"));
+                };
+                if !local.contains_key(&l) || l == palm {
+                    return Err(link_err("tips", n, format!("is not below the palm '{}'", spec.palm)));
+                }
+                if !has_movable(&path_to(l)) {
+                    return Err(link_err("tips", n, "has no movable joint between it and the palm"));
+                }
+                out.push(l);
+            }
+            out
+        }
+        None => (0..robot.links.len()).filter(|&l| local.contains_key(&l) && l != palm && children[l].is_empty() && has_movable(&path_to(l))).collect(),
+    };
+    if tips.is_empty() {
+        return Err(link_err("tips", &spec.palm, "no link below the palm has a movable joint on its path: the hand has no finger"));
+    }
+    let chains = tips.iter().map(|&l| Chain { tip: local[&l], path: path_to(l) }).collect();
+    let kinds = movable
+        .iter()
+        .map(|&k| match robot.joints[k].joint_type {
+            urdf_rs::JointType::Prismatic => "prismatic",
+            urdf_rs::JointType::Continuous => "continuous",
+            _ => "revolute",
+        })
+        .collect();
+    let mimic = direct.iter().map(|d| d.map(|(l, a, b)| (name_of(l).to_string(), a, b))).collect();
+    let names = (0..movable.len()).map(|c| name_of(c).to_string()).collect();
+    let motor_names = motors.iter().map(|m| m.name.clone()).collect();
+    let model = TreeModel { tree, chains, names, coupling, lower, upper };
+    let hand = Hand::from_tree(model, nz)?;
+    Ok(UrdfHand { hand, motor_names, mimic, kinds, has_geometry })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TWO: &str = r#"<robot name="t">
+      <link name="palm"/><link name="a"/><link name="b"/><link name="c"/><link name="tip"/>
+      <joint name="j1" type="revolute"><parent link="palm"/><child link="a"/>
+        <origin xyz="0.01 0 0"/><axis xyz="0 0 1"/><limit lower="0" upper="1.5" effort="1" velocity="1"/></joint>
+      <joint name="j2" type="revolute"><parent link="a"/><child link="b"/>
+        <origin xyz="0.03 0 0"/><axis xyz="0 0 1"/><limit lower="0" upper="1.5" effort="1" velocity="1"/>
+        <mimic joint="j1" multiplier="0.5" offset="0.1"/></joint>
+      <joint name="j3" type="revolute"><parent link="b"/><child link="c"/>
+        <origin xyz="0.02 0 0"/><axis xyz="0 0 1"/><limit lower="0" upper="1.5" effort="1" velocity="1"/>
+        <mimic joint="j2" multiplier="0.4" offset="0.0"/></joint>
+      <joint name="jt" type="fixed"><parent link="c"/><child link="tip"/><origin xyz="0.015 0 0"/></joint>
+    </robot>"#;
+
+    #[test]
+    fn mimic_chains_give_the_products_of_multipliers_in_s() {
+        let h = hand(TWO, &UrdfSpec { palm: "palm".into(), ..Default::default() }).unwrap();
+        assert_eq!(h.motor_names, vec!["j1"]);
+        let s = h.hand.synergy(&[0.3]);
+        assert_eq!((s.rows, s.cols), (3, 1));
+        assert_eq!(s.data, vec![1.0, 0.5, 0.5 * 0.4]);
+        let q = h.hand.joint_angles(&[0.3]);
+        assert!((q[2] - 0.4 * (0.5 * 0.3 + 0.1)).abs() < 1e-15);
+        // one finger to the fixed tip: links j1→j2 (30 mm), j2→j3, j3→tip
+        let o = h.hand.finger_segments(0, &[0.0]);
+        assert_eq!(o.len(), 3);
+        assert!((o[0].0 - Vector3::new(10.0, 0.0, 0.0)).norm() < 1e-12);
+        for (k, len) in [(0, 30.0), (1, 20.0), (2, 15.0)] {
+            assert!(((o[k].1 - o[k].0).norm() - len).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn bad_input_names_the_element() {
+        let spec = UrdfSpec { palm: "palm".into(), ..Default::default() };
+        let err = |text: &str| hand(text, &spec).unwrap_err().to_string();
+        assert!(err(&TWO.replace("multiplier=\"0.4\"", "multiplier=\"nan\"")).contains("joint 'j3'"));
+        assert!(err(&TWO.replace("<mimic joint=\"j1\"", "<mimic joint=\"j3\"")).contains("cycle"));
+        assert!(err(&TWO.replace("<axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"1.5\" effort=\"1\" velocity=\"1\"/></joint>", "<axis xyz=\"0 0 0\"/><limit lower=\"0\" upper=\"1.5\" effort=\"1\" velocity=\"1\"/></joint>")).contains("axis is zero"));
+        assert!(err("<robot").contains("not a valid URDF"));
+        let tips = UrdfSpec { palm: "palm".into(), tips: Some(vec!["nope".into()]), ..Default::default() };
+        assert!(hand(TWO, &tips).unwrap_err().to_string().contains("link 'nope'"));
+        let m = UrdfSpec { palm: "palm".into(), motors: Some(vec![MotorSpec { name: "m".into(), weights: vec![("j2".into(), 1.0)] }]), ..Default::default() };
+        assert!(hand(TWO, &m).unwrap_err().to_string().contains("mimic joint"));
+    }
+}
