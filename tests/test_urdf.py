@@ -1,0 +1,175 @@
+"""URDF hands (issue 12): the core's forward kinematics against an independent URDF library
+(yourdfpy), the Jacobian against finite differences of the core's own points, S from mimic
+chains against the hand-computed products, and the shipped hand through ``pgr grasp`` and
+``pgr evaluate``."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from conftest import REPO
+from urdf_trees import hand_file, random_tree
+
+from pgr_cli import _core
+from pgr_cli.handfile import load_hand
+
+yourdfpy = pytest.importorskip("yourdfpy")
+
+GRIPPER = REPO / "grasps" / "hands" / "gripper3.yaml"
+GRIPPER_URDF = REPO / "grasps" / "hands" / "gripper3.urdf"
+FK_TOL_M = 1e-9  # the issue's bound; measured: at most 1.7e-16 m (rotations 1e-15) over 100 poses of 10 trees
+
+
+def _reference(urdf_text: str, tmp_path: Path):
+    path = tmp_path / "reference.urdf"
+    path.write_text(urdf_text)
+    return yourdfpy.URDF.load(str(path), load_meshes=False, build_collision_scene_graph=False)
+
+
+def _without_mimic(text: str) -> str:
+    return re.sub(r"\s*<mimic [^>]*/>", "", text)
+
+
+def _max_frame_error(info: dict, ref, q_ref: dict[str, float]) -> tuple[float, float]:
+    """(largest position difference in m, largest rotation entry difference) over every link."""
+    ref.update_cfg(q_ref)
+    pos = rot = 0.0
+    for name, frame in zip(info["links"], info["link_frames"]):
+        want = ref.get_transform(name, "palm")
+        pos = max(pos, float(np.abs(frame[:3, 3] / 1000.0 - want[:3, 3]).max()))
+        rot = max(rot, float(np.abs(frame[:3, :3] - want[:3, :3]).max()))
+    return pos, rot
+
+
+def _motor_values(info: dict, rng: np.random.Generator) -> np.ndarray:
+    """Random values of the motors (= the joints of a hand without mimic), within the limits
+    (continuous joints ±π), in hand units (rad, mm)."""
+    lo = np.maximum(info["lower"], -np.pi)
+    hi = np.minimum(info["upper"], np.pi)
+    return rng.uniform(lo, hi)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_fk_of_a_random_tree_equals_yourdfpy(tmp_path: Path, seed: int) -> None:
+    """30 movable joints (revolute, continuous, prismatic, skew axes, fixed joints between,
+    branches) at random joint values: every link frame as yourdfpy's within 1e-9 m."""
+    rng = np.random.default_rng(seed)
+    text = random_tree(rng, 30)
+    hand = load_hand(hand_file(tmp_path, text))
+    ref = _reference(text, tmp_path)
+    info0 = _core.hand_info(hand.core())
+    assert len(info0["joints"]) == 30 and info0["motors"] == info0["joints"]
+    kinds = dict(zip(info0["joints"], info0["joint_kinds"]))
+    assert set(kinds.values()) == {"revolute", "continuous", "prismatic"}
+    for _ in range(5):
+        q = _motor_values(info0, rng)
+        info = _core.hand_info(hand.core(), q)
+        q_ref = {n: v / 1000.0 if kinds[n] == "prismatic" else v for n, v in zip(info["joints"], q)}
+        pos, rot = _max_frame_error(info, ref, q_ref)
+        assert pos < FK_TOL_M, f"position error {pos:.2e} m"
+        assert rot < 1e-12, f"rotation error {rot:.2e}"
+
+
+def test_fk_of_the_shipped_hand_equals_yourdfpy_and_mimic_is_composition(tmp_path: Path) -> None:
+    """gripper3 at random motors: its link frames are yourdfpy's frames of the same URDF without
+    mimic tags at the joint values q = offset + S m (yourdfpy does not resolve a mimic of a
+    mimic); and S holds the products of the multipliers."""
+    hand = load_hand(GRIPPER)
+    info0 = _core.hand_info(hand.core())
+    s = np.asarray(info0["synergy"])
+    want = np.zeros((9, 3))
+    for f in range(3):
+        want[3 * f:3 * f + 3, f] = [1.0, 0.8, 0.8 * 0.6]
+    np.testing.assert_array_equal(s, want)
+    assert info0["mimic"][1] == ("f1_j1", 0.8, 0.0) and info0["mimic"][2] == ("f1_j2", 0.6, 0.0)
+    ref = _reference(_without_mimic(GRIPPER_URDF.read_text()), tmp_path)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        m = rng.uniform(-0.3, 1.6, 3)
+        info = _core.hand_info(hand.core(), m)
+        np.testing.assert_allclose(info["joint_angles"], s @ m, rtol=0, atol=1e-15)
+        pos, rot = _max_frame_error(info, ref, dict(zip(info["joints"], info["joint_angles"])))
+        assert pos < FK_TOL_M and rot < 1e-12, (pos, rot)
+        tips = np.array([o[-1] for o in info["origins"]])
+        frames = dict(zip(info["links"], info["link_frames"]))
+        np.testing.assert_allclose(tips, [frames[t][:3, 3] for t in info["tips"]], rtol=0, atol=1e-12)
+
+
+CHAIN = """<robot name="chain">
+  <link name="palm"/><link name="a"/><link name="b"/><link name="c"/><link name="d"/><link name="tip"/>
+  <joint name="j1" type="revolute"><parent link="palm"/><child link="a"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="prismatic"><parent link="a"/><child link="b"/><origin xyz="0.02 0 0"/><axis xyz="1 0 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/><mimic joint="j1" multiplier="0.7" offset="-0.25"/></joint>
+  <joint name="j3" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.03 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/><mimic joint="j2" multiplier="0.7" offset="-0.25"/></joint>
+  <joint name="j4" type="continuous"><parent link="c"/><child link="d"/><origin xyz="0.03 0 0"/><axis xyz="0 1 0"/></joint>
+  <joint name="tip_joint" type="fixed"><parent link="d"/><child link="tip"/><origin xyz="0.01 0 0"/></joint>
+</robot>
+"""
+
+
+def test_mimic_chains_with_offsets_and_units(tmp_path: Path) -> None:
+    """A mimic of a mimic with offsets, q3 = a3 (a2 q1 + b2) + b3, gives S = [1, a2, a2 a3]; the
+    prismatic j2 (mm) mimicking the revolute j1 (rad) scales by 1000, j3 mimicking j2 by 1/1000."""
+    hand = load_hand(hand_file(tmp_path, CHAIN))
+    info = _core.hand_info(hand.core(), [0.4, -1.0])
+    assert info["motors"] == ["j1", "j4"] and info["joint_kinds"] == ["revolute", "prismatic", "revolute", "continuous"]
+    a2, b2 = 0.7 * 1000.0, -0.25 * 1000.0
+    a3, b3 = 0.7 / 1000.0, -0.25
+    s = np.asarray(info["synergy"])
+    np.testing.assert_allclose(s, [[1, 0], [a2, 0], [a2 * a3, 0], [0, 1]], rtol=1e-15)
+    q = info["joint_angles"]
+    np.testing.assert_allclose(q, [0.4, a2 * 0.4 + b2, a3 * (a2 * 0.4 + b2) + b3, -1.0], rtol=1e-15)
+    assert info["mimic"] == [None, ("j1", a2, b2), ("j2", a3, b3), None]
+    np.testing.assert_array_equal(info["lower"], [-2, -1000, -2, -np.inf])
+
+
+def test_jacobian_equals_finite_differences(tmp_path: Path) -> None:
+    """J of contacts on every link of every finger of a random tree (motors = joints) equals the
+    central differences of the core's contact points (1e-6 relative to the largest entry);
+    a palm contact's rows are zero."""
+    rng = np.random.default_rng(11)
+    hand = load_hand(hand_file(tmp_path, random_tree(rng, 12)))
+    info = _core.hand_info(hand.core())
+    contacts = [(f + 1, link + 1, 0.3) for f, js in enumerate(info["finger_joints"]) for link in range(len(js))] + [(1, 0, 0.5)]
+    m = _motor_values(info, rng) * 0.5
+    g = [{"contacts": np.array(contacts, dtype=np.float64), "center": np.array([1e4, 0.0, 0.0])}]
+    run = _core.contact_grasps(hand.core(), m, g)[0]
+    jac = np.asarray(run["jacobian"])
+    assert jac.shape == (3 * len(contacts), len(info["joints"]))
+    h = 1e-5
+    fd = np.zeros_like(jac)
+    for k in range(len(m)):
+        e = np.zeros(len(m))
+        e[k] = h
+        plus = np.asarray(_core.contact_grasps(hand.core(), m + e, g)[0]["points"]).ravel()
+        minus = np.asarray(_core.contact_grasps(hand.core(), m - e, g)[0]["points"]).ravel()
+        fd[:, k] = (plus - minus) / (2 * h)
+    err = np.abs(fd - jac).max() / np.abs(jac).max()
+    assert err < 1e-6, err
+    assert not jac[-3:].any()
+
+
+def test_shipped_hand_grasps_a_cube_and_a_cylinder_and_evaluate_scores_them(tmp_path: Path, pgr) -> None:
+    """``pgr grasp grasps/urdf_example.yaml``: every pose touches the object with all three
+    fingers (cubes also on the palm); ``pgr evaluate`` gives every grasp a positive BF PGR."""
+    out, res = tmp_path / "g.parquet", tmp_path / "r.parquet"
+    code, _, err = pgr("grasp", REPO / "grasps" / "urdf_example.yaml", "-o", out)
+    assert code == 0, err
+    rows = pq.read_table(out).to_pylist()
+    assert [r["grasp_id"] for r in rows] == ["cube-centre", "cube-off", "cube-yaw20", "cylinder", "cylinder-off"]
+    for r in rows:
+        fingers = {f for f, link in zip(r["finger"], r["link"]) if link > 0}
+        assert fingers == {1, 2, 3}, r["grasp_id"]
+        assert np.asarray(r["synergy"]).shape == (9, 3) and len(r["jacobian"][0]) == 9
+        assert (0 in r["link"]) == r["grasp_id"].startswith("cube"), r["grasp_id"]
+    code, _, err = pgr("evaluate", out, "-H", "bf", "-H", "h4", "-o", res)
+    assert code == 0, err
+    table = pq.read_table(res).to_pylist()
+    bf = [r["pgr"] for r in table if r["heuristic"] == "bf"]
+    assert len(bf) == 5 and all(v > 0 for v in bf), bf
