@@ -17,7 +17,7 @@ from urdf_trees import hand_file, random_tree
 from pgr_cli import _core
 from pgr_cli.handfile import load_hand
 
-yourdfpy = pytest.importorskip("yourdfpy")
+import yourdfpy  # noqa: E402  (the test extra installs it)
 
 GRIPPER = REPO / "grasps" / "hands" / "gripper3.yaml"
 GRIPPER_URDF = REPO / "grasps" / "hands" / "gripper3.urdf"

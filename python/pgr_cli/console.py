@@ -1,6 +1,6 @@
 """What ``pgr`` prints: the stdout and stderr consoles (tables whole off a terminal, quiet on
 a closed pipe), the progress bars, the one-line ``pgr: error:`` / ``pgr: warning:`` format, and
-the summary table of ``pgr evaluate``."""
+the summary table of ``pgr evaluate``, and what ``pgr hand show`` says of a hand."""
 
 from __future__ import annotations
 
@@ -8,6 +8,9 @@ import logging
 import os
 import sys
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from .errors import EvaluationFailed, InputError
 
@@ -137,3 +140,32 @@ class Summary:
             more = f" ({self.errors - self.SHOWN_ERRORS} not listed above)" if self.errors > self.SHOWN_ERRORS else ""
             raise EvaluationFailed(f"{self.errors} of {self.rows} (grasp, heuristic) evaluations failed{more}; "
                                    f"their rows in {out} have the error column set and PGR NaN")
+
+
+def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[str]:
+    """The lines of ``pgr hand show``: the hand, its motors, each finger's chain of joints
+    (mimic joints and whom they follow), every joint's kind, limits, q and row of S at
+    ``motors``, and the fingertips (``info``: ``_core.hand_info``)."""
+    joints, s = info["joints"], np.asarray(info["synergy"])
+    names, fingers = hand.motor_names(), hand.finger_names()
+    source = f"URDF {hand.urdf_path()}, palm '{hand.palm}'" if hand.is_urdf else "DH chains"
+    out = [f"hand {hand.name} ({source}): {len(fingers)} fingers, {len(joints)} joints, {len(names)} motors",
+           "motors: " + ", ".join(f"{n} = {m:g}" for n, m in zip(names, motors))]
+    if not info["within_limits"]:
+        out.append("warning: a joint is outside its limits at these motor values")
+
+    def label(j: int) -> str:
+        mimic = info["mimic"][j]
+        return joints[j] if mimic is None else f"{joints[j]} (mimics {mimic[0]} x{mimic[1]:g} {mimic[2]:+g})"
+
+    for f, cols in enumerate(info["finger_joints"]):
+        out.append(f"finger {f + 1} {fingers[f]}: " + " -> ".join(label(j) for j in cols))
+    width = max(len(n) for n in joints)
+    out.append(f"{'joint':<{width}}  {'kind':<10}  {'lower':>8}  {'upper':>8}  {'q':>9}  S row")
+    for j, name in enumerate(joints):
+        row = " ".join(f"{v:7.4g}" for v in s[j])
+        out.append(f"{name:<{width}}  {info['joint_kinds'][j]:<10}  {info['lower'][j]:8.4g}  {info['upper'][j]:8.4g}  "
+                   f"{info['joint_angles'][j]:9.4g}  {row}")
+    for f, o in enumerate(info["origins"]):
+        out.append(f"tip of finger {f + 1} {fingers[f]}: ({o[-1][0]:.3f}, {o[-1][1]:.3f}, {o[-1][2]:.3f}) mm")
+    return out

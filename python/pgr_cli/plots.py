@@ -1,4 +1,5 @@
-"""``pgr compare --plots DIR``: the seed's Fig. 1-3 from a results file (matplotlib, Agg)."""
+"""Every figure (matplotlib, Agg): ``pgr compare --plots DIR`` (the seed's Fig. 1-3), the pose
+grid's heatmaps and grasp picture, and ``pgr hand show --plot``."""
 
 from __future__ import annotations
 
@@ -226,6 +227,43 @@ def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[s
     lo, hi = pts.min(axis=0) - 20, pts.max(axis=0) + 20
     span = (hi - lo).max() / 2
     mid = (hi + lo) / 2
+    ax.set_xlim(mid[0] - span, mid[0] + span)
+    ax.set_ylim(mid[1] - span, mid[1] + span)
+    ax.set_zlim(mid[2] - span, mid[2] + span)
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_zlabel("z (mm)")
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=7)
+    _save(fig, path)
+    plt.close(fig)
+
+
+def hand_picture(finger_names: list[str], info: dict[str, Any], title: str, path: str) -> None:
+    """``pgr hand show --plot``: the hand in 3D at its motor values (``_core.hand_info``): each
+    finger's link segments (joint origins to the tip), a URDF hand's link frames (the tree,
+    with each frame's z axis) and the palm origin."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=(7, 6))
+    ax = fig.add_subplot(projection="3d")
+    pts = [np.zeros((1, 3))]
+    if "link_frames" in info:
+        frames = np.asarray(info["link_frames"])
+        for child, parent in enumerate(info["link_parents"]):
+            if parent >= 0:
+                seg = frames[[parent, child], :3, 3]
+                ax.plot(seg[:, 0], seg[:, 1], seg[:, 2], color="0.6", lw=0.8)
+        o, z = frames[:, :3, 3], frames[:, :3, 2]
+        ax.quiver(o[:, 0], o[:, 1], o[:, 2], z[:, 0], z[:, 1], z[:, 2], length=6, color="0.4", lw=0.6)
+        pts.append(o)
+    for f, origins in enumerate(info["origins"]):
+        o = np.asarray(origins)
+        ax.plot(o[:, 0], o[:, 1], o[:, 2], "-o", color=f"C{f}", ms=3, lw=2, label=finger_names[f])
+        pts.append(o)
+    ax.scatter([0], [0], [0], color="k", s=20, label="palm origin")
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0) - 10, allp.max(axis=0) + 10
+    span, mid = (hi - lo).max() / 2, (hi + lo) / 2
     ax.set_xlim(mid[0] - span, mid[0] + span)
     ax.set_ylim(mid[1] - span, mid[1] + span)
     ax.set_zlim(mid[2] - span, mid[2] + span)
