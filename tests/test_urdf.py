@@ -173,3 +173,33 @@ def test_shipped_hand_grasps_a_cube_and_a_cylinder_and_evaluate_scores_them(tmp_
     table = pq.read_table(res).to_pylist()
     bf = [r["pgr"] for r in table if r["heuristic"] == "bf"]
     assert len(bf) == 5 and all(v > 0 for v in bf), bf
+
+
+def test_posegrid_on_the_urdf_hand_with_plots(tmp_path: Path, pgr) -> None:
+    """``pgr posegrid grasps/urdf_cube.yaml --plots``: every cell of the 3 x 3 grid grasped and
+    scored (PGR > 0), the variation found, and the figures written."""
+    out, figs = tmp_path / "grid.parquet", tmp_path / "figs"
+    code, stdout, err = pgr("posegrid", REPO / "grasps" / "urdf_cube.yaml", "-o", out, "--plots", figs)
+    assert code == 0, err
+    grid = pq.read_table(out).to_pylist()
+    assert len(grid) == 9 and all(c["pgr"] > 0 and c["n_contacts"] >= 3 for c in grid)
+    assert any(c["pgr_pose_var"] > 0 for c in grid)
+    assert sorted(p.name for p in figs.iterdir()) == ["grasp3d.png", "pgr.png", "pgr_pose_var.png", "pos_var.png", "rot_var.png"]
+    assert "best by PGRPoseVar" in stdout
+
+
+def test_hand_show_prints_the_chains_s_and_tips_and_draws_the_hand(tmp_path: Path, pgr) -> None:
+    code, out, err = pgr("hand", "show", GRIPPER, "--motors", "1,0.5,0", "--plot", tmp_path / "hand.png")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].startswith("hand gripper3 (URDF ") and "3 fingers, 9 joints, 3 motors" in lines[0]
+    assert "motors: f1_j1 = 1, f2_j1 = 0.5, f3_j1 = 0" in lines
+    assert "finger 2 f2_tip: f2_j1 -> f2_j2 (mimics f2_j1 x0.8 +0) -> f2_j3 (mimics f2_j2 x0.6 +0)" in lines
+    row = next(line for line in lines if line.startswith("f2_j3 "))
+    assert row.split() == ["f2_j3", "revolute", "-0.3", "1.6", "0.24", "0", "0.48", "0"]
+    info = _core.hand_info(load_hand(GRIPPER).core(), [1.0, 0.5, 0.0])
+    tip = info["origins"][0][-1]
+    assert f"tip of finger 1 f1_tip: ({tip[0]:.3f}, {tip[1]:.3f}, {tip[2]:.3f}) mm" in lines
+    assert (tmp_path / "hand.png").stat().st_size > 10_000
+    code, out, err = pgr("hand", "show", REPO / "grasps" / "hands" / "vizzy.yaml")
+    assert code == 0 and "hand vizzy (DH chains): 4 fingers, 13 joints, 3 motors" in out, err
