@@ -203,3 +203,23 @@ def test_hand_show_prints_the_chains_s_and_tips_and_draws_the_hand(tmp_path: Pat
     assert (tmp_path / "hand.png").stat().st_size > 10_000
     code, out, err = pgr("hand", "show", REPO / "grasps" / "hands" / "vizzy.yaml")
     assert code == 0 and "hand vizzy (DH chains): 4 fingers, 13 joints, 3 motors" in out, err
+
+
+def test_synergies_fixed_joints_and_base(tmp_path: Path) -> None:
+    """``synergies`` weigh the leaders (one motor closes all three fingers); ``fixed`` holds a
+    leader (its mimic joints follow, S rows zero); ``base`` poses the palm in the world."""
+    urdf = GRIPPER_URDF.read_text()
+    syn = load_hand(hand_file(tmp_path, urdf, "syn", "synergies: {close: {f1_j1: 1, f2_j1: 1, f3_j1: 0.5}}\n"))
+    info = _core.hand_info(syn.core(), [0.5])
+    assert info["motors"] == ["close"] and syn.motor_names() == ["close"]
+    np.testing.assert_allclose(np.asarray(info["synergy"])[:, 0], [1, 0.8, 0.48, 1, 0.8, 0.48, 0.5, 0.4, 0.24], rtol=1e-15)
+    fixed = load_hand(hand_file(tmp_path, urdf, "fixed", "motors: [f1_j1, f2_j1]\nfixed: {f3_j1: 0.3}\n"))
+    info = _core.hand_info(fixed.core(), [0.1, 0.2])
+    np.testing.assert_allclose(info["joint_angles"][6:], [0.3, 0.24, 0.144], rtol=1e-15)
+    assert not np.asarray(info["synergy"])[6:].any()
+    moved = load_hand(hand_file(tmp_path, urdf, "moved", "base: [[0, -1, 0, 10], [1, 0, 0, 20], [0, 0, 1, 30]]\n"))
+    a, b = (_core.hand_info(h.core(), [0.3, 0.2, 0.1]) for h in (load_hand(GRIPPER), moved))
+    rot = np.array([[0, -1, 0], [1, 0, 0], [0, 0, 1.0]])
+    for o, p in zip(a["origins"], b["origins"]):
+        np.testing.assert_allclose(np.asarray(o) @ rot.T + [10, 20, 30], p, atol=1e-12)
+    assert moved.core()["palm_origin"] == [10.0, 20.0, 30.0]

@@ -62,6 +62,7 @@ class _Common(Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
     _hand_file: str = PrivateAttr("")
+    _urdf_file: str = PrivateAttr("")  # a URDF hand's URDF
 
     hand: str = Field(description="hand file, relative to this file")
     object: Optional[ObjectSpec] = None
@@ -85,7 +86,10 @@ class _Common(Strict):
 
     def inputs(self) -> dict[str, str]:
         """The files the run reads, with their roles (for ``paths.check_output``)."""
-        return {self._file: "the config", self._hand_file: "the hand file"}
+        files = {self._file: "the config", self._hand_file: "the hand file"}
+        if self._urdf_file:
+            files[self._urdf_file] = "the URDF file"
+        return files
 
 
 class PoseSpec(Strict):
@@ -299,7 +303,10 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
     except InputError as e:
         raise cfg.error(("hand",), f"hand file {hand_path}: {e.message}") from None
     cfg._hand_file = os.fspath(hand_path)
-    return cfg, load_hand(hand_path)
+    hand = load_hand(hand_path)
+    if hand.is_urdf:
+        cfg._urdf_file = hand.urdf_path()
+    return cfg, hand
 
 
 def load_grasp_config(path: str | os.PathLike[str]) -> tuple[GraspConfig, HandSpec]:
