@@ -223,3 +223,62 @@ def test_synergies_fixed_joints_and_base(tmp_path: Path) -> None:
     for o, p in zip(a["origins"], b["origins"]):
         np.testing.assert_allclose(np.asarray(o) @ rot.T + [10, 20, 30], p, atol=1e-12)
     assert moved.core()["palm_origin"] == [10.0, 20.0, 30.0]
+
+
+VIZZY_DH = REPO / "grasps" / "hands" / "vizzy.yaml"
+VIZZY_URDF = REPO / "grasps" / "hands" / "vizzy_urdf.yaml"
+# Vizzy as URDF (vizzy.urdf + its coupling tables) against the DH file. SPEC §7's base matrices
+# (4 decimals, as the reference's) are not rotations (R Rᵀ off I by up to 8.9e-5); a URDF origin
+# is rigid, so vizzy.urdf carries the nearest rotations: measured FK difference 3.7e-3 mm.
+VIZZY_FK_MM = 5e-3
+
+
+def test_vizzy_as_urdf_has_the_dh_files_couplings_and_nearly_its_kinematics() -> None:
+    a, b = load_hand(VIZZY_DH), load_hand(VIZZY_URDF)
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        m = rng.uniform(0, 3.14, 3)
+        ia, ib = _core.hand_info(a.core(), m), _core.hand_info(b.core(), m)
+        np.testing.assert_array_equal(ia["joint_angles"], ib["joint_angles"])
+        np.testing.assert_array_equal(ia["synergy"], ib["synergy"])
+        for oa, ob in zip(ia["origins"], ib["origins"]):
+            assert np.abs(np.asarray(oa) - ob).max() < VIZZY_FK_MM
+    assert ib["joints"][0] == "wrist" and len(ib["joints"]) == 13
+
+
+def test_vizzy_as_urdf_on_the_reference_cube_grasps_and_grid(data_dir: Path) -> None:
+    """The 60 reference cube grasps executed with both files: the same (finger, link) contacts
+    as the reference in all 60 and the same final motors as the DH file in 58 (in two, one
+    touch test flips with the 3.7e-3 mm difference and a motor ends one stop step apart); the
+    Jacobian (wrist column included) within 0.05 of the DH file's where the motors agree (measured 0.032 mm, J in mm);
+    BF PGR (compat) of the 28 visible grid cells within 0.5 % (measured 0.39 %)."""
+    import csv
+
+    import scipy.io
+
+    files = sorted((data_dir / "grasps").glob("Cube*.mat"))
+    objects, ref_labels = [], []
+    for path in files:
+        d = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
+        objects.append({"type": "cube", "dims": np.atleast_1d(d["obj"].dim).astype(float).tolist(),
+                        "matrix": np.asarray(d["obj"].Htr, dtype=float)})
+        ref_labels.append({(int(r[3]), int(r[4])) for r in np.atleast_2d(np.asarray(d["hand"].cp, dtype=float).T)})
+    a, b = load_hand(VIZZY_DH), load_hand(VIZZY_URDF)
+    ra = _core.execute_grasps(a.core(), objects, a.closing_core())
+    rb = _core.execute_grasps(b.core(), objects, b.closing_core())
+    assert all({(int(f), int(l)) for f, l in zip(r["finger"], r["link"])} == want for r, want in zip(rb, ref_labels))
+    same = [(x, y) for x, y in zip(ra, rb) if np.array_equal(x["motors"], y["motors"])]
+    assert len(same) == 58
+    worst = 0.0
+    for x, y in same:
+        ka = np.lexsort((x["link"], x["finger"]))
+        kb = np.lexsort((y["link"], y["finger"]))
+        ja = np.asarray(x["jacobian"]).reshape(len(ka), 3, -1)[ka]
+        jb = np.asarray(y["jacobian"]).reshape(len(kb), 3, -1)[kb]
+        worst = max(worst, float(np.abs(ja - jb).max()))
+    assert worst < 0.05, worst
+    with open(data_dir / "posegrid_reference_visible.csv") as f:
+        centers = np.array([(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in csv.DictReader(f)])
+    cube = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
+    pa_, pb_ = (np.asarray(_core.posegrid(h.core(), cube, centers, h.closing_core(), {"psi": 1e9}, "bf", compat=True)["pgr"]) for h in (a, b))
+    assert np.all(np.abs(pa_ - pb_) <= 5e-3 * np.abs(pa_) + 1e-9)

@@ -45,18 +45,43 @@ class JointSpec(Strict):
             raise ValueError("give 'motor' (one-motor coupling) or 'synergies' (linear in every motor)")
         if self.synergies is None and self.offset != 0.0:
             raise ValueError("'offset' goes with 'synergies' (use 'linear: [slope, b]' for one motor)")
-        for s in self.segments or ():
-            if not s[0] < s[1]:
-                raise ValueError(f"segment {list(s)}: xmin must be < xmax")
+        _check_segments(self.segments)
         return self
 
     def table(self) -> np.ndarray:
         if self.synergies is not None:
             return np.zeros((0, 4))
-        if self.segments is not None:
-            return np.array(self.segments, dtype=np.float64).reshape(-1, 4)
-        slope, b = self.linear if self.linear is not None else (1.0, 0.0)
-        return np.array([[-math.inf, math.inf, slope, b]])
+        return _table(self.segments, self.linear)
+
+
+def _check_segments(segments: Optional[list[Seg]]) -> None:
+    for s in segments or ():
+        if not s[0] < s[1]:
+            raise ValueError(f"segment {list(s)}: xmin must be < xmax")
+
+
+def _table(segments: Optional[list[Seg]], linear: Optional[tuple[float, float]]) -> np.ndarray:
+    """The (k, 4) coupling table of one motor: the segments, one segment over every motor angle
+    (``linear: [slope, b]``), or the identity."""
+    if segments is not None:
+        return np.array(segments, dtype=np.float64).reshape(-1, 4)
+    slope, b = linear if linear is not None else (1.0, 0.0)
+    return np.array([[-math.inf, math.inf, slope, b]])
+
+
+class TableSpec(Strict):
+    """A URDF joint's coupling table (overrides its mimic): one motor, ``segments`` or ``linear``."""
+
+    motor: str
+    segments: Optional[list[Seg]] = None
+    linear: Optional[tuple[float, float]] = None
+
+    @model_validator(mode="after")
+    def _one_form(self) -> "TableSpec":
+        if self.segments is not None and self.linear is not None:
+            raise ValueError("give either 'segments' or 'linear', not both")
+        _check_segments(self.segments)
+        return self
 
 
 class FingerSpec(Strict):
@@ -107,17 +132,20 @@ class HandSpec(Strict):
     synergies: Optional[dict[str, dict[str, float]]] = Field(None, min_length=1, description="motor -> {leader joint: weight}")
     fixed: dict[str, float] = Field({}, description="leader joints held at a value (rad, mm)")
     base: Optional[list[list[float]]] = Field(None, description="the palm frame in the world, 4x4 (mm)")
+    couplings: Optional[dict[str, TableSpec]] = Field(None, min_length=1, description="URDF joint -> its coupling table")
+    wrist: bool = Field(False, description="SPEC §2's virtual wrist column (a reference hand written as URDF)")
     palm_origin: Optional[Path3] = Field(None, description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
 
     @model_validator(mode="after")
     def _one_form(self) -> "HandSpec":
         if self.urdf is None:
-            for k in ("palm", "tips", "synergies", "base"):
+            for k in ("palm", "tips", "synergies", "base", "couplings"):
                 if getattr(self, k) is not None:
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
-            if self.fixed:
-                raise ValueError("'fixed' belongs to a URDF hand (give 'urdf')")
+            for k in ("fixed", "wrist"):
+                if getattr(self, k):
+                    raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
             if self.motors is None or self.fingers is None:
                 raise ValueError("a hand file gives either 'motors' and 'fingers' (DH chains) or 'urdf' and 'palm'")
         else:
@@ -127,6 +155,8 @@ class HandSpec(Strict):
                 raise ValueError("a URDF hand needs 'palm' (the link the fingers grow from)")
             if self.motors is not None and self.synergies is not None:
                 raise ValueError("give either 'motors' (leader joints) or 'synergies', not both")
+            if self.couplings is not None and self.motors is None:
+                raise ValueError("'couplings' need 'motors' (the names their tables use)")
         if self.base is not None and (len(self.base) not in (3, 4) or any(len(r) != 4 for r in self.base)):
             raise ValueError("'base': a 4x4 (or 3x4) homogeneous matrix")
         return self
@@ -179,8 +209,10 @@ class HandSpec(Strict):
         else:
             motors = None
         origin = self.palm_origin if self.palm_origin is not None else (tuple(base[:3, 3]) if base is not None else (0.0, 0.0, 0.0))
+        tables = [(j, t.motor, _table(t.segments, t.linear)) for j, t in (self.couplings or {}).items()]
         return {"urdf": self._urdf_text, "palm": self.palm, "tips": self.tips, "motors": motors,
-                "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin)}
+                "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin),
+                "tables": tables, "wrist": self.wrist}
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -195,7 +227,9 @@ class HandSpec(Strict):
             return ("fingers", where[1] - 1, "joints", where[2] - 1) + ((e.field,) if e.field in ("dh", "motor", "segments", "linear", "synergies") else ())
         if where and where[0] == "finger":
             return ("fingers", where[1] - 1) + ((e.field,) if e.field == "base" else ())
-        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base") else ()
+        if e.field == "couplings" and where and where[0] == "urdf_joint":
+            return ("couplings", where[1])
+        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "couplings") else ()
 
     def closing_core(self, reference_quirks: bool = True) -> dict[str, Any]:
         c = self.closing

@@ -78,8 +78,11 @@ pub struct FingerModel {
     pub coupling: Vec<Coupling>,
 }
 
-/// The joints of a tree hand: its tree, the finger chains, and per movable joint (by column)
-/// its name, coupling and limits `[lower, upper]` (rad or mm).
+/// The joints of a tree hand: its tree, the finger chains, and per movable joint (by column of
+/// the tree) its name, coupling and limits `[lower, upper]` (rad or mm). With `wrist`, the hand
+/// also has SPEC §2's virtual wrist (a reference hand's convention, for a reference hand written
+/// as URDF): joint 0 of q, J and S, about world z through the world origin, never moving, with
+/// a column for every contact (palm contacts included); the tree's joints follow it.
 #[derive(Clone, Debug)]
 pub struct TreeModel {
     pub tree: Tree,
@@ -88,6 +91,14 @@ pub struct TreeModel {
     pub coupling: Vec<Coupling>,
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
+    pub wrist: bool,
+}
+
+impl TreeModel {
+    /// The tree's joint values (by tree column, no wrist) at motor angles `m`.
+    pub fn angles(&self, m: &[f64]) -> Vec<f64> {
+        self.coupling.iter().map(|c| c.angle(m)).collect()
+    }
 }
 
 /// The fingers of a hand: DH chains (the reference hands, with the virtual wrist) or the
@@ -241,7 +252,7 @@ impl Hand {
         match &self.fingers {
             Fingers::Dh(_) => Posed::Dh(self.fingers_at(m)),
             Fingers::Tree(t) => {
-                let q = self.joint_angles(m);
+                let q = t.angles(m);
                 Posed::Tree(t.chains.iter().map(|c| t.tree.pose(c, &q)).collect())
             }
         }
@@ -251,7 +262,7 @@ impl Hand {
     pub fn finger_segments(&self, f: usize, m: &[f64]) -> Vec<(Vector3<f64>, Vector3<f64>)> {
         match &self.fingers {
             Fingers::Dh(_) => self.finger_at(f, m).origins().windows(2).map(|w| (w[0], w[1])).collect(),
-            Fingers::Tree(t) => t.tree.pose(&t.chains[f], &self.joint_angles(m)).segments().map(|(a, b)| (*a, *b)).collect(),
+            Fingers::Tree(t) => t.tree.pose(&t.chains[f], &t.angles(m)).segments().map(|(a, b)| (*a, *b)).collect(),
         }
     }
 
@@ -261,7 +272,10 @@ impl Hand {
     pub fn jacobian(&self, posed: &Posed, points: &[Vector3<f64>], finger: &[i64], link: &[i64]) -> Result<Array2, FieldError> {
         match posed {
             Posed::Dh(fs) => kinematics::hand_jacobian(fs, &self.joint_finger, &self.joint_index, points, finger, link),
-            Posed::Tree(cs) => kinematics::chain_jacobian(cs, self.nq(), points, finger, link),
+            Posed::Tree(cs) => {
+                let wrist = matches!(&self.fingers, Fingers::Tree(t) if t.wrist);
+                kinematics::chain_jacobian(cs, self.nq(), wrist, points, finger, link)
+            }
         }
     }
 
@@ -277,7 +291,7 @@ impl Hand {
     pub fn nq(&self) -> usize {
         match &self.fingers {
             Fingers::Dh(_) => self.joint_finger.len(),
-            Fingers::Tree(t) => t.coupling.len(),
+            Fingers::Tree(t) => t.coupling.len() + t.wrist as usize,
         }
     }
 
@@ -311,7 +325,8 @@ impl Hand {
     /// Joint angles q (nq; a DH hand's wrist first) at motor angles `m`.
     pub fn joint_angles(&self, m: &[f64]) -> Vec<f64> {
         if let Fingers::Tree(t) = &self.fingers {
-            return t.coupling.iter().map(|c| c.angle(m)).collect();
+            let q = t.angles(m);
+            return if t.wrist { [0.0].into_iter().chain(q).collect() } else { q };
         }
         let mut q = vec![0.0];
         for fg in self.dh_fingers() {
@@ -327,7 +342,7 @@ impl Hand {
         let nz = self.n_motors;
         let mut s = Array2::new(vec![0.0; self.nq() * nz], self.nq(), nz);
         if let Fingers::Tree(t) = &self.fingers {
-            for (j, c) in t.coupling.iter().enumerate() {
+            for (j, c) in (t.wrist as usize..).zip(&t.coupling) {
                 c.slopes_into(m, &mut s.data[j * nz..(j + 1) * nz]);
             }
             return s;

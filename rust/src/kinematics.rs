@@ -278,14 +278,25 @@ fn chain_of(chains: &[PosedChain], finger: i64, link: i64, i: usize) -> Result<&
 /// Translational Jacobian (3nc x nq) of contacts on posed chains: one column per movable joint
 /// of the hand (mimic joints included), no wrist. A contact at `p` on link l of a finger gets,
 /// for each movable joint k < l of the finger's chain, `a_k × (p - o_k)` (revolute) or `a_k`
-/// (prismatic) in column `columns[k]`; a palm contact (link 0) has a zero row block.
-pub fn chain_jacobian(chains: &[PosedChain], nq: usize, points: &[Vector3<f64>], finger: &[i64], link: &[i64]) -> Result<Array2, FieldError> {
+/// (prismatic) in column `columns[k]`; a palm contact (link 0) has a zero row block. With
+/// `wrist`, column 0 is SPEC §2's virtual wrist, `z × p` for every contact, and the joints'
+/// columns follow it.
+pub fn chain_jacobian(chains: &[PosedChain], nq: usize, wrist: bool, points: &[Vector3<f64>], finger: &[i64], link: &[i64]) -> Result<Array2, FieldError> {
     let nc = points.len();
     if finger.len() != nc || link.len() != nc {
         return Err(FieldError::new("finger", "finger and link labels need one entry per contact"));
     }
     let mut jac = Array2::new(vec![0.0; 3 * nc * nq], 3 * nc, nq);
+    let shift = wrist as usize;
     for (i, p) in points.iter().enumerate() {
+        let mut put = |col: usize, v: Vector3<f64>| {
+            for r in 0..3 {
+                jac.data[(3 * i + r) * nq + col] = v[r];
+            }
+        };
+        if wrist {
+            put(0, Vector3::new(0.0, 0.0, 1.0).cross(p));
+        }
         if link[i] == 0 {
             continue;
         }
@@ -295,9 +306,7 @@ pub fn chain_jacobian(chains: &[PosedChain], nq: usize, points: &[Vector3<f64>],
                 Motion::Revolute => c.axes[k].cross(&(p - c.points[k])),
                 Motion::Prismatic => c.axes[k],
             };
-            for r in 0..3 {
-                jac.data[(3 * i + r) * nq + c.columns[k]] = v[r];
-            }
+            put(c.columns[k] + shift, v);
         }
     }
     Ok(jac)
@@ -362,7 +371,7 @@ mod tests {
         }
         for link in 1..=3 {
             let p = chain_point(std::slice::from_ref(&posed), 1, link, 0.7, 0).unwrap();
-            let jac = chain_jacobian(std::slice::from_ref(&posed), 3, &[p], &[1], &[link]).unwrap();
+            let jac = chain_jacobian(std::slice::from_ref(&posed), 3, false, &[p], &[1], &[link]).unwrap();
             for k in 0..3 {
                 let h = 1e-6;
                 let mut qp = q;

@@ -16,7 +16,7 @@
 //! Every problem is a [`FieldError`] naming the joint or link ([`Item::Named`]).
 
 use crate::error::{FieldError, Item};
-use crate::hand::{Coupling, Hand, TreeModel};
+use crate::hand::{Coupling, Hand, Segment, TreeModel};
 use crate::kinematics::{Chain, Motion, Tree, TreeJoint};
 use nalgebra::{Matrix4, Rotation3, Vector3};
 use std::collections::HashMap;
@@ -43,6 +43,11 @@ pub struct UrdfSpec {
     pub fixed: Vec<(String, f64)>,
     /// the palm frame in the world (None: the identity)
     pub base: Option<Matrix4<f64>>,
+    /// coupling tables, overriding mimic: (joint, motor name, segments `q = slope · m + b` on
+    /// `xmin < m < xmax`, none → 0); their mimic joints follow them
+    pub tables: Vec<(String, String, Vec<Segment>)>,
+    /// SPEC §2's virtual wrist as joint 0 (a reference hand written as URDF)
+    pub wrist: bool,
 }
 
 /// A tree hand and the names a hand file and `pgr hand show` need.
@@ -189,7 +194,21 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         let mult = m.multiplier.unwrap_or(1.0) * scale(k) / scale(lk);
         direct[c] = Some((lc, mult, m.offset.unwrap_or(0.0) * scale(k)));
     }
-    // root leader of each joint: q_c = ratio · q_root + shift
+    let name_of = |c: usize| robot.joints[movable[c]].name.as_str();
+    let col_of_name: HashMap<&str, usize> = (0..movable.len()).map(|c| (name_of(c), c)).collect();
+    // coupling tables (a table replaces the joint's mimic)
+    let mut table: Vec<Option<(&str, &[Segment])>> = vec![None; movable.len()];
+    for (joint, motor, segments) in &spec.tables {
+        let Some(&c) = col_of_name.get(joint.as_str()) else {
+            return Err(FieldError::new("couplings", format!("'{}' is not a movable joint below the palm", joint)).at(named("joint", joint)));
+        };
+        if segments.iter().any(|s| s.xmin.is_nan() || s.xmax.is_nan() || !s.slope.is_finite() || !s.b.is_finite()) {
+            return Err(FieldError::new("couplings", "a segment has a non-numeric entry").at(named("joint", joint)));
+        }
+        table[c] = Some((motor.as_str(), segments));
+        direct[c] = None;
+    }
+    // root leader of each joint (or the tabled joint its mimic chain reaches): q_c = ratio · q_root + shift
     let mut resolved: Vec<(usize, f64, f64)> = Vec::with_capacity(movable.len());
     for c in 0..movable.len() {
         let (mut r, mut ratio, mut shift) = (c, 1.0, 0.0);
@@ -206,12 +225,11 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         }
         resolved.push((r, ratio, shift));
     }
-    let name_of = |c: usize| robot.joints[movable[c]].name.as_str();
-    let col_of_name: HashMap<&str, usize> = (0..movable.len()).map(|c| (name_of(c), c)).collect();
     let leader = |field: &str, name: &str| -> Result<usize, FieldError> {
         match col_of_name.get(name) {
             None => Err(FieldError::new(field, format!("'{}' is not a movable joint below the palm", name)).at(named("joint", name))),
             Some(&c) if direct[c].is_some() => Err(FieldError::new(field, format!("'{}' is a mimic joint; name its leader", name)).at(named("joint", name))),
+            Some(&c) if table[c].is_some() => Err(FieldError::new(field, format!("'{}' follows a coupling table", name)).at(named("joint", name))),
             Some(&c) => Ok(c),
         }
     };
@@ -223,7 +241,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         }
         fixed[c] = Some(*v);
     }
-    let leaders: Vec<usize> = (0..movable.len()).filter(|&c| direct[c].is_none()).collect();
+    let leaders: Vec<usize> = (0..movable.len()).filter(|&c| direct[c].is_none() && table[c].is_none()).collect();
     let motors: Vec<MotorSpec> = match &spec.motors {
         Some(m) => m.clone(),
         None => leaders.iter().filter(|&&c| fixed[c].is_none()).map(|&c| MotorSpec { name: name_of(c).to_string(), weights: vec![(name_of(c).to_string(), 1.0)] }).collect(),
@@ -235,6 +253,11 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let nz = motors.len();
     let mut weights = vec![vec![0.0; nz]; movable.len()];
     for (i, m) in motors.iter().enumerate() {
+        // a motor of the coupling tables named like no joint drives no joint directly
+        let table_motor = table.iter().flatten().any(|(t, _)| *t == m.name);
+        if table_motor && m.weights.iter().all(|(j, _)| *j == m.name && !col_of_name.contains_key(j.as_str())) {
+            continue;
+        }
         for (name, w) in &m.weights {
             let c = leader("motors", name)?;
             if fixed[c].is_some() {
@@ -246,10 +269,21 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             weights[c][i] = *w;
         }
     }
-    let coupling: Vec<Coupling> = resolved
-        .iter()
-        .map(|&(r, ratio, shift)| Coupling::Linear { offset: ratio * fixed[r].unwrap_or(0.0) + shift, slopes: weights[r].iter().map(|w| ratio * w).collect() })
-        .collect();
+    let mut coupling: Vec<Coupling> = Vec::with_capacity(movable.len());
+    for &(r, ratio, shift) in &resolved {
+        coupling.push(match table[r] {
+            Some((motor, segments)) => {
+                let Some(i) = motors.iter().position(|m| m.name == motor) else {
+                    let known: Vec<&str> = motors.iter().map(|m| m.name.as_str()).collect();
+                    return Err(FieldError::new("couplings", format!("unknown motor '{}' (motors: {})", motor, known.join(", "))).at(named("joint", name_of(r))));
+                };
+                // a mimic of a tabled joint follows its table (on the same segments)
+                let segments = segments.iter().map(|s| Segment { slope: ratio * s.slope, b: ratio * s.b + shift, ..*s }).collect();
+                Coupling::Piecewise { motor: i, segments }
+            }
+            None => Coupling::Linear { offset: ratio * fixed[r].unwrap_or(0.0) + shift, slopes: weights[r].iter().map(|w| ratio * w).collect() },
+        });
+    }
     let (mut lower, mut upper) = (Vec::new(), Vec::new());
     for &k in &movable {
         let j = &robot.joints[k];
@@ -341,7 +375,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let mimic = direct.iter().map(|d| d.map(|(l, a, b)| (name_of(l).to_string(), a, b))).collect();
     let names = (0..movable.len()).map(|c| name_of(c).to_string()).collect();
     let motor_names = motors.iter().map(|m| m.name.clone()).collect();
-    let model = TreeModel { tree, chains, names, coupling, lower, upper };
+    let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist };
     let hand = Hand::from_tree(model, nz)?;
     Ok(UrdfHand { hand, motor_names, mimic, kinds, has_geometry })
 }

@@ -5,8 +5,8 @@ use super::convert::{self, item, matrix4, need, three, vector, Conv};
 use super::errors::{input_error, located};
 use super::execution::{array2, rows3};
 use super::run::guarded;
-use crate::error::{FieldError, Input};
-use crate::hand::{Fingers, Hand};
+use crate::error::{FieldError, Input, Item};
+use crate::hand::{Fingers, Hand, Segment};
 use crate::urdf::{self, MotorSpec, UrdfHand, UrdfSpec};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2};
@@ -23,7 +23,8 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 
 /// A URDF hand: `{"urdf": the URDF text, "palm": link, "tips": [links] (optional), "motors":
 /// [(name, [(leader joint, weight), ...]), ...] (optional), "fixed": [(joint, value), ...]
-/// (optional), "base": 4x4 (optional), "palm_origin": [x, y, z] (optional)}`
+/// (optional), "base": 4x4 (optional), "palm_origin": [x, y, z] (optional), "tables": [(joint,
+/// motor, k x 4 segments)] (optional), "wrist": bool (optional)}`
 pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let d = convert::dict(d, "hand")?;
     let text: String = need(d, "urdf")?.extract().map_err(|_| FieldError::new("urdf", "not a string"))?;
@@ -35,7 +36,14 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
         .map(|m| m.into_iter().map(|(name, weights)| MotorSpec { name, weights }).collect());
     let fixed = item(d, "fixed").map(|v| v.extract::<Vec<(String, f64)>>().map_err(|_| FieldError::new("fixed", "a list of (joint, value)"))).transpose()?.unwrap_or_default();
     let base = item(d, "base").map(|v| matrix4(&v, "base")).transpose()?;
-    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base })?;
+    let mut tables = Vec::new();
+    for t in item(d, "tables").map(|v| v.extract::<Vec<(String, String, Bound<'_, PyAny>)>>().map_err(|_| FieldError::new("couplings", "a list of (joint, motor, segments)"))).transpose()?.unwrap_or_default() {
+        let m = convert::matrix_cols(&t.2, "couplings", 4, "xmin, xmax, slope, b").map_err(|e| e.at(Item::Named("joint", t.0.clone())))?;
+        let segments = (0..m.rows).map(|r| Segment { xmin: m.at(r, 0), xmax: m.at(r, 1), slope: m.at(r, 2), b: m.at(r, 3) }).collect();
+        tables.push((t.0, t.1, segments));
+    }
+    let wrist = item(d, "wrist").map(|v| v.extract::<bool>().map_err(|_| FieldError::new("wrist", "true or false"))).transpose()?.unwrap_or(false);
+    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, tables, wrist })?;
     let p = three(d, "palm_origin", [0.0; 3])?;
     h.hand = h.hand.with_palm_origin(Vector3::from(p))?;
     Ok(h)
@@ -72,14 +80,18 @@ fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Boun
         match (&h.fingers, &urdf) {
             (Fingers::Tree(t), Some(u)) => {
                 d.set_item("kind", "urdf")?;
-                d.set_item("joints", t.names.clone())?;
-                d.set_item("joint_kinds", u.kinds.clone())?;
-                d.set_item("mimic", u.mimic.clone())?;
-                d.set_item("lower", PyArray1::from_slice(py, &t.lower))?;
-                d.set_item("upper", PyArray1::from_slice(py, &t.upper))?;
+                // with the virtual wrist, joint 0 is the wrist and the tree's joints follow
+                let w = t.wrist as usize;
+                let pre = |v: &str| -> Vec<String> { if t.wrist { vec![v.to_string()] } else { Vec::new() } };
+                let lim = |v: f64, l: &[f64]| -> Vec<f64> { (0..w).map(|_| v).chain(l.iter().copied()).collect() };
+                d.set_item("joints", [pre("wrist"), t.names.clone()].concat())?;
+                d.set_item("joint_kinds", [pre("revolute"), u.kinds.iter().map(|k| k.to_string()).collect()].concat())?;
+                d.set_item("mimic", (0..w).map(|_| None).chain(u.mimic.iter().cloned()).collect::<Vec<_>>())?;
+                d.set_item("lower", PyArray1::from_vec(py, lim(f64::NEG_INFINITY, &t.lower)))?;
+                d.set_item("upper", PyArray1::from_vec(py, lim(f64::INFINITY, &t.upper)))?;
                 d.set_item("motors", u.motor_names.clone())?;
                 d.set_item("has_geometry", u.has_geometry)?;
-                let finger_joints: Vec<Vec<usize>> = t.chains.iter().map(|c| c.path.iter().filter_map(|&k| t.tree.joints[k].column).collect()).collect();
+                let finger_joints: Vec<Vec<usize>> = t.chains.iter().map(|c| c.path.iter().filter_map(|&k| t.tree.joints[k].column.map(|j| j + w)).collect()).collect();
                 d.set_item("finger_joints", finger_joints)?;
                 d.set_item("tips", t.chains.iter().map(|c| t.tree.links[c.tip].clone()).collect::<Vec<_>>())?;
                 d.set_item("links", t.tree.links.clone())?;
@@ -88,8 +100,7 @@ fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Boun
                     parents[j.child] = j.parent as i64;
                 }
                 d.set_item("link_parents", parents)?;
-                let q = h.joint_angles(&m);
-                let frames = t.tree.frames(&q);
+                let frames = t.tree.frames(&t.angles(&m));
                 let arr = numpy::ndarray::Array3::from_shape_fn((frames.len(), 4, 4), |(l, r, c)| frames[l][(r, c)]);
                 d.set_item("link_frames", numpy::PyArray3::from_owned_array(py, arr))?;
             }
