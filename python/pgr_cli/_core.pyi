@@ -238,6 +238,7 @@ class HandInfo(TypedDict, total=False):
     # URDF hands only
     motors: list[str]  # motor names (the leader joints by default)
     tips: list[str]
+    finger_links: list[list[str]]  # per finger, the link of each of its links (the child link of its joint)
     links: list[str]  # the palm subtree's links, palm first
     link_parents: list[int]  # index of each link's parent link (-1: the palm)
     link_frames: F64  # (n_links, 4, 4) world frames at the motors

@@ -175,6 +175,13 @@ class HandSpec(Strict):
         """Columns of the hand Jacobian: a DH hand's joints and wrist, a URDF hand's movable joints."""
         return len(self._info["joints"]) if self.is_urdf else 1 + sum(len(f.joints) for f in self.fingers or ())
 
+    def link_names(self, finger: list[int], link: list[int]) -> list[str] | None:
+        """The URDF link of each contact label (the palm link for link 0); None for a DH hand."""
+        if not self.is_urdf:
+            return None
+        links = self._info["finger_links"]
+        return [self.palm if k == 0 else links[f - 1][k - 1] for f, k in zip(finger, link)]
+
     def urdf_path(self) -> str:
         return os.fspath(Path(self._file).parent / (self.urdf or ""))
 

@@ -91,7 +91,8 @@ def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: boo
     return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax, weight=weight)
 
 
-def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig, source: str) -> dict[str, Any]:
+def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, source: str) -> dict[str, Any]:
+    nq, nz = hand.nq(), len(hand.motor_names())
     nc = len(run["points"])
     return {
         "grasp_id": gid,
@@ -109,6 +110,7 @@ def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig
         "finger": run["finger"].tolist(),
         "link": run["link"].tolist(),
         "alpha": run["alpha"].tolist(),
+        "link_name": hand.link_names(run["finger"].tolist(), run["link"].tolist()),
         "wrench": run["wrench"].tolist() if "wrench" in run else None,
         "source": source,
     }
@@ -169,9 +171,8 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
     """Execute every pose of a ``pgr grasp`` config (or build its contact grasps); rows in the
     grasp schema, each checked as ``pgr evaluate`` checks it."""
     cfg.check_limits(max_poses)
-    nq, nz = hand.nq(), len(hand.motor_names())
     if cfg.contact_grasps is not None:
-        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, nq, nz, cfg, src))
+        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src))
                 for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
@@ -185,7 +186,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
         obj = pose.object or cfg.object
         src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
             hand.name, obj.type, *pose.center, *pose.rpy_deg)
-        rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, nq, nz, cfg, src)))
+        rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, hand, cfg, src)))
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
 
 

@@ -56,6 +56,7 @@ GRASP_COLUMNS: tuple[Column, ...] = (
     Column("finger", _INTS, False, "nc", "", "contact label: finger, 1-based"),
     Column("link", _INTS, False, "nc", "", "contact label: link of the finger, 1-based; 0 = palm"),
     Column("alpha", _VEC, False, "nc", "", "contact label: fraction of the link, in [0, 1] (executed contacts: (0, 1])"),
+    Column("link_name", pa.list_(pa.string()), False, "nc", "", "contact label of a URDF hand: the link's name (the child link of its joint; palm contacts: the palm link); null for DH hands"),
     Column("source", pa.string(), False, "", "", "where the grasp comes from (e.g. the .mat file name)"),
 )
 

@@ -93,6 +93,8 @@ fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Boun
                 d.set_item("has_geometry", u.has_geometry)?;
                 let finger_joints: Vec<Vec<usize>> = t.chains.iter().map(|c| c.path.iter().filter_map(|&k| t.tree.joints[k].column.map(|j| j + w)).collect()).collect();
                 d.set_item("finger_joints", finger_joints)?;
+                let finger_links: Vec<Vec<String>> = t.chains.iter().map(|c| c.path.iter().filter(|&&k| t.tree.joints[k].column.is_some()).map(|&k| t.tree.links[t.tree.joints[k].child].clone()).collect()).collect();
+                d.set_item("finger_links", finger_links)?;
                 d.set_item("tips", t.chains.iter().map(|c| t.tree.links[c.tip].clone()).collect::<Vec<_>>())?;
                 d.set_item("links", t.tree.links.clone())?;
                 let mut parents = vec![-1i64; t.tree.links.len()];
