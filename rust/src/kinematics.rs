@@ -228,23 +228,30 @@ impl Tree {
     pub fn pose(&self, chain: &Chain, q: &[f64]) -> PosedChain {
         let n = chain.path.len();
         let mut p = PosedChain { points: Vec::with_capacity(n + 1), ends: Vec::with_capacity(n), axes: Vec::with_capacity(n), motions: Vec::with_capacity(n), columns: Vec::with_capacity(n) };
-        let mut t = self.base;
+        // the frame as rotation and origin: half the work of 4x4 products
+        let mut r = rotation(&self.base);
+        let mut o = origin(&self.base);
         for &k in &chain.path {
             let j = &self.joints[k];
-            t *= j.origin;
+            o += r * j.origin.fixed_view::<3, 1>(0, 3);
+            r *= j.origin.fixed_view::<3, 3>(0, 0);
             if let (Some(m), Some(c)) = (j.motion, j.column) {
                 if !p.points.is_empty() {
-                    p.ends.push(origin(&t));
+                    p.ends.push(o);
                 }
-                t *= j.motion_at(q[c]);
-                p.points.push(origin(&t));
-                p.axes.push(rotation(&t) * j.axis);
+                let axis = r * j.axis;
+                match m {
+                    Motion::Revolute => r *= Rotation3::from_axis_angle(&Unit::new_unchecked(j.axis), q[c]).matrix(),
+                    Motion::Prismatic => o += axis * q[c],
+                }
+                p.points.push(o);
+                p.axes.push(axis);
                 p.motions.push(m);
                 p.columns.push(c);
             }
         }
-        p.points.push(origin(&t));
-        p.ends.push(origin(&t));
+        p.points.push(o);
+        p.ends.push(o);
         p
     }
 }
