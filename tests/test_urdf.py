@@ -282,3 +282,26 @@ def test_vizzy_as_urdf_on_the_reference_cube_grasps_and_grid(data_dir: Path) -> 
     cube = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
     pa_, pb_ = (np.asarray(_core.posegrid(h.core(), cube, centers, h.closing_core(), {"psi": 1e9}, "bf", compat=True)["pgr"]) for h in (a, b))
     assert np.all(np.abs(pa_ - pb_) <= 5e-3 * np.abs(pa_) + 1e-9)
+
+
+def test_link_radius_grows_the_object_for_contact_detection(tmp_path: Path) -> None:
+    """``link_radius: r``: a link touches where its axis enters the object grown by r, so an
+    executed contact on a cube face lies 2.5 + r mm off the cube (SPEC §8's inflation plus r),
+    and the fingers stop earlier; per tip, a radius applies to that finger only."""
+    urdf = GRIPPER_URDF.read_text()
+    cube = {"type": "cube", "dims": [50.0, 50.0, 50.0], "center": [0.0, 0.0, 30.0]}
+
+    def run(extra: str) -> dict:
+        hand = load_hand(hand_file(tmp_path, urdf, f"r{len(extra)}", extra))
+        return _core.execute_grasps(hand.core(), [cube], hand.closing_core())[0]
+
+    def offsets(r: dict) -> list[float]:
+        local = np.asarray(r["points"]) - [0.0, 0.0, 30.0]
+        return [float(np.max(np.abs(p) - 25.0)) for p, link in zip(local, r["link"]) if link > 0]
+
+    thin, thick = run(""), run("link_radius: 4\n")
+    np.testing.assert_allclose(offsets(thin), 2.5, atol=1e-9)
+    np.testing.assert_allclose(offsets(thick), 6.5, atol=1e-9)
+    assert np.all(np.asarray(thick["motors"]) < np.asarray(thin["motors"]))
+    one = run("link_radius: {f2_tip: 4}\n")
+    assert one["motors"][1] == thick["motors"][1] and one["motors"][0] == thin["motors"][0]

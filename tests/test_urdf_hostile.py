@@ -49,6 +49,8 @@ CASES = [
     ("motor naming a mimic joint", GOOD, HAND + "motors: [f1_j1, f2_j2, f3_j1]\n", ("hand.yaml", "'motors'", "joint 'f2_j2'", "mimic joint")),
     ("motor naming no joint", GOOD, HAND + "motors: [f1_j1, f2_j1, thumb]\n", ("hand.yaml", "'motors'", "joint 'thumb'", "not a movable joint")),
     ("a leader fixed and a motor", GOOD, HAND + "motors: [f1_j1, f2_j1, f3_j1]\nfixed: {f3_j1: 0.2}\n", ("hand.yaml", "'motors'", "held fixed")),
+    ("link radius of no finger", GOOD, HAND + "link_radius: {f1_base: 2}\n", ("hand.yaml", "'link_radius.f1_base'", "link 'f1_base'", "not a tip")),
+    ("negative link radius", GOOD, HAND + "link_radius: -1\n", ("hand.yaml", "'link_radius'", "finite and >= 0")),
     ("URDF path missing", GOOD, HAND.replace("urdf: hand.urdf", "urdf: nowhere.urdf"), ("hand.yaml", "line 2", "'urdf'", "nowhere.urdf", "no such file")),
     ("DH and URDF keys mixed", GOOD, HAND + "fingers: [{name: a, base: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], joints: [{dh: [0, 1, 0, 0], motor: f1_j1}]}]\n",
      ("hand.yaml", "either 'fingers'")),

@@ -219,6 +219,10 @@ class UrdfHandDict(_UrdfHandRequired, total=False):
     fixed: Sequence[tuple[str, float]]  # leader joints held at a value (rad, mm)
     base: F64 | None  # (4, 4) the palm frame in the world, default identity
     palm_origin: Sequence[float]  # start of the palm-contact segments
+    tables: Sequence[tuple[str, str, F64]]  # (joint, motor name, (k, 4) segments): a coupling table, overriding mimic
+    wrist: bool  # SPEC §2's virtual wrist as joint 0 (a reference hand written as URDF), default False
+    radius: float  # link radius of every finger for contact detection (mm), default 0
+    radii: Sequence[tuple[str, float]]  # (tip link, radius) per finger
 
 AnyHand = HandDict | UrdfHandDict
 
@@ -243,6 +247,7 @@ class HandInfo(TypedDict, total=False):
     link_parents: list[int]  # index of each link's parent link (-1: the palm)
     link_frames: F64  # (n_links, 4, 4) world frames at the motors
     has_geometry: bool  # the URDF has visual/collision elements (ignored)
+    link_radius: list[float]  # per finger, its links' radius for contact detection (mm)
 
 def hand_info(hand: AnyHand, motors: F64 | Sequence[float] | None = None) -> HandInfo:
     """What a hand is at ``motors`` (default zeros); builds and so checks a URDF hand (InputError,

@@ -158,8 +158,10 @@ def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[s
         mimic = info["mimic"][j]
         return joints[j] if mimic is None else f"{joints[j]} (mimics {mimic[0]} x{mimic[1]:g} {mimic[2]:+g})"
 
+    radius = info.get("link_radius", [0.0] * len(fingers))
     for f, cols in enumerate(info["finger_joints"]):
-        out.append(f"finger {f + 1} {fingers[f]}: " + " -> ".join(label(j) for j in cols))
+        thick = f" (link radius {radius[f]:g} mm)" if radius[f] > 0 else ""
+        out.append(f"finger {f + 1} {fingers[f]}{thick}: " + " -> ".join(label(j) for j in cols))
     width = max(len(n) for n in joints)
     out.append(f"{'joint':<{width}}  {'kind':<10}  {'lower':>8}  {'upper':>8}  {'q':>9}  S row")
     for j, name in enumerate(joints):

@@ -9,7 +9,7 @@ import logging
 import math
 import os
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Optional, Union
 
 import numpy as np
 from pydantic import Field, PrivateAttr, field_validator, model_validator
@@ -134,6 +134,7 @@ class HandSpec(Strict):
     base: Optional[list[list[float]]] = Field(None, description="the palm frame in the world, 4x4 (mm)")
     couplings: Optional[dict[str, TableSpec]] = Field(None, min_length=1, description="URDF joint -> its coupling table")
     wrist: bool = Field(False, description="SPEC §2's virtual wrist column (a reference hand written as URDF)")
+    link_radius: Union[float, dict[str, float]] = Field(0.0, description="link radius for contact detection, mm: one for every finger or per tip link")
     palm_origin: Optional[Path3] = Field(None, description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
 
@@ -143,7 +144,7 @@ class HandSpec(Strict):
             for k in ("palm", "tips", "synergies", "base", "couplings"):
                 if getattr(self, k) is not None:
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
-            for k in ("fixed", "wrist"):
+            for k in ("fixed", "wrist", "link_radius"):
                 if getattr(self, k):
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
             if self.motors is None or self.fingers is None:
@@ -219,7 +220,9 @@ class HandSpec(Strict):
         tables = [(j, t.motor, _table(t.segments, t.linear)) for j, t in (self.couplings or {}).items()]
         return {"urdf": self._urdf_text, "palm": self.palm, "tips": self.tips, "motors": motors,
                 "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin),
-                "tables": tables, "wrist": self.wrist}
+                "tables": tables, "wrist": self.wrist,
+                "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
+                "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else []}
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -236,7 +239,9 @@ class HandSpec(Strict):
             return ("fingers", where[1] - 1) + ((e.field,) if e.field == "base" else ())
         if e.field == "couplings" and where and where[0] == "urdf_joint":
             return ("couplings", where[1])
-        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "couplings") else ()
+        if e.field == "link_radius" and where and where[0] == "urdf_link":
+            return ("link_radius", where[1])
+        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "couplings", "link_radius") else ()
 
     def closing_core(self, reference_quirks: bool = True) -> dict[str, Any]:
         c = self.closing

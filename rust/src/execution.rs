@@ -133,6 +133,8 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
     let mut step = vec![c.step; nm];
     let mut active = vec![true; nm];
     let fingers: Vec<Vec<usize>> = (0..nm).map(|i| hand.fingers_of(i)).collect();
+    // what each finger's links are tested against: the object, grown by the link radius
+    let bodies: Vec<Object> = (0..hand.n_fingers()).map(|f| if hand.link_radius(f) > 0.0 { object.grown(hand.link_radius(f)) } else { *object }).collect();
     for (i, f) in fingers.iter().enumerate() {
         if f.is_empty() {
             active[i] = false;
@@ -179,7 +181,7 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
             touch.clear();
             for (k, &f) in fingers[i].iter().enumerate() {
                 let pose = if k > 0 && c.quirk_previous_pose { &m } else { &tried };
-                touching(hand, object, f, pose, &mut touch);
+                touching(hand, &bodies[f], f, pose, &mut touch);
             }
             if touch.is_empty() {
                 m[i] = t;

@@ -92,6 +92,8 @@ pub struct TreeModel {
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
     pub wrist: bool,
+    /// per finger, the radius of its links for contact detection (mm, >= 0)
+    pub radius: Vec<f64>,
 }
 
 impl TreeModel {
@@ -233,6 +235,14 @@ impl Hand {
         match &self.fingers {
             Fingers::Dh(f) => f.len(),
             Fingers::Tree(t) => t.chains.len(),
+        }
+    }
+
+    /// The radius of finger `f`'s links for contact detection (DH hands: 0, segments).
+    pub fn link_radius(&self, f: usize) -> f64 {
+        match &self.fingers {
+            Fingers::Dh(_) => 0.0,
+            Fingers::Tree(t) => t.radius[f],
         }
     }
 

@@ -84,6 +84,17 @@ impl Object {
         Object { shape: self.shape, rot: r * self.rot, center: r * self.center + t }
     }
 
+    /// The same object grown by `r` on every side (a cube's edges and a cylinder's height by
+    /// 2r): a link of radius r touches the object where its axis enters the grown one.
+    pub fn grown(&self, r: f64) -> Object {
+        let shape = match self.shape {
+            Shape::Cube { dims } => Shape::Cube { dims: dims.map(|d| d + 2.0 * r) },
+            Shape::Sphere { radius } => Shape::Sphere { radius: radius + r },
+            Shape::Cylinder { radius, height } => Shape::Cylinder { radius: radius + r, height: height + 2.0 * r },
+        };
+        Object { shape, ..*self }
+    }
+
     fn local(&self, p: &Vector3<f64>) -> Vector3<f64> {
         self.rot.transpose() * (p - self.center)
     }

@@ -48,6 +48,9 @@ pub struct UrdfSpec {
     pub tables: Vec<(String, String, Vec<Segment>)>,
     /// SPEC §2's virtual wrist as joint 0 (a reference hand written as URDF)
     pub wrist: bool,
+    /// link radius for contact detection (mm) of every finger, and per tip link
+    pub radius: f64,
+    pub radii: Vec<(String, f64)>,
 }
 
 /// A tree hand and the names a hand file and `pgr hand show` need.
@@ -363,7 +366,17 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     if tips.is_empty() {
         return Err(link_err("tips", &spec.palm, "no link below the palm has a movable joint on its path: the hand has no finger"));
     }
-    let chains = tips.iter().map(|&l| Chain { tip: local[&l], path: path_to(l) }).collect();
+    let chains: Vec<Chain> = tips.iter().map(|&l| Chain { tip: local[&l], path: path_to(l) }).collect();
+    let mut radius = vec![spec.radius; chains.len()];
+    for (tip, r) in &spec.radii {
+        let Some(f) = tips.iter().position(|&l| robot.links[l].name == *tip) else {
+            return Err(link_err("link_radius", tip, "is not a tip (a finger) of the hand"));
+        };
+        radius[f] = *r;
+    }
+    if let Some(&r) = radius.iter().find(|r| !(**r >= 0.0 && r.is_finite())) {
+        return Err(FieldError::new("link_radius", format!("{} (a radius is finite and >= 0)", r)));
+    }
     let kinds = movable
         .iter()
         .map(|&k| match robot.joints[k].joint_type {
@@ -375,7 +388,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let mimic = direct.iter().map(|d| d.map(|(l, a, b)| (name_of(l).to_string(), a, b))).collect();
     let names = (0..movable.len()).map(|c| name_of(c).to_string()).collect();
     let motor_names = motors.iter().map(|m| m.name.clone()).collect();
-    let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist };
+    let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist, radius };
     let hand = Hand::from_tree(model, nz)?;
     Ok(UrdfHand { hand, motor_names, mimic, kinds, has_geometry })
 }

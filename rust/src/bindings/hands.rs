@@ -24,7 +24,8 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 /// A URDF hand: `{"urdf": the URDF text, "palm": link, "tips": [links] (optional), "motors":
 /// [(name, [(leader joint, weight), ...]), ...] (optional), "fixed": [(joint, value), ...]
 /// (optional), "base": 4x4 (optional), "palm_origin": [x, y, z] (optional), "tables": [(joint,
-/// motor, k x 4 segments)] (optional), "wrist": bool (optional)}`
+/// motor, k x 4 segments)] (optional), "wrist": bool (optional), "radius": mm (optional, every
+/// finger), "radii": [(tip link, mm)] (optional)}`
 pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let d = convert::dict(d, "hand")?;
     let text: String = need(d, "urdf")?.extract().map_err(|_| FieldError::new("urdf", "not a string"))?;
@@ -43,7 +44,9 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
         tables.push((t.0, t.1, segments));
     }
     let wrist = item(d, "wrist").map(|v| v.extract::<bool>().map_err(|_| FieldError::new("wrist", "true or false"))).transpose()?.unwrap_or(false);
-    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, tables, wrist })?;
+    let radius = item(d, "radius").map(|v| v.extract::<f64>().map_err(|_| FieldError::new("link_radius", "a number"))).transpose()?.unwrap_or(0.0);
+    let radii = item(d, "radii").map(|v| v.extract::<Vec<(String, f64)>>().map_err(|_| FieldError::new("link_radius", "a list of (tip link, radius)"))).transpose()?.unwrap_or_default();
+    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, tables, wrist, radius, radii })?;
     let p = three(d, "palm_origin", [0.0; 3])?;
     h.hand = h.hand.with_palm_origin(Vector3::from(p))?;
     Ok(h)
@@ -91,6 +94,7 @@ fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Boun
                 d.set_item("upper", PyArray1::from_vec(py, lim(f64::INFINITY, &t.upper)))?;
                 d.set_item("motors", u.motor_names.clone())?;
                 d.set_item("has_geometry", u.has_geometry)?;
+                d.set_item("link_radius", t.radius.clone())?;
                 let finger_joints: Vec<Vec<usize>> = t.chains.iter().map(|c| c.path.iter().filter_map(|&k| t.tree.joints[k].column.map(|j| j + w)).collect()).collect();
                 d.set_item("finger_joints", finger_joints)?;
                 let finger_links: Vec<Vec<String>> = t.chains.iter().map(|c| c.path.iter().filter(|&&k| t.tree.joints[k].column.is_some()).map(|&k| t.tree.links[t.tree.joints[k].child].clone()).collect()).collect();
