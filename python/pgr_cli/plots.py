@@ -223,8 +223,12 @@ def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[s
     if len(p):
         ax.scatter(p[:, 0], p[:, 1], p[:, 2], color="r", s=25, label="contacts")
         ax.quiver(p[:, 0], p[:, 1], p[:, 2], n[:, 0], n[:, 1], n[:, 2], length=15, color="r", lw=1)
-    pts = np.vstack([np.vstack(run["origins"]), center[None, :], np.zeros((1, 3))])
-    lo, hi = pts.min(axis=0) - 20, pts.max(axis=0) + 20
+    _finish_3d(plt, fig, ax, np.vstack([np.vstack(run["origins"]), center[None, :], np.zeros((1, 3))]), 20, title, path)
+
+
+def _finish_3d(plt, fig, ax, pts: np.ndarray, margin: float, title: str, path: str) -> None:
+    """Equal axes around ``pts`` (mm) with ``margin``, labels, title and legend; save, close."""
+    lo, hi = pts.min(axis=0) - margin, pts.max(axis=0) + margin
     span = (hi - lo).max() / 2
     mid = (hi + lo) / 2
     ax.set_xlim(mid[0] - span, mid[0] + span)
@@ -261,19 +265,7 @@ def hand_picture(finger_names: list[str], info: dict[str, Any], title: str, path
         ax.plot(o[:, 0], o[:, 1], o[:, 2], "-o", color=f"C{f}", ms=3, lw=2, label=finger_names[f])
         pts.append(o)
     ax.scatter([0], [0], [0], color="k", s=20, label="palm origin")
-    allp = np.vstack(pts)
-    lo, hi = allp.min(axis=0) - 10, allp.max(axis=0) + 10
-    span, mid = (hi - lo).max() / 2, (hi + lo) / 2
-    ax.set_xlim(mid[0] - span, mid[0] + span)
-    ax.set_ylim(mid[1] - span, mid[1] + span)
-    ax.set_zlim(mid[2] - span, mid[2] + span)
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.set_zlabel("z (mm)")
-    ax.set_title(title)
-    ax.legend(loc="upper left", fontsize=7)
-    _save(fig, path)
-    plt.close(fig)
+    _finish_3d(plt, fig, ax, np.vstack(pts), 10, title, path)
 
 
 def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tuple[list[str], dict[str, Any], dict[str, Any], str]) -> list[str]:
