@@ -305,3 +305,35 @@ def test_link_radius_grows_the_object_for_contact_detection(tmp_path: Path) -> N
     assert np.all(np.asarray(thick["motors"]) < np.asarray(thin["motors"]))
     one = run("link_radius: {f2_tip: 4}\n")
     assert one["motors"][1] == thick["motors"][1] and one["motors"][0] == thin["motors"][0]
+
+
+def test_contacts_by_link_name_and_a_point_in_its_frame(tmp_path: Path) -> None:
+    """A contact given as (link, point in the link's frame): at the distal link's tip it is the
+    label (finger 1, link 3, α 1) exactly (same point, Jacobian, label); on a random tree, points
+    off the link axes in every link of the fingers have J equal to central differences."""
+    g3 = load_hand(GRIPPER).core()
+    m = np.array([0.6, 0.3, 0.9])
+    by_link = {"contacts": np.zeros((1, 3)), "link_points": [(0, "f1_distal", [0.0, 0.0, 25.0])], "center": np.array([0.0, 0.0, 60.0])}
+    by_label = {"contacts": np.array([[1.0, 3.0, 1.0]]), "center": np.array([0.0, 0.0, 60.0])}
+    a, b = _core.contact_grasps(g3, m, [by_link, by_label])
+    np.testing.assert_allclose(a["points"], b["points"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a["jacobian"], b["jacobian"], rtol=0, atol=1e-12)
+    assert (a["finger"].tolist(), a["link"].tolist(), a["alpha"].tolist()) == ([1], [3], [1.0])
+    rng = np.random.default_rng(4)
+    hand = load_hand(hand_file(tmp_path, random_tree(rng, 12)))
+    info = _core.hand_info(hand.core())
+    links = sorted({n for names in info["finger_links"] for n in names})
+    g = [{"contacts": np.zeros((len(links), 3)), "link_points": [(i, n, [3.0, -2.0, 5.0]) for i, n in enumerate(links)],
+          "center": np.array([1e4, 0.0, 0.0])}]
+    m = _motor_values(info, rng) * 0.5
+    jac = np.asarray(_core.contact_grasps(hand.core(), m, g)[0]["jacobian"])
+    h, fd = 1e-5, np.zeros_like(jac)
+    for k in range(len(m)):
+        e = np.eye(len(m))[k] * h
+        fd[:, k] = (np.ravel(_core.contact_grasps(hand.core(), m + e, g)[0]["points"])
+                    - np.ravel(_core.contact_grasps(hand.core(), m - e, g)[0]["points"])) / (2 * h)
+    assert np.abs(fd - jac).max() / np.abs(jac).max() < 1e-6
+    with pytest.raises(_core.InputError, match="link 'nowhere'"):
+        _core.contact_grasps(g3, m[:3], [{"contacts": np.zeros((1, 3)), "link_points": [(0, "nowhere", [0.0, 0.0, 0.0])]}])
+    with pytest.raises(_core.InputError, match="needs a URDF hand"):
+        _core.contact_grasps(load_hand(VIZZY_DH).core(), np.zeros(3), [{"contacts": np.zeros((1, 3)), "link_points": [(0, "palm", [0.0, 0.0, 0.0])]}])

@@ -85,3 +85,9 @@ def test_hand_show_refuses_bad_motors(tmp_path: Path) -> None:
         proc = run_pgr("hand", "show", REPO / "grasps" / "hands" / "gripper3.yaml", "--motors", motors, "--plot", tmp_path / "h.png", timeout=60)
         assert proc.returncode == 2 and "Traceback" not in proc.stderr and needle in proc.stderr, proc.stderr
         assert not (tmp_path / "h.png").exists()
+
+
+def test_contact_on_a_missing_link_is_located(tmp_path: Path) -> None:
+    (tmp_path / "hand.urdf").write_text(GOOD)
+    config = "hand: hand.yaml\nmotors: [0.5, 0.5, 0.5]\ncontact_grasps:\n  - id: c\n    contacts: [[1, 3, 1.0], [nowhere, 0, 0, 0], [3, 3, 1.0]]\n"
+    refused(tmp_path, "grasp", config, HAND, needles=("cfg.yaml", "line 5", "contact_grasps.0.contacts", "contact 2", "link 'nowhere'"))

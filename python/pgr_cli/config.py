@@ -101,7 +101,25 @@ class PoseSpec(Strict):
 
 class ContactGraspSpec(Strict):
     id: str
-    contacts: list[tuple[Label, Label, Alpha]] = Field(min_length=1, description="(finger, link, alpha); link 0 = palm")
+
+    def core(self) -> dict[str, Any]:
+        """The contact-grasp dict of ``_core.contact_grasps``."""
+        labels = [c if not isinstance(c[0], str) else (1, 1, 0.0) for c in self.contacts]
+        d: dict[str, Any] = {"contacts": np.array(labels, dtype=np.float64).reshape(-1, 3)}
+        points = [(i, c[0], list(c[1:])) for i, c in enumerate(self.contacts) if isinstance(c[0], str)]
+        if points:
+            d["link_points"] = points
+        if self.center is not None:
+            d["center"] = np.array(self.center, dtype=np.float64)
+        if self.normals is not None:
+            d["normals"] = np.array(self.normals, dtype=np.float64)
+        return d
+
+    def given_links(self) -> dict[int, str]:
+        """The contacts given by a link name: {contact index: link}."""
+        return {i: c[0] for i, c in enumerate(self.contacts) if isinstance(c[0], str)}
+    contacts: list[Union[tuple[Label, Label, Alpha], tuple[str, float, float, float]]] = Field(
+        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link, x, y, z): a point in the link's frame, mm")
     center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
     normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
 

@@ -91,6 +91,14 @@ def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: boo
     return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax, weight=weight)
 
 
+def _link_names(hand: HandSpec, run: dict[str, Any]) -> list[str] | None:
+    """The link of each contact of a URDF hand (a contact given by its link keeps that name)."""
+    names = hand.link_names(run["finger"].tolist(), run["link"].tolist())
+    for i, name in run.get("given_links", {}).items():
+        names[i] = name
+    return names
+
+
 def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, source: str) -> dict[str, Any]:
     nq, nz = hand.nq(), len(hand.motor_names())
     nc = len(run["points"])
@@ -110,7 +118,7 @@ def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, 
         "finger": run["finger"].tolist(),
         "link": run["link"].tolist(),
         "alpha": run["alpha"].tolist(),
-        "link_name": hand.link_names(run["finger"].tolist(), run["link"].tolist()),
+        "link_name": _link_names(hand, run),
         "wrench": run["wrench"].tolist() if "wrench" in run else None,
         "source": source,
     }
@@ -144,14 +152,7 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
     motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(names))
     if len(motors) != len(names):
         raise cfg.error(("motors",), f"needs {len(names)} motor angles, one per motor ({', '.join(names)})")
-    grasps = []
-    for g in cfg.contact_grasps:
-        d: dict[str, Any] = {"contacts": np.array(g.contacts, dtype=np.float64).reshape(-1, 3)}
-        if g.center is not None:
-            d["center"] = np.array(g.center, dtype=np.float64)
-        if g.normals is not None:
-            d["normals"] = np.array(g.normals, dtype=np.float64)
-        grasps.append(d)
+    grasps = [g.core() for g in cfg.contact_grasps]
     try:
         runs = _core.contact_grasps(hand.core(), np.array(motors, dtype=np.float64), grasps, cfg.mu, cfg.fmin, cfg.fmax)
     except _core.InputError as e:
@@ -163,6 +164,8 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
         wrench = np.asarray(_core.weight_wrench(cfg.mass_kg, cfg.gravity, cfg.com_offset_mm))
         for run in runs:
             run["wrench"] = wrench
+    for g, run in zip(cfg.contact_grasps, runs):
+        run["given_links"] = g.given_links()
     pose = "({})".format(", ".join(f"{m:g}" for m in motors))
     return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
 

@@ -297,7 +297,14 @@ pub fn contact_grasp(g: &Bound<'_, PyAny>, motors: &[f64]) -> Conv<ContactGrasp>
         None => None,
     };
     let normals = item(d, "normals").map(|v| matrix_cols(&v, "normals", 3, "nc x 3")).transpose()?.map(|n| rows3(&n));
-    Ok(ContactGrasp { motors: motors.to_vec(), labels, center, normals })
+    let link_points = item(d, "link_points")
+        .map(|v| v.extract::<Vec<(usize, String, [f64; 3])>>().map_err(|_| FieldError::new("contacts", "link points: a list of (contact index, link name, [x, y, z])")))
+        .transpose()?
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(i, n, p)| (i, n, Vector3::from(p)))
+        .collect();
+    Ok(ContactGrasp { motors: motors.to_vec(), labels, center, normals, link_points })
 }
 
 /// The scoring options of a call (`**options` of `evaluate`, `posegrid`, ...), by name; every

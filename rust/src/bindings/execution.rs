@@ -205,11 +205,11 @@ fn contact_grasps<'py>(
         for (i, g) in grasps.iter().enumerate() {
             let input = Input::Grasp(i);
             let cg = convert::contact_grasp(g, &m).map_err(located(py, input))?;
-            let (parts, points) = execution::contact_grasp_parts(&h, &cg, mu, fmin, fmax).map_err(located(py, input))?;
+            let (parts, points, labels) = execution::contact_grasp_parts(&h, &cg, mu, fmin, fmax).map_err(located(py, input))?;
             validated(py, &parts, input)?;
             let n = &parts.normals;
             let normals: Vec<Vector3<f64>> = (0..n.rows).map(|r| Vector3::new(n.at(r, 0), n.at(r, 1), n.at(r, 2))).collect();
-            out.push(grasp_dict(py, &points, &normals, &parts.center, &cg.labels, &cg.motors, Some(&parts))?);
+            out.push(grasp_dict(py, &points, &normals, &parts.center, &labels, &cg.motors, Some(&parts))?);
         }
         Ok(out)
     })
