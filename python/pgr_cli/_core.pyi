@@ -326,6 +326,7 @@ class ContactGraspDict(TypedDict, total=False):
     contacts: F64  # (nc, 3) rows (finger, link, alpha); link 0 = palm (required)
     center: F64  # (3,) object centre, default the mean of the contacts
     normals: F64  # (nc, 3) default from each contact towards the centre
+    link_points: Sequence[tuple[int, str, Sequence[float]]]  # URDF hands: (contact index, link, point in its frame, mm); that row of contacts is ignored
 
 def contact_grasps(
     hand: AnyHand,

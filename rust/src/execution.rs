@@ -281,8 +281,11 @@ pub struct ContactGrasp {
     pub link_points: Vec<(usize, String, Vector3<f64>)>,
 }
 
+/// A contact grasp's parts for `pgr evaluate`, its contact points and its labels.
+pub type ContactParts = (GraspParts, Vec<Vector3<f64>>, Vec<Label>);
+
 /// The grasp of [`ContactGrasp`] in the form `pgr evaluate` takes, its contact points and labels.
-pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fmax: f64) -> Result<(GraspParts, Vec<Vector3<f64>>, Vec<Label>), FieldError> {
+pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fmax: f64) -> Result<ContactParts, FieldError> {
     if g.labels.is_empty() {
         return Err(FieldError::new("contacts", "no contacts"));
     }

@@ -164,7 +164,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     };
     let reached = reach(link_index[root]);
     if reached.len() != robot.links.len() {
-        let lost = (0..robot.links.len()).find(|i| !reached.contains(i)).unwrap_or(0);
+        let mut seen = vec![false; robot.links.len()];
+        reached.iter().for_each(|&l| seen[l] = true);
+        let lost = seen.iter().position(|s| !s).unwrap_or(0);
         return Err(link_err("urdf", &robot.links[lost].name, "lies on a cycle of joints"));
     }
     // the palm's subtree
@@ -175,7 +177,10 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let local: HashMap<usize, usize> = sub.iter().enumerate().map(|(i, &l)| (l, i)).collect();
     // the subtree's joints, parent before child (breadth first), and the movable ones in file order
     let order: Vec<usize> = sub[1..].iter().map(|&l| parent_of[l].expect("below the palm")).collect();
-    let movable: Vec<usize> = (0..robot.joints.len()).filter(|k| order.contains(k) && robot.joints[*k].joint_type != urdf_rs::JointType::Fixed).collect();
+    // position of each joint in `order` (None: not below the palm)
+    let mut in_order: Vec<Option<usize>> = vec![None; robot.joints.len()];
+    order.iter().enumerate().for_each(|(i, &k)| in_order[k] = Some(i));
+    let movable: Vec<usize> = (0..robot.joints.len()).filter(|&k| in_order[k].is_some() && robot.joints[k].joint_type != urdf_rs::JointType::Fixed).collect();
     let max = crate::grasp::MAX_JOINTS;
     if movable.len() > max {
         return Err(FieldError::new("urdf", format!("{} movable joints below the palm; at most {} are supported", movable.len(), max)));
@@ -337,7 +342,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         let mut l = tip;
         while l != palm {
             let k = parent_of[l].expect("below the palm");
-            path.push(order.iter().position(|&o| o == k).expect("a subtree joint"));
+            path.push(in_order[k].expect("a subtree joint"));
             l = link_index[robot.joints[k].parent.link.as_str()];
         }
         path.reverse();
