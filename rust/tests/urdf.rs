@@ -64,3 +64,44 @@ fn closing_stops_at_the_joint_limit() {
     assert!(q[0] <= 1.5 && q[0] > 1.5 - c.stop_step, "{:?}", q);
     assert!(h.within_limits(&e.motors));
 }
+
+use proptest::prelude::*;
+
+/// Characters that make XML, numbers and names go wrong.
+const HOSTILE: &[u8] = b"<>/\"'= \n0123456789.-+eEinfaxyzjlp&;";
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(300), ..ProptestConfig::default() })]
+
+    /// A URDF mangled at random places (and a random palm, tips and motors) gives a hand or a
+    /// clean error, never a panic; a hand it gives poses and has a Jacobian at random motors.
+    #[test]
+    fn a_mangled_urdf_never_panics(
+        edits in proptest::collection::vec((0usize..10_000, 0usize..HOSTILE.len()), 0..6),
+        palm in prop_oneof![Just("palm"), Just("a"), Just("tip"), Just("zz")],
+        tips in proptest::option::of(proptest::collection::vec(prop_oneof![Just("tip"), Just("c"), Just("palm"), Just("q")], 1..3)),
+        motor in proptest::option::of(prop_oneof![Just("j1"), Just("j2"), Just("jt"), Just("m")]),
+        m in -4.0..4.0f64,
+    ) {
+        let mut text = TWO.as_bytes().to_vec();
+        for (at, c) in edits {
+            let i = at % text.len();
+            text[i] = HOSTILE[c];
+        }
+        let text = String::from_utf8_lossy(&text).into_owned();
+        let spec = UrdfSpec {
+            palm: palm.into(),
+            tips: tips.map(|t| t.into_iter().map(String::from).collect()),
+            motors: motor.map(|j| vec![MotorSpec { name: j.into(), weights: vec![(j.into(), 1.0)] }]),
+            ..Default::default()
+        };
+        if let Ok(h) = hand(&text, &spec) {
+            let motors = vec![m; h.hand.n_motors];
+            let posed = h.hand.posed(&motors);
+            let pts: Vec<Vector3<f64>> = (0..h.hand.n_fingers()).filter_map(|f| posed.link_point(f as i64 + 1, 1, 0.5, 0).ok()).collect();
+            let n = pts.len() as i64;
+            let fingers: Vec<i64> = (1..=n).collect();
+            let _ = h.hand.jacobian(&posed, &pts, &fingers, &vec![1; pts.len()]);
+        }
+    }
+}
