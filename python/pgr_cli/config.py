@@ -9,10 +9,10 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
-from pydantic import Field, PrivateAttr, field_validator, model_validator
+from pydantic import Discriminator, Field, PrivateAttr, Tag, field_validator, model_validator
 
 from .api import check_bounds
 from .errors import InputError, OptionError
@@ -99,6 +99,18 @@ class PoseSpec(Strict):
     object: Optional[ObjectSpec] = None
 
 
+def _contact_kind(v: Any) -> str:
+    """A contact's form: (finger, link, alpha) or (URDF link name, x, y, z). The tags start
+    with "tagged-union" so that a located error names the key without them (yamlfile)."""
+    return "tagged-union-link" if isinstance(v, (list, tuple)) and v and isinstance(v[0], str) else "tagged-union-label"
+
+
+ContactSpec = Annotated[
+    Union[Annotated[tuple[Label, Label, Alpha], Tag("tagged-union-label")], Annotated[tuple[str, float, float, float], Tag("tagged-union-link")]],
+    Discriminator(_contact_kind),
+]
+
+
 class ContactGraspSpec(Strict):
     id: str
 
@@ -118,7 +130,7 @@ class ContactGraspSpec(Strict):
     def given_links(self) -> dict[int, str]:
         """The contacts given by a link name: {contact index: link}."""
         return {i: c[0] for i, c in enumerate(self.contacts) if isinstance(c[0], str)}
-    contacts: list[Union[tuple[Label, Label, Alpha], tuple[str, float, float, float]]] = Field(
+    contacts: list[ContactSpec] = Field(
         min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link, x, y, z): a point in the link's frame, mm")
     center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
     normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
