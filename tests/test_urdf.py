@@ -337,3 +337,18 @@ def test_contacts_by_link_name_and_a_point_in_its_frame(tmp_path: Path) -> None:
         _core.contact_grasps(g3, m[:3], [{"contacts": np.zeros((1, 3)), "link_points": [(0, "nowhere", [0.0, 0.0, 0.0])]}])
     with pytest.raises(_core.InputError, match="needs a URDF hand"):
         _core.contact_grasps(load_hand(VIZZY_DH).core(), np.zeros(3), [{"contacts": np.zeros((1, 3)), "link_points": [(0, "palm", [0.0, 0.0, 0.0])]}])
+
+
+def test_contact_grasps_posed_by_joint_values(tmp_path: Path, pgr) -> None:
+    """``joints: {leader: value}`` poses a URDF hand whose motors are its leader joints: the same
+    rows as ``motors`` with those values (unlisted leaders at 0)."""
+    body = "contact_grasps:\n  - id: t\n    contacts: [[1, 3, 1.0], [f2_distal, 0, 0, 25], [3, 2, 0.5]]\n"
+    rows = []
+    for name, pose in (("m", "motors: [0.6, 0, 0.4]\n"), ("j", "joints: {f3_j1: 0.4, f1_j1: 0.6}\n")):
+        cfg = tmp_path / f"{name}.yaml"
+        cfg.write_text(f"hand: {GRIPPER}\n{pose}{body}")
+        code, _, err = pgr("grasp", cfg, "-o", tmp_path / f"{name}.parquet")
+        assert code == 0, err
+        rows.append(pq.read_table(tmp_path / f"{name}.parquet").to_pylist()[0])
+    for key in ("points", "jacobian", "synergy", "finger", "link", "alpha", "link_name"):
+        assert rows[0][key] == rows[1][key], key

@@ -91,3 +91,11 @@ def test_contact_on_a_missing_link_is_located(tmp_path: Path) -> None:
     (tmp_path / "hand.urdf").write_text(GOOD)
     config = "hand: hand.yaml\nmotors: [0.5, 0.5, 0.5]\ncontact_grasps:\n  - id: c\n    contacts: [[1, 3, 1.0], [nowhere, 0, 0, 0], [3, 3, 1.0]]\n"
     refused(tmp_path, "grasp", config, HAND, needles=("cfg.yaml", "line 5", "contact_grasps.0.contacts", "contact 2", "link 'nowhere'"))
+
+
+def test_joint_values_of_a_mimic_joint_are_refused(tmp_path: Path) -> None:
+    (tmp_path / "hand.urdf").write_text(GOOD)
+    config = "hand: hand.yaml\njoints: {f1_j1: 0.5, f2_j2: 0.3}\ncontact_grasps:\n  - id: c\n    contacts: [[1, 3, 1.0], [2, 3, 1.0]]\n"
+    refused(tmp_path, "grasp", config, HAND, needles=("cfg.yaml", "line 2", "'joints.f2_j2'", "not a motor"))
+    config = config.replace("joints: {f1_j1: 0.5, f2_j2: 0.3}", "joints: {f1_j1: 0.5}\nmotors: [0, 0, 0]")
+    refused(tmp_path, "grasp", config, HAND, needles=("cfg.yaml", "either 'motors' or 'joints'"))

@@ -164,6 +164,7 @@ class GraspConfig(_Common):
     poses: Optional[list[PoseSpec]] = Field(None, min_length=1)
     contact_grasps: Optional[list[ContactGraspSpec]] = Field(None, min_length=1)
     motors: Optional[list[float]] = Field(None, description="hand pose of contact_grasps; default the closing start, else zeros")
+    joints: Optional[dict[str, float]] = Field(None, description="instead of motors (a URDF hand whose motors are its leader joints): leader joint values")
 
     @model_validator(mode="after")
     def _one_kind(self) -> "GraspConfig":
@@ -171,6 +172,8 @@ class GraspConfig(_Common):
             raise ValueError("give either 'poses' (hand closing on the object) or 'contact_grasps' (explicit contacts)")
         if self.poses is not None and self.object is None and any(p.object is None for p in self.poses):
             raise ValueError("'poses' need an 'object' (at the top or in every pose)")
+        if self.joints is not None and self.motors is not None:
+            raise ValueError("give either 'motors' or 'joints', not both")
         return self
 
     def check_limits(self, max_poses: int = DEFAULT_MAX_POSES) -> None:

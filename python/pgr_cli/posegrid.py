@@ -150,6 +150,8 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
     """(id, run, source) of the contact grasps of a config (``_core.contact_grasps``)."""
     names = hand.motor_names()
     motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(names))
+    if cfg.joints is not None:
+        motors = _motors_of_joints(cfg, hand)
     if len(motors) != len(names):
         raise cfg.error(("motors",), f"needs {len(names)} motor angles, one per motor ({', '.join(names)})")
     grasps = [g.core() for g in cfg.contact_grasps]
@@ -168,6 +170,20 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
         run["given_links"] = g.given_links()
     pose = "({})".format(", ".join(f"{m:g}" for m in motors))
     return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
+
+
+def _motors_of_joints(cfg: GraspConfig, hand: HandSpec) -> list[float]:
+    """The motor values of a ``joints`` pose: a URDF hand whose motors are its leader joints
+    (the default or a list of leader joints: no synergies, no coupling tables) takes each
+    motor's joint value (unlisted: 0); a mimic or fixed joint follows from the motors."""
+    if not hand.is_urdf or hand.synergies is not None or hand.couplings is not None:
+        raise cfg.error(("joints",), "joint values need a URDF hand whose motors are its leader joints (no synergies or couplings)")
+    names = hand.motor_names()
+    for joint in cfg.joints or {}:
+        if joint not in names:
+            raise cfg.error(("joints", joint), f"'{joint}' is not a motor of the hand (motors: {', '.join(names)}); "
+                            "mimic and fixed joints follow from the motors")
+    return [(cfg.joints or {}).get(n, 0.0) for n in names]
 
 
 def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_POSES) -> pa.Table:
