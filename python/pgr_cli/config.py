@@ -9,10 +9,10 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, Union
 
 import numpy as np
-from pydantic import Field, PrivateAttr, field_validator, model_validator
+from pydantic import Discriminator, Field, PrivateAttr, Tag, field_validator, model_validator
 
 from .api import check_bounds
 from .errors import InputError, OptionError
@@ -62,6 +62,7 @@ class _Common(Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
     _hand_file: str = PrivateAttr("")
+    _urdf_file: str = PrivateAttr("")  # a URDF hand's URDF
 
     hand: str = Field(description="hand file, relative to this file")
     object: Optional[ObjectSpec] = None
@@ -85,7 +86,10 @@ class _Common(Strict):
 
     def inputs(self) -> dict[str, str]:
         """The files the run reads, with their roles (for ``paths.check_output``)."""
-        return {self._file: "the config", self._hand_file: "the hand file"}
+        files = {self._file: "the config", self._hand_file: "the hand file"}
+        if self._urdf_file:
+            files[self._urdf_file] = "the URDF file"
+        return files
 
 
 class PoseSpec(Strict):
@@ -95,9 +99,39 @@ class PoseSpec(Strict):
     object: Optional[ObjectSpec] = None
 
 
+def _contact_kind(v: Any) -> str:
+    """A contact's form: (finger, link, alpha) or (URDF link name, x, y, z). The tags start
+    with "tagged-union" so that a located error names the key without them (yamlfile)."""
+    return "tagged-union-link" if isinstance(v, (list, tuple)) and v and isinstance(v[0], str) else "tagged-union-label"
+
+
+ContactSpec = Annotated[
+    Union[Annotated[tuple[Label, Label, Alpha], Tag("tagged-union-label")], Annotated[tuple[str, float, float, float], Tag("tagged-union-link")]],
+    Discriminator(_contact_kind),
+]
+
+
 class ContactGraspSpec(Strict):
     id: str
-    contacts: list[tuple[Label, Label, Alpha]] = Field(min_length=1, description="(finger, link, alpha); link 0 = palm")
+
+    def core(self) -> dict[str, Any]:
+        """The contact-grasp dict of ``_core.contact_grasps``."""
+        labels = [c if not isinstance(c[0], str) else (1, 1, 0.0) for c in self.contacts]
+        d: dict[str, Any] = {"contacts": np.array(labels, dtype=np.float64).reshape(-1, 3)}
+        points = [(i, c[0], list(c[1:])) for i, c in enumerate(self.contacts) if isinstance(c[0], str)]
+        if points:
+            d["link_points"] = points
+        if self.center is not None:
+            d["center"] = np.array(self.center, dtype=np.float64)
+        if self.normals is not None:
+            d["normals"] = np.array(self.normals, dtype=np.float64)
+        return d
+
+    def given_links(self) -> dict[int, str]:
+        """The contacts given by a link name: {contact index: link}."""
+        return {i: c[0] for i, c in enumerate(self.contacts) if isinstance(c[0], str)}
+    contacts: list[ContactSpec] = Field(
+        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link, x, y, z): a point in the link's frame, mm")
     center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
     normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
 
@@ -289,6 +323,7 @@ class GraspConfig(_Scored):
     poses: Optional[list[PoseSpec]] = Field(None, min_length=1)
     contact_grasps: Optional[list[ContactGraspSpec]] = Field(None, min_length=1)
     motors: Optional[list[float]] = Field(None, description="hand pose of contact_grasps; default the closing start, else zeros")
+    joints: Optional[dict[str, float]] = Field(None, description="instead of motors (a URDF hand whose motors are its leader joints): leader joint values")
 
     @model_validator(mode="after")
     def _one_kind(self) -> "GraspConfig":
@@ -298,6 +333,8 @@ class GraspConfig(_Scored):
             raise ValueError("'poses' need an 'object' (at the top or in every pose)")
         if self.noise is not None and self.poses is None:
             raise ValueError("'noise' perturbs object poses: it needs 'poses', not 'contact_grasps'")
+        if self.joints is not None and self.motors is not None:
+            raise ValueError("give either 'motors' or 'joints', not both")
         return self
 
     def check_limits(self, max_poses: int = DEFAULT_MAX_POSES) -> None:
@@ -319,7 +356,10 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
     except InputError as e:
         raise cfg.error(("hand",), f"hand file {hand_path}: {e.message}") from None
     cfg._hand_file = os.fspath(hand_path)
-    return cfg, load_hand(hand_path)
+    hand = load_hand(hand_path)
+    if hand.is_urdf:
+        cfg._urdf_file = hand.urdf_path()
+    return cfg, hand
 
 
 def load_grasp_config(path: str | os.PathLike[str]) -> tuple[GraspConfig, HandSpec]:

@@ -1,6 +1,6 @@
 """What ``pgr`` prints: the stdout and stderr consoles (tables whole off a terminal, quiet on
 a closed pipe), the progress bars, the one-line ``pgr: error:`` / ``pgr: warning:`` format, and
-the summary table of ``pgr evaluate``."""
+the summary table of ``pgr evaluate``, and what ``pgr hand show`` says of a hand."""
 
 from __future__ import annotations
 
@@ -8,6 +8,9 @@ import logging
 import os
 import sys
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from .errors import EvaluationFailed, InputError
 
@@ -181,3 +184,34 @@ def print_pose_noise(stats, cfg, console) -> None:
         table.add_row(r["grasp_id"], str(r["n_contacts"]), num(r["pgr"]), num(r["noise_pgr_mean"]), num(r["noise_pgr_q05"]), num(r["noise_pgr_q50"]),
                       num(r["noise_pgr_q95"]), ci(r["p_success"], r["p_success_lo"], r["p_success_hi"]), ci(r["p_hold"], r["p_hold_lo"], r["p_hold_hi"]))
     console.print(table)
+
+
+def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[str]:
+    """The lines of ``pgr hand show``: the hand, its motors, each finger's chain of joints
+    (mimic joints and whom they follow), every joint's kind, limits, q and row of S at
+    ``motors``, and the fingertips (``info``: ``_core.hand_info``)."""
+    joints, s = info["joints"], np.asarray(info["synergy"])
+    names, fingers = hand.motor_names(), hand.finger_names()
+    source = f"URDF {hand.urdf_path()}, palm '{hand.palm}'" if hand.is_urdf else "DH chains"
+    out = [f"hand {hand.name} ({source}): {len(fingers)} fingers, {len(joints)} joints, {len(names)} motors",
+           "motors: " + ", ".join(f"{n} = {m:g}" for n, m in zip(names, motors))]
+    if not info["within_limits"]:
+        out.append("warning: a joint is outside its limits at these motor values")
+
+    def label(j: int) -> str:
+        mimic = info["mimic"][j]
+        return joints[j] if mimic is None else f"{joints[j]} (mimics {mimic[0]} x{mimic[1]:g} {mimic[2]:+g})"
+
+    radius = info.get("link_radius", [0.0] * len(fingers))
+    for f, cols in enumerate(info["finger_joints"]):
+        thick = f" (link radius {radius[f]:g} mm)" if radius[f] > 0 else ""
+        out.append(f"finger {f + 1} {fingers[f]}{thick}: " + " -> ".join(label(j) for j in cols))
+    width = max(len(n) for n in joints)
+    out.append(f"{'joint':<{width}}  {'kind':<10}  {'lower':>8}  {'upper':>8}  {'q':>9}  S row")
+    for j, name in enumerate(joints):
+        row = " ".join(f"{v:7.4g}" for v in s[j])
+        out.append(f"{name:<{width}}  {info['joint_kinds'][j]:<10}  {info['lower'][j]:8.4g}  {info['upper'][j]:8.4g}  "
+                   f"{info['joint_angles'][j]:9.4g}  {row}")
+    for f, o in enumerate(info["origins"]):
+        out.append(f"tip of finger {f + 1} {fingers[f]}: ({o[-1][0]:.3f}, {o[-1][1]:.3f}, {o[-1][2]:.3f}) mm")
+    return out

@@ -108,7 +108,16 @@ def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: boo
     return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax, weight=weight)
 
 
-def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig, source: str) -> dict[str, Any]:
+def _link_names(hand: HandSpec, run: dict[str, Any]) -> list[str] | None:
+    """The link of each contact of a URDF hand (a contact given by its link keeps that name)."""
+    names = hand.link_names(run["finger"].tolist(), run["link"].tolist())
+    for i, name in run.get("given_links", {}).items():
+        names[i] = name
+    return names
+
+
+def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, source: str) -> dict[str, Any]:
+    nq, nz = hand.nq(), len(hand.motor_names())
     nc = len(run["points"])
     return {
         "grasp_id": gid,
@@ -126,6 +135,7 @@ def _grasp_row(gid: str, run: dict[str, Any], nq: int, nz: int, cfg: GraspConfig
         "finger": run["finger"].tolist(),
         "link": run["link"].tolist(),
         "alpha": run["alpha"].tolist(),
+        "link_name": _link_names(hand, run),
         "wrench": run["wrench"].tolist() if "wrench" in run else None,
         "source": source,
     }
@@ -155,17 +165,13 @@ def _checked_row(cfg: GraspConfig, loc: tuple, row: dict[str, Any]) -> dict[str,
 
 def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str, Any], str]]:
     """(id, run, source) of the contact grasps of a config (``_core.contact_grasps``)."""
-    motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(hand.motors))
-    if len(motors) != len(hand.motors):
-        raise cfg.error(("motors",), f"needs {len(hand.motors)} motor angles, one per motor ({', '.join(hand.motors)})")
-    grasps = []
-    for g in cfg.contact_grasps:
-        d: dict[str, Any] = {"contacts": np.array(g.contacts, dtype=np.float64).reshape(-1, 3)}
-        if g.center is not None:
-            d["center"] = np.array(g.center, dtype=np.float64)
-        if g.normals is not None:
-            d["normals"] = np.array(g.normals, dtype=np.float64)
-        grasps.append(d)
+    names = hand.motor_names()
+    motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(names))
+    if cfg.joints is not None:
+        motors = _motors_of_joints(cfg, hand)
+    if len(motors) != len(names):
+        raise cfg.error(("motors",), f"needs {len(names)} motor angles, one per motor ({', '.join(names)})")
+    grasps = [g.core() for g in cfg.contact_grasps]
     try:
         runs = _core.contact_grasps(hand.core(), np.array(motors, dtype=np.float64), grasps, cfg.mu, cfg.fmin, cfg.fmax)
     except _core.InputError as e:
@@ -177,17 +183,32 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
         wrench = np.asarray(_core.weight_wrench(cfg.mass_kg, cfg.gravity, cfg.com_offset_mm))
         for run in runs:
             run["wrench"] = wrench
+    for g, run in zip(cfg.contact_grasps, runs):
+        run["given_links"] = g.given_links()
     pose = "({})".format(", ".join(f"{m:g}" for m in motors))
     return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
+
+
+def _motors_of_joints(cfg: GraspConfig, hand: HandSpec) -> list[float]:
+    """The motor values of a ``joints`` pose: a URDF hand whose motors are its leader joints
+    (the default or a list of leader joints: no synergies, no coupling tables) takes each
+    motor's joint value (unlisted: 0); a mimic or fixed joint follows from the motors."""
+    if not hand.is_urdf or hand.synergies is not None or hand.couplings is not None:
+        raise cfg.error(("joints",), "joint values need a URDF hand whose motors are its leader joints (no synergies or couplings)")
+    names = hand.motor_names()
+    for joint in cfg.joints or {}:
+        if joint not in names:
+            raise cfg.error(("joints", joint), f"'{joint}' is not a motor of the hand (motors: {', '.join(names)}); "
+                            "mimic and fixed joints follow from the motors")
+    return [(cfg.joints or {}).get(n, 0.0) for n in names]
 
 
 def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_POSES) -> pa.Table:
     """Execute every pose of a ``pgr grasp`` config (or build its contact grasps); rows in the
     grasp schema, each checked as ``pgr evaluate`` checks it."""
     cfg.check_limits(max_poses)
-    nq = 1 + sum(len(f.joints) for f in hand.fingers)
     if cfg.contact_grasps is not None:
-        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, nq, len(hand.motors), cfg, src))
+        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src))
                 for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
@@ -201,7 +222,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
         obj = pose.object or cfg.object
         src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
             hand.name, obj.type, *pose.center, *pose.rpy_deg)
-        rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, nq, len(hand.motors), cfg, src)))
+        rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, hand, cfg, src)))
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
 
 
@@ -276,4 +297,4 @@ def cell_picture(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table) -> tuple[l
         x, y = best["x_mm"], best["y_mm"]
     obj = cfg.object.core((x, y, cfg.grid.z))
     run = execute(hand, [obj], cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax, cfg.weight_core())[0]
-    return [f.name for f in hand.fingers], obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm"
+    return hand.finger_names(), obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm"

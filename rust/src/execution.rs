@@ -13,8 +13,7 @@
 use crate::control::Control;
 use crate::error::{FieldError, Item};
 use crate::grasp::{Array2, GraspParts};
-use crate::hand::Hand;
-use crate::kinematics;
+use crate::hand::{Fingers, Hand, Posed};
 use crate::objects::Object;
 use nalgebra::Vector3;
 
@@ -119,10 +118,9 @@ pub struct Execution {
 
 /// Links of finger `f` (0-based) at motors `m` that enter the object: (link, α).
 fn touching(hand: &Hand, object: &Object, f: usize, m: &[f64], out: &mut Vec<Label>) {
-    let o = hand.finger_at(f, m).origins();
-    for l in 1..o.len() {
-        if let Some(a) = object.entry(&o[l - 1], &o[l]) {
-            out.push(Label { finger: f as i64 + 1, link: l as i64, alpha: a });
+    for (l, (a, b)) in hand.finger_segments(f, m).iter().enumerate() {
+        if let Some(alpha) = object.entry(a, b) {
+            out.push(Label { finger: f as i64 + 1, link: l as i64 + 1, alpha });
         }
     }
 }
@@ -135,6 +133,8 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
     let mut step = vec![c.step; nm];
     let mut active = vec![true; nm];
     let fingers: Vec<Vec<usize>> = (0..nm).map(|i| hand.fingers_of(i)).collect();
+    // what each finger's links are tested against: the object, grown by the link radius
+    let bodies: Vec<Object> = (0..hand.n_fingers()).map(|f| if hand.link_radius(f) > 0.0 { object.grown(hand.link_radius(f)) } else { *object }).collect();
     for (i, f) in fingers.iter().enumerate() {
         if f.is_empty() {
             active[i] = false;
@@ -154,6 +154,17 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
                 continue;
             }
             let t = m[i] + step[i];
+            tried.copy_from_slice(&m);
+            tried[i] = t;
+            // a URDF joint limit: the step halves until it is below the stop step
+            if t <= c.max_motor && !hand.within_limits(&tried) {
+                if step[i] < c.stop_step {
+                    active[i] = false;
+                } else {
+                    step[i] /= 2.0;
+                }
+                continue;
+            }
             if t > c.max_motor {
                 if step[i] < c.stop_step {
                     active[i] = false;
@@ -167,12 +178,10 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
                     step[i] = s.step;
                 }
             }
-            tried.copy_from_slice(&m);
-            tried[i] = t;
             touch.clear();
             for (k, &f) in fingers[i].iter().enumerate() {
                 let pose = if k > 0 && c.quirk_previous_pose { &m } else { &tried };
-                touching(hand, object, f, pose, &mut touch);
+                touching(hand, &bodies[f], f, pose, &mut touch);
             }
             if touch.is_empty() {
                 m[i] = t;
@@ -186,14 +195,14 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
         }
     }
     if c.palm {
-        for f in 0..hand.fingers.len() {
+        for f in 0..hand.n_fingers() {
             let b = hand.base_origin(f);
             if let Some(a) = object.entry(&hand.palm_origin, &b) {
                 labels.push(Label { finger: f as i64 + 1, link: 0, alpha: a });
             }
         }
     }
-    let fs = hand.fingers_at(&m);
+    let fs = hand.posed(&m);
     let points: Vec<Vector3<f64>> =
         labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i).expect("a label of this hand")).collect();
     let normals = points.iter().map(|p| object.normal(p)).collect();
@@ -203,32 +212,80 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
 /// The world point of a contact label with the fingers posed as `fs`: on link l of a finger,
 /// fraction α of the segment between joint origins l-1 and l; on the palm (link 0), fraction α
 /// of the segment from the palm origin to the finger's base.
-pub fn label_point(hand: &Hand, fs: &[kinematics::Finger], l: &Label, i: usize) -> Result<Vector3<f64>, FieldError> {
+pub fn label_point(hand: &Hand, fs: &Posed, l: &Label, i: usize) -> Result<Vector3<f64>, FieldError> {
     if l.link == 0 {
-        if l.finger < 1 || l.finger as usize > hand.fingers.len() {
+        if l.finger < 1 || l.finger as usize > hand.n_fingers() {
             return Err(FieldError::new(
                 "contacts",
-                format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.fingers.len()),
+                format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.n_fingers()),
             ));
         }
         Ok(hand.palm_origin + l.alpha * (hand.base_origin(l.finger as usize - 1) - hand.palm_origin))
     } else {
-        kinematics::link_point(fs, l.finger, l.link, l.alpha, i)
+        fs.link_point(l.finger, l.link, l.alpha, i)
     }
+}
+
+/// A URDF hand's contact given as `p` (mm) in link `name`'s frame, at motor angles `m`:
+/// (finger, link, α, world point). The finger is the first whose chain holds the link, the
+/// link the number of the chain's movable joints up to it (0: the palm, or a link before the
+/// first movable joint), α the point's projection on that link's segment, clamped to [0, 1].
+pub fn link_contact(hand: &Hand, m: &[f64], name: &str, p: &Vector3<f64>) -> Result<(i64, i64, f64, Vector3<f64>), FieldError> {
+    let Fingers::Tree(t) = &hand.fingers else {
+        return Err(FieldError::new("contacts", "a contact by link name needs a URDF hand"));
+    };
+    let Some(li) = t.tree.links.iter().position(|l| l == name) else {
+        return Err(FieldError::new("contacts", format!("link '{}': no such link below the palm", name)));
+    };
+    if !p.iter().all(|v| v.is_finite()) {
+        return Err(FieldError::new("contacts", format!("link '{}': a non-finite point", name)));
+    }
+    let q = t.angles(m);
+    let frame = t.tree.frames(&q)[li];
+    let world = frame.fixed_view::<3, 3>(0, 0) * p + crate::kinematics::origin(&frame);
+    if li == 0 {
+        return Ok((1, 0, 0.0, world));
+    }
+    for (f, chain) in t.chains.iter().enumerate() {
+        let mut link = 0;
+        for &k in &chain.path {
+            let j = &t.tree.joints[k];
+            link += j.column.is_some() as usize;
+            if j.child == li {
+                let alpha = match link {
+                    0 => 0.0,
+                    l => {
+                        let c = t.tree.pose(chain, &q);
+                        let (a, b) = (c.points[l - 1], c.ends[l - 1]);
+                        let d = b - a;
+                        if d.norm_squared() > 0.0 { ((world - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 }
+                    }
+                };
+                return Ok((f as i64 + 1, link as i64, alpha, world));
+            }
+        }
+    }
+    Err(FieldError::new("contacts", format!("link '{}' is on no finger (no tip below it)", name)))
 }
 
 /// A grasp given by its contacts (SPEC §11): the hand posed at motor (synergy) angles `motors`,
 /// hard-finger contacts at the labels, the object centre given or the mean of the contacts, the
-/// normals given or pointing from each contact to the centre.
+/// normals given or pointing from each contact to the centre. A URDF hand's contact may instead
+/// be a point in a link's frame (`link_points`: contact index, link name, point in mm); its
+/// label is then found ([`link_contact`]) and its placeholder in `labels` ignored.
 pub struct ContactGrasp {
     pub motors: Vec<f64>,
     pub labels: Vec<Label>,
     pub center: Option<Vector3<f64>>,
     pub normals: Option<Vec<Vector3<f64>>>,
+    pub link_points: Vec<(usize, String, Vector3<f64>)>,
 }
 
-/// The grasp of [`ContactGrasp`] in the form `pgr evaluate` takes, and its contact points.
-pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fmax: f64) -> Result<(GraspParts, Vec<Vector3<f64>>), FieldError> {
+/// A contact grasp's parts for `pgr evaluate`, its contact points and its labels.
+pub type ContactParts = (GraspParts, Vec<Vector3<f64>>, Vec<Label>);
+
+/// The grasp of [`ContactGrasp`] in the form `pgr evaluate` takes, its contact points and labels.
+pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fmax: f64) -> Result<ContactParts, FieldError> {
     if g.labels.is_empty() {
         return Err(FieldError::new("contacts", "no contacts"));
     }
@@ -242,8 +299,18 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
     if let Some(i) = g.motors.iter().position(|m| !m.is_finite()) {
         return Err(FieldError::new("motors", format!("{} is not finite", g.motors[i])).at(Item::Entry(i + 1)));
     }
-    let fs = hand.fingers_at(&g.motors);
-    let points = g.labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i)).collect::<Result<Vec<_>, _>>()?;
+    let fs = hand.posed(&g.motors);
+    let mut labels = g.labels.clone();
+    let mut given = vec![None; labels.len()];
+    for (i, name, p) in &g.link_points {
+        let Some(slot) = given.get_mut(*i) else {
+            return Err(FieldError::new("contacts", format!("link point of contact {} of {}", i + 1, labels.len())));
+        };
+        let (finger, link, alpha, point) = link_contact(hand, &g.motors, name, p).map_err(|e| e.at(Item::Contact(i + 1)))?;
+        labels[*i] = Label { finger, link, alpha };
+        *slot = Some(point);
+    }
+    let points = labels.iter().zip(&given).enumerate().map(|(i, (l, p))| p.map_or_else(|| label_point(hand, &fs, l, i), Ok)).collect::<Result<Vec<_>, _>>()?;
     let center = g.center.unwrap_or_else(|| points.iter().sum::<Vector3<f64>>() / points.len() as f64);
     let normals = match &g.normals {
         Some(n) if n.len() != points.len() => {
@@ -262,9 +329,9 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
             out
         }
     };
-    let finger: Vec<i64> = g.labels.iter().map(|l| l.finger).collect();
-    let link: Vec<i64> = g.labels.iter().map(|l| l.link).collect();
-    let jacobian = kinematics::hand_jacobian(&fs, &hand.joint_finger, &hand.joint_index, &points, &finger, &link)?;
+    let finger: Vec<i64> = labels.iter().map(|l| l.finger).collect();
+    let link: Vec<i64> = labels.iter().map(|l| l.link).collect();
+    let jacobian = hand.jacobian(&fs, &points, &finger, &link)?;
     let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
     let parts = GraspParts {
         points: flat(&points),
@@ -277,7 +344,7 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
         fmax,
         ..Default::default()
     };
-    Ok((parts, points))
+    Ok((parts, points, labels))
 }
 
 /// The grasp of an execution in the form `pgr evaluate` takes (Kq, Kz identity, Kc ones).
@@ -286,10 +353,10 @@ pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f
     if nc == 0 {
         return Err(FieldError::new("points", "the hand closed without touching the object"));
     }
-    let fs = hand.fingers_at(&e.motors);
+    let fs = hand.posed(&e.motors);
     let finger: Vec<i64> = e.labels.iter().map(|l| l.finger).collect();
     let link: Vec<i64> = e.labels.iter().map(|l| l.link).collect();
-    let jacobian = kinematics::hand_jacobian(&fs, &hand.joint_finger, &hand.joint_index, &e.points, &finger, &link)?;
+    let jacobian = hand.jacobian(&fs, &e.points, &finger, &link)?;
     let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
     Ok(GraspParts {
         points: flat(&e.points),

@@ -72,7 +72,7 @@ fn rows3(m: &Array2) -> Vec<Vector3<f64>> {
     (0..m.rows).map(|r| Vector3::new(m.at(r, 0), m.at(r, 1), m.at(r, 2))).collect()
 }
 
-fn matrix4(obj: &Bound<'_, PyAny>, field: &str) -> Conv<Matrix4<f64>> {
+pub fn matrix4(obj: &Bound<'_, PyAny>, field: &str) -> Conv<Matrix4<f64>> {
     let m = matrix(obj, field)?;
     if (m.rows, m.cols) != (4, 4) {
         return Err(FieldError::new(field, format!("{}x{}, expected 4x4", m.rows, m.cols)));
@@ -90,7 +90,7 @@ pub fn item<'py>(d: &Bound<'py, PyDict>, k: &str) -> Option<Bound<'py, PyAny>> {
     d.get_item(k).ok().flatten().filter(|v| !v.is_none())
 }
 
-fn need<'py>(d: &Bound<'py, PyDict>, k: &str) -> Conv<Bound<'py, PyAny>> {
+pub fn need<'py>(d: &Bound<'py, PyDict>, k: &str) -> Conv<Bound<'py, PyAny>> {
     item(d, k).ok_or_else(|| FieldError::new(k, "missing"))
 }
 
@@ -292,7 +292,14 @@ pub fn contact_grasp(g: &Bound<'_, PyAny>, motors: &[f64]) -> Conv<ContactGrasp>
         None => None,
     };
     let normals = item(d, "normals").map(|v| matrix_cols(&v, "normals", 3, "nc x 3")).transpose()?.map(|n| rows3(&n));
-    Ok(ContactGrasp { motors: motors.to_vec(), labels, center, normals })
+    let link_points = item(d, "link_points")
+        .map(|v| v.extract::<Vec<(usize, String, [f64; 3])>>().map_err(|_| FieldError::new("contacts", "link points: a list of (contact index, link name, [x, y, z])")))
+        .transpose()?
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(i, n, p)| (i, n, Vector3::from(p)))
+        .collect();
+    Ok(ContactGrasp { motors: motors.to_vec(), labels, center, normals, link_points })
 }
 
 /// A heuristic name.

@@ -6,6 +6,7 @@
 //! * [`convert`] — arrays, grasp / hand / object dicts → crate types;
 //! * [`options`] — the calls' options: scoring options, budget, load, `--max-mass`, noise;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
+//! * [`hands`] — the hand dict (DH or URDF) and `hand_info`;
 //! * [`evaluate`], [`ranges`], [`execution`], [`posegrid`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
 mod convert;
@@ -15,6 +16,7 @@ mod execution;
 mod options;
 mod posegrid;
 mod ranges;
+mod hands;
 mod run;
 mod sets;
 mod vocabulary;
@@ -29,6 +31,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     execution::register(m)?;
     posegrid::register(m)?;
     ranges::register(m)?;
+    hands::register(m)?;
     sets::register(m)?;
     vocabulary::register(m)?;
     Ok(())

@@ -39,7 +39,7 @@ fn posegrid<'py>(
         let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
         let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
         let h = hs[0];
-        let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
         let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
         let rpy = convert::three(od, "rpy", [0.0; 3]).map_err(located(py, Input::Object(0)))?;
@@ -126,7 +126,7 @@ fn pose_noise<'py>(
         let noise = options::noise(Some(noise)).map_err(located(py, Input::Noise))?.ok_or_else(|| input_error(py, FieldError::new("noise", "required").of(Input::Noise)))?;
         let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
         let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
-        let hand = convert::hand(hand).map_err(located(py, Input::Hand))?;
+        let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
         let mut poses = Vec::with_capacity(objects.len());
         for (k, o) in objects.iter().enumerate() {
