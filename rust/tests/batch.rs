@@ -234,3 +234,58 @@ fn the_max_mass_is_bracketed_to_the_resolution() {
     assert!(MassSearch { gravity: [0.0; 3], ..search }.validate().is_err());
     assert!(MassSearch { cap_kg: -1.0, ..search }.validate().is_err());
 }
+
+#[test]
+fn the_load_is_the_grasps_own_wrench_plus_the_weight() {
+    use pgr::capacity::{margin_under, MassSearch};
+    let contacts = [(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (1, 2, 0.4), (2, 2, 0.5), (4, 3, 0.5)];
+    let own = [0.5, -1.0, 2.0, 10.0, -20.0, 5.0];
+    let search = MassSearch { gravity: [0.0, 1.0, -9.0], com_offset_mm: [3.0, 0.0, -2.0], ..MassSearch::default() };
+    let st = Settings::default();
+    let margin = Settings { objective: pgr::objective::Objective::Margin, ..st };
+    let kg = 0.2;
+    // written out: force m g, moment r × m g, added to the row's own wrench
+    let f = [0.0, kg, -9.0 * kg];
+    let r = [3.0, 0.0, -2.0];
+    let m = [r[1] * f[2] - r[2] * f[1], r[2] * f[0] - r[0] * f[2], r[0] * f[1] - r[1] * f[0]];
+    let total: Vec<f64> = (0..6).map(|k| own[k] + if k < 3 { f[k] } else { m[k - 3] }).collect();
+    let loaded = pgr::grasp::Grasp::new(pgr::grasp::GraspParts { wrench: Some(total), ..common::vizzy_parts(&contacts) }).unwrap().0;
+    let g = pgr::grasp::Grasp::new(pgr::grasp::GraspParts { wrench: Some(own.to_vec()), ..common::vizzy_parts(&contacts) }).unwrap().0;
+    for h in [Heuristic::H2, Heuristic::H4] {
+        let want = score_grasp(&loaded, h, &[], &margin, 1000, &Control::default()).unwrap().pgr;
+        let got = margin_under(&g, kg, &search, h, &[], &st, 1000, &Control::default()).unwrap();
+        assert!((got - want).abs() <= 1e-9 * want.abs().max(1.0), "{:?}: {} vs {}", h, got, want);
+        // and the objective of the settings does not matter: the margin decides
+        assert_eq!(got.to_bits(), margin_under(&g, kg, &search, h, &[], &margin, 1000, &Control::default()).unwrap().to_bits());
+    }
+}
+
+#[test]
+fn the_mass_search_marches_geometrically_then_stops_at_the_cap() {
+    use pgr::capacity::{max_mass, MassSearch};
+    let g = six_contacts();
+    let st = Settings::default();
+    let d = MassSearch::default();
+    // a cap three growth steps above the start: 0, 1 g, 1.25 g, 1.5625 g, 1.953125 g = cap
+    let cap = d.start_kg * d.growth.powi(3);
+    let m = max_mass(&g, Heuristic::H4, &[], &st, &MassSearch { cap_kg: cap, ..d }, 1000, &Control::default()).unwrap();
+    assert_eq!((m.capped, m.kg, m.probes), (true, cap, 5));
+    let m = max_mass(&g, Heuristic::H4, &[], &st, &d, 1000, &Control::default()).unwrap();
+    // the march to the first failure, then a bisection of the last step to 1 g
+    let marched = (m.fails_kg / d.start_kg).ln() / d.growth.ln();
+    let steps = ((m.kg.max(d.start_kg) * d.growth - m.kg) / d.resolution_kg).log2().ceil().max(0.0) as u32;
+    assert!(m.probes >= 2 + marched.floor() as u32 && m.probes <= 3 + marched.ceil() as u32 + steps + 1, "{:?} {} {}", m, marched, steps);
+    // the rules of a search
+    assert!(d.validate().is_ok() && MassSearch { cap_kg: d.start_kg, ..d }.validate().is_ok());
+    for bad in [
+        MassSearch { cap_kg: d.start_kg / 2.0, ..d },
+        MassSearch { cap_kg: 2e9, ..d },
+        MassSearch { growth: 1.0, ..d },
+        MassSearch { growth: f64::INFINITY, ..d },
+        MassSearch { start_kg: 0.0, ..d },
+        MassSearch { resolution_kg: 0.0, ..d },
+        MassSearch { gravity: [0.0, 0.0, f64::NAN], ..d },
+    ] {
+        assert!(bad.validate().is_err(), "{:?}", bad);
+    }
+}
