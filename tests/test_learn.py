@@ -16,7 +16,7 @@ import yaml
 from helpers import assert_one_error_line, grasp_row, held_grasp_row, run_ok, run_pgr, write_grasps
 
 from pgr_cli.compare import compare, equal_pgr
-from pgr_cli.learn import load_heuristic
+from pgr_cli.heuristicfile import load_heuristic
 
 H4_PATTERNS = {(2, 2), (2, 3)}  # the seed's H4: 2 sticking, 2 or 3 sliding, the rest detached
 

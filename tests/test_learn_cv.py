@@ -17,16 +17,14 @@ import yaml
 from helpers import assert_one_error_line, run_ok
 
 from pgr_cli.compare import compare, equal_pgr, percent_error
+from pgr_cli.heuristicfile import load_heuristic, pattern_count, profile_keys
 from pgr_cli.learn import (
     coverage_at,
     fixed_points,
     folds_of,
     held_out,
     learn,
-    load_heuristic,
     mean_figures,
-    pattern_count,
-    profile_keys,
 )
 
 FRAMES = {"syngrasp": ["--compat", "syngrasp"], "none": []}

@@ -275,7 +275,8 @@ def test_a_grasp_that_holds_the_cap_is_reported_at_it(tmp_path: Path) -> None:
 
 
 def test_the_load_curve_crosses_zero_at_the_max_mass(examples_max_mass, tmp_path: Path) -> None:
-    from pgr_cli.api import Settings, load_curve
+    from pgr_cli.api import Settings
+    from pgr_cli.loadcurve import load_curve
 
     _, rows = examples_max_mass
     settings = Settings(heuristics=["h3"], objective="margin", max_mass=True)

@@ -183,7 +183,7 @@ def evaluate_cmd(
         max_mass=max_mass,
         max_mass_cap=max_mass_cap,
     )
-    from .learn import warn_mismatch
+    from .heuristicfile import warn_mismatch
 
     for learned in settings.learned:
         mismatch = warn_mismatch(learned, settings.compat, settings.objective)
@@ -285,7 +285,8 @@ def learn_cmd(
     from .console import print_learned
     from .errors import OptionError
     from .io import atomic_output
-    from .learn import heuristic_text, learn
+    from .heuristicfile import heuristic_text
+    from .learn import learn
     from .paths import check_output, check_plots
     from .plots import LEARN_PLOT_FILES
 
@@ -329,7 +330,8 @@ def load_curve_cmd(
 ) -> None:
     """Plot PGR against the object's mass for chosen grasps, with each one's max mass (the
     mass at which no force distribution within the constraints is left, as evaluate --max-mass)."""
-    from .api import Settings, load_curve
+    from .api import Settings
+    from .loadcurve import load_curve
     from .paths import check_output
     from .plots import write_load_curve
 

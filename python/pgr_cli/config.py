@@ -372,7 +372,7 @@ def load_posegrid_config(path: str | os.PathLike[str]) -> tuple[PosegridConfig, 
 
 def _with_learned(cfg: Any, hand: HandSpec, path: str | os.PathLike[str]) -> tuple[Any, HandSpec]:
     if cfg.heuristic not in HEURISTICS:  # a learned heuristic's file (pgr learn)
-        from .learn import load_heuristic
+        from .heuristicfile import load_heuristic
 
         learned = Path(path).parent / cfg.heuristic
         if not learned.is_file():

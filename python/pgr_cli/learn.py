@@ -1,180 +1,33 @@
-"""``pgr learn``: a heuristic learned from brute-force results, and its YAML file (issue 11).
+"""``pgr learn``: a heuristic learned from brute-force results (issue 11); its file is
+:mod:`pgr_cli.heuristicfile`.
 
-A *pattern* is a number of contacts per state: (n1, n2, rest) puts n1 contacts in state 1, n2
-in state 2 and the rest detached; its set is every combination with those counts. The learner
-reads the BF rows of a results file, counts the pattern of each optimum (``best_states``),
-leaves out the grasps with no admissible combination (empty ``best_states``: they carry no
-information; their number is reported) and takes the patterns most frequent first (ties: the
-lower enumeration cost over the training grasps, then the lower n1, n2) until the fraction of
-the training optima they cover reaches ``coverage``. The core then enumerates the chosen
-patterns' sets in that order (``_core.evaluate(..., ["learned"], patterns=...)``).
+The learner reads the BF rows of a results file: the optima of each grasp (the pattern of
+``best_states``, or, with ``pattern_pgr``, every pattern at the optimum), leaving out the grasps
+with no admissible combination (they carry no information; their number is reported). It adds
+patterns greedily (the one at the optimum of most uncovered grasps first) until ``coverage`` is
+reached, or within a ``budget``; then cross-validates by grasp (k folds) and draws the
+coverage-vs-cost curve.
 """
 
 from __future__ import annotations
 
 import datetime
-import hashlib
-import logging
 import math
 import os
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
-import yaml
-from pydantic import Field, model_validator
 
 from . import _core
-from .yamlfile import MAX_INT, Strict, validate_file
-from .errors import InputError, OptionError
 from .compare import equal_pgr, percent_error
+from .errors import InputError, OptionError
+from .heuristicfile import FORMAT, Key, file_sha256, pattern_count, profile_keys
 from .io import read_table
-
-log = logging.getLogger("pgr")
-
-FORMAT = 1
-Counts = Annotated[int, Field(ge=0, le=MAX_INT, strict=True)]
-
-_HEADER = """\
-# A pgr heuristic learned by `pgr learn` (README, "pgr learn"). Use it with
-#   pgr evaluate GRASPS.parquet -H {path}
-# patterns: enumerated in this order (most frequent in training first); each is every
-#   combination with `state1` contacts in state 1 (inside the friction cone), `state2` in
-#   state 2 (along the normal) and the rest detached (state 3), for any number of contacts
-#   nc >= state1 + state2 (`state3: N` instead of `rest: detached` fits nc = state1 + state2 + N
-#   only). `frequency`: the fraction of the training optima with that pattern.
-# coverage: the target and the fraction of the training optima the patterns cover (budget: the
-#   fraction of BF's combinations the learner was allowed, when given).
-# cross_validation: k folds by grasp (seeded); per held-out fold and weighted mean: % of optima
-#   covered, % of grasps whose PGR equals BF's (1e-9 relative), mean % error against BF and the
-#   combinations as % of BF's (equal and error need bf rows with pattern_pgr, else null).
-# training: where the patterns come from (results file and its sha256, frame, objective,
-#   friction and force bounds, kg, grasps learned from and grasps left out with PGR 0).
-"""
-
-
-class PatternSpec(Strict):
-    state1: Counts
-    state2: Counts
-    rest: Optional[Literal["detached"]] = None
-    state3: Optional[Counts] = None
-    frequency: Optional[float] = Field(None, ge=0, le=1)
-
-    @model_validator(mode="after")
-    def _one_rest(self) -> "PatternSpec":
-        if (self.rest is None) == (self.state3 is None):
-            raise ValueError("give either 'rest: detached' or 'state3: N'")
-        return self
-
-    def core(self) -> tuple[int, int, int | None]:
-        return (self.state1, self.state2, self.state3)
-
-    def fits(self, nc: int) -> bool:
-        used = self.state1 + self.state2
-        return used <= nc if self.state3 is None else used + self.state3 == nc
-
-
-class CoverageSpec(Strict):
-    target: float = Field(gt=0, le=1)
-    reached: float = Field(ge=0, le=1)
-    budget: Optional[float] = Field(None, gt=0, le=1)
-
-
-class FoldSpec(Strict):
-    grasps: int = Field(ge=0)
-    covered_pct: float = Field(ge=0, le=100)
-    equal_pct: Optional[float] = Field(None, ge=0, le=100)
-    mean_error_pct: Optional[float] = Field(None, ge=0)
-    combination_pct: float = Field(ge=0)
-
-
-class CrossValidationSpec(Strict):
-    folds: int = Field(ge=2)
-    seed: int
-    by: Literal["grasp"] = "grasp"
-    held_out: list[FoldSpec]
-    mean: FoldSpec
-
-
-class TrainingSpec(Strict):
-    file: Optional[str] = None
-    sha256: Optional[str] = None
-    compat: Optional[Literal["none", "syngrasp"]] = None
-    objective: Optional[str] = None
-    mu: Optional[list[float]] = None
-    fmin: Optional[list[float]] = None
-    fmax: Optional[list[float]] = None
-    kg: Optional[list[int]] = None
-    contacts: Optional[list[int]] = None
-    grasps: Optional[int] = None
-    skipped_pgr0: Optional[int] = None
-
-
-class HeuristicFile(Strict):
-    pgr_heuristic: Literal[1] = FORMAT
-    patterns: list[PatternSpec] = Field(min_length=1)
-    coverage: Optional[CoverageSpec] = None
-    cross_validation: Optional[CrossValidationSpec] = None
-    training: Optional[TrainingSpec] = None
-    pgr_version: Optional[str] = None
-    date: Optional[str] = None
-
-
-@dataclass(frozen=True)
-class LearnedHeuristic:
-    """A heuristic file as the evaluation uses it."""
-
-    path: str
-    label: str  # ``learned:NAME@HASH``: the results' heuristic column
-    patterns: tuple[tuple[int, int, int | None], ...]
-    spec: HeuristicFile
-
-    def count(self, nc: int) -> int:
-        """Combinations of its set for ``nc`` contacts (distinct fitting patterns; BF if none fits)."""
-        fitted = {(p.state1, p.state2) for p in self.spec.patterns if p.fits(nc)}
-        return sum(pattern_count(k, nc) for k in fitted) if fitted else 3**nc
-
-    def check_fit(self, first: dict[int, tuple[int, str]], source: str) -> None:
-        """``first``: contact count -> (row, grasp id) of the input's first grasp with it.
-        InputError when no pattern fits any of them; a warning for the counts that no pattern
-        fits (the core enumerates those grasps by BF)."""
-        fitting = {nc for nc in first if any(p.fits(nc) for p in self.spec.patterns)}
-        if first and not fitting:
-            nc = min(first)
-            row, gid = first[nc]
-            raise InputError(
-                self.path,
-                f"no pattern fits any grasp of {source} (contact counts {sorted(first)}; row {row}, grasp {gid!r}, has {nc}): "
-                "learn on grasps with these contact counts or use bf/h1..h4",
-                field="patterns",
-            )
-        if set(first) - fitting:
-            log.warning(f"{self.path}: no pattern fits the grasps with {sorted(set(first) - fitting)} contacts; they are enumerated by bf")
-
-
-def _sha256(path: str | os.PathLike[str]) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
-    """A heuristic file (InputError, located at its line and key, when it is not one)."""
-    spec, _ = validate_file(HeuristicFile, path)
-    label = f"learned:{Path(path).stem}@{_sha256(path)[:6]}"
-    return LearnedHeuristic(os.fspath(path), label, tuple(p.core() for p in spec.patterns), spec)
-
-
-# --- learning ----------------------------------------------------------------------------------
-
-Key = tuple[int, int]  # (n1, n2), the rest detached
-
 
 @dataclass
 class Training:
@@ -196,16 +49,6 @@ class Training:
 
 def _key_of(states: str) -> Key:
     return (states.count("1"), states.count("2"))
-
-
-def profile_keys(nc: int) -> list[Key]:
-    """The patterns of a ``pattern_pgr`` list, in its order (the core's profile order)."""
-    return [(n1, n2) for n1 in range(nc + 1) for n2 in range(nc - n1 + 1)]
-
-
-def pattern_count(key: Key, nc: int) -> int:
-    n1, n2 = key
-    return math.comb(nc, n1) * math.comb(nc - n1, n2) if n1 + n2 <= nc else 0
 
 
 def training_data(bf: pa.Table, label: str) -> tuple[Training, int]:
@@ -488,7 +331,7 @@ def _cv_document(cv: list[HeldOut], folds: int, seed: int) -> dict[str, Any]:
 
 
 def _provenance(path: str | os.PathLike[str], bf: pa.Table, contacts: np.ndarray, n: int, n_skipped: int) -> dict[str, Any]:
-    out: dict[str, Any] = {"file": Path(path).name, "sha256": _sha256(path)}
+    out: dict[str, Any] = {"file": Path(path).name, "sha256": file_sha256(path)}
     if "compat" in bf.column_names:
         out["compat"] = "syngrasp" if _distinct(bf["compat"])[0] else "none"
     if "objective" in bf.column_names:
@@ -500,22 +343,3 @@ def _provenance(path: str | os.PathLike[str], bf: pa.Table, contacts: np.ndarray
     out["grasps"] = n
     out["skipped_pgr0"] = n_skipped
     return out
-
-
-def heuristic_text(document: dict[str, Any], path: str | os.PathLike[str]) -> str:
-    """The documented YAML of a learned heuristic."""
-    body = yaml.safe_dump(document, sort_keys=False, default_flow_style=None, width=100)
-    return _HEADER.format(path=os.fspath(path)) + body
-
-
-def warn_mismatch(h: LearnedHeuristic, compat: bool, objective: str) -> str | None:
-    """A warning when the heuristic was learned in another frame or with another objective."""
-    t = h.spec.training
-    if t is None:
-        return None
-    frame = "syngrasp" if compat else "none"
-    if t.compat is not None and t.compat != frame:
-        return f"{h.path}: learned with --compat {t.compat}, used with --compat {frame}"
-    if t.objective is not None and t.objective != objective:
-        return f"{h.path}: learned with --objective {t.objective}, used with --objective {objective}"
-    return None

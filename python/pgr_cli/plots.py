@@ -190,7 +190,7 @@ def write_learn_plot(learned: Any, results: pa.Table, folder: str | os.PathLike[
 
 
 def write_load_curve(curve: Any, settings: Any, path: str | os.PathLike[str]) -> None:
-    """PGR against the mass (``api.LoadCurve``), one line per grasp, its max mass dashed."""
+    """PGR against the mass (``loadcurve.LoadCurve``), one line per grasp, its max mass dashed."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 4.8))
     for k, (gid, pgr) in enumerate(curve.pgr.items()):
