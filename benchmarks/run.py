@@ -37,7 +37,7 @@ from pgr_cli import _core, vocabulary
 from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.compare import equal_pgr, percent_error
 from pgr_cli.heuristicfile import heuristic_text, load_heuristic
-from pgr_cli.learn import choose, held_out, learn, mean_figures, training_data
+from pgr_cli.learn import choose, coverage_at, fixed_points, held_out, learn, mean_figures, training_data
 from pgr_cli.posegrid import best_rows, grasp_table, grid_table
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import find_mat_files, mat_to_row
@@ -164,13 +164,14 @@ def as_table(grasps: list[tuple[str, dict]]) -> pa.Table:
     return pa.Table.from_pylist([{"grasp_id": g, **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in d.items()}} for g, d in grasps])
 
 
-def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Path) -> tuple[object, list, float]:
-    """``pgr evaluate -H bf --pattern-profile`` then ``pgr learn --coverage 0.9`` (5 folds) on
-    ``grasps``: the Learned result, the heuristic's core patterns (file in ``out_dir``) and the
-    seconds learning took."""
+def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Path) -> tuple[object, list, float, dict]:
+    """``pgr evaluate -H bf --pattern-profile`` (and h1..h4) then ``pgr learn --coverage 0.9``
+    (5 folds) on ``grasps``: the Learned result, the heuristic's core patterns (file in
+    ``out_dir``), the seconds learning took and, per fixed heuristic, (its combinations % of
+    BF's, its % equal, the learned curve's coverage % at that cost)."""
     frame = "syngrasp" if compat else "none"
     results = out_dir / f"learn_bf_{frame}.parquet"
-    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf", "h4"], compat=compat,
+    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf", "h1", "h2", "h3", "h4"], compat=compat,
                              threads=THREADS, pattern_profile=True)
     pq.write_table(table, results)
     started = time.perf_counter()
@@ -178,7 +179,8 @@ def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Pat
     seconds = time.perf_counter() - started
     path = out_dir / f"learned_{frame}.yaml"
     path.write_text(heuristic_text(learned.document, path))
-    return learned, list(load_heuristic(path).patterns), seconds
+    curve = {h: (100 * cost, equal, 100 * coverage_at(learned.curve, cost)) for h, (cost, equal) in fixed_points(table, learned.training).items()}
+    return learned, list(load_heuristic(path).patterns), seconds, curve
 
 
 def leave_one_out(grasps: list[tuple[str, dict]], compat: bool) -> list[list]:
@@ -251,6 +253,8 @@ def summarise(rows: list[dict], extra: dict) -> str:
                             "learned time / BF", "H4 % equal", "H4 mean % error", "H4 time / BF", "µs·thread per combination: learned, H4",
                             "pgr learn s (CV included)"],
                            extra["learned"])))
+    sections.append(("The learned coverage-vs-cost curve at each fixed heuristic's cost (132 Vizzy grasps; the curve: whole learned families and their evaluate --budget cuts, see pgr learn)",
+                     table(["frame", "heuristic", "its combinations % of BF", "its % equal", "curve's coverage % at that cost", "curve above"], extra["curve"])))
     sections.append(("Transfer: the heuristic learned on the 132 Vizzy grasps (3–8 contacts) on larger grasps (syngrasp index)",
                      table(["frame", "set", "grasp", "nc", "learned PGR / BF", "H4 PGR / BF", "learned time / BF", "H4 time / BF"], extra["transfer"])))
     sections.append(("Human hand, leave one size out (grasps/human_study.yaml; learned on the other sizes at 90 %, bf with the pattern profile)",
@@ -448,11 +452,12 @@ def main() -> None:
 
     # pgr learn: a heuristic per frame from the 132 grasps; the syngrasp-frame one in the
     # time-ratio table; cross-validation, in-sample time and transfer to larger grasps
-    extra["learned"], extra["transfer"] = [], []
+    extra["learned"], extra["transfer"], extra["curve"] = [], [], []
     larger = [("synthetic", "syn10", synthetic(10))] if quick else [("drawn", g, d) for g, d in drawn]
     for compat in (True, False):
-        learned, patterns, learn_seconds = learned_heuristic(vizzy, compat, out_dir)
+        learned, patterns, learn_seconds, curve = learned_heuristic(vizzy, compat, out_dir)
         frame = "syngrasp" if compat else "none"
+        extra["curve"] += [[frame, h, f"{c:.2f}", f"{e:.1f}", f"{v:.1f}", "yes" if v >= e - 1e-9 else "no"] for h, (c, e, v) in sorted(curve.items())]
         timing = run("vizzy132", vizzy, ["bf", "learned", "h4"], compat=compat, patterns=patterns)
         if compat:
             rows += [r for r in timing if r["method"] == "learned"]

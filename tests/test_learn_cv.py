@@ -19,6 +19,8 @@ from helpers import assert_one_error_line, run_ok
 from pgr_cli.compare import compare, equal_pgr, percent_error
 from pgr_cli.heuristicfile import load_heuristic, pattern_count, profile_keys
 from pgr_cli.learn import (
+    budgeted,
+    choose,
     coverage_at,
     fixed_points,
     folds_of,
@@ -158,20 +160,43 @@ def test_the_seeds_derivation_holds_out_as_well_as_h4(profiled) -> None:
 
 
 @pytest.mark.parametrize("frame", FRAMES)
-def test_the_curve_lies_above_the_fixed_heuristics_h2_to_h4(profiled, frame: str) -> None:
-    """At the cost of each of H2, H3, H4 (its combinations as a fraction of BF's) the curve
-    covers at least its % equal. H1, whose set follows the PCR's forces and not the counts, is
-    the documented exception: in the default frame no pattern family is as cheap (README)."""
+def test_the_curve_lies_above_every_fixed_heuristic(profiled, frame: str) -> None:
+    """At the cost of each of H1..H4 (its combinations as a fraction of BF's, from its own rows)
+    the curve covers at least its % equal. H1 is reached by the anytime points (the learned
+    family under evaluate --budget): no whole pattern family is as cheap as H1's set."""
     learned = learn(profiled[frame], 0.9, folds=0)
     points = fixed_points(pq.read_table(profiled[frame]), learned.training)
     assert set(points) == {"h1", "h2", "h3", "h4"}
-    for h in ("h2", "h3", "h4"):
-        cost, equal = points[h]
+    for h, (cost, equal) in points.items():
         assert 100 * coverage_at(learned.curve, cost) >= equal - 1e-9, (h, cost, equal, learned.curve)
-    cost, equal = points["h1"]
-    assert 100 * coverage_at(learned.curve, cost) < equal  # the exception, as documented
     costs = [c for c, _ in learned.curve]
     assert costs == sorted(costs) and [v for _, v in learned.curve] == sorted(v for _, v in learned.curve)
+    if frame == "none":  # without the anytime points it would not be: no whole family is as cheap (README)
+        assert not choose(learned.training, np.arange(132), budget=points["h1"][0]).patterns
+
+
+@pytest.mark.parametrize("frame, cut", [("none", "10"), ("none", "2%"), ("syngrasp", "7")])
+def test_the_anytime_points_are_the_evaluation_of_the_written_file(profiled, frame: str, cut: str, tmp_path: Path) -> None:
+    """budgeted() against pgr evaluate --budget of the file pgr learn writes: the same
+    combinations per grasp, and every grasp it counts covered has BF's PGR (its coverage is a
+    lower bound of the real % equal)."""
+    h = tmp_path / "h.yaml"
+    run_ok("learn", profiled[frame], "-o", h, "--coverage", "0.9", "--folds", "0")
+    out = tmp_path / "cut.parquet"
+    run_ok("evaluate", profiled["grasps"], "-H", h, "--budget", cut, *FRAMES[frame], "-o", out)
+    learned = learn(profiled[frame], 0.9, folds=0)
+    t = learned.training
+    family = [(a, b) for a, b, _ in learned.chosen]
+    assert family == [(a, b) for a, b, _ in load_heuristic(h).patterns]
+    cut_arg = {"combinations": int(cut)} if not cut.endswith("%") else {"fraction": float(cut[:-1]) / 100}
+    spent, covered = budgeted(t, np.arange(132), family, **cut_arg)
+    rows = {r["grasp_id"]: r for r in pq.read_table(out).to_pylist()}
+    got = np.array([rows[g]["n_combinations"] for g in t.ids])
+    assert np.array_equal(got, spent) and not all(r["exhaustive"] for r in rows.values())
+    pgr = np.array([rows[g]["pgr"] for g in t.ids])
+    equal = equal_pgr(pgr, t.pgr)
+    assert covered.any() and np.all(equal[covered]), np.flatnonzero(covered & ~equal)
+    assert covered.sum() >= 0.8 * equal.sum()  # the bound is close: ties are rare
 
 
 @pytest.mark.parametrize("budget", [0.03, 0.1, 0.25])

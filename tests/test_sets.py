@@ -39,3 +39,33 @@ def test_enumeration_order():
     # h4: state-1 pairs in order; inside, the 2-subsets then the 3-subsets of the rest as state 2
     assert _core.list_combinations("h4", 5)[:5] == ["11223", "11232", "11322", "11222", "12123"]
     assert _core.count_combinations("h2", 5, kg=2) == 10
+
+
+@pytest.mark.parametrize("nc", [1, 3, 6])
+def test_rank_is_the_inverse_of_the_enumeration(nc):
+    """_core.rank_combinations (the learner's anytime points): each listed combination's rank is
+    its position, every other combination has none; a learned set where no pattern fits is BF's."""
+    every = [format_states(code, nc) for code in range(3**nc)]
+    for h in ("bf", "h2", "h3", "h4"):
+        listed = _core.list_combinations(h, nc)
+        where = {s: i for i, s in enumerate(listed)}
+        assert _core.rank_combinations(h, nc, every) == [where.get(s) for s in every], h
+    learned = [(2, 2, None), (3, 0, None)]
+    ranks = _core.rank_combinations("learned", nc, every, patterns=learned)
+    ordered = sorted((r, s) for r, s in zip(ranks, every) if r is not None)
+    assert [r for r, _ in ordered] == list(range(len(ordered)))
+    fits = [(s.count("1"), s.count("2")) for _, s in ordered]
+    want = {1: [], 3: [(3, 0)], 6: [(2, 2)] * 90 + [(3, 0)] * 20}[nc]
+    assert fits == want if want else len(ordered) == 3**nc  # one contact: no pattern fits, BF
+    assert _core.rank_combinations("h2", nc, ["1" * (nc + 1), "0" * nc, "x" * nc]) == [None, None, None]
+
+
+def format_states(code: int, nc: int) -> str:
+    return "".join(str(1 + code // 3 ** (nc - 1 - i) % 3) for i in range(nc))
+
+
+def test_rank_refuses_patterns_without_a_learned_heuristic():
+    with pytest.raises(Exception, match="patterns"):
+        _core.rank_combinations("bf", 4, ["1111"], patterns=[(2, 2, None)])
+    with pytest.raises(Exception, match="heuristic"):
+        _core.rank_combinations("h9", 4, ["1111"])

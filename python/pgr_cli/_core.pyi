@@ -130,6 +130,12 @@ def count_combinations(heuristic: Heuristic, nc: int, kg: int = 3) -> int:
 def list_combinations(heuristic: Heuristic, nc: int, kg: int = 3, start: int = 0, limit: int = 100_000) -> list[str]:
     """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings."""
 
+def rank_combinations(
+    heuristic: Heuristic | Literal["learned"], nc: int, states: Sequence[str], kg: int = 3, *, patterns: Sequence[Pattern] | None = None
+) -> list[int | None]:
+    """Each combination's index in the set's enumeration order (``None``: not in the set); the
+    inverse of :func:`list_combinations`. ``learned``: the set of ``patterns`` (BF when none fits)."""
+
 def plan_combinations(
     contacts: Sequence[int],
     heuristics: Heuristics,

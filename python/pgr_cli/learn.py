@@ -41,6 +41,7 @@ class Training:
     ids: list[str]
     contacts: np.ndarray
     pgr: np.ndarray
+    states: list[str]  # best_states: BF's arg-max (the first best in BF's order)
     best: list[Key]
     optima: list[frozenset[Key]]
     profile: list[dict[Key, float]] | None
@@ -62,7 +63,8 @@ def training_data(bf: pa.Table, label: str) -> tuple[Training, int]:
     contacts = bf["n_contacts"].to_numpy()[rows].astype(np.int64)
     pgr = bf["pgr"].to_numpy()[rows].astype(np.float64)
     ids = [bf["grasp_id"][int(i)].as_py() for i in rows] if "grasp_id" in bf.column_names else [str(i) for i in rows]
-    best = [_key_of(states[i]) for i in rows]
+    arg_max = [states[i] for i in rows]
+    best = [_key_of(s) for s in arg_max]
     profile = None
     optima = [frozenset([b]) for b in best]
     if "pattern_pgr" in bf.column_names and bf["pattern_pgr"].null_count < bf.num_rows:
@@ -81,7 +83,7 @@ def training_data(bf: pa.Table, label: str) -> tuple[Training, int]:
             optima[k] = frozenset(key for key, hit in zip(prof, at_optimum) if hit) | {best[k]}
             profile.append(prof)
     objective = _distinct(bf["objective"])[0] if "objective" in bf.column_names else "syngrasp"
-    return Training(ids, contacts, pgr, best, optima, profile, objective), n_skipped
+    return Training(ids, contacts, pgr, arg_max, best, optima, profile, objective), n_skipped
 
 
 @dataclass
@@ -142,15 +144,55 @@ def choose(t: Training, rows: np.ndarray, coverage: float = 1.0, budget: float |
 CURVE_BUDGETS = tuple(float(b) for b in np.geomspace(1e-3, 1.0, 61))
 
 
-def coverage_curve(t: Training, rows: np.ndarray) -> list[tuple[float, float]]:
+# per-grasp budgets (evaluate --budget N) of the curve's anytime points: 1 to 10^4 combinations
+CURVE_COMBINATIONS = tuple(sorted({int(round(b)) for b in np.geomspace(1, 1e4, 41)}))
+
+
+def budgeted(t: Training, rows: np.ndarray, family: list[Key], combinations: int | None = None,
+             fraction: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """The family as ``pgr evaluate --budget`` runs it on grasps ``rows`` (the first N, or F of
+    BF's 3^nc rounded down and at least 1, combinations of its set in the file's order; BF's
+    set where no pattern fits): per grasp the combinations enumerated and whether the PGR is
+    known to equal BF's. A grasp whose whole set is enumerated is covered as in
+    :func:`held_out` (a pattern at an optimum, ties included, or BF); a cut one when BF's
+    arg-max (``best_states``) lies in the enumerated prefix. A tied optimum earlier in the
+    order is not known, so the coverage of a cut family is a lower bound of its % equal."""
+    patterns = [(a, b, None) for a, b in family]
+    spent = np.zeros(len(rows))
+    covered = np.zeros(len(rows), dtype=bool)
+    chosen = set(family)
+    for nc in sorted({int(c) for c in t.contacts[rows]}):
+        at = np.flatnonzero(t.contacts[rows] == nc)
+        fitted = [p for p in family if p[0] + p[1] <= nc]
+        count = sum(pattern_count(p, nc) for p in fitted) if fitted else 3**nc
+        cap = combinations if combinations is not None else max(1, math.floor(3**nc * fraction)) if fraction is not None else count
+        n = min(count, max(1, cap))
+        ranks = _core.rank_combinations("learned", nc, [t.states[rows[k]] for k in at], patterns=patterns)
+        for k, r in zip(at, ranks):
+            i = rows[k]
+            spent[k] = n
+            covered[k] = (bool(t.optima[i] & chosen) or not fitted) if n == count else r is not None and r < n
+    return spent, covered
+
+
+def coverage_curve(t: Training, rows: np.ndarray, family: list[Key] | None = None) -> list[tuple[float, float]]:
     """The learner's coverage-vs-cost curve on grasps ``rows``: (cost, coverage) of the family
     it learns within each budget of CURVE_BUDGETS and of its greedy sequence to full coverage,
+    and the anytime points of that sequence and of ``family`` (the file it writes) under
+    ``evaluate --budget`` (:func:`budgeted`, each of CURVE_COMBINATIONS and CURVE_BUDGETS),
     reduced to the points that no cheaper point covers as much (ascending cost)."""
-    points = set(choose(t, rows).curve)
+    greedy = choose(t, rows)
+    points = set(greedy.curve)
     for b in CURVE_BUDGETS:
         c = choose(t, rows, budget=b)
         if c.curve:
             points.add(c.curve[-1])
+    bf_cost = float(sum(3.0 ** int(c) for c in t.contacts[rows]))
+    for fam in {tuple(greedy.patterns), tuple(family or ())} - {()}:
+        cuts = [{"combinations": n} for n in CURVE_COMBINATIONS] + [{"fraction": f} for f in CURVE_BUDGETS]
+        for cut in cuts:
+            spent, covered = budgeted(t, rows, list(fam), **cut)
+            points.add((float(spent.sum()) / bf_cost, float(covered.mean())))
     frontier: list[tuple[float, float]] = []
     for cost, cov in sorted(points, key=lambda p: (p[0], -p[1])):
         if not frontier or cov > frontier[-1][1]:
@@ -266,7 +308,7 @@ def learn(
     chosen = [(a, b, freq[(a, b)] / n) for a, b in choice.patterns]
     cv = [held_out(t, test, choose(t, np.setdiff1d(every, test), coverage, budget).patterns) for test in folds_of(n, folds, seed)] if folds else []
     in_sample = held_out(t, every, choice.patterns)
-    curve = coverage_curve(t, every)
+    curve = coverage_curve(t, every, choice.patterns)
     document = {
         "pgr_heuristic": FORMAT,
         "patterns": [{"state1": a, "state2": b, "rest": "detached", "frequency": round(f, 6)} for a, b, f in chosen],

@@ -153,7 +153,7 @@ LEARN_PLOT_FILES = ("coverage_vs_cost.png",)
 
 
 def write_learn_plot(learned: Any, results: pa.Table, folder: str | os.PathLike[str]) -> list[str]:
-    """The greedy coverage-vs-cost curve of a learned heuristic (``learn.Learned``) on its
+    """The coverage-vs-cost curve (whole families and anytime points) of a learned heuristic (``learn.Learned``) on its
     training grasps, the chosen family, its held-out folds, and the point of every fixed
     heuristic in the results file (% equal to BF against combinations as % of BF's)."""
     from .learn import fixed_points
@@ -163,7 +163,7 @@ def write_learn_plot(learned: Any, results: pa.Table, folder: str | os.PathLike[
     xs = [100 * x for x, _ in learned.curve]
     ys = [100 * c for _, c in learned.curve]
     exact = learned.training.profile is not None
-    ax.step(xs, ys, where="post", color="C0", label="greedy patterns (training)" + ("" if exact else ", coverage"))
+    ax.step(xs, ys, where="post", color="C0", label="learned families and their --budget cuts (training)" + ("" if exact else ", coverage"))
     s = learned.in_sample
     ax.plot([100 * s.combination_ratio], [s.equal_pct if exact else s.covered_pct], "*", ms=14, color="C0", label="learned family")
     for f in learned.folds:

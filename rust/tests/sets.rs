@@ -29,7 +29,28 @@ fn check(set: &CombinationSet, expected: u64, rule: impl Fn(&str) -> bool) {
         assert!(rule(s), "{} breaks the rule", s);
         // seeking gives the same combination as stepping
         assert_eq!(&states_string(set.cursor(i as u64).states()), s);
+        // and ranking is the inverse of both
+        assert_eq!(set.rank(&digits(s)), Some(i as u64), "rank of {}", s);
     }
+    // every other combination of {1,2,3}^nc has no rank
+    let held: HashSet<&str> = v.iter().map(|s| s.as_str()).collect();
+    let nc = set.nc();
+    let mut ranked = 0u64;
+    for code in 0..3u64.pow(nc as u32) {
+        let s: String = (0..nc).map(|i| (b'1' + (code / 3u64.pow((nc - 1 - i) as u32) % 3) as u8) as char).collect();
+        let r = set.rank(&digits(&s));
+        assert_eq!(r.is_some(), held.contains(s.as_str()), "{}", s);
+        ranked += r.is_some() as u64;
+    }
+    assert_eq!(ranked, expected);
+    assert_eq!(set.rank(&vec![1; nc + 1]), None);
+    if nc > 0 {
+        assert_eq!(set.rank(&vec![0; nc]), None);
+    }
+}
+
+fn digits(s: &str) -> Vec<u8> {
+    s.bytes().map(|b| b - b'0').collect()
 }
 
 fn n_of(s: &str, d: char) -> usize {
@@ -62,6 +83,10 @@ fn enumeration_order_is_the_reference_order() {
     assert_eq!(&all(&CombinationSet::h4(5))[..5], ["11223", "11232", "11322", "11222", "12123"]);
     let h1 = all(&CombinationSet::h1(&[false, true, false]));
     assert_eq!(&h1[..4], ["121", "122", "123", "221"]);
+    for fixed in [[false, true, false, false, true], [true; 5], [false; 5]] {
+        let n = 3u64.pow(fixed.iter().filter(|&&f| !f).count() as u32);
+        check(&CombinationSet::h1(&fixed), n, |s| s.bytes().zip(fixed).all(|(c, f)| !f || c == b'2'));
+    }
 }
 
 #[test]

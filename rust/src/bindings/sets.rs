@@ -4,7 +4,8 @@ use super::convert;
 use super::errors::{located, option_error};
 use super::run::guarded;
 use crate::error::Input;
-use crate::states::{states_string, CombinationSet, COUNT_OVERFLOW};
+use super::evaluate::{heuristics_of, PatternArg};
+use crate::states::{states_string, CombinationSet, Heuristic, COUNT_OVERFLOW};
 use pyo3::prelude::*;
 
 /// Contact counts beyond this are refused by the set functions (their cursors hold nc states).
@@ -49,8 +50,32 @@ fn list_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, star
     })
 }
 
+/// The index of each combination (a digit string) in the enumeration order of a heuristic's set
+/// for `nc` contacts, `None` when the set does not hold it; "learned" names the set of
+/// `patterns` (BF when none fits `nc`, as `evaluate` runs it).
+#[pyfunction]
+#[pyo3(signature = (heuristic, nc, states, kg = crate::settings::DEFAULT_KG, *, patterns = None))]
+fn rank_combinations(py: Python<'_>, heuristic: &str, nc: usize, states: Vec<String>, kg: usize, patterns: PatternArg) -> PyResult<Vec<Option<u64>>> {
+    guarded(|| {
+        let set = if heuristic == Heuristic::Learned.name() {
+            let (_, ps) = heuristics_of(py, &[heuristic.to_string()], patterns)?;
+            if nc > MAX_CONTACTS {
+                return Err(option_error(py, "nc", format!("{} contacts is more than {} are supported", nc, MAX_CONTACTS)));
+            }
+            CombinationSet::for_heuristic_with(Heuristic::Learned, nc, kg, &ps).expect("a learned set always exists")
+        } else {
+            if patterns.is_some() {
+                return Err(option_error(py, "patterns", format!("patterns are for the heuristic 'learned', not '{}'", heuristic)));
+            }
+            fixed_set(py, heuristic, nc, kg)?
+        };
+        Ok(states.iter().map(|s| set.rank(&s.bytes().map(|b| b.wrapping_sub(b'0')).collect::<Vec<u8>>())).collect())
+    })
+}
+
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(count_combinations, m)?)?;
     m.add_function(wrap_pyfunction!(list_combinations, m)?)?;
+    m.add_function(wrap_pyfunction!(rank_combinations, m)?)?;
     Ok(())
 }

@@ -8,6 +8,7 @@
 use std::fmt;
 
 mod patterns;
+mod rank;
 pub use patterns::{profile_patterns, Pattern};
 
 /// The heuristics of SPEC §5, and `Learned`: a pattern set given with the call (issue 11).

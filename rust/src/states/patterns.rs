@@ -58,6 +58,18 @@ pub(super) struct Fitted {
     starts: Vec<u64>,
 }
 
+impl Fitted {
+    /// The position of the fitted pattern (n1, n2), if the set has it.
+    pub(super) fn position(&self, c: (usize, usize)) -> Option<usize> {
+        self.counts.iter().position(|&x| x == c)
+    }
+
+    /// The index of pattern `p`'s first combination.
+    pub(super) fn start(&self, p: usize) -> u64 {
+        self.starts[p]
+    }
+}
+
 impl CombinationSet {
     /// Every combination of the patterns that fit `nc` contacts, in the patterns' order,
     /// without duplicates: Σ C(nc, n1) · C(nc − n1, n2) over the distinct fitted patterns.
