@@ -89,6 +89,9 @@ pub struct NewtonWorkspace {
     pub y: Vec<f64>,
     g: Vec<f64>,
     h: Vec<f64>,
+    /// gradient and Hessian at the first trial point of a line search
+    gt: Vec<f64>,
+    ht: Vec<f64>,
     d: Vec<f64>,
     yt: Vec<f64>,
     row: Vec<f64>,
@@ -102,7 +105,7 @@ impl NewtonWorkspace {
         self.nz
     }
     pub fn new(nz: usize) -> Self {
-        NewtonWorkspace { y: vec![0.0; nz], g: vec![0.0; nz], h: vec![0.0; nz * nz], d: vec![0.0; nz], yt: vec![0.0; nz], row: vec![0.0; nz], hl: vec![0.0; nz * nz], nz }
+        NewtonWorkspace { y: vec![0.0; nz], g: vec![0.0; nz], h: vec![0.0; nz * nz], gt: vec![0.0; nz], ht: vec![0.0; nz * nz], d: vec![0.0; nz], yt: vec![0.0; nz], row: vec![0.0; nz], hl: vec![0.0; nz * nz], nz }
     }
 }
 
@@ -201,13 +204,19 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
             converged = true;
             break;
         }
+        // The full step is tried with the gradient and Hessian too whenever it cannot end the
+        // iteration (ending needs dec ≤ 2·final_step_tol·ft with ft ≤ f): accepted, as it
+        // nearly always is, it needs no second evaluation. The value is the same either way
+        // (the derivatives do not enter it), so every result is too.
+        let full_with_derivatives = dec > 2.0 * st.final_step_tol * f;
         let mut t = 1.0;
         let mut accepted = None;
         for _ in 0..st.max_halvings {
             for i in 0..r {
                 ws.yt[i] = ws.y[i] + t * ws.d[i];
             }
-            let ft = value(grasp, map, &ws.yt[..r], None);
+            let derivs = (t == 1.0 && full_with_derivatives).then_some((&mut ws.gt[..], &mut ws.ht[..]));
+            let ft = value(grasp, map, &ws.yt[..r], derivs);
             if ft <= f - st.armijo * t * dec {
                 accepted = Some(ft);
                 break;
@@ -227,7 +236,13 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
             break;
         }
         let f_prev = f;
-        f = value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
+        if t == 1.0 && full_with_derivatives {
+            std::mem::swap(&mut ws.g, &mut ws.gt);
+            std::mem::swap(&mut ws.h, &mut ws.ht);
+            f = ft;
+        } else {
+            f = value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
+        }
         // A minimum on the kink of |λ| at λ = 0 (a contact whose best force is none) is
         // approached only linearly; stop when the decrease has become negligible.
         stalled = if f_prev - f <= st.stall_tol * f { stalled + 1 } else { 0 };
