@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import REPO
 from helpers import run_pgr
-from test_hostile_yaml import refused
+from test_hostile_yaml import VIZZY_TEXT, refused
 from urdf_trees import random_tree
 
 GOOD = (REPO / "grasps" / "hands" / "gripper3.urdf").read_text()
@@ -18,6 +18,7 @@ HAND = "name: h\nurdf: hand.urdf\npalm: palm\n"
 CFG = "hand: hand.yaml\nobject: {type: cube, dims: [50, 50, 50]}\nposes:\n  - {id: a, center: [0, 0, 30]}\n"
 
 J1 = '<joint name="f1_j1" type="revolute">'
+EYE34 = "[[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]]"
 CASES = [
     ("malformed XML", GOOD.replace("</robot>", ""), HAND, ("hand.urdf", "not a valid URDF")),
     ("missing child link", GOOD.replace('<child link="f2_middle"/>', '<child link="f2_nowhere"/>'), HAND,
@@ -51,6 +52,18 @@ CASES = [
     ("a leader fixed and a motor", GOOD, HAND + "motors: [f1_j1, f2_j1, f3_j1]\nfixed: {f3_j1: 0.2}\n", ("hand.yaml", "'motors'", "held fixed")),
     ("link radius of no finger", GOOD, HAND + "link_radius: {f1_base: 2}\n", ("hand.yaml", "'link_radius.f1_base'", "link 'f1_base'", "not a tip")),
     ("negative link radius", GOOD, HAND + "link_radius: -1\n", ("hand.yaml", "'link_radius'", "finite and >= 0")),
+    ("origin of no joint", GOOD, HAND + f"origins: {{f9_mount: {EYE34}}}\n",
+     ("hand.yaml", "line 4", "'origins.f9_mount'", "joint 'f9_mount'", "not a joint of the URDF")),
+    ("origin 3x3", GOOD, HAND + "origins: {f1_mount: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]}\n",
+     ("hand.yaml", "'origins.f1_mount'", "joint 'f1_mount'", "3x3, expected 4x4 or 3x4")),
+    ("origin ragged", GOOD, HAND + "origins: {f1_mount: [[1, 0, 0, 0], [0, 1, 0], [0, 0, 1, 0]]}\n",
+     ("hand.yaml", "'origins.f1_mount'", "joint 'f1_mount'", "ragged")),
+    ("origin non-finite", GOOD, HAND + "origins:\n  f1_j2: [[1, 0, 0, 0], [0, 1, 0, .nan], [0, 0, 1, 0]]\n",
+     ("hand.yaml", "line 5", "'origins.f1_j2.1.3'", "finite number")),
+    ("origin last row", GOOD, HAND + "origins: {f1_mount: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1e-9, 1]]}\n",
+     ("hand.yaml", "'origins.f1_mount'", "joint 'f1_mount'", "last row", "not 0 0 0 1")),
+    ("origin not a matrix", GOOD, HAND + "origins: {f1_mount: [1, 0, 0, 0]}\n", ("hand.yaml", "'origins.f1_mount", "list")),
+    ("origins of a DH hand", GOOD, VIZZY_TEXT + f"origins: {{f1_mount: {EYE34}}}\n", ("hand.yaml", "'origins' belongs to a URDF hand")),
     ("URDF path missing", GOOD, HAND.replace("urdf: hand.urdf", "urdf: nowhere.urdf"), ("hand.yaml", "line 2", "'urdf'", "nowhere.urdf", "no such file")),
     ("DH and URDF keys mixed", GOOD, HAND + "fingers: [{name: a, base: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0]], joints: [{dh: [0, 1, 0, 0], motor: f1_j1}]}]\n",
      ("hand.yaml", "either 'fingers'")),

@@ -288,6 +288,7 @@ class UrdfHandDict(_UrdfHandRequired, total=False):
     motors: Sequence[tuple[str, Sequence[tuple[str, float]]]] | None  # (name, [(leader joint, weight)]); default one per leader joint
     fixed: Sequence[tuple[str, float]]  # leader joints held at a value (rad, mm)
     base: F64 | None  # (4, 4) the palm frame in the world, default identity
+    origins: Sequence[tuple[str, F64 | Sequence[Sequence[float]]]]  # (joint, (4, 4) or (3, 4) mm): its origin verbatim, replacing the URDF's xyz/rpy
     palm_origin: Sequence[float]  # start of the palm-contact segments
     tables: Sequence[tuple[str, str, F64]]  # (joint, motor name, (k, 4) segments): a coupling table, overriding mimic
     wrist: bool  # SPEC §2's virtual wrist as joint 0 (a reference hand written as URDF), default False

@@ -132,6 +132,8 @@ class HandSpec(Strict):
     synergies: Optional[dict[str, dict[str, float]]] = Field(None, min_length=1, description="motor -> {leader joint: weight}")
     fixed: dict[str, float] = Field({}, description="leader joints held at a value (rad, mm)")
     base: Optional[list[list[float]]] = Field(None, description="the palm frame in the world, 4x4 (mm)")
+    origins: Optional[dict[str, list[list[float]]]] = Field(
+        None, min_length=1, description="URDF joint -> its origin as a 4x4 (or 3x4) matrix, mm, verbatim: replaces the URDF's xyz/rpy (a calibration that is not exactly rigid)")
     couplings: Optional[dict[str, TableSpec]] = Field(None, min_length=1, description="URDF joint -> its coupling table")
     wrist: bool = Field(False, description="SPEC §2's virtual wrist column (a reference hand written as URDF)")
     link_radius: Union[float, dict[str, float]] = Field(0.0, description="link radius for contact detection, mm: one for every finger or per tip link")
@@ -141,7 +143,7 @@ class HandSpec(Strict):
     @model_validator(mode="after")
     def _one_form(self) -> "HandSpec":
         if self.urdf is None:
-            for k in ("palm", "tips", "synergies", "base", "couplings"):
+            for k in ("palm", "tips", "synergies", "base", "origins", "couplings"):
                 if getattr(self, k) is not None:
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
             for k in ("fixed", "wrist", "link_radius"):
@@ -220,7 +222,7 @@ class HandSpec(Strict):
         tables = [(j, t.motor, _table(t.segments, t.linear)) for j, t in (self.couplings or {}).items()]
         return {"urdf": self._urdf_text, "palm": self.palm, "tips": self.tips, "motors": motors,
                 "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin),
-                "tables": tables, "wrist": self.wrist,
+                "origins": list((self.origins or {}).items()), "tables": tables, "wrist": self.wrist,
                 "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
                 "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else []}
 
@@ -237,11 +239,11 @@ class HandSpec(Strict):
             return ("fingers", where[1] - 1, "joints", where[2] - 1) + ((e.field,) if e.field in ("dh", "motor", "segments", "linear", "synergies") else ())
         if where and where[0] == "finger":
             return ("fingers", where[1] - 1) + ((e.field,) if e.field == "base" else ())
-        if e.field == "couplings" and where and where[0] == "urdf_joint":
-            return ("couplings", where[1])
+        if e.field in ("couplings", "origins") and where and where[0] == "urdf_joint":
+            return (e.field, where[1])
         if e.field == "link_radius" and where and where[0] == "urdf_link":
             return ("link_radius", where[1])
-        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "couplings", "link_radius") else ()
+        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "origins", "couplings", "link_radius") else ()
 
     def closing_core(self, reference_quirks: bool = True) -> dict[str, Any]:
         c = self.closing
@@ -259,8 +261,8 @@ class HandSpec(Strict):
 
 def _load_urdf(h: HandSpec) -> None:
     """Read the URDF of a hand file and build the hand in the core (every check of the URDF and
-    of palm, tips, motors, fixed, base): a problem of the URDF names the URDF file and the joint
-    or link, one of the hand file its key."""
+    of palm, tips, motors, fixed, base, origins): a problem of the URDF names the URDF file and
+    the joint or link, one of the hand file its key."""
     path = h.urdf_path()
     try:
         check_input(path)

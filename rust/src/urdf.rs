@@ -3,7 +3,8 @@
 //! [`Hand`].
 //!
 //! * The hand is the palm link's subtree; its world frame is the palm's frame (or `base`).
-//!   URDF metres become millimetres (origins, prismatic values and limits).
+//!   URDF metres become millimetres (origins, prismatic values and limits). A joint's origin
+//!   may be given as a matrix (mm) instead, verbatim: a calibration that is not exactly rigid.
 //! * Its joints (the columns of J, rows of S) are the subtree's movable joints (revolute,
 //!   continuous, prismatic) in file order, mimic joints included.
 //! * Mimic: `q_j = multiplier · q_leader + offset`, chains resolved to the root leader (a mimic
@@ -43,6 +44,9 @@ pub struct UrdfSpec {
     pub fixed: Vec<(String, f64)>,
     /// the palm frame in the world (None: the identity)
     pub base: Option<Matrix4<f64>>,
+    /// joint origins given verbatim (mm, last row 0 0 0 1), replacing the URDF's xyz/rpy: a
+    /// calibration matrix that is not exactly rigid (a URDF origin is)
+    pub origins: Vec<(String, Matrix4<f64>)>,
     /// coupling tables, overriding mimic: (joint, motor name, segments `q = slope · m + b` on
     /// `xmin < m < xmax`, none → 0); their mimic joints follow them
     pub tables: Vec<(String, String, Vec<Segment>)>,
@@ -133,6 +137,16 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
                 return Err(joint_err(&j.name, "non-finite mimic multiplier or offset"));
             }
         }
+    }
+    // origins given by the hand file: a joint of the URDF, finite, affine
+    for (name, m) in &spec.origins {
+        let problem = match () {
+            _ if !joint_index.contains_key(name.as_str()) => "is not a joint of the URDF",
+            _ if !finite(m.as_slice()) => "non-finite entries in its origin matrix",
+            _ if m.row(3) != Matrix4::identity().row(3) => "the last row of its origin matrix is not 0 0 0 1",
+            _ => continue,
+        };
+        return Err(FieldError::new("origins", problem).at(named("joint", name)));
     }
     let roots: Vec<&str> = robot.links.iter().enumerate().filter(|(i, _)| parent_of[*i].is_none()).map(|(_, l)| l.name.as_str()).collect();
     if roots.len() > 1 {
@@ -314,6 +328,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             origin[(0, 3)] = x * MM;
             origin[(1, 3)] = y * MM;
             origin[(2, 3)] = z * MM;
+            if let Some((_, m)) = spec.origins.iter().find(|(n, _)| *n == j.name) {
+                origin = *m;
+            }
             let motion = match j.joint_type {
                 urdf_rs::JointType::Prismatic => Some(Motion::Prismatic),
                 urdf_rs::JointType::Fixed => None,

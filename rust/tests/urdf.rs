@@ -1,7 +1,7 @@
 //! URDF hands (issue 12): mimic chains in S, units, located errors, and closing stopped by the
 //! joint limits.
 
-use nalgebra::Vector3;
+use nalgebra::{Matrix4, Vector3};
 use pgr::control::Control;
 use pgr::execution::{execute, Closing};
 use pgr::objects::{Object, Shape};
@@ -50,6 +50,28 @@ fn bad_input_names_the_element() {
     assert!(hand(TWO, &tips).unwrap_err().to_string().contains("link 'nope'"));
     let m = UrdfSpec { palm: "palm".into(), motors: Some(vec![MotorSpec { name: "m".into(), weights: vec![("j2".into(), 1.0)] }]), ..Default::default() };
     assert!(hand(TWO, &m).unwrap_err().to_string().contains("mimic joint"));
+}
+
+#[test]
+fn an_origin_given_replaces_the_urdfs_verbatim() {
+    // j1's origin: not rigid (y scaled by 1.01), at (5, 7, 0) mm; the 30 mm link j1 -> j2 is
+    // then M · Rz(q) · (30, 0, 0)
+    let m = Matrix4::new(1.0, 0.0, 0.0, 5.0, 0.0, 1.01, 0.0, 7.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 1.0);
+    let spec = |name: &str, m: Matrix4<f64>| UrdfSpec { palm: "palm".into(), origins: vec![(name.into(), m)], ..Default::default() };
+    let h = hand(TWO, &spec("j1", m)).unwrap().hand;
+    for q in [0.0, 0.4, 1.2] {
+        let (start, end) = h.finger_segments(0, &[q])[0];
+        assert_eq!(start, Vector3::new(5.0, 7.0, 0.0));
+        assert!((end - Vector3::new(5.0 + 30.0 * q.cos(), 7.0 + 1.01 * 30.0 * q.sin(), 0.0)).norm() < 1e-12, "{}", q);
+    }
+    let err = |name: &str, m: Matrix4<f64>| hand(TWO, &spec(name, m)).unwrap_err().to_string();
+    assert_eq!(err("j9", m), "joint 'j9': field 'origins': is not a joint of the URDF");
+    let mut bad = m;
+    bad[(1, 3)] = f64::NAN;
+    assert!(err("jt", bad).contains("joint 'jt': field 'origins': non-finite"));
+    bad = m;
+    bad[(3, 2)] = 1e-12;
+    assert!(err("j1", bad).contains("last row of its origin matrix is not 0 0 0 1"));
 }
 
 #[test]

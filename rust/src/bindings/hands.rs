@@ -8,7 +8,7 @@ use super::run::guarded;
 use crate::error::{FieldError, Input, Item};
 use crate::hand::{Fingers, Hand, Segment};
 use crate::urdf::{self, MotorSpec, UrdfHand, UrdfSpec};
-use nalgebra::Vector3;
+use nalgebra::{Matrix4, Vector3};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -23,7 +23,8 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 
 /// A URDF hand: `{"urdf": the URDF text, "palm": link, "tips": [links] (optional), "motors":
 /// [(name, [(leader joint, weight), ...]), ...] (optional), "fixed": [(joint, value), ...]
-/// (optional), "base": 4x4 (optional), "palm_origin": [x, y, z] (optional), "tables": [(joint,
+/// (optional), "base": 4x4 (optional), "origins": [(joint, 4x4 or 3x4 mm)] (optional, replacing
+/// the URDF's), "palm_origin": [x, y, z] (optional), "tables": [(joint,
 /// motor, k x 4 segments)] (optional), "wrist": bool (optional), "radius": mm (optional, every
 /// finger), "radii": [(tip link, mm)] (optional)}`
 pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
@@ -37,6 +38,17 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
         .map(|m| m.into_iter().map(|(name, weights)| MotorSpec { name, weights }).collect());
     let fixed = item(d, "fixed").map(|v| v.extract::<Vec<(String, f64)>>().map_err(|_| FieldError::new("fixed", "a list of (joint, value)"))).transpose()?.unwrap_or_default();
     let base = item(d, "base").map(|v| matrix4(&v, "base")).transpose()?;
+    let mut origins = Vec::new();
+    for (joint, m) in item(d, "origins").map(|v| v.extract::<Vec<(String, Bound<'_, PyAny>)>>().map_err(|_| FieldError::new("origins", "a list of (joint, matrix)"))).transpose()?.unwrap_or_default() {
+        let at = |e: FieldError| e.at(Item::Named("joint", joint.clone()));
+        let m = convert::matrix(&m, "origins").map_err(at)?;
+        let rows = match (m.rows, m.cols) {
+            (3, 4) => [&m.data[..], &[0.0, 0.0, 0.0, 1.0]].concat(),
+            (4, 4) => m.data,
+            (r, c) => return Err(at(FieldError::new("origins", format!("its origin matrix is {}x{}, expected 4x4 or 3x4", r, c)))),
+        };
+        origins.push((joint, Matrix4::from_row_slice(&rows)));
+    }
     let mut tables = Vec::new();
     for t in item(d, "tables").map(|v| v.extract::<Vec<(String, String, Bound<'_, PyAny>)>>().map_err(|_| FieldError::new("couplings", "a list of (joint, motor, segments)"))).transpose()?.unwrap_or_default() {
         let m = convert::matrix_cols(&t.2, "couplings", 4, "xmin, xmax, slope, b").map_err(|e| e.at(Item::Named("joint", t.0.clone())))?;
@@ -46,7 +58,7 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let wrist = item(d, "wrist").map(|v| v.extract::<bool>().map_err(|_| FieldError::new("wrist", "true or false"))).transpose()?.unwrap_or(false);
     let radius = item(d, "radius").map(|v| v.extract::<f64>().map_err(|_| FieldError::new("link_radius", "a number"))).transpose()?.unwrap_or(0.0);
     let radii = item(d, "radii").map(|v| v.extract::<Vec<(String, f64)>>().map_err(|_| FieldError::new("link_radius", "a list of (tip link, radius)"))).transpose()?.unwrap_or_default();
-    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, tables, wrist, radius, radii })?;
+    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, origins, tables, wrist, radius, radii })?;
     let p = three(d, "palm_origin", [0.0; 3])?;
     h.hand = h.hand.with_palm_origin(Vector3::from(p))?;
     Ok(h)
