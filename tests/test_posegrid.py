@@ -18,13 +18,21 @@ from pgr_cli.config import load_hand, load_posegrid_config
 from conftest import REPO
 
 VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
+VIZZY_URDF = REPO / "grasps" / "hands" / "vizzy_urdf.yaml"
 CUBE60 = REPO / "grasps" / "cube60.yaml"
 CUBE = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
 
 
 @pytest.fixture(scope="module")
-def hand():
-    return load_hand(VIZZY)
+def hand(request):
+    """The Vizzy hand: the DH file, or (parametrized by BOTH_FILES) a given hand file."""
+    return load_hand(getattr(request, "param", VIZZY))
+
+
+# The reference tests run through both files of the Vizzy hand (issue 12): the DH file and the
+# URDF plus its coupling tables and SPEC §7's base matrices (vizzy_urdf.yaml), at the same
+# tolerances.
+BOTH_FILES = pytest.mark.parametrize("hand", [VIZZY, VIZZY_URDF], ids=["dh", "urdf"], indirect=True)
 
 
 def _load(path: Path):
@@ -37,6 +45,7 @@ def _load(path: Path):
 ALPHA_TOL, POINT_TOL_MM, NORMAL_TOL = 5e-5, 1e-3, 1e-12
 
 
+@BOTH_FILES
 def test_reexecution_reproduces_all_reference_cube_grasps(data_dir: Path, hand) -> None:
     """The 60 cube grasps (`Cube*.mat`, `CubePos*.mat`; not the top-level CubePos.mat) come
     from the reference closing procedure: same (finger, link) set, α, positions and normals
@@ -89,6 +98,7 @@ GRID_REL, GRID_ZERO = 1e-5, 5e-5
 EXCLUDED = {(83, -9), (68, -1), (74, -1), (77, -1), (80, -1)}
 
 
+@BOTH_FILES
 def test_posegrid_reference_visible_pgr(data_dir: Path, hand) -> None:
     """BF PGR (``--compat syngrasp``) of every visible reference cell but EXCLUDED."""
     rows = _visible(data_dir)
@@ -102,6 +112,7 @@ def test_posegrid_reference_visible_pgr(data_dir: Path, hand) -> None:
     assert differ == EXCLUDED
 
 
+@BOTH_FILES
 def test_excluded_cells_have_the_thumb_on_a_side_face(data_dir: Path, hand) -> None:
     """The reason EXCLUDED gives, at each of its cells: the executed thumb tip (finger 1, link 3)
     has a side-face normal (no z component), PGR is ~0, the reference above 10."""
@@ -121,6 +132,7 @@ def test_excluded_cells_have_the_thumb_on_a_side_face(data_dir: Path, hand) -> N
         assert pgr < 1e-6 and rows[cell] > 10, (cell, pgr, rows[cell])
 
 
+@BOTH_FILES
 def test_headline_cells(hand) -> None:
     """SPEC §9 (the paper, 2 decimals): PGR 49.56 at (83, −5), 40.22 at (71, −5)."""
     grid = _pgr_only(hand, [(83.0, -5.0, 30.5), (71.0, -5.0, 30.5)])

@@ -227,31 +227,57 @@ def test_synergies_fixed_joints_and_base(tmp_path: Path) -> None:
 
 VIZZY_DH = REPO / "grasps" / "hands" / "vizzy.yaml"
 VIZZY_URDF = REPO / "grasps" / "hands" / "vizzy_urdf.yaml"
-# Vizzy as URDF (vizzy.urdf + its coupling tables) against the DH file. SPEC §7's base matrices
-# (4 decimals, as the reference's) are not rotations (R Rᵀ off I by up to 8.9e-5); a URDF origin
-# is rigid, so vizzy.urdf carries the nearest rotations: measured FK difference 3.7e-3 mm.
-VIZZY_FK_MM = 5e-3
+# Vizzy as URDF (vizzy.urdf + its coupling tables + SPEC §7's base matrices under `origins`)
+# against the DH file: the same model, posed through the tree path instead of the DH chains (the
+# same transforms multiplied in another order). Measured: forward kinematics 5.7e-14 mm over 2000
+# random motor triples; over the 60 executed reference cube grasps, points 1.4e-13 mm, J
+# 1.5e-13 (mm), α 6.9e-15, normals equal; BF PGR of the 28 visible grid cells 4.1e-11 relative.
+# Without `origins` (the URDF's rigid mounts, the nearest rotations) FK differs by 3.7e-3 mm.
+VIZZY_FK_MM, VIZZY_POINT_MM, VIZZY_ALPHA, VIZZY_PGR_REL = 1e-13, 5e-13, 1e-13, 1e-9
 
 
-def test_vizzy_as_urdf_has_the_dh_files_couplings_and_nearly_its_kinematics() -> None:
-    a, b = load_hand(VIZZY_DH), load_hand(VIZZY_URDF)
-    rng = np.random.default_rng(5)
-    for _ in range(20):
+def _fk_difference(a, b, n: int, seed: int = 5) -> float:
+    """Largest forward-kinematics difference (mm) of hands a and b at n random motor triples;
+    their q and S are equal bit for bit."""
+    rng, worst = np.random.default_rng(seed), 0.0
+    for _ in range(n):
         m = rng.uniform(0, 3.14, 3)
         ia, ib = _core.hand_info(a.core(), m), _core.hand_info(b.core(), m)
         np.testing.assert_array_equal(ia["joint_angles"], ib["joint_angles"])
         np.testing.assert_array_equal(ia["synergy"], ib["synergy"])
         for oa, ob in zip(ia["origins"], ib["origins"]):
-            assert np.abs(np.asarray(oa) - ob).max() < VIZZY_FK_MM
-    assert ib["joints"][0] == "wrist" and len(ib["joints"]) == 13
+            worst = max(worst, float(np.abs(np.asarray(oa) - ob).max()))
+    return worst
+
+
+def test_vizzy_as_urdf_is_the_dh_files_model(tmp_path: Path) -> None:
+    """vizzy_urdf.yaml's `origins` are the DH file's base matrices verbatim; with them its q and
+    S equal the DH file's and FK agrees to VIZZY_FK_MM, with the wrist as joint 0 of 13; without
+    them (vizzy.urdf's rigid mounts alone) FK is 3.7e-3 mm off."""
+    a, b = load_hand(VIZZY_DH), load_hand(VIZZY_URDF)
+    assert b.origins is not None and sorted(b.origins) == sorted(f"{f.name}_mount" for f in a.fingers or ())
+    for f in a.fingers or ():
+        assert b.origins[f"{f.name}_mount"] == f.base
+    assert _fk_difference(a, b, 200) < VIZZY_FK_MM
+    info = _core.hand_info(b.core())
+    assert info["joints"][0] == "wrist" and len(info["joints"]) == 13
+    # per finger 4 points compared: its 3 joints' origins and the tip (the DH file's last row, the URDF's fixed tip joint)
+    for oa, ob in zip(_core.hand_info(a.core())["origins"], info["origins"]):
+        assert len(oa) == len(ob) == 4
+    text = VIZZY_URDF.read_text()
+    rigid = re.sub(r"\norigins:\n(?:[ #].*\n)+", "\n", text)
+    (tmp_path / "vizzy.urdf").write_text((REPO / "grasps" / "hands" / "vizzy.urdf").read_text())
+    (tmp_path / "rigid.yaml").write_text(rigid)
+    c = load_hand(tmp_path / "rigid.yaml")
+    assert c.origins is None
+    assert 3e-3 < _fk_difference(a, c, 20) < 5e-3
 
 
 def test_vizzy_as_urdf_on_the_reference_cube_grasps_and_grid(data_dir: Path) -> None:
-    """The 60 reference cube grasps executed with both files: the same (finger, link) contacts
-    as the reference in all 60 and the same final motors as the DH file in 58 (in two, one
-    touch test flips with the 3.7e-3 mm difference and a motor ends one stop step apart); the
-    Jacobian (wrist column included) within 0.05 of the DH file's where the motors agree (measured 0.032 mm, J in mm);
-    BF PGR (compat) of the 28 visible grid cells within 0.5 % (measured 0.39 %)."""
+    """The 60 reference cube grasps executed with both files: in all 60 the same final motors
+    and the same contact labels (in order, and the reference's set), points and the Jacobian
+    (wrist column included) within VIZZY_POINT_MM, α within VIZZY_ALPHA, equal normals; BF PGR
+    (compat) of the 28 visible grid cells within VIZZY_PGR_REL relative."""
     import csv
 
     import scipy.io
@@ -266,22 +292,21 @@ def test_vizzy_as_urdf_on_the_reference_cube_grasps_and_grid(data_dir: Path) -> 
     a, b = load_hand(VIZZY_DH), load_hand(VIZZY_URDF)
     ra = _core.execute_grasps(a.core(), objects, a.closing_core())
     rb = _core.execute_grasps(b.core(), objects, b.closing_core())
+    assert len(ra) == len(rb) == 60
     assert all({(int(f), int(l)) for f, l in zip(r["finger"], r["link"])} == want for r, want in zip(rb, ref_labels))
-    same = [(x, y) for x, y in zip(ra, rb) if np.array_equal(x["motors"], y["motors"])]
-    assert len(same) == 58
-    worst = 0.0
-    for x, y in same:
-        ka = np.lexsort((x["link"], x["finger"]))
-        kb = np.lexsort((y["link"], y["finger"]))
-        ja = np.asarray(x["jacobian"]).reshape(len(ka), 3, -1)[ka]
-        jb = np.asarray(y["jacobian"]).reshape(len(kb), 3, -1)[kb]
-        worst = max(worst, float(np.abs(ja - jb).max()))
-    assert worst < 0.05, worst
+    assert [i for i, (x, y) in enumerate(zip(ra, rb)) if not np.array_equal(x["motors"], y["motors"])] == []
+    for x, y in zip(ra, rb):
+        assert x["finger"].tolist() == y["finger"].tolist() and x["link"].tolist() == y["link"].tolist()
+        np.testing.assert_array_equal(x["normals"], y["normals"])
+        np.testing.assert_allclose(y["alpha"], x["alpha"], rtol=0, atol=VIZZY_ALPHA)
+        for k in ("points", "jacobian"):
+            np.testing.assert_allclose(y[k], x[k], rtol=0, atol=VIZZY_POINT_MM, err_msg=k)
     with open(data_dir / "posegrid_reference_visible.csv") as f:
         centers = np.array([(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in csv.DictReader(f)])
     cube = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
     pa_, pb_ = (np.asarray(_core.posegrid(h.core(), cube, centers, h.closing_core(), {"psi": 1e9}, "bf", compat=True)["pgr"]) for h in (a, b))
-    assert np.all(np.abs(pa_ - pb_) <= 5e-3 * np.abs(pa_) + 1e-9)
+    assert len(pa_) == 28 and np.all(pa_ > 0)
+    assert np.all(np.abs(pa_ - pb_) <= VIZZY_PGR_REL * pa_), np.max(np.abs(pa_ - pb_) / pa_)
 
 
 def test_link_radius_grows_the_object_for_contact_detection(tmp_path: Path) -> None:

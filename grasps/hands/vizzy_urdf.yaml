@@ -7,6 +7,26 @@ palm: palm
 tips: [thumb_tip, index_tip, middle_tip, ring_tip]
 motors: [thumb, index, middle_ring]
 wrist: true
+# SPEC §7's per-finger base matrices verbatim (vizzy.yaml's): 4 decimals, so not exact rotations
+# (R Rᵀ is off I by up to 8.9e-5); a URDF origin is rigid (vizzy.urdf holds their nearest
+# rotations), so the hand file gives these joints' origins, replacing the URDF's.
+origins:
+  thumb_mount:  [[-0.2982, 0.0799, -0.9512, 17.5949],
+                 [0.9187, -0.2462, -0.3087, -54.2112],
+                 [-0.2588, -0.9659, 0.0, -4.5],
+                 [0, 0, 0, 1]]
+  index_mount:  [[-0.9885, 0.0, -0.1513, 121.4548],
+                 [0.1513, 0.0, -0.9885, -18.5950],
+                 [0.0, -1.0, -0.0, -4.5],
+                 [0, 0, 0, 1]]
+  middle_mount: [[-0.9966, -0.0, 0.0829, 126.2000],
+                 [-0.0829, 0.0, -0.9966, 10.5000],
+                 [-0.0, -1.0, -0.0, -4.5],
+                 [0, 0, 0, 1]]
+  ring_mount:   [[-0.9470, -0.0, 0.3213, 120.6651],
+                 [-0.3213, 0.0, -0.9470, 40.9395],
+                 [-0.0, -1.0, -0.0, -4.5],
+                 [0, 0, 0, 1]]
 couplings:
   thumb_j1: {motor: thumb, segments: [[0.000000, 1.810484, 0.579028, 0.275135], [1.810484, 3.141593, 0.294205, 0.752880]]}
   thumb_j2: {motor: thumb, segments: [[0.000000, 1.192873, 0.190406, 0.083243], [1.192873, 1.894231, 0.458570, -0.227541], [1.894231, 3.141593, 0.551197, -0.392337]]}
