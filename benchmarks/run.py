@@ -321,6 +321,9 @@ def summarise(rows: list[dict], extra: dict) -> str:
                             "by success: cell, P [95 % Wilson]", "same pose?"], extra["criteria"])))
 
     # 12. shipped examples: BF PGR in both frames
+    from urdf import COLUMNS as URDF_COLUMNS, TITLE as URDF_TITLE
+
+    sections.append((URDF_TITLE + " (wall-clock medians, runs interleaved)", table(URDF_COLUMNS, extra["urdf"])))
     sections.append(("Shipped examples (grasps/example.parquet): BF PGR, syngrasp index",
                      table(["grasp", "nc", "default frame", "--compat syngrasp"], extra["examples"])))
 
@@ -547,6 +550,11 @@ def main() -> None:
 
             for col, title in (("p_success", "success probability P(PGR ≥ PGR₀ − ψ)"), ("pgr_pose_var", "PGRPoseVar")):
                 heatmap(_pyplot(), grid, col, f"{title}, --compat {compat or 'none'}", "", str(FIGURES / f"cube60_{col}_{compat or 'none'}.png"))
+
+    # URDF hands: the Vizzy hand as URDF against its DH file (benchmarks/urdf.py)
+    from urdf import urdf_rows
+
+    extra["urdf"] = urdf_rows(3 if quick else 11)
 
     # the shipped examples: BF in both frames, and the whole pgr_cli.evaluate of the file
     examples = pq.read_table(EXAMPLES)

@@ -37,40 +37,53 @@ CUBE = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
 THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def median_seconds(call, repeat: int) -> float:
-    times = []
+def interleaved(calls, repeat: int) -> list[float]:
+    """Median seconds of each call, the calls run in turn ``repeat`` times (so that a load on
+    the machine hits them alike)."""
+    times: list[list[float]] = [[] for _ in calls]
     for _ in range(repeat):
-        start = time.perf_counter()
-        call()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+        for t, call in zip(times, calls):
+            start = time.perf_counter()
+            call()
+            t.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeat", type=int, default=5)
-    args = ap.parse_args()
+TITLE = "URDF hands: the Vizzy hand as URDF (vizzy_urdf.yaml) against its DH file (vizzy.yaml), the same 13 joints and grasps"
+COLUMNS = ["what", "DH", "URDF", "URDF / DH"]
+
+
+def urdf_rows(repeat: int = 5) -> list[list[str]]:
+    """The table's rows: loading a random 30-joint URDF hand; loading each Vizzy file; executing
+    the 56 poses of the cube60 grid and executing + BF PGR, per pose (medians, interleaved)."""
     dh, urdf = load_hand(HANDS / "vizzy.yaml"), load_hand(HANDS / "vizzy_urdf.yaml")
     centers = np.array([(x, y, 30.5) for y in range(-25, 4, 4) for x in range(65, 84, 3)], dtype=float)
     objects = [dict(CUBE, center=list(c)) for c in centers]
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         tree = hand_file(Path(tmp), random_tree(np.random.default_rng(0), 30))
-        rows.append(("load a 30-joint URDF hand (ms)", None, 1e3 * median_seconds(lambda: load_hand(tree), args.repeat)))
-    rows.append(("load the hand file (ms)", 1e3 * median_seconds(lambda: load_hand(HANDS / "vizzy.yaml"), args.repeat),
-                 1e3 * median_seconds(lambda: load_hand(HANDS / "vizzy_urdf.yaml"), args.repeat)))
+        rows.append(("load a 30-joint URDF hand (ms)", None, 1e3 * interleaved([lambda: load_hand(tree)], repeat)[0]))
+    a, b = interleaved([lambda: load_hand(HANDS / "vizzy.yaml"), lambda: load_hand(HANDS / "vizzy_urdf.yaml")], repeat)
+    rows.append(("load the hand file (ms)", 1e3 * a, 1e3 * b))
     for label, call in (
-        (f"execute {len(objects)} cube poses (ms per pose)",
+        (f"execute {len(objects)} cube poses (ms per pose, {THREADS} threads)",
          lambda h: _core.execute_grasps(h.core(), objects, h.closing_core(), threads=THREADS)),
-        (f"execute + BF PGR, {len(centers)} poses (ms per pose)",
+        (f"execute + BF PGR, {len(centers)} poses (ms per pose, {THREADS} threads)",
          lambda h: _core.posegrid(h.core(), CUBE, centers, h.closing_core(), {"psi": 1e9}, "bf", compat=True, threads=THREADS)),
     ):
-        rows.append((label, *(1e3 * median_seconds(lambda h=h: call(h), args.repeat) / len(centers) for h in (dh, urdf))))
-    print(f"| URDF hands ({THREADS} threads, median of {args.repeat}) | DH (vizzy.yaml) | URDF (vizzy_urdf.yaml) | URDF / DH |")
-    print("|---|---|---|---|")
-    for label, a, b in rows:
-        ratio = f"{b / a:.2f}" if a else "—"
-        print(f"| {label} | {'—' if a is None else f'{a:.3g}'} | {b:.3g} | {ratio} |")
+        a, b = interleaved([lambda: call(dh), lambda: call(urdf)], repeat)
+        rows.append((label, 1e3 * a / len(centers), 1e3 * b / len(centers)))
+    return [[label, "—" if a is None else f"{a:.3g}", f"{b:.3g}", f"{b / a:.2f}" if a else "—"] for label, a, b in rows]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=5)
+    args = ap.parse_args()
+    print(f"| {' | '.join(COLUMNS)} |")
+    print("|" + "---|" * len(COLUMNS))
+    for row in urdf_rows(args.repeat):
+        print(f"| {' | '.join(row)} |")
 
 
 if __name__ == "__main__":

@@ -272,7 +272,7 @@ impl Hand {
     pub fn finger_segments(&self, f: usize, m: &[f64]) -> Vec<(Vector3<f64>, Vector3<f64>)> {
         match &self.fingers {
             Fingers::Dh(_) => self.finger_at(f, m).origins().windows(2).map(|w| (w[0], w[1])).collect(),
-            Fingers::Tree(t) => t.tree.pose(&t.chains[f], &t.angles(m)).segments().map(|(a, b)| (*a, *b)).collect(),
+            Fingers::Tree(t) => t.tree.pose_by(&t.chains[f], |c| t.coupling[c].angle(m)).segments().map(|(a, b)| (*a, *b)).collect(),
         }
     }
 

@@ -1,144 +1,10 @@
-//! Kinematics of a hand (SPEC §2): standard Denavit–Hartenberg chains (the reference hands),
-//! points on links and the translational hand Jacobian with the virtual wrist joint; and
-//! origin/axis trees (URDF hands, issue 12): link frames, finger chains posed at joint values
-//! and their Jacobian (one column per movable joint, no wrist).
+//! Origin/axis trees (URDF hands, issue 12): link frames, finger chains posed at joint values
+//! and their Jacobian (one column per movable joint; SPEC §2's virtual wrist only on request).
 
+use super::origin;
 use crate::error::{FieldError, Item};
 use crate::grasp::Array2;
 use nalgebra::{Matrix4, Rotation3, Translation3, Unit, Vector3};
-
-/// One finger: its base transform and DH rows `(alpha, a, theta, d)` at the current pose.
-#[derive(Clone, Debug)]
-pub struct Finger {
-    pub base: Matrix4<f64>,
-    pub dh: Vec<[f64; 4]>,
-}
-
-/// The standard DH matrix of SPEC §2.
-pub fn dh_matrix(alpha: f64, a: f64, theta: f64, d: f64) -> Matrix4<f64> {
-    let (sa, ca) = alpha.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    Matrix4::new(
-        ct, -st * ca, st * sa, a * ct, //
-        st, ct * ca, -ct * sa, a * st, //
-        0.0, sa, ca, d, //
-        0.0, 0.0, 0.0, 1.0,
-    )
-}
-
-impl Finger {
-    /// Frames 0..=n: frame 0 is the base, frame k = base · DH_1 ··· DH_k.
-    pub fn frames(&self) -> Vec<Matrix4<f64>> {
-        let mut out = Vec::with_capacity(self.dh.len() + 1);
-        let mut t = self.base;
-        out.push(t);
-        for r in &self.dh {
-            t *= dh_matrix(r[0], r[1], r[2], r[3]);
-            out.push(t);
-        }
-        out
-    }
-
-    /// Origins of frames 0..=n (the joint origins and the fingertip).
-    pub fn origins(&self) -> Vec<Vector3<f64>> {
-        self.frames().iter().map(origin).collect()
-    }
-}
-
-pub fn origin(t: &Matrix4<f64>) -> Vector3<f64> {
-    Vector3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)])
-}
-
-pub fn z_axis(t: &Matrix4<f64>) -> Vector3<f64> {
-    Vector3::new(t[(0, 2)], t[(1, 2)], t[(2, 2)])
-}
-
-fn finger_of(fingers: &[Finger], f: i64, i: usize) -> Result<&Finger, FieldError> {
-    if f < 1 || f as usize > fingers.len() {
-        return Err(FieldError::new(
-            "finger",
-            format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, f, fingers.len()),
-        ));
-    }
-    Ok(&fingers[f as usize - 1])
-}
-
-/// The point at fraction `alpha` of link `link` (1-based) of finger `finger` (1-based): the
-/// segment from the origin of frame `link - 1` to the origin of frame `link`.
-pub fn link_point(fingers: &[Finger], finger: i64, link: i64, alpha: f64, i: usize) -> Result<Vector3<f64>, FieldError> {
-    let fg = finger_of(fingers, finger, i)?;
-    if link < 1 || link as usize > fg.dh.len() {
-        return Err(FieldError::new(
-            "link",
-            format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, link, finger, fg.dh.len()),
-        ));
-    }
-    let o = fg.origins();
-    let l = link as usize;
-    Ok(o[l - 1] + alpha * (o[l] - o[l - 1]))
-}
-
-/// Translational Jacobian (3nc x nq) by the SynGrasp "V2" rule of SPEC §2.
-///
-/// `joint_finger[j]` is the finger of joint j (0 = the virtual wrist rotating about world z
-/// through the origin), `joint_index[j]` its 1-based index in the finger. Every contact gets
-/// the wrist column `z × p`; a contact on link l of finger f also gets, for each joint k <= l
-/// of f, `z_k × (p - o_k)` with `z_k`, `o_k` the axis and origin of frame k - 1. Link 0 is the
-/// palm (wrist column only).
-pub fn hand_jacobian(
-    fingers: &[Finger],
-    joint_finger: &[i64],
-    joint_index: &[i64],
-    points: &[Vector3<f64>],
-    finger: &[i64],
-    link: &[i64],
-) -> Result<Array2, FieldError> {
-    let nq = joint_finger.len();
-    let nc = points.len();
-    if nq > crate::grasp::MAX_JOINTS {
-        return Err(FieldError::new("joint_finger", format!("{} joints; at most {} are supported", nq, crate::grasp::MAX_JOINTS)));
-    }
-    if joint_index.len() != nq {
-        return Err(FieldError::new("joint_index", "length differs from joint_finger"));
-    }
-    if finger.len() != nc || link.len() != nc {
-        return Err(FieldError::new("finger", "finger and link labels need one entry per contact"));
-    }
-    let frames: Vec<Vec<Matrix4<f64>>> = fingers.iter().map(Finger::frames).collect();
-    let zw = Vector3::new(0.0, 0.0, 1.0);
-    let mut jac = Array2::new(vec![0.0; 3 * nc * nq], 3 * nc, nq);
-    for (i, p) in points.iter().enumerate() {
-        let mut put = |col: usize, v: Vector3<f64>| {
-            for r in 0..3 {
-                jac.data[(3 * i + r) * nq + col] = v[r];
-            }
-        };
-        let l = link[i];
-        if l < 0 {
-            return Err(FieldError::new("link", format!("contact {} has link {} (< 0)", i + 1, l)));
-        }
-        if l > 0 {
-            let fg = finger_of(fingers, finger[i], i)?;
-            if l as usize > fg.dh.len() {
-                return Err(FieldError::new(
-                    "link",
-                    format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, l, finger[i], fg.dh.len()),
-                ));
-            }
-        }
-        for j in 0..nq {
-            let jf = joint_finger[j];
-            let k = joint_index[j];
-            if jf == 0 {
-                put(j, zw.cross(p));
-            } else if l > 0 && jf == finger[i] && k >= 1 && k <= l {
-                let t = &frames[jf as usize - 1][k as usize - 1];
-                put(j, z_axis(t).cross(&(p - origin(t))));
-            }
-        }
-    }
-    Ok(jac)
-}
 
 /// How an origin/axis joint moves: revolute and continuous joints rotate about the axis,
 /// prismatic joints slide along it (the joint value in rad or mm).
@@ -226,6 +92,12 @@ impl Tree {
 
     /// `chain` posed at joint values `q` (by column).
     pub fn pose(&self, chain: &Chain, q: &[f64]) -> PosedChain {
+        self.pose_by(chain, |c| q[c])
+    }
+
+    /// `chain` posed with the value of the joint of column c given by `value(c)`, asked only
+    /// for the chain's own joints.
+    pub fn pose_by(&self, chain: &Chain, value: impl Fn(usize) -> f64) -> PosedChain {
         let n = chain.path.len();
         let mut p = PosedChain { points: Vec::with_capacity(n + 1), ends: Vec::with_capacity(n), axes: Vec::with_capacity(n), motions: Vec::with_capacity(n), columns: Vec::with_capacity(n) };
         // the frame as rotation and origin: half the work of 4x4 products
@@ -233,16 +105,24 @@ impl Tree {
         let mut o = origin(&self.base);
         for &k in &chain.path {
             let j = &self.joints[k];
-            o += r * j.origin.fixed_view::<3, 1>(0, 3);
-            r *= j.origin.fixed_view::<3, 3>(0, 0);
+            // an origin without translation or rotation (common: DH rows, joints at their
+            // link's origin) changes nothing; skipping its products changes no bit
+            let (shift, turn) = (j.origin.fixed_view::<3, 1>(0, 3), j.origin.fixed_view::<3, 3>(0, 0));
+            if shift != Vector3::zeros() {
+                o += r * shift;
+            }
+            if turn != nalgebra::Matrix3::identity() {
+                r *= turn;
+            }
             if let (Some(m), Some(c)) = (j.motion, j.column) {
                 if !p.points.is_empty() {
                     p.ends.push(o);
                 }
                 let axis = r * j.axis;
                 match m {
-                    Motion::Revolute => r *= Rotation3::from_axis_angle(&Unit::new_unchecked(j.axis), q[c]).matrix(),
-                    Motion::Prismatic => o += axis * q[c],
+                    Motion::Revolute if j.axis == Vector3::z() => rotate_about_z(&mut r, value(c)),
+                    Motion::Revolute => r *= Rotation3::from_axis_angle(&Unit::new_unchecked(j.axis), value(c)).matrix(),
+                    Motion::Prismatic => o += axis * value(c),
                 }
                 p.points.push(o);
                 p.axes.push(axis);
@@ -253,6 +133,19 @@ impl Tree {
         p.points.push(o);
         p.ends.push(o);
         p
+    }
+}
+
+/// `r ← r · Rz(q)`: the product with the rotation about z written out. Its entries are those of
+/// the full product with `Rotation3::from_axis_angle(z, q)` bit for bit (that matrix is exactly
+/// [[c, −s, 0], [s, c, 0], [0, 0, 1]], and the terms dropped here add zeros).
+#[inline]
+fn rotate_about_z(r: &mut nalgebra::Matrix3<f64>, q: f64) {
+    let (s, c) = q.sin_cos();
+    for i in 0..3 {
+        let (a, b) = (r[(i, 0)], r[(i, 1)]);
+        r[(i, 0)] = a * c + b * s;
+        r[(i, 1)] = a * -s + b * c;
     }
 }
 
@@ -323,29 +216,6 @@ pub fn chain_jacobian(chains: &[PosedChain], nq: usize, wrist: bool, points: &[V
 mod tests {
     use super::*;
 
-    #[test]
-    fn jacobian_matches_finite_differences_of_link_points() {
-        let base = Matrix4::new(0.0, -1.0, 0.0, 10.0, 1.0, 0.0, 0.0, 5.0, 0.0, 0.0, 1.0, -3.0, 0.0, 0.0, 0.0, 1.0);
-        let q = [0.3, 0.7, -0.4];
-        let mk = |q: [f64; 3]| Finger {
-            base,
-            dh: vec![[1.2, 20.0, q[0], 1.0], [0.0, 30.0, q[1], 0.0], [0.3, 25.0, q[2], 2.0]],
-        };
-        let f = mk(q);
-        let p = link_point(std::slice::from_ref(&f), 1, 3, 0.6, 0).unwrap();
-        let jac = hand_jacobian(&[f], &[1, 1, 1], &[1, 2, 3], &[p], &[1], &[3]).unwrap();
-        for k in 0..3 {
-            let h = 1e-6;
-            let mut qp = q;
-            qp[k] += h;
-            let pp = link_point(&[mk(qp)], 1, 3, 0.6, 0).unwrap();
-            let d = (pp - p) / h;
-            for r in 0..3 {
-                assert!((d[r] - jac.at(r, k)).abs() < 1e-4, "joint {} row {}", k, r);
-            }
-        }
-    }
-
     /// A three-joint tree finger (revolute, prismatic, revolute about skew axes) and a fixed tip.
     fn tree() -> (Tree, Chain) {
         let m = |x: f64, y: f64, z: f64, r: f64| {
@@ -389,6 +259,23 @@ mod tests {
                     assert!((d[r] - jac.at(r, k)).abs() < 1e-4, "link {} joint {} row {}: {} vs {}", link, k, r, d[r], jac.at(r, k));
                 }
             }
+        }
+    }
+
+    #[test]
+    fn rotate_about_z_is_the_full_product_bit_for_bit() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 8.0 - 4.0
+        };
+        for _ in 0..2000 {
+            let r0 = nalgebra::Matrix3::from_fn(|_, _| next());
+            let q = next();
+            let full = r0 * Rotation3::from_axis_angle(&Vector3::z_axis(), q).matrix();
+            let mut fast = r0;
+            rotate_about_z(&mut fast, q);
+            assert_eq!(fast, full, "q = {}", q);
         }
     }
 }
