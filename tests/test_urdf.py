@@ -201,8 +201,12 @@ def test_hand_show_prints_the_chains_s_and_tips_and_draws_the_hand(tmp_path: Pat
     tip = info["origins"][0][-1]
     assert f"tip of finger 1 f1_tip: ({tip[0]:.3f}, {tip[1]:.3f}, {tip[2]:.3f}) mm" in lines
     assert (tmp_path / "hand.png").stat().st_size > 10_000
+    assert not any(line.startswith("origins from the hand file") for line in lines)
     code, out, err = pgr("hand", "show", REPO / "grasps" / "hands" / "vizzy.yaml")
     assert code == 0 and "hand vizzy (DH chains): 4 fingers, 13 joints, 3 motors" in out, err
+    code, out, err = pgr("hand", "show", VIZZY_URDF)
+    assert code == 0, err
+    assert "origins from the hand file (verbatim, replacing the URDF's xyz/rpy): thumb_mount, index_mount, middle_mount, ring_mount" in out.splitlines()
 
 
 def test_synergies_fixed_joints_and_base(tmp_path: Path) -> None:

@@ -197,6 +197,8 @@ def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[s
            "motors: " + ", ".join(f"{n} = {m:g}" for n, m in zip(names, motors))]
     if not info["within_limits"]:
         out.append("warning: a joint is outside its limits at these motor values")
+    if getattr(hand, "origins", None):
+        out.append("origins from the hand file (verbatim, replacing the URDF's xyz/rpy): " + ", ".join(hand.origins))
 
     def label(j: int) -> str:
         mimic = info["mimic"][j]
