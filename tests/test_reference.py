@@ -134,8 +134,13 @@ def test_bf_is_the_maximum_over_single_combinations(name, grasp_dicts, compat_re
 # prints 9 significant digits (<= 5e-9 relative). Measured worst relative agreement over all 486
 # admissible values of each column: syngrasp_compat 9.6e-8, syngrasp_normal 1.3e-8 (both at
 # values ~1e-12, where the minimum sits on the barrier's quadratic branch; 4.0e-9 for every value
-# >= 1e-9), margin_normal 4.1e-9. No value is 0, so no absolute floor.
-VECTOR_REL = {"syngrasp_compat": 2e-7, "syngrasp_normal": 5e-8, "margin_normal": 1e-8}
+# >= 1e-9), margin_normal 1.21e-8. The margin column is itself good to about 1.4e-8: at
+# CubePos2_1 131313 it prints -0.110867132, while Clarabel at tolerances 1e-12 gives
+# -0.1108671304335 and the program's settings (tolerances 1e-8, no equilibration, issue 15)
+# -0.1108671306586 (2.2e-10 from it); with Clarabel's default equilibration the program agreed
+# with the table to 4.1e-9 only by being 1.5e-9 off the same way. No value is 0, so no absolute
+# floor.
+VECTOR_REL = {"syngrasp_compat": 2e-7, "syngrasp_normal": 5e-8, "margin_normal": 2e-8}
 
 
 def test_combination_vectors(grasp_dicts, data_file):

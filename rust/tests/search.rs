@@ -393,7 +393,7 @@ fn the_margin_is_the_smallest_constraint_margin() {
                     }
                     smallest = margins.into_iter().fold(smallest, f64::min);
                 }
-                match margin::solve(&g, &map, &Default::default()) {
+                match margin::solve(&g, &map, &Default::default(), None) {
                     Quality::Value(t) if map.r == 0 => {
                         assert!((t - smallest).abs() <= 1e-6 * (1.0 + smallest.abs()), "{:?}: {} vs {}", cur.states(), t, smallest);
                         exact += 1;
@@ -411,6 +411,44 @@ fn the_margin_is_the_smallest_constraint_margin() {
         }
     }
     assert!(bounded > 100, "{} exact, {} bounded", exact, bounded);
+}
+
+/// A Clarabel solver reused for a problem of the same shape (the margin objective's cache)
+/// answers as a new one does, bit for bit, whatever it solved before: every combination of a
+/// six-contact grasp, in both frames, solved through one cache (in BF order and in reverse)
+/// and each with a solver of its own.
+#[test]
+fn a_reused_clarabel_solver_answers_as_a_new_one() {
+    use pgr::grasp::{Grasp, GraspParts};
+    use pgr::objective::conic::SolverCache;
+    use pgr::objective::{margin, Quality};
+    use pgr::quasistatic::{Forces, Workspace};
+    let g = Grasp::new(GraspParts { wrench: Some(vec![0.5, -1.0, -5.0, 20.0, -10.0, 5.0]), ..vizzy_parts(&SIX) }).unwrap().0;
+    let bits = |q: Quality| match q {
+        Quality::Value(t) => Some(t.to_bits()),
+        Quality::Failed => None,
+    };
+    let mut compared = 0;
+    for frame in StateTwoFrame::ALL {
+        let terms = GraspTerms::new(&g, frame);
+        let mut ws = Workspace::new(&terms);
+        let set = CombinationSet::bf(6);
+        let order: Vec<u64> = (0..set.count()).chain((0..set.count()).rev()).collect();
+        let mut cache = SolverCache::new();
+        for &i in &order {
+            let cur = set.cursor(i);
+            if ws.forces(&terms, cur.states()) != Forces::Ready {
+                continue;
+            }
+            let map = ws.force_map();
+            let fresh = margin::solve(&g, &map, &Default::default(), None);
+            let reused = margin::solve(&g, &map, &Default::default(), Some(&mut cache));
+            assert_eq!(bits(reused), bits(fresh), "{:?}", cur.states());
+            compared += 1;
+        }
+        assert!(!cache.is_empty() && cache.len() < 30, "{} shapes", cache.len());
+    }
+    assert!(compared > 1000, "{}", compared);
 }
 
 /// The search of `set` split at `cuts` (range ends), each range searched apart (in its own

@@ -12,8 +12,16 @@ use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::Vector3;
 
-/// Clarabel's settings for these problems (a few tens of rows). The values are Clarabel's
-/// defaults, named here so that every tolerance the results depend on is visible and tested.
+/// Clarabel's settings for these problems (a few tens of rows, at most nz + 1 variables). The
+/// tolerances are Clarabel's defaults, named here so that every tolerance the results depend on
+/// is visible and tested. Three of Clarabel's options differ from its defaults (issue 15), all
+/// for speed on problems this small and this well scaled (forces in newtons, E with
+/// orthonormal columns): no equilibration (the Ruiz scaling iterations cost more than these
+/// problems need, and an equilibrated solver could not be reused: its scaling would be the
+/// first problem's), no iterative refinement of the KKT solves (a few tens of rows factor
+/// accurately), no presolve (it only drops rows with infinite bounds, which these problems do
+/// not have, and it forbids data updates). With them the margin values move by at most
+/// 2.3e-8 relative on the 132 Vizzy grasps and no status changes (docs: README, issue 15).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConicSettings {
     /// interior-point iterations before `MaxIterations`
@@ -65,8 +73,50 @@ impl ConicSettings {
             tol_infeas_rel: self.tol_infeas_rel,
             tol_ktratio: self.tol_ktratio,
             verbose: false,
+            equilibrate_enable: false,
+            iterative_refinement_enable: false,
+            presolve_enable: false,
+            input_sparse_dropzeros: false,
             ..DefaultSettings::default()
         }
+    }
+}
+
+/// Per-thread Clarabel solvers kept by problem shape, so that a combination of a shape met
+/// before updates the data of a solver already set up (no allocation, no symbolic
+/// factorisation) instead of building one. A shape is the caller's key plus the constraint
+/// matrix's sparsity pattern and cones (checked, so a key that does not determine them only
+/// costs a rebuild). Clarabel's `solve` starts from its own initial point each time and, with
+/// the settings above, depends only on the data: a reused solver's answer is a new one's, bit
+/// for bit (tested), so results do not depend on which combinations a thread met before.
+#[derive(Default)]
+pub struct SolverCache {
+    entries: Vec<CachedSolver>,
+}
+
+struct CachedSolver {
+    key: u64,
+    cones: Vec<SupportedConeT<f64>>,
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+    solver: DefaultSolver<f64>,
+}
+
+/// Shapes kept per thread at most (the oldest goes first).
+const CACHE_SHAPES: usize = 64;
+
+impl SolverCache {
+    pub fn new() -> Self {
+        SolverCache::default()
+    }
+
+    /// The number of solvers held.
+    pub fn len(&self) -> usize {
+        self.entries.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
     }
 }
 
@@ -82,18 +132,25 @@ pub struct ConicSolution {
     pub x: Option<Vec<f64>>,
 }
 
-/// Rows of `b - A x ∈ K` under construction, as triplets.
+/// Rows of `b - A x ∈ K` under construction, as triplets. Zero coefficients are left out,
+/// unless the rows are [`Rows::dense`] (a sparsity pattern that depends on the problem's shape
+/// only, so that a [`SolverCache`] can reuse a solver).
 #[derive(Default)]
 pub struct Rows {
     ri: Vec<usize>,
     ci: Vec<usize>,
     v: Vec<f64>,
     b: Vec<f64>,
+    keep_zeros: bool,
 }
 
 impl Rows {
     pub fn new() -> Self {
         Rows::default()
+    }
+    /// Rows that keep every coefficient put, zeros included.
+    pub fn dense() -> Self {
+        Rows { keep_zeros: true, ..Rows::default() }
     }
     /// Start a row with constant `b`; returns its index.
     pub fn row(&mut self, b: f64) -> usize {
@@ -101,7 +158,7 @@ impl Rows {
         self.b.len() - 1
     }
     pub fn put(&mut self, row: usize, col: usize, a: f64) {
-        if a != 0.0 {
+        if a != 0.0 || self.keep_zeros {
             self.ri.push(row);
             self.ci.push(col);
             self.v.push(a);
@@ -129,12 +186,42 @@ pub fn dir_offset(map: &ForceMap<'_>, row: usize, w: Vector3<f64>) -> f64 {
 
 /// Minimise `qᵀx` subject to `b − A x ∈ K` (the rows) with `n` variables.
 pub fn solve(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>], settings: &ConicSettings) -> ConicSolution {
+    solve_with(n, q, rows, cones, settings, None)
+}
+
+/// [`solve`], reusing a solver of `cache` set up for a problem of the same shape (`key`, the
+/// pattern and the cones) when there is one, and keeping this one's otherwise.
+pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>], settings: &ConicSettings, cache: Option<(&mut SolverCache, u64)>) -> ConicSolution {
     let m = rows.b.len();
     let a = CscMatrix::new_from_triplets(m, n, rows.ri, rows.ci, rows.v);
+    let Some((cache, key)) = cache else {
+        let p = CscMatrix::<f64>::zeros((n, n));
+        let Ok(mut solver) = DefaultSolver::new(&p, q, &a, &rows.b, cones, settings.clarabel()) else {
+            return ConicSolution { status: SolverStatus::Unsolved, x: None };
+        };
+        return run(&mut solver);
+    };
+    let hit = cache.entries.iter().position(|e| e.key == key && e.colptr == a.colptr && e.rowval == a.rowval && e.cones == cones);
+    if let Some(i) = hit {
+        let e = &mut cache.entries[i];
+        if e.solver.update_A(&a).is_ok() && e.solver.update_b(&rows.b).is_ok() && e.solver.update_q(&q.to_vec()).is_ok() {
+            return run(&mut e.solver);
+        }
+        cache.entries.remove(i);
+    }
     let p = CscMatrix::<f64>::zeros((n, n));
     let Ok(mut solver) = DefaultSolver::new(&p, q, &a, &rows.b, cones, settings.clarabel()) else {
         return ConicSolution { status: SolverStatus::Unsolved, x: None };
     };
+    let out = run(&mut solver);
+    if cache.entries.len() == CACHE_SHAPES {
+        cache.entries.remove(0);
+    }
+    cache.entries.push(CachedSolver { key, cones: cones.to_vec(), colptr: a.colptr, rowval: a.rowval, solver });
+    out
+}
+
+fn run(solver: &mut DefaultSolver<f64>) -> ConicSolution {
     solver.solve();
     let status = solver.solution.status;
     let x = is_solution(status).then(|| solver.solution.x.clone());

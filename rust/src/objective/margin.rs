@@ -4,22 +4,29 @@
 //! violating the constraints; `t* > 0` means a strictly feasible force distribution exists. A
 //! solve whose status is not `Solved` is a failure ([`crate::objective::conic`]).
 
-use super::conic::{self, dir_coef, dir_offset, tangents, ConicSettings, Rows};
+use super::conic::{self, dir_coef, dir_offset, tangents, ConicSettings, Rows, SolverCache};
 use super::quality::Quality;
 use crate::grasp::Grasp;
 use crate::quasistatic::ForceMap;
 use clarabel::solver::SupportedConeT;
 
-/// The margin index `t*` of a combination (SPEC §4b).
-pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings) -> Quality {
+/// The margin index `t*` of a combination (SPEC §4b). The rows are laid out by shape (the
+/// linear rows of the state-1 contacts, those of the state-2 contacts, then the cones of the
+/// state-1 contacts; every coefficient kept, zeros too), so that with a `cache` every
+/// combination with the same numbers of state-1 and state-2 contacts and the same r reuses
+/// one Clarabel solver.
+pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings, cache: Option<&mut SolverCache>) -> Quality {
     let r = map.r;
     let n = r + 1; // (y, t)
     let t = r;
     let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
-    let mut rows = Rows::new();
+    let mut rows = Rows::dense();
     let mut n_nonneg = 0;
-    // linear rows first
-    for kc in map.kept {
+    let n1 = map.kept.iter().filter(|k| k.state == 1).count();
+    let key = ((n1 as u64) << 42) | (((map.kept.len() - n1) as u64) << 21) | r as u64;
+    // linear rows first: state 1, then state 2
+    let ordered = map.kept.iter().filter(|k| k.state == 1).chain(map.kept.iter().filter(|k| k.state != 1));
+    for kc in ordered {
         if kc.state == 1 {
             let nrm = grasp.normals[kc.contact];
             let row = rows.affine(dir_offset(map, kc.row, nrm) - grasp.fmin, dir_coef(map, kc.row, nrm));
@@ -54,7 +61,7 @@ pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings) -> Qua
     }
     let mut q = vec![0.0; n];
     q[t] = -1.0;
-    match conic::solve(n, &q, rows, &cones, settings).x {
+    match conic::solve_with(n, &q, rows, &cones, settings, cache.map(|c| (c, key))).x {
         Some(x) if x[t].is_finite() => Quality::Value(x[t]),
         _ => Quality::Failed,
     }

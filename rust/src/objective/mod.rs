@@ -73,11 +73,13 @@ impl Solver {
 /// Per-thread scratch space of the objectives (sized for the grasp, reused).
 pub struct ObjectiveWorkspace {
     pub newton: NewtonWorkspace,
+    /// Clarabel solvers of the margin objective by problem shape
+    pub conic: conic::SolverCache,
 }
 
 impl ObjectiveWorkspace {
     pub fn new(grasp: &Grasp) -> Self {
-        ObjectiveWorkspace { newton: NewtonWorkspace::new(grasp.nz) }
+        ObjectiveWorkspace { newton: NewtonWorkspace::new(grasp.nz), conic: conic::SolverCache::new() }
     }
     /// Resize for a grasp with `nz` synergies (allocates only when it grows).
     pub fn fit(&mut self, grasp: &Grasp) {
@@ -94,6 +96,6 @@ pub fn quality(grasp: &Grasp, map: &ForceMap<'_>, objective: Objective, solver: 
             Solver::Newton => syngrasp::newton(grasp, map, &mut ws.newton, &st.newton),
             Solver::Clarabel => syngrasp::conic(grasp, map, &mut ws.newton, st),
         },
-        Objective::Margin => margin::solve(grasp, map, &st.conic),
+        Objective::Margin => margin::solve(grasp, map, &st.conic, Some(&mut ws.conic)),
     }
 }
