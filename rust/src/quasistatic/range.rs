@@ -9,21 +9,30 @@ use nalgebra::Matrix6;
 /// reference data singular combinations give ≤ 1e-15 and the worst-conditioned admissible
 /// ones ~1e-7.
 pub const RANK_TOL: f64 = 1e-12;
+/// A row of `Gc` whose square norm (a diagonal entry of `A`) is at most this fraction of the
+/// largest is rounding noise, and `Gc` is rank-deficient: a row that is zero in exact arithmetic
+/// (say the torque rows when every kept direction passes through the object centre) comes out
+/// ~1e-16 of the others, ~1e-32 in A, which the unit-diagonal scaling of the rank test would
+/// blow up to a unit row. A real row is far above: the worst-conditioned admissible
+/// combinations of the reference data are ~1e-7 after scaling.
+pub const NOISE_ROW_TOL: f64 = 1e-24;
 /// Internal-force directions are kept above this fraction of `||Kc Jc X S Y||_F` (SPEC §3.5).
 pub const FORCE_RANK_TOL: f64 = 1e-9;
 
 /// Cholesky factor of the 6x6 `A`; None when `Gc` is not of rank 6.
 ///
-/// The test is scale-free: with D = diag(A), the unit-diagonal `S = D^-½ A D^-½` must have
+/// A row of `Gc` that is rounding noise ([`NOISE_ROW_TOL`]) makes it rank-deficient. Otherwise
+/// the test is scale-free: with D = diag(A), the unit-diagonal `S = D^-½ A D^-½` must have
 /// its smallest eigenvalue above [`RANK_TOL`] (estimated by three steps of inverse iteration
 /// on the Cholesky factor of S, which can only overestimate λ_min, by a factor the steps
 /// make negligible next to the ~1e-16 of a singular S). `L_A = D^½ L_S`.
 #[inline]
 pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
     let mut d = [0.0; 6];
+    let largest = (0..6).map(|i| a[(i, i)]).fold(0.0, f64::max);
     for i in 0..6 {
         let aii = a[(i, i)];
-        if !(aii > 0.0) || !aii.is_finite() {
+        if !(aii > NOISE_ROW_TOL * largest) || !aii.is_finite() {
             return None;
         }
         d[i] = aii.sqrt();
