@@ -6,7 +6,7 @@ mod common;
 use common::{six_contacts, vizzy_grasp, vizzy_parts};
 use pgr::control::Control;
 use pgr::objective::conic::{is_solution, ConicSettings};
-use pgr::objective::syngrasp::MinimiserSettings;
+use pgr::objective::syngrasp::{MinimiserSettings, NewtonSettings};
 use pgr::objective::{Objective, Solver};
 use pgr::quasistatic::{GraspTerms, StateTwoFrame};
 use pgr::score::{pcr, Scorer};
@@ -144,6 +144,60 @@ fn conic_settings_are_clarabels_defaults() {
     assert!(MinimiserSettings::default().validate().is_ok());
     let bad = ConicSettings { tol_feas: 0.0, ..ConicSettings::default() };
     assert!(bad.validate().is_err());
+}
+
+/// Every rule of the minimisers' settings at its boundary: Newton's tolerances in the open
+/// (0, 1), its counts at least 1, its ridge growth finite and above 1; Clarabel's iteration
+/// limit at least 1 and its tolerances finite and positive; `MinimiserSettings` refuses either.
+#[test]
+fn minimiser_settings_are_checked_rule_by_rule() {
+    let d = NewtonSettings::default();
+    assert!(d.validate().is_ok());
+    type SetF = fn(&mut NewtonSettings, f64);
+    let tols: [SetF; 5] = [|s, v| s.decrement_tol = v, |s, v| s.final_step_tol = v, |s, v| s.stall_tol = v, |s, v| s.armijo = v, |s, v| s.ridge_start = v];
+    for (k, set) in tols.iter().enumerate() {
+        for (v, ok) in [(0.0, false), (1.0, false), (-0.5, false), (f64::NAN, false), (1e-300, true), (0.999, true)] {
+            let mut s = d;
+            set(&mut s, v);
+            assert_eq!(s.validate().is_ok(), ok, "tolerance {} = {}", k, v);
+        }
+    }
+    for (s, ok) in [
+        (NewtonSettings { max_iter: 0, ..d }, false),
+        (NewtonSettings { max_iter: 1, ..d }, true),
+        (NewtonSettings { stall_iterations: 0, ..d }, false),
+        (NewtonSettings { stall_iterations: 1, ..d }, true),
+        (NewtonSettings { max_halvings: 0, ..d }, false),
+        (NewtonSettings { max_halvings: 1, ..d }, true),
+        (NewtonSettings { ridge_growth: 1.0, ..d }, false),
+        (NewtonSettings { ridge_growth: 0.5, ..d }, false),
+        (NewtonSettings { ridge_growth: 1.0 + 1e-12, ..d }, true),
+        (NewtonSettings { ridge_growth: f64::INFINITY, ..d }, false),
+        (NewtonSettings { ridge_growth: f64::NAN, ..d }, false),
+    ] {
+        assert_eq!(s.validate().is_ok(), ok, "{:?}", s);
+    }
+    let c = ConicSettings::default();
+    assert!(c.validate().is_ok());
+    type SetC = fn(&mut ConicSettings, f64);
+    let ctols: [SetC; 6] = [
+        |s, v| s.tol_gap_abs = v,
+        |s, v| s.tol_gap_rel = v,
+        |s, v| s.tol_feas = v,
+        |s, v| s.tol_infeas_abs = v,
+        |s, v| s.tol_infeas_rel = v,
+        |s, v| s.tol_ktratio = v,
+    ];
+    for (k, set) in ctols.iter().enumerate() {
+        for (v, ok) in [(0.0, false), (-1e-8, false), (f64::INFINITY, false), (f64::NAN, false), (1e-300, true), (10.0, true)] {
+            let mut s = c;
+            set(&mut s, v);
+            assert_eq!(s.validate().is_ok(), ok, "conic tolerance {} = {}", k, v);
+        }
+    }
+    assert!(ConicSettings { max_iter: 0, ..c }.validate().is_err() && ConicSettings { max_iter: 1, ..c }.validate().is_ok());
+    assert!(MinimiserSettings { newton: NewtonSettings { max_halvings: 0, ..d }, ..MinimiserSettings::default() }.validate().is_err());
+    assert!(MinimiserSettings { conic: ConicSettings { max_iter: 0, ..c }, ..MinimiserSettings::default() }.validate().is_err());
 }
 
 /// A solve stopped by the iteration limit (status MaxIterations) is a failure of the margin
