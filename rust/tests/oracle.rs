@@ -566,3 +566,33 @@ fn a_gc_whose_torque_rows_are_rounding_noise_is_inadmissible() {
     }
 }
 
+
+/// Newton stopped by its iteration limit (SPEC §4a's minimum not reached): on a strictly
+/// feasible combination (its minimum has every σ < −2k) that is a numerical failure; where the
+/// minimum has a σ above 0 (the barrier's quadratic branch, quality below ~1e-6), the value
+/// reached is kept.
+#[test]
+fn an_unconverged_newton_fails_only_where_the_index_is_smooth() {
+    let mut nws = NewtonWorkspace::new(5);
+    let one = NewtonSettings { max_iter: 1, ..NewtonSettings::default() };
+    let (mut failed_feasible, mut kept_infeasible) = (0, 0);
+    each_admissible(|ctx, g, _states, o, map| {
+        if map.r == 0 {
+            return;
+        }
+        let Quality::Value(q) = syngrasp::newton(g, map, &mut nws, &NewtonSettings::default()) else { panic!("{}", ctx) };
+        let (_, smax) = index_at(g, &o.kept, map, &DVector::from_column_slice(&nws.y[..map.r]));
+        let cut = syngrasp::newton(g, map, &mut nws, &one);
+        if smax < -2.0 * BARRIER_K && cut == Quality::Failed {
+            failed_feasible += 1;
+        }
+        if smax > 0.0 {
+            match cut {
+                Quality::Value(qc) => assert!(qc > 0.0 && qc <= q * (1.0 + 1e-9), "{}: {} after one iteration, {} at the minimum", ctx, qc, q),
+                Quality::Failed => panic!("{}: one iteration on the quadratic branch failed", ctx),
+            }
+            kept_infeasible += 1;
+        }
+    });
+    assert!(failed_feasible > 100 && kept_infeasible > 100, "{} feasible failed, {} infeasible kept", failed_feasible, kept_infeasible);
+}
