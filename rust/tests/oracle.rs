@@ -348,7 +348,7 @@ fn each_admissible(mut f: impl FnMut(&str, &Grasp, &[u8], &Maps, &ForceMap<'_>))
 /// SPEC §3 steps 4–5: the admissibility decision, the kept rows, λ0 = −GK+ w, E orthonormal
 /// with the rank of P above the scaled tolerance, and range(P) inside range(E).
 #[test]
-fn the_maps_are_speccs_dense_formulas() {
+fn the_maps_are_the_specs_dense_formulas() {
     let (mut ranks, mut with_wrench) = ([0usize; 6], 0);
     let n = each_admissible(|ctx, g, _states, o, map| {
         // kept contacts and their rows
