@@ -545,12 +545,11 @@ fn the_state_two_frames_are_the_compat_options() {
 /// SPEC §3 step 4: a combination is admissible only if Gc has rank 6. With every contact of the
 /// Vizzy fixture in state 2, the kept directions are the normals, which point at the object
 /// centre: `skew(p_i − o) n_i = 0`, so Gc has no torque row (rank 3; its torque rows are
-/// rounding noise, ~1e-15 of the force rows). The core's rank test scales A to a unit diagonal,
-/// which blows that noise up to unit rows, and admits the combination.
-/// KNOWN BUG (reported, not fixed here): ignored until the rank test also looks at the rows'
-/// sizes.
+/// rounding noise, ~1e-15 of the force rows). The unit-diagonal scaling of the rank test would
+/// blow that noise up to unit rows; the test first refuses rows at rounding level
+/// (`NOISE_ROW_TOL`), so the combination is inadmissible (found by this test, fixed in
+/// `quasistatic/range.rs`).
 #[test]
-#[ignore]
 fn a_gc_whose_torque_rows_are_rounding_noise_is_inadmissible() {
     let g = six_contacts();
     let states = [2u8; 6];
