@@ -538,7 +538,8 @@ fn a_split_search_merges_into_the_whole_bit_for_bit() {
             for (order, threads) in [(&fwd, 1), (&back, 2)] {
                 let got = split(&scorer, h, &st, &cuts, order, threads);
                 assert_eq!(got.pgr.to_bits(), whole.pgr.to_bits(), "{:?} {:?}", objective, h);
-                assert_eq!(got, Outcome { pgr: got.pgr, ..whole.clone() });
+                // the rest field by field (pgr may be NaN: margin with nothing admissible)
+                assert_eq!(Outcome { pgr: 0.0, ..got }, Outcome { pgr: 0.0, ..whole.clone() });
             }
         }
     }
