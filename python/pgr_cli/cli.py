@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import logging
 import os
@@ -18,6 +17,7 @@ import typer
 from . import vocabulary
 from .console import Summary, WarningFormatter, error_line, print_pose_noise, progress_bar, stderr_console, stdout_console
 from .errors import InputError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
+from .cliopts import CLUSTER_HELP, cluster_client, parse_budget, parse_count, parse_numbers
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
@@ -55,63 +55,6 @@ Heuristic = Enum("Heuristic", [(n, n) for n in vocabulary.HEURISTICS], type=str)
 Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
 Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
 Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
-
-
-def parse_numbers(value: str, option: str) -> list[float]:
-    """``"1,2,-3.5"`` → [1, 2, -3.5] (OptionError naming the option otherwise)."""
-    from .errors import OptionError
-
-    try:
-        return [float(v) for v in value.split(",")]
-    except ValueError:
-        raise OptionError(option, f"comma-separated numbers, got {value!r}") from None
-
-
-CLUSTER_HELP = "run on a Dask cluster: local:N (a LocalCluster of N worker processes) or a scheduler address (tcp://host:8786)"
-
-
-@contextlib.contextmanager
-def cluster_client(address: str | None):
-    """The Dask client of ``--cluster`` (None without it: dask is not imported)."""
-    if address is None:
-        yield None
-        return
-    from .cluster import connect
-
-    with connect(address) as client:
-        yield client
-
-
-def parse_count(value: str | int) -> int:
-    """A positive integer, also written as ``2e7`` or ``20_000_000``."""
-    if isinstance(value, int):
-        return value
-    try:
-        number = float(str(value).replace("_", ""))
-    except ValueError:
-        raise typer.BadParameter(f"{value!r} is not a number") from None
-    if not number.is_integer() or number < 1:
-        raise typer.BadParameter(f"{value!r} is not a positive integer")
-    return int(number)
-
-
-def parse_budget(value: str) -> int | float:
-    """``--budget``: a fraction of BF's combinations when written with a point or a percent sign
-    (``0.05``, ``5%``), else a number of combinations (``1000``, ``1e6``)."""
-    from .errors import OptionError
-
-    text = value.strip().replace("_", "")
-    try:
-        if text.endswith("%"):
-            return float(text[:-1]) / 100
-        if "." in text:
-            return float(text)
-        number = float(text)
-    except ValueError:
-        raise OptionError("--budget", f"a number of combinations (1000, 1e6) or a fraction of BF's (0.05, 5%), got {value!r}") from None
-    if not number.is_integer():
-        raise OptionError("--budget", f"a number of combinations must be an integer, got {value!r}")
-    return int(number)
 
 
 @_command("evaluate")

@@ -148,16 +148,29 @@ CURVE_BUDGETS = tuple(float(b) for b in np.geomspace(1e-3, 1.0, 61))
 CURVE_COMBINATIONS = tuple(sorted({int(round(b)) for b in np.geomspace(1, 1e4, 41)}))
 
 
+def ranks_in(t: Training, rows: np.ndarray, family: list[Key]) -> list[int | None]:
+    """The index of each grasp's BF arg-max in the family's set (None: not in it), from the core."""
+    patterns = [(a, b, None) for a, b in family]
+    out: list[int | None] = [None] * len(rows)
+    for nc in sorted({int(c) for c in t.contacts[rows]}):
+        at = np.flatnonzero(t.contacts[rows] == nc)
+        for k, r in zip(at, _core.rank_combinations("learned", nc, [t.states[rows[k]] for k in at], patterns=patterns)):
+            out[k] = r
+    return out
+
+
 def budgeted(t: Training, rows: np.ndarray, family: list[Key], combinations: int | None = None,
-             fraction: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+             fraction: float | None = None, ranks: list[int | None] | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The family as ``pgr evaluate --budget`` runs it on grasps ``rows`` (the first N, or F of
     BF's 3^nc rounded down and at least 1, combinations of its set in the file's order; BF's
     set where no pattern fits): per grasp the combinations enumerated and whether the PGR is
     known to equal BF's. A grasp whose whole set is enumerated is covered as in
     :func:`held_out` (a pattern at an optimum, ties included, or BF); a cut one when BF's
     arg-max (``best_states``) lies in the enumerated prefix. A tied optimum earlier in the
-    order is not known, so the coverage of a cut family is a lower bound of its % equal."""
-    patterns = [(a, b, None) for a, b in family]
+    order is not known, so the coverage of a cut family is a lower bound of its % equal.
+    ``ranks``: :func:`ranks_in` of the same grasps and family, when the caller has them."""
+    if ranks is None:
+        ranks = ranks_in(t, rows, family)
     spent = np.zeros(len(rows))
     covered = np.zeros(len(rows), dtype=bool)
     chosen = set(family)
@@ -167,11 +180,10 @@ def budgeted(t: Training, rows: np.ndarray, family: list[Key], combinations: int
         count = sum(pattern_count(p, nc) for p in fitted) if fitted else 3**nc
         cap = combinations if combinations is not None else max(1, math.floor(3**nc * fraction)) if fraction is not None else count
         n = min(count, max(1, cap))
-        ranks = _core.rank_combinations("learned", nc, [t.states[rows[k]] for k in at], patterns=patterns)
-        for k, r in zip(at, ranks):
-            i = rows[k]
+        for k in at:
+            r = ranks[k]
             spent[k] = n
-            covered[k] = (bool(t.optima[i] & chosen) or not fitted) if n == count else r is not None and r < n
+            covered[k] = (bool(t.optima[rows[k]] & chosen) or not fitted) if n == count else r is not None and r < n
     return spent, covered
 
 
@@ -190,8 +202,9 @@ def coverage_curve(t: Training, rows: np.ndarray, family: list[Key] | None = Non
     bf_cost = float(sum(3.0 ** int(c) for c in t.contacts[rows]))
     for fam in {tuple(greedy.patterns), tuple(family or ())} - {()}:
         cuts = [{"combinations": n} for n in CURVE_COMBINATIONS] + [{"fraction": f} for f in CURVE_BUDGETS]
+        ranks = ranks_in(t, rows, list(fam))
         for cut in cuts:
-            spent, covered = budgeted(t, rows, list(fam), **cut)
+            spent, covered = budgeted(t, rows, list(fam), ranks=ranks, **cut)
             points.add((float(spent.sum()) / bf_cost, float(covered.mean())))
     frontier: list[tuple[float, float]] = []
     for cost, cov in sorted(points, key=lambda p: (p[0], -p[1])):

@@ -11,12 +11,17 @@ use pyo3::prelude::*;
 /// Contact counts beyond this are refused by the set functions (their cursors hold nc states).
 const MAX_CONTACTS: usize = 1 << 16;
 
-/// The grasp-independent set of a heuristic (not h1).
-fn fixed_set(py: Python<'_>, heuristic: &str, nc: usize, kg: usize) -> PyResult<CombinationSet> {
-    let h = convert::heuristic(heuristic).map_err(located(py, Input::Options))?;
+fn check_contacts(py: Python<'_>, nc: usize) -> PyResult<()> {
     if nc > MAX_CONTACTS {
         return Err(option_error(py, "nc", format!("{} contacts is more than {} are supported", nc, MAX_CONTACTS)));
     }
+    Ok(())
+}
+
+/// The grasp-independent set of a heuristic (not h1).
+fn fixed_set(py: Python<'_>, heuristic: &str, nc: usize, kg: usize) -> PyResult<CombinationSet> {
+    let h = convert::heuristic(heuristic).map_err(located(py, Input::Options))?;
+    check_contacts(py, nc)?;
     CombinationSet::for_heuristic(h, nc, kg).ok_or_else(|| option_error(py, "heuristic", "the h1 set depends on the grasp (its PCR optimum)"))
 }
 
@@ -59,9 +64,7 @@ fn rank_combinations(py: Python<'_>, heuristic: &str, nc: usize, states: Vec<Str
     guarded(|| {
         let set = if heuristic == Heuristic::Learned.name() {
             let (_, ps) = heuristics_of(py, &[heuristic.to_string()], patterns)?;
-            if nc > MAX_CONTACTS {
-                return Err(option_error(py, "nc", format!("{} contacts is more than {} are supported", nc, MAX_CONTACTS)));
-            }
+            check_contacts(py, nc)?;
             CombinationSet::for_heuristic_with(Heuristic::Learned, nc, kg, &ps).expect("a learned set always exists")
         } else {
             if patterns.is_some() {

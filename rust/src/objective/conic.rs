@@ -194,12 +194,9 @@ pub fn solve(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>], set
 pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>], settings: &ConicSettings, cache: Option<(&mut SolverCache, u64)>) -> ConicSolution {
     let m = rows.b.len();
     let a = CscMatrix::new_from_triplets(m, n, rows.ri, rows.ci, rows.v);
+    let unsolved = ConicSolution { status: SolverStatus::Unsolved, x: None };
     let Some((cache, key)) = cache else {
-        let p = CscMatrix::<f64>::zeros((n, n));
-        let Ok(mut solver) = DefaultSolver::new(&p, q, &a, &rows.b, cones, settings.clarabel()) else {
-            return ConicSolution { status: SolverStatus::Unsolved, x: None };
-        };
-        return run(&mut solver);
+        return new_solver(n, q, &a, &rows.b, cones, settings).map_or(unsolved, |mut s| run(&mut s));
     };
     let hit = cache.entries.iter().position(|e| e.key == key && e.colptr == a.colptr && e.rowval == a.rowval && e.cones == cones);
     if let Some(i) = hit {
@@ -209,9 +206,8 @@ pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>]
         }
         cache.entries.remove(i);
     }
-    let p = CscMatrix::<f64>::zeros((n, n));
-    let Ok(mut solver) = DefaultSolver::new(&p, q, &a, &rows.b, cones, settings.clarabel()) else {
-        return ConicSolution { status: SolverStatus::Unsolved, x: None };
+    let Some(mut solver) = new_solver(n, q, &a, &rows.b, cones, settings) else {
+        return unsolved;
     };
     let out = run(&mut solver);
     if cache.entries.len() == CACHE_SHAPES {
@@ -219,6 +215,10 @@ pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>]
     }
     cache.entries.push(CachedSolver { key, cones: cones.to_vec(), colptr: a.colptr, rowval: a.rowval, solver });
     out
+}
+
+fn new_solver(n: usize, q: &[f64], a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>], settings: &ConicSettings) -> Option<DefaultSolver<f64>> {
+    DefaultSolver::new(&CscMatrix::<f64>::zeros((n, n)), q, a, b, cones, settings.clarabel()).ok()
 }
 
 fn run(solver: &mut DefaultSolver<f64>) -> ConicSolution {
