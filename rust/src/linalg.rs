@@ -9,23 +9,65 @@
 /// holds L with A = L Lᵀ (the strict upper triangle is left as it was). Returns false when A
 /// is not (numerically) positive definite.
 pub fn cholesky_in_place(a: &mut [f64], n: usize) -> bool {
+    cholesky_body(a, n)
+}
+
+/// [`cholesky_in_place`] for the small systems of Newton's method (r ≤ nz): sizes 1–4 run
+/// copies of the same code with n known at compile time (loops unrolled); the arithmetic, and
+/// so every bit, is the general version's.
+#[inline]
+pub fn small_cholesky(a: &mut [f64], n: usize) -> bool {
+    match n {
+        1 => cholesky_body(a, 1),
+        2 => cholesky_body(a, 2),
+        3 => cholesky_body(a, 3),
+        4 => cholesky_body(a, 4),
+        _ => cholesky_body(a, n),
+    }
+}
+
+/// [`cholesky_solve`] of one vector with the factor of [`small_cholesky`], specialised the same way.
+#[inline]
+pub fn small_cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
+    match n {
+        1 => solve_body(l, 1, x, 1),
+        2 => solve_body(l, 2, x, 1),
+        3 => solve_body(l, 3, x, 1),
+        4 => solve_body(l, 4, x, 1),
+        _ => solve_body(l, n, x, 1),
+    }
+}
+
+#[inline(always)]
+fn cholesky_body(a: &mut [f64], n: usize) -> bool {
     let a = &mut a[..n * n];
     for j in 0..n {
-        let rowj = &mut a[j * n..(j + 1) * n];
-        let d = rowj[j] - dot(&rowj[..j], &rowj[..j]);
+        let (upto, below) = a.split_at_mut((j + 1) * n);
+        let rowj = &mut upto[j * n..];
+        let d = rowj[j] - dot_n(rowj, rowj, j);
         if !(d > 0.0) || !d.is_finite() {
             return false;
         }
         let d = d.sqrt();
         rowj[j] = d;
-        let (upto, below) = a.split_at_mut((j + 1) * n);
-        let lj = &upto[j * n..j * n + j];
-        for i in (j + 1)..n {
-            let rowi = &mut below[(i - j - 1) * n..(i - j) * n];
-            rowi[j] = (rowi[j] - dot(&rowi[..j], lj)) / d;
+        let lj = &rowj[..j];
+        for rowi in below.chunks_exact_mut(n) {
+            rowi[j] = (rowi[j] - dot_n(rowi, lj, j)) / d;
         }
     }
     true
+}
+
+/// `Σ_{k<n} a[k] b[k]`, summed in order from −0.0 (the bits of [`dot`] over n terms); both
+/// slices hold at least n values.
+#[inline(always)]
+fn dot_n(a: &[f64], b: &[f64], n: usize) -> f64 {
+    let (a, b) = (&a[..n], &b[..n]);
+    let mut s = -0.0;
+    for k in 0..n {
+        s += a[k] * b[k];
+    }
+    s
 }
 
 /// The dot product of two slices (over the shorter length).
@@ -36,6 +78,11 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 /// Solve L Z = B in place (forward substitution; B is n x nrhs, row-major).
 pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
+    forward_body(l, n, b, nrhs)
+}
+
+#[inline(always)]
+fn forward_body(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
     let b = &mut b[..n * nrhs];
     for i in 0..n {
         let (done, rest) = b.split_at_mut(i * nrhs);
@@ -56,7 +103,12 @@ pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
 /// Solve L Lᵀ X = B in place for `nrhs` right-hand sides (B is n x nrhs, row-major).
 #[inline]
 pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
-    forward_solve(l, n, b, nrhs);
+    solve_body(l, n, b, nrhs)
+}
+
+#[inline(always)]
+fn solve_body(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
+    forward_body(l, n, b, nrhs);
     let b = &mut b[..n * nrhs];
     for i in (0..n).rev() {
         let (head, later) = b.split_at_mut((i + 1) * nrhs);
@@ -74,19 +126,28 @@ pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
     }
 }
 
-/// Solve L Lᵀ x = b in place for one vector: forward by row dot products, backward by
-/// row axpys (both over contiguous rows of L).
-pub fn cholesky_solve_vec(l: &[f64], n: usize, x: &mut [f64]) {
-    let x = &mut x[..n];
+/// Solve L Lᵀ x = b in place for each of the k vectors stored one after the other in `x`
+/// (k x n, row-major): forward by row dot products, backward by row axpys (both over
+/// contiguous rows of L). The vectors advance together, each with the arithmetic of a solve
+/// of its own.
+pub fn cholesky_solve_vecs(l: &[f64], n: usize, x: &mut [f64], k: usize) {
+    let (l, x) = (&l[..n * n], &mut x[..k * n]);
     for i in 0..n {
-        x[i] = (x[i] - dot(&l[i * n..i * n + i], &x[..i])) / l[i * n + i];
+        let (li, lii) = (&l[i * n..i * n + i], l[i * n + i]);
+        for xv in x.chunks_exact_mut(n) {
+            xv[i] = (xv[i] - dot_n(li, xv, i)) / lii;
+        }
     }
     for i in (0..n).rev() {
-        let xi = x[i] / l[i * n + i];
-        x[i] = xi;
-        if xi != 0.0 {
-            for (xk, &lik) in x[..i].iter_mut().zip(&l[i * n..i * n + i]) {
-                *xk -= lik * xi;
+        let (li, lii) = (&l[i * n..i * n + i], l[i * n + i]);
+        for xv in x.chunks_exact_mut(n) {
+            let (head, xi) = xv.split_at_mut(i);
+            let v = xi[0] / lii;
+            xi[0] = v;
+            if v != 0.0 {
+                for (xk, &lik) in head.iter_mut().zip(li) {
+                    *xk -= lik * v;
+                }
             }
         }
     }
@@ -296,8 +357,20 @@ mod tests {
         c6.solve(&mut x);
         cholesky_solve(&flat, 6, &mut xd, 1);
         let mut xv = [1.0, -1.0, 2.0, 0.5, -0.25, 3.0];
-        cholesky_solve_vec(&flat, 6, &mut xv);
+        cholesky_solve_vecs(&flat, 6, &mut xv, 1);
         assert!((0..6).all(|i| (xv[i] - xd[i]).abs() < 1e-14));
+        // several vectors at once: each gets the bits of its own solve
+        let mut xs = [0.0; 18];
+        for (k, c) in xs.chunks_exact_mut(6).enumerate() {
+            c.copy_from_slice(&[1.0, -1.0, 2.0, 0.5, -0.25, 3.0]);
+            c[k] += 4.0;
+        }
+        let mut each = xs;
+        cholesky_solve_vecs(&flat, 6, &mut xs, 3);
+        for c in each.chunks_exact_mut(6) {
+            cholesky_solve_vecs(&flat, 6, c, 1);
+        }
+        assert_eq!(xs.map(f64::to_bits), each.map(f64::to_bits));
         let mut xr = [1.0, -1.0, 2.0, 0.5, -0.25, 3.0];
         c6.solve_rows(&mut xr, 1);
         for i in 0..6 {

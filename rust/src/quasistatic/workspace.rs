@@ -291,9 +291,7 @@ impl Workspace {
         // W = (Uq + Kq)⁻¹ Kq S = X S. The nq x nz matrices W, Uq W and V are stored
         // transposed (one contiguous row of nq per synergy).
         self.w.copy_from_slice(&model.kqs_t);
-        for z in 0..nz {
-            linalg::cholesky_solve_vec(&self.mq, nq, &mut self.w[z * nq..(z + 1) * nq]);
-        }
+        linalg::cholesky_solve_vecs(&self.mq, nq, &mut self.w, nz);
         // Uq W = (M − Kq) M⁻¹ Kq S = Kq S − Kq W
         match &model.kq_diag {
             Some(d) => {
