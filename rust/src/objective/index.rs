@@ -6,10 +6,10 @@
 //!
 //! V is convex and coercive in y (E has orthonormal columns), so its minimum is global.
 
-use crate::grasp::Grasp;
+use crate::grasp::{Grasp, MAX_JOINTS};
 use crate::linalg;
 use crate::quasistatic::ForceMap;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::Vector3;
 
 /// The barrier's switch point k of SPEC §4a.
 pub const BARRIER_K: f64 = 1e-3;
@@ -66,16 +66,16 @@ fn force1_r(map: &ForceMap<'_>, r: usize, row: usize, y: &[f64]) -> f64 {
 #[inline]
 pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
     match map.r {
-        1 => value_r::<1>(grasp, map, y, deriv),
-        2 => value_r::<2>(grasp, map, y, deriv),
-        3 => value_r::<3>(grasp, map, y, deriv),
-        _ => value_r::<0>(grasp, map, y, deriv),
+        1 => value_r::<1, 1>(grasp, map, y, deriv),
+        2 => value_r::<2, 2>(grasp, map, y, deriv),
+        3 => value_r::<3, 3>(grasp, map, y, deriv),
+        _ => value_r::<0, MAX_JOINTS>(grasp, map, y, deriv),
     }
 }
 
-/// [`value`] for r = R (R = 0: r from the map).
+/// [`value`] for r = R (R = 0: r from the map); A ≥ r sizes the scratch vectors.
 #[inline(always)]
-fn value_r<const R: usize>(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
+fn value_r<const R: usize, const A: usize>(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
     let (r, st) = (if R == 0 { map.r } else { R }, map.stride);
     let (fmin, fmax) = (grasp.fmin, grasp.fmax);
     let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
@@ -85,6 +85,8 @@ fn value_r<const R: usize>(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: 
         g[..r].iter_mut().for_each(|x| *x = 0.0);
         h[..r * r].iter_mut().for_each(|x| *x = 0.0);
     }
+    // Ecᵀn, Ecᵀu and Ecᵀg3 of the contact at hand (see below)
+    let (mut en, mut eu, mut eg) = ([0.0; A], [0.0; A], [0.0; A]);
     for kc in map.kept {
         if kc.state == 1 {
             let n = grasp.normals[kc.contact];
@@ -96,24 +98,27 @@ fn value_r<const R: usize>(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: 
             let (p3, d3, dd3) = barrier(nr / cmu - ln);
             f += p1 + p2 + p3;
             if let Some((g, h)) = deriv.as_mut() {
-                let u = if nr > 1e-300 { l / nr } else { Vector3::zeros() };
-                let g3 = u / cmu - n;
-                let gl = -n * d1 + u * d2 + g3 * d3;
-                let mut hl: Matrix3<f64> = n * n.transpose() * dd1 + u * u.transpose() * dd2 + g3 * g3.transpose() * dd3;
-                if nr > 1e-300 {
-                    let curv = (d2 + d3 / cmu) / nr;
-                    hl += (Matrix3::identity() - u * u.transpose()) * curv;
-                }
-                // g += Eᵀ gl ; h += Eᵀ hl E over the contact's three rows of E
+                // In the contact's force space the Hessian of the three terms is
+                // dd1 n nᵀ + dd2 u uᵀ + dd3 g3 g3ᵀ + curv (I − u uᵀ) (u = λ/|λ|, g3 = u/cmu − n,
+                // curv = (d2 + d3/cmu)/|λ|); with Ec the contact's three rows of E it maps to
+                // y as Ecᵀ(·)Ec, formed from the r-vectors Ecᵀn, Ecᵀu and the Gram matrix EcᵀEc.
                 let e = &map.e[kc.row * st..];
                 let (e0, e1, e2) = (&e[..r], &e[st..st + r], &e[2 * st..2 * st + r]);
+                let smooth = nr > 1e-300;
+                let (inv, curv) = if smooth { (1.0 / nr, (d2 + d3 / cmu) / nr) } else { (0.0, 0.0) };
                 for a in 0..r {
-                    let ea = Vector3::new(e0[a], e1[a], e2[a]);
-                    g[a] += ea.dot(&gl);
-                    let hea = hl * ea;
+                    en[a] = e0[a] * n.x + e1[a] * n.y + e2[a] * n.z;
+                    eu[a] = (e0[a] * l.x + e1[a] * l.y + e2[a] * l.z) * inv;
+                    eg[a] = eu[a] / cmu - en[a];
+                    g[a] += -d1 * en[a] + d2 * eu[a] + d3 * eg[a];
+                }
+                let cu = dd2 - curv;
+                for a in 0..r {
                     let ha = &mut h[a * r..(a + 1) * r];
+                    let (na, ua, ga) = (dd1 * en[a], cu * eu[a], dd3 * eg[a]);
+                    let (x0, x1, x2) = (curv * e0[a], curv * e1[a], curv * e2[a]);
                     for b in a..r {
-                        ha[b] += hea.x * e0[b] + hea.y * e1[b] + hea.z * e2[b];
+                        ha[b] += na * en[b] + ua * eu[b] + ga * eg[b] + (x0 * e0[b] + x1 * e1[b] + x2 * e2[b]);
                     }
                 }
             }
