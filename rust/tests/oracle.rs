@@ -462,39 +462,44 @@ fn the_index_value_gradient_and_hessian_are_vs() {
 
 /// Newton's y* (left in the workspace) is the minimiser of the written-out index: the quality is
 /// nk / V(y*), and no step from y* along ±axes or random directions, at any of four lengths,
-/// lowers V. No combination of these fixtures fails.
+/// lowers V. No combination of these fixtures fails. Both with the expanded steps of the damped
+/// phase (the default) and without them.
 #[test]
 fn newton_finds_the_minimum_of_the_index() {
     let mut rng = Gen(99);
     let mut nws = NewtonWorkspace::new(5);
     let (mut solved, mut above_one) = (0, 0);
-    each_admissible(|ctx, g, _states, o, map| {
-        let q = match syngrasp::newton(g, map, &mut nws, &NewtonSettings::default()) {
-            Quality::Value(q) => q,
-            Quality::Failed => panic!("{}: Newton failed", ctx),
-        };
-        let r = map.r;
-        let y = DVector::from_column_slice(&nws.y[..r]);
-        let (v, _) = index_at(g, &o.kept, map, &y);
-        let nk = o.kept.len() as f64;
-        assert!((q - nk / v).abs() <= 1e-9 * q, "{}: quality {} vs nk / V(y*) {}", ctx, q, nk / v);
-        let mut dirs: Vec<DVector<f64>> = (0..r).flat_map(|a| [1.0, -1.0].map(|s| DVector::from_fn(r, |i, _| if i == a { s } else { 0.0 }))).collect();
-        for _ in 0..2 * r {
-            let d = DVector::from_fn(r, |_, _| rng.in_(-1.0, 1.0));
-            dirs.push(d.normalize());
-        }
-        for d in &dirs {
-            for h in [1e-4, 1e-2, 1.0, 10.0] {
-                let (vt, _) = index_at(g, &o.kept, map, &(&y + d * h));
-                assert!(vt >= v * (1.0 - 1e-7), "{}: V(y* + {} d) = {} < V(y*) = {} (d = {})", ctx, h, vt, v, d);
+    // with the expanded steps of the damped phase (default) and without them
+    let plain = NewtonSettings { max_expansions: 0, ..NewtonSettings::default() };
+    for st in [NewtonSettings::default(), plain] {
+        each_admissible(|ctx, g, _states, o, map| {
+            let q = match syngrasp::newton(g, map, &mut nws, &st) {
+                Quality::Value(q) => q,
+                Quality::Failed => panic!("{}: Newton failed", ctx),
+            };
+            let r = map.r;
+            let y = DVector::from_column_slice(&nws.y[..r]);
+            let (v, _) = index_at(g, &o.kept, map, &y);
+            let nk = o.kept.len() as f64;
+            assert!((q - nk / v).abs() <= 1e-9 * q, "{}: quality {} vs nk / V(y*) {}", ctx, q, nk / v);
+            let mut dirs: Vec<DVector<f64>> = (0..r).flat_map(|a| [1.0, -1.0].map(|s| DVector::from_fn(r, |i, _| if i == a { s } else { 0.0 }))).collect();
+            for _ in 0..2 * r {
+                let d = DVector::from_fn(r, |_, _| rng.in_(-1.0, 1.0));
+                dirs.push(d.normalize());
             }
-        }
-        solved += 1;
-        if q > 1.0 {
-            above_one += 1;
-        }
-    });
-    assert!(solved > 1500 && above_one > 20, "{} solved, {} above 1", solved, above_one);
+            for d in &dirs {
+                for h in [1e-4, 1e-2, 1.0, 10.0] {
+                    let (vt, _) = index_at(g, &o.kept, map, &(&y + d * h));
+                    assert!(vt >= v * (1.0 - 1e-7), "{}: V(y* + {} d) = {} < V(y*) = {} (d = {})", ctx, h, vt, v, d);
+                }
+            }
+            solved += 1;
+            if q > 1.0 {
+                above_one += 1;
+            }
+        });
+    }
+    assert!(solved > 3000 && above_one > 40, "{} solved, {} above 1", solved, above_one);
 }
 
 /// The conic form (Clarabel) gives Newton's minimum whenever that minimum has every σ ≤ −k

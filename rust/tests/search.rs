@@ -147,7 +147,8 @@ fn conic_settings_are_clarabels_defaults() {
 }
 
 /// Every rule of the minimisers' settings at its boundary: Newton's tolerances in the open
-/// (0, 1), its counts at least 1, its ridge growth finite and above 1; Clarabel's iteration
+/// (0, 1), its counts at least 1 (expansions at least 0), its ridge growth finite and above 1,
+/// its expansion ratio finite and at least 1; Clarabel's iteration
 /// limit at least 1 and its tolerances finite and positive; `MinimiserSettings` refuses either.
 #[test]
 fn minimiser_settings_are_checked_rule_by_rule() {
@@ -174,6 +175,11 @@ fn minimiser_settings_are_checked_rule_by_rule() {
         (NewtonSettings { ridge_growth: 1.0 + 1e-12, ..d }, true),
         (NewtonSettings { ridge_growth: f64::INFINITY, ..d }, false),
         (NewtonSettings { ridge_growth: f64::NAN, ..d }, false),
+        (NewtonSettings { expand_ratio: 1.0, ..d }, true),
+        (NewtonSettings { expand_ratio: 1.0 - 1e-12, ..d }, false),
+        (NewtonSettings { expand_ratio: f64::INFINITY, ..d }, false),
+        (NewtonSettings { expand_ratio: f64::NAN, ..d }, false),
+        (NewtonSettings { max_expansions: 0, ..d }, true),
     ] {
         assert_eq!(s.validate().is_ok(), ok, "{:?}", s);
     }

@@ -32,6 +32,10 @@ pub struct NewtonSettings {
     pub armijo: f64,
     /// step halvings per line search at most
     pub max_halvings: usize,
+    /// a full step whose decrease is above this multiple of the quadratic model's is followed
+    /// by the steps 4d, 16d, … (at most `max_expansions` of them) while V falls
+    pub expand_ratio: f64,
+    pub max_expansions: usize,
     /// first ridge added to a Hessian that is not numerically positive definite, relative to
     /// its largest diagonal entry; it grows by `ridge_growth` until the factorisation succeeds
     pub ridge_start: f64,
@@ -48,6 +52,8 @@ impl Default for NewtonSettings {
             stall_iterations: 3,
             armijo: 1e-4,
             max_halvings: 60,
+            expand_ratio: 1.1,
+            max_expansions: 4,
             ridge_start: 1e-12,
             ridge_growth: 100.0,
         }
@@ -63,8 +69,9 @@ impl NewtonSettings {
             || self.stall_iterations == 0
             || self.max_halvings == 0
             || !(self.ridge_growth > 1.0 && self.ridge_growth.is_finite())
+            || !(self.expand_ratio >= 1.0 && self.expand_ratio.is_finite())
         {
-            return Err("newton settings: tolerances in (0, 1), counts >= 1, ridge_growth > 1".into());
+            return Err("newton settings: tolerances in (0, 1), counts >= 1, ridge_growth > 1, expand_ratio >= 1".into());
         }
         Ok(())
     }
@@ -109,34 +116,35 @@ impl NewtonWorkspace {
     }
 }
 
-/// A starting point with every kept normal force near a moderate level: least squares on the
-/// normal components (convexity makes the start matter only for speed).
+/// A starting point with every kept force near a moderate level along its contact normal
+/// (state 1: the force vector towards `target · n`, which centres it in its friction cone;
+/// state 2: the scalar towards `target`): least squares (convexity makes the start matter only
+/// for speed).
 fn start(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
     let r = map.r;
     let target = grasp.fmin + 0.25 * (grasp.fmax - grasp.fmin);
-    let (h, g, a) = (&mut ws.h, &mut ws.g, &mut ws.row);
+    let (h, g) = (&mut ws.h, &mut ws.g);
     h[..r * r].iter_mut().for_each(|x| *x = 0.0);
     g[..r].iter_mut().for_each(|x| *x = 0.0);
-    for kc in map.kept {
-        // a: normal force per unit y; b0: normal force at y = 0
-        let b0;
-        if kc.state == 1 {
-            let n = grasp.normals[kc.contact];
-            for c in 0..r {
-                a[c] = n.x * map.e(kc.row, c) + n.y * map.e(kc.row + 1, c) + n.z * map.e(kc.row + 2, c);
-            }
-            b0 = n.x * map.lam0[kc.row] + n.y * map.lam0[kc.row + 1] + n.z * map.lam0[kc.row + 2];
-        } else {
-            for c in 0..r {
-                a[c] = map.e(kc.row, c);
-            }
-            b0 = map.lam0[kc.row];
-        }
+    // one least-squares row: force component `row` of E (a) towards `goal`
+    let mut fit = |row: usize, goal: f64| {
+        let a = &map.e[row * map.stride..row * map.stride + r];
+        let res = goal - map.lam0[row];
         for i in 0..r {
-            g[i] += a[i] * (target - b0);
+            g[i] += a[i] * res;
             for j in 0..r {
                 h[i * r + j] += a[i] * a[j];
             }
+        }
+    };
+    for kc in map.kept {
+        if kc.state == 1 {
+            let n = grasp.normals[kc.contact];
+            for (k, nk) in [n.x, n.y, n.z].into_iter().enumerate() {
+                fit(kc.row + k, target * nk);
+            }
+        } else {
+            fit(kc.row, target);
         }
     }
     let tr: f64 = (0..r).map(|i| h[i * r + i]).sum();
@@ -144,8 +152,8 @@ fn start(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
         h[i * r + i] += 1e-9 * tr + 1e-300;
     }
     ws.y[..r].copy_from_slice(&g[..r]);
-    if linalg::cholesky_in_place(h, r) {
-        linalg::cholesky_solve(h, r, &mut ws.y, 1);
+    if linalg::small_cholesky(h, r) {
+        linalg::small_cholesky_solve(h, r, &mut ws.y);
     } else {
         ws.y[..r].iter_mut().for_each(|x| *x = 0.0);
     }
@@ -184,7 +192,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
             for i in 0..r {
                 hl[i * r + i] += ridge;
             }
-            if linalg::cholesky_in_place(hl, r) {
+            if linalg::small_cholesky(hl, r) {
                 break;
             }
             ridge = if ridge == 0.0 { st.ridge_start * hmax.max(1e-300) } else { ridge * st.ridge_growth };
@@ -195,7 +203,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
         for i in 0..r {
             ws.d[i] = -ws.g[i];
         }
-        linalg::cholesky_solve(hl, r, &mut ws.d, 1);
+        linalg::small_cholesky_solve(hl, r, &mut ws.d);
         let dec: f64 = -(0..r).map(|i| ws.g[i] * ws.d[i]).sum::<f64>();
         if !dec.is_finite() {
             return Quality::Failed;
@@ -223,11 +231,34 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
             }
             t *= 0.5;
         }
-        let Some(ft) = accepted else {
+        let Some(mut ft) = accepted else {
             // no decrease is representable any more: at the minimum to rounding
             converged = true;
             break;
         };
+        // Far from the minimum, where a binding σ is on the barrier's 1/(2σ²) branch, V falls
+        // along d faster than its quadratic model says (a full step only takes that σ from σ to
+        // 4σ/3, and plain Newton crawls for tens of iterations). When the full step beat the
+        // model's decrease dec/2 by `expand_ratio`, the steps 4d, 16d, … are tried (value only)
+        // while V keeps falling, and the lowest is taken. Near the minimum the model is exact to
+        // first order (the ratio tends to 1) and nothing is tried.
+        let mut expanded = false;
+        if t == 1.0 && full_with_derivatives && f - ft > st.expand_ratio * 0.5 * dec {
+            let mut te = 1.0;
+            for _ in 0..st.max_expansions {
+                te *= 4.0;
+                for i in 0..r {
+                    ws.row[i] = ws.y[i] + te * ws.d[i];
+                }
+                let fe = value(grasp, map, &ws.row[..r], None);
+                if !(fe < ft) {
+                    break;
+                }
+                ws.yt[..r].copy_from_slice(&ws.row[..r]);
+                ft = fe;
+                expanded = true;
+            }
+        }
         ws.y[..r].copy_from_slice(&ws.yt[..r]);
         if t == 1.0 && dec <= 2.0 * st.final_step_tol * ft {
             // a full step from within final_step_tol of the minimum (see NewtonSettings)
@@ -236,7 +267,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
             break;
         }
         let f_prev = f;
-        if t == 1.0 && full_with_derivatives {
+        if t == 1.0 && full_with_derivatives && !expanded {
             std::mem::swap(&mut ws.g, &mut ws.gt);
             std::mem::swap(&mut ws.h, &mut ws.ht);
             f = ft;
