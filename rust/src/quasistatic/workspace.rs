@@ -263,23 +263,14 @@ impl Workspace {
         let y6 = &mut self.y6;
         y6.copy_from_slice(b);
         self.l6.forward_rows(y6, nq);
-        // Uq = C − Y6ᵀ Y6 (upper triangle, then mirrored); M = Uq + Kq
+        // Uq = C − Y6ᵀ Y6 (whole rows: C is symmetric bit for bit and products commute, so
+        // Uq is too); M = Uq + Kq
         self.uq.copy_from_slice(c);
-        for r in 0..6 {
-            let yr = &y6[r * nq..(r + 1) * nq];
-            for p in 0..nq {
-                let yp = yr[p];
-                if yp != 0.0 {
-                    let row = &mut self.uq[p * nq + p..(p + 1) * nq];
-                    for (u, &yq) in row.iter_mut().zip(&yr[p..]) {
-                        *u -= yp * yq;
-                    }
+        for yr in y6.chunks_exact(nq) {
+            for (row, &yp) in self.uq.chunks_exact_mut(nq).zip(yr) {
+                for (u, &yq) in row.iter_mut().zip(yr) {
+                    *u -= yp * yq;
                 }
-            }
-        }
-        for p in 0..nq {
-            for q in 0..p {
-                self.uq[p * nq + q] = self.uq[q * nq + p];
             }
         }
         for ((m_, u), k) in self.mq.iter_mut().zip(&self.uq).zip(&grasp.kq.data) {
