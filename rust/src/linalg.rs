@@ -26,7 +26,8 @@ pub fn small_cholesky(a: &mut [f64], n: usize) -> bool {
     }
 }
 
-/// [`cholesky_solve`] of one vector with the factor of [`small_cholesky`], specialised the same way.
+/// Solve L Lᵀ x = b in place for one vector, with the factor of [`small_cholesky`] (or of
+/// [`cholesky_in_place`]), specialised the same way.
 #[inline]
 pub fn small_cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
     match n {
@@ -77,10 +78,6 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Solve L Z = B in place (forward substitution; B is n x nrhs, row-major).
-pub fn forward_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
-    forward_body(l, n, b, nrhs)
-}
-
 #[inline(always)]
 fn forward_body(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
     let b = &mut b[..n * nrhs];
@@ -101,11 +98,6 @@ fn forward_body(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
 }
 
 /// Solve L Lᵀ X = B in place for `nrhs` right-hand sides (B is n x nrhs, row-major).
-#[inline]
-pub fn cholesky_solve(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
-    solve_body(l, n, b, nrhs)
-}
-
 #[inline(always)]
 fn solve_body(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
     forward_body(l, n, b, nrhs);
@@ -330,7 +322,7 @@ mod tests {
         let mut l = a;
         assert!(cholesky_in_place(&mut l, 3));
         let mut bc = b;
-        cholesky_solve(&l, 3, &mut bc, 2);
+        solve_body(&l, 3, &mut bc, 2);
         let mut lu = a;
         let mut piv = [0; 3];
         assert!(lu_in_place(&mut lu, 3, &mut piv));
@@ -355,7 +347,7 @@ mod tests {
         let mut x = [1.0, -1.0, 2.0, 0.5, -0.25, 3.0];
         let mut xd = x;
         c6.solve(&mut x);
-        cholesky_solve(&flat, 6, &mut xd, 1);
+        small_cholesky_solve(&flat, 6, &mut xd);
         let mut xv = [1.0, -1.0, 2.0, 0.5, -0.25, 3.0];
         cholesky_solve_vecs(&flat, 6, &mut xv, 1);
         assert!((0..6).all(|i| (xv[i] - xd[i]).abs() < 1e-14));
