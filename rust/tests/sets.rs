@@ -226,3 +226,67 @@ fn h1_rule_is_the_specs() {
     // a wider cone moves the surface band, not the normal one
     assert!(!h1_fixes(&at(38.5), &normal, 1.5) && h1_fixes(&at(55.5), &normal, 1.5));
 }
+
+/// The numbers of contacts per state (n1, n2, n3) of every combination of {1,2,3}^nc, with how
+/// many combinations have each, counted one combination at a time.
+fn state_counts(nc: usize) -> std::collections::BTreeMap<(usize, usize, usize), u64> {
+    let mut m = std::collections::BTreeMap::new();
+    for code in 0..3u64.pow(nc as u32) {
+        let mut c = [0usize; 3];
+        let mut x = code;
+        for _ in 0..nc {
+            c[(x % 3) as usize] += 1;
+            x /= 3;
+        }
+        *m.entry((c[0], c[1], c[2])).or_insert(0) += 1;
+    }
+    m
+}
+
+/// `Pattern::count` and the profile's patterns (the results' `pattern_pgr` order) against a
+/// count of the combinations themselves: the profile holds every (n1, n2, n3) some
+/// combination has, once, ordered by n1 then n2; a pattern's count is how many combinations
+/// have its numbers (0 when none has), for exact and rest-detached patterns.
+#[test]
+fn pattern_counts_and_the_profile_are_the_combinations_by_state_counts() {
+    use pgr::states::profile_patterns;
+    for nc in 0..=8usize {
+        let counts = state_counts(nc);
+        let profile: Vec<(usize, usize, usize)> =
+            profile_patterns(nc).map(|p| (p.n1, p.n2, p.n3.expect("profile patterns are exact"))).collect();
+        // a BTreeMap's keys are sorted by (n1, n2, n3), and n3 follows from (n1, n2)
+        assert_eq!(profile, counts.keys().copied().collect::<Vec<_>>(), "nc {}", nc);
+        assert_eq!(profile.len(), (nc + 1) * (nc + 2) / 2);
+        for n1 in 0..=nc + 1 {
+            for n2 in 0..=nc + 1 {
+                for n3 in 0..=nc + 1 {
+                    let want = counts.get(&(n1, n2, n3)).copied().unwrap_or(0);
+                    assert_eq!(Pattern { n1, n2, n3: Some(n3) }.count(nc), want, "({}, {}, {}) of {}", n1, n2, n3, nc);
+                }
+                let rest: u64 = counts.iter().filter(|(k, _)| k.0 == n1 && k.1 == n2).map(|(_, v)| v).sum();
+                assert_eq!(Pattern::rest(n1, n2).count(nc), rest, "({}, {}, rest) of {}", n1, n2, nc);
+            }
+        }
+    }
+    assert_eq!(Pattern::rest(usize::MAX, 1).count(3), 0, "n1 + n2 overflows: does not fit");
+    assert_eq!(Pattern { n1: 1, n2: 1, n3: Some(usize::MAX) }.count(3), 0);
+}
+
+/// A set too large for 64 bits ranks the combinations whose index fits, and no others: C(70, 35)
+/// exceeds 2^64, so the first 35-subsets of 70 contacts have small indices (0, 1, 2:
+/// lexicographic, the last element moving first) and the last one's index does not fit.
+#[test]
+fn ranks_beyond_64_bits_are_none() {
+    let set = CombinationSet::h2(70, 35);
+    assert_eq!(set.count(), COUNT_OVERFLOW);
+    let subset = |ones: &[usize]| -> Vec<u8> { (0..70).map(|i| if ones.contains(&i) { 1 } else { 3 }).collect() };
+    let first: Vec<usize> = (0..35).collect();
+    assert_eq!(set.rank(&subset(&first)), Some(0));
+    let mut second = first.clone();
+    second[34] = 35;
+    assert_eq!(set.rank(&subset(&second)), Some(1));
+    second[34] = 36;
+    assert_eq!(set.rank(&subset(&second)), Some(2));
+    let last: Vec<usize> = (35..70).collect();
+    assert_eq!(set.rank(&subset(&last)), None);
+}
