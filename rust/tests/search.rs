@@ -559,3 +559,28 @@ fn ties_go_to_the_first_index_across_ranges() {
     assert!(empty.pgr.is_nan() && empty.best.is_none());
     let _ = search_span; // the span search itself is exercised through Scorer::score_span above
 }
+
+/// The objective and solver names of the front end (README, `--objective`, `--solver`): each
+/// parses to itself, another word to nothing.
+#[test]
+fn objective_and_solver_names_are_the_readmes() {
+    assert_eq!(Objective::ALL.map(|o| o.name()), ["syngrasp", "margin"]);
+    assert_eq!(Solver::ALL.map(|s| s.name()), ["newton", "clarabel"]);
+    for (name, o) in [("syngrasp", Objective::Syngrasp), ("margin", Objective::Margin)] {
+        assert_eq!(Objective::parse(name), Some(o));
+        assert_eq!(o.name(), name);
+    }
+    for (name, s) in [("newton", Solver::Newton), ("clarabel", Solver::Clarabel)] {
+        assert_eq!(Solver::parse(name), Some(s));
+        assert_eq!(s.name(), name);
+    }
+    for bad in ["", "xyzzy", "newton", "clarabel", "syngrasp "] {
+        assert_eq!(Objective::parse(bad), None, "{:?}", bad);
+    }
+    for bad in ["", "xyzzy", "syngrasp", "margin", "newton "] {
+        assert_eq!(Solver::parse(bad), None, "{:?}", bad);
+    }
+    // SPEC §3: an empty set scores 0 under the SynGrasp index, NaN (undefined) under the margin
+    assert_eq!(Objective::Syngrasp.empty_value().to_bits(), 0.0f64.to_bits());
+    assert!(Objective::Margin.empty_value().is_nan());
+}
