@@ -289,3 +289,16 @@ fn the_mass_search_marches_geometrically_then_stops_at_the_cap() {
         assert!(bad.validate().is_err(), "{:?}", bad);
     }
 }
+
+/// The budget's rules at their boundaries: at least 1 combination; a fraction in (0, 1].
+#[test]
+fn a_budget_is_checked_at_its_boundaries() {
+    for ok in [Budget::Exhaustive, Budget::Combinations(1), Budget::Combinations(u64::MAX), Budget::FractionOfBf(1.0),
+        Budget::FractionOfBf(0.5), Budget::FractionOfBf(f64::MIN_POSITIVE)] {
+        assert_eq!(ok.validate(), Ok(()), "{:?}", ok);
+    }
+    for bad in [Budget::Combinations(0), Budget::FractionOfBf(0.0), Budget::FractionOfBf(-0.0), Budget::FractionOfBf(-0.5),
+        Budget::FractionOfBf(1.0 + f64::EPSILON), Budget::FractionOfBf(f64::INFINITY), Budget::FractionOfBf(f64::NAN)] {
+        assert!(bad.validate().is_err(), "{:?}", bad);
+    }
+}
