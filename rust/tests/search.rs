@@ -489,18 +489,25 @@ fn a_reused_clarabel_solver_answers_as_a_new_one() {
         let set = CombinationSet::bf(6);
         let order: Vec<u64> = (0..set.count()).chain((0..set.count()).rev()).collect();
         let mut cache = SolverCache::new();
+        assert!(cache.is_empty());
+        assert_eq!(cache.len(), 0);
+        // the shapes met: (state-1 contacts, state-2 contacts, r), one solver each
+        let mut shapes = std::collections::HashSet::new();
         for &i in &order {
             let cur = set.cursor(i);
             if ws.forces(&terms, cur.states()) != Forces::Ready {
                 continue;
             }
             let map = ws.force_map();
+            let count = |d: u8| cur.states().iter().filter(|&&s| s == d).count();
+            shapes.insert((count(1), count(2), map.r));
             let fresh = margin::solve(&g, &map, &Default::default(), None);
             let reused = margin::solve(&g, &map, &Default::default(), Some(&mut cache));
             assert_eq!(bits(reused), bits(fresh), "{:?}", cur.states());
             compared += 1;
         }
         assert!(!cache.is_empty() && cache.len() < 30, "{} shapes", cache.len());
+        assert_eq!(cache.len(), shapes.len(), "one solver per shape");
     }
     assert!(compared > 1000, "{}", compared);
 }
@@ -583,4 +590,38 @@ fn objective_and_solver_names_are_the_readmes() {
     // SPEC §3: an empty set scores 0 under the SynGrasp index, NaN (undefined) under the margin
     assert_eq!(Objective::Syngrasp.empty_value().to_bits(), 0.0f64.to_bits());
     assert!(Objective::Margin.empty_value().is_nan());
+}
+
+/// The conic settings reach Clarabel: every value set, not Clarabel's own (the defaults are
+/// Clarabel's, so only other values tell them apart); quiet, and the three options of issue 15
+/// off (equilibration, iterative refinement, presolve), zeros kept in the sparse input.
+#[test]
+fn conic_settings_reach_clarabel() {
+    let s = ConicSettings { max_iter: 17, tol_gap_abs: 2e-7, tol_gap_rel: 3e-7, tol_feas: 4e-7, tol_infeas_abs: 5e-7, tol_infeas_rel: 6e-7, tol_ktratio: 7e-5 };
+    let c = s.clarabel();
+    assert_eq!(
+        (c.max_iter, c.tol_gap_abs, c.tol_gap_rel, c.tol_feas, c.tol_infeas_abs, c.tol_infeas_rel, c.tol_ktratio),
+        (17, 2e-7, 3e-7, 4e-7, 5e-7, 6e-7, 7e-5)
+    );
+    assert!(!c.verbose && !c.equilibrate_enable && !c.iterative_refinement_enable && !c.presolve_enable && !c.input_sparse_dropzeros);
+}
+
+/// The tangent basis of a contact (the friction cone's axes): orthonormal, normal to n, right
+/// handed (t1 × t2 = n), for normals along and near every axis and in between.
+#[test]
+fn the_tangents_are_an_orthonormal_basis_of_the_contact_plane() {
+    use nalgebra::Vector3;
+    use pgr::objective::conic::tangents;
+    let mut normals = vec![];
+    for axis in [Vector3::x(), Vector3::y(), Vector3::z()] {
+        normals.extend([axis, -axis, (axis + Vector3::new(1e-3, 2e-3, -1e-3)).normalize()]);
+    }
+    normals.extend([Vector3::new(0.9, 0.1, (1.0f64 - 0.82).sqrt()), Vector3::new(-0.9, 0.435889894354, 0.0), Vector3::new(1.0, 1.0, 1.0).normalize()]);
+    for n in normals {
+        let (t1, t2) = tangents(&n);
+        for (a, b, want) in [(t1, t1, 1.0), (t2, t2, 1.0), (t1, t2, 0.0), (t1, n, 0.0), (t2, n, 0.0)] {
+            assert!((a.dot(&b) - want).abs() < 1e-12, "n = {:?}: {:?} · {:?}", n, a, b);
+        }
+        assert!((t1.cross(&t2) - n).norm() < 1e-12, "n = {:?}", n);
+    }
 }
