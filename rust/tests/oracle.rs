@@ -548,20 +548,26 @@ fn the_state_two_frames_are_the_compat_options() {
 /// rounding noise, ~1e-15 of the force rows). The unit-diagonal scaling of the rank test would
 /// blow that noise up to unit rows; the test first refuses rows at rounding level
 /// (`NOISE_ROW_TOL`), so the combination is inadmissible (found by this test, fixed in
-/// `quasistatic/range.rs`).
+/// `quasistatic/range.rs`). The rank of Gc does not depend on the stiffness: the same holds
+/// with every Kc scaled by 1e-6 or 1e6 (the noise test is relative to A's largest diagonal
+/// entry), and the all-state-1 combination stays admissible.
 #[test]
 fn a_gc_whose_torque_rows_are_rounding_noise_is_inadmissible() {
-    let g = six_contacts();
-    let states = [2u8; 6];
-    let o = maps(&g, StateTwoFrame::Normal, &states);
-    assert!(o.plain_rank_ratio < 1e-12, "Gc is rank-deficient: σ ratio {:e}", o.plain_rank_ratio);
-    let terms = GraspTerms::new(&g, StateTwoFrame::Normal);
-    let mut ws = Workspace::new(&terms);
-    let core = ws.forces(&terms, &states);
-    if core == Forces::Ready {
-        let mut nws = NewtonWorkspace::new(g.nz);
-        let q = syngrasp::newton(&g, &ws.force_map(), &mut nws, &NewtonSettings::default());
-        panic!("admitted (λmin of the unit-diagonal A {:e}); r = {}, quality {:?}", o.lambda_min.unwrap(), ws.force_map().r, q);
+    let six = [(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (1, 2, 0.4), (2, 2, 0.5), (4, 3, 0.5)];
+    for scale in [1.0, 1e-6, 1e6] {
+        let g = Grasp::new(GraspParts { kc: Some(vec![scale; 6]), ..vizzy_parts(&six) }).unwrap().0;
+        let states = [2u8; 6];
+        let o = maps(&g, StateTwoFrame::Normal, &states);
+        assert!(o.plain_rank_ratio < 1e-12, "Gc is rank-deficient: σ ratio {:e}", o.plain_rank_ratio);
+        let terms = GraspTerms::new(&g, StateTwoFrame::Normal);
+        let mut ws = Workspace::new(&terms);
+        let core = ws.forces(&terms, &states);
+        if core == Forces::Ready {
+            let mut nws = NewtonWorkspace::new(g.nz);
+            let q = syngrasp::newton(&g, &ws.force_map(), &mut nws, &NewtonSettings::default());
+            panic!("Kc x {}: admitted (λmin of the unit-diagonal A {:e}); r = {}, quality {:?}", scale, o.lambda_min.unwrap(), ws.force_map().r, q);
+        }
+        assert_eq!(ws.forces(&terms, &[1u8; 6]), Forces::Ready, "Kc x {}: all state 1", scale);
     }
 }
 
