@@ -274,7 +274,8 @@ fn pattern_counts_and_the_profile_are_the_combinations_by_state_counts() {
 
 /// A set too large for 64 bits ranks the combinations whose index fits, and no others: C(70, 35)
 /// exceeds 2^64, so the first 35-subsets of 70 contacts have small indices (0, 1, 2:
-/// lexicographic, the last element moving first) and the last one's index does not fit.
+/// lexicographic, the last element moving first) and the last one's index does not fit; the
+/// same for H3 and a pattern set, whose ranks are products (checked, not wrapping).
 #[test]
 fn ranks_beyond_64_bits_are_none() {
     let set = CombinationSet::h2(70, 35);
@@ -289,4 +290,24 @@ fn ranks_beyond_64_bits_are_none() {
     assert_eq!(set.rank(&subset(&second)), Some(2));
     let last: Vec<usize> = (35..70).collect();
     assert_eq!(set.rank(&subset(&last)), None);
+    // H3 of 70 contacts, 2 in state 1: the subset's rank times 2^68 plus the rest's bits
+    let h3 = CombinationSet::h3(70, 2);
+    assert_eq!(h3.count(), COUNT_OVERFLOW);
+    let mut states = vec![2u8; 70];
+    states[0] = 1;
+    states[1] = 1;
+    assert_eq!(h3.rank(&states), Some(0));
+    states[69] = 3;
+    assert_eq!(h3.rank(&states), Some(1));
+    states[1] = 2;
+    states[2] = 1;
+    assert_eq!(h3.rank(&states), None, "rank C(69, 1)·2^68 + 1 does not fit in 64 bits");
+    // a pattern of 70 contacts (20 in state 1, 20 in state 2, the rest detached)
+    let pat = CombinationSet::patterns(70, &[Pattern { n1: 20, n2: 20, n3: None }]);
+    assert_eq!(pat.count(), COUNT_OVERFLOW);
+    let by_state = |ones: std::ops::Range<usize>, twos: std::ops::Range<usize>| -> Vec<u8> {
+        (0..70).map(|i| if ones.contains(&i) { 1 } else if twos.contains(&i) { 2 } else { 3 }).collect()
+    };
+    assert_eq!(pat.rank(&by_state(0..20, 20..40)), Some(0));
+    assert_eq!(pat.rank(&by_state(50..70, 30..50)), None);
 }
