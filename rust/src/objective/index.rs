@@ -69,6 +69,8 @@ pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [
         1 => value_r::<1, 1>(grasp, map, y, deriv),
         2 => value_r::<2, 2>(grasp, map, y, deriv),
         3 => value_r::<3, 3>(grasp, map, y, deriv),
+        // the scratch vectors are zeroed on every call: sized for the usual hands, not the largest
+        r if r <= 16 => value_r::<0, 16>(grasp, map, y, deriv),
         _ => value_r::<0, MAX_JOINTS>(grasp, map, y, deriv),
     }
 }
