@@ -6,6 +6,7 @@
 # the run happens in a staging folder (default /tmp/pgr-mutmut) with src/pgr_cli a copy of
 # python/pgr_cli (the built _core extension included). Usage, from the repository:
 #   PGR_REFERENCE_DATA=../shared/data/syngrasp-vizzy tests/mutmut.sh      # then: cd /tmp/pgr-mutmut && mutmut results
+# PGR_MUTMUT_CHILDREN (default 1) sets how many mutants run at once.
 set -euo pipefail
 repo="$(cd "$(dirname "$0")/.." && pwd)"
 stage="${PGR_MUTMUT_STAGE:-/tmp/pgr-mutmut}"
@@ -33,4 +34,4 @@ pytest_add_cli_args_test_selection = [
 TOML
 cd "$stage"
 # child `pgr` processes of the tests import the mutated copy too
-PYTHONPATH="$stage/mutants/src" "$python" -m mutmut run --max-children 1
+PYTHONPATH="$stage/mutants/src" "$python" -m mutmut run --max-children "${PGR_MUTMUT_CHILDREN:-1}"

@@ -115,7 +115,61 @@ def test_a_stop_that_cpython_dropped_is_raised_again() -> None:
         with pytest.raises(errors.Stopped) as e:
             errors.raise_lost_stop()
         assert e.value.exit_code == 143
-        errors.restore_signals(errors.catch_stop_signals())  # a new run starts clean
+        errors.restore_signals(errors.catch_stop_signals())  # installing the handlers again keeps it
+        with pytest.raises(errors.Stopped):
+            errors.raise_lost_stop()
+        assert errors.report_stop(e.value) == 143  # reported: the next run starts clean
         errors.raise_lost_stop()
     finally:
         errors.restore_signals(previous)
+
+
+def _drop_a_stop(signum: int) -> None:
+    """What CPython does to a handler's exception inside compile() or a weakref callback."""
+    from pgr_cli import errors
+
+    try:
+        errors._raise_stopped(signum, None)
+    except errors.Stopped:
+        pass
+
+
+def test_a_stop_dropped_during_start_up_ends_the_run(capsys: pytest.CaptureFixture[str]) -> None:
+    """SIGTERM while ``pgr`` imports its modules, its exception dropped (``Exception ignored in
+    _get_module_lock.<locals>.cb``): the run does not go on to exit 0, it reports the stop."""
+    from pgr_cli import cli, errors
+
+    previous = errors.catch_stop_signals()  # as pgr_cli.__main__ does before the imports
+    try:
+        _drop_a_stop(signal.SIGTERM)
+        assert cli.run(["--help"]) == 143
+        assert capsys.readouterr().err.strip().splitlines() == ["pgr: terminated"]
+        assert cli.run(["--help"]) == 0  # reported: the next run starts clean
+    finally:
+        errors.restore_signals(previous)
+        errors._raised.clear()
+
+
+def test_a_dropped_stop_keeps_the_previous_output(tmp_path: Path) -> None:
+    """A stop dropped after the last progress report: the new output does not replace the old."""
+    from pgr_cli import errors
+    from pgr_cli.io import atomic_output
+
+    out = tmp_path / "sub" / "results.txt"
+    previous = errors.catch_stop_signals()
+    try:
+        with pytest.raises(errors.Stopped):
+            with atomic_output(out) as tmp:
+                Path(tmp).write_text("new results")
+                _drop_a_stop(signal.SIGINT)
+        assert not (tmp_path / "sub").exists()  # nor the folder made for it, nor a temporary file
+        out.parent.mkdir()
+        out.write_text("previous results")
+        with pytest.raises(errors.Stopped):  # still pending: not reported yet
+            with atomic_output(out) as tmp:
+                Path(tmp).write_text("new results")
+        assert out.read_text() == "previous results"
+        assert os.listdir(out.parent) == ["results.txt"]
+    finally:
+        errors.restore_signals(previous)
+        errors._raised.clear()

@@ -477,6 +477,7 @@ def run(argv: list[str] | None = None) -> int:
     log.propagate = False
     previous = catch_stop_signals()
     try:
+        raise_lost_stop()
         rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
     except PgrError as e:
         error_line(str(e))

@@ -119,19 +119,23 @@ def _raise_stopped(signum: int, frame: object) -> None:
 
 
 def raise_lost_stop() -> None:
-    """Raise Stopped again for a signal whose Stopped was raised but lost: CPython drops the
-    exception of a signal handler that runs inside ``compile()`` (a module imported without its
-    ``.pyc``, e.g. under PYTHONDONTWRITEBYTECODE), and the run would go on. The progress
-    reports of the long calls (every 0.1 s) check here."""
+    """Raise Stopped again for a signal whose Stopped was raised but lost, until the stop is
+    reported (:func:`report_stop`). CPython drops the exception of a signal handler that runs
+    inside ``compile()`` (a module imported without its ``.pyc``, e.g. under
+    PYTHONDONTWRITEBYTECODE) or inside a callback whose errors it only prints (a weakref
+    callback of the import machinery, ``Exception ignored in ...``), and the run would go on.
+    Checked when ``cli.run`` starts (a stop lost during the start-up imports), in the progress
+    reports of the long calls (every 0.1 s) and before any output replaces its file."""
     if _raised:
         raise Stopped(_raised[0])
 
 
 def catch_stop_signals() -> dict[int, object]:
     """Make SIGINT and SIGTERM raise :class:`Stopped`; return the previous handlers (nothing
-    is changed outside the main thread, or for a signal the parent set to be ignored)."""
+    is changed outside the main thread, or for a signal the parent set to be ignored). A stop
+    already raised and not yet reported stays pending (``cli.run`` installs the handlers again
+    after the program's start-up did)."""
     previous: dict[int, object] = {}
-    _raised.clear()
     for signum in STOP_SIGNALS:
         try:
             if signal.getsignal(signum) is not signal.SIG_IGN:
@@ -154,6 +158,7 @@ def report_stop(exc: BaseException) -> int:
             signal.signal(signum, signal.SIG_IGN)
         except ValueError:
             break
+    _raised.clear()  # reported: the next run in this process starts clean
     stop = exc if isinstance(exc, Stopped) else Stopped(signal.SIGINT)
     sys.stderr.write(f"pgr: {stop}\n")
     return stop.exit_code

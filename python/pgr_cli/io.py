@@ -12,7 +12,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import _core
-from .errors import InputError, OutputError
+from .errors import InputError, OutputError, raise_lost_stop
 from .paths import check_input, make_folders, remove_folders, temp_name
 from .schema import GRASP_COLUMNS, check_grasp_schema, row_to_grasp
 
@@ -180,6 +180,7 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[str]:
             tmp = _new_temp(target)
         try:
             yield tmp
+            raise_lost_stop()  # a stop CPython dropped must not let the output replace its file
             with _as_output_error(label, "write"):  # e.g. a directory made at that name since the check
                 os.chmod(tmp, 0o666 & ~_umask())
                 os.replace(tmp, target)
