@@ -13,7 +13,11 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 STUDY = REPO / "grasps" / "human_study.yaml"
 # the seed's human-hand table (SPEC §6: means; the paper's table: standard deviations)
-PAPER = {"h2": (16.3, 18.7), "h3": (9.4, 17.7), "h4": (14.0, 10.0)}
+# SPEC §11's mean and sample-sd percentage errors, (value, tolerance): printed to 1 decimal, so
+# ±0.05 is their rounding; two sit further off (measured: H3's mean 9.34, H2's sd 18.77; the
+# hidden sizes' reference values are not in the data, so the cause cannot be located) and are
+# compared at the measured distance plus 0.005.
+PAPER = {"h2": ((16.3, 0.05), (18.7, 0.075)), "h3": ((9.4, 0.065), (17.7, 0.05)), "h4": ((14.0, 0.05), (10.0, 0.05))}
 
 
 @pytest.fixture(scope="module")
@@ -35,10 +39,10 @@ def study(tmp_path_factory) -> tuple[dict, dict]:
 def test_the_seeds_standard_deviations(study) -> None:
     """18.7 / 17.7 / 10.0 (the sample sd, n - 1; with n they would be 17.6 / 16.6 / 9.4)."""
     overall, _ = study
-    for h, (mean, sd) in PAPER.items():
+    for h, ((mean, mean_tol), (sd, sd_tol)) in PAPER.items():
         assert overall[h]["n_grasps"] == 8
-        assert overall[h]["mean_error_pct"] == pytest.approx(mean, abs=0.1), h
-        assert overall[h]["std_error_pct"] == pytest.approx(sd, abs=0.1), h
+        assert overall[h]["mean_error_pct"] == pytest.approx(mean, abs=mean_tol), h
+        assert overall[h]["std_error_pct"] == pytest.approx(sd, abs=sd_tol), h
 
 
 def test_the_statistics_follow_from_the_results_file(study) -> None:
@@ -61,7 +65,7 @@ def test_the_readme_table_shows_them(study) -> None:
     overall, _ = study
     readme = (REPO / "README.md").read_text()
     section = readme[readme.index("**Human hand (SPEC §11).**"):]
-    for h, (paper_mean, paper_sd) in PAPER.items():
+    for h, ((paper_mean, _), (paper_sd, _)) in PAPER.items():
         found = re.search(rf"^\| {h.upper()} \| ([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) / ([0-9.]+) \|$", section, re.M)
         assert found, h
         mean, sd, quoted_mean, quoted_sd = map(float, found.groups())

@@ -179,7 +179,7 @@ def test_what_grasp_writes_evaluate_accepts(tmp_path: Path) -> None:
         ("posegrid", CUBE + GRID, ("--max-samples", "10"), ("up to 11 grasp executions per cell, over --max-samples 10",)),
         ("grasp", CUBE + POSE + "  - {id: b, center: [72, -5, 30.5]}\n  - {id: c, center: [73, -5, 30.5]}\n",
          ("--max-poses", "2"), ("key 'poses'", "3 poses, over --max-poses 2")),
-        ("grasp", CONTACTS, ("--max-poses", "0"), ("--max-poses",)),
+        ("grasp", CONTACTS, ("--max-poses", "0"), ("--max-poses", "'0' is not a positive integer")),
     ],
 )
 def test_sizes_are_capped_before_anything_is_allocated(tmp_path: Path, command: str, config: str,

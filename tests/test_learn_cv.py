@@ -138,13 +138,14 @@ def test_held_out_figures_are_the_evaluation_of_each_folds_family(profiled, fram
         assert f.combination_ratio == pytest.approx(sum(h["n_combinations"].to_pylist()) / sum(b["n_combinations"].to_pylist()), rel=1e-12)
 
 
-def test_default_frame_cross_validation_meets_the_issue(profiled) -> None:
+def test_default_frame_cross_validation_meets_the_issue(profiled, snapshot) -> None:
     """Issue 11, must-show 2: 5-fold CV in the default frame, >= 90 % equal to BF, <= 5 % mean
-    error, <= 40 % of BF's combinations (measured: 91.7 %, 1.21 %, 25.5 %)."""
+    error, <= 40 % of BF's combinations (the issue's bounds); the figures themselves (91.7 %,
+    1.21 %, 25.5 %, quoted in the README) are the program's own output: a snapshot."""
     m = mean_figures(learn(profiled["none"], 0.9, folds=5, seed=0).folds)
     assert m["grasps"] == 132
     assert m["equal_pct"] >= 90 and m["mean_error_pct"] <= 5 and m["combination_pct"] <= 40, m
-    assert m["equal_pct"] == pytest.approx(91.667, abs=0.01) and m["mean_error_pct"] == pytest.approx(1.2098, abs=1e-3)  # snapshot
+    snapshot("default_frame_cv_means", {k: m[k] for k in ("equal_pct", "mean_error_pct", "combination_pct")})
 
 
 def test_the_seeds_derivation_holds_out_as_well_as_h4(profiled) -> None:

@@ -187,11 +187,11 @@ def test_a_weighed_pose_grid_cell_is_the_loaded_grasp(tmp_path: Path) -> None:
     (("--wrench", "1,2,3"), ("--wrench", "six finite numbers")),
     (("--wrench", "1,2,3,4,5,nan"), ("--wrench", "six finite numbers")),
     (("--wrench", "1,2,x,4,5,6"), ("--wrench", "comma-separated numbers")),
-    (("--mass", "-1"), ("--mass", "-1")),
-    (("--mass", "inf"), ("--mass",)),
+    (("--mass", "-1"), ("--mass", "-1 (a mass is finite and >= 0)")),
+    (("--mass", "inf"), ("--mass", "inf (a mass is finite and >= 0)")),
     (("--mass", "1", "--wrench", "0,0,0,0,0,0"), ("--wrench", "not both")),
     (("--mass", "1", "--gravity", "0,-9.81"), ("--gravity", "three numbers")),
-    (("--mass", "1", "--gravity", "0,0,inf"), ("--gravity",)),
+    (("--mass", "1", "--gravity", "0,0,inf"), ("--gravity", "three finite components")),
 ])
 def test_bad_loads_are_one_line(tmp_path: Path, args: tuple[str, ...], needles: tuple[str, ...]) -> None:
     grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row("g")])
