@@ -30,6 +30,7 @@ pytest_add_cli_args_test_selection = [
     "tests/test_evaluate.py",
     "tests/test_import.py",
     "tests/test_hostile_paths.py",
+    "tests/test_schema.py",
 ]
 TOML
 cd "$stage"
