@@ -375,3 +375,60 @@ def test_terminal_tables_fit_80_columns() -> None:
 def test_readme_documents_the_compare_table() -> None:
     assert columns_markdown(COMPARE_COLUMNS) in (REPO / "README.md").read_text(), \
         "regenerate with pgr_cli.schema.columns_markdown(COMPARE_COLUMNS)"
+
+
+def _cells(lines: list[str]) -> list[list[str]]:
+    """The cells of the table rows (box-drawn with │) of a rendering."""
+    return [[c.strip() for c in line.strip().strip("│┃").split("│" if "│" in line.strip()[1:-1] else "┃")]
+            for line in lines if line.strip()[:1] in "│┃"]
+
+
+def test_the_terminal_report_of_known_answers() -> None:
+    """The two tables of `pgr compare` for the known answers above: titles, caption, headers and
+    every cell (H4's errors 50, 0, 0 %: mean 16.67, sample sd 28.87, median 0, max 50 at A)."""
+    lines = _rendered(compare(results(BF + H4)), 200)
+    text = "\n".join(lines)
+    assert "% error vs bf over all grasps (sd: sample, n − 1)" in text
+    assert "n: grasps compared; worst: the grasp with the max error" in text
+    assert "Per number of contacts: % error, and time in % of bf" in text
+    cells = _cells(lines)
+    assert cells[:3] == [
+        ["heuristic", "n", "mean", "sd", "median", "max", "worst", "% equal"],
+        ["bf", "3", "0.00", "0.00", "0.00", "0.00", "-", "100.00"],  # no error: no worst grasp
+        ["h4", "3", "16.67", "28.87", "0.00", "50.00", "A", "66.67"],
+    ]
+    assert cells[3:] == [
+        ["nc", "heuristic", "grasps", "mean", "sd", "max", "seconds", "time %"],
+        ["4", "bf", "2", "0.00", "0.00", "0.00", "3.000", "100.00"],
+        ["", "h4", "2", "25.00", "35.36", "50.00", "0.750", "25.00"],
+        ["5", "bf", "1", "0.00", "-", "0.00", "3.000", "100.00"],
+        ["", "h4", "1", "0.00", "-", "0.00", "0.250", "8.33"],
+        ["all", "bf", "3", "0.00", "0.00", "0.00", "6.000", "100.00"],
+        ["", "h4", "3", "16.67", "28.87", "50.00", "1.000", "16.67"],
+    ]
+    no_worst = _cells(_rendered(compare(results(BF + [("A", "h4", 10.0, 0.5, 4)])), 200))
+    assert no_worst[2] == ["h4", "1", "0.00", "-", "0.00", "0.00", "-", "100.00"]  # one grasp: no sd
+    disjoint = _cells(_rendered(compare(results(BF[:1] + [("Z", "h4", 1.0, 1.0, 4)])), 200))
+    assert disjoint[2] == ["h4", "0", "-", "-", "-", "-", "-", "-"]  # no grasp in common
+
+
+def test_off_a_terminal_the_report_is_printed_whole() -> None:
+    """A file or a pipe gets the whole table at the console's width (long names not cut)."""
+    from rich.console import Console
+
+    long_name = "a-heuristic-with-a-rather-long-name"
+    table = compare(results([("a-grasp-id-much-longer-than-any-column", "bf", 2.0, 1.0, 4),
+                             ("a-grasp-id-much-longer-than-any-column", long_name, 1.0, 1.0, 4)]))
+    console = Console(width=200, file=io.StringIO(), color_system=None, force_terminal=False)
+    print_comparison(table, "bf", console)
+    text = console.file.getvalue()
+    assert long_name in text and "a-grasp-id-much-longer-than-any-column" in text and "…" not in text
+    assert max(map(len, text.splitlines())) > 80
+
+
+def test_warnings_show_three_grasp_ids_at_most() -> None:
+    from pgr_cli.compare import _some
+
+    assert _some(["A", "B", "C"]) == "'A', 'B', 'C'"
+    assert _some(["A", "B", "C", "D"]) == "'A', 'B', 'C', ..."
+    assert _some([]) == ""
