@@ -18,12 +18,15 @@ const BB: f64 = 4.0 / (BARRIER_K * BARRIER_K * BARRIER_K);
 const BC: f64 = 3.0 / (BARRIER_K * BARRIER_K);
 
 /// φ(σ) and its first two derivatives: `1/(2σ²)` for σ < −k, `aσ² + bσ + c` otherwise
-/// (C², convex, increasing).
+/// (C², convex, increasing). One division: the powers of 1/σ are products of its reciprocal
+/// (a division costs as much as several multiplications, and the derivatives are needed at
+/// every Newton iteration for every constraint).
 #[inline]
 pub fn barrier(s: f64) -> (f64, f64, f64) {
     if s < -BARRIER_K {
-        let s2 = s * s;
-        (0.5 / s2, -1.0 / (s2 * s), 3.0 / (s2 * s2))
+        let i = 1.0 / s;
+        let i2 = i * i;
+        (0.5 * i2, -(i2 * i), 3.0 * (i2 * i2))
     } else {
         (BA * s * s + BB * s + BC, 2.0 * BA * s + BB, 2.0 * BA)
     }
@@ -81,6 +84,9 @@ fn value_r<const R: usize, const A: usize>(grasp: &Grasp, map: &ForceMap<'_>, y:
     let (r, st) = (if R == 0 { map.r } else { R }, map.stride);
     let (fmin, fmax) = (grasp.fmin, grasp.fmax);
     let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
+    // 1/cmu for the derivatives only: σ3 itself divides (near the cone surface σ3 is a
+    // difference of nearly equal terms, where an ulp of |λ|/cmu shows in φ)
+    let icmu = 1.0 / cmu;
     let mut f = 0.0;
     let mut deriv = deriv;
     if let Some((g, h)) = deriv.as_mut() {
@@ -102,16 +108,17 @@ fn value_r<const R: usize, const A: usize>(grasp: &Grasp, map: &ForceMap<'_>, y:
             if let Some((g, h)) = deriv.as_mut() {
                 // In the contact's force space the Hessian of the three terms is
                 // dd1 n nᵀ + dd2 u uᵀ + dd3 g3 g3ᵀ + curv (I − u uᵀ) (u = λ/|λ|, g3 = u/cmu − n,
-                // curv = (d2 + d3/cmu)/|λ|); with Ec the contact's three rows of E it maps to
-                // y as Ecᵀ(·)Ec, formed from the r-vectors Ecᵀn, Ecᵀu and the Gram matrix EcᵀEc.
+                // curv = (d2 + d3/cmu)/|λ|, 0 at λ = 0); with Ec the contact's three rows of E it maps
+                // to y as Ecᵀ(·)Ec, formed from the r-vectors Ecᵀn, Ecᵀu and the Gram matrix EcᵀEc.
                 let e = &map.e[kc.row * st..];
                 let (e0, e1, e2) = (&e[..r], &e[st..st + r], &e[2 * st..2 * st + r]);
                 let smooth = nr > 1e-300;
-                let (inv, curv) = if smooth { (1.0 / nr, (d2 + d3 / cmu) / nr) } else { (0.0, 0.0) };
+                let inv = if smooth { 1.0 / nr } else { 0.0 };
+                let curv = (d2 + d3 * icmu) * inv;
                 for a in 0..r {
                     en[a] = e0[a] * n.x + e1[a] * n.y + e2[a] * n.z;
                     eu[a] = (e0[a] * l.x + e1[a] * l.y + e2[a] * l.z) * inv;
-                    eg[a] = eu[a] / cmu - en[a];
+                    eg[a] = eu[a] * icmu - en[a];
                     g[a] += -d1 * en[a] + d2 * eu[a] + d3 * eg[a];
                 }
                 let cu = dd2 - curv;
