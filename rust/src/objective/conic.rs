@@ -84,21 +84,33 @@ impl ConicSettings {
 
 /// Per-thread Clarabel solvers kept by problem shape, so that a combination of a shape met
 /// before updates the data of a solver already set up (no allocation, no symbolic
-/// factorisation) instead of building one. A shape is the caller's key plus the constraint
-/// matrix's sparsity pattern and cones (checked, so a key that does not determine them only
-/// costs a rebuild). Clarabel's `solve` starts from its own initial point each time and, with
-/// the settings above, depends only on the data: a reused solver's answer is a new one's, bit
-/// for bit (tested), so results do not depend on which combinations a thread met before.
+/// factorisation) instead of building one. A shape is the caller's key plus the rows'
+/// sparsity pattern as put (row and column of every coefficient, in order) and the cones
+/// (checked, so a key that does not determine them only costs a rebuild). A hit writes the
+/// coefficients straight into the solver's matrix through the pattern's permutation to
+/// Clarabel's column order, and the cache lends its row, cone and cost buffers to the next
+/// problem ([`SolverCache::rows`], [`SolverCache::cones`]): a solve of a shape met before
+/// allocates nothing on this side. Clarabel's `solve` starts from its own initial point each
+/// time and, with the settings above, depends only on the data: a reused solver's answer is a
+/// new one's, bit for bit (tested), so results do not depend on which combinations a thread
+/// met before.
 #[derive(Default)]
 pub struct SolverCache {
     entries: Vec<CachedSolver>,
+    spare_rows: Rows,
+    spare_cones: Vec<SupportedConeT<f64>>,
 }
 
 struct CachedSolver {
     key: u64,
     cones: Vec<SupportedConeT<f64>>,
-    colptr: Vec<usize>,
-    rowval: Vec<usize>,
+    /// the pattern as put: row and column of coefficient k
+    ri: Vec<usize>,
+    ci: Vec<usize>,
+    /// coefficient k's place in the matrix's values (column-major, rows ascending)
+    perm: Vec<usize>,
+    nzval: Vec<f64>,
+    q: Vec<f64>,
     solver: DefaultSolver<f64>,
 }
 
@@ -118,6 +130,36 @@ impl SolverCache {
     pub fn is_empty(&self) -> bool {
         self.entries.is_empty()
     }
+
+    /// Empty dense rows ([`Rows::dense`]) on the buffers of the last problem.
+    pub fn rows(&mut self) -> Rows {
+        let mut rows = std::mem::take(&mut self.spare_rows);
+        rows.clear();
+        rows.keep_zeros = true;
+        rows
+    }
+
+    /// An empty cone list on the buffer of the last problem.
+    pub fn cones(&mut self) -> Vec<SupportedConeT<f64>> {
+        let mut cones = std::mem::take(&mut self.spare_cones);
+        cones.clear();
+        cones
+    }
+}
+
+/// Where each coefficient of a pattern lands in a CSC matrix's values: sorted by (column, row).
+/// None when two coefficients share a place (Clarabel would sum them).
+fn csc_permutation(ri: &[usize], ci: &[usize]) -> Option<Vec<usize>> {
+    let mut order: Vec<usize> = (0..ri.len()).collect();
+    order.sort_unstable_by_key(|&k| (ci[k], ri[k]));
+    if order.windows(2).any(|w| (ci[w[0]], ri[w[0]]) == (ci[w[1]], ri[w[1]])) {
+        return None;
+    }
+    let mut perm = vec![0; ri.len()];
+    for (place, &k) in order.iter().enumerate() {
+        perm[k] = place;
+    }
+    Some(perm)
 }
 
 /// Whether a solver status is a solution (the status rule above).
@@ -152,6 +194,12 @@ impl Rows {
     pub fn dense() -> Self {
         Rows { keep_zeros: true, ..Rows::default() }
     }
+    fn clear(&mut self) {
+        self.ri.clear();
+        self.ci.clear();
+        self.v.clear();
+        self.b.clear();
+    }
     /// Start a row with constant `b`; returns its index.
     pub fn row(&mut self, b: f64) -> usize {
         self.b.push(b);
@@ -185,35 +233,54 @@ pub fn dir_offset(map: &ForceMap<'_>, row: usize, w: Vector3<f64>) -> f64 {
 }
 
 /// Minimise `qᵀx` subject to `b − A x ∈ K` (the rows) with `n` variables.
-pub fn solve(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>], settings: &ConicSettings) -> ConicSolution {
+pub fn solve(n: usize, q: &[f64], rows: Rows, cones: Vec<SupportedConeT<f64>>, settings: &ConicSettings) -> ConicSolution {
     solve_with(n, q, rows, cones, settings, None)
 }
 
 /// [`solve`], reusing a solver of `cache` set up for a problem of the same shape (`key`, the
-/// pattern and the cones) when there is one, and keeping this one's otherwise.
-pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: &[SupportedConeT<f64>], settings: &ConicSettings, cache: Option<(&mut SolverCache, u64)>) -> ConicSolution {
-    let m = rows.b.len();
-    let a = CscMatrix::new_from_triplets(m, n, rows.ri, rows.ci, rows.v);
+/// pattern and the cones) when there is one, and keeping this one's otherwise; `rows` and
+/// `cones` go back to the cache as its spare buffers.
+pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: Vec<SupportedConeT<f64>>, settings: &ConicSettings, cache: Option<(&mut SolverCache, u64)>) -> ConicSolution {
     let unsolved = ConicSolution { status: SolverStatus::Unsolved, x: None };
+    let m = rows.b.len();
     let Some((cache, key)) = cache else {
-        return new_solver(n, q, &a, &rows.b, cones, settings).map_or(unsolved, |mut s| run(&mut s));
+        let a = CscMatrix::new_from_triplets(m, n, rows.ri, rows.ci, rows.v);
+        return new_solver(n, q, &a, &rows.b, &cones, settings).map_or(unsolved, |mut s| run(&mut s));
     };
-    let hit = cache.entries.iter().position(|e| e.key == key && e.colptr == a.colptr && e.rowval == a.rowval && e.cones == cones);
-    if let Some(i) = hit {
-        let e = &mut cache.entries[i];
-        if e.solver.update_A(&a).is_ok() && e.solver.update_b(&rows.b).is_ok() && e.solver.update_q(&q.to_vec()).is_ok() {
-            return run(&mut e.solver);
+    let hit = cache.entries.iter().position(|e| e.key == key && e.q.len() == n && e.nzval.len() == rows.v.len() && e.ri == rows.ri && e.ci == rows.ci && e.cones == cones);
+    let out = match hit {
+        Some(i) => {
+            let e = &mut cache.entries[i];
+            for (&place, &v) in e.perm.iter().zip(&rows.v) {
+                e.nzval[place] = v;
+            }
+            e.q.copy_from_slice(q);
+            if e.solver.update_A(&e.nzval).is_ok() && e.solver.update_b(&rows.b).is_ok() && e.solver.update_q(&e.q).is_ok() {
+                Some(run(&mut e.solver))
+            } else {
+                cache.entries.remove(i);
+                None
+            }
         }
-        cache.entries.remove(i);
-    }
-    let Some(mut solver) = new_solver(n, q, &a, &rows.b, cones, settings) else {
-        return unsolved;
+        None => None,
     };
-    let out = run(&mut solver);
-    if cache.entries.len() == CACHE_SHAPES {
-        cache.entries.remove(0);
-    }
-    cache.entries.push(CachedSolver { key, cones: cones.to_vec(), colptr: a.colptr, rowval: a.rowval, solver });
+    let out = out.unwrap_or_else(|| {
+        let a = CscMatrix::new_from_triplets(m, n, rows.ri.clone(), rows.ci.clone(), rows.v.clone());
+        let Some(mut solver) = new_solver(n, q, &a, &rows.b, &cones, settings) else {
+            return unsolved;
+        };
+        let out = run(&mut solver);
+        if let Some(perm) = csc_permutation(&rows.ri, &rows.ci) {
+            if cache.entries.len() == CACHE_SHAPES {
+                cache.entries.remove(0);
+            }
+            let (ri, ci) = (rows.ri.clone(), rows.ci.clone());
+            cache.entries.push(CachedSolver { key, cones: cones.clone(), ri, ci, perm, nzval: a.nzval, q: q.to_vec(), solver });
+        }
+        out
+    });
+    cache.spare_rows = rows;
+    cache.spare_cones = cones;
     out
 }
 
@@ -234,4 +301,26 @@ pub fn tangents(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
     let t1 = n.cross(&a).normalize();
     let t2 = n.cross(&t1);
     (t1, t2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_permutation_is_clarabels_column_order() {
+        // rows put row by row: (0,0) (0,2) (1,1) (1,2) (2,0)
+        let (ri, ci) = (vec![0, 0, 1, 1, 2], vec![0, 2, 1, 2, 0]);
+        let perm = csc_permutation(&ri, &ci).unwrap();
+        let v = [1.0, 2.0, 3.0, 4.0, 5.0];
+        let a = CscMatrix::new_from_triplets(3, 3, ri.clone(), ci.clone(), v.to_vec());
+        let mut nzval = vec![0.0; v.len()];
+        for (&place, &x) in perm.iter().zip(&v) {
+            nzval[place] = x;
+        }
+        assert_eq!(nzval, a.nzval);
+        assert_eq!(perm, vec![0, 3, 2, 4, 1]);
+        // two coefficients at one place: no permutation (Clarabel would add them)
+        assert!(csc_permutation(&[0, 1, 0], &[1, 1, 1]).is_none());
+    }
 }

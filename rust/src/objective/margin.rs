@@ -15,12 +15,15 @@ use clarabel::solver::SupportedConeT;
 /// state-1 contacts; every coefficient kept, zeros too), so that with a `cache` every
 /// combination with the same numbers of state-1 and state-2 contacts and the same r reuses
 /// one Clarabel solver.
-pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings, cache: Option<&mut SolverCache>) -> Quality {
+pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings, mut cache: Option<&mut SolverCache>) -> Quality {
     let r = map.r;
     let n = r + 1; // (y, t)
     let t = r;
     let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
-    let mut rows = Rows::dense();
+    let (mut rows, mut cones) = match cache.as_deref_mut() {
+        Some(c) => (c.rows(), c.cones()),
+        None => (Rows::dense(), Vec::new()),
+    };
     let mut n_nonneg = 0;
     let n1 = map.kept.iter().filter(|k| k.state == 1).count();
     let key = ((n1 as u64) << 42) | (((map.kept.len() - n1) as u64) << 21) | r as u64;
@@ -41,7 +44,7 @@ pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings, cache:
             n_nonneg += 2;
         }
     }
-    let mut cones = vec![SupportedConeT::NonnegativeConeT(n_nonneg)];
+    cones.push(SupportedConeT::NonnegativeConeT(n_nonneg));
     for kc in map.kept.iter().filter(|k| k.state == 1) {
         let nrm = grasp.normals[kc.contact];
         // (fmax − t, λ) ∈ SOC4
@@ -59,9 +62,17 @@ pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings, cache:
         rows.affine(dir_offset(map, kc.row, t2), dir_coef(map, kc.row, t2));
         cones.push(SupportedConeT::SecondOrderConeT(3));
     }
-    let mut q = vec![0.0; n];
+    // the cost: −t (on the stack for up to 16 synergies)
+    let (mut small, mut large);
+    let q: &mut [f64] = if n <= 17 {
+        small = [0.0; 17];
+        &mut small[..n]
+    } else {
+        large = vec![0.0; n];
+        &mut large
+    };
     q[t] = -1.0;
-    match conic::solve_with(n, &q, rows, &cones, settings, cache.map(|c| (c, key))).x {
+    match conic::solve_with(n, q, rows, cones, settings, cache.map(|c| (c, key))).x {
         Some(x) if x[t].is_finite() => Quality::Value(x[t]),
         _ => Quality::Failed,
     }

@@ -374,6 +374,6 @@ fn conic_form(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings) -> Op
     for jj in 0..ns {
         q[u0 + jj] = 1.0;
     }
-    let x = conic::solve(n, &q, rows, &cones, settings).x?;
+    let x = conic::solve(n, &q, rows, cones, settings).x?;
     Some(value_at(grasp, map, &x[..r]))
 }
