@@ -432,3 +432,40 @@ def test_warnings_show_three_grasp_ids_at_most() -> None:
     assert _some(["A", "B", "C"]) == "'A', 'B', 'C'"
     assert _some(["A", "B", "C", "D"]) == "'A', 'B', 'C', ..."
     assert _some([]) == ""
+
+
+def test_numbers_print_with_two_decimals_below_1e5() -> None:
+    from pgr_cli.compare import _num
+
+    assert (_num(math.nan), _num(0.0), _num(99999.994), _num(1e5), _num(100000.5), _num(-2.5e7)) == (
+        "-", "0.00", "99999.99", "1e+05", "1e+05", "-2.5e+07")
+
+
+def test_numbers_align_right_and_names_left() -> None:
+    lines = _rendered(compare(results(BF + H4)), 200)
+    header = next(line for line in lines if "heuristic" in line and "median" in line)
+    row = next(line for line in lines if line.strip().startswith("│ bf") and "100.00" in line)
+    raw = lambda line: line.strip()[1:-1].split("│")  # noqa: E731
+    names, n, mean = raw(row)[0], raw(row)[1], raw(row)[2]
+    assert names.startswith(" bf ") and names.rstrip() == " bf"  # left
+    assert mean.endswith("0.00 ") and mean.startswith("  ")  # right ("mean" is narrower than 16.67)
+    assert n == " 3 " and header.strip()[1:-1].split("┃")[2] == "  mean "  # headers aligned as their columns
+
+
+def test_small_times_and_small_errors_are_reported() -> None:
+    """A baseline faster than a second still gives a time ratio; an error below 1 % still names
+    its grasp."""
+    h = _by(compare(results([("A", "bf", 200.0, 0.5, 4), ("A", "h4", 199.0, 0.25, 4)])))[("h4", None)]
+    assert h["time_ratio"] == pytest.approx(0.5) and h["baseline_seconds"] == pytest.approx(0.5)
+    assert h["max_error_pct"] == pytest.approx(0.5) and h["max_error_grasp"] == "A"
+
+
+def test_duplicated_ids_pair_in_file_order() -> None:
+    """The k-th row of a grasp id in a heuristic pairs with the k-th row of that id in the
+    baseline, however many there are and however the rows lie (40 rows of each of two ids:
+    interleaved in the baseline, one id after the other in the heuristic)."""
+    value = {gid: [float(k + 1) * (1 if gid == "A" else 3) for k in range(40)] for gid in ("A", "B")}
+    rows = [(gid, "bf", value[gid][k], 1.0, 4) for k in range(40) for gid in ("A", "B")]
+    rows += [(gid, "h4", value[gid][k], 1.0, 4) for gid in ("B", "A") for k in range(40)]
+    h = _by(compare(results(rows)))[("h4", None)]
+    assert h["n_grasps"] == 80 and h["equal_pct"] == 100.0 and h["max_error_pct"] == 0.0
