@@ -469,3 +469,42 @@ def test_duplicated_ids_pair_in_file_order() -> None:
     rows += [(gid, "h4", value[gid][k], 1.0, 4) for gid in ("B", "A") for k in range(40)]
     h = _by(compare(results(rows)))[("h4", None)]
     assert h["n_grasps"] == 80 and h["equal_pct"] == 100.0 and h["max_error_pct"] == 0.0
+
+
+@pytest.mark.parametrize("table, field, message", [
+    (results(BF).drop_columns(["seconds"]), "seconds", "required column is missing"),
+    (results(BF).set_column(2, "pgr", pa.array([1.0, None, 2.0])), "pgr", "column has null values"),
+    (results(BF + H4).append_column("objective", pa.array(["syngrasp"] * 5 + ["margin"])), "objective",
+     "results mix objectives ['syngrasp', 'margin']; compare one at a time"),
+    (results(H4), "heuristic", "baseline 'bf' is not in the results (heuristics: h4)"),
+    (results(BF)[:0], "heuristic", "baseline 'bf' is not in the results (heuristics: none)"),
+])
+def test_refusals_name_the_table_and_field(table: pa.Table, field: str, message: str) -> None:
+    with pytest.raises(InputError) as e:
+        compare(table, label="res.parquet")
+    assert (e.value.file, e.value.field, e.value.message) == ("res.parquet", field, message)
+
+
+def test_rows_with_an_error_are_counted_once_and_left_out(caplog) -> None:
+    rows = results(BF + H4).append_column("error", pa.array([None] * 4 + ["boom", None]))
+    with caplog.at_level("WARNING", logger="pgr"):
+        stats = _by(compare(rows, label="res.parquet"))
+    assert [r.getMessage() for r in caplog.records] == [
+        "res.parquet: 1 result(s) with an error (no PGR) left out",
+        "res.parquet: 1 grasp(s) of bf have no h4 result ('B'); left out of h4's statistics"]
+    assert stats[("h4", None)]["n_grasps"] == 2
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="pgr"):
+        compare(results(BF + H4).append_column("error", pa.array([None] * 6, pa.string())), label="res.parquet")
+    assert caplog.records == []  # an error column with no error: nothing to say
+
+
+def test_one_contact_results_are_accepted_and_nan_syngrasp_refused() -> None:
+    one = _by(compare(results([("A", "bf", 2.0, 1.0, 1), ("A", "h4", 1.0, 1.0, 1)])))
+    assert one[("h4", 1)]["mean_error_pct"] == 50.0
+    nan = results(BF + H4).append_column("objective", pa.array(["syngrasp"] * 6))
+    nan = nan.set_column(2, "pgr", pa.array([10.0, 0.0, 5.0, math.nan, 0.0, 5.0]))
+    with pytest.raises(InputError) as e:
+        compare(nan, label="res.parquet")
+    assert (e.value.row, e.value.field, e.value.message) == (
+        3, "pgr", "PGR is NaN under the syngrasp objective (only a margin PGR is NaN: nothing admissible)")

@@ -121,3 +121,44 @@ def test_warnings_name_the_file_row_and_grasp(caplog: pytest.LogCaptureFixture, 
     with caplog.at_level(logging.WARNING, logger="pgr"):
         list(read_grasps(path, check=False))  # a second pass: the core's checker is not run again
     assert [r.getMessage() for r in caplog.records] == [f"{path}: row 2 (grasp 'a'): duplicate grasp_id, first at row 0; both are kept"]
+
+
+def test_unreadable_and_ambiguous_files_are_refused(tmp_path: Path) -> None:
+    from pgr_cli.io import open_parquet, read_table
+
+    path = tmp_path / "dup.parquet"
+    pq.write_table(pa.table([pa.array([1]), pa.array([2])], names=["pgr", "pgr"]), path)
+    with pytest.raises(InputError) as e:
+        open_parquet(path)
+    assert (e.value.file, e.value.field, e.value.message) == (str(path), "pgr", "the file has two columns of this name")
+    good = tmp_path / "ok.parquet"
+    pq.write_table(pa.table({"a": list(range(1000))}), good, compression="none")
+    data = bytearray(good.read_bytes())
+    data[4:64] = b"\xff" * 60  # the first page header, not the footer
+    bad = tmp_path / "bad.parquet"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(InputError) as e:
+        read_table(bad)
+    assert e.value.file == str(bad) and e.value.message.startswith("cannot read (") and e.value.field is None
+
+
+def test_the_temporary_output_sits_beside_its_target(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Named after the target, in its folder, private (0600) while written; a name already taken
+    is skipped."""
+    import os
+    import stat
+
+    from pgr_cli import io as pio
+    from pgr_cli.paths import TEMP_MARK, temp_name
+
+    target = tmp_path / "out" / "results.parquet"
+    taken = tmp_path / "out" / f"results.parquet{TEMP_MARK}taken"
+    names = iter([taken.name, temp_name("results.parquet")])
+    with pio.atomic_output(target) as tmp:
+        assert Path(tmp).parent == target.parent and Path(tmp).name.startswith(f"results.parquet{TEMP_MARK}")
+        assert stat.S_IMODE(os.stat(tmp).st_mode) == 0o600
+    taken.write_text("someone else's")
+    monkeypatch.setattr(pio, "temp_name", lambda name: next(names))
+    with pio.atomic_output(target) as tmp:
+        assert Path(tmp).name != taken.name and Path(tmp).parent == target.parent
+    assert taken.read_text() == "someone else's"
