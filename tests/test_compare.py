@@ -508,3 +508,33 @@ def test_one_contact_results_are_accepted_and_nan_syngrasp_refused() -> None:
         compare(nan, label="res.parquet")
     assert (e.value.row, e.value.field, e.value.message) == (
         3, "pgr", "PGR is NaN under the syngrasp objective (only a margin PGR is NaN: nothing admissible)")
+
+
+KNOWN_REPORT = """\
+         % error vs bf over all grasps (sd: sample, n − 1)
+┏━━━━━━━━━━━┳━━━┳━━━━━━━┳━━━━━━━┳━━━━━━━━┳━━━━━━━┳━━━━━━━┳━━━━━━━━━┓
+┃ heuristic ┃ n ┃  mean ┃    sd ┃ median ┃   max ┃ worst ┃ % equal ┃
+┡━━━━━━━━━━━╇━━━╇━━━━━━━╇━━━━━━━╇━━━━━━━━╇━━━━━━━╇━━━━━━━╇━━━━━━━━━┩
+│ bf        │ 3 │  0.00 │  0.00 │   0.00 │  0.00 │ -     │  100.00 │
+│ h4        │ 3 │ 16.67 │ 28.87 │   0.00 │ 50.00 │ A     │   66.67 │
+└───────────┴───┴───────┴───────┴────────┴───────┴───────┴─────────┘
+      n: grasps compared; worst: the grasp with the max error
+         Per number of contacts: % error, and time in % of bf
+┏━━━━━┳━━━━━━━━━━━┳━━━━━━━━┳━━━━━━━┳━━━━━━━┳━━━━━━━┳━━━━━━━━━┳━━━━━━━━┓
+┃  nc ┃ heuristic ┃ grasps ┃  mean ┃    sd ┃   max ┃ seconds ┃ time % ┃
+┡━━━━━╇━━━━━━━━━━━╇━━━━━━━━╇━━━━━━━╇━━━━━━━╇━━━━━━━╇━━━━━━━━━╇━━━━━━━━┩
+│   4 │ bf        │      2 │  0.00 │  0.00 │  0.00 │   3.000 │ 100.00 │
+│     │ h4        │      2 │ 25.00 │ 35.36 │ 50.00 │   0.750 │  25.00 │
+├─────┼───────────┼────────┼───────┼───────┼───────┼─────────┼────────┤
+│   5 │ bf        │      1 │  0.00 │     - │  0.00 │   3.000 │ 100.00 │
+│     │ h4        │      1 │  0.00 │     - │  0.00 │   0.250 │   8.33 │
+├─────┼───────────┼────────┼───────┼───────┼───────┼─────────┼────────┤
+│ all │ bf        │      3 │  0.00 │  0.00 │  0.00 │   6.000 │ 100.00 │
+│     │ h4        │      3 │ 16.67 │ 28.87 │ 50.00 │   1.000 │  16.67 │
+└─────┴───────────┴────────┴───────┴───────┴───────┴─────────┴────────┘"""
+
+
+def test_the_whole_report_of_known_answers() -> None:
+    """The README's `pgr compare` layout, whole: names and grasp ids left, numbers right, one
+    section per number of contacts (the values are the known answers above)."""
+    assert [line.rstrip() for line in _rendered(compare(results(BF + H4)), 200)] == KNOWN_REPORT.splitlines()

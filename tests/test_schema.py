@@ -38,6 +38,8 @@ BAD_VALUES = [
     ("wrench", [0.0, "x", 0.0, 0.0, 0.0, 0.0], "not numeric (…"),
     ("mu", "abc", "not a number: 'abc'"),
     ("fmax", [30.0], "not a number: [30.0]"),
+    ("fmin", "x", "not a number: 'x'"),
+    ("points", [], "no contacts (at least one is required)"),
     *((name, None, "required value is null") for name in REQUIRED_GRASP_COLUMNS if name != "grasp_id"),
 ]
 
@@ -98,6 +100,8 @@ def test_read_grasps_passes_the_wrench_through(check: bool) -> None:
     np.testing.assert_array_equal(grasp["wrench"], [0.0, 0.0, -2.0, 0.0, 0.0, 0.0])  # the row's
     (_, _, grasp), = next(read_grasps(table, check=check, wrench=load))
     np.testing.assert_array_equal(grasp["wrench"], load)  # the option's wins
+    (_, _, grasp), = next(read_grasps(table, check=check, wrench=[0, 0, -9, 0, 0, 0]))
+    assert grasp["wrench"].dtype == np.float64  # whole numbers too
 
 
 def test_a_null_grasp_id_is_located() -> None:
