@@ -247,7 +247,7 @@ pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: Vec<SupportedConeT<f64
         let a = CscMatrix::new_from_triplets(m, n, rows.ri, rows.ci, rows.v);
         return new_solver(n, q, &a, &rows.b, &cones, settings).map_or(unsolved, |mut s| run(&mut s));
     };
-    let hit = cache.entries.iter().position(|e| e.key == key && e.q.len() == n && e.nzval.len() == rows.v.len() && e.ri == rows.ri && e.ci == rows.ci && e.cones == cones);
+    let hit = cache.entries.iter().position(|e| e.key == key && e.q.len() == n && e.ri == rows.ri && e.ci == rows.ci && e.cones == cones);
     let out = match hit {
         Some(i) => {
             let e = &mut cache.entries[i];
