@@ -122,6 +122,7 @@ fn solve_body(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
 /// (k x n, row-major): forward by row dot products, backward by row axpys (both over
 /// contiguous rows of L). The vectors advance together, each with the arithmetic of a solve
 /// of its own.
+#[inline(always)]
 pub fn cholesky_solve_vecs(l: &[f64], n: usize, x: &mut [f64], k: usize) {
     let (l, x) = (&l[..n * n], &mut x[..k * n]);
     for i in 0..n {
@@ -214,6 +215,7 @@ impl Chol6 {
     }
 
     /// B ← A⁻¹ B for B 6 x nrhs, row-major.
+    #[inline(always)]
     pub fn solve_rows(&self, b: &mut [f64], nrhs: usize) {
         self.forward_rows(b, nrhs);
         let l = &self.l;
@@ -235,6 +237,7 @@ impl Chol6 {
 
 /// LU factorisation with partial pivoting in place (n x n, row-major). Returns false when a
 /// pivot is zero or not finite.
+#[inline(always)]
 pub fn lu_in_place(a: &mut [f64], n: usize, piv: &mut [usize]) -> bool {
     for k in 0..n {
         let mut p = k;
@@ -270,6 +273,7 @@ pub fn lu_in_place(a: &mut [f64], n: usize, piv: &mut [usize]) -> bool {
 }
 
 /// Solve A X = B with the factors of [`lu_in_place`] (B is n x nrhs, row-major, in place).
+#[inline(always)]
 pub fn lu_solve(lu: &[f64], n: usize, piv: &[usize], b: &mut [f64], nrhs: usize) {
     for k in 0..n {
         let p = piv[k];

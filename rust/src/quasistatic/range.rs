@@ -66,6 +66,7 @@ pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
 /// Gram–Schmidt with column pivoting and re-orthogonalisation; directions whose residual norm
 /// is at most `tol` are dropped. Writes the basis into the first r columns of `e` (stride nz),
 /// returns r.
+#[inline(always)]
 pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usize, tol: f64, used: &mut [bool]) -> usize {
     used.iter_mut().for_each(|u| *u = false);
     let mut r = 0;

@@ -253,8 +253,26 @@ impl Workspace {
 
     /// The quasistatic maps (SPEC §3 step 5) of the combination that [`Workspace::structural`]
     /// just admitted.
+    ///
+    /// The common numbers of synergies nz = 1–4 run a copy of the same code with nz known at
+    /// compile time (its loops over synergies, the nz x nz LU and the nz right-hand sides
+    /// unrolled); the arithmetic, and so every bit of the maps, is the general version's.
+    #[inline]
     fn maps(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
-        let (nc, nq, nz, m) = (self.nc, self.nq, self.nz, self.m);
+        match self.nz {
+            1 => self.maps_nz::<1>(model, states),
+            2 => self.maps_nz::<2>(model, states),
+            3 => self.maps_nz::<3>(model, states),
+            4 => self.maps_nz::<4>(model, states),
+            _ => self.maps_nz::<0>(model, states),
+        }
+    }
+
+    /// [`Workspace::maps`] for nz = NZ (NZ = 0: nz from the grasp).
+    fn maps_nz<const NZ: usize>(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
+        let nz = if NZ == 0 { self.nz } else { NZ };
+        debug_assert_eq!(nz, self.nz);
+        let (nc, nq, m) = (self.nc, self.nq, self.m);
         self.update_bc(model, states);
         let grasp = model.grasp;
         let b = &self.b_pref[nc * 6 * nq..(nc + 1) * 6 * nq];
