@@ -53,6 +53,7 @@ pub mod quasistatic;
 pub mod score;
 pub mod search;
 pub mod settings;
+mod simd;
 pub mod states;
 pub mod urdf;
 

@@ -8,7 +8,7 @@
 
 use crate::control::Control;
 use crate::objective::{self, ObjectiveWorkspace, Quality};
-use crate::quasistatic::{Forces, GraspTerms, Workspace};
+use crate::quasistatic::{Forces, GraspTerms, Workspace, LANES};
 use crate::settings::Settings;
 use crate::states::{states_string, CombinationSet};
 use rayon::prelude::*;
@@ -46,7 +46,14 @@ impl Scratch {
 /// Structural check, quasistatic maps and quality of one combination.
 pub fn evaluate_combination(terms: &GraspTerms<'_>, states: &[u8], settings: &Settings, s: &mut Scratch) -> Eval {
     s.bind(terms);
-    match s.forces.forces(terms, states) {
+    let forces = s.forces.forces(terms, states);
+    quality_of(terms, forces, settings, s)
+}
+
+/// The evaluation of a combination whose maps gave `forces` (its force map in `s.forces`).
+#[inline]
+fn quality_of(terms: &GraspTerms<'_>, forces: Forces, settings: &Settings, s: &mut Scratch) -> Eval {
+    match forces {
         Forces::Inadmissible => Eval::Inadmissible,
         Forces::Failed => Eval::Failed,
         Forces::Ready => {
@@ -109,11 +116,18 @@ impl Partial {
 const CHECK_EVERY: u64 = 256;
 
 /// Combinations `start..start + len` of `set`, sequentially, in one scratch.
+///
+/// Admitted combinations wait in the workspace's lanes ([`Workspace::admit`]) and are mapped
+/// and scored [`LANES`] at a time, in enumeration order; each gets the bits it gets on its own
+/// ([`evaluate_combination`]), so the partial is the one of a combination-by-combination loop.
 fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u64, settings: &Settings, control: &Control, scratch: &mut Scratch) -> Partial {
     let mut p = Partial::default();
     if control.cancelled() || len == 0 {
         return p;
     }
+    scratch.bind(terms);
+    scratch.forces.clear_lanes();
+    let mut waiting = [0u64; LANES];
     let mut cur = set.cursor(start);
     let mut reported = 0;
     for k in 0..len {
@@ -123,11 +137,34 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
                 control.add_done(k - reported);
                 reported = k;
                 if control.cancelled() {
+                    scratch.forces.clear_lanes();
                     return p;
                 }
             }
         }
-        match evaluate_combination(terms, cur.states(), settings, scratch) {
+        if scratch.forces.admit(terms, cur.states()) {
+            waiting[scratch.forces.pending() - 1] = start + k;
+            if scratch.forces.lanes_full() {
+                score_waiting(terms, settings, scratch, &waiting, &mut p);
+            }
+        }
+    }
+    score_waiting(terms, settings, scratch, &waiting, &mut p);
+    control.add_done(len - reported);
+    p
+}
+
+/// Map and score the combinations waiting in the lanes (their indices in `waiting`), in order,
+/// into `p`.
+fn score_waiting(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, waiting: &[u64; LANES], p: &mut Partial) {
+    let n = s.forces.pending();
+    if n == 0 {
+        return;
+    }
+    s.forces.run_lanes(terms);
+    for (lane, &idx) in waiting[..n].iter().enumerate() {
+        let forces = s.forces.lane_forces(terms, lane);
+        match quality_of(terms, forces, settings, s) {
             Eval::Inadmissible => {}
             Eval::Failed => {
                 p.admissible += 1;
@@ -136,13 +173,12 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
             Eval::Value(q) => {
                 p.admissible += 1;
                 if p.best.is_none_or(|(b, _)| q > b) {
-                    p.best = Some((q, start + k));
+                    p.best = Some((q, idx));
                 }
             }
         }
     }
-    control.add_done(len - reported);
-    p
+    s.forces.clear_lanes();
 }
 
 /// How much of a set a search enumerates (`--budget`): all of it, or a prefix of it in its

@@ -13,10 +13,12 @@
 //! its cached prefix sums (and resizes when the shapes differ) before it computes anything, so
 //! reusing one workspace across grasps is safe.
 
+mod lanes;
 mod range;
 mod terms;
 mod workspace;
 
+pub use lanes::LANES;
 pub use range::{FORCE_RANK_TOL, RANK_TOL};
 pub use terms::{GraspTerms, StateTwoFrame};
 pub use workspace::{ForceMap, Forces, Kept, Workspace};

@@ -1,8 +1,10 @@
 //! The per-thread workspace of the quasistatic maps (SPEC §3 steps 4–5), bound to the
 //! [`GraspTerms`] it serves.
 
+use super::lanes::{Lanes, Stiffness, LANES};
 use super::range::{cholesky6, orthonormal_range, FORCE_RANK_TOL};
 use super::terms::GraspTerms;
+use crate::simd::WIDTH;
 use crate::linalg::{self, Chol6};
 use nalgebra::Matrix6;
 
@@ -46,6 +48,17 @@ impl ForceMap<'_> {
 }
 
 
+/// The row stride of E for nz synergies: a whole lane register ([`WIDTH`]) when nz fits in
+/// one, so that a row of E loads as one (the columns from nz on are zero), else nz.
+#[inline]
+pub fn e_stride(nz: usize) -> usize {
+    if nz <= WIDTH {
+        WIDTH
+    } else {
+        nz
+    }
+}
+
 /// Per-thread scratch space of the quasistatic maps (nc, nq, nz: the sizes of the grasp of the
 /// terms it is bound to; m ≤ 3nc kept force rows; r ≤ nz internal-force directions).
 pub struct Workspace {
@@ -65,26 +78,20 @@ pub struct Workspace {
     /// prefix sums of B ((nc + 1) blocks of 6 x nq) and C ((nc + 1) blocks of nq x nq)
     b_pref: Vec<f64>,
     c_pref: Vec<f64>,
-    /// Cholesky factor of A (6x6) of the combination admitted last
+    /// Cholesky factor of A (6x6) of the combination at hand
     l6: Chol6,
-    /// L⁻¹ B (6 x nq)
-    y6: Vec<f64>,
-    /// Uq = C − Bᵀ A⁻¹ B and the Cholesky factor of Uq + Kq (nq x nq each)
-    uq: Vec<f64>,
-    mq: Vec<f64>,
-    /// W = (Uq + Kq)⁻¹ Kq S and Uq W, stored transposed (nz x nq each)
-    w: Vec<f64>,
-    uw: Vec<f64>,
-    /// LU factor of Sᵀ Uq X S + Kz, the solution Y = (…)⁻¹ Kz (nz x nz each) and its pivots (nz)
-    zk: Vec<f64>,
-    y: Vec<f64>,
-    piv: Vec<usize>,
+    /// the fixed-size maps of up to [`LANES`] admitted combinations (see [`super::lanes`])
+    lanes: Lanes,
+    /// admitted combinations waiting in the lanes; their kept contacts and row counts
+    pending: usize,
+    lane_kept: [Vec<Kept>; LANES],
+    lane_m: [usize; LANES],
     /// V = X S Y transposed (nz x nq); T = A⁻¹ B V (6 x nz)
     v: Vec<f64>,
     t6: Vec<f64>,
     /// P = F0 − Kc Gcᵀ T (3nc x nz, first m rows used), destroyed by the range computation
     p: Vec<f64>,
-    /// E: orthonormal basis of range(P) in its first r columns (3nc x nz, row stride nz)
+    /// E: orthonormal basis of range(P) in its first r columns (3nc rows, stride [`e_stride`])
     e: Vec<f64>,
     /// λ0 (3nc, first m used)
     lam0: Vec<f64>,
@@ -115,18 +122,14 @@ impl Workspace {
             b_pref: vec![0.0; (nc + 1) * 6 * nq],
             c_pref: vec![0.0; (nc + 1) * nq * nq],
             l6: Chol6::default(),
-            y6: vec![0.0; 6 * nq],
-            uq: vec![0.0; nq * nq],
-            mq: vec![0.0; nq * nq],
-            w: vec![0.0; nq * nz],
-            uw: vec![0.0; nq * nz],
-            zk: vec![0.0; nz * nz],
-            y: vec![0.0; nz * nz],
-            piv: vec![0; nz],
+            lanes: Lanes::new(nq, nz),
+            pending: 0,
+            lane_kept: std::array::from_fn(|_| Vec::with_capacity(nc)),
+            lane_m: [0; LANES],
             v: vec![0.0; nq * nz],
             t6: vec![0.0; 6 * nz],
             p: vec![0.0; mmax * nz],
-            e: vec![0.0; mmax * nz],
+            e: vec![0.0; mmax * e_stride(nz)],
             lam0: vec![0.0; mmax],
             col_used: vec![false; nz],
             kept: Vec::with_capacity(nc),
@@ -144,6 +147,7 @@ impl Workspace {
             if (self.nc, self.nq, self.nz) == (g.nc, g.nq, g.nz) {
                 self.a_valid = 0;
                 self.bc_valid = 0;
+                self.pending = 0;
                 self.bound = terms.id();
             } else {
                 *self = Workspace::new(terms);
@@ -159,7 +163,7 @@ impl Workspace {
     /// The reachable forces of the last combination for which [`Workspace::forces`] returned
     /// [`Forces::Ready`].
     pub fn force_map(&self) -> ForceMap<'_> {
-        ForceMap { kept: &self.kept, lam0: &self.lam0[..self.m], e: &self.e, stride: self.nz, r: self.r, m: self.m }
+        ForceMap { kept: &self.kept, lam0: &self.lam0[..self.m], e: &self.e, stride: e_stride(self.nz), r: self.r, m: self.m }
     }
 
     fn update_a(&mut self, model: &GraspTerms<'_>, states: &[u8]) {
@@ -213,13 +217,94 @@ impl Workspace {
         self.bc_valid = nc;
     }
 
-    /// Structural check (SPEC §3 step 4) and quasistatic maps (step 5) of a combination.
+    /// Structural check (SPEC §3 step 4) and quasistatic maps (step 5) of a combination, on its
+    /// own (a batch of [`Workspace::admit`] still waiting is dropped).
     pub fn forces(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
         self.bind(model);
-        if !self.structural(model, states) {
+        self.pending = 0;
+        if !self.admit(model, states) {
             return Forces::Inadmissible;
         }
-        self.maps(model, states)
+        self.run_lanes(model);
+        let f = self.lane_forces(model, 0);
+        self.pending = 0;
+        f
+    }
+
+    /// The structural check of a combination; an admitted one waits in the next free lane for
+    /// [`Workspace::run_lanes`]. False when it is inadmissible. At most [`LANES`] wait
+    /// ([`Workspace::lanes_full`]); the maps of each are then those it gets on its own.
+    #[inline]
+    pub fn admit(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> bool {
+        self.bind(model);
+        debug_assert!(self.pending < LANES);
+        if !self.structural(model, states) {
+            return false;
+        }
+        self.update_bc(model, states);
+        let (nc, nq, lane) = (self.nc, self.nq, self.pending);
+        let b = &self.b_pref[nc * 6 * nq..(nc + 1) * 6 * nq];
+        let c = &self.c_pref[nc * nq * nq..(nc + 1) * nq * nq];
+        self.lanes.load(lane, &self.l6, b, c);
+        std::mem::swap(&mut self.kept, &mut self.lane_kept[lane]);
+        self.lane_m[lane] = self.m;
+        self.pending += 1;
+        true
+    }
+
+    /// The admitted combinations waiting in the lanes.
+    #[inline]
+    pub fn pending(&self) -> usize {
+        self.pending
+    }
+
+    /// Whether every lane is taken.
+    #[inline]
+    pub fn lanes_full(&self) -> bool {
+        self.pending == LANES
+    }
+
+    /// Forget the waiting combinations (after their [`Workspace::lane_forces`]).
+    #[inline]
+    pub fn clear_lanes(&mut self) {
+        self.pending = 0;
+    }
+
+    /// The fixed-size maps of every waiting combination at once.
+    ///
+    /// The common numbers of synergies nz = 1–4 run a copy of the same code with nz known at
+    /// compile time (its loops over synergies, the nz x nz LU and the nz right-hand sides
+    /// unrolled); the arithmetic, and so every bit of the maps, is the general version's.
+    pub fn run_lanes(&mut self, model: &GraspTerms<'_>) {
+        let g = model.grasp;
+        let k = Stiffness { kq: &g.kq.data, kz: &g.kz.data, kqs_t: &model.kqs_t, s_t: &model.s_t, kq_diag: model.kq_diag.as_deref() };
+        match self.nz {
+            1 => self.lanes.run::<1>(k),
+            2 => self.lanes.run::<2>(k),
+            3 => self.lanes.run::<3>(k),
+            4 => self.lanes.run::<4>(k),
+            _ => self.lanes.run::<0>(k),
+        }
+    }
+
+    /// The quasistatic maps of waiting combination `lane` (after [`Workspace::run_lanes`]):
+    /// [`Forces::Ready`] with its [`Workspace::force_map`], or [`Forces::Failed`].
+    pub fn lane_forces(&mut self, model: &GraspTerms<'_>, lane: usize) -> Forces {
+        debug_assert!(lane < self.pending);
+        std::mem::swap(&mut self.kept, &mut self.lane_kept[lane]);
+        self.m = self.lane_m[lane];
+        self.l6 = self.lanes.l6[lane];
+        if !self.lanes.ok[lane] {
+            return Forces::Failed;
+        }
+        self.lanes.unload(lane, &mut self.v, &mut self.t6);
+        match self.nz {
+            1 => self.tail::<1>(model),
+            2 => self.tail::<2>(model),
+            3 => self.tail::<3>(model),
+            4 => self.tail::<4>(model),
+            _ => self.tail::<0>(model),
+        }
     }
 
     /// The structural check alone (SPEC §3 step 4): true when the combination is admissible.
@@ -251,104 +336,13 @@ impl Workspace {
         }
     }
 
-    /// The quasistatic maps (SPEC §3 step 5) of the combination that [`Workspace::structural`]
-    /// just admitted.
-    ///
-    /// The common numbers of synergies nz = 1–4 run a copy of the same code with nz known at
-    /// compile time (its loops over synergies, the nz x nz LU and the nz right-hand sides
-    /// unrolled); the arithmetic, and so every bit of the maps, is the general version's.
-    #[inline]
-    fn maps(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
-        match self.nz {
-            1 => self.maps_nz::<1>(model, states),
-            2 => self.maps_nz::<2>(model, states),
-            3 => self.maps_nz::<3>(model, states),
-            4 => self.maps_nz::<4>(model, states),
-            _ => self.maps_nz::<0>(model, states),
-        }
-    }
-
-    /// [`Workspace::maps`] for nz = NZ (NZ = 0: nz from the grasp).
-    fn maps_nz<const NZ: usize>(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
+    /// The rest of the maps (SPEC §3 step 5) of the combination at hand, whose V and T' the
+    /// lanes formed: P, λ0 and the orthonormal range E. NZ = nz, or 0 (nz at run time).
+    fn tail<const NZ: usize>(&mut self, model: &GraspTerms<'_>) -> Forces {
         let nz = if NZ == 0 { self.nz } else { NZ };
         debug_assert_eq!(nz, self.nz);
-        let (nc, nq, m) = (self.nc, self.nq, self.m);
-        self.update_bc(model, states);
+        let (nq, m) = (self.nq, self.m);
         let grasp = model.grasp;
-        let b = &self.b_pref[nc * 6 * nq..(nc + 1) * 6 * nq];
-        let c = &self.c_pref[nc * nq * nq..(nc + 1) * nq * nq];
-        // Y6 = L⁻¹ B, so that Bᵀ A⁻¹ B = Y6ᵀ Y6
-        let y6 = &mut self.y6;
-        y6.copy_from_slice(b);
-        self.l6.forward_rows(y6, nq);
-        // Uq = C − Y6ᵀ Y6 (whole rows: C is symmetric bit for bit and products commute, so
-        // Uq is too); M = Uq + Kq
-        self.uq.copy_from_slice(c);
-        for yr in y6.chunks_exact(nq) {
-            for (row, &yp) in self.uq.chunks_exact_mut(nq).zip(yr) {
-                for (u, &yq) in row.iter_mut().zip(yr) {
-                    *u -= yp * yq;
-                }
-            }
-        }
-        for ((m_, u), k) in self.mq.iter_mut().zip(&self.uq).zip(&grasp.kq.data) {
-            *m_ = u + k;
-        }
-        if !linalg::cholesky_in_place(&mut self.mq, nq) {
-            return Forces::Failed;
-        }
-        // W = (Uq + Kq)⁻¹ Kq S = X S. The nq x nz matrices W, Uq W and V are stored
-        // transposed (one contiguous row of nq per synergy).
-        self.w.copy_from_slice(&model.kqs_t);
-        linalg::cholesky_solve_vecs(&self.mq, nq, &mut self.w, nz);
-        // Uq W = (M − Kq) M⁻¹ Kq S = Kq S − Kq W
-        match &model.kq_diag {
-            Some(d) => {
-                for ((u, &ks), (&w, &dp)) in self.uw.iter_mut().zip(&model.kqs_t).zip(self.w.iter().zip(d.iter().cycle())) {
-                    *u = ks - dp * w;
-                }
-            }
-            None => {
-                let kq = &grasp.kq.data;
-                for z in 0..nz {
-                    let wz = &self.w[z * nq..(z + 1) * nq];
-                    for p in 0..nq {
-                        self.uw[z * nq + p] = model.kqs_t[z * nq + p] - linalg::dot(&kq[p * nq..(p + 1) * nq], wz);
-                    }
-                }
-            }
-        }
-        // Z + Kz = Sᵀ Uq X S + Kz ; Y = (Z + Kz)⁻¹ Kz
-        let kz = &grasp.kz.data;
-        for a in 0..nz {
-            let sa = &model.s_t[a * nq..(a + 1) * nq];
-            for bb in 0..nz {
-                self.zk[a * nz + bb] = kz[a * nz + bb] + linalg::dot(sa, &self.uw[bb * nq..(bb + 1) * nq]);
-            }
-        }
-        self.y.copy_from_slice(kz);
-        if !linalg::lu_in_place(&mut self.zk, nz, &mut self.piv) {
-            return Forces::Failed;
-        }
-        linalg::lu_solve(&self.zk, nz, &self.piv, &mut self.y, nz);
-        // V = X S Y: row z of Vᵀ = Σ_t Y[t][z] · row t of Wᵀ
-        self.v.iter_mut().for_each(|x| *x = 0.0);
-        for z in 0..nz {
-            let vz = &mut self.v[z * nq..(z + 1) * nq];
-            for t in 0..nz {
-                let ytz = self.y[t * nz + z];
-                for (x, &w) in vz.iter_mut().zip(&self.w[t * nq..(t + 1) * nq]) {
-                    *x += ytz * w;
-                }
-            }
-        }
-        // T = Gc F0 = Gc Kc Jc V = B V ; T' = A⁻¹ T
-        for r in 0..6 {
-            for z in 0..nz {
-                self.t6[r * nz + z] = linalg::dot(&b[r * nq..(r + 1) * nq], &self.v[z * nq..(z + 1) * nq]);
-            }
-        }
-        self.l6.solve_rows(&mut self.t6, nz);
         // per kept row: F0 = k (row of Jc) V ; P = F0 − k (column of Gc)ᵀ T'
         let jac = &grasp.jacobian.data;
         let mut f0_norm2 = 0.0;
@@ -391,7 +385,7 @@ impl Workspace {
         } else {
             self.lam0[..m].iter_mut().for_each(|x| *x = 0.0);
         }
-        self.r = orthonormal_range(&mut self.p, &mut self.e, m, nz, FORCE_RANK_TOL * f0_norm2.sqrt(), &mut self.col_used);
+        self.r = orthonormal_range(&mut self.p, &mut self.e, m, nz, e_stride(nz), FORCE_RANK_TOL * f0_norm2.sqrt(), &mut self.col_used);
         Forces::Ready
     }
 }
