@@ -9,9 +9,6 @@
 use crate::grasp::{Grasp, MAX_JOINTS};
 use crate::linalg;
 use crate::quasistatic::ForceMap;
-#[cfg(target_arch = "x86_64")]
-use crate::simd::Avx;
-use crate::simd::{Ops, Portable, WIDTH};
 use nalgebra::Vector3;
 
 /// The barrier's switch point k of SPEC §4a.
@@ -69,134 +66,8 @@ fn force1_r(map: &ForceMap<'_>, r: usize, row: usize, y: &[f64]) -> f64 {
 /// The common sizes r = 1, 2, 3 (a hand with up to 3 synergies) run a copy of the same code
 /// with r known at compile time (its loops unrolled); the arithmetic, and so every bit of the
 /// result, is the same as the general version's.
-///
-/// With derivatives and r ≤ [`WIDTH`] (E's rows then load whole, see
-/// `quasistatic::e_stride`), the r-vectors of each contact and the Hessian's rows are formed
-/// in lane registers ([`value_lanes`]; AVX when the CPU has it), each entry with the
-/// operations of the scalar code, and so its bits.
 #[inline]
 pub fn value(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
-    if let Some((g, h)) = deriv {
-        if (1..=WIDTH).contains(&map.r) && map.stride >= WIDTH {
-            #[cfg(target_arch = "x86_64")]
-            if std::is_x86_feature_detected!("avx") {
-                // SAFETY: the CPU has AVX (checked just above)
-                return unsafe { value_avx(grasp, map, y, g, h) };
-            }
-            // SAFETY: Portable needs no CPU feature
-            return unsafe { value_by_r::<Portable>(grasp, map, y, g, h) };
-        }
-        return value_scalar(grasp, map, y, Some((g, h)));
-    }
-    value_scalar(grasp, map, y, None)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx")]
-fn value_avx(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], g: &mut [f64], h: &mut [f64]) -> f64 {
-    // SAFETY: this function is only entered with AVX
-    unsafe { value_by_r::<Avx>(grasp, map, y, g, h) }
-}
-
-/// # Safety
-/// O's operations must be available; 1 ≤ r ≤ WIDTH ≤ the stride of E.
-#[inline(always)]
-unsafe fn value_by_r<O: Ops>(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], g: &mut [f64], h: &mut [f64]) -> f64 {
-    unsafe {
-        match map.r {
-            1 => value_lanes::<O, 1>(grasp, map, y, g, h),
-            2 => value_lanes::<O, 2>(grasp, map, y, g, h),
-            3 => value_lanes::<O, 3>(grasp, map, y, g, h),
-            _ => value_lanes::<O, 4>(grasp, map, y, g, h),
-        }
-    }
-}
-
-/// [`value_r`] with derivatives for r = R ≤ [`WIDTH`]: the gradient and each Hessian row a
-/// whole lane register (lanes from R on, and the entries left of the diagonal, are never
-/// read), every entry formed by the scalar code's operations in its order.
-///
-/// # Safety
-/// O's operations must be available; R = r ≤ WIDTH ≤ the stride of E.
-#[inline(always)]
-unsafe fn value_lanes<O: Ops, const R: usize>(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], g: &mut [f64], h: &mut [f64]) -> f64 {
-    let st = map.stride;
-    let (fmin, fmax) = (grasp.fmin, grasp.fmax);
-    let cmu = (1.0 + grasp.mu * grasp.mu).sqrt();
-    let icmu = 1.0 / cmu;
-    let mut f = 0.0;
-    unsafe {
-        let sp = |x: f64| O::splat(x);
-        let mut gv = sp(0.0);
-        let mut hv = [sp(0.0); R];
-        for kc in map.kept {
-            let e = &map.e[kc.row * st..];
-            if kc.state == 1 {
-                let n = grasp.normals[kc.contact];
-                let l = force3_r(map, R, kc.row, y);
-                let ln = l.dot(&n);
-                let nr = l.norm();
-                let (p1, d1, dd1) = barrier(fmin - ln);
-                let (p2, d2, dd2) = barrier(nr - fmax);
-                let (p3, d3, dd3) = barrier(nr / cmu - ln);
-                f += p1 + p2 + p3;
-                let (e0, e1, e2) = (O::ldu(e), O::ldu(&e[st..]), O::ldu(&e[2 * st..]));
-                let smooth = nr > 1e-300;
-                let inv = if smooth { 1.0 / nr } else { 0.0 };
-                let curv = (d2 + d3 * icmu) * inv;
-                let en = O::add(O::add(O::mul(e0, sp(n.x)), O::mul(e1, sp(n.y))), O::mul(e2, sp(n.z)));
-                let eu = O::mul(O::add(O::add(O::mul(e0, sp(l.x)), O::mul(e1, sp(l.y))), O::mul(e2, sp(l.z))), sp(inv));
-                let eg = O::sub(O::mul(eu, sp(icmu)), en);
-                gv = O::add(gv, O::add(O::add(O::mul(sp(-d1), en), O::mul(sp(d2), eu)), O::mul(sp(d3), eg)));
-                let cu = dd2 - curv;
-                // row a's multipliers: dd1 en[a], cu eu[a], dd3 eg[a], curv e0[a], curv e1[a], curv e2[a]
-                let mut k = [[0.0; WIDTH]; 6];
-                O::st(&mut k[0], O::mul(sp(dd1), en));
-                O::st(&mut k[1], O::mul(sp(cu), eu));
-                O::st(&mut k[2], O::mul(sp(dd3), eg));
-                O::st(&mut k[3], O::mul(sp(curv), e0));
-                O::st(&mut k[4], O::mul(sp(curv), e1));
-                O::st(&mut k[5], O::mul(sp(curv), e2));
-                for (a, ha) in hv.iter_mut().enumerate() {
-                    let t1 = O::add(O::add(O::mul(sp(k[0][a]), en), O::mul(sp(k[1][a]), eu)), O::mul(sp(k[2][a]), eg));
-                    let t2 = O::add(O::add(O::mul(sp(k[3][a]), e0), O::mul(sp(k[4][a]), e1)), O::mul(sp(k[5][a]), e2));
-                    *ha = O::add(*ha, O::add(t1, t2));
-                }
-            } else {
-                let s = force1_r(map, R, kc.row, y);
-                let (p1, d1, dd1) = barrier(fmin - s);
-                let (p2, d2, dd2) = barrier(s.abs() - fmax);
-                f += p1 + p2;
-                let gs = -d1 + d2 * s.signum();
-                let hs = dd1 + dd2;
-                let e0 = O::ldu(e);
-                gv = O::add(gv, O::mul(e0, sp(gs)));
-                let mut w = [0.0; WIDTH];
-                O::st(&mut w, O::mul(e0, sp(hs)));
-                for (a, ha) in hv.iter_mut().enumerate() {
-                    *ha = O::add(*ha, O::mul(sp(w[a]), e0));
-                }
-            }
-        }
-        let mut out = [0.0; WIDTH];
-        O::st(&mut out, gv);
-        g[..R].copy_from_slice(&out[..R]);
-        let mut rows = [[0.0; WIDTH]; R];
-        for (row, v) in rows.iter_mut().zip(hv) {
-            O::st(row, v);
-        }
-        for a in 0..R {
-            for b in 0..R {
-                h[a * R + b] = if b >= a { rows[a][b] } else { rows[b][a] };
-            }
-        }
-    }
-    f
-}
-
-/// [`value`] by the scalar code, whatever r.
-#[inline]
-fn value_scalar(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64], deriv: Option<(&mut [f64], &mut [f64])>) -> f64 {
     match map.r {
         1 => value_r::<1, 1>(grasp, map, y, deriv),
         2 => value_r::<2, 2>(grasp, map, y, deriv),
@@ -311,53 +182,6 @@ pub fn value_at(grasp: &Grasp, map: &ForceMap<'_>, y: &[f64]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The lane path of [`value`] (both lane arithmetics) against the scalar code, bit for bit:
-    /// r = 1..4, contacts in both states, forces on both branches of the barrier and at λ = 0,
-    /// stale values in E's columns from r on.
-    #[test]
-    fn the_lanes_give_the_scalar_bits() {
-        use crate::quasistatic::Kept;
-        let grasp = Grasp::new(crate::grasp::tests::tri_grasp()).unwrap().0;
-        let mut seed = 7u64;
-        let mut next = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-        };
-        let kept = [Kept { contact: 0, state: 1, row: 0 }, Kept { contact: 1, state: 2, row: 3 }, Kept { contact: 2, state: 1, row: 4 }];
-        let mut checked = 0;
-        for scale in [0.0, 1e-3, 0.3, 1.0, 30.0] {
-            for r in 1..=WIDTH {
-                let f = grasp.fmax * scale;
-                let lam0: Vec<f64> = (0..7).map(|_| f * next()).collect();
-                let e: Vec<f64> = (0..7 * WIDTH).map(|_| next()).collect();
-                let y: Vec<f64> = (0..r).map(|_| if scale == 0.0 { 0.0 } else { f * next() }).collect();
-                let map = ForceMap { kept: &kept, lam0: &lam0, e: &e, stride: WIDTH, r, m: 7 };
-                let (mut g0, mut h0) = (vec![0.0; r], vec![0.0; r * r]);
-                let v0 = value_scalar(&grasp, &map, &y, Some((&mut g0, &mut h0)));
-                let bits = |x: &[f64]| x.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                let mut run = |lanes: &dyn Fn(&mut [f64], &mut [f64]) -> f64| {
-                    let (mut g, mut h) = (vec![0.0; r], vec![0.0; r * r]);
-                    let v = lanes(&mut g, &mut h);
-                    assert_eq!(v.to_bits(), v0.to_bits(), "V, r {r}, scale {scale}");
-                    assert_eq!(bits(&g), bits(&g0), "gradient, r {r}, scale {scale}");
-                    assert_eq!(bits(&h), bits(&h0), "Hessian, r {r}, scale {scale}");
-                    checked += 1;
-                };
-                // SAFETY: Portable needs no CPU feature; r ≤ WIDTH = the stride
-                run(&|g, h| unsafe { value_by_r::<Portable>(&grasp, &map, &y, g, h) });
-                #[cfg(target_arch = "x86_64")]
-                if std::is_x86_feature_detected!("avx") {
-                    // SAFETY: the CPU has AVX
-                    run(&|g, h| unsafe { value_avx(&grasp, &map, &y, g, h) });
-                }
-                let (mut g, mut h) = (vec![0.0; r], vec![0.0; r * r]);
-                let v = value(&grasp, &map, &y, Some((&mut g, &mut h)));
-                assert_eq!((v.to_bits(), bits(&g), bits(&h)), (v0.to_bits(), bits(&g0), bits(&h0)));
-            }
-        }
-        assert!(checked >= 20);
-    }
 
     #[test]
     fn barrier_is_c2_at_the_switch() {
