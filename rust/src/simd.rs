@@ -20,8 +20,6 @@ pub type L = [f64; WIDTH];
 pub unsafe trait Ops {
     type V: Copy;
     unsafe fn ld(p: &L) -> Self::V;
-    /// the first [`WIDTH`] values of `p` (which must hold as many)
-    unsafe fn ldu(p: &[f64]) -> Self::V;
     unsafe fn st(p: &mut L, v: Self::V);
     unsafe fn splat(x: f64) -> Self::V;
     unsafe fn add(a: Self::V, b: Self::V) -> Self::V;
@@ -42,10 +40,6 @@ unsafe impl Ops for Portable {
     #[inline(always)]
     unsafe fn ld(p: &L) -> L {
         *p
-    }
-    #[inline(always)]
-    unsafe fn ldu(p: &[f64]) -> L {
-        std::array::from_fn(|l| p[l])
     }
     #[inline(always)]
     unsafe fn st(p: &mut L, v: L) {
@@ -93,10 +87,6 @@ unsafe impl Ops for Avx {
     #[inline(always)]
     unsafe fn ld(p: &L) -> Self::V {
         unsafe { std::arch::x86_64::_mm256_loadu_pd(p.as_ptr()) }
-    }
-    #[inline(always)]
-    unsafe fn ldu(p: &[f64]) -> Self::V {
-        unsafe { std::arch::x86_64::_mm256_loadu_pd(p[..WIDTH].as_ptr()) }
     }
     #[inline(always)]
     unsafe fn st(p: &mut L, v: Self::V) {

@@ -64,10 +64,10 @@ pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
 
 /// Orthonormal basis of the range of `p` (m x nz, row-major; destroyed) by modified
 /// Gram–Schmidt with column pivoting and re-orthogonalisation; directions whose residual norm
-/// is at most `tol` are dropped. Writes the basis into the first r columns of `e` (stride es),
+/// is at most `tol` are dropped. Writes the basis into the first r columns of `e` (stride nz),
 /// returns r.
 #[inline(always)]
-pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usize, es: usize, tol: f64, used: &mut [bool]) -> usize {
+pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usize, tol: f64, used: &mut [bool]) -> usize {
     used.iter_mut().for_each(|u| *u = false);
     let mut r = 0;
     while r < nz {
@@ -89,9 +89,9 @@ pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usiz
         used[best] = true;
         // re-orthogonalise the chosen column against the basis so far
         for j in 0..r {
-            let d: f64 = (0..m).map(|i| e[i * es + j] * p[i * nz + best]).sum();
+            let d: f64 = (0..m).map(|i| e[i * nz + j] * p[i * nz + best]).sum();
             for i in 0..m {
-                p[i * nz + best] -= d * e[i * es + j];
+                p[i * nz + best] -= d * e[i * nz + j];
             }
         }
         let nrm: f64 = (0..m).map(|i| p[i * nz + best] * p[i * nz + best]).sum::<f64>().sqrt();
@@ -99,15 +99,15 @@ pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usiz
             break;
         }
         for i in 0..m {
-            e[i * es + r] = p[i * nz + best] / nrm;
+            e[i * nz + r] = p[i * nz + best] / nrm;
         }
         for c in 0..nz {
             if used[c] {
                 continue;
             }
-            let d: f64 = (0..m).map(|i| e[i * es + r] * p[i * nz + c]).sum();
+            let d: f64 = (0..m).map(|i| e[i * nz + r] * p[i * nz + c]).sum();
             for i in 0..m {
-                p[i * nz + c] -= d * e[i * es + r];
+                p[i * nz + c] -= d * e[i * nz + r];
             }
         }
         r += 1;

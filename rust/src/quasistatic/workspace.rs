@@ -4,7 +4,6 @@
 use super::lanes::{Lanes, Stiffness, LANES};
 use super::range::{cholesky6, orthonormal_range, FORCE_RANK_TOL};
 use super::terms::GraspTerms;
-use crate::simd::WIDTH;
 use crate::linalg::{self, Chol6};
 use nalgebra::Matrix6;
 
@@ -48,17 +47,6 @@ impl ForceMap<'_> {
 }
 
 
-/// The row stride of E for nz synergies: a whole lane register ([`WIDTH`]) when nz fits in
-/// one, so that a row of E loads as one (the columns from nz on are zero), else nz.
-#[inline]
-pub fn e_stride(nz: usize) -> usize {
-    if nz <= WIDTH {
-        WIDTH
-    } else {
-        nz
-    }
-}
-
 /// Per-thread scratch space of the quasistatic maps (nc, nq, nz: the sizes of the grasp of the
 /// terms it is bound to; m ≤ 3nc kept force rows; r ≤ nz internal-force directions).
 pub struct Workspace {
@@ -91,7 +79,7 @@ pub struct Workspace {
     t6: Vec<f64>,
     /// P = F0 − Kc Gcᵀ T (3nc x nz, first m rows used), destroyed by the range computation
     p: Vec<f64>,
-    /// E: orthonormal basis of range(P) in its first r columns (3nc rows, stride [`e_stride`])
+    /// E: orthonormal basis of range(P) in its first r columns (3nc x nz, row stride nz)
     e: Vec<f64>,
     /// λ0 (3nc, first m used)
     lam0: Vec<f64>,
@@ -129,7 +117,7 @@ impl Workspace {
             v: vec![0.0; nq * nz],
             t6: vec![0.0; 6 * nz],
             p: vec![0.0; mmax * nz],
-            e: vec![0.0; mmax * e_stride(nz)],
+            e: vec![0.0; mmax * nz],
             lam0: vec![0.0; mmax],
             col_used: vec![false; nz],
             kept: Vec::with_capacity(nc),
@@ -163,7 +151,7 @@ impl Workspace {
     /// The reachable forces of the last combination for which [`Workspace::forces`] returned
     /// [`Forces::Ready`].
     pub fn force_map(&self) -> ForceMap<'_> {
-        ForceMap { kept: &self.kept, lam0: &self.lam0[..self.m], e: &self.e, stride: e_stride(self.nz), r: self.r, m: self.m }
+        ForceMap { kept: &self.kept, lam0: &self.lam0[..self.m], e: &self.e, stride: self.nz, r: self.r, m: self.m }
     }
 
     fn update_a(&mut self, model: &GraspTerms<'_>, states: &[u8]) {
@@ -385,7 +373,7 @@ impl Workspace {
         } else {
             self.lam0[..m].iter_mut().for_each(|x| *x = 0.0);
         }
-        self.r = orthonormal_range(&mut self.p, &mut self.e, m, nz, e_stride(nz), FORCE_RANK_TOL * f0_norm2.sqrt(), &mut self.col_used);
+        self.r = orthonormal_range(&mut self.p, &mut self.e, m, nz, FORCE_RANK_TOL * f0_norm2.sqrt(), &mut self.col_used);
         Forces::Ready
     }
 }
