@@ -324,6 +324,7 @@ impl Study {
         control.add_total(centers.len() as u64);
         let cells: Vec<Result<Cell, ScoreError>> = centers
             .par_iter()
+            .with_max_len(1)
             .enumerate()
             .map(|(k, &c)| {
                 let cell = self.cell(first + k, c, control);
@@ -366,6 +367,7 @@ impl Study {
         control.add_total(poses.len() as u64);
         let out: Vec<Result<(PoseScore, NoiseStats), ScoreError>> = poses
             .par_iter()
+            .with_max_len(1)
             .enumerate()
             .map(|(k, p)| {
                 let study = Study { shape: p.shape, rpy: p.rpy, ..self.clone() };

@@ -112,6 +112,9 @@ impl Partial {
     }
 }
 
+// chunk indices (u64) are cast to usize for rayon's indexed ranges
+const _: () = assert!(usize::BITS >= u64::BITS);
+
 /// Progress is reported and cancellation checked every this many combinations.
 const CHECK_EVERY: u64 = 256;
 
@@ -225,11 +228,19 @@ pub fn search_span(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, sto
     let start = start.min(stop);
     // chunks do not depend on the thread count (nor on the span: they follow the set's grid)
     let chunk = (n / 256).clamp(64, 1 << 14);
-    let partial = (start / chunk..stop.div_ceil(chunk))
+    // chunk indices as usize (an indexed range), so that rayon splits it down to one chunk per
+    // job (`with_max_len(1)`): a thread that runs out of work steals single chunks. Left to its
+    // default, rayon stops splitting after a few levels and a thread whose part of the set is
+    // cheaper idles at the end (1 → 2 threads 1.83x on the synthetic 12-contact BF; 1.94–1.99x
+    // so)
+    let (first, last) = ((start / chunk) as usize, stop.div_ceil(chunk) as usize);
+    let partial = (first..last)
         .into_par_iter()
+        .with_max_len(1)
         .map_init(
             || Scratch::new(terms),
             |scratch, ci| {
+                let ci = ci as u64;
                 let a = (ci * chunk).max(start);
                 let b = ci.saturating_add(1).saturating_mul(chunk).min(stop);
                 search_range(terms, set, a, b - a, settings, control, scratch)

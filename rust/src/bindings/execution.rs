@@ -154,6 +154,7 @@ fn execute_grasps<'py>(
         type Run = (Execution, Option<GraspParts>);
         let runs: Option<Vec<Run>> = run_interruptible(py, threads, &control, progress.as_ref(), |control| {
             objs.par_iter()
+                .with_max_len(1)
                 .map(|o| {
                     let e = execution::execute(&h, o, &c, control)?;
                     let g = execution::grasp_parts(&h, o, &e, mu, fmin, fmax).ok().map(|mut g| {
