@@ -7,7 +7,8 @@ Needs valgrind (callgrind and callgrind_annotate); not part of CI (a few minutes
 the core about 50 times slower). Each case is one ``_core.evaluate`` call on one thread, in a
 child process under callgrind; the counts are the inclusive instructions of the search
 (``pgr::search::search_prefix``) and of its two halves, the quasistatic maps
-(``Workspace::forces``) and the objective (Newton's ``newton`` or Clarabel's ``solve_with`` /
+(``Workspace::admit``, ``run_lanes`` and ``lane_forces`` in a search; ``Workspace::forces`` in
+earlier builds) and the objective (Newton's ``newton`` or Clarabel's ``solve_with`` /
 ``solve``), divided by the admissible combinations the call reports. Instruction counts do not
 depend on the machine's load, so two builds compare exactly (``--core`` loads another build of
 the extension, e.g. one saved before a change).
@@ -62,7 +63,9 @@ CASES = {
 }
 FUNCTIONS = {
     "search": r"pgr::search::search_prefix",
-    "maps": r"pgr::quasistatic::workspace::Workspace::forces",
+    # a search maps through admit / run_lanes / lane_forces (since the seventh session), a single
+    # combination and earlier builds through forces: the sum over the names found
+    "maps": r"pgr::quasistatic::workspace::Workspace::(forces|admit|run_lanes|lane_forces)",
     "newton": r"pgr::objective::syngrasp::newton",
     "clarabel": r"pgr::objective::conic::solve(_with)?",
 }
@@ -92,12 +95,14 @@ def measure(case: str, core: str, data: str) -> dict:
         text = subprocess.run(["callgrind_annotate", "--inclusive=yes", out], capture_output=True, text=True, check=True).stdout
     counts = {}
     for key, pattern in FUNCTIONS.items():
-        total = 0
+        by_name: dict[str, int] = {}
         for line in text.splitlines():
             fields = line.split()
-            if fields and re.search(r"\?\?\?:" + pattern + r" \[", line):
-                total = max(total, int(fields[0].replace(",", "")))
-        counts[key] = total / max(1, info["admissible"])
+            found = fields and re.search(r"\?\?\?:(" + pattern + r") \[", line)
+            if found:
+                name = found.group(1)
+                by_name[name] = max(by_name.get(name, 0), int(fields[0].replace(",", "")))
+        counts[key] = sum(by_name.values()) / max(1, info["admissible"])
     return info | {"per_admissible": counts}
 
 

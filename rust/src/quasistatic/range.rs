@@ -62,13 +62,18 @@ pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
     Some(c)
 }
 
-/// Orthonormal basis of the range of `p` (m x nz, row-major; destroyed) by modified
-/// Gram–Schmidt with column pivoting and re-orthogonalisation; directions whose residual norm
-/// is at most `tol` are dropped. Writes the basis into the first r columns of `e` (stride nz),
-/// returns r.
+/// Orthonormal basis of the range of `p` (m x nz, column-major: nz columns of `p.len() / nz`
+/// ≥ m; destroyed) by modified Gram–Schmidt with column pivoting and re-orthogonalisation;
+/// directions whose residual norm is at most `tol` are dropped. Writes the basis into the
+/// first r columns of `e` (row-major, stride nz) and, column-major like `p`, of `ec`; returns
+/// r. Columns are contiguous so that the sums and updates over rows run over slices (the same
+/// operations in the same order as over rows of a row-major `p`).
 #[inline(always)]
-pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usize, tol: f64, used: &mut [bool]) -> usize {
+pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], ec: &mut [f64], m: usize, nz: usize, tol: f64, used: &mut [bool]) -> usize {
+    let cs = p.len() / nz;
+    debug_assert!(cs >= m && ec.len() >= nz * cs);
     used.iter_mut().for_each(|u| *u = false);
+    let col = |c: usize| c * cs..c * cs + m;
     let mut r = 0;
     while r < nz {
         let mut best = usize::MAX;
@@ -77,7 +82,7 @@ pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usiz
             if used[c] {
                 continue;
             }
-            let n2: f64 = (0..m).map(|i| p[i * nz + c] * p[i * nz + c]).sum();
+            let n2: f64 = p[col(c)].iter().map(|x| x * x).sum();
             if best == usize::MAX || n2 > best_norm {
                 best = c;
                 best_norm = n2;
@@ -88,26 +93,32 @@ pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], m: usize, nz: usiz
         }
         used[best] = true;
         // re-orthogonalise the chosen column against the basis so far
+        let pb = &mut p[col(best)];
         for j in 0..r {
-            let d: f64 = (0..m).map(|i| e[i * nz + j] * p[i * nz + best]).sum();
-            for i in 0..m {
-                p[i * nz + best] -= d * e[i * nz + j];
+            let ej = &ec[col(j)];
+            let d: f64 = ej.iter().zip(pb.iter()).map(|(x, y)| x * y).sum();
+            for (x, &y) in pb.iter_mut().zip(ej) {
+                *x -= d * y;
             }
         }
-        let nrm: f64 = (0..m).map(|i| p[i * nz + best] * p[i * nz + best]).sum::<f64>().sqrt();
+        let nrm: f64 = pb.iter().map(|x| x * x).sum::<f64>().sqrt();
         if !(nrm > tol) {
             break;
         }
-        for i in 0..m {
-            e[i * nz + r] = p[i * nz + best] / nrm;
+        let er = &mut ec[col(r)];
+        for (i, (x, &y)) in er.iter_mut().zip(pb.iter()).enumerate() {
+            *x = y / nrm;
+            e[i * nz + r] = *x;
         }
+        let er = &ec[col(r)];
         for c in 0..nz {
             if used[c] {
                 continue;
             }
-            let d: f64 = (0..m).map(|i| e[i * nz + r] * p[i * nz + c]).sum();
-            for i in 0..m {
-                p[i * nz + c] -= d * e[i * nz + r];
+            let pc = &mut p[col(c)];
+            let d: f64 = er.iter().zip(pc.iter()).map(|(x, y)| x * y).sum();
+            for (x, &y) in pc.iter_mut().zip(er) {
+                *x -= d * y;
             }
         }
         r += 1;

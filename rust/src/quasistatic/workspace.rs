@@ -77,8 +77,11 @@ pub struct Workspace {
     /// V = X S Y transposed (nz x nq); T = A⁻¹ B V (6 x nz)
     v: Vec<f64>,
     t6: Vec<f64>,
-    /// P = F0 − Kc Gcᵀ T (3nc x nz, first m rows used), destroyed by the range computation
+    /// P = F0 − Kc Gcᵀ T, column-major (nz columns of 3nc, first m rows used), destroyed by the
+    /// range computation
     p: Vec<f64>,
+    /// the columns of E, column-major like P
+    ec: Vec<f64>,
     /// E: orthonormal basis of range(P) in its first r columns (3nc x nz, row stride nz)
     e: Vec<f64>,
     /// λ0 (3nc, first m used)
@@ -117,6 +120,7 @@ impl Workspace {
             v: vec![0.0; nq * nz],
             t6: vec![0.0; 6 * nz],
             p: vec![0.0; mmax * nz],
+            ec: vec![0.0; mmax * nz],
             e: vec![0.0; mmax * nz],
             lam0: vec![0.0; mmax],
             col_used: vec![false; nz],
@@ -329,7 +333,7 @@ impl Workspace {
     fn tail<const NZ: usize>(&mut self, model: &GraspTerms<'_>) -> Forces {
         let nz = if NZ == 0 { self.nz } else { NZ };
         debug_assert_eq!(nz, self.nz);
-        let (nq, m) = (self.nq, self.m);
+        let (nq, m, mmax) = (self.nq, self.m, 3 * self.nc);
         let grasp = model.grasp;
         // per kept row: F0 = k (row of Jc) V ; P = F0 − k (column of Gc)ᵀ T'
         let jac = &grasp.jacobian.data;
@@ -345,12 +349,11 @@ impl Workspace {
                 } else {
                     (&model.j2[i * nq..(i + 1) * nq], std::array::from_fn(|r6| model.g2[i][r6]))
                 };
-                let prow = &mut self.p[(kc.row + rr) * nz..(kc.row + rr + 1) * nz];
-                for (z, pz) in prow.iter_mut().enumerate() {
+                for z in 0..nz {
                     let f0 = k * linalg::dot(jrow, &self.v[z * nq..(z + 1) * nq]);
                     f0_norm2 += f0 * f0;
                     let gt: f64 = (0..6).map(|r6| g[r6] * self.t6[r6 * nz + z]).sum();
-                    *pz = f0 - k * gt;
+                    self.p[z * mmax + kc.row + rr] = f0 - k * gt;
                 }
             }
         }
@@ -373,7 +376,7 @@ impl Workspace {
         } else {
             self.lam0[..m].iter_mut().for_each(|x| *x = 0.0);
         }
-        self.r = orthonormal_range(&mut self.p, &mut self.e, m, nz, FORCE_RANK_TOL * f0_norm2.sqrt(), &mut self.col_used);
+        self.r = orthonormal_range(&mut self.p, &mut self.e, &mut self.ec, m, nz, FORCE_RANK_TOL * f0_norm2.sqrt(), &mut self.col_used);
         Forces::Ready
     }
 }
