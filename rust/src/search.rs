@@ -12,6 +12,7 @@ use crate::quasistatic::{Forces, GraspTerms, Workspace, LANES};
 use crate::settings::Settings;
 use crate::states::{states_string, CombinationSet};
 use rayon::prelude::*;
+use std::sync::{Mutex, PoisonError};
 
 /// The evaluation of one combination.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -233,19 +234,24 @@ pub fn search_span(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, sto
     // default, rayon stops splitting after a few levels and a thread whose part of the set is
     // cheaper idles at the end (1 → 2 threads 1.83x on the synthetic 12-contact BF; 1.94–1.99x
     // so)
+    // so). A job takes a scratch from the span's pool and gives it back: one per thread at a
+    // time, kept across chunks (its prefix sums and Clarabel solvers stay warm; a scratch's
+    // state never changes a result).
     let (first, last) = ((start / chunk) as usize, stop.div_ceil(chunk) as usize);
+    let pool: Mutex<Vec<Scratch>> = Mutex::new(Vec::new());
     let partial = (first..last)
         .into_par_iter()
         .with_max_len(1)
-        .map_init(
-            || Scratch::new(terms),
-            |scratch, ci| {
-                let ci = ci as u64;
-                let a = (ci * chunk).max(start);
-                let b = ci.saturating_add(1).saturating_mul(chunk).min(stop);
-                search_range(terms, set, a, b - a, settings, control, scratch)
-            },
-        )
+        .map(|ci| {
+            let taken = pool.lock().unwrap_or_else(PoisonError::into_inner).pop();
+            let mut scratch = taken.unwrap_or_else(|| Scratch::new(terms));
+            let ci = ci as u64;
+            let a = (ci * chunk).max(start);
+            let b = ci.saturating_add(1).saturating_mul(chunk).min(stop);
+            let p = search_range(terms, set, a, b - a, settings, control, &mut scratch);
+            pool.lock().unwrap_or_else(PoisonError::into_inner).push(scratch);
+            p
+        })
         .reduce(Partial::default, Partial::merge);
     if control.cancelled() {
         return Err(Cancelled);
