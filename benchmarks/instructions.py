@@ -62,7 +62,9 @@ CASES = {
     "vizzy12-margin": "the same grasps, BF, margin index",
 }
 FUNCTIONS = {
-    "search": r"pgr::search::search_prefix",
+    # the whole search: search_prefix, or search_span where search_prefix is inlined (the
+    # largest of them, as one includes the other)
+    "search": r"pgr::search::search_(?:prefix|span)",
     # a search maps through admit / run_lanes / lane_forces (since the seventh session), a single
     # combination and earlier builds through forces: the sum over the names found
     "maps": r"pgr::quasistatic::workspace::Workspace::(forces|admit|run_lanes|lane_forces)",
@@ -92,7 +94,7 @@ def measure(case: str, core: str, data: str) -> dict:
         proc = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, "-c", child, core, case, data],
                               capture_output=True, text=True, check=True)
         info = json.loads(proc.stdout.strip().splitlines()[-1])
-        text = subprocess.run(["callgrind_annotate", "--inclusive=yes", out], capture_output=True, text=True, check=True).stdout
+        text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", out], capture_output=True, text=True, check=True).stdout
     counts = {}
     for key, pattern in FUNCTIONS.items():
         by_name: dict[str, int] = {}
@@ -102,7 +104,8 @@ def measure(case: str, core: str, data: str) -> dict:
             if found:
                 name = found.group(1)
                 by_name[name] = max(by_name.get(name, 0), int(fields[0].replace(",", "")))
-        counts[key] = sum(by_name.values()) / max(1, info["admissible"])
+        total = max(by_name.values(), default=0) if key == "search" else sum(by_name.values())
+        counts[key] = total / max(1, info["admissible"])
     return info | {"per_admissible": counts}
 
 
