@@ -104,6 +104,10 @@ def measure(case: str, core: str, data: str) -> dict:
             if found:
                 name = found.group(1)
                 by_name[name] = max(by_name.get(name, 0), int(fields[0].replace(",", "")))
+        if key == "maps" and len(by_name) > 1:
+            # forces (a single combination, the PCR) runs admit, run_lanes and lane_forces, which
+            # are listed with it: count them once
+            by_name.pop("pgr::quasistatic::workspace::Workspace::forces", None)
         total = max(by_name.values(), default=0) if key == "search" else sum(by_name.values())
         counts[key] = total / max(1, info["admissible"])
     return info | {"per_admissible": counts}

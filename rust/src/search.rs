@@ -233,7 +233,6 @@ pub fn search_span(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, sto
     // job (`with_max_len(1)`): a thread that runs out of work steals single chunks. Left to its
     // default, rayon stops splitting after a few levels and a thread whose part of the set is
     // cheaper idles at the end (1 → 2 threads 1.83x on the synthetic 12-contact BF; 1.94–1.99x
-    // so)
     // so). A job takes a scratch from the span's pool and gives it back: one per thread at a
     // time, kept across chunks (its prefix sums and Clarabel solvers stay warm; a scratch's
     // state never changes a result).

@@ -56,3 +56,30 @@ fn the_hot_loop_allocates_nothing() {
         }
     }
 }
+
+/// A search allocates per span (its scratch pool, a scratch per thread) and per chunk only the
+/// chunk's cursor (its states and odometer digits: at most 2), never per combination: on one
+/// thread, twelve chunks of 64 BF combinations allocate at most 2 x 11 more than one chunk.
+#[test]
+fn a_search_allocates_per_span_not_per_chunk() {
+    let g = six_contacts();
+    let st = Settings::default();
+    let terms = GraspTerms::new(&g, st.frame);
+    let set = CombinationSet::bf(g.nc);
+    let control = pgr::control::Control::default();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    // the counter is per thread: count on the pool's one worker, where the search runs
+    let count = |stop: u64| {
+        pool.install(|| {
+            let before = allocations();
+            let p = pgr::search::search_span(&terms, &set, 0, stop, &st, &control).unwrap();
+            (allocations() - before, p.admissible)
+        })
+    };
+    count(set.count());
+    let (one, adm_one) = count(64);
+    let (all, adm_all) = count(set.count());
+    assert_eq!(set.count(), 729);
+    assert!(adm_all > adm_one && adm_one > 0);
+    assert!(all <= one + 2 * 11, "allocations of 12 chunks ({all}) against 1 ({one})");
+}
