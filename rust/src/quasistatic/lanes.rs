@@ -84,15 +84,30 @@ impl Lanes {
         }
     }
 
-    /// Put a combination's factor of A and totals B, C into `lane`.
+    /// Put a combination's factor of A and its totals B, C into `lane`: the sums over all
+    /// contacts but the last (`prefix`) plus the last contact's shares (`last`; None when it
+    /// keeps nothing), added as the prefix sums add them.
     #[inline]
-    pub fn load(&mut self, lane: usize, l6: &Chol6, b: &[f64], c: &[f64]) {
+    pub fn load(&mut self, lane: usize, l6: &Chol6, prefix: (&[f64], &[f64]), last: Option<(&[f64], &[f64])>) {
         self.l6[lane] = *l6;
-        for (d, &x) in self.b.iter_mut().zip(b) {
-            d[lane] = x;
-        }
-        for (d, &x) in self.c.iter_mut().zip(c) {
-            d[lane] = x;
+        let (b, c) = prefix;
+        match last {
+            Some((bs, cs)) => {
+                for ((d, &x), &y) in self.b.iter_mut().zip(b).zip(bs) {
+                    d[lane] = x + y;
+                }
+                for ((d, &x), &y) in self.c.iter_mut().zip(c).zip(cs) {
+                    d[lane] = x + y;
+                }
+            }
+            None => {
+                for (d, &x) in self.b.iter_mut().zip(b) {
+                    d[lane] = x;
+                }
+                for (d, &x) in self.c.iter_mut().zip(c) {
+                    d[lane] = x;
+                }
+            }
         }
     }
 

@@ -142,6 +142,21 @@ impl<'g> GraspTerms<'g> {
         m
     }
 
+    /// Contact i's shares of B (6 x nq) and C (nq x nq) in state s; None for a state that
+    /// keeps nothing (3).
+    #[inline]
+    pub(super) fn bc_share(&self, i: usize, s: u8) -> Option<(&[f64], &[f64])> {
+        let nq = self.grasp.nq;
+        let (bs, cs) = (6 * nq, nq * nq);
+        match s {
+            1 | 2 => {
+                let idx = 2 * i + (s as usize - 1);
+                Some((&self.b_share[idx * bs..(idx + 1) * bs], &self.c_share[idx * cs..(idx + 1) * cs]))
+            }
+            _ => None,
+        }
+    }
+
     /// The id a [`super::Workspace`] is bound to.
     pub fn id(&self) -> u64 {
         self.id

@@ -63,7 +63,8 @@ pub struct Workspace {
     /// states (nc) the prefix sums of B and C were formed for; valid up to `bc_valid`
     bc_states: Vec<u8>,
     bc_valid: usize,
-    /// prefix sums of B ((nc + 1) blocks of 6 x nq) and C ((nc + 1) blocks of nq x nq)
+    /// prefix sums of B (nc blocks of 6 x nq) and C (nc blocks of nq x nq) over contacts 0..i
+    /// for i < nc: the last contact's share goes straight into a lane ([`Workspace::admit`])
     b_pref: Vec<f64>,
     c_pref: Vec<f64>,
     /// Cholesky factor of A (6x6) of the combination at hand
@@ -110,8 +111,8 @@ impl Workspace {
             a_pref: vec![Matrix6::zeros(); nc + 1],
             bc_states: vec![0; nc],
             bc_valid: 0,
-            b_pref: vec![0.0; (nc + 1) * 6 * nq],
-            c_pref: vec![0.0; (nc + 1) * nq * nq],
+            b_pref: vec![0.0; nc * 6 * nq],
+            c_pref: vec![0.0; nc * nq * nq],
             l6: Chol6::default(),
             lanes: Lanes::new(nq, nz),
             pending: 0,
@@ -152,8 +153,9 @@ impl Workspace {
         self.bound
     }
 
-    /// The reachable forces of the last combination for which [`Workspace::forces`] returned
-    /// [`Forces::Ready`].
+    /// The reachable forces of the last combination for which [`Workspace::forces`] or
+    /// [`Workspace::lane_forces`] returned [`Forces::Ready`] (not valid after a later
+    /// [`Workspace::admit`]).
     pub fn force_map(&self) -> ForceMap<'_> {
         ForceMap { kept: &self.kept, lam0: &self.lam0[..self.m], e: &self.e, stride: self.nz, r: self.r, m: self.m }
     }
@@ -174,6 +176,8 @@ impl Workspace {
         self.a_valid = self.nc;
     }
 
+    /// The prefix sums of B and C over contacts 0..i for i < nc (the totals over all nc are
+    /// formed in the lanes).
     fn update_bc(&mut self, model: &GraspTerms<'_>, states: &[u8]) {
         let (nq, nc) = (self.nq, self.nc);
         let mut k = 0;
@@ -181,32 +185,29 @@ impl Workspace {
             k += 1;
         }
         let (bs, cs) = (6 * nq, nq * nq);
-        for i in k..nc {
+        for i in k..nc - 1 {
             let s = states[i];
             let (bp, bn) = self.b_pref.split_at_mut((i + 1) * bs);
             let (bprev, bnext) = (&bp[i * bs..], &mut bn[..bs]);
             let (cp, cn) = self.c_pref.split_at_mut((i + 1) * cs);
             let (cprev, cnext) = (&cp[i * cs..], &mut cn[..cs]);
-            match s {
-                1 | 2 => {
-                    let idx = 2 * i + (s as usize - 1);
-                    let bsh = &model.b_share[idx * bs..(idx + 1) * bs];
+            match model.bc_share(i, s) {
+                Some((bsh, csh)) => {
                     for t in 0..bs {
                         bnext[t] = bprev[t] + bsh[t];
                     }
-                    let csh = &model.c_share[idx * cs..(idx + 1) * cs];
                     for t in 0..cs {
                         cnext[t] = cprev[t] + csh[t];
                     }
                 }
-                _ => {
+                None => {
                     bnext.copy_from_slice(bprev);
                     cnext.copy_from_slice(cprev);
                 }
             }
             self.bc_states[i] = s;
         }
-        self.bc_valid = nc;
+        self.bc_valid = nc - 1;
     }
 
     /// Structural check (SPEC §3 step 4) and quasistatic maps (step 5) of a combination, on its
@@ -234,10 +235,10 @@ impl Workspace {
             return false;
         }
         self.update_bc(model, states);
-        let (nc, nq, lane) = (self.nc, self.nq, self.pending);
-        let b = &self.b_pref[nc * 6 * nq..(nc + 1) * 6 * nq];
-        let c = &self.c_pref[nc * nq * nq..(nc + 1) * nq * nq];
-        self.lanes.load(lane, &self.l6, b, c);
+        let (last, nq, lane) = (self.nc - 1, self.nq, self.pending);
+        let b = &self.b_pref[last * 6 * nq..(last + 1) * 6 * nq];
+        let c = &self.c_pref[last * nq * nq..(last + 1) * nq * nq];
+        self.lanes.load(lane, &self.l6, (b, c), model.bc_share(last, states[last]));
         std::mem::swap(&mut self.kept, &mut self.lane_kept[lane]);
         self.lane_m[lane] = self.m;
         self.pending += 1;
@@ -300,7 +301,7 @@ impl Workspace {
     }
 
     /// The structural check alone (SPEC §3 step 4): true when the combination is admissible.
-    /// Leaves the factor of A for [`Workspace::maps`]. The workspace must be bound to `model`.
+    /// Leaves the factor of A for [`Workspace::admit`]. The workspace must be bound to `model`.
     fn structural(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> bool {
         let nc = self.nc;
         debug_assert_eq!(states.len(), nc);
