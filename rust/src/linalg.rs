@@ -122,7 +122,6 @@ fn solve_body(l: &[f64], n: usize, b: &mut [f64], nrhs: usize) {
 /// (k x n, row-major): forward by row dot products, backward by row axpys (both over
 /// contiguous rows of L). The vectors advance together, each with the arithmetic of a solve
 /// of its own.
-#[inline(always)]
 pub fn cholesky_solve_vecs(l: &[f64], n: usize, x: &mut [f64], k: usize) {
     let (l, x) = (&l[..n * n], &mut x[..k * n]);
     for i in 0..n {
@@ -215,7 +214,6 @@ impl Chol6 {
     }
 
     /// B ← A⁻¹ B for B 6 x nrhs, row-major.
-    #[inline(always)]
     pub fn solve_rows(&self, b: &mut [f64], nrhs: usize) {
         self.forward_rows(b, nrhs);
         let l = &self.l;

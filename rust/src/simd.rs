@@ -31,6 +31,31 @@ pub unsafe trait Ops {
     unsafe fn where_nonzero(v: Self::V, t: Self::V, x: Self::V) -> Self::V;
 }
 
+/// `add`, `sub`, `mul` and `div` of [`Ops`] on plain arrays, lane by lane.
+macro_rules! binary_ops {
+    ($($name:ident: $op:tt),*) => {
+        $(
+            #[inline(always)]
+            unsafe fn $name(a: L, b: L) -> L {
+                std::array::from_fn(|l| a[l] $op b[l])
+            }
+        )*
+    };
+}
+
+/// `add`, `sub`, `mul` and `div` of [`Ops`] by their AVX intrinsics.
+#[cfg(target_arch = "x86_64")]
+macro_rules! avx_binary_ops {
+    ($($name:ident: $intrinsic:ident),*) => {
+        $(
+            #[inline(always)]
+            unsafe fn $name(a: Self::V, b: Self::V) -> Self::V {
+                unsafe { std::arch::x86_64::$intrinsic(a, b) }
+            }
+        )*
+    };
+}
+
 /// Plain arrays (whatever vector instructions the compiler finds for them).
 pub struct Portable;
 
@@ -49,22 +74,7 @@ unsafe impl Ops for Portable {
     unsafe fn splat(x: f64) -> L {
         [x; WIDTH]
     }
-    #[inline(always)]
-    unsafe fn add(a: L, b: L) -> L {
-        std::array::from_fn(|l| a[l] + b[l])
-    }
-    #[inline(always)]
-    unsafe fn sub(a: L, b: L) -> L {
-        std::array::from_fn(|l| a[l] - b[l])
-    }
-    #[inline(always)]
-    unsafe fn mul(a: L, b: L) -> L {
-        std::array::from_fn(|l| a[l] * b[l])
-    }
-    #[inline(always)]
-    unsafe fn div(a: L, b: L) -> L {
-        std::array::from_fn(|l| a[l] / b[l])
-    }
+    binary_ops!(add: +, sub: -, mul: *, div: /);
     #[inline(always)]
     unsafe fn sqrt(a: L) -> L {
         std::array::from_fn(|l| a[l].sqrt())
@@ -96,22 +106,7 @@ unsafe impl Ops for Avx {
     unsafe fn splat(x: f64) -> Self::V {
         unsafe { std::arch::x86_64::_mm256_set1_pd(x) }
     }
-    #[inline(always)]
-    unsafe fn add(a: Self::V, b: Self::V) -> Self::V {
-        unsafe { std::arch::x86_64::_mm256_add_pd(a, b) }
-    }
-    #[inline(always)]
-    unsafe fn sub(a: Self::V, b: Self::V) -> Self::V {
-        unsafe { std::arch::x86_64::_mm256_sub_pd(a, b) }
-    }
-    #[inline(always)]
-    unsafe fn mul(a: Self::V, b: Self::V) -> Self::V {
-        unsafe { std::arch::x86_64::_mm256_mul_pd(a, b) }
-    }
-    #[inline(always)]
-    unsafe fn div(a: Self::V, b: Self::V) -> Self::V {
-        unsafe { std::arch::x86_64::_mm256_div_pd(a, b) }
-    }
+    avx_binary_ops!(add: _mm256_add_pd, sub: _mm256_sub_pd, mul: _mm256_mul_pd, div: _mm256_div_pd);
     #[inline(always)]
     unsafe fn sqrt(a: Self::V) -> Self::V {
         unsafe { std::arch::x86_64::_mm256_sqrt_pd(a) }

@@ -47,6 +47,28 @@ impl ForceMap<'_> {
 }
 
 
+/// `$body` with the const `$nz_const` = nz for the common numbers of synergies 1–4 (a copy of
+/// the code with nz known at compile time: its loops over synergies, the nz x nz LU and the nz
+/// right-hand sides unrolled; the arithmetic, and so every bit of the maps, is the general
+/// version's), 0 for any other (nz read at run time).
+macro_rules! by_nz {
+    ($nz:expr, $nz_const:ident => $body:expr) => {
+        by_nz!(@arms $nz, $nz_const, $body, 1 2 3 4)
+    };
+    (@arms $nz:expr, $nz_const:ident, $body:expr, $($n:literal)*) => {
+        match $nz {
+            $($n => {
+                const $nz_const: usize = $n;
+                $body
+            })*
+            _ => {
+                const $nz_const: usize = 0;
+                $body
+            }
+        }
+    };
+}
+
 /// Per-thread scratch space of the quasistatic maps (nc, nq, nz: the sizes of the grasp of the
 /// terms it is bound to; m ≤ 3nc kept force rows; r ≤ nz internal-force directions).
 pub struct Workspace {
@@ -213,7 +235,6 @@ impl Workspace {
     /// Structural check (SPEC §3 step 4) and quasistatic maps (step 5) of a combination, on its
     /// own (a batch of [`Workspace::admit`] still waiting is dropped).
     pub fn forces(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
-        self.bind(model);
         self.pending = 0;
         if !self.admit(model, states) {
             return Forces::Inadmissible;
@@ -264,20 +285,10 @@ impl Workspace {
     }
 
     /// The fixed-size maps of every waiting combination at once.
-    ///
-    /// The common numbers of synergies nz = 1–4 run a copy of the same code with nz known at
-    /// compile time (its loops over synergies, the nz x nz LU and the nz right-hand sides
-    /// unrolled); the arithmetic, and so every bit of the maps, is the general version's.
     pub fn run_lanes(&mut self, model: &GraspTerms<'_>) {
         let g = model.grasp;
         let k = Stiffness { kq: &g.kq.data, kz: &g.kz.data, kqs_t: &model.kqs_t, s_t: &model.s_t, kq_diag: model.kq_diag.as_deref() };
-        match self.nz {
-            1 => self.lanes.run::<1>(k),
-            2 => self.lanes.run::<2>(k),
-            3 => self.lanes.run::<3>(k),
-            4 => self.lanes.run::<4>(k),
-            _ => self.lanes.run::<0>(k),
-        }
+        by_nz!(self.nz, NZ => self.lanes.run::<NZ>(k))
     }
 
     /// The quasistatic maps of waiting combination `lane` (after [`Workspace::run_lanes`]):
@@ -291,13 +302,7 @@ impl Workspace {
             return Forces::Failed;
         }
         self.lanes.unload(lane, &mut self.v, &mut self.t6);
-        match self.nz {
-            1 => self.tail::<1>(model),
-            2 => self.tail::<2>(model),
-            3 => self.tail::<3>(model),
-            4 => self.tail::<4>(model),
-            _ => self.tail::<0>(model),
-        }
+        by_nz!(self.nz, NZ => self.tail::<NZ>(model))
     }
 
     /// The structural check alone (SPEC §3 step 4): true when the combination is admissible.
