@@ -417,38 +417,12 @@ def hand_show_cmd(
     plot: Annotated[Optional[Path], typer.Option(help="write a 3D picture of the hand (PNG)")] = None,
 ) -> None:
     """The fingers (chains of joints, mimic joints), motors, S, joint limits and fingertips."""
+    from .handshow import show_hand
+
     try:
-        _hand_show(hand_file, motors, plot)
+        show_hand(hand_file, motors, plot)
     except KeyboardInterrupt:
         raise Stopped() from None
-
-
-def _hand_show(hand_file: Path, motors: Optional[str], plot: Optional[Path]) -> None:
-    from . import _core
-    from .console import hand_summary
-    from .errors import OptionError
-    from .handfile import load_hand
-    from .paths import check_output
-
-    hand = load_hand(hand_file)
-    names = hand.motor_names()
-    values = parse_numbers(motors, "--motors") if motors is not None else [0.0] * len(names)
-    if len(values) != len(names):
-        raise OptionError("--motors", f"{len(values)} values for the {len(names)} motors ({', '.join(names)})")
-    if plot is not None:
-        check_output(plot, {os.fspath(hand_file): "the hand file"}, "--plot")
-    try:
-        info = _core.hand_info(hand.core(), values)
-    except _core.InputError as e:
-        raise OptionError("--motors", e.message) from None
-    console = stdout_console()
-    for line in hand_summary(hand, info, values):
-        console.print(line, markup=False, highlight=False)
-    if plot is not None:
-        from .plots import hand_picture
-
-        hand_picture(hand.finger_names(), info, f"{hand.name} at motors ({', '.join(f'{v:g}' for v in values)})", os.fspath(plot))
-        console.print(f"wrote {plot}", markup=False, highlight=False)
 
 
 def _version(value: bool) -> None:
