@@ -29,6 +29,12 @@ pub unsafe trait Ops {
     unsafe fn sqrt(a: Self::V) -> Self::V;
     /// per lane: `t` where `v != 0.0` (NaN included), else `x`
     unsafe fn where_nonzero(v: Self::V, t: Self::V, x: Self::V) -> Self::V;
+    /// per lane: `t` where `a < b` (false when either is NaN), else `x`
+    unsafe fn where_lt(a: Self::V, b: Self::V, t: Self::V, x: Self::V) -> Self::V;
+    /// per lane: `|a|` (`f64::abs`)
+    unsafe fn abs(a: Self::V) -> Self::V;
+    /// per lane: `f64::signum` (±1.0 by the sign bit, NaN for NaN)
+    unsafe fn signum(a: Self::V) -> Self::V;
 }
 
 /// `add`, `sub`, `mul` and `div` of [`Ops`] on plain arrays, lane by lane.
@@ -83,6 +89,18 @@ unsafe impl Ops for Portable {
     unsafe fn where_nonzero(v: L, t: L, x: L) -> L {
         std::array::from_fn(|l| if v[l] != 0.0 { t[l] } else { x[l] })
     }
+    #[inline(always)]
+    unsafe fn where_lt(a: L, b: L, t: L, x: L) -> L {
+        std::array::from_fn(|l| if a[l] < b[l] { t[l] } else { x[l] })
+    }
+    #[inline(always)]
+    unsafe fn abs(a: L) -> L {
+        a.map(f64::abs)
+    }
+    #[inline(always)]
+    unsafe fn signum(a: L) -> L {
+        a.map(f64::signum)
+    }
 }
 
 /// AVX's 256-bit registers: the four lanes in one instruction.
@@ -117,6 +135,24 @@ unsafe impl Ops for Avx {
         unsafe {
             let nz = _mm256_cmp_pd::<_CMP_NEQ_UQ>(v, _mm256_setzero_pd());
             _mm256_blendv_pd(x, t, nz)
+        }
+    }
+    #[inline(always)]
+    unsafe fn where_lt(a: Self::V, b: Self::V, t: Self::V, x: Self::V) -> Self::V {
+        use std::arch::x86_64::*;
+        unsafe { _mm256_blendv_pd(x, t, _mm256_cmp_pd::<_CMP_LT_OQ>(a, b)) }
+    }
+    #[inline(always)]
+    unsafe fn abs(a: Self::V) -> Self::V {
+        use std::arch::x86_64::*;
+        unsafe { _mm256_andnot_pd(_mm256_set1_pd(-0.0), a) }
+    }
+    #[inline(always)]
+    unsafe fn signum(a: Self::V) -> Self::V {
+        use std::arch::x86_64::*;
+        unsafe {
+            let one = _mm256_or_pd(_mm256_and_pd(a, _mm256_set1_pd(-0.0)), _mm256_set1_pd(1.0));
+            _mm256_blendv_pd(one, a, _mm256_cmp_pd::<_CMP_UNORD_Q>(a, a))
         }
     }
 }

@@ -412,7 +412,7 @@ fn the_barrier_is_the_specs() {
 fn the_index_value_gradient_and_hessian_are_vs() {
     let mut rng = Gen(77);
     let (mut points, mut quadratic, mut barrier_only) = (0, 0, 0);
-    let mut nws = NewtonWorkspace::new(5);
+    let mut nws = NewtonWorkspace::new(5, 32);
     each_admissible(|ctx, g, _states, o, map| {
         let r = map.r;
         // around the minimiser (where every σ may be below −k) and at random points
@@ -467,7 +467,7 @@ fn the_index_value_gradient_and_hessian_are_vs() {
 #[test]
 fn newton_finds_the_minimum_of_the_index() {
     let mut rng = Gen(99);
-    let mut nws = NewtonWorkspace::new(5);
+    let mut nws = NewtonWorkspace::new(5, 32);
     let (mut solved, mut above_one) = (0, 0);
     // with the expanded steps of the damped phase (default) and without them
     let plain = NewtonSettings { max_expansions: 0, ..NewtonSettings::default() };
@@ -510,7 +510,7 @@ fn the_conic_form_is_newtons_minimum() {
     let (mut conic_used, mut handed_over, mut declined) = (0, 0, 0);
     let mut worst: f64 = 0.0;
     let st = MinimiserSettings::default();
-    let mut nws = NewtonWorkspace::new(5);
+    let mut nws = NewtonWorkspace::new(5, 32);
     each_admissible(|ctx, g, _states, o, map| {
         let Quality::Value(qn) = syngrasp::newton(g, map, &mut nws, &st.newton) else { panic!("{}", ctx) };
         let (_, smax) = index_at(g, &o.kept, map, &DVector::from_column_slice(&nws.y[..map.r]));
@@ -568,7 +568,7 @@ fn a_gc_whose_torque_rows_are_rounding_noise_is_inadmissible() {
         let mut ws = Workspace::new(&terms);
         let core = ws.forces(&terms, &states);
         if core == Forces::Ready {
-            let mut nws = NewtonWorkspace::new(g.nz);
+            let mut nws = NewtonWorkspace::new(g.nz, g.nc);
             let q = syngrasp::newton(&g, &ws.force_map(), &mut nws, &NewtonSettings::default());
             panic!("Kc x {}: admitted (λmin of the unit-diagonal A {:e}); r = {}, quality {:?}", scale, o.lambda_min.unwrap(), ws.force_map().r, q);
         }
@@ -583,7 +583,7 @@ fn a_gc_whose_torque_rows_are_rounding_noise_is_inadmissible() {
 /// reached is kept.
 #[test]
 fn an_unconverged_newton_fails_only_where_the_index_is_smooth() {
-    let mut nws = NewtonWorkspace::new(5);
+    let mut nws = NewtonWorkspace::new(5, 32);
     let one = NewtonSettings { max_iter: 1, ..NewtonSettings::default() };
     let (mut failed_feasible, mut kept_infeasible) = (0, 0);
     each_admissible(|ctx, g, _states, o, map| {

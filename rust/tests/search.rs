@@ -368,7 +368,7 @@ fn h1_fixes_the_contacts_whose_pcr_forces_meet_the_rule() {
         assert_eq!(ws.forces(terms, &[1; 6]), Forces::Ready);
         let map = ws.force_map();
         assert_eq!((map.m, map.kept.len()), (18, 6));
-        let mut nw = NewtonWorkspace::new(g.nz);
+        let mut nw = NewtonWorkspace::new(g.nz, g.nc);
         assert!(matches!(newton(&g, &map, &mut nw, &st.minimiser.newton), Quality::Value(_)));
         let e = DMatrix::from_fn(map.m, map.r, |i, c| map.e(i, c));
         let lam = DVector::from_column_slice(&map.lam0[..map.m]) + e * DVector::from_column_slice(&nw.y[..map.r]);

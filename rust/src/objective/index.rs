@@ -13,9 +13,9 @@ use nalgebra::Vector3;
 
 /// The barrier's switch point k of SPEC §4a.
 pub const BARRIER_K: f64 = 1e-3;
-const BA: f64 = 3.0 / (2.0 * BARRIER_K * BARRIER_K * BARRIER_K * BARRIER_K);
-const BB: f64 = 4.0 / (BARRIER_K * BARRIER_K * BARRIER_K);
-const BC: f64 = 3.0 / (BARRIER_K * BARRIER_K);
+pub(super) const BA: f64 = 3.0 / (2.0 * BARRIER_K * BARRIER_K * BARRIER_K * BARRIER_K);
+pub(super) const BB: f64 = 4.0 / (BARRIER_K * BARRIER_K * BARRIER_K);
+pub(super) const BC: f64 = 3.0 / (BARRIER_K * BARRIER_K);
 
 /// φ(σ) and its first two derivatives: `1/(2σ²)` for σ < −k, `aσ² + bσ + c` otherwise
 /// (C², convex, increasing). One division: the powers of 1/σ are products of its reciprocal

@@ -1,14 +1,17 @@
 //! The quality of one combination (SPEC §4), given its reachable forces `λ0 + E y`.
 //!
-//! * [`index`] — the SynGrasp index `V(y)` itself (SPEC §4a);
+//! * [`index`] — the SynGrasp index `V(y)` itself (SPEC §4a); `index_lanes`, the same V for the
+//!   Newton minimiser, four contacts per lane register;
 //! * [`syngrasp`] — its minimisers: damped Newton (default) and Clarabel's conic form;
 //! * [`margin`] — the conic margin index `max t` (SPEC §4b), by Clarabel;
 //! * [`conic`] — the Clarabel row builder, settings, run and status rule both conic programs share.
 //!
-//! Dependencies run one way: `margin → conic`, `syngrasp → index, conic`; nothing calls back.
+//! Dependencies run one way: `margin → conic`, `syngrasp → index, index_lanes, conic`,
+//! `index_lanes → index`; nothing calls back.
 
 pub mod conic;
 pub mod index;
+mod index_lanes;
 pub mod margin;
 mod quality;
 pub mod syngrasp;
@@ -79,12 +82,13 @@ pub struct ObjectiveWorkspace {
 
 impl ObjectiveWorkspace {
     pub fn new(grasp: &Grasp) -> Self {
-        ObjectiveWorkspace { newton: NewtonWorkspace::new(grasp.nz), conic: conic::SolverCache::new() }
+        ObjectiveWorkspace { newton: NewtonWorkspace::new(grasp.nz, grasp.nc), conic: conic::SolverCache::new() }
     }
     /// Resize for a grasp with `nz` synergies (allocates only when it grows).
     pub fn fit(&mut self, grasp: &Grasp) {
-        if self.newton.nz() < grasp.nz {
-            self.newton = NewtonWorkspace::new(grasp.nz);
+        let (nz, nc) = self.newton.size();
+        if nz < grasp.nz || nc < grasp.nc {
+            self.newton = NewtonWorkspace::new(grasp.nz.max(nz), grasp.nc.max(nc));
         }
     }
 }

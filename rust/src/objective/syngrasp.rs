@@ -8,6 +8,7 @@
 
 use super::conic::{self, dir_coef, dir_offset, ConicSettings, Rows};
 use super::index::{value, value_at, BARRIER_K};
+use super::index_lanes::IndexLanes;
 use super::quality::Quality;
 use crate::grasp::Grasp;
 use crate::linalg;
@@ -103,16 +104,19 @@ pub struct NewtonWorkspace {
     yt: Vec<f64>,
     row: Vec<f64>,
     hl: Vec<f64>,
+    /// the combination's forces in lane layout, for V and its derivatives
+    lanes: IndexLanes,
     nz: usize,
 }
 
 impl NewtonWorkspace {
-    /// The size it was made for.
-    pub fn nz(&self) -> usize {
-        self.nz
+    /// The sizes it was made for: synergies, contacts.
+    pub fn size(&self) -> (usize, usize) {
+        (self.nz, self.lanes.nc())
     }
-    pub fn new(nz: usize) -> Self {
-        NewtonWorkspace { y: vec![0.0; nz], g: vec![0.0; nz], h: vec![0.0; nz * nz], gt: vec![0.0; nz], ht: vec![0.0; nz * nz], d: vec![0.0; nz], yt: vec![0.0; nz], row: vec![0.0; nz], hl: vec![0.0; nz * nz], nz }
+    pub fn new(nz: usize, nc: usize) -> Self {
+        let v = |n| vec![0.0; n];
+        NewtonWorkspace { y: v(nz), g: v(nz), h: v(nz * nz), gt: v(nz), ht: v(nz * nz), d: v(nz), yt: v(nz), row: v(nz), hl: v(nz * nz), lanes: IndexLanes::new(nc), nz }
     }
 }
 
@@ -179,7 +183,8 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
     }
     debug_assert!(r <= ws.nz);
     start(grasp, map, ws);
-    let mut f = value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
+    ws.lanes.prepare(grasp, map);
+    let mut f = ws.lanes.value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
     let mut converged = false;
     let mut stalled = 0;
     for _ in 0..st.max_iter {
@@ -224,7 +229,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
                 ws.yt[i] = ws.y[i] + t * ws.d[i];
             }
             let derivs = (t == 1.0 && full_with_derivatives).then_some((&mut ws.gt[..], &mut ws.ht[..]));
-            let ft = value(grasp, map, &ws.yt[..r], derivs);
+            let ft = ws.lanes.value(grasp, map, &ws.yt[..r], derivs);
             if ft <= f - st.armijo * t * dec {
                 accepted = Some(ft);
                 break;
@@ -250,7 +255,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
                 for i in 0..r {
                     ws.row[i] = ws.y[i] + te * ws.d[i];
                 }
-                let fe = value(grasp, map, &ws.row[..r], None);
+                let fe = ws.lanes.value(grasp, map, &ws.row[..r], None);
                 if !(fe < ft) {
                     break;
                 }
@@ -272,7 +277,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
             std::mem::swap(&mut ws.h, &mut ws.ht);
             f = ft;
         } else {
-            f = value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
+            f = ws.lanes.value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
         }
         // A minimum on the kink of |λ| at λ = 0 (a contact whose best force is none) is
         // approached only linearly; stop when the decrease has become negligible.
