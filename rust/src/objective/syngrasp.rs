@@ -130,13 +130,14 @@ fn start(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
     let (h, g) = (&mut ws.h, &mut ws.g);
     h[..r * r].iter_mut().for_each(|x| *x = 0.0);
     g[..r].iter_mut().for_each(|x| *x = 0.0);
-    // one least-squares row: force component `row` of E (a) towards `goal`
+    // one least-squares row: force component `row` of E (a) towards `goal` (the normal
+    // matrix's upper triangle; a[i]·a[j] is a[j]·a[i], so the mirror below is its lower one)
     let mut fit = |row: usize, goal: f64| {
         let a = &map.e[row * map.stride..row * map.stride + r];
         let res = goal - map.lam0[row];
         for i in 0..r {
             g[i] += a[i] * res;
-            for j in 0..r {
+            for j in i..r {
                 h[i * r + j] += a[i] * a[j];
             }
         }
@@ -149,6 +150,11 @@ fn start(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
             }
         } else {
             fit(kc.row, target);
+        }
+    }
+    for i in 0..r {
+        for j in 0..i {
+            h[i * r + j] = h[j * r + i];
         }
     }
     let tr: f64 = (0..r).map(|i| h[i * r + i]).sum();
