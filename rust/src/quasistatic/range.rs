@@ -1,7 +1,12 @@
-//! The rank test of `Gc` (SPEC §3 step 4) and the orthonormal range of the internal forces
+//! The rank test of `Gc` (SPEC §3 step 4), the internal-force map P and its orthonormal range
 //! (SPEC §3 step 5).
 
-use crate::linalg::Chol6;
+use super::terms::GraspTerms;
+use super::workspace::Kept;
+use crate::linalg::{self, Chol6};
+#[cfg(target_arch = "x86_64")]
+use crate::simd::Avx;
+use crate::simd::{dot_sl, Ops, Portable, L, WIDTH};
 use nalgebra::Matrix6;
 
 /// `Gc` counts as rank-deficient when the smallest eigenvalue of the unit-diagonal scaling of
@@ -124,4 +129,154 @@ pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], ec: &mut [f64], m:
         r += 1;
     }
     r
+}
+
+/// The maps' V (transposed, nz x nq) and T' (6 x nz) of the combination at hand, and where its
+/// P goes.
+pub(super) struct PRows<'a> {
+    pub v: &'a [f64],
+    pub t6: &'a [f64],
+    /// P, column-major: entry (row, z) at `z * mmax + row`
+    pub p: &'a mut [f64],
+    pub mmax: usize,
+    /// scratch of nq lane registers: V's columns with the synergies in the lanes
+    pub vt: &'a mut [L],
+}
+
+/// P's rows for the kept contacts: `F0 = k (row of Jc) V`, `P = F0 − k (column of Gc)ᵀ T'`;
+/// returns `Σ F0²` (summed row by row, synergies inner). NZ = nz, or 0 (nz at run time); for
+/// nz ≤ [`WIDTH`] the synergies run in the lanes of one register, each lane with the scalar
+/// code's operations (every bit the same).
+#[inline(always)]
+pub(super) fn p_rows<const NZ: usize>(model: &GraspTerms<'_>, kept: &[Kept], out: PRows<'_>) -> f64 {
+    if NZ == 0 || NZ > WIDTH {
+        return p_rows_scalar(model, kept, out);
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX (checked just above)
+        return unsafe { p_rows_avx::<NZ>(model, kept, out) };
+    }
+    // SAFETY: Portable needs no CPU feature
+    unsafe { p_rows_lanes::<Portable, NZ>(model, kept, out) }
+}
+
+/// Row `rr` of kept contact `kc`: its row of Jc (state 2: along the kept direction) and of Gcᵀ.
+#[inline(always)]
+fn contact_row<'m>(model: &'m GraspTerms<'_>, kc: &Kept, rr: usize) -> (&'m [f64], [f64; 6]) {
+    let (i, nq) = (kc.contact, model.grasp.nq);
+    if kc.state == 1 {
+        let gi = &model.g[i];
+        (&model.grasp.jacobian.data[(3 * i + rr) * nq..(3 * i + rr + 1) * nq], std::array::from_fn(|r6| gi[(r6, rr)]))
+    } else {
+        (&model.j2[i * nq..(i + 1) * nq], std::array::from_fn(|r6| model.g2[i][r6]))
+    }
+}
+
+fn p_rows_scalar(model: &GraspTerms<'_>, kept: &[Kept], out: PRows<'_>) -> f64 {
+    let (nq, nz) = (model.grasp.nq, model.grasp.nz);
+    let mut f0_norm2 = 0.0;
+    for kc in kept {
+        let k = model.grasp.kc[kc.contact];
+        for rr in 0..if kc.state == 1 { 3 } else { 1 } {
+            let (jrow, g) = contact_row(model, kc, rr);
+            for z in 0..nz {
+                let f0 = k * linalg::dot(jrow, &out.v[z * nq..(z + 1) * nq]);
+                f0_norm2 += f0 * f0;
+                let gt: f64 = (0..6).map(|r6| g[r6] * out.t6[r6 * nz + z]).sum();
+                out.p[z * out.mmax + kc.row + rr] = f0 - k * gt;
+            }
+        }
+    }
+    f0_norm2
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn p_rows_avx<const NZ: usize>(model: &GraspTerms<'_>, kept: &[Kept], out: PRows<'_>) -> f64 {
+    // SAFETY: this function is only entered with AVX
+    unsafe { p_rows_lanes::<Avx, NZ>(model, kept, out) }
+}
+
+/// # Safety
+/// O's operations must be available.
+#[inline(always)]
+unsafe fn p_rows_lanes<O: Ops, const NZ: usize>(model: &GraspTerms<'_>, kept: &[Kept], out: PRows<'_>) -> f64 {
+    let nq = model.grasp.nq;
+    let vt = &mut out.vt[..nq];
+    for (q, x) in vt.iter_mut().enumerate() {
+        *x = std::array::from_fn(|z| if z < NZ { out.v[z * nq + q] } else { 0.0 });
+    }
+    let t6t: [L; 6] = std::array::from_fn(|r6| std::array::from_fn(|z| if z < NZ { out.t6[r6 * NZ + z] } else { 0.0 }));
+    let mut f0_norm2 = 0.0;
+    for kc in kept {
+        let k = model.grasp.kc[kc.contact];
+        for rr in 0..if kc.state == 1 { 3 } else { 1 } {
+            let (jrow, g) = contact_row(model, kc, rr);
+            let (mut f0, mut p) = ([0.0; WIDTH], [0.0; WIDTH]);
+            // SAFETY: O's operations are available (this function's contract)
+            unsafe {
+                let kv = O::splat(k);
+                let f = O::mul(kv, dot_sl::<O>(jrow, vt, nq));
+                O::st(&mut f0, f);
+                O::st(&mut p, O::sub(f, O::mul(kv, dot_sl::<O>(&g, &t6t, 6))));
+            }
+            for z in 0..NZ {
+                f0_norm2 += f0[z] * f0[z];
+                out.p[z * out.mmax + kc.row + rr] = p[z];
+            }
+        }
+    }
+    f0_norm2
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::grasp::tests::tri_grasp;
+    use crate::grasp::{Array2, Grasp};
+    use crate::quasistatic::StateTwoFrame;
+
+    /// P's rows in lanes (both lane arithmetics) against the scalar rows, bit for bit, for
+    /// nz = 1–4 and mixes of state-1 and state-2 contacts.
+    fn check<const NZ: usize>() {
+        let mut parts = tri_grasp();
+        let nq = parts.jacobian.cols;
+        parts.synergy = Array2::new((0..nq * NZ).map(|t| ((t * 37 % 17) as f64 - 8.0) / 7.0).collect(), nq, NZ);
+        parts.kc = Some(vec![1.0, 0.37, 2.5]);
+        let grasp = Grasp::new(parts).unwrap().0;
+        let terms = GraspTerms::new(&grasp, StateTwoFrame::Normal);
+        let v: Vec<f64> = (0..NZ * nq).map(|t| ((t * 29 % 23) as f64 - 11.0) / 3.0).collect();
+        let t6: Vec<f64> = (0..6 * NZ).map(|t| ((t * 13 % 19) as f64 - 9.0) / 5.0).collect();
+        for states in [[1u8, 1, 1], [2, 1, 2], [1, 3, 2], [2, 2, 2]] {
+            let mut kept = Vec::new();
+            let mut row = 0;
+            for (contact, &state) in states.iter().enumerate().filter(|(_, &s)| s != 3) {
+                kept.push(Kept { contact, state, row });
+                row += if state == 1 { 3 } else { 1 };
+            }
+            let run = |f: &dyn Fn(PRows<'_>) -> f64| {
+                let (mut p, mut vt) = (vec![7.0; 9 * NZ], vec![[0.0; WIDTH]; nq]);
+                let n = f(PRows { v: &v, t6: &t6, p: &mut p, mmax: 9, vt: &mut vt });
+                (n.to_bits(), p.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+            };
+            let want = run(&|o| p_rows_scalar(&terms, &kept, o));
+            // SAFETY: Portable needs no CPU feature
+            assert_eq!(run(&|o| unsafe { p_rows_lanes::<Portable, NZ>(&terms, &kept, o) }), want, "nz {NZ} {states:?}");
+            #[cfg(target_arch = "x86_64")]
+            if std::is_x86_feature_detected!("avx") {
+                // SAFETY: the CPU has AVX
+                assert_eq!(run(&|o| unsafe { p_rows_avx::<NZ>(&terms, &kept, o) }), want, "nz {NZ} {states:?} (AVX)");
+            }
+            assert_eq!(run(&|o| p_rows::<NZ>(&terms, &kept, o)), want);
+        }
+    }
+
+    #[test]
+    fn p_rows_in_lanes_are_the_scalar_rows() {
+        check::<1>();
+        check::<2>();
+        check::<3>();
+        check::<4>();
+    }
 }

@@ -2,9 +2,10 @@
 //! [`GraspTerms`] it serves.
 
 use super::lanes::{Lanes, Stiffness, LANES};
-use super::range::{cholesky6, orthonormal_range, FORCE_RANK_TOL};
+use super::range::{cholesky6, orthonormal_range, p_rows, PRows, FORCE_RANK_TOL};
 use super::terms::GraspTerms;
-use crate::linalg::{self, Chol6};
+use crate::linalg::Chol6;
+use crate::simd::{L, WIDTH};
 use nalgebra::Matrix6;
 
 /// One kept contact of the current combination and where its force rows start.
@@ -100,6 +101,8 @@ pub struct Workspace {
     /// V = X S Y transposed (nz x nq); T = A⁻¹ B V (6 x nz)
     v: Vec<f64>,
     t6: Vec<f64>,
+    /// V's columns with the synergies in lanes (nq), for P's rows
+    vt: Vec<L>,
     /// P = F0 − Kc Gcᵀ T, column-major (nz columns of 3nc, first m rows used), destroyed by the
     /// range computation
     p: Vec<f64>,
@@ -142,6 +145,7 @@ impl Workspace {
             lane_m: [0; LANES],
             v: vec![0.0; nq * nz],
             t6: vec![0.0; 6 * nz],
+            vt: vec![[0.0; WIDTH]; nq],
             p: vec![0.0; mmax * nz],
             ec: vec![0.0; mmax * nz],
             e: vec![0.0; mmax * nz],
@@ -339,30 +343,10 @@ impl Workspace {
     fn tail<const NZ: usize>(&mut self, model: &GraspTerms<'_>) -> Forces {
         let nz = if NZ == 0 { self.nz } else { NZ };
         debug_assert_eq!(nz, self.nz);
-        let (nq, m, mmax) = (self.nq, self.m, 3 * self.nc);
+        let (m, mmax) = (self.m, 3 * self.nc);
         let grasp = model.grasp;
-        // per kept row: F0 = k (row of Jc) V ; P = F0 − k (column of Gc)ᵀ T'
-        let jac = &grasp.jacobian.data;
-        let mut f0_norm2 = 0.0;
-        for kc in &self.kept {
-            let i = kc.contact;
-            let k = grasp.kc[i];
-            let rows = if kc.state == 1 { 3 } else { 1 };
-            for rr in 0..rows {
-                let (jrow, g): (&[f64], [f64; 6]) = if kc.state == 1 {
-                    let gi = &model.g[i];
-                    (&jac[(3 * i + rr) * nq..(3 * i + rr + 1) * nq], std::array::from_fn(|r6| gi[(r6, rr)]))
-                } else {
-                    (&model.j2[i * nq..(i + 1) * nq], std::array::from_fn(|r6| model.g2[i][r6]))
-                };
-                for z in 0..nz {
-                    let f0 = k * linalg::dot(jrow, &self.v[z * nq..(z + 1) * nq]);
-                    f0_norm2 += f0 * f0;
-                    let gt: f64 = (0..6).map(|r6| g[r6] * self.t6[r6 * nz + z]).sum();
-                    self.p[z * mmax + kc.row + rr] = f0 - k * gt;
-                }
-            }
-        }
+        let rows = PRows { v: &self.v, t6: &self.t6, p: &mut self.p, mmax, vt: &mut self.vt };
+        let f0_norm2 = p_rows::<NZ>(model, &self.kept, rows);
         // λ0 = −Kc Gcᵀ A⁻¹ w
         let wr = &grasp.wrench;
         if wr.iter().any(|&x| x != 0.0) {
