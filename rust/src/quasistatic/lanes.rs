@@ -166,18 +166,20 @@ impl Lanes {
             // Y6 = L⁻¹ B (Chol6::forward_rows)
             self.y6.copy_from_slice(&self.b);
             forward6::<O>(l6, &mut self.y6, nq);
-            // Uq = C − Y6ᵀ Y6 (whole rows), then M = Uq + Kq, in place
+            // M = Uq + Kq = (C − Y6ᵀ Y6) + Kq in place, entry by entry: the six products taken
+            // off in the order of Y6's rows, then Kq added. Only the lower triangle: C and Uq
+            // are symmetric and the Cholesky reads no more (the upper one is left as it is).
             let c = &mut self.c[..nq * nq];
-            for yr in self.y6.chunks_exact(nq) {
-                for (row, yp) in c.chunks_exact_mut(nq).zip(yr) {
-                    let yp = O::ld(yp);
-                    for (u, yq) in row.iter_mut().zip(yr) {
-                        O::st(u, O::sub(O::ld(u), O::mul(yp, O::ld(yq))));
+            let y6 = &self.y6[..6 * nq];
+            for (p, (row, kr)) in c.chunks_exact_mut(nq).zip(kq.chunks_exact(nq)).enumerate() {
+                let yp: [O::V; 6] = std::array::from_fn(|r6| O::ld(&y6[r6 * nq + p]));
+                for (q, (u, &k)) in row[..=p].iter_mut().zip(kr).enumerate() {
+                    let mut x = O::ld(u);
+                    for (r6, &ypr) in yp.iter().enumerate() {
+                        x = O::sub(x, O::mul(ypr, O::ld(&y6[r6 * nq + q])));
                     }
+                    O::st(u, O::add(x, O::splat(k)));
                 }
-            }
-            for (m, &k) in c.iter_mut().zip(kq) {
-                O::st(m, O::add(O::ld(m), O::splat(k)));
             }
             // Cholesky of M in place (linalg::cholesky_in_place)
             for j in 0..nq {
