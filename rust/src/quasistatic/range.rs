@@ -42,21 +42,10 @@ pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
         }
         d[i] = aii.sqrt();
     }
-    let s: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)] / (d[i] * d[j])));
+    // the lower triangle of S: all that its factorisation reads
+    let s: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| if j <= i { a[(i, j)] / (d[i] * d[j]) } else { 0.0 }));
     let mut c = Chol6::new(&s)?;
-    // inverse iteration: x ← S⁻¹ x / |S⁻¹ x|, λ_min ≈ 1 / |S⁻¹ x| for unit x
-    let mut x = [0.41, -0.32, 0.47, 0.29, -0.44, 0.49];
-    let mut growth = 0.0;
-    for _ in 0..3 {
-        let n: f64 = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-        x.iter_mut().for_each(|v| *v /= n);
-        c.solve(&mut x);
-        growth = x.iter().map(|v| v * v).sum::<f64>().sqrt();
-        if !growth.is_finite() {
-            return None;
-        }
-    }
-    if !(1.0 / growth > RANK_TOL) {
+    if !(lambda_min_bound(&c) > CERTAIN_LAMBDA) && !inverse_iteration_passes(&c) {
         return None;
     }
     for i in 0..6 {
@@ -65,6 +54,54 @@ pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
         }
     }
     Some(c)
+}
+
+/// Above this certified lower bound on λ_min of the factored S, the rank test passes without
+/// its inverse iteration: 100x [`RANK_TOL`], far beyond any rounding of the bound or of the
+/// iteration.
+const CERTAIN_LAMBDA: f64 = 100.0 * RANK_TOL;
+
+/// A lower bound on the smallest eigenvalue of `L Lᵀ`: `1 / ||L⁻¹||_F²` (the trace of
+/// `(L Lᵀ)⁻¹` is `||L⁻¹||_F²`, at least its largest eigenvalue `1/λ_min`). The iteration of
+/// [`inverse_iteration_passes`] can only overestimate λ_min, so where this bound is above
+/// [`CERTAIN_LAMBDA`] the iteration would pass too: the test's decision, and the factor, are
+/// the same either way. L⁻¹ costs six divisions (its diagonal) and no dependent chain of
+/// divisions; the iteration, 54 in a chain.
+fn lambda_min_bound(c: &Chol6) -> f64 {
+    let l = &c.l;
+    let inv: [f64; 6] = std::array::from_fn(|i| 1.0 / l[i][i]);
+    let mut x = [[0.0; 6]; 6];
+    let mut frob = 0.0;
+    for j in 0..6 {
+        x[j][j] = inv[j];
+        frob += inv[j] * inv[j];
+        for i in j + 1..6 {
+            let mut s = 0.0;
+            for k in j..i {
+                s += l[i][k] * x[k][j];
+            }
+            x[i][j] = -s * inv[i];
+            frob += x[i][j] * x[i][j];
+        }
+    }
+    1.0 / frob
+}
+
+/// Three steps of inverse iteration on S = L Lᵀ: x ← S⁻¹ x / |S⁻¹ x|, λ_min ≈ 1 / |S⁻¹ x| for
+/// unit x; passes when that estimate is above [`RANK_TOL`].
+fn inverse_iteration_passes(c: &Chol6) -> bool {
+    let mut x = [0.41, -0.32, 0.47, 0.29, -0.44, 0.49];
+    let mut growth = 0.0;
+    for _ in 0..3 {
+        let n: f64 = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        x.iter_mut().for_each(|v| *v /= n);
+        c.solve(&mut x);
+        growth = x.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !growth.is_finite() {
+            return false;
+        }
+    }
+    1.0 / growth > RANK_TOL
 }
 
 /// Orthonormal basis of the range of `p` (m x nz, column-major: nz columns of `p.len() / nz`
@@ -269,6 +306,55 @@ mod tests {
                 assert_eq!(run(&|o| unsafe { p_rows_avx::<NZ>(&terms, &kept, o) }), want, "nz {NZ} {states:?} (AVX)");
             }
             assert_eq!(run(&|o| p_rows::<NZ>(&terms, &kept, o)), want);
+        }
+    }
+
+    /// The scaled S of A and its factor (None when Chol6 refuses it).
+    fn scaled(a: &Matrix6<f64>) -> Option<Chol6> {
+        let d: [f64; 6] = std::array::from_fn(|i| a[(i, i)].sqrt());
+        Chol6::new(&std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)] / (d[i] * d[j]))))
+    }
+
+    /// Where the bound certifies λ_min, the inverse iteration passes: the rank test decides the
+    /// same with or without it. On S of every conditioning (λ_min from 1e-17 to 1, random
+    /// eigenvectors), and on every combination of a small grasp.
+    #[test]
+    fn the_certified_bound_never_passes_what_the_iteration_refuses() {
+        let mut seed = 12345u64;
+        let mut next = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+        };
+        let (mut certified, mut iterated, mut refused) = (0, 0, 0);
+        for case in 0..3000 {
+            let q = Matrix6::from_fn(|_, _| next()).qr().q();
+            let lmin = 10f64.powf(-17.0 * (case % 100) as f64 / 99.0);
+            let ev = Matrix6::from_diagonal(&nalgebra::Vector6::from_fn(|i, _| if i == 0 { lmin } else { 0.05 + next().abs() }));
+            let a = q * ev * q.transpose();
+            let a = (a + a.transpose()) * 0.5;
+            let Some(c) = scaled(&a) else { continue };
+            let passes = inverse_iteration_passes(&c);
+            if lambda_min_bound(&c) > CERTAIN_LAMBDA {
+                assert!(passes, "case {case}: certified but the iteration refuses");
+                certified += 1;
+            } else if passes {
+                iterated += 1;
+            } else {
+                refused += 1;
+            }
+        }
+        assert!(certified > 1000 && iterated > 10 && refused > 100, "{certified} {iterated} {refused}");
+        let grasp = Grasp::new(tri_grasp()).unwrap().0;
+        let terms = GraspTerms::new(&grasp, StateTwoFrame::Normal);
+        for code in 0..27usize {
+            let states = [code / 9 % 3, code / 3 % 3, code % 3];
+            let mut a = Matrix6::zeros();
+            for (i, &s) in states.iter().enumerate().filter(|(_, &s)| s < 2) {
+                a += terms.a_share[2 * i + s];
+            }
+            if let Some(c) = scaled(&a) {
+                assert!(!(lambda_min_bound(&c) > CERTAIN_LAMBDA) || inverse_iteration_passes(&c), "{states:?}");
+            }
         }
     }
 
