@@ -2,6 +2,7 @@
 //! lane arithmetics.
 use super::*;
 use crate::grasp::Array2;
+use crate::objective::index::BARRIER_K;
 use crate::quasistatic::Kept;
 use nalgebra::Vector3;
 
@@ -72,18 +73,48 @@ fn lanes_value<O: Ops, const R: usize>(il: &mut IndexLanes, grasp: &Grasp, map: 
     (f, g, h)
 }
 
+/// Which barrier branches the kept contacts' σ take at y: [σ1, σ2, σ3 of state 1, σ1, σ2 of
+/// state 2] x [1/(2σ²), quadratic].
+fn branches(gr: &Grasp, map: &ForceMap<'_>, y: &[f64], hits: &mut [[usize; 2]; 5]) {
+    let cmu = (1.0 + gr.mu * gr.mu).sqrt();
+    let mut hit = |k: usize, s: f64| hits[k][usize::from(s >= -BARRIER_K)] += 1;
+    for kc in map.kept {
+        let f = |row: usize| map.lam0[row] + (0..map.r).map(|a| map.e[row * map.stride + a] * y[a]).sum::<f64>();
+        if kc.state == 1 {
+            let l = Vector3::new(f(kc.row), f(kc.row + 1), f(kc.row + 2));
+            let (ln, nr) = (l.dot(&gr.normals[kc.contact]), l.norm());
+            hit(0, gr.fmin - ln);
+            hit(1, nr - gr.fmax);
+            hit(2, nr / cmu - ln);
+        } else {
+            let s = f(kc.row);
+            hit(3, gr.fmin - s);
+            hit(4, s.abs() - gr.fmax);
+        }
+    }
+}
+
 fn check<const R: usize>(seed: u64) {
     let mut rng = Rng(seed);
-    let mut il = IndexLanes::new(13);
-    for case in 0..40 {
-        let nc = [1, 3, 5, 9, 13][case % 5];
+    let mut il = IndexLanes::new(16);
+    let mut hits = [[0; 2]; 5];
+    for case in 0..60 {
+        // 16: every slot of the workspace filled (cases 53 and 59: every contact kept, in one state)
+        let nc = [1, 3, 5, 9, 13, 16][case % 6];
         let gr = grasp(&mut rng, nc);
-        let (kept, lam0, e, stride) = forces(&mut rng, nc, R, case % nc.max(2));
+        let (mut kept, mut lam0, mut e, mut stride) = forces(&mut rng, nc, R, case % nc.max(2));
+        if case == 53 {
+            // 16 contacts all kept in state 1 (every group full), then all in state 2
+            (kept, lam0, e, stride) = one_state(&mut rng, 16, R, 1);
+        } else if case == 59 {
+            (kept, lam0, e, stride) = one_state(&mut rng, 16, R, 2);
+        }
         let map = ForceMap { kept: &kept, lam0: &lam0, e: &e, stride, r: R, m: lam0.len() };
         il.prepare(&gr, &map);
         assert_eq!(il.r, R);
         for _ in 0..4 {
             let y: Vec<f64> = (0..R).map(|_| 3.0 * rng.next()).collect();
+            branches(&gr, &map, &y, &mut hits);
             let (mut g, mut h) = (vec![0.0; R], vec![0.0; R * R]);
             let f = index::value(&gr, &map, &y, Some((&mut g, &mut h)));
             let want = (f.to_bits(), bits(&g), bits(&h));
@@ -101,6 +132,18 @@ fn check<const R: usize>(seed: u64) {
             assert_eq!(il.value(&gr, &map, &y, None).to_bits(), index::value(&gr, &map, &y, None).to_bits());
         }
     }
+    // every σ took both of the barrier's branches somewhere
+    assert!(hits.iter().all(|h| h[0] > 0 && h[1] > 0), "r {R}: branch hits {hits:?}");
+}
+
+/// `nc` contacts, every one kept in `state`, forces of either barrier branch.
+fn one_state(rng: &mut Rng, nc: usize, r: usize, state: u8) -> (Vec<Kept>, Vec<f64>, Vec<f64>, usize) {
+    let stride = r + 1;
+    let rows = if state == 1 { 3 } else { 1 };
+    let kept = (0..nc).map(|contact| Kept { contact, state, row: rows * contact }).collect();
+    let lam0 = (0..rows * nc).map(|_| 25.0 * rng.next()).collect();
+    let e = (0..rows * nc * stride).map(|_| 8.0 * rng.next()).collect();
+    (kept, lam0, e, stride)
 }
 
 #[test]
@@ -123,5 +166,9 @@ fn other_r_and_too_many_contacts_go_to_the_scalar_code() {
         assert_eq!(il.r, if r <= MAX_R && kept.len() <= il.nc() { r } else { 0 });
         let y: Vec<f64> = (0..r).map(|_| rng.next()).collect();
         assert_eq!(il.value(&gr, &map, &y, None).to_bits(), index::value(&gr, &map, &y, None).to_bits());
+        let (mut g, mut h, mut g2, mut h2) = (vec![0.0; r], vec![0.0; r * r], vec![0.0; r], vec![0.0; r * r]);
+        let f = il.value(&gr, &map, &y, Some((&mut g, &mut h)));
+        assert_eq!(f.to_bits(), index::value(&gr, &map, &y, Some((&mut g2, &mut h2))).to_bits());
+        assert_eq!((bits(&g), bits(&h)), (bits(&g2), bits(&h2)), "r {r}");
     }
 }

@@ -114,6 +114,12 @@ fn every_lane_has_the_bits_of_the_scalar_kernels() {
             want.push(scalar(&l6, &b, &c, stiff, nq, nz));
         }
         assert_eq!(want.iter().map(Option::is_some).collect::<Vec<_>>(), [true, true, false, true]);
+        // C's upper triangle poisoned: the maps read only its lower one
+        for p in 0..nq {
+            for q in p + 1..nq {
+                lanes.c[p * nq + q] = [f64::NAN; LANES];
+            }
+        }
         let copy = |from: &Lanes| {
             let mut a = Lanes::new(nq, nz);
             a.l6 = from.l6;

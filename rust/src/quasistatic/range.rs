@@ -344,6 +344,35 @@ mod tests {
             }
         }
         assert!(certified > 1000 && iterated > 10 && refused > 100, "{certified} {iterated} {refused}");
+        // and cholesky6 itself against the test as it was (the whole S, always the iteration):
+        // the same decisions, the same factors, bit for bit
+        let old = |a: &Matrix6<f64>| {
+            let d: [f64; 6] = std::array::from_fn(|i| a[(i, i)].sqrt());
+            let mut c = scaled(a)?;
+            if !inverse_iteration_passes(&c) {
+                return None;
+            }
+            (0..6).for_each(|i| (0..=i).for_each(|j| c.l[i][j] *= d[i]));
+            Some(c)
+        };
+        let (mut same_some, mut same_none) = (0, 0);
+        for case in 0..1000 {
+            let q = Matrix6::from_fn(|_, _| next()).qr().q();
+            let lmin = 10f64.powf(-17.0 * (case % 100) as f64 / 99.0);
+            let scale = nalgebra::Vector6::from_fn(|_, _| 10f64.powf(3.0 * next()));
+            let ev = Matrix6::from_diagonal(&nalgebra::Vector6::from_fn(|i, _| if i == 0 { lmin } else { 0.05 + next().abs() }));
+            let a = Matrix6::from_diagonal(&scale) * q * ev * q.transpose() * Matrix6::from_diagonal(&scale);
+            let a = (a + a.transpose()) * 0.5;
+            match (cholesky6(&a), old(&a)) {
+                (Some(x), Some(y)) => {
+                    assert_eq!(x.l.map(|r| r.map(f64::to_bits)), y.l.map(|r| r.map(f64::to_bits)), "case {case}");
+                    same_some += 1;
+                }
+                (None, None) => same_none += 1,
+                (x, y) => panic!("case {case}: {} against {}", x.is_some(), y.is_some()),
+            }
+        }
+        assert!(same_some > 300 && same_none > 100, "{same_some} {same_none}");
         let grasp = Grasp::new(tri_grasp()).unwrap().0;
         let terms = GraspTerms::new(&grasp, StateTwoFrame::Normal);
         for code in 0..27usize {
