@@ -157,35 +157,41 @@ unsafe impl Ops for Avx {
     }
 }
 
-/// `Σ_{k<n} a[k] b[k]` per lane, summed in order from −0.0 (the bits of [`crate::linalg::dot`] and of
-/// the Cholesky kernels' products).
+/// `Σ_{k<n} a(k) b[k]` per lane, summed in order from −0.0 (the bits of [`crate::linalg::dot`]
+/// and of the Cholesky kernels' products); `a(k)` gives the first factor's register.
 ///
 /// # Safety
 /// O's operations must be available.
 #[inline(always)]
-pub unsafe fn dot_l<O: Ops>(a: &[L], b: &[L], n: usize) -> O::V {
-    let (a, b) = (&a[..n], &b[..n]);
+unsafe fn dot_by<O: Ops>(a: impl Fn(usize) -> O::V, b: &[L], n: usize) -> O::V {
+    let b = &b[..n];
     unsafe {
         let mut s = O::splat(-0.0);
         for k in 0..n {
-            s = O::add(s, O::mul(O::ld(&a[k]), O::ld(&b[k])));
+            s = O::add(s, O::mul(a(k), O::ld(&b[k])));
         }
         s
     }
 }
 
-/// [`dot_l`] with the first factor the same in every lane.
+/// [`dot_by`] of two lane vectors.
+///
+/// # Safety
+/// O's operations must be available.
+#[inline(always)]
+pub unsafe fn dot_l<O: Ops>(a: &[L], b: &[L], n: usize) -> O::V {
+    let a = &a[..n];
+    // SAFETY: O's operations are available (this function's contract)
+    unsafe { dot_by::<O>(|k| O::ld(&a[k]), b, n) }
+}
+
+/// [`dot_by`] with the first factor the same in every lane.
 ///
 /// # Safety
 /// O's operations must be available.
 #[inline(always)]
 pub unsafe fn dot_sl<O: Ops>(a: &[f64], b: &[L], n: usize) -> O::V {
-    let (a, b) = (&a[..n], &b[..n]);
-    unsafe {
-        let mut s = O::splat(-0.0);
-        for k in 0..n {
-            s = O::add(s, O::mul(O::splat(a[k]), O::ld(&b[k])));
-        }
-        s
-    }
+    let a = &a[..n];
+    // SAFETY: O's operations are available (this function's contract)
+    unsafe { dot_by::<O>(|k| O::splat(a[k]), b, n) }
 }
