@@ -354,7 +354,7 @@ def cluster_bench(data: Path, quick: bool) -> str:
     largest Vizzy grasp in ranges of 512."""
     import distributed
 
-    from pgr_cli import cluster
+    from pgr_cli import cluster, cluster_units
     from pgr_cli.schema import GRASP_SCHEMA
 
     if quick:
@@ -377,7 +377,7 @@ def cluster_bench(data: Path, quick: bool) -> str:
             t_cluster = min(t_cluster, t)
         n = local["n_combinations"][0].as_py()
         units = 200 if quick else 2000
-        _, t_units = timed(lambda: client.gather(client.map(cluster._identity, range(units), pure=False)))
+        _, t_units = timed(lambda: client.gather(client.map(cluster_units.identity, range(units), pure=False)))
     same = on[0].column("pgr")[0].as_py() == local["pgr"][0].as_py() and on[0].column("best_states")[0].as_py() == local["best_states"][0].as_py()
     ranges = math.ceil(n / (range_size or cluster.range_size(n)))
     # seconds per combination and thread: the larger of the cluster's (engine overhead included) and the local threads'

@@ -24,7 +24,7 @@ import pytest
 from helpers import assert_one_error_line, grasp_row, pgr_command, run_pgr, write_grasps
 
 import pgr_cli
-from pgr_cli import cluster
+from pgr_cli import cluster, cluster_units
 from pgr_cli.api import Settings
 from pgr_cli.errors import InputError, OptionError
 from pgr_cli.schema import RESULTS_SCHEMA, row_to_grasp
@@ -207,7 +207,7 @@ class _Workers:
 
 
 def test_workers_must_run_the_clients_pgr() -> None:
-    mine = cluster.versions()
+    mine = cluster_units.versions()
     assert cluster.check_workers(_Workers({"tcp://a:1": mine, "tcp://b:1": mine})) == 2
     with pytest.raises(cluster.ClusterError) as e:
         cluster.check_workers(_Workers({"tcp://a:1": mine, "tcp://b:1": ("0.0.1", "0.0.1")}))
@@ -219,7 +219,7 @@ def test_workers_must_run_the_clients_pgr() -> None:
 def test_every_unit_checks_the_workers_pgr(client) -> None:
     """A worker that joins after the start-up check: each unit compares the versions first; a
     unit that fails for a reason not pgr's is one ClusterError line too."""
-    f = client.submit(cluster.same_pgr, ("0.0.1", "0.0.1"), pure=False)
+    f = client.submit(cluster_units.same_pgr, ("0.0.1", "0.0.1"), pure=False)
     distributed.wait([f])
     with pytest.raises(cluster.ClusterError, match="runs pgr .* the client pgr 0.0.1"):
         cluster._raise_unit_error(f)

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import time
 from collections import deque
 from collections.abc import Iterator
 from typing import Any, Callable, Optional
@@ -27,6 +26,7 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from . import _core
+from .cluster_units import ClusterError, evaluate_unit, from_ipc, grid_unit, identity, range_unit, search_options, to_ipc, versions
 from .errors import OptionError, PgrError
 
 MIN_RANGE = 1 << 14  # the smallest range of a split set; a (grasp, heuristic) set larger than this is split
@@ -45,11 +45,6 @@ def range_size(n: int) -> int:
     combinations each (3^13: 98 ranges of 16,384; 3^20: 3,326 of 1,048,576). It depends on
     ``n`` alone, so neither the split nor the result depends on the cluster."""
     return min(max(n // RANGES_PER_SET, MIN_RANGE), MAX_RANGE)
-
-
-class ClusterError(PgrError):
-    """The cluster cannot run the job: no answer, no workers, another pgr on a worker, a unit
-    lost with its workers (one line, exit code 2)."""
 
 
 def _distributed():
@@ -98,24 +93,6 @@ def connect_timeout() -> float:
     return float(parse_timedelta(dask.config.get("distributed.comm.timeouts.connect")))
 
 
-def versions() -> tuple[str, str]:
-    """(pgr version, core version) of this process: what every worker must have too."""
-    from . import __version__
-
-    return __version__, _core.version()
-
-
-def same_pgr(expected: tuple[str, str]) -> None:
-    """The first step of every unit: a worker that joined after the check of the run's start
-    (:func:`check_workers`) and runs another pgr refuses the unit."""
-    mine = versions()
-    if tuple(expected) != mine:
-        import socket
-
-        raise ClusterError(f"a Dask worker on {socket.gethostname()} runs pgr {mine[0]} (core {mine[1]}), the client pgr "
-                           f"{expected[0]} (core {expected[1]}); install the same pgr wheel on every worker")
-
-
 def check_workers(client: Any) -> int:
     """The number of workers, after checking that there is one and that every worker runs this
     client's pgr (package and core versions); ClusterError otherwise."""
@@ -152,73 +129,6 @@ def _threads(client: Any) -> int:
     return sum(w["nthreads"] for w in _worker_info(client).values())
 
 
-# --- Arrow record batches on the wire -----------------------------------------------------------
-
-def to_ipc(rb: pa.RecordBatch) -> bytes:
-    sink = pa.BufferOutputStream()
-    with pa.ipc.new_stream(sink, rb.schema) as w:
-        w.write_batch(rb)
-    return sink.getvalue().to_pybytes()
-
-
-def from_ipc(data: bytes) -> pa.Table:
-    return pa.ipc.open_stream(data).read_all()
-
-
-# --- the units, on the workers ------------------------------------------------------------------
-
-def task_threads(settings: Any) -> int:
-    """Core threads per unit: ``--threads``, else 1 (a worker runs one unit per Dask thread)."""
-    return settings.threads or 1
-
-
-def _grasps(ipc: bytes, first_row: int, settings: Any) -> list:
-    from .io import read_grasps
-
-    table = from_ipc(ipc)
-    return [(first_row + i, gid, g) for batch in read_grasps(table, batch_size=max(table.num_rows, 1), warn=False,
-                                                             check=False, **settings.bounds) for i, gid, g in batch]
-
-
-def evaluate_unit(ipc: bytes, first_row: int, settings: Any, label: str, expected: tuple[str, str]) -> bytes:
-    """The RESULTS rows of a record batch of grasps (Arrow IPC in and out)."""
-    from .api import evaluate_batch
-
-    same_pgr(expected)
-    return to_ipc(evaluate_batch(label, _grasps(ipc, first_row, settings), settings, threads=task_threads(settings)))
-
-
-def range_unit(ipc: bytes, position: int, start: int, stop: int, settings: Any, expected: tuple[str, str]) -> dict[str, Any]:
-    """``_core.search_range`` of one grasp (a one-row record batch) for the heuristic at
-    ``position``; a panic in the core is the pair's ``error``, as in a local run."""
-    same_pgr(expected)
-    started = time.time()
-    grasp = _grasps(ipc, 0, settings)[0][2]
-    heuristic = settings.core_heuristics()["heuristics"][position]
-    try:
-        r = dict(_core.search_range(grasp, heuristic, start, stop, **_search_options(settings, position=position)))
-    except _core.InternalError as e:
-        r = {"error": f"internal error: {e}"}
-    r["started"], r["ended"] = started, time.time()
-    return r
-
-
-def _search_options(settings: Any, threads: Optional[int] = None, position: Optional[int] = None) -> dict[str, Any]:
-    """The options of ``_core.search_range`` for the heuristic at ``position`` (its patterns)."""
-    return {"patterns": None if position is None else settings.patterns_at(position), "objective": settings.objective, "compat": settings.compat, "kg": settings.kg,
-            "solver": settings.solver, "threads": task_threads(settings) if threads is None else threads,
-            "max_combinations": settings.max_combinations}
-
-
-def _identity(x: Any) -> Any:
-    return x
-
-
-def grid_unit(kwargs: dict[str, Any], centers: np.ndarray, first_cell: int, expected: tuple[str, str]) -> dict[str, Any]:
-    same_pgr(expected)
-    return dict(_core.posegrid(centers=centers, first_cell=first_cell, **kwargs))
-
-
 # --- the plan, on the client --------------------------------------------------------------------
 
 class _Slot:
@@ -253,7 +163,7 @@ class _Ranges(_Slot):
     def __init__(self, client: Any, one: pa.RecordBatch, grasp: dict[str, Any], index: int, counts: list[int],
                  settings: Any, fixed: Optional[int]) -> None:
         # a task, not scattered data: the scheduler can make it again when its worker dies
-        ipc = client.submit(_identity, to_ipc(one), pure=False)
+        ipc = client.submit(identity, to_ipc(one), pure=False)
         self.batch_meta = [(index, one.column("grasp_id")[0].as_py(), grasp)]
         self.settings = settings
         self.counts = counts
@@ -348,7 +258,7 @@ def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[
                 for h, c in zip(settings.core_heuristics()["heuristics"], known[int(contacts[i])]):
                     if c is None:  # h1: its set needs the grasp's PCR (the core sizes it, and checks the limit)
                         try:
-                            c = _core.search_range(grasp, "h1", 0, 0, **_search_options(settings, threads=1))["n_combinations"]
+                            c = _core.search_range(grasp, "h1", 0, 0, **search_options(settings, threads=1))["n_combinations"]
                         except _core.CombinationLimitError as e:
                             raise _core_error(label, [(first_row + i, row["grasp_id"], grasp)], e, settings) from None
                         added[0] += c
@@ -445,7 +355,7 @@ def grid_on(client: Any, kwargs: dict[str, Any], centers: np.ndarray, progress: 
     cells per unit (each with its index in the grid): the columns of the whole grid. The
     caller has validated the study (``_core.posegrid`` of no cells)."""
     check_workers(client)
-    kw = client.submit(_identity, kwargs, pure=False)  # made again if its worker dies
+    kw = client.submit(identity, kwargs, pure=False)  # made again if its worker dies
     n = len(centers)
     state = {"done": 0}
 
