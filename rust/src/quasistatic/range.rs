@@ -200,7 +200,7 @@ pub(super) fn p_rows<const NZ: usize>(model: &GraspTerms<'_>, kept: &[Kept], out
 
 /// Row `rr` of kept contact `kc`: its row of Jc (state 2: along the kept direction) and of Gcᵀ.
 #[inline(always)]
-fn contact_row<'m>(model: &'m GraspTerms<'_>, kc: &Kept, rr: usize) -> (&'m [f64], [f64; 6]) {
+pub(super) fn contact_row<'m>(model: &'m GraspTerms<'_>, kc: &Kept, rr: usize) -> (&'m [f64], [f64; 6]) {
     let (i, nq) = (kc.contact, model.grasp.nq);
     if kc.state == 1 {
         let gi = &model.g[i];

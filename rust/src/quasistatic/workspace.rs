@@ -2,7 +2,7 @@
 //! [`GraspTerms`] it serves.
 
 use super::lanes::{Lanes, Stiffness, LANES};
-use super::range::{cholesky6, orthonormal_range, p_rows, PRows, FORCE_RANK_TOL};
+use super::range::{cholesky6, contact_row, orthonormal_range, p_rows, PRows, FORCE_RANK_TOL};
 use super::terms::GraspTerms;
 use crate::linalg::Chol6;
 use crate::simd::{L, WIDTH};
@@ -353,13 +353,10 @@ impl Workspace {
             let mut aw = *wr;
             self.l6.solve(&mut aw);
             for kc in &self.kept {
-                let i = kc.contact;
-                let k = grasp.kc[i];
-                let rows = if kc.state == 1 { 3 } else { 1 };
-                for rr in 0..rows {
-                    let acc: f64 = (0..6)
-                        .map(|r6| (if kc.state == 1 { model.g[i][(r6, rr)] } else { model.g2[i][r6] }) * aw[r6])
-                        .sum();
+                let k = grasp.kc[kc.contact];
+                for rr in 0..if kc.state == 1 { 3 } else { 1 } {
+                    let g = contact_row(model, kc, rr).1;
+                    let acc: f64 = (0..6).map(|r6| g[r6] * aw[r6]).sum();
                     self.lam0[kc.row + rr] = -k * acc;
                 }
             }
