@@ -124,34 +124,19 @@ impl NewtonWorkspace {
 /// (state 1: the force vector towards `target · n`, which centres it in its friction cone;
 /// state 2: the scalar towards `target`): least squares (convexity makes the start matter only
 /// for speed).
-fn start(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
-    let r = map.r;
-    let target = grasp.fmin + 0.25 * (grasp.fmax - grasp.fmin);
-    let (h, g) = (&mut ws.h, &mut ws.g);
-    h[..r * r].iter_mut().for_each(|x| *x = 0.0);
-    g[..r].iter_mut().for_each(|x| *x = 0.0);
-    // one least-squares row: force component `row` of E (a) towards `goal` (the normal
-    // matrix's upper triangle; a[i]·a[j] is a[j]·a[i], so the mirror below is its lower one)
-    let mut fit = |row: usize, goal: f64| {
-        let a = &map.e[row * map.stride..row * map.stride + r];
-        let res = goal - map.lam0[row];
-        for i in 0..r {
-            g[i] += a[i] * res;
-            for j in i..r {
-                h[i * r + j] += a[i] * a[j];
-            }
-        }
-    };
-    for kc in map.kept {
-        if kc.state == 1 {
-            let n = grasp.normals[kc.contact];
-            for (k, nk) in [n.x, n.y, n.z].into_iter().enumerate() {
-                fit(kc.row + k, target * nk);
-            }
-        } else {
-            fit(kc.row, target);
-        }
+#[inline(always)]
+fn start<const R: usize>(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
+    let r = if R == 0 { map.r } else { R };
+    if R == 0 {
+        normal_equations(grasp, map, r, &mut ws.h[..r * r], &mut ws.g[..r]);
+    } else {
+        // r ≤ 4 (newton's copies): the sums on the stack, where they stay in registers
+        let (mut h, mut g) = ([0.0; 16], [0.0; 4]);
+        normal_equations(grasp, map, r, &mut h[..r * r], &mut g[..r]);
+        ws.h[..r * r].copy_from_slice(&h[..r * r]);
+        ws.g[..r].copy_from_slice(&g[..r]);
     }
+    let (h, g) = (&mut ws.h, &mut ws.g);
     for i in 0..r {
         for j in 0..i {
             h[i * r + j] = h[j * r + i];
@@ -166,6 +151,35 @@ fn start(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace) {
         linalg::small_cholesky_solve(h, r, &mut ws.y);
     } else {
         ws.y[..r].iter_mut().for_each(|x| *x = 0.0);
+    }
+}
+
+/// The start's least-squares normal equations: `h` (r x r, its upper triangle) and `g` from
+/// zero, one row per kept force component in the kept order: component `row` of E (a) towards
+/// its goal.
+#[inline(always)]
+fn normal_equations(grasp: &Grasp, map: &ForceMap<'_>, r: usize, h: &mut [f64], g: &mut [f64]) {
+    h.iter_mut().for_each(|x| *x = 0.0);
+    g.iter_mut().for_each(|x| *x = 0.0);
+    let target = grasp.fmin + 0.25 * (grasp.fmax - grasp.fmin);
+    for kc in map.kept {
+        let (rows, goals) = if kc.state == 1 {
+            let n = grasp.normals[kc.contact];
+            (3, [target * n.x, target * n.y, target * n.z])
+        } else {
+            (1, [target, 0.0, 0.0])
+        };
+        for (k, goal) in goals.into_iter().enumerate().take(rows) {
+            let row = kc.row + k;
+            let a = &map.e[row * map.stride..row * map.stride + r];
+            let res = goal - map.lam0[row];
+            for i in 0..r {
+                g[i] += a[i] * res;
+                for j in i..r {
+                    h[i * r + j] += a[i] * a[j];
+                }
+            }
+        }
     }
 }
 
@@ -188,7 +202,23 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
         return Quality::Value(nk as f64 / f);
     }
     debug_assert!(r <= ws.nz);
-    start(grasp, map, ws);
+    // a copy for each usual r (its loops over r unrolled; the same operations in the same
+    // order, so every bit of the result is the general copy's)
+    match r {
+        1 => newton_r::<1>(grasp, map, ws, st),
+        2 => newton_r::<2>(grasp, map, ws, st),
+        3 => newton_r::<3>(grasp, map, ws, st),
+        4 => newton_r::<4>(grasp, map, ws, st),
+        _ => newton_r::<0>(grasp, map, ws, st),
+    }
+}
+
+/// [`newton`] for r = R internal-force coordinates (R = 0: r read at run time), r ≥ 1.
+#[inline(always)]
+fn newton_r<const R: usize>(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &NewtonSettings) -> Quality {
+    let nk = map.kept.len();
+    let r = if R == 0 { map.r } else { R };
+    start::<R>(grasp, map, ws);
     ws.lanes.prepare(grasp, map);
     let mut f = ws.lanes.value(grasp, map, &ws.y[..r], Some((&mut ws.g, &mut ws.h)));
     let mut converged = false;
