@@ -286,4 +286,4 @@ unsafe fn barrier<O: Ops>(x: O::V) -> (O::V, O::V, O::V) {
 
 #[cfg(test)]
 #[path = "index_lanes_tests.rs"]
-mod tests;
+pub(super) mod tests;

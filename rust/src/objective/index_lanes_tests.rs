@@ -1,5 +1,5 @@
 //! The lanes' V, gradient and Hessian against the scalar [`index::value`], bit for bit, on both
-//! lane arithmetics.
+//! lane arithmetics (its random grasps and forces also serve `syngrasp_tests.rs`).
 use super::*;
 use crate::grasp::Array2;
 use crate::objective::index::BARRIER_K;
@@ -7,16 +7,16 @@ use crate::quasistatic::Kept;
 use nalgebra::Vector3;
 
 /// A small deterministic generator of values in (-1, 1).
-struct Rng(u64);
+pub(crate) struct Rng(pub(crate) u64);
 impl Rng {
-    fn next(&mut self) -> f64 {
+    pub(crate) fn next(&mut self) -> f64 {
         self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
     }
 }
 
 /// A grasp with `nc` random unit normals (only the normals and the bounds enter V).
-fn grasp(rng: &mut Rng, nc: usize) -> Grasp {
+pub(crate) fn grasp(rng: &mut Rng, nc: usize) -> Grasp {
     let normals = (0..nc).map(|_| Vector3::new(rng.next(), rng.next(), rng.next() + 2.0).normalize()).collect();
     let zero = |r, c| Array2::new(vec![0.0; r * c], r, c);
     Grasp {
@@ -41,7 +41,7 @@ fn grasp(rng: &mut Rng, nc: usize) -> Grasp {
 /// Random kept contacts (state 1, 2 or dropped) with forces of either barrier branch; contact
 /// `zero` (when kept) has λ0 = 0 and E's rows 0, so its force is exactly zero (λ0 = −0.0 for a
 /// state-2 contact: the sign its signum sees).
-fn forces(rng: &mut Rng, nc: usize, r: usize, zero: usize) -> (Vec<Kept>, Vec<f64>, Vec<f64>, usize) {
+pub(crate) fn forces(rng: &mut Rng, nc: usize, r: usize, zero: usize) -> (Vec<Kept>, Vec<f64>, Vec<f64>, usize) {
     let stride = r + 2;
     let mut kept = Vec::new();
     let (mut lam0, mut e) = (Vec::new(), Vec::new());
@@ -60,7 +60,7 @@ fn forces(rng: &mut Rng, nc: usize, r: usize, zero: usize) -> (Vec<Kept>, Vec<f6
     (kept, lam0, e, stride)
 }
 
-fn bits(x: &[f64]) -> Vec<u64> {
+pub(crate) fn bits(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
 }
 

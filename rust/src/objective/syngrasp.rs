@@ -163,12 +163,8 @@ fn normal_equations(grasp: &Grasp, map: &ForceMap<'_>, r: usize, h: &mut [f64], 
     g.iter_mut().for_each(|x| *x = 0.0);
     let target = grasp.fmin + 0.25 * (grasp.fmax - grasp.fmin);
     for kc in map.kept {
-        let (rows, goals) = if kc.state == 1 {
-            let n = grasp.normals[kc.contact];
-            (3, [target * n.x, target * n.y, target * n.z])
-        } else {
-            (1, [target, 0.0, 0.0])
-        };
+        let n = grasp.normals[kc.contact];
+        let (rows, goals) = if kc.state == 1 { (3, [target * n.x, target * n.y, target * n.z]) } else { (1, [target, 0.0, 0.0]) };
         for (k, goal) in goals.into_iter().enumerate().take(rows) {
             let row = kc.row + k;
             let a = &map.e[row * map.stride..row * map.stride + r];
@@ -202,8 +198,7 @@ pub fn newton(grasp: &Grasp, map: &ForceMap<'_>, ws: &mut NewtonWorkspace, st: &
         return Quality::Value(nk as f64 / f);
     }
     debug_assert!(r <= ws.nz);
-    // a copy for each usual r (its loops over r unrolled; the same operations in the same
-    // order, so every bit of the result is the general copy's)
+    // a copy for each usual r, loops unrolled (the same operations in the same order: the same bits)
     match r {
         1 => newton_r::<1>(grasp, map, ws, st),
         2 => newton_r::<2>(grasp, map, ws, st),
@@ -418,3 +413,7 @@ fn conic_form(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings) -> Op
     let x = conic::solve(n, &q, rows, cones, settings).x?;
     Some(value_at(grasp, map, &x[..r]))
 }
+
+#[cfg(test)]
+#[path = "syngrasp_tests.rs"]
+mod tests;
