@@ -27,8 +27,9 @@ pub fn small_cholesky(a: &mut [f64], n: usize) -> bool {
 }
 
 /// Solve L Lᵀ x = b in place for one vector, with the factor of [`small_cholesky`] (or of
-/// [`cholesky_in_place`]), specialised the same way.
-#[inline]
+/// [`cholesky_in_place`]), specialised the same way (inlined: with n known where it is called,
+/// only that copy remains).
+#[inline(always)]
 pub fn small_cholesky_solve(l: &[f64], n: usize, x: &mut [f64]) {
     match n {
         1 => solve_body(l, 1, x, 1),
