@@ -153,7 +153,6 @@ impl Lanes {
         let nq = self.nq;
         let nz = if NZ == 0 { self.nz } else { NZ };
         debug_assert_eq!(nz, self.nz);
-        self.ok = [true; LANES];
         for i in 0..6 {
             for j in 0..=i {
                 for l in 0..LANES {
@@ -181,18 +180,16 @@ impl Lanes {
                     O::st(u, O::add(x, O::splat(k)));
                 }
             }
-            // Cholesky of M in place (linalg::cholesky_in_place)
+            // Cholesky of M in place (linalg::cholesky_in_place); `okv` stays 1 in the lanes
+            // whose pivots are all positive and finite (a NaN fails both tests)
+            let (zero, inf) = (O::splat(0.0), O::splat(f64::INFINITY));
+            let mut okv = O::splat(1.0);
             for j in 0..nq {
                 let (upto, below) = c.split_at_mut((j + 1) * nq);
                 let rowj = &mut upto[j * nq..];
-                let mut d = [0.0; LANES];
-                O::st(&mut d, O::sub(O::ld(&rowj[j]), dot_l::<O>(rowj, rowj, j)));
-                for (ok, dl) in self.ok.iter_mut().zip(d) {
-                    if !(dl > 0.0) || !dl.is_finite() {
-                        *ok = false;
-                    }
-                }
-                let d = O::sqrt(O::ld(&d));
+                let d = O::sub(O::ld(&rowj[j]), dot_l::<O>(rowj, rowj, j));
+                okv = O::where_lt(zero, d, O::where_lt(d, inf, okv, zero), zero);
+                let d = O::sqrt(d);
                 O::st(&mut rowj[j], d);
                 let lj = &rowj[..j];
                 for rowi in below.chunks_exact_mut(nq) {
@@ -201,6 +198,9 @@ impl Lanes {
                     O::st(&mut rowi[j], x);
                 }
             }
+            let mut okl = [0.0; LANES];
+            O::st(&mut okl, okv);
+            self.ok = okl.map(|x| x != 0.0);
             // W = M⁻¹ Kq S, the nz columns together (linalg::cholesky_solve_vecs)
             for (d, &x) in self.w.iter_mut().zip(kqs_t) {
                 *d = [x; LANES];

@@ -94,14 +94,19 @@ fn every_lane_has_the_bits_of_the_scalar_kernels() {
         let mut want = vec![];
         for lane in 0..LANES {
             // A, B, C the blocks of one positive definite matrix, so that Uq is too; lane 2:
-            // C so negative that M = Uq + Kq is not positive definite
+            // C so negative that M = Uq + Kq is not positive definite; lane 1: M's last pivot
+            // infinite (the only failure there: its solves stay finite, so only the pivot
+            // test can tell)
             let n = 6 + nq;
             let k = spd(&mut r, n, 0.1);
             let a6: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| k[i * n + j]));
             let l6 = Chol6::new(&a6).unwrap();
             let b: Vec<f64> = (0..6 * nq).map(|t| k[(t / nq) * n + 6 + t % nq]).collect();
             let shift = if lane == 2 { -50.0 } else { 0.0 };
-            let c: Vec<f64> = (0..nq * nq).map(|t| k[(6 + t / nq) * n + 6 + t % nq] + if t / nq == t % nq { shift } else { 0.0 }).collect();
+            let mut c: Vec<f64> = (0..nq * nq).map(|t| k[(6 + t / nq) * n + 6 + t % nq] + if t / nq == t % nq { shift } else { 0.0 }).collect();
+            if lane == 1 {
+                c[nq * nq - 1] = f64::INFINITY;
+            }
             // the totals as a prefix plus a last share (lane 3: a last contact that keeps nothing)
             let (bl, cl): (Vec<f64>, Vec<f64>) = ((0..6 * nq).map(|_| 0.1 * r.next()).collect(), (0..nq * nq).map(|_| 0.1 * r.next()).collect());
             let (bp, cp): (Vec<f64>, Vec<f64>) = (b.iter().zip(&bl).map(|(x, y)| x - y).collect(), c.iter().zip(&cl).map(|(x, y)| x - y).collect());
@@ -113,7 +118,7 @@ fn every_lane_has_the_bits_of_the_scalar_kernels() {
             }
             want.push(scalar(&l6, &b, &c, stiff, nq, nz));
         }
-        assert_eq!(want.iter().map(Option::is_some).collect::<Vec<_>>(), [true, true, false, true]);
+        assert_eq!(want.iter().map(Option::is_some).collect::<Vec<_>>(), [true, false, false, true]);
         // C's upper triangle poisoned: the maps read only its lower one
         for p in 0..nq {
             for q in p + 1..nq {
