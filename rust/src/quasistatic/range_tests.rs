@@ -1,0 +1,126 @@
+//! The rank test, P's rows and the orthonormal range against their references.
+use super::*;
+use crate::grasp::tests::tri_grasp;
+use crate::grasp::{Array2, Grasp};
+use crate::quasistatic::StateTwoFrame;
+
+/// P's rows in lanes (both lane arithmetics) against the scalar rows, bit for bit, for
+/// nz = 1–4 and mixes of state-1 and state-2 contacts.
+fn check<const NZ: usize>() {
+    let mut parts = tri_grasp();
+    let nq = parts.jacobian.cols;
+    parts.synergy = Array2::new((0..nq * NZ).map(|t| ((t * 37 % 17) as f64 - 8.0) / 7.0).collect(), nq, NZ);
+    parts.kc = Some(vec![1.0, 0.37, 2.5]);
+    let grasp = Grasp::new(parts).unwrap().0;
+    let terms = GraspTerms::new(&grasp, StateTwoFrame::Normal);
+    let v: Vec<f64> = (0..NZ * nq).map(|t| ((t * 29 % 23) as f64 - 11.0) / 3.0).collect();
+    let t6: Vec<f64> = (0..6 * NZ).map(|t| ((t * 13 % 19) as f64 - 9.0) / 5.0).collect();
+    for states in [[1u8, 1, 1], [2, 1, 2], [1, 3, 2], [2, 2, 2]] {
+        let mut kept = Vec::new();
+        let mut row = 0;
+        for (contact, &state) in states.iter().enumerate().filter(|(_, &s)| s != 3) {
+            kept.push(Kept { contact, state, row });
+            row += if state == 1 { 3 } else { 1 };
+        }
+        let run = |f: &dyn Fn(PRows<'_>) -> f64| {
+            let (mut p, mut vt) = (vec![7.0; 9 * NZ], vec![[0.0; WIDTH]; nq]);
+            let n = f(PRows { v: &v, t6: &t6, p: &mut p, mmax: 9, vt: &mut vt });
+            (n.to_bits(), p.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        };
+        let want = run(&|o| p_rows_scalar(&terms, &kept, o));
+        // SAFETY: Portable needs no CPU feature
+        assert_eq!(run(&|o| unsafe { p_rows_lanes::<Portable, NZ>(&terms, &kept, o) }), want, "nz {NZ} {states:?}");
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX
+            assert_eq!(run(&|o| unsafe { p_rows_avx::<NZ>(&terms, &kept, o) }), want, "nz {NZ} {states:?} (AVX)");
+        }
+        assert_eq!(run(&|o| p_rows::<NZ>(&terms, &kept, o)), want);
+    }
+}
+
+/// The scaled S of A and its factor (None when Chol6 refuses it).
+fn scaled(a: &Matrix6<f64>) -> Option<Chol6> {
+    let d: [f64; 6] = std::array::from_fn(|i| a[(i, i)].sqrt());
+    Chol6::new(&std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)] / (d[i] * d[j]))))
+}
+
+/// Where the bound certifies λ_min, the inverse iteration passes: the rank test decides the
+/// same with or without it. On S of every conditioning (λ_min from 1e-17 to 1, random
+/// eigenvectors), and on every combination of a small grasp.
+#[test]
+fn the_certified_bound_never_passes_what_the_iteration_refuses() {
+    let mut seed = 12345u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let (mut certified, mut iterated, mut refused) = (0, 0, 0);
+    for case in 0..3000 {
+        let q = Matrix6::from_fn(|_, _| next()).qr().q();
+        let lmin = 10f64.powf(-17.0 * (case % 100) as f64 / 99.0);
+        let ev = Matrix6::from_diagonal(&nalgebra::Vector6::from_fn(|i, _| if i == 0 { lmin } else { 0.05 + next().abs() }));
+        let a = q * ev * q.transpose();
+        let a = (a + a.transpose()) * 0.5;
+        let Some(c) = scaled(&a) else { continue };
+        let passes = inverse_iteration_passes(&c);
+        if lambda_min_bound(&c) > CERTAIN_LAMBDA {
+            assert!(passes, "case {case}: certified but the iteration refuses");
+            certified += 1;
+        } else if passes {
+            iterated += 1;
+        } else {
+            refused += 1;
+        }
+    }
+    assert!(certified > 1000 && iterated > 10 && refused > 100, "{certified} {iterated} {refused}");
+    // and cholesky6 itself against the test as it was (the whole S, always the iteration):
+    // the same decisions, the same factors, bit for bit
+    let old = |a: &Matrix6<f64>| {
+        let d: [f64; 6] = std::array::from_fn(|i| a[(i, i)].sqrt());
+        let mut c = scaled(a)?;
+        if !inverse_iteration_passes(&c) {
+            return None;
+        }
+        (0..6).for_each(|i| (0..=i).for_each(|j| c.l[i][j] *= d[i]));
+        Some(c)
+    };
+    let (mut same_some, mut same_none) = (0, 0);
+    for case in 0..1000 {
+        let q = Matrix6::from_fn(|_, _| next()).qr().q();
+        let lmin = 10f64.powf(-17.0 * (case % 100) as f64 / 99.0);
+        let scale = nalgebra::Vector6::from_fn(|_, _| 10f64.powf(3.0 * next()));
+        let ev = Matrix6::from_diagonal(&nalgebra::Vector6::from_fn(|i, _| if i == 0 { lmin } else { 0.05 + next().abs() }));
+        let a = Matrix6::from_diagonal(&scale) * q * ev * q.transpose() * Matrix6::from_diagonal(&scale);
+        let a = (a + a.transpose()) * 0.5;
+        match (cholesky6(&a), old(&a)) {
+            (Some(x), Some(y)) => {
+                assert_eq!(x.l.map(|r| r.map(f64::to_bits)), y.l.map(|r| r.map(f64::to_bits)), "case {case}");
+                same_some += 1;
+            }
+            (None, None) => same_none += 1,
+            (x, y) => panic!("case {case}: {} against {}", x.is_some(), y.is_some()),
+        }
+    }
+    assert!(same_some > 300 && same_none > 100, "{same_some} {same_none}");
+    let grasp = Grasp::new(tri_grasp()).unwrap().0;
+    let terms = GraspTerms::new(&grasp, StateTwoFrame::Normal);
+    for code in 0..27usize {
+        let states = [code / 9 % 3, code / 3 % 3, code % 3];
+        let mut a = Matrix6::zeros();
+        for (i, &s) in states.iter().enumerate().filter(|(_, &s)| s < 2) {
+            a += terms.a_share[2 * i + s];
+        }
+        if let Some(c) = scaled(&a) {
+            assert!(!(lambda_min_bound(&c) > CERTAIN_LAMBDA) || inverse_iteration_passes(&c), "{states:?}");
+        }
+    }
+}
+
+#[test]
+fn p_rows_in_lanes_are_the_scalar_rows() {
+    check::<1>();
+    check::<2>();
+    check::<3>();
+    check::<4>();
+}
