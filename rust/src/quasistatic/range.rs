@@ -168,13 +168,108 @@ pub(super) fn orthonormal_range(p: &mut [f64], e: &mut [f64], ec: &mut [f64], m:
     r
 }
 
+/// [`orthonormal_range`] on P's rows in lanes (`prow[i]`: row i, column c in lane c; nz ≤
+/// [`WIDTH`]; destroyed): the square norms of every column, and every column's projection on a
+/// new basis vector, are summed and subtracted for all columns at once, each lane with its
+/// column's operations in the scalar code's order (from −0.0, as `Iterator::sum`), so the basis
+/// and r are the scalar code's, bit for bit. The chosen column's re-orthogonalisation and
+/// normalisation run on it alone, in `ec`'s column r. Writes `e` and `ec` as the scalar code
+/// does (`ec`'s column r may hold a dropped direction's residual).
+pub(super) fn orthonormal_range_lanes(prow: &mut [L], e: &mut [f64], ec: &mut [f64], m: usize, nz: usize, tol: f64) -> usize {
+    debug_assert!((1..=WIDTH).contains(&nz) && prow.len() >= m);
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX (checked just above)
+        return unsafe { range_avx(prow, e, ec, m, nz, tol) };
+    }
+    // SAFETY: Portable needs no CPU feature
+    unsafe { range_lanes::<Portable>(prow, e, ec, m, nz, tol) }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+fn range_avx(prow: &mut [L], e: &mut [f64], ec: &mut [f64], m: usize, nz: usize, tol: f64) -> usize {
+    // SAFETY: this function is only entered with AVX
+    unsafe { range_lanes::<Avx>(prow, e, ec, m, nz, tol) }
+}
+
+/// # Safety
+/// O's operations must be available.
+#[inline(always)]
+unsafe fn range_lanes<O: Ops>(prow: &mut [L], e: &mut [f64], ec: &mut [f64], m: usize, nz: usize, tol: f64) -> usize {
+    let cs = ec.len() / nz;
+    let prow = &mut prow[..m];
+    let mut used = [false; WIDTH];
+    let mut r = 0;
+    while r < nz {
+        let mut n2 = [0.0; WIDTH];
+        // SAFETY: O's operations are available (this function's contract)
+        unsafe {
+            let mut acc = O::splat(-0.0);
+            for row in prow.iter() {
+                let x = O::ld(row);
+                acc = O::add(acc, O::mul(x, x));
+            }
+            O::st(&mut n2, acc);
+        }
+        let mut best = usize::MAX;
+        let mut best_norm = 0.0;
+        for c in (0..nz).filter(|&c| !used[c]) {
+            if best == usize::MAX || n2[c] > best_norm {
+                best = c;
+                best_norm = n2[c];
+            }
+        }
+        if best == usize::MAX || !(best_norm.sqrt() > tol) {
+            break;
+        }
+        used[best] = true;
+        let (basis, rest) = ec.split_at_mut(r * cs);
+        let pb = &mut rest[..m];
+        for (x, row) in pb.iter_mut().zip(prow.iter()) {
+            *x = row[best];
+        }
+        for j in 0..r {
+            let ej = &basis[j * cs..j * cs + m];
+            let d: f64 = ej.iter().zip(pb.iter()).map(|(x, y)| x * y).sum();
+            for (x, &y) in pb.iter_mut().zip(ej) {
+                *x -= d * y;
+            }
+        }
+        let nrm: f64 = pb.iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !(nrm > tol) {
+            break;
+        }
+        for (i, x) in pb.iter_mut().enumerate() {
+            *x /= nrm;
+            e[i * nz + r] = *x;
+        }
+        // SAFETY: O's operations are available (this function's contract)
+        unsafe {
+            let mut acc = O::splat(-0.0);
+            for (row, &x) in prow.iter().zip(pb.iter()) {
+                acc = O::add(acc, O::mul(O::splat(x), O::ld(row)));
+            }
+            // the chosen and the used columns change too: nothing reads them again
+            for (row, &y) in prow.iter_mut().zip(pb.iter()) {
+                O::st(row, O::sub(O::ld(row), O::mul(acc, O::splat(y))));
+            }
+        }
+        r += 1;
+    }
+    r
+}
+
 /// The maps' V (transposed, nz x nq) and T' (6 x nz) of the combination at hand, and where its
 /// P goes.
 pub(super) struct PRows<'a> {
     pub v: &'a [f64],
     pub t6: &'a [f64],
-    /// P, column-major: entry (row, z) at `z * mmax + row`
+    /// P, column-major: entry (row, z) at `z * mmax + row` (the scalar rows)
     pub p: &'a mut [f64],
+    /// P's rows in lanes: entry (row, z) in lane z of `prow[row]` (the rows in lanes, nz ≤
+    /// [`WIDTH`])
+    pub prow: &'a mut [L],
     pub mmax: usize,
     /// scratch of nq lane registers: V's columns with the synergies in the lanes
     pub vt: &'a mut [L],
@@ -183,7 +278,8 @@ pub(super) struct PRows<'a> {
 /// P's rows for the kept contacts: `F0 = k (row of Jc) V`, `P = F0 − k (column of Gc)ᵀ T'`;
 /// returns `Σ F0²` (summed row by row, synergies inner). NZ = nz, or 0 (nz at run time); for
 /// nz ≤ [`WIDTH`] the synergies run in the lanes of one register, each lane with the scalar
-/// code's operations (every bit the same).
+/// code's operations (every bit the same), and the rows stay in lanes (`out.prow`, for
+/// [`orthonormal_range_lanes`]); otherwise they go to `out.p`, column-major.
 #[inline(always)]
 pub(super) fn p_rows<const NZ: usize>(model: &GraspTerms<'_>, kept: &[Kept], out: PRows<'_>) -> f64 {
     if NZ == 0 || NZ > WIDTH {
@@ -250,17 +346,16 @@ unsafe fn p_rows_lanes<O: Ops, const NZ: usize>(model: &GraspTerms<'_>, kept: &[
         let k = model.grasp.kc[kc.contact];
         for rr in 0..if kc.state == 1 { 3 } else { 1 } {
             let (jrow, g) = contact_row(model, kc, rr);
-            let (mut f0, mut p) = ([0.0; WIDTH], [0.0; WIDTH]);
+            let mut f0 = [0.0; WIDTH];
             // SAFETY: O's operations are available (this function's contract)
             unsafe {
                 let kv = O::splat(k);
                 let f = O::mul(kv, dot_sl::<O>(jrow, vt, nq));
                 O::st(&mut f0, f);
-                O::st(&mut p, O::sub(f, O::mul(kv, dot_sl::<O>(&g, &t6t, 6))));
+                O::st(&mut out.prow[kc.row + rr], O::sub(f, O::mul(kv, dot_sl::<O>(&g, &t6t, 6))));
             }
             for z in 0..NZ {
                 f0_norm2 += f0[z] * f0[z];
-                out.p[z * out.mmax + kc.row + rr] = p[z];
             }
         }
     }

@@ -22,20 +22,22 @@ fn check<const NZ: usize>() {
             kept.push(Kept { contact, state, row });
             row += if state == 1 { 3 } else { 1 };
         }
-        let run = |f: &dyn Fn(PRows<'_>) -> f64| {
-            let (mut p, mut vt) = (vec![7.0; 9 * NZ], vec![[0.0; WIDTH]; nq]);
-            let n = f(PRows { v: &v, t6: &t6, p: &mut p, mmax: 9, vt: &mut vt });
-            (n.to_bits(), p.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+        // the rows as the scalar code leaves them (column-major), or from the lanes
+        let run = |f: &dyn Fn(PRows<'_>) -> f64, lanes: bool| {
+            let (mut p, mut prow, mut vt) = (vec![7.0; 9 * NZ], vec![[7.0; WIDTH]; 9], vec![[0.0; WIDTH]; nq]);
+            let n = f(PRows { v: &v, t6: &t6, p: &mut p, prow: &mut prow, mmax: 9, vt: &mut vt });
+            let cols = (0..9 * NZ).map(|t| if lanes { prow[t % 9][t / 9] } else { p[t] });
+            (n.to_bits(), cols.map(f64::to_bits).collect::<Vec<_>>())
         };
-        let want = run(&|o| p_rows_scalar(&terms, &kept, o));
+        let want = run(&|o| p_rows_scalar(&terms, &kept, o), false);
         // SAFETY: Portable needs no CPU feature
-        assert_eq!(run(&|o| unsafe { p_rows_lanes::<Portable, NZ>(&terms, &kept, o) }), want, "nz {NZ} {states:?}");
+        assert_eq!(run(&|o| unsafe { p_rows_lanes::<Portable, NZ>(&terms, &kept, o) }, true), want, "nz {NZ} {states:?}");
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx") {
             // SAFETY: the CPU has AVX
-            assert_eq!(run(&|o| unsafe { p_rows_avx::<NZ>(&terms, &kept, o) }), want, "nz {NZ} {states:?} (AVX)");
+            assert_eq!(run(&|o| unsafe { p_rows_avx::<NZ>(&terms, &kept, o) }, true), want, "nz {NZ} {states:?} (AVX)");
         }
-        assert_eq!(run(&|o| p_rows::<NZ>(&terms, &kept, o)), want);
+        assert_eq!(run(&|o| p_rows::<NZ>(&terms, &kept, o), true), want);
     }
 }
 
@@ -123,4 +125,62 @@ fn p_rows_in_lanes_are_the_scalar_rows() {
     check::<2>();
     check::<3>();
     check::<4>();
+}
+
+/// The orthonormal range from P's rows in lanes against the scalar one, bit for bit (r, E's
+/// first r columns, and `ec`'s), on both lane arithmetics: random P of full rank, of rank
+/// below nz (a column a combination of others, a zero column, a column of −0.0 and zeros),
+/// a P below the tolerance, and rows of exact zeros.
+#[test]
+fn the_range_in_lanes_is_the_scalar_range() {
+    let mut seed = 99u64;
+    let mut next = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let mut ranks = [0usize; WIDTH + 1];
+    for case in 0..400 {
+        let nz = 1 + case % WIDTH;
+        let (m, cs) = (6 + case % 11, 20);
+        let mut p = vec![0.0; nz * cs];
+        for c in 0..nz {
+            for i in 0..m {
+                p[c * cs + i] = if (case / 4) % 5 == 1 && i % 3 == 0 { 0.0 } else { 10.0 * next() };
+            }
+        }
+        match (case / 4) % 5 {
+            // the last column a combination of the others, or zero, or −0.0 and zeros
+            2 if nz > 1 => (0..m).for_each(|i| p[(nz - 1) * cs + i] = 0.5 * p[i] - 2.0 * p[(nz - 2) * cs + i]),
+            3 => (0..m).for_each(|i| p[(nz - 1) * cs + i] = if i % 2 == 0 { -0.0 } else { 0.0 }),
+            _ => {}
+        }
+        let tol = if case % 20 == 19 { 1e3 } else { 1e-9 };
+        let mut want_e = vec![7.0; cs * nz];
+        let mut want_ec = vec![7.0; nz * cs];
+        let r = orthonormal_range(&mut p.clone(), &mut want_e, &mut want_ec, m, nz, tol, &mut vec![false; nz]);
+        ranks[r] += 1;
+        let prow: Vec<L> = (0..cs).map(|i| std::array::from_fn(|c| if c < nz { p[c * cs + i] } else { 0.0 })).collect();
+        type Run<'a> = Box<dyn Fn(&mut [L], &mut [f64], &mut [f64]) -> usize + 'a>;
+        let mut runs: Vec<(&str, Run<'_>)> = vec![
+            // SAFETY: Portable needs no CPU feature
+            ("portable", Box::new(|pr, e, ec| unsafe { range_lanes::<Portable>(pr, e, ec, m, nz, tol) })),
+            ("dispatch", Box::new(|pr, e, ec| orthonormal_range_lanes(pr, e, ec, m, nz, tol))),
+        ];
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX
+            runs.push(("avx", Box::new(|pr, e, ec| unsafe { range_avx(pr, e, ec, m, nz, tol) })));
+        }
+        for (name, run) in runs {
+            let (mut e, mut ec) = (vec![7.0; cs * nz], vec![7.0; nz * cs]);
+            assert_eq!(run(&mut prow.clone(), &mut e, &mut ec), r, "case {case} {name}");
+            let first_r = |x: &[f64], rowmajor: bool| -> Vec<u64> {
+                (0..m).flat_map(|i| (0..r).map(move |c| (i, c))).map(|(i, c)| x[if rowmajor { i * nz + c } else { c * cs + i }].to_bits()).collect()
+            };
+            assert_eq!(first_r(&e, true), first_r(&want_e, true), "case {case} {name}: E");
+            assert_eq!(first_r(&ec, false), first_r(&want_ec, false), "case {case} {name}: ec");
+        }
+    }
+    // full rank, rank-deficient and empty ranges all met
+    assert!(ranks[0] > 0 && ranks[WIDTH] > 0 && ranks[1..WIDTH].iter().all(|&n| n > 0), "{ranks:?}");
 }

@@ -2,7 +2,7 @@
 //! [`GraspTerms`] it serves.
 
 use super::lanes::{Lanes, Stiffness, LANES};
-use super::range::{cholesky6, contact_row, orthonormal_range, p_rows, PRows, FORCE_RANK_TOL};
+use super::range::{cholesky6, contact_row, orthonormal_range, orthonormal_range_lanes, p_rows, PRows, FORCE_RANK_TOL};
 use super::terms::GraspTerms;
 use crate::linalg::Chol6;
 use crate::simd::{L, WIDTH};
@@ -104,8 +104,10 @@ pub struct Workspace {
     /// V's columns with the synergies in lanes (nq), for P's rows
     vt: Vec<L>,
     /// P = F0 − Kc Gcᵀ T, column-major (nz columns of 3nc, first m rows used), destroyed by the
-    /// range computation
+    /// range computation (nz > WIDTH; else `prow`)
     p: Vec<f64>,
+    /// P's rows in lanes (3nc, first m used), for nz ≤ WIDTH instead of `p`
+    prow: Vec<L>,
     /// the columns of E, column-major like P
     ec: Vec<f64>,
     /// E: orthonormal basis of range(P) in its first r columns (3nc x nz, row stride nz)
@@ -147,6 +149,7 @@ impl Workspace {
             t6: vec![0.0; 6 * nz],
             vt: vec![[0.0; WIDTH]; nq],
             p: vec![0.0; mmax * nz],
+            prow: vec![[0.0; WIDTH]; mmax],
             ec: vec![0.0; mmax * nz],
             e: vec![0.0; mmax * nz],
             lam0: vec![0.0; mmax],
@@ -345,7 +348,7 @@ impl Workspace {
         debug_assert_eq!(nz, self.nz);
         let (m, mmax) = (self.m, 3 * self.nc);
         let grasp = model.grasp;
-        let rows = PRows { v: &self.v, t6: &self.t6, p: &mut self.p, mmax, vt: &mut self.vt };
+        let rows = PRows { v: &self.v, t6: &self.t6, p: &mut self.p, prow: &mut self.prow, mmax, vt: &mut self.vt };
         let f0_norm2 = p_rows::<NZ>(model, &self.kept, rows);
         // λ0 = −Kc Gcᵀ A⁻¹ w
         let wr = &grasp.wrench;
@@ -363,7 +366,13 @@ impl Workspace {
         } else {
             self.lam0[..m].iter_mut().for_each(|x| *x = 0.0);
         }
-        self.r = orthonormal_range(&mut self.p, &mut self.e, &mut self.ec, m, nz, FORCE_RANK_TOL * f0_norm2.sqrt(), &mut self.col_used);
+        let tol = FORCE_RANK_TOL * f0_norm2.sqrt();
+        self.r = if (1..=WIDTH).contains(&NZ) {
+            // p_rows put P's rows in lanes
+            orthonormal_range_lanes(&mut self.prow, &mut self.e, &mut self.ec, m, nz, tol)
+        } else {
+            orthonormal_range(&mut self.p, &mut self.e, &mut self.ec, m, nz, tol, &mut self.col_used)
+        };
         Forces::Ready
     }
 }
