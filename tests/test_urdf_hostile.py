@@ -42,6 +42,12 @@ CASES = [
     ("non-finite origin", GOOD.replace('<origin xyz="0 0 0.050"', '<origin xyz="0 nan 0.050"', 1), HAND,
      ("hand.urdf", "joint 'f1_j2'", "non-finite")),
     ("non-finite mimic", GOOD.replace('multiplier="0.8"', 'multiplier="inf"', 1), HAND, ("hand.urdf", "joint 'f1_j2'", "non-finite")),
+    # finite multipliers whose product along a mimic chain (f1_j3 -> f1_j2 -> f1_j1) overflows
+    ("overflowing mimic chain", GOOD.replace('multiplier="0.8"', 'multiplier="1e308"').replace('multiplier="0.6"', 'multiplier="1e308"'), HAND,
+     ("hand.urdf", "joint 'f1_j3'", "multiply to a non-finite number")),
+    # urdf-rs's parse recurses per level: refused before it (20,000 levels overflowed its stack)
+    ("deep nesting", GOOD.replace('<link name="palm"/>', '<link name="palm"/>' + "<x>" * 20000 + "</x>" * 20000), HAND,
+     ("hand.urdf", "nested deeper than 256 levels")),
     ("palm missing", GOOD, HAND.replace("palm: palm", "palm: hand_base"), ("hand.yaml", "line 3", "'palm'", "link 'hand_base'", "does not exist")),
     ("tip missing", GOOD, HAND + "tips: [f1_tip, f4_tip]\n", ("hand.yaml", "'tips'", "link 'f4_tip'", "does not exist")),
     ("tip not below the palm", GOOD, HAND.replace("palm: palm", "palm: f1_base") + "tips: [f1_tip, f2_tip]\n",
@@ -75,6 +81,16 @@ def test_bad_urdf_hand_is_one_located_line(tmp_path: Path, case) -> None:
     _, urdf, hand, needles = case
     (tmp_path / "hand.urdf").write_text(urdf)
     refused(tmp_path, "grasp", CFG, hand, needles=needles)
+
+
+def test_nesting_up_to_the_limit_is_parsed(tmp_path: Path) -> None:
+    """256 levels (the robot element and 255 inside it) pass the nesting check; 257 do not."""
+    (tmp_path / "hand.yaml").write_text(HAND)
+    for levels, code in ((255, 0), (256, 2)):
+        (tmp_path / "hand.urdf").write_text(GOOD.replace('<link name="palm"/>', '<link name="palm"/>' + "<x>" * levels + "</x>" * levels))
+        proc = run_pgr("hand", "show", "hand.yaml", cwd=tmp_path, timeout=60)
+        assert proc.returncode == code and "Traceback" not in proc.stderr, (levels, proc.stderr)
+        assert (code == 0) == ("nested deeper" not in proc.stderr), proc.stderr
 
 
 def test_more_joints_than_the_model_limit(tmp_path: Path) -> None:

@@ -36,6 +36,14 @@ pub enum Coupling {
 }
 
 impl Coupling {
+    /// Every number of it finite.
+    pub fn is_finite(&self) -> bool {
+        match self {
+            Coupling::Piecewise { segments, .. } => segments.iter().all(|s| s.slope.is_finite() && s.b.is_finite()),
+            Coupling::Linear { offset, slopes } => offset.is_finite() && slopes.iter().all(|w| w.is_finite()),
+        }
+    }
+
     /// (slope, b) of the active segment at motor angle `m`, (0, 0) when none is.
     fn active(segments: &[Segment], m: f64) -> (f64, f64) {
         segments.iter().find(|s| s.xmin < m && m < s.xmax).map(|s| (s.slope, s.b)).unwrap_or((0.0, 0.0))

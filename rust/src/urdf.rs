@@ -24,6 +24,8 @@ use std::collections::HashMap;
 
 /// URDF lengths (m) in the hand's unit (mm).
 const MM: f64 = 1000.0;
+/// Deeper nesting is refused before urdf-rs, whose parse recurses (a stack overflow otherwise).
+pub const MAX_NESTING: usize = 256;
 
 /// One motor: its name and its weights over leader joints (a named leader: weight 1).
 #[derive(Clone, Debug, PartialEq)]
@@ -88,19 +90,25 @@ fn finite(v: &[f64]) -> bool {
 
 /// The hand of `text` (a URDF document) with the hand file's `spec`.
 pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
+    let (mut xml, mut depth) = (quick_xml::Reader::from_str(text), 0usize);
+    loop {
+        use quick_xml::events::Event;
+        match xml.read_event() {
+            Ok(Event::Start(_)) if depth == MAX_NESTING => return Err(FieldError::new("urdf", format!("not a valid URDF: elements nested deeper than {MAX_NESTING} levels"))),
+            Ok(Event::Start(_)) => depth += 1,
+            Ok(Event::End(_)) => depth = depth.saturating_sub(1),
+            Ok(Event::Eof) | Err(_) => break, // a syntax error: urdf-rs names it
+            _ => {}
+        }
+    }
     let robot = urdf_rs::read_from_string(text).map_err(|e| {
         let msg = e.to_string().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
         FieldError::new("urdf", format!("not a valid URDF: {}", msg))
     })?;
     let has_geometry = robot.links.iter().any(|l| !l.visual.is_empty() || !l.collision.is_empty());
-    let link_index: HashMap<&str, usize> = robot.links.iter().enumerate().map(|(i, l)| (l.name.as_str(), i)).collect();
-    if link_index.len() != robot.links.len() {
-        let mut seen = HashMap::new();
-        for l in &robot.links {
-            if seen.insert(l.name.as_str(), ()).is_some() {
-                return Err(link_err("urdf", &l.name, "is defined twice"));
-            }
-        }
+    let mut link_index: HashMap<&str, usize> = HashMap::new();
+    if let Some((_, l)) = robot.links.iter().enumerate().find(|(i, l)| link_index.insert(l.name.as_str(), *i).is_some()) {
+        return Err(link_err("urdf", &l.name, "is defined twice"));
     }
     // links and joints: every joint's links exist, every link has at most one parent joint
     let mut parent_of: Vec<Option<usize>> = vec![None; robot.links.len()];
@@ -178,9 +186,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     };
     let reached = reach(link_index[root]);
     if reached.len() != robot.links.len() {
-        let mut seen = vec![false; robot.links.len()];
-        reached.iter().for_each(|&l| seen[l] = true);
-        let lost = seen.iter().position(|s| !s).unwrap_or(0);
+        let lost = (0..robot.links.len()).find(|l| !reached.contains(l)).unwrap_or(0);
         return Err(link_err("urdf", &robot.links[lost].name, "lies on a cycle of joints"));
     }
     // the palm's subtree
@@ -306,6 +312,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             None => Coupling::Linear { offset: ratio * fixed[r].unwrap_or(0.0) + shift, slopes: weights[r].iter().map(|w| ratio * w).collect() },
         });
     }
+    if let Some(c) = coupling.iter().position(|k| !k.is_finite()) {
+        return Err(joint_err(name_of(c), "its mimic chain's multipliers and offsets (with its motor weights) multiply to a non-finite number"));
+    }
     let (mut lower, mut upper) = (Vec::new(), Vec::new());
     for &k in &movable {
         let j = &robot.joints[k];
@@ -325,9 +334,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             let [x, y, z] = j.origin.xyz.0;
             let [r, p, w] = j.origin.rpy.0;
             let mut origin = Rotation3::from_euler_angles(r, p, w).to_homogeneous();
-            origin[(0, 3)] = x * MM;
-            origin[(1, 3)] = y * MM;
-            origin[(2, 3)] = z * MM;
+            origin.fixed_view_mut::<3, 1>(0, 3).copy_from(&Vector3::new(x * MM, y * MM, z * MM));
             if let Some((_, m)) = spec.origins.iter().find(|(n, _)| *n == j.name) {
                 origin = *m;
             }
@@ -399,18 +406,15 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     if let Some(&r) = radius.iter().find(|r| !(**r >= 0.0 && r.is_finite())) {
         return Err(FieldError::new("link_radius", format!("{} (a radius is finite and >= 0)", r)));
     }
-    let kinds = movable
-        .iter()
-        .map(|&k| match robot.joints[k].joint_type {
-            urdf_rs::JointType::Prismatic => "prismatic",
-            urdf_rs::JointType::Continuous => "continuous",
-            _ => "revolute",
-        })
-        .collect();
+    let kind = |k: usize| match robot.joints[k].joint_type {
+        urdf_rs::JointType::Prismatic => "prismatic",
+        urdf_rs::JointType::Continuous => "continuous",
+        _ => "revolute",
+    };
+    let kinds = movable.iter().map(|&k| kind(k)).collect();
     let mimic = direct.iter().map(|d| d.map(|(l, a, b)| (name_of(l).to_string(), a, b))).collect();
     let names = (0..movable.len()).map(|c| name_of(c).to_string()).collect();
     let motor_names = motors.iter().map(|m| m.name.clone()).collect();
     let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist, radius };
-    let hand = Hand::from_tree(model, nz)?;
-    Ok(UrdfHand { hand, motor_names, mimic, kinds, has_geometry })
+    Ok(UrdfHand { hand: Hand::from_tree(model, nz)?, motor_names, mimic, kinds, has_geometry })
 }
