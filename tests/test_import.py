@@ -176,3 +176,116 @@ def test_bad_mat_subprocess(data_file, tmp_path: Path) -> None:
     proc = run_pgr("import-syngrasp", path, "-o", tmp_path / "out.parquet")
     assert_one_error_line(proc.returncode, proc.stderr, "v73.mat", needle)
     assert not (tmp_path / "out.parquet").exists()
+
+
+# --- every field the importer reads is checked: shape, real numeric dtype, finite, whole numbers
+# where it labels or indexes, in range (one line naming the file and the field, exit 2, nothing
+# written). Each case is FILES[0] (4cp01.mat: 4 fingers of 3 joints, 13 joints with the wrist,
+# 3 synergies, 4 contacts) with the fields of ``changes`` replaced.
+
+
+def _modified(folder: Path, data_file, name: str, changes: dict) -> Path:
+    """FILES[0] with fields replaced: ``{"hand.qin": value}``, or a callable that takes the
+    stored value (as float) and returns the new one; ``hand.F(2).base`` names a field of the
+    second finger."""
+    structs = _records(data_file)
+    for field, change in changes.items():
+        name_, key = field.split(".", 1)
+        if key.startswith("F("):
+            f, key = int(key[2:key.index(")")]), key.rsplit(".", 1)[1]
+            target = structs[name_]["F"][0, 0][0, f - 1]
+        else:
+            target = structs[name_]
+        old = target[key][0, 0]
+        target[key][0, 0] = change(np.array(old, dtype=float)) if callable(change) else change
+    path = folder / f"{name}.mat"
+    scipy.io.savemat(path, structs)
+    return path
+
+
+def _cp(row: int, col: int, value: float):
+    def change(cp):
+        cp[row, col] = value
+        return cp
+    return change
+
+
+def _at(index, value):
+    def change(a):
+        a[index] = value
+        return a
+    return change
+
+
+def _drop_last_joint(a):
+    return a[:-1]
+
+
+BAD_FIELDS = {  # case: (changes, field, needle)
+    # the reviewer's four defects
+    "qin_empty": ({"hand.qin": np.zeros((0, 1))}, "hand.qin", "is empty"),
+    "cp_complex": ({"hand.cp": lambda cp: cp * (1 + 1j)}, "hand.cp", "complex"),
+    "qin_999": ({"hand.qin": _at(5, 999)}, "hand.qin", "finger 999"),
+    "qin_negative": ({"hand.qin": _at(5, -5)}, "hand.qin", "finger -5"),
+    "alpha_7": ({"hand.cp": lambda cp: np.vstack([cp[:5], np.full((1, cp.shape[1]), 7.0), cp[6:]])},
+                "hand.cp(6,:)", "[0, 1]"),
+    # the same class, in the other fields
+    **{f"complex_{f}": ({f: lambda a: a * (1 + 1j)}, f, "complex")
+       for f in ("hand.qin", "hand.qinf", "hand.S", "hand.Kq", "obj.center", "obj.normals",
+                 "hand.F(2).base", "hand.F(2).DHpars")},
+    "logical_Kq": ({"hand.Kq": np.eye(13, dtype=bool)}, "hand.Kq", "logical"),
+    "logical_qinf": ({"hand.qinf": lambda a: a != 0}, "hand.qinf", "logical"),
+    "cell_cp": ({"hand.cp": lambda cp: np.array([[cp]], dtype=object)}, "hand.cp", "not a numeric array"),
+    "alpha_negative": ({"hand.cp": _cp(5, 1, -0.1)}, "hand.cp(6,:)", "alpha -0.1"),
+    "contact_type_2": ({"hand.cp": _cp(6, 0, 2)}, "hand.cp(7,:)", "hard-finger"),
+    "contact_finger_5": ({"hand.cp": _cp(3, 0, 5)}, "hand.cp(4,:)", "finger 5"),
+    "contact_link_4": ({"hand.cp": _cp(4, 0, 4)}, "hand.cp(5,:)", "link 4"),
+    "contact_point_nan": ({"hand.cp": _cp(1, 2, np.nan)}, "hand.cp(1:3,:)", "finite"),
+    "cp_14_rows": ({"hand.cp": lambda cp: np.vstack([cp, cp])}, "hand.cp", "expected 7 x nc"),
+    "qinf_out_of_finger": ({"hand.qinf": _at(3, 4)}, "hand.qinf", "joints 1..3"),
+    "qinf_duplicate": ({"hand.qinf": _at(2, 1)}, "hand.qinf", "both joint 1 of finger 1"),
+    "qinf_short": ({"hand.qinf": _drop_last_joint}, "hand.qinf", "expected a vector of 13"),
+    "qin_two_wrists": ({"hand.qin": _at(1, 0)}, "hand.qin", "both the wrist"),
+    "qin_matrix": ({"hand.qin": lambda a: np.hstack([a, a])}, "hand.qin", "13 x 2"),
+    "joint_not_listed": ({"hand.qin": _drop_last_joint, "hand.qinf": _drop_last_joint,
+                          "hand.S": _drop_last_joint, "hand.Kq": lambda k: k[:-1, :-1]},
+                         "hand.qin", "joint 3 of finger 4"),
+    "normals_3_contacts": ({"obj.normals": lambda n: n[:, :3]}, "obj.normals", "expected 3 x 4"),
+    "center_matrix": ({"obj.center": lambda c: np.vstack([c, c]).T}, "obj.center", "expected a vector of 3"),
+    "S_3d": ({"hand.S": lambda s: np.stack([s, s], axis=2)}, "hand.S", "13 x 3 x 2"),
+    "Kq_14_rows": ({"hand.Kq": lambda k: np.vstack([k, k[:1]])}, "hand.Kq", "expected 13 x 13"),
+    "Kq_not_positive": ({"hand.Kq": -np.eye(13)}, "hand.Kq", "positive definite"),
+    "base_bottom_row": ({"hand.F(2).base": _at((3, 0), 1.0)}, "hand.F(2).base", "bottom row"),
+    "base_not_rotation": ({"hand.F(2).base": lambda b: np.diag([2.0, 2.0, 2.0, 1.0]) @ b},
+                          "hand.F(2).base", "not a rotation"),
+    "dh_inf": ({"hand.F(2).DHpars": _at((1, 1), np.inf)}, "hand.F(2).DHpars", "finite"),
+    "dh_huge": ({"hand.F(2).DHpars": _at((1, 3), 1e200)}, "hand.F(2).DHpars", "1e+100"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_FIELDS)
+def test_bad_field(pgr, data_file, tmp_path: Path, case: str) -> None:
+    changes, field, needle = BAD_FIELDS[case]
+    path = _modified(tmp_path, data_file, case, changes)
+    out = tmp_path / "out.parquet"
+    code, _, err = pgr("import-syngrasp", data_file(FILES[1]), path, "-o", out)
+    assert_one_error_line(code, err, f"{case}.mat: field '{field}': ", needle)
+    assert not out.exists()
+    assert no_leftovers(tmp_path)
+
+
+def test_bad_field_subprocess(data_file, tmp_path: Path) -> None:
+    """No numpy warning (ComplexWarning) besides the one error line."""
+    path = _modified(tmp_path, data_file, "cp_complex", BAD_FIELDS["cp_complex"][0])
+    proc = run_pgr("import-syngrasp", path, "-o", tmp_path / "out.parquet")
+    assert_one_error_line(proc.returncode, proc.stderr, "cp_complex.mat: field 'hand.cp': ", "complex")
+    assert not (tmp_path / "out.parquet").exists()
+
+
+@pytest.mark.parametrize("alpha", [0.0, 1.0])
+def test_alpha_range_ends(pgr, data_file, tmp_path: Path, alpha: float) -> None:
+    """alpha in [0, 1] closed (the reference data has contacts at alpha = 1)."""
+    path = _modified(tmp_path, data_file, "alpha_end", {"hand.cp": _cp(5, 0, alpha)})
+    code, _, err = pgr("import-syngrasp", path, "-o", tmp_path / "g.parquet")
+    assert code == 0, err
+    assert pq.read_table(tmp_path / "g.parquet")["alpha"].to_pylist()[0][0] == alpha

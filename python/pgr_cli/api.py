@@ -19,12 +19,13 @@ import pyarrow as pa
 
 from . import _core
 from .errors import InputError, OptionError
+from .limits import MAX_COUNT
 from .io import GraspBatch, GraspSource, read_grasps, source_label
 from .schema import RESULTS_SCHEMA
 
 from .vocabulary import COMPAT, DEFAULT_GRAVITY, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
 
-_SATURATED = 2**64 - 1  # u64::MAX: the core's counts saturate there
+_SATURATED = MAX_COUNT
 
 Progress = Callable[[int, int], None]
 

@@ -7,3 +7,6 @@ MAX_ALIAS_VALUES = 100_000  # values that YAML aliases may add by repeating what
 DEFAULT_MAX_POSES = 100_000  # pgr grasp: poses (or contact grasps) of a config
 DEFAULT_MAX_CELLS = 100_000  # pgr posegrid: cells of the grid
 DEFAULT_MAX_SAMPLES = 10_000  # pgr posegrid: grasp executions per cell (initial + displaced poses)
+MAX_MAGNITUDE = 1e100  # the core's cap on any number of a grasp or a result (rust/src/grasp.rs MAX_MAGNITUDE)
+MAX_JOINTS = 256  # the core's cap on joints and on synergies (rust/src/grasp.rs MAX_JOINTS)
+MAX_COUNT = 2**64 - 1  # u64::MAX: the core's combination counts saturate there
