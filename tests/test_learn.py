@@ -4,6 +4,7 @@ and its bad input through the real CLI."""
 from __future__ import annotations
 
 import hashlib
+import math
 from collections import Counter
 from pathlib import Path
 
@@ -13,7 +14,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 import yaml
-from helpers import assert_one_error_line, grasp_row, held_grasp_row, run_ok, run_pgr, write_grasps
+from helpers import EXAMPLES, assert_one_error_line, grasp_row, held_grasp_row, run_ok, run_pgr, write_grasps
 
 from pgr_cli.compare import compare, equal_pgr
 from pgr_cli.heuristicfile import load_heuristic
@@ -107,11 +108,13 @@ def _results_with(tmp_path: Path, source: Path, name: str, edit) -> Path:
 
 def test_grasps_without_an_admissible_combination_are_left_out_and_reported(vizzy, tmp_path: Path, pgr) -> None:
     def blank_first_ten(t: pa.Table) -> pa.Table:
-        states = t["best_states"].to_pylist()
+        """No admissible combination, as evaluate writes it: PGR 0 and no arg-max."""
+        states, pgr = t["best_states"].to_pylist(), t["pgr"].to_pylist()
         bf_rows = [i for i, h in enumerate(t["heuristic"].to_pylist()) if h == "bf"][:10]
         for i in bf_rows:
-            states[i] = ""
-        return t.set_column(t.column_names.index("best_states"), "best_states", pa.array(states))
+            states[i], pgr[i] = "", 0.0
+        t = t.set_column(t.column_names.index("best_states"), "best_states", pa.array(states))
+        return t.set_column(t.column_names.index("pgr"), "pgr", pa.array(pgr))
 
     results = _results_with(tmp_path, vizzy["results"], "blanked.parquet", blank_first_ten)
     code, out, err = pgr("learn", results, "-o", tmp_path / "h.yaml")
@@ -142,7 +145,8 @@ def test_learn_refuses_bad_input(vizzy, tmp_path: Path, pgr, case: str, needle: 
         results = _results_with(tmp_path, src, "r.parquet", lambda t: t.filter(pc.equal(t["heuristic"], "h4")))
     elif case == "all_pgr0":
         results = _results_with(tmp_path, src, "r.parquet", lambda t: t.set_column(
-            t.column_names.index("best_states"), "best_states", pa.array([""] * t.num_rows)))
+            t.column_names.index("best_states"), "best_states", pa.array([""] * t.num_rows)).set_column(
+            t.column_names.index("pgr"), "pgr", pa.array([0.0] * t.num_rows)))
     elif case == "mixed":
         results = _results_with(tmp_path, src, "r.parquet", lambda t: t.set_column(
             t.column_names.index("compat"), "compat", pa.array([i % 4 < 2 for i in range(t.num_rows)])))
@@ -154,6 +158,160 @@ def test_learn_refuses_bad_input(vizzy, tmp_path: Path, pgr, case: str, needle: 
     code, _, err = pgr("learn", results, "-o", output, *args)
     assert_one_error_line(code, err, needle)
     assert not output.exists() and not output.parent.exists()
+
+
+# --- bad values in the bf rows: every value learn reads is checked against its row -----------
+
+EVERY = "every"  # an edit of every bf row
+
+
+@pytest.fixture(scope="module")
+def example(tmp_path_factory) -> dict[str, Path]:
+    """grasps/example.parquet (7 grasps, 5-6 contacts) evaluated with bf (pattern profile) and
+    h2, h3, h4, h1: its bf rows are the file's rows 0, 5, 10, ...; and bf alone under margin."""
+    d = tmp_path_factory.mktemp("learn_example")
+    out = {"syngrasp": d / "syngrasp.parquet", "margin": d / "margin.parquet"}
+    run_ok("evaluate", EXAMPLES, *[a for h in ("bf", "h2", "h3", "h4", "h1") for a in ("-H", h)], "--pattern-profile", "-o", out["syngrasp"])
+    run_ok("evaluate", EXAMPLES, "-H", "bf", "--pattern-profile", "--objective", "margin", "-o", out["margin"])
+    return out
+
+
+def _edited(tmp_path: Path, source: Path, edits: list, recast: dict | None = None) -> Path:
+    """``source`` with ``edits``, each (column, k, value): the value of the k-th bf row (EVERY:
+    of each bf row), or value(columns, row) computed from the row; ``recast``: column -> a
+    function of the whole column (another type)."""
+    t = pq.read_table(source)
+    cols = {c: t[c].to_pylist() for c in t.column_names}
+    bf = [i for i, h in enumerate(cols["heuristic"]) if h == "bf"]
+    for column, k, value in edits:
+        for i in bf if k == EVERY else [bf[k]]:
+            cols[column][i] = value(cols, i) if callable(value) else value
+    table = pa.table({c: pa.array(v, t.schema.field(c).type) for c, v in cols.items()})
+    for name, f in (recast or {}).items():
+        table = table.set_column(table.column_names.index(name), name, f(table[name]))
+    path = tmp_path / "r.parquet"
+    pq.write_table(table, path)
+    return path
+
+
+def _profile_with(j, value):
+    """An edit of pattern_pgr: entry j (a function of the row's values, or an index) set to value(pgr)."""
+    def edit(cols, i):
+        prof = list(cols["pattern_pgr"][i])
+        at = j(cols, i) if callable(j) else j
+        prof[at] = value(cols["pgr"][i])
+        return prof
+    return edit
+
+
+def _arg_max_entry(cols, i) -> int:
+    from pgr_cli.heuristicfile import profile_keys
+
+    s = cols["best_states"][i]
+    return profile_keys(cols["n_contacts"][i]).index((s.count("1"), s.count("2")))
+
+
+NO_PROFILE = ("pattern_pgr", EVERY, None)
+
+BAD_VALUES = [
+    # (id, source, edits, recast, extra args, file row, field, needle)
+    ("n_contacts-700", "syngrasp", [NO_PROFILE, ("n_contacts", 0, 700)], None, ["--folds", "0"], 0, "n_contacts", "700 contacts"),
+    ("n_contacts-1e9", "syngrasp", [("n_contacts", 0, 10**9)], None, [], 0, "n_contacts", "1000000000 contacts"),
+    ("n_contacts-41", "syngrasp", [NO_PROFILE, ("n_contacts", 2, 41)], None, [], 10, "n_contacts", "1 to 40"),
+    ("n_contacts-0", "syngrasp", [("n_contacts", 2, 0)], None, [], 10, "n_contacts", "0 contacts"),
+    ("n_contacts-negative", "syngrasp", [("n_contacts", 2, -3)], None, [], 10, "n_contacts", "-3 contacts"),
+    ("n_contacts-null", "syngrasp", [("n_contacts", 2, None)], None, [], 10, "n_contacts", "null"),
+    ("n_contacts-not-the-states'", "syngrasp", [NO_PROFILE, ("n_contacts", 0, 7)], None, [], 0, "best_states", "7 contacts"),
+    ("n_contacts-not-the-profile's", "syngrasp", [("n_contacts", 2, 4), ("best_states", 2, "1131")], None, [], 10, "pattern_pgr",
+     "its 4 contacts have 15 patterns"),
+    ("best_states-not-digits", "syngrasp", [("best_states", 0, "1x2345")], None, [], 0, "best_states", "'1x2345'"),
+    ("best_states-digit-0", "syngrasp", [("best_states", 0, "311130")], None, [], 0, "best_states", "one digit 1, 2 or 3"),
+    ("best_states-short", "syngrasp", [("best_states", 0, "12")], None, [], 0, "best_states", "not the states of 6 contacts"),
+    ("best_states-long", "syngrasp", [("best_states", 0, "3111331")], None, [], 0, "best_states", "not the states of 6 contacts"),
+    ("best_states-empty-pgr>0", "syngrasp", [("best_states", 2, "")], None, [], 10, "best_states", "empty"),
+    ("best_states-null", "syngrasp", [("best_states", 2, None)], None, [], 10, "best_states", "null"),
+    ("best_states-margin-nan", "margin", [("pgr", 1, math.nan)], None, [], 1, "best_states", "PGR is NaN"),
+    ("pgr-nan", "syngrasp", [("pgr", 2, math.nan)], None, [], 10, "pgr", "NaN under the syngrasp objective"),
+    ("pgr-inf", "syngrasp", [("pgr", 2, math.inf)], None, [], 10, "pgr", "+inf"),
+    ("pgr-margin-inf", "margin", [("pgr", 2, -math.inf)], None, [], 2, "pgr", "-inf"),
+    ("pgr-negative", "syngrasp", [("pgr", 2, -1.0)], None, [], 10, "pgr", "negative"),
+    ("pgr-huge", "syngrasp", [("pgr", 2, 1e300)], None, [], 10, "pgr", "beyond"),
+    ("pgr-null", "syngrasp", [("pgr", 2, None)], None, [], 10, "pgr", "null"),
+    ("pattern_pgr-inf", "syngrasp", [("pattern_pgr", 2, _profile_with(0, lambda p: math.inf))], None, [], 10, "pattern_pgr", "(0, 0) is inf"),
+    ("pattern_pgr-negative", "syngrasp", [("pattern_pgr", 2, _profile_with(0, lambda p: -1.0))], None, [], 10, "pattern_pgr", "(0, 0) is -1"),
+    ("pattern_pgr-above-pgr", "syngrasp", [("pattern_pgr", 2, _profile_with(-1, lambda p: 2 * p))], None, [], 10, "pattern_pgr", "above the PGR"),
+    ("pattern_pgr-arg-max-not-pgr", "syngrasp", [("pattern_pgr", 2, _profile_with(_arg_max_entry, lambda p: p / 2))], None, [], 10,
+     "pattern_pgr", "not the PGR"),
+    ("pattern_pgr-null-row", "syngrasp", [("pattern_pgr", 2, None)], None, [], 10, "pattern_pgr", "null"),
+    ("pattern_pgr-short", "syngrasp", [("pattern_pgr", 2, lambda c, i: c["pattern_pgr"][i][:-1])], None, [], 10, "pattern_pgr", "has 20 values"),
+    ("mu-nan", "syngrasp", [("mu", 2, math.nan)], None, [], 10, "mu", "mu nan is not finite"),
+    ("mu-null", "syngrasp", [("mu", 2, None)], None, [], 10, "mu", "null"),
+    ("fmax-below-fmin", "syngrasp", [("fmax", 2, 0.5)], None, [], 10, "fmax", "not above fmin"),
+    ("kg-zero", "syngrasp", [("kg", 2, 0)], None, [], 10, "kg", "kg 0"),
+    ("compat-null", "syngrasp", [("compat", 2, None)], None, [], 10, "compat", "null"),
+    ("objective-unknown", "syngrasp", [("objective", EVERY, "speed")], None, [], 0, "objective", "unknown objective 'speed'"),
+    ("grasp_id-null", "syngrasp", [("grasp_id", 2, None)], None, [], 10, "grasp_id", "null"),
+    ("exhaustive-null", "syngrasp", [("exhaustive", 2, None)], None, [], 10, "exhaustive", "null"),
+]
+
+
+@pytest.mark.parametrize("source, edits, recast, args, row, field, needle", [c[1:] for c in BAD_VALUES], ids=[c[0] for c in BAD_VALUES])
+def test_learn_refuses_a_bf_row_with_a_bad_value(example, tmp_path: Path, pgr, source, edits, recast, args, row, field, needle) -> None:
+    """One line naming the file, the row (in the file) and the field, before anything of the
+    row's size is built (10^9 contacts: no pattern list, no 3^nc), exit 2, nothing written."""
+    results = _edited(tmp_path, example[source], edits, recast)
+    output = tmp_path / "out" / "h.yaml"
+    code, _, err = pgr("learn", results, "-o", output, *args)
+    assert_one_error_line(code, err, f"{results}: row {row}", f"field {field!r}", needle)
+    assert not output.exists() and not output.parent.exists()
+
+
+@pytest.mark.parametrize(
+    "column, cast, expected",
+    [
+        ("n_contacts", lambda a: pc.cast(a, pa.float64()), "expected int64"),
+        ("pgr", lambda a: pc.cast(a, pa.string()), "expected double"),
+        ("best_states", lambda a: pa.array([[int(c) for c in s] for s in a.to_pylist()], pa.list_(pa.int64())), "expected string"),
+        ("pattern_pgr", lambda a: pa.array([None if v is None else [str(x) for x in v] for v in a.to_pylist()], pa.list_(pa.string())),
+         "expected list<double>"),
+    ],
+)
+def test_learn_refuses_a_column_of_the_wrong_type(example, tmp_path: Path, pgr, column: str, cast, expected: str) -> None:
+    results = _edited(tmp_path, example["syngrasp"], [], {column: cast})
+    output = tmp_path / "h.yaml"
+    code, _, err = pgr("learn", results, "-o", output)
+    assert_one_error_line(code, err, f"{results}: field {column!r}: column has type", expected)
+    assert not output.exists()
+
+
+def test_pgr_0_is_decided_from_the_pgr_not_from_best_states(example, tmp_path: Path, pgr) -> None:
+    """PGR 0 on every bf row (their arg-max states kept) is nothing to learn from; PGR 0 on one
+    row leaves that grasp out (the arg-max of quality 0 of an admissible combination is kept by
+    evaluate's core, so its states are not an error)."""
+    output = tmp_path / "out" / "h.yaml"
+    code, _, err = pgr("learn", _edited(tmp_path, example["syngrasp"], [("pgr", EVERY, 0.0)]), "-o", output)
+    assert_one_error_line(code, err, "r.parquet: field 'pgr': all 7 bf rows have PGR 0")
+    assert not output.exists() and not output.parent.exists()
+    one = _edited(tmp_path, example["syngrasp"], [("pgr", 2, 0.0), ("pattern_pgr", 2, lambda c, i: [0.0 if v == v else v for v in c["pattern_pgr"][i]])])
+    code, out, err = pgr("learn", one, "-o", output, "--folds", "0")
+    assert code == 0, err
+    assert "(1 grasps with PGR 0 left out)" in out
+    assert yaml.safe_load(output.read_text())["training"]["skipped_pgr0"] == 1
+
+
+def test_margin_rows_without_an_admissible_combination_and_negative_margins_are_accepted(example, tmp_path: Path, pgr) -> None:
+    """Under the margin objective nothing admissible is PGR NaN with empty best_states (left
+    out), and a negative PGR is an optimum (an admissible combination whose forces miss a limit)."""
+    nan_row = [("pgr", 1, math.nan), ("best_states", 1, ""), ("pattern_pgr", 1, lambda c, i: [math.nan] * len(c["pattern_pgr"][i]))]
+    negative = [("pgr", 2, -0.5), ("pattern_pgr", 2, lambda c, i: [-0.5 if k == _arg_max_entry(c, i) else math.nan for k in range(len(c["pattern_pgr"][i]))])]
+    results = _edited(tmp_path, example["margin"], nan_row + negative)
+    output = tmp_path / "h.yaml"
+    code, out, err = pgr("learn", results, "-o", output, "--folds", "0")
+    assert code == 0, err
+    assert "(1 grasps with PGR 0 left out)" in out
+    training = yaml.safe_load(output.read_text())["training"]
+    assert (training["objective"], training["grasps"], training["skipped_pgr0"]) == ("margin", 6, 1)
+    load_heuristic(output)
 
 
 @pytest.mark.parametrize(
