@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import shutil
 import signal
 import struct
 import subprocess
@@ -15,7 +16,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
-from helpers import assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, wide_row, write_grasps
+from helpers import EXAMPLES, assert_one_error_line, grasp_row, no_leftovers, pgr_command, run_pgr, wide_row, write_grasps
 
 from pgr_cli.schema import GRASP_SCHEMA
 
@@ -368,3 +369,74 @@ def test_interrupt_leaves_no_worker_threads() -> None:
     while len(os.listdir("/proc/self/task")) > before and time.monotonic() < deadline:
         time.sleep(0.05)
     assert len(os.listdir("/proc/self/task")) <= before
+
+
+# --- an output onto an input of the run: every command that writes refuses it ------------------
+
+REPO = Path(__file__).resolve().parents[1]
+PATTERN_FILE = "patterns:\n  - {state1: 2, state2: 2, rest: detached}\n"  # a heuristic file of pgr learn
+
+
+def _snapshot(folder: Path) -> dict[str, bytes]:
+    """Every file under ``folder`` (symlinks as their target's bytes): to check nothing changed."""
+    return {os.fspath(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.parametrize("target, role", [("hands/gripper3.urdf", "the URDF file"), ("hands/gripper3.yaml", "the hand file"),
+                                          ("link.png", "the URDF file")])  # link.png -> hands/gripper3.urdf
+def test_hand_show_plot_onto_its_inputs_is_refused(pgr, tmp_path: Path, target: str, role: str) -> None:
+    """``hand show --plot`` onto the hand file, the URDF it names or a link to it: one line,
+    exit 2, nothing printed or written (the URDF was replaced by a PNG)."""
+    shutil.copytree(REPO / "grasps" / "hands", tmp_path / "hands")
+    os.symlink("hands/gripper3.urdf", tmp_path / "link.png")
+    before = _snapshot(tmp_path)
+    code, out, err = pgr("hand", "show", tmp_path / "hands" / "gripper3.yaml", "--plot", tmp_path / target)
+    assert_one_error_line(code, err, "option --plot", os.fspath(tmp_path / target), f"is the same file as {role}")
+    assert out == "" and _snapshot(tmp_path) == before and no_leftovers(tmp_path / "hands")
+    assert (tmp_path / "link.png").is_symlink()
+
+
+def test_evaluate_output_onto_a_copy_of_a_heuristic_file_is_refused(pgr, tmp_path: Path) -> None:
+    """Two copies of a heuristic file (same name and content: one label, run once) are both
+    inputs: ``-o`` onto the second is refused, not written over it."""
+    first, second = tmp_path / "a" / "mine.yaml", tmp_path / "b" / "mine.yaml"
+    for path in (first, second):
+        path.parent.mkdir()
+        path.write_text(PATTERN_FILE)
+    before = _snapshot(tmp_path)
+    code, out, err = pgr("evaluate", EXAMPLES, "-H", first, "-H", second, "-o", second)
+    assert_one_error_line(code, err, "option -o", os.fspath(second), "is the same file as the heuristic file")
+    assert out == "" and _snapshot(tmp_path) == before and no_leftovers(second.parent)
+
+
+def test_posegrid_plots_onto_the_heuristic_file_of_its_config_is_refused(pgr, tmp_path: Path) -> None:
+    """The config's heuristic file is read even when ``-H`` replaces it: a plot of ``--plots``
+    onto it is refused."""
+    shutil.copytree(REPO / "grasps" / "hands", tmp_path / "hands")
+    (tmp_path / "pgr.png").write_text(PATTERN_FILE)
+    study = tmp_path / "study.yaml"
+    study.write_text(
+        "hand: hands/gripper3.yaml\nobject: {type: cube, dims: [50, 50, 50]}\n"
+        "grid:\n  x: {start: 0, stop: 0, step: 4}\n  y: {start: 0, stop: 0, step: 4}\n  z: 30\n"
+        "grasp_type: power\nvariation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 1, psi: 3}\n"
+        "heuristic: pgr.png\n")
+    before = _snapshot(tmp_path)
+    code, out, err = pgr("posegrid", study, "-o", tmp_path / "grid.parquet", "-H", "h4", "--plots", tmp_path)
+    assert_one_error_line(code, err, "option --plots", "pgr.png", "is the same file as the heuristic file")
+    assert out == "" and _snapshot(tmp_path) == before and no_leftovers(tmp_path)
+
+
+def test_learn_refuses_coverage_and_budget_together(pgr, tmp_path: Path) -> None:
+    """``--budget`` replaces the coverage target: both given is one line, exit 2, nothing
+    written; each alone still runs."""
+    results = tmp_path / "bf.parquet"
+    code, _, err = pgr("evaluate", EXAMPLES, "-H", "bf", "-o", results)
+    assert code == 0, err
+    before = _snapshot(tmp_path)
+    out, figs = tmp_path / "h.yaml", tmp_path / "figs"
+    code, stdout, err = pgr("learn", results, "-o", out, "--budget", "0.5", "--coverage", "0.5", "--plots", figs)
+    assert_one_error_line(code, err, "option --coverage", "--budget", "not both")
+    assert stdout == "" and _snapshot(tmp_path) == before and no_leftovers(tmp_path)
+    for option in ("--budget", "--coverage"):
+        code, _, err = pgr("learn", results, "-o", out, option, "0.5", "--folds", "0")
+        assert code == 0, err

@@ -538,3 +538,30 @@ def test_the_whole_report_of_known_answers() -> None:
     """The README's `pgr compare` layout, whole: names and grasp ids left, numbers right, one
     section per number of contacts (the values are the known answers above)."""
     assert [line.rstrip() for line in _rendered(compare(results(BF + H4)), 200)] == KNOWN_REPORT.splitlines()
+
+
+def test_cli_a_baseline_whose_rows_all_failed_is_one_line(pgr, tmp_path: Path) -> None:
+    """Every bf row with an ``error``: one line saying so (not a warning then "baseline 'bf' is
+    not in the results"), exit 2, nothing written; with one good bf row the others are left out."""
+    path, out, figs = tmp_path / "results.parquet", tmp_path / "cmp.parquet", tmp_path / "figs"
+    errors = pa.array(["core panic: boom"] * 3 + [None] * 3, pa.string())
+    pq.write_table(results(BF + H4).append_column("error", errors), path)
+    before = path.read_bytes()
+    code, stdout, err = pgr("compare", path, "-o", out, "--plots", figs)
+    assert_one_error_line(code, err, f"{path}: row 0 (grasp 'A'): field 'error': ", "every row of the baseline 'bf' failed",
+                          "3 rows", "core panic: boom")
+    assert stdout == "" and not out.exists() and not figs.exists() and path.read_bytes() == before
+    errors = pa.array(["core panic: boom"] * 2 + [None] * 4, pa.string())
+    pq.write_table(results(BF + H4).append_column("error", errors), path)
+    code, _, err = pgr("compare", path)
+    assert code == 0, err
+
+
+@pytest.mark.parametrize("name, word", [("", "empty"), ("  ", "blank")])
+def test_cli_an_empty_heuristic_name_is_refused(pgr, tmp_path: Path, name: str, word: str) -> None:
+    path, out, figs = tmp_path / "results.parquet", tmp_path / "cmp.parquet", tmp_path / "figs"
+    pq.write_table(results([*BF, *H4[:1], ("B", name, 0.0, 0.25, 4), H4[2]]), path)
+    before = path.read_bytes()
+    code, stdout, err = pgr("compare", path, "-o", out, "--plots", figs)
+    assert_one_error_line(code, err, f"{path}: row 4 (grasp 'B'): field 'heuristic': ", f"heuristic name is {word}")
+    assert stdout == "" and not out.exists() and not figs.exists() and path.read_bytes() == before

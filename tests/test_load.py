@@ -314,3 +314,30 @@ def test_bad_load_curves_are_one_line(tmp_path: Path, args: tuple[str, ...], nee
     proc = run_pgr("load-curve", REPO / "grasps" / "example.parquet", *args, "-o", out)
     assert_one_error_line(proc.returncode, proc.stderr, needle)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("chosen", ["bad", "good"])
+def test_load_curve_checks_the_whole_file_and_names_the_row_in_it(tmp_path: Path, chosen: str) -> None:
+    """A bad row is refused as evaluate refuses it, named by the file and its row in the file,
+    whether or not it is one of the grasps plotted."""
+    grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row("good"), held_grasp_row("other", "cube50"),
+                                                   held_grasp_row("bad", mu=math.nan)])
+    before = grasps.read_bytes()
+    out = tmp_path / "c.png"
+    proc = run_pgr("load-curve", grasps, "-g", chosen, "-H", "h4", "--points", "2", "-o", out)
+    line = assert_one_error_line(proc.returncode, proc.stderr, f"{grasps}: row 2 (grasp 'bad'): field 'mu': ")
+    assert "<table>" not in line
+    assert proc.stdout == "" and not out.exists() and grasps.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["g.parquet"]
+
+
+def test_load_curve_refusals_of_the_core_name_the_row_in_the_file() -> None:
+    """What the core refuses for a plotted grasp (here h2 with kg above its contacts) names its
+    row in the file, not in the plotted subset."""
+    from pgr_cli.api import Settings
+    from pgr_cli.errors import InputError
+    from pgr_cli.loadcurve import load_curve
+
+    with pytest.raises(InputError) as e:
+        load_curve(REPO / "grasps" / "example.parquet", ["cube-80-25"], Settings(heuristics=["h2"], kg=6, max_mass=True), points=2)
+    assert str(e.value).startswith(f"{REPO / 'grasps' / 'example.parquet'}: row 2 (grasp 'cube-80-25'): field 'kg': "), str(e.value)

@@ -17,7 +17,7 @@ import typer
 from . import vocabulary
 from .console import Summary, WarningFormatter, error_line, print_pose_noise, progress_bar, stderr_console, stdout_console
 from .errors import InputError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
-from .cliopts import CLUSTER_HELP, cluster_client, parse_budget, parse_count, parse_numbers
+from .cliopts import CLUSTER_HELP, DEFAULT_COVERAGE, cluster_client, learn_target, parse_budget, parse_count, parse_numbers
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
@@ -134,8 +134,9 @@ def evaluate_cmd(
             log.warning(mismatch)
     out = output if output is not None else grasps.with_name(f"{grasps.stem}_results.parquet")
     inputs: dict[Path, str] = {grasps: "the input file"}
-    for learned in settings.learned:
-        inputs[Path(learned.path)] = "the heuristic file"
+    for h in heuristic:  # every heuristic file given: a copy with the same name and content runs once, but is read
+        if h not in vocabulary.HEURISTICS:
+            inputs[Path(h)] = "the heuristic file"
     check_output(out, inputs)
     n_grasps = count_rows(grasps)
     if n_grasps == 0:
@@ -214,9 +215,11 @@ def compare_cmd(
 def learn_cmd(
     results: Annotated[Path, typer.Argument(help="results file of pgr evaluate with -H bf (best with --pattern-profile)", show_default=False)],
     output: Annotated[Path, typer.Option("-o", "--output", help="heuristic file to write (YAML)", show_default=False)],
-    coverage: Annotated[float, typer.Option(help="fraction of the training optima the patterns must cover, in (0, 1]")] = 0.95,
+    coverage: Annotated[
+        Optional[float], typer.Option(metavar="F", help=f"fraction of the training optima the patterns must cover, in (0, 1]; default {DEFAULT_COVERAGE:g}")
+    ] = None,
     budget: Annotated[
-        Optional[float], typer.Option(metavar="F", help="instead of --coverage: the most coverage within this fraction of BF's combinations")
+        Optional[float], typer.Option(metavar="F", help="instead of --coverage (not with it): the most coverage within this fraction of BF's combinations")
     ] = None,
     folds: Annotated[int, typer.Option(help="k-fold cross-validation by grasp (0: none)")] = 5,
     seed: Annotated[int, typer.Option(help="seed of the folds")] = 0,
@@ -226,15 +229,13 @@ def learn_cmd(
     cover most optima until --coverage (or within --budget); cross-validate it; write it as
     YAML for pgr evaluate -H."""
     from .console import print_learned
-    from .errors import OptionError
     from .io import atomic_output
     from .heuristicfile import heuristic_text
     from .learn import learn
     from .paths import check_output, check_plots
     from .plots import LEARN_PLOT_FILES
 
-    if not 0 < coverage <= 1:
-        raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
+    coverage = learn_target(coverage, budget)
     check_output(output, {results: "the results file"})
     if plots is not None:
         check_plots(plots, LEARN_PLOT_FILES, {results: "the results file", output: "the -o output"})
@@ -365,7 +366,8 @@ def posegrid_cmd(
     from .posegrid import best_rows, cell_picture, grid_table
 
     cfg, hand = load_posegrid_config(config)
-    check_output(output, cfg.inputs())
+    inputs = cfg.inputs()  # before the options: a heuristic file the config names was read even if -H replaces it
+    check_output(output, inputs)
     overrides = {k: v.value for k, v in (("heuristic", heuristic), ("objective", objective), ("compat", compat)) if v is not None}
     if overrides.get("compat") == "none":
         overrides["compat"] = None  # --compat none switches off a quirk the file asks for
@@ -376,7 +378,7 @@ def posegrid_cmd(
     cfg = cfg.model_copy(update=overrides)
     if plots is not None:
         files = GRID_PLOT_FILES + ((NOISE_PLOT_FILE,) if cfg.noise is not None else ())
-        check_plots(plots, files, {**cfg.inputs(), output: "the -o output"})
+        check_plots(plots, files, {**inputs, output: "the -o output"})
     started = time.perf_counter()
     with cluster_client(cluster) as client, progress_bar(stderr_console()) as bar:
         task = bar.add_task("cells", total=None)

@@ -64,3 +64,20 @@ def parse_budget(value: str) -> int | float:
     if not number.is_integer():
         raise OptionError("--budget", f"a number of combinations must be an integer, got {value!r}")
     return int(number)
+
+
+DEFAULT_COVERAGE = 0.95  # pgr learn --coverage
+
+
+def learn_target(coverage: float | None, budget: float | None) -> float:
+    """``pgr learn``'s coverage target: ``--coverage`` (default DEFAULT_COVERAGE), which
+    ``--budget`` replaces, so the two are refused together (OptionError)."""
+    from .errors import OptionError
+
+    if coverage is not None and budget is not None:
+        raise OptionError("--coverage", "give --coverage (a coverage target) or --budget (a cost limit), not both")
+    if coverage is None:
+        return DEFAULT_COVERAGE
+    if not 0 < coverage <= 1:
+        raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
+    return coverage

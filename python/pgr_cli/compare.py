@@ -10,14 +10,15 @@ import pyarrow as pa
 import pyarrow.compute as pc
 
 from .errors import InputError
+from .limits import MAX_MAGNITUDE
 from .schema import Column
 from .vocabulary import OBJECTIVES
 
 log = logging.getLogger("pgr")
 
 EQUAL_RTOL = 1e-9
-# No PGR (an index bounded by the force limits) or time comes near this; beyond it sums and plots overflow.
-MAX_MAGNITUDE = 1e100
+# No PGR (an index bounded by the force limits) or time comes near MAX_MAGNITUDE; beyond it sums and
+# plots overflow.
 # column -> accepted Arrow types
 REQUIRED_RESULTS_COLUMNS = {
     "grasp_id": pa.types.is_string,
@@ -93,8 +94,8 @@ def _check_values(results: pa.Table, label: str) -> None:
     """Raise InputError at the first row (0-based, as in the file) whose values no results file
     can hold: an unknown objective, an infinite PGR, a NaN or negative PGR under the syngrasp
     objective (1 / min V; only a margin PGR is NaN, when no combination is admissible), a |PGR|
-    or a time beyond MAX_MAGNITUDE, a time that is not a number >= 0, fewer than one contact.
-    Rows with an ``error`` are not checked."""
+    or a time beyond MAX_MAGNITUDE, a time that is not a number >= 0, fewer than one contact, an
+    empty (or blank) heuristic name. Rows with an ``error`` are not checked."""
     n = results.num_rows
     pgr = results["pgr"].to_numpy().astype(np.float64)
     seconds = results["seconds"].to_numpy().astype(np.float64)
@@ -102,7 +103,10 @@ def _check_values(results: pa.Table, label: str) -> None:
     has_objective = "objective" in results.column_names
     objective = np.asarray(results["objective"].to_pylist() if has_objective else [None] * n, dtype=object)
     syngrasp = objective == "syngrasp"
+    heuristic = results["heuristic"].to_pylist()
+    blank = np.fromiter((not h.strip() for h in heuristic), dtype=bool, count=n)  # nulls are refused before
     rules = (
+        ("heuristic", blank, lambda r: f"the heuristic name is {'empty' if not heuristic[r] else 'blank'} (a results row names its heuristic: bf, h4, ...)"),
         ("objective", ~np.isin(objective, OBJECTIVES) & has_objective,
          lambda r: f"unknown objective {objective[r]!r} (syngrasp or margin)"),
         ("pgr", np.isinf(pgr), lambda r: f"PGR is {pgr[r]:+} (a PGR is finite, or NaN under the margin objective)"),
@@ -124,6 +128,20 @@ def _check_values(results: pa.Table, label: str) -> None:
         raise InputError(label, message(r), row=r, field=field, grasp_id=results["grasp_id"][r].as_py())
 
 
+def _check_baseline_ran(results: pa.Table, baseline: str, label: str) -> None:
+    """Raise InputError when the baseline has rows but every one of them has an ``error``: there
+    is no baseline PGR to compare with (rather than a warning and a baseline "not in the results")."""
+    is_base = pc.fill_null(pc.equal(results["heuristic"], baseline), False).to_numpy(zero_copy_only=False)
+    if not is_base.any() or _checked_rows(results)[is_base].any():
+        return
+    r = int(np.argmax(is_base))
+    error = " ".join(str(results["error"][r].as_py()).split())
+    shown = error if len(error) <= 80 else error[:77] + "..."
+    raise InputError(label, f"every row of the baseline {baseline!r} failed ({int(is_base.sum())} rows with an error, the first {shown!r}): "
+                     "no baseline PGR to compare with; rerun pgr evaluate or choose another --baseline",
+                     row=r, field="error", grasp_id=results["grasp_id"][r].as_py())
+
+
 def _some(ids) -> str:
     """Up to three grasp ids for a warning: "'A', 'B', 'C', ..."."""
     ids = list(ids)
@@ -143,6 +161,7 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
         if results[name].null_count:
             raise InputError(label, "column has null values", field=name)
     _check_values(results, label)
+    _check_baseline_ran(results, baseline, label)
     if "error" in results.column_names and results["error"].null_count < results.num_rows:
         failed = results.num_rows - results["error"].null_count
         log.warning("%s: %d result(s) with an error (no PGR) left out", label, failed)

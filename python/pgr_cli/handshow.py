@@ -24,7 +24,10 @@ def show_hand(hand_file: Path, motors: Optional[str], plot: Optional[Path]) -> N
     if len(values) != len(names):
         raise OptionError("--motors", f"{len(values)} values for the {len(names)} motors ({', '.join(names)})")
     if plot is not None:
-        check_output(plot, {os.fspath(hand_file): "the hand file"}, "--plot")
+        inputs = {os.fspath(hand_file): "the hand file"}
+        if hand.is_urdf:
+            inputs[hand.urdf_path()] = "the URDF file"
+        check_output(plot, inputs, "--plot")
     try:
         info = _core.hand_info(hand.core(), values)
     except _core.InputError as e:
