@@ -4,6 +4,14 @@ use crate::grasp::tests::tri_grasp;
 use crate::grasp::{Array2, Grasp};
 use crate::quasistatic::StateTwoFrame;
 
+/// A deterministic generator of values in (-1, 1) from `seed`.
+fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
 /// P's rows in lanes (both lane arithmetics) against the scalar rows, bit for bit, for
 /// nz = 1–4 and mixes of state-1 and state-2 contacts.
 fn check<const NZ: usize>() {
@@ -52,11 +60,7 @@ fn scaled(a: &Matrix6<f64>) -> Option<Chol6> {
 /// eigenvectors), and on every combination of a small grasp.
 #[test]
 fn the_certified_bound_never_passes_what_the_iteration_refuses() {
-    let mut seed = 12345u64;
-    let mut next = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let mut next = uniform(12345u64);
     let (mut certified, mut iterated, mut refused) = (0, 0, 0);
     for case in 0..3000 {
         let q = Matrix6::from_fn(|_, _| next()).qr().q();
@@ -133,11 +137,7 @@ fn p_rows_in_lanes_are_the_scalar_rows() {
 /// a P below the tolerance, and rows of exact zeros.
 #[test]
 fn the_range_in_lanes_is_the_scalar_range() {
-    let mut seed = 99u64;
-    let mut next = || {
-        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
-    };
+    let mut next = uniform(99u64);
     let mut ranks = [0usize; WIDTH + 1];
     for case in 0..400 {
         let nz = 1 + case % WIDTH;
