@@ -187,7 +187,7 @@ def test_pgr_grasp_scores_single_poses_under_noise_as_a_grid_does(tmp_path: Path
     assert run_pgr("grasp", cfg, "-o", again, "--threads", "1", "--noise-output", tmp_path / "n1.parquet").returncode == 0
     one = pq.read_table(tmp_path / "n1.parquet")
     for c in stats.column_names:
-        assert one[c].to_pylist() == pytest.approx(stats[c].to_pylist(), rel=0, abs=0, nan_ok=True) if c not in ("grasp_id", "best_states") \
+        assert one[c].to_pylist() == pytest.approx(stats[c].to_pylist(), rel=0, abs=0, nan_ok=True) if c not in ("grasp_id", "best_states", "status") \
             else one[c].to_pylist() == stats[c].to_pylist()
     # without noise: the grasp file alone; --noise turns the defaults on
     plain = _grasp_config(tmp_path, None)

@@ -313,13 +313,21 @@ def test_readme_documents_the_grid_schema() -> None:
 
 
 def test_pose_without_contact_is_located(pgr, tmp_path: Path) -> None:
+    """A pose that touches nothing is reported (one located line) and left out; the others are
+    written. When every pose fails nothing is written and the run exits 2."""
     cfg = tmp_path / "g.yaml"
     cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\nposes:\n"
                    "  - {id: a, center: [71, -5, 30.5]}\n  - {id: far, center: [500, 0, 0]}\n")
     out = tmp_path / "g.parquet"
     code, _, err = pgr("grasp", cfg, "-o", out)
+    assert code == 0, err
+    assert f"{cfg}: line 5: key 'poses.1': pose 'far': no contact: the hand closed without touching the object (not written)" in err
+    assert pq.read_table(out)["grasp_id"].to_pylist() == ["a"]
+    cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\nposes:\n  - {{id: far, center: [500, 0, 0]}}\n")
+    out.unlink()
+    code, _, err = pgr("grasp", cfg, "-o", out)
     assert code == 2 and not out.exists()
-    assert err == f"pgr: error: {cfg}: line 5: key 'poses.1': pose 'far': the hand closed without touching the object\n"
+    assert err == f"pgr: error: {cfg}: line 4: key 'poses.0': pose 'far': no contact: the hand closed without touching the object\n"
 
 
 def test_posegrid_interrupt_from_progress(hand) -> None:

@@ -167,7 +167,9 @@ def test_shipped_hand_grasps_a_cube_and_a_cylinder_and_evaluate_scores_them(tmp_
         fingers = {f for f, link in zip(r["finger"], r["link"]) if link > 0}
         assert fingers == {1, 2, 3}, r["grasp_id"]
         assert np.asarray(r["synergy"]).shape == (9, 3) and len(r["jacobian"][0]) == 9
-        assert (0 in r["link"]) == r["grasp_id"].startswith("cube"), r["grasp_id"]
+        # surface detection: the objects stand 2.2 mm or more above the palm segments (from the
+        # palm origin to the finger bases, 5 mm up): no palm contact
+        assert 0 not in r["link"], r["grasp_id"]
     code, _, err = pgr("evaluate", out, "-H", "bf", "-H", "h4", "-o", res)
     assert code == 0, err
     table = pq.read_table(res).to_pylist()
@@ -314,9 +316,11 @@ def test_vizzy_as_urdf_on_the_reference_cube_grasps_and_grid(data_dir: Path) -> 
 
 
 def test_link_radius_grows_the_object_for_contact_detection(tmp_path: Path) -> None:
-    """``link_radius: r``: a link touches where its axis enters the object grown by r, so an
-    executed contact on a cube face lies 2.5 + r mm off the cube (SPEC §8's inflation plus r),
-    and the fingers stop earlier; per tip, a radius applies to that finger only."""
+    """``link_radius: r``. Reference detection: a link touches where its axis enters the object
+    grown by r, so an executed contact on a cube face lies 2.5 + r mm off the cube (SPEC §8's
+    inflation plus r). Surface detection (the default): the contact lies on the cube's face and
+    the link's axis r (+ the tolerance) off it. Either way the fingers stop earlier with a
+    radius; per tip, a radius applies to that finger only."""
     urdf = GRIPPER_URDF.read_text()
     cube = {"type": "cube", "dims": [50.0, 50.0, 50.0], "center": [0.0, 0.0, 30.0]}
 
@@ -328,12 +332,23 @@ def test_link_radius_grows_the_object_for_contact_detection(tmp_path: Path) -> N
         local = np.asarray(r["points"]) - [0.0, 0.0, 30.0]
         return [float(np.max(np.abs(p) - 25.0)) for p, link in zip(local, r["link"]) if link > 0]
 
-    thin, thick = run(""), run("link_radius: 4\n")
-    np.testing.assert_allclose(offsets(thin), 2.5, atol=1e-9)
-    np.testing.assert_allclose(offsets(thick), 6.5, atol=1e-9)
-    assert np.all(np.asarray(thick["motors"]) < np.asarray(thin["motors"]))
-    one = run("link_radius: {f2_tip: 4}\n")
-    assert one["motors"][1] == thick["motors"][1] and one["motors"][0] == thin["motors"][0]
+    for ref in ("closing: {detection: reference}\n", ""):
+        thin, thick = run(ref), run(ref + "link_radius: 4\n")
+        assert len(offsets(thin)) == len(offsets(thick)) == 3
+        if ref:
+            np.testing.assert_allclose(offsets(thin), 2.5, atol=1e-9)
+            np.testing.assert_allclose(offsets(thick), 6.5, atol=1e-9)
+        else:  # on the face; the contact's label (its point on the link axis) r + tol off it
+            np.testing.assert_allclose(offsets(thin), 0.0, atol=1e-9)
+            np.testing.assert_allclose(offsets(thick), 0.0, atol=1e-9)
+            hand = load_hand(hand_file(tmp_path, urdf, "axis", "link_radius: 4\n"))
+            labels = {"contacts": np.c_[thick["finger"], thick["link"], thick["alpha"]].astype(float), "center": np.array([0.0, 0.0, 30.0])}
+            on_axis = _core.contact_grasps(hand.core(), thick["motors"], [labels])[0]
+            gaps = np.linalg.norm(np.asarray(on_axis["points"]) - np.asarray(thick["points"]), axis=1)
+            np.testing.assert_allclose(gaps, 4.0 + 1e-3, atol=1e-7)
+        assert np.all(np.asarray(thick["motors"]) < np.asarray(thin["motors"]))
+        one = run(ref + "link_radius: {f2_tip: 4}\n")
+        assert one["motors"][1] == thick["motors"][1] and one["motors"][0] == thin["motors"][0]
 
 
 def test_contacts_by_link_name_and_a_point_in_its_frame(tmp_path: Path) -> None:

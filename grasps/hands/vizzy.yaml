@@ -66,6 +66,8 @@ fingers:
     joints: *middle_joints
 # The closing procedure of SPEC §8 (motor angles in rad).
 closing:
+  detection: reference     # SPEC §8's procedure, which the reference grasps come from
+  reference_quirks: true  # and its quirks (the ring finger tested at the previous pose, ...)
   start: [0, 0, 0]
   step: 0.783             # 90 * 0.0087
   stop_step: 0.00875

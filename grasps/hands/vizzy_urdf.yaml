@@ -41,6 +41,8 @@ couplings:
   ring_j2: {motor: middle_ring, segments: [[0.000000, 1.443548, 0.401235, -0.384232], [1.443548, 1.941244, 0.191752, -0.092145], [1.941244, 3.141593, 0.588012, -0.884812]]}
   ring_j3: {motor: middle_ring, segments: [[0.000000, 3.141593, 0.256112, -0.215066]]}
 closing:
+  detection: reference     # SPEC §8's procedure, which the reference grasps come from
+  reference_quirks: true  # and its quirks (the ring finger tested at the previous pose, ...)
   start: [0, 0, 0]
   step: 0.783
   stop_step: 0.00875

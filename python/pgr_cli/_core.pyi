@@ -325,13 +325,14 @@ class HandInfo(TypedDict, total=False):
     link_frames: F64  # (n_links, 4, 4) world frames at the motors
     has_geometry: bool  # the URDF has visual/collision elements (ignored)
     link_radius: list[float]  # per finger, its links' radius for contact detection (mm)
+    zero_length_tips: list[str]  # tips whose finger's last link has no length at rest (give a tip point)
 
 def hand_info(hand: AnyHand, motors: F64 | Sequence[float] | None = None) -> HandInfo:
     """What a hand is at ``motors`` (default zeros); builds and so checks a URDF hand (InputError,
     input "hand", item "joint 'name'" / "link 'name'", field "urdf" for a problem of the URDF)."""
 
 class _ObjectRequired(TypedDict):
-    type: ObjectType  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z)
+    type: ObjectType  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z), "mesh" (vertices, faces)
 
 class ObjectDict(_ObjectRequired, total=False):
     dims: Sequence[float]
@@ -340,18 +341,25 @@ class ObjectDict(_ObjectRequired, total=False):
     center: Sequence[float]  # mm, default 0
     rpy: Sequence[float]  # rad, R = Rx(roll) Ry(pitch) Rz(yaw), default 0
     matrix: F64  # (4, 4) pose [R c; 0 1], instead of center/rpy
+    vertices: F64  # mesh: (n, 3) mm, object frame
+    faces: F64 | I64  # mesh: (m, 3) vertex indices of its triangles
 
 class ClosingDict(TypedDict, total=False):
-    """SPEC §8 closing procedure; missing keys keep the reference values shown."""
+    """Grasp closing; missing keys keep the defaults shown (``detection: "reference"`` starts
+    from SPEC §8's values, quirks on)."""
 
+    detection: Literal["surface", "reference"]  # "surface": capsule links on the exact object
+    reference_quirks: bool  # False (reference detection: the ring tested at the previous pose, ...)
+    direction: F64  # per motor +1 / -1 / 0 (0: from the joint limits), surface detection
+    tolerance: float  # 1e-3 mm: a link this close touches (surface detection)
+    merge_distance: float  # 1 mm: contacts closer than this are one (surface detection)
     start: F64  # motor angles, default zeros
     step: float  # 0.783
     stop_step: float  # 0.00875
     max_motor: float  # 3.14
     restart_step: float  # 0.0175
     max_rounds: int  # 1000
-    slow_down: F64  # (k, 3) rows (motor, above, step); default [[0, 1.5, 0.0873]]
-    quirk_previous_pose: bool  # True: a motor's later fingers (the ring) tested at the previous pose
+    slow_down: F64  # (k, 3) rows (motor, above, step); default none
     palm: bool  # True: palm contacts
 
 class VariationDict(TypedDict, total=False):
@@ -377,6 +385,8 @@ class ExecutionDict(TypedDict, total=False):
     link: I64  # (nc,) 1-based, 0 = palm
     alpha: F64  # (nc,) fraction of the link
     motors: F64  # final motor angles
+    joints: F64  # joint values at the final posture (the Jacobian's column order)
+    status: str  # "ok", or why the pose has no grasp ("no contact: ...", "overlap: ...", "start: ...")
     rounds: int
     rotation: F64  # (3, 3) the object's orientation R (world from object)
     origins: list[F64]  # per finger (n+1, 3) joint origins at the final pose

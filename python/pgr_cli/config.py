@@ -17,6 +17,7 @@ from pydantic import Discriminator, Field, PrivateAttr, Tag, field_validator, mo
 from .api import check_bounds
 from .errors import InputError, OptionError
 from .handfile import HandSpec, load_hand
+from .mesh import MeshData, Origin, Units, load_mesh
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .paths import check_input
 from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
@@ -33,19 +34,38 @@ class ObjectSpec(Strict):
     radius: Optional[float] = Field(None, gt=0)
     height: Optional[float] = Field(None, gt=0)
     rpy_deg: Path3 = (0.0, 0.0, 0.0)
+    file: Optional[str] = Field(None, description="mesh: an STL, OBJ or PLY file, relative to this file")
+    scale: float = Field(1.0, gt=0, description="mesh: the file's coordinates are multiplied by it")
+    units: Units = Field("mm", description="mesh: the unit of the file's coordinates (after scale)")
+    origin: Origin = Field("center_mass", description="mesh: the object frame's origin, the centre of mass or the file's")
+    _mesh: Optional[MeshData] = PrivateAttr(None)
 
     @model_validator(mode="after")
     def _sizes(self) -> "ObjectSpec":
-        need = {"cube": ("dims",), "sphere": ("radius",), "cylinder": ("radius", "height")}[self.type]
+        need = {"cube": ("dims",), "sphere": ("radius",), "cylinder": ("radius", "height"), "mesh": ("file",)}[self.type]
         for k in need:
             if getattr(self, k) is None:
                 raise ValueError(f"a {self.type} needs '{k}'")
+        if self.type != "mesh" and self.file is not None:
+            raise ValueError("'file' belongs to a mesh object (type: mesh)")
         if self.dims is not None and min(self.dims) <= 0:
             raise ValueError("edge lengths must be > 0")
         return self
 
+    def load(self, base: Path) -> None:
+        """Read a mesh object's file (relative to ``base``); nothing for the other shapes."""
+        if self.type == "mesh" and self._mesh is None:
+            path = base / (self.file or "")
+            check_input(path)
+            self._mesh = load_mesh(path, self.scale, self.units, self.origin)
+
+    def mesh_path(self, base: Path) -> str | None:
+        return os.fspath(base / self.file) if self.type == "mesh" and self.file else None
+
     def core(self, center: Path3 | None = None, rpy_deg: Path3 | None = None) -> dict[str, Any]:
         d: dict[str, Any] = {"type": self.type}
+        if self._mesh is not None:
+            d.update(self._mesh.core())
         if self.dims is not None:
             d["dims"] = list(self.dims)
         if self.radius is not None:
@@ -63,13 +83,14 @@ class _Common(Strict):
     _lines: dict = PrivateAttr(default_factory=dict)
     _hand_file: str = PrivateAttr("")
     _urdf_file: str = PrivateAttr("")  # a URDF hand's URDF
+    _mesh_files: list = PrivateAttr(default_factory=list)  # mesh objects' files
 
     hand: str = Field(description="hand file, relative to this file")
     object: Optional[ObjectSpec] = None
     mu: float = Field(DEFAULT_MU, description="checked by api.check_bounds, as the options of pgr evaluate")
     fmin: float = DEFAULT_FMIN
     fmax: float = DEFAULT_FMAX
-    reference_quirks: bool = Field(True, description="ring finger tested at the previous pose (SPEC §8)")
+    reference_quirks: Optional[bool] = Field(None, description="the reference's quirks of closing (SPEC §8); default: the hand file's closing.reference_quirks")
     mass_kg: float = Field(0.0, ge=0, description="the object's mass: executed grasps carry its weight as their wrench")
     com_offset_mm: Path3 = Field((0.0, 0.0, 0.0), description="centre of mass from the object centre, object frame")
     gravity: Path3 = Field(DEFAULT_GRAVITY, description="m/s², world frame")
@@ -89,14 +110,20 @@ class _Common(Strict):
         files = {self._file: "the config", self._hand_file: "the hand file"}
         if self._urdf_file:
             files[self._urdf_file] = "the URDF file"
+        for f in self._mesh_files:
+            files[f] = "a mesh file"
         return files
 
 
 class PoseSpec(Strict):
     id: str
     center: Path3
-    rpy_deg: Path3 = (0.0, 0.0, 0.0)
+    rpy_deg: Optional[Path3] = Field(None, description="the object's orientation at this pose; default: the object's rpy_deg")
     object: Optional[ObjectSpec] = None
+
+    def rpy(self, default: "ObjectSpec") -> Path3:
+        """The orientation of the pose: its own, else its object's."""
+        return self.rpy_deg if self.rpy_deg is not None else (self.object or default).rpy_deg
 
 
 def _contact_kind(v: Any) -> str:
@@ -359,6 +386,17 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
     hand = load_hand(hand_path)
     if hand.is_urdf:
         cfg._urdf_file = hand.urdf_path()
+    base = Path(path).parent
+    objects = [("object",), cfg.object] + [x for i, p in enumerate(getattr(cfg, "poses", None) or ()) for x in (("poses", i, "object"), p.object)]
+    for loc, obj in zip(objects[::2], objects[1::2]):
+        if obj is None:
+            continue
+        try:
+            obj.load(base)
+        except InputError as e:
+            raise cfg.error(loc + ("file",), f"mesh file {obj.mesh_path(base)}: {e.message}") from None
+        if obj.type == "mesh":
+            cfg._mesh_files.append(obj.mesh_path(base))
     return cfg, hand
 
 

@@ -9,7 +9,7 @@ import logging
 import math
 import os
 from pathlib import Path
-from typing import Any, Optional, Union
+from typing import Any, Literal, Optional, Union
 
 import numpy as np
 from pydantic import Field, PrivateAttr, field_validator, model_validator
@@ -17,6 +17,7 @@ from pydantic import Field, PrivateAttr, field_validator, model_validator
 from . import _core
 from .errors import InputError
 from .paths import check_input
+from .vocabulary import Detection
 from .yamlfile import Count, Path3, Strict, config_error, read_text, validate_file
 
 log = logging.getLogger("pgr")
@@ -106,6 +107,14 @@ class SlowDownSpec(Strict):
 
 
 class ClosingSpec(Strict):
+    """How the hand closes on an object (docs: grasp execution). Keys left out keep the core's
+    defaults (``_core.defaults()["closing"]``)."""
+
+    detection: Detection = Field("surface", description="surface: capsule links on the exact object; reference: SPEC §8's procedure (the Vizzy reference)")
+    reference_quirks: bool = Field(False, description="the reference's quirks (reference detection; the Vizzy hand files)")
+    direction: Optional[dict[str, Literal[-1, 0, 1]]] = Field(None, description="motor -> closing direction; 0 or missing: from the joint limits")
+    tolerance: Optional[float] = Field(None, gt=0, le=10, description="surface detection: a link this close (mm) touches")
+    merge_distance: Optional[float] = Field(None, ge=0, le=1000, description="surface detection: contacts closer than this (mm) are one")
     start: Optional[list[float]] = None
     step: float = Field(0.783, gt=0)
     stop_step: float = Field(0.00875, gt=0)
@@ -137,13 +146,14 @@ class HandSpec(Strict):
     couplings: Optional[dict[str, TableSpec]] = Field(None, min_length=1, description="URDF joint -> its coupling table")
     wrist: bool = Field(False, description="SPEC §2's virtual wrist column (a reference hand written as URDF)")
     link_radius: Union[float, dict[str, float]] = Field(0.0, description="link radius for contact detection, mm: one for every finger or per tip link")
+    tip: Optional[dict[str, Path3]] = Field(None, min_length=1, description="tip link -> the end of its finger's last link in the link's frame, mm (a distal link without a frame after it)")
     palm_origin: Optional[Path3] = Field(None, description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
 
     @model_validator(mode="after")
     def _one_form(self) -> "HandSpec":
         if self.urdf is None:
-            for k in ("palm", "tips", "synergies", "base", "origins", "couplings"):
+            for k in ("palm", "tips", "synergies", "base", "origins", "couplings", "tip"):
                 if getattr(self, k) is not None:
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
             for k in ("fixed", "wrist", "link_radius"):
@@ -224,7 +234,8 @@ class HandSpec(Strict):
                 "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin),
                 "origins": list((self.origins or {}).items()), "tables": tables, "wrist": self.wrist,
                 "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
-                "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else []}
+                "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else [],
+                "tip_points": [(k, list(v)) for k, v in (self.tip or {}).items()]}
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -241,18 +252,21 @@ class HandSpec(Strict):
             return ("fingers", where[1] - 1) + ((e.field,) if e.field == "base" else ())
         if e.field in ("couplings", "origins") and where and where[0] == "urdf_joint":
             return (e.field, where[1])
-        if e.field == "link_radius" and where and where[0] == "urdf_link":
-            return ("link_radius", where[1])
-        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "origins", "couplings", "link_radius") else ()
+        if e.field in ("link_radius", "tip") and where and where[0] == "urdf_link":
+            return (e.field, where[1])
+        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "origins", "couplings", "link_radius", "tip") else ()
 
-    def closing_core(self, reference_quirks: bool = True) -> dict[str, Any]:
+    def closing_core(self, reference_quirks: Optional[bool] = None) -> dict[str, Any]:
+        """The closing dict of the core; ``reference_quirks`` (a config's key) overrides the
+        hand file's when given."""
         c = self.closing
-        index = {m: i for i, m in enumerate(self.motor_names())}
-        out: dict[str, Any] = {
-            k: getattr(c, k) for k in ("step", "stop_step", "max_motor", "restart_step", "max_rounds", "palm")
-            if getattr(c, k) is not None
-        }
-        out["quirk_previous_pose"] = reference_quirks
+        names = self.motor_names()
+        index = {m: i for i, m in enumerate(names)}
+        keys = ("detection", "step", "stop_step", "max_motor", "restart_step", "max_rounds", "palm", "tolerance", "merge_distance")
+        out: dict[str, Any] = {k: getattr(c, k) for k in keys if getattr(c, k) is not None}
+        out["reference_quirks"] = c.reference_quirks if reference_quirks is None else reference_quirks
+        if c.direction is not None:
+            out["direction"] = np.array([float(c.direction.get(m, 0)) for m in names], dtype=np.float64)
         out["slow_down"] = np.array([[index[s.motor], s.above, s.step] for s in c.slow_down], dtype=np.float64).reshape(-1, 3)
         if c.start is not None:
             out["start"] = np.array(c.start, dtype=np.float64)
@@ -277,7 +291,10 @@ def _load_urdf(h: HandSpec) -> None:
         loc = ("synergies",) if e.field == "motors" and h.synergies is not None else h.core_error_loc(e)
         raise h.error(loc, e.message) from None
     if h._info["has_geometry"]:
-        log.warning("%s: visual and collision geometry ignored (pgr models links as segments)", path)
+        log.warning("%s: visual and collision geometry ignored (pgr models links as capsules: segment and link_radius)", path)
+    for tip in h._info["zero_length_tips"]:
+        log.warning("%s: the last link of finger '%s' has no length (no frame after its last joint): "
+                    "give its end as 'tip: {%s: [x, y, z]}' (mm, in the link's frame)", h._file, tip, tip)
 
 
 def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, int]) -> None:
@@ -301,6 +318,9 @@ def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, in
             fail(("closing", "slow_down", k, "motor"), f"unknown motor {s.motor!r} {known}")
     if h.closing.start is not None and len(h.closing.start) != len(motors):
         fail(("closing", "start"), f"needs {len(motors)} motor angles, one per motor")
+    for m in h.closing.direction or {}:
+        if m not in motors:
+            fail(("closing", "direction", m), f"unknown motor {m!r} {known}")
 
 
 def load_hand(path: str | os.PathLike[str]) -> HandSpec:

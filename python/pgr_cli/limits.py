@@ -10,3 +10,5 @@ DEFAULT_MAX_SAMPLES = 10_000  # pgr posegrid: grasp executions per cell (initial
 MAX_MAGNITUDE = 1e100  # the core's cap on any number of a grasp or a result (rust/src/grasp.rs MAX_MAGNITUDE)
 MAX_JOINTS = 256  # the core's cap on joints and on synergies (rust/src/grasp.rs MAX_JOINTS)
 MAX_COUNT = 2**64 - 1  # u64::MAX: the core's combination counts saturate there
+MAX_MESH_TRIANGLES = 2_000_000  # the core's cap on a mesh object (rust/src/geometry.rs MAX_TRIANGLES)
+MAX_MESH_BYTES = 256 * 2**20  # a mesh file over 256 MiB is refused before it is read

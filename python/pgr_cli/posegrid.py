@@ -39,6 +39,7 @@ GRID_COLUMNS: tuple[Column, ...] = (
     Column("rot_var_rad", _F64, True, "", "rad", "RotVar = norm of the rotation variations"),
     Column("pgr_pose_var", _F64, True, "", "mm rad", "PGRPoseVar = PGR * PosVar * RotVar"),
     Column("seconds", _F64, True, "", "s", "wall time of the cell"),
+    Column("status", pa.string(), False, "", "", "ok, or why the cell's pose gave no grasp (scored 0): no contact, overlap, start"),
     # pose noise (config section ``noise``; null without it)
     Column("noise_pgr_mean", _F64, False, "", "", "mean PGR of the noisy poses"),
     Column("noise_pgr_q05", _F64, False, "", "", "5 % quantile of their PGR (linear interpolation)"),
@@ -67,6 +68,7 @@ POSE_NOISE_COLUMNS: tuple[Column, ...] = (
     Column("pgr", _F64, True, "", "", "PGR of that grasp (PGR0)"),
     Column("best_states", pa.string(), True, "", "", "arg-max combination"),
     *(Column(c.name, c.type, True, c.shape, c.unit, c.doc) for c in NOISE_COLUMNS),
+    Column("status", pa.string(), False, "", "", "ok, or why the pose gave no grasp (scored 0): no contact, overlap, start"),
 )
 POSE_NOISE_SCHEMA = pa.schema([c.field() for c in POSE_NOISE_COLUMNS])
 
@@ -101,7 +103,7 @@ def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tupl
                         f"{e.limit} are evaluated; choose a heuristic with a smaller set") from None
 
 
-def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: bool = True,
+def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: Optional[bool] = None,
             mu: float = DEFAULT_MU, fmin: float = DEFAULT_FMIN, fmax: float = DEFAULT_FMAX,
             weight: dict[str, Any] | None = None) -> list[dict[str, Any]]:
     """Close the hand on each object (``_core.execute_grasps``), loaded with ``weight``."""
@@ -138,6 +140,8 @@ def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, 
         "link_name": _link_names(hand, run),
         "wrench": run["wrench"].tolist() if "wrench" in run else None,
         "source": source,
+        "motors": run["motors"].tolist(),
+        "joints": run["joints"].tolist() if "joints" in run else None,
     }
 
 
@@ -211,18 +215,22 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
         rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src))
                 for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
-    objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
+    objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
         runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax, cfg.weight_core())
-    rows = []
+    rows, failed = [], []
     for i, (pose, run) in enumerate(zip(cfg.poses, runs)):
-        nc = len(run["points"])
-        if nc == 0:
-            raise cfg.error(("poses", i), f"pose '{pose.id}': the hand closed without touching the object")
+        if run["status"] != "ok" or len(run["points"]) == 0:
+            failed.append(cfg.error(("poses", i), f"pose '{pose.id}': {run['status']}"))
+            continue
         obj = pose.object or cfg.object
         src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
-            hand.name, obj.type, *pose.center, *pose.rpy_deg)
+            hand.name, obj.type, *pose.center, *pose.rpy(cfg.object))
         rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, hand, cfg, src)))
+    if not rows:  # every pose failed: nothing to write
+        raise failed[0] if len(failed) == 1 else cfg.error(("poses",), f"every pose failed; the first, {failed[0].message}")
+    for e in failed:
+        log.warning("%s (not written)", e)
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
 
 
@@ -231,7 +239,7 @@ def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0,
     """The poses of a ``pgr grasp`` config with a ``noise`` section, scored nominally and under
     Monte Carlo pose noise (POSE_NOISE_COLUMNS, one row per pose)."""
     assert cfg.poses is not None and cfg.noise is not None
-    objects = [(p.object or cfg.object).core(p.center, p.rpy_deg) for p in cfg.poses]
+    objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
         cols = _core.pose_noise(
             hand.core(),
@@ -246,7 +254,7 @@ def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0,
     for k, axis in enumerate(("x_mm", "y_mm", "z_mm")):
         poses[axis] = [p.center[k] for p in cfg.poses]
     for k, axis in enumerate(("roll_deg", "pitch_deg", "yaw_deg")):
-        poses[axis] = [p.rpy_deg[k] for p in cfg.poses]
+        poses[axis] = [p.rpy(cfg.object)[k] for p in cfg.poses]
     return pa.table({c.name: poses.get(c.name, cols.get(c.name)) for c in POSE_NOISE_COLUMNS}, schema=POSE_NOISE_SCHEMA)
 
 

@@ -58,6 +58,8 @@ GRASP_COLUMNS: tuple[Column, ...] = (
     Column("alpha", _VEC, False, "nc", "", "contact label: fraction of the link, in [0, 1] (executed contacts: (0, 1])"),
     Column("link_name", pa.list_(pa.string()), False, "nc", "", "contact label of a URDF hand: the link's name (the child link of its joint; palm contacts: the palm link); null for DH hands"),
     Column("source", pa.string(), False, "", "", "where the grasp comes from (e.g. the .mat file name)"),
+    Column("motors", _VEC, False, "nz", "rad or mm", "the hand's posture: motor (synergy) values at the grasp (pgr grasp)"),
+    Column("joints", _VEC, False, "nq", "rad or mm", "the hand's posture: joint values at the grasp, the Jacobian's column order (pgr grasp)"),
 )
 
 RESULTS_COLUMNS: tuple[Column, ...] = (

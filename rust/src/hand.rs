@@ -265,6 +265,18 @@ impl Hand {
         }
     }
 
+    /// Whether every joint that motor `i` drives lies within its limits at motor angles `m`
+    /// (DH hands: no limits); a joint the motor does not move never blocks it.
+    pub fn within_limits_of(&self, i: usize, m: &[f64]) -> bool {
+        match &self.fingers {
+            Fingers::Dh(_) => true,
+            Fingers::Tree(t) => t.coupling.iter().zip(t.lower.iter().zip(&t.upper)).filter(|(c, _)| c.drives(i)).all(|(c, (lo, hi))| {
+                let q = c.angle(m);
+                q >= *lo && q <= *hi
+            }),
+        }
+    }
+
     /// The hand posed at motor angles `m`.
     pub fn posed(&self, m: &[f64]) -> Posed {
         match &self.fingers {

@@ -40,6 +40,7 @@ pub mod capacity;
 pub mod control;
 pub mod error;
 pub mod execution;
+pub mod geometry;
 pub mod grasp;
 pub mod hand;
 pub mod kinematics;

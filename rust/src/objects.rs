@@ -5,7 +5,9 @@
 //! homogeneous matrix `[R c; 0 1]`. A cylinder's axis is its local z, centred on `c`.
 
 use crate::error::FieldError;
+use crate::geometry::Mesh;
 use nalgebra::{Matrix3, Matrix4, Vector3};
+use std::sync::Arc;
 
 /// Inflation of a cube's edges for contact detection (2.5 mm per face).
 pub const CUBE_INFLATE: f64 = 5.0;
@@ -14,16 +16,18 @@ pub const CYLINDER_INFLATE: f64 = 4.0;
 /// Tolerance of the inside-the-box test of a cube entry point.
 pub const BOX_TOL: f64 = 1e-3;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     /// edge lengths along local x, y, z
     Cube { dims: [f64; 3] },
     Sphere { radius: f64 },
     Cylinder { radius: f64, height: f64 },
+    /// a triangle mesh in the object frame (mm; surface detection only)
+    Mesh(Arc<Mesh>),
 }
 
 impl Shape {
-    pub const KINDS: [&'static str; 3] = ["cube", "sphere", "cylinder"];
+    pub const KINDS: [&'static str; 4] = ["cube", "sphere", "cylinder", "mesh"];
 
     /// Every size finite and > 0.
     pub fn validate(&self) -> Result<(), FieldError> {
@@ -31,6 +35,7 @@ impl Shape {
             Shape::Cube { dims } => &[("dims", dims[0]), ("dims", dims[1]), ("dims", dims[2])],
             Shape::Sphere { radius } => &[("radius", *radius)],
             Shape::Cylinder { radius, height } => &[("radius", *radius), ("height", *height)],
+            Shape::Mesh(_) => &[],
         };
         match sizes.iter().find(|(_, v)| !(*v > 0.0 && v.is_finite())) {
             Some((k, v)) => Err(FieldError::new(k, format!("{} (sizes must be finite and > 0)", v))),
@@ -39,7 +44,7 @@ impl Shape {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Object {
     pub shape: Shape,
     pub rot: Matrix3<f64>,
@@ -81,7 +86,7 @@ impl Object {
 
     /// The same object moved by the rigid motion `p ↦ r p + t`.
     pub fn moved(&self, r: &Matrix3<f64>, t: &Vector3<f64>) -> Object {
-        Object { shape: self.shape, rot: r * self.rot, center: r * self.center + t }
+        Object { shape: self.shape.clone(), rot: r * self.rot, center: r * self.center + t }
     }
 
     /// The same object grown by `r` on every side (a cube's edges and a cylinder's height by
@@ -91,8 +96,10 @@ impl Object {
             Shape::Cube { dims } => Shape::Cube { dims: dims.map(|d| d + 2.0 * r) },
             Shape::Sphere { radius } => Shape::Sphere { radius: radius + r },
             Shape::Cylinder { radius, height } => Shape::Cylinder { radius: radius + r, height: height + 2.0 * r },
+            // reference detection refuses meshes (execution::check_detection)
+            Shape::Mesh(ref m) => Shape::Mesh(m.clone()),
         };
-        Object { shape, ..*self }
+        Object { shape, ..self.clone() }
     }
 
     fn local(&self, p: &Vector3<f64>) -> Vector3<f64> {
@@ -100,15 +107,22 @@ impl Object {
     }
 
     /// Fraction of the segment `p0 → p1` where it first enters the inflated object, None when
-    /// it does not (reference behaviour and quirks of SPEC §8).
-    pub fn entry(&self, p0: &Vector3<f64>, p1: &Vector3<f64>) -> Option<f64> {
+    /// it does not (reference detection of SPEC §8). `quirks`: the reference's quirks (a cube
+    /// face parallel to the segment stops the face loop; a segment whose end lies inside a
+    /// sphere touches at its end); without them a parallel face is skipped and a sphere is
+    /// entered where the segment crosses its surface.
+    pub fn entry(&self, p0: &Vector3<f64>, p1: &Vector3<f64>, quirks: bool) -> Option<f64> {
+        if (p1 - p0).norm_squared() == 0.0 && !quirks {
+            return None; // a zero-length link enters nothing
+        }
         match self.shape {
-            Shape::Cube { dims } => self.cube_entry(dims, p0, p1),
+            Shape::Mesh(_) => None,
+            Shape::Cube { dims } => self.cube_entry(dims, p0, p1, quirks),
             Shape::Sphere { radius } => {
                 let d = p1 - p0;
                 let f = p0 - self.center;
                 // reference quirk: a segment whose end is inside touches at its end
-                if (p1 - self.center).norm() <= radius {
+                if quirks && (p1 - self.center).norm() <= radius {
                     return Some(1.0);
                 }
                 let (a, b, c) = (d.dot(&d), 2.0 * f.dot(&d), f.dot(&f) - radius * radius);
@@ -145,7 +159,7 @@ impl Object {
         }
     }
 
-    fn cube_entry(&self, dims: [f64; 3], p0: &Vector3<f64>, p1: &Vector3<f64>) -> Option<f64> {
+    fn cube_entry(&self, dims: [f64; 3], p0: &Vector3<f64>, p1: &Vector3<f64>, quirks: bool) -> Option<f64> {
         let (a, b, c) = ((dims[0] + CUBE_INFLATE) / 2.0, (dims[1] + CUBE_INFLATE) / 2.0, (dims[2] + CUBE_INFLATE) / 2.0);
         let corner = |x: f64, y: f64, z: f64| self.rot * Vector3::new(x, y, z) + self.center;
         let v = [
@@ -171,7 +185,10 @@ impl Object {
             let den = pa * (p1.x - p0.x) + pb * (p1.y - p0.y) + pc * (p1.z - p0.z);
             if den == 0.0 {
                 alphas[k] = f64::NAN;
-                break;
+                if quirks {
+                    break;
+                }
+                continue;
             }
             let t = -(pa * p0.x + pb * p0.y + pc * p0.z + pd) / den;
             alphas[k] = if t <= 0.0 || t.abs() > 1.0 { f64::NAN } else { t };
@@ -189,7 +206,7 @@ impl Object {
         best
     }
 
-    /// Unit normal at contact `p`, pointing into the object.
+    /// Unit normal at contact `p`, pointing into the object (reference detection, SPEC §8).
     pub fn normal(&self, p: &Vector3<f64>) -> Vector3<f64> {
         match self.shape {
             Shape::Cube { dims } => {
@@ -209,7 +226,7 @@ impl Object {
                 n[ax] = -s;
                 self.rot * n
             }
-            Shape::Sphere { .. } => (self.center - p).normalize(),
+            Shape::Sphere { .. } | Shape::Mesh(_) => (self.center - p).normalize(),
             Shape::Cylinder { .. } => {
                 let axis = self.rot.column(2).into_owned();
                 let d = self.center - p;
@@ -227,9 +244,9 @@ mod tests {
     fn cube_entry_and_normals() {
         let cube = Object::new(Shape::Cube { dims: [60.0, 60.0, 60.0] }, [60.0, -10.0, 30.0], [0.0; 3]);
         // along x from outside: enters the inflated +x face at x = 92.5
-        let t = cube.entry(&Vector3::new(100.0, -10.0, 30.1), &Vector3::new(90.0, -10.0, 30.1)).unwrap();
+        let t = cube.entry(&Vector3::new(100.0, -10.0, 30.1), &Vector3::new(90.0, -10.0, 30.1), true).unwrap();
         assert!((t - 0.75).abs() < 1e-12);
-        assert!(cube.entry(&Vector3::new(100.0, -10.0, 30.0), &Vector3::new(95.0, -10.0, 30.0)).is_none());
+        assert!(cube.entry(&Vector3::new(100.0, -10.0, 30.0), &Vector3::new(95.0, -10.0, 30.0), true).is_none());
         let n = cube.normal(&Vector3::new(92.5, -10.0, 59.0));
         assert_eq!(n, Vector3::new(0.0, 0.0, -1.0));
         let n = cube.normal(&Vector3::new(92.5, -10.0, 30.0));
@@ -238,18 +255,18 @@ mod tests {
         let r = rpy_matrix(0.3, -0.2, 1.1);
         let rc = cube.moved(&r, &Vector3::new(5.0, 6.0, 7.0));
         let (p0, p1) = (r * Vector3::new(100.0, -10.0, 30.1) + Vector3::new(5.0, 6.0, 7.0), r * Vector3::new(90.0, -10.0, 30.1) + Vector3::new(5.0, 6.0, 7.0));
-        assert!((rc.entry(&p0, &p1).unwrap() - 0.75).abs() < 1e-9);
+        assert!((rc.entry(&p0, &p1, true).unwrap() - 0.75).abs() < 1e-9);
     }
 
     #[test]
     fn sphere_and_cylinder() {
         let s = Object::new(Shape::Sphere { radius: 10.0 }, [0.0; 3], [0.0; 3]);
-        assert!((s.entry(&Vector3::new(-20.0, 0.0, 0.0), &Vector3::new(-5.0, 0.0, 10.0)).is_none()));
-        assert!((s.entry(&Vector3::new(-20.0, 0.0, 0.0), &Vector3::new(20.0, 0.0, 0.0)).unwrap() - 0.25).abs() < 1e-12);
-        assert_eq!(s.entry(&Vector3::new(-20.0, 0.0, 0.0), &Vector3::new(-5.0, 0.0, 0.0)), Some(1.0));
+        assert!((s.entry(&Vector3::new(-20.0, 0.0, 0.0), &Vector3::new(-5.0, 0.0, 10.0), true).is_none()));
+        assert!((s.entry(&Vector3::new(-20.0, 0.0, 0.0), &Vector3::new(20.0, 0.0, 0.0), true).unwrap() - 0.25).abs() < 1e-12);
+        assert_eq!(s.entry(&Vector3::new(-20.0, 0.0, 0.0), &Vector3::new(-5.0, 0.0, 0.0), true), Some(1.0));
         let c = Object::new(Shape::Cylinder { radius: 10.0, height: 40.0 }, [0.0; 3], [0.0; 3]);
-        assert!((c.entry(&Vector3::new(-24.0, 0.0, 5.0), &Vector3::new(0.0, 0.0, 5.0)).unwrap() - 10.0 / 24.0).abs() < 1e-12);
-        assert!(c.entry(&Vector3::new(-24.0, 0.0, 25.0), &Vector3::new(0.0, 0.0, 25.0)).is_none());
+        assert!((c.entry(&Vector3::new(-24.0, 0.0, 5.0), &Vector3::new(0.0, 0.0, 5.0), true).unwrap() - 10.0 / 24.0).abs() < 1e-12);
+        assert!(c.entry(&Vector3::new(-24.0, 0.0, 25.0), &Vector3::new(0.0, 0.0, 25.0), true).is_none());
         assert!((c.normal(&Vector3::new(-14.0, 0.0, 5.0)) - Vector3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
     }
 }

@@ -162,6 +162,8 @@ pub struct PoseScore {
     pub pgr: f64,
     pub best_states: String,
     pub n_contacts: usize,
+    /// "ok", or why the pose has no grasp (scored 0): [`crate::execution::Status::describe`]
+    pub status: String,
 }
 
 /// One grid cell.
@@ -198,17 +200,21 @@ impl Study {
     /// Grasp the object at `center`, rotated by the base orientation plus `drpy`, and score it.
     pub fn score(&self, center: [f64; 3], drpy: [f64; 3], control: &Control) -> Result<PoseScore, ScoreError> {
         let rpy = [self.rpy[0] + drpy[0], self.rpy[1] + drpy[1], self.rpy[2] + drpy[2]];
-        let object = Object::new(self.shape, center, rpy);
+        let object = Object::new(self.shape.clone(), center, rpy);
         let e = execution::execute(&self.hand, &object, &self.closing, control).ok_or(ScoreError::Cancelled)?;
         let nc = e.points.len();
-        let zero = PoseScore { pgr: 0.0, best_states: String::new(), n_contacts: nc };
-        let Ok(mut parts) = execution::grasp_parts(&self.hand, &object, &e, self.mu, self.fmin, self.fmax) else {
-            return Ok(zero);
+        let zero = |why: String| PoseScore { pgr: 0.0, best_states: String::new(), n_contacts: nc, status: why };
+        let mut parts = match execution::grasp_parts(&self.hand, &object, &e, self.mu, self.fmin, self.fmax) {
+            Ok(p) => p,
+            Err(err) => return Ok(zero(err.message)),
         };
         load_grasp(&mut parts, &self.weight, &object);
-        let Ok((g, _)) = Grasp::new(parts) else { return Ok(zero) };
+        let g = match Grasp::new(parts) {
+            Ok((g, _)) => g,
+            Err(err) => return Ok(zero(format!("not a grasp: {}", err))),
+        };
         let o = score_grasp(&g, self.heuristic, &self.patterns, &self.settings, self.max_combinations, control)?;
-        Ok(PoseScore { pgr: o.pgr, best_states: o.best_string(), n_contacts: g.nc })
+        Ok(PoseScore { pgr: o.pgr, best_states: o.best_string(), n_contacts: g.nc, status: "ok".into() })
     }
 
     /// The pose displaced along axis `ax` (0..3 x, y, z; 3..6 roll, pitch, yaw) by `d`.
@@ -352,7 +358,7 @@ impl Study {
 }
 
 /// One pose of `pgr grasp` under Monte Carlo noise: the object's shape, centre and orientation.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct NoisyPose {
     pub shape: Shape,
     pub center: [f64; 3],
@@ -370,7 +376,7 @@ impl Study {
             .with_max_len(1)
             .enumerate()
             .map(|(k, p)| {
-                let study = Study { shape: p.shape, rpy: p.rpy, ..self.clone() };
+                let study = Study { shape: p.shape.clone(), rpy: p.rpy, ..self.clone() };
                 let r = study.score(p.center, [0.0; 3], control).and_then(|s| {
                     let stats = study.noise_stats(noise, k as u64, p.center, s.pgr, control)?;
                     Ok((s, stats))

@@ -32,7 +32,7 @@ fn corrected_ring_test_at_the_tried_pose() {
     let h = vizzy();
     let cube = Object::new(Shape::Cube { dims: [60.0; 3] }, [77.0, 3.0, 30.5], [0.0; 3]);
     let labels = |quirk| {
-        let e = execute(&h, &cube, &Closing { quirk_previous_pose: quirk, ..vizzy_closing() }, &Control::default()).unwrap();
+        let e = execute(&h, &cube, &Closing { reference_quirks: quirk, ..vizzy_closing() }, &Control::default()).unwrap();
         e.labels.iter().map(|l| (l.finger, l.link)).collect::<Vec<_>>()
     };
     assert_eq!(labels(true), vec![(2, 3), (3, 3), (1, 3), (2, 0), (3, 0), (4, 0)]);

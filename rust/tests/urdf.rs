@@ -79,12 +79,13 @@ fn closing_stops_at_the_joint_limit() {
     // nothing to touch: the motor steps until j1 (limit 1.5) would pass it, within the stop step
     let h = hand(TWO, &UrdfSpec { palm: "palm".into(), ..Default::default() }).unwrap().hand;
     let far = Object::new(Shape::Cube { dims: [1.0, 1.0, 1.0] }, [1e4, 0.0, 0.0], [0.0; 3]);
-    let c = Closing { palm: false, ..Closing::default() };
-    let e = execute(&h, &far, &c, &Control::default()).unwrap();
-    assert!(e.labels.is_empty());
-    let q = h.joint_angles(&e.motors);
-    assert!(q[0] <= 1.5 && q[0] > 1.5 - c.stop_step, "{:?}", q);
-    assert!(h.within_limits(&e.motors));
+    for c in [Closing { palm: false, ..Closing::reference() }, Closing { palm: false, ..Closing::default() }] {
+        let e = execute(&h, &far, &c, &Control::default()).unwrap();
+        assert!(e.labels.is_empty());
+        let q = h.joint_angles(&e.motors);
+        assert!(q[0] <= 1.5 && q[0] > 1.5 - c.stop_step, "{:?} ({:?})", q, c.detection);
+        assert!(h.within_limits(&e.motors));
+    }
 }
 
 use proptest::prelude::*;

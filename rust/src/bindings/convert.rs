@@ -2,7 +2,7 @@
 //! must satisfy is checked by the core's constructors and `validate()` methods.
 
 use crate::error::{FieldError, Item};
-use crate::execution::{Closing, ContactGrasp, Label, SlowDown};
+use crate::execution::{Closing, ContactGrasp, Detection, Label, SlowDown};
 use crate::grasp::{Array2, GraspParts};
 use crate::hand::{Coupling, FingerModel, Hand, Segment};
 use crate::kinematics::Finger;
@@ -193,7 +193,8 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 }
 
 /// `{"type": "cube", "dims": [a, b, c]}`, `{"type": "sphere", "radius": r}`,
-/// `{"type": "cylinder", "radius": r, "height": h}`
+/// `{"type": "cylinder", "radius": r, "height": h}`, `{"type": "mesh", "vertices": n x 3 (mm),
+/// "faces": m x 3 (vertex indices)}`
 pub fn shape(d: &Bound<'_, PyDict>) -> Conv<Shape> {
     let kind: String = need(d, "type")?.extract().map_err(|_| FieldError::new("type", "not a string"))?;
     let size = |k: &str| -> Conv<f64> { need(d, k)?.extract().map_err(|_| FieldError::new(k, "not a number")) };
@@ -205,6 +206,22 @@ pub fn shape(d: &Bound<'_, PyDict>) -> Conv<Shape> {
         }
         "sphere" => Shape::Sphere { radius: size("radius")? },
         "cylinder" => Shape::Cylinder { radius: size("radius")?, height: size("height")? },
+        "mesh" => {
+            let v = matrix_cols(&need(d, "vertices")?, "vertices", 3, "n x 3, mm")?;
+            let f = matrix_cols(&need(d, "faces")?, "faces", 3, "m x 3 vertex indices")?;
+            let faces = (0..f.rows)
+                .map(|r| {
+                    let t = [f.at(r, 0), f.at(r, 1), f.at(r, 2)];
+                    if t.iter().all(|x| *x >= 0.0 && x.fract() == 0.0 && *x < u32::MAX as f64) {
+                        Ok(t.map(|x| x as u32))
+                    } else {
+                        Err(FieldError::new("faces", format!("triangle {}: {:?} are not vertex indices", r + 1, t)))
+                    }
+                })
+                .collect::<Conv<Vec<_>>>()?;
+            let vertices = (0..v.rows).map(|r| [v.at(r, 0), v.at(r, 1), v.at(r, 2)]).collect();
+            Shape::Mesh(std::sync::Arc::new(crate::geometry::Mesh::new(vertices, faces)?))
+        }
         k => return Err(FieldError::new("type", format!("unknown object type '{}' ({})", k, Shape::KINDS.join(", ")))),
     };
     shape.validate()?;
@@ -230,13 +247,25 @@ pub fn object(d: &Bound<'_, PyAny>) -> Conv<Object> {
     Ok(o)
 }
 
-/// Closing options of a hand of `n_motors` motors; missing keys keep the reference defaults.
+/// Closing options of a hand of `n_motors` motors; missing keys keep the defaults of the
+/// detection (surface unless `detection` is "reference": SPEC §8's, quirks on).
 pub fn closing(d: Option<&Bound<'_, PyAny>>, n_motors: usize) -> Conv<Closing> {
     let mut c = Closing::default();
+    if d.is_some_and(|d| d.downcast::<PyDict>().is_ok_and(|d| item(d, "detection").is_some_and(|v| v.extract::<String>().is_ok_and(|s| s == "reference")))) {
+        c = Closing::reference();
+    }
     if let Some(d) = d.filter(|d| !d.is_none()) {
         let d = dict(d, "closing")?;
         c.start = item(d, "start").map(|v| vector(&v, "start")).transpose()?;
-        override_fields!(d, c, step, stop_step, max_motor, restart_step, max_rounds, quirk_previous_pose, palm);
+        override_fields!(d, c, step, stop_step, max_motor, restart_step, max_rounds, reference_quirks, palm, tolerance, merge_distance);
+        if let Some(v) = item(d, "detection") {
+            let name: String = v.extract().map_err(|_| FieldError::new("detection", "not a string"))?;
+            let names: Vec<_> = Detection::ALL.iter().map(|d| d.name()).collect();
+            c.detection = Detection::parse(&name).ok_or_else(|| FieldError::new("detection", format!("unknown detection '{}' ({})", name, names.join(", "))))?;
+        }
+        if let Some(v) = item(d, "direction") {
+            c.direction = vector(&v, "direction")?;
+        }
         if let Some(v) = item(d, "slow_down") {
             let t = matrix_cols(&v, "slow_down", 3, "motor, above, step")?;
             c.slow_down = (0..t.rows)

@@ -147,8 +147,13 @@ fn execute_grasps<'py>(
         let h = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let weight = options::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
         let c = convert::closing(closing.as_ref(), h.n_motors).map_err(located(py, Input::Closing))?;
+        execution::check_start(&h, &c).map_err(located(py, Input::Closing))?;
         let threads = crate::control::thread_count(threads).map_err(located(py, Input::Options))?;
-        let objs = objects.iter().enumerate().map(|(i, o)| convert::object(o).map_err(located(py, Input::Object(i)))).collect::<PyResult<Vec<_>>>()?;
+        let objs = objects
+            .iter()
+            .enumerate()
+            .map(|(i, o)| convert::object(o).and_then(|o| execution::check_detection(&c, &o).map(|_| o)).map_err(located(py, Input::Object(i))))
+            .collect::<PyResult<Vec<_>>>()?;
         let control = Control::default();
         control.add_total(objs.len() as u64);
         type Run = (Execution, Option<GraspParts>);
@@ -175,6 +180,8 @@ fn execute_grasps<'py>(
             let center: Vec<f64> = o.center.iter().copied().collect();
             let d = grasp_dict(py, &e.points, &e.normals, &center, &e.labels, &e.motors, g.as_ref())?;
             d.set_item("rounds", e.rounds)?;
+            d.set_item("status", e.status.describe())?;
+            d.set_item("joints", PyArray1::from_slice(py, &e.joints))?;
             let r = &o.rot;
             d.set_item("rotation", PyArray2::from_owned_array(py, numpy::ndarray::Array2::from_shape_fn((3, 3), |(i, j)| r[(i, j)])))?;
             let posed = h.posed(&e.motors);

@@ -26,7 +26,8 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 /// (optional), "base": 4x4 (optional), "origins": [(joint, 4x4 or 3x4 mm)] (optional, replacing
 /// the URDF's), "palm_origin": [x, y, z] (optional), "tables": [(joint,
 /// motor, k x 4 segments)] (optional), "wrist": bool (optional), "radius": mm (optional, every
-/// finger), "radii": [(tip link, mm)] (optional)}`
+/// finger), "radii": [(tip link, mm)] (optional), "tip_points": [(tip link, [x, y, z] mm in its
+/// frame)] (optional)}`
 pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let d = convert::dict(d, "hand")?;
     let text: String = need(d, "urdf")?.extract().map_err(|_| FieldError::new("urdf", "not a string"))?;
@@ -58,7 +59,8 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let wrist = item(d, "wrist").map(|v| v.extract::<bool>().map_err(|_| FieldError::new("wrist", "true or false"))).transpose()?.unwrap_or(false);
     let radius = item(d, "radius").map(|v| v.extract::<f64>().map_err(|_| FieldError::new("link_radius", "a number"))).transpose()?.unwrap_or(0.0);
     let radii = item(d, "radii").map(|v| v.extract::<Vec<(String, f64)>>().map_err(|_| FieldError::new("link_radius", "a list of (tip link, radius)"))).transpose()?.unwrap_or_default();
-    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, origins, tables, wrist, radius, radii })?;
+    let tip_points = item(d, "tip_points").map(|v| v.extract::<Vec<(String, [f64; 3])>>().map_err(|_| FieldError::new("tip", "a list of (tip link, [x, y, z])"))).transpose()?.unwrap_or_default();
+    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, origins, tables, wrist, radius, radii, tip_points })?;
     let p = three(d, "palm_origin", [0.0; 3])?;
     h.hand = h.hand.with_palm_origin(Vector3::from(p))?;
     Ok(h)
@@ -107,6 +109,10 @@ fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Boun
                 d.set_item("motors", u.motor_names.clone())?;
                 d.set_item("has_geometry", u.has_geometry)?;
                 d.set_item("link_radius", t.radius.clone())?;
+                // fingers whose last link has no length at rest (no frame after the last joint)
+                let q0 = vec![0.0; t.coupling.len()];
+                let short: Vec<String> = t.chains.iter().filter(|c| t.tree.pose(c, &q0).segments().last().is_some_and(|(a, b)| (b - a).norm() < 1e-9)).map(|c| t.tree.links[c.tip].clone()).collect();
+                d.set_item("zero_length_tips", short)?;
                 let finger_joints: Vec<Vec<usize>> = t.chains.iter().map(|c| c.path.iter().filter_map(|&k| t.tree.joints[k].column.map(|j| j + w)).collect()).collect();
                 d.set_item("finger_joints", finger_joints)?;
                 let finger_links: Vec<Vec<String>> = t.chains.iter().map(|c| c.path.iter().filter(|&&k| t.tree.joints[k].column.is_some()).map(|&k| t.tree.links[t.tree.joints[k].child].clone()).collect()).collect();

@@ -44,6 +44,8 @@ fn posegrid<'py>(
         let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
         let rpy = convert::three(od, "rpy", [0.0; 3]).map_err(located(py, Input::Object(0)))?;
         let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
+        crate::execution::check_start(&hand, &closing).map_err(located(py, Input::Closing))?;
+        crate::execution::check_detection(&closing, &crate::objects::Object::new(shape.clone(), [0.0; 3], rpy)).map_err(located(py, Input::Object(0)))?;
         let variation = convert::variation(variation.as_ref()).map_err(located(py, Input::Variation))?;
         let c = matrix(centers, "centers").map_err(located(py, Input::Centers))?;
         if c.cols != 3 && !c.data.is_empty() {
@@ -71,6 +73,7 @@ fn grid_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict
     out.set_item("n_contacts", PyArray1::from_iter(py, cells.iter().map(|c| c.score.n_contacts as i64)))?;
     out.set_item("pgr", col(&|c| c.score.pgr))?;
     out.set_item("best_states", cells.iter().map(|c| c.score.best_states.clone()).collect::<Vec<_>>())?;
+    out.set_item("status", cells.iter().map(|c| c.score.status.clone()).collect::<Vec<_>>())?;
     out.set_item("pos_var_x_mm", col(&|c| c.pos_var[0]))?;
     out.set_item("pos_var_y_mm", col(&|c| c.pos_var[1]))?;
     out.set_item("pos_var_z_mm", col(&|c| c.pos_var[2]))?;
@@ -128,20 +131,23 @@ fn pose_noise<'py>(
         let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
         let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
+        crate::execution::check_start(&hand, &closing).map_err(located(py, Input::Closing))?;
         let mut poses = Vec::with_capacity(objects.len());
         for (k, o) in objects.iter().enumerate() {
             let d = convert::dict(o, "object").map_err(located(py, Input::Object(k)))?;
             let shape = convert::shape(d).map_err(located(py, Input::Object(k)))?;
             let center = convert::three(d, "center", [0.0; 3]).map_err(located(py, Input::Object(k)))?;
             let rpy = convert::three(d, "rpy", [0.0; 3]).map_err(located(py, Input::Object(k)))?;
-            crate::objects::Object::new(shape, center, rpy).validate().map_err(located(py, Input::Object(k)))?;
+            let o = crate::objects::Object::new(shape.clone(), center, rpy);
+            o.validate().map_err(located(py, Input::Object(k)))?;
+            crate::execution::check_detection(&closing, &o).map_err(located(py, Input::Object(k)))?;
             poses.push(NoisyPose { shape, center, rpy });
         }
         let Some(first) = poses.first() else { return Err(input_error(py, FieldError::new("objects", "no pose given").of(Input::Options))) };
         let b = opts.bounds;
         let study = Study {
             hand,
-            shape: first.shape,
+            shape: first.shape.clone(),
             rpy: first.rpy,
             closing,
             settings: opts.settings,
@@ -165,6 +171,7 @@ fn pose_noise<'py>(
         out.set_item("pgr", PyArray1::from_iter(py, cells.iter().map(|c| c.0.pgr)))?;
         out.set_item("best_states", cells.iter().map(|c| c.0.best_states.clone()).collect::<Vec<_>>())?;
         out.set_item("n_contacts", PyArray1::from_iter(py, cells.iter().map(|c| c.0.n_contacts as i64)))?;
+        out.set_item("status", cells.iter().map(|c| c.0.status.clone()).collect::<Vec<_>>())?;
         noise_columns(py, &out, &cells.iter().map(|c| Some(&c.1)).collect::<Vec<_>>())?;
         Ok(out)
     })

@@ -49,7 +49,8 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("gravity", crate::load::DEFAULT_GRAVITY.to_vec())?;
     let c = Closing::default();
     let closing = PyDict::new(py);
-    fields_dict!(closing, c, step, stop_step, max_motor, restart_step, max_rounds, quirk_previous_pose, palm);
+    fields_dict!(closing, c, step, stop_step, max_motor, restart_step, max_rounds, reference_quirks, palm, tolerance, merge_distance);
+    closing.set_item("detection", c.detection.name())?;
     closing.set_item("slow_down", c.slow_down.iter().map(|s| (s.motor, s.above, s.step)).collect::<Vec<_>>())?;
     d.set_item("closing", closing)?;
     let v = Variation::default();

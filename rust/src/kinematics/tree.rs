@@ -90,6 +90,17 @@ impl Tree {
         out
     }
 
+    /// Extend `chain` past its tip link by a fixed joint to the point `p` of the tip link's
+    /// frame (mm): the end of a distal link that has no frame after it. The new link and joint
+    /// are named `NAME:tip`.
+    pub fn add_tip_point(&mut self, chain: &mut Chain, name: &str, p: Vector3<f64>) {
+        self.links.push(format!("{}:tip", name));
+        let origin = Translation3::from(p).to_homogeneous();
+        let joint = TreeJoint { name: format!("{}:tip", name), parent: chain.tip, child: self.links.len() - 1, origin, axis: Vector3::x(), motion: None, column: None };
+        self.joints.push(joint);
+        chain.path.push(self.joints.len() - 1);
+    }
+
     /// `chain` posed at joint values `q` (by column).
     pub fn pose(&self, chain: &Chain, q: &[f64]) -> PosedChain {
         self.pose_by(chain, |c| q[c])

@@ -75,9 +75,9 @@ pub fn vizzy() -> Hand {
     .unwrap()
 }
 
-/// The Vizzy hand's closing procedure (SPEC §8): the defaults and the thumb's slow-down.
+/// The Vizzy hand's closing procedure (SPEC §8): the reference's and the thumb's slow-down.
 pub fn vizzy_closing() -> Closing {
-    Closing { slow_down: vec![SlowDown { motor: 0, above: 1.5, step: 0.0873 }], ..Closing::default() }
+    Closing { slow_down: vec![SlowDown { motor: 0, above: 1.5, step: 0.0873 }], ..Closing::reference() }
 }
 
 /// The Vizzy fingers with joint angles `q` (three per finger, thumb first).

@@ -27,50 +27,8 @@ const MM: f64 = 1000.0;
 /// Deeper nesting is refused before urdf-rs, whose parse recurses (a stack overflow otherwise).
 pub const MAX_NESTING: usize = 256;
 
-/// One motor: its name and its weights over leader joints (a named leader: weight 1).
-#[derive(Clone, Debug, PartialEq)]
-pub struct MotorSpec {
-    pub name: String,
-    pub weights: Vec<(String, f64)>,
-}
-
-/// What a hand file adds to a URDF.
-#[derive(Clone, Debug, Default)]
-pub struct UrdfSpec {
-    pub palm: String,
-    /// tip links (None: every leaf below the palm with a movable joint on its path)
-    pub tips: Option<Vec<String>>,
-    /// motors (None: every leader joint that is not fixed, in file order)
-    pub motors: Option<Vec<MotorSpec>>,
-    /// leader joints held at a value (rad, or mm for a prismatic joint)
-    pub fixed: Vec<(String, f64)>,
-    /// the palm frame in the world (None: the identity)
-    pub base: Option<Matrix4<f64>>,
-    /// joint origins given verbatim (mm, last row 0 0 0 1), replacing the URDF's xyz/rpy: a
-    /// calibration matrix that is not exactly rigid (a URDF origin is)
-    pub origins: Vec<(String, Matrix4<f64>)>,
-    /// coupling tables, overriding mimic: (joint, motor name, segments `q = slope · m + b` on
-    /// `xmin < m < xmax`, none → 0); their mimic joints follow them
-    pub tables: Vec<(String, String, Vec<Segment>)>,
-    /// SPEC §2's virtual wrist as joint 0 (a reference hand written as URDF)
-    pub wrist: bool,
-    /// link radius for contact detection (mm) of every finger, and per tip link
-    pub radius: f64,
-    pub radii: Vec<(String, f64)>,
-}
-
-/// A tree hand and the names a hand file and `pgr hand show` need.
-#[derive(Clone, Debug)]
-pub struct UrdfHand {
-    pub hand: Hand,
-    pub motor_names: Vec<String>,
-    /// per joint (column): the joint it mimics directly, with multiplier and offset (hand units)
-    pub mimic: Vec<Option<(String, f64, f64)>>,
-    /// per joint: "revolute", "continuous" or "prismatic"
-    pub kinds: Vec<&'static str>,
-    /// whether the file has visual or collision geometry (ignored)
-    pub has_geometry: bool,
-}
+mod spec;
+pub use spec::{MotorSpec, UrdfHand, UrdfSpec};
 
 fn named(kind: &'static str, name: &str) -> Item {
     Item::Named(kind, name.to_string())
@@ -359,7 +317,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         return Err(FieldError::new("base", "non-finite entries"));
     }
     let links: Vec<String> = sub.iter().map(|&l| robot.links[l].name.clone()).collect();
-    let tree = Tree { base, links, joints };
+    let mut tree = Tree { base, links, joints };
     // the fingers: the path from the palm to each tip
     let path_to = |tip: usize| -> Vec<usize> {
         let mut path = Vec::new();
@@ -395,7 +353,17 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     if tips.is_empty() {
         return Err(link_err("tips", &spec.palm, "no link below the palm has a movable joint on its path: the hand has no finger"));
     }
-    let chains: Vec<Chain> = tips.iter().map(|&l| Chain { tip: local[&l], path: path_to(l) }).collect();
+    let mut chains: Vec<Chain> = tips.iter().map(|&l| Chain { tip: local[&l], path: path_to(l) }).collect();
+    // a tip point: a fixed joint from the tip link to its finger's end, the chain's last step
+    for (name, p) in &spec.tip_points {
+        let Some(f) = tips.iter().position(|&l| robot.links[l].name == *name) else {
+            return Err(link_err("tip", name, "is not a tip link (a finger's last link) of the hand"));
+        };
+        if !finite(p) || p.iter().any(|v| v.abs() > 1e6) {
+            return Err(link_err("tip", name, format!("{:?} is not a finite point within 1e6 mm", p)));
+        }
+        tree.add_tip_point(&mut chains[f], name, Vector3::from(*p));
+    }
     let mut radius = vec![spec.radius; chains.len()];
     for (tip, r) in &spec.radii {
         let Some(f) = tips.iter().position(|&l| robot.links[l].name == *tip) else {

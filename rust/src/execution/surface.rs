@@ -1,0 +1,190 @@
+//! Surface closing: the hand closes on the object as a simulator's contact detection would.
+//!
+//! * Links are capsules (their axis segment and the finger's link radius) against the exact
+//!   object (no inflation), through [`crate::geometry`].
+//! * Each motor advances from the start posture (brought into the joint limits) in its closing
+//!   direction by conservative advancement: a move never exceeds the distance of any link it
+//!   moves divided by a bound on that link's speed, so no link can pass through the object,
+//!   whatever its size and the step. When a link comes within `tolerance` the move is bisected
+//!   back to the first posture at that distance and the motor stops; a motor also stops at its
+//!   joints' limits (or `max_motor` where none bounds it).
+//! * Contacts are read off the final posture: every link (and palm segment) within `tolerance`
+//!   of the object gives one contact, at the closest point of the object's surface with the
+//!   surface's inward normal; contacts closer than `merge_distance` are one (the first kept).
+//! * A link or palm segment that penetrates the object at the start posture makes the pose an
+//!   overlap (no contacts, named in the status).
+
+use super::links::{finger_pose, start_and_direction, FingerPose, Joints};
+use super::{Closing, Execution, Label, Status};
+use crate::control::Control;
+use crate::hand::{Fingers, Hand};
+use crate::objects::Object;
+use nalgebra::Vector3;
+
+/// The name of link `l` (0-based) of finger `f` (0-based): a tree hand's child link of the
+/// joint at its start, else "finger F link L".
+pub fn link_name(hand: &Hand, f: usize, l: usize) -> String {
+    if let Fingers::Tree(t) = &hand.fingers {
+        let chain = &t.chains[f];
+        if let Some(&k) = chain.path.iter().filter(|&&k| t.tree.joints[k].column.is_some()).nth(l) {
+            return t.tree.links[t.tree.joints[k].child].clone();
+        }
+    }
+    format!("finger {} link {}", f + 1, l + 1)
+}
+
+/// The palm segments: from the palm origin to each finger's base.
+fn palm_segments(hand: &Hand) -> Vec<(Vector3<f64>, Vector3<f64>)> {
+    (0..hand.n_fingers()).map(|f| (hand.palm_origin, hand.base_origin(f))).collect()
+}
+
+/// The smallest capsule distance of the links of `pose` that motor `i` moves, and the largest
+/// safe move of motor i (`cap` at most).
+fn safe_move(object: &Object, joints: &Joints, pose: &FingerPose, i: usize, cap: f64, tol: f64) -> (f64, f64) {
+    let (mut dmin, mut step) = (f64::INFINITY, cap);
+    for l in 0..pose.n_links() {
+        let v = pose.speed(joints, l, i, cap);
+        if v == 0.0 {
+            continue;
+        }
+        let d = object.distance(&pose.start[l], &pose.end[l]) - pose.radius;
+        dmin = dmin.min(d);
+        step = step.min(((d - 0.5 * tol) / v).max(0.0));
+    }
+    (dmin, step)
+}
+
+/// What one closing works on: the hand, its joints, the object, the tolerance.
+struct Closer<'a> {
+    hand: &'a Hand,
+    joints: Joints<'a>,
+    object: &'a Object,
+    tol: f64,
+}
+
+impl Closer<'_> {
+    /// The smallest capsule distance of the links motor `i` moves over `fingers` (the ones it
+    /// drives) at `m`, and its largest safe move (`cap` at most).
+    fn gap(&self, fingers: &[usize], m: &[f64], i: usize, cap: f64) -> (f64, f64) {
+        fingers.iter().fold((f64::INFINITY, cap), |(d, s), &f| {
+            let (fd, fs) = safe_move(self.object, &self.joints, &finger_pose(self.hand, f, m), i, cap, self.tol);
+            (d.min(fd), s.min(fs))
+        })
+    }
+}
+
+/// Close `hand` on `object` by surface detection; None when `control` is cancelled.
+pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> Option<Execution> {
+    let closer = Closer { hand, joints: Joints::of(hand), object, tol: c.tolerance };
+    let joints = &closer.joints;
+    let nm = hand.n_motors;
+    let (mut m, dir) = match start_and_direction(hand, c.start.as_deref(), &c.direction, c.max_motor) {
+        Ok(s) => s,
+        Err(e) => return Some(Execution::failed(hand, c.start.clone().unwrap_or_else(|| vec![0.0; nm]), Status::Start(e.message))),
+    };
+    let tol = c.tolerance;
+    // a link or palm segment inside the object at the start
+    let mut inside = Vec::new();
+    for f in 0..hand.n_fingers() {
+        let p = finger_pose(hand, f, &m);
+        for l in 0..p.n_links() {
+            if penetrates(object, &p.start[l], &p.end[l], p.radius, tol) {
+                inside.push(link_name(hand, f, l));
+            }
+        }
+    }
+    if c.palm && palm_segments(hand).iter().any(|(a, b)| penetrates(object, a, b, 0.0, tol)) {
+        inside.push("the palm".to_string());
+    }
+    if !inside.is_empty() {
+        return Some(Execution::failed(hand, m, Status::Overlap(inside)));
+    }
+    let fingers: Vec<Vec<usize>> = (0..nm).map(|i| hand.fingers_of(i)).collect();
+    let travel: Vec<f64> = (0..nm).map(|i| joints.room(i, &m, dir[i], c.max_motor)).collect();
+    let mut active: Vec<bool> = (0..nm).map(|i| !fingers[i].is_empty() && travel[i] > 0.0).collect();
+    let mut rounds = 0;
+    while rounds < c.max_rounds && active.iter().any(|&a| a) {
+        if control.cancelled() {
+            return None;
+        }
+        rounds += 1;
+        for i in 0..nm {
+            if !active[i] {
+                continue;
+            }
+            let mut cap = travel[i] / 8.0;
+            for s in c.slow_down.iter().filter(|s| s.motor == i && m[i] * dir[i] > s.above * dir[i]) {
+                cap = cap.min(s.step);
+            }
+            let (d, safe) = closer.gap(&fingers[i], &m, i, cap);
+            let room = joints.room(i, &m, dir[i], cap.min(safe));
+            if d <= tol || room <= 1e-12 * (1.0 + m[i].abs()) {
+                active[i] = false;
+                continue;
+            }
+            let before = m[i];
+            m[i] += dir[i] * room;
+            if closer.gap(&fingers[i], &m, i, cap).0 <= tol {
+                // back to the first posture at the tolerance: bisect the move
+                let (mut lo, mut hi) = (0.0, room);
+                while hi - lo > 1e-13 * (1.0 + before.abs()) {
+                    let mid = 0.5 * (lo + hi);
+                    m[i] = before + dir[i] * mid;
+                    if closer.gap(&fingers[i], &m, i, cap).0 <= tol { hi = mid } else { lo = mid }
+                }
+                m[i] = before + dir[i] * hi;
+                active[i] = false;
+            }
+        }
+    }
+    Some(contacts(hand, object, c, m, rounds))
+}
+
+/// Whether the capsule `a → b` of `radius` lies deeper than `tol` in the object.
+fn penetrates(object: &Object, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64, tol: f64) -> bool {
+    if object.near(a, b, 0.0).is_some_and(|n| n.dist - radius < -tol) {
+        return true;
+    }
+    object.distance(a, b) <= radius && (object.contains(a) || object.contains(b))
+}
+
+/// The contacts of the hand at motor angles `m`: one per link (and palm segment) within the
+/// tolerance, merged when closer than `merge_distance`.
+fn contacts(hand: &Hand, object: &Object, c: &Closing, m: Vec<f64>, rounds: usize) -> Execution {
+    let tol = c.tolerance;
+    let mut found: Vec<(Label, Vector3<f64>, Vector3<f64>)> = Vec::new();
+    let mut add = |finger: usize, link: usize, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64| {
+        let Some(n) = object.near(a, b, tol + radius + 1e-9) else { return };
+        if n.dist - radius > tol * (1.0 + 1e-9) + 1e-12 {
+            return;
+        }
+        let d = b - a;
+        let alpha = if d.norm_squared() > 0.0 { ((n.on_segment - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+        if found.iter().any(|(_, p, _)| (p - n.on_object).norm() < c.merge_distance) {
+            return;
+        }
+        found.push((Label { finger: finger as i64 + 1, link: link as i64, alpha }, n.on_object, n.normal));
+    };
+    for f in 0..hand.n_fingers() {
+        let p = finger_pose(hand, f, &m);
+        for l in 0..p.n_links() {
+            add(f, l + 1, &p.start[l], &p.end[l], p.radius);
+        }
+    }
+    if c.palm {
+        for (f, (a, b)) in palm_segments(hand).iter().enumerate() {
+            add(f, 0, a, b, 0.0);
+        }
+    }
+    let status = if found.is_empty() { Status::NoContact } else { Status::Ok };
+    let joints = hand.joint_angles(&m);
+    Execution {
+        labels: found.iter().map(|x| x.0).collect(),
+        points: found.iter().map(|x| x.1).collect(),
+        normals: found.iter().map(|x| x.2).collect(),
+        motors: m,
+        joints,
+        rounds,
+        status,
+    }
+}

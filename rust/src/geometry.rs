@@ -1,0 +1,198 @@
+//! Contact geometry of grasp execution, on the parry collision library (`parry3d-f64`): the
+//! object as a parry shape (box, ball, cylinder, triangle mesh with its bounding-volume
+//! hierarchy), distances from a link's axis segment to it, contacts (closest points and the
+//! surface normal) and point containment.
+//!
+//! Every query runs in the object's own frame (the segment is brought into it, the answer taken
+//! back), so no rotation is converted to parry's quaternions. parry's cylinder stands on its local
+//! y axis and pgr's on z: the map `(x, y, z) ↦ (x, z, -y)` turns one into the other.
+
+use crate::error::FieldError;
+use crate::objects::{Object, Shape};
+use nalgebra::Vector3;
+use parry3d_f64::math::{Pose, Vector as PVec};
+use parry3d_f64::query;
+use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape as PShape, TriMesh, TriMeshFlags};
+
+/// The most triangles a mesh object may have.
+pub const MAX_TRIANGLES: usize = 2_000_000;
+
+/// A triangle mesh object in its own frame (mm): the parry mesh, and whether it is closed and
+/// consistently oriented (then points inside it are told from points outside).
+#[derive(Clone)]
+pub struct Mesh {
+    pub mesh: TriMesh,
+    pub oriented: bool,
+    /// the smallest edge of its axis-aligned bounding box (mm)
+    pub min_extent: f64,
+}
+
+impl std::fmt::Debug for Mesh {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Mesh({} triangles, oriented: {})", self.mesh.num_triangles(), self.oriented)
+    }
+}
+
+impl PartialEq for Mesh {
+    fn eq(&self, other: &Self) -> bool {
+        self.mesh.vertices() == other.mesh.vertices() && self.mesh.indices() == other.mesh.indices()
+    }
+}
+
+impl Mesh {
+    /// A mesh from its vertices (mm) and triangles (vertex indices): at least one triangle, at
+    /// most [`MAX_TRIANGLES`], finite vertices within 1e6 mm, indices in range, no triangle of
+    /// zero area. `oriented` when parry's half-edge topology finds it closed (every edge has a
+    /// twin) and consistently oriented.
+    pub fn new(vertices: Vec<[f64; 3]>, faces: Vec<[u32; 3]>) -> Result<Mesh, FieldError> {
+        if faces.is_empty() {
+            return Err(FieldError::new("faces", "the mesh has no triangles"));
+        }
+        if faces.len() > MAX_TRIANGLES {
+            return Err(FieldError::new("faces", format!("{} triangles, over the limit of {}", faces.len(), MAX_TRIANGLES)));
+        }
+        if let Some(i) = vertices.iter().position(|v| !v.iter().all(|x| x.is_finite() && x.abs() <= 1e6)) {
+            return Err(FieldError::new("vertices", format!("vertex {} is not finite or beyond 1e6 mm: {:?}", i + 1, vertices[i])));
+        }
+        let v: Vec<PVec> = vertices.iter().map(|p| PVec::new(p[0], p[1], p[2])).collect();
+        for (k, f) in faces.iter().enumerate() {
+            if let Some(&i) = f.iter().find(|&&i| i as usize >= v.len()) {
+                return Err(FieldError::new("faces", format!("triangle {} names vertex {}, the mesh has {}", k + 1, i + 1, v.len())));
+            }
+            let (a, b, c) = (v[f[0] as usize], v[f[1] as usize], v[f[2] as usize]);
+            let area2 = (b - a).cross(c - a).length();
+            let scale = (b - a).length().max((c - a).length()).max(1e-300);
+            if !(area2 > 1e-12 * scale * scale) {
+                return Err(FieldError::new("faces", format!("triangle {} has zero area (a degenerate mesh)", k + 1)));
+            }
+        }
+        let (lo, hi) = v.iter().fold((PVec::splat(f64::INFINITY), PVec::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        let ext = hi - lo;
+        let oriented_flags = TriMeshFlags::ORIENTED | TriMeshFlags::HALF_EDGE_TOPOLOGY;
+        // closed: parry's half-edge topology (consistent orientation) finds a twin for every edge
+        let closed = |m: &TriMesh| m.topology().is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
+        let (mesh, oriented) = match TriMesh::with_flags(v.clone(), faces.clone(), oriented_flags) {
+            Ok(m) if closed(&m) => (m, true),
+            _ => (TriMesh::new(v, faces).map_err(|e| FieldError::new("faces", format!("not a triangle mesh: {}", e)))?, false),
+        };
+        Ok(Mesh { mesh, oriented, min_extent: ext.x.min(ext.y).min(ext.z) })
+    }
+}
+
+fn to_p(v: &Vector3<f64>) -> PVec {
+    PVec::new(v.x, v.y, v.z)
+}
+
+fn from_p(v: PVec) -> Vector3<f64> {
+    Vector3::new(v.x, v.y, v.z)
+}
+
+/// What a query found between a segment and the object (world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Near {
+    /// distance from the segment to the object's surface; negative: the segment penetrates it
+    pub dist: f64,
+    /// the closest point of the object's surface
+    pub on_object: Vector3<f64>,
+    /// the closest point of the segment
+    pub on_segment: Vector3<f64>,
+    /// unit normal of the surface at `on_object`, pointing into the object
+    pub normal: Vector3<f64>,
+}
+
+impl Object {
+    /// A world point in the object's frame, in parry's axes for this shape.
+    fn to_shape(&self, p: &Vector3<f64>) -> PVec {
+        let l = self.rot.transpose() * (p - self.center);
+        match self.shape {
+            Shape::Cylinder { .. } => PVec::new(l.x, l.z, -l.y),
+            _ => to_p(&l),
+        }
+    }
+
+    /// A vector of parry's axes for this shape in the world frame.
+    fn shape_to_world(&self, v: PVec, point: bool) -> Vector3<f64> {
+        let l = match self.shape {
+            Shape::Cylinder { .. } => Vector3::new(v.x, -v.z, v.y),
+            _ => from_p(v),
+        };
+        if point {
+            self.rot * l + self.center
+        } else {
+            self.rot * l
+        }
+    }
+
+    /// The parry shape of the object (in its own frame), passed to `f`.
+    fn with_shape<T>(&self, f: impl FnOnce(&dyn PShape) -> T) -> T {
+        match &self.shape {
+            Shape::Cube { dims } => f(&Cuboid::new(PVec::new(dims[0] / 2.0, dims[1] / 2.0, dims[2] / 2.0))),
+            Shape::Sphere { radius } => f(&Ball::new(*radius)),
+            Shape::Cylinder { radius, height } => f(&Cylinder::new(height / 2.0, *radius)),
+            Shape::Mesh(m) => f(&m.mesh),
+        }
+    }
+
+    /// Distance from the segment `a → b` to the object (0 when they touch or overlap).
+    pub fn distance(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        let (la, lb) = (self.to_shape(a), self.to_shape(b));
+        let id = Pose::IDENTITY;
+        self.with_shape(|s| {
+            let d = if (lb - la).length_squared() > 0.0 {
+                query::distance(&id, s, &id, &Segment::new(la, lb))
+            } else {
+                query::distance(&id, s, &Pose::from_translation(la), &Ball::new(0.0))
+            };
+            d.map(|d| d.distance).unwrap_or(f64::NAN)
+        })
+    }
+
+    /// The contact between the segment `a → b` and the object when they are at most
+    /// `prediction` apart (a penetration gives a negative distance; a mesh's, only near its
+    /// surface: see [`Object::contains`]).
+    pub fn near(&self, a: &Vector3<f64>, b: &Vector3<f64>, prediction: f64) -> Option<Near> {
+        let (la, lb) = (self.to_shape(a), self.to_shape(b));
+        let id = Pose::IDENTITY;
+        let c = self.with_shape(|s| {
+            if (lb - la).length_squared() > 0.0 {
+                query::contact(&id, s, &id, &Segment::new(la, lb), prediction)
+            } else {
+                query::contact(&id, s, &Pose::from_translation(la), &Ball::new(0.0), prediction)
+            }
+        });
+        let c = c.ok().flatten()?;
+        let normal = self.shape_to_world(-c.normal1, false);
+        let n = normal.norm();
+        if !(n > 0.0) || !c.dist.is_finite() {
+            return None;
+        }
+        Some(Near { dist: c.dist, on_object: self.shape_to_world(c.point1, true), on_segment: self.shape_to_world(c.point2, true), normal: normal / n })
+    }
+
+    /// Whether the world point `p` lies inside the object (a mesh: only a closed, consistently
+    /// oriented one tells; an open mesh has no inside).
+    pub fn contains(&self, p: &Vector3<f64>) -> bool {
+        if let Shape::Mesh(m) = &self.shape {
+            if !m.oriented {
+                return false;
+            }
+        }
+        let lp = self.to_shape(p);
+        self.with_shape(|s| s.contains_point(&Pose::IDENTITY, lp))
+    }
+
+    /// The smallest dimension of the object (mm): a cube's shortest edge, a diameter, a
+    /// cylinder's diameter or height, a mesh's shortest bounding-box edge.
+    pub fn min_extent(&self) -> f64 {
+        match &self.shape {
+            Shape::Cube { dims } => dims[0].min(dims[1]).min(dims[2]),
+            Shape::Sphere { radius } => 2.0 * radius,
+            Shape::Cylinder { radius, height } => (2.0 * radius).min(*height),
+            Shape::Mesh(m) => m.min_extent,
+        }
+    }
+}
+
+#[cfg(test)]
+#[path = "geometry_tests.rs"]
+mod tests;

@@ -1,0 +1,287 @@
+"""Closing real hands on objects by surface detection, checked by libraries that are not the
+code under test: the hands' URDFs posed by yourdfpy at the grasp's written joint values, the
+objects' surfaces by their signed distances (numpy for the analytic shapes, trimesh for meshes).
+
+Hands: the Allegro hand, the Franka Panda gripper (prismatic, a mimic finger) and Romeo's left
+hand (one motor, mimic chains, distal links given by ``tip``), copies from the
+``example-robot-data`` package (``tests/data/example-robot-data/README.md``), and the project's
+gripper3. For every grasp: every contact on the object's surface, on its link's capsule within
+the tolerance, its normal the surface's inward normal, no two contacts closer than the merge
+distance, and no link deeper in the object than the tolerance.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+import yourdfpy
+from scipy.spatial.transform import Rotation
+
+from pgr_cli import _core
+from pgr_cli.config import load_grasp_config
+from pgr_cli.posegrid import grasp_table
+
+REPO = Path(__file__).resolve().parents[1]
+ERD = REPO / "tests" / "data" / "example-robot-data"
+TOL = _core.defaults()["closing"]["tolerance"]
+MERGE = _core.defaults()["closing"]["merge_distance"]
+
+HANDS = {
+    "allegro": (ERD / "allegro_right_hand.urdf", """palm: palm_link
+link_radius: 12
+fixed: {joint_0.0: 0, joint_4.0: 0, joint_8.0: 0, joint_12.0: 1.3}
+synergies:
+  index: {joint_1.0: 1, joint_2.0: 1, joint_3.0: 1}
+  middle: {joint_5.0: 1, joint_6.0: 1, joint_7.0: 1}
+  ring: {joint_9.0: 1, joint_10.0: 1, joint_11.0: 1}
+  thumb: {joint_13.0: 1, joint_14.0: 1, joint_15.0: 1}
+""", [
+        "{id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}",
+        "{id: cylinder, center: [58, 0, 70], object: {type: cylinder, radius: 30, height: 140, rpy_deg: [90, 0, 0]}}",
+        "{id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}",
+        "{id: mesh-sphere, center: [62, 0, 60], object: {type: mesh, file: sphere.ply}}",
+    ]),
+    "panda": (ERD / "panda.urdf", """palm: panda_hand
+tip: {panda_leftfinger: [0, 0, 53], panda_rightfinger: [0, 0, 53]}
+link_radius: 9
+closing: {start: [40], palm: false}
+""", [
+        "{id: cube, center: [0, 0, 100], object: {type: cube, dims: [30, 30, 30]}}",
+        "{id: sphere, center: [0, 3, 100], object: {type: sphere, radius: 15}}",
+        "{id: cylinder, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: cylinder, radius: 12, height: 60}}",
+        "{id: mesh-box, center: [0, 0, 100], rpy_deg: [0, 0, 30], object: {type: mesh, file: box.stl}}",
+    ]),
+    "romeo": (ERD / "romeo.urdf", """palm: l_wrist
+tip: {LFinger13Link: [18.18, 0, 0], LFinger23Link: [18.18, 0, 0], LFinger33Link: [18.18, 0, 0], LThumb3Link: [18.18, 0, 0]}
+link_radius: 3
+closing: {start: [1]}
+""", [
+        "{id: sphere, center: [130, 0, -25], object: {type: sphere, radius: 15}}",
+        "{id: cylinder, center: [130, 0, -22], object: {type: cylinder, radius: 12, height: 90, rpy_deg: [90, 0, 0]}}",
+        "{id: cube, center: [128, 0, -25], object: {type: cube, dims: [24, 24, 24]}}",
+        "{id: mesh-cylinder, center: [130, 0, -22], rpy_deg: [90, 0, 0], object: {type: mesh, file: cylinder.obj}}",
+    ]),
+    "gripper3": (REPO / "grasps" / "hands" / "gripper3.urdf", "palm: palm\nlink_radius: 3\n", [
+        "{id: cube, center: [0, 0, 30], object: {type: cube, dims: [50, 50, 50]}}",
+        "{id: sphere, center: [2, 1, 40], object: {type: sphere, radius: 24}}",
+        "{id: cylinder, center: [0, 0, 45], object: {type: cylinder, radius: 22, height: 80}}",
+        "{id: mesh-box, center: [0, 0, 30], rpy_deg: [0, 0, 15], object: {type: mesh, file: box50.stl}}",
+    ]),
+}
+
+
+def _meshes(tmp: Path) -> None:
+    """The mesh objects of the configs, made by trimesh in three formats."""
+    trimesh.creation.icosphere(subdivisions=4, radius=35.0).export(tmp / "sphere.ply")
+    trimesh.creation.box(extents=(30.0, 30.0, 30.0)).export(tmp / "box.stl")
+    trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp / "box50.stl")
+    trimesh.creation.cylinder(radius=12.0, height=90.0, sections=64).export(tmp / "cylinder.obj")
+
+
+def _sdf(obj: dict, p: np.ndarray, mesh: trimesh.Trimesh | None) -> np.ndarray:
+    """Signed distance (mm, negative inside) of world points ``p`` (n x 3) to the object."""
+    rot = Rotation.from_euler("XYZ", obj.get("rpy_deg", [0.0, 0.0, 0.0]), degrees=True).as_matrix()
+    local = (np.atleast_2d(p) - obj["center"]) @ rot  # R^T (p - c)
+    kind = obj["type"]
+    if kind == "mesh":
+        return -trimesh.proximity.signed_distance(mesh, local)
+    if kind == "sphere":
+        return np.linalg.norm(local, axis=1) - obj["radius"]
+    if kind == "cube":
+        q = np.abs(local) - np.asarray(obj["dims"]) / 2.0
+    else:
+        q = np.c_[np.hypot(local[:, 0], local[:, 1]) - obj["radius"], np.abs(local[:, 2]) - obj["height"] / 2.0]
+    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+def _segments(urdf: yourdfpy.URDF, palm: str, tips: list[str], tip_points: dict, joints: dict) -> list[list[tuple]]:
+    """Per finger, its links' axis segments (mm, palm frame) at the joint values, by yourdfpy:
+    from each movable joint's child frame to the next movable joint's origin, the last to the
+    tip link's origin (or its tip point)."""
+    urdf.update_cfg({j: joints[j] for j in urdf.actuated_joint_names if j in joints})
+    frame = lambda link: urdf.get_transform(link, palm)  # noqa: E731
+    by_child = {j.child: j for j in urdf.robot.joints}
+    out = []
+    for tip in tips:
+        chain, link = [], tip
+        while link != palm:
+            chain.append(by_child[link])
+            link = by_child[link].parent
+        movable = [j for j in reversed(chain) if j.type != "fixed"]
+        ends = [frame(j.parent) @ j.origin for j in movable[1:]]
+        last = frame(tip) @ np.r_[np.asarray(tip_points.get(tip, (0.0, 0.0, 0.0))) / 1000.0, 1.0]
+        ends = [e[:3, 3] for e in ends] + [last[:3]]
+        out.append([(frame(j.child)[:3, 3] * 1000.0, e * 1000.0) for j, e in zip(movable, ends)])
+    return out
+
+
+def _closest_on_segment(a: np.ndarray, b: np.ndarray, p: np.ndarray) -> np.ndarray:
+    d = b - a
+    t = 0.0 if d @ d == 0 else float(np.clip((p - a) @ d / (d @ d), 0.0, 1.0))
+    return a + t * d
+
+
+def _case(tmp: Path, name: str) -> tuple[dict, list[dict], list[dict]]:
+    urdf, extra, poses = HANDS[name]
+    _meshes(tmp)
+    (tmp / f"{name}.yaml").write_text(f"name: {name}\nurdf: {urdf}\n{extra}")
+    cfg = tmp / f"{name}_grasps.yaml"
+    cfg.write_text(f"hand: {name}.yaml\nposes:\n" + "".join(f"  - {p}\n" for p in poses))
+    config, hand = load_grasp_config(cfg)
+    rows = grasp_table(config, hand).to_pylist()
+    objects = []
+    for p in config.poses:
+        o = p.object.model_dump()
+        o["center"], o["rpy_deg"] = np.asarray(p.center), np.asarray(p.rpy(p.object))
+        objects.append((o, p.object._mesh))
+    return hand, rows, [o for o in objects]
+
+
+@pytest.mark.parametrize("name", sorted(HANDS))
+def test_closed_hands_touch_the_surface_once_per_region_and_never_sink_in(tmp_path: Path, name: str) -> None:
+    hand, rows, objects = _case(tmp_path, name)
+    assert [r["grasp_id"] for r in rows] == [p.split(",")[0].removeprefix("{id: ") for p in HANDS[name][2]], "every pose grasped"
+    urdf = yourdfpy.URDF.load(str(HANDS[name][0]), load_meshes=False, build_collision_scene_graph=False)
+    tips, radius = hand._info["tips"], hand._info["link_radius"]
+    names = hand._info["joints"]
+    for row, (obj, mesh_data) in zip(rows, objects):
+        mesh = trimesh.Trimesh(mesh_data.vertices, mesh_data.faces) if mesh_data is not None else None
+        where = f"{name} {row['grasp_id']}"
+        points, normals = np.asarray(row["points"]), np.asarray(row["normals"])
+        assert len(points) >= 1, where
+        # on the surface, one per region
+        np.testing.assert_allclose(_sdf(obj, points, mesh), 0.0, atol=1e-6, err_msg=where)
+        gaps = np.linalg.norm(points[:, None] - points[None], axis=2) + np.eye(len(points)) * 1e9
+        assert gaps.min() >= MERGE, where
+        # the normal points into the object: stepping out along -n grows the distance one for one
+        for p, n in zip(points, normals):
+            eps, h = 1e-3, 1e-6
+            q = p - eps * n
+            grad = np.array([(_sdf(obj, q + h * e, mesh) - _sdf(obj, q - h * e, mesh))[0] / (2 * h) for e in np.eye(3)])
+            assert abs(_sdf(obj, q, mesh)[0] - eps) < 1e-6 and np.linalg.norm(grad + n) < 1e-3, (where, p, n, grad)
+        # the posture as written, posed by yourdfpy: contacts on their link's capsule, no link sunk in
+        si = {n: v / 1000.0 if k == "prismatic" else v for n, k, v in zip(names, hand._info["joint_kinds"], row["joints"])}
+        segs = _segments(urdf, hand.palm, tips, hand.tip or {}, si)
+        for p, f, k in zip(points, row["finger"], row["link"]):
+            if k == 0:
+                continue
+            a, b = segs[f - 1][k - 1]
+            gap = np.linalg.norm(p - _closest_on_segment(a, b, p))
+            assert radius[f - 1] - 1e-6 <= gap <= radius[f - 1] + TOL + 1e-6, (where, f, k, gap)
+        for f, finger in enumerate(segs):
+            for a, b in finger:
+                along = a + np.linspace(0.0, 1.0, 200)[:, None] * (b - a)
+                assert _sdf(obj, along, mesh).min() >= radius[f] - TOL - 1e-6, (where, f)
+
+
+def test_the_posture_columns_re_pose_the_grasp(tmp_path: Path) -> None:
+    """``motors`` and ``joints`` of a written grasp give back its contacts' labels' points."""
+    hand, rows, _ = _case(tmp_path, "gripper3")
+    for row in rows:
+        labels = np.c_[row["finger"], row["link"], row["alpha"]].astype(float)
+        again = _core.contact_grasps(hand.core(), np.asarray(row["motors"]), [{"contacts": labels, "center": np.asarray(row["center"])}])[0]
+        np.testing.assert_allclose(_core.hand_info(hand.core(), np.asarray(row["motors"]))["joint_angles"], row["joints"], atol=0)
+        # the labels lie on the link axes, r + tol from the surface points
+        gaps = np.linalg.norm(np.asarray(again["points"]) - np.asarray(row["points"]), axis=1)
+        np.testing.assert_allclose(gaps[np.asarray(row["link"]) > 0], 3.0 + TOL, atol=1e-6)
+
+
+def test_a_mesh_of_a_shape_grasps_as_the_shape(tmp_path: Path) -> None:
+    """The Vizzy hand by surface detection on the 60 mm cube and on its 12-triangle mesh, over
+    the cube60 grid: the same labels, points within 1e-9 mm."""
+    vizzy = (REPO / "grasps" / "hands" / "vizzy.yaml").read_text()
+    (tmp_path / "hand.yaml").write_text(vizzy.replace("detection: reference", "detection: surface").replace("reference_quirks: true", "reference_quirks: false"))
+    trimesh.creation.box(extents=(60.0, 60.0, 60.0)).export(tmp_path / "cube.stl")
+    poses = [f"  - {{id: '{x},{y}', center: [{x}, {y}, 30.5]}}\n" for x in range(65, 84, 3) for y in range(-25, 4, 4)]
+    rows = {}
+    for kind, obj in (("cube", "{type: cube, dims: [60, 60, 60]}"), ("mesh", "{type: mesh, file: cube.stl}")):
+        cfg = tmp_path / f"{kind}.yaml"
+        cfg.write_text(f"hand: hand.yaml\nobject: {obj}\nposes:\n" + "".join(poses))
+        rows[kind] = grasp_table(*load_grasp_config(cfg)).to_pylist()
+    assert len(rows["cube"]) == len(rows["mesh"]) == 56
+    for a, b in zip(rows["cube"], rows["mesh"]):
+        assert (a["grasp_id"], a["finger"], a["link"]) == (b["grasp_id"], b["finger"], b["link"])
+        np.testing.assert_allclose(a["points"], b["points"], atol=1e-9, rtol=0, err_msg=a["grasp_id"])
+        np.testing.assert_allclose(a["normals"], b["normals"], atol=1e-9, rtol=0, err_msg=a["grasp_id"])
+
+
+def _mesh_config(tmp: Path, mesh_line: str, hand: str = "") -> Path:
+    (tmp / "g3.yaml").write_text(f"name: g3\nurdf: {REPO / 'grasps' / 'hands' / 'gripper3.urdf'}\npalm: palm\n{hand}")
+    cfg = tmp / "grasps.yaml"
+    cfg.write_text(f"hand: g3.yaml\nobject: {mesh_line}\nposes:\n  - {{id: a, center: [0, 0, 30]}}\n")
+    return cfg
+
+
+@pytest.mark.parametrize(("content", "why"), [
+    (b"", "the file holds no triangles"),
+    (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n", None),
+    (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex nan 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n", "vertex 2 is not finite"),
+    (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 2 0 0\nendloop\nendfacet\nendsolid x\n", "every triangle is degenerate"),
+    (b"\x00\x01garbage that is no mesh", "the file holds no triangles"),
+])
+def test_bad_meshes_are_refused_in_one_line(tmp_path: Path, pgr, content: bytes, why: str | None) -> None:
+    """Each problem of a mesh file: exit 2, one line naming the config key and the mesh file,
+    nothing written. (One open triangle is a mesh, without an inside: it is accepted.)"""
+    (tmp_path / "m.stl").write_bytes(content)
+    cfg = _mesh_config(tmp_path, "{type: mesh, file: m.stl}")
+    out = tmp_path / "out.parquet"
+    code, _, err = pgr("grasp", cfg, "-o", out)
+    if why is None:
+        assert "not watertight" in err
+        return
+    assert code == 2 and not out.exists(), err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert err.startswith(f"pgr: error: {cfg}: line 2: key 'object.file': mesh file {tmp_path / 'm.stl'}: ") and why in err, err
+
+
+def test_meshes_over_the_caps_and_missing_files_are_refused(tmp_path: Path, pgr, monkeypatch) -> None:
+    out = tmp_path / "out.parquet"
+    with open(tmp_path / "huge.stl", "wb") as f:  # a sparse file over the byte cap: never read
+        f.truncate(300 * 2**20)
+    code, _, err = pgr("grasp", _mesh_config(tmp_path, "{type: mesh, file: huge.stl}"), "-o", out)
+    assert code == 2 and "over the mesh size cap" in err and not out.exists(), err
+    code, _, err = pgr("grasp", _mesh_config(tmp_path, "{type: mesh, file: nowhere.stl}"), "-o", out)
+    assert code == 2 and "nowhere.stl" in err and err.count("\n") == 1, err
+    trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box.stl")
+    import pgr_cli.mesh
+    monkeypatch.setattr(pgr_cli.mesh, "MAX_MESH_TRIANGLES", 11)
+    code, _, err = pgr("grasp", _mesh_config(tmp_path, "{type: mesh, file: box.stl}"), "-o", out)
+    assert code == 2 and "12 triangles, over the cap of 11" in err, err
+    monkeypatch.undo()
+    # reference detection takes no mesh; a tip naming no tip link is refused at its key
+    code, _, err = pgr("grasp", _mesh_config(tmp_path, "{type: mesh, file: box.stl}", "closing: {detection: reference}\n"), "-o", out)
+    assert code == 2 and "needs surface detection" in err and err.count("\n") == 1, err
+    code, _, err = pgr("grasp", _mesh_config(tmp_path, "{type: mesh, file: box.stl}", "tip: {nolink: [0, 0, 10]}\n"), "-o", out)
+    assert code == 2 and "g3.yaml: line 4: key 'tip.nolink'" in err and "is not a tip link" in err, err
+    assert not out.exists()
+    code, _, err = pgr("grasp", _mesh_config(tmp_path, "{type: mesh, file: box.stl}"), "-o", out)
+    assert code == 0 and out.exists(), err
+
+
+def test_a_mesh_posegrid_with_noise_scores_as_the_shape(tmp_path: Path, pgr) -> None:
+    """``pgr posegrid`` with pose noise on gripper3: a 50 mm cube and its 12-triangle mesh give
+    the same grid (PGR, variations, noise statistics) to 1e-9; every cell's status is ok."""
+    import pyarrow.parquet as pq
+
+    trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box50.stl")
+    body = ("grid: {x: {start: -3, stop: 3, step: 3}, y: {start: 0, stop: 0, step: 1}, z: 30}\n"
+            "variation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 2, psi: 3}\n"
+            "noise: {samples: 4, seed: 3}\nheuristic: h4\n")
+    grids = {}
+    for kind, obj in (("cube", "{type: cube, dims: [50, 50, 50]}"), ("mesh", "{type: mesh, file: box50.stl}")):
+        cfg = tmp_path / f"{kind}.yaml"
+        cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {obj}\n{body}")
+        out = tmp_path / f"{kind}.parquet"
+        code, _, err = pgr("posegrid", cfg, "-o", out)
+        assert code == 0, err
+        grids[kind] = pq.read_table(out)
+    a, b = grids["cube"], grids["mesh"]
+    assert a.num_rows == 3 and a["status"].to_pylist() == b["status"].to_pylist() == ["ok"] * 3
+    assert min(a["pgr"].to_pylist()) > 0
+    for col in a.column_names:
+        if col in ("seconds", "status", "best_states"):
+            continue
+        np.testing.assert_allclose(np.asarray(a[col].to_pylist(), dtype=float), np.asarray(b[col].to_pylist(), dtype=float), rtol=1e-9, atol=1e-9, err_msg=col)
