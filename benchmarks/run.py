@@ -324,6 +324,9 @@ def summarise(rows: list[dict], extra: dict) -> str:
     from urdf import COLUMNS as URDF_COLUMNS, TITLE as URDF_TITLE
 
     sections.append((URDF_TITLE + " (wall-clock medians, runs interleaved)", table(URDF_COLUMNS, extra["urdf"])))
+    from closing import COLUMNS as CLOSING_COLUMNS, TITLE as CLOSING_TITLE
+
+    sections.append((CLOSING_TITLE + " (one thread, wall-clock medians, runs interleaved)", table(CLOSING_COLUMNS, extra["closing"])))
     sections.append(("Shipped examples (grasps/example.parquet): BF PGR, syngrasp index",
                      table(["grasp", "nc", "default frame", "--compat syngrasp"], extra["examples"])))
 
@@ -555,6 +558,11 @@ def main() -> None:
     from urdf import urdf_rows
 
     extra["urdf"] = urdf_rows(3 if quick else 11)
+
+    # grasp execution: surface detection on analytic shapes and meshes (benchmarks/closing.py)
+    from closing import closing_rows
+
+    extra["closing"] = closing_rows(1 if quick else 5)
 
     # the shipped examples: BF in both frames, and the whole pgr_cli.evaluate of the file
     examples = pq.read_table(EXAMPLES)

@@ -11,7 +11,7 @@ use crate::error::FieldError;
 use crate::objects::{Object, Shape};
 use nalgebra::Vector3;
 use parry3d_f64::math::{Pose, Vector as PVec};
-use parry3d_f64::query;
+use parry3d_f64::query::{self, ClosestPoints};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape as PShape, TriMesh, TriMeshFlags};
 
 /// The most triangles a mesh object may have.
@@ -25,6 +25,11 @@ pub struct Mesh {
     pub oriented: bool,
     /// the smallest edge of its axis-aligned bounding box (mm)
     pub min_extent: f64,
+    /// its axis-aligned bounding box: centre and half edges (mm)
+    pub aabb: (PVec, PVec),
+    /// the length of the pieces a segment is cut into for its queries (mm): twice a
+    /// triangle's typical edge
+    pub piece: f64,
 }
 
 impl std::fmt::Debug for Mesh {
@@ -68,6 +73,8 @@ impl Mesh {
         }
         let (lo, hi) = v.iter().fold((PVec::splat(f64::INFINITY), PVec::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
         let ext = hi - lo;
+        let area: f64 = faces.iter().map(|f| (v[f[1] as usize] - v[f[0] as usize]).cross(v[f[2] as usize] - v[f[0] as usize]).length() / 2.0).sum();
+        let piece = 2.0 * (2.0 * area / faces.len() as f64).sqrt();
         let oriented_flags = TriMeshFlags::ORIENTED | TriMeshFlags::HALF_EDGE_TOPOLOGY;
         // closed: parry's half-edge topology (consistent orientation) finds a twin for every edge
         let closed = |m: &TriMesh| m.topology().is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
@@ -75,7 +82,54 @@ impl Mesh {
             Ok(m) if closed(&m) => (m, true),
             _ => (TriMesh::new(v, faces).map_err(|e| FieldError::new("faces", format!("not a triangle mesh: {}", e)))?, false),
         };
-        Ok(Mesh { mesh, oriented, min_extent: ext.x.min(ext.y).min(ext.z) })
+        Ok(Mesh { mesh, oriented, min_extent: ext.x.min(ext.y).min(ext.z), aabb: ((lo + hi) / 2.0, ext / 2.0), piece })
+    }
+}
+
+impl Mesh {
+    /// The closest points (on the mesh, on the segment `a → b`, the mesh's frame) when they are
+    /// at most `max` apart: None beyond, Some(None) when the segment touches the surface. The
+    /// segment is cut into pieces of about [`Mesh::piece`]: parry's search bounds a part by the
+    /// distance of its box to the *segment's box*, which for a long slanted segment holds many
+    /// triangles; the pieces' boxes hold few, and each later piece is searched only within the
+    /// best distance so far.
+    pub fn closest(&self, a: PVec, b: PVec, max: f64) -> Option<Option<(PVec, PVec)>> {
+        let id = Pose::IDENTITY;
+        let n = (((b - a).length() / self.piece).ceil() as usize).clamp(1, 64);
+        let box_ = Cuboid::new(self.aabb.1);
+        let part = |k: usize| (a + (b - a) * (k as f64 / n as f64), a + (b - a) * ((k + 1) as f64 / n as f64));
+        // the pieces nearest the mesh's box first
+        let mut order: Vec<(f64, usize)> = (0..n)
+            .map(|k| {
+                let (p, q) = part(k);
+                (query::distance(&Pose::from_translation(-self.aabb.0), &box_, &id, &Segment::new(p, q)).map_or(0.0, |d| d.distance), k)
+            })
+            .collect();
+        order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        let mut best: Option<(f64, PVec, PVec)> = None;
+        for (lb, k) in order {
+            let limit = best.map_or(max, |b| b.0);
+            if lb > limit {
+                break;
+            }
+            let (p, q) = part(k);
+            let r = if (q - p).length_squared() > 0.0 {
+                query::closest_points(&id, &self.mesh, &id, &Segment::new(p, q), limit)
+            } else {
+                query::closest_points(&id, &self.mesh, &Pose::from_translation(p), &Ball::new(0.0), limit)
+            };
+            match r.ok()? {
+                ClosestPoints::Intersecting => return Some(None),
+                ClosestPoints::WithinMargin(x, y) => {
+                    let d = (y - x).length();
+                    if best.is_none_or(|b| d < b.0) {
+                        best = Some((d, x, y));
+                    }
+                }
+                ClosestPoints::Disjoint => {}
+            }
+        }
+        best.map(|(_, x, y)| Some((x, y)))
     }
 }
 
@@ -135,6 +189,10 @@ impl Object {
 
     /// Distance from the segment `a → b` to the object (0 when they touch or overlap).
     pub fn distance(&self, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        if let Shape::Mesh(m) = &self.shape {
+            let (la, lb) = (self.to_shape(a), self.to_shape(b));
+            return m.closest(la, lb, f64::MAX).map_or(f64::MAX, |c| c.map_or(0.0, |(p, q)| (q - p).length()));
+        }
         let (la, lb) = (self.to_shape(a), self.to_shape(b));
         let id = Pose::IDENTITY;
         self.with_shape(|s| {
@@ -147,19 +205,57 @@ impl Object {
         })
     }
 
+    /// A lower bound of [`Object::distance`], exact below `exact` (mm): a mesh's distance is
+    /// its bounding box's while that is at least `exact` (the box holds the mesh, so it is no
+    /// farther), which spares the search of its triangles while a link is far.
+    pub fn clearance(&self, a: &Vector3<f64>, b: &Vector3<f64>, exact: f64) -> f64 {
+        if let Shape::Mesh(m) = &self.shape {
+            let (la, lb) = (self.to_shape(a) - m.aabb.0, self.to_shape(b) - m.aabb.0);
+            let id = Pose::IDENTITY;
+            let bx = Cuboid::new(m.aabb.1);
+            let d = if (lb - la).length_squared() > 0.0 {
+                query::distance(&id, &bx, &id, &Segment::new(la, lb))
+            } else {
+                query::distance(&id, &bx, &Pose::from_translation(la), &Ball::new(0.0))
+            };
+            if let Ok(d) = d {
+                if d.distance >= exact {
+                    return d.distance;
+                }
+            }
+        }
+        self.distance(a, b)
+    }
+
     /// The contact between the segment `a → b` and the object when they are at most
     /// `prediction` apart (a penetration gives a negative distance; a mesh's, only near its
     /// surface: see [`Object::contains`]).
     pub fn near(&self, a: &Vector3<f64>, b: &Vector3<f64>, prediction: f64) -> Option<Near> {
         let (la, lb) = (self.to_shape(a), self.to_shape(b));
         let id = Pose::IDENTITY;
-        let c = self.with_shape(|s| {
-            if (lb - la).length_squared() > 0.0 {
-                query::contact(&id, s, &id, &Segment::new(la, lb), prediction)
-            } else {
-                query::contact(&id, s, &Pose::from_translation(la), &Ball::new(0.0), prediction)
+        let (seg_pose, point) = (Pose::from_translation(la), Ball::new(0.0));
+        let segment = Segment::new(la, lb);
+        let apart = (lb - la).length_squared() > 0.0;
+        // apart: the closest points (the BVH's best-first search), the normal from the segment's
+        // point to the object's; touching or overlapping: parry's contact
+        let closest = match &self.shape {
+            Shape::Mesh(m) => match m.closest(la, lb, prediction) {
+                None => ClosestPoints::Disjoint,
+                Some(None) => ClosestPoints::Intersecting,
+                Some(Some((p, q))) => ClosestPoints::WithinMargin(p, q),
+            },
+            _ => self.with_shape(|s| if apart { query::closest_points(&id, s, &id, &segment, prediction) } else { query::closest_points(&id, s, &seg_pose, &point, prediction) }).ok()?,
+        };
+        match closest {
+            ClosestPoints::Disjoint => return None,
+            ClosestPoints::WithinMargin(p1, p2) if (p2 - p1).length() > 0.0 => {
+                let dist = (p2 - p1).length();
+                let normal = self.shape_to_world((p1 - p2) / dist, false);
+                return Some(Near { dist, on_object: self.shape_to_world(p1, true), on_segment: self.shape_to_world(p2, true), normal: normal.normalize() });
             }
-        });
+            _ => {}
+        }
+        let c = self.with_shape(|s| if apart { query::contact(&id, s, &id, &segment, prediction) } else { query::contact(&id, s, &seg_pose, &point, prediction) });
         let c = c.ok().flatten()?;
         let normal = self.shape_to_world(-c.normal1, false);
         let n = normal.norm();

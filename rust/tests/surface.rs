@@ -172,3 +172,25 @@ fn a_cylinder_cap_gives_the_cap_normal() {
     assert!((e.normals[0] - Vector3::new(0.0, 0.0, -1.0)).norm() < 1e-9, "{:?}", e.normals);
     assert!((e.points[0].z - 20.0).abs() < 1e-9);
 }
+
+#[test]
+fn a_prismatic_finger_travels_its_range_in_mm() {
+    // a jaw sliding along -y from 40 mm (open) towards a cube 30 mm away: its travel is its
+    // joint range (mm), not max_motor's 3.14
+    let h = hand(
+        r#"<robot name="p">
+  <link name="palm"/><link name="jaw"/><link name="tip"/>
+  <joint name="slide" type="prismatic"><parent link="palm"/><child link="jaw"/>
+    <origin xyz="0 0 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>
+  <joint name="jt" type="fixed"><parent link="jaw"/><child link="tip"/><origin xyz="0 0 0.05"/></joint>
+</robot>"#,
+        &UrdfSpec { palm: "palm".into(), ..Default::default() },
+    )
+    .unwrap()
+    .hand;
+    let cube = Object::new(Shape::Cube { dims: [10.0; 3] }, [0.0, 0.0, 75.0], [0.0; 3]);
+    let e = close(&h, &cube, &Closing { start: Some(vec![40.0]), ..no_palm() });
+    assert_eq!(e.status, Status::Ok);
+    assert!((e.motors[0] - 5.001).abs() < 1e-9, "{:?}", e.motors);
+    assert!((e.normals[0] - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-9, "{:?}", e.normals); // into the cube
+}

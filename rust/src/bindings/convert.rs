@@ -196,6 +196,16 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 /// `{"type": "cylinder", "radius": r, "height": h}`, `{"type": "mesh", "vertices": n x 3 (mm),
 /// "faces": m x 3 (vertex indices)}`
 pub fn shape(d: &Bound<'_, PyDict>) -> Conv<Shape> {
+    shape_with(d, &mut Meshes::default())
+}
+
+/// The meshes built so far in one call, by the Python objects of their vertices and faces: the
+/// poses of one mesh object share its arrays, so its BVH is built once.
+#[derive(Default)]
+pub struct Meshes(Vec<(usize, usize, std::sync::Arc<crate::geometry::Mesh>)>);
+
+/// [`shape`], a mesh taken from `meshes` when its arrays were seen before.
+pub fn shape_with(d: &Bound<'_, PyDict>, meshes: &mut Meshes) -> Conv<Shape> {
     let kind: String = need(d, "type")?.extract().map_err(|_| FieldError::new("type", "not a string"))?;
     let size = |k: &str| -> Conv<f64> { need(d, k)?.extract().map_err(|_| FieldError::new(k, "not a number")) };
     let shape = match kind.as_str() {
@@ -207,6 +217,10 @@ pub fn shape(d: &Bound<'_, PyDict>) -> Conv<Shape> {
         "sphere" => Shape::Sphere { radius: size("radius")? },
         "cylinder" => Shape::Cylinder { radius: size("radius")?, height: size("height")? },
         "mesh" => {
+            let key = (need(d, "vertices")?.as_ptr() as usize, need(d, "faces")?.as_ptr() as usize);
+            if let Some((_, _, m)) = meshes.0.iter().find(|(v, f, _)| (*v, *f) == key) {
+                return Ok(Shape::Mesh(m.clone()));
+            }
             let v = matrix_cols(&need(d, "vertices")?, "vertices", 3, "n x 3, mm")?;
             let f = matrix_cols(&need(d, "faces")?, "faces", 3, "m x 3 vertex indices")?;
             let faces = (0..f.rows)
@@ -220,7 +234,9 @@ pub fn shape(d: &Bound<'_, PyDict>) -> Conv<Shape> {
                 })
                 .collect::<Conv<Vec<_>>>()?;
             let vertices = (0..v.rows).map(|r| [v.at(r, 0), v.at(r, 1), v.at(r, 2)]).collect();
-            Shape::Mesh(std::sync::Arc::new(crate::geometry::Mesh::new(vertices, faces)?))
+            let mesh = std::sync::Arc::new(crate::geometry::Mesh::new(vertices, faces)?);
+            meshes.0.push((key.0, key.1, mesh.clone()));
+            Shape::Mesh(mesh)
         }
         k => return Err(FieldError::new("type", format!("unknown object type '{}' ({})", k, Shape::KINDS.join(", ")))),
     };
@@ -236,9 +252,9 @@ pub fn three(d: &Bound<'_, PyDict>, k: &str, default: [f64; 3]) -> Conv<[f64; 3]
 }
 
 /// A shape dict plus `"center"` and `"rpy"` (rad) or `"matrix"` (4x4 pose).
-pub fn object(d: &Bound<'_, PyAny>) -> Conv<Object> {
+pub fn object(d: &Bound<'_, PyAny>, meshes: &mut Meshes) -> Conv<Object> {
     let d = dict(d, "object")?;
-    let shape = shape(d)?;
+    let shape = shape_with(d, meshes)?;
     let o = match item(d, "matrix") {
         Some(m) => Object::from_matrix(shape, &matrix4(&m, "matrix")?),
         None => Object::new(shape, three(d, "center", [0.0; 3])?, three(d, "rpy", [0.0; 3])?),

@@ -149,10 +149,11 @@ fn execute_grasps<'py>(
         let c = convert::closing(closing.as_ref(), h.n_motors).map_err(located(py, Input::Closing))?;
         execution::check_start(&h, &c).map_err(located(py, Input::Closing))?;
         let threads = crate::control::thread_count(threads).map_err(located(py, Input::Options))?;
+        let mut meshes = convert::Meshes::default();
         let objs = objects
             .iter()
             .enumerate()
-            .map(|(i, o)| convert::object(o).and_then(|o| execution::check_detection(&c, &o).map(|_| o)).map_err(located(py, Input::Object(i))))
+            .map(|(i, o)| convert::object(o, &mut meshes).and_then(|o| execution::check_detection(&c, &o).map(|_| o)).map_err(located(py, Input::Object(i))))
             .collect::<PyResult<Vec<_>>>()?;
         let control = Control::default();
         control.add_total(objs.len() as u64);

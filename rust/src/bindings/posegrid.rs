@@ -133,9 +133,10 @@ fn pose_noise<'py>(
         let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
         crate::execution::check_start(&hand, &closing).map_err(located(py, Input::Closing))?;
         let mut poses = Vec::with_capacity(objects.len());
+        let mut meshes = convert::Meshes::default();
         for (k, o) in objects.iter().enumerate() {
             let d = convert::dict(o, "object").map_err(located(py, Input::Object(k)))?;
-            let shape = convert::shape(d).map_err(located(py, Input::Object(k)))?;
+            let shape = convert::shape_with(d, &mut meshes).map_err(located(py, Input::Object(k)))?;
             let center = convert::three(d, "center", [0.0; 3]).map_err(located(py, Input::Object(k)))?;
             let rpy = convert::three(d, "rpy", [0.0; 3]).map_err(located(py, Input::Object(k)))?;
             let o = crate::objects::Object::new(shape.clone(), center, rpy);

@@ -35,10 +35,13 @@ impl<'a> Joints<'a> {
         }
     }
 
-    /// A bound on |∂q_j/∂m_i| over every motor angle.
-    pub fn rate(&self, j: usize, i: usize) -> f64 {
+    /// A bound on |∂q_j/∂m_i| while motor i stays within `window` (a table's segments that
+    /// meet the window).
+    pub fn rate(&self, j: usize, i: usize, window: (f64, f64)) -> f64 {
         match self.coupling[j] {
-            Coupling::Piecewise { motor, segments } if *motor == i => segments.iter().map(|s| s.slope.abs()).fold(0.0, f64::max),
+            Coupling::Piecewise { motor, segments } if *motor == i => {
+                segments.iter().filter(|s| s.xmin <= window.1 && s.xmax >= window.0).map(|s| s.slope.abs()).fold(0.0, f64::max)
+            }
             Coupling::Piecewise { .. } => 0.0,
             Coupling::Linear { slopes, .. } => slopes.get(i).map_or(0.0, |s| s.abs()),
         }
@@ -47,6 +50,13 @@ impl<'a> Joints<'a> {
     fn within(&self, j: usize, m: &[f64]) -> bool {
         let q = self.coupling[j].angle(m);
         q >= self.lower[j] - 1e-9 && q <= self.upper[j] + 1e-9
+    }
+
+    /// How far motor `i` may move from `m` in direction `dir` before a joint it drives leaves
+    /// its limits; `max_motor` where no limit bounds it.
+    pub fn travel(&self, i: usize, m: &[f64], dir: f64, max_motor: f64) -> f64 {
+        let room = self.room(i, m, dir, f64::INFINITY);
+        if room.is_finite() { room } else { max_motor }
     }
 
     /// How far motor `i` may move from `m` in direction `dir` (±1) before a joint it drives
@@ -65,11 +75,13 @@ impl<'a> Joints<'a> {
                     room = room.min(r.max(0.0));
                 }
                 Coupling::Piecewise { .. } => {
-                    t[i] = m[i] + dir * room;
+                    // a table has no limit of its own: probe a finite move
+                    let room_now = if room.is_finite() { room } else { 1e3 };
+                    t[i] = m[i] + dir * room_now;
                     if self.within(j, &t) {
                         continue;
                     }
-                    let (mut lo, mut hi) = (0.0, room);
+                    let (mut lo, mut hi) = (0.0, room_now);
                     for _ in 0..60 {
                         let mid = 0.5 * (lo + hi);
                         t[i] = m[i] + dir * mid;
@@ -118,14 +130,16 @@ impl FingerPose {
     }
 
     /// A bound on how fast any point of link `l`'s capsule moves per unit of motor `i`, valid
-    /// over a move of at most `span` (0: the link does not move with motor i). A revolute joint
+    /// while motor i moves from `at` by at most `span` either way (0: the link does not move
+    /// with motor i). A revolute joint
     /// k moves a point at most `rate · R_k`, R_k the chain's length from joint k to the link's
     /// end plus the radius (prismatic gaps grown by what the move can add); a prismatic joint
     /// at most `rate`.
-    pub fn speed(&self, joints: &Joints, l: usize, i: usize, span: f64) -> f64 {
+    pub fn speed(&self, joints: &Joints, l: usize, i: usize, at: f64, span: f64) -> f64 {
+        let window = (at - span, at + span);
         let mut v = 0.0;
         for k in 0..=l {
-            let rate = joints.rate(self.joint[k], i);
+            let rate = joints.rate(self.joint[k], i, window);
             if rate == 0.0 {
                 continue;
             }
@@ -138,7 +152,7 @@ impl FingerPose {
                         if j > k {
                             reach += (self.start[j] - self.end[j - 1]).norm();
                             if self.motion[j] == Motion::Prismatic {
-                                reach += joints.rate(self.joint[j], i) * span;
+                                reach += joints.rate(self.joint[j], i, window) * span;
                             }
                         }
                     }
@@ -191,7 +205,7 @@ pub fn start_and_direction(hand: &Hand, start: Option<&[f64]>, given: &[f64], ma
         dir.push(if g != 0.0 {
             g.signum()
         } else {
-            let (up, down) = (joints.room(i, &m, 1.0, max_motor), joints.room(i, &m, -1.0, max_motor));
+            let (up, down) = (joints.travel(i, &m, 1.0, max_motor), joints.travel(i, &m, -1.0, max_motor));
             if up >= down { 1.0 } else { -1.0 }
         });
     }

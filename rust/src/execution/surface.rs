@@ -21,6 +21,10 @@ use crate::hand::{Fingers, Hand};
 use crate::objects::Object;
 use nalgebra::Vector3;
 
+/// Farther than this (mm), a mesh's bounding box stands in for it (a lower bound of the
+/// distance: safe for conservative advancement).
+const FAR: f64 = 2.0;
+
 /// The name of link `l` (0-based) of finger `f` (0-based): a tree hand's child link of the
 /// joint at its start, else "finger F link L".
 pub fn link_name(hand: &Hand, f: usize, l: usize) -> String {
@@ -40,19 +44,22 @@ fn palm_segments(hand: &Hand) -> Vec<(Vector3<f64>, Vector3<f64>)> {
 
 /// The smallest capsule distance of the links of `pose` that motor `i` moves, and the largest
 /// safe move of motor i (`cap` at most).
-fn safe_move(object: &Object, joints: &Joints, pose: &FingerPose, i: usize, cap: f64, tol: f64) -> (f64, f64) {
+fn safe_move(object: &Object, joints: &Joints, pose: &FingerPose, i: usize, at: f64, cap: f64, tol: f64) -> (f64, f64) {
     let (mut dmin, mut step) = (f64::INFINITY, cap);
     for l in 0..pose.n_links() {
-        let v = pose.speed(joints, l, i, cap);
+        let v = pose.speed(joints, l, i, at, cap);
         if v == 0.0 {
             continue;
         }
-        let d = object.distance(&pose.start[l], &pose.end[l]) - pose.radius;
+        let d = object.clearance(&pose.start[l], &pose.end[l], pose.radius + FAR) - pose.radius;
         dmin = dmin.min(d);
         step = step.min(((d - 0.5 * tol) / v).max(0.0));
     }
     (dmin, step)
 }
+
+/// A motor's last gap: the values of its coupled motors, the cap, and (distance, safe move).
+type LastGap = (Vec<f64>, f64, (f64, f64));
 
 /// What one closing works on: the hand, its joints, the object, the tolerance.
 struct Closer<'a> {
@@ -67,7 +74,7 @@ impl Closer<'_> {
     /// drives) at `m`, and its largest safe move (`cap` at most).
     fn gap(&self, fingers: &[usize], m: &[f64], i: usize, cap: f64) -> (f64, f64) {
         fingers.iter().fold((f64::INFINITY, cap), |(d, s), &f| {
-            let (fd, fs) = safe_move(self.object, &self.joints, &finger_pose(self.hand, f, m), i, cap, self.tol);
+            let (fd, fs) = safe_move(self.object, &self.joints, &finger_pose(self.hand, f, m), i, m[i], cap, self.tol);
             (d.min(fd), s.min(fs))
         })
     }
@@ -100,8 +107,14 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
         return Some(Execution::failed(hand, m, Status::Overlap(inside)));
     }
     let fingers: Vec<Vec<usize>> = (0..nm).map(|i| hand.fingers_of(i)).collect();
-    let travel: Vec<f64> = (0..nm).map(|i| joints.room(i, &m, dir[i], c.max_motor)).collect();
+    // the motors that move a finger of motor i (i included): the gap of i changes with them only
+    let coupled: Vec<Vec<usize>> = (0..nm).map(|i| (0..nm).filter(|j| fingers[*j].iter().any(|f| fingers[i].contains(f))).collect()).collect();
+    let travel: Vec<f64> = (0..nm).map(|i| joints.travel(i, &m, dir[i], c.max_motor)).collect();
+    // where each motor's travel ends: its joints' limits, or max_motor from the start
+    let end: Vec<f64> = (0..nm).map(|i| m[i] + dir[i] * travel[i]).collect();
     let mut active: Vec<bool> = (0..nm).map(|i| !fingers[i].is_empty() && travel[i] > 0.0).collect();
+    // per motor, its last gap: the values of its coupled motors and the cap it was found at
+    let mut last: Vec<Option<LastGap>> = vec![None; nm];
     let mut rounds = 0;
     while rounds < c.max_rounds && active.iter().any(|&a| a) {
         if control.cancelled() {
@@ -116,25 +129,51 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
             for s in c.slow_down.iter().filter(|s| s.motor == i && m[i] * dir[i] > s.above * dir[i]) {
                 cap = cap.min(s.step);
             }
-            let (d, safe) = closer.gap(&fingers[i], &m, i, cap);
-            let room = joints.room(i, &m, dir[i], cap.min(safe));
+            let key: Vec<f64> = coupled[i].iter().map(|&j| m[j]).collect();
+            let (d, safe) = match &last[i] {
+                Some((k, kc, g)) if *k == key && *kc == cap => *g,
+                _ => closer.gap(&fingers[i], &m, i, cap),
+            };
+            let room = joints.room(i, &m, dir[i], cap.min(safe)).min(((end[i] - m[i]) * dir[i]).max(0.0));
             if d <= tol || room <= 1e-12 * (1.0 + m[i].abs()) {
                 active[i] = false;
                 continue;
             }
             let before = m[i];
             m[i] += dir[i] * room;
-            if closer.gap(&fingers[i], &m, i, cap).0 <= tol {
-                // back to the first posture at the tolerance: bisect the move
-                let (mut lo, mut hi) = (0.0, room);
-                while hi - lo > 1e-13 * (1.0 + before.abs()) {
-                    let mid = 0.5 * (lo + hi);
-                    m[i] = before + dir[i] * mid;
-                    if closer.gap(&fingers[i], &m, i, cap).0 <= tol { hi = mid } else { lo = mid }
-                }
-                m[i] = before + dir[i] * hi;
-                active[i] = false;
+            let after = closer.gap(&fingers[i], &m, i, cap);
+            if after.0 > tol {
+                last[i] = Some((coupled[i].iter().map(|&j| m[j]).collect(), cap, after));
+                continue;
             }
+            // back to the first posture at the tolerance: the root of gap - tol on the move,
+            // by regula falsi (Illinois), keeping the bracket [lo: gap > tol, hi: gap <= tol]
+            let (mut lo, mut hi, mut glo, mut ghi) = (0.0, room, d - tol, after.0 - tol);
+            let (mut side, width, mut at_hi) = (0, 1e-13 * (1.0 + before.abs()), ghi);
+            for _ in 0..100 {
+                if hi - lo <= width || at_hi > -1e-12 {
+                    break;
+                }
+                let x = (lo * ghi - hi * glo) / (ghi - glo);
+                let x = if x > lo && x < hi { x } else { 0.5 * (lo + hi) };
+                m[i] = before + dir[i] * x;
+                let g = closer.gap(&fingers[i], &m, i, cap).0 - tol;
+                if g > 0.0 {
+                    (lo, glo) = (x, g);
+                    if side == -1 {
+                        ghi /= 2.0;
+                    }
+                    side = -1;
+                } else {
+                    (hi, ghi, at_hi) = (x, g, g);
+                    if side == 1 {
+                        glo /= 2.0;
+                    }
+                    side = 1;
+                }
+            }
+            m[i] = before + dir[i] * hi;
+            active[i] = false;
         }
     }
     Some(contacts(hand, object, c, m, rounds))
