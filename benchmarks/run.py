@@ -324,9 +324,10 @@ def summarise(rows: list[dict], extra: dict) -> str:
     from urdf import COLUMNS as URDF_COLUMNS, TITLE as URDF_TITLE
 
     sections.append((URDF_TITLE + " (wall-clock medians, runs interleaved)", table(URDF_COLUMNS, extra["urdf"])))
-    from closing import COLUMNS as CLOSING_COLUMNS, TITLE as CLOSING_TITLE
+    from closing import COLUMNS as CLOSING_COLUMNS, CONVERGENCE_COLUMNS, CONVERGENCE_TITLE, TITLE as CLOSING_TITLE
 
     sections.append((CLOSING_TITLE + " (one thread, wall-clock medians, runs interleaved)", table(CLOSING_COLUMNS, extra["closing"])))
+    sections.append((CONVERGENCE_TITLE, table(CONVERGENCE_COLUMNS, extra["convergence"])))
     sections.append(("Shipped examples (grasps/example.parquet): BF PGR, syngrasp index",
                      table(["grasp", "nc", "default frame", "--compat syngrasp"], extra["examples"])))
 
@@ -560,9 +561,10 @@ def main() -> None:
     extra["urdf"] = urdf_rows(3 if quick else 11)
 
     # grasp execution: surface detection on analytic shapes and meshes (benchmarks/closing.py)
-    from closing import closing_rows
+    from closing import closing_rows, convergence_rows
 
     extra["closing"] = closing_rows(1 if quick else 5)
+    extra["convergence"] = convergence_rows(2 if quick else 6)
 
     # the shipped examples: BF in both frames, and the whole pgr_cli.evaluate of the file
     examples = pq.read_table(EXAMPLES)

@@ -285,3 +285,89 @@ def test_a_mesh_posegrid_with_noise_scores_as_the_shape(tmp_path: Path, pgr) -> 
         if col in ("seconds", "status", "best_states"):
             continue
         np.testing.assert_allclose(np.asarray(a[col].to_pylist(), dtype=float), np.asarray(b[col].to_pylist(), dtype=float), rtol=1e-9, atol=1e-9, err_msg=col)
+
+
+def test_posegrid_plots_a_mesh_object(tmp_path: Path, pgr) -> None:
+    """``pgr posegrid --plots`` draws the grasp of a mesh object (its triangles)."""
+    trimesh.creation.icosphere(subdivisions=3, radius=24.0).export(tmp_path / "ball.ply")
+    cfg = tmp_path / "grid.yaml"
+    cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: mesh, file: ball.ply}}\n"
+                   "grid: {x: {start: 0, stop: 2, step: 2}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
+                   "variation: {method: per_side, kmax: 1}\n")
+    code, _, err = pgr("posegrid", cfg, "-o", tmp_path / "g.parquet", "--plots", tmp_path / "figs")
+    assert code == 0, err
+    assert (tmp_path / "figs").is_dir() and any(p.name.endswith(".png") and "grasp" in p.name for p in (tmp_path / "figs").iterdir()), list((tmp_path / "figs").iterdir())
+
+
+def test_a_density_gives_the_weight_of_its_volume(tmp_path: Path) -> None:
+    """``density_kg_m3`` on the object: mass = density x volume (a 50 mm cube of water:
+    0.125 kg), the same wrench as ``mass_kg: 0.125``, for the cube and its watertight mesh; the
+    load acts at the mesh's centre of mass."""
+    trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box50.stl")
+    hand = REPO / "grasps" / "hands" / "gripper3.yaml"
+    wrenches = {}
+    for kind, obj, extra in (("mass", "{type: cube, dims: [50, 50, 50]}", "mass_kg: 0.125\n"),
+                             ("cube", "{type: cube, dims: [50, 50, 50], density_kg_m3: 1000}", ""),
+                             ("mesh", "{type: mesh, file: box50.stl, density_kg_m3: 1000}", "")):
+        cfg = tmp_path / f"{kind}.yaml"
+        cfg.write_text(f"hand: {hand}\nobject: {obj}\n{extra}poses:\n  - {{id: a, center: [0, 0, 30], rpy_deg: [0, 0, 10]}}\n")
+        config, h = load_grasp_config(cfg)
+        assert config.mass() == pytest.approx(0.125, rel=1e-12)
+        wrenches[kind] = np.asarray(grasp_table(config, h).to_pylist()[0]["wrench"])
+    np.testing.assert_allclose(wrenches["cube"], wrenches["mass"], rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(wrenches["mesh"], wrenches["mass"], rtol=1e-9, atol=1e-9)
+    assert abs(wrenches["mass"][2]) == pytest.approx(0.125 * 9.81, rel=1e-3)
+
+
+def test_a_start_below_a_lower_limit_is_brought_into_it(tmp_path: Path) -> None:
+    """The Allegro hand with its 16 joints as motors from the zero posture: the thumb's
+    joint_12.0 (lower limit 0.263 rad) starts at its limit instead of blocking every motor."""
+    (tmp_path / "allegro.yaml").write_text(f"name: allegro\nurdf: {ERD / 'allegro_right_hand.urdf'}\npalm: palm_link\nlink_radius: 12\n")
+    cfg = tmp_path / "g.yaml"
+    cfg.write_text("hand: allegro.yaml\nobject: {type: sphere, radius: 35}\nposes:\n  - {id: a, center: [62, 0, 60]}\n")
+    config, hand = load_grasp_config(cfg)
+    row = grasp_table(config, hand).to_pylist()[0]
+    names = hand.motor_names()
+    assert 0.263 <= row["motors"][names.index("joint_12.0")] <= 1.396  # from its lower limit, within its range
+    lower, upper = np.asarray(hand._info["lower"]), np.asarray(hand._info["upper"])
+    assert np.all(np.asarray(row["joints"]) >= lower - 1e-12) and np.all(np.asarray(row["joints"]) <= upper + 1e-12)
+    assert sum(m != 0.0 for m in row["motors"]) >= 4
+
+
+def test_meshes_of_a_cylinder_converge_to_it(tmp_path: Path) -> None:
+    """The Vizzy hand (surface detection) on a 60 x 60 mm cylinder and on meshes of it of 32,
+    128 and 512 sections: the same labels, contact points closer with every refinement, within
+    0.01 mm at 512 sections (benchmarks/closing.py tabulates the sphere and PGR too)."""
+    vizzy = (REPO / "grasps" / "hands" / "vizzy.yaml").read_text()
+    (tmp_path / "hand.yaml").write_text(vizzy.replace("detection: reference", "detection: surface").replace("reference_quirks: true", "reference_quirks: false"))
+    poses = "".join(f"  - {{id: '{x},{y}', center: [{x}, {y}, 30.5]}}\n" for x in (68, 74) for y in (-9, -1))
+    rows = {}
+    for n in (0, 32, 128, 512):
+        obj = "{type: cylinder, radius: 30, height: 60}"
+        if n:
+            trimesh.creation.cylinder(radius=30.0, height=60.0, sections=n).export(tmp_path / f"c{n}.stl")
+            obj = f"{{type: mesh, file: c{n}.stl}}"
+        cfg = tmp_path / f"c{n}.yaml"
+        cfg.write_text(f"hand: hand.yaml\nobject: {obj}\nposes:\n{poses}")
+        rows[n] = grasp_table(*load_grasp_config(cfg)).to_pylist()
+    errors = []
+    for n in (32, 128, 512):
+        assert [(r["finger"], r["link"]) for r in rows[n]] == [(r["finger"], r["link"]) for r in rows[0]], n
+        errors.append(max(float(np.abs(np.asarray(a["points"]) - np.asarray(b["points"])).max()) for a, b in zip(rows[0], rows[n])))
+    assert errors[0] > errors[1] > errors[2] and errors[2] < 0.01, errors
+
+
+def test_a_grid_cell_overlapping_the_open_hand_is_scored_0_with_its_status(tmp_path: Path, pgr) -> None:
+    import pyarrow.parquet as pq
+
+    cfg = tmp_path / "grid.yaml"
+    cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: sphere, radius: 24}}\n"
+                   "grid: {x: {start: 0, stop: 25, step: 25}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
+                   "variation: {method: per_side, kmax: 1}\n")
+    code, out, err = pgr("posegrid", cfg, "-o", tmp_path / "g.parquet")
+    assert code == 0, err
+    grid = pq.read_table(tmp_path / "g.parquet")
+    status = grid["status"].to_pylist()
+    assert status[0] == "ok" and status[1].startswith("overlap: the object overlaps the open hand at f1_"), status
+    assert grid["pgr"].to_pylist()[1] == 0.0
+    assert "1 of 2 cells gave no grasp (overlap): PGR 0, see the status column" in out

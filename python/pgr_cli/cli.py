@@ -400,6 +400,10 @@ def posegrid_cmd(
         if b["p_success"] is not None:
             line += f", P(success) {b['p_success']:.3f} [{b['p_success_lo']:.3f}, {b['p_success_hi']:.3f}]"
         console.print(line)
+    failed = [s for s in grid["status"].to_pylist() if s not in (None, "ok")]
+    if failed:  # scored 0; the status column says why, cell by cell
+        kinds = sorted({s.split(":")[0] for s in failed})
+        console.print(f"{len(failed)} of {grid.num_rows} cells gave no grasp ({', '.join(kinds)}): PGR 0, see the status column")
     console.print(f"wrote {grid.num_rows} cells to {output} ({time.perf_counter() - started:.1f} s)")
     if plots is not None:
         from .plots import write_grid_plots

@@ -38,6 +38,7 @@ class ObjectSpec(Strict):
     scale: float = Field(1.0, gt=0, description="mesh: the file's coordinates are multiplied by it")
     units: Units = Field("mm", description="mesh: the unit of the file's coordinates (after scale)")
     origin: Origin = Field("center_mass", description="mesh: the object frame's origin, the centre of mass or the file's")
+    density_kg_m3: Optional[float] = Field(None, gt=0, le=1e5, description="the object's density: its mass is density x volume (a mesh: watertight)")
     _mesh: Optional[MeshData] = PrivateAttr(None)
 
     @model_validator(mode="after")
@@ -58,6 +59,23 @@ class ObjectSpec(Strict):
             path = base / (self.file or "")
             check_input(path)
             self._mesh = load_mesh(path, self.scale, self.units, self.origin)
+
+    def volume_mm3(self) -> float:
+        """The object's volume (mm³); a mesh that is not watertight has none (0)."""
+        if self.type == "cube":
+            return float(np.prod(self.dims))
+        if self.type == "sphere":
+            return 4.0 / 3.0 * math.pi * self.radius**3
+        if self.type == "cylinder":
+            return math.pi * self.radius**2 * self.height
+        return self._mesh.volume_mm3 if self._mesh is not None else 0.0
+
+    def center_of_mass_mm(self) -> tuple[float, float, float]:
+        """The centre of mass in the object frame: its origin, except a mesh placed by the
+        file's origin."""
+        if self.type == "mesh" and self.origin == "file" and self._mesh is not None:
+            return tuple(float(v) for v in self._mesh.center_mass)
+        return (0.0, 0.0, 0.0)
 
     def mesh_path(self, base: Path) -> str | None:
         return os.fspath(base / self.file) if self.type == "mesh" and self.file else None
@@ -99,11 +117,19 @@ class _Common(Strict):
         """An InputError located at key ``loc`` of the file this config was read from."""
         return config_error(self._file, self._lines, loc, message)
 
+    def mass(self) -> float:
+        """The object's mass (kg): ``mass_kg``, or its object's density times its volume."""
+        if self.object is not None and self.object.density_kg_m3 is not None:
+            return self.object.density_kg_m3 * self.object.volume_mm3() * 1e-9
+        return self.mass_kg
+
     def weight_core(self) -> dict[str, Any] | None:
-        """The weight dict of ``_core.execute_grasps`` / ``_core.posegrid`` (None: no load)."""
-        if self.mass_kg == 0:
+        """The weight dict of ``_core.execute_grasps`` / ``_core.posegrid`` (None: no load).
+        The centre of mass: ``com_offset_mm`` when given, else the object's own."""
+        if self.mass() == 0:
             return None
-        return {"mass_kg": self.mass_kg, "gravity": list(self.gravity), "com_offset_mm": list(self.com_offset_mm)}
+        com = self.com_offset_mm if "com_offset_mm" in self.model_fields_set or self.object is None else self.object.center_of_mass_mm()
+        return {"mass_kg": self.mass(), "gravity": list(self.gravity), "com_offset_mm": list(com)}
 
     def inputs(self) -> dict[str, str]:
         """The files the run reads, with their roles (for ``paths.check_output``)."""
@@ -397,6 +423,13 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
             raise cfg.error(loc + ("file",), f"mesh file {obj.mesh_path(base)}: {e.message}") from None
         if obj.type == "mesh":
             cfg._mesh_files.append(obj.mesh_path(base))
+        if obj.density_kg_m3 is not None:
+            if loc != ("object",):
+                raise cfg.error(loc + ("density_kg_m3",), "a density goes on the config's object (its weight loads every pose)")
+            if cfg.mass_kg > 0:
+                raise cfg.error(("mass_kg",), "give either 'mass_kg' or the object's 'density_kg_m3', not both")
+            if obj.volume_mm3() == 0:
+                raise cfg.error(loc + ("density_kg_m3",), "the mesh is not watertight: it has no volume, so no mass from a density; give 'mass_kg'")
     return cfg, hand
 
 

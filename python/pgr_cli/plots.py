@@ -273,6 +273,10 @@ def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[s
     if obj["type"] == "cube":
         ax.add_collection3d(Poly3DCollection(_cube_faces(obj["dims"], center, rot),
                                              alpha=0.15, facecolor="C7", edgecolor="k", lw=0.5))
+    elif obj["type"] == "mesh":
+        v, faces = np.asarray(obj["vertices"], dtype=float), np.asarray(obj["faces"], dtype=int)
+        faces = faces[:: max(1, len(faces) // 4000)]  # a picture needs no more triangles
+        ax.add_collection3d(Poly3DCollection((v @ rot.T + center)[faces], alpha=0.15, facecolor="C7", edgecolor="none"))
     else:
         u, v = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
         r = obj["radius"]
@@ -298,6 +302,7 @@ def _finish_3d(plt, fig, ax, pts: np.ndarray, margin: float, title: str, path: s
     ax.set_xlim(mid[0] - span, mid[0] + span)
     ax.set_ylim(mid[1] - span, mid[1] + span)
     ax.set_zlim(mid[2] - span, mid[2] + span)
+    ax.set_box_aspect((1, 1, 1))  # equal axes: a millimetre is as long along each
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.set_zlabel("z (mm)")
