@@ -15,6 +15,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pyarrow.parquet as pq
 import pytest
 import trimesh
 import yourdfpy
@@ -264,7 +265,6 @@ def test_meshes_over_the_caps_and_missing_files_are_refused(tmp_path: Path, pgr,
 def test_a_mesh_posegrid_with_noise_scores_as_the_shape(tmp_path: Path, pgr) -> None:
     """``pgr posegrid`` with pose noise on gripper3: a 50 mm cube and its 12-triangle mesh give
     the same grid (PGR, variations, noise statistics) to 1e-9; every cell's status is ok."""
-    import pyarrow.parquet as pq
 
     trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box50.stl")
     body = ("grid: {x: {start: -3, stop: 3, step: 3}, y: {start: 0, stop: 0, step: 1}, z: 30}\n"
@@ -358,7 +358,6 @@ def test_meshes_of_a_cylinder_converge_to_it(tmp_path: Path) -> None:
 
 
 def test_a_grid_cell_overlapping_the_open_hand_is_scored_0_with_its_status(tmp_path: Path, pgr) -> None:
-    import pyarrow.parquet as pq
 
     cfg = tmp_path / "grid.yaml"
     cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: sphere, radius: 24}}\n"
@@ -371,3 +370,21 @@ def test_a_grid_cell_overlapping_the_open_hand_is_scored_0_with_its_status(tmp_p
     assert status[0] == "ok" and status[1].startswith("overlap: the object overlaps the open hand at f1_"), status
     assert grid["pgr"].to_pylist()[1] == 0.0
     assert "1 of 2 cells gave no grasp (overlap): PGR 0, see the status column" in out
+
+
+def test_a_config_chooses_surface_detection_for_a_reference_hand(tmp_path: Path, pgr) -> None:
+    """The Vizzy hand file closes by reference detection, which takes no mesh; a config's
+    ``detection: surface`` closes it on a mesh, as on the cube it meshes."""
+    trimesh.creation.box(extents=(60.0, 60.0, 60.0)).export(tmp_path / "cube.stl")
+    vizzy = REPO / "grasps" / "hands" / "vizzy.yaml"
+    rows = {}
+    for kind, obj in (("cube", "{type: cube, dims: [60, 60, 60]}"), ("mesh", "{type: mesh, file: cube.stl}")):
+        cfg = tmp_path / f"{kind}.yaml"
+        cfg.write_text(f"hand: {vizzy}\nobject: {obj}\ndetection: surface\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n")
+        code, _, err = pgr("grasp", cfg, "-o", tmp_path / f"{kind}.parquet")
+        assert code == 0, err
+        rows[kind] = pq.read_table(tmp_path / f"{kind}.parquet").to_pylist()[0]
+    np.testing.assert_allclose(rows["mesh"]["points"], rows["cube"]["points"], atol=1e-9)
+    cfg.write_text(f"hand: {vizzy}\nobject: {{type: mesh, file: cube.stl}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n")
+    code, _, err = pgr("grasp", cfg, "-o", tmp_path / "x.parquet")
+    assert code == 2 and "needs surface detection" in err

@@ -20,7 +20,7 @@ from .handfile import HandSpec, load_hand
 from .mesh import MeshData, Origin, Units, load_mesh
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .paths import check_input
-from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, Detection, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
 from .yamlfile import Alpha, Count, Label, Path3, Strict, config_error, validate_file
 
 __all__ = ["GraspConfig", "HandSpec", "NoiseSpec", "PosegridConfig", "load_grasp_config", "load_hand", "load_posegrid_config"]
@@ -109,6 +109,7 @@ class _Common(Strict):
     fmin: float = DEFAULT_FMIN
     fmax: float = DEFAULT_FMAX
     reference_quirks: Optional[bool] = Field(None, description="the reference's quirks of closing (SPEC §8); default: the hand file's closing.reference_quirks")
+    detection: Optional[Detection] = Field(None, description="surface or reference detection; default: the hand file's closing.detection")
     mass_kg: float = Field(0.0, ge=0, description="the object's mass: executed grasps carry its weight as their wrench")
     com_offset_mm: Path3 = Field((0.0, 0.0, 0.0), description="centre of mass from the object centre, object frame")
     gravity: Path3 = Field(DEFAULT_GRAVITY, description="m/s², world frame")
@@ -122,6 +123,10 @@ class _Common(Strict):
         if self.object is not None and self.object.density_kg_m3 is not None:
             return self.object.density_kg_m3 * self.object.volume_mm3() * 1e-9
         return self.mass_kg
+
+    def closing_core(self, hand: HandSpec) -> dict[str, Any]:
+        """The hand file's closing with this config's overrides (``reference_quirks``, ``detection``)."""
+        return hand.closing_core(self.reference_quirks, self.detection)
 
     def weight_core(self) -> dict[str, Any] | None:
         """The weight dict of ``_core.execute_grasps`` / ``_core.posegrid`` (None: no load).

@@ -256,10 +256,10 @@ class HandSpec(Strict):
             return (e.field, where[1])
         return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "origins", "couplings", "link_radius", "tip") else ()
 
-    def closing_core(self, reference_quirks: Optional[bool] = None) -> dict[str, Any]:
-        """The closing dict of the core; ``reference_quirks`` (a config's key) overrides the
-        hand file's when given."""
-        c = self.closing
+    def closing_core(self, reference_quirks: Optional[bool] = None, detection: Optional[Detection] = None) -> dict[str, Any]:
+        """The closing dict of the core; ``reference_quirks`` and ``detection`` (a config's
+        keys) override the hand file's when given."""
+        c = self.closing if detection is None else self.closing.model_copy(update={"detection": detection})
         names = self.motor_names()
         index = {m: i for i, m in enumerate(names)}
         keys = ("detection", "step", "stop_step", "max_motor", "restart_step", "max_rounds", "palm", "tolerance", "merge_distance")

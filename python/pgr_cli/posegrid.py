@@ -17,7 +17,6 @@ from .errors import InputError, OptionError
 from .io import checked_grasp
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .schema import GRASP_SCHEMA, Column
-from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU
 
 log = logging.getLogger("pgr")
 _F64 = pa.float64()
@@ -103,11 +102,10 @@ def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tupl
                         f"{e.limit} are evaluated; choose a heuristic with a smaller set") from None
 
 
-def execute(hand: HandSpec, objects: list[dict[str, Any]], reference_quirks: Optional[bool] = None,
-            mu: float = DEFAULT_MU, fmin: float = DEFAULT_FMIN, fmax: float = DEFAULT_FMAX,
-            weight: dict[str, Any] | None = None) -> list[dict[str, Any]]:
-    """Close the hand on each object (``_core.execute_grasps``), loaded with ``weight``."""
-    return _core.execute_grasps(hand.core(), objects, hand.closing_core(reference_quirks), mu, fmin, fmax, weight=weight)
+def execute(hand: HandSpec, objects: list[dict[str, Any]], cfg: GraspConfig | PosegridConfig) -> list[dict[str, Any]]:
+    """Close the hand on each object (``_core.execute_grasps``) with the config's closing,
+    bounds and load."""
+    return _core.execute_grasps(hand.core(), objects, cfg.closing_core(hand), cfg.mu, cfg.fmin, cfg.fmax, weight=cfg.weight_core())
 
 
 def _link_names(hand: HandSpec, run: dict[str, Any]) -> list[str] | None:
@@ -217,7 +215,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
-        runs = execute(hand, objects, cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax, cfg.weight_core())
+        runs = execute(hand, objects, cfg)
     rows, failed = [], []
     for i, (pose, run) in enumerate(zip(cfg.poses, runs)):
         if run["status"] != "ok" or len(run["points"]) == 0:
@@ -245,7 +243,7 @@ def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0,
             hand.core(),
             objects,
             cfg.noise_core(),
-            hand.closing_core(cfg.reference_quirks),
+            cfg.closing_core(hand),
             **cfg.scoring_core(),
             threads=threads,
             progress=progress,
@@ -269,7 +267,7 @@ def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
         study = {
             "hand": hand.core(),
             "object": cfg.object.core(),
-            "closing": hand.closing_core(cfg.reference_quirks),
+            "closing": cfg.closing_core(hand),
             "variation": cfg.variation_core(),
             **cfg.scoring_core(),
             "noise": cfg.noise_core(),
@@ -304,5 +302,5 @@ def cell_picture(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table) -> tuple[l
         best = best_rows(grid)["pgr_pose_var"]
         x, y = best["x_mm"], best["y_mm"]
     obj = cfg.object.core((x, y, cfg.grid.z))
-    run = execute(hand, [obj], cfg.reference_quirks, cfg.mu, cfg.fmin, cfg.fmax, cfg.weight_core())[0]
+    run = execute(hand, [obj], cfg)[0]
     return hand.finger_names(), obj, run, f"grasp at ({x:g}, {y:g}, {cfg.grid.z:g}) mm"
