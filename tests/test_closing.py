@@ -388,3 +388,83 @@ def test_a_config_chooses_surface_detection_for_a_reference_hand(tmp_path: Path,
     cfg.write_text(f"hand: {vizzy}\nobject: {{type: mesh, file: cube.stl}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n")
     code, _, err = pgr("grasp", cfg, "-o", tmp_path / "x.parquet")
     assert code == 2 and "needs surface detection" in err
+
+
+def _part_sdf(p: np.ndarray, frame: np.ndarray, half: np.ndarray | float) -> np.ndarray:
+    """Signed distance (mm) of points ``p`` to a box of half extents ``half`` (a sphere of
+    radius ``half`` when it is a number) posed by ``frame`` (4x4, mm)."""
+    local = (np.atleast_2d(p) - frame[:3, 3]) @ frame[:3, :3]
+    if np.isscalar(half):
+        return np.linalg.norm(local, axis=1) - half
+    q = np.abs(local) - half
+    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+def _part_surface(frame: np.ndarray, half: np.ndarray | float) -> np.ndarray:
+    """Points (mm) on the surface of a box or sphere posed by ``frame``: a 9 x 9 grid on each
+    face, or a 12 x 24 latitude-longitude net."""
+    if np.isscalar(half):
+        t, f = np.meshgrid(np.linspace(0, np.pi, 12), np.linspace(0, 2 * np.pi, 24))
+        local = half * np.c_[(np.sin(t) * np.cos(f)).ravel(), (np.sin(t) * np.sin(f)).ravel(), np.cos(t).ravel()]
+    else:
+        u, v = np.meshgrid(np.linspace(-1, 1, 9), np.linspace(-1, 1, 9))
+        faces = []
+        for ax in range(3):
+            for side in (-1.0, 1.0):
+                local = np.zeros((u.size, 3))
+                o = [i for i in range(3) if i != ax]
+                local[:, ax], local[:, o[0]], local[:, o[1]] = side * half[ax], u.ravel() * half[o[0]], v.ravel() * half[o[1]]
+                faces.append(local)
+        local = np.vstack(faces)
+    return local @ frame[:3, :3].T + frame[:3, 3]
+
+
+def test_links_of_collision_boxes_touch_and_never_sink_in(tmp_path: Path) -> None:
+    """``link_geometry: collision``: the Allegro hand's links are its URDF's collision boxes
+    (and its fingertips' spheres). Checked with yourdfpy's frames and numpy: every contact on
+    the object's surface and within the tolerance of a part of its link; no part's surface
+    deeper in the object than the tolerance."""
+    urdf_path, extra, _ = HANDS["allegro"]
+    (tmp_path / "allegro.yaml").write_text(f"name: allegro\nurdf: {urdf_path}\n{extra.replace('link_radius: 12', 'link_geometry: collision')}")
+    cfg = tmp_path / "g.yaml"
+    cfg.write_text("hand: allegro.yaml\nposes:\n"
+                   "  - {id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}\n"
+                   "  - {id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}\n"
+                   "  - {id: cylinder, center: [50, 0, 70], rpy_deg: [90, 0, 0], object: {type: cylinder, radius: 25, height: 140}}\n")
+    config, hand = load_grasp_config(cfg)
+    rows = grasp_table(config, hand).to_pylist()
+    assert len(rows) == 3
+    urdf = yourdfpy.URDF.load(str(urdf_path), load_meshes=False, build_collision_scene_graph=False)
+    by_child = {j.child: j for j in urdf.robot.joints}
+    for row, pose in zip(rows, config.poses):
+        obj = pose.object.model_dump()
+        obj["center"], obj["rpy_deg"] = np.asarray(pose.center), np.asarray(pose.rpy(pose.object))
+        urdf.update_cfg({j: v for j, v in zip(hand._info["joints"], row["joints"]) if j in urdf.actuated_joint_names})
+        boxes: list[list[list[tuple]]] = []  # per finger, per link: (frame mm, half extents)
+        for tip in hand._info["tips"]:
+            chain, link = [], tip
+            while link != hand.palm:
+                chain.append(by_child[link])
+                link = by_child[link].parent
+            links: list[list[tuple]] = []
+            for j in reversed(chain):
+                if j.type != "fixed":
+                    links.append([])
+                if links:
+                    for c in urdf.link_map[j.child].collisions:
+                        frame = urdf.get_transform(j.child, hand.palm) @ (c.origin if c.origin is not None else np.eye(4))
+                        frame[:3, 3] *= 1000.0
+                        g = c.geometry
+                        links[-1].append((frame, np.asarray(g.box.size) * 500.0 if g.box is not None else g.sphere.radius * 1000.0))
+            boxes.append(links)
+        points = np.asarray(row["points"])
+        np.testing.assert_allclose(_sdf(obj, points, None), 0.0, atol=1e-6, err_msg=row["grasp_id"])
+        for p, f, k in zip(points, row["finger"], row["link"]):
+            if k == 0:
+                continue
+            gap = min(_part_sdf(p, fr, h)[0] for fr, h in boxes[f - 1][k - 1])
+            assert -1e-6 <= gap <= TOL + 1e-6, (row["grasp_id"], f, k, gap)
+        for finger in boxes:
+            for link in finger:
+                for fr, h in link:
+                    assert _sdf(obj, _part_surface(fr, h), None).min() >= -TOL - 1e-6, row["grasp_id"]

@@ -326,6 +326,8 @@ class HandInfo(TypedDict, total=False):
     has_geometry: bool  # the URDF has visual/collision elements (ignored)
     link_radius: list[float]  # per finger, its links' radius for contact detection (mm)
     zero_length_tips: list[str]  # tips whose finger's last link has no length at rest (give a tip point)
+    ignored_meshes: list[str]  # with collision geometry: finger links whose collision meshes were left out
+    collision_parts: list[list[int]]  # per finger and link, its collision primitives (0: its capsule)
 
 def hand_info(hand: AnyHand, motors: F64 | Sequence[float] | None = None) -> HandInfo:
     """What a hand is at ``motors`` (default zeros); builds and so checks a URDF hand (InputError,

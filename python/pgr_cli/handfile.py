@@ -146,6 +146,7 @@ class HandSpec(Strict):
     couplings: Optional[dict[str, TableSpec]] = Field(None, min_length=1, description="URDF joint -> its coupling table")
     wrist: bool = Field(False, description="SPEC §2's virtual wrist column (a reference hand written as URDF)")
     link_radius: Union[float, dict[str, float]] = Field(0.0, description="link radius for contact detection, mm: one for every finger or per tip link")
+    link_geometry: Literal["capsule", "collision"] = Field("capsule", description="capsule: each link its segment and link_radius; collision: the URDF's <collision> boxes, cylinders, capsules and spheres (a link without one: its capsule)")
     tip: Optional[dict[str, Path3]] = Field(None, min_length=1, description="tip link -> the end of its finger's last link in the link's frame, mm (a distal link without a frame after it)")
     palm_origin: Optional[Path3] = Field(None, description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
@@ -156,6 +157,8 @@ class HandSpec(Strict):
             for k in ("palm", "tips", "synergies", "base", "origins", "couplings", "tip"):
                 if getattr(self, k) is not None:
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
+            if self.link_geometry != "capsule":
+                raise ValueError("'link_geometry' belongs to a URDF hand (give 'urdf')")
             for k in ("fixed", "wrist", "link_radius"):
                 if getattr(self, k):
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
@@ -235,7 +238,8 @@ class HandSpec(Strict):
                 "origins": list((self.origins or {}).items()), "tables": tables, "wrist": self.wrist,
                 "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
                 "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else [],
-                "tip_points": [(k, list(v)) for k, v in (self.tip or {}).items()]}
+                "tip_points": [(k, list(v)) for k, v in (self.tip or {}).items()],
+                "collision": self.link_geometry == "collision"}
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -290,8 +294,12 @@ def _load_urdf(h: HandSpec) -> None:
             raise InputError(path, e.message) from None
         loc = ("synergies",) if e.field == "motors" and h.synergies is not None else h.core_error_loc(e)
         raise h.error(loc, e.message) from None
-    if h._info["has_geometry"]:
-        log.warning("%s: visual and collision geometry ignored (pgr models links as capsules: segment and link_radius)", path)
+    if h._info["has_geometry"] and h.link_geometry == "capsule":
+        log.warning("%s: visual and collision geometry ignored (links are capsules: segment and link_radius; "
+                    "'link_geometry: collision' takes the collision primitives)", path)
+    if h._info["ignored_meshes"]:
+        log.warning("%s: collision meshes left out (links %s): a link without a primitive is its capsule",
+                    path, ", ".join(dict.fromkeys(h._info["ignored_meshes"])))
     for tip in h._info["zero_length_tips"]:
         log.warning("%s: the last link of finger '%s' has no length (no frame after its last joint): "
                     "give its end as 'tip: {%s: [x, y, z]}' (mm, in the link's frame)", h._file, tip, tip)

@@ -141,6 +141,46 @@ fn from_p(v: PVec) -> Vector3<f64> {
     Vector3::new(v.x, v.y, v.z)
 }
 
+/// A primitive of a link's collision geometry, in its own frame (mm): a cylinder's and a
+/// capsule's axis is its local z (URDF's convention).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LinkShape {
+    Box { half: [f64; 3] },
+    Cylinder { radius: f64, half_length: f64 },
+    Capsule { radius: f64, half_length: f64 },
+    Sphere { radius: f64 },
+}
+
+impl LinkShape {
+    /// The radius of a ball about its centre that holds it.
+    pub fn bounding_radius(&self) -> f64 {
+        match *self {
+            LinkShape::Box { half } => (half[0] * half[0] + half[1] * half[1] + half[2] * half[2]).sqrt(),
+            LinkShape::Cylinder { radius, half_length } => (radius * radius + half_length * half_length).sqrt(),
+            LinkShape::Capsule { radius, half_length } => radius + half_length,
+            LinkShape::Sphere { radius } => radius,
+        }
+    }
+
+    /// Every size finite and > 0 (a cylinder's and a capsule's length >= 0).
+    pub fn is_valid(&self) -> bool {
+        let ok = |v: f64| v > 0.0 && v.is_finite();
+        match *self {
+            LinkShape::Box { half } => half.iter().all(|&h| ok(h)),
+            LinkShape::Cylinder { radius, half_length } | LinkShape::Capsule { radius, half_length } => ok(radius) && half_length >= 0.0 && half_length.is_finite(),
+            LinkShape::Sphere { radius } => ok(radius),
+        }
+    }
+}
+
+/// A link shape posed in the world: rotation and centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Part {
+    pub shape: LinkShape,
+    pub rot: nalgebra::Matrix3<f64>,
+    pub center: Vector3<f64>,
+}
+
 /// What a query found between a segment and the object (world frame).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Near {
@@ -257,6 +297,49 @@ impl Object {
         }
         let c = self.with_shape(|s| if apart { query::contact(&id, s, &id, &segment, prediction) } else { query::contact(&id, s, &seg_pose, &point, prediction) });
         let c = c.ok().flatten()?;
+        let normal = self.shape_to_world(-c.normal1, false);
+        let n = normal.norm();
+        if !(n > 0.0) || !c.dist.is_finite() {
+            return None;
+        }
+        Some(Near { dist: c.dist, on_object: self.shape_to_world(c.point1, true), on_segment: self.shape_to_world(c.point2, true), normal: normal / n })
+    }
+
+    /// The pose of a link part in the object's shape frame (parry's axes on both sides).
+    fn part_pose(&self, part: &Part) -> Pose {
+        let flip = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0); // (x, y, z) -> (x, z, -y)
+        let mut r = self.rot.transpose() * part.rot;
+        if matches!(self.shape, Shape::Cylinder { .. }) {
+            r = flip * r;
+        }
+        if matches!(part.shape, LinkShape::Cylinder { .. } | LinkShape::Capsule { .. }) {
+            r *= flip.transpose();
+        }
+        let m = parry3d_f64::math::Mat3::from_cols(PVec::new(r[(0, 0)], r[(1, 0)], r[(2, 0)]), PVec::new(r[(0, 1)], r[(1, 1)], r[(2, 1)]), PVec::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]));
+        Pose::from_parts(self.to_shape(&part.center), parry3d_f64::math::Rot3::from_mat3(&m).normalize())
+    }
+
+    /// A link part as a parry shape, passed to `f`.
+    fn with_part<T>(part: &Part, f: impl FnOnce(&dyn PShape) -> T) -> T {
+        match part.shape {
+            LinkShape::Box { half } => f(&Cuboid::new(PVec::new(half[0], half[1], half[2]))),
+            LinkShape::Cylinder { radius, half_length } => f(&Cylinder::new(half_length, radius)),
+            LinkShape::Capsule { radius, half_length } => f(&parry3d_f64::shape::Capsule::new_y(half_length, radius)),
+            LinkShape::Sphere { radius } => f(&Ball::new(radius)),
+        }
+    }
+
+    /// Distance from a link part to the object (0 when they touch or overlap).
+    pub fn part_distance(&self, part: &Part) -> f64 {
+        let (id, at) = (Pose::IDENTITY, self.part_pose(part));
+        self.with_shape(|s| Self::with_part(part, |p| query::distance(&id, s, &at, p).map_or(f64::NAN, |d| d.distance)))
+    }
+
+    /// The contact of a link part with the object within `prediction` (as [`Object::near`];
+    /// `on_segment` is the part's point).
+    pub fn part_near(&self, part: &Part, prediction: f64) -> Option<Near> {
+        let (id, at) = (Pose::IDENTITY, self.part_pose(part));
+        let c = self.with_shape(|s| Self::with_part(part, |p| query::contact(&id, s, &at, p, prediction))).ok().flatten()?;
         let normal = self.shape_to_world(-c.normal1, false);
         let n = normal.norm();
         if !(n > 0.0) || !c.dist.is_finite() {

@@ -78,3 +78,23 @@ fn bad_meshes_are_refused() {
     let open = Mesh::new(tri, vec![[0, 1, 2]]).unwrap();
     assert!(!open.oriented);
 }
+
+#[test]
+fn link_parts_are_posed_with_their_axis_on_local_z() {
+    use crate::geometry::{LinkShape, Part};
+    let cube = Object::new(Shape::Cube { dims: [20.0; 3] }, [0.0; 3], [0.0; 3]);
+    let rod = |rot: nalgebra::Matrix3<f64>| Part { shape: LinkShape::Cylinder { radius: 5.0, half_length: 20.0 }, rot, center: v(30.0, 0.0, 0.0) };
+    // upright (axis z): 30 - 5 - 10 from the cube
+    assert!((cube.part_distance(&rod(nalgebra::Matrix3::identity())) - 15.0).abs() < 1e-6); // GJK's tolerance
+    // lying along x: its end reaches the cube's face
+    let along_x = rpy_matrix(0.0, std::f64::consts::FRAC_PI_2, 0.0);
+    assert!(cube.part_distance(&rod(along_x)) < 1e-6);
+    assert!(cube.part_near(&rod(along_x), 1.0).unwrap().dist <= 1e-6);
+    // a capsule lying along y against a standing cylinder object (its axis on z)
+    let cyl = Object::new(Shape::Cylinder { radius: 10.0, height: 40.0 }, [0.0; 3], [0.0; 3]);
+    let cap = Part { shape: LinkShape::Capsule { radius: 2.0, half_length: 15.0 }, rot: rpy_matrix(std::f64::consts::FRAC_PI_2, 0.0, 0.0), center: v(17.0, 0.0, 5.0) };
+    let n = cyl.part_near(&cap, 10.0).unwrap();
+    assert!((n.dist - 5.0).abs() < 1e-6 && (n.normal - v(-1.0, 0.0, 0.0)).norm() < 1e-6, "{:?}", n);
+    let ball = Part { shape: LinkShape::Box { half: [1.0, 2.0, 3.0] }, rot: nalgebra::Matrix3::identity(), center: v(0.0, 0.0, 16.0) };
+    assert!((cube.part_distance(&ball) - 3.0).abs() < 1e-6);
+}

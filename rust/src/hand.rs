@@ -86,6 +86,9 @@ pub struct FingerModel {
     pub coupling: Vec<Coupling>,
 }
 
+/// One link's collision parts: (tree link, origin in that link's frame (mm), shape).
+pub type LinkParts = Vec<(usize, Matrix4<f64>, crate::geometry::LinkShape)>;
+
 /// The joints of a tree hand: its tree, the finger chains, and per movable joint (by column of
 /// the tree) its name, coupling and limits `[lower, upper]` (rad or mm). With `wrist`, the hand
 /// also has SPEC §2's virtual wrist (a reference hand's convention, for a reference hand written
@@ -102,6 +105,10 @@ pub struct TreeModel {
     pub wrist: bool,
     /// per finger, the radius of its links for contact detection (mm, >= 0)
     pub radius: Vec<f64>,
+    /// per finger and link, its collision parts (the URDF's `<collision>` primitives of the
+    /// tree links it is made of: tree link, origin in that link's frame (mm), shape); a link
+    /// without parts is its capsule
+    pub parts: Vec<Vec<LinkParts>>,
 }
 
 impl TreeModel {

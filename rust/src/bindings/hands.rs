@@ -27,7 +27,7 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 /// the URDF's), "palm_origin": [x, y, z] (optional), "tables": [(joint,
 /// motor, k x 4 segments)] (optional), "wrist": bool (optional), "radius": mm (optional, every
 /// finger), "radii": [(tip link, mm)] (optional), "tip_points": [(tip link, [x, y, z] mm in its
-/// frame)] (optional)}`
+/// frame)] (optional), "collision": bool (optional: links from the URDF's collision primitives)}`
 pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let d = convert::dict(d, "hand")?;
     let text: String = need(d, "urdf")?.extract().map_err(|_| FieldError::new("urdf", "not a string"))?;
@@ -60,7 +60,8 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let radius = item(d, "radius").map(|v| v.extract::<f64>().map_err(|_| FieldError::new("link_radius", "a number"))).transpose()?.unwrap_or(0.0);
     let radii = item(d, "radii").map(|v| v.extract::<Vec<(String, f64)>>().map_err(|_| FieldError::new("link_radius", "a list of (tip link, radius)"))).transpose()?.unwrap_or_default();
     let tip_points = item(d, "tip_points").map(|v| v.extract::<Vec<(String, [f64; 3])>>().map_err(|_| FieldError::new("tip", "a list of (tip link, [x, y, z])"))).transpose()?.unwrap_or_default();
-    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, origins, tables, wrist, radius, radii, tip_points })?;
+    let collision = item(d, "collision").map(|v| v.extract::<bool>().map_err(|_| FieldError::new("link_geometry", "true or false"))).transpose()?.unwrap_or(false);
+    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, origins, tables, wrist, radius, radii, tip_points, collision })?;
     let p = three(d, "palm_origin", [0.0; 3])?;
     h.hand = h.hand.with_palm_origin(Vector3::from(p))?;
     Ok(h)
@@ -108,6 +109,8 @@ fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Boun
                 d.set_item("upper", PyArray1::from_vec(py, lim(f64::INFINITY, &t.upper)))?;
                 d.set_item("motors", u.motor_names.clone())?;
                 d.set_item("has_geometry", u.has_geometry)?;
+                d.set_item("ignored_meshes", u.ignored_meshes.clone())?;
+                d.set_item("collision_parts", t.parts.iter().map(|f| f.iter().map(|l| l.len()).collect::<Vec<_>>()).collect::<Vec<_>>())?;
                 d.set_item("link_radius", t.radius.clone())?;
                 // fingers whose last link has no length at rest (no frame after the last joint)
                 let q0 = vec![0.0; t.coupling.len()];

@@ -5,7 +5,9 @@
 
 use crate::error::{FieldError, Item};
 use crate::hand::{Coupling, Fingers, Hand};
+use crate::geometry::{Near, Part};
 use crate::kinematics::Motion;
+use crate::objects::Object;
 use nalgebra::Vector3;
 
 /// The joints of a hand without the wrist, in the hand's joint order: coupling, limits, name.
@@ -95,8 +97,10 @@ impl<'a> Joints<'a> {
     }
 }
 
-/// One link of a finger at a pose: its axis segment, radius, and per chain joint up to it
-/// (the joint at the start of link k moves links k, k+1, …) the joint's index and motion.
+/// The links of a finger at a pose: per link its axis segment, its geometry (collision parts,
+/// or the capsule of `radius` about the segment when it has none), the radius about the
+/// segment that holds it, and the joint at its start (the joint at the start of link k moves
+/// links k, k+1, …) with its motion.
 #[derive(Clone, Debug)]
 pub struct FingerPose {
     /// link l (0-based) is `start[l] → end[l]`; the joint at the start of link l is `joint[l]`
@@ -104,7 +108,10 @@ pub struct FingerPose {
     pub end: Vec<Vector3<f64>>,
     pub joint: Vec<usize>,
     pub motion: Vec<Motion>,
-    pub radius: f64,
+    /// per link: the capsule's radius (no parts), else the radius about the segment that holds
+    /// its parts
+    pub radius: Vec<f64>,
+    pub parts: Vec<Vec<Part>>,
 }
 
 /// Finger `f` (0-based) of `hand` at motor angles `m`.
@@ -114,19 +121,61 @@ pub fn finger_pose(hand: &Hand, f: usize, m: &[f64]) -> FingerPose {
             let o = hand.finger_at(f, m).origins();
             let first: usize = fs[..f].iter().map(|g| g.dh.len()).sum();
             let n = o.len() - 1;
-            FingerPose { start: o[..n].to_vec(), end: o[1..].to_vec(), joint: (first..first + n).collect(), motion: vec![Motion::Revolute; n], radius: 0.0 }
+            FingerPose { start: o[..n].to_vec(), end: o[1..].to_vec(), joint: (first..first + n).collect(), motion: vec![Motion::Revolute; n], radius: vec![0.0; n], parts: vec![Vec::new(); n] }
         }
         Fingers::Tree(t) => {
             let c = t.tree.pose_by(&t.chains[f], |k| t.coupling[k].angle(m));
             let n = c.axes.len();
-            FingerPose { start: c.points[..n].to_vec(), end: c.ends.clone(), joint: c.columns.clone(), motion: c.motions.clone(), radius: t.radius[f] }
+            let mut pose = FingerPose { start: c.points[..n].to_vec(), end: c.ends.clone(), joint: c.columns.clone(), motion: c.motions.clone(), radius: vec![t.radius[f]; n], parts: vec![Vec::new(); n] };
+            let links = t.parts.get(f).filter(|p| p.iter().any(|l| !l.is_empty()));
+            if let Some(links) = links {
+                let frames = t.tree.frames(&t.angles(m));
+                for (l, defs) in links.iter().enumerate().take(n) {
+                    for (link, origin, shape) in defs {
+                        let w = frames[*link] * origin;
+                        let part = Part { shape: *shape, rot: w.fixed_view::<3, 3>(0, 0).into_owned(), center: crate::kinematics::origin(&w) };
+                        pose.parts[l].push(part);
+                    }
+                    if !pose.parts[l].is_empty() {
+                        let (a, b) = (pose.start[l], pose.end[l]);
+                        pose.radius[l] = pose.parts[l].iter().map(|p| distance_to_segment(&p.center, &a, &b) + p.shape.bounding_radius()).fold(0.0, f64::max);
+                    }
+                }
+            }
+            pose
         }
     }
+}
+
+/// Distance from `p` to the segment `a → b`.
+fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    let d = b - a;
+    let t = if d.norm_squared() > 0.0 { ((p - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + t * d)).norm()
 }
 
 impl FingerPose {
     pub fn n_links(&self) -> usize {
         self.start.len()
+    }
+
+    /// Distance from link `l` to the object: its parts', else its capsule's (a lower bound,
+    /// exact within `exact` of the surface: [`Object::clearance`]).
+    pub fn distance(&self, object: &Object, l: usize, exact: f64) -> f64 {
+        if self.parts[l].is_empty() {
+            return object.clearance(&self.start[l], &self.end[l], self.radius[l] + exact) - self.radius[l];
+        }
+        self.parts[l].iter().map(|p| object.part_distance(p)).fold(f64::INFINITY, f64::min)
+    }
+
+    /// The contact of link `l` with the object within `prediction`: the closest of its parts',
+    /// else its capsule's (distances from the link's surface).
+    pub fn near(&self, object: &Object, l: usize, prediction: f64) -> Option<Near> {
+        if self.parts[l].is_empty() {
+            let r = self.radius[l];
+            return object.near(&self.start[l], &self.end[l], prediction + r).map(|n| Near { dist: n.dist - r, ..n });
+        }
+        self.parts[l].iter().filter_map(|p| object.part_near(p, prediction)).min_by(|x, y| x.dist.total_cmp(&y.dist))
     }
 
     /// A bound on how fast any point of link `l`'s capsule moves per unit of motor `i`, valid
@@ -146,7 +195,7 @@ impl FingerPose {
             v += match self.motion[k] {
                 Motion::Prismatic => rate,
                 Motion::Revolute => {
-                    let mut reach = self.radius;
+                    let mut reach = self.radius[l];
                     for j in k..=l {
                         reach += (self.end[j] - self.start[j]).norm();
                         if j > k {

@@ -17,6 +17,7 @@
 use super::links::{finger_pose, start_and_direction, FingerPose, Joints};
 use super::{Closing, Execution, Label, Status};
 use crate::control::Control;
+use crate::geometry::Near;
 use crate::hand::{Fingers, Hand};
 use crate::objects::Object;
 use nalgebra::Vector3;
@@ -42,7 +43,7 @@ fn palm_segments(hand: &Hand) -> Vec<(Vector3<f64>, Vector3<f64>)> {
     (0..hand.n_fingers()).map(|f| (hand.palm_origin, hand.base_origin(f))).collect()
 }
 
-/// The smallest capsule distance of the links of `pose` that motor `i` moves, and the largest
+/// The smallest distance of the links of `pose` that motor `i` moves, and the largest
 /// safe move of motor i (`cap` at most).
 fn safe_move(object: &Object, joints: &Joints, pose: &FingerPose, i: usize, at: f64, cap: f64, tol: f64) -> (f64, f64) {
     let (mut dmin, mut step) = (f64::INFINITY, cap);
@@ -51,7 +52,7 @@ fn safe_move(object: &Object, joints: &Joints, pose: &FingerPose, i: usize, at: 
         if v == 0.0 {
             continue;
         }
-        let d = object.clearance(&pose.start[l], &pose.end[l], pose.radius + FAR) - pose.radius;
+        let d = pose.distance(object, l, FAR);
         dmin = dmin.min(d);
         step = step.min(((d - 0.5 * tol) / v).max(0.0));
     }
@@ -95,7 +96,7 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
     for f in 0..hand.n_fingers() {
         let p = finger_pose(hand, f, &m);
         for l in 0..p.n_links() {
-            if penetrates(object, &p.start[l], &p.end[l], p.radius, tol) {
+            if link_penetrates(object, &p, l, tol) {
                 inside.push(link_name(hand, f, l));
             }
         }
@@ -179,6 +180,14 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
     Some(contacts(hand, object, c, m, rounds))
 }
 
+/// Whether link `l` of `pose` lies deeper than `tol` in the object (its parts, or its capsule).
+fn link_penetrates(object: &Object, pose: &FingerPose, l: usize, tol: f64) -> bool {
+    if pose.parts[l].is_empty() {
+        return penetrates(object, &pose.start[l], &pose.end[l], pose.radius[l], tol);
+    }
+    pose.parts[l].iter().any(|p| object.part_near(p, 0.0).is_some_and(|n| n.dist < -tol) || (object.part_distance(p) == 0.0 && object.contains(&p.center)))
+}
+
 /// Whether the capsule `a → b` of `radius` lies deeper than `tol` in the object.
 fn penetrates(object: &Object, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64, tol: f64) -> bool {
     if object.near(a, b, 0.0).is_some_and(|n| n.dist - radius < -tol) {
@@ -192,9 +201,10 @@ fn penetrates(object: &Object, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64, 
 fn contacts(hand: &Hand, object: &Object, c: &Closing, m: Vec<f64>, rounds: usize) -> Execution {
     let tol = c.tolerance;
     let mut found: Vec<(Label, Vector3<f64>, Vector3<f64>)> = Vec::new();
-    let mut add = |finger: usize, link: usize, a: &Vector3<f64>, b: &Vector3<f64>, radius: f64| {
-        let Some(n) = object.near(a, b, tol + radius + 1e-9) else { return };
-        if n.dist - radius > tol * (1.0 + 1e-9) + 1e-12 {
+    // n: the contact, its distance from the link's surface; (a, b): the link's axis segment
+    let mut add = |finger: usize, link: usize, a: &Vector3<f64>, b: &Vector3<f64>, n: Option<Near>| {
+        let Some(n) = n else { return };
+        if n.dist > tol * (1.0 + 1e-9) + 1e-12 {
             return;
         }
         let d = b - a;
@@ -207,12 +217,12 @@ fn contacts(hand: &Hand, object: &Object, c: &Closing, m: Vec<f64>, rounds: usiz
     for f in 0..hand.n_fingers() {
         let p = finger_pose(hand, f, &m);
         for l in 0..p.n_links() {
-            add(f, l + 1, &p.start[l], &p.end[l], p.radius);
+            add(f, l + 1, &p.start[l], &p.end[l], p.near(object, l, tol + 1e-9));
         }
     }
     if c.palm {
         for (f, (a, b)) in palm_segments(hand).iter().enumerate() {
-            add(f, 0, a, b, 0.0);
+            add(f, 0, a, b, object.near(a, b, tol + 1e-9));
         }
     }
     let status = if found.is_empty() { Status::NoContact } else { Status::Ok };

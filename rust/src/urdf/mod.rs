@@ -23,10 +23,11 @@ use nalgebra::{Matrix4, Rotation3, Vector3};
 use std::collections::HashMap;
 
 /// URDF lengths (m) in the hand's unit (mm).
-const MM: f64 = 1000.0;
+pub(crate) const MM: f64 = 1000.0;
 /// Deeper nesting is refused before urdf-rs, whose parse recurses (a stack overflow otherwise).
 pub const MAX_NESTING: usize = 256;
 
+mod collision;
 mod spec;
 pub use spec::{MotorSpec, UrdfHand, UrdfSpec};
 
@@ -38,11 +39,11 @@ fn joint_err(name: &str, msg: impl Into<String>) -> FieldError {
     FieldError::new("urdf", msg).at(named("joint", name))
 }
 
-fn link_err(field: &str, name: &str, msg: impl Into<String>) -> FieldError {
+pub(crate) fn link_err(field: &str, name: &str, msg: impl Into<String>) -> FieldError {
     FieldError::new(field, msg).at(named("link", name))
 }
 
-fn finite(v: &[f64]) -> bool {
+pub(crate) fn finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
@@ -383,6 +384,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let mimic = direct.iter().map(|d| d.map(|(l, a, b)| (name_of(l).to_string(), a, b))).collect();
     let names = (0..movable.len()).map(|c| name_of(c).to_string()).collect();
     let motor_names = motors.iter().map(|m| m.name.clone()).collect();
-    let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist, radius };
-    Ok(UrdfHand { hand: Hand::from_tree(model, nz)?, motor_names, mimic, kinds, has_geometry })
+    let (parts, ignored_meshes) = if spec.collision { collision::parts(&robot, &tree, &chains, &sub)? } else { (Vec::new(), Vec::new()) };
+    let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist, radius, parts };
+    Ok(UrdfHand { hand: Hand::from_tree(model, nz)?, motor_names, mimic, kinds, has_geometry, ignored_meshes })
 }

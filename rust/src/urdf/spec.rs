@@ -36,6 +36,9 @@ pub struct UrdfSpec {
     /// per tip link, the end of its finger's last link in the link's frame (mm): the length a
     /// distal link without a frame after it lacks
     pub tip_points: Vec<(String, [f64; 3])>,
+    /// links take their geometry from the URDF's `<collision>` primitives (box, cylinder,
+    /// capsule, sphere) instead of the capsule of `radius`
+    pub collision: bool,
 }
 
 /// A tree hand and the names a hand file and `pgr hand show` need.
@@ -47,6 +50,9 @@ pub struct UrdfHand {
     pub mimic: Vec<Option<(String, f64, f64)>>,
     /// per joint: "revolute", "continuous" or "prismatic"
     pub kinds: Vec<&'static str>,
-    /// whether the file has visual or collision geometry (ignored)
+    /// whether the file has visual or collision geometry
     pub has_geometry: bool,
+    /// with `collision`: the finger links whose collision meshes were left out (capsules instead
+    /// where a link has no primitive)
+    pub ignored_meshes: Vec<String>,
 }
