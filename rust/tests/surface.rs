@@ -32,6 +32,20 @@ fn one_finger(lo: f64, hi: f64) -> pgr::hand::Hand {
     hand(&finger(lo, hi), &UrdfSpec { palm: "palm".into(), ..Default::default() }).unwrap().hand
 }
 
+/// A one-joint finger: joint `kind` at `origin` (m) about/along `axis`, limits [lo, hi] (URDF
+/// units), its link to a tip at `tip` (m) in the link's frame.
+fn one_joint(kind: &str, origin: &str, axis: &str, lo: f64, hi: f64, tip: &str) -> pgr::hand::Hand {
+    let urdf = format!(
+        r#"<robot name="one">
+  <link name="palm"/><link name="a"/><link name="tip"/>
+  <joint name="j1" type="{kind}"><parent link="palm"/><child link="a"/>
+    <origin xyz="{origin}"/><axis xyz="{axis}"/><limit lower="{lo}" upper="{hi}" effort="1" velocity="1"/></joint>
+  <joint name="jt" type="fixed"><parent link="a"/><child link="tip"/><origin xyz="{tip}"/></joint>
+</robot>"#
+    );
+    hand(&urdf, &UrdfSpec { palm: "palm".into(), ..Default::default() }).unwrap().hand
+}
+
 fn close(h: &pgr::hand::Hand, o: &Object, c: &Closing) -> pgr::execution::Execution {
     execute(h, o, c, &Control::default()).unwrap()
 }
@@ -43,17 +57,7 @@ fn no_palm() -> Closing {
 #[test]
 fn a_small_object_stops_the_finger_whatever_the_step() {
     // a 2 mm cube on the tip's circle (radius 50 about j1) at 60°: one step of 3 rad would jump it
-    let h = hand(
-        r#"<robot name="r">
-  <link name="palm"/><link name="a"/><link name="tip"/>
-  <joint name="j1" type="revolute"><parent link="palm"/><child link="a"/>
-    <origin xyz="0.01 0 0"/><axis xyz="0 0 1"/><limit lower="0" upper="3" effort="1" velocity="1"/></joint>
-  <joint name="jt" type="fixed"><parent link="a"/><child link="tip"/><origin xyz="0.05 0 0"/></joint>
-</robot>"#,
-        &UrdfSpec { palm: "palm".into(), ..Default::default() },
-    )
-    .unwrap()
-    .hand;
+    let h = one_joint("revolute", "0.01 0 0", "0 0 1", 0.0, 3.0, "0.05 0 0");
     let at = Vector3::new(10.0, 0.0, 0.0) + 50.0 * Vector3::new(60f64.to_radians().cos(), 60f64.to_radians().sin(), 0.0);
     let cube = Object::new(Shape::Cube { dims: [2.0; 3] }, at.into(), [0.0; 3]);
     for step in [0.01, 0.783, 3.0] {
@@ -154,17 +158,7 @@ fn contacts_at_one_point_are_one() {
 #[test]
 fn a_cylinder_cap_gives_the_cap_normal() {
     // a standing cylinder under the finger's tip path: the tip comes down on its top cap
-    let h = hand(
-        r#"<robot name="d">
-  <link name="palm"/><link name="a"/><link name="tip"/>
-  <joint name="j1" type="revolute"><parent link="palm"/><child link="a"/>
-    <origin xyz="0 0 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="1.5" effort="1" velocity="1"/></joint>
-  <joint name="jt" type="fixed"><parent link="a"/><child link="tip"/><origin xyz="0.04 0 0"/></joint>
-</robot>"#,
-        &UrdfSpec { palm: "palm".into(), ..Default::default() },
-    )
-    .unwrap()
-    .hand;
+    let h = one_joint("revolute", "0 0 0.05", "0 1 0", 0.0, 1.5, "0.04 0 0");
     let cyl = Object::new(Shape::Cylinder { radius: 15.0, height: 20.0 }, [40.0, 0.0, 10.0], [0.0; 3]);
     let e = close(&h, &cyl, &no_palm());
     assert_eq!(e.status, Status::Ok);
@@ -177,17 +171,7 @@ fn a_cylinder_cap_gives_the_cap_normal() {
 fn a_prismatic_finger_travels_its_range_in_mm() {
     // a jaw sliding along -y from 40 mm (open) towards a cube 30 mm away: its travel is its
     // joint range (mm), not max_motor's 3.14
-    let h = hand(
-        r#"<robot name="p">
-  <link name="palm"/><link name="jaw"/><link name="tip"/>
-  <joint name="slide" type="prismatic"><parent link="palm"/><child link="jaw"/>
-    <origin xyz="0 0 0.05"/><axis xyz="0 1 0"/><limit lower="0" upper="0.04" effort="1" velocity="1"/></joint>
-  <joint name="jt" type="fixed"><parent link="jaw"/><child link="tip"/><origin xyz="0 0 0.05"/></joint>
-</robot>"#,
-        &UrdfSpec { palm: "palm".into(), ..Default::default() },
-    )
-    .unwrap()
-    .hand;
+    let h = one_joint("prismatic", "0 0 0.05", "0 1 0", 0.0, 0.04, "0 0 0.05");
     let cube = Object::new(Shape::Cube { dims: [10.0; 3] }, [0.0, 0.0, 75.0], [0.0; 3]);
     let e = close(&h, &cube, &Closing { start: Some(vec![40.0]), ..no_palm() });
     assert_eq!(e.status, Status::Ok);

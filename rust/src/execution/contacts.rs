@@ -3,7 +3,7 @@
 
 use super::Label;
 use crate::error::{FieldError, Item};
-use crate::grasp::{Array2, GraspParts};
+use crate::grasp::GraspParts;
 use crate::hand::{Fingers, Hand, Posed};
 use nalgebra::Vector3;
 
@@ -127,20 +127,6 @@ pub fn contact_grasp_parts(hand: &Hand, g: &ContactGrasp, mu: f64, fmin: f64, fm
             out
         }
     };
-    let finger: Vec<i64> = labels.iter().map(|l| l.finger).collect();
-    let link: Vec<i64> = labels.iter().map(|l| l.link).collect();
-    let jacobian = hand.jacobian(&fs, &points, &finger, &link)?;
-    let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
-    let parts = GraspParts {
-        points: flat(&points),
-        normals: flat(&normals),
-        center: center.iter().copied().collect(),
-        jacobian,
-        synergy: hand.synergy(&g.motors),
-        mu,
-        fmin,
-        fmax,
-        ..Default::default()
-    };
+    let parts = super::parts_at(hand, &g.motors, &points, &normals, &labels, &center, (mu, fmin, fmax))?;
     Ok((parts, points, labels))
 }

@@ -234,6 +234,25 @@ impl Execution {
     }
 }
 
+/// Round-robin closing: each round every active motor `i` gets one try (`motor_try(i,
+/// active)`, which may stop motors), until none is active or `max_rounds` rounds ran. The
+/// rounds run; None when `control` is cancelled (checked every round).
+fn rounds(c: &Closing, control: &Control, active: &mut [bool], mut motor_try: impl FnMut(usize, &mut [bool])) -> Option<usize> {
+    let mut rounds = 0;
+    while rounds < c.max_rounds && active.iter().any(|&a| a) {
+        if control.cancelled() {
+            return None;
+        }
+        rounds += 1;
+        for i in 0..active.len() {
+            if active[i] {
+                motor_try(i, active);
+            }
+        }
+    }
+    Some(rounds)
+}
+
 /// Surface detection's start posture lies within the joint limits (or can be brought into
 /// them); reference detection starts where it is told.
 pub fn check_start(hand: &Hand, c: &Closing) -> Result<(), FieldError> {
@@ -266,17 +285,25 @@ pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f
     if nc == 0 || e.status != Status::Ok {
         return Err(FieldError::new("points", e.status.describe()));
     }
-    let fs = hand.posed(&e.motors);
-    let finger: Vec<i64> = e.labels.iter().map(|l| l.finger).collect();
-    let link: Vec<i64> = e.labels.iter().map(|l| l.link).collect();
-    let jacobian = hand.jacobian(&fs, &e.points, &finger, &link)?;
+    parts_at(hand, &e.motors, &e.points, &e.normals, &e.labels, &object.center, (mu, fmin, fmax))
+}
+
+/// A grasp's parts for `pgr evaluate` (Kq, Kz identity, Kc ones): contacts at `points` with
+/// `normals` and `labels`, the hand at `motors` (its Jacobian and S there), the object's
+/// reference point `center`, the bounds (mu, fmin, fmax).
+pub fn parts_at(hand: &Hand, motors: &[f64], points: &[Vector3<f64>], normals: &[Vector3<f64>], labels: &[Label], center: &Vector3<f64>, bounds: (f64, f64, f64)) -> Result<GraspParts, FieldError> {
+    let fs = hand.posed(motors);
+    let finger: Vec<i64> = labels.iter().map(|l| l.finger).collect();
+    let link: Vec<i64> = labels.iter().map(|l| l.link).collect();
+    let jacobian = hand.jacobian(&fs, points, &finger, &link)?;
     let flat = |v: &[Vector3<f64>]| Array2::new(v.iter().flat_map(|p| [p.x, p.y, p.z]).collect(), v.len(), 3);
+    let (mu, fmin, fmax) = bounds;
     Ok(GraspParts {
-        points: flat(&e.points),
-        normals: flat(&e.normals),
-        center: object.center.iter().copied().collect(),
+        points: flat(points),
+        normals: flat(normals),
+        center: center.iter().copied().collect(),
         jacobian,
-        synergy: hand.synergy(&e.motors),
+        synergy: hand.synergy(motors),
         mu,
         fmin,
         fmax,

@@ -32,58 +32,48 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
     }
     let mut labels = Vec::new();
     let mut touch = Vec::new();
-    let mut rounds = 0;
     let mut tried = m.clone();
-    while rounds < c.max_rounds && active.iter().any(|&a| a) {
-        if control.cancelled() {
-            return None;
-        }
-        rounds += 1;
-        for i in 0..nm {
-            if !active[i] {
-                continue;
-            }
-            let t = m[i] + step[i];
-            tried.copy_from_slice(&m);
-            tried[i] = t;
-            // a URDF joint limit: the step halves until it is below the stop step
-            if t <= c.max_motor && !hand.within_limits_of(i, &tried) {
-                if step[i] < c.stop_step {
-                    active[i] = false;
-                } else {
-                    step[i] /= 2.0;
-                }
-                continue;
-            }
-            if t > c.max_motor {
-                if step[i] < c.stop_step {
-                    active[i] = false;
-                } else {
-                    step[i] = c.restart_step;
-                }
-                continue;
-            }
-            for s in &c.slow_down {
-                if s.motor == i && t > s.above && step[i] > s.step {
-                    step[i] = s.step;
-                }
-            }
-            touch.clear();
-            for (k, &f) in fingers[i].iter().enumerate() {
-                let pose = if k > 0 && c.reference_quirks { &m } else { &tried };
-                touching(hand, &bodies[f], f, pose, c.reference_quirks, &mut touch);
-            }
-            if touch.is_empty() {
-                m[i] = t;
-            } else if step[i] > c.stop_step {
-                step[i] /= 2.0;
-            } else {
-                m[i] = t;
+    let rounds = super::rounds(c, control, &mut active, |i, active| {
+        let t = m[i] + step[i];
+        tried.copy_from_slice(&m);
+        tried[i] = t;
+        // a URDF joint limit: the step halves until it is below the stop step
+        if t <= c.max_motor && !hand.within_limits_of(i, &tried) {
+            if step[i] < c.stop_step {
                 active[i] = false;
-                labels.extend_from_slice(&touch);
+            } else {
+                step[i] /= 2.0;
+            }
+            return;
+        }
+        if t > c.max_motor {
+            if step[i] < c.stop_step {
+                active[i] = false;
+            } else {
+                step[i] = c.restart_step;
+            }
+            return;
+        }
+        for s in &c.slow_down {
+            if s.motor == i && t > s.above && step[i] > s.step {
+                step[i] = s.step;
             }
         }
-    }
+        touch.clear();
+        for (k, &f) in fingers[i].iter().enumerate() {
+            let pose = if k > 0 && c.reference_quirks { &m } else { &tried };
+            touching(hand, &bodies[f], f, pose, c.reference_quirks, &mut touch);
+        }
+        if touch.is_empty() {
+            m[i] = t;
+        } else if step[i] > c.stop_step {
+            step[i] /= 2.0;
+        } else {
+            m[i] = t;
+            active[i] = false;
+            labels.extend_from_slice(&touch);
+        }
+    })?;
     if c.palm {
         for f in 0..hand.n_fingers() {
             let b = hand.base_origin(f);

@@ -116,67 +116,57 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
     let mut active: Vec<bool> = (0..nm).map(|i| !fingers[i].is_empty() && travel[i] > 0.0).collect();
     // per motor, its last gap: the values of its coupled motors and the cap it was found at
     let mut last: Vec<Option<LastGap>> = vec![None; nm];
-    let mut rounds = 0;
-    while rounds < c.max_rounds && active.iter().any(|&a| a) {
-        if control.cancelled() {
-            return None;
+    let rounds = super::rounds(c, control, &mut active, |i, active| {
+        let mut cap = travel[i] / 8.0;
+        for s in c.slow_down.iter().filter(|s| s.motor == i && m[i] * dir[i] > s.above * dir[i]) {
+            cap = cap.min(s.step);
         }
-        rounds += 1;
-        for i in 0..nm {
-            if !active[i] {
-                continue;
-            }
-            let mut cap = travel[i] / 8.0;
-            for s in c.slow_down.iter().filter(|s| s.motor == i && m[i] * dir[i] > s.above * dir[i]) {
-                cap = cap.min(s.step);
-            }
-            let key: Vec<f64> = coupled[i].iter().map(|&j| m[j]).collect();
-            let (d, safe) = match &last[i] {
-                Some((k, kc, g)) if *k == key && *kc == cap => *g,
-                _ => closer.gap(&fingers[i], &m, i, cap),
-            };
-            let room = joints.room(i, &m, dir[i], cap.min(safe)).min(((end[i] - m[i]) * dir[i]).max(0.0));
-            if d <= tol || room <= 1e-12 * (1.0 + m[i].abs()) {
-                active[i] = false;
-                continue;
-            }
-            let before = m[i];
-            m[i] += dir[i] * room;
-            let after = closer.gap(&fingers[i], &m, i, cap);
-            if after.0 > tol {
-                last[i] = Some((coupled[i].iter().map(|&j| m[j]).collect(), cap, after));
-                continue;
-            }
-            // back to the first posture at the tolerance: the root of gap - tol on the move,
-            // by regula falsi (Illinois), keeping the bracket [lo: gap > tol, hi: gap <= tol]
-            let (mut lo, mut hi, mut glo, mut ghi) = (0.0, room, d - tol, after.0 - tol);
-            let (mut side, width, mut at_hi) = (0, 1e-13 * (1.0 + before.abs()), ghi);
-            for _ in 0..100 {
-                if hi - lo <= width || at_hi > -1e-12 {
-                    break;
-                }
-                let x = (lo * ghi - hi * glo) / (ghi - glo);
-                let x = if x > lo && x < hi { x } else { 0.5 * (lo + hi) };
-                m[i] = before + dir[i] * x;
-                let g = closer.gap(&fingers[i], &m, i, cap).0 - tol;
-                if g > 0.0 {
-                    (lo, glo) = (x, g);
-                    if side == -1 {
-                        ghi /= 2.0;
-                    }
-                    side = -1;
-                } else {
-                    (hi, ghi, at_hi) = (x, g, g);
-                    if side == 1 {
-                        glo /= 2.0;
-                    }
-                    side = 1;
-                }
-            }
-            m[i] = before + dir[i] * hi;
+        let key: Vec<f64> = coupled[i].iter().map(|&j| m[j]).collect();
+        let (d, safe) = match &last[i] {
+            Some((k, kc, g)) if *k == key && *kc == cap => *g,
+            _ => closer.gap(&fingers[i], &m, i, cap),
+        };
+        let room = joints.room(i, &m, dir[i], cap.min(safe)).min(((end[i] - m[i]) * dir[i]).max(0.0));
+        if d <= tol || room <= 1e-12 * (1.0 + m[i].abs()) {
             active[i] = false;
+            return;
         }
-    }
+        let before = m[i];
+        m[i] += dir[i] * room;
+        let after = closer.gap(&fingers[i], &m, i, cap);
+        if after.0 > tol {
+            last[i] = Some((coupled[i].iter().map(|&j| m[j]).collect(), cap, after));
+            return;
+        }
+        // back to the first posture at the tolerance: the root of gap - tol on the move,
+        // by regula falsi (Illinois), keeping the bracket [lo: gap > tol, hi: gap <= tol]
+        let (mut lo, mut hi, mut glo, mut ghi) = (0.0, room, d - tol, after.0 - tol);
+        let (mut side, width, mut at_hi) = (0, 1e-13 * (1.0 + before.abs()), ghi);
+        for _ in 0..100 {
+            if hi - lo <= width || at_hi > -1e-12 {
+                break;
+            }
+            let x = (lo * ghi - hi * glo) / (ghi - glo);
+            let x = if x > lo && x < hi { x } else { 0.5 * (lo + hi) };
+            m[i] = before + dir[i] * x;
+            let g = closer.gap(&fingers[i], &m, i, cap).0 - tol;
+            if g > 0.0 {
+                (lo, glo) = (x, g);
+                if side == -1 {
+                    ghi /= 2.0;
+                }
+                side = -1;
+            } else {
+                (hi, ghi, at_hi) = (x, g, g);
+                if side == 1 {
+                    glo /= 2.0;
+                }
+                side = 1;
+            }
+        }
+        m[i] = before + dir[i] * hi;
+        active[i] = false;
+    })?;
     Some(contacts(hand, object, c, m, rounds))
 }
 
