@@ -1,5 +1,5 @@
 """The configs of ``pgr grasp`` (pose lists, contact grasps) and ``pgr posegrid`` (grids,
-variation, noise), with their objects and loads. Read by the one YAML loader of
+variation, noise), with their loads; their objects are :mod:`pgr_cli.objects`. Read by the one YAML loader of
 :mod:`pgr_cli.yamlfile` (errors at file, line and key); hand files are :mod:`pgr_cli.handfile`.
 The models convert to the plain dicts the Rust core takes (``_core.pyi``).
 """
@@ -17,84 +17,16 @@ from pydantic import Discriminator, Field, PrivateAttr, Tag, field_validator, mo
 from .api import check_bounds
 from .errors import InputError, OptionError
 from .handfile import HandSpec, load_hand
-from .mesh import MeshData, Origin, Units, load_mesh
+from .objects import ObjectSpec
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .paths import check_input
-from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, Detection, VARIATION_DEFAULTS, Heuristic, Method, Objective, ObjectType
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, Detection, VARIATION_DEFAULTS, Heuristic, Method, Objective
 from .yamlfile import Alpha, Count, Label, Path3, Strict, config_error, validate_file
 
 __all__ = ["GraspConfig", "HandSpec", "NoiseSpec", "PosegridConfig", "load_grasp_config", "load_hand", "load_posegrid_config"]
 
 
-# --- objects, pose lists, grids ----------------------------------------------------------------
-
-class ObjectSpec(Strict):
-    type: ObjectType
-    dims: Optional[Path3] = None
-    radius: Optional[float] = Field(None, gt=0)
-    height: Optional[float] = Field(None, gt=0)
-    rpy_deg: Path3 = (0.0, 0.0, 0.0)
-    file: Optional[str] = Field(None, description="mesh: an STL, OBJ or PLY file, relative to this file")
-    scale: float = Field(1.0, gt=0, description="mesh: the file's coordinates are multiplied by it")
-    units: Units = Field("mm", description="mesh: the unit of the file's coordinates (after scale)")
-    origin: Origin = Field("center_mass", description="mesh: the object frame's origin, the centre of mass or the file's")
-    density_kg_m3: Optional[float] = Field(None, gt=0, le=1e5, description="the object's density: its mass is density x volume (a mesh: watertight)")
-    _mesh: Optional[MeshData] = PrivateAttr(None)
-
-    @model_validator(mode="after")
-    def _sizes(self) -> "ObjectSpec":
-        need = {"cube": ("dims",), "sphere": ("radius",), "cylinder": ("radius", "height"), "mesh": ("file",)}[self.type]
-        for k in need:
-            if getattr(self, k) is None:
-                raise ValueError(f"a {self.type} needs '{k}'")
-        if self.type != "mesh" and self.file is not None:
-            raise ValueError("'file' belongs to a mesh object (type: mesh)")
-        if self.dims is not None and min(self.dims) <= 0:
-            raise ValueError("edge lengths must be > 0")
-        return self
-
-    def load(self, base: Path) -> None:
-        """Read a mesh object's file (relative to ``base``); nothing for the other shapes."""
-        if self.type == "mesh" and self._mesh is None:
-            path = base / (self.file or "")
-            check_input(path)
-            self._mesh = load_mesh(path, self.scale, self.units, self.origin)
-
-    def volume_mm3(self) -> float:
-        """The object's volume (mm³); a mesh that is not watertight has none (0)."""
-        if self.type == "cube":
-            return float(np.prod(self.dims))
-        if self.type == "sphere":
-            return 4.0 / 3.0 * math.pi * self.radius**3
-        if self.type == "cylinder":
-            return math.pi * self.radius**2 * self.height
-        return self._mesh.volume_mm3 if self._mesh is not None else 0.0
-
-    def center_of_mass_mm(self) -> tuple[float, float, float]:
-        """The centre of mass in the object frame: its origin, except a mesh placed by the
-        file's origin."""
-        if self.type == "mesh" and self.origin == "file" and self._mesh is not None:
-            return tuple(float(v) for v in self._mesh.center_mass)
-        return (0.0, 0.0, 0.0)
-
-    def mesh_path(self, base: Path) -> str | None:
-        return os.fspath(base / self.file) if self.type == "mesh" and self.file else None
-
-    def core(self, center: Path3 | None = None, rpy_deg: Path3 | None = None) -> dict[str, Any]:
-        d: dict[str, Any] = {"type": self.type}
-        if self._mesh is not None:
-            d.update(self._mesh.core())
-        if self.dims is not None:
-            d["dims"] = list(self.dims)
-        if self.radius is not None:
-            d["radius"] = self.radius
-        if self.height is not None:
-            d["height"] = self.height
-        d["rpy"] = [math.radians(a) for a in (rpy_deg if rpy_deg is not None else self.rpy_deg)]
-        if center is not None:
-            d["center"] = list(center)
-        return d
-
+# --- pose lists, grids (objects: pgr_cli.objects) ---------------------------------------------
 
 class _Common(Strict):
     _file: str = PrivateAttr("")
