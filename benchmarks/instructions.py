@@ -1,4 +1,4 @@
-"""Instructions per admissible combination (issue 15), counted by callgrind, against an
+"""Instructions per admissible combination, counted by callgrind, against an
 analytic count of the arithmetic the kernel does (the physical reference).
 
     python benchmarks/instructions.py [--core PATH/_core.abi3.so] [--data DIR]

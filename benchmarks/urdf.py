@@ -1,4 +1,4 @@
-"""URDF hands (issue 12): the cost of loading a URDF hand, and grasp execution and PGR per pose
+"""URDF hands: the cost of loading a URDF hand, and grasp execution and PGR per pose
 of the Vizzy hand as URDF (grasps/hands/vizzy_urdf.yaml) against the same hand as DH
 (grasps/hands/vizzy.yaml): the same model (13 joints, wrist included, 3 motors, 4 fingers; its
 `origins` are SPEC §7's base matrices verbatim), so both execute and score the same grasps.

@@ -1,4 +1,4 @@
-# Grasps of the URDF hand grasps/hands/gripper3.yaml (issue 12): the hand closes on a cube and
+# Grasps of the URDF hand grasps/hands/gripper3.yaml: the hand closes on a cube and
 # a cylinder standing on its palm (SPEC §8's procedure on the URDF's finger chains).
 #   pgr grasp grasps/urdf_example.yaml -o urdf_example.parquet
 #   pgr evaluate urdf_example.parquet -H bf -H h4

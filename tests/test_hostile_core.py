@@ -1,4 +1,4 @@
-"""Reliability, round two, the classes decided in the core (issue 10): norms of huge user data
+"""Reliability: the failure classes decided in the core: norms of huge user data
 (class 5), ``--kg`` above a grasp's contacts (7), hands beyond the model limit (11), thread
 counts (17), and every long path stopping within a second of a signal (18). All through the
 real CLI: the exit code, the one line, no traceback, nothing written."""

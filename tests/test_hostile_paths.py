@@ -1,4 +1,4 @@
-"""Hostile output and input paths through the real CLI (issue 10, classes 1-4, 12, 13).
+"""Hostile output and input paths through the real CLI (failure classes 1-4, 12, 13).
 
 Every refused run: exit code 2, one ``pgr: error:`` line, no traceback, and the folder of the
 study exactly as before (nothing written, no temporary file or folder left, inputs and a

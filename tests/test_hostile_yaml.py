@@ -1,4 +1,4 @@
-"""Hostile configs and hand files through the real CLI (issue 10, classes 6, 9, 10, 15, 16).
+"""Hostile configs and hand files through the real CLI (failure classes 6, 9, 10, 15, 16).
 
 Every refused run: exit code 2, one ``pgr: error:`` line naming the file (and the line and key
 where known), no traceback, and the output folder as before (a previous output intact, nothing

@@ -1,4 +1,4 @@
-"""`pgr learn` (issue 11): the seed's data-driven heuristic as a method, on the 132 Vizzy grasps,
+"""`pgr learn`: the seed's data-driven heuristic as a method, on the 132 Vizzy grasps,
 and its bad input through the real CLI."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""`pgr learn` with the pattern profile (issue 11): `evaluate --pattern-profile`, the
+"""`pgr learn` with the pattern profile: `evaluate --pattern-profile`, the
 cross-validation, the coverage-vs-cost curve, `--budget` (learn and evaluate), on the 132 Vizzy
 grasps in both frames. The learner's figures are checked against real evaluations of the
 heuristic files it writes (through `pgr evaluate` and `pgr compare`), not against itself."""

@@ -1,4 +1,4 @@
-"""The load on the object (issue 13, first part): an external wrench w (N, N·mm about the object
+"""The load on the object: an external wrench w (N, N·mm about the object
 centre, world frame) or the weight of a mass; SPEC §3 step 6: the reachable forces are
 λ = λ0 + E y with λ0 = −Kc Gcᵀ A⁻¹ w, which balances the load, Gc λ0 = −w."""
 

@@ -1,4 +1,4 @@
-"""Probabilistic pose noise (issue 13, second part): per cell, N Gaussian perturbations of the
+"""Probabilistic pose noise: per cell, N Gaussian perturbations of the
 pose, each grasped anew and scored; mean and quantiles of PGR, P(PGR >= PGR0 - psi) and
 P(PGR > 0) with 95 % Wilson intervals."""
 

@@ -29,7 +29,7 @@ def hand(request):
     return load_hand(getattr(request, "param", VIZZY))
 
 
-# The reference tests run through both files of the Vizzy hand (issue 12): the DH file and the
+# The reference tests run through both files of the Vizzy hand: the DH file and the
 # URDF plus its coupling tables and SPEC §7's base matrices (vizzy_urdf.yaml), at the same
 # tolerances.
 BOTH_FILES = pytest.mark.parametrize("hand", [VIZZY, VIZZY_URDF], ids=["dh", "urdf"], indirect=True)

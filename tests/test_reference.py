@@ -136,7 +136,7 @@ def test_bf_is_the_maximum_over_single_combinations(name, grasp_dicts, compat_re
 # values ~1e-12, where the minimum sits on the barrier's quadratic branch; 4.0e-9 for every value
 # >= 1e-9), margin_normal 1.21e-8. The margin column is itself good to about 1.4e-8: at
 # CubePos2_1 131313 it prints -0.110867132, while Clarabel at tolerances 1e-12 gives
-# -0.1108671304335 and the program's settings (tolerances 1e-8, no equilibration, issue 15)
+# -0.1108671304335 and the program's settings (tolerances 1e-8, no equilibration)
 # -0.1108671306586 (2.2e-10 from it); with Clarabel's default equilibration the program agreed
 # with the table to 4.1e-9 only by being 1.5e-9 off the same way. No value is 0, so no absolute
 # floor.

@@ -1,4 +1,4 @@
-"""Signals and pipes (issue 10, class 14): Ctrl-C or SIGTERM at any moment of the start-up (the
+"""Signals and pipes (failure class 14): Ctrl-C or SIGTERM at any moment of the start-up (the
 imports take a few tenths of a second) gives the one line and 130 / 143 within a second; a
 reader that goes away (``pgr compare ... | head -1``) ends the report quietly with the files
 written; off a terminal the tables are printed whole, not cut to 80 columns."""

@@ -1,4 +1,4 @@
-"""URDF hands (issue 12): the core's forward kinematics against an independent URDF library
+"""URDF hands: the core's forward kinematics against an independent URDF library
 (yourdfpy), the Jacobian against finite differences of the core's own points, S from mimic
 chains against the hand-computed products, and the shipped hand through ``pgr grasp`` and
 ``pgr evaluate``."""

@@ -1,4 +1,4 @@
-"""Bad URDF hands through the real CLI (issue 12): each refused with exit code 2, one
+"""Bad URDF hands through the real CLI: each refused with exit code 2, one
 ``pgr: error:`` line naming the file, the element (joint or link) and the problem, no traceback,
 nothing written."""
 

@@ -1,4 +1,4 @@
-"""Random URDF trees for the URDF-hand tests (issue 12): written as text by the tests, so the
+"""Random URDF trees for the URDF-hand tests: written as text by the tests, so the
 project ships no URDF but its own hand's."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-# The Vizzy hand (SPEC §7) as URDF plus its coupling tables (issue 12): the same model as
+# The Vizzy hand (SPEC §7) as URDF plus its coupling tables: the same model as
 # vizzy.yaml (DH), through the URDF path of the core. wrist: SPEC §2's virtual wrist column,
 # the reference hands' convention. Tables: SPEC §7 (the ring finger follows the middle's).
 name: vizzy-urdf

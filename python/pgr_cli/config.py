@@ -209,7 +209,7 @@ class VariationSpec(Strict):
 
 
 class NoiseSpec(Strict):
-    """Monte Carlo pose noise of every cell (issue 13): Gaussian σ per axis, samples, seed, ψ."""
+    """Monte Carlo pose noise of every cell: Gaussian σ per axis, samples, seed, ψ."""
 
     pos_sigma_mm: Path3 = Field((1.0, 1.0, 0.0), description="σ of x, y, z, mm")
     rot_sigma_deg: Path3 = Field((1.0, 1.0, 1.0), description="σ of roll, pitch, yaw, degrees")

@@ -1,4 +1,4 @@
-"""Heuristic files of ``pgr learn`` (issue 11): patterns, their counts, the documented YAML,
+"""Heuristic files of ``pgr learn``: patterns, their counts, the documented YAML,
 its pydantic model and its loading (``evaluate -H FILE``, posegrid configs).
 
 A *pattern* is a number of contacts per state: (n1, n2, rest) puts n1 contacts in state 1, n2

@@ -1,4 +1,4 @@
-"""``pgr learn``: a heuristic learned from brute-force results (issue 11); its file is
+"""``pgr learn``: a heuristic learned from brute-force results; its file is
 :mod:`pgr_cli.heuristicfile`.
 
 The learner reads the BF rows of a results file: the optima of each grasp (the pattern of

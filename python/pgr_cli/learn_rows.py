@@ -1,4 +1,4 @@
-"""The bf rows ``pgr learn`` learns from (issue 11): read from a results file of ``pgr
+"""The bf rows ``pgr learn`` learns from: read from a results file of ``pgr
 evaluate``, every column it reads type-checked and every value checked against what evaluate
 can write, each refusal naming the row in the file and the field."""
 

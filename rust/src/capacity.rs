@@ -1,4 +1,4 @@
-//! The load a grasp holds (`evaluate --max-mass`, issue 13): the mass at which it first fails as
+//! The load a grasp holds (`evaluate --max-mass`): the mass at which it first fails as
 //! its weight grows from 0 along gravity.
 //!
 //! *Failure* is the same for both objectives: no combination of the heuristic's set has a force

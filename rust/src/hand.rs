@@ -8,7 +8,7 @@
 //! motor per joint with the segment `(-inf, inf, 1, 0)` (identity coupling). The local synergy
 //! matrix S (nq x n_motors) holds the active slopes; row 0 (the wrist) is zero.
 //!
-//! A URDF hand (issue 12, built by [`crate::urdf`]) is an origin/axis tree with one finger chain
+//! A URDF hand (built by [`crate::urdf`]) is an origin/axis tree with one finger chain
 //! per tip link: its joints are the tree's movable joints (no wrist), each with a coupling
 //! (mimic chains and the motors give `Linear` couplings) and limits, which closing respects.
 

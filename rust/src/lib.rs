@@ -22,7 +22,7 @@
 //! * [`control`] — progress and cancellation shared by every long call;
 //! * [`hand`] — hand models as data (DH fingers, bases, motor → joint coupling, §7);
 //! * [`urdf`] — URDF hands: a URDF (urdf-rs) and the hand file's palm, tips and motors as a tree
-//!   hand; mimic chains as S (issue 12);
+//!   hand; mimic chains as S;
 //! * [`objects`] — cube, sphere, cylinder with a pose; inflated entry and normals (§8);
 //! * [`execution`] — closing a hand on an object: contacts, normals, Jacobian, S (§8);
 //! * [`posevar`] — pose variation: PosVar, RotVar, PGRPoseVar over a grid of poses (§9);

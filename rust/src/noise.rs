@@ -1,4 +1,4 @@
-//! Probabilistic pose noise (issue 13): the object is not exactly where perception said. For a
+//! Probabilistic pose noise: the object is not exactly where perception said. For a
 //! pose, `samples` perturbed poses are drawn from a Gaussian (independent per axis: position
 //! σ in mm, roll/pitch/yaw σ in rad), each is grasped anew (SPEC §8) and scored like the pose
 //! itself. The statistics: mean and 5/50/95 % quantiles of PGR, the success probability

@@ -599,7 +599,7 @@ fn objective_and_solver_names_are_the_readmes() {
 }
 
 /// The conic settings reach Clarabel: every value set, not Clarabel's own (the defaults are
-/// Clarabel's, so only other values tell them apart); quiet, and the three options of issue 15
+/// Clarabel's, so only other values tell them apart); quiet, and the three options
 /// off (equilibration, iterative refinement, presolve), zeros kept in the sparse input.
 #[test]
 fn conic_settings_reach_clarabel() {

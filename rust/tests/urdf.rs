@@ -1,4 +1,4 @@
-//! URDF hands (issue 12): mimic chains in S, units, located errors, and closing stopped by the
+//! URDF hands: mimic chains in S, units, located errors, and closing stopped by the
 //! joint limits.
 
 use nalgebra::{Matrix4, Vector3};

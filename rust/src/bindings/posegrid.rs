@@ -1,5 +1,5 @@
 //! `posegrid` (the pose-variation grid, SPEC §9) and `pose_noise` (the Monte Carlo noise of
-//! single poses, issue 13).
+//! single poses).
 
 use super::convert::{self, matrix};
 use super::errors::{input_error, limit_error, located};

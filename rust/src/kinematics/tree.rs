@@ -1,4 +1,4 @@
-//! Origin/axis trees (URDF hands, issue 12): link frames, finger chains posed at joint values
+//! Origin/axis trees (URDF hands): link frames, finger chains posed at joint values
 //! and their Jacobian (one column per movable joint; SPEC §2's virtual wrist only on request).
 
 use super::origin;

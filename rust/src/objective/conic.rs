@@ -14,14 +14,14 @@ use nalgebra::Vector3;
 
 /// Clarabel's settings for these problems (a few tens of rows, at most nz + 1 variables). The
 /// tolerances are Clarabel's defaults, named here so that every tolerance the results depend on
-/// is visible and tested. Three of Clarabel's options differ from its defaults (issue 15), all
+/// is visible and tested. Three of Clarabel's options differ from its defaults, all
 /// for speed on problems this small and this well scaled (forces in newtons, E with
 /// orthonormal columns): no equilibration (the Ruiz scaling iterations cost more than these
 /// problems need, and an equilibrated solver could not be reused: its scaling would be the
 /// first problem's), no iterative refinement of the KKT solves (a few tens of rows factor
 /// accurately), no presolve (it only drops rows with infinite bounds, which these problems do
 /// not have, and it forbids data updates). With them the margin values move by at most
-/// 2.3e-8 relative on the 132 Vizzy grasps and no status changes (docs: README, issue 15).
+/// 2.3e-8 relative on the 132 Vizzy grasps and no status changes (docs: README).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ConicSettings {
     /// interior-point iterations before `MaxIterations`

@@ -11,7 +11,7 @@ mod patterns;
 mod rank;
 pub use patterns::{profile_patterns, Pattern};
 
-/// The heuristics of SPEC §5, and `Learned`: a pattern set given with the call (issue 11).
+/// The heuristics of SPEC §5, and `Learned`: a pattern set given with the call.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Heuristic {
     Bf,

@@ -1,4 +1,4 @@
-//! Pattern sets (issue 11): every combination with given numbers of contacts per state.
+//! Pattern sets: every combination with given numbers of contacts per state.
 //!
 //! A [`Pattern`] is (n1, n2, n3), n1 contacts in state 1, n2 in state 2 and n3 in state 3, with
 //! n1 + n2 + n3 = nc; or (n1, n2, rest), the rest detached, which fits any nc ≥ n1 + n2. A
