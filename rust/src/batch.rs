@@ -6,9 +6,9 @@
 //! `seconds` is the wall time of that pair alone); a grasp's quasistatic terms exist only while
 //! it is scored, so the memory of a call is that of its grasps plus one grasp's terms.
 
+use crate::capacity::{max_mass, MassSearch, MaxMass};
 use crate::control::Control;
 use crate::grasp::Grasp;
-use crate::capacity::{max_mass, MassSearch, MaxMass};
 use crate::score::{check_limit, ScoreError, Scorer};
 use crate::search::Budget;
 use crate::settings::Settings;
@@ -46,18 +46,25 @@ pub struct Row {
 pub enum BatchError {
     /// A set larger than the allowed number of combinations (nothing was evaluated, or, for an
     /// H1 set, which is known only once its grasp's PCR is, nothing after it).
-    Limit { index: usize, heuristic: Heuristic, count: u64, limit: u64 },
+    Limit {
+        index: usize,
+        heuristic: Heuristic,
+        count: u64,
+        limit: u64,
+    },
     /// H2 / H3 put `kg` contacts in state 1, more than grasp `index` has.
-    TooFewContacts { index: usize, heuristic: Heuristic, nc: usize, kg: usize },
+    TooFewContacts {
+        index: usize,
+        heuristic: Heuristic,
+        nc: usize,
+        kg: usize,
+    },
     Cancelled,
 }
 
 /// The message of a caught panic payload.
 pub fn panic_message(p: &(dyn Any + Send)) -> String {
-    p.downcast_ref::<&str>()
-        .map(|s| s.to_string())
-        .or_else(|| p.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "unknown panic".into())
+    p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "unknown panic".into())
 }
 
 /// Run `f`, turning a panic into the error text of a results row.
@@ -113,7 +120,13 @@ fn error_row(i: usize, h: Heuristic, nc: usize, pcr: f64, n_combinations: u64, s
 }
 
 /// Evaluate every (grasp, heuristic) pair, grasp-major.
-pub fn evaluate_batch(grasps: &[Grasp], heuristics: &[Heuristic], settings: &Settings, max_combinations: u64, control: &Control) -> Result<Vec<Row>, BatchError> {
+pub fn evaluate_batch(
+    grasps: &[Grasp],
+    heuristics: &[Heuristic],
+    settings: &Settings,
+    max_combinations: u64,
+    control: &Control,
+) -> Result<Vec<Row>, BatchError> {
     evaluate_batch_with(grasps, heuristics, &[], settings, max_combinations, control)
 }
 
@@ -152,7 +165,11 @@ pub fn evaluate_batch_full(
     let profile = extras.profile;
     let contacts: Vec<usize> = grasps.iter().map(|g| g.nc).collect();
     let planned = plan(&contacts, heuristics, patterns, settings.kg, settings.budget, max_combinations)?;
-    let profiled = if profile && heuristics.contains(&Heuristic::Bf) { contacts.iter().map(|&nc| CombinationSet::bf(nc).count()).fold(0u64, u64::saturating_add) } else { 0 };
+    let profiled = if profile && heuristics.contains(&Heuristic::Bf) {
+        contacts.iter().map(|&nc| CombinationSet::bf(nc).count()).fold(0u64, u64::saturating_add)
+    } else {
+        0
+    };
     control.add_total(planned.saturating_add(profiled));
     let sets = learned_patterns(heuristics, patterns);
     let mut rows = Vec::with_capacity(grasps.len() * heuristics.len());
@@ -168,7 +185,11 @@ pub fn evaluate_batch_full(
                 Ok(s) => (s.pcr.value, caught(|| s.set_with(h, settings.kg, patterns))),
                 Err(e) => (
                     f64::NAN,
-                    if h == Heuristic::H1 { Err(e.clone()) } else { Ok(CombinationSet::for_heuristic_with(h, g.nc, settings.kg, patterns).expect("grasp-independent set")) },
+                    if h == Heuristic::H1 {
+                        Err(e.clone())
+                    } else {
+                        Ok(CombinationSet::for_heuristic_with(h, g.nc, settings.kg, patterns).expect("grasp-independent set"))
+                    },
                 ),
             };
             let count = set.as_ref().map_or(0, |s| settings.budget.enumerated(s.count(), g.nc));

@@ -86,7 +86,16 @@ pub struct MaxMass {
 /// The margin PGR of `grasp` loaded with its own wrench plus the weight of `kg` (its
 /// combinations are added to the progress total before they are searched).
 #[allow(clippy::too_many_arguments)]
-pub fn margin_under(grasp: &Grasp, kg: f64, search: &MassSearch, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, control: &Control) -> Result<f64, ScoreError> {
+pub fn margin_under(
+    grasp: &Grasp,
+    kg: f64,
+    search: &MassSearch,
+    h: Heuristic,
+    patterns: &[Pattern],
+    settings: &Settings,
+    limit: u64,
+    control: &Control,
+) -> Result<f64, ScoreError> {
     let w = Weight { mass_kg: kg, gravity: search.gravity, com_offset_mm: search.com_offset_mm }.wrench();
     let mut g = grasp.clone();
     for (a, b) in g.wrench.iter_mut().zip(w) {
@@ -100,7 +109,15 @@ pub fn margin_under(grasp: &Grasp, kg: f64, search: &MassSearch, h: Heuristic, p
 }
 
 /// The largest mass the grasp holds with the set of `h` (see the module documentation).
-pub fn max_mass(grasp: &Grasp, h: Heuristic, patterns: &[Pattern], settings: &Settings, search: &MassSearch, limit: u64, control: &Control) -> Result<MaxMass, ScoreError> {
+pub fn max_mass(
+    grasp: &Grasp,
+    h: Heuristic,
+    patterns: &[Pattern],
+    settings: &Settings,
+    search: &MassSearch,
+    limit: u64,
+    control: &Control,
+) -> Result<MaxMass, ScoreError> {
     let mut probes = 0;
     let holds = |kg: f64, probes: &mut u32| -> Result<bool, ScoreError> {
         *probes += 1;

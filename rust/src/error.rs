@@ -13,7 +13,10 @@ use std::fmt;
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Item {
     Finger(usize),
-    Joint { finger: usize, joint: usize },
+    Joint {
+        finger: usize,
+        joint: usize,
+    },
     Contact(usize),
     Entry(usize),
     /// a named element of a URDF file: ("joint" or "link", its name)

@@ -3,7 +3,8 @@ use crate::objects::rpy_matrix;
 
 /// The 12 triangles of a box of half edges `h`, outward oriented.
 pub fn box_mesh(h: [f64; 3]) -> Mesh {
-    let v: Vec<[f64; 3]> = (0..8).map(|i| [if i & 1 == 0 { -h[0] } else { h[0] }, if i & 2 == 0 { -h[1] } else { h[1] }, if i & 4 == 0 { -h[2] } else { h[2] }]).collect();
+    let v: Vec<[f64; 3]> =
+        (0..8).map(|i| [if i & 1 == 0 { -h[0] } else { h[0] }, if i & 2 == 0 { -h[1] } else { h[1] }, if i & 4 == 0 { -h[2] } else { h[2] }]).collect();
     let f = vec![[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]];
     Mesh::new(v, f).unwrap()
 }
@@ -86,13 +87,17 @@ fn link_parts_are_posed_with_their_axis_on_local_z() {
     let rod = |rot: nalgebra::Matrix3<f64>| Part { shape: LinkShape::Cylinder { radius: 5.0, half_length: 20.0 }, rot, center: v(30.0, 0.0, 0.0) };
     // upright (axis z): 30 - 5 - 10 from the cube
     assert!((cube.part_distance(&rod(nalgebra::Matrix3::identity())) - 15.0).abs() < 1e-6); // GJK's tolerance
-    // lying along x: its end reaches the cube's face
+                                                                                            // lying along x: its end reaches the cube's face
     let along_x = rpy_matrix(0.0, std::f64::consts::FRAC_PI_2, 0.0);
     assert!(cube.part_distance(&rod(along_x)) < 1e-6);
     assert!(cube.part_near(&rod(along_x), 1.0).unwrap().dist <= 1e-6);
     // a capsule lying along y against a standing cylinder object (its axis on z)
     let cyl = Object::new(Shape::Cylinder { radius: 10.0, height: 40.0 }, [0.0; 3], [0.0; 3]);
-    let cap = Part { shape: LinkShape::Capsule { radius: 2.0, half_length: 15.0 }, rot: rpy_matrix(std::f64::consts::FRAC_PI_2, 0.0, 0.0), center: v(17.0, 0.0, 5.0) };
+    let cap = Part {
+        shape: LinkShape::Capsule { radius: 2.0, half_length: 15.0 },
+        rot: rpy_matrix(std::f64::consts::FRAC_PI_2, 0.0, 0.0),
+        center: v(17.0, 0.0, 5.0),
+    };
     let n = cyl.part_near(&cap, 10.0).unwrap();
     assert!((n.dist - 5.0).abs() < 1e-6 && (n.normal - v(-1.0, 0.0, 0.0)).norm() < 1e-6, "{:?}", n);
     let ball = Part { shape: LinkShape::Box { half: [1.0, 2.0, 3.0] }, rot: nalgebra::Matrix3::identity(), center: v(0.0, 0.0, 16.0) };

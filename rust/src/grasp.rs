@@ -49,8 +49,6 @@ pub struct GraspParts {
     pub fmax: f64,
 }
 
-
-
 /// One grasp: `nc` hard-finger contacts, a hand with `nq` joints driven by `nz` synergies.
 ///
 /// * `points`, `normals` (unit, into the object), `center`: world frame, mm.
@@ -101,7 +99,11 @@ pub fn short(x: f64) -> String {
         return format!("{:.3e}", x);
     }
     let s = format!("{:.4}", x);
-    if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
 }
 
 /// Largest magnitude accepted in points, centre, Jacobian, synergy, stiffness and wrench:
@@ -120,10 +122,7 @@ fn check_finite(field: &str, values: &[f64]) -> Result<(), FieldError> {
 
 fn check_shape(field: &str, a: &Array2, rows: usize, cols: usize, what: &str) -> Result<(), FieldError> {
     if a.rows != rows || a.cols != cols {
-        return Err(FieldError::new(
-            field,
-            format!("shape {}x{}, expected {}x{} ({})", a.rows, a.cols, rows, cols, what),
-        ));
+        return Err(FieldError::new(field, format!("shape {}x{}, expected {}x{} ({})", a.rows, a.cols, rows, cols, what)));
     }
     if rows.checked_mul(cols) != Some(a.data.len()) {
         return Err(FieldError::new(field, "data length does not match its shape"));
@@ -225,8 +224,7 @@ impl Grasp {
         let mut wrench = [0.0; 6];
         wrench.copy_from_slice(&wv);
         check_bounds(p.mu, p.fmin, p.fmax)?;
-        let points: Vec<Vector3<f64>> =
-            (0..nc).map(|i| Vector3::new(p.points.at(i, 0), p.points.at(i, 1), p.points.at(i, 2))).collect();
+        let points: Vec<Vector3<f64>> = (0..nc).map(|i| Vector3::new(p.points.at(i, 0), p.points.at(i, 1), p.points.at(i, 2))).collect();
         let mut normals = Vec::with_capacity(nc);
         for i in 0..nc {
             let n = Vector3::new(p.normals.at(i, 0), p.normals.at(i, 1), p.normals.at(i, 2));
@@ -235,10 +233,7 @@ impl Grasp {
             let plain = n.norm();
             let len = if plain.is_finite() && plain > 1e-150 { plain } else { (n / n.amax().max(f64::MIN_POSITIVE)).norm() * n.amax() };
             if !(len >= NORMAL_MIN_LEN) {
-                return Err(FieldError::new(
-                    "normals",
-                    format!("normal {} has length {} (< {}); normals must be unit vectors", i, short(len), NORMAL_MIN_LEN),
-                ));
+                return Err(FieldError::new("normals", format!("normal {} has length {} (< {}); normals must be unit vectors", i, short(len), NORMAL_MIN_LEN)));
             }
             if (len - 1.0).abs() > NORMAL_WARN_TOL {
                 warnings.push(format!("normal {} has length {} and was renormalised", i, short(len)));
@@ -247,23 +242,7 @@ impl Grasp {
         }
         let center = Vector3::new(p.center[0], p.center[1], p.center[2]);
         Ok((
-            Grasp {
-                nc,
-                nq,
-                nz,
-                points,
-                normals,
-                center,
-                jacobian: p.jacobian,
-                synergy: p.synergy,
-                kq,
-                kz,
-                kc,
-                wrench,
-                mu: p.mu,
-                fmin: p.fmin,
-                fmax: p.fmax,
-            },
+            Grasp { nc, nq, nz, points, normals, center, jacobian: p.jacobian, synergy: p.synergy, kq, kz, kc, wrench, mu: p.mu, fmin: p.fmin, fmax: p.fmax },
             warnings,
         ))
     }

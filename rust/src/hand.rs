@@ -181,8 +181,7 @@ impl Hand {
                 return Err(FieldError::new("dh", "the finger has no joints").at(Item::Finger(f + 1)));
             }
             if fg.coupling.len() != fg.dh.len() {
-                return Err(FieldError::new("coupling", format!("{} DH rows but {} coupled joints", fg.dh.len(), fg.coupling.len()))
-                    .at(Item::Finger(f + 1)));
+                return Err(FieldError::new("coupling", format!("{} DH rows but {} coupled joints", fg.dh.len(), fg.coupling.len())).at(Item::Finger(f + 1)));
             }
             if fg.base.iter().chain(fg.dh.iter().flatten()).any(|v| !v.is_finite()) {
                 return Err(FieldError::new("dh", "non-finite entries in the base or the DH table").at(Item::Finger(f + 1)));
@@ -192,8 +191,7 @@ impl Hand {
                 match c {
                     Coupling::Piecewise { motor, segments } => {
                         if *motor >= n_motors {
-                            return Err(FieldError::new("motor", format!("motor {} does not exist, the hand has motors 1..{}", motor + 1, n_motors))
-                                .at(joint));
+                            return Err(FieldError::new("motor", format!("motor {} does not exist, the hand has motors 1..{}", motor + 1, n_motors)).at(joint));
                         }
                         if segments.iter().any(|s| s.xmin.is_nan() || s.xmax.is_nan() || !s.slope.is_finite() || !s.b.is_finite()) {
                             return Err(FieldError::new("segments", "a segment has a non-numeric entry").at(joint));
@@ -336,21 +334,16 @@ impl Hand {
     pub fn fingers_of(&self, i: usize) -> Vec<usize> {
         match &self.fingers {
             Fingers::Dh(fs) => (0..fs.len()).filter(|&f| fs[f].coupling.iter().any(|c| c.drives(i))).collect(),
-            Fingers::Tree(t) => (0..t.chains.len())
-                .filter(|&f| t.chains[f].path.iter().any(|&k| t.tree.joints[k].column.is_some_and(|c| t.coupling[c].drives(i))))
-                .collect(),
+            Fingers::Tree(t) => {
+                (0..t.chains.len()).filter(|&f| t.chains[f].path.iter().any(|&k| t.tree.joints[k].column.is_some_and(|c| t.coupling[c].drives(i)))).collect()
+            }
         }
     }
 
     /// Kinematic DH finger `f` (0-based) at motor angles `m` (a DH hand's).
     pub fn finger_at(&self, f: usize, m: &[f64]) -> Finger {
         let fg = &self.dh_fingers()[f];
-        let dh = fg
-            .dh
-            .iter()
-            .zip(&fg.coupling)
-            .map(|(r, c)| [r[0], r[1], r[2] + c.angle(m), r[3]])
-            .collect();
+        let dh = fg.dh.iter().zip(&fg.coupling).map(|(r, c)| [r[0], r[1], r[2] + c.angle(m), r[3]]).collect();
         Finger { base: fg.base, dh }
     }
 

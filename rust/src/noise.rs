@@ -111,15 +111,6 @@ impl NoiseStats {
         // success is undefined where the nominal grasp is itself within ψ of nothing (PGR₀ ≤ ψ:
         // every sample would "succeed"), as the variation study gives such a pose no variation
         let (p_success, p_success_ci) = if pgr0 > psi { (success as f64 / n as f64, wilson(success, n)) } else { (f64::NAN, (f64::NAN, f64::NAN)) };
-        NoiseStats {
-            mean,
-            q05,
-            q50,
-            q95,
-            p_success,
-            p_success_ci,
-            p_hold: hold as f64 / n as f64,
-            p_hold_ci: wilson(hold, n),
-        }
+        NoiseStats { mean, q05, q50, q95, p_success, p_success_ci, p_hold: hold as f64 / n as f64, p_hold_ci: wilson(hold, n) }
     }
 }

@@ -19,9 +19,16 @@ pub const BOX_TOL: f64 = 1e-3;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Shape {
     /// edge lengths along local x, y, z
-    Cube { dims: [f64; 3] },
-    Sphere { radius: f64 },
-    Cylinder { radius: f64, height: f64 },
+    Cube {
+        dims: [f64; 3],
+    },
+    Sphere {
+        radius: f64,
+    },
+    Cylinder {
+        radius: f64,
+        height: f64,
+    },
     /// a triangle mesh in the object frame (mm; surface detection only)
     Mesh(Arc<Mesh>),
 }

@@ -152,7 +152,12 @@ impl Study {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GridError {
     /// A pose's set is over the combination limit (the cell and the pose's count).
-    Limit { cell: usize, heuristic: Heuristic, count: u64, limit: u64 },
+    Limit {
+        cell: usize,
+        heuristic: Heuristic,
+        count: u64,
+        limit: u64,
+    },
     Cancelled,
 }
 

@@ -22,7 +22,11 @@ pub struct Pcr {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ScoreError {
     /// The heuristic's set is larger than the allowed number of combinations.
-    Limit { heuristic: Heuristic, count: u64, limit: u64 },
+    Limit {
+        heuristic: Heuristic,
+        count: u64,
+        limit: u64,
+    },
     Cancelled,
 }
 
@@ -98,7 +102,15 @@ impl<'g> Scorer<'g> {
     /// The search of the combinations `range` of the set of `h` (clamped to the set; refused
     /// above `limit` combinations) and the set's size: one range of a split search, whose spans
     /// merge ([`Span::merge`]) into [`Scorer::score_with`]'s outcome whatever the split.
-    pub fn score_span(&self, h: Heuristic, patterns: &[Pattern], settings: &Settings, limit: u64, range: std::ops::Range<u64>, control: &Control) -> Result<(Span, u64), ScoreError> {
+    pub fn score_span(
+        &self,
+        h: Heuristic,
+        patterns: &[Pattern],
+        settings: &Settings,
+        limit: u64,
+        range: std::ops::Range<u64>,
+        control: &Control,
+    ) -> Result<(Span, u64), ScoreError> {
         let set = self.set_with(h, settings.kg, patterns);
         check_limit(h, set.count(), limit)?;
         let partial = search::search_span(&self.terms, &set, range.start, range.end, settings, control)?;

@@ -6,9 +6,9 @@ mod common;
 
 use common::{six_contacts, vizzy_grasp};
 use pgr::batch::{evaluate_batch, evaluate_batch_full, plan, BatchError, Extras};
-use pgr::search::Budget;
 use pgr::control::Control;
 use pgr::score::{score_grasp, Scorer};
+use pgr::search::Budget;
 use pgr::settings::Settings;
 use pgr::states::{binomial, profile_patterns, CombinationSet, Heuristic, Pattern};
 
@@ -23,7 +23,9 @@ fn spec_count(h: Heuristic, nc: u64) -> u64 {
         Heuristic::H3 => c(nc, 3) * 2u64.pow((nc - 3) as u32),
         Heuristic::H4 if nc < 4 => 3u64.pow(nc as u32),
         Heuristic::H4 => c(nc, 2) * (c(nc - 2, 2) + c(nc - 2, 3)),
-        Heuristic::H1 | Heuristic::Learned => unreachable!("sets known only with the grasp or the patterns"),
+        Heuristic::H1 | Heuristic::Learned => {
+            unreachable!("sets known only with the grasp or the patterns")
+        }
     }
 }
 
@@ -47,7 +49,10 @@ fn the_plan_is_the_sum_of_the_spec_counts() {
 #[test]
 fn kg_above_the_contacts_is_refused_for_h2_and_h3_only() {
     for h in [Heuristic::H2, Heuristic::H3] {
-        assert_eq!(plan(&[5, 2, 1], &[Heuristic::Bf, h], &[], 3, Budget::Exhaustive, u64::MAX), Err(BatchError::TooFewContacts { index: 1, heuristic: h, nc: 2, kg: 3 }));
+        assert_eq!(
+            plan(&[5, 2, 1], &[Heuristic::Bf, h], &[], 3, Budget::Exhaustive, u64::MAX),
+            Err(BatchError::TooFewContacts { index: 1, heuristic: h, nc: 2, kg: 3 })
+        );
         // kg == nc is allowed: one combination for H2, 2^0 = 1 for H3
         assert_eq!(plan(&[3], &[h], &[], 3, Budget::Exhaustive, u64::MAX), Ok(1));
     }
@@ -121,7 +126,13 @@ fn a_panic_message_is_the_payloads() {
 fn a_budget_enumerates_a_prefix_of_the_set() {
     let g = six_contacts();
     let bf = 729u64;
-    for (budget, n) in [(Budget::Combinations(100), 100), (Budget::Combinations(5000), bf), (Budget::FractionOfBf(0.5), 364), (Budget::FractionOfBf(1.0), bf), (Budget::FractionOfBf(1e-9), 1)] {
+    for (budget, n) in [
+        (Budget::Combinations(100), 100),
+        (Budget::Combinations(5000), bf),
+        (Budget::FractionOfBf(0.5), 364),
+        (Budget::FractionOfBf(1.0), bf),
+        (Budget::FractionOfBf(1e-9), 1),
+    ] {
         assert_eq!(budget.enumerated(bf, 6), n, "{:?}", budget);
         let st = Settings { budget, ..Settings::default() };
         let rows = evaluate_batch(std::slice::from_ref(&g), &[Heuristic::Bf, Heuristic::H4], &st, 1000, &Control::default()).unwrap();
@@ -293,12 +304,25 @@ fn the_mass_search_marches_geometrically_then_stops_at_the_cap() {
 /// The budget's rules at their boundaries: at least 1 combination; a fraction in (0, 1].
 #[test]
 fn a_budget_is_checked_at_its_boundaries() {
-    for ok in [Budget::Exhaustive, Budget::Combinations(1), Budget::Combinations(u64::MAX), Budget::FractionOfBf(1.0),
-        Budget::FractionOfBf(0.5), Budget::FractionOfBf(f64::MIN_POSITIVE)] {
+    for ok in [
+        Budget::Exhaustive,
+        Budget::Combinations(1),
+        Budget::Combinations(u64::MAX),
+        Budget::FractionOfBf(1.0),
+        Budget::FractionOfBf(0.5),
+        Budget::FractionOfBf(f64::MIN_POSITIVE),
+    ] {
         assert_eq!(ok.validate(), Ok(()), "{:?}", ok);
     }
-    for bad in [Budget::Combinations(0), Budget::FractionOfBf(0.0), Budget::FractionOfBf(-0.0), Budget::FractionOfBf(-0.5),
-        Budget::FractionOfBf(1.0 + f64::EPSILON), Budget::FractionOfBf(f64::INFINITY), Budget::FractionOfBf(f64::NAN)] {
+    for bad in [
+        Budget::Combinations(0),
+        Budget::FractionOfBf(0.0),
+        Budget::FractionOfBf(-0.0),
+        Budget::FractionOfBf(-0.5),
+        Budget::FractionOfBf(1.0 + f64::EPSILON),
+        Budget::FractionOfBf(f64::INFINITY),
+        Budget::FractionOfBf(f64::NAN),
+    ] {
         assert!(bad.validate().is_err(), "{:?}", bad);
     }
 }

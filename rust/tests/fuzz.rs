@@ -6,6 +6,7 @@
 
 mod common;
 
+use nalgebra::{Matrix4, Vector3};
 use pgr::batch::evaluate_batch;
 use pgr::control::Control;
 use pgr::grasp::{Array2, Grasp, GraspParts};
@@ -14,7 +15,6 @@ use pgr::objective::{Objective, Solver};
 use pgr::quasistatic::StateTwoFrame;
 use pgr::settings::Settings;
 use pgr::states::Heuristic;
-use nalgebra::{Matrix4, Vector3};
 use proptest::collection::vec;
 use proptest::prelude::*;
 
@@ -81,8 +81,19 @@ fn shaped_parts() -> impl Strategy<Value = GraspParts> {
             (proptest::option::of(vec(wild(), nc)), proptest::option::of(vec(wild(), 6))),
             (wild(), wild(), wild()),
         )
-            .prop_map(|((points, normals, center, jacobian, synergy), (kq, kz), (kc, wrench), (mu, fmin, fmax))| {
-                GraspParts { points, normals, center, jacobian, synergy, kq, kz, kc, wrench, mu, fmin, fmax }
+            .prop_map(|((points, normals, center, jacobian, synergy), (kq, kz), (kc, wrench), (mu, fmin, fmax))| GraspParts {
+                points,
+                normals,
+                center,
+                jacobian,
+                synergy,
+                kq,
+                kz,
+                kc,
+                wrench,
+                mu,
+                fmin,
+                fmax,
             })
     })
 }
@@ -101,10 +112,8 @@ fn check_built(g: &Grasp) {
 }
 
 fn finger() -> impl Strategy<Value = Finger> {
-    (vec(wild(), 16), vec(vec(wild(), 4), 0..4)).prop_map(|(b, dh)| Finger {
-        base: Matrix4::from_row_slice(&b),
-        dh: dh.into_iter().map(|r| [r[0], r[1], r[2], r[3]]).collect(),
-    })
+    (vec(wild(), 16), vec(vec(wild(), 4), 0..4))
+        .prop_map(|(b, dh)| Finger { base: Matrix4::from_row_slice(&b), dh: dh.into_iter().map(|r| [r[0], r[1], r[2], r[3]]).collect() })
 }
 
 fn label() -> impl Strategy<Value = i64> {

@@ -362,7 +362,13 @@ fn the_maps_are_the_specs_dense_formulas() {
         // λ0
         let lam0 = DVector::from_column_slice(map.lam0);
         let scale = o.lam0.norm().max(1e-300);
-        assert!((&lam0 - &o.lam0).norm() <= 1e-9 * scale, "{}: λ0 off by {:e} (relative), λmin {:e}", ctx, (&lam0 - &o.lam0).norm() / scale, o.lambda_min.unwrap());
+        assert!(
+            (&lam0 - &o.lam0).norm() <= 1e-9 * scale,
+            "{}: λ0 off by {:e} (relative), λmin {:e}",
+            ctx,
+            (&lam0 - &o.lam0).norm() / scale,
+            o.lambda_min.unwrap()
+        );
         if o.lam0.norm() > 0.0 {
             with_wrench += 1;
         }
@@ -425,7 +431,11 @@ fn the_index_value_gradient_and_hessian_are_vs() {
             assert!((core - v).abs() <= 1e-12 * v, "{}: V {} vs {}", ctx, core, v);
             let (cv, cs) = value_at(g, map, y.as_slice());
             assert!(cv == core && (cs - smax).abs() <= 1e-12 * (1.0 + smax.abs()), "{}: value_at {:?} vs ({}, {})", ctx, (cv, cs), v, smax);
-            if smax > -BARRIER_K { quadratic += 1 } else { barrier_only += 1 }
+            if smax > -BARRIER_K {
+                quadratic += 1
+            } else {
+                barrier_only += 1
+            }
             if r == 0 {
                 continue;
             }
@@ -575,7 +585,6 @@ fn a_gc_whose_torque_rows_are_rounding_noise_is_inadmissible() {
         assert_eq!(ws.forces(&terms, &[1u8; 6]), Forces::Ready, "Kc x {}: all state 1", scale);
     }
 }
-
 
 /// Newton stopped by its iteration limit (SPEC §4a's minimum not reached): on a strictly
 /// feasible combination (its minimum has every σ < −2k) that is a numerical failure; where the

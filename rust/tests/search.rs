@@ -127,7 +127,19 @@ fn a_workspace_used_with_other_terms_is_rebound_not_wrong() {
 fn only_solved_is_a_solution() {
     use clarabel::solver::SolverStatus::*;
     assert!(is_solution(Solved));
-    for s in [AlmostSolved, PrimalInfeasible, DualInfeasible, AlmostPrimalInfeasible, AlmostDualInfeasible, MaxIterations, MaxTime, NumericalError, InsufficientProgress, Unsolved, CallbackTerminated] {
+    for s in [
+        AlmostSolved,
+        PrimalInfeasible,
+        DualInfeasible,
+        AlmostPrimalInfeasible,
+        AlmostDualInfeasible,
+        MaxIterations,
+        MaxTime,
+        NumericalError,
+        InsufficientProgress,
+        Unsolved,
+        CallbackTerminated,
+    ] {
         assert!(!is_solution(s), "{:?}", s);
     }
 }
@@ -359,7 +371,10 @@ fn h1_fixes_the_contacts_whose_pcr_forces_meet_the_rule() {
         [0.0, 4.0, 0.0, 0.0, 0.0, 0.0],
         [0.0, 0.0, 2.0, 50.0, 0.0, 0.0],
         [-2.0, 1.0, 0.0, 0.0, -40.0, 10.0],
-    ].into_iter().flat_map(|w| StateTwoFrame::ALL.map(|f| (w, f))) {
+    ]
+    .into_iter()
+    .flat_map(|w| StateTwoFrame::ALL.map(|f| (w, f)))
+    {
         let g = Grasp::new(GraspParts { wrench: Some(wrench.to_vec()), ..vizzy_parts(&SIX) }).unwrap().0;
         let st = Settings { frame, ..Settings::default() };
         let scorer = Scorer::new(&g, &st);
@@ -395,7 +410,19 @@ fn h1_fixes_the_contacts_whose_pcr_forces_meet_the_rule() {
 /// combinations (chunks of 691) is counted exactly once.
 #[test]
 fn progress_counts_long_chunks_exactly() {
-    let g = vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.6), (3, 3, 0.5), (4, 3, 0.5), (1, 2, 0.4), (2, 2, 0.5), (3, 2, 0.5), (4, 2, 0.5), (2, 1, 0.5), (3, 1, 0.5), (4, 1, 0.5)]);
+    let g = vizzy_grasp(&[
+        (1, 3, 0.5),
+        (2, 3, 0.6),
+        (3, 3, 0.5),
+        (4, 3, 0.5),
+        (1, 2, 0.4),
+        (2, 2, 0.5),
+        (3, 2, 0.5),
+        (4, 2, 0.5),
+        (2, 1, 0.5),
+        (3, 1, 0.5),
+        (4, 1, 0.5),
+    ]);
     let st = Settings::default();
     let terms = GraspTerms::new(&g, st.frame);
     let set = CombinationSet::bf(11);
@@ -524,11 +551,8 @@ fn split(scorer: &Scorer<'_>, h: Heuristic, st: &Settings, cuts: &[u64], order: 
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     let mut starts = vec![0];
     starts.extend_from_slice(&cuts[..cuts.len() - 1]);
-    let spans: Vec<(Span, u64)> = starts
-        .iter()
-        .zip(cuts)
-        .map(|(&a, &b)| pool.install(|| scorer.score_span(h, &[], st, u64::MAX, a..b, &Control::default())).unwrap())
-        .collect();
+    let spans: Vec<(Span, u64)> =
+        starts.iter().zip(cuts).map(|(&a, &b)| pool.install(|| scorer.score_span(h, &[], st, u64::MAX, a..b, &Control::default())).unwrap()).collect();
     let n = spans[0].1;
     assert!(spans.iter().all(|s| s.1 == n), "every range reports the set's size");
     order.iter().map(|&k| spans[k].0.clone()).fold(Span::default(), Span::merge).outcome(n, n, st)

@@ -125,11 +125,7 @@ fn pattern_sets_count_seek_and_keep_their_patterns_for_1_to_9_contacts() {
     for family in families() {
         for nc in 1..=9usize {
             let set = CombinationSet::patterns(nc, &family);
-            let fits = |s: &str| {
-                family.iter().any(|p| {
-                    n_of(s, '1') == p.n1 && n_of(s, '2') == p.n2 && p.n3.is_none_or(|n3| n_of(s, '3') == n3)
-                })
-            };
+            let fits = |s: &str| family.iter().any(|p| n_of(s, '1') == p.n1 && n_of(s, '2') == p.n2 && p.n3.is_none_or(|n3| n_of(s, '3') == n3));
             check(&set, formula(nc, &family), fits);
             // patterns in the given order: each combination's pattern comes no earlier than the last
             let first_of = |s: &str| family.iter().position(|p| p.n1 == n_of(s, '1') && p.n2 == n_of(s, '2')).unwrap();
@@ -217,8 +213,18 @@ fn h1_rule_is_the_specs() {
     };
     let mu: f64 = 0.8; // cone half-angle atan(0.8) = 38.66°
     let surface = mu.atan().to_degrees();
-    for (deg, fixed) in [(0.0, true), (0.5, true), (0.99, true), (1.01, false), (10.0, false), (surface - 1.01, false),
-        (surface - 0.99, true), (surface, true), (60.0, true), (180.0, true)] {
+    for (deg, fixed) in [
+        (0.0, true),
+        (0.5, true),
+        (0.99, true),
+        (1.01, false),
+        (10.0, false),
+        (surface - 1.01, false),
+        (surface - 0.99, true),
+        (surface, true),
+        (60.0, true),
+        (180.0, true),
+    ] {
         assert_eq!(h1_fixes(&at(deg), &normal, mu), fixed, "{} degrees", deg);
     }
     assert!(!h1_fixes(&Vector3::zeros(), &normal, mu));
@@ -252,8 +258,7 @@ fn pattern_counts_and_the_profile_are_the_combinations_by_state_counts() {
     use pgr::states::profile_patterns;
     for nc in 0..=8usize {
         let counts = state_counts(nc);
-        let profile: Vec<(usize, usize, usize)> =
-            profile_patterns(nc).map(|p| (p.n1, p.n2, p.n3.expect("profile patterns are exact"))).collect();
+        let profile: Vec<(usize, usize, usize)> = profile_patterns(nc).map(|p| (p.n1, p.n2, p.n3.expect("profile patterns are exact"))).collect();
         // a BTreeMap's keys are sorted by (n1, n2, n3), and n3 follows from (n1, n2)
         assert_eq!(profile, counts.keys().copied().collect::<Vec<_>>(), "nc {}", nc);
         assert_eq!(profile.len(), (nc + 1) * (nc + 2) / 2);
@@ -306,7 +311,17 @@ fn ranks_beyond_64_bits_are_none() {
     let pat = CombinationSet::patterns(70, &[Pattern { n1: 20, n2: 20, n3: None }]);
     assert_eq!(pat.count(), COUNT_OVERFLOW);
     let by_state = |ones: std::ops::Range<usize>, twos: std::ops::Range<usize>| -> Vec<u8> {
-        (0..70).map(|i| if ones.contains(&i) { 1 } else if twos.contains(&i) { 2 } else { 3 }).collect()
+        (0..70)
+            .map(|i| {
+                if ones.contains(&i) {
+                    1
+                } else if twos.contains(&i) {
+                    2
+                } else {
+                    3
+                }
+            })
+            .collect()
     };
     assert_eq!(pat.rank(&by_state(0..20, 20..40)), Some(0));
     assert_eq!(pat.rank(&by_state(50..70, 30..50)), None);

@@ -116,7 +116,12 @@ fn one_contact_where_two_links_meet() {
     // a straight finger (j2 held at 0 by a mimic of multiplier 0): the joint between its links,
     // at 30 mm from j1, comes down on a sphere; link a at its end and link b at its start touch
     // at one point: one contact (two with merge_distance 0)
-    let h = hand(&finger(0.0, 1.5).replace(r#"<mimic joint="j1"/>"#, r#"<mimic joint="j1" multiplier="0"/>"#), &UrdfSpec { palm: "palm".into(), ..Default::default() }).unwrap().hand;
+    let h = hand(
+        &finger(0.0, 1.5).replace(r#"<mimic joint="j1"/>"#, r#"<mimic joint="j1" multiplier="0"/>"#),
+        &UrdfSpec { palm: "palm".into(), ..Default::default() },
+    )
+    .unwrap()
+    .hand;
     let q: f64 = 0.3;
     let joint = Vector3::new(10.0, 0.0, 0.0) + 30.0 * Vector3::new(q.cos(), q.sin(), 0.0);
     let sphere = Object::new(Shape::Sphere { radius: 5.0 }, (joint + 5.0 * Vector3::new(-q.sin(), q.cos(), 0.0)).into(), [0.0; 3]);
@@ -176,5 +181,6 @@ fn a_prismatic_finger_travels_its_range_in_mm() {
     let e = close(&h, &cube, &Closing { start: Some(vec![40.0]), ..no_palm() });
     assert_eq!(e.status, Status::Ok);
     assert!((e.motors[0] - 5.001).abs() < 1e-9, "{:?}", e.motors);
-    assert!((e.normals[0] - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-9, "{:?}", e.normals); // into the cube
+    assert!((e.normals[0] - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-9, "{:?}", e.normals);
+    // into the cube
 }

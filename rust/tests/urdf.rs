@@ -44,7 +44,11 @@ fn bad_input_names_the_element() {
     let err = |text: &str| hand(text, &spec).unwrap_err().to_string();
     assert!(err(&TWO.replace("multiplier=\"0.4\"", "multiplier=\"nan\"")).contains("joint 'j3'"));
     assert!(err(&TWO.replace("<mimic joint=\"j1\"", "<mimic joint=\"j3\"")).contains("cycle"));
-    assert!(err(&TWO.replace("<axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"1.5\" effort=\"1\" velocity=\"1\"/></joint>", "<axis xyz=\"0 0 0\"/><limit lower=\"0\" upper=\"1.5\" effort=\"1\" velocity=\"1\"/></joint>")).contains("axis is zero"));
+    assert!(err(&TWO.replace(
+        "<axis xyz=\"0 0 1\"/><limit lower=\"0\" upper=\"1.5\" effort=\"1\" velocity=\"1\"/></joint>",
+        "<axis xyz=\"0 0 0\"/><limit lower=\"0\" upper=\"1.5\" effort=\"1\" velocity=\"1\"/></joint>"
+    ))
+    .contains("axis is zero"));
     assert!(err("<robot").contains("not a valid URDF"));
     let tips = UrdfSpec { palm: "palm".into(), tips: Some(vec!["nope".into()]), ..Default::default() };
     assert!(hand(TWO, &tips).unwrap_err().to_string().contains("link 'nope'"));

@@ -22,9 +22,8 @@ fn float_array(obj: &Bound<'_, PyAny>, field: &str) -> Conv<(Vec<f64>, Vec<usize
         Ok(a) => a,
         Err(_) => {
             let np = obj.py().import("numpy").map_err(|_| FieldError::new(field, "numpy is not importable"))?;
-            let conv = np
-                .call_method1("asarray", (obj, "float64"))
-                .map_err(|_| FieldError::new(field, "not a numeric array (ragged or non-numeric entries?)"))?;
+            let conv =
+                np.call_method1("asarray", (obj, "float64")).map_err(|_| FieldError::new(field, "not a numeric array (ragged or non-numeric entries?)"))?;
             conv.extract().map_err(|_| FieldError::new(field, "not a numeric array"))?
         }
     };
@@ -277,7 +276,8 @@ pub fn closing(d: Option<&Bound<'_, PyAny>>, n_motors: usize) -> Conv<Closing> {
         if let Some(v) = item(d, "detection") {
             let name: String = v.extract().map_err(|_| FieldError::new("detection", "not a string"))?;
             let names: Vec<_> = Detection::ALL.iter().map(|d| d.name()).collect();
-            c.detection = Detection::parse(&name).ok_or_else(|| FieldError::new("detection", format!("unknown detection '{}' ({})", name, names.join(", "))))?;
+            c.detection =
+                Detection::parse(&name).ok_or_else(|| FieldError::new("detection", format!("unknown detection '{}' ({})", name, names.join(", "))))?;
         }
         if let Some(v) = item(d, "direction") {
             c.direction = vector(&v, "direction")?;
@@ -338,7 +338,10 @@ pub fn contact_grasp(g: &Bound<'_, PyAny>, motors: &[f64]) -> Conv<ContactGrasp>
     };
     let normals = item(d, "normals").map(|v| matrix_cols(&v, "normals", 3, "nc x 3")).transpose()?.map(|n| rows3(&n));
     let link_points = item(d, "link_points")
-        .map(|v| v.extract::<Vec<(usize, String, [f64; 3])>>().map_err(|_| FieldError::new("contacts", "link points: a list of (contact index, link name, [x, y, z])")))
+        .map(|v| {
+            v.extract::<Vec<(usize, String, [f64; 3])>>()
+                .map_err(|_| FieldError::new("contacts", "link points: a list of (contact index, link name, [x, y, z])"))
+        })
         .transpose()?
         .unwrap_or_default()
         .into_iter()

@@ -2,8 +2,8 @@
 //! `combination_quality` / `combination_basis` used by tests and diagnosis.
 
 use super::convert;
-use super::options::{self, call_options};
 use super::errors::{input_error, limit_error, located, option_error};
+use super::options::{self, call_options};
 use super::run::{guarded, run_interruptible};
 use crate::batch::{self, BatchError, Row};
 use crate::control::Control;

@@ -4,8 +4,8 @@
 //! `pgr evaluate`, so what they write `evaluate` accepts.
 
 use super::convert::{self, int_vector, matrix_cols, vector};
-use super::options;
 use super::errors::{input_error, located};
+use super::options;
 use super::run::{guarded, run_interruptible};
 use crate::control::Control;
 use crate::error::{FieldError, Input};

@@ -65,7 +65,9 @@ pub fn mass_search(d: &Bound<'_, PyAny>) -> Conv<MassSearch> {
 
 /// `{"pos_sigma_mm": [3], "rot_sigma": [3] (rad), "samples": n, "seed": s, "psi": ψ}` or None.
 pub fn noise(d: Option<&Bound<'_, PyAny>>) -> Conv<Option<Noise>> {
-    let Some(d) = d.filter(|d| !d.is_none()) else { return Ok(None) };
+    let Some(d) = d.filter(|d| !d.is_none()) else {
+        return Ok(None);
+    };
     let d = dict(d, "noise")?;
     let n = Noise {
         pos_sigma_mm: three(d, "pos_sigma_mm", [0.0; 3])?,
@@ -79,7 +81,8 @@ pub fn noise(d: Option<&Bound<'_, PyAny>>) -> Conv<Option<Noise>> {
 }
 
 /// The option names [`call_options`] takes (a call takes the subset it documents).
-pub const OPTION_NAMES: [&str; 11] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "mu", "fmin", "fmax", "budget_combinations", "budget_fraction"];
+pub const OPTION_NAMES: [&str; 11] =
+    ["objective", "compat", "kg", "solver", "threads", "max_combinations", "mu", "fmin", "fmax", "budget_combinations", "budget_fraction"];
 
 /// The budget of `--budget N` (`combinations`) or `--budget F` (`fraction` of BF's count);
 /// neither: the whole set.
@@ -109,7 +112,8 @@ pub fn call_options(options: Option<&Bound<'_, PyDict>>, allowed: &[&str]) -> Co
             "objective" => {
                 let s = name(&v)?;
                 let names: Vec<_> = Objective::ALL.iter().map(|o| o.name()).collect();
-                out.settings.objective = Objective::parse(&s).ok_or_else(|| FieldError::new("objective", format!("unknown objective '{}' ({})", s, names.join(", "))))?;
+                out.settings.objective =
+                    Objective::parse(&s).ok_or_else(|| FieldError::new("objective", format!("unknown objective '{}' ({})", s, names.join(", "))))?;
             }
             "solver" => {
                 let s = name(&v)?;
@@ -133,4 +137,3 @@ pub fn call_options(options: Option<&Bound<'_, PyDict>>, allowed: &[&str]) -> Co
     out.threads = crate::control::thread_count(out.threads)?;
     Ok(out)
 }
-

@@ -53,7 +53,22 @@ fn posegrid<'py>(
         }
         let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
         let b = opts.bounds;
-        let study = Study { hand, shape, rpy, closing, settings: opts.settings, heuristic: h, patterns, mu: b.mu, fmin: b.fmin, fmax: b.fmax, variation, max_combinations: opts.max_combinations, weight, noise };
+        let study = Study {
+            hand,
+            shape,
+            rpy,
+            closing,
+            settings: opts.settings,
+            heuristic: h,
+            patterns,
+            mu: b.mu,
+            fmin: b.fmin,
+            fmax: b.fmax,
+            variation,
+            max_combinations: opts.max_combinations,
+            weight,
+            noise,
+        };
         study.validate().map_err(located(py, Input::Options))?;
         let control = Control::default();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid_from(&cs, first_cell, c))?.map_err(|e| match e {
@@ -90,7 +105,6 @@ fn grid_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict
     Ok(out)
 }
 
-
 /// The noise statistics columns (NaN where a row has none).
 fn noise_columns(py: Python<'_>, out: &Bound<'_, PyDict>, stats: &[Option<&NoiseStats>]) -> PyResult<()> {
     let nz = |f: &dyn Fn(&NoiseStats) -> f64| PyArray1::from_iter(py, stats.iter().map(|s| s.map_or(f64::NAN, f)));
@@ -126,7 +140,9 @@ fn pose_noise<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let weight = options::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
-        let noise = options::noise(Some(noise)).map_err(located(py, Input::Noise))?.ok_or_else(|| input_error(py, FieldError::new("noise", "required").of(Input::Noise)))?;
+        let noise = options::noise(Some(noise))
+            .map_err(located(py, Input::Noise))?
+            .ok_or_else(|| input_error(py, FieldError::new("noise", "required").of(Input::Noise)))?;
         let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
         let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
         let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
@@ -144,7 +160,9 @@ fn pose_noise<'py>(
             crate::execution::check_detection(&closing, &o).map_err(located(py, Input::Object(k)))?;
             poses.push(NoisyPose { shape, center, rpy });
         }
-        let Some(first) = poses.first() else { return Err(input_error(py, FieldError::new("objects", "no pose given").of(Input::Options))) };
+        let Some(first) = poses.first() else {
+            return Err(input_error(py, FieldError::new("objects", "no pose given").of(Input::Options)));
+        };
         let b = opts.bounds;
         let study = Study {
             hand,

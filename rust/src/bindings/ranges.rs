@@ -3,9 +3,9 @@
 //! over the workers of a cluster. Conversion only: the search and the merge are
 //! [`crate::score::Scorer::score_span`] and [`crate::search::Span::merge`].
 
-use super::options::call_options;
 use super::errors::{limit_error, located, option_error};
 use super::evaluate::{grasp, heuristics_of, PatternArg};
+use super::options::call_options;
 use super::run::{guarded, run_interruptible};
 use crate::control::Control;
 use crate::error::Input;

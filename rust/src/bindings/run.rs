@@ -43,10 +43,7 @@ pub fn run_interruptible<T: Send>(
     progress: Option<&Bound<'_, PyAny>>,
     job: impl FnOnce(&Control) -> T + Send,
 ) -> PyResult<T> {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| internal_error(&format!("cannot start worker threads: {}", e)))?;
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| internal_error(&format!("cannot start worker threads: {}", e)))?;
     let report = |control: &Control| -> PyResult<()> {
         match progress {
             Some(cb) => cb.call1(control.progress()).map(|_| ()),

@@ -2,9 +2,9 @@
 
 use super::convert;
 use super::errors::{located, option_error};
+use super::evaluate::{heuristics_of, PatternArg};
 use super::run::guarded;
 use crate::error::Input;
-use super::evaluate::{heuristics_of, PatternArg};
 use crate::states::{states_string, CombinationSet, Heuristic, COUNT_OVERFLOW};
 use pyo3::prelude::*;
 

@@ -13,10 +13,7 @@ use nalgebra::Vector3;
 pub fn label_point(hand: &Hand, fs: &Posed, l: &Label, i: usize) -> Result<Vector3<f64>, FieldError> {
     if l.link == 0 {
         if l.finger < 1 || l.finger as usize > hand.n_fingers() {
-            return Err(FieldError::new(
-                "contacts",
-                format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.n_fingers()),
-            ));
+            return Err(FieldError::new("contacts", format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, l.finger, hand.n_fingers())));
         }
         Ok(hand.palm_origin + l.alpha * (hand.base_origin(l.finger as usize - 1) - hand.palm_origin))
     } else {
@@ -56,7 +53,11 @@ pub fn link_contact(hand: &Hand, m: &[f64], name: &str, p: &Vector3<f64>) -> Res
                         let c = t.tree.pose(chain, &q);
                         let (a, b) = (c.points[l - 1], c.ends[l - 1]);
                         let d = b - a;
-                        if d.norm_squared() > 0.0 { ((world - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0) } else { 0.0 }
+                        if d.norm_squared() > 0.0 {
+                            ((world - a).dot(&d) / d.norm_squared()).clamp(0.0, 1.0)
+                        } else {
+                            0.0
+                        }
                     }
                 };
                 return Ok((f as i64 + 1, link as i64, alpha, world));

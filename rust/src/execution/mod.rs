@@ -157,7 +157,9 @@ impl Closing {
             return Err(FieldError::new("direction", format!("{} values for a hand of {} motors", self.direction.len(), n_motors)));
         }
         if let Some(i) = self.direction.iter().position(|v| ![-1.0, 0.0, 1.0].contains(v)) {
-            return Err(FieldError::new("direction", format!("{} (a direction is 1, -1 or 0: from the joint limits)", self.direction[i])).at(Item::Entry(i + 1)));
+            return Err(
+                FieldError::new("direction", format!("{} (a direction is 1, -1 or 0: from the joint limits)", self.direction[i])).at(Item::Entry(i + 1))
+            );
         }
         if self.max_rounds == 0 {
             return Err(FieldError::new("max_rounds", "must be at least 1"));
@@ -172,7 +174,9 @@ impl Closing {
         }
         for (i, sd) in self.slow_down.iter().enumerate() {
             if sd.motor >= n_motors {
-                return Err(FieldError::new("slow_down", format!("motor {} does not exist, the hand has motors 1..{}", sd.motor + 1, n_motors)).at(Item::Entry(i + 1)));
+                return Err(
+                    FieldError::new("slow_down", format!("motor {} does not exist, the hand has motors 1..{}", sd.motor + 1, n_motors)).at(Item::Entry(i + 1))
+                );
             }
             if !(sd.above.is_finite() && sd.step > 0.0 && sd.step.is_finite()) {
                 return Err(FieldError::new("slow_down", "above must be finite and step finite and > 0").at(Item::Entry(i + 1)));
@@ -291,7 +295,15 @@ pub fn grasp_parts(hand: &Hand, object: &Object, e: &Execution, mu: f64, fmin: f
 /// A grasp's parts for `pgr evaluate` (Kq, Kz identity, Kc ones): contacts at `points` with
 /// `normals` and `labels`, the hand at `motors` (its Jacobian and S there), the object's
 /// reference point `center`, the bounds (mu, fmin, fmax).
-pub fn parts_at(hand: &Hand, motors: &[f64], points: &[Vector3<f64>], normals: &[Vector3<f64>], labels: &[Label], center: &Vector3<f64>, bounds: (f64, f64, f64)) -> Result<GraspParts, FieldError> {
+pub fn parts_at(
+    hand: &Hand,
+    motors: &[f64],
+    points: &[Vector3<f64>],
+    normals: &[Vector3<f64>],
+    labels: &[Label],
+    center: &Vector3<f64>,
+    bounds: (f64, f64, f64),
+) -> Result<GraspParts, FieldError> {
     let fs = hand.posed(motors);
     let finger: Vec<i64> = labels.iter().map(|l| l.finger).collect();
     let link: Vec<i64> = labels.iter().map(|l| l.link).collect();

@@ -24,7 +24,8 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
     let mut active = vec![true; nm];
     let fingers: Vec<Vec<usize>> = (0..nm).map(|i| hand.fingers_of(i)).collect();
     // what each finger's links are tested against: the object, grown by the link radius
-    let bodies: Vec<Object> = (0..hand.n_fingers()).map(|f| if hand.link_radius(f) > 0.0 { object.grown(hand.link_radius(f)) } else { object.clone() }).collect();
+    let bodies: Vec<Object> =
+        (0..hand.n_fingers()).map(|f| if hand.link_radius(f) > 0.0 { object.grown(hand.link_radius(f)) } else { object.clone() }).collect();
     for (i, f) in fingers.iter().enumerate() {
         if f.is_empty() {
             active[i] = false;
@@ -83,8 +84,7 @@ pub fn execute(hand: &Hand, object: &Object, c: &Closing, control: &Control) -> 
         }
     }
     let fs = hand.posed(&m);
-    let points: Vec<Vector3<f64>> =
-        labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i).expect("a label of this hand")).collect();
+    let points: Vec<Vector3<f64>> = labels.iter().enumerate().map(|(i, l)| label_point(hand, &fs, l, i).expect("a label of this hand")).collect();
     let normals = points.iter().map(|p| object.normal(p)).collect();
     let status = if labels.is_empty() { Status::NoContact } else { Status::Ok };
     Some(Execution { joints: hand.joint_angles(&m), motors: m, rounds, labels, points, normals, status })

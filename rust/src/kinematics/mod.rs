@@ -18,10 +18,22 @@ pub fn dh_matrix(alpha: f64, a: f64, theta: f64, d: f64) -> Matrix4<f64> {
     let (sa, ca) = alpha.sin_cos();
     let (st, ct) = theta.sin_cos();
     Matrix4::new(
-        ct, -st * ca, st * sa, a * ct, //
-        st, ct * ca, -ct * sa, a * st, //
-        0.0, sa, ca, d, //
-        0.0, 0.0, 0.0, 1.0,
+        ct,
+        -st * ca,
+        st * sa,
+        a * ct, //
+        st,
+        ct * ca,
+        -ct * sa,
+        a * st, //
+        0.0,
+        sa,
+        ca,
+        d, //
+        0.0,
+        0.0,
+        0.0,
+        1.0,
     )
 }
 
@@ -54,10 +66,7 @@ pub fn z_axis(t: &Matrix4<f64>) -> Vector3<f64> {
 
 fn finger_of(fingers: &[Finger], f: i64, i: usize) -> Result<&Finger, FieldError> {
     if f < 1 || f as usize > fingers.len() {
-        return Err(FieldError::new(
-            "finger",
-            format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, f, fingers.len()),
-        ));
+        return Err(FieldError::new("finger", format!("contact {} names finger {}, the hand has fingers 1..{}", i + 1, f, fingers.len())));
     }
     Ok(&fingers[f as usize - 1])
 }
@@ -67,10 +76,7 @@ fn finger_of(fingers: &[Finger], f: i64, i: usize) -> Result<&Finger, FieldError
 pub fn link_point(fingers: &[Finger], finger: i64, link: i64, alpha: f64, i: usize) -> Result<Vector3<f64>, FieldError> {
     let fg = finger_of(fingers, finger, i)?;
     if link < 1 || link as usize > fg.dh.len() {
-        return Err(FieldError::new(
-            "link",
-            format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, link, finger, fg.dh.len()),
-        ));
+        return Err(FieldError::new("link", format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, link, finger, fg.dh.len())));
     }
     let o = fg.origins();
     let l = link as usize;
@@ -119,10 +125,7 @@ pub fn hand_jacobian(
         if l > 0 {
             let fg = finger_of(fingers, finger[i], i)?;
             if l as usize > fg.dh.len() {
-                return Err(FieldError::new(
-                    "link",
-                    format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, l, finger[i], fg.dh.len()),
-                ));
+                return Err(FieldError::new("link", format!("contact {} names link {} of finger {}, which has links 1..{}", i + 1, l, finger[i], fg.dh.len())));
             }
         }
         for j in 0..nq {
@@ -150,10 +153,7 @@ mod tests {
     fn jacobian_matches_finite_differences_of_link_points() {
         let base = Matrix4::new(0.0, -1.0, 0.0, 10.0, 1.0, 0.0, 0.0, 5.0, 0.0, 0.0, 1.0, -3.0, 0.0, 0.0, 0.0, 1.0);
         let q = [0.3, 0.7, -0.4];
-        let mk = |q: [f64; 3]| Finger {
-            base,
-            dh: vec![[1.2, 20.0, q[0], 1.0], [0.0, 30.0, q[1], 0.0], [0.3, 25.0, q[2], 2.0]],
-        };
+        let mk = |q: [f64; 3]| Finger { base, dh: vec![[1.2, 20.0, q[0], 1.0], [0.0, 30.0, q[1], 0.0], [0.3, 25.0, q[2], 2.0]] };
         let f = mk(q);
         let p = link_point(std::slice::from_ref(&f), 1, 3, 0.6, 0).unwrap();
         let jac = hand_jacobian(&[f], &[1, 1, 1], &[1, 2, 3], &[p], &[1], &[3]).unwrap();

@@ -96,7 +96,8 @@ impl Tree {
     pub fn add_tip_point(&mut self, chain: &mut Chain, name: &str, p: Vector3<f64>) {
         self.links.push(format!("{}:tip", name));
         let origin = Translation3::from(p).to_homogeneous();
-        let joint = TreeJoint { name: format!("{}:tip", name), parent: chain.tip, child: self.links.len() - 1, origin, axis: Vector3::x(), motion: None, column: None };
+        let joint =
+            TreeJoint { name: format!("{}:tip", name), parent: chain.tip, child: self.links.len() - 1, origin, axis: Vector3::x(), motion: None, column: None };
         self.joints.push(joint);
         chain.path.push(self.joints.len() - 1);
     }
@@ -110,7 +111,13 @@ impl Tree {
     /// for the chain's own joints.
     pub fn pose_by(&self, chain: &Chain, value: impl Fn(usize) -> f64) -> PosedChain {
         let n = chain.path.len();
-        let mut p = PosedChain { points: Vec::with_capacity(n + 1), ends: Vec::with_capacity(n), axes: Vec::with_capacity(n), motions: Vec::with_capacity(n), columns: Vec::with_capacity(n) };
+        let mut p = PosedChain {
+            points: Vec::with_capacity(n + 1),
+            ends: Vec::with_capacity(n),
+            axes: Vec::with_capacity(n),
+            motions: Vec::with_capacity(n),
+            columns: Vec::with_capacity(n),
+        };
         // the frame as rotation and origin: half the work of 4x4 products
         let mut r = rotation(&self.base);
         let mut o = origin(&self.base);
@@ -236,7 +243,15 @@ mod tests {
             t[(2, 3)] = z;
             t
         };
-        let j = |name: &str, parent, origin, axis: Vector3<f64>, motion, column| TreeJoint { name: name.into(), parent, child: parent + 1, origin, axis: axis.normalize(), motion, column };
+        let j = |name: &str, parent, origin, axis: Vector3<f64>, motion, column| TreeJoint {
+            name: name.into(),
+            parent,
+            child: parent + 1,
+            origin,
+            axis: axis.normalize(),
+            motion,
+            column,
+        };
         let joints = vec![
             j("a", 0, m(10.0, 2.0, 0.0, 0.3), Vector3::new(0.0, 0.0, 1.0), Some(Motion::Revolute), Some(0)),
             j("b", 1, m(30.0, 0.0, 1.0, -0.2), Vector3::new(1.0, 2.0, 0.5), Some(Motion::Prismatic), Some(1)),

@@ -40,15 +40,7 @@ pub struct ConicSettings {
 
 impl Default for ConicSettings {
     fn default() -> Self {
-        ConicSettings {
-            max_iter: 200,
-            tol_gap_abs: 1e-8,
-            tol_gap_rel: 1e-8,
-            tol_feas: 1e-8,
-            tol_infeas_abs: 1e-8,
-            tol_infeas_rel: 1e-8,
-            tol_ktratio: 1e-6,
-        }
+        ConicSettings { max_iter: 200, tol_gap_abs: 1e-8, tol_gap_rel: 1e-8, tol_feas: 1e-8, tol_infeas_abs: 1e-8, tol_infeas_rel: 1e-8, tol_ktratio: 1e-6 }
     }
 }
 
@@ -240,7 +232,14 @@ pub fn solve(n: usize, q: &[f64], rows: Rows, cones: Vec<SupportedConeT<f64>>, s
 /// [`solve`], reusing a solver of `cache` set up for a problem of the same shape (`key`, the
 /// pattern and the cones) when there is one, and keeping this one's otherwise; `rows` and
 /// `cones` go back to the cache as its spare buffers.
-pub fn solve_with(n: usize, q: &[f64], rows: Rows, cones: Vec<SupportedConeT<f64>>, settings: &ConicSettings, cache: Option<(&mut SolverCache, u64)>) -> ConicSolution {
+pub fn solve_with(
+    n: usize,
+    q: &[f64],
+    rows: Rows,
+    cones: Vec<SupportedConeT<f64>>,
+    settings: &ConicSettings,
+    cache: Option<(&mut SolverCache, u64)>,
+) -> ConicSolution {
     let unsolved = ConicSolution { status: SolverStatus::Unsolved, x: None };
     let m = rows.b.len();
     let Some((cache, key)) = cache else {

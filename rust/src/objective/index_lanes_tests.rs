@@ -53,7 +53,15 @@ pub(crate) fn forces(rng: &mut Rng, nc: usize, r: usize, zero: usize) -> (Vec<Ke
         kept.push(Kept { contact, state, row: lam0.len() });
         for _ in 0..if state == 1 { 3 } else { 1 } {
             let z = contact == zero;
-            lam0.push(if z { if state == 2 { -0.0 } else { 0.0 } } else { 25.0 * rng.next() });
+            lam0.push(if z {
+                if state == 2 {
+                    -0.0
+                } else {
+                    0.0
+                }
+            } else {
+                25.0 * rng.next()
+            });
             e.extend((0..stride).map(|_| if z { 0.0 } else { 8.0 * rng.next() }));
         }
     }

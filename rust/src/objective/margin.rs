@@ -77,4 +77,3 @@ pub fn solve(grasp: &Grasp, map: &ForceMap<'_>, settings: &ConicSettings, mut ca
         _ => Quality::Failed,
     }
 }
-

@@ -116,7 +116,8 @@ impl NewtonWorkspace {
     }
     pub fn new(nz: usize, nc: usize) -> Self {
         let v = |n| vec![0.0; n];
-        NewtonWorkspace { y: v(nz), g: v(nz), h: v(nz * nz), gt: v(nz), ht: v(nz * nz), d: v(nz), yt: v(nz), row: v(nz), hl: v(nz * nz), lanes: IndexLanes::new(nc), nz }
+        let (y, g, gt, d, yt, row) = (v(nz), v(nz), v(nz), v(nz), v(nz), v(nz));
+        NewtonWorkspace { y, g, h: v(nz * nz), gt, ht: v(nz * nz), d, yt, row, hl: v(nz * nz), lanes: IndexLanes::new(nc), nz }
     }
 }
 

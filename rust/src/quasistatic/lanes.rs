@@ -14,9 +14,9 @@
 //! others alone. The pivoted LU runs per lane on scalars.
 
 use crate::linalg::{self, Chol6};
-use crate::simd::{dot_l, dot_sl, Ops, Portable, L, WIDTH};
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx;
+use crate::simd::{dot_l, dot_sl, Ops, Portable, L, WIDTH};
 
 /// Combinations per batch: one per lane of [`crate::simd`].
 pub const LANES: usize = WIDTH;

@@ -110,7 +110,11 @@ fn every_lane_has_the_bits_of_the_scalar_kernels() {
             // the totals as a prefix plus a last share (lane 3: a last contact that keeps nothing)
             let (bl, cl): (Vec<f64>, Vec<f64>) = ((0..6 * nq).map(|_| 0.1 * r.next()).collect(), (0..nq * nq).map(|_| 0.1 * r.next()).collect());
             let (bp, cp): (Vec<f64>, Vec<f64>) = (b.iter().zip(&bl).map(|(x, y)| x - y).collect(), c.iter().zip(&cl).map(|(x, y)| x - y).collect());
-            let (b, c) = if lane == 3 { (b.clone(), c.clone()) } else { (bp.iter().zip(&bl).map(|(x, y)| x + y).collect(), cp.iter().zip(&cl).map(|(x, y)| x + y).collect()) };
+            let (b, c) = if lane == 3 {
+                (b.clone(), c.clone())
+            } else {
+                (bp.iter().zip(&bl).map(|(x, y)| x + y).collect(), cp.iter().zip(&cl).map(|(x, y)| x + y).collect())
+            };
             if lane == 3 {
                 lanes.load(lane, &l6, (&b, &c), None);
             } else {

@@ -4,7 +4,6 @@ use crate::grasp::Grasp;
 use nalgebra::{Matrix3, Matrix6, Matrix6x3, Vector3, Vector6};
 use std::sync::atomic::{AtomicU64, Ordering};
 
-
 /// How a state-2 contact keeps its one force component.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StateTwoFrame {
@@ -162,4 +161,3 @@ impl<'g> GraspTerms<'g> {
         self.id
     }
 }
-

@@ -47,7 +47,6 @@ impl ForceMap<'_> {
     }
 }
 
-
 /// `$body` with the const `$nz_const` = nz for the common numbers of synergies 1–4 (a copy of
 /// the code with nz known at compile time: its loops over synergies, the nz x nz LU and the nz
 /// right-hand sides unrolled; the arithmetic, and so every bit of the maps, is the general
@@ -376,4 +375,3 @@ impl Workspace {
         Forces::Ready
     }
 }
-

@@ -130,11 +130,7 @@ impl CombinationSet {
 
     /// Exactly `kg` contacts in state 1, every other in 2 or 3: C(nc, kg) · 2^(nc-kg).
     pub fn h3(nc: usize, kg: usize) -> Self {
-        let count = if kg > nc {
-            0
-        } else {
-            binomial(nc, kg).and_then(|b| b.checked_mul(pow(2, nc - kg)?)).unwrap_or(COUNT_OVERFLOW)
-        };
+        let count = if kg > nc { 0 } else { binomial(nc, kg).and_then(|b| b.checked_mul(pow(2, nc - kg)?)).unwrap_or(COUNT_OVERFLOW) };
         CombinationSet { nc, kind: Kind::OneSubsetRestTwoThree { k: kg }, count }
     }
 
