@@ -5,13 +5,15 @@ objects' surfaces by their signed distances (numpy for the analytic shapes, trim
 Hands: the Allegro hand, the Franka Panda gripper (prismatic, a mimic finger) and Romeo's left
 hand (one motor, mimic chains, distal links given by ``tip``), copies from the
 ``example-robot-data`` package (``tests/data/example-robot-data/README.md``), and the project's
-gripper3. For every grasp: every contact on the object's surface, on its link's capsule within
+gripper3; objects: the analytic shapes, trimesh's meshes of them and two real objects' meshes
+from ``robosuite`` (``tests/data/robosuite/README.md``). For every grasp: every contact on the object's surface, on its link's capsule within
 the tolerance, its normal the surface's inward normal, no two contacts closer than the merge
 distance, and no link deeper in the object than the tolerance.
 """
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +29,8 @@ from pgr_cli.posegrid import grasp_table
 
 REPO = Path(__file__).resolve().parents[1]
 ERD = REPO / "tests" / "data" / "example-robot-data"
+LEMON = REPO / "tests" / "data" / "robosuite" / "lemon.stl"  # real objects' meshes (robosuite, MIT)
+MILK = REPO / "tests" / "data" / "robosuite" / "milk.stl"
 TOL = _core.defaults()["closing"]["tolerance"]
 MERGE = _core.defaults()["closing"]["merge_distance"]
 
@@ -44,6 +48,7 @@ synergies:
         "{id: cylinder, center: [58, 0, 70], object: {type: cylinder, radius: 30, height: 140, rpy_deg: [90, 0, 0]}}",
         "{id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}",
         "{id: mesh-sphere, center: [62, 0, 60], object: {type: mesh, file: sphere.ply}}",
+        f"{{id: lemon, center: [62, 0, 60], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.6}}}}",
     ]),
     "panda": (ERD / "panda.urdf", """palm: panda_hand
 tip: {panda_leftfinger: [0, 0, 53], panda_rightfinger: [0, 0, 53]}
@@ -54,6 +59,7 @@ closing: {start: [40], palm: false}
         "{id: sphere, center: [0, 3, 100], object: {type: sphere, radius: 15}}",
         "{id: cylinder, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: cylinder, radius: 12, height: 60}}",
         "{id: mesh-box, center: [0, 0, 100], rpy_deg: [0, 0, 30], object: {type: mesh, file: box.stl}}",
+        f"{{id: milk, center: [0, 0, 105], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {MILK}, units: m}}}}",
     ]),
     "romeo": (ERD / "romeo.urdf", """palm: l_wrist
 tip: {LFinger13Link: [18.18, 0, 0], LFinger23Link: [18.18, 0, 0], LFinger33Link: [18.18, 0, 0], LThumb3Link: [18.18, 0, 0]}
@@ -70,6 +76,7 @@ closing: {start: [1]}
         "{id: sphere, center: [2, 1, 40], object: {type: sphere, radius: 24}}",
         "{id: cylinder, center: [0, 0, 45], object: {type: cylinder, radius: 22, height: 80}}",
         "{id: mesh-box, center: [0, 0, 30], rpy_deg: [0, 0, 15], object: {type: mesh, file: box50.stl}}",
+        f"{{id: lemon, center: [0, 0, 32], rpy_deg: [0, 90, 20], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.2}}}}",
     ]),
 }
 
@@ -319,6 +326,25 @@ def test_a_density_gives_the_weight_of_its_volume(tmp_path: Path) -> None:
     assert abs(wrenches["mass"][2]) == pytest.approx(0.125 * 9.81, rel=1e-3)
 
 
+def test_load_curve_of_a_mesh_grasp_is_the_shapes(tmp_path: Path, pgr) -> None:
+    """``pgr load-curve`` on grasps of a 50 mm cube and of its mesh (water: 0.125 kg, the load at
+    the centre of mass): the same mass held by each grasp, printed and plotted."""
+    trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box50.stl")
+    hand = REPO / "grasps" / "hands" / "gripper3.yaml"
+    held = {}
+    for kind, obj in (("cube", "{type: cube, dims: [50, 50, 50], density_kg_m3: 1000}"), ("mesh", "{type: mesh, file: box50.stl, density_kg_m3: 1000}")):
+        cfg = tmp_path / f"{kind}.yaml"
+        cfg.write_text(f"hand: {hand}\nobject: {obj}\nposes:\n  - {{id: a, center: [0, 0, 30], rpy_deg: [0, 0, 10]}}\n"
+                       "  - {id: b, center: [3, 0, 30]}\n")
+        code, _, err = pgr("grasp", cfg, "-o", tmp_path / f"{kind}.parquet")
+        assert code == 0, err
+        code, out, err = pgr("load-curve", tmp_path / f"{kind}.parquet", "-g", "a", "-g", "b", "-o", tmp_path / f"{kind}.png")
+        assert code == 0 and (tmp_path / f"{kind}.png").exists(), err
+        held[kind] = [float(m) for m in re.findall(r"holds ([0-9.]+) kg", out)]
+    assert len(held["cube"]) == 2 and max(held["cube"]) > 0.1, held
+    np.testing.assert_allclose(held["mesh"], held["cube"], rtol=1e-3, atol=1e-3)
+
+
 def test_a_start_below_a_lower_limit_is_brought_into_it(tmp_path: Path) -> None:
     """The Allegro hand with its 16 joints as motors from the zero posture: the thumb's
     joint_12.0 (lower limit 0.263 rad) starts at its limit instead of blocking every motor."""
@@ -468,3 +494,112 @@ def test_links_of_collision_boxes_touch_and_never_sink_in(tmp_path: Path) -> Non
             for link in finger:
                 for fr, h in link:
                     assert _sdf(obj, _part_surface(fr, h), None).min() >= -TOL - 1e-6, row["grasp_id"]
+
+
+def _allegro_with_mesh_boxes(tmp: Path) -> tuple[Path, int]:
+    """The Allegro URDF with every collision box a mesh file: a box mesh made by trimesh,
+    at twice its size with ``scale="0.5 0.5 0.5"``, named ``package://allegro_meshes/...``
+    (found through ``package_dirs``) or by a path relative to the URDF (every third)."""
+
+    text = (ERD / "allegro_right_hand.urdf").read_text()
+    (tmp / "pkgs" / "allegro_meshes").mkdir(parents=True)
+    (tmp / "urdf" / "meshes").mkdir(parents=True)
+    count = 0
+
+    def mesh(m: re.Match) -> str:
+        nonlocal count
+        count += 1
+        size = 2.0 * np.asarray([float(v) for v in m.group(1).split()])
+        box = trimesh.creation.box(extents=size)
+        if count % 3:
+            box.export(tmp / "pkgs" / "allegro_meshes" / f"box{count}.stl")
+            name = f"package://allegro_meshes/box{count}.stl"
+        else:
+            box.export(tmp / "urdf" / "meshes" / f"box{count}.stl")
+            name = f"meshes/box{count}.stl"
+        return f'<mesh filename="{name}" scale="0.5 0.5 0.5"/>'
+
+    text = re.sub(r"<collision>(.*?)</collision>", lambda c: re.sub(r'<box size="([^"]+)"\s*/>', mesh, c.group(0)), text, flags=re.S)
+    (tmp / "urdf" / "allegro.urdf").write_text(text)
+    return tmp / "urdf" / "allegro.urdf", count
+
+
+def test_collision_meshes_are_their_convex_hulls(tmp_path: Path, pgr) -> None:
+    """Collision meshes found through ``package_dirs`` or relative to the URDF, with the URDF's
+    ``scale``: a box mesh is its convex hull, the box, so the hand grasps as with the URDF's
+    collision boxes (same contact labels, points within 1e-6 mm, same joints within 1e-6)."""
+    urdf_path, extra, _ = HANDS["allegro"]
+    meshed, n = _allegro_with_mesh_boxes(tmp_path)
+    assert n >= 16
+    geometry = extra.replace("link_radius: 12", "link_geometry: collision")
+    (tmp_path / "boxes.yaml").write_text(f"name: allegro\nurdf: {urdf_path}\n{geometry}")
+    (tmp_path / "meshes.yaml").write_text(f"name: allegro\nurdf: {meshed}\npackage_dirs: [pkgs]\n{geometry}")
+    poses = ("poses:\n  - {id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}\n"
+             "  - {id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}\n")
+    rows = {}
+    for hand_file in ("boxes", "meshes"):
+        (tmp_path / f"{hand_file}_g.yaml").write_text(f"hand: {hand_file}.yaml\n{poses}")
+        config, hand = load_grasp_config(tmp_path / f"{hand_file}_g.yaml")
+        rows[hand_file] = grasp_table(config, hand).to_pylist()
+        assert sum(sum(f) for f in hand._info["collision_parts"]) >= n - 4, hand_file  # the palm's boxes are not finger links
+    assert len(rows["boxes"]) == 2
+    for a, b in zip(rows["boxes"], rows["meshes"]):
+        assert (a["finger"], a["link"]) == (b["finger"], b["link"])
+        np.testing.assert_allclose(b["points"], a["points"], atol=1e-6)
+        np.testing.assert_allclose(b["joints"], a["joints"], atol=1e-6)
+    # pgr hand show names each finger's shapes and draws them
+    code, out, err = pgr("hand", "show", tmp_path / "meshes.yaml", "--motors", "0.5,0.5,0.5,0.5", "--plot", tmp_path / "hand.png")
+    assert code == 0 and (tmp_path / "hand.png").stat().st_size > 10_000, err
+    assert out.count("(collision 4 hulls, 1 sphere)") == 4, out
+    # a mesh that is not where the URDF says: one line naming the URDF, the link and the file
+    kept = {f: f.read_bytes() for f in (tmp_path / "pkgs" / "allegro_meshes").iterdir()}
+    for f in kept:
+        f.unlink()
+    code, out, err = pgr("grasp", str(tmp_path / "meshes_g.yaml"), "-o", str(tmp_path / "x.parquet"))
+    assert code == 2 and len(err.strip().splitlines()) == 1, err
+    assert str(meshed) in err and "link 'link_" in err and "not found" in err and "package_dirs" in err, err
+    assert re.search(r"collision mesh package://allegro_meshes/box\d+\.stl not found", err), err
+    assert not (tmp_path / "x.parquet").exists()
+    for f in kept:  # a file that holds no triangles
+        f.write_text("solid nothing\nendsolid nothing\n")
+    code, out, err = pgr("grasp", str(tmp_path / "meshes_g.yaml"), "-o", str(tmp_path / "x.parquet"))
+    assert code == 2 and len(err.strip().splitlines()) == 1 and "collision mesh" in err and "no triangles" in err, err
+
+
+@pytest.mark.parametrize(("hand", "extra", "grid"), [
+    (REPO / "grasps" / "hands" / "vizzy.yaml", "detection: surface\n", "x: {start: 65, stop: 77, step: 6}, y: {start: -13, stop: -1, step: 6}, z: 28"),
+    (REPO / "grasps" / "hands" / "gripper3.yaml", "", "x: {start: -6, stop: 6, step: 3}, y: {start: 0, stop: 0, step: 1}, z: 32"),
+])
+def test_a_real_mesh_goes_through_posegrid_with_noise(tmp_path: Path, pgr, hand: Path, extra: str, grid: str) -> None:
+    """robosuite's lemon (a 528-triangle STL in metres) in a pose grid with pose noise: the Vizzy
+    hand (surface detection) and gripper3 grasp it in every cell; the best cell's grasp, made
+    again by ``pgr grasp``, has its contacts on the lemon's surface (trimesh's signed distance),
+    its normals into it, no two closer than the merge distance."""
+    from pgr_cli.mesh import load_mesh
+
+    obj = f"{{type: mesh, file: {LEMON}, units: m, scale: 1.4, rpy_deg: [0, 90, 0]}}"
+    cfg = tmp_path / "grid.yaml"
+    cfg.write_text(f"hand: {hand}\nobject: {obj}\n{extra}grid: {{{grid}}}\n"
+                   "variation: {method: per_side, pos_step_mm: 3, rot_step_deg: 1.6, kmax: 2, psi: 3}\n"
+                   "noise: {samples: 4, seed: 1}\nheuristic: h4\n")
+    code, _, err = pgr("posegrid", cfg, "-o", tmp_path / "g.parquet")
+    assert code == 0, err
+    g = pq.read_table(tmp_path / "g.parquet").to_pylist()
+    assert g and all(r["status"] == "ok" and r["n_contacts"] >= 2 for r in g), g
+    assert sum(r["pgr"] > 1 for r in g) >= 2 and all(0 <= r["p_success"] <= 1 for r in g if r["pgr"] > 3), g  # P(success): PGR > psi
+    best = max(g, key=lambda r: r["pgr"])
+    center = [best["x_mm"], best["y_mm"], best["z_mm"]]
+    one = tmp_path / "one.yaml"
+    one.write_text(f"hand: {hand}\nobject: {obj}\n{extra}poses:\n  - {{id: best, center: {center}}}\n")
+    code, _, err = pgr("grasp", one, "-o", tmp_path / "one.parquet")
+    assert code == 0, err
+    row = pq.read_table(tmp_path / "one.parquet").to_pylist()[0]
+    data = load_mesh(LEMON, 1.4, "m")
+    mesh = trimesh.Trimesh(data.vertices, data.faces)
+    shape = {"type": "mesh", "center": np.asarray(center), "rpy_deg": [0.0, 90.0, 0.0]}
+    points, normals = np.asarray(row["points"]), np.asarray(row["normals"])
+    assert len(points) >= 2
+    np.testing.assert_allclose(_sdf(shape, points, mesh), 0.0, atol=1e-6)
+    assert (_sdf(shape, points + 0.05 * normals, mesh) < 0).all() and (_sdf(shape, points - 0.05 * normals, mesh) > 0).all()
+    gaps = np.linalg.norm(points[:, None] - points[None], axis=2) + np.eye(len(points)) * 1e9
+    assert gaps.min() >= MERGE

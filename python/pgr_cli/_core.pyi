@@ -30,7 +30,7 @@ I64 = npt.NDArray[np.int64]
 Progress = Callable[[int, int], object]
 # A learned heuristic's pattern: (n1, n2, n3) contacts in states 1, 2, 3; n3 None = the rest.
 Pattern = tuple[int, int, int | None]
-# "learned": the set of the patterns given with the call (issue 11)
+# "learned": the set of the patterns given with the call
 Heuristics = Sequence[Heuristic | Literal["learned"]]
 
 class _GraspRequired(TypedDict):
@@ -263,7 +263,7 @@ def hand_jacobian(
     gets only the wrist column.
     """
 
-# --- grasp execution and the pose-variation grid (issue 3) ----------------------------------
+# --- grasp execution and the pose-variation grid ----------------------------------
 
 class FingerDict(TypedDict):
     base: F64  # (4, 4) base transform
@@ -287,7 +287,7 @@ class _UrdfHandRequired(TypedDict):
     palm: str  # the palm link: root of the fingers; the world frame is its frame (or base)
 
 class UrdfHandDict(_UrdfHandRequired, total=False):
-    """A URDF hand (issue 12). Joints (columns of J, rows of S): the palm subtree's movable
+    """A URDF hand. Joints (columns of J, rows of S): the palm subtree's movable
     joints in file order, mimic joints included, no wrist column. Metres become mm."""
 
     tips: Sequence[str] | None  # tip links, one finger each; default every leaf below the palm with a movable joint on its path
@@ -300,6 +300,9 @@ class UrdfHandDict(_UrdfHandRequired, total=False):
     wrist: bool  # SPEC §2's virtual wrist as joint 0 (a reference hand written as URDF), default False
     radius: float  # link radius of every finger for contact detection (mm), default 0
     radii: Sequence[tuple[str, float]]  # (tip link, radius) per finger
+    tip_points: Sequence[tuple[str, Sequence[float]]]  # (tip link, [x, y, z] mm in its frame): the end of its finger's last link
+    collision: bool  # links from the URDF's <collision> shapes (meshes: their convex hulls), default False
+    meshes: Sequence[tuple[str, F64]]  # (mesh file name as the URDF spells it, (n, 3) vertices in the file's units)
 
 AnyHand = HandDict | UrdfHandDict
 
@@ -326,7 +329,8 @@ class HandInfo(TypedDict, total=False):
     has_geometry: bool  # the URDF has visual/collision elements (ignored)
     link_radius: list[float]  # per finger, its links' radius for contact detection (mm)
     zero_length_tips: list[str]  # tips whose finger's last link has no length at rest (give a tip point)
-    ignored_meshes: list[str]  # with collision geometry: finger links whose collision meshes were left out
+    ignored_meshes: list[tuple[str, str]]  # with collision geometry: (finger link, mesh file) whose vertices the hand dict lacks
+    link_shapes: list[tuple[int, int, str, list[float], F64, F64 | None]]  # collision parts posed: finger, link, kind, sizes mm, 4x4 world pose, hull vertices
     collision_parts: list[list[int]]  # per finger and link, its collision primitives (0: its capsule)
 
 def hand_info(hand: AnyHand, motors: F64 | Sequence[float] | None = None) -> HandInfo:

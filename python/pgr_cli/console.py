@@ -205,8 +205,14 @@ def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[s
         return joints[j] if mimic is None else f"{joints[j]} (mimics {mimic[0]} x{mimic[1]:g} {mimic[2]:+g})"
 
     radius = info.get("link_radius", [0.0] * len(fingers))
+    shapes = info.get("link_shapes") or []
     for f, cols in enumerate(info["finger_joints"]):
-        thick = f" (link radius {radius[f]:g} mm)" if radius[f] > 0 else ""
+        kinds = [kind for finger, _, kind, *_ in shapes if finger == f]
+        parts = [f"link radius {radius[f]:g} mm"] if radius[f] > 0 else []
+        if kinds:
+            parts.append("collision " + ", ".join(f"{kinds.count(k)} {k}{'es' if k == 'box' and kinds.count(k) > 1 else 's' if kinds.count(k) > 1 else ''}"
+                                                  for k in dict.fromkeys(kinds)))
+        thick = f" ({'; '.join(parts)})" if parts else ""
         out.append(f"finger {f + 1} {fingers[f]}{thick}: " + " -> ".join(label(j) for j in cols))
     width = max(len(n) for n in joints)
     out.append(f"{'joint':<{width}}  {'kind':<10}  {'lower':>8}  {'upper':>8}  {'q':>9}  S row")

@@ -1,5 +1,5 @@
 """Hand files (SPEC §7): fingers as DH chains, motors, the joint coupling (piecewise, linear or
-synergies) and the closing procedure of SPEC §8; or a URDF (``urdf: PATH``, issue 12) with the
+synergies) and the closing procedure of SPEC §8; or a URDF (``urdf: PATH``) with the
 palm, tips, motors and fixed joints it does not carry. Converted to the dicts of ``_core.pyi``;
 a URDF hand is built (and checked) by the core when the file is loaded."""
 
@@ -130,6 +130,7 @@ class HandSpec(Strict):
     _lines: dict = PrivateAttr(default_factory=dict)
     _urdf_text: str = PrivateAttr("")
     _info: dict = PrivateAttr(default_factory=dict)  # _core.hand_info of a URDF hand at rest
+    _meshes: list = PrivateAttr(default_factory=list)  # (URDF mesh name, vertices): the collision meshes read
 
     name: str = "hand"
     # DH form: motors and fingers; URDF form: urdf and palm (motors optional: leader joints)
@@ -146,7 +147,8 @@ class HandSpec(Strict):
     couplings: Optional[dict[str, TableSpec]] = Field(None, min_length=1, description="URDF joint -> its coupling table")
     wrist: bool = Field(False, description="SPEC §2's virtual wrist column (a reference hand written as URDF)")
     link_radius: Union[float, dict[str, float]] = Field(0.0, description="link radius for contact detection, mm: one for every finger or per tip link")
-    link_geometry: Literal["capsule", "collision"] = Field("capsule", description="capsule: each link its segment and link_radius; collision: the URDF's <collision> boxes, cylinders, capsules and spheres (a link without one: its capsule)")
+    link_geometry: Literal["capsule", "collision"] = Field("capsule", description="capsule: each link its segment and link_radius; collision: the URDF's <collision> boxes, cylinders, capsules, spheres and the convex hulls of its meshes (a link without one: its capsule)")
+    package_dirs: list[str] = Field([], description="directories (relative to this file) holding the packages that package:// mesh names of the URDF refer to; the URDF's own directory and its parents are searched after them")
     tip: Optional[dict[str, Path3]] = Field(None, min_length=1, description="tip link -> the end of its finger's last link in the link's frame, mm (a distal link without a frame after it)")
     palm_origin: Optional[Path3] = Field(None, description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
@@ -154,8 +156,8 @@ class HandSpec(Strict):
     @model_validator(mode="after")
     def _one_form(self) -> "HandSpec":
         if self.urdf is None:
-            for k in ("palm", "tips", "synergies", "base", "origins", "couplings", "tip"):
-                if getattr(self, k) is not None:
+            for k in ("palm", "tips", "synergies", "base", "origins", "couplings", "tip", "package_dirs"):
+                if getattr(self, k) not in (None, []):
                     raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
             if self.link_geometry != "capsule":
                 raise ValueError("'link_geometry' belongs to a URDF hand (give 'urdf')")
@@ -239,7 +241,7 @@ class HandSpec(Strict):
                 "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
                 "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else [],
                 "tip_points": [(k, list(v)) for k, v in (self.tip or {}).items()],
-                "collision": self.link_geometry == "collision"}
+                "collision": self.link_geometry == "collision", "meshes": self._meshes}
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -287,22 +289,70 @@ def _load_urdf(h: HandSpec) -> None:
     except InputError as e:
         raise h.error(("urdf",), f"URDF file {path}: {e.message}") from None
     h._urdf_text = read_text(path)
-    try:
-        h._info = _core.hand_info(h.core())
-    except _core.InputError as e:
-        if e.field == "urdf":
-            raise InputError(path, e.message) from None
-        loc = ("synergies",) if e.field == "motors" and h.synergies is not None else h.core_error_loc(e)
-        raise h.error(loc, e.message) from None
+
+    def build() -> None:
+        try:
+            h._info = _core.hand_info(h.core())
+        except _core.InputError as e:
+            if e.field == "urdf":
+                raise InputError(path, e.message) from None
+            loc = ("synergies",) if e.field == "motors" and h.synergies is not None else h.core_error_loc(e)
+            raise h.error(loc, e.message) from None
+
+    build()
+    if h._info["ignored_meshes"]:  # link_geometry: collision, and the URDF has collision meshes
+        h._meshes = _read_meshes(h, path, h._info["ignored_meshes"])
+        build()
     if h._info["has_geometry"] and h.link_geometry == "capsule":
         log.warning("%s: visual and collision geometry ignored (links are capsules: segment and link_radius; "
-                    "'link_geometry: collision' takes the collision primitives)", path)
-    if h._info["ignored_meshes"]:
-        log.warning("%s: collision meshes left out (links %s): a link without a primitive is its capsule",
-                    path, ", ".join(dict.fromkeys(h._info["ignored_meshes"])))
+                    "'link_geometry: collision' takes the collision shapes)", path)
     for tip in h._info["zero_length_tips"]:
         log.warning("%s: the last link of finger '%s' has no length (no frame after its last joint): "
                     "give its end as 'tip: {%s: [x, y, z]}' (mm, in the link's frame)", h._file, tip, tip)
+
+
+def mesh_file(name: str, urdf: str, package_dirs: list[str]) -> tuple[Optional[str], list[str]]:
+    """Where a URDF's mesh file name points: ``package://PKG/REST`` is ``DIR/PKG/REST`` for the
+    first of ``package_dirs``, then of the URDF's directory and its parents, where it exists
+    (or ``DIR/REST`` when DIR itself is named PKG); ``file://`` names and plain paths are
+    absolute or relative to the URDF's directory. Returns the path (None: not found) and the
+    places looked at."""
+    here = Path(urdf).resolve().parent
+    if not name.startswith("package://"):
+        p = Path(name.removeprefix("file://"))
+        p = p if p.is_absolute() else here / p
+        return (os.fspath(p) if p.is_file() else None), [os.fspath(p)]
+    pkg, _, rest = name.removeprefix("package://").partition("/")
+    tried = []
+    for d in [Path(x) for x in package_dirs] + [here, *here.parents]:
+        for p in ([d / pkg / rest] + ([d / rest] if d.name == pkg else [])):
+            tried.append(os.fspath(p))
+            if p.is_file():
+                return os.fspath(p), tried
+    return None, tried
+
+
+def _read_meshes(h: HandSpec, urdf: str, wanted: list) -> list[tuple[str, np.ndarray]]:
+    """The vertices of every collision mesh the core asked for ((link, mesh name) pairs), read
+    with trimesh; a mesh not found or unreadable names the URDF, the link and the file."""
+    from .mesh import load_points
+
+    base = Path(h._file).parent
+    dirs = [os.fspath(base / d) for d in h.package_dirs]
+    out: list[tuple[str, np.ndarray]] = []
+    for link, name in dict.fromkeys(tuple(w) for w in wanted):
+        if any(n == name for n, _ in out):
+            continue
+        path, tried = mesh_file(name, urdf, dirs)
+        if path is None:
+            where = "; give the directory that holds its package in 'package_dirs' of " + h._file if name.startswith("package://") else ""
+            raise InputError(urdf, f"link '{link}': collision mesh {name} not found (looked for {tried[0]}"
+                             + (f" and {len(tried) - 1} more places" if len(tried) > 1 else "") + f"){where}")
+        try:
+            out.append((name, load_points(path)))
+        except InputError as e:
+            raise InputError(urdf, f"link '{link}': collision mesh {path}: {e.message}") from None
+    return out
 
 
 def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, int]) -> None:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import logging
 import os
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -42,13 +42,10 @@ class MeshData:
         return {"vertices": self.vertices, "faces": self.faces}
 
 
-def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "mm", origin: Origin = "center_mass") -> MeshData:
-    """Read, check and place a mesh: vertices times ``scale`` in ``units`` become mm; with
-    ``origin: center_mass`` the frame's origin moves to the centre of mass (of the volume when
-    watertight, else of the bounding box), with ``file`` it stays where the file has it."""
+def _read(name: str) -> Any:
+    """The file's triangles (trimesh, unprocessed): the size caps, something to read, finite
+    vertices."""
     import trimesh
-
-    name = os.fspath(path)
 
     def fail(message: str) -> InputError:
         return InputError(name, message)
@@ -71,6 +68,28 @@ def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "
     bad = np.flatnonzero(~np.isfinite(v).all(axis=1))
     if bad.size:
         raise fail(f"vertex {bad[0] + 1} is not finite ({v[bad[0]].tolist()})")
+    return mesh
+
+
+def load_points(path: str | os.PathLike[str]) -> np.ndarray:
+    """The vertices of a mesh file in its own units (a link's collision mesh: the core takes
+    their convex hull), with the checks of :func:`load_mesh` on reading."""
+    return np.ascontiguousarray(_read(os.fspath(path)).vertices, dtype=np.float64)
+
+
+def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "mm", origin: Origin = "center_mass") -> MeshData:
+    """Read, check and place a mesh: vertices times ``scale`` in ``units`` become mm; with
+    ``origin: center_mass`` the frame's origin moves to the centre of mass (of the volume when
+    watertight, else of the bounding box), with ``file`` it stays where the file has it."""
+    import trimesh
+
+    name = os.fspath(path)
+
+    def fail(message: str) -> InputError:
+        return InputError(name, message)
+
+    mesh = _read(name)
+    v = np.asarray(mesh.vertices, dtype=np.float64)
     if not (scale > 0 and np.isfinite(scale)):
         raise fail(f"scale {scale} must be finite and > 0")
     mesh = trimesh.Trimesh(vertices=v * (scale * _TO_MM[units]), faces=np.asarray(mesh.faces), process=True)

@@ -313,9 +313,10 @@ def _finish_3d(plt, fig, ax, pts: np.ndarray, margin: float, title: str, path: s
 
 
 def hand_picture(finger_names: list[str], info: dict[str, Any], title: str, path: str) -> None:
-    """``pgr hand show --plot``: the hand in 3D at its motor values (``_core.hand_info``): each
-    finger's link segments (joint origins to the tip), a URDF hand's link frames (the tree,
-    with each frame's z axis) and the palm origin."""
+    """``pgr hand show --plot``: the hand in 3D at its motor values (``_core.hand_info``), equal
+    axes: each finger's link segments (joint origins to the tip) and the geometry contact
+    detection uses (its collision shapes, or the capsules of its link radius), a URDF hand's
+    link frames (the tree, with each frame's z axis) and the palm origin."""
     plt = _pyplot()
     fig = plt.figure(figsize=(7, 6))
     ax = fig.add_subplot(projection="3d")
@@ -329,12 +330,57 @@ def hand_picture(finger_names: list[str], info: dict[str, Any], title: str, path
         o, z = frames[:, :3, 3], frames[:, :3, 2]
         ax.quiver(o[:, 0], o[:, 1], o[:, 2], z[:, 0], z[:, 1], z[:, 2], length=6, color="0.4", lw=0.6)
         pts.append(o)
+    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
+
+    shapes = info.get("link_shapes") or []
+    radius = info.get("link_radius") or [0.0] * len(info["origins"])
     for f, origins in enumerate(info["origins"]):
         o = np.asarray(origins)
         ax.plot(o[:, 0], o[:, 1], o[:, 2], "-o", color=f"C{f}", ms=3, lw=2, label=finger_names[f])
         pts.append(o)
+        own = {link for finger, link, *_ in shapes if finger == f}
+        if radius[f] > 0:  # a link without collision shapes is its capsule
+            for k, (a, b) in enumerate(zip(o[:-1], o[1:])):
+                if k + 1 not in own:
+                    v, faces = _link_surface("capsule", [radius[f], np.linalg.norm(b - a) / 2], _axis_frame(a, b), None)
+                    ax.add_collection3d(Poly3DCollection(v[faces], alpha=0.18, facecolor=f"C{f}", edgecolor="none"))
+    for finger, _, kind, sizes, pose, hull in shapes:
+        v, faces = _link_surface(kind, sizes, np.asarray(pose), hull)
+        ax.add_collection3d(Poly3DCollection(v[faces], alpha=0.25, facecolor=f"C{finger}", edgecolor=f"C{finger}", lw=0.2))
+        pts.append(v)
     ax.scatter([0], [0], [0], color="k", s=20, label="palm origin")
     _finish_3d(plt, fig, ax, np.vstack(pts), 10, title, path)
+
+
+def _axis_frame(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """A frame at the midpoint of segment ``ab`` with its z axis along it."""
+    z = b - a
+    z = z / np.linalg.norm(z) if np.linalg.norm(z) > 0 else np.array([0.0, 0.0, 1.0])
+    x = np.cross(z, [1.0, 0.0, 0.0] if abs(z[0]) < 0.9 else [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    frame = np.eye(4)
+    frame[:3, :3] = np.c_[x, np.cross(z, x), z]
+    frame[:3, 3] = (a + b) / 2
+    return frame
+
+
+def _link_surface(kind: str, sizes: list[float], pose: np.ndarray, hull: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (world, mm) and triangles of a link's shape (``_core.hand_info``'s
+    ``link_shapes``: box half edges, cylinder and capsule radius and half length along local
+    z, sphere radius, a hull's vertices), made by trimesh."""
+    import trimesh
+
+    if kind == "box":
+        m = trimesh.creation.box(extents=2 * np.asarray(sizes))
+    elif kind == "cylinder":
+        m = trimesh.creation.cylinder(radius=sizes[0], height=2 * sizes[1], sections=24)
+    elif kind == "capsule":
+        m = trimesh.creation.capsule(radius=sizes[0], height=2 * sizes[1], count=[12, 12])
+    elif kind == "sphere":
+        m = trimesh.creation.icosphere(subdivisions=2, radius=sizes[0])
+    else:
+        m = trimesh.convex.convex_hull(np.asarray(hull))
+    return np.asarray(m.vertices) @ pose[:3, :3].T + pose[:3, 3], np.asarray(m.faces)
 
 
 def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tuple[list[str], dict[str, Any], dict[str, Any], str]) -> list[str]:

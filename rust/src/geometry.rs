@@ -142,13 +142,25 @@ fn from_p(v: PVec) -> Vector3<f64> {
 }
 
 /// A primitive of a link's collision geometry, in its own frame (mm): a cylinder's and a
-/// capsule's axis is its local z (URDF's convention).
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// capsule's axis is its local z (URDF's convention). A collision mesh is its convex hull
+/// (as physics simulators take link meshes), its vertices about their centroid.
+#[derive(Clone, Debug, PartialEq)]
 pub enum LinkShape {
     Box { half: [f64; 3] },
     Cylinder { radius: f64, half_length: f64 },
     Capsule { radius: f64, half_length: f64 },
     Sphere { radius: f64 },
+    Hull(Hull),
+}
+
+/// A convex hull shared by the postures of its link.
+#[derive(Clone, Debug)]
+pub struct Hull(pub std::sync::Arc<parry3d_f64::shape::ConvexPolyhedron>);
+
+impl PartialEq for Hull {
+    fn eq(&self, other: &Self) -> bool {
+        self.0.points() == other.0.points()
+    }
 }
 
 impl LinkShape {
@@ -159,7 +171,17 @@ impl LinkShape {
             LinkShape::Cylinder { radius, half_length } => (radius * radius + half_length * half_length).sqrt(),
             LinkShape::Capsule { radius, half_length } => radius + half_length,
             LinkShape::Sphere { radius } => radius,
+            LinkShape::Hull(ref h) => h.0.points().iter().map(|p| p.length()).fold(0.0, f64::max),
         }
+    }
+
+    /// The convex hull of `points` (mm, a link's frame) and the centroid its vertices are
+    /// taken about; None when the points span no volume.
+    pub fn hull(points: &[[f64; 3]]) -> Option<(LinkShape, Vector3<f64>)> {
+        let c = points.iter().fold(Vector3::zeros(), |a, p| a + Vector3::from(*p)) / points.len().max(1) as f64;
+        let centred: Vec<PVec> = points.iter().map(|p| PVec::new(p[0] - c.x, p[1] - c.y, p[2] - c.z)).collect();
+        let h = parry3d_f64::shape::ConvexPolyhedron::from_convex_hull(&centred)?;
+        h.points().iter().all(|p| p.is_finite()).then(|| (LinkShape::Hull(Hull(std::sync::Arc::new(h))), c))
     }
 
     /// Every size finite and > 0 (a cylinder's and a capsule's length >= 0).
@@ -167,14 +189,17 @@ impl LinkShape {
         let ok = |v: f64| v > 0.0 && v.is_finite();
         match *self {
             LinkShape::Box { half } => half.iter().all(|&h| ok(h)),
-            LinkShape::Cylinder { radius, half_length } | LinkShape::Capsule { radius, half_length } => ok(radius) && half_length >= 0.0 && half_length.is_finite(),
+            LinkShape::Cylinder { radius, half_length } | LinkShape::Capsule { radius, half_length } => {
+                ok(radius) && half_length >= 0.0 && half_length.is_finite()
+            }
             LinkShape::Sphere { radius } => ok(radius),
+            LinkShape::Hull(_) => true,
         }
     }
 }
 
 /// A link shape posed in the world: rotation and centre.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Part {
     pub shape: LinkShape,
     pub rot: nalgebra::Matrix3<f64>,
@@ -284,7 +309,15 @@ impl Object {
                 Some(None) => ClosestPoints::Intersecting,
                 Some(Some((p, q))) => ClosestPoints::WithinMargin(p, q),
             },
-            _ => self.with_shape(|s| if apart { query::closest_points(&id, s, &id, &segment, prediction) } else { query::closest_points(&id, s, &seg_pose, &point, prediction) }).ok()?,
+            _ => self
+                .with_shape(|s| {
+                    if apart {
+                        query::closest_points(&id, s, &id, &segment, prediction)
+                    } else {
+                        query::closest_points(&id, s, &seg_pose, &point, prediction)
+                    }
+                })
+                .ok()?,
         };
         match closest {
             ClosestPoints::Disjoint => return None,
@@ -295,7 +328,8 @@ impl Object {
             }
             _ => {}
         }
-        let c = self.with_shape(|s| if apart { query::contact(&id, s, &id, &segment, prediction) } else { query::contact(&id, s, &seg_pose, &point, prediction) });
+        let c =
+            self.with_shape(|s| if apart { query::contact(&id, s, &id, &segment, prediction) } else { query::contact(&id, s, &seg_pose, &point, prediction) });
         let c = c.ok().flatten()?;
         let normal = self.shape_to_world(-c.normal1, false);
         let n = normal.norm();
@@ -315,13 +349,18 @@ impl Object {
         if matches!(part.shape, LinkShape::Cylinder { .. } | LinkShape::Capsule { .. }) {
             r *= flip.transpose();
         }
-        let m = parry3d_f64::math::Mat3::from_cols(PVec::new(r[(0, 0)], r[(1, 0)], r[(2, 0)]), PVec::new(r[(0, 1)], r[(1, 1)], r[(2, 1)]), PVec::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]));
+        let m = parry3d_f64::math::Mat3::from_cols(
+            PVec::new(r[(0, 0)], r[(1, 0)], r[(2, 0)]),
+            PVec::new(r[(0, 1)], r[(1, 1)], r[(2, 1)]),
+            PVec::new(r[(0, 2)], r[(1, 2)], r[(2, 2)]),
+        );
         Pose::from_parts(self.to_shape(&part.center), parry3d_f64::math::Rot3::from_mat3(&m).normalize())
     }
 
     /// A link part as a parry shape, passed to `f`.
     fn with_part<T>(part: &Part, f: impl FnOnce(&dyn PShape) -> T) -> T {
         match part.shape {
+            LinkShape::Hull(ref h) => f(h.0.as_ref()),
             LinkShape::Box { half } => f(&Cuboid::new(PVec::new(half[0], half[1], half[2]))),
             LinkShape::Cylinder { radius, half_length } => f(&Cylinder::new(half_length, radius)),
             LinkShape::Capsule { radius, half_length } => f(&parry3d_f64::shape::Capsule::new_y(half_length, radius)),

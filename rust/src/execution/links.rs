@@ -4,8 +4,8 @@
 //! posture brought into the limits and each motor's closing direction.
 
 use crate::error::{FieldError, Item};
-use crate::hand::{Coupling, Fingers, Hand};
 use crate::geometry::{Near, Part};
+use crate::hand::{Coupling, Fingers, Hand};
 use crate::kinematics::Motion;
 use crate::objects::Object;
 use nalgebra::Vector3;
@@ -58,7 +58,11 @@ impl<'a> Joints<'a> {
     /// its limits; `max_motor` where no limit bounds it.
     pub fn travel(&self, i: usize, m: &[f64], dir: f64, max_motor: f64) -> f64 {
         let room = self.room(i, m, dir, f64::INFINITY);
-        if room.is_finite() { room } else { max_motor }
+        if room.is_finite() {
+            room
+        } else {
+            max_motor
+        }
     }
 
     /// How far motor `i` may move from `m` in direction `dir` (±1) before a joint it drives
@@ -87,7 +91,11 @@ impl<'a> Joints<'a> {
                     for _ in 0..60 {
                         let mid = 0.5 * (lo + hi);
                         t[i] = m[i] + dir * mid;
-                        if self.within(j, &t) { lo = mid } else { hi = mid }
+                        if self.within(j, &t) {
+                            lo = mid
+                        } else {
+                            hi = mid
+                        }
                     }
                     room = lo;
                 }
@@ -121,19 +129,33 @@ pub fn finger_pose(hand: &Hand, f: usize, m: &[f64]) -> FingerPose {
             let o = hand.finger_at(f, m).origins();
             let first: usize = fs[..f].iter().map(|g| g.dh.len()).sum();
             let n = o.len() - 1;
-            FingerPose { start: o[..n].to_vec(), end: o[1..].to_vec(), joint: (first..first + n).collect(), motion: vec![Motion::Revolute; n], radius: vec![0.0; n], parts: vec![Vec::new(); n] }
+            FingerPose {
+                start: o[..n].to_vec(),
+                end: o[1..].to_vec(),
+                joint: (first..first + n).collect(),
+                motion: vec![Motion::Revolute; n],
+                radius: vec![0.0; n],
+                parts: vec![Vec::new(); n],
+            }
         }
         Fingers::Tree(t) => {
             let c = t.tree.pose_by(&t.chains[f], |k| t.coupling[k].angle(m));
             let n = c.axes.len();
-            let mut pose = FingerPose { start: c.points[..n].to_vec(), end: c.ends.clone(), joint: c.columns.clone(), motion: c.motions.clone(), radius: vec![t.radius[f]; n], parts: vec![Vec::new(); n] };
+            let mut pose = FingerPose {
+                start: c.points[..n].to_vec(),
+                end: c.ends.clone(),
+                joint: c.columns.clone(),
+                motion: c.motions.clone(),
+                radius: vec![t.radius[f]; n],
+                parts: vec![Vec::new(); n],
+            };
             let links = t.parts.get(f).filter(|p| p.iter().any(|l| !l.is_empty()));
             if let Some(links) = links {
                 let frames = t.tree.frames(&t.angles(m));
                 for (l, defs) in links.iter().enumerate().take(n) {
                     for (link, origin, shape) in defs {
                         let w = frames[*link] * origin;
-                        let part = Part { shape: *shape, rot: w.fixed_view::<3, 3>(0, 0).into_owned(), center: crate::kinematics::origin(&w) };
+                        let part = Part { shape: shape.clone(), rot: w.fixed_view::<3, 3>(0, 0).into_owned(), center: crate::kinematics::origin(&w) };
                         pose.parts[l].push(part);
                     }
                     if !pose.parts[l].is_empty() {
@@ -224,7 +246,9 @@ pub fn start_and_direction(hand: &Hand, start: Option<&[f64]>, given: &[f64], ma
     for i in 0..nm {
         let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
         for j in 0..joints.coupling.len() {
-            let Coupling::Linear { slopes, .. } = joints.coupling[j] else { continue };
+            let Coupling::Linear { slopes, .. } = joints.coupling[j] else {
+                continue;
+            };
             if slopes[i] == 0.0 || slopes.iter().enumerate().any(|(k, s)| k != i && *s != 0.0) {
                 continue;
             }
@@ -233,7 +257,11 @@ pub fn start_and_direction(hand: &Hand, start: Option<&[f64]>, given: &[f64], ma
             lo = lo.max(a.min(b));
             hi = hi.min(a.max(b));
             if lo > hi + 1e-12 {
-                return Err(FieldError::new("start", format!("joint '{}': the limits of the joints motor {} drives leave it no value", joints.names[j], i + 1)).at(Item::Named("joint", joints.names[j].clone())));
+                return Err(FieldError::new(
+                    "start",
+                    format!("joint '{}': the limits of the joints motor {} drives leave it no value", joints.names[j], i + 1),
+                )
+                .at(Item::Named("joint", joints.names[j].clone())));
             }
         }
         m[i] = m[i].clamp(lo, hi.max(lo));
@@ -243,7 +271,10 @@ pub fn start_and_direction(hand: &Hand, start: Option<&[f64]>, given: &[f64], ma
             let q = joints.coupling[j].angle(&m);
             return Err(FieldError::new(
                 "start",
-                format!("joint '{}' is at {} at the start posture, outside its limits [{}, {}]; give 'closing.start' (or 'fixed') within them", joints.names[j], q, joints.lower[j], joints.upper[j]),
+                format!(
+                    "joint '{}' is at {} at the start posture, outside its limits [{}, {}]; give 'closing.start' (or 'fixed') within them",
+                    joints.names[j], q, joints.lower[j], joints.upper[j]
+                ),
             )
             .at(Item::Named("joint", joints.names[j].clone())));
         }
@@ -255,7 +286,11 @@ pub fn start_and_direction(hand: &Hand, start: Option<&[f64]>, given: &[f64], ma
             g.signum()
         } else {
             let (up, down) = (joints.travel(i, &m, 1.0, max_motor), joints.travel(i, &m, -1.0, max_motor));
-            if up >= down { 1.0 } else { -1.0 }
+            if up >= down {
+                1.0
+            } else {
+                -1.0
+            }
         });
     }
     Ok((m, dir))

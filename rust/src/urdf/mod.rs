@@ -1,4 +1,4 @@
-//! URDF hands (issue 12): a URDF text (parsed by the `urdf-rs` crate, no XML of our own) and what
+//! URDF hands: a URDF text (parsed by the `urdf-rs` crate, no XML of our own) and what
 //! a URDF does not carry (palm link, tips, motors, fixed joints, the palm's pose) become a tree
 //! [`Hand`].
 //!
@@ -53,7 +53,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     loop {
         use quick_xml::events::Event;
         match xml.read_event() {
-            Ok(Event::Start(_)) if depth == MAX_NESTING => return Err(FieldError::new("urdf", format!("not a valid URDF: elements nested deeper than {MAX_NESTING} levels"))),
+            Ok(Event::Start(_)) if depth == MAX_NESTING => {
+                return Err(FieldError::new("urdf", format!("not a valid URDF: elements nested deeper than {MAX_NESTING} levels")))
+            }
             Ok(Event::Start(_)) => depth += 1,
             Ok(Event::End(_)) => depth = depth.saturating_sub(1),
             Ok(Event::Eof) | Err(_) => break, // a syntax error: urdf-rs names it
@@ -231,7 +233,11 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let leaders: Vec<usize> = (0..movable.len()).filter(|&c| direct[c].is_none() && table[c].is_none()).collect();
     let motors: Vec<MotorSpec> = match &spec.motors {
         Some(m) => m.clone(),
-        None => leaders.iter().filter(|&&c| fixed[c].is_none()).map(|&c| MotorSpec { name: name_of(c).to_string(), weights: vec![(name_of(c).to_string(), 1.0)] }).collect(),
+        None => leaders
+            .iter()
+            .filter(|&&c| fixed[c].is_none())
+            .map(|&c| MotorSpec { name: name_of(c).to_string(), weights: vec![(name_of(c).to_string(), 1.0)] })
+            .collect(),
     };
     if motors.is_empty() {
         return Err(FieldError::new("motors", "the hand has no motor (no movable leader joint that is not fixed)"));
@@ -262,7 +268,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             Some((motor, segments)) => {
                 let Some(i) = motors.iter().position(|m| m.name == motor) else {
                     let known: Vec<&str> = motors.iter().map(|m| m.name.as_str()).collect();
-                    return Err(FieldError::new("couplings", format!("unknown motor '{}' (motors: {})", motor, known.join(", "))).at(named("joint", name_of(r))));
+                    return Err(
+                        FieldError::new("couplings", format!("unknown motor '{}' (motors: {})", motor, known.join(", "))).at(named("joint", name_of(r)))
+                    );
                 };
                 // a mimic of a tabled joint follows its table (on the same segments)
                 let segments = segments.iter().map(|s| Segment { slope: ratio * s.slope, b: ratio * s.b + shift, ..*s }).collect();
@@ -384,7 +392,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let mimic = direct.iter().map(|d| d.map(|(l, a, b)| (name_of(l).to_string(), a, b))).collect();
     let names = (0..movable.len()).map(|c| name_of(c).to_string()).collect();
     let motor_names = motors.iter().map(|m| m.name.clone()).collect();
-    let (parts, ignored_meshes) = if spec.collision { collision::parts(&robot, &tree, &chains, &sub)? } else { (Vec::new(), Vec::new()) };
+    let (parts, ignored_meshes) = if spec.collision { collision::parts(&robot, &tree, &chains, &sub, &spec.meshes)? } else { (Vec::new(), Vec::new()) };
     let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist, radius, parts };
     Ok(UrdfHand { hand: Hand::from_tree(model, nz)?, motor_names, mimic, kinds, has_geometry, ignored_meshes })
 }

@@ -39,6 +39,9 @@ pub struct UrdfSpec {
     /// links take their geometry from the URDF's `<collision>` primitives (box, cylinder,
     /// capsule, sphere) instead of the capsule of `radius`
     pub collision: bool,
+    /// with `collision`: per collision mesh file name (as the URDF spells it), its vertices in
+    /// the file's units (the URDF's `scale` and m → mm are applied here)
+    pub meshes: Vec<(String, Vec<[f64; 3]>)>,
 }
 
 /// A tree hand and the names a hand file and `pgr hand show` need.
@@ -52,7 +55,7 @@ pub struct UrdfHand {
     pub kinds: Vec<&'static str>,
     /// whether the file has visual or collision geometry
     pub has_geometry: bool,
-    /// with `collision`: the finger links whose collision meshes were left out (capsules instead
-    /// where a link has no primitive)
-    pub ignored_meshes: Vec<String>,
+    /// with `collision`: the (finger link, mesh file) pairs whose vertices the spec lacks (left
+    /// out: a link without another shape is its capsule)
+    pub ignored_meshes: Vec<(String, String)>,
 }
