@@ -372,9 +372,9 @@ def test_terminal_tables_fit_80_columns() -> None:
     assert "…" in text and "100.00" in text and "10001.000" in text  # time ratio 100 %, seconds whole
 
 
-def test_readme_documents_the_compare_table() -> None:
-    assert columns_markdown(COMPARE_COLUMNS) in (REPO / "README.md").read_text(), \
-        "regenerate with pgr_cli.schema.columns_markdown(COMPARE_COLUMNS)"
+def test_the_docs_document_the_compare_table() -> None:
+    assert columns_markdown(COMPARE_COLUMNS) in (REPO / "docs" / "reference" / "files.md").read_text(), \
+        "regenerate with python docs/gen_reference.py"
 
 
 def _cells(lines: list[str]) -> list[list[str]]:
@@ -535,7 +535,7 @@ KNOWN_REPORT = """\
 
 
 def test_the_whole_report_of_known_answers() -> None:
-    """The README's `pgr compare` layout, whole: names and grasp ids left, numbers right, one
+    """The documented `pgr compare` layout, whole: names and grasp ids left, numbers right, one
     section per number of contacts (the values are the known answers above)."""
     assert [line.rstrip() for line in _rendered(compare(results(BF + H4)), 200)] == KNOWN_REPORT.splitlines()
 

@@ -61,10 +61,10 @@ def test_the_statistics_follow_from_the_results_file(study) -> None:
         assert error[ids.index(got["max_error_grasp"])] == pytest.approx(np.max(error), rel=1e-12), h
 
 
-def test_the_readme_table_shows_them(study) -> None:
+def test_the_docs_table_shows_them(study) -> None:
     overall, _ = study
-    readme = (REPO / "README.md").read_text()
-    section = readme[readme.index("**Human hand (SPEC §11).**"):]
+    guide = (REPO / "docs" / "guides" / "paper.md").read_text()
+    section = guide[guide.index("\n## The human hand\n"):]
     for h, ((paper_mean, _), (paper_sd, _)) in PAPER.items():
         found = re.search(rf"^\| {h.upper()} \| ([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) / ([0-9.]+) \|$", section, re.M)
         assert found, h

@@ -1,11 +1,15 @@
-"""The README documents both schemas as the code defines them, keeps the Results section, and
-its measured-results block is the output of ``benchmarks/run.py`` (same tables)."""
+"""The README and the docs site (``docs/``) tell the truth about the code: the schema tables and
+the generated reference pages are current, the measured-results block of docs/results.md is the
+output of ``benchmarks/run.py`` (same tables), the architecture map names every module, every
+image and relative link resolves, the README stays short, and no page speaks of the work that
+made it rather than of the product."""
 
 from __future__ import annotations
 
 import re
 import subprocess
 import sys
+import unicodedata
 from pathlib import Path
 
 from conftest import REPO
@@ -13,13 +17,44 @@ from conftest import REPO
 from pgr_cli.schema import GRASP_COLUMNS, RESULTS_COLUMNS, columns_markdown
 
 BEGIN, END = "<!-- bench:begin -->", "<!-- bench:end -->"
+DOCS = REPO / "docs"
+README = REPO / "README.md"
+RESULTS = DOCS / "results.md"
+ARCHITECTURE = DOCS / "development" / "architecture.md"
+GENERATE = "python docs/gen_reference.py"
 
 
-def test_readme_schema_tables_are_current() -> None:
-    readme = (REPO / "README.md").read_text()
+def pages() -> list[Path]:
+    """The README and every page of the docs site."""
+    return [README, *sorted(DOCS.rglob("*.md"))]
+
+
+def test_schema_tables_are_current() -> None:
+    files = (DOCS / "reference" / "files.md").read_text()
     for columns in (GRASP_COLUMNS, RESULTS_COLUMNS):
-        assert columns_markdown(columns) in readme, "regenerate with pgr_cli.schema.columns_markdown"
-    assert "\n## Results\n" in readme
+        assert columns_markdown(columns) in files, f"regenerate with {GENERATE}"
+
+
+def test_generated_reference_pages_are_current() -> None:
+    """docs/reference/cli.md (the Typer app), the schema tables of files.md and the key tables
+    of yaml.md (the pydantic models) are what the generator writes from the code now."""
+    proc = subprocess.run([sys.executable, str(DOCS / "gen_reference.py"), "--check"], capture_output=True, text=True, cwd=REPO)
+    assert proc.returncode == 0, f"generated pages are not current; regenerate with {GENERATE}\n{proc.stderr}"
+
+
+def test_the_cli_page_names_every_command_and_option() -> None:
+    import typer
+
+    from pgr_cli.cli import app
+
+    cli = (DOCS / "reference" / "cli.md").read_text()
+    root = typer.main.get_command(app)
+    for name, cmd in root.commands.items():
+        assert f"## `pgr {name}`" in cli, name
+        for sub in getattr(cmd, "commands", {}):
+            assert f"## `pgr {name} {sub}`" in cli, (name, sub)
+    for opt in ("--max-combinations", "--pattern-profile", "--noise-output", "--max-cells", "--version"):
+        assert f"`{opt}" in cli, opt
 
 
 def table_structure(markdown: str) -> list[tuple[str, str]]:
@@ -27,28 +62,30 @@ def table_structure(markdown: str) -> list[tuple[str, str]]:
     return re.findall(r"^#### (.+)\n\n(\|.*\|)\n\|(?:---\|)+$", markdown, flags=re.M)
 
 
-def test_readme_results_block_is_the_benchmark_output(data_dir: Path, tmp_path: Path) -> None:
-    """The README's block between the bench markers has the tables (titles, columns, order)
+def test_results_block_is_the_benchmark_output(data_dir: Path, tmp_path: Path) -> None:
+    """docs/results.md's block between the bench markers has the tables (titles, columns, order)
     that ``benchmarks/run.py`` writes to summary.md, from a full run; numbers are not compared
     (they vary from run to run). Runs the benchmark in quick mode (a few seconds)."""
-    readme = (REPO / "README.md").read_text()
-    assert readme.count(BEGIN) == 1 and readme.count(END) == 1
-    block = readme.split(BEGIN)[1].split(END)[0]
+    results = RESULTS.read_text()
+    assert results.count(BEGIN) == 1 and results.count(END) == 1
+    assert BEGIN not in README.read_text()
+    block = results.split(BEGIN)[1].split(END)[0]
     proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "run.py"), "--quick", "--out", str(tmp_path),
                            "--data", str(data_dir)], capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr
     summary = (tmp_path / "summary.md").read_text()
     assert len(table_structure(summary)) == summary.count("\n#### ") >= 10
     assert table_structure(block) == table_structure(summary)
-    assert re.search(r"^Measured .*, full mode, ", block, flags=re.M), "regenerate with python benchmarks/run.py --update-readme"
+    assert re.search(r"^Measured .*, full mode, ", block, flags=re.M), "regenerate with python benchmarks/run.py --update-docs"
 
 
-def test_readme_architecture_map_matches_the_tree() -> None:
-    """Every module of rust/src and python/pgr_cli is in the README's architecture table, and
-    every path the table names exists."""
-    readme = (REPO / "README.md").read_text()
-    section = readme.split("\n## Architecture\n", 1)[1].split("\n## ", 1)[0]
+def test_architecture_map_matches_the_tree() -> None:
+    """Every module of rust/src and python/pgr_cli — each file, and each folder of modules — is
+    in the architecture map of docs/development/architecture.md, and every path it names exists."""
+    text = ARCHITECTURE.read_text()
+    section = text.split("\n## ", 1)[0]  # the map, before the collision library's section
     rows = [line for line in section.splitlines() if line.startswith("| `")]
+    assert rows, "the architecture table"
     named: set[str] = set()
     for row in rows:
         cell = row.split("|")[1]
@@ -62,10 +99,16 @@ def test_readme_architecture_map_matches_the_tree() -> None:
     modules += [p for p in (REPO / "python" / "pgr_cli").iterdir() if p.suffix in (".py", ".pyi")
                 and p.name not in ("__init__.py", "__main__.py")]
     missing = [str(p.relative_to(REPO)) for p in modules if str(p.relative_to(REPO)).rstrip("/") not in named]
-    assert not missing, f"modules missing from the README's architecture map: {missing}"
+    assert not missing, f"modules missing from the architecture map ({ARCHITECTURE.relative_to(REPO)}): {missing}"
+    # a folder of modules (rust/src/execution/, rust/src/urdf/, ...) names each of its files in its row
+    for folder in (p for p in (REPO / "rust" / "src").iterdir() if p.is_dir()):
+        row = next(r for r in rows if r.split("|")[1].strip().strip("`").rstrip("/") == str(folder.relative_to(REPO)))
+        files = {f.name for f in folder.glob("*.rs")}
+        absent = sorted(f for f in files if f"`{f}`" not in row)
+        assert not absent, f"{folder.relative_to(REPO)}: the architecture map's row does not name {absent}"
 
 
-def test_no_core_file_is_over_400_lines_and_no_module_calls_back() -> None:
+def test_no_core_file_is_over_420_lines_and_no_module_calls_back() -> None:
     """The house rules of the core: small files; the objective modules depend one way."""
     for path in (REPO / "rust" / "src").rglob("*.rs"):
         n = len(path.read_text().splitlines())
@@ -76,9 +119,84 @@ def test_no_core_file_is_over_400_lines_and_no_module_calls_back() -> None:
     assert not ({"syngrasp", "margin", "index"} & uses["conic"]) and not ({"syngrasp", "margin", "conic"} & uses["index"])
 
 
-def test_every_image_the_readme_shows_exists() -> None:
-    readme = (REPO / "README.md").read_text()
-    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", readme)
-    assert images, "the README shows the pose-noise maps"
-    missing = [p for p in images if not (REPO / p).is_file()]
-    assert not missing, f"regenerate with python benchmarks/run.py --update-readme: {missing}"
+def test_every_image_shown_exists() -> None:
+    shown = 0
+    for page in pages():
+        images = re.findall(r"!\[[^\]]*\]\(([^)\s]+)\)", page.read_text())
+        shown += len(images)
+        missing = [p for p in images if not (page.parent / p).is_file()]
+        assert not missing, f"{page.relative_to(REPO)}: regenerate with python benchmarks/run.py --update-docs: {missing}"
+    assert re.search(r"!\[[^\]]*\]\(docs/figures/", README.read_text()), "the README shows a picture"
+    assert shown >= 5
+
+
+def test_the_readme_is_short() -> None:
+    n = len(README.read_text().splitlines())
+    assert n <= 200, f"README.md has {n} lines (at most 200: the rest belongs in docs/)"
+
+
+# The product's text speaks of the product: not of work sessions, rounds of work or issue
+# numbers, and it cites the method's sections (docs/method.md), not a specification outside the
+# repository. Lowercase "specs" in test names and "rounding" are fine.
+DIARY = re.compile(r"\bsessions?\b|\bthis round\b|\brounds? of (?:work|review)\b|\bround \d+\b|\bissues?\s*#?\d+|"
+                   r"\bissue #|\bwork items?\b|\bSPEC\b|\bSPEC\.md\b", re.I)
+DIARY_CASE = re.compile(r"\bSPEC\b")
+
+
+def test_no_page_speaks_of_the_work_instead_of_the_product() -> None:
+    found = []
+    for page in pages():
+        for k, line in enumerate(page.read_text().splitlines(), 1):
+            hit = DIARY.search(line)
+            if hit and (hit.group(0).lower() != "spec" or DIARY_CASE.search(line)):
+                found.append(f"{page.relative_to(REPO)}:{k}: {hit.group(0)!r}: {line.strip()[:100]}")
+    assert not found, "pages that speak of the work, not the product:\n" + "\n".join(found)
+
+
+def _slug(heading: str) -> str:
+    """The anchor mkdocs (Python-Markdown's toc) gives a heading."""
+    text = re.sub(r"`([^`]*)`", r"\1", heading)
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", text)
+    text = re.sub(r"[*_]", "", text)
+    text = unicodedata.normalize("NFKD", text).encode("ascii", "ignore").decode("ascii")
+    text = re.sub(r"[^\w\s-]", "", text).strip().lower()
+    return re.sub(r"[-\s]+", "-", text)
+
+
+def anchors(page: Path) -> set[str]:
+    text = re.sub(r"^```.*?^```", "", page.read_text(), flags=re.S | re.M)
+    found = {_slug(h) for h in re.findall(r"^#{1,6} (.+?)\s*$", text, flags=re.M)}
+    return found | set(re.findall(r'<a id="([^"]+)">', text))
+
+
+def test_every_relative_link_resolves() -> None:
+    """Links to files of the repository exist, and their #anchors are headings (or ids) there."""
+    broken = []
+    for page in pages():
+        text = re.sub(r"^```.*?^```", "", page.read_text(), flags=re.S | re.M)
+        text = re.sub(r"`[^`\n]*`", "", text)
+        for target in re.findall(r"\]\(([^)\s]+)\)", text):
+            if re.match(r"[a-z]+:", target):
+                continue
+            path, _, anchor = target.partition("#")
+            dest = (page.parent / path).resolve() if path else page
+            if not dest.exists():
+                broken.append(f"{page.relative_to(REPO)}: {target} (no such file)")
+            elif anchor and dest.suffix == ".md" and anchor not in anchors(dest):
+                broken.append(f"{page.relative_to(REPO)}: {target} (no such anchor)")
+    assert not broken, "\n".join(broken)
+
+
+def test_the_method_page_has_every_section_the_code_cites() -> None:
+    """Every "§n" that the code, the tests and the docs cite is a section of docs/method.md."""
+    ids = anchors(DOCS / "method.md")
+    cited: set[str] = set()
+    for folder in ("python", "rust", "tests", "benchmarks", "docs", "grasps"):
+        for path in (REPO / folder).rglob("*"):
+            if path.suffix in (".py", ".rs", ".pyi", ".md", ".yaml") and path.is_file():
+                cited |= set(re.findall(r"§(\d+[a-z]?)", path.read_text(errors="ignore")))
+    cited |= set(re.findall(r"§(\d+[a-z]?)", README.read_text()))
+    missing = sorted(n for n in cited if f"s{n}" not in ids and f"s{n.rstrip('abcdefgh')}" not in ids)
+    assert not missing, f"sections cited but not in docs/method.md: {missing}"
+    for n in ("1", "2", "3", "4", "4a", "4b", "4c", "5", "6", "7", "8", "9", "10", "11"):
+        assert f"s{n}" in ids, n

@@ -197,10 +197,10 @@ def test_the_caps_are_raised_by_their_options(tmp_path: Path) -> None:
     assert pq.read_table(tmp_path / "grid.parquet").num_rows == 2
 
 
-def test_the_readme_lists_the_caps() -> None:
+def test_the_docs_list_the_caps() -> None:
     from pgr_cli import limits
 
-    readme = (REPO / "README.md").read_text()
+    readme = (REPO / "docs" / "reference" / "exit-codes.md").read_text()
     for value, option in ((limits.DEFAULT_MAX_POSES, "--max-poses"), (limits.DEFAULT_MAX_CELLS, "--max-cells"),
                           (limits.DEFAULT_MAX_SAMPLES, "--max-samples")):
         assert f"| {value:,} | `{option} N` |" in readme

@@ -141,7 +141,7 @@ def test_held_out_figures_are_the_evaluation_of_each_folds_family(profiled, fram
 def test_default_frame_cross_validation_meets_the_issue(profiled, snapshot) -> None:
     """Issue 11, must-show 2: 5-fold CV in the default frame, >= 90 % equal to BF, <= 5 % mean
     error, <= 40 % of BF's combinations (the issue's bounds); the figures themselves (91.7 %,
-    1.21 %, 25.5 %, quoted in the README) are the program's own output: a snapshot."""
+    1.21 %, 25.5 %, quoted in docs/guides/learn.md) are the program's own output: a snapshot."""
     m = mean_figures(learn(profiled["none"], 0.9, folds=5, seed=0).folds)
     assert m["grasps"] == 132
     assert m["equal_pct"] >= 90 and m["mean_error_pct"] <= 5 and m["combination_pct"] <= 40, m
@@ -172,7 +172,7 @@ def test_the_curve_lies_above_every_fixed_heuristic(profiled, frame: str) -> Non
         assert 100 * coverage_at(learned.curve, cost) >= equal - 1e-9, (h, cost, equal, learned.curve)
     costs = [c for c, _ in learned.curve]
     assert costs == sorted(costs) and [v for _, v in learned.curve] == sorted(v for _, v in learned.curve)
-    if frame == "none":  # without the anytime points it would not be: no whole family is as cheap (README)
+    if frame == "none":  # without the anytime points it would not be: no whole family is as cheap (docs/guides/learn.md)
         assert not choose(learned.training, np.arange(132), budget=points["h1"][0]).patterns
 
 

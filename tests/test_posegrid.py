@@ -305,11 +305,11 @@ def test_bad_hand_file_names_its_line(pgr, tmp_path: Path) -> None:
     assert err.startswith(f"pgr: error: {tmp_path / 'h.yaml'}: line {line}: key 'fingers.1.joints.0.motor': unknown motor 'indx'"), err
 
 
-def test_readme_documents_the_grid_schema() -> None:
+def test_the_docs_document_the_grid_schema() -> None:
     from pgr_cli.posegrid import GRID_COLUMNS
     from pgr_cli.schema import columns_markdown
 
-    assert columns_markdown(GRID_COLUMNS) in (REPO / "README.md").read_text()
+    assert columns_markdown(GRID_COLUMNS) in (REPO / "docs" / "reference" / "files.md").read_text()
 
 
 def test_pose_without_contact_is_located(pgr, tmp_path: Path) -> None:

@@ -77,7 +77,7 @@ def test_reference_table_is_reproduced(compat_results, data_file):
                 mismatches.append((row["grasp"], h, ours["pgr"], ours["best_states"], ref, ref_states))
     assert mismatches == []
     assert compared == _non_stale_cells(path)
-    assert len(compared) == 255  # the README's figure: 66 visible grasps x 4 methods, 9 of them stale
+    assert len(compared) == 255  # the figure of docs/guides/paper.md: 66 visible grasps x 4 methods, 9 of them stale
 
 
 def test_section_6_statistics(compat_results):
