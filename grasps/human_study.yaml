@@ -1,4 +1,4 @@
-# The seed's human-hand study (SPEC §11): SynGrasp's paradigmatic hand at its mean posture
+# The paper's human-hand study (docs/method.md §11): SynGrasp's paradigmatic hand at its mean posture
 # (synergies 0), hard-finger contacts at fraction alpha of links (finger.link), the object
 # centre at the mean of the contacts, every normal pointing from its contact to that centre.
 #   pgr grasp grasps/human_study.yaml -o human.parquet

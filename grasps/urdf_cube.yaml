@@ -1,4 +1,4 @@
-# The pose-uncertainty study (SPEC §9) on the URDF hand grasps/hands/gripper3.yaml:
+# The pose-uncertainty study (docs/method.md §9) on the URDF hand grasps/hands/gripper3.yaml:
 # a 50 mm cube resting on the palm, over a small x/y grid around the palm axis.
 #   pgr posegrid grasps/urdf_cube.yaml -o urdf_cube_grid.parquet --plots figs/
 hand: hands/gripper3.yaml

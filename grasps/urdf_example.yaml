@@ -1,5 +1,5 @@
 # Grasps of the URDF hand grasps/hands/gripper3.yaml: the hand closes on a cube and
-# a cylinder standing on its palm (SPEC §8's procedure on the URDF's finger chains).
+# a cylinder standing on its palm (the reference procedure of §8 on the URDF's finger chains).
 #   pgr grasp grasps/urdf_example.yaml -o urdf_example.parquet
 #   pgr evaluate urdf_example.parquet -H bf -H h4
 hand: hands/gripper3.yaml

@@ -1,5 +1,5 @@
 <?xml version="1.0"?>
-<!-- gripper3: a small three-finger underactuated hand written for pgr (issue 12). One motor per
+<!-- gripper3: a small three-finger underactuated hand written for pgr. One motor per
      finger drives its proximal joint; the middle and distal joints follow through mimic joints
      (middle = 0.8 x proximal, distal = 0.6 x middle, i.e. 0.48 x proximal). Palm frame: z up,
      fingers 120 degrees apart on a 45 mm circle, 5 mm above the palm; closing (positive joint

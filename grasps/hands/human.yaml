@@ -1,4 +1,4 @@
-# SynGrasp's paradigmatic human hand (SPEC §11). Format: README, "Hand files".
+# SynGrasp's paradigmatic human hand (docs/method.md §11). Format: docs/guides/hands.md.
 # Five fingers of four revolute joints plus the virtual wrist (joint 0): 21 joints. The joints are
 # linear in the three synergies (the first three columns of Santello's matrix, SynGrasp's
 # S_matrix.mat); offset = the mean posture qm (qm.mat), the pose at synergies (0, 0, 0).

@@ -1,11 +1,11 @@
 <?xml version="1.0"?>
-<!-- The Vizzy hand (SPEC §7) written as URDF for pgr (issue 12), from the DH rows and base
+<!-- The Vizzy hand (docs/method.md §7) written as URDF for pgr, from the DH rows and base
      transforms of vizzy.yaml: per finger a fixed joint palm -> base (the base transform, its
-     rotation made orthonormal: a URDF origin is rigid, and the 4-decimal matrices of SPEC §7
+     rotation made orthonormal: a URDF origin is rigid, and the 4-decimal matrices of §7
      are not exact rotations, R Rᵀ off I by up to 8.9e-5), then three continuous joints about
      z, joint k+1 placed by DH row k (xyz = (a, 0, d) in metres that convert to vizzy.yaml's mm
      exactly, rpy = (alpha, 0, 0)), and a fixed tip at the last row. vizzy_urdf.yaml adds the
-     coupling tables and gives the four *_mount origins as SPEC §7's matrices verbatim (its
+     coupling tables and gives the four *_mount origins as §7's matrices verbatim (its
      `origins` key), so pgr poses this file as it poses vizzy.yaml (to a few ulps); another URDF
      consumer gets the nearest rigid hand. -->
 <robot name="vizzy">

@@ -1,4 +1,4 @@
-# The Vizzy humanoid's underactuated hand (SPEC §7). Format: README, "Hand files".
+# The Vizzy humanoid's underactuated hand (docs/method.md §7). Format: docs/guides/hands.md.
 # Four fingers of three revolute joints plus the virtual wrist (joint 0, never moves); three
 # motors: thumb, index, middle + ring (the ring finger copies the middle finger's tables).
 name: vizzy
@@ -64,9 +64,9 @@ fingers:
            [-0.0, -1.0, -0.0, -4.5],
            [0, 0, 0, 1]]
     joints: *middle_joints
-# The closing procedure of SPEC §8 (motor angles in rad).
+# The closing procedure of §8 (motor angles in rad).
 closing:
-  detection: reference     # SPEC §8's procedure, which the reference grasps come from
+  detection: reference     # the reference procedure of §8, which the reference grasps come from
   reference_quirks: true  # and its quirks (the ring finger tested at the previous pose, ...)
   start: [0, 0, 0]
   step: 0.783             # 90 * 0.0087

@@ -1,13 +1,13 @@
-# The Vizzy hand (SPEC §7) as URDF plus its coupling tables: the same model as
-# vizzy.yaml (DH), through the URDF path of the core. wrist: SPEC §2's virtual wrist column,
-# the reference hands' convention. Tables: SPEC §7 (the ring finger follows the middle's).
+# The Vizzy hand (docs/method.md §7) as URDF plus its coupling tables: the same model as
+# vizzy.yaml (DH), through the URDF path of the core. wrist: §2's virtual wrist column,
+# the reference hands' convention. Tables: §7 (the ring finger follows the middle's).
 name: vizzy-urdf
 urdf: vizzy.urdf
 palm: palm
 tips: [thumb_tip, index_tip, middle_tip, ring_tip]
 motors: [thumb, index, middle_ring]
 wrist: true
-# SPEC §7's per-finger base matrices verbatim (vizzy.yaml's): 4 decimals, so not exact rotations
+# §7's per-finger base matrices verbatim (vizzy.yaml's): 4 decimals, so not exact rotations
 # (R Rᵀ is off I by up to 8.9e-5); a URDF origin is rigid (vizzy.urdf holds their nearest
 # rotations), so the hand file gives these joints' origins, replacing the URDF's.
 origins:
@@ -41,7 +41,7 @@ couplings:
   ring_j2: {motor: middle_ring, segments: [[0.000000, 1.443548, 0.401235, -0.384232], [1.443548, 1.941244, 0.191752, -0.092145], [1.941244, 3.141593, 0.588012, -0.884812]]}
   ring_j3: {motor: middle_ring, segments: [[0.000000, 3.141593, 0.256112, -0.215066]]}
 closing:
-  detection: reference     # SPEC §8's procedure, which the reference grasps come from
+  detection: reference     # the reference procedure of §8, which the reference grasps come from
   reference_quirks: true  # and its quirks (the ring finger tested at the previous pose, ...)
   start: [0, 0, 0]
   step: 0.783
