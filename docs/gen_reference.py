@@ -92,7 +92,11 @@ def _params_table(cmd: Any, ctx: Any) -> list[str]:
 def cli_page() -> str:
     """The whole of docs/reference/cli.md."""
     import typer
-    from typer._click.core import Context
+
+    try:  # Typer >= 0.2x vendors click
+        from typer._click.core import Context
+    except ImportError:  # pragma: no cover - older Typer on top of click
+        from click import Context
 
     from pgr_cli.cli import app
 
