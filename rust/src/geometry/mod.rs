@@ -7,131 +7,14 @@
 //! back), so no rotation is converted to parry's quaternions. parry's cylinder stands on its local
 //! y axis and pgr's on z: the map `(x, y, z) ↦ (x, z, -y)` turns one into the other.
 
-use crate::error::FieldError;
 use crate::objects::{Object, Shape};
 use nalgebra::Vector3;
 use parry3d_f64::math::{Pose, Vector as PVec};
 use parry3d_f64::query::{self, ClosestPoints};
-use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape as PShape, TriMesh, TriMeshFlags};
+use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape as PShape};
 
-/// The most triangles a mesh object may have.
-pub const MAX_TRIANGLES: usize = 2_000_000;
-
-/// A triangle mesh object in its own frame (mm): the parry mesh, and whether it is closed and
-/// consistently oriented (then points inside it are told from points outside).
-#[derive(Clone)]
-pub struct Mesh {
-    pub mesh: TriMesh,
-    pub oriented: bool,
-    /// the smallest edge of its axis-aligned bounding box (mm)
-    pub min_extent: f64,
-    /// its axis-aligned bounding box: centre and half edges (mm)
-    pub aabb: (PVec, PVec),
-    /// the length of the pieces a segment is cut into for its queries (mm): twice a
-    /// triangle's typical edge
-    pub piece: f64,
-}
-
-impl std::fmt::Debug for Mesh {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Mesh({} triangles, oriented: {})", self.mesh.num_triangles(), self.oriented)
-    }
-}
-
-impl PartialEq for Mesh {
-    fn eq(&self, other: &Self) -> bool {
-        self.mesh.vertices() == other.mesh.vertices() && self.mesh.indices() == other.mesh.indices()
-    }
-}
-
-impl Mesh {
-    /// A mesh from its vertices (mm) and triangles (vertex indices): at least one triangle, at
-    /// most [`MAX_TRIANGLES`], finite vertices within 1e6 mm, indices in range, no triangle of
-    /// zero area. `oriented` when parry's half-edge topology finds it closed (every edge has a
-    /// twin) and consistently oriented.
-    pub fn new(vertices: Vec<[f64; 3]>, faces: Vec<[u32; 3]>) -> Result<Mesh, FieldError> {
-        if faces.is_empty() {
-            return Err(FieldError::new("faces", "the mesh has no triangles"));
-        }
-        if faces.len() > MAX_TRIANGLES {
-            return Err(FieldError::new("faces", format!("{} triangles, over the limit of {}", faces.len(), MAX_TRIANGLES)));
-        }
-        if let Some(i) = vertices.iter().position(|v| !v.iter().all(|x| x.is_finite() && x.abs() <= 1e6)) {
-            return Err(FieldError::new("vertices", format!("vertex {} is not finite or beyond 1e6 mm: {:?}", i + 1, vertices[i])));
-        }
-        let v: Vec<PVec> = vertices.iter().map(|p| PVec::new(p[0], p[1], p[2])).collect();
-        for (k, f) in faces.iter().enumerate() {
-            if let Some(&i) = f.iter().find(|&&i| i as usize >= v.len()) {
-                return Err(FieldError::new("faces", format!("triangle {} names vertex {}, the mesh has {}", k + 1, i + 1, v.len())));
-            }
-            let (a, b, c) = (v[f[0] as usize], v[f[1] as usize], v[f[2] as usize]);
-            let area2 = (b - a).cross(c - a).length();
-            let scale = (b - a).length().max((c - a).length()).max(1e-300);
-            if !(area2 > 1e-12 * scale * scale) {
-                return Err(FieldError::new("faces", format!("triangle {} has zero area (a degenerate mesh)", k + 1)));
-            }
-        }
-        let (lo, hi) = v.iter().fold((PVec::splat(f64::INFINITY), PVec::splat(f64::NEG_INFINITY)), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-        let ext = hi - lo;
-        let area: f64 = faces.iter().map(|f| (v[f[1] as usize] - v[f[0] as usize]).cross(v[f[2] as usize] - v[f[0] as usize]).length() / 2.0).sum();
-        let piece = 2.0 * (2.0 * area / faces.len() as f64).sqrt();
-        let oriented_flags = TriMeshFlags::ORIENTED | TriMeshFlags::HALF_EDGE_TOPOLOGY;
-        // closed: parry's half-edge topology (consistent orientation) finds a twin for every edge
-        let closed = |m: &TriMesh| m.topology().is_some_and(|t| t.half_edges.iter().all(|h| h.twin != u32::MAX));
-        let (mesh, oriented) = match TriMesh::with_flags(v.clone(), faces.clone(), oriented_flags) {
-            Ok(m) if closed(&m) => (m, true),
-            _ => (TriMesh::new(v, faces).map_err(|e| FieldError::new("faces", format!("not a triangle mesh: {}", e)))?, false),
-        };
-        Ok(Mesh { mesh, oriented, min_extent: ext.x.min(ext.y).min(ext.z), aabb: ((lo + hi) / 2.0, ext / 2.0), piece })
-    }
-}
-
-impl Mesh {
-    /// The closest points (on the mesh, on the segment `a → b`, the mesh's frame) when they are
-    /// at most `max` apart: None beyond, Some(None) when the segment touches the surface. The
-    /// segment is cut into pieces of about [`Mesh::piece`]: parry's search bounds a part by the
-    /// distance of its box to the *segment's box*, which for a long slanted segment holds many
-    /// triangles; the pieces' boxes hold few, and each later piece is searched only within the
-    /// best distance so far.
-    pub fn closest(&self, a: PVec, b: PVec, max: f64) -> Option<Option<(PVec, PVec)>> {
-        let id = Pose::IDENTITY;
-        let n = (((b - a).length() / self.piece).ceil() as usize).clamp(1, 64);
-        let box_ = Cuboid::new(self.aabb.1);
-        let part = |k: usize| (a + (b - a) * (k as f64 / n as f64), a + (b - a) * ((k + 1) as f64 / n as f64));
-        // the pieces nearest the mesh's box first
-        let mut order: Vec<(f64, usize)> = (0..n)
-            .map(|k| {
-                let (p, q) = part(k);
-                (query::distance(&Pose::from_translation(-self.aabb.0), &box_, &id, &Segment::new(p, q)).map_or(0.0, |d| d.distance), k)
-            })
-            .collect();
-        order.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        let mut best: Option<(f64, PVec, PVec)> = None;
-        for (lb, k) in order {
-            let limit = best.map_or(max, |b| b.0);
-            if lb > limit {
-                break;
-            }
-            let (p, q) = part(k);
-            let r = if (q - p).length_squared() > 0.0 {
-                query::closest_points(&id, &self.mesh, &id, &Segment::new(p, q), limit)
-            } else {
-                query::closest_points(&id, &self.mesh, &Pose::from_translation(p), &Ball::new(0.0), limit)
-            };
-            match r.ok()? {
-                ClosestPoints::Intersecting => return Some(None),
-                ClosestPoints::WithinMargin(x, y) => {
-                    let d = (y - x).length();
-                    if best.is_none_or(|b| d < b.0) {
-                        best = Some((d, x, y));
-                    }
-                }
-                ClosestPoints::Disjoint => {}
-            }
-        }
-        best.map(|(_, x, y)| Some((x, y)))
-    }
-}
+mod mesh;
+pub use mesh::{Mesh, MAX_TRIANGLES};
 
 fn to_p(v: &Vector3<f64>) -> PVec {
     PVec::new(v.x, v.y, v.z)
@@ -412,5 +295,4 @@ impl Object {
 }
 
 #[cfg(test)]
-#[path = "geometry_tests.rs"]
 mod tests;
