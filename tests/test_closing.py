@@ -49,6 +49,8 @@ synergies:
         "{id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}",
         "{id: mesh-sphere, center: [62, 0, 60], object: {type: mesh, file: sphere.ply}}",
         f"{{id: lemon, center: [62, 0, 60], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.6}}}}",
+        f"{{id: lemon-hull, center: [62, 0, 60], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.6, convex_hull: true}}}}",
+        "{id: capsule, center: [58, 0, 70], object: {type: capsule, radius: 28, length: 60, rpy_deg: [90, 0, 0]}}",
     ]),
     "panda": (ERD / "panda.urdf", """palm: panda_hand
 tip: {panda_leftfinger: [0, 0, 53], panda_rightfinger: [0, 0, 53]}
@@ -60,6 +62,7 @@ closing: {start: [40], palm: false}
         "{id: cylinder, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: cylinder, radius: 12, height: 60}}",
         "{id: mesh-box, center: [0, 0, 100], rpy_deg: [0, 0, 30], object: {type: mesh, file: box.stl}}",
         f"{{id: milk, center: [0, 0, 105], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {MILK}, units: m}}}}",
+        "{id: capsule, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: capsule, radius: 14, length: 40}}",
     ]),
     "romeo": (ERD / "romeo.urdf", """palm: l_wrist
 tip: {LFinger13Link: [18.18, 0, 0], LFinger23Link: [18.18, 0, 0], LFinger33Link: [18.18, 0, 0], LThumb3Link: [18.18, 0, 0]}
@@ -77,6 +80,7 @@ closing: {start: [1]}
         "{id: cylinder, center: [0, 0, 45], object: {type: cylinder, radius: 22, height: 80}}",
         "{id: mesh-box, center: [0, 0, 30], rpy_deg: [0, 0, 15], object: {type: mesh, file: box50.stl}}",
         f"{{id: lemon, center: [0, 0, 32], rpy_deg: [0, 90, 20], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.2}}}}",
+        "{id: capsule, center: [0, 0, 45], object: {type: capsule, radius: 22, length: 40}}",
     ]),
 }
 
@@ -98,6 +102,9 @@ def _sdf(obj: dict, p: np.ndarray, mesh: trimesh.Trimesh | None) -> np.ndarray:
         return -trimesh.proximity.signed_distance(mesh, local)
     if kind == "sphere":
         return np.linalg.norm(local, axis=1) - obj["radius"]
+    if kind == "capsule":
+        axis = np.c_[np.zeros((len(local), 2)), np.clip(local[:, 2], -obj["length"] / 2, obj["length"] / 2)]
+        return np.linalg.norm(local - axis, axis=1) - obj["radius"]
     if kind == "cube":
         q = np.abs(local) - np.asarray(obj["dims"]) / 2.0
     else:
@@ -603,3 +610,22 @@ def test_a_real_mesh_goes_through_posegrid_with_noise(tmp_path: Path, pgr, hand:
     assert (_sdf(shape, points + 0.05 * normals, mesh) < 0).all() and (_sdf(shape, points - 0.05 * normals, mesh) > 0).all()
     gaps = np.linalg.norm(points[:, None] - points[None], axis=2) + np.eye(len(points)) * 1e9
     assert gaps.min() >= MERGE
+
+
+def test_capsules_and_hulls_have_their_volume_and_need_surface_detection(tmp_path: Path, pgr) -> None:
+    """A capsule's and a convex hull's mass from a density (volumes against trimesh's); the
+    Vizzy hand file's reference detection refuses a capsule as it does a mesh."""
+    hand = REPO / "grasps" / "hands" / "gripper3.yaml"
+    cases = (("{type: capsule, radius: 20, length: 30, density_kg_m3: 1000}", trimesh.creation.capsule(height=30, radius=20, count=[128, 128]).volume),
+             (f"{{type: mesh, file: {LEMON}, units: m, convex_hull: true, density_kg_m3: 1000}}", trimesh.load(LEMON).convex_hull.volume * 1e9))
+    for obj, volume in cases:
+        cfg = tmp_path / "c.yaml"
+        cfg.write_text(f"hand: {hand}\nobject: {obj}\nposes:\n  - {{id: a, center: [0, 0, 40]}}\n")
+        config, _ = load_grasp_config(cfg)
+        assert config.mass() == pytest.approx(volume * 1e-6, rel=2e-3), obj
+    cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'vizzy.yaml'}\nobject: {{type: capsule, radius: 25, length: 30}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n")
+    code, _, err = pgr("grasp", cfg, "-o", tmp_path / "x.parquet")
+    assert code == 2 and "a capsule object needs surface detection" in err and err.count("\n") == 1, err
+    cfg.write_text(f"hand: {hand}\nobject: {{type: capsule, radius: 25, height: 30}}\nposes:\n  - {{id: a, center: [0, 0, 40]}}\n")
+    code, _, err = pgr("grasp", cfg, "-o", tmp_path / "x.parquet")
+    assert code == 2 and "a capsule needs 'length'" in err and err.count("\n") == 1, err

@@ -338,12 +338,13 @@ def hand_info(hand: AnyHand, motors: F64 | Sequence[float] | None = None) -> Han
     input "hand", item "joint 'name'" / "link 'name'", field "urdf" for a problem of the URDF)."""
 
 class _ObjectRequired(TypedDict):
-    type: ObjectType  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z), "mesh" (vertices, faces)
+    type: ObjectType  # "cube" (dims), "sphere" (radius), "cylinder" (radius, height; axis = local z), "capsule" (radius, length; axis = local z), "mesh" (vertices, faces)
 
 class ObjectDict(_ObjectRequired, total=False):
     dims: Sequence[float]
     radius: float
     height: float
+    length: float  # capsule: its axis segment (local z), mm
     center: Sequence[float]  # mm, default 0
     rpy: Sequence[float]  # rad, R = Rx(roll) Ry(pitch) Rz(yaw), default 0
     matrix: F64  # (4, 4) pose [R c; 0 1], instead of center/rpy

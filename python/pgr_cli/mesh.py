@@ -77,10 +77,13 @@ def load_points(path: str | os.PathLike[str]) -> np.ndarray:
     return np.ascontiguousarray(_read(os.fspath(path)).vertices, dtype=np.float64)
 
 
-def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "mm", origin: Origin = "center_mass") -> MeshData:
+def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "mm", origin: Origin = "center_mass",
+              convex_hull: bool = False) -> MeshData:
     """Read, check and place a mesh: vertices times ``scale`` in ``units`` become mm; with
     ``origin: center_mass`` the frame's origin moves to the centre of mass (of the volume when
-    watertight, else of the bounding box), with ``file`` it stays where the file has it."""
+    watertight, else of the bounding box), with ``file`` it stays where the file has it. With
+    ``convex_hull`` the mesh is replaced by its convex hull (trimesh; closed, so it has a
+    volume and an inside)."""
     import trimesh
 
     name = os.fspath(path)
@@ -93,6 +96,11 @@ def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "
     if not (scale > 0 and np.isfinite(scale)):
         raise fail(f"scale {scale} must be finite and > 0")
     mesh = trimesh.Trimesh(vertices=v * (scale * _TO_MM[units]), faces=np.asarray(mesh.faces), process=True)
+    if convex_hull:
+        try:
+            mesh = mesh.convex_hull
+        except Exception as e:  # qhull refuses points that span no volume
+            raise fail(f"has no convex hull ({type(e).__name__}: the points span no volume)") from None
     good = mesh.nondegenerate_faces()
     if not good.any():
         raise fail("every triangle is degenerate (the mesh has no area)")

@@ -273,7 +273,12 @@ def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[s
     if obj["type"] == "cube":
         ax.add_collection3d(Poly3DCollection(_cube_faces(obj["dims"], center, rot),
                                              alpha=0.15, facecolor="C7", edgecolor="k", lw=0.5))
-    elif obj["type"] == "mesh":
+    elif obj["type"] in ("mesh", "capsule"):
+        if obj["type"] == "capsule":
+            import trimesh
+
+            m = trimesh.creation.capsule(height=obj["length"], radius=obj["radius"], count=[24, 12])
+            obj = {"vertices": m.vertices, "faces": m.faces}
         v, faces = np.asarray(obj["vertices"], dtype=float), np.asarray(obj["faces"], dtype=int)
         faces = faces[:: max(1, len(faces) // 4000)]  # a picture needs no more triangles
         ax.add_collection3d(Poly3DCollection((v @ rot.T + center)[faces], alpha=0.15, facecolor="C7", edgecolor="none"))

@@ -16,7 +16,7 @@ Objective = Literal["syngrasp", "margin"]
 Solver = Literal["newton", "clarabel"]
 Compat = Literal["none", "syngrasp"]
 Method = Literal["symmetric", "window", "per_side"]
-ObjectType = Literal["cube", "sphere", "cylinder", "mesh"]
+ObjectType = Literal["cube", "sphere", "cylinder", "capsule", "mesh"]
 Detection = Literal["surface", "reference"]
 
 NAMES: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in _core.names().items()}

@@ -1,4 +1,5 @@
-//! Objects to grasp (SPEC §8): cube, sphere, cylinder with a pose, the entry of a segment into
+//! Objects to grasp (SPEC §8): cube, sphere, cylinder (and, for surface detection, capsule and
+//! triangle mesh) with a pose, the entry of a segment into
 //! the inflated object, and the inward contact normal.
 //!
 //! Pose: centre `c` and rotation `R = Rx(roll) · Ry(pitch) · Rz(yaw)`; the object frame is the
@@ -29,12 +30,18 @@ pub enum Shape {
         radius: f64,
         height: f64,
     },
+    /// the points within `radius` of a segment of `length` along local z, centred (surface
+    /// detection only)
+    Capsule {
+        radius: f64,
+        length: f64,
+    },
     /// a triangle mesh in the object frame (mm; surface detection only)
     Mesh(Arc<Mesh>),
 }
 
 impl Shape {
-    pub const KINDS: [&'static str; 4] = ["cube", "sphere", "cylinder", "mesh"];
+    pub const KINDS: [&'static str; 5] = ["cube", "sphere", "cylinder", "capsule", "mesh"];
 
     /// Every size finite and > 0.
     pub fn validate(&self) -> Result<(), FieldError> {
@@ -42,6 +49,7 @@ impl Shape {
             Shape::Cube { dims } => &[("dims", dims[0]), ("dims", dims[1]), ("dims", dims[2])],
             Shape::Sphere { radius } => &[("radius", *radius)],
             Shape::Cylinder { radius, height } => &[("radius", *radius), ("height", *height)],
+            Shape::Capsule { radius, length } => &[("radius", *radius), ("length", *length)],
             Shape::Mesh(_) => &[],
         };
         match sizes.iter().find(|(_, v)| !(*v > 0.0 && v.is_finite())) {
@@ -103,6 +111,7 @@ impl Object {
             Shape::Cube { dims } => Shape::Cube { dims: dims.map(|d| d + 2.0 * r) },
             Shape::Sphere { radius } => Shape::Sphere { radius: radius + r },
             Shape::Cylinder { radius, height } => Shape::Cylinder { radius: radius + r, height: height + 2.0 * r },
+            Shape::Capsule { radius, length } => Shape::Capsule { radius: radius + r, length },
             // reference detection refuses meshes (execution::check_detection)
             Shape::Mesh(ref m) => Shape::Mesh(m.clone()),
         };
@@ -123,7 +132,8 @@ impl Object {
             return None; // a zero-length link enters nothing
         }
         match self.shape {
-            Shape::Mesh(_) => None,
+            // reference detection refuses them (execution::check_detection)
+            Shape::Mesh(_) | Shape::Capsule { .. } => None,
             Shape::Cube { dims } => self.cube_entry(dims, p0, p1, quirks),
             Shape::Sphere { radius } => {
                 let d = p1 - p0;
@@ -238,6 +248,11 @@ impl Object {
                 let axis = self.rot.column(2).into_owned();
                 let d = self.center - p;
                 (d - axis * axis.dot(&d)).normalize()
+            }
+            Shape::Capsule { length, .. } => {
+                let axis = self.rot.column(2).into_owned();
+                let t = axis.dot(&(p - self.center)).clamp(-length / 2.0, length / 2.0);
+                (self.center + axis * t - p).normalize()
             }
         }
     }

@@ -192,7 +192,7 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 }
 
 /// `{"type": "cube", "dims": [a, b, c]}`, `{"type": "sphere", "radius": r}`,
-/// `{"type": "cylinder", "radius": r, "height": h}`, `{"type": "mesh", "vertices": n x 3 (mm),
+/// `{"type": "cylinder", "radius": r, "height": h}`, `{"type": "capsule", "radius": r, "length": l}`, `{"type": "mesh", "vertices": n x 3 (mm),
 /// "faces": m x 3 (vertex indices)}`
 pub fn shape(d: &Bound<'_, PyDict>) -> Conv<Shape> {
     shape_with(d, &mut Meshes::default())
@@ -215,6 +215,7 @@ pub fn shape_with(d: &Bound<'_, PyDict>, meshes: &mut Meshes) -> Conv<Shape> {
         }
         "sphere" => Shape::Sphere { radius: size("radius")? },
         "cylinder" => Shape::Cylinder { radius: size("radius")?, height: size("height")? },
+        "capsule" => Shape::Capsule { radius: size("radius")?, length: size("length")? },
         "mesh" => {
             let key = (need(d, "vertices")?.as_ptr() as usize, need(d, "faces")?.as_ptr() as usize);
             if let Some((_, _, m)) = meshes.0.iter().find(|(v, f, _)| (*v, *f) == key) {

@@ -268,8 +268,10 @@ pub fn check_start(hand: &Hand, c: &Closing) -> Result<(), FieldError> {
 
 /// Reference detection takes the analytic shapes only.
 pub fn check_detection(c: &Closing, object: &Object) -> Result<(), FieldError> {
-    if c.detection == Detection::Reference && matches!(object.shape, crate::objects::Shape::Mesh(_)) {
-        return Err(FieldError::new("type", "a mesh object needs surface detection (the hand file's closing.detection: surface)"));
+    use crate::objects::Shape;
+    if c.detection == Detection::Reference && matches!(object.shape, Shape::Mesh(_) | Shape::Capsule { .. }) {
+        let kind = if matches!(object.shape, Shape::Mesh(_)) { "mesh" } else { "capsule" };
+        return Err(FieldError::new("type", format!("a {kind} object needs surface detection (the hand file's closing.detection: surface)")));
     }
     Ok(())
 }

@@ -107,7 +107,7 @@ impl Object {
     fn to_shape(&self, p: &Vector3<f64>) -> PVec {
         let l = self.rot.transpose() * (p - self.center);
         match self.shape {
-            Shape::Cylinder { .. } => PVec::new(l.x, l.z, -l.y),
+            Shape::Cylinder { .. } | Shape::Capsule { .. } => PVec::new(l.x, l.z, -l.y),
             _ => to_p(&l),
         }
     }
@@ -115,7 +115,7 @@ impl Object {
     /// A vector of parry's axes for this shape in the world frame.
     fn shape_to_world(&self, v: PVec, point: bool) -> Vector3<f64> {
         let l = match self.shape {
-            Shape::Cylinder { .. } => Vector3::new(v.x, -v.z, v.y),
+            Shape::Cylinder { .. } | Shape::Capsule { .. } => Vector3::new(v.x, -v.z, v.y),
             _ => from_p(v),
         };
         if point {
@@ -131,6 +131,7 @@ impl Object {
             Shape::Cube { dims } => f(&Cuboid::new(PVec::new(dims[0] / 2.0, dims[1] / 2.0, dims[2] / 2.0))),
             Shape::Sphere { radius } => f(&Ball::new(*radius)),
             Shape::Cylinder { radius, height } => f(&Cylinder::new(height / 2.0, *radius)),
+            Shape::Capsule { radius, length } => f(&parry3d_f64::shape::Capsule::new_y(length / 2.0, *radius)),
             Shape::Mesh(m) => f(&m.mesh),
         }
     }
@@ -226,7 +227,7 @@ impl Object {
     fn part_pose(&self, part: &Part) -> Pose {
         let flip = nalgebra::Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, -1.0, 0.0); // (x, y, z) -> (x, z, -y)
         let mut r = self.rot.transpose() * part.rot;
-        if matches!(self.shape, Shape::Cylinder { .. }) {
+        if matches!(self.shape, Shape::Cylinder { .. } | Shape::Capsule { .. }) {
             r = flip * r;
         }
         if matches!(part.shape, LinkShape::Cylinder { .. } | LinkShape::Capsule { .. }) {
@@ -289,6 +290,7 @@ impl Object {
             Shape::Cube { dims } => dims[0].min(dims[1]).min(dims[2]),
             Shape::Sphere { radius } => 2.0 * radius,
             Shape::Cylinder { radius, height } => (2.0 * radius).min(*height),
+            Shape::Capsule { radius, .. } => 2.0 * radius,
             Shape::Mesh(m) => m.min_extent,
         }
     }
