@@ -104,7 +104,7 @@ pub fn margin_under(
     let st = Settings { objective: Objective::Margin, ..*settings };
     let scorer = Scorer::new(&g, &st);
     let set = scorer.set_with(h, st.kg, patterns);
-    control.add_total(st.budget.enumerated(set.count(), set.nc()));
+    control.plan_combinations(st.budget.enumerated(set.count(), set.nc()));
     Ok(scorer.search_set(h, &set, &st, limit, control)?.pgr)
 }
 

@@ -34,6 +34,9 @@ pub struct Control {
     pub cancel: AtomicBool,
     pub done: AtomicU64,
     pub total: AtomicU64,
+    /// `done` and `total` count items (cells, poses, grasps) instead of combinations: the
+    /// searches inside an item leave them alone
+    pub per_item: bool,
     /// Fault injection for the tests of the failure path (cargo feature `fault-injection`,
     /// which release wheels do not enable): every search of the batch's grasp with this index
     /// panics, as an internal error would.
@@ -69,6 +72,25 @@ impl Control {
 
     pub fn add_total(&self, n: u64) {
         self.total.fetch_add(n, Ordering::Relaxed);
+    }
+
+    /// Combinations enumerated: counted unless the call counts items ([`Control::per_item`]).
+    pub fn add_combinations(&self, n: u64) {
+        if !self.per_item {
+            self.add_done(n);
+        }
+    }
+
+    /// Combinations planned: counted unless the call counts items.
+    pub fn plan_combinations(&self, n: u64) {
+        if !self.per_item {
+            self.add_total(n);
+        }
+    }
+
+    /// A control whose progress counts items (cells, poses, grasps).
+    pub fn per_item() -> Self {
+        Control { per_item: true, ..Control::from_env() }
     }
 
     /// (done, total) so far.

@@ -373,9 +373,10 @@ pub struct NoisyPose {
 impl Study {
     /// Each pose grasped and scored, with the statistics of its noisy poses (the draws of pose
     /// k keyed by k, as a grid's cell k), parallel over poses. The study's own shape and
-    /// orientation are replaced by each pose's; `control.done` counts finished poses.
+    /// orientation are replaced by each pose's; `control.done` counts the grasps scored (a pose
+    /// and its noisy samples).
     pub fn noisy_poses(&self, noise: &Noise, poses: &[NoisyPose], control: &Control) -> Result<Vec<(PoseScore, NoiseStats)>, GridError> {
-        control.add_total(poses.len() as u64);
+        control.add_total(poses.len() as u64 * (1 + noise.samples as u64));
         let out: Vec<Result<(PoseScore, NoiseStats), ScoreError>> = poses
             .par_iter()
             .with_max_len(1)
@@ -389,7 +390,7 @@ impl Study {
                 if let Err(ScoreError::Limit { .. }) = r {
                     control.stop();
                 }
-                control.add_done(1);
+                control.add_done(1 + noise.samples as u64);
                 r
             })
             .collect();

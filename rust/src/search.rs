@@ -138,7 +138,7 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
         if k > 0 {
             cur.advance();
             if k % CHECK_EVERY == 0 {
-                control.add_done(k - reported);
+                control.add_combinations(k - reported);
                 reported = k;
                 if control.cancelled() {
                     scratch.forces.clear_lanes();
@@ -154,7 +154,7 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
         }
     }
     score_waiting(terms, settings, scratch, &waiting, &mut p);
-    control.add_done(len - reported);
+    control.add_combinations(len - reported);
     p
 }
 

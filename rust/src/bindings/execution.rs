@@ -155,7 +155,7 @@ fn execute_grasps<'py>(
             .enumerate()
             .map(|(i, o)| convert::object(o, &mut meshes).and_then(|o| execution::check_detection(&c, &o).map(|_| o)).map_err(located(py, Input::Object(i))))
             .collect::<PyResult<Vec<_>>>()?;
-        let control = Control::default();
+        let control = Control::per_item();
         control.add_total(objs.len() as u64);
         type Run = (Execution, Option<GraspParts>);
         let runs: Option<Vec<Run>> = run_interruptible(py, threads, &control, progress.as_ref(), |control| {

@@ -70,7 +70,7 @@ fn posegrid<'py>(
             noise,
         };
         study.validate().map_err(located(py, Input::Options))?;
-        let control = Control::default();
+        let control = Control::per_item();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid_from(&cs, first_cell, c))?.map_err(|e| match e {
             GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
@@ -181,7 +181,7 @@ fn pose_noise<'py>(
             noise: Some(noise),
         };
         study.validate().map_err(located(py, Input::Options))?;
-        let control = Control::default();
+        let control = Control::per_item();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.noisy_poses(&noise, &poses, c))?.map_err(|e| match e {
             GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
