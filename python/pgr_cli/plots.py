@@ -177,7 +177,7 @@ def write_learn_plot(learned: Any, results: pa.Table, folder: str | os.PathLike[
     ax.set_ylabel("% of grasps equal to BF" if exact else "% of BF optima covered")
     ax.set_ylim(0, 101)
     ax.grid(alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2, fontsize=8, frameon=False)  # below the axes, off the data
     ax.set_title("Coverage vs cost")
     path = os.path.join(os.fspath(folder), LEARN_PLOT_FILES[0])
     os.makedirs(os.fspath(folder), exist_ok=True)
@@ -218,20 +218,40 @@ NOISE_PLOT_FILE = "p_success.png"  # with pose noise
 
 
 def heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> None:
+    """One value of a GRID table over the cells: ticks at the cells' centres, each cell's value
+    written in it, the best cell outlined, cells without a value hatched and explained."""
+    from matplotlib.patches import Rectangle
+
     xs, ys = np.unique(grid["x_mm"].to_numpy()), np.unique(grid["y_mm"].to_numpy())
     z = np.full((len(ys), len(xs)), np.nan)
-    for x, y, v in zip(grid["x_mm"].to_numpy(), grid["y_mm"].to_numpy(), grid[col].to_numpy()):
+    values = np.asarray(grid[col].to_numpy(zero_copy_only=False), dtype=float)
+    for x, y, v in zip(grid["x_mm"].to_numpy(), grid["y_mm"].to_numpy(), values):
         z[np.searchsorted(ys, y), np.searchsorted(xs, x)] = v
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    im = ax.pcolormesh(_edges(xs), _edges(ys), z, cmap="viridis", shading="flat")
+    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    ex, ey = _edges(xs), _edges(ys)
+    ax.add_patch(Rectangle((ex[0], ey[0]), ex[-1] - ex[0], ey[-1] - ey[0], facecolor="0.92", hatch="///", edgecolor="0.7", lw=0))
+    im = ax.pcolormesh(ex, ey, np.ma.masked_invalid(z), cmap="viridis", shading="flat")
     for i, y in enumerate(ys):
         for j, x in enumerate(xs):
             if np.isfinite(z[i, j]):
                 ax.text(x, y, f"{z[i, j]:.3g}" if abs(z[i, j]) >= 0.01 else "0", ha="center", va="center", fontsize=6, color="w")
-    fig.colorbar(im, ax=ax, label=f"{title} ({unit})" if unit else title)
-    ax.set_xlabel("object x (mm)")
-    ax.set_ylabel("object y (mm)")
+    handles = []
+    if np.isfinite(z).any():
+        i, j = np.unravel_index(np.nanargmax(z), z.shape)
+        handles.append(ax.add_patch(Rectangle((ex[j], ey[i]), ex[j + 1] - ex[j], ey[i + 1] - ey[i], fill=False, edgecolor="r", lw=2,
+                                              label=f"best: ({xs[j]:g}, {ys[i]:g}) mm")))
+    if not np.isfinite(z).all():
+        why = "PGR ≤ ψ: P(success) undefined" if col == "p_success" else "no value"
+        handles.append(Rectangle((0, 0), 1, 1, facecolor="0.92", hatch="///", edgecolor="0.7", label=f"hatched: {why}"))
+    fig.colorbar(im, ax=ax, label=f"{title.split(' P(')[0]} ({unit})")
+    ax.set_xticks(xs)
+    ax.set_yticks(ys)
+    ax.tick_params(labelsize=7)
+    ax.set_xlabel("object x (mm), cell centres")
+    ax.set_ylabel("object y (mm), cell centres")
     ax.set_title(title)
+    if handles:
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2, fontsize=7, frameon=False)
     _save(fig, path)
     plt.close(fig)
 
@@ -393,13 +413,13 @@ def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tu
     ``picture`` = (finger names, object dict, execution dict, title)."""
     plt = _pyplot()
     paths = [os.path.join(folder, name) for name in GRID_PLOT_FILES]
-    specs = (("pgr_pose_var", "PGRPoseVar", "mm rad"), ("pgr", "PGR", ""), ("pos_var_mm", "position variation", "mm"),
+    specs = (("pgr_pose_var", "PGRPoseVar", "PGR x mm x rad"), ("pgr", "PGR", "quality index, no unit"), ("pos_var_mm", "position variation", "mm"),
              ("rot_var_rad", "rotation variation", "rad"))
     for (col, title, unit), path in zip(specs, paths):
         heatmap(plt, grid, col, title, unit, path)
     if grid["p_success"].null_count < grid.num_rows:  # pose noise: the success probability too
         path = os.path.join(folder, NOISE_PLOT_FILE)
-        heatmap(plt, grid, "p_success", "success probability P(PGR ≥ PGR₀ − ψ)", "", path)
+        heatmap(plt, grid, "p_success", "success probability P(PGR ≥ PGR₀ − ψ)", "0 to 1", path)
         paths.insert(len(specs), path)
     names, obj, run, title = picture
     grasp_picture(plt, names, obj, run, title, paths[-1])
