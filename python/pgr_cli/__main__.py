@@ -2,7 +2,7 @@
 
 The signal handlers go in before anything heavy is imported (numpy, pyarrow, typer take a few
 tenths of a second), so Ctrl-C or SIGTERM at any moment of the start-up gives the one line and
-exit code 130 / 143 of the README, never a traceback.
+exit code 130 / 143 of docs/reference/exit-codes.md, never a traceback.
 """
 
 import sys

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import functools
+import inspect
 import logging
 import os
 import sys
@@ -15,8 +16,8 @@ from typing import Annotated, Any, Callable, Optional
 import typer
 
 from . import vocabulary
-from .console import Summary, WarningFormatter, error_line, print_pose_noise, progress_bar, stderr_console, stdout_console
-from .errors import InputError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
+from .console import Bar, Output, Summary, WarningFormatter, error_line, print_pose_noise, stdout_console
+from .errors import InputError, OptionError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
 from .cliopts import CLUSTER_HELP, DEFAULT_COVERAGE, cluster_client, learn_target, parse_budget, parse_count, parse_numbers
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 
@@ -33,10 +34,17 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
+    context_settings={"help_option_names": ["-h", "--help"]},
+    rich_markup_mode="rich",
 )
 
 
-def _command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
+def _examples(*lines: str) -> str:
+    """A command's help epilog: example command lines."""
+    return "[b]Examples[/b]\n\n" + "\n\n".join(f"  [cyan]{line}[/cyan]" for line in lines)
+
+
+def _command(name: str, *examples: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     def register(func: Callable[..., Any]) -> Callable[..., Any]:
         @functools.wraps(func)
         def wrapper(*args: Any, **kwargs: Any) -> Any:
@@ -45,61 +53,78 @@ def _command(name: str) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
             except KeyboardInterrupt:  # the core's own cancellation; Typer would swallow it
                 raise Stopped() from None
 
-        return app.command(name)(wrapper)
+        paragraphs = [" ".join(p.split()) for p in inspect.cleandoc(func.__doc__ or "").split("\n\n")]
+        short = paragraphs[0].split(". ")[0].rstrip(".")
+        return app.command(name, help="\n\n".join(paragraphs), short_help=short, epilog=_examples(*examples) if examples else None)(wrapper)
 
     return register
 
 
 # The choices of the options, from the core's vocabulary (``pgr_cli.vocabulary``).
-Heuristic = Enum("Heuristic", [(n, n) for n in vocabulary.HEURISTICS], type=str)
 Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
 Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
 Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
 
 
-@_command("evaluate")
+# option groups of the help
+SETS, CONTACT, LOAD, RUN = "Combination sets and quality index", "Contact model", "Load on the object", "Output and run"
+HEURISTIC_METAVAR = "NAME|FILE"
+HEURISTIC_HELP = f"combination set: {', '.join(vocabulary.HEURISTICS)} or a heuristic file of pgr learn"
+
+
+def split_heuristics(values: list[str]) -> list[str]:
+    """``-H bf -H h4`` and ``-H bf,h4`` alike."""
+    return [h.strip() for v in values for h in v.split(",") if h.strip()]
+
+
+@_command("evaluate", "pgr evaluate grasps/example.parquet -H bf -H h4", "pgr evaluate vizzy.parquet -H bf,h2,h3,h4 --compat syngrasp -o results.parquet",
+          "pgr evaluate grasps.parquet -H bf --mass 0.5 --max-mass")
 def evaluate_cmd(
-    grasps: Annotated[Path, typer.Argument(help="grasp file (Parquet, see README)", show_default=False)],
+    grasps: Annotated[Path, typer.Argument(metavar="GRASPS.parquet", help="grasp file (Parquet; docs/reference/files.md)", show_default=False)],
     output: Annotated[
         Optional[Path],
-        typer.Option("-o", "--output", help="results file; default: <grasps stem>_results.parquet beside it"),
+        typer.Option("-o", "--output", metavar="RESULTS.parquet", help="results file; default: <grasps stem>_results.parquet beside it",
+                     show_default=False, rich_help_panel=RUN),
     ] = None,
     heuristic: Annotated[
         list[str],
-        typer.Option("--heuristic", "-H", help=f"combination set: {', '.join(vocabulary.HEURISTICS)} or a heuristic file of pgr learn; repeatable"),
+        typer.Option("--heuristic", "-H", metavar=HEURISTIC_METAVAR, help=f"{HEURISTIC_HELP}; repeatable or comma-separated", rich_help_panel=SETS),
     ] = [vocabulary.DEFAULTS["heuristic"]],  # noqa: B006 - Typer reads the default from here
-    objective: Annotated[Objective, typer.Option(help="quality index (SPEC §4a / §4b)")] = Objective(vocabulary.DEFAULTS["objective"]),
+    objective: Annotated[Objective, typer.Option(help="quality index (docs/method.md §4a, §4b)", rich_help_panel=SETS)] = Objective(vocabulary.DEFAULTS["objective"]),
     compat: Annotated[
-        Optional[Compat], typer.Option(help="syngrasp: the reference quirk, state-2 keeps world z (reproduces the paper); none: off")
+        Optional[Compat], typer.Option(help="syngrasp: the reference's frame quirk, state-2 keeps world z (reproduces the paper); \\[default: none]",
+                                       rich_help_panel=SETS, show_default=False)
     ] = None,
-    solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index")] = Solver(vocabulary.DEFAULTS["solver"]),
-    kg: Annotated[int, typer.Option(help="contacts in state 1 for h2/h3")] = vocabulary.DEFAULT_KG,
-    mu: Annotated[Optional[float], typer.Option(help=f"friction coefficient (default: the file, else {vocabulary.DEFAULT_MU:g})")] = None,
-    fmin: Annotated[Optional[float], typer.Option(help=f"minimum normal force, N (default: the file, else {vocabulary.DEFAULT_FMIN:g})")] = None,
-    fmax: Annotated[Optional[float], typer.Option(help=f"maximum force, N (default: the file, else {vocabulary.DEFAULT_FMAX:g})")] = None,
-    threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
-    max_combinations: Annotated[
-        int, typer.Option(parser=parse_count, metavar="N", help="refuse larger enumerations (2e7 style accepted)")
-    ] = vocabulary.DEFAULT_MAX_COMBINATIONS,
-    wrench: Annotated[
-        Optional[str], typer.Option(metavar="FX,FY,FZ,MX,MY,MZ",
-                                    help="external wrench on every object (N, N mm; world frame, about its centre); default: the file's")
-    ] = None,
-    mass: Annotated[Optional[float], typer.Option(metavar="KG", help="load every object with its weight: mass in kg under --gravity")] = None,
-    gravity: Annotated[
-        str, typer.Option(metavar="GX,GY,GZ", help="gravity for --mass, m/s², world frame")
-    ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
+    solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index", rich_help_panel=SETS)] = Solver(vocabulary.DEFAULTS["solver"]),
+    kg: Annotated[int, typer.Option(metavar="K", help="contacts in state 1 for h2/h3", rich_help_panel=SETS)] = vocabulary.DEFAULT_KG,
     budget: Annotated[
-        Optional[str], typer.Option(metavar="F|N", help="anytime: enumerate at most N combinations, or the fraction F (0.05, 5%) of BF's, of each set, in its order")
+        Optional[str], typer.Option(metavar="F|N", help="anytime: enumerate at most N combinations, or the fraction F (0.05, 5%) of BF's, of each set, in its order",
+                                    rich_help_panel=SETS)
     ] = None,
     pattern_profile: Annotated[
-        bool, typer.Option("--pattern-profile", help="bf rows also carry the best quality of every contact-state pattern (one more bf; for pgr learn)")
+        bool, typer.Option("--pattern-profile", metavar="", help="bf rows also carry the best quality of every contact-state pattern (one more bf; for pgr learn)",
+                           rich_help_panel=SETS)
     ] = False,
+    mu: Annotated[Optional[float], typer.Option(metavar="MU", help=f"friction coefficient \\[default: the file's, else {vocabulary.DEFAULT_MU:g}]", rich_help_panel=CONTACT)] = None,
+    fmin: Annotated[Optional[float], typer.Option(metavar="N", help=f"minimum normal force, N \\[default: the file's, else {vocabulary.DEFAULT_FMIN:g}]", rich_help_panel=CONTACT)] = None,
+    fmax: Annotated[Optional[float], typer.Option(metavar="N", help=f"maximum force, N \\[default: the file's, else {vocabulary.DEFAULT_FMAX:g}]", rich_help_panel=CONTACT)] = None,
+    wrench: Annotated[
+        Optional[str], typer.Option(metavar="FX,FY,FZ,MX,MY,MZ",
+                                    help="external wrench on every object (N, N mm; world frame, about its centre) \\[default: the file's]", rich_help_panel=LOAD)
+    ] = None,
+    mass: Annotated[Optional[float], typer.Option(metavar="KG", help="load every object with its weight: mass in kg under --gravity", rich_help_panel=LOAD)] = None,
+    gravity: Annotated[
+        str, typer.Option(metavar="GX,GY,GZ", help="gravity for --mass, m/s², world frame", rich_help_panel=LOAD)
+    ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
     max_mass: Annotated[
-        bool, typer.Option("--max-mass", help="also the largest mass each grasp holds (weight along --gravity, to 1 g): column max_mass_kg")
+        bool, typer.Option("--max-mass", metavar="", help="also the largest mass each grasp holds (weight along --gravity, to 1 g): column max_mass_kg", rich_help_panel=LOAD)
     ] = False,
-    max_mass_cap: Annotated[float, typer.Option(metavar="KG", help="--max-mass: largest mass searched")] = 100.0,
-    cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP)] = None,
+    max_mass_cap: Annotated[float, typer.Option(metavar="KG", help="--max-mass: largest mass searched", rich_help_panel=LOAD)] = 100.0,
+    threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores", rich_help_panel=RUN)] = 0,
+    max_combinations: Annotated[
+        int, typer.Option(parser=parse_count, metavar="N", help="refuse larger enumerations (2e7 style accepted)", rich_help_panel=RUN)
+    ] = vocabulary.DEFAULT_MAX_COMBINATIONS,
+    cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP, rich_help_panel=RUN)] = None,
 ) -> None:
     """Compute the PGR of every grasp with each heuristic; write a results Parquet file."""
     from .api import Settings, iter_evaluate
@@ -107,6 +132,7 @@ def evaluate_cmd(
     from .paths import check_output
     from .schema import RESULTS_SCHEMA
 
+    heuristic = split_heuristics(heuristic)
     settings = Settings(
         heuristics=heuristic,
         objective=objective.value,
@@ -141,21 +167,20 @@ def evaluate_cmd(
     n_grasps = count_rows(grasps)
     if n_grasps == 0:
         raise InputError(os.fspath(grasps), "the file holds no grasps (0 rows)")
-    summary = Summary(settings.heuristics, os.fspath(grasps))
+    summary = Summary(settings.heuristics, os.fspath(grasps), settings.objective, settings.compat, settings.max_mass)
     started = time.perf_counter()
-    console = stderr_console()
-    with cluster_client(cluster) as client, progress_bar(console) as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
-        combos = bar.add_task("combinations", total=None)
-        rows = bar.add_task("grasps", total=n_grasps)
+    with cluster_client(cluster) as client, Bar(f"combinations, 0 of {n_grasps} grasps") as bar, atomic_parquet_writer(out, RESULTS_SCHEMA) as writer:
 
         def progress(done: int, total: int) -> None:
             raise_lost_stop()
-            bar.update(combos, completed=done, total=total)
+            bar.update(done, total)
 
+        finished = 0
         for batch in iter_evaluate(grasps, settings, progress, client=client):
             writer.write_batch(batch)
             summary.add(batch)
-            bar.advance(rows, batch.num_rows // len(settings.heuristics))
+            finished += batch.num_rows // len(settings.heuristics)
+            bar.update(description=f"combinations, {finished} of {n_grasps} grasps")
         if client is not None:
             from .cluster import workers
 
@@ -164,27 +189,26 @@ def evaluate_cmd(
     summary.check(out)
 
 
-@_command("import-syngrasp")
+@_command("import-syngrasp", "pgr import-syngrasp ../shared/data/syngrasp-vizzy/grasps -o vizzy.parquet")
 def import_syngrasp_cmd(
-    paths: Annotated[list[Path], typer.Argument(help=".mat files or folders of them", show_default=False)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="grasp file to write", show_default=False)],
+    paths: Annotated[list[Path], typer.Argument(metavar="PATH...", help=".mat files or folders of them", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="GRASPS.parquet", help="grasp file to write", show_default=False)],
 ) -> None:
     """Convert SynGrasp .mat grasps (hand + obj structs) to a grasp Parquet file."""
     from .syngrasp import find_mat_files, import_syngrasp
 
     files = find_mat_files(paths)
-    with progress_bar(stderr_console()) as bar:
-        task = bar.add_task("files", total=len(files))
-        count = import_syngrasp(files, output, advance=lambda: bar.advance(task))
+    with Bar(".mat files", total=len(files)) as bar:
+        count = import_syngrasp(files, output, advance=bar.advance)
     stdout_console().print(f"wrote {count} grasps to {output}")
 
 
-@_command("compare")
+@_command("compare", "pgr compare results.parquet --baseline bf --plots figs/")
 def compare_cmd(
-    results: Annotated[Path, typer.Argument(help="results file of pgr evaluate", show_default=False)],
-    baseline: Annotated[str, typer.Option(help="heuristic the others are compared with")] = "bf",
-    output: Annotated[Optional[Path], typer.Option("-o", "--output", help="write the table as Parquet")] = None,
-    plots: Annotated[Optional[Path], typer.Option(help="folder for the PNG plots")] = None,
+    results: Annotated[Path, typer.Argument(metavar="RESULTS.parquet", help="results file of pgr evaluate", show_default=False)],
+    baseline: Annotated[str, typer.Option(metavar="NAME", help="heuristic the others are compared with")] = "bf",
+    output: Annotated[Optional[Path], typer.Option("-o", "--output", metavar="TABLE.parquet", help="write the table as Parquet", show_default=False)] = None,
+    plots: Annotated[Optional[Path], typer.Option(metavar="DIR", help="folder for the PNG plots", show_default=False)] = None,
 ) -> None:
     """% error (mean, sd, median, max), % equal and time ratio of each heuristic against the baseline."""
     from .compare import align, print_comparison, summarize
@@ -211,19 +235,20 @@ def compare_cmd(
             console.print(f"wrote {path}")
 
 
-@_command("learn")
+@_command("learn", "pgr evaluate vizzy.parquet -H bf --pattern-profile -o train.parquet", "pgr learn train.parquet -o vizzy_heuristic.yaml --coverage 0.9",
+          "pgr evaluate new.parquet -H vizzy_heuristic.yaml")
 def learn_cmd(
-    results: Annotated[Path, typer.Argument(help="results file of pgr evaluate with -H bf (best with --pattern-profile)", show_default=False)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="heuristic file to write (YAML)", show_default=False)],
+    results: Annotated[Path, typer.Argument(metavar="RESULTS.parquet", help="results file of pgr evaluate with -H bf (best with --pattern-profile)", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="HEURISTIC.yaml", help="heuristic file to write (YAML)", show_default=False)],
     coverage: Annotated[
         Optional[float], typer.Option(metavar="F", help=f"fraction of the training optima the patterns must cover, in (0, 1]; default {DEFAULT_COVERAGE:g}")
     ] = None,
     budget: Annotated[
         Optional[float], typer.Option(metavar="F", help="instead of --coverage (not with it): the most coverage within this fraction of BF's combinations")
     ] = None,
-    folds: Annotated[int, typer.Option(help="k-fold cross-validation by grasp (0: none)")] = 5,
-    seed: Annotated[int, typer.Option(help="seed of the folds")] = 0,
-    plots: Annotated[Optional[Path], typer.Option(help="directory for the coverage-vs-cost plot")] = None,
+    folds: Annotated[int, typer.Option(metavar="K", help="k-fold cross-validation by grasp (0: none)")] = 5,
+    seed: Annotated[int, typer.Option(metavar="N", help="seed of the folds")] = 0,
+    plots: Annotated[Optional[Path], typer.Option(metavar="DIR", help="directory for the coverage-vs-cost plot", show_default=False)] = None,
 ) -> None:
     """Learn a heuristic from the BF optima of RESULTS: greedily the contact-state patterns that
     cover most optima until --coverage (or within --budget); cross-validate it; write it as
@@ -240,7 +265,8 @@ def learn_cmd(
     if plots is not None:
         check_plots(plots, LEARN_PLOT_FILES, {results: "the results file", output: "the -o output"})
     started = time.perf_counter()
-    learned = learn(results, coverage, budget, folds, seed)
+    with Bar("learning and cross-validation folds") as bar:
+        learned = learn(results, coverage, budget, folds, seed, progress=bar.update)
     seconds = time.perf_counter() - started
     text = heuristic_text(learned.document, output)
     console = stdout_console()
@@ -257,20 +283,20 @@ def learn_cmd(
         console.print(f"wrote {path}")
 
 
-@_command("load-curve")
+@_command("load-curve", "pgr load-curve grasps.parquet -g a -g b -o curve.png -H h4")
 def load_curve_cmd(
-    grasps: Annotated[Path, typer.Argument(help="grasp file (Parquet)", show_default=False)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="the plot to write (PNG)", show_default=False)],
-    grasp_id: Annotated[list[str], typer.Option("--grasp", "-g", help="grasp_id of a grasp to plot; repeatable (at most 8)", show_default=False)],
-    heuristic: Annotated[str, typer.Option("--heuristic", "-H", help="combination set (as evaluate)")] = "bf",
+    grasps: Annotated[Path, typer.Argument(metavar="GRASPS.parquet", help="grasp file (Parquet)", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="CURVE.png", help="the plot to write (PNG)", show_default=False)],
+    grasp_id: Annotated[list[str], typer.Option("--grasp", "-g", metavar="ID", help="grasp_id of a grasp to plot; repeatable (at most 8)", show_default=False)],
+    heuristic: Annotated[str, typer.Option("--heuristic", "-H", metavar=HEURISTIC_METAVAR, help=f"{HEURISTIC_HELP} (one)")] = "bf",
     objective: Annotated[Objective, typer.Option(help="quality index plotted")] = Objective(vocabulary.DEFAULTS["objective"]),
     compat: Annotated[Optional[Compat], typer.Option(help="as evaluate")] = None,
     to: Annotated[Optional[float], typer.Option(metavar="KG", help="largest mass plotted; default 1.25 x the largest max mass, at least 0.1")] = None,
-    points: Annotated[int, typer.Option(help="masses plotted, evenly spaced from 0")] = 41,
+    points: Annotated[int, typer.Option(metavar="N", help="masses plotted, evenly spaced from 0")] = 41,
     gravity: Annotated[
         str, typer.Option(metavar="GX,GY,GZ", help="gravity, m/s², world frame")
     ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
-    threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
+    threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores")] = 0,
 ) -> None:
     """Plot PGR against the object's mass for chosen grasps, with each one's max mass (the
     mass at which no force distribution within the constraints is left, as evaluate --max-mass)."""
@@ -279,6 +305,8 @@ def load_curve_cmd(
     from .paths import check_output
     from .plots import write_load_curve
 
+    if len(split_heuristics([heuristic])) != 1:
+        raise OptionError("--heuristic", f"one combination set, got {heuristic!r}")
     settings = Settings(heuristics=[heuristic], objective=objective.value, compat=compat is Compat("syngrasp"), threads=threads,
                         gravity=parse_numbers(gravity, "--gravity"), max_mass=True)
     check_output(output, {grasps: "the grasp file", **{Path(x.path): "the heuristic file" for x in settings.learned}})
@@ -290,18 +318,19 @@ def load_curve_cmd(
     console.print(f"wrote {output}")
 
 
-@_command("grasp")
+@_command("grasp", "pgr grasp grasps/example.yaml -o grasps.parquet", "pgr grasp grasps/example.yaml -o grasps.parquet --noise")
 def grasp_cmd(
-    config: Annotated[Path, typer.Argument(help="grasp config (YAML: hand, object, poses; see README)", show_default=False)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="grasp file to write", show_default=False)],
+    config: Annotated[Path, typer.Argument(metavar="CONFIG.yaml", help="grasp config (YAML: hand, object, poses; docs/reference/yaml.md)", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="GRASPS.parquet", help="grasp file to write", show_default=False)],
     max_poses: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse configs with more poses (or contact grasps)")
     ] = DEFAULT_MAX_POSES,
-    noise: Annotated[bool, typer.Option("--noise", help="also score each pose under Monte Carlo pose noise (the config's noise section, else its defaults)")] = False,
+    noise: Annotated[bool, typer.Option("--noise", metavar="", help="also score each pose under Monte Carlo pose noise (the config's noise section, else its defaults)")] = False,
     noise_output: Annotated[
-        Optional[Path], typer.Option("--noise-output", help="the pose-noise table (Parquet); default <output stem>_noise.parquet beside it")
+        Optional[Path], typer.Option("--noise-output", metavar="NOISE.parquet", help="the pose-noise table (Parquet); default <output stem>_noise.parquet beside it",
+                                     show_default=False)
     ] = None,
-    threads: Annotated[int, typer.Option(help="worker threads of the noise study, 0 = all cores")] = 0,
+    threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores")] = 0,
 ) -> None:
     """Close the hand on the object at each pose of CONFIG; write the grasps (grasp schema).
     With noise, also each pose's PGR under Monte Carlo pose noise (a second table)."""
@@ -320,15 +349,15 @@ def grasp_cmd(
     if cfg.noise is not None:
         noise_out = noise_output if noise_output is not None else output.with_name(f"{output.stem}_noise.parquet")
         check_output(noise_out, {**cfg.inputs(), output: "the -o output"}, "--noise-output")
-    table = grasp_table(cfg, hand, max_poses)
+    with Bar("poses closed on") as bar:
+        table = grasp_table(cfg, hand, max_poses, threads, bar.update)
     console = stdout_console()
     if noise_out is None:
         atomic_write_table(table, output)
         console.print(f"wrote {table.num_rows} grasps to {output}")
         return
-    with progress_bar(stderr_console()) as bar:
-        task = bar.add_task("noisy poses", total=None)
-        stats = pose_noise_table(cfg, hand, threads, lambda done, total: bar.update(task, completed=done, total=total))
+    with Bar(f"grasps scored (each pose and its {cfg.noise.samples} noisy samples)") as bar:
+        stats = pose_noise_table(cfg, hand, threads, bar.update)
     with atomic_output(output) as tmp:  # both files or neither
         import pyarrow.parquet as pq
 
@@ -338,23 +367,25 @@ def grasp_cmd(
     console.print(f"wrote {table.num_rows} grasps to {output} and their noise statistics to {noise_out}")
 
 
-@_command("posegrid")
+@_command("posegrid", "pgr posegrid grasps/cube60.yaml -o grid.parquet --plots figs/", "pgr posegrid grasps/cube60.yaml -o grid.parquet --noise -H h4")
 def posegrid_cmd(
-    config: Annotated[Path, typer.Argument(help="pose-grid study (YAML; see README)", show_default=False)],
-    output: Annotated[Path, typer.Option("-o", "--output", help="GRID file to write", show_default=False)],
-    plots: Annotated[Optional[Path], typer.Option(help="folder for the heatmaps and the 3D grasp picture")] = None,
-    heuristic: Annotated[Optional[Heuristic], typer.Option("--heuristic", "-H", help="combination set (default: the file, else bf)")] = None,
-    objective: Annotated[Optional[Objective], typer.Option(help="quality index (default: the file, else syngrasp)")] = None,
-    compat: Annotated[
-        Optional[Compat], typer.Option(help="syngrasp: reference quirk (state-2 keeps world z); none: off (default: the file)")
+    config: Annotated[Path, typer.Argument(metavar="CONFIG.yaml", help="pose-grid study (YAML; docs/reference/yaml.md)", show_default=False)],
+    output: Annotated[Path, typer.Option("-o", "--output", metavar="GRID.parquet", help="GRID file to write", show_default=False)],
+    plots: Annotated[Optional[Path], typer.Option(metavar="DIR", help="folder for the heatmaps and the 3D grasp picture", show_default=False)] = None,
+    heuristic: Annotated[
+        Optional[str], typer.Option("--heuristic", "-H", metavar=HEURISTIC_METAVAR, help=f"{HEURISTIC_HELP} \\[default: the file's, else bf]", show_default=False)
     ] = None,
-    threads: Annotated[int, typer.Option(help="worker threads, 0 = all cores")] = 0,
+    objective: Annotated[Optional[Objective], typer.Option(help="quality index \\[default: the file's, else syngrasp]", show_default=False)] = None,
+    compat: Annotated[
+        Optional[Compat], typer.Option(help="syngrasp: the reference's frame quirk (state-2 keeps world z); none: off \\[default: the file's]", show_default=False)
+    ] = None,
+    threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores")] = 0,
     max_cells: Annotated[int, typer.Option(parser=parse_count, metavar="N", help="refuse larger grids")] = DEFAULT_MAX_CELLS,
     max_samples: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse variations with more grasp executions per cell")
     ] = DEFAULT_MAX_SAMPLES,
     noise: Annotated[
-        bool, typer.Option("--noise", help="Monte Carlo pose noise per cell (the config's noise section, else its defaults)")
+        bool, typer.Option("--noise", metavar="", help="Monte Carlo pose noise per cell (the config's noise section, else its defaults)")
     ] = False,
     cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP)] = None,
 ) -> None:
@@ -368,7 +399,11 @@ def posegrid_cmd(
     cfg, hand = load_posegrid_config(config)
     inputs = cfg.inputs()  # before the options: a heuristic file the config names was read even if -H replaces it
     check_output(output, inputs)
-    overrides = {k: v.value for k, v in (("heuristic", heuristic), ("objective", objective), ("compat", compat)) if v is not None}
+    overrides: dict[str, Any] = {k: v.value for k, v in (("objective", objective), ("compat", compat)) if v is not None}
+    if heuristic is not None:
+        if len(split_heuristics([heuristic])) != 1:
+            raise OptionError("--heuristic", f"one combination set, got {heuristic!r}")
+        overrides["heuristic"] = heuristic
     if overrides.get("compat") == "none":
         overrides["compat"] = None  # --compat none switches off a quirk the file asks for
     if noise and cfg.noise is None:
@@ -376,16 +411,21 @@ def posegrid_cmd(
 
         overrides["noise"] = NoiseSpec()
     cfg = cfg.model_copy(update=overrides)
+    if heuristic is not None and heuristic not in vocabulary.HEURISTICS:  # a learned heuristic's file
+        from .heuristicfile import load_heuristic
+
+        cfg._learned = load_heuristic(Path(heuristic))
+        inputs[Path(heuristic)] = "the heuristic file"
+        check_output(output, inputs)
     if plots is not None:
         files = GRID_PLOT_FILES + ((NOISE_PLOT_FILE,) if cfg.noise is not None else ())
         check_plots(plots, files, {**inputs, output: "the -o output"})
     started = time.perf_counter()
-    with cluster_client(cluster) as client, progress_bar(stderr_console()) as bar:
-        task = bar.add_task("cells", total=None)
+    with cluster_client(cluster) as client, Bar("grid cells") as bar:
 
         def progress(done: int, total: int) -> None:
             raise_lost_stop()
-            bar.update(task, completed=done, total=total)
+            bar.update(done, total)
 
         grid = grid_table(cfg, hand, threads, progress, max_cells, max_samples, client=client)
     atomic_write_table(grid, output)
@@ -412,15 +452,15 @@ def posegrid_cmd(
             console.print(f"wrote {path}")
 
 
-hand_app = typer.Typer(help="Hand files: what a hand is.", no_args_is_help=True)
+hand_app = typer.Typer(help="Hand files: what a hand is.", no_args_is_help=True, rich_markup_mode="rich")
 app.add_typer(hand_app, name="hand")
 
 
-@hand_app.command("show")
+@hand_app.command("show", epilog=_examples("pgr hand show grasps/hands/vizzy.yaml", "pgr hand show grasps/hands/gripper3.yaml --motors 0.5 --plot hand.png"))
 def hand_show_cmd(
     hand_file: Annotated[Path, typer.Argument(metavar="HAND.yaml", help="hand file (DH fingers or urdf: PATH)", show_default=False)],
-    motors: Annotated[Optional[str], typer.Option(help="motor values, comma-separated (default: zeros)")] = None,
-    plot: Annotated[Optional[Path], typer.Option(help="write a 3D picture of the hand (PNG)")] = None,
+    motors: Annotated[Optional[str], typer.Option(metavar="M1,M2,...", help="motor values, comma-separated \\[default: zeros]", show_default=False)] = None,
+    plot: Annotated[Optional[Path], typer.Option(metavar="FILE.png", help="write a 3D picture of the hand (PNG)", show_default=False)] = None,
 ) -> None:
     """The fingers (chains of joints, mimic joints), motors, S, joint limits and fingertips."""
     from .handshow import show_hand
@@ -442,10 +482,13 @@ def _version(value: bool) -> None:
 @app.callback()
 def _main(
     version: Annotated[
-        bool, typer.Option("--version", callback=_version, is_eager=True, help="show the version and exit")
+        bool, typer.Option("--version", metavar="", callback=_version, is_eager=True, help="show the version and exit")
     ] = False,
+    quiet: Annotated[bool, typer.Option("--quiet", "-q", metavar="", help="print only warnings and errors (no summary, no progress)")] = False,
+    no_progress: Annotated[bool, typer.Option("--no-progress", metavar="", help="no progress bar (shown only on a terminal)")] = False,
 ) -> None:
     """Potential Grasp Robustness (PGR) of robot grasps: brute force and heuristics."""
+    Output.quiet, Output.progress = quiet, not no_progress
 
 
 def run(argv: list[str] | None = None) -> int:
@@ -456,6 +499,7 @@ def run(argv: list[str] | None = None) -> int:
     log.setLevel(logging.INFO)
     log.propagate = False
     previous = catch_stop_signals()
+    Output.quiet, Output.progress = False, True
     try:
         raise_lost_stop()
         rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)

@@ -1,5 +1,5 @@
 """What ``pgr`` prints: the stdout and stderr consoles (tables whole off a terminal, quiet on
-a closed pipe), the progress bars, the one-line ``pgr: error:`` / ``pgr: warning:`` format, and
+a closed pipe or under ``--quiet``), the progress bar, the one-line ``pgr: error:`` / ``pgr: warning:`` format, and
 the summary table of ``pgr evaluate``, and what ``pgr hand show`` says of a hand."""
 
 from __future__ import annotations
@@ -15,6 +15,14 @@ import numpy as np
 from .errors import EvaluationFailed, InputError
 
 log = logging.getLogger("pgr")
+
+
+class Output:
+    """The switches of every command (``pgr --quiet``, ``pgr --no-progress``): quiet prints only
+    warnings and errors; no progress drops the progress bar (shown only on a terminal)."""
+
+    quiet = False
+    progress = True
 
 
 def stderr_console():
@@ -43,23 +51,53 @@ def stdout_console():
             except (OSError, ValueError, AttributeError):  # a stdout without a descriptor (tests)
                 pass
 
-    console = Stdout()
-    return console if console.is_terminal else Stdout(width=_FILE_WIDTH)
+    console = Stdout(quiet=Output.quiet)
+    return console if console.is_terminal else Stdout(width=_FILE_WIDTH, quiet=Output.quiet)
 
 
-def progress_bar(console):
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+class Bar:
+    """The one progress bar of a command: ``unit`` done of a total that is the command's work
+    (combinations, cells, poses, folds), with elapsed time and an estimate of the time left; on
+    stderr, only on a terminal, and not under ``--quiet`` or ``--no-progress``."""
 
-    return Progress(
-        TextColumn("{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=console,
-        disable=not console.is_terminal,
-        transient=False,
-    )
+    def __init__(self, description: str, total: int | None = None) -> None:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+        console = stderr_console()
+        self.progress = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("elapsed"),
+            TimeElapsedColumn(),
+            TextColumn("left"),
+            TimeRemainingColumn(),
+            console=console,
+            disable=Output.quiet or not Output.progress or not console.is_terminal,
+            transient=False,
+        )
+        self.task = self.progress.add_task(description, total=total)
+
+    def __enter__(self) -> "Bar":
+        self.progress.__enter__()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.progress.__exit__(*exc)
+
+    def update(self, done: int | None = None, total: int | None = None, description: str | None = None) -> None:
+        """``done`` of ``total``, a new description (None: unchanged)."""
+        kw: dict[str, Any] = {}
+        if done is not None:
+            kw["completed"] = done
+        if total is not None:
+            kw["total"] = total
+        if description is not None:
+            kw["description"] = description
+        self.progress.update(self.task, **kw)
+
+    def advance(self, n: int = 1) -> None:
+        self.progress.advance(self.task, n)
 
 
 def one_line(message: str) -> str:
@@ -80,14 +118,17 @@ class WarningFormatter(logging.Formatter):
 
 class Summary:
     """Per heuristic: grasps, mean PGR (over finite values), seconds, combinations, admissible,
-    failed solves; and the (grasp, heuristic) pairs that failed as a whole."""
+    failed solves, mean max mass; against BF when it ran, the mean % error and the % of equal
+    PGRs (as ``pgr compare``); and the (grasp, heuristic) pairs that failed as a whole."""
 
-    COLUMNS = ("grasps", "pgr_count", "pgr_sum", "seconds", "combinations", "admissible", "failed")
+    COLUMNS = ("grasps", "pgr_count", "pgr_sum", "seconds", "combinations", "admissible", "failed", "mass_count", "mass_sum")
     SHOWN_ERRORS = 20
 
-    def __init__(self, heuristics: tuple[str, ...], label: str) -> None:
+    def __init__(self, heuristics: tuple[str, ...], label: str, objective: str = "syngrasp", compat: bool = False, max_mass: bool = False) -> None:
         self.totals = {h: dict.fromkeys(self.COLUMNS, 0) for h in heuristics}
+        self.pgr: dict[str, list[float]] = {h: [] for h in heuristics}  # per grasp, in order
         self.label = label
+        self.objective, self.compat, self.max_mass = objective, compat, max_mass
         self.rows = 0  # results rows so far: grasp-major, one per heuristic
         self.errors = 0
         self.pairs_with_failed_solves = 0
@@ -107,10 +148,12 @@ class Summary:
                     row = (self.rows + k) // len(self.totals)
                     log.warning("%s", InputError(self.label, f"heuristic {h}: {message}", row=row, grasp_id=gid))
         self.rows += batch.num_rows
-        pgr = batch.column("pgr").to_numpy()
+        pgr = batch.column("pgr").to_numpy(zero_copy_only=False)
+        mass = batch.column("max_mass_kg").to_numpy(zero_copy_only=False) if self.max_mass else None
         for h, t in self.totals.items():
             rows = names == h
             finite = pgr[rows][np.isfinite(pgr[rows])]
+            self.pgr[h].extend(pgr[rows].tolist())
             t["grasps"] += int(rows.sum())
             t["pgr_count"] += len(finite)
             t["pgr_sum"] += float(finite.sum())
@@ -118,20 +161,54 @@ class Summary:
             t["combinations"] += int(batch.column("n_combinations").to_numpy()[rows].sum())
             t["admissible"] += int(batch.column("n_admissible").to_numpy()[rows].sum())
             t["failed"] += int(n_failed[rows].sum())
+            if mass is not None:
+                m = mass[rows].astype(float)
+                m = m[np.isfinite(m)]
+                t["mass_count"] += len(m)
+                t["mass_sum"] += float(m.sum())
+
+    def title(self, wall: float) -> str:
+        frame = "SynGrasp's frame (--compat syngrasp)" if self.compat else "default frame"
+        on = f", {self.workers} Dask workers" if self.workers is not None else ""
+        return f"PGR summary: {self.objective} index, {frame} ({wall:.2f} s wall{on})"
 
     def print(self, console, wall: float, out: Path) -> None:
         from rich.table import Table
 
-        on = f", {self.workers} Dask workers" if self.workers is not None else ""
-        table = Table(title=f"PGR summary ({wall:.2f} s wall{on})")
-        for name in ("heuristic", "grasps", "mean PGR", "seconds", "combinations", "admissible", "failed"):
-            table.add_column(name, justify="left" if name == "heuristic" else "right")
+        from .compare import equal_pgr, percent_error
+
+        against_bf = "bf" in self.pgr and len(self.pgr) > 1
+        names = ["heuristic", "grasps", "mean PGR"] + (["% error vs bf", "% equal to bf"] if against_bf else [])
+        names += (["mean max mass (kg)"] if self.max_mass else []) + ["seconds", "combinations", "admissible", "failed"]
+        table = Table(title=self.title(wall), caption=self.caption(against_bf), caption_justify="left")
+        for name in names:
+            if name == "heuristic":
+                table.add_column(name, justify="left", no_wrap=True, min_width=max(len(h) for h in self.totals))
+            else:
+                table.add_column(name, justify="right")
+        bf = np.asarray(self.pgr.get("bf", []), dtype=float)
         for h, t in self.totals.items():
             mean = f"{t['pgr_sum'] / t['pgr_count']:.4g}" if t["pgr_count"] else "-"
-            table.add_row(h, str(t["grasps"]), mean, f"{t['seconds']:.3f}", f"{t['combinations']:,}",
-                          f"{t['admissible']:,}", f"{t['failed']:,}")
+            row = [h, str(t["grasps"]), mean]
+            if against_bf:
+                mine = np.asarray(self.pgr[h], dtype=float)
+                row += [f"{percent_error(mine, bf).mean():.2f}", f"{100 * equal_pgr(mine, bf).mean():.1f}"] if len(mine) == len(bf) and len(bf) else ["-", "-"]
+            if self.max_mass:
+                row.append(f"{t['mass_sum'] / t['mass_count']:.3f}" if t["mass_count"] else "-")
+            row += [f"{t['seconds']:.3f}", f"{t['combinations']:,}", f"{t['admissible']:,}", f"{t['failed']:,}"]
+            table.add_row(*row)
         console.print(table)
         console.print(f"wrote {out}")
+
+    def caption(self, against_bf: bool) -> str:
+        lines = []
+        if against_bf:
+            lines.append("% error: mean over grasps of 100 |PGR_bf − PGR| / PGR_bf; % equal: PGR equal to bf's to 1e-9 (as pgr compare).")
+        lines.append("seconds: the core's search time, summed over grasps (threads work in parallel; the wall time is in the title)"
+                     + ("; the --max-mass search is not in it." if self.max_mass else "."))
+        if not self.compat and "h4" in self.totals:
+            lines.append("h4 finds bf's optimum in SynGrasp's frame (--compat syngrasp); in the default frame it can miss it.")
+        return "\n".join(lines)
 
     def check(self, out: Path) -> None:
         """Warn about failed solves; raise EvaluationFailed (exit 1) if any pair failed."""
@@ -175,7 +252,9 @@ def print_pose_noise(stats, cfg, console) -> None:
     from rich.table import Table
 
     n = cfg.noise
-    table = Table(title=f"Pose noise: {n.samples} samples per pose, σ {tuple(n.pos_sigma_mm)} mm, {tuple(n.rot_sigma_deg)} deg, seed {n.seed}")
+    table = Table(title=f"Pose noise: {n.samples} samples per pose, σ {tuple(n.pos_sigma_mm)} mm, {tuple(n.rot_sigma_deg)} deg, seed {n.seed}",
+                  caption=f"P(success) = P(PGR ≥ PGR₀ − ψ), ψ = {n.psi if n.psi is not None else cfg.default_psi():g}, with its 95 % Wilson interval; nan where PGR₀ ≤ ψ "
+                          "(every noisy pose would count as a success).", caption_justify="left")
     for name in ("pose", "nc", "PGR", "mean", "q05", "q50", "q95", "P(success) [95 %]", "P(PGR > 0) [95 %]"):
         table.add_column(name, justify="right")
     num = lambda x: "nan" if x is None or x != x else f"{x:.4g}"  # noqa: E731

@@ -29,7 +29,7 @@ FORMAT = 1
 Counts = Annotated[int, Field(ge=0, le=MAX_INT, strict=True)]
 
 _HEADER = """\
-# A pgr heuristic learned by `pgr learn` (README, "pgr learn"). Use it with
+# A pgr heuristic learned by `pgr learn` (docs/guides/learn.md). Use it with
 #   pgr evaluate GRASPS.parquet -H {path}
 # patterns: enumerated in this order (most frequent in training first); each is every
 #   combination with `state1` contacts in state 1 (inside the friction cone), `state2` in

@@ -17,7 +17,7 @@ import os
 from collections import Counter
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Optional
 
 import numpy as np
 import pyarrow as pa
@@ -283,9 +283,11 @@ def learn(
     budget: float | None = None,
     folds: int = 5,
     seed: int = 0,
+    progress: Optional[Callable[[int, int], None]] = None,
 ) -> Learned:
     """Learn the patterns of the BF optima of a results file (see the module docstring), with a
-    ``folds``-fold cross-validation by grasp (``folds`` < 2: none)."""
+    ``folds``-fold cross-validation by grasp (``folds`` < 2: none). ``progress(done, total)``
+    counts the selections made: the whole training set's, then one per fold."""
     if not (isinstance(coverage, (int, float)) and 0 < coverage <= 1):
         raise OptionError("--coverage", f"must be in (0, 1], got {coverage}")
     if budget is not None and not 0 < budget <= 1:
@@ -301,10 +303,16 @@ def learn(
     if folds > n:
         raise OptionError("--folds", f"{folds} folds of {n} grasps: at most one fold per grasp")
     every = np.arange(n)
+    report = progress or (lambda done, total: None)
+    report(0, 1 + folds)
     choice = choose(t, every, coverage, budget)
+    report(1, 1 + folds)
     freq = Counter(t.best)
     chosen = [(a, b, freq[(a, b)] / n) for a, b in choice.patterns]
-    cv = [held_out(t, test, choose(t, np.setdiff1d(every, test), coverage, budget).patterns) for test in folds_of(n, folds, seed)] if folds else []
+    cv = []
+    for k, test in enumerate(folds_of(n, folds, seed) if folds else []):
+        cv.append(held_out(t, test, choose(t, np.setdiff1d(every, test), coverage, budget).patterns))
+        report(2 + k, 1 + folds)
     in_sample = held_out(t, every, choice.patterns)
     curve = coverage_curve(t, every, choice.patterns)
     document = {

@@ -1,4 +1,4 @@
-"""The caps on what one run reads and computes (README, "Exit codes"). The per-run caps are
+"""The caps on what one run reads and computes (docs/reference/exit-codes.md). The per-run caps are
 the defaults of the options of the same names (``--max-poses`` ...), which raise them."""
 
 MAX_YAML_BYTES = 16 * 2**20  # a config or hand file is a few kB: refuse anything over 16 MiB

@@ -102,10 +102,12 @@ def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tupl
                         f"{e.limit} are evaluated; choose a heuristic with a smaller set") from None
 
 
-def execute(hand: HandSpec, objects: list[dict[str, Any]], cfg: GraspConfig | PosegridConfig) -> list[dict[str, Any]]:
+def execute(hand: HandSpec, objects: list[dict[str, Any]], cfg: GraspConfig | PosegridConfig, threads: int = 0,
+            progress: Optional[Callable[[int, int], None]] = None) -> list[dict[str, Any]]:
     """Close the hand on each object (``_core.execute_grasps``) with the config's closing,
-    bounds and load."""
-    return _core.execute_grasps(hand.core(), objects, cfg.closing_core(hand), cfg.mu, cfg.fmin, cfg.fmax, weight=cfg.weight_core())
+    bounds and load; ``progress(done, total)`` counts the objects closed on."""
+    return _core.execute_grasps(hand.core(), objects, cfg.closing_core(hand), cfg.mu, cfg.fmin, cfg.fmax, weight=cfg.weight_core(),
+                                threads=threads, progress=progress)
 
 
 def _link_names(hand: HandSpec, run: dict[str, Any]) -> list[str] | None:
@@ -205,9 +207,11 @@ def _motors_of_joints(cfg: GraspConfig, hand: HandSpec) -> list[float]:
     return [(cfg.joints or {}).get(n, 0.0) for n in names]
 
 
-def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_POSES) -> pa.Table:
+def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_POSES, threads: int = 0,
+                progress: Optional[Callable[[int, int], None]] = None) -> pa.Table:
     """Execute every pose of a ``pgr grasp`` config (or build its contact grasps); rows in the
-    grasp schema, each checked as ``pgr evaluate`` checks it."""
+    grasp schema, each checked as ``pgr evaluate`` checks it. ``progress(done, total)``
+    counts the poses closed on."""
     cfg.check_limits(max_poses)
     if cfg.contact_grasps is not None:
         rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src))
@@ -215,7 +219,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
-        runs = execute(hand, objects, cfg)
+        runs = execute(hand, objects, cfg, threads, progress)
     rows, failed = [], []
     for i, (pose, run) in enumerate(zip(cfg.poses, runs)):
         if run["status"] != "ok" or len(run["points"]) == 0:

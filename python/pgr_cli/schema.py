@@ -217,7 +217,7 @@ def row_to_grasp(
 
 
 def columns_markdown(columns: tuple[Column, ...]) -> str:
-    """A Markdown table of a schema (used to write the README)."""
+    """A Markdown table of a schema (used to write docs/reference/files.md)."""
     lines = ["| column | type | required | shape | unit | meaning |", "|---|---|---|---|---|---|"]
     for c in columns:
         req = "yes" if c.required else "no"
