@@ -388,3 +388,18 @@ def test_a_posegrid_config_takes_a_learned_heuristic(vizzy, tmp_path: Path) -> N
     (tmp_path / "missing.yaml").write_text(body + "heuristic: nowhere.yaml\n")
     proc = run_pgr("posegrid", tmp_path / "missing.yaml", "-o", tmp_path / "m.parquet")
     assert_one_error_line(proc.returncode, proc.stderr, "key 'heuristic'", "nowhere.yaml")
+
+
+def test_the_shipped_vizzy_heuristic_is_what_learn_derives(vizzy, tmp_path: Path) -> None:
+    """``grasps/heuristics/vizzy.yaml`` (the quick start's learned heuristic) is what ``pgr learn
+    --coverage 0.9`` derives from BF with pattern profiles on the 132 reference grasps in the
+    default frame: the same patterns and figures (a snapshot of the program's own output,
+    regenerated with those two commands)."""
+    results = tmp_path / "train.parquet"
+    run_ok("evaluate", vizzy["grasps"], "-H", "bf", "--pattern-profile", "-o", results)
+    run_ok("learn", results, "-o", tmp_path / "vizzy.yaml", "--coverage", "0.9")
+    shipped, derived = (yaml.safe_load(p.read_text()) for p in (EXAMPLES.parent / "heuristics" / "vizzy.yaml", tmp_path / "vizzy.yaml"))
+    for key in ("patterns", "coverage", "cross_validation"):
+        assert shipped[key] == derived[key], key
+    assert {k: v for k, v in shipped["training"].items() if k not in ("file", "sha256")} == {
+        k: v for k, v in derived["training"].items() if k not in ("file", "sha256")}  # the file's bytes hold timings
