@@ -14,6 +14,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
@@ -69,13 +70,15 @@ def check_bar(states: list[tuple[int, int]], total: int, part_way: bool) -> None
 
 
 def test_evaluate_counts_the_combinations(tmp_path: Path, vizzy_table) -> None:
+    """Over 11 core calls (2,640 grasps: the 132 Vizzy grasps 20 times, batches of 256), one
+    bar whose total is every combination from the start."""
     grasps = tmp_path / "vizzy.parquet"
-    pq.write_table(vizzy_table, grasps)
+    pq.write_table(pa.concat_tables([vizzy_table] * 20), grasps)
     code, lines = run_on_terminal("evaluate", grasps, "-H", "bf", "--threads", "1", "-o", tmp_path / "r.parquet")
     assert code == 0, lines[-3:]
     work = sum(pq.read_table(tmp_path / "r.parquet")["n_combinations"].to_pylist())
     check_bar(bar_states(lines, "combinations"), work, part_way=True)
-    assert any("combinations, 132 of 132 grasps" in line for line in lines)
+    assert any("combinations, 2640 of 2640 grasps" in line for line in lines)
 
 
 def test_posegrid_counts_the_cells(tmp_path: Path) -> None:
