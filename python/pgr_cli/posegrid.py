@@ -216,6 +216,8 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
     if cfg.contact_grasps is not None:
         rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src))
                 for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
+        if progress is not None:  # nothing to close on: every grasp is done
+            progress(len(rows), len(rows))
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
     objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
