@@ -72,7 +72,7 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("n_contacts", pa.int64(), True, "", "", "number of contacts nc"),
     Column("n_combinations", pa.int64(), True, "", "", "combinations enumerated"),
     Column("n_admissible", pa.int64(), True, "", "", "combinations that passed the structural check"),
-    Column("seconds", _F64, True, "", "s", "wall time of this (grasp, heuristic) pair, all threads"),
+    Column("seconds", _F64, True, "", "s", "wall time of the search of this (grasp, heuristic) pair, its threads working together; the --max-mass search is not in it"),
     Column("n_failed", pa.int64(), True, "", "", "admissible combinations whose solve failed (scored as inadmissible)"),
     Column("compat", pa.bool_(), True, "", "", "true: run with --compat syngrasp (state-2 world-z quirk)"),
     Column("solver", pa.string(), True, "", "", "newton or clarabel"),
