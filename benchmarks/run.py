@@ -552,10 +552,11 @@ def main() -> None:
                                   f"{picks[2]}, {s['p_success']:.3f} [{s['p_success_lo']:.3f}, {s['p_success_hi']:.3f}]",
                                   "all three" if len(set(picks)) == 1 else ("PGRPoseVar = success" if picks[1] == picks[2] else "no")])
         if write_maps:
-            from pgr_cli.plots import _pyplot, heatmap
+            from pgr_cli.plots import HEATMAPS, _pyplot, heatmap
 
-            for col, title in (("p_success", "success probability P(PGR ≥ PGR₀ − ψ)"), ("pgr_pose_var", "PGRPoseVar")):
-                heatmap(_pyplot(), grid, col, f"{title}, --compat {compat or 'none'}", "", str(FIGURES / f"cube60_{col}_{compat or 'none'}.png"))
+            for col in ("p_success", "pgr_pose_var"):
+                title, unit = HEATMAPS[col]
+                heatmap(_pyplot(), grid, col, f"{title}, --compat {compat or 'none'}", unit, str(FIGURES / f"cube60_{col}_{compat or 'none'}.png"))
 
     # URDF hands: the Vizzy hand as URDF against its DH file (benchmarks/urdf.py)
     from urdf import urdf_rows

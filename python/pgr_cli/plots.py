@@ -243,7 +243,7 @@ def heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> 
     if not np.isfinite(z).all():
         why = "PGR ≤ ψ: P(success) undefined" if col == "p_success" else "no value"
         handles.append(Rectangle((0, 0), 1, 1, facecolor="0.92", hatch="///", edgecolor="0.7", label=f"hatched: {why}"))
-    fig.colorbar(im, ax=ax, label=f"{title.split(' P(')[0]} ({unit})")
+    fig.colorbar(im, ax=ax, label=f"{title.split(' P(')[0].split(',')[0]} ({unit})")
     ax.set_xticks(xs)
     ax.set_yticks(ys)
     ax.tick_params(labelsize=7)
@@ -408,19 +408,28 @@ def _link_surface(kind: str, sizes: list[float], pose: np.ndarray, hull: Any) ->
     return np.asarray(m.vertices) @ pose[:3, :3].T + pose[:3, 3], np.asarray(m.faces)
 
 
+# The heatmaps of a GRID table: column -> (title, unit of its colorbar).
+HEATMAPS = {
+    "pgr_pose_var": ("PGRPoseVar", "PGR x mm x rad"),
+    "pgr": ("PGR", "quality index, no unit"),
+    "pos_var_mm": ("position variation", "mm"),
+    "rot_var_rad": ("rotation variation", "rad"),
+    "p_success": ("success probability P(PGR ≥ PGR₀ − ψ)", "0 to 1"),
+}
+
+
 def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tuple[list[str], dict[str, Any], dict[str, Any], str]) -> list[str]:
     """The seed's Figs. 4-7 (heatmaps of a GRID table) and a 3D picture of one cell's grasp:
     ``picture`` = (finger names, object dict, execution dict, title)."""
     plt = _pyplot()
     paths = [os.path.join(folder, name) for name in GRID_PLOT_FILES]
-    specs = (("pgr_pose_var", "PGRPoseVar", "PGR x mm x rad"), ("pgr", "PGR", "quality index, no unit"), ("pos_var_mm", "position variation", "mm"),
-             ("rot_var_rad", "rotation variation", "rad"))
-    for (col, title, unit), path in zip(specs, paths):
-        heatmap(plt, grid, col, title, unit, path)
+    cols = ("pgr_pose_var", "pgr", "pos_var_mm", "rot_var_rad")
+    for col, path in zip(cols, paths):
+        heatmap(plt, grid, col, *HEATMAPS[col], path)
     if grid["p_success"].null_count < grid.num_rows:  # pose noise: the success probability too
         path = os.path.join(folder, NOISE_PLOT_FILE)
-        heatmap(plt, grid, "p_success", "success probability P(PGR ≥ PGR₀ − ψ)", "0 to 1", path)
-        paths.insert(len(specs), path)
+        heatmap(plt, grid, "p_success", *HEATMAPS["p_success"], path)
+        paths.insert(len(cols), path)
     names, obj, run, title = picture
     grasp_picture(plt, names, obj, run, title, paths[-1])
     return paths
