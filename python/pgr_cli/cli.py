@@ -523,10 +523,3 @@ def run(argv: list[str] | None = None) -> int:
         log.removeHandler(handler)
         log.propagate = True
     return rv if isinstance(rv, int) else 0
-
-
-def main() -> None:
-    """The entry point of older installs; ``pgr_cli.__main__.main`` is the program's."""
-    from .__main__ import main as entry
-
-    entry()
