@@ -23,7 +23,7 @@ from .limits import MAX_COUNT
 from .io import GraspBatch, GraspSource, read_grasps, source_label
 from .schema import RESULTS_SCHEMA
 
-from .vocabulary import COMPAT, DEFAULT_GRAVITY, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
+from .vocabulary import COMPAT, DEFAULT_GRAVITY, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, DEFAULT_MAX_MASS_CAP, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
 
 _SATURATED = MAX_COUNT
 
@@ -111,7 +111,7 @@ class Settings:
     budget: int | float | None = None
     pattern_profile: bool = False  # bf rows carry ``pattern_pgr`` (one more bf per grasp)
     max_mass: bool = False  # every row carries ``max_mass_kg`` (along ``gravity``)
-    max_mass_cap: float = 100.0  # kg
+    max_mass_cap: float = DEFAULT_MAX_MASS_CAP  # kg
     learned: tuple[Any, ...] = ()  # set from ``heuristics``: the LearnedHeuristic of each file
 
     def __post_init__(self) -> None:
@@ -383,7 +383,7 @@ def evaluate(
     budget: int | float | None = None,
     pattern_profile: bool = False,
     max_mass: bool = False,
-    max_mass_cap: float = 100.0,
+    max_mass_cap: float = DEFAULT_MAX_MASS_CAP,
     client: Any = None,
 ) -> pa.Table:
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.

@@ -119,7 +119,7 @@ def evaluate_cmd(
     max_mass: Annotated[
         bool, typer.Option("--max-mass", metavar="", help="also the largest mass each grasp holds (weight along --gravity, to 1 g): column max_mass_kg", rich_help_panel=LOAD)
     ] = False,
-    max_mass_cap: Annotated[float, typer.Option(metavar="KG", help="--max-mass: largest mass searched", rich_help_panel=LOAD)] = 100.0,
+    max_mass_cap: Annotated[float, typer.Option(metavar="KG", help="--max-mass: largest mass searched", rich_help_panel=LOAD)] = vocabulary.DEFAULT_MAX_MASS_CAP,
     threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores", rich_help_panel=RUN)] = 0,
     max_combinations: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse larger enumerations (2e7 style accepted)", rich_help_panel=RUN)
