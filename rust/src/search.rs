@@ -9,6 +9,7 @@
 use crate::control::Control;
 use crate::objective::{self, ObjectiveWorkspace, Quality};
 use crate::quasistatic::{Forces, GraspTerms, Workspace, LANES};
+pub use crate::settings::Budget;
 use crate::settings::Settings;
 use crate::states::{states_string, CombinationSet};
 use rayon::prelude::*;
@@ -183,41 +184,6 @@ fn score_waiting(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, w
         }
     }
     s.forces.clear_lanes();
-}
-
-/// How much of a set a search enumerates (`--budget`): all of it, or a prefix of it in its
-/// enumeration order (a learned heuristic's order is by training frequency, so a prefix is an
-/// anytime estimate).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub enum Budget {
-    /// the whole set
-    #[default]
-    Exhaustive,
-    /// at most this many combinations (≥ 1)
-    Combinations(u64),
-    /// at most this fraction (0 < f ≤ 1) of BF's 3^nc combinations, rounded down, at least 1
-    FractionOfBf(f64),
-}
-
-impl Budget {
-    /// The combinations enumerated of a set of `count` combinations of `nc` contacts.
-    pub fn enumerated(&self, count: u64, nc: usize) -> u64 {
-        let cap = match *self {
-            Budget::Exhaustive => return count,
-            Budget::Combinations(n) => n.max(1),
-            // a u64 cast saturates; 3^nc is exact in f64 up to nc = 33
-            Budget::FractionOfBf(f) => ((CombinationSet::bf(nc).count() as f64 * f).floor() as u64).max(1),
-        };
-        count.min(cap)
-    }
-
-    pub fn validate(&self) -> Result<(), String> {
-        match *self {
-            Budget::Combinations(0) => Err("must be at least 1 combination".into()),
-            Budget::FractionOfBf(f) if !(f > 0.0 && f <= 1.0) => Err(format!("a fraction must be in (0, 1], got {}", f)),
-            _ => Ok(()),
-        }
-    }
 }
 
 /// The partial of combinations `start..stop` of `set` (clamped to the set), in the current rayon

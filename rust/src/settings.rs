@@ -6,7 +6,7 @@ use crate::error::FieldError;
 use crate::objective::syngrasp::MinimiserSettings;
 use crate::objective::{Objective, Solver};
 use crate::quasistatic::StateTwoFrame;
-use crate::search::Budget;
+use crate::states::CombinationSet;
 
 /// Contacts in state 1 for H2 / H3 by default (SPEC §5).
 pub const DEFAULT_KG: usize = 3;
@@ -48,5 +48,40 @@ impl Settings {
         }
         self.budget.validate().map_err(|m| FieldError::new("budget", m))?;
         self.minimiser.validate().map_err(|m| FieldError::new("minimiser", m))
+    }
+}
+
+/// How much of a set a search enumerates (`--budget`): all of it, or a prefix of it in its
+/// enumeration order (a learned heuristic's order is by training frequency, so a prefix is an
+/// anytime estimate).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Budget {
+    /// the whole set
+    #[default]
+    Exhaustive,
+    /// at most this many combinations (≥ 1)
+    Combinations(u64),
+    /// at most this fraction (0 < f ≤ 1) of BF's 3^nc combinations, rounded down, at least 1
+    FractionOfBf(f64),
+}
+
+impl Budget {
+    /// The combinations enumerated of a set of `count` combinations of `nc` contacts.
+    pub fn enumerated(&self, count: u64, nc: usize) -> u64 {
+        let cap = match *self {
+            Budget::Exhaustive => return count,
+            Budget::Combinations(n) => n.max(1),
+            // a u64 cast saturates; 3^nc is exact in f64 up to nc = 33
+            Budget::FractionOfBf(f) => ((CombinationSet::bf(nc).count() as f64 * f).floor() as u64).max(1),
+        };
+        count.min(cap)
+    }
+
+    pub fn validate(&self) -> Result<(), String> {
+        match *self {
+            Budget::Combinations(0) => Err("must be at least 1 combination".into()),
+            Budget::FractionOfBf(f) if !(f > 0.0 && f <= 1.0) => Err(format!("a fraction must be in (0, 1], got {}", f)),
+            _ => Ok(()),
+        }
     }
 }

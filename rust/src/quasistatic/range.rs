@@ -1,8 +1,7 @@
 //! The rank test of `Gc` (SPEC §3 step 4), the internal-force map P and its orthonormal range
 //! (SPEC §3 step 5).
 
-use super::terms::GraspTerms;
-use super::workspace::Kept;
+use super::terms::{GraspTerms, Kept};
 use crate::linalg::{self, Chol6};
 #[cfg(target_arch = "x86_64")]
 use crate::simd::Avx;

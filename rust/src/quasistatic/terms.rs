@@ -4,6 +4,15 @@ use crate::grasp::Grasp;
 use nalgebra::{Matrix3, Matrix6, Matrix6x3, Vector3, Vector6};
 use std::sync::atomic::{AtomicU64, Ordering};
 
+/// One kept contact of the current combination and where its force rows start.
+#[derive(Clone, Copy, Debug)]
+pub struct Kept {
+    pub contact: usize,
+    /// 1 (three world force components) or 2 (one scalar along the kept direction)
+    pub state: u8,
+    pub row: usize,
+}
+
 /// How a state-2 contact keeps its one force component.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum StateTwoFrame {

@@ -4,18 +4,10 @@
 use super::lanes::{Lanes, Stiffness, LANES};
 use super::range::{cholesky6, contact_row, orthonormal_range, orthonormal_range_lanes, p_rows, PRows, FORCE_RANK_TOL};
 use super::terms::GraspTerms;
+pub use super::terms::Kept;
 use crate::linalg::Chol6;
 use crate::simd::{L, WIDTH};
 use nalgebra::Matrix6;
-
-/// One kept contact of the current combination and where its force rows start.
-#[derive(Clone, Copy, Debug)]
-pub struct Kept {
-    pub contact: usize,
-    /// 1 (three world force components) or 2 (one scalar along the kept direction)
-    pub state: u8,
-    pub row: usize,
-}
 
 /// What [`Workspace::forces`] found for a combination.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
