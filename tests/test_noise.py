@@ -56,6 +56,8 @@ def test_zero_sigma_gives_the_nominal_grasp_every_time() -> None:
             assert g[col][k] == pytest.approx(g["pgr"][k], rel=1e-15), col
         assert g["p_success"][k] == 1.0 and g["p_hold"][k] == 1.0
         assert (g["p_success_lo"][k], g["p_success_hi"][k]) == pytest.approx(_wilson(7, 7), abs=1e-12)
+        # every sample succeeds: the interval ends at exactly 1 (it contains its estimate)
+        assert g["p_success_hi"][k] == 1.0 and g["p_hold_hi"][k] == 1.0
 
 
 def test_margin_objective_zero_sigma_fails_exactly_where_the_nominal_fails() -> None:
@@ -81,8 +83,9 @@ def test_same_seed_same_columns_whatever_the_threads() -> None:
 
 
 def test_the_intervals_are_wilsons_and_shrink_as_one_over_root_n() -> None:
-    """The interval is the Wilson score interval of the observed count; on a fixed cell its
-    width falls about as 1/√N (N 40 → 160: about half)."""
+    """The interval is the Wilson score interval of the observed count (the share itself is
+    checked against an independent Monte Carlo below); on a fixed cell its width falls about
+    as 1/√N (N 40 → 160: about half)."""
     widths = {}
     for n in (40, 160):
         g = _grid(_noise(samples=n, seed=11), centers=CELLS[1:])
@@ -220,3 +223,58 @@ def test_noise_needs_poses(tmp_path: Path) -> None:
     proc = run_pgr("grasp", path, "-o", tmp_path / "g.parquet", "--noise")
     assert_one_error_line(proc.returncode, proc.stderr, "cg.yaml", "--noise")
     assert not (tmp_path / "g.parquet").exists()
+
+
+# --- the statistics against an independent Monte Carlo ----------------------------------------
+
+MC_CELL = (83.0, -5.0, 30.5)
+MC_N = 200  # samples of each side
+
+
+def _independent_pgrs(tmp_path: Path, pos_sigma, rot_sigma_deg, n: int, seed: int) -> np.ndarray:
+    """The PGR of ``n`` perturbed poses of the cube at MC_CELL drawn by numpy (not by the core):
+    centre + (dx, dy, dz), roll/pitch/yaw = (droll, dpitch, dyaw), the object's R = Rx Ry Rz of
+    the perturbed angles (the pose's own rpy is 0); each pose grasped by ``pgr grasp`` and scored
+    without noise by ``pgr evaluate -H bf --compat syngrasp``."""
+    rng = np.random.default_rng(seed)
+    d = rng.standard_normal((n, 6)) * np.array([*pos_sigma, *rot_sigma_deg])
+    lines = [f"  - {{id: p{i}, center: [{MC_CELL[0] + a!r}, {MC_CELL[1] + b!r}, {MC_CELL[2] + c!r}], rpy_deg: [{r!r}, {p!r}, {y!r}]}}"
+             for i, (a, b, c, r, p, y) in enumerate(d.tolist())]
+    cfg = tmp_path / "mc.yaml"
+    cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\ncompat: syngrasp\nposes:\n" + "\n".join(lines) + "\n")
+    grasps, scored = tmp_path / "mc.parquet", tmp_path / "mc_r.parquet"
+    proc = run_pgr("grasp", cfg, "-o", grasps)
+    assert proc.returncode == 0, proc.stderr
+    proc = run_pgr("evaluate", grasps, "-H", "bf", "--compat", "syngrasp", "-o", scored)
+    assert proc.returncode == 0, proc.stderr
+    t = pq.read_table(scored)
+    assert t["grasp_id"].to_pylist() == [f"p{i}" for i in range(n)]
+    return t["pgr"].to_numpy()
+
+
+@pytest.mark.parametrize("pos, rot_deg", [((2.0, 2.0, 0.0), (0.0, 0.0, 0.0)), ((0.0, 0.0, 0.0), (1.0, 1.0, 2.0))],
+                         ids=["position", "rotation"])
+def test_a_cells_statistics_agree_with_an_independent_monte_carlo(tmp_path: Path, pos, rot_deg) -> None:
+    """The core's statistics of a cell (its own ChaCha draws) against numpy's draws of the same
+    Gaussian, each pose grasped and scored by the command line, statistics by numpy. The two are
+    independent samples of the same distribution, so each statistic agrees within its sampling
+    error: 4 standard errors of the difference (mean: s √(1/n₁ + 1/n₂); a share p: √(p(1 − p)
+    (1/n₁ + 1/n₂)); a quantile q: the share of the numpy sample below the core's quantile is q
+    within the share's error). Seeds are fixed, so the test is deterministic; with other seeds
+    a correct program fails one of its 6 comparisons with probability about 4e-4. Position and
+    rotation σ are checked apart (the other σ is 0), so either one off shows."""
+    n_core, n_mc, psi = MC_N, MC_N, 1.0
+    g = _grid(_noise(samples=n_core, seed=3, pos=pos, rot_deg=rot_deg, psi=psi), centers=np.array([MC_CELL]))
+    pgr0 = g["pgr"][0]
+    mc = _independent_pgrs(tmp_path, pos, rot_deg, n_mc, seed=20261222)
+    inv = 1 / n_core + 1 / n_mc
+    assert pgr0 > psi and np.isfinite(mc).all()
+    assert abs(g["noise_pgr_mean"][0] - mc.mean()) < 4 * mc.std(ddof=1) * math.sqrt(inv), (g["noise_pgr_mean"][0], mc.mean())
+    share = float(np.mean(mc >= pgr0 - psi))
+    p = (g["p_success"][0] + share) / 2
+    assert 0.1 < share < 0.9, f"the cell should be uncertain under this noise: {share}"
+    assert abs(g["p_success"][0] - share) < 4 * math.sqrt(p * (1 - p) * inv), (g["p_success"][0], share)
+    for col, q in (("noise_pgr_q05", 0.05), ("noise_pgr_q50", 0.5), ("noise_pgr_q95", 0.95)):
+        below, at_most = float(np.mean(mc < g[col][0])), float(np.mean(mc <= g[col][0]))
+        err = 4 * math.sqrt(q * (1 - q) * inv)
+        assert below - err <= q <= at_most + err, (col, g[col][0], below, at_most)

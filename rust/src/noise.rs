@@ -62,14 +62,18 @@ impl Noise {
     }
 }
 
-/// The 95 % Wilson score interval of `k` successes in `n` trials.
+/// The 95 % Wilson score interval of `k` successes in `n` trials. It contains its estimate
+/// `k / n`, and its ends are exactly 0 when `k = 0` and exactly 1 when `k = n` (where rounding
+/// of the formula would leave 2.8e-17 and 0.9999999999999999).
 pub fn wilson(k: usize, n: usize) -> (f64, f64) {
-    let (k, n) = (k as f64, n as f64);
-    let p = k / n;
+    let (kf, nf) = (k as f64, n as f64);
+    let p = kf / nf;
     let z2 = Z95 * Z95;
-    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
-    let half = Z95 / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
-    ((centre - half).max(0.0), (centre + half).min(1.0))
+    let centre = (p + z2 / (2.0 * nf)) / (1.0 + z2 / nf);
+    let half = Z95 / (1.0 + z2 / nf) * (p * (1.0 - p) / nf + z2 / (4.0 * nf * nf)).sqrt();
+    let lo = if k == 0 { 0.0 } else { (centre - half).clamp(0.0, p) };
+    let hi = if k >= n { 1.0 } else { (centre + half).clamp(p, 1.0) };
+    (lo, hi)
 }
 
 /// The q-quantile of sorted values by linear interpolation between order statistics (numpy's

@@ -322,7 +322,7 @@ impl Study {
         })
     }
 
-    /// Score every cell (in the current rayon pool); `control.done` counts finished cells. The
+    /// Score every cell (in the current rayon pool); `control.done` counts the cells scored. The
     /// first cell over the combination limit (in cell order) or a cancellation stops the grid.
     pub fn grid(&self, centers: &[[f64; 3]], control: &Control) -> Result<Vec<Cell>, GridError> {
         self.grid_from(centers, 0, control)
@@ -342,7 +342,9 @@ impl Study {
                 if let Err(ScoreError::Limit { .. }) = cell {
                     control.stop();
                 }
-                control.add_done(1);
+                if !matches!(cell, Err(ScoreError::Cancelled)) {
+                    control.add_done(1); // a cell scored (a cancelled one is not done)
+                }
                 cell
             })
             .collect();

@@ -80,3 +80,30 @@ fn a_grid_cut_into_parts_gives_the_cells_of_the_whole() {
     let shifted: Vec<_> = st.grid_from(&centers[1..], 0, &control).unwrap().iter().map(key).collect();
     assert_ne!(whole[1..], shifted[..]);
 }
+
+#[test]
+fn no_cell_is_scored_after_a_cancel() {
+    // `done` counts the cells scored: once the grid is cancelled it grows by at most the cells
+    // already past their last check on the two workers, and the grid says it was cancelled
+    let mut st = study();
+    st.heuristic = Heuristic::H4;
+    st.variation = Variation { kmax: 2, ..Variation::default() };
+    let centers: Vec<[f64; 3]> = (0..200).map(|i| [60.0 + (i % 20) as f64, -20.0 + (i / 20) as f64, 30.5]).collect();
+    let control = Control::per_item();
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+    let at_stop = std::thread::scope(|s| {
+        let watcher = s.spawn(|| {
+            while control.progress().0 < 3 {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+            control.stop();
+            control.progress().0
+        });
+        let grid = pool.install(|| st.grid(&centers, &control));
+        assert!(matches!(grid, Err(pgr::posevar::GridError::Cancelled)));
+        watcher.join().unwrap()
+    });
+    let (done, total) = control.progress();
+    assert_eq!(total, 200);
+    assert!((3..=at_stop + 2).contains(&done), "{} cells scored, {} when cancelled", done, at_stop);
+}
