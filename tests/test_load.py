@@ -341,3 +341,26 @@ def test_load_curve_refusals_of_the_core_name_the_row_in_the_file() -> None:
     with pytest.raises(InputError) as e:
         load_curve(REPO / "grasps" / "example.parquet", ["cube-80-25"], Settings(heuristics=["h2"], kg=6, max_mass=True), points=2)
     assert str(e.value).startswith(f"{REPO / 'grasps' / 'example.parquet'}: row 2 (grasp 'cube-80-25'): field 'kg': "), str(e.value)
+
+
+def test_each_point_of_the_load_curve_is_evaluate_at_its_mass(tmp_path: Path) -> None:
+    """Every point of ``load_curve`` is the PGR ``pgr evaluate --mass m`` gives at that mass (the
+    unloaded point: ``evaluate`` without a mass), bit for bit (the same core evaluation of the
+    same rows; measured agreement: exact), so a curve drawn at masses 1 % off fails (the PGR
+    of these grasps moves by far more than the tolerance, 1e-12 relative, per 1 % of mass)."""
+    from pgr_cli.api import Settings
+    from pgr_cli.loadcurve import load_curve
+
+    ids = ["cube-83-5", "cube50"]
+    curve = load_curve(REPO / "grasps" / "example.parquet", ids, Settings(heuristics=["h3"], compat=True), to=1.5, points=3)
+    assert curve.masses.tolist() == [0.0, 0.75, 1.5]
+    for k, m in enumerate(curve.masses):
+        out = tmp_path / f"m{k}.parquet"
+        proc = run_pgr("evaluate", REPO / "grasps" / "example.parquet", "-H", "h3", "--compat", "syngrasp",
+                       *(("--mass", repr(float(m))) if m > 0 else ()), "-o", out)
+        assert proc.returncode == 0, proc.stderr
+        want = {r["grasp_id"]: r["pgr"] for r in pq.read_table(out).to_pylist()}
+        for gid in ids:
+            assert curve.pgr[gid][k] == pytest.approx(want[gid], rel=1e-12, abs=0), (gid, m)
+    for gid in ids:  # the load matters: a 1 % heavier object moves the PGR past the tolerance
+        assert abs(curve.pgr[gid][2] / curve.pgr[gid][0] - 1) > 1e-3, gid
