@@ -5,7 +5,6 @@ real CLI: the exit code, the one line, no traceback, nothing written."""
 
 from __future__ import annotations
 
-import math
 import signal
 import subprocess
 import time
@@ -117,10 +116,14 @@ def test_thread_counts_beyond_the_cap_are_refused(tmp_path: Path, threads: int) 
     assert not out.exists() and not grid.exists()
 
 
-def test_the_cap_is_a_multiple_of_the_cores() -> None:
+def test_the_cap_is_eight_per_core() -> None:
+    """The cap is 8 threads per core of the cores this process may use (the core counts them
+    with Rust's available_parallelism: the CPUs of the affinity mask, or their count)."""
     import os
 
-    assert vocabulary.MAX_THREADS == vocabulary.MAX_THREADS_PER_CORE * (os.cpu_count() or 1) or vocabulary.MAX_THREADS >= 8
+    cores = {os.cpu_count() or 1, len(os.sched_getaffinity(0))}
+    assert vocabulary.MAX_THREADS_PER_CORE == 8
+    assert vocabulary.MAX_THREADS in {8 * c for c in cores}, (vocabulary.MAX_THREADS, cores)
 
 
 # --- class 18: every long path stops within a second ------------------------------------------
@@ -168,7 +171,11 @@ def test_long_runs_stop_within_a_second(tmp_path: Path, command: str, sig: int, 
 
 
 def test_no_pose_is_scored_after_a_cancel() -> None:
-    """A cancelled grid returns no cells (the core stops scoring the remaining ones)."""
+    """A cancelled grid returns no cells and stops scoring: the call waits for its workers, and
+    the 1,200 cells (kmax 10, bf) take minutes, so a core that kept scoring after the cancel
+    would not return within the bound; the callback's ``done`` (cells scored) had not reached
+    the grid's end. (``rust/tests/posevar.rs`` reads the same counter after the cancel: it stops
+    growing.)"""
     from pgr_cli import _core
     from pgr_cli.config import load_hand
 
@@ -186,4 +193,4 @@ def test_no_pose_is_scored_after_a_cancel() -> None:
         _core.posegrid(hand.core(), {"type": "cube", "dims": [60, 60, 60]}, centers, hand.closing_core(),
                        {"kmax": 10}, "bf", compat=True, progress=progress)
     assert time.monotonic() - started < 1.5
-    assert math.isfinite(calls[-1])
+    assert len(calls) == 2 and calls == sorted(calls) and calls[-1] < len(centers), calls
