@@ -28,10 +28,10 @@ def _held(tmp_path: Path, name: str = "g.parquet", **overrides) -> Path:
 
 # --- class 5: huge but finite values ---------------------------------------------------------
 
-@pytest.mark.parametrize("scale", [1e50, 1e-3 * 1e3, 7.5])
+@pytest.mark.parametrize("scale", [1e50, 0.75, 7.5])
 def test_long_normals_are_renormalised_exactly_with_a_short_warning(tmp_path: Path, scale: float) -> None:
-    """A normal of length 1e50 (or 7.5) is renormalised: the PGR is the unit normals' one, and
-    the warning prints the length in 4 digits."""
+    """A normal of length 1e50 (or 0.75, 7.5) is renormalised: the PGR is the unit normals'
+    one, and the warning prints the length in 4 digits."""
     row = held_grasp_row("held")
     base = run_pgr("evaluate", _held(tmp_path), "-o", tmp_path / "a.parquet", "-H", "bf")
     assert base.returncode == 0, base.stderr
@@ -40,10 +40,9 @@ def test_long_normals_are_renormalised_exactly_with_a_short_warning(tmp_path: Pa
     assert proc.returncode == 0, proc.stderr
     a, b = (pq.read_table(tmp_path / f)["pgr"][0].as_py() for f in ("a.parquet", "b.parquet"))
     assert b == pytest.approx(a, rel=1e-12)
-    if scale != 1.0:
-        warnings = [line for line in proc.stderr.splitlines() if "renormalised" in line]
-        assert warnings and all(len(w) < 200 for w in warnings), proc.stderr
-        assert ("1.000e50" if scale == 1e50 else "7.5") in warnings[0]
+    warnings = [line for line in proc.stderr.splitlines() if "renormalised" in line]
+    assert warnings and all(len(w) < 200 for w in warnings), proc.stderr
+    assert {1e50: "1.000e50", 0.75: "length 0.75 ", 7.5: "length 7.5 "}[scale] in warnings[0], warnings[0]
 
 
 @pytest.mark.parametrize("field, value", [("normals", 1e155), ("points", 1e200), ("jacobian", 1e120), ("wrench", 1e300)])
