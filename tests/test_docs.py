@@ -77,6 +77,76 @@ def test_results_block_is_the_benchmark_output(data_dir: Path, tmp_path: Path) -
     assert len(table_structure(summary)) == summary.count("\n#### ") >= 10
     assert table_structure(block) == table_structure(summary)
     assert re.search(r"^Measured .*, full mode, ", block, flags=re.M), "regenerate with python benchmarks/run.py --update-docs"
+    # the figures that do not vary from run to run (counts and shares on the 132 Vizzy grasps,
+    # the same in quick and full mode) are the run's, cell for cell
+    ours, run = tables(block), tables(summary)
+    for title, columns in DETERMINISTIC.items():
+        for col in columns:
+            assert column(ours, title, col) == column(run, title, col), (title, col)
+
+
+LEARN, CURVE = "pgr learn on the 132 Vizzy grasps", "The learned coverage-vs-cost curve"
+# the results block's columns whose figures are deterministic
+DETERMINISTIC = {
+    LEARN: ("frame", "learned patterns (n1, n2)", "CV % equal", "CV mean % error", "CV combinations % of BF", "H4 % equal", "H4 mean % error"),
+    CURVE: ("frame", "heuristic", "its combinations % of BF", "its % equal", "curve's coverage % at that cost", "curve above"),
+}
+# Figures the other pages quote from the results block: (page, the sentence with the figure as a
+# regex group, table title, row (its first cells), column). A figure changed by hand on a page,
+# or in the block without the pages, fails test_figures_quoted_from_the_results_block_are_its.
+QUOTES = [
+    ("guides/learn.md", r"finds BF's PGR on ([\d.]+) % of the grasps", LEARN, ("none",), "CV % equal"),
+    ("guides/learn.md", r"with a mean error of ([\d.]+) %", LEARN, ("none",), "CV mean % error"),
+    ("guides/learn.md", r"1.21 %, at\s+([\d.]+) % of BF's combinations", LEARN, ("none",), "CV combinations % of BF"),
+    ("guides/learn.md", r"H4 there: ([\d.]+) % equal", LEARN, ("none",), "H4 % equal"),
+    ("guides/learn.md", r"% equal, ([\d.]+) % error\)", LEARN, ("none",), "H4 mean % error"),
+    ("guides/learn.md", r"held out ([\d.]+) % equal, as H4", LEARN, ("syngrasp",), "CV % equal"),
+    ("method.md", r"\| H4 \| 6.68 \| 89.39 \| ([\d.]+) / [\d.]+ \|", LEARN, ("syngrasp",), "H4 mean % error"),
+    ("method.md", r"\| H4 \| 6.68 \| 89.39 \| [\d.]+ / ([\d.]+) \|", LEARN, ("syngrasp",), "H4 % equal"),
+    ("method.md", r"\| H2 \| 78.86 \| 6.06 \| [\d.]+ / ([\d.]+) \|", CURVE, ("syngrasp", "h2"), "its % equal"),
+    ("method.md", r"\| H3 \| 52.94 \| 9.09 \| [\d.]+ / ([\d.]+) \|", CURVE, ("syngrasp", "h3"), "its % equal"),
+    ("results.md", r"H4 ([\d.]+) / [\d.]+ \(mean % error", LEARN, ("syngrasp",), "H4 mean % error"),
+    ("results.md", r"H4 [\d.]+ / ([\d.]+) \(mean % error", LEARN, ("syngrasp",), "H4 % equal"),
+]
+
+
+def tables(markdown: str) -> dict[str, tuple[list[str], list[list[str]]]]:
+    """Every ``####`` table of ``markdown``: title -> (header cells, rows of cells)."""
+    out = {}
+    for m in re.finditer(r"^#### (.+)\n\n((?:\|.*\|\n?)+)", markdown, flags=re.M):
+        lines = [[c.strip() for c in line.strip().strip("|").split("|")] for line in m.group(2).strip().splitlines()]
+        out[m.group(1)] = (lines[0], lines[2:])
+    return out
+
+
+def column(tabs: dict, title: str, col: str) -> list[str]:
+    (header, rows), = [v for k, v in tabs.items() if k.startswith(title)]
+    return [row[header.index(col)] for row in rows]
+
+
+def _same_figure(quoted: str, cell: str) -> bool:
+    """The quote is the cell, rounded to the quote's decimals (or the cell to the quote's)."""
+    dec = lambda s: len(s.split(".")[1]) if "." in s else 0  # noqa: E731
+    q, c = float(quoted), float(cell.rstrip(" %"))
+    return round(c, dec(quoted)) == q if dec(quoted) <= dec(cell) else round(q, dec(cell)) == c
+
+
+def test_figures_quoted_from_the_results_block_are_its() -> None:
+    """Every figure of QUOTES (the pages' sentences that quote the results block) is the block's
+    cell at its table, row and column, to the decimals quoted."""
+    block = RESULTS.read_text().split(BEGIN)[1].split(END)[0]
+    tabs = tables(block)
+    for page, pattern, title, row, col in QUOTES:
+        text = (DOCS / page).read_text()
+        if page == "results.md":
+            text = text.replace(block, "")
+        found = re.findall(pattern, text)
+        assert len(found) == 1, (page, pattern, found)
+        (header, rows), = [v for k, v in tabs.items() if k.startswith(title)]
+        cells = [r for r in rows if tuple(r[:len(row)]) == row]
+        assert len(cells) == 1, (title, row)
+        cell = cells[0][header.index(col)]
+        assert _same_figure(found[0], cell), f"{page} quotes {found[0]} where the results block ({title}, {row}, {col}) has {cell}"
 
 
 def test_architecture_map_matches_the_tree() -> None:
@@ -200,3 +270,17 @@ def test_the_method_page_has_every_section_the_code_cites() -> None:
     assert not missing, f"sections cited but not in docs/method.md: {missing}"
     for n in ("1", "2", "3", "4", "4a", "4b", "4c", "5", "6", "7", "8", "9", "10", "11"):
         assert f"s{n}" in ids, n
+
+
+def test_the_readmes_figures_are_its_quick_starts_output() -> None:
+    """The README's prose quotes the first summary of its quick start (whose output
+    tests/test_doc_commands.py checks against the program): H4's % error in the default frame,
+    the learned heuristic's % equal and % error, and its combinations as a share of BF's."""
+    text = README.read_text()
+    rows = {cells[0]: cells for cells in ([c.strip() for c in line.split("│")[1:-1]] for line in text.split("```console", 1)[1].split("$ pgr compare")[0].splitlines() if line.startswith("│"))}
+    learned = next(k for k in rows if k.startswith("learned:"))
+    share = 100 * float(rows[learned][6].replace(",", "")) / float(rows["bf"][6].replace(",", ""))
+    for pattern, cell in ((r"H4 misses these grasps by ([\d.]+) %", rows["h4"][3]), (r"it is exact for ([\d.]+) %", rows[learned][4]),
+                          (r"within\s+([\d.]+) % on average", rows[learned][3]), (r"at ([\d.]+) % of BF's combinations", f"{share:.2f}")):
+        found = re.findall(pattern, text)
+        assert len(found) == 1 and _same_figure(found[0], cell), f"README quotes {found} where its quick start has {cell}"
