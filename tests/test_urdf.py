@@ -74,6 +74,49 @@ def test_fk_of_a_random_tree_equals_yourdfpy(tmp_path: Path, seed: int) -> None:
         assert rot < 1e-12, f"rotation error {rot:.2e}"
 
 
+def _normalised_axes(text: str) -> str:
+    """The URDF with every axis scaled to length 1 (the URDF spec's reading of an axis)."""
+    def unit(m: re.Match) -> str:
+        v = np.array([float(x) for x in m.group(1).split()])
+        return '<axis xyz="{}"/>'.format(" ".join(f"{x:.17g}" for x in v / np.linalg.norm(v)))
+    return re.sub(r'<axis xyz="([^"]+)"/>', unit, text)
+
+
+@pytest.mark.parametrize("seed", [3, 4])
+def test_fk_of_a_random_mimic_tree_with_non_unit_axes_equals_yourdfpy(tmp_path: Path, seed: int) -> None:
+    """Random trees where two movable joints of every three mimic the one before (chains of
+    mimics, multipliers ±1.5, offsets), axes of random length: every link frame is yourdfpy's, at joint
+    values resolved here from the URDF's mimic tags (q = multiplier q_leader + offset, in URDF
+    units, leaders first), on the URDF without mimic tags and with unit axes."""
+    rng = np.random.default_rng(seed)
+    text = random_tree(rng, 24, mimic=True, unit_axes=False)
+    assert re.search(r'<axis xyz="([^"]+)"', text) and any(
+        abs(np.linalg.norm([float(x) for x in a.split()]) - 1) > 0.1 for a in re.findall(r'<axis xyz="([^"]+)"', text))
+    hand = load_hand(hand_file(tmp_path, text))
+    ref = _reference(_normalised_axes(_without_mimic(text)), tmp_path)
+    mimics = {}
+    for joint in text.split("<joint ")[1:]:
+        tag = re.search(r'<mimic joint="(\w+)" multiplier="([^"]+)" offset="([^"]+)"/>', joint)
+        if tag:
+            mimics[re.match(r'name="(\w+)"', joint).group(1)] = (tag.group(1), float(tag.group(2)), float(tag.group(3)))
+    info0 = _core.hand_info(hand.core())
+    kinds = dict(zip(info0["joints"], info0["joint_kinds"]))
+    assert len(mimics) == 16 and len(info0["motors"]) == 24 - len(mimics)
+    assert any(leader in mimics for leader, _, _ in mimics.values()), "a mimic of a mimic"
+    at = [info0["joints"].index(n) for n in info0["motors"]]
+    limits = {"lower": np.asarray(info0["lower"])[at], "upper": np.asarray(info0["upper"])[at]}
+    for _ in range(4):
+        m = _motor_values(limits, rng)
+        info = _core.hand_info(hand.core(), m)
+        q = {n: v / 1000.0 if kinds[n] == "prismatic" else v for n, v in zip(info0["motors"], m)}
+        for j in info0["joints"]:  # a leader comes before its mimics in the file
+            if j in mimics:
+                leader, a, b = mimics[j]
+                q[j] = a * q[leader] + b
+        pos, rot = _max_frame_error(info, ref, q)
+        assert pos < FK_TOL_M and rot < 1e-12, (pos, rot)
+
+
 def test_fk_of_the_shipped_hand_equals_yourdfpy_and_mimic_is_composition(tmp_path: Path) -> None:
     """gripper3 at random motors: its link frames are yourdfpy's frames of the same URDF without
     mimic tags at the joint values q = offset + S m (yourdfpy does not resolve a mimic of a

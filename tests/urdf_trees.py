@@ -9,11 +9,13 @@ from pathlib import Path
 import numpy as np
 
 
-def random_tree(rng: np.random.Generator, n_movable: int, mimic: bool = False) -> str:
+def random_tree(rng: np.random.Generator, n_movable: int, mimic: bool = False, unit_axes: bool = True) -> str:
     """A URDF whose links hang off random earlier links (a branching tree under ``palm``), with
     ``n_movable`` revolute, continuous and prismatic joints about skew axes, fixed joints in
-    between, random origins (xyz ±5 cm, rpy ±π); with ``mimic``, every third movable joint
-    mimics the movable joint before it (so chains of mimics appear)."""
+    between, random origins (xyz ±5 cm, rpy ±π); with ``mimic``, the second and third movable
+    joint of every three mimic the movable joint before them (chains: a mimic of a mimic);
+    without ``unit_axes``, each axis has a random length from 0.2 to 5 (a URDF axis is
+    normalised by its reader)."""
     links = ["palm"]
     out = ['<?xml version="1.0"?>', '<robot name="random">', '  <link name="palm"/>']
     movable: list[str] = []
@@ -31,12 +33,13 @@ def random_tree(rng: np.random.Generator, n_movable: int, mimic: bool = False) -
         out.append(f'    <origin xyz="{xyz}" rpy="{rpy}"/>')
         if kind != "fixed":
             axis = rng.normal(size=3)
-            out.append('    <axis xyz="{}"/>'.format(" ".join(f"{v:.17g}" for v in axis / np.linalg.norm(axis))))
+            length = 1.0 if unit_axes else rng.uniform(0.2, 5.0)
+            out.append('    <axis xyz="{}"/>'.format(" ".join(f"{v:.17g}" for v in length * axis / np.linalg.norm(axis))))
             if kind == "revolute":
                 out.append('    <limit lower="-3" upper="3" effort="1" velocity="1"/>')
             elif kind == "prismatic":
                 out.append('    <limit lower="-0.05" upper="0.05" effort="1" velocity="1"/>')
-            if mimic and movable and len(movable) % 3 == 2:
+            if mimic and len(movable) % 3 != 0:
                 out.append(f'    <mimic joint="{movable[-1]}" multiplier="{rng.uniform(-1.5, 1.5):.17g}" offset="{rng.uniform(-0.2, 0.2):.17g}"/>')
             movable.append(f"j{k}")
         out.append("  </joint>")
