@@ -198,9 +198,21 @@ def test_jacobian_equals_finite_differences(tmp_path: Path) -> None:
     assert not jac[-3:].any()
 
 
+# Reference values of the shipped URDF examples (BF, syngrasp index, default frame), measured
+# on this build; REFERENCE_REL allows for another platform's rounding, far below the 0.5 % a
+# wrong program would show.
+REFERENCE_REL = 1e-6
+URDF_EXAMPLE_PGR = {"cube-centre": 0.6221380184197614, "cube-off": 2.9795791347099922, "cube-yaw20": 0.7520013274624044,
+                    "cylinder": 18.26706440641696, "cylinder-off": 16.83522248635542}
+URDF_CUBE_PGR = {(-4.0, -4.0): 4.961343417982341e-10, (0.0, -4.0): 0.35307204703685496, (4.0, -4.0): 2.268676483929819,
+                 (-4.0, 0.0): 4.96134342152898e-10, (0.0, 0.0): 0.6221380184197614, (4.0, 0.0): 4.06896585421984,
+                 (-4.0, 4.0): 4.961343418306001e-10, (0.0, 4.0): 0.35307204704684636, (4.0, 4.0): 2.2686764838758817}
+
+
 def test_shipped_hand_grasps_a_cube_and_a_cylinder_and_evaluate_scores_them(tmp_path: Path, pgr) -> None:
     """``pgr grasp grasps/urdf_example.yaml``: every pose touches the object with all three
-    fingers (cubes also on the palm); ``pgr evaluate`` gives every grasp a positive BF PGR."""
+    fingers; ``pgr evaluate`` gives every grasp its reference BF PGR (URDF_EXAMPLE_PGR), which
+    H4 finds too."""
     out, res = tmp_path / "g.parquet", tmp_path / "r.parquet"
     code, _, err = pgr("grasp", REPO / "grasps" / "urdf_example.yaml", "-o", out)
     assert code == 0, err
@@ -216,18 +228,26 @@ def test_shipped_hand_grasps_a_cube_and_a_cylinder_and_evaluate_scores_them(tmp_
     code, _, err = pgr("evaluate", out, "-H", "bf", "-H", "h4", "-o", res)
     assert code == 0, err
     table = pq.read_table(res).to_pylist()
-    bf = [r["pgr"] for r in table if r["heuristic"] == "bf"]
-    assert len(bf) == 5 and all(v > 0 for v in bf), bf
+    bf = {r["grasp_id"]: r["pgr"] for r in table if r["heuristic"] == "bf"}
+    assert bf == pytest.approx(URDF_EXAMPLE_PGR, rel=REFERENCE_REL, abs=0), bf
+    assert [r["pgr"] for r in table if r["heuristic"] == "h4"] == pytest.approx(list(bf.values()), rel=1e-12)
 
 
 def test_posegrid_on_the_urdf_hand_with_plots(tmp_path: Path, pgr) -> None:
     """``pgr posegrid grasps/urdf_cube.yaml --plots``: every cell of the 3 x 3 grid grasped and
-    scored (PGR > 0), the variation found, and the figures written."""
+    scored, each PGR its reference (URDF_CUBE_PGR); the centre cell is the grasp file's
+    cube-centre pose scored by ``pgr grasp`` and ``pgr evaluate`` (another path), and the grid is
+    mirror-symmetric in y as the gripper is; the variation found, and the figures written."""
     out, figs = tmp_path / "grid.parquet", tmp_path / "figs"
     code, stdout, err = pgr("posegrid", REPO / "grasps" / "urdf_cube.yaml", "-o", out, "--plots", figs)
     assert code == 0, err
     grid = pq.read_table(out).to_pylist()
-    assert len(grid) == 9 and all(c["pgr"] > 0 and c["n_contacts"] >= 3 for c in grid)
+    assert len(grid) == 9 and all(c["n_contacts"] >= 3 for c in grid)
+    pgr_at = {(c["x_mm"], c["y_mm"]): c["pgr"] for c in grid}
+    assert pgr_at == pytest.approx(URDF_CUBE_PGR, rel=REFERENCE_REL, abs=1e-15), pgr_at
+    assert pgr_at[(0.0, 0.0)] == pytest.approx(URDF_EXAMPLE_PGR["cube-centre"], rel=1e-12)
+    for x in (-4.0, 0.0, 4.0):
+        assert pgr_at[(x, 4.0)] == pytest.approx(pgr_at[(x, -4.0)], rel=1e-9), x
     assert any(c["pgr_pose_var"] > 0 for c in grid)
     assert sorted(p.name for p in figs.iterdir()) == ["grasp3d.png", "pgr.png", "pgr_pose_var.png", "pos_var.png", "rot_var.png"]
     assert "best by PGRPoseVar" in stdout
