@@ -261,7 +261,8 @@ def test_a_cells_statistics_agree_with_an_independent_monte_carlo(tmp_path: Path
     error: 4 standard errors of the difference (mean: s √(1/n₁ + 1/n₂); a share p: √(p(1 − p)
     (1/n₁ + 1/n₂)); a quantile q: the share of the numpy sample below the core's quantile is q
     within the share's error). Seeds are fixed, so the test is deterministic; with other seeds
-    a correct program fails one of its 6 comparisons with probability about 4e-4. Position and
+    a correct program fails one of its 5 comparisons with probability about 3e-4 (normal
+    approximation). Position and
     rotation σ are checked apart (the other σ is 0), so either one off shows."""
     n_core, n_mc, psi = MC_N, MC_N, 1.0
     g = _grid(_noise(samples=n_core, seed=3, pos=pos, rot_deg=rot_deg, psi=psi), centers=np.array([MC_CELL]))
