@@ -5,7 +5,6 @@ real CLI: the exit code, the one line, no traceback, nothing written."""
 
 from __future__ import annotations
 
-import math
 import signal
 import subprocess
 import time
@@ -29,10 +28,10 @@ def _held(tmp_path: Path, name: str = "g.parquet", **overrides) -> Path:
 
 # --- class 5: huge but finite values ---------------------------------------------------------
 
-@pytest.mark.parametrize("scale", [1e50, 1e-3 * 1e3, 7.5])
+@pytest.mark.parametrize("scale", [1e50, 0.75, 7.5])
 def test_long_normals_are_renormalised_exactly_with_a_short_warning(tmp_path: Path, scale: float) -> None:
-    """A normal of length 1e50 (or 7.5) is renormalised: the PGR is the unit normals' one, and
-    the warning prints the length in 4 digits."""
+    """A normal of length 1e50 (or 0.75, 7.5) is renormalised: the PGR is the unit normals'
+    one, and the warning prints the length in 4 digits."""
     row = held_grasp_row("held")
     base = run_pgr("evaluate", _held(tmp_path), "-o", tmp_path / "a.parquet", "-H", "bf")
     assert base.returncode == 0, base.stderr
@@ -41,10 +40,9 @@ def test_long_normals_are_renormalised_exactly_with_a_short_warning(tmp_path: Pa
     assert proc.returncode == 0, proc.stderr
     a, b = (pq.read_table(tmp_path / f)["pgr"][0].as_py() for f in ("a.parquet", "b.parquet"))
     assert b == pytest.approx(a, rel=1e-12)
-    if scale != 1.0:
-        warnings = [line for line in proc.stderr.splitlines() if "renormalised" in line]
-        assert warnings and all(len(w) < 200 for w in warnings), proc.stderr
-        assert ("1.000e50" if scale == 1e50 else "7.5") in warnings[0]
+    warnings = [line for line in proc.stderr.splitlines() if "renormalised" in line]
+    assert warnings and all(len(w) < 200 for w in warnings), proc.stderr
+    assert {1e50: "1.000e50", 0.75: "length 0.75 ", 7.5: "length 7.5 "}[scale] in warnings[0], warnings[0]
 
 
 @pytest.mark.parametrize("field, value", [("normals", 1e155), ("points", 1e200), ("jacobian", 1e120), ("wrench", 1e300)])
@@ -117,10 +115,14 @@ def test_thread_counts_beyond_the_cap_are_refused(tmp_path: Path, threads: int) 
     assert not out.exists() and not grid.exists()
 
 
-def test_the_cap_is_a_multiple_of_the_cores() -> None:
+def test_the_cap_is_eight_per_core() -> None:
+    """The cap is 8 threads per core of the cores this process may use (the core counts them
+    with Rust's available_parallelism: the CPUs of the affinity mask, or their count)."""
     import os
 
-    assert vocabulary.MAX_THREADS == vocabulary.MAX_THREADS_PER_CORE * (os.cpu_count() or 1) or vocabulary.MAX_THREADS >= 8
+    cores = {os.cpu_count() or 1, len(os.sched_getaffinity(0))}
+    assert vocabulary.MAX_THREADS_PER_CORE == 8
+    assert vocabulary.MAX_THREADS in {8 * c for c in cores}, (vocabulary.MAX_THREADS, cores)
 
 
 # --- class 18: every long path stops within a second ------------------------------------------
@@ -168,7 +170,11 @@ def test_long_runs_stop_within_a_second(tmp_path: Path, command: str, sig: int, 
 
 
 def test_no_pose_is_scored_after_a_cancel() -> None:
-    """A cancelled grid returns no cells (the core stops scoring the remaining ones)."""
+    """A cancelled grid returns no cells and stops scoring: the call waits for its workers, and
+    the 1,200 cells (kmax 10, bf) take minutes, so a core that kept scoring after the cancel
+    would not return within the bound; the callback's ``done`` (cells scored) had not reached
+    the grid's end. (``rust/tests/posevar.rs`` reads the same counter after the cancel: it stops
+    growing.)"""
     from pgr_cli import _core
     from pgr_cli.config import load_hand
 
@@ -186,4 +192,4 @@ def test_no_pose_is_scored_after_a_cancel() -> None:
         _core.posegrid(hand.core(), {"type": "cube", "dims": [60, 60, 60]}, centers, hand.closing_core(),
                        {"kmax": 10}, "bf", compat=True, progress=progress)
     assert time.monotonic() - started < 1.5
-    assert math.isfinite(calls[-1])
+    assert len(calls) == 2 and calls == sorted(calls) and calls[-1] < len(centers), calls
