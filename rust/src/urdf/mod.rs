@@ -27,8 +27,10 @@ pub(crate) const MM: f64 = 1000.0;
 /// Deeper nesting is refused before urdf-rs, whose parse recurses (a stack overflow otherwise).
 pub const MAX_NESTING: usize = 256;
 
+mod checks;
 mod collision;
 mod spec;
+pub use checks::RIGID_TOL;
 pub use spec::{MotorSpec, UrdfHand, UrdfSpec};
 
 fn named(kind: &'static str, name: &str) -> Item {
@@ -95,7 +97,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) || !finite(&j.axis.xyz.0) {
             return Err(joint_err(&j.name, "non-finite number in its origin or axis"));
         }
-        if j.joint_type != T::Fixed && !(Vector3::from(j.axis.xyz.0).norm() > 1e-12) {
+        if j.joint_type != T::Fixed && checks::unit(j.axis.xyz.0).is_none() {
             return Err(joint_err(&j.name, "its axis is zero"));
         }
         if j.limit.lower.is_nan() || j.limit.upper.is_nan() || (matches!(j.joint_type, T::Revolute | T::Prismatic) && j.limit.lower > j.limit.upper) {
@@ -113,13 +115,19 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             _ if !joint_index.contains_key(name.as_str()) => "is not a joint of the URDF",
             _ if !finite(m.as_slice()) => "non-finite entries in its origin matrix",
             _ if m.row(3) != Matrix4::identity().row(3) => "the last row of its origin matrix is not 0 0 0 1",
-            _ => continue,
+            _ => match checks::not_rigid(m) {
+                Some(why) => return Err(FieldError::new("origins", format!("origin matrix: {}", why)).at(named("joint", name))),
+                None => continue,
+            },
         };
         return Err(FieldError::new("origins", problem).at(named("joint", name)));
     }
+    if let Some(e) = checks::wrist_clash(spec.wrist, robot.joints.iter().map(|j| j.name.as_str())) {
+        return Err(e);
+    }
     let roots: Vec<&str> = robot.links.iter().enumerate().filter(|(i, _)| parent_of[*i].is_none()).map(|(_, l)| l.name.as_str()).collect();
     if roots.len() > 1 {
-        return Err(link_err("urdf", roots[1], format!("the file has {} roots ({}): a URDF is one tree", roots.len(), roots.join(", "))));
+        return Err(link_err("urdf", roots[1], format!("the file has {} roots ({}): a URDF is one tree", roots.len(), checks::few(&roots))));
     }
     // children lists; a link unreachable from the root lies on a cycle
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
@@ -315,7 +323,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
                 parent: local[&link_index[j.parent.link.as_str()]],
                 child: local[&link_index[j.child.link.as_str()]],
                 origin,
-                axis: Vector3::from(j.axis.xyz.0).normalize(),
+                axis: checks::unit(j.axis.xyz.0).unwrap_or_else(Vector3::x),
                 motion,
                 column: column.get(&k).copied(),
             }
@@ -324,6 +332,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let base = spec.base.unwrap_or_else(Matrix4::identity);
     if !finite(base.as_slice()) {
         return Err(FieldError::new("base", "non-finite entries"));
+    }
+    if let Some(why) = checks::not_rigid(&base) {
+        return Err(FieldError::new("base", why));
     }
     let links: Vec<String> = sub.iter().map(|&l| robot.links[l].name.clone()).collect();
     let mut tree = Tree { base, links, joints };
@@ -342,6 +353,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let has_movable = |path: &[usize]| path.iter().any(|&k| tree.joints[k].motion.is_some());
     let tips: Vec<usize> = match &spec.tips {
         Some(names) => {
+            if let Some(n) = checks::repeated(names) {
+                return Err(link_err("tips", n, "is named twice: one finger per tip link"));
+            }
             let mut out = Vec::new();
             for n in names {
                 let Some(&l) = link_index.get(n.as_str()) else {
