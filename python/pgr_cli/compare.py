@@ -148,6 +148,31 @@ def _some(ids) -> str:
     return ", ".join(repr(i) for i in ids[:3]) + (", ..." if len(ids) > 3 else "")
 
 
+# the per-row settings that make two results values of one problem: frame (--compat), quality
+# index and the force model; rows that differ in one of them are not comparable
+SETTINGS = {"compat": "frame (--compat)", "objective": "objective", "mu": "friction (--mu)", "fmin": "--fmin", "fmax": "--fmax"}
+
+
+def check_one_setting(results: pa.Table, label: str, verb: str, rows: np.ndarray | None = None) -> None:
+    """Refuse rows that differ in one of :data:`SETTINGS` (a results file of two runs with other
+    options): the first row that differs from the first is named (``rows``: the file's row of
+    each row of ``results``), with both values."""
+    for key, what in SETTINGS.items():
+        if key not in results.column_names or results.num_rows == 0:
+            continue
+        values = results[key].to_pylist()
+        if key == "compat":
+            values = ["syngrasp" if v else "none" for v in values]
+        k = next((i for i, v in enumerate(values) if v != values[0]), None)
+        if k is not None:
+            gid = results["grasp_id"][k].as_py() if "grasp_id" in results.column_names else None
+            h = results["heuristic"][k].as_py() if "heuristic" in results.column_names else None
+            h0 = results["heuristic"][0].as_py() if "heuristic" in results.column_names else None
+            raise InputError(label, f"rows of other runs: {what} is {values[k]!r} here ({h}) but {values[0]!r} in the first row ({h0}); "
+                             f"{verb} the results of one {what} at a time (rerun pgr evaluate with the same options)",
+                             row=int(rows[k]) if rows is not None else k, field=key, grasp_id=gid)
+
+
 def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Aligned:
     """Check a results table and align every heuristic's PGR and seconds on the baseline.
 
@@ -162,7 +187,9 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
             raise InputError(label, "column has null values", field=name)
     _check_values(results, label)
     _check_baseline_ran(results, baseline, label)
+    kept = np.arange(results.num_rows)
     if "error" in results.column_names and results["error"].null_count < results.num_rows:
+        kept = np.flatnonzero(results["error"].is_null().to_numpy(zero_copy_only=False))
         failed = results.num_rows - results["error"].null_count
         log.warning("%s: %d result(s) with an error (no PGR) left out", label, failed)
         results = results.filter(pc.is_null(results["error"]))
@@ -170,6 +197,7 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
         objectives = pc.unique(results["objective"]).to_pylist()
         if len(objectives) > 1:
             raise InputError(label, f"results mix objectives {objectives}; compare one at a time", field="objective")
+    check_one_setting(results, label, "compare", kept)
     names = [h for h in pc.unique(results["heuristic"]).to_pylist() if h is not None]
     if baseline not in names:
         found = ", ".join(names) or "none"

@@ -99,6 +99,7 @@ class Choice:
     patterns: list[Key]
     reached: float  # fraction of the grasps covered
     curve: list[tuple[float, float]]  # (cost as a fraction of BF's, coverage) after each pattern
+    cheapest: float = math.inf  # the family cost (fraction of BF's) of the cheapest useful pattern alone
 
 
 def choose(t: Training, rows: np.ndarray, coverage: float = 1.0, budget: float | None = None) -> Choice:
@@ -123,7 +124,7 @@ def choose(t: Training, rows: np.ndarray, coverage: float = 1.0, budget: float |
     chosen: list[Key] = []
     curve: list[tuple[float, float]] = []
     limit = None if budget is None else budget * bf_cost * (1 + 1e-12)
-    reached = 0.0
+    reached, cheapest = 0.0, math.inf
     while True:
         if budget is None and chosen and reached >= coverage - 1e-12:
             break
@@ -131,6 +132,8 @@ def choose(t: Training, rows: np.ndarray, coverage: float = 1.0, budget: float |
         new_fitted = fitted[:, None] | fits
         new_cost = np.where(new_fitted, spent[:, None] + count, full[:, None]).sum(axis=0)
         ok = ~used & (gain > 0)
+        if not chosen and ok.any():
+            cheapest = float(new_cost[ok].min()) / bf_cost
         if limit is not None:
             ok &= new_cost <= limit
         if not ok.any():
@@ -143,7 +146,15 @@ def choose(t: Training, rows: np.ndarray, coverage: float = 1.0, budget: float |
         spent += count[:, j]
         reached = float((hit | ~fitted).mean())
         curve.append((float(new_cost[j]) / bf_cost, reached))
-    return Choice(chosen, reached, curve)
+    return Choice(chosen, reached, curve, cheapest)
+
+
+def _round_up(x: float) -> float:
+    """``x`` rounded up to 3 significant digits (a budget that admits a cost of x)."""
+    if not (math.isfinite(x) and x > 0):
+        return 1.0
+    scale = 10.0 ** (2 - math.floor(math.log10(x)))
+    return min(1.0, math.ceil(x * scale * (1 - 1e-12)) / scale)
 
 
 # budgets of the coverage-vs-cost curve: fractions of BF's combinations, 0.1 % to 100 %
@@ -306,6 +317,10 @@ def learn(
     report = progress or (lambda done, total: None)
     report(0, 1 + folds)
     choice = choose(t, every, coverage, budget)
+    if budget is not None and not choice.patterns and math.isfinite(choice.cheapest):
+        need = _round_up(choice.cheapest)
+        raise OptionError("--budget", f"{budget:g} of BF's combinations is below the cost of the cheapest pattern "
+                          f"({choice.cheapest:.4g} of BF's on these grasps): no pattern fits; give --budget {need:g} or more")
     report(1, 1 + folds)
     freq = Counter(t.best)
     chosen = [(a, b, freq[(a, b)] / n) for a, b in choice.patterns]

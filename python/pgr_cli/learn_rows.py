@@ -11,7 +11,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from .compare import equal_pgr
+from .compare import check_one_setting, equal_pgr
 from .errors import InputError
 from .heuristicfile import Key, profile_keys
 from .limits import MAX_COUNT, MAX_MAGNITUDE
@@ -191,6 +191,7 @@ def bf_rows(results: pa.Table, label: str) -> pa.Table:
     for key in ("compat", "objective"):
         if key in bf.column_names and len(distinct(bf[key])) > 1:
             raise InputError(label, f"the bf rows mix {key} values {distinct(bf[key])}: learn from one frame and objective at a time", field=key)
+    check_one_setting(bf, label, "learn from", rows)
     if "exhaustive" in bf.column_names and not all(bf["exhaustive"].to_pylist()):
         k = bf["exhaustive"].to_pylist().index(False)
         raise InputError(label, "bf rows evaluated with --budget are not optima: rerun pgr evaluate -H bf without it", row=int(rows[k]),
