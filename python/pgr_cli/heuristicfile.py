@@ -13,6 +13,7 @@ import hashlib
 import logging
 import math
 import os
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Annotated, Any, Literal, Optional
@@ -21,7 +22,8 @@ import yaml
 from pydantic import Field, model_validator
 
 from .errors import InputError
-from .yamlfile import MAX_INT, Strict, validate_file
+from .limits import MAX_PATTERNS
+from .yamlfile import MAX_INT, Strict, config_error, read_text, validate_file
 
 log = logging.getLogger("pgr")
 
@@ -153,9 +155,32 @@ def file_sha256(path: str | os.PathLike[str]) -> str:
     return h.hexdigest()
 
 
+# a key state1 (plain or quoted, block or flow style): at most one per pattern
+_STATE1 = re.compile(r"""(?:^|[\s{,])["']?state1["']?\s*:""", re.MULTILINE)
+
+
+def _too_many(path: str | os.PathLike[str], n: int) -> InputError:
+    return InputError(path, f"{n:,} patterns; a heuristic file has at most {MAX_PATTERNS:,} (a learned one: (nc+1)(nc+2)/2 for nc contacts)",
+                      field="patterns")
+
+
 def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
-    """A heuristic file (InputError, located at its line and key, when it is not one)."""
-    spec, _ = validate_file(HeuristicFile, path)
+    """A heuristic file (InputError, located at its line and key, when it is not one): at most
+    MAX_PATTERNS patterns (counted in the text before it is parsed, then in the parsed file),
+    none given twice."""
+    n = len(_STATE1.findall(read_text(path)))
+    if n > MAX_PATTERNS:
+        raise _too_many(path, n)
+    spec, lines = validate_file(HeuristicFile, path)
+    if len(spec.patterns) > MAX_PATTERNS:  # aliases repeating a pattern
+        raise _too_many(path, len(spec.patterns))
+    first: dict[tuple, int] = {}
+    for k, p in enumerate(spec.patterns):
+        key = (p.state1, p.state2, p.state3)
+        if key in first:
+            what = f"state1 {p.state1}, state2 {p.state2}, " + ("rest detached" if p.state3 is None else f"state3 {p.state3}")
+            raise config_error(path, lines, ("patterns", k), f"the pattern ({what}) is given twice (first as pattern {first[key] + 1}): give each once")
+        first[key] = k
     label = f"learned:{Path(path).stem}@{file_sha256(path)[:6]}"
     return LearnedHeuristic(os.fspath(path), label, tuple(p.core() for p in spec.patterns), spec)
 

@@ -12,3 +12,4 @@ MAX_JOINTS = 256  # the core's cap on joints and on synergies (rust/src/grasp.rs
 MAX_COUNT = 2**64 - 1  # u64::MAX: the core's combination counts saturate there
 MAX_MESH_TRIANGLES = 2_000_000  # the core's cap on a mesh object (rust/src/geometry.rs MAX_TRIANGLES)
 MAX_MESH_BYTES = 256 * 2**20  # a mesh file over 256 MiB is refused before it is read
+MAX_PATTERNS = 1_000  # patterns of a heuristic file: a learned one has at most (nc+1)(nc+2)/2 (nc < 43: under 1,000)
