@@ -19,7 +19,7 @@ import pyarrow as pa
 
 from . import _core
 from .errors import InputError, OptionError
-from .limits import MAX_COUNT
+from .limits import MAX_COUNT, MAX_MAGNITUDE
 from .io import GraspBatch, GraspSource, read_grasps, source_label
 from .schema import RESULTS_SCHEMA
 
@@ -213,6 +213,8 @@ def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[
         w = tuple(float(v) for v in wrench)
         if len(w) != 6 or not all(math.isfinite(v) for v in w):
             raise OptionError("--wrench", f"six finite numbers fx,fy,fz (N),mx,my,mz (N mm), got {','.join(map(str, wrench))}")
+        if max(abs(v) for v in w) > MAX_MAGNITUDE:
+            raise OptionError("--wrench", f"{max(abs(v) for v in w):g} is over the {MAX_MAGNITUDE:g} that any number of a grasp may be")
         return w
     g = tuple(float(v) for v in gravity)
     if len(g) != 3:
@@ -220,9 +222,14 @@ def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[
     if mass is None:
         return None
     try:
-        return tuple(_core.weight_wrench(mass, g))
+        w = tuple(_core.weight_wrench(mass, g))
     except _core.InputError as e:
         raise OptionError({"mass_kg": "--mass", "gravity": "--gravity"}.get(e.field, "--mass"), e.message) from None
+    big = max((abs(v) for v in w), default=0.0)
+    if not big <= MAX_MAGNITUDE:
+        raise OptionError("--mass", f"{mass:g} kg under --gravity {','.join(f'{v:g}' for v in g)} weighs {big:g} N, "
+                          f"over the {MAX_MAGNITUDE:g} that any number of a grasp may be")
+    return w
 
 def _limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count: int, limit: int) -> InputError:
     row, gid, _ = batch[index]

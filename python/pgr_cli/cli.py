@@ -9,6 +9,7 @@ import logging
 import os
 import sys
 import time
+import warnings
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Callable, Optional
@@ -500,6 +501,13 @@ def run(argv: list[str] | None = None) -> int:
     log.propagate = False
     previous = catch_stop_signals()
     Output.quiet, Output.progress = False, True
+    shown = warnings.showwarning
+
+    def as_pgr_warning(message, category, filename, lineno, file=None, line=None) -> None:
+        # a library's warning (numpy's RuntimeWarning: overflow, invalid value) as one pgr line
+        log.warning("%s (%s)", message, category.__name__)
+
+    warnings.showwarning = as_pgr_warning
     try:
         raise_lost_stop()
         rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
@@ -519,6 +527,7 @@ def run(argv: list[str] | None = None) -> int:
         error_line(str(e))
         return 1
     finally:
+        warnings.showwarning = shown
         restore_signals(previous)
         log.removeHandler(handler)
         log.propagate = True

@@ -51,8 +51,13 @@ def stdout_console():
             except (OSError, ValueError, AttributeError):  # a stdout without a descriptor (tests)
                 pass
 
-    console = Stdout(quiet=Output.quiet)
-    return console if console.is_terminal else Stdout(width=_FILE_WIDTH, quiet=Output.quiet)
+        def render_str(self, text: str, **kwargs: Any):
+            """Every string printed, table cells included: no markup, and the control characters
+            a data file may hold (an escape sequence in a heuristic or grasp name) shown escaped."""
+            return super().render_str(printable(text), **kwargs)
+
+    console = Stdout(quiet=Output.quiet, markup=False)
+    return console if console.is_terminal else Stdout(width=_FILE_WIDTH, quiet=Output.quiet, markup=False)
 
 
 class Bar:
@@ -107,13 +112,29 @@ def one_line(message: str) -> str:
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
+MAX_LINE = 16_384  # characters of an error or warning line (a few PATH_MAX-long names fit): a longer one is cut
+
+
+def bounded(text: str) -> str:
+    """``text`` cut to MAX_LINE characters, saying how long it was."""
+    if len(text) <= MAX_LINE:
+        return text
+    return text[:MAX_LINE] + f" ... (cut: {len(text):,} characters)"
+
+
+def printable(text: str) -> str:
+    """``text`` with its line breaks kept, tabs as spaces and every other control character
+    shown escaped, as Python writes it."""
+    return "".join(c if c.isprintable() or c == "\n" else " " if c == "\t" else repr(c)[1:-1] for c in text)
+
+
 def error_line(message: str) -> None:
-    sys.stderr.write(f"pgr: error: {one_line(message)}\n")
+    sys.stderr.write(f"pgr: error: {bounded(one_line(message))}\n")
 
 
 class WarningFormatter(logging.Formatter):
     def format(self, record: logging.LogRecord) -> str:
-        return f"pgr: {record.levelname.lower()}: {one_line(record.getMessage())}"
+        return f"pgr: {record.levelname.lower()}: {bounded(one_line(record.getMessage()))}"
 
 
 class Summary:

@@ -27,6 +27,7 @@ Roles = Mapping[PathLike, str]  # path -> its role in the run, e.g. {"g.yaml": "
 TEMP_MARK = ".tmp"  # temporary outputs are NAME.tmpXXXXXXXX, beside NAME
 _TEMP_RANDOM_BYTES = 4  # 8 hex digits
 _DEFAULT_NAME_MAX = 255
+_DEFAULT_PATH_MAX = 4096
 
 
 def temp_name(name: str) -> str:
@@ -83,6 +84,13 @@ def _name_max(folder: str) -> int:
         return _DEFAULT_NAME_MAX
 
 
+def _path_max(folder: str) -> int:
+    try:
+        return os.pathconf(folder, "PC_PATH_MAX")
+    except (OSError, ValueError):
+        return _DEFAULT_PATH_MAX
+
+
 def _existing_ancestor(folder: str) -> tuple[str, list[str]]:
     """The nearest existing ancestor of ``folder`` (itself included) and the names below it
     that do not exist yet, outermost first."""
@@ -119,6 +127,10 @@ def check_output(path: PathLike, inputs: Roles | None = None, option: str = "-o"
         if len(os.fsencode(name)) > name_max:
             fail(f"a folder name of {len(os.fsencode(name))} bytes, over the file system's {name_max}")
     name, extra = os.fsencode(os.path.basename(target)), len(temp_name(""))
+    path_max = _path_max(folder)
+    if len(os.fsencode(target)) + extra >= path_max:
+        fail(f"the path is {len(os.fsencode(target))} bytes (as an absolute path): with the {extra}-byte suffix of the temporary "
+             f"file written first it reaches the system's limit of {path_max} on a path")
     if len(name) + extra > name_max:
         fail(f"the name is {len(name)} bytes: with the {extra}-byte suffix of the temporary file written first "
              f"it passes the file system's {name_max}")

@@ -29,6 +29,13 @@ _ROTATION_TOL = 1e-2  # |R'R - I| of a finger's base (the reference's bases: 9e-
 _MAT_FIELD = {"points": "hand.cp", "normals": "obj.normals", "center": "obj.center", "synergy": "hand.S",
               "kq": "hand.Kq", "finger": "hand.cp(4,:)", "link": "hand.cp(5,:)", "alpha": "hand.cp(6,:)"}
 _NOT_REAL = {"b": "logical values", "U": "text", "S": "text", "O": "a cell or struct array"}
+_MAX_SPARSE_ENTRIES = 10**7  # a sparse matrix of a .mat file is read as its full matrix up to this size
+
+
+def _is_sparse(value: Any) -> bool:
+    import scipy.sparse
+
+    return bool(scipy.sparse.issparse(value))
 
 
 def find_mat_files(paths: Iterable[str | os.PathLike[str]]) -> list[str]:
@@ -138,6 +145,11 @@ class _Mat:
         """``value`` as a non-empty float64 array; InputError unless it holds real numbers."""
         if hasattr(value, "_fieldnames"):
             raise self.error(field, "not a numeric array (a struct)")
+        if _is_sparse(value):  # MATLAB's sparse(...): its full matrix, when that is of a grasp's size
+            rows, cols = value.shape
+            if rows * cols > _MAX_SPARSE_ENTRIES:
+                raise self.error(field, f"a sparse {rows}x{cols} matrix, over the {_MAX_SPARSE_ENTRIES:,} entries a grasp's matrix may have")
+            value = value.toarray()
         a = np.asarray(value)
         kind = "b" if field in self.logical else a.dtype.kind
         if kind not in "iuf":
