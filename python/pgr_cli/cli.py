@@ -510,7 +510,10 @@ def run(argv: list[str] | None = None) -> int:
     warnings.showwarning = as_pgr_warning
     try:
         raise_lost_stop()
-        rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
+        from .io import outputs_together
+
+        with outputs_together():  # a run's outputs appear together, when it has succeeded
+            rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
     except PgrError as e:
         error_line(str(e))
         return e.exit_code

@@ -12,7 +12,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from . import _core
-from .errors import InputError, OutputError, raise_lost_stop
+from .errors import EvaluationFailed, InputError, OutputError, raise_lost_stop
 from .paths import check_input, make_folders, remove_folders, temp_name
 from .schema import GRASP_COLUMNS, check_grasp_schema, row_to_grasp
 
@@ -162,9 +162,64 @@ def _as_output_error(label: str, doing: str) -> Iterator[None]:
         raise OutputError(label, f"cannot {doing} ({e.strerror or e})") from None
 
 
+class _Group:
+    """The outputs of one run, written to temporaries and moved into place together."""
+
+    def __init__(self) -> None:
+        self.done: list[tuple[str, str, str, list[str]]] = []  # (temporary, target, label, folders created)
+
+    def discard(self) -> None:
+        for tmp, _, _, created in reversed(self.done):
+            with contextlib.suppress(FileNotFoundError):
+                os.unlink(tmp)
+            remove_folders(created)
+        self.done = []
+
+    def commit(self) -> None:
+        try:
+            raise_lost_stop()
+            while self.done:
+                tmp, target, label, _ = self.done[0]
+                with _as_output_error(label, "write"):  # e.g. a directory made at that name since the check
+                    os.replace(tmp, target)
+                self.done.pop(0)
+        finally:
+            self.discard()
+
+
+_GROUP: list[_Group] = []  # the run's group, when outputs_together is active
+
+
+@contextlib.contextmanager
+def outputs_together() -> Iterator[None]:
+    """Every output that :func:`atomic_output` writes inside the block stays a temporary beside
+    its target until the block ends: then all are moved into place, or, on any exception
+    (a late failure, KeyboardInterrupt, a signal), none is and every previous output is left as
+    it was. A run that finished with failed pairs (EvaluationFailed, exit 1) keeps its outputs:
+    they record the failures. Nested blocks belong to the outermost."""
+    if _GROUP:
+        yield
+        return
+    group = _Group()
+    _GROUP.append(group)
+    try:
+        yield
+    except EvaluationFailed:
+        group.commit()
+        raise
+    except BaseException:
+        group.discard()
+        raise
+    else:
+        group.commit()
+    finally:
+        _GROUP.clear()
+
+
 @contextlib.contextmanager
 def atomic_output(path: str | os.PathLike[str]) -> Iterator[str]:
-    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically.
+    """Yield a temporary path beside ``path``; on success it replaces ``path`` atomically (inside
+    :func:`outputs_together`: when the whole run has succeeded).
 
     Missing folders are created here, when the output is written. On any exception
     (KeyboardInterrupt and signals included) the temporary file and the folders this call
@@ -175,6 +230,7 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[str]:
     target = os.path.abspath(label)
     with _as_output_error(label, "create its folder"):
         created = make_folders(os.path.dirname(target))
+    deferred = False
     try:
         with _as_output_error(label, "write"):
             tmp = _new_temp(target)
@@ -183,10 +239,15 @@ def atomic_output(path: str | os.PathLike[str]) -> Iterator[str]:
             raise_lost_stop()  # a stop CPython dropped must not let the output replace its file
             with _as_output_error(label, "write"):  # e.g. a directory made at that name since the check
                 os.chmod(tmp, 0o666 & ~_umask())
-                os.replace(tmp, target)
+                if _GROUP:
+                    _GROUP[0].done.append((tmp, target, label, created))
+                    deferred = True
+                else:
+                    os.replace(tmp, target)
         finally:
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(tmp)
+            if not deferred:
+                with contextlib.suppress(FileNotFoundError):
+                    os.unlink(tmp)
     except BaseException:
         remove_folders(created)
         raise
