@@ -279,6 +279,42 @@ class HandSpec(Strict):
         return out
 
 
+RIGID_TOL = 1e-3  # largest entry of R Rᵀ − I of an `origins` or `base` matrix (docs/guides/hands.md)
+_RIGID_TOL_TEXT = "1e-3"
+
+
+def _not_rigid(m: Any) -> Optional[str]:
+    """Why the rotation part of a 3x4 or 4x4 matrix is not a rotation within RIGID_TOL (a
+    reflection, or R Rᵀ off the identity); None when it is, or when the core will refuse the
+    matrix for its shape or entries."""
+    try:
+        a = np.array(m, dtype=np.float64)
+    except (TypeError, ValueError):
+        return None
+    if a.ndim != 2 or a.shape not in ((3, 4), (4, 4)) or not np.isfinite(a).all():
+        return None
+    r = a[:3, :3]
+    off = float(np.abs(r @ r.T - np.eye(3)).max())
+    if not off <= RIGID_TOL:
+        return f"its rotation part is not a rotation: R Rᵀ differs from the identity by {off:.2e} (at most {_RIGID_TOL_TEXT} is accepted)"
+    if np.linalg.det(r) < 0:
+        return "its rotation part is a reflection (determinant < 0), not a rotation"
+    return None
+
+
+def _check_rigid(h: HandSpec) -> None:
+    """A URDF hand's `origins` and `base`: rotations within RIGID_TOL, for the Jacobian's columns
+    a × (p − o) treat them as rotations (then J is the derivative of the contact points to about
+    that, relative); a calibration rounded to 4 decimals passes."""
+    for joint, m in (h.origins or {}).items():
+        why = _not_rigid(m)
+        if why is not None:
+            raise h.error(("origins", joint), f"joint '{joint}': origin matrix: {why}")
+    why = _not_rigid(h.base) if h.base is not None else None
+    if why is not None:
+        raise h.error(("base",), why)
+
+
 def _load_urdf(h: HandSpec) -> None:
     """Read the URDF of a hand file and build the hand in the core (every check of the URDF and
     of palm, tips, motors, fixed, base, origins): a problem of the URDF names the URDF file and
@@ -289,6 +325,7 @@ def _load_urdf(h: HandSpec) -> None:
     except InputError as e:
         raise h.error(("urdf",), f"URDF file {path}: {e.message}") from None
     h._urdf_text = read_text(path)
+    _check_rigid(h)
 
     def build() -> None:
         try:

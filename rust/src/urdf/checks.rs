@@ -1,14 +1,10 @@
 //! What a URDF or a hand file gives that must hold for the hand built from it to be what the
-//! file says: unit axes of any finite length, origin and base matrices that are rigid within
-//! [`RIGID_TOL`] (the Jacobian's rule treats them as rotations), one finger per tip link.
+//! file says: unit axes of any finite length, one finger per tip link, no joint named like the
+//! virtual wrist; and messages that name a few of many links. (A hand file's `origins` and
+//! `base` are checked rigid where the file is read: the core takes a calibration verbatim.)
 
 use crate::error::FieldError;
-use nalgebra::{Matrix3, Matrix4, Vector3};
-
-/// Largest entry of `R Rᵀ − I` of an origin or base matrix's rotation part accepted: a
-/// calibration written to 4 decimals (the Vizzy mounts: 8.9e-5) passes. The Jacobian's columns
-/// `a × (p − o)` are the derivative of the contact points up to about this, relative.
-pub const RIGID_TOL: f64 = 1e-3;
+use nalgebra::Vector3;
 
 /// The unit vector along `v` (finite entries), or None when it is zero. Scaled by its largest
 /// entry first, so no square overflows (an axis `0 -1e155 0`) or underflows (`0 -1e-200 0`).
@@ -22,20 +18,6 @@ pub fn unit(v: [f64; 3]) -> Option<Vector3<f64>> {
     }
     let s = Vector3::from(v) / m;
     Some(s / s.norm())
-}
-
-/// Why the rotation part of `m` (finite entries) is not a rotation within [`RIGID_TOL`], if it
-/// is not: a reflection, or `R Rᵀ` off the identity.
-pub fn not_rigid(m: &Matrix4<f64>) -> Option<String> {
-    let r: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    let off = (r * r.transpose() - Matrix3::identity()).abs().max();
-    if !(off <= RIGID_TOL) {
-        return Some(format!("its rotation part is not a rotation: R Rᵀ differs from the identity by {:.2e} (at most {:e} is accepted)", off, RIGID_TOL));
-    }
-    if r.determinant() < 0.0 {
-        return Some("its rotation part is a reflection (determinant < 0), not a rotation".into());
-    }
-    None
 }
 
 /// Up to four names of a list, and how many there are in all when there are more: a message
@@ -72,21 +54,6 @@ mod tests {
         }
         assert!(unit([0.0, 0.0, 0.0]).is_none());
         assert!(unit([0.0, f64::INFINITY, 0.0]).is_none());
-    }
-
-    #[test]
-    fn rigid_within_the_tolerance() {
-        let mut m = Matrix4::identity();
-        assert!(not_rigid(&m).is_none());
-        m[(0, 1)] = 1e-4;
-        assert!(not_rigid(&m).is_none());
-        m[(0, 1)] = 0.01;
-        assert!(not_rigid(&m).unwrap().contains("not a rotation"));
-        let mut f = Matrix4::identity();
-        f[(2, 2)] = -1.0;
-        assert!(not_rigid(&f).unwrap().contains("reflection"));
-        f[(2, 2)] = 2.0;
-        assert!(not_rigid(&f).is_some());
     }
 
     #[test]

@@ -30,7 +30,6 @@ pub const MAX_NESTING: usize = 256;
 mod checks;
 mod collision;
 mod spec;
-pub use checks::RIGID_TOL;
 pub use spec::{MotorSpec, UrdfHand, UrdfSpec};
 
 fn named(kind: &'static str, name: &str) -> Item {
@@ -115,10 +114,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             _ if !joint_index.contains_key(name.as_str()) => "is not a joint of the URDF",
             _ if !finite(m.as_slice()) => "non-finite entries in its origin matrix",
             _ if m.row(3) != Matrix4::identity().row(3) => "the last row of its origin matrix is not 0 0 0 1",
-            _ => match checks::not_rigid(m) {
-                Some(why) => return Err(FieldError::new("origins", format!("origin matrix: {}", why)).at(named("joint", name))),
-                None => continue,
-            },
+            _ => continue,
         };
         return Err(FieldError::new("origins", problem).at(named("joint", name)));
     }
@@ -332,9 +328,6 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let base = spec.base.unwrap_or_else(Matrix4::identity);
     if !finite(base.as_slice()) {
         return Err(FieldError::new("base", "non-finite entries"));
-    }
-    if let Some(why) = checks::not_rigid(&base) {
-        return Err(FieldError::new("base", why));
     }
     let links: Vec<String> = sub.iter().map(|&l| robot.links[l].name.clone()).collect();
     let mut tree = Tree { base, links, joints };
