@@ -27,6 +27,7 @@ pub(crate) const MM: f64 = 1000.0;
 /// Deeper nesting is refused before urdf-rs, whose parse recurses (a stack overflow otherwise).
 pub const MAX_NESTING: usize = 256;
 
+mod checks;
 mod collision;
 mod spec;
 pub use spec::{MotorSpec, UrdfHand, UrdfSpec};
@@ -95,7 +96,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         if !finite(&j.origin.xyz.0) || !finite(&j.origin.rpy.0) || !finite(&j.axis.xyz.0) {
             return Err(joint_err(&j.name, "non-finite number in its origin or axis"));
         }
-        if j.joint_type != T::Fixed && !(Vector3::from(j.axis.xyz.0).norm() > 1e-12) {
+        if j.joint_type != T::Fixed && checks::unit(j.axis.xyz.0).is_none() {
             return Err(joint_err(&j.name, "its axis is zero"));
         }
         if j.limit.lower.is_nan() || j.limit.upper.is_nan() || (matches!(j.joint_type, T::Revolute | T::Prismatic) && j.limit.lower > j.limit.upper) {
@@ -117,9 +118,12 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
         };
         return Err(FieldError::new("origins", problem).at(named("joint", name)));
     }
+    if let Some(e) = checks::wrist_clash(spec.wrist, robot.joints.iter().map(|j| j.name.as_str())) {
+        return Err(e);
+    }
     let roots: Vec<&str> = robot.links.iter().enumerate().filter(|(i, _)| parent_of[*i].is_none()).map(|(_, l)| l.name.as_str()).collect();
     if roots.len() > 1 {
-        return Err(link_err("urdf", roots[1], format!("the file has {} roots ({}): a URDF is one tree", roots.len(), roots.join(", "))));
+        return Err(link_err("urdf", roots[1], format!("the file has {} roots ({}): a URDF is one tree", roots.len(), checks::few(&roots))));
     }
     // children lists; a link unreachable from the root lies on a cycle
     let mut children: Vec<Vec<usize>> = vec![Vec::new(); robot.links.len()];
@@ -315,7 +319,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
                 parent: local[&link_index[j.parent.link.as_str()]],
                 child: local[&link_index[j.child.link.as_str()]],
                 origin,
-                axis: Vector3::from(j.axis.xyz.0).normalize(),
+                axis: checks::unit(j.axis.xyz.0).unwrap_or_else(Vector3::x),
                 motion,
                 column: column.get(&k).copied(),
             }
@@ -342,6 +346,9 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let has_movable = |path: &[usize]| path.iter().any(|&k| tree.joints[k].motion.is_some());
     let tips: Vec<usize> = match &spec.tips {
         Some(names) => {
+            if let Some(n) = checks::repeated(names) {
+                return Err(link_err("tips", n, "is named twice: one finger per tip link"));
+            }
             let mut out = Vec::new();
             for n in names {
                 let Some(&l) = link_index.get(n.as_str()) else {
