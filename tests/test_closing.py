@@ -390,15 +390,20 @@ def test_meshes_of_a_cylinder_converge_to_it(tmp_path: Path) -> None:
     assert errors[0] > errors[1] > errors[2] and errors[2] < 0.01, errors
 
 
+def _posegrid(pgr, tmp: Path, config: str):
+    """``pgr posegrid`` on a config's text: the GRID table and what it printed (exit 0)."""
+    cfg = tmp / "grid.yaml"
+    cfg.write_text(config)
+    code, out, err = pgr("posegrid", cfg, "-o", tmp / "g.parquet")
+    assert code == 0, err
+    return pq.read_table(tmp / "g.parquet"), out
+
+
 def test_a_grid_cell_overlapping_the_open_hand_is_scored_0_with_its_status(tmp_path: Path, pgr) -> None:
 
-    cfg = tmp_path / "grid.yaml"
-    cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: sphere, radius: 24}}\n"
-                   "grid: {x: {start: 0, stop: 25, step: 25}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
-                   "variation: {method: per_side, kmax: 1}\n")
-    code, out, err = pgr("posegrid", cfg, "-o", tmp_path / "g.parquet")
-    assert code == 0, err
-    grid = pq.read_table(tmp_path / "g.parquet")
+    grid, out = _posegrid(pgr, tmp_path, f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: sphere, radius: 24}}\n"
+                          "grid: {x: {start: 0, stop: 25, step: 25}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
+                          "variation: {method: per_side, kmax: 1}\n")
     status = grid["status"].to_pylist()
     assert status[0] == "ok" and status[1].startswith("overlap: the object overlaps the open hand at f1_"), status
     assert grid["pgr"].to_pylist()[1] == 0.0
@@ -585,13 +590,10 @@ def test_a_real_mesh_goes_through_posegrid_with_noise(tmp_path: Path, pgr, hand:
     from pgr_cli.mesh import load_mesh
 
     obj = f"{{type: mesh, file: {LEMON}, units: m, scale: 1.4, rpy_deg: [0, 90, 0]}}"
-    cfg = tmp_path / "grid.yaml"
-    cfg.write_text(f"hand: {hand}\nobject: {obj}\n{extra}grid: {{{grid}}}\n"
-                   "variation: {method: per_side, pos_step_mm: 3, rot_step_deg: 1.6, kmax: 2, psi: 3}\n"
-                   "noise: {samples: 4, seed: 1}\nheuristic: h4\n")
-    code, _, err = pgr("posegrid", cfg, "-o", tmp_path / "g.parquet")
-    assert code == 0, err
-    g = pq.read_table(tmp_path / "g.parquet").to_pylist()
+    table, _ = _posegrid(pgr, tmp_path, f"hand: {hand}\nobject: {obj}\n{extra}grid: {{{grid}}}\n"
+                         "variation: {method: per_side, pos_step_mm: 3, rot_step_deg: 1.6, kmax: 2, psi: 3}\n"
+                         "noise: {samples: 4, seed: 1}\nheuristic: h4\n")
+    g = table.to_pylist()
     assert g and all(r["status"] == "ok" and r["n_contacts"] >= 2 for r in g), g
     assert sum(r["pgr"] > 1 for r in g) >= 2 and all(0 <= r["p_success"] <= 1 for r in g if r["pgr"] > 3), g  # P(success): PGR > psi
     best = max(g, key=lambda r: r["pgr"])

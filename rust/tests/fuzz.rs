@@ -55,20 +55,20 @@ fn raw_parts() -> impl Strategy<Value = GraspParts> {
         (proptest::option::of(vec(wild(), 0..6)), proptest::option::of(vec(wild(), 0..8))),
         (wild(), wild(), wild()),
     )
-        .prop_map(|((points, normals, center, jacobian, synergy), (kq, kz), (kc, wrench), (mu, fmin, fmax))| GraspParts {
-            points,
-            normals,
-            center,
-            jacobian,
-            synergy,
-            kq,
-            kz,
-            kc,
-            wrench,
-            mu,
-            fmin,
-            fmax,
-        })
+        .prop_map(grasp_parts)
+}
+
+/// The parts of a grasp from the tuples the strategies draw.
+#[allow(clippy::type_complexity)]
+fn grasp_parts(
+    ((points, normals, center, jacobian, synergy), (kq, kz), (kc, wrench), (mu, fmin, fmax)): (
+        (Array2, Array2, Vec<f64>, Array2, Array2),
+        (Option<Array2>, Option<Array2>),
+        (Option<Vec<f64>>, Option<Vec<f64>>),
+        (f64, f64, f64),
+    ),
+) -> GraspParts {
+    GraspParts { points, normals, center, jacobian, synergy, kq, kz, kc, wrench, mu, fmin, fmax }
 }
 
 /// Raw parts that agree in shape (so that validation goes deep), values still hostile.
@@ -81,20 +81,7 @@ fn shaped_parts() -> impl Strategy<Value = GraspParts> {
             (proptest::option::of(vec(wild(), nc)), proptest::option::of(vec(wild(), 6))),
             (wild(), wild(), wild()),
         )
-            .prop_map(|((points, normals, center, jacobian, synergy), (kq, kz), (kc, wrench), (mu, fmin, fmax))| GraspParts {
-                points,
-                normals,
-                center,
-                jacobian,
-                synergy,
-                kq,
-                kz,
-                kc,
-                wrench,
-                mu,
-                fmin,
-                fmax,
-            })
+            .prop_map(grasp_parts)
     })
 }
 
