@@ -189,7 +189,7 @@ def leave_one_out(grasps: list[tuple[str, dict]], compat: bool) -> list[list]:
     bf with the pattern profile), score the left-out one from its profile."""
     table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf"], compat=compat,
                              threads=THREADS, pattern_profile=True)
-    t, _ = training_data(table, "human")
+    t, _, _ = training_data(table, "human")
     out = []
     every = np.arange(len(t.best))
     for i in every:

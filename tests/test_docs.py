@@ -97,7 +97,7 @@ DETERMINISTIC = {
 QUOTES = [
     ("guides/learn.md", r"finds BF's PGR on ([\d.]+) % of the grasps", LEARN, ("none",), "CV % equal"),
     ("guides/learn.md", r"with a mean error of ([\d.]+) %", LEARN, ("none",), "CV mean % error"),
-    ("guides/learn.md", r"1.21 %, at\s+([\d.]+) % of BF's combinations", LEARN, ("none",), "CV combinations % of BF"),
+    ("guides/learn.md", r"mean error of [\d.]+ %, at\s+([\d.]+) % of BF's combinations", LEARN, ("none",), "CV combinations % of BF"),
     ("guides/learn.md", r"H4 there: ([\d.]+) % equal", LEARN, ("none",), "H4 % equal"),
     ("guides/learn.md", r"% equal, ([\d.]+) % error\)", LEARN, ("none",), "H4 mean % error"),
     ("guides/learn.md", r"held out ([\d.]+) % equal, as H4", LEARN, ("syngrasp",), "CV % equal"),
@@ -281,6 +281,6 @@ def test_the_readmes_figures_are_its_quick_starts_output() -> None:
     learned = next(k for k in rows if k.startswith("learned:"))
     share = 100 * float(rows[learned][6].replace(",", "")) / float(rows["bf"][6].replace(",", ""))
     for pattern, cell in ((r"H4 misses these grasps by ([\d.]+) %", rows["h4"][3]), (r"it is exact for ([\d.]+) %", rows[learned][4]),
-                          (r"within\s+([\d.]+) % on average", rows[learned][3]), (r"at ([\d.]+) % of BF's combinations", f"{share:.2f}")):
+                          (r"mean error\s+([\d.]+) %", rows[learned][3]), (r"at ([\d.]+) % of BF's combinations", f"{share:.2f}")):
         found = re.findall(pattern, text)
         assert len(found) == 1 and _same_figure(found[0], cell), f"README quotes {found} where its quick start has {cell}"

@@ -21,7 +21,7 @@ RESULTS_HEAD = ["grasp_id", "heuristic", "objective", "pgr", "pcr", "best_states
 
 def test_results_schema_order() -> None:
     assert RESULTS_SCHEMA.names[: len(RESULTS_HEAD)] == RESULTS_HEAD
-    assert RESULTS_SCHEMA.names[len(RESULTS_HEAD):] == ["n_failed", "compat", "solver", "mu", "fmin", "fmax", "kg", "exhaustive", "pattern_pgr", "max_mass_kg", "error"]
+    assert RESULTS_SCHEMA.names[len(RESULTS_HEAD):] == ["n_failed", "n_undetermined", "compat", "solver", "mu", "fmin", "fmax", "kg", "exhaustive", "pattern_pgr", "max_mass_kg", "error"]
 
 
 def test_cli_evaluate_default_output(pgr, tmp_path: Path) -> None:

@@ -16,6 +16,7 @@ import pytest
 import yaml
 from helpers import EXAMPLES, assert_one_error_line, grasp_row, held_grasp_row, run_ok, run_pgr, write_grasps
 
+from pgr_cli import _core
 from pgr_cli.compare import compare, equal_pgr
 from pgr_cli.heuristicfile import load_heuristic
 
@@ -44,16 +45,19 @@ def _patterns(path: Path) -> list[tuple[int, int]]:
     return [(p["state1"], p["state2"]) for p in doc["patterns"]]
 
 
-def _bf_optima(results: Path) -> list[str]:
+def _bf_optima(results: Path) -> list[tuple[str, float]]:
+    """(best_states, pgr) of the bf rows."""
     t = pq.read_table(results)
-    return t.filter(pc.equal(t["heuristic"], "bf"))["best_states"].to_pylist()
+    bf = t.filter(pc.equal(t["heuristic"], "bf"))
+    return list(zip(bf["best_states"].to_pylist(), bf["pgr"].to_pylist()))
 
 
 def test_the_seeds_derivation_at_90_percent_contains_h4s_patterns(vizzy) -> None:
     doc = yaml.safe_load(vizzy["0.90"].read_text())
     assert H4_PATTERNS <= set(_patterns(vizzy["0.90"]))
     # the frequencies and coverage are those of the BF optima, counted here independently
-    optima = [s for s in _bf_optima(vizzy["results"]) if s]
+    floor = _core.defaults()["syngrasp_feasible_floor"]
+    optima = [s for s, v in _bf_optima(vizzy["results"]) if s and v >= floor]  # the grasps above the feasibility floor
     freq = Counter((s.count("1"), s.count("2")) for s in optima)
     for p in doc["patterns"]:
         assert p["frequency"] == pytest.approx(freq[(p["state1"], p["state2"])] / len(optima), abs=1e-6)
@@ -61,7 +65,7 @@ def test_the_seeds_derivation_at_90_percent_contains_h4s_patterns(vizzy) -> None
     assert shares == sorted(shares, reverse=True)  # most frequent first
     assert doc["coverage"]["reached"] >= 0.90 > doc["coverage"]["reached"] - shares[-1]  # no pattern more than needed
     t = doc["training"]
-    assert t["grasps"] + t["skipped_pgr0"] == 132 and t["grasps"] == len(optima)
+    assert t["grasps"] + t["skipped_pgr0"] + t["skipped_infeasible"] == 132 and t["grasps"] == len(optima)
     assert t["sha256"] == hashlib.sha256(vizzy["results"].read_bytes()).hexdigest()
     assert (t["compat"], t["objective"], t["mu"], t["fmin"], t["fmax"]) == ("syngrasp", "syngrasp", [0.8], [1.0], [30.0])
 
@@ -119,9 +123,9 @@ def test_grasps_without_an_admissible_combination_are_left_out_and_reported(vizz
     results = _results_with(tmp_path, vizzy["results"], "blanked.parquet", blank_first_ten)
     code, out, err = pgr("learn", results, "-o", tmp_path / "h.yaml")
     assert code == 0, err
-    assert "10 grasps with PGR 0 left out" in out
+    assert "10 grasps with PGR 0 and 3 below the feasibility floor 6.7e-07 left out" in out
     training = yaml.safe_load((tmp_path / "h.yaml").read_text())["training"]
-    assert (training["grasps"], training["skipped_pgr0"]) == (122, 10)
+    assert (training["grasps"], training["skipped_pgr0"], training["skipped_infeasible"]) == (119, 10, 3)
 
 
 # --- bad input: one line, exit 2, nothing written --------------------------------------------
@@ -290,7 +294,7 @@ def test_pgr_0_is_decided_from_the_pgr_not_from_best_states(example, tmp_path: P
     evaluate's core, so its states are not an error)."""
     output = tmp_path / "out" / "h.yaml"
     code, _, err = pgr("learn", _edited(tmp_path, example["syngrasp"], [("pgr", EVERY, 0.0)]), "-o", output)
-    assert_one_error_line(code, err, "r.parquet: field 'pgr': all 7 bf rows have PGR 0")
+    assert_one_error_line(code, err, "r.parquet: field 'pgr': none of the 7 bf rows holds its object (7 with PGR 0")
     assert not output.exists() and not output.parent.exists()
     one = _edited(tmp_path, example["syngrasp"], [("pgr", 2, 0.0), ("pattern_pgr", 2, lambda c, i: [0.0 if v == v else v for v in c["pattern_pgr"][i]])])
     code, out, err = pgr("learn", one, "-o", output, "--folds", "0")

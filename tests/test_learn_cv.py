@@ -1,7 +1,9 @@
 """`pgr learn` with the pattern profile: `evaluate --pattern-profile`, the
 cross-validation, the coverage-vs-cost curve, `--budget` (learn and evaluate), on the 132 Vizzy
 grasps in both frames. The learner's figures are checked against real evaluations of the
-heuristic files it writes (through `pgr evaluate` and `pgr compare`), not against itself."""
+heuristic files it writes (through `pgr evaluate` and `pgr compare`), not against itself, on
+the grasps it learns from: those whose BF PGR is at least the feasibility floor (124 of the 132
+in the default frame, 129 in SynGrasp's; docs/method.md §4a)."""
 
 from __future__ import annotations
 
@@ -30,6 +32,7 @@ from pgr_cli.learn import (
 )
 
 FRAMES = {"syngrasp": ["--compat", "syngrasp"], "none": []}
+TRAINED = {"none": 124, "syngrasp": 129}  # the grasps above the feasibility floor
 H4 = [(2, 2), (2, 3)]
 
 
@@ -56,8 +59,11 @@ def _bf(results: Path) -> pa.Table:
     return t.filter(pc.equal(t["heuristic"], "bf"))
 
 
-def _stats(results: Path, heuristic: str) -> dict:
-    return next(r for r in compare(pq.read_table(results)).to_pylist() if r["n_contacts"] is None and r["heuristic"] == heuristic)
+def _stats(results: Path, heuristic: str, ids: list[str]) -> dict:
+    """pgr compare's figures of ``heuristic`` over the grasps ``ids`` (the learner's)."""
+    t = pq.read_table(results)
+    t = t.filter(pc.is_in(t["grasp_id"], pa.array(ids)))
+    return next(r for r in compare(t).to_pylist() if r["n_contacts"] is None and r["heuristic"] == heuristic)
 
 
 @pytest.mark.parametrize("frame", FRAMES)
@@ -100,11 +106,14 @@ def test_in_sample_figures_are_the_evaluation_of_the_written_file(profiled, fram
     out = tmp_path / "r.parquet"
     run_ok("evaluate", profiled["grasps"], "-H", "bf", "-H", path, *FRAMES[frame], "-o", out)
     label = load_heuristic(path).label
-    s = _stats(out, label)
-    assert s["n_grasps"] == 132
+    t = learned.training
+    assert len(t.ids) == TRAINED[frame]
+    s = _stats(out, label, t.ids)
+    assert s["n_grasps"] == TRAINED[frame]
     assert learned.in_sample.equal_pct == pytest.approx(s["equal_pct"], rel=1e-12)
     assert learned.in_sample.mean_error_pct == pytest.approx(s["mean_error_pct"], rel=1e-12, abs=1e-12)
     r = pq.read_table(out)
+    r = r.filter(pc.is_in(r["grasp_id"], pa.array(t.ids)))
     combos = {h: sum(r.filter(pc.equal(r["heuristic"], h))["n_combinations"].to_pylist()) for h in ("bf", label)}
     assert learned.in_sample.combination_ratio == pytest.approx(combos[label] / combos["bf"], rel=1e-12)
 
@@ -116,12 +125,13 @@ def test_held_out_figures_are_the_evaluation_of_each_folds_family(profiled, fram
     learned = learn(profiled[frame], 0.9, folds=5, seed=0)
     grasps = pq.read_table(profiled["grasps"])
     bf = _bf(profiled[frame])
-    assert [f.grasps for f in learned.folds] == [len(f) for f in folds_of(132, 5, 0)] == [27, 27, 26, 26, 26]
+    n = TRAINED[frame]
+    assert [f.grasps for f in learned.folds] == [len(f) for f in folds_of(n, 5, 0)] == {124: [25, 25, 25, 25, 24], 129: [26, 26, 26, 26, 25]}[n]
     from pgr_cli.learn import choose
 
     t = learned.training
-    every = np.arange(132)
-    for k, test in enumerate(folds_of(132, 5, 0)):
+    every = np.arange(n)
+    for k, test in enumerate(folds_of(n, 5, 0)):
         family = choose(t, np.setdiff1d(every, test), 0.9).patterns
         ids = [t.ids[i] for i in test]
         sub = tmp_path / f"fold{k}.parquet"
@@ -140,10 +150,10 @@ def test_held_out_figures_are_the_evaluation_of_each_folds_family(profiled, fram
 
 def test_default_frame_cross_validation_meets_the_issue(profiled, snapshot) -> None:
     """Issue 11, must-show 2: 5-fold CV in the default frame, >= 90 % equal to BF, <= 5 % mean
-    error, <= 40 % of BF's combinations (the issue's bounds); the figures themselves (91.7 %,
-    1.21 %, 25.5 %, quoted in docs/guides/learn.md) are the program's own output: a snapshot."""
+    error, <= 40 % of BF's combinations (the issue's bounds); the figures themselves (91.9 %,
+    1.30 %, 26.9 %, quoted in docs/guides/learn.md) are the program's own output: a snapshot."""
     m = mean_figures(learn(profiled["none"], 0.9, folds=5, seed=0).folds)
-    assert m["grasps"] == 132
+    assert m["grasps"] == TRAINED["none"]
     assert m["equal_pct"] >= 90 and m["mean_error_pct"] <= 5 and m["combination_pct"] <= 40, m
     snapshot("default_frame_cv_means", {k: m[k] for k in ("equal_pct", "mean_error_pct", "combination_pct")})
 
@@ -154,10 +164,11 @@ def test_the_seeds_derivation_holds_out_as_well_as_h4(profiled) -> None:
     learned = learn(profiled["syngrasp"], 0.9, folds=5, seed=0)
     assert set(H4) <= {(a, b) for a, b, _ in learned.chosen}
     t = learned.training
-    h4 = [held_out(t, test, H4) for test in folds_of(132, 5, 0)]
+    n = TRAINED["syngrasp"]
+    h4 = [held_out(t, test, H4) for test in folds_of(n, 5, 0)]
     assert mean_figures(learned.folds)["equal_pct"] >= mean_figures(h4)["equal_pct"]
     # and H4's figures from the profile are pgr compare's of the real h4 rows
-    assert held_out(t, np.arange(132), H4).equal_pct == pytest.approx(_stats(profiled["syngrasp"], "h4")["equal_pct"], rel=1e-12)
+    assert held_out(t, np.arange(n), H4).equal_pct == pytest.approx(_stats(profiled["syngrasp"], "h4", t.ids)["equal_pct"], rel=1e-12)
 
 
 @pytest.mark.parametrize("frame", FRAMES)
@@ -173,7 +184,7 @@ def test_the_curve_lies_above_every_fixed_heuristic(profiled, frame: str) -> Non
     costs = [c for c, _ in learned.curve]
     assert costs == sorted(costs) and [v for _, v in learned.curve] == sorted(v for _, v in learned.curve)
     if frame == "none":  # without the anytime points it would not be: no whole family is as cheap (docs/guides/learn.md)
-        assert not choose(learned.training, np.arange(132), budget=points["h1"][0]).patterns
+        assert not choose(learned.training, np.arange(TRAINED[frame]), budget=points["h1"][0]).patterns
 
 
 @pytest.mark.parametrize("frame, cut", [("none", "10"), ("none", "2%"), ("syngrasp", "7")])
@@ -190,7 +201,7 @@ def test_the_anytime_points_are_the_evaluation_of_the_written_file(profiled, fra
     family = [(a, b) for a, b, _ in learned.chosen]
     assert family == [(a, b) for a, b, _ in load_heuristic(h).patterns]
     cut_arg = {"combinations": int(cut)} if not cut.endswith("%") else {"fraction": float(cut[:-1]) / 100}
-    spent, covered = budgeted(t, np.arange(132), family, **cut_arg)
+    spent, covered = budgeted(t, np.arange(TRAINED[frame]), family, **cut_arg)
     rows = {r["grasp_id"]: r for r in pq.read_table(out).to_pylist()}
     got = np.array([rows[g]["n_combinations"] for g in t.ids])
     assert np.array_equal(got, spent) and not all(r["exhaustive"] for r in rows.values())
@@ -207,9 +218,9 @@ def test_learn_within_a_budget(profiled, budget: float, tmp_path: Path) -> None:
     # the most coverage within the budget: no single further pattern of the optima fits in it and adds coverage
     t = learned.training
     family = [(a, b) for a, b, _ in learned.chosen]
-    base = held_out(t, np.arange(132), family)
+    base = held_out(t, np.arange(TRAINED["none"]), family)
     for key in {k for o in t.optima for k in o} - set(family):
-        more = held_out(t, np.arange(132), family + [key])
+        more = held_out(t, np.arange(TRAINED["none"]), family + [key])
         assert more.combination_ratio > budget or more.covered_pct <= base.covered_pct, key
     path = tmp_path / "b.yaml"
     run_ok("learn", profiled["none"], "-o", path, "--budget", str(budget))
@@ -222,7 +233,7 @@ def test_the_learn_report_and_file(profiled, tmp_path: Path) -> None:
     assert "4-fold cross-validation" in out and "mean" in out
     doc = yaml.safe_load(path.read_text())
     cv = doc["cross_validation"]
-    assert (cv["folds"], cv["seed"], len(cv["held_out"]), cv["mean"]["grasps"]) == (4, 7, 4, 132)
+    assert (cv["folds"], cv["seed"], len(cv["held_out"]), cv["mean"]["grasps"]) == (4, 7, 4, TRAINED["none"])
     assert (tmp_path / "figs" / "coverage_vs_cost.png").stat().st_size > 10_000
     load_heuristic(path)  # the file it writes is one it reads
 

@@ -135,13 +135,14 @@ def test_an_internal_error_outside_a_search_is_one_line_exit_1(pgr, tmp_path: Pa
 
 
 def _ill_conditioned(seed: int) -> dict:
-    """A 4-contact grasp with Jacobian columns scaled over 12 decades and contact stiffness
-    over 12: some of its combinations are numerically singular."""
+    """A 4-contact grasp with Jacobian columns scaled over 18 decades: the maps of some of its
+    combinations (whose Gc is well conditioned: they pass the structural check) cannot be
+    solved. (Contact stiffnesses over 12 decades used to give failed solves too; those
+    combinations are now refused as not numerically determined.)"""
     grasp = sphere_grasp(seed, 4, 0, 2)
     rng = np.random.default_rng(seed)
     nq = grasp["jacobian"].shape[1]
-    grasp["jacobian"] = np.ascontiguousarray(grasp["jacobian"] * np.logspace(-9, 3, nq)[rng.permutation(nq)])
-    grasp["kc"] = np.logspace(-6, 6, 4)[rng.permutation(4)]
+    grasp["jacobian"] = np.ascontiguousarray(grasp["jacobian"] * np.logspace(-12, 6, nq)[rng.permutation(nq)])
     return grasp
 
 
@@ -150,7 +151,7 @@ def test_failed_solves_are_counted_and_reported(pgr, tmp_path: Path) -> None:
     maximum: PGR is the best of the combinations that were solved."""
     from pgr_cli import _core
 
-    grasp = _ill_conditioned(75)
+    grasp = _ill_conditioned(14)
     row = {"grasp_id": "ill", **{k: v.tolist() if isinstance(v, np.ndarray) else v for k, v in grasp.items()}}
     out = tmp_path / "r.parquet"
     code, stdout, err = pgr("evaluate", write_grasps(tmp_path / "g.parquet", [row]), "-o", out, "-H", "bf")

@@ -171,6 +171,7 @@ class EvaluateColumns(TypedDict):
     n_combinations: I64
     n_admissible: I64
     n_failed: I64
+    n_undetermined: I64  # rank 6 but not numerically determined: inadmissible, not in n_admissible
     seconds: F64  # wall time of that pair, all threads
     exhaustive: npt.NDArray[np.bool_]  # the whole set was enumerated (false: the budget stopped it)
     # with ``profile=True``, bf rows: the best quality of each pattern (n1, n2, nc-n1-n2), n1 =
@@ -204,6 +205,7 @@ class RangeResult(TypedDict):
     best_states: str  # its states, digits 1/2/3; empty with best None
     n_admissible: int
     n_failed: int
+    n_undetermined: int
     n_combinations: int  # of the whole set
     pcr: float
     n_contacts: int
@@ -220,7 +222,7 @@ def search_range(
 ) -> RangeResult:
     """The search of combinations ``start..stop`` (clamped to the set) of the grasp's set of
     ``heuristic``: one unit of a split search. :func:`merge_ranges` of the results of ranges
-    that cover the set gives :func:`evaluate`'s pgr, best_states, n_admissible and n_failed bit
+    that cover the set gives :func:`evaluate`'s pgr, best_states and counts bit
     for bit, whatever the split (ties: the first best index). ``start == stop`` only sizes the
     set (h1's needs the grasp's PCR). A set over ``max_combinations`` raises
     CombinationLimitError (index 0)."""
@@ -230,6 +232,7 @@ class MergedRanges(TypedDict):
     best_states: str
     n_admissible: int
     n_failed: int
+    n_undetermined: int
 
 class ObjectiveOption(TypedDict, total=False):
     objective: Objective

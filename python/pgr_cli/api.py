@@ -293,7 +293,7 @@ def _results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -
         "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
         "heuristic": _labels(out["heuristic"], settings),
         **{k: out[k] for k in ("pgr", "pcr", "best_states", "n_contacts")},
-        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "exhaustive", "error")},
+        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "n_undetermined", "exhaustive", "error")},
         "pattern_pgr": pa.array(out["pattern_pgr"], pa.list_(pa.float64())),
         "max_mass_kg": pa.array(out["max_mass_kg"], pa.float64(), mask=np.isnan(out["max_mass_kg"]) if not settings.max_mass else None),
     }

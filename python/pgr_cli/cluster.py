@@ -186,7 +186,7 @@ class _Ranges(_Slot):
         from .api import _results_batch
 
         cols: dict[str, list] = {k: [] for k in ("pgr", "pcr", "best_states", "n_contacts", "n_combinations",
-                                                 "n_admissible", "n_failed", "seconds", "error")}
+                                                 "n_admissible", "n_failed", "n_undetermined", "seconds", "error")}
         nc = len(self.batch_meta[0][2]["points"])
         for fs, n in zip(self.parts, self.counts):
             parts = [f.result() for f in fs]
@@ -194,7 +194,7 @@ class _Ranges(_Slot):
             errors = [p["error"] for p in parts if "error" in p]
             pcr = next((p["pcr"] for p in parts if "error" not in p), float("nan"))
             if errors:
-                merged = {"pgr": float("nan"), "best_states": "", "n_admissible": 0, "n_failed": 0}
+                merged = {"pgr": float("nan"), "best_states": "", "n_admissible": 0, "n_failed": 0, "n_undetermined": 0}
             else:
                 merged = _core.merge_ranges(parts, objective=self.settings.objective)
             for k, v in (*merged.items(), ("pcr", pcr), ("n_contacts", nc), ("n_combinations", n), ("seconds", seconds),

@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _core
 from .errors import EvaluationFailed, InputError
 
 log = logging.getLogger("pgr")
@@ -153,6 +154,8 @@ class Summary:
         self.rows = 0  # results rows so far: grasp-major, one per heuristic
         self.errors = 0
         self.pairs_with_failed_solves = 0
+        self.undetermined = 0  # combinations of rank 6 left out as not numerically determined
+        self.infeasible = 0  # syngrasp rows whose PGR is below the index's feasibility floor
         self.workers: int | None = None  # the Dask cluster's workers (--cluster)
 
     def add(self, batch) -> None:
@@ -170,6 +173,9 @@ class Summary:
                     log.warning("%s", InputError(self.label, f"heuristic {h}: {message}", row=row, grasp_id=gid))
         self.rows += batch.num_rows
         pgr = batch.column("pgr").to_numpy(zero_copy_only=False)
+        self.undetermined += int(batch.column("n_undetermined").to_numpy().sum())
+        if self.objective == "syngrasp":
+            self.infeasible += int(((pgr > 0) & (pgr < _core.defaults()["syngrasp_feasible_floor"])).sum())
         mass = batch.column("max_mass_kg").to_numpy(zero_copy_only=False) if self.max_mass else None
         for h, t in self.totals.items():
             rows = names == h
@@ -227,6 +233,12 @@ class Summary:
             lines.append("% error: mean over grasps of 100 |PGR_bf − PGR| / PGR_bf; % equal: PGR equal to bf's to 1e-9 (as pgr compare).")
         lines.append("seconds: the core's search time, summed over grasps (threads work in parallel; the wall time is in the title)"
                      + ("; the --max-mass search is not in it." if self.max_mass else "."))
+        if self.undetermined:
+            lines.append(f"admissible leaves out {_plural(self.undetermined, 'combination')} of rank 6 whose quality is not numerically "
+                         "determined (n_undetermined; method §3).")
+        if self.infeasible:
+            lines.append(f"{_plural(self.infeasible, 'pair')} below the feasibility floor {_core.defaults()['syngrasp_feasible_floor']:.2g}: "
+                         "no combination of the set holds the object (method §4a).")
         if not self.compat and "h4" in self.totals:
             lines.append("h4 finds bf's optimum in SynGrasp's frame (--compat syngrasp); in the default frame it can miss it.")
         return "\n".join(lines)
@@ -242,13 +254,20 @@ class Summary:
                                    f"their rows in {out} have the error column set and PGR NaN")
 
 
+def _plural(n: int, noun: str) -> str:
+    return f"{n:,} {noun}" + ("" if n == 1 else "s")
+
+
 def print_learned(learned, results, coverage: float, budget: float | None, seconds: float, console) -> None:
     """What ``pgr learn`` prints: the training, the chosen patterns, the cross-validation."""
     from rich.table import Table
 
     t = learned.training
     source = "bf optima and pattern profiles" if t.profile is not None else "bf optima (no pattern_pgr: ties unseen, no held-out error)"
-    console.print(f"learned from {learned.n_grasps} {source} of {results} ({learned.n_skipped} grasps with PGR 0 left out)")
+    floor = _core.defaults()["syngrasp_feasible_floor"]
+    infeasible = f" and {learned.n_infeasible} below the feasibility floor {floor:.2g}" if learned.n_infeasible else ""
+    held = ": no combination holds their object" if learned.n_infeasible else ""
+    console.print(f"learned from {learned.n_grasps} {source} of {results} ({learned.n_skipped} grasps with PGR 0{infeasible} left out{held})")
     for n1, n2, freq in learned.chosen:
         console.print(f"  state1 {n1}, state2 {n2}, rest detached: {100 * freq:.1f} % of the optima")
     goal = f"budget {100 * budget:g} % of bf" if budget is not None else f"target {100 * coverage:g} %"

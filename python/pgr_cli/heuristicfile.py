@@ -44,7 +44,8 @@ _HEADER = """\
 #   covered, % of grasps whose PGR equals BF's (1e-9 relative), mean % error against BF and the
 #   combinations as % of BF's (equal and error need bf rows with pattern_pgr, else null).
 # training: where the patterns come from (results file and its sha256, frame, objective,
-#   friction and force bounds, kg, grasps learned from and grasps left out with PGR 0).
+#   friction and force bounds, kg, grasps learned from and grasps left out: with PGR 0, and
+#   with a PGR below the feasibility floor, skipped_infeasible, when there are any).
 """
 
 
@@ -103,6 +104,7 @@ class TrainingSpec(Strict):
     contacts: Optional[list[int]] = None
     grasps: Optional[int] = None
     skipped_pgr0: Optional[int] = None
+    skipped_infeasible: Optional[int] = None
 
 
 class HeuristicFile(Strict):

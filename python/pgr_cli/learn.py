@@ -3,7 +3,9 @@
 
 The learner reads the BF rows of a results file: the optima of each grasp (the pattern of
 ``best_states``, or, with ``pattern_pgr``, every pattern at the optimum), leaving out the grasps
-with no admissible combination (they carry no information; their number is reported). It adds
+with no admissible combination and, with the syngrasp index, those whose PGR is below the
+index's feasibility floor (no combination holds the object: the arg-max among forces that all
+miss the constraints says nothing about which patterns hold grasps); both counts are reported. It adds
 patterns greedily (the one at the optimum of most uncovered grasps first) until ``coverage`` is
 reached, or within a ``budget``; then cross-validates by grasp (k folds) and draws the
 coverage-vs-cost curve.
@@ -50,26 +52,38 @@ class Training:
     objective: str
 
 
-def _informative(pgr: np.ndarray, objective: np.ndarray) -> np.ndarray:
+def _admissible(pgr: np.ndarray, objective: np.ndarray) -> np.ndarray:
     """The rows with an admissible combination, from their PGR: the syngrasp PGR of a grasp
     with none is 0 (the quality of an inadmissible combination), the margin PGR NaN."""
     return np.where(objective == "margin", ~np.isnan(pgr), pgr > 0)
+
+
+def _holding(pgr: np.ndarray, objective: np.ndarray) -> np.ndarray:
+    """The rows whose syngrasp PGR is at least the index's feasibility floor (docs/method.md
+    §4a: below it no combination keeps every constraint); margin rows all pass (their PGR is a
+    signed distance to the constraints, informative on both sides)."""
+    return np.where(objective == "margin", True, pgr >= _core.defaults()["syngrasp_feasible_floor"])
 
 
 def _objectives(bf: pa.Table) -> np.ndarray:
     return np.asarray(bf["objective"].to_pylist() if "objective" in bf.column_names else ["syngrasp"] * bf.num_rows, dtype=object)
 
 
-def training_data(bf: pa.Table, label: str) -> tuple[Training, int]:
-    """The informative rows of the BF rows ``bf`` and the number left out (PGR 0: none
-    admissible, decided from ``pgr``). ``bf``: rows whose values :func:`learn_rows.bf_rows`
-    accepts (every results file of pgr evaluate)."""
+def training_data(bf: pa.Table, label: str) -> tuple[Training, int, int]:
+    """The informative rows of the BF rows ``bf`` and the numbers left out: PGR 0 (none
+    admissible) and PGR below the feasibility floor (none holds), decided from ``pgr``.
+    ``bf``: rows whose values :func:`learn_rows.bf_rows` accepts (every results file of pgr
+    evaluate)."""
     states = bf["best_states"].to_pylist()
     pgr_all = bf["pgr"].to_numpy(zero_copy_only=False).astype(np.float64)
-    informative = _informative(pgr_all, _objectives(bf))
-    n_skipped = int((~informative).sum())
+    objectives = _objectives(bf)
+    admissible = _admissible(pgr_all, objectives)
+    informative = admissible & _holding(pgr_all, objectives)
+    n_skipped = int((~admissible).sum())
+    n_infeasible = int((admissible & ~informative).sum())
     if not informative.any():
-        raise InputError(label, f"all {bf.num_rows} bf rows have PGR 0 (no admissible combination): nothing to learn from", field="pgr")
+        raise InputError(label, f"none of the {bf.num_rows} bf rows holds its object ({n_skipped} with PGR 0: no admissible "
+                         f"combination; {n_infeasible} below the feasibility floor): nothing to learn from", field="pgr")
     rows = np.flatnonzero(informative)
     contacts = bf["n_contacts"].to_numpy(zero_copy_only=False)[rows].astype(np.int64)
     pgr = pgr_all[rows]
@@ -89,7 +103,7 @@ def training_data(bf: pa.Table, label: str) -> tuple[Training, int]:
             optima[k] = frozenset(key for key, hit in zip(prof, at_optimum) if hit) | {best[k]}
             profile.append(prof)
     objective = distinct(bf["objective"])[0] if "objective" in bf.column_names else "syngrasp"
-    return Training(ids, contacts, pgr, arg_max, best, optima, profile, objective), n_skipped
+    return Training(ids, contacts, pgr, arg_max, best, optima, profile, objective), n_skipped, n_infeasible
 
 
 @dataclass
@@ -206,17 +220,22 @@ def budgeted(t: Training, rows: np.ndarray, family: list[Key], combinations: int
 
 def coverage_curve(t: Training, rows: np.ndarray, family: list[Key] | None = None) -> list[tuple[float, float]]:
     """The learner's coverage-vs-cost curve on grasps ``rows``: (cost, coverage) of the family
-    it learns within each budget of CURVE_BUDGETS and of its greedy sequence to full coverage,
+    it learns within each budget of CURVE_BUDGETS and within the cost of each single pattern at
+    an optimum (so the curve covers at least what any one pattern covers at its cost: the
+    budgeted choice's first pattern is the one covering most among those that fit), of its
+    greedy sequence to full coverage,
     and the anytime points of that sequence and of ``family`` (the file it writes) under
     ``evaluate --budget`` (:func:`budgeted`, each of CURVE_COMBINATIONS and CURVE_BUDGETS),
     reduced to the points that no cheaper point covers as much (ascending cost)."""
     greedy = choose(t, rows)
     points = set(greedy.curve)
-    for b in CURVE_BUDGETS:
+    bf_cost = float(sum(3.0 ** int(c) for c in t.contacts[rows]))
+    singles = {min(1.0, sum(pattern_count(k, int(c)) or 3.0 ** int(c) for c in t.contacts[rows]) / bf_cost)
+               for k in {k for i in rows for k in t.optima[i]}}
+    for b in sorted(set(CURVE_BUDGETS) | singles):
         c = choose(t, rows, budget=b)
         if c.curve:
             points.add(c.curve[-1])
-    bf_cost = float(sum(3.0 ** int(c) for c in t.contacts[rows]))
     for fam in {tuple(greedy.patterns), tuple(family or ())} - {()}:
         cuts = [{"combinations": n} for n in CURVE_COMBINATIONS] + [{"fraction": f} for f in CURVE_BUDGETS]
         ranks = ranks_in(t, rows, list(fam))
@@ -282,6 +301,7 @@ class Learned:
     reached: float
     n_grasps: int
     n_skipped: int
+    n_infeasible: int  # syngrasp PGR below the feasibility floor
     training: Training
     curve: list[tuple[float, float]]  # coverage_curve on every training grasp
     folds: list[HeldOut]
@@ -309,7 +329,7 @@ def learn(
         raise OptionError("--seed", f"an integer from 0 to 2^63 - 1, got {seed}")
     label = os.fspath(results_path)
     bf = bf_rows(read_table(results_path), label)
-    t, n_skipped = training_data(bf, label)
+    t, n_skipped, n_infeasible = training_data(bf, label)
     n = len(t.best)
     if folds > n:
         raise OptionError("--folds", f"{folds} folds of {n} grasps: at most one fold per grasp")
@@ -335,13 +355,13 @@ def learn(
         "patterns": [{"state1": a, "state2": b, "rest": "detached", "frequency": round(f, 6)} for a, b, f in chosen],
         "coverage": {"target": float(coverage), "reached": round(choice.reached, 6), **({"budget": float(budget)} if budget is not None else {})},
         "cross_validation": _cv_document(cv, folds, seed) if cv else None,
-        "training": _provenance(results_path, bf, t.contacts, n, n_skipped),
+        "training": _provenance(results_path, bf, t.contacts, n, n_skipped, n_infeasible),
         "pgr_version": _core.version(),
         "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
     }
     if not cv:
         del document["cross_validation"]
-    return Learned(document, chosen, choice.reached, n, n_skipped, t, curve, cv, in_sample)
+    return Learned(document, chosen, choice.reached, n, n_skipped, n_infeasible, t, curve, cv, in_sample)
 
 
 def fixed_points(results: pa.Table, t: Training) -> dict[str, tuple[float, float]]:
@@ -393,7 +413,7 @@ def _cv_document(cv: list[HeldOut], folds: int, seed: int) -> dict[str, Any]:
     return {"folds": folds, "seed": seed, "by": "grasp", "held_out": [_figures(f) for f in cv], "mean": mean}
 
 
-def _provenance(path: str | os.PathLike[str], bf: pa.Table, contacts: np.ndarray, n: int, n_skipped: int) -> dict[str, Any]:
+def _provenance(path: str | os.PathLike[str], bf: pa.Table, contacts: np.ndarray, n: int, n_skipped: int, n_infeasible: int) -> dict[str, Any]:
     out: dict[str, Any] = {"file": Path(path).name, "sha256": file_sha256(path)}
     if "compat" in bf.column_names:
         out["compat"] = "syngrasp" if distinct(bf["compat"])[0] else "none"
@@ -405,4 +425,6 @@ def _provenance(path: str | os.PathLike[str], bf: pa.Table, contacts: np.ndarray
     out["contacts"] = sorted({int(c) for c in contacts})
     out["grasps"] = n
     out["skipped_pgr0"] = n_skipped
+    if n_infeasible:
+        out["skipped_infeasible"] = n_infeasible
     return out

@@ -74,6 +74,7 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("n_admissible", pa.int64(), True, "", "", "combinations that passed the structural check"),
     Column("seconds", _F64, True, "", "s", "wall time of the search of this (grasp, heuristic) pair, its threads working together; the --max-mass search is not in it"),
     Column("n_failed", pa.int64(), True, "", "", "admissible combinations whose solve failed (scored as inadmissible)"),
+    Column("n_undetermined", pa.int64(), True, "", "", "combinations of rank 6 too ill-conditioned for their quality to be numerically determined (docs/method.md §3): inadmissible, not in n_admissible"),
     Column("compat", pa.bool_(), True, "", "", "true: run with --compat syngrasp (state-2 world-z quirk)"),
     Column("solver", pa.string(), True, "", "", "newton or clarabel"),
     Column("mu", _F64, True, "", "", "friction coefficient used"),

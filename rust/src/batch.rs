@@ -29,6 +29,8 @@ pub struct Row {
     pub n_combinations: u64,
     pub n_admissible: u64,
     pub n_failed: u64,
+    /// combinations of rank 6 refused as not numerically determined
+    pub n_undetermined: u64,
     pub seconds: f64,
     /// whether the whole set was enumerated (false: the budget stopped it)
     pub exhaustive: bool,
@@ -111,6 +113,7 @@ fn error_row(i: usize, h: Heuristic, nc: usize, pcr: f64, n_combinations: u64, s
         n_combinations,
         n_admissible: 0,
         n_failed: 0,
+        n_undetermined: 0,
         seconds,
         exhaustive: false,
         profile: None,
@@ -223,6 +226,7 @@ pub fn evaluate_batch_full(
                     n_combinations: out.n_combinations,
                     n_admissible: out.n_admissible,
                     n_failed: out.n_failed,
+                    n_undetermined: out.n_undetermined,
                     seconds,
                     exhaustive: out.exhaustive,
                     profile: None,

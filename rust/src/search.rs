@@ -8,7 +8,7 @@
 
 use crate::control::Control;
 use crate::objective::{self, ObjectiveWorkspace, Quality};
-use crate::quasistatic::{Forces, GraspTerms, Workspace, LANES};
+use crate::quasistatic::{Forces, GraspTerms, Refusal, Workspace, LANES};
 pub use crate::settings::Budget;
 use crate::settings::Settings;
 use crate::states::{states_string, CombinationSet};
@@ -19,6 +19,9 @@ use std::sync::{Mutex, PoisonError};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Eval {
     Inadmissible,
+    /// of rank 6 but not numerically determined ([`crate::quasistatic::DETERMINED_TOL`]):
+    /// inadmissible, counted apart
+    Undetermined,
     Failed,
     Value(f64),
 }
@@ -57,6 +60,7 @@ pub fn evaluate_combination(terms: &GraspTerms<'_>, states: &[u8], settings: &Se
 fn quality_of(terms: &GraspTerms<'_>, forces: Forces, settings: &Settings, s: &mut Scratch) -> Eval {
     match forces {
         Forces::Inadmissible => Eval::Inadmissible,
+        Forces::Undetermined => Eval::Undetermined,
         Forces::Failed => Eval::Failed,
         Forces::Ready => {
             let map = s.forces.force_map();
@@ -78,6 +82,8 @@ pub struct Outcome {
     pub n_combinations: u64,
     /// combinations that passed the structural check (SPEC §3 step 4)
     pub n_admissible: u64,
+    /// combinations of rank 6 refused as not numerically determined (not in `n_admissible`)
+    pub n_undetermined: u64,
     /// admissible combinations whose maps or solve failed (scored as inadmissible)
     pub n_failed: u64,
     /// whether the whole set was enumerated (false: a budget stopped it)
@@ -101,6 +107,7 @@ pub struct Partial {
     pub best: Option<(f64, u64)>,
     pub admissible: u64,
     pub failed: u64,
+    pub undetermined: u64,
 }
 
 impl Partial {
@@ -110,7 +117,12 @@ impl Partial {
             (None, x) | (x, None) => x,
             (Some(x), Some(y)) => Some(if y.0 > x.0 || (y.0 == x.0 && y.1 < x.1) { y } else { x }),
         };
-        Partial { best, admissible: self.admissible + other.admissible, failed: self.failed + other.failed }
+        Partial {
+            best,
+            admissible: self.admissible + other.admissible,
+            failed: self.failed + other.failed,
+            undetermined: self.undetermined + other.undetermined,
+        }
     }
 }
 
@@ -147,11 +159,15 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
                 }
             }
         }
-        if scratch.forces.admit(terms, cur.states()) {
-            waiting[scratch.forces.pending() - 1] = start + k;
-            if scratch.forces.lanes_full() {
-                score_waiting(terms, settings, scratch, &waiting, &mut p);
+        match scratch.forces.admit(terms, cur.states()) {
+            Ok(()) => {
+                waiting[scratch.forces.pending() - 1] = start + k;
+                if scratch.forces.lanes_full() {
+                    score_waiting(terms, settings, scratch, &waiting, &mut p);
+                }
             }
+            Err(Refusal::Undetermined) => p.undetermined += 1,
+            Err(Refusal::RankDeficient) => {}
         }
     }
     score_waiting(terms, settings, scratch, &waiting, &mut p);
@@ -171,6 +187,7 @@ fn score_waiting(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, w
         let forces = s.forces.lane_forces(terms, lane);
         match quality_of(terms, forces, settings, s) {
             Eval::Inadmissible => {}
+            Eval::Undetermined => p.undetermined += 1,
             Eval::Failed => {
                 p.admissible += 1;
                 p.failed += 1;
@@ -254,6 +271,7 @@ impl Span {
             best: self.best,
             n_combinations,
             n_admissible: self.partial.admissible,
+            n_undetermined: self.partial.undetermined,
             n_failed: self.partial.failed,
             exhaustive: n_combinations == set_count,
         }

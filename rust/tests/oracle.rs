@@ -326,7 +326,8 @@ fn each_admissible(mut f: impl FnMut(&str, &Grasp, &[u8], &Maps, &ForceMap<'_>))
                     Some(l) if l >= 1e-14 && o.plain_rank_ratio < 1e-12 => noise_rank += 1,
                     None => assert_eq!(core, Forces::Inadmissible, "{}: fewer than 6 components", ctx),
                     Some(l) if l < 1e-14 => assert_eq!(core, Forces::Inadmissible, "{}: singular Gc, λmin {:e}", ctx, l),
-                    Some(l) if l > 1e-9 => {
+                    Some(l) if l > 1e-11 && l < 1e-9 => assert_eq!(core, Forces::Undetermined, "{}: not determined, λmin {:e}", ctx, l),
+                    Some(l) if l > 1e-7 => {
                         assert_eq!(core, Forces::Ready, "{}: rank 6, λmin {:e}", ctx, l);
                         // the numbers are compared where the oracle's own rounding is small
                         if l > 1e-6 {

@@ -53,7 +53,7 @@ fn bf_is_the_plain_maximum_whatever_the_threads() {
         assert!(one.pgr > 1.0, "the fixture should hold: pgr {}", one.pgr);
         // every combination from a fresh workspace: same bits, same maximum, same arg-max
         let mut best: Option<(f64, Vec<u8>)> = None;
-        let mut admissible = 0;
+        let (mut admissible, mut undetermined) = (0, 0);
         for (states, e) in each(&terms, &set, &st) {
             match e {
                 Eval::Value(q) => {
@@ -63,13 +63,14 @@ fn bf_is_the_plain_maximum_whatever_the_threads() {
                     }
                 }
                 Eval::Failed => admissible += 1,
+                Eval::Undetermined => undetermined += 1,
                 Eval::Inadmissible => {}
             }
         }
         let best = best.unwrap();
         assert_eq!(one.pgr.to_bits(), best.0.to_bits());
         assert_eq!(one.best.as_deref(), Some(&best.1[..]));
-        assert_eq!(one.n_admissible, admissible);
+        assert_eq!((one.n_admissible, one.n_undetermined), (admissible, undetermined));
     }
 }
 
@@ -257,10 +258,11 @@ fn pcr_is_the_all_state_one_quality() {
 #[test]
 fn partials_merge_to_the_first_best() {
     use pgr::search::Partial;
-    let p = |best: Option<(f64, u64)>, admissible, failed| Partial { best, admissible, failed };
+    let p = |best: Option<(f64, u64)>, admissible, failed| Partial { best, admissible, failed, undetermined: failed * 10 };
     let (a, b, c) = (p(Some((2.0, 7)), 3, 1), p(Some((2.0, 3)), 5, 2), p(Some((1.0, 0)), 1, 0));
     for (x, y) in [(a, b), (b, a)] {
         assert_eq!(x.merge(y), p(Some((2.0, 3)), 8, 3));
+        assert_eq!(x.merge(y).undetermined, 30);
     }
     for (x, y) in [(a, c), (c, a)] {
         assert_eq!(x.merge(y), p(Some((2.0, 7)), 4, 1));
@@ -585,8 +587,8 @@ fn a_split_search_merges_into_the_whole_bit_for_bit() {
 #[test]
 fn ties_go_to_the_first_index_across_ranges() {
     // the same value in two ranges: the lower index wins, in whatever order they merge
-    let a = Span { partial: pgr::search::Partial { best: Some((2.0, 9)), admissible: 1, failed: 0 }, best: Some(vec![1]) };
-    let b = Span { partial: pgr::search::Partial { best: Some((2.0, 3)), admissible: 2, failed: 1 }, best: Some(vec![2]) };
+    let a = Span { partial: pgr::search::Partial { best: Some((2.0, 9)), admissible: 1, failed: 0, undetermined: 0 }, best: Some(vec![1]) };
+    let b = Span { partial: pgr::search::Partial { best: Some((2.0, 3)), admissible: 2, failed: 1, undetermined: 4 }, best: Some(vec![2]) };
     for m in [a.clone().merge(b.clone()), b.clone().merge(a.clone())] {
         assert_eq!(m.partial.best, Some((2.0, 3)));
         assert_eq!(m.best, Some(vec![2]));

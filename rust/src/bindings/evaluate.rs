@@ -192,6 +192,7 @@ fn rows_dict<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>>
     out.set_item("n_combinations", ints(&|r| r.n_combinations as i64))?;
     out.set_item("n_admissible", ints(&|r| r.n_admissible as i64))?;
     out.set_item("n_failed", ints(&|r| r.n_failed as i64))?;
+    out.set_item("n_undetermined", ints(&|r| r.n_undetermined as i64))?;
     out.set_item("seconds", floats(&|r| r.seconds))?;
     out.set_item("exhaustive", PyArray1::from_iter(py, rows.iter().map(|r| r.exhaustive)))?;
     out.set_item("max_mass_kg", floats(&|r| r.max_mass.map_or(f64::NAN, |m| m.kg)))?;

@@ -51,6 +51,7 @@ fn search_range<'py>(
         out.set_item("best_states", span.best.as_deref().map(states_string).unwrap_or_default())?;
         out.set_item("n_admissible", span.partial.admissible)?;
         out.set_item("n_failed", span.partial.failed)?;
+        out.set_item("n_undetermined", span.partial.undetermined)?;
         out.set_item("n_combinations", count)?;
         out.set_item("pcr", pcr)?;
         out.set_item("n_contacts", g.nc)?;
@@ -69,13 +70,14 @@ fn span(py: Python<'_>, d: &Bound<'_, PyAny>) -> PyResult<Span> {
     let states: String = get("best_states")?.extract().map_err(|_| wrong("best_states"))?;
     let admissible: u64 = get("n_admissible")?.extract().map_err(|_| wrong("n_admissible"))?;
     let failed: u64 = get("n_failed")?.extract().map_err(|_| wrong("n_failed"))?;
+    let undetermined: u64 = get("n_undetermined")?.extract().map_err(|_| wrong("n_undetermined"))?;
     let best = match (best, index) {
         (Some(q), Some(i)) => Some((q, i)),
         (None, None) => None,
         _ => return Err(option_error(py, "ranges", "'best' and 'best_index' of a range are both given or both None")),
     };
     let digits = best.map(|_| states.bytes().map(|b| b.wrapping_sub(b'0')).collect());
-    Ok(Span { partial: Partial { best, admissible, failed }, best: digits })
+    Ok(Span { partial: Partial { best, admissible, failed, undetermined }, best: digits })
 }
 
 #[pyfunction]
@@ -90,6 +92,7 @@ fn merge_ranges<'py>(py: Python<'py>, ranges: Vec<Bound<'py, PyAny>>, options: O
         d.set_item("best_states", out.best_string())?;
         d.set_item("n_admissible", out.n_admissible)?;
         d.set_item("n_failed", out.n_failed)?;
+        d.set_item("n_undetermined", out.n_undetermined)?;
         Ok(d)
     })
 }

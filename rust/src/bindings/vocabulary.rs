@@ -48,6 +48,7 @@ fn defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("fmax", crate::grasp::DEFAULT_FMAX)?;
     d.set_item("gravity", crate::load::DEFAULT_GRAVITY.to_vec())?;
     d.set_item("max_mass_cap", crate::capacity::DEFAULT_MASS_CAP_KG)?;
+    d.set_item("syngrasp_feasible_floor", crate::objective::index::FEASIBLE_FLOOR)?;
     let c = Closing::default();
     let closing = PyDict::new(py);
     fields_dict!(closing, c, step, stop_step, max_motor, restart_step, max_rounds, reference_quirks, palm, tolerance, merge_distance);

@@ -13,6 +13,13 @@ use nalgebra::Vector3;
 
 /// The barrier's switch point k of SPEC §4a.
 pub const BARRIER_K: f64 = 1e-3;
+/// Below this quality no force distribution of the combination keeps every constraint by k
+/// (σ ≤ −k for all): with every σ ≤ −k each φ is at most 1/(2k²) and V (at most three
+/// constraints per kept contact, divided by their number) at most 3/(2k²), so the quality is at
+/// least 2k²/3 ≈ 6.7e-7. A PGR below it (typically ~6.6e-13, the quality of zero contact
+/// forces with fmin = 1 N) says that the set cannot hold the object: `pgr learn` leaves such
+/// grasps out, as those with no admissible combination.
+pub const FEASIBLE_FLOOR: f64 = 2.0 * BARRIER_K * BARRIER_K / 3.0;
 pub(super) const BA: f64 = 3.0 / (2.0 * BARRIER_K * BARRIER_K * BARRIER_K * BARRIER_K);
 pub(super) const BB: f64 = 4.0 / (BARRIER_K * BARRIER_K * BARRIER_K);
 pub(super) const BC: f64 = 3.0 / (BARRIER_K * BARRIER_K);

@@ -19,6 +19,6 @@ mod terms;
 mod workspace;
 
 pub use lanes::LANES;
-pub use range::{FORCE_RANK_TOL, RANK_TOL};
+pub use range::{Refusal, DETERMINED_TOL, FORCE_RANK_TOL, RANK_TOL};
 pub use terms::{GraspTerms, StateTwoFrame};
 pub use workspace::{ForceMap, Forces, Kept, Workspace};

@@ -9,10 +9,19 @@ use crate::simd::{dot_sl, Ops, Portable, L, WIDTH};
 use nalgebra::Matrix6;
 
 /// `Gc` counts as rank-deficient when the smallest eigenvalue of the unit-diagonal scaling of
-/// `A = Gc Kc Gcᵀ` is below this (σ_min/σ_max of the row-scaled `Gc` below 1e-6). On the
-/// reference data singular combinations give ≤ 1e-15 and the worst-conditioned admissible
-/// ones ~1e-7.
+/// `A = Gc Kc Gcᵀ` is at most this (σ_min/σ_max of the row-scaled `Gc` at most 1e-6). On the
+/// reference data singular combinations give ≤ 1e-15 in the normal frame (rounding amplified by
+/// the scaling reaches ~1e-12 with the reference's state-2 frame).
 pub const RANK_TOL: f64 = 1e-12;
+/// A combination of rank 6 whose scaled smallest eigenvalue λ is at most this is *not
+/// numerically determined*: its maps divide by λ, so rounding of the inputs at ε ≈ 2.2e-16
+/// reaches its quality amplified ~ε/λ (a grasp translated by a metre, whose contact vectors
+/// change by rounding alone, moves such a quality by 1e-5 at λ ≈ 1e-11). Up to this bound the
+/// amplification stays below ~2e-8. Such a combination counts as inadmissible and is counted
+/// apart (`n_undetermined`). On the reference data every admissible combination of the normal
+/// frame has λ ≥ 7e-10 and every reference arg-max λ ≥ 1e-4 (the reference frame: ≥ 1e-3), so
+/// no reference value depends on the combinations this leaves out (docs/method.md §3).
+pub const DETERMINED_TOL: f64 = 1e-8;
 /// A row of `Gc` whose square norm (a diagonal entry of `A`) is at most this fraction of the
 /// largest is rounding noise, and `Gc` is rank-deficient: a row that is zero in exact arithmetic
 /// (say the torque rows when every kept direction passes through the object centre) comes out
@@ -23,46 +32,63 @@ pub const NOISE_ROW_TOL: f64 = 1e-24;
 /// Internal-force directions are kept above this fraction of `||Kc Jc X S Y||_F` (SPEC §3.5).
 pub const FORCE_RANK_TOL: f64 = 1e-9;
 
-/// Cholesky factor of the 6x6 `A`; None when `Gc` is not of rank 6.
+/// Why the structural check refuses a combination.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refusal {
+    /// `Gc` is not of rank 6 (or A could not be factored).
+    RankDeficient,
+    /// `Gc` is of rank 6 but too ill-conditioned for its quality to be determined
+    /// ([`DETERMINED_TOL`]).
+    Undetermined,
+}
+
+/// Cholesky factor of the 6x6 `A`, or why the combination is refused.
 ///
 /// A row of `Gc` that is rounding noise ([`NOISE_ROW_TOL`]) makes it rank-deficient. Otherwise
 /// the test is scale-free: with D = diag(A), the unit-diagonal `S = D^-½ A D^-½` must have
-/// its smallest eigenvalue above [`RANK_TOL`] (estimated by three steps of inverse iteration
-/// on the Cholesky factor of S, which can only overestimate λ_min, by a factor the steps
-/// make negligible next to the ~1e-16 of a singular S). `L_A = D^½ L_S`.
+/// its smallest eigenvalue above [`RANK_TOL`] to be of rank 6 and above [`DETERMINED_TOL`] to
+/// be determined (λ_min estimated by three steps of inverse iteration on the Cholesky factor of
+/// S, which can only overestimate it, by a factor the steps make negligible next to the ~1e-16
+/// of a singular S). `L_A = D^½ L_S`.
 #[inline]
-pub(super) fn cholesky6(a: &Matrix6<f64>) -> Option<Chol6> {
+pub(super) fn cholesky6(a: &Matrix6<f64>) -> Result<Chol6, Refusal> {
     let mut d = [0.0; 6];
     let largest = (0..6).map(|i| a[(i, i)]).fold(0.0, f64::max);
     for i in 0..6 {
         let aii = a[(i, i)];
         if !(aii > NOISE_ROW_TOL * largest) || !aii.is_finite() {
-            return None;
+            return Err(Refusal::RankDeficient);
         }
         d[i] = aii.sqrt();
     }
     // the lower triangle of S: all that its factorisation reads
     let s: [[f64; 6]; 6] = std::array::from_fn(|i| std::array::from_fn(|j| if j <= i { a[(i, j)] / (d[i] * d[j]) } else { 0.0 }));
-    let mut c = Chol6::new(&s)?;
-    if !(lambda_min_bound(&c) > CERTAIN_LAMBDA) && !inverse_iteration_passes(&c) {
-        return None;
+    let mut c = Chol6::new(&s).ok_or(Refusal::RankDeficient)?;
+    if !(lambda_min_bound(&c) > CERTAIN_LAMBDA) {
+        let lambda = inverse_iteration_lambda(&c);
+        if !(lambda > RANK_TOL) {
+            return Err(Refusal::RankDeficient);
+        }
+        if !(lambda > DETERMINED_TOL) {
+            return Err(Refusal::Undetermined);
+        }
     }
     for i in 0..6 {
         for j in 0..=i {
             c.l[i][j] *= d[i];
         }
     }
-    Some(c)
+    Ok(c)
 }
 
-/// Above this certified lower bound on λ_min of the factored S, the rank test passes without
-/// its inverse iteration: 100x [`RANK_TOL`], far beyond any rounding of the bound or of the
-/// iteration.
-const CERTAIN_LAMBDA: f64 = 100.0 * RANK_TOL;
+/// Above this certified lower bound on λ_min of the factored S, the structural check passes
+/// without its inverse iteration: 100x [`DETERMINED_TOL`], far beyond any rounding of the bound
+/// or of the iteration.
+const CERTAIN_LAMBDA: f64 = 100.0 * DETERMINED_TOL;
 
 /// A lower bound on the smallest eigenvalue of `L Lᵀ`: `1 / ||L⁻¹||_F²` (the trace of
 /// `(L Lᵀ)⁻¹` is `||L⁻¹||_F²`, at least its largest eigenvalue `1/λ_min`). The iteration of
-/// [`inverse_iteration_passes`] can only overestimate λ_min, so where this bound is above
+/// [`inverse_iteration_lambda`] can only overestimate λ_min, so where this bound is above
 /// [`CERTAIN_LAMBDA`] the iteration would pass too: the test's decision, and the factor, are
 /// the same either way. L⁻¹ costs six divisions (its diagonal) and no dependent chain of
 /// divisions; the iteration, 54 in a chain.
@@ -87,8 +113,8 @@ fn lambda_min_bound(c: &Chol6) -> f64 {
 }
 
 /// Three steps of inverse iteration on S = L Lᵀ: x ← S⁻¹ x / |S⁻¹ x|, λ_min ≈ 1 / |S⁻¹ x| for
-/// unit x; passes when that estimate is above [`RANK_TOL`].
-fn inverse_iteration_passes(c: &Chol6) -> bool {
+/// unit x (0 when the iteration overflows).
+fn inverse_iteration_lambda(c: &Chol6) -> f64 {
     let mut x = [0.41, -0.32, 0.47, 0.29, -0.44, 0.49];
     let mut growth = 0.0;
     for _ in 0..3 {
@@ -97,10 +123,10 @@ fn inverse_iteration_passes(c: &Chol6) -> bool {
         c.solve(&mut x);
         growth = x.iter().map(|v| v * v).sum::<f64>().sqrt();
         if !growth.is_finite() {
-            return false;
+            return 0.0;
         }
     }
-    1.0 / growth > RANK_TOL
+    1.0 / growth
 }
 
 /// Orthonormal basis of the range of `p` (m x nz, column-major: nz columns of `p.len() / nz`

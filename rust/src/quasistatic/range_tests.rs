@@ -55,6 +55,44 @@ fn scaled(a: &Matrix6<f64>) -> Option<Chol6> {
     Chol6::new(&std::array::from_fn(|i| std::array::from_fn(|j| a[(i, j)] / (d[i] * d[j]))))
 }
 
+/// The iteration's verdict: of rank 6 and determined.
+fn passes(c: &Chol6) -> bool {
+    inverse_iteration_lambda(c) > DETERMINED_TOL
+}
+
+/// S of eigenvalues `lmin` and 0.05–1 (random eigenvectors), its rows scaled by 10^±3.
+fn conditioned(next: &mut impl FnMut() -> f64, lmin: f64) -> Matrix6<f64> {
+    let q = Matrix6::from_fn(|_, _| next()).qr().q();
+    let scale = nalgebra::Vector6::from_fn(|_, _| 10f64.powf(3.0 * next()));
+    let ev = Matrix6::from_diagonal(&nalgebra::Vector6::from_fn(|i, _| if i == 0 { lmin } else { 0.05 + next().abs() }));
+    let a = Matrix6::from_diagonal(&scale) * q * ev * q.transpose() * Matrix6::from_diagonal(&scale);
+    (a + a.transpose()) * 0.5
+}
+
+/// The structural check's three verdicts by the scaled λ_min: rank-deficient at or below
+/// RANK_TOL, not determined up to DETERMINED_TOL, admitted above (away from the two bounds,
+/// where the row scaling and the iteration's estimate could tip the verdict).
+#[test]
+fn the_structural_check_refuses_singular_and_undetermined_combinations() {
+    let mut next = uniform(777u64);
+    for case in 0..600 {
+        let lmin = [1e-16, 1e-14, 3e-12 * 10.0, 1e-10, 1e-9, 1e-7, 1e-5, 1e-2][case % 8];
+        // S's λ_min is that of the scaled matrix: rescaling back gives λ within a factor ~6
+        let a = conditioned(&mut next, lmin);
+        let d: [f64; 6] = std::array::from_fn(|i| a[(i, i)].sqrt());
+        let s = Matrix6::from_fn(|i, j| a[(i, j)] / (d[i] * d[j]));
+        let l = s.symmetric_eigenvalues().min();
+        let got = cholesky6(&a);
+        if l < RANK_TOL / 10.0 {
+            assert_eq!(got.err(), Some(Refusal::RankDeficient), "case {case}: λ {l:e}");
+        } else if l > RANK_TOL * 10.0 && l < DETERMINED_TOL / 10.0 {
+            assert_eq!(got.err(), Some(Refusal::Undetermined), "case {case}: λ {l:e}");
+        } else if l > DETERMINED_TOL * 10.0 {
+            assert!(got.is_ok(), "case {case}: λ {l:e}");
+        }
+    }
+}
+
 /// Where the bound certifies λ_min, the inverse iteration passes: the rank test decides the
 /// same with or without it. On S of every conditioning (λ_min from 1e-17 to 1, random
 /// eigenvectors), and on every combination of a small grasp.
@@ -69,7 +107,7 @@ fn the_certified_bound_never_passes_what_the_iteration_refuses() {
         let a = q * ev * q.transpose();
         let a = (a + a.transpose()) * 0.5;
         let Some(c) = scaled(&a) else { continue };
-        let passes = inverse_iteration_passes(&c);
+        let passes = passes(&c);
         if lambda_min_bound(&c) > CERTAIN_LAMBDA {
             assert!(passes, "case {case}: certified but the iteration refuses");
             certified += 1;
@@ -85,7 +123,7 @@ fn the_certified_bound_never_passes_what_the_iteration_refuses() {
     let old = |a: &Matrix6<f64>| {
         let d: [f64; 6] = std::array::from_fn(|i| a[(i, i)].sqrt());
         let mut c = scaled(a)?;
-        if !inverse_iteration_passes(&c) {
+        if !passes(&c) {
             return None;
         }
         (0..6).for_each(|i| (0..=i).for_each(|j| c.l[i][j] *= d[i]));
@@ -99,7 +137,7 @@ fn the_certified_bound_never_passes_what_the_iteration_refuses() {
         let ev = Matrix6::from_diagonal(&nalgebra::Vector6::from_fn(|i, _| if i == 0 { lmin } else { 0.05 + next().abs() }));
         let a = Matrix6::from_diagonal(&scale) * q * ev * q.transpose() * Matrix6::from_diagonal(&scale);
         let a = (a + a.transpose()) * 0.5;
-        match (cholesky6(&a), old(&a)) {
+        match (cholesky6(&a).ok(), old(&a)) {
             (Some(x), Some(y)) => {
                 assert_eq!(x.l.map(|r| r.map(f64::to_bits)), y.l.map(|r| r.map(f64::to_bits)), "case {case}");
                 same_some += 1;
@@ -118,7 +156,7 @@ fn the_certified_bound_never_passes_what_the_iteration_refuses() {
             a += terms.a_share[2 * i + s];
         }
         if let Some(c) = scaled(&a) {
-            assert!(!(lambda_min_bound(&c) > CERTAIN_LAMBDA) || inverse_iteration_passes(&c), "{states:?}");
+            assert!(!(lambda_min_bound(&c) > CERTAIN_LAMBDA) || passes(&c), "{states:?}");
         }
     }
 }

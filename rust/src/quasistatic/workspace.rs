@@ -2,7 +2,7 @@
 //! [`GraspTerms`] it serves.
 
 use super::lanes::{Lanes, Stiffness, LANES};
-use super::range::{cholesky6, contact_row, orthonormal_range, orthonormal_range_lanes, p_rows, PRows, FORCE_RANK_TOL};
+use super::range::{cholesky6, contact_row, orthonormal_range, orthonormal_range_lanes, p_rows, PRows, Refusal, FORCE_RANK_TOL};
 use super::terms::GraspTerms;
 pub use super::terms::Kept;
 use crate::linalg::Chol6;
@@ -14,6 +14,9 @@ use nalgebra::Matrix6;
 pub enum Forces {
     /// No contact kept, fewer than 6 force components, or `Gc` not of rank 6: quality 0.
     Inadmissible,
+    /// `Gc` of rank 6 but too ill-conditioned for the quality to be determined
+    /// ([`super::DETERMINED_TOL`]): inadmissible too, counted apart.
+    Undetermined,
     /// A factorisation that should succeed did not (counted as a numerical failure).
     Failed,
     /// `lambda0()` and `basis()` describe the reachable forces `λ0 + E y`.
@@ -234,8 +237,10 @@ impl Workspace {
     /// own (a batch of [`Workspace::admit`] still waiting is dropped).
     pub fn forces(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Forces {
         self.pending = 0;
-        if !self.admit(model, states) {
-            return Forces::Inadmissible;
+        match self.admit(model, states) {
+            Ok(()) => {}
+            Err(Refusal::RankDeficient) => return Forces::Inadmissible,
+            Err(Refusal::Undetermined) => return Forces::Undetermined,
         }
         self.run_lanes(model);
         let f = self.lane_forces(model, 0);
@@ -244,15 +249,13 @@ impl Workspace {
     }
 
     /// The structural check of a combination; an admitted one waits in the next free lane for
-    /// [`Workspace::run_lanes`]. False when it is inadmissible. At most [`LANES`] wait
+    /// [`Workspace::run_lanes`]; else why it is refused. At most [`LANES`] wait
     /// ([`Workspace::lanes_full`]); the maps of each are then those it gets on its own.
     #[inline]
-    pub fn admit(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> bool {
+    pub fn admit(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Result<(), Refusal> {
         self.bind(model);
         debug_assert!(self.pending < LANES);
-        if !self.structural(model, states) {
-            return false;
-        }
+        self.structural(model, states)?;
         self.update_bc(model, states);
         let (last, nq, lane) = (self.nc - 1, self.nq, self.pending);
         let b = &self.b_pref[last * 6 * nq..(last + 1) * 6 * nq];
@@ -261,7 +264,7 @@ impl Workspace {
         std::mem::swap(&mut self.kept, &mut self.lane_kept[lane]);
         self.lane_m[lane] = self.m;
         self.pending += 1;
-        true
+        Ok(())
     }
 
     /// The admitted combinations waiting in the lanes.
@@ -303,9 +306,9 @@ impl Workspace {
         by_nz!(self.nz, NZ => self.tail::<NZ>(model))
     }
 
-    /// The structural check alone (SPEC §3 step 4): true when the combination is admissible.
+    /// The structural check alone (SPEC §3 step 4): Ok when the combination is admissible.
     /// Leaves the factor of A for [`Workspace::admit`]. The workspace must be bound to `model`.
-    fn structural(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> bool {
+    fn structural(&mut self, model: &GraspTerms<'_>, states: &[u8]) -> Result<(), Refusal> {
         let nc = self.nc;
         debug_assert_eq!(states.len(), nc);
         // kept components
@@ -319,17 +322,11 @@ impl Workspace {
         }
         self.m = m;
         if m < 6 {
-            return false;
+            return Err(Refusal::RankDeficient);
         }
         self.update_a(model, states);
-        let a = self.a_pref[nc];
-        match cholesky6(&a) {
-            Some(c) => {
-                self.l6 = c;
-                true
-            }
-            None => false,
-        }
+        self.l6 = cholesky6(&self.a_pref[nc])?;
+        Ok(())
     }
 
     /// The rest of the maps (SPEC §3 step 5) of the combination at hand, whose V and T' the
