@@ -52,6 +52,28 @@ CASES = [
 ]
 
 
+VIZZY = (REPO / "grasps" / "hands" / "vizzy.yaml").read_text()
+THUMB_BASE = """    base: [[-0.2982, 0.0799, -0.9512, 17.5949],
+           [0.9187, -0.2462, -0.3087, -54.2112],"""
+DH_CFG = "hand: hand.yaml\nobject: {type: cube, dims: [60, 60, 60]}\nposes:\n  - {id: a, center: [71, -5, 30.5]}\n"
+DH_CASES = [
+    ("DH base scaled by 1.01", VIZZY.replace(THUMB_BASE, """    base: [[-0.301182, 0.080699, -0.960712, 17.5949],
+           [0.927887, -0.248662, -0.311787, -54.2112],"""), ("hand.yaml", "'fingers.0.base'", "finger 'thumb'", "not a rotation")),
+    ("DH base a mirror", VIZZY.replace(THUMB_BASE, """    base: [[0.2982, -0.0799, 0.9512, 17.5949],
+           [0.9187, -0.2462, -0.3087, -54.2112],"""), ("hand.yaml", "'fingers.0.base'", "finger 'thumb'", "reflection")),
+    ("DH finger named twice", VIZZY.replace("  - name: ring", "  - name: index"), ("hand.yaml", "'fingers.3.name'", "'index'", "given twice")),
+]
+
+
+@pytest.mark.parametrize("case", DH_CASES, ids=[c[0] for c in DH_CASES])
+def test_a_dh_hand_that_would_be_wrong_is_refused(tmp_path: Path, case) -> None:
+    """The same rules for DH hands: a finger's base is a rotation within 1e-3 (the Vizzy bases,
+    rounded to 4 decimals, pass), and finger names are unique."""
+    _, hand, needles = case
+    assert hand != VIZZY
+    refused(tmp_path, "grasp", DH_CFG, hand, needles=needles)
+
+
 @pytest.mark.parametrize("case", CASES, ids=[c[0] for c in CASES])
 def test_a_hand_that_would_be_wrong_is_refused(tmp_path: Path, case) -> None:
     _, urdf, hand, needles = case

@@ -303,7 +303,7 @@ def _not_rigid(m: Any) -> Optional[str]:
 
 
 def _check_rigid(h: HandSpec) -> None:
-    """A URDF hand's `origins` and `base`: rotations within RIGID_TOL, for the Jacobian's columns
+    """A URDF hand's `origins` and `base` (a DH finger's `base`: :func:`_check_hand`): rotations within RIGID_TOL, for the Jacobian's columns
     a × (p − o) treat them as rotations (then J is the derivative of the contact points to about
     that, relative); a calibration rounded to 4 decimals passes."""
     for joint, m in (h.origins or {}).items():
@@ -401,7 +401,14 @@ def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, in
     if len(set(motors)) != len(motors):
         fail(("motors",), "motor names must be unique")
     known = f"(motors: {', '.join(motors)})"
+    names = [finger.name for finger in h.fingers or ()]
+    for f, name in enumerate(names):
+        if name in names[:f]:
+            fail(("fingers", f, "name"), f"finger name {name!r} is given twice (finger {names.index(name) + 1} and {f + 1}): names must be unique")
     for f, finger in enumerate(h.fingers or ()):
+        why = _not_rigid(finger.base)
+        if why is not None:
+            fail(("fingers", f, "base"), f"finger '{finger.name}': base matrix: {why}")
         for j, joint in enumerate(finger.joints):
             if joint.synergies is not None:
                 if len(joint.synergies) != len(motors):
