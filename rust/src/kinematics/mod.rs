@@ -1,6 +1,6 @@
 //! Kinematics of a hand (SPEC §2): standard Denavit–Hartenberg chains (the reference hands),
 //! points on links and the translational hand Jacobian with the virtual wrist joint; origin/axis
-//! trees (URDF hands) are in [`tree`].
+//! trees (URDF hands) are in `tree`.
 
 use crate::error::FieldError;
 use crate::grasp::Array2;

@@ -175,7 +175,7 @@ impl PosedChain {
 }
 
 /// The point at fraction `alpha` of link `link` (1-based) of finger `finger` (1-based) of posed
-/// chains (as [`link_point`] for DH fingers).
+/// chains (as [`super::link_point`] for DH fingers).
 pub fn chain_point(chains: &[PosedChain], finger: i64, link: i64, alpha: f64, i: usize) -> Result<Vector3<f64>, FieldError> {
     let c = chain_of(chains, finger, link, i)?;
     let l = link as usize - 1;

@@ -2,7 +2,7 @@
 //! `quality = 1 / min_y V(y)`.
 //!
 //! The default minimiser is Newton's method with Armijo backtracking on the exact gradient and
-//! Hessian ([`newton`], tolerances in [`NewtonSettings`]). [`conic`] solves the same minimum
+//! Hessian ([`newton`], tolerances in [`NewtonSettings`]). [`conic()`] solves the same minimum
 //! with Clarabel (power cones for `1/(2σ²)`, second-order cones for the norms), exact whenever
 //! the optimum has every σ ≤ −k, and hands every other case to Newton.
 

@@ -18,7 +18,7 @@ use crate::linalg::{self, Chol6};
 use crate::simd::Avx;
 use crate::simd::{dot_l, dot_sl, Ops, Portable, L, WIDTH};
 
-/// Combinations per batch: one per lane of [`crate::simd`].
+/// Combinations per batch: one per lane of the SIMD vectors (`crate::simd`).
 pub const LANES: usize = WIDTH;
 
 /// What the fixed-size maps take from the grasp and its terms: Kq (nq x nq), Kz (nz x nz),
