@@ -284,3 +284,73 @@ def test_the_readmes_figures_are_its_quick_starts_output() -> None:
                           (r"mean error\s+([\d.]+) %", rows[learned][3]), (r"at ([\d.]+) % of BF's combinations", f"{share:.2f}")):
         found = re.findall(pattern, text)
         assert len(found) == 1 and _same_figure(found[0], cell), f"README quotes {found} where its quick start has {cell}"
+
+
+def _rust_modules() -> dict[str, Path]:
+    """The crate's modules by path (``crate::a::b``), from the files of rust/src."""
+    src = REPO / "rust" / "src"
+    out = {}
+    for path in src.rglob("*.rs"):
+        parts = list(path.relative_to(src).with_suffix("").parts)
+        if parts[-1] in ("mod", "lib"):
+            parts = parts[:-1]
+        out["::".join(["crate", *parts])] = path
+    return out
+
+
+def _rust_edges() -> dict[str, set[str]]:
+    """Module -> the modules it names (``use``, or a path in the code) that are neither its
+    ancestors nor its descendants: a child naming its parent's items, or a parent re-exporting
+    its children, is one room."""
+    modules = _rust_modules()
+    edges: dict[str, set[str]] = {m: set() for m in modules}
+    path_re = re.compile(r"\b((?:crate|super|self)(?:::\w+)+)")
+    for module, path in modules.items():
+        text = re.sub(r"//.*", "", path.read_text())
+        for m in path_re.finditer(text):
+            parts = m.group(1).split("::")
+            base = ["crate"] if parts[0] == "crate" else module.split("::")
+            for p in parts[1:] if parts[0] in ("crate", "self") else parts:
+                if p == "super":
+                    base = base[:-1]
+                else:
+                    base.append(p)
+            while base and "::".join(base) not in modules:
+                base.pop()
+            target = "::".join(base)
+            if target and not (target == module or target.startswith(module + "::") or module.startswith(target + "::")):
+                edges[module].add(target)
+    return edges
+
+
+def _cycle(edges: dict[str, set[str]]) -> list[str] | None:
+    state: dict[str, int] = {}
+    stack: list[str] = []
+
+    def visit(n: str) -> list[str] | None:
+        state[n] = 1
+        stack.append(n)
+        for m in sorted(edges.get(n, ())):
+            if state.get(m) == 1:
+                return stack[stack.index(m):] + [m]
+            if m not in state and (found := visit(m)):
+                return found
+        stack.pop()
+        state[n] = 2
+        return None
+
+    for n in sorted(edges):
+        if n not in state and (found := visit(n)):
+            return found
+    return None
+
+
+def test_the_crates_modules_depend_one_way() -> None:
+    """No loop among the crate's modules (siblings and cousins; a module and its own submodules
+    are one room): each depends on the ones below it."""
+    edges = _rust_edges()
+    assert sum(len(v) for v in edges.values()) > 100  # the parser sees the crate's paths
+    assert "crate::bindings::convert" in edges["crate::bindings::hands"]
+    assert _cycle(edges) is None, " -> ".join(_cycle(edges) or [])
+    # a loop is found: the check is live
+    assert _cycle({**edges, "crate::grasp": edges["crate::grasp"] | {"crate::search"}}) is not None

@@ -6,7 +6,7 @@
 //! homogeneous matrix `[R c; 0 1]`. A cylinder's axis is its local z, centred on `c`.
 
 use crate::error::FieldError;
-use crate::geometry::Mesh;
+use crate::mesh::Mesh;
 use nalgebra::{Matrix3, Matrix4, Vector3};
 use std::sync::Arc;
 

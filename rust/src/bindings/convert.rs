@@ -67,7 +67,7 @@ pub fn int_vector(obj: &Bound<'_, PyAny>, field: &str) -> Conv<Vec<i64>> {
         .collect()
 }
 
-fn rows3(m: &Array2) -> Vec<Vector3<f64>> {
+fn vectors3(m: &Array2) -> Vec<Vector3<f64>> {
     (0..m.rows).map(|r| Vector3::new(m.at(r, 0), m.at(r, 1), m.at(r, 2))).collect()
 }
 
@@ -201,7 +201,7 @@ pub fn shape(d: &Bound<'_, PyDict>) -> Conv<Shape> {
 /// The meshes built so far in one call, by the Python objects of their vertices and faces: the
 /// poses of one mesh object share its arrays, so its BVH is built once.
 #[derive(Default)]
-pub struct Meshes(Vec<(usize, usize, std::sync::Arc<crate::geometry::Mesh>)>);
+pub struct Meshes(Vec<(usize, usize, std::sync::Arc<crate::mesh::Mesh>)>);
 
 /// [`shape`], a mesh taken from `meshes` when its arrays were seen before.
 pub fn shape_with(d: &Bound<'_, PyDict>, meshes: &mut Meshes) -> Conv<Shape> {
@@ -234,7 +234,7 @@ pub fn shape_with(d: &Bound<'_, PyDict>, meshes: &mut Meshes) -> Conv<Shape> {
                 })
                 .collect::<Conv<Vec<_>>>()?;
             let vertices = (0..v.rows).map(|r| [v.at(r, 0), v.at(r, 1), v.at(r, 2)]).collect();
-            let mesh = std::sync::Arc::new(crate::geometry::Mesh::new(vertices, faces)?);
+            let mesh = std::sync::Arc::new(crate::mesh::Mesh::new(vertices, faces)?);
             meshes.0.push((key.0, key.1, mesh.clone()));
             Shape::Mesh(mesh)
         }
@@ -337,7 +337,7 @@ pub fn contact_grasp(g: &Bound<'_, PyAny>, motors: &[f64]) -> Conv<ContactGrasp>
         }
         None => None,
     };
-    let normals = item(d, "normals").map(|v| matrix_cols(&v, "normals", 3, "nc x 3")).transpose()?.map(|n| rows3(&n));
+    let normals = item(d, "normals").map(|v| matrix_cols(&v, "normals", 3, "nc x 3")).transpose()?.map(|n| vectors3(&n));
     let link_points = item(d, "link_points")
         .map(|v| {
             v.extract::<Vec<(usize, String, [f64; 3])>>()

@@ -3,6 +3,7 @@
 //! (`posegrid`). Every grasp these produce has passed [`Grasp::new`], the validator of
 //! `pgr evaluate`, so what they write `evaluate` accepts.
 
+use super::arrays::{matrix_array, points_rows};
 use super::convert::{self, int_vector, matrix_cols, vector};
 use super::errors::{input_error, located};
 use super::options;
@@ -19,15 +20,6 @@ use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rayon::prelude::*;
-
-pub fn rows3(v: &[Vector3<f64>]) -> numpy::ndarray::Array2<f64> {
-    numpy::ndarray::Array2::from_shape_fn((v.len(), 3), |(i, k)| v[i][k])
-}
-
-pub fn array2<'py>(py: Python<'py>, a: &Array2) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let arr = numpy::ndarray::Array2::from_shape_vec((a.rows, a.cols), a.data.clone()).map_err(|e| super::errors::internal_error(&e.to_string()))?;
-    Ok(PyArray2::from_owned_array(py, arr))
-}
 
 /// Validate produced grasp parts with `evaluate`'s validator: a bound (mu, fmin, fmax) is an
 /// option of the call, anything else belongs to `input`.
@@ -58,7 +50,7 @@ fn link_points<'py>(
             (0..f.len()).map(|i| kinematics::link_point(&fs, f[i], l[i], a[i], i)).collect()
         };
         let points = inner().map_err(located(py, Input::Hand))?;
-        Ok(PyArray2::from_owned_array(py, rows3(&points)))
+        Ok(PyArray2::from_owned_array(py, points_rows(&points)))
     })
 }
 
@@ -89,7 +81,7 @@ fn hand_jacobian<'py>(
             )
         };
         let j = inner().map_err(located(py, Input::Hand))?;
-        array2(py, &j)
+        matrix_array(py, &j)
     })
 }
 
@@ -106,16 +98,16 @@ fn grasp_dict<'py>(
     parts: Option<&GraspParts>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("points", PyArray2::from_owned_array(py, rows3(points)))?;
-    d.set_item("normals", PyArray2::from_owned_array(py, rows3(normals)))?;
+    d.set_item("points", PyArray2::from_owned_array(py, points_rows(points)))?;
+    d.set_item("normals", PyArray2::from_owned_array(py, points_rows(normals)))?;
     d.set_item("center", PyArray1::from_slice(py, center))?;
     d.set_item("finger", PyArray1::from_iter(py, labels.iter().map(|l| l.finger)))?;
     d.set_item("link", PyArray1::from_iter(py, labels.iter().map(|l| l.link)))?;
     d.set_item("alpha", PyArray1::from_iter(py, labels.iter().map(|l| l.alpha)))?;
     d.set_item("motors", PyArray1::from_slice(py, motors))?;
     if let Some(g) = parts {
-        d.set_item("jacobian", array2(py, &g.jacobian)?)?;
-        d.set_item("synergy", array2(py, &g.synergy)?)?;
+        d.set_item("jacobian", matrix_array(py, &g.jacobian)?)?;
+        d.set_item("synergy", matrix_array(py, &g.synergy)?)?;
         if let Some(w) = &g.wrench {
             d.set_item("wrench", PyArray1::from_slice(py, w))?;
         }
@@ -186,7 +178,7 @@ fn execute_grasps<'py>(
             let r = &o.rot;
             d.set_item("rotation", PyArray2::from_owned_array(py, numpy::ndarray::Array2::from_shape_fn((3, 3), |(i, j)| r[(i, j)])))?;
             let posed = h.posed(&e.motors);
-            let origins: Vec<_> = (0..h.n_fingers()).map(|f| PyArray2::from_owned_array(py, rows3(&posed.origins(f)))).collect();
+            let origins: Vec<_> = (0..h.n_fingers()).map(|f| PyArray2::from_owned_array(py, points_rows(&posed.origins(f)))).collect();
             d.set_item("origins", origins)?;
             out.push(d);
         }

@@ -1,9 +1,9 @@
 //! Hands: the hand dict of every call (a DH hand or a URDF hand) and `hand_info`,
 //! what a hand is (for `pgr hand show` and the check of a hand file when it is loaded).
 
+use super::arrays::{matrix_array, points_rows};
 use super::convert::{self, item, matrix4, need, three, vector, Conv};
 use super::errors::{input_error, located};
-use super::execution::{array2, rows3};
 use super::run::guarded;
 use crate::error::{FieldError, Input, Item};
 use crate::hand::{Fingers, Hand, Segment};
@@ -124,8 +124,8 @@ fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Boun
         let posed = h.posed(&m);
         d.set_item("n_motors", h.n_motors)?;
         d.set_item("joint_angles", PyArray1::from_vec(py, h.joint_angles(&m)))?;
-        d.set_item("synergy", array2(py, &h.synergy(&m))?)?;
-        d.set_item("origins", (0..h.n_fingers()).map(|f| PyArray2::from_owned_array(py, rows3(&posed.origins(f)))).collect::<Vec<_>>())?;
+        d.set_item("synergy", matrix_array(py, &h.synergy(&m))?)?;
+        d.set_item("origins", (0..h.n_fingers()).map(|f| PyArray2::from_owned_array(py, points_rows(&posed.origins(f)))).collect::<Vec<_>>())?;
         d.set_item("within_limits", h.within_limits(&m))?;
         match (&h.fingers, &urdf) {
             (Fingers::Tree(t), Some(u)) => {

@@ -3,12 +3,14 @@
 //! exception. No numerical logic and no validation beyond type conversion live here.
 //!
 //! * [`errors`] — the exception classes and the mapping of core errors to them;
-//! * [`convert`] — arrays, grasp / hand / object dicts → crate types;
+//! * [`convert`] — arrays, grasp / hand / object dicts → crate types; [`arrays`] — the arrays
+//!   returned (crate types → numpy);
 //! * [`options`] — the calls' options: scoring options, budget, load, `--max-mass`, noise;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
 //! * [`hands`] — the hand dict (DH or URDF) and `hand_info`;
 //! * [`evaluate`], [`ranges`], [`execution`], [`posegrid`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
+mod arrays;
 mod convert;
 mod errors;
 mod evaluate;

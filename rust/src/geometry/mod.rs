@@ -13,8 +13,7 @@ use parry3d_f64::math::{Pose, Vector as PVec};
 use parry3d_f64::query::{self, ClosestPoints};
 use parry3d_f64::shape::{Ball, Cuboid, Cylinder, Segment, Shape as PShape};
 
-mod mesh;
-pub use mesh::{Mesh, MAX_TRIANGLES};
+pub use crate::mesh::{Mesh, MAX_TRIANGLES};
 
 fn to_p(v: &Vector3<f64>) -> PVec {
     PVec::new(v.x, v.y, v.z)
