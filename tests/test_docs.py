@@ -354,3 +354,33 @@ def test_the_crates_modules_depend_one_way() -> None:
     assert _cycle(edges) is None, " -> ".join(_cycle(edges) or [])
     # a loop is found: the check is live
     assert _cycle({**edges, "crate::grasp": edges["crate::grasp"] | {"crate::search"}}) is not None
+
+
+def _python_edges() -> dict[str, set[str]]:
+    """pgr_cli module -> the pgr_cli modules it imports (at the top or inside a function)."""
+    import ast
+
+    package = REPO / "python" / "pgr_cli"
+    modules = {p.stem for p in package.glob("*.py")}
+    edges: dict[str, set[str]] = {m: set() for m in modules}
+    for path in package.glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.level == 1 or (node.module or "").startswith("pgr_cli")):
+                base = (node.module or "").removeprefix("pgr_cli").lstrip(".")
+                names = [base.split(".")[0]] if base else [a.name for a in node.names]
+                edges[path.stem] |= {n for n in names if n in modules and n != path.stem}
+            elif isinstance(node, ast.Import):
+                edges[path.stem] |= {a.name.split(".")[1] for a in node.names if a.name.startswith("pgr_cli.") and a.name.split(".")[1] in modules}
+    return edges
+
+
+def test_the_python_modules_depend_one_way() -> None:
+    """No loop among pgr_cli's modules, imports inside functions included (the package's
+    ``__init__`` imports its exports lazily and is left out)."""
+    edges = _python_edges()
+    edges.pop("__init__", None)
+    for e in edges.values():
+        e.discard("__init__")
+    assert "settings" in edges["api"] and "engine" in edges["cluster_units"]
+    assert _cycle(edges) is None, " -> ".join(_cycle(edges) or [])
+    assert _cycle({**edges, "schema": edges["schema"] | {"cli"}}) is not None

@@ -183,7 +183,7 @@ class _Ranges(_Slot):
         return self.length[future.key], 0
 
     def batch(self) -> pa.RecordBatch:
-        from .api import _results_batch
+        from .engine import results_batch
 
         cols: dict[str, list] = {k: [] for k in ("pgr", "pcr", "best_states", "n_contacts", "n_combinations",
                                                  "n_admissible", "n_failed", "n_undetermined", "seconds", "error")}
@@ -204,7 +204,7 @@ class _Ranges(_Slot):
         # whole sets (settings.whole_pairs keeps budgets, profiles and max masses off this path)
         out = {"grasp_index": np.zeros(k, dtype=np.int64), "heuristic": self.names, **cols, "exhaustive": np.ones(k, dtype=bool),
                "pattern_pgr": [None] * k, "max_mass_kg": np.full(k, np.nan)}
-        return _results_batch(self.batch_meta, out, self.settings)
+        return results_batch(self.batch_meta, out, self.settings)
 
 
 class _Cells(_Slot):
@@ -234,7 +234,7 @@ def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
 def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[int], added: list[int]) -> Iterator[_Slot]:
     """The units of an evaluation, in input order (submitted as they are made). ``added[0]``
     gathers the h1 combinations that the plan's total does not hold."""
-    from .api import _core_error
+    from .engine import core_error
     from .io import record_batches
     from .schema import row_to_grasp
 
@@ -260,7 +260,7 @@ def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[
                         try:
                             c = _core.search_range(grasp, "h1", 0, 0, **search_options(settings, threads=1))["n_combinations"]
                         except _core.CombinationLimitError as e:
-                            raise _core_error(label, [(first_row + i, row["grasp_id"], grasp)], e, settings) from None
+                            raise core_error(label, [(first_row + i, row["grasp_id"], grasp)], e, settings) from None
                         added[0] += c
                     counts.append(c)
                 yield _Ranges(client, one, grasp, first_row + i, counts, settings, fixed)
@@ -330,11 +330,11 @@ def iter_evaluate_on(client: Any, source: Any, settings: Any, progress: Optional
     same order, the same values (bit for bit), whatever the workers. ``range_size`` (a test
     and benchmark knob) fixes both the largest set searched in one unit and the size of the
     ranges of larger ones; by default :data:`MIN_RANGE` and :func:`range_size`."""
-    from .api import _plan
+    from .engine import plan
     from .io import source_label
 
     label = source_label(source)
-    total = sum(_plan(source, settings, batch_size))  # every check of a local run, before any unit
+    total = sum(plan(source, settings, batch_size))  # every check of a local run, before any unit
     check_workers(client)
     added = [0]
     state = {"done": 0}

@@ -72,7 +72,7 @@ def _grasps(ipc: bytes, first_row: int, settings: Any) -> list:
 
 def evaluate_unit(ipc: bytes, first_row: int, settings: Any, label: str, expected: tuple[str, str]) -> bytes:
     """The RESULTS rows of a record batch of grasps (Arrow IPC in and out)."""
-    from .api import evaluate_batch
+    from .engine import evaluate_batch
 
     same_pgr(expected)
     return to_ipc(evaluate_batch(label, _grasps(ipc, first_row, settings), settings, threads=task_threads(settings)))

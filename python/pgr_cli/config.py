@@ -14,7 +14,7 @@ from typing import Annotated, Any, Literal, Optional, Union
 import numpy as np
 from pydantic import Discriminator, Field, PrivateAttr, Tag, field_validator, model_validator
 
-from .api import check_bounds
+from .settings import check_bounds
 from .errors import InputError, OptionError
 from .handfile import HandSpec, load_hand
 from .objects import ObjectSpec
@@ -37,7 +37,7 @@ class _Common(Strict):
 
     hand: str = Field(description="hand file, relative to this file")
     object: Optional[ObjectSpec] = None
-    mu: float = Field(DEFAULT_MU, description="checked by api.check_bounds, as the options of pgr evaluate")
+    mu: float = Field(DEFAULT_MU, description="checked as the options --mu, --fmin and --fmax of pgr evaluate")
     fmin: float = DEFAULT_FMIN
     fmax: float = DEFAULT_FMAX
     reference_quirks: Optional[bool] = Field(None, description="the reference's quirks of closing (SPEC §8); default: the hand file's closing.reference_quirks")

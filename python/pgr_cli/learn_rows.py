@@ -18,7 +18,7 @@ from .limits import MAX_COUNT, MAX_MAGNITUDE
 from .vocabulary import OBJECTIVES
 
 # The most contacts of a bf row: BF enumerates 3^nc combinations and the core counts them in
-# 64 bits (saturating at u64::MAX, api._SATURATED), so no exhaustive bf result has more than 40
+# 64 bits (saturating at u64::MAX, settings._SATURATED), so no exhaustive bf result has more than 40
 # (the core's set functions take up to 2^16 contacts, far beyond what 3^nc or a profile of
 # (nc+1)(nc+2)/2 patterns can hold). Rows beyond it are refused before anything of their size is built.
 MAX_BF_CONTACTS = max(n for n in range(64) if 3**n <= MAX_COUNT)

@@ -10,7 +10,8 @@ import numpy as np
 import pyarrow as pa
 
 from . import _core
-from .api import Settings, _core_error, evaluate_batch
+from .engine import core_error, evaluate_batch
+from .settings import Settings
 from .errors import InputError, OptionError
 from .io import GraspBatch, GraspSource, read_grasps, read_table, source_label
 
@@ -85,7 +86,7 @@ def _plan(label: str, batch: GraspBatch, settings: Settings) -> None:
         _core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"],
                                 **settings.core_budget)
     except (_core.CombinationLimitError, _core.InputError) as e:
-        raise _core_error(label, batch, e, settings) from None
+        raise core_error(label, batch, e, settings) from None
     first: dict[int, tuple[int, str]] = {}
     for (row, gid, _), nc in zip(batch, contacts):
         first.setdefault(nc, (row, gid))

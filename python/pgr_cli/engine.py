@@ -1,0 +1,147 @@
+"""The local executor of an evaluation: the first pass that validates a grasp source and
+sizes its enumerations (:func:`plan`), one core call on a record batch of grasps
+(:func:`evaluate_batch`), its columns as a RESULTS record batch (:func:`results_batch`), and
+the core's errors located at their row or option (:func:`core_error`). The Dask executor
+(:mod:`pgr_cli.cluster`) runs the same units on its workers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import numpy as np
+import pyarrow as pa
+
+from . import _core
+from .errors import InputError, OptionError
+from .io import GraspBatch, GraspSource, read_grasps, source_label
+from .limits import MAX_COUNT
+from .schema import RESULTS_SCHEMA
+from .settings import Settings
+
+Progress = Callable[[int, int], None]
+
+
+def limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count: int, limit: int) -> InputError:
+    row, gid, _ = batch[index]
+    shown = f"at least {count}" if count >= MAX_COUNT else str(count)
+    msg = f"{heuristic} needs {shown} combinations, over --max-combinations {limit}; raise the option to run it"
+    return InputError(label, msg, row=row, grasp_id=gid)
+
+
+def core_error(label: str, batch: GraspBatch, e: Exception, settings: Settings) -> Exception:
+    """A core error of a call on ``batch``, located at its row (or the option it names)."""
+    if isinstance(e, _core.CombinationLimitError):
+        shown = e.heuristic
+        if e.heuristic == "learned":  # the first learned heuristic with that count at this grasp
+            nc = batch[e.index][2]["points"].shape[0]
+            counts = {x.label: x.count(nc) for x in settings.learned}
+            shown = next((k for k, c in counts.items() if c == e.count), settings.learned[0].label)
+        return limit_error(label, batch, e.index, shown, e.count, e.limit)
+    if isinstance(e, _core.InputError) and e.input == "options":
+        return OptionError("--" + e.field.replace("_", "-"), e.message)
+    if isinstance(e, _core.InputError) and e.index is not None:
+        row, gid, _ = batch[e.index]
+        return InputError(label, e.message, row=row, field=e.field, grasp_id=gid)
+    return e
+
+
+def plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
+    """First pass: validate every row and let the core refuse too large enumerations (or an h2 /
+    h3 that needs more contacts than a grasp has) before any work. Returns, per batch, the
+    combinations known in advance (h1 sets depend on the grasp, known when evaluated)."""
+    label = source_label(source)
+    totals = []
+    first: dict[int, tuple[int, str]] = {}  # contact count -> (row, grasp id) of its first grasp
+    for batch in read_grasps(source, batch_size=batch_size, **settings.bounds):
+        contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
+        for (row, gid, _), nc in zip(batch, contacts):
+            first.setdefault(nc, (row, gid))
+        try:
+            core = settings.core_heuristics()
+            totals.append(_core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"],
+                                                  **settings.core_budget))
+        except (_core.CombinationLimitError, _core.InputError) as e:
+            raise core_error(label, batch, e, settings) from None
+    for learned in settings.learned:
+        learned.check_fit(first, label)
+    return totals
+
+
+def labels(core_names: list[str], settings: Settings) -> list[str]:
+    """The results' heuristic names: rows are grasp-major, one per heuristic of the call, so
+    row k is heuristic k mod len (a learned one's ``learned:NAME@HASH``)."""
+    names = [settings.label(k % len(settings.heuristics)) for k in range(len(core_names))]
+    if any((c == "learned") != h.startswith("learned:") or (c != "learned" and c != h) for c, h in zip(core_names, names)):
+        raise RuntimeError("the core's rows are not grasp-major in the heuristics' order")
+    return names
+
+
+def results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
+    index = np.asarray(out["grasp_index"], dtype=np.int64)
+    n = len(index)
+    cols: dict[str, Any] = {
+        "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
+        "heuristic": labels(out["heuristic"], settings),
+        **{k: out[k] for k in ("pgr", "pcr", "best_states", "n_contacts")},
+        **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "n_undetermined", "exhaustive", "error")},
+        "pattern_pgr": pa.array(out["pattern_pgr"], pa.list_(pa.float64())),
+        "max_mass_kg": pa.array(out["max_mass_kg"], pa.float64(), mask=np.isnan(out["max_mass_kg"]) if not settings.max_mass else None),
+    }
+    for key in ("mu", "fmin", "fmax"):
+        cols[key] = np.array([g[key] for _, _, g in batch], dtype=np.float64)[index]
+    for key in ("objective", "compat", "solver", "kg"):
+        cols[key] = [getattr(settings, key)] * n
+    return pa.RecordBatch.from_pydict({f.name: cols[f.name] for f in RESULTS_SCHEMA}, schema=RESULTS_SCHEMA)
+
+
+def evaluate_batch(
+    label: str, batch: GraspBatch, settings: Settings, report: Progress | None = None, threads: int | None = None
+) -> pa.RecordBatch:
+    """One core call on ``batch`` (``threads`` replaces the settings' count): its RESULTS
+    record batch; a core error becomes the InputError / OptionError at its row."""
+    try:
+        core = settings.core_heuristics()
+        out = _core.evaluate(
+            [g for _, _, g in batch],
+            core["heuristics"],
+            patterns=core["patterns"],
+            objective=settings.objective,
+            compat=settings.compat,
+            kg=settings.kg,
+            solver=settings.solver,
+            threads=settings.threads if threads is None else threads,
+            max_combinations=settings.max_combinations,
+            progress=report,
+            profile=settings.pattern_profile,
+            max_mass=settings.core_max_mass,
+            **settings.core_budget,
+        )
+    except (_core.CombinationLimitError, _core.InputError) as e:
+        raise core_error(label, batch, e, settings) from None
+    return results_batch(batch, out, settings)
+
+
+def iter_local(table_or_path: GraspSource, settings: Settings, progress: Progress | None = None, batch_size: int = 256) -> Iterator[pa.RecordBatch]:
+    """The RESULTS record batches of the grasps, one core call per batch of ``batch_size``, in
+    this process; the whole input is validated first (:func:`plan`)."""
+    label = source_label(table_or_path)
+    ahead = plan(table_or_path, settings, batch_size)
+    remaining = sum(ahead)  # known combinations not yet started
+    finished = 0  # combinations of the calls already evaluated
+    # rows were validated by the first pass: the core converts each one once more, here
+    batches = read_grasps(table_or_path, batch_size=batch_size, warn=False, check=False, **settings.bounds)
+    for b, batch in enumerate(batches):
+        remaining -= ahead[b]
+        seen = [0]
+
+        def report(done: int, total: int) -> None:
+            seen[0] = total
+            progress(finished + done, finished + total + remaining)  # type: ignore[misc]
+
+        rb = evaluate_batch(label, batch, settings, report if progress is not None else None)
+        finished += max(seen[0], int(np.sum(rb.column("n_combinations").to_numpy())))
+        if progress is not None:
+            progress(finished, finished + remaining)
+        yield rb

@@ -1,0 +1,222 @@
+"""The options of an evaluation and their one resolution: :class:`Settings` (frozen) holds
+what ``pgr evaluate``, the Python API, the configs and the cluster units run with, after the
+checks of each option (named by its command-line flag). Option names, defaults and the rules
+of the options are the core's (:mod:`pgr_cli.vocabulary`).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from . import _core
+from .errors import OptionError
+from .limits import MAX_COUNT, MAX_MAGNITUDE
+from .vocabulary import COMPAT, DEFAULT_GRAVITY, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, DEFAULT_MAX_MASS_CAP, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
+
+_SATURATED = MAX_COUNT
+
+
+def _choice(value: str, allowed: Sequence[str], option: str) -> str:
+    if value not in allowed:
+        raise OptionError(option, f"unknown value {value!r} (choose from {', '.join(allowed)})")
+    return value
+
+
+def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], tuple[Any, ...]]:
+    """The heuristics' names (a learned one's ``learned:NAME@HASH``) and the learned heuristics
+    (``learn.LearnedHeuristic``, in order): a value that is not bf/h1..h4 must name an existing
+    heuristic file (``pgr learn``). A file given twice (same name and hash) runs once."""
+    from .heuristicfile import LearnedHeuristic, load_heuristic
+
+    values = (heuristic,) if isinstance(heuristic, (str, os.PathLike, LearnedHeuristic)) else tuple(heuristic)
+    if not values:
+        raise OptionError("--heuristic", "give at least one heuristic")
+    names, learned = [], []
+    for h in values:
+        if isinstance(h, str) and h in HEURISTICS:
+            names.append(h)
+            continue
+        if not isinstance(h, LearnedHeuristic):
+            if not os.path.exists(h):
+                raise OptionError("--heuristic", f"unknown value {os.fspath(h)!r}: neither one of {', '.join(HEURISTICS)} nor an existing heuristic file (pgr learn)")
+            h = load_heuristic(h)
+        if all(h.label != x.label for x in learned):
+            learned.append(h)
+        names.append(h.label)
+    return tuple(dict.fromkeys(names)), tuple(learned)  # repeated names run once
+
+
+def compat_flag(compat: bool | str | None) -> bool:
+    """``True``/``"syngrasp"``: the reference's state-2 quirk; ``False``/``None``/``"none"``: off."""
+    if isinstance(compat, str):
+        return _choice(compat, COMPAT, "--compat") == "syngrasp"
+    return bool(compat)
+
+
+BOUND_OPTIONS = {"mu": "--mu", "fmin": "--fmin", "fmax": "--fmax"}
+
+
+def check_bounds(
+    mu: float | None, fmin: float | None, fmax: float | None, names: dict[str, str] = BOUND_OPTIONS
+) -> None:
+    """Reject out-of-range friction/force values (None = take them from the file).
+
+    The one rule for the options of ``evaluate`` and the keys of a ``grasp``/``posegrid``
+    config; ``names`` says how the OptionError names them (the options, or a config's keys)."""
+    if mu is not None and not (math.isfinite(mu) and mu > 0):
+        raise OptionError(names["mu"], f"must be a finite number > 0, got {mu}")
+    if fmin is not None and not (math.isfinite(fmin) and fmin >= 0):
+        raise OptionError(names["fmin"], f"must be a finite number >= 0, got {fmin}")
+    if fmax is not None and not math.isfinite(fmax):
+        raise OptionError(names["fmax"], f"must be a finite number, got {fmax}")
+    if fmax is not None and fmax <= (fmin if fmin is not None else 0.0):
+        lower = f"{names['fmin']} {fmin}" if fmin is not None else "0"
+        raise OptionError(names["fmax"], f"must be > {lower}, got {fmax}")
+
+
+@dataclass(frozen=True)
+class Settings:
+    """Validated options of one evaluation run (see :func:`evaluate`)."""
+
+    # one name (str), a heuristic file, or several; stored as a tuple of names (a heuristic
+    # file's ``learned:NAME@HASH``), the files' heuristics in ``learned``
+    heuristics: Sequence[str] = ("h4",)
+    objective: str = "syngrasp"
+    compat: bool | str = False  # stored as a bool
+    kg: int = DEFAULT_KG
+    solver: str = "newton"
+    mu: float | None = None
+    fmin: float | None = None
+    fmax: float | None = None
+    threads: int = 0
+    max_combinations: int = DEFAULT_MAX_COMBINATIONS
+    wrench: Sequence[float] | None = None  # N, N·mm, world frame, about each grasp's centre
+    mass: float | None = None  # kg: the wrench of its weight under ``gravity``
+    gravity: Sequence[float] = DEFAULT_GRAVITY  # m/s², world frame
+    # at most N combinations (int) or the fraction F (float in (0, 1]) of BF's 3^nc per pair
+    budget: int | float | None = None
+    pattern_profile: bool = False  # bf rows carry ``pattern_pgr`` (one more bf per grasp)
+    max_mass: bool = False  # every row carries ``max_mass_kg`` (along ``gravity``)
+    max_mass_cap: float = DEFAULT_MAX_MASS_CAP  # kg
+    learned: tuple[Any, ...] = ()  # set from ``heuristics``: the LearnedHeuristic of each file
+
+    def __post_init__(self) -> None:
+        names, learned = _heuristics(self.heuristics)
+        object.__setattr__(self, "heuristics", names)
+        object.__setattr__(self, "learned", learned)
+        object.__setattr__(self, "compat", compat_flag(self.compat))
+        _choice(self.objective, OBJECTIVES, "--objective")
+        _choice(self.solver, SOLVERS, "--solver")
+        check_bounds(self.mu, self.fmin, self.fmax)
+        if not 1 <= self.kg <= 2**32:
+            raise OptionError("--kg", f"must be between 1 and {2**32}, got {self.kg}")
+        if not 0 <= self.threads <= MAX_THREADS:
+            raise OptionError("--threads", f"must be between 0 (one per core) and {MAX_THREADS} ({MAX_THREADS_PER_CORE} per core), got {self.threads}")
+        if not 1 <= self.max_combinations <= _SATURATED:
+            raise OptionError("--max-combinations", f"must be between 1 and {_SATURATED}, got {self.max_combinations}")
+        object.__setattr__(self, "wrench", _load(self.wrench, self.mass, self.gravity))
+        _check_budget(self.budget)
+        if self.pattern_profile and "bf" not in self.heuristics:
+            raise OptionError("--pattern-profile", "the pattern profile comes with the bf rows: add -H bf")
+        if self.pattern_profile and self.budget is not None:
+            raise OptionError("--pattern-profile", "the pattern profile needs every combination: drop --budget")
+        if self.max_mass:
+            if self.mass is not None:
+                raise OptionError("--max-mass", "searches the mass itself: drop --mass (a --wrench, or the rows' own, is the load it starts from)")
+            if not all(math.isfinite(g) for g in self.gravity) or not any(self.gravity):
+                raise OptionError("--gravity", f"--max-mass needs a non-zero finite gravity, got {','.join(f'{g:g}' for g in self.gravity)}")
+            if not (0.001 <= self.max_mass_cap <= 1e9):
+                raise OptionError("--max-mass-cap", f"must be between 0.001 and 1e9 kg, got {self.max_mass_cap}")
+
+    @property
+    def core_max_mass(self) -> dict[str, Any] | None:
+        """The ``max_mass`` argument of the core's evaluate."""
+        return {"gravity": list(self.gravity), "cap_kg": self.max_mass_cap} if self.max_mass else None
+
+    @property
+    def core_budget(self) -> dict[str, Any]:
+        """The budget options of the core's calls."""
+        b = self.budget
+        return {"budget_combinations": b if isinstance(b, int) else None, "budget_fraction": b if isinstance(b, float) else None}
+
+    @property
+    def bounds(self) -> dict[str, Any]:
+        """What the options override in every grasp row: the bounds and the wrench."""
+        return {"mu": self.mu, "fmin": self.fmin, "fmax": self.fmax, "wrench": self.wrench}
+
+    def core_heuristics(self) -> dict[str, Any]:
+        """The heuristics and patterns arguments of the core's calls (a learned heuristic is
+        the core's "learned", with one list of patterns per "learned", in order)."""
+        if not self.learned:
+            return {"heuristics": list(self.heuristics), "patterns": None}
+        by_label = {x.label: x for x in self.learned}
+        names = ["learned" if h in by_label else h for h in self.heuristics]
+        return {"heuristics": names, "patterns": [list(by_label[h].patterns) for h in self.heuristics if h in by_label]}
+
+    def replaced(self, **changes: Any) -> "Settings":
+        """These settings with ``changes`` (validated again; learned heuristics kept)."""
+        import dataclasses
+
+        by_label = {x.label: x for x in self.learned}
+        heuristics = [by_label.get(h, h) for h in self.heuristics]
+        return dataclasses.replace(self, heuristics=heuristics, learned=(), **changes)
+
+    def patterns_at(self, position: int) -> list | None:
+        """The core patterns of the heuristic at ``position`` (None unless it is learned)."""
+        by_label = {x.label: x for x in self.learned}
+        h = self.heuristics[position]
+        return list(by_label[h].patterns) if h in by_label else None
+
+    @property
+    def whole_pairs(self) -> bool:
+        """Whether each (grasp, heuristic) pair must run in one core call: a budget, the pattern
+        profile and the max-mass search are not split into index ranges."""
+        return self.budget is not None or self.pattern_profile or self.max_mass
+
+    def label(self, position: int) -> str:
+        """The results' heuristic name of the heuristic at ``position``."""
+        return self.heuristics[position]
+
+
+def _check_budget(budget: int | float | None) -> None:
+    if budget is None:
+        return
+    if isinstance(budget, bool) or not isinstance(budget, (int, float)):
+        raise OptionError("--budget", f"a number of combinations N or a fraction F of BF's, got {budget!r}")
+    if isinstance(budget, int) and not 1 <= budget <= _SATURATED:
+        raise OptionError("--budget", f"a number of combinations must be between 1 and {_SATURATED}, got {budget}")
+    if isinstance(budget, float) and not 0 < budget <= 1:
+        raise OptionError("--budget", f"a fraction of BF's combinations must be in (0, 1], got {budget}")
+
+
+def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[float]) -> tuple[float, ...] | None:
+    """The wrench that replaces every grasp's: ``--wrench`` as given, or the weight of
+    ``--mass`` under ``--gravity`` (the core's formula, ``_core.weight_wrench``); None keeps
+    each row's own."""
+    if wrench is not None and mass is not None:
+        raise OptionError("--wrench", "give the load as --wrench or as --mass, not both")
+    if wrench is not None:
+        w = tuple(float(v) for v in wrench)
+        if len(w) != 6 or not all(math.isfinite(v) for v in w):
+            raise OptionError("--wrench", f"six finite numbers fx,fy,fz (N),mx,my,mz (N mm), got {','.join(map(str, wrench))}")
+        if max(abs(v) for v in w) > MAX_MAGNITUDE:
+            raise OptionError("--wrench", f"{max(abs(v) for v in w):g} is over the {MAX_MAGNITUDE:g} that any number of a grasp may be")
+        return w
+    g = tuple(float(v) for v in gravity)
+    if len(g) != 3:
+        raise OptionError("--gravity", f"three numbers gx,gy,gz (m/s²), got {len(g)}")
+    if mass is None:
+        return None
+    try:
+        w = tuple(_core.weight_wrench(mass, g))
+    except _core.InputError as e:
+        raise OptionError({"mass_kg": "--mass", "gravity": "--gravity"}.get(e.field, "--mass"), e.message) from None
+    big = max((abs(v) for v in w), default=0.0)
+    if not big <= MAX_MAGNITUDE:
+        raise OptionError("--mass", f"{mass:g} kg under --gravity {','.join(f'{v:g}' for v in g)} weighs {big:g} N, "
+                          f"over the {MAX_MAGNITUDE:g} that any number of a grasp may be")
+    return w
