@@ -504,6 +504,21 @@ def posegrid(
     index of ``centers[0]`` in a larger grid cut into parts (noise draws and error indices
     follow it, so the parts give the cells of the whole)."""
 
+def check_posegrid(
+    hand: AnyHand,
+    object: ObjectDict,
+    closing: ClosingDict | None = None,
+    variation: VariationDict | None = None,
+    heuristic: Heuristic | Literal["learned"] = "bf",
+    *,
+    patterns: Sequence[Pattern] | None = None,
+    weight: WeightDict | None = None,
+    noise: NoiseDict | None = None,
+    **options: Unpack[PosegridOptions],
+) -> None:
+    """Every check of :func:`posegrid`'s inputs but the centres (the same errors), without
+    running a cell."""
+
 def pose_noise(
     hand: HandDict,
     objects: Sequence[ObjectDict],

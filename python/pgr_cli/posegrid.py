@@ -283,7 +283,7 @@ def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
         else:
             from .cluster import grid_on
 
-            _core.posegrid(centers=np.zeros((0, 3)), threads=threads, **study)  # every check, before any unit
+            _core.check_posegrid(threads=threads, **study)  # every check, before any unit
             cols = grid_on(client, {**study, "threads": threads or 1}, cfg.centers(), progress)
     n = len(cols["pgr"])
     return pa.table({c.name: cols.get(c.name, pa.nulls(n, c.type)) for c in GRID_COLUMNS}, schema=GRID_SCHEMA)

@@ -14,6 +14,53 @@ use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// The study of a grid (every check of its inputs passed) and the call's worker threads.
+#[allow(clippy::too_many_arguments)]
+fn study_of<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    object: &Bound<'py, PyAny>,
+    closing: Option<&Bound<'py, PyAny>>,
+    variation: Option<&Bound<'py, PyAny>>,
+    heuristic: &str,
+    patterns: super::evaluate::PatternArg,
+    weight: Option<&Bound<'py, PyAny>>,
+    noise: Option<&Bound<'py, PyAny>>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<(Study, usize)> {
+    let weight = options::weight(weight).map_err(located(py, Input::Options))?;
+    let noise = options::noise(noise).map_err(located(py, Input::Noise))?;
+    let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
+    let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
+    let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
+    let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
+    let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
+    let rpy = convert::three(od, "rpy", [0.0; 3]).map_err(located(py, Input::Object(0)))?;
+    let closing = convert::closing(closing, hand.n_motors).map_err(located(py, Input::Closing))?;
+    crate::execution::check_start(&hand, &closing).map_err(located(py, Input::Closing))?;
+    crate::execution::check_detection(&closing, &crate::objects::Object::new(shape.clone(), [0.0; 3], rpy)).map_err(located(py, Input::Object(0)))?;
+    let variation = convert::variation(variation).map_err(located(py, Input::Variation))?;
+    let b = opts.bounds;
+    let study = Study {
+        hand,
+        shape,
+        rpy,
+        closing,
+        settings: opts.settings,
+        heuristic: hs[0],
+        patterns,
+        mu: b.mu,
+        fmin: b.fmin,
+        fmax: b.fmax,
+        variation,
+        max_combinations: opts.max_combinations,
+        weight,
+        noise,
+    };
+    study.validate().map_err(located(py, Input::Options))?;
+    Ok((study, opts.threads))
+}
+
 /// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
 #[pyfunction]
 #[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, progress = None, first_cell = 0, **options))]
@@ -34,49 +81,39 @@ fn posegrid<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let weight = options::weight(weight.as_ref()).map_err(located(py, Input::Options))?;
-        let noise = options::noise(noise.as_ref()).map_err(located(py, Input::Noise))?;
-        let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
-        let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
-        let h = hs[0];
-        let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
-        let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
-        let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
-        let rpy = convert::three(od, "rpy", [0.0; 3]).map_err(located(py, Input::Object(0)))?;
-        let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
-        crate::execution::check_start(&hand, &closing).map_err(located(py, Input::Closing))?;
-        crate::execution::check_detection(&closing, &crate::objects::Object::new(shape.clone(), [0.0; 3], rpy)).map_err(located(py, Input::Object(0)))?;
-        let variation = convert::variation(variation.as_ref()).map_err(located(py, Input::Variation))?;
+        let (study, threads) = study_of(py, hand, object, closing.as_ref(), variation.as_ref(), heuristic, patterns, weight.as_ref(), noise.as_ref(), options)?;
         let c = matrix(centers, "centers").map_err(located(py, Input::Centers))?;
         if c.cols != 3 && !c.data.is_empty() {
             return Err(input_error(py, FieldError::new("centers", "must be n x 3").of(Input::Centers)));
         }
         let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
-        let b = opts.bounds;
-        let study = Study {
-            hand,
-            shape,
-            rpy,
-            closing,
-            settings: opts.settings,
-            heuristic: h,
-            patterns,
-            mu: b.mu,
-            fmin: b.fmin,
-            fmax: b.fmax,
-            variation,
-            max_combinations: opts.max_combinations,
-            weight,
-            noise,
-        };
-        study.validate().map_err(located(py, Input::Options))?;
         let control = Control::per_item();
-        let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.grid_from(&cs, first_cell, c))?.map_err(|e| match e {
+        let cells = run_interruptible(py, threads, &control, progress.as_ref(), |c| study.grid_from(&cs, first_cell, c))?.map_err(|e| match e {
             GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;
         grid_dict(py, &cells)
     })
+}
+
+/// Every check of [`posegrid`]'s inputs but the centres, without running a cell: a grid cut
+/// into units (a cluster) is refused before any unit starts.
+#[pyfunction]
+#[pyo3(signature = (hand, object, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, **options))]
+#[allow(clippy::too_many_arguments)]
+fn check_posegrid<'py>(
+    py: Python<'py>,
+    hand: &Bound<'py, PyAny>,
+    object: &Bound<'py, PyAny>,
+    closing: Option<Bound<'py, PyAny>>,
+    variation: Option<Bound<'py, PyAny>>,
+    heuristic: &str,
+    patterns: super::evaluate::PatternArg,
+    weight: Option<Bound<'py, PyAny>>,
+    noise: Option<Bound<'py, PyAny>>,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<()> {
+    guarded(|| study_of(py, hand, object, closing.as_ref(), variation.as_ref(), heuristic, patterns, weight.as_ref(), noise.as_ref(), options).map(|_| ()))
 }
 
 fn grid_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict>> {
@@ -198,6 +235,7 @@ fn pose_noise<'py>(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(posegrid, m)?)?;
+    m.add_function(wrap_pyfunction!(check_posegrid, m)?)?;
     m.add_function(wrap_pyfunction!(pose_noise, m)?)?;
     Ok(())
 }
