@@ -32,7 +32,8 @@ class _Common(Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
     _hand_file: str = PrivateAttr("")
-    _urdf_file: str = PrivateAttr("")  # a URDF hand's URDF
+    _urdf_file: str = PrivateAttr("")  # a URDF or MJCF hand's model file
+    _model_kind: str = PrivateAttr("URDF")
     _mesh_files: list = PrivateAttr(default_factory=list)  # mesh objects' files
 
     hand: str = Field(description="hand file, relative to this file")
@@ -72,7 +73,7 @@ class _Common(Strict):
         """The files the run reads, with their roles (for ``paths.check_output``)."""
         files = {self._file: "the config", self._hand_file: "the hand file"}
         if self._urdf_file:
-            files[self._urdf_file] = "the URDF file"
+            files[self._urdf_file] = f"the {self._model_kind} file"
         for f in self._mesh_files:
             files[f] = "a mesh file"
         return files
@@ -347,8 +348,8 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
         raise cfg.error(("hand",), f"hand file {hand_path}: {e.message}") from None
     cfg._hand_file = os.fspath(hand_path)
     hand = load_hand(hand_path)
-    if hand.is_urdf:
-        cfg._urdf_file = hand.urdf_path()
+    if hand.is_tree:
+        cfg._urdf_file, cfg._model_kind = hand.model_path(), hand.model_kind
     base = Path(path).parent
     objects = [("object",), cfg.object] + [x for i, p in enumerate(getattr(cfg, "poses", None) or ()) for x in (("poses", i, "object"), p.object)]
     for loc, obj in zip(objects[::2], objects[1::2]):

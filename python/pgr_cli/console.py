@@ -292,7 +292,7 @@ def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[s
     ``motors``, and the fingertips (``info``: ``_core.hand_info``)."""
     joints, s = info["joints"], np.asarray(info["synergy"])
     names, fingers = hand.motor_names(), hand.finger_names()
-    source = f"URDF {hand.urdf_path()}, palm '{hand.palm}'" if hand.is_urdf else "DH chains"
+    source = f"{hand.model_kind} {hand.model_path()}, palm '{hand.palm}'" if hand.is_tree else "DH chains"
     out = [f"hand {hand.name} ({source}): {len(fingers)} fingers, {len(joints)} joints, {len(names)} motors",
            "motors: " + ", ".join(f"{n} = {m:g}" for n, m in zip(names, motors))]
     if not info["within_limits"]:

@@ -1,13 +1,15 @@
 """Hand files (SPEC §7): fingers as DH chains, motors, the joint coupling (piecewise, linear or
-synergies) and the closing procedure of SPEC §8; or a URDF (``urdf: PATH``) with the
-palm, tips, motors and fixed joints it does not carry. Converted to the dicts of ``_core.pyi``;
-a URDF hand is built (and checked) by the core when the file is loaded."""
+synergies) and the closing procedure of SPEC §8; or a URDF (``urdf: PATH``) or an MJCF model
+(``mjcf: PATH``, compiled by MuJoCo, ``mjcf.py``) with the palm, tips, motors and fixed joints it
+does not carry. Converted to the dicts of ``_core.pyi``; a URDF or MJCF hand is built (and
+checked) by the core when the file is loaded."""
 
 from __future__ import annotations
 
 import logging
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any, Literal, Optional, Union
 
@@ -131,13 +133,15 @@ class HandSpec(Strict):
     _urdf_text: str = PrivateAttr("")
     _info: dict = PrivateAttr(default_factory=dict)  # _core.hand_info of a URDF hand at rest
     _meshes: list = PrivateAttr(default_factory=list)  # (URDF mesh name, vertices): the collision meshes read
+    _mjcf: Any = PrivateAttr(None)  # mjcf.MjcfTree of an MJCF hand
 
     name: str = "hand"
     # DH form: motors and fingers; URDF form: urdf and palm (motors optional: leader joints)
     motors: Optional[list[str]] = Field(None, min_length=1)
     fingers: Optional[list[FingerSpec]] = Field(None, min_length=1)
     urdf: Optional[str] = Field(None, description="URDF file, relative to this file")
-    palm: Optional[str] = Field(None, description="the palm link: the root of the fingers, the grasp's world frame")
+    mjcf: Optional[str] = Field(None, description="MuJoCo MJCF file, relative to this file, compiled by MuJoCo (the extra pgr[mujoco]); its bodies are the links")
+    palm: Optional[str] = Field(None, description="the palm link (an MJCF hand: the palm body): the root of the fingers, the grasp's world frame")
     tips: Optional[list[str]] = Field(None, min_length=1, description="tip links, one per finger")
     synergies: Optional[dict[str, dict[str, float]]] = Field(None, min_length=1, description="motor -> {leader joint: weight}")
     fixed: dict[str, float] = Field({}, description="leader joints held at a value (rad, mm)")
@@ -155,22 +159,28 @@ class HandSpec(Strict):
 
     @model_validator(mode="after")
     def _one_form(self) -> "HandSpec":
-        if self.urdf is None:
+        if self.urdf is not None and self.mjcf is not None:
+            raise ValueError("give either 'urdf' or 'mjcf', not both")
+        if self.mjcf is not None:
+            for k in ("origins", "package_dirs"):
+                if getattr(self, k) not in (None, []):
+                    raise ValueError(f"'{k}' belongs to a URDF hand (MuJoCo places an MJCF model's bodies and finds its meshes)")
+        if not self.is_tree:
             for k in ("palm", "tips", "synergies", "base", "origins", "couplings", "tip", "package_dirs"):
                 if getattr(self, k) not in (None, []):
-                    raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
+                    raise ValueError(f"'{k}' belongs to a URDF or MJCF hand (give 'urdf' or 'mjcf')")
             if self.link_geometry != "capsule":
-                raise ValueError("'link_geometry' belongs to a URDF hand (give 'urdf')")
+                raise ValueError("'link_geometry' belongs to a URDF or MJCF hand (give 'urdf' or 'mjcf')")
             for k in ("fixed", "wrist", "link_radius"):
                 if getattr(self, k):
-                    raise ValueError(f"'{k}' belongs to a URDF hand (give 'urdf')")
+                    raise ValueError(f"'{k}' belongs to a URDF or MJCF hand (give 'urdf' or 'mjcf')")
             if self.motors is None or self.fingers is None:
-                raise ValueError("a hand file gives either 'motors' and 'fingers' (DH chains) or 'urdf' and 'palm'")
+                raise ValueError("a hand file gives either 'motors' and 'fingers' (DH chains) or 'urdf' (or 'mjcf') and 'palm'")
         else:
             if self.fingers is not None:
-                raise ValueError("give either 'fingers' (DH chains) or 'urdf', not both")
+                raise ValueError(f"give either 'fingers' (DH chains) or '{self.model_key}', not both")
             if self.palm is None:
-                raise ValueError("a URDF hand needs 'palm' (the link the fingers grow from)")
+                raise ValueError(f"a {self.model_kind} hand needs 'palm' (the {'body' if self.mjcf else 'link'} the fingers grow from)")
             if self.motors is not None and self.synergies is not None:
                 raise ValueError("give either 'motors' (leader joints) or 'synergies', not both")
             if self.couplings is not None and self.motors is None:
@@ -180,32 +190,42 @@ class HandSpec(Strict):
         return self
 
     @property
-    def is_urdf(self) -> bool:
-        return self.urdf is not None
+    def is_tree(self) -> bool:
+        """A URDF or MJCF hand (a tree of links), not DH chains."""
+        return self.urdf is not None or self.mjcf is not None
+
+    @property
+    def model_key(self) -> str:
+        return "mjcf" if self.mjcf is not None else "urdf"
+
+    @property
+    def model_kind(self) -> str:
+        return "MJCF" if self.mjcf is not None else "URDF"
 
     def motor_names(self) -> list[str]:
-        return list(self._info["motors"]) if self.is_urdf else list(self.motors or ())
+        return list(self._info["motors"]) if self.is_tree else list(self.motors or ())
 
     def finger_names(self) -> list[str]:
-        return list(self._info["tips"]) if self.is_urdf else [f.name for f in self.fingers or ()]
+        return list(self._info["tips"]) if self.is_tree else [f.name for f in self.fingers or ()]
 
     def nq(self) -> int:
         """Columns of the hand Jacobian: a DH hand's joints and wrist, a URDF hand's movable joints."""
-        return len(self._info["joints"]) if self.is_urdf else 1 + sum(len(f.joints) for f in self.fingers or ())
+        return len(self._info["joints"]) if self.is_tree else 1 + sum(len(f.joints) for f in self.fingers or ())
 
     def link_names(self, finger: list[int], link: list[int]) -> list[str] | None:
         """The URDF link of each contact label (the palm link for link 0); None for a DH hand."""
-        if not self.is_urdf:
+        if not self.is_tree:
             return None
         links = self._info["finger_links"]
         return [self.palm if k == 0 else links[f - 1][k - 1] for f, k in zip(finger, link)]
 
-    def urdf_path(self) -> str:
-        return os.fspath(Path(self._file).parent / (self.urdf or ""))
+    def model_path(self) -> str:
+        """The URDF or MJCF file, as the hand file names it."""
+        return os.fspath(Path(self._file).parent / (self.mjcf or self.urdf or ""))
 
     def core(self) -> dict[str, Any]:
         """The hand dict of ``_core.execute_grasps`` / ``_core.posegrid``."""
-        if self.is_urdf:
+        if self.is_tree:
             return self._urdf_core()
         index = {m: i for i, m in enumerate(self.motors or ())}
         return {
@@ -232,12 +252,13 @@ class HandSpec(Strict):
         elif self.motors is not None:
             motors = [(m, [(m, 1.0)]) for m in self.motors]
         else:
-            motors = None
+            motors = self._mjcf.motors if self._mjcf is not None else None
+        origins = list((self.origins or {}).items()) + (self._mjcf.origins if self._mjcf is not None else [])
         origin = self.palm_origin if self.palm_origin is not None else (tuple(base[:3, 3]) if base is not None else (0.0, 0.0, 0.0))
         tables = [(j, t.motor, _table(t.segments, t.linear)) for j, t in (self.couplings or {}).items()]
         return {"urdf": self._urdf_text, "palm": self.palm, "tips": self.tips, "motors": motors,
                 "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin),
-                "origins": list((self.origins or {}).items()), "tables": tables, "wrist": self.wrist,
+                "origins": origins, "tables": tables, "wrist": self.wrist,
                 "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
                 "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else [],
                 "tip_points": [(k, list(v)) for k, v in (self.tip or {}).items()],
@@ -315,16 +336,39 @@ def _check_rigid(h: HandSpec) -> None:
         raise h.error(("base",), why)
 
 
+def _root_element(text: str) -> str:
+    """The name of an XML document's root element ('' when there is none)."""
+    m = re.search(r"<(?![?!])([A-Za-z_][\w:.-]*)", re.sub(r"<!--.*?-->", "", text, flags=re.S))
+    return m.group(1) if m else ""
+
+
 def _load_urdf(h: HandSpec) -> None:
-    """Read the URDF of a hand file and build the hand in the core (every check of the URDF and
-    of palm, tips, motors, fixed, base, origins): a problem of the URDF names the URDF file and
-    the joint or link, one of the hand file its key."""
-    path = h.urdf_path()
+    """Read the URDF (or compile the MJCF model) of a hand file and build the hand in the core
+    (every check of the tree and of palm, tips, motors, fixed, base, origins): a problem of the
+    model file names it and the joint or link, one of the hand file its key."""
+    path = h.model_path()
     try:
         check_input(path)
     except InputError as e:
-        raise h.error(("urdf",), f"URDF file {path}: {e.message}") from None
-    h._urdf_text = read_text(path)
+        raise h.error((h.model_key,), f"{h.model_kind} file {path}: {e.message}") from None
+    text = read_text(path)
+    root = _root_element(text)
+    if h.mjcf is None and (root == "mujoco" or "<xacro:" in text):
+        what = "an MJCF model (root <mujoco>): give it as 'mjcf:'" if root == "mujoco" else \
+            "an unexpanded xacro file: expand it first (xacro FILE > FILE.urdf) and give the URDF"
+        raise h.error(("urdf",), f"{path} is {what}")
+    if h.mjcf is not None:
+        if root != "mujoco":
+            what = "a URDF (root <robot>): give it as 'urdf:'" if root == "robot" else f"not an MJCF model (root <{root or '?'}>, not <mujoco>)"
+            raise h.error(("mjcf",), f"{path} is {what}")
+        from . import mjcf
+
+        h._mjcf = mjcf.read(mjcf.compile_model(path), h.palm or "", h.error, path)
+        h._urdf_text = h._mjcf.urdf
+        if h.link_geometry == "collision":
+            h._meshes = h._mjcf.meshes
+    else:
+        h._urdf_text = text
     _check_rigid(h)
 
     def build() -> None:
@@ -337,12 +381,16 @@ def _load_urdf(h: HandSpec) -> None:
             raise h.error(loc, e.message) from None
 
     build()
-    if h._info["ignored_meshes"]:  # link_geometry: collision, and the URDF has collision meshes
+    if h._info["ignored_meshes"] and h.mjcf is None:  # link_geometry: collision, and the URDF has collision meshes
         h._meshes = _read_meshes(h, path, h._info["ignored_meshes"])
         build()
     if h._info["has_geometry"] and h.link_geometry == "capsule":
-        log.warning("%s: visual and collision geometry ignored (links are capsules: segment and link_radius; "
-                    "'link_geometry: collision' takes the collision shapes)", path)
+        log.warning("%s: %s ignored (links are capsules: segment and link_radius; "
+                    "'link_geometry: collision' takes the collision shapes)", path,
+                    "collision geoms" if h.mjcf else "visual and collision geometry")
+    if h._mjcf is not None and h._mjcf.passive and h.motors is None and h.synergies is None:
+        log.warning("%s: joints %s have no actuator and follow no joint: held at 0 (give 'motors' or 'fixed' in %s)",
+                    path, ", ".join(h._mjcf.passive), h._file)
     for tip in h._info["zero_length_tips"]:
         log.warning("%s: the last link of finger '%s' has no length (no frame after its last joint): "
                     "give its end as 'tip: {%s: [x, y, z]}' (mm, in the link's frame)", h._file, tip, tip)
@@ -421,7 +469,7 @@ def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, in
 def load_hand(path: str | os.PathLike[str]) -> HandSpec:
     spec, lines = validate_file(HandSpec, path)
     spec._file, spec._lines = os.fspath(path), lines
-    if spec.is_urdf:
+    if spec.is_tree:
         _load_urdf(spec)
     _check_hand(spec, path, lines)
     return spec

@@ -25,8 +25,8 @@ def show_hand(hand_file: Path, motors: Optional[str], plot: Optional[Path]) -> N
         raise OptionError("--motors", f"{len(values)} values for the {len(names)} motors ({', '.join(names)})")
     if plot is not None:
         inputs = {os.fspath(hand_file): "the hand file"}
-        if hand.is_urdf:
-            inputs[hand.urdf_path()] = "the URDF file"
+        if hand.is_tree:
+            inputs[hand.model_path()] = f"the {hand.model_kind} file"
         check_output(plot, inputs, "--plot")
     try:
         info = _core.hand_info(hand.core(), values)

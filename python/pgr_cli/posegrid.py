@@ -197,8 +197,8 @@ def _motors_of_joints(cfg: GraspConfig, hand: HandSpec) -> list[float]:
     """The motor values of a ``joints`` pose: a URDF hand whose motors are its leader joints
     (the default or a list of leader joints: no synergies, no coupling tables) takes each
     motor's joint value (unlisted: 0); a mimic or fixed joint follows from the motors."""
-    if not hand.is_urdf or hand.synergies is not None or hand.couplings is not None:
-        raise cfg.error(("joints",), "joint values need a URDF hand whose motors are its leader joints (no synergies or couplings)")
+    if not hand.is_tree or hand.synergies is not None or hand.couplings is not None or (hand.mjcf is not None and hand.motors is None):
+        raise cfg.error(("joints",), "joint values need a URDF or MJCF hand whose motors are its leader joints (no synergies or couplings; an MJCF hand: 'motors' given)")
     names = hand.motor_names()
     for joint in cfg.joints or {}:
         if joint not in names:
