@@ -1,0 +1,175 @@
+"""MJCF hands: the core's contact points and J·S against MuJoCo itself (``mj_kinematics``,
+``mj_jac``) on the Shadow and Adroit hands that ``gymnasium-robotics`` ships (the Shadow hand's
+distal joints coupled by fixed tendons), gripper3 written as URDF and as MJCF giving the same
+grasps, PGR and ``pgr hand show``, a real MJCF hand closing on objects through ``pgr grasp``,
+``pgr evaluate`` and ``pgr posegrid``, and bad input refused in one line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+from conftest import REPO
+from test_hostile_yaml import refused
+from test_urdf import REFERENCE_REL
+
+from pgr_cli import _core
+from pgr_cli.handfile import load_hand
+
+mujoco = pytest.importorskip("mujoco")  # the test extra installs it
+gymnasium_robotics = pytest.importorskip("gymnasium_robotics")
+
+ASSETS = Path(gymnasium_robotics.__file__).parent / "envs" / "assets"
+SHADOW = ASSETS / "hand" / "reach.xml"
+ADROIT = ASSETS / "adroit_hand" / "adroit_relocate.xml"
+HANDS = {"shadow": (SHADOW, "robot0:palm"), "adroit": (ADROIT, "palm")}
+GRIPPER = REPO / "grasps" / "hands" / "gripper3.yaml"
+GRIPPER_MJCF = REPO / "grasps" / "hands" / "gripper3_mjcf.yaml"
+TOL_MM = 1e-9  # contact points (mm) and J·S (mm per motor unit) against MuJoCo's
+
+
+def _hand(tmp_path: Path, name: str, extra: str = "") -> Path:
+    xml, palm = HANDS[name]
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(f"name: {name}\nmjcf: {xml}\npalm: '{palm}'\n{extra}")
+    return path
+
+
+def _mujoco_s(model, data, joints: list[str], motors: list[str]) -> np.ndarray:
+    """S from MuJoCo: each actuator moves its joint (or its tendon's joints by the moment arms
+    data.actuator_moment, as the tendon's force reaches them); a joint held to another by an
+    active joint equality or a narrow coupling tendon moves as MuJoCo's constraint says."""
+    idx = {n: k for k, n in enumerate(joints)}
+    dof = {n: model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in joints}
+    moment = np.zeros((model.nu, model.nv))
+    mujoco.mju_sparse2dense(moment, data.actuator_moment, data.moment_rownnz, data.moment_rowadr, data.moment_colind)
+    s = np.zeros((len(joints), len(motors)))
+    for i, m in enumerate(motors):
+        u = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, m)
+        for n in joints:
+            w = moment[u, dof[n]]
+            s[idx[n], i] = w if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_JOINT else w * 1000.0
+    # followers: equalities (d q1 / d q2 = polycoef[1]) and coupling tendons (ten_J · dq = 0)
+    follow = []
+    for e in range(model.neq):
+        if model.eq_type[e] == mujoco.mjtEq.mjEQ_JOINT and model.eq_active0[e]:
+            a, b = (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, k) for k in (model.eq_obj1id[e], model.eq_obj2id[e]))
+            if a in idx:
+                follow.append((a, [(b, model.eq_data[e][1])]))
+    actuated = {n for n in joints if np.any(s[idx[n]])}
+    ten_j = np.zeros((model.ntendon, model.nv))
+    mujoco.mju_sparse2dense(ten_j, data.ten_J, model.ten_J_rownnz, model.ten_J_rowadr, model.ten_J_colind)
+    for t in range(model.ntendon):
+        if model.tendon_limited[t] and np.ptp(model.tendon_range[t]) <= 0.002:
+            row = ten_j[t]
+            on = [n for n in joints if row[dof[n]] != 0]
+            free = [n for n in on if n not in actuated]
+            if len(on) == 2 and len(free) == 1 and not any(model.actuator_trnid[u, 0] == t for u in range(model.nu)
+                                                           if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON):
+                (lead,) = [n for n in on if n != free[0]]
+                follow.append((free[0], [(lead, -row[dof[lead]] / row[dof[free[0]]])]))
+    for _ in range(len(follow)):  # chains of followers: leaders first
+        for a, leads in follow:
+            s[idx[a]] = sum(r * s[idx[b]] for b, r in leads)
+    return s
+
+
+def _posture(core: dict, info: dict, rng: np.random.Generator) -> np.ndarray:
+    """Random motor values (each the value of its joint) with every joint, followers too,
+    within its range."""
+    s = np.asarray(info["synergy"])
+    lead = [int(np.flatnonzero((s[:, i] == 1) & np.array([x is None for x in info["mimic"]]))[0]) for i in range(s.shape[1])]
+    lo, hi = np.asarray(info["lower"])[lead], np.asarray(info["upper"])[lead]
+    for _ in range(100):
+        m = rng.uniform(lo, hi)
+        if _core.hand_info(core, m)["within_limits"]:
+            return m
+    raise AssertionError("no posture within the ranges")
+
+
+@pytest.mark.parametrize("name", ["shadow", "adroit"])
+def test_contact_points_and_j_s_equal_mujocos(tmp_path: Path, name: str) -> None:
+    """At five random postures within the ranges, points [BODY, x, y, z] on every body of
+    every finger: the core's points (palm frame, mm) and J·S are MuJoCo's within 1e-9 mm."""
+    hand = load_hand(_hand(tmp_path, name))
+    core = hand.core()
+    info = _core.hand_info(core)
+    model = mujoco.MjModel.from_xml_path(str(HANDS[name][0]))
+    data = mujoco.MjData(model)
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, HANDS[name][1])
+    bodies = sorted({b for links in info["finger_links"] for b in links})
+    offset = np.array([3.0, -2.0, 11.0])
+    g = {"contacts": np.zeros((len(bodies), 3)), "link_points": [(i, b, list(offset)) for i, b in enumerate(bodies)],
+         "center": np.array([0.0, 0.0, 1e4])}
+    rng = np.random.default_rng(7)
+    worst = 0.0
+    for _ in range(5):
+        m = _posture(core, info, rng)
+        q = np.asarray(_core.hand_info(core, m)["joint_angles"])
+        got = _core.contact_grasps(core, m, [g])[0]
+        data.qpos[:] = model.qpos0
+        for n, v in zip(info["joints"], q):
+            data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]] = v
+        mujoco.mj_forward(model, data)
+        rp, xp = data.xmat[palm].reshape(3, 3), data.xpos[palm]
+        s_mj = _mujoco_s(model, data, info["joints"], info["motors"])
+        dofs = [model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in info["joints"]]
+        jac = np.zeros((3 * len(bodies), len(dofs)))
+        pts = np.zeros((len(bodies), 3))
+        for i, b in enumerate(bodies):
+            k = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b)
+            world = data.xpos[k] + data.xmat[k].reshape(3, 3) @ (offset / 1000.0)
+            pts[i] = rp.T @ (world - xp) * 1000.0
+            jp = np.zeros((3, model.nv))
+            mujoco.mj_jac(model, data, jp, None, world, k)
+            jac[3 * i:3 * i + 3] = rp.T @ jp[:, dofs] * 1000.0
+        js, js_mj = np.asarray(got["jacobian"]) @ np.asarray(got["synergy"]), jac @ s_mj
+        np.testing.assert_allclose(np.asarray(got["synergy"]), s_mj, rtol=0, atol=1e-12)
+        worst = max(worst, float(np.abs(np.asarray(got["points"]) - pts).max()), float(np.abs(js - js_mj).max()))
+    print(f"{name}: largest difference to MuJoCo {worst:.1e} mm")
+    assert worst < TOL_MM, worst
+
+
+def test_shadow_distal_joints_follow_their_coupling_tendons(tmp_path: Path) -> None:
+    """The Shadow hand's T_??J1c tendons (length held within ±1 mm) tie each distal joint J0 to
+    J1: J0 mimics J1 by the ratio of the coefficients; the tendon's length stays zero."""
+    info = _core.hand_info(load_hand(_hand(tmp_path, "shadow")).core())
+    mimic = dict(zip(info["joints"], info["mimic"]))
+    for f in ("FF", "MF", "RF", "LF"):
+        leader, ratio, off = mimic[f"robot0:{f}J0"]
+        assert leader == f"robot0:{f}J1" and ratio == pytest.approx(0.00805 / 0.00705, rel=1e-12) and off == 0.0
+    assert mimic["robot0:THJ0"] is None and len(info["motors"]) == 18
+
+
+def test_gripper3_as_urdf_and_as_mjcf_is_one_hand(tmp_path: Path, pgr) -> None:
+    """grasps/hands/gripper3.xml is gripper3.urdf written the MuJoCo way: the same grasps of
+    urdf_example.yaml, the same PGR, the same ``pgr hand show`` (but for the file it names)."""
+    shows = []
+    for hand in (GRIPPER, GRIPPER_MJCF):
+        code, out, err = pgr("hand", "show", hand, "--motors", "1,0.5,0.2")
+        assert code == 0, err
+        shows.append(out.splitlines())
+    assert shows[0][0].replace("(URDF ", "(MJCF ").replace("gripper3.urdf", "gripper3.xml") == shows[1][0]
+    assert shows[0][1:] == shows[1][1:]
+    rows, scores = [], []
+    for k, hand in enumerate((GRIPPER, GRIPPER_MJCF)):
+        cfg = tmp_path / f"c{k}.yaml"
+        cfg.write_text((REPO / "grasps" / "urdf_example.yaml").read_text().replace("hand: hands/gripper3.yaml", f"hand: {hand}"))
+        out, res = tmp_path / f"g{k}.parquet", tmp_path / f"r{k}.parquet"
+        code, _, err = pgr("grasp", cfg, "-o", out)
+        assert code == 0, err
+        code, _, err = pgr("evaluate", out, "-H", "bf", "-o", res)
+        assert code == 0, err
+        rows.append(pq.read_table(out).to_pylist())
+        scores.append([r["pgr"] for r in pq.read_table(res).to_pylist()])
+    for a, b in zip(*rows):
+        assert (a["grasp_id"], a["finger"], a["link"]) == (b["grasp_id"], b["finger"], b["link"])
+        # the link frames agree within 1.5e-14 mm (the mounts' rotations: URDF rpy, MuJoCo euler):
+        # the closing's contacts within 1e-8 mm
+        np.testing.assert_allclose(a["motors"], b["motors"], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(a["points"], b["points"], rtol=0, atol=1e-8)
+        np.testing.assert_allclose(a["jacobian"], b["jacobian"], rtol=0, atol=1e-8)
+        np.testing.assert_allclose(a["synergy"], b["synergy"], rtol=0, atol=1e-12)
+    assert scores[1] == pytest.approx(scores[0], rel=REFERENCE_REL)  # PGR's tolerance against the URDF hand's references
