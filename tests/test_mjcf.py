@@ -173,3 +173,103 @@ def test_gripper3_as_urdf_and_as_mjcf_is_one_hand(tmp_path: Path, pgr) -> None:
         np.testing.assert_allclose(a["jacobian"], b["jacobian"], rtol=0, atol=1e-8)
         np.testing.assert_allclose(a["synergy"], b["synergy"], rtol=0, atol=1e-12)
     assert scores[1] == pytest.approx(scores[0], rel=REFERENCE_REL)  # PGR's tolerance against the URDF hand's references
+
+
+SHADOW_CLOSING = """link_geometry: collision
+fixed: {robot0:FFJ3: 0, robot0:MFJ3: 0, robot0:RFJ3: 0, robot0:LFJ4: 0, robot0:LFJ3: 0, robot0:THJ4: 1.0, robot0:THJ2: 0, robot0:THJ1: 0}
+synergies:
+  index: {robot0:FFJ2: 1, robot0:FFJ1: 1}
+  middle: {robot0:MFJ2: 1, robot0:MFJ1: 1}
+  ring: {robot0:RFJ2: 1, robot0:RFJ1: 1, robot0:LFJ2: 1, robot0:LFJ1: 1}
+  thumb: {robot0:THJ3: 1, robot0:THJ0: -0.5}
+"""
+
+
+def test_the_shadow_hand_closes_on_objects_is_evaluated_and_runs_a_posegrid(tmp_path: Path, pgr) -> None:
+    """The Shadow hand (four synergies, its collision capsules and boxes as link geometry)
+    closes on a sphere and a cylinder with the index, a middle or ring finger and the thumb;
+    ``pgr evaluate`` scores the grasps with BF and a learned heuristic (never above BF), and a
+    three-cell posegrid grasps and scores every cell."""
+    _hand(tmp_path, "shadow", SHADOW_CLOSING)
+    (tmp_path / "learned.yaml").write_text("patterns:\n  - {state1: 2, state2: 2, rest: detached}\n  - {state1: 2, state2: 3, rest: detached}\n")
+    (tmp_path / "g.yaml").write_text("hand: shadow.yaml\nobject: {type: sphere, radius: 30}\nposes:\n  - {id: sphere, center: [10, -45, 120]}\n"
+                                     "  - {id: sphere-low, center: [10, -40, 110]}\n  - {id: cylinder, center: [10, -45, 120], "
+                                     "object: {type: cylinder, radius: 25, height: 120, rpy_deg: [0, 90, 0]}}\n")
+    code, _, err = pgr("grasp", tmp_path / "g.yaml", "-o", tmp_path / "g.parquet")
+    assert code == 0, err
+    rows = pq.read_table(tmp_path / "g.parquet").to_pylist()
+    for r in rows:
+        fingers = {f for f, link in zip(r["finger"], r["link"]) if link > 0}
+        assert 1 in fingers and 5 in fingers and len(fingers) >= 3, (r["grasp_id"], fingers)
+        assert np.asarray(r["synergy"]).shape == (22, 4)
+    code, _, err = pgr("evaluate", tmp_path / "g.parquet", "-H", "bf", "-H", tmp_path / "learned.yaml", "-o", tmp_path / "r.parquet")
+    assert code == 0, err
+    table = pq.read_table(tmp_path / "r.parquet").to_pylist()
+    bf = {r["grasp_id"]: r["pgr"] for r in table if r["heuristic"] == "bf"}
+    learned = {r["grasp_id"]: r["pgr"] for r in table if r["heuristic"] != "bf"}
+    assert set(bf) == set(learned) == {"sphere", "sphere-low", "cylinder"} and bf["sphere-low"] > 0.1
+    assert all(learned[g] <= bf[g] * (1 + 1e-9) for g in bf)
+    (tmp_path / "pg.yaml").write_text("hand: shadow.yaml\nobject: {type: sphere, radius: 30}\ngrid:\n  x: {start: 6, stop: 14, step: 4}\n"
+                                      "  y: {start: -45, stop: -45, step: 1}\n  z: 120\ngrasp_type: power\n"
+                                      "variation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 2, psi: 3}\nheuristic: bf\n")
+    code, _, err = pgr("posegrid", tmp_path / "pg.yaml", "-o", tmp_path / "pg.parquet")
+    assert code == 0, err
+    grid = pq.read_table(tmp_path / "pg.parquet").to_pylist()
+    assert len(grid) == 3 and all(c["n_contacts"] >= 3 for c in grid) and max(c["pgr"] for c in grid) > 0.1
+
+
+def test_hand_show_on_an_mjcf_hand_draws_it(tmp_path: Path, pgr) -> None:
+    code, out, err = pgr("hand", "show", _hand(tmp_path, "shadow", SHADOW_CLOSING), "--motors", "0.5,0.5,0.5,0.5", "--plot", tmp_path / "h.png")
+    assert code == 0, err
+    lines = out.splitlines()
+    assert lines[0].startswith("hand shadow (MJCF ") and "5 fingers, 22 joints, 4 motors" in lines[0]
+    assert "finger 1 robot0:ffdistal (collision 3 capsules): robot0:FFJ3 -> robot0:FFJ2 -> robot0:FFJ1 -> robot0:FFJ0 (mimics robot0:FFJ1 x1.14184 +0)" in lines
+    assert (tmp_path / "h.png").stat().st_size > 10_000
+
+
+CFG = "hand: hand.yaml\nobject: {type: cube, dims: [50, 50, 50]}\nposes:\n  - {id: a, center: [0, 0, 30]}\n"
+ARM = """<mujoco>
+  <worldbody><body name="arm">{arm}<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+    <body name="palm"><body name="f"><joint name="f_j1" axis="0 -1 0" range="-0.3 1.6"/>{inside}<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="f2" pos="0 0 0.05"><joint name="f_j2" axis="0 -1 0" range="-0.3 1.6"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+        <body name="tip" pos="0 0 0.03"/></body></body></body></body></worldbody>{rest}
+</mujoco>"""
+ARM_J = '<joint name="arm_j" axis="0 0 1"/>'
+BAD = [
+    ("MuJoCo refuses", "<mujoco><worldbody><bogus/></worldbody></mujoco>", "palm: palm", ("model.xml", "MuJoCo refuses the model", "bogus")),
+    ("palm not in the model", ARM.format(arm="", inside="", rest=""), "palm: hand", ("hand.yaml", "'palm'", "body 'hand' is not in the model")),
+    ("tendon outside the palm", ARM.format(arm=ARM_J, inside="", rest='<tendon><fixed name="t"><joint joint="arm_j" coef="1"/><joint joint="f_j1" coef="1"/>'
+                                           '</fixed></tendon><actuator><motor name="m" tendon="t"/></actuator>'), "palm: palm",
+     ("model.xml", "tendon 't'", "joint 'arm_j'", "outside the palm 'palm''s subtree")),
+    ("free joint in the hand", ARM.format(arm="", inside="", rest="").replace('<worldbody>', '<worldbody><body name="loose"><freejoint name="fj"/>'
+                                          '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>'), "palm: world",
+     ("model.xml", "joint 'fj'", "a free joint inside the hand")),
+    ("ball joint in the hand", ARM.format(arm="", inside="", rest="").replace('<joint name="f_j2" axis="0 -1 0" range="-0.3 1.6"/>', '<joint name="b" type="ball"/>'),
+     "palm: palm", ("model.xml", "joint 'b'", "a ball joint inside the hand")),
+    ("non-linear polycoef", ARM.format(arm="", inside="", rest='<equality><joint name="eq" joint1="f_j2" joint2="f_j1" polycoef="0 1 0.5 0 0"/></equality>'),
+     "palm: palm", ("model.xml", "equality 'eq'", "not linear")),
+    ("a URDF as mjcf", (REPO / "grasps" / "hands" / "gripper3.urdf").read_text(), "palm: palm", ("hand.yaml", "'mjcf'", "is a URDF", "give it as 'urdf:'")),
+]
+
+
+@pytest.mark.parametrize("case", BAD, ids=[c[0] for c in BAD])
+def test_bad_mjcf_input_is_one_line(tmp_path: Path, case) -> None:
+    _, xml, keys, needles = case
+    (tmp_path / "model.xml").write_text(xml)
+    refused(tmp_path, "grasp", CFG, f"name: h\nmjcf: model.xml\n{keys}\n", needles=needles)
+
+
+@pytest.mark.parametrize("text, needles", [
+    ((REPO / "grasps" / "hands" / "gripper3.xml").read_text(), ("'urdf'", "is an MJCF model", "give it as 'mjcf:'")),
+    ('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:macro name="m"/></robot>', ("'urdf'", "unexpanded xacro", "expand it first")),
+])
+def test_an_mjcf_or_xacro_given_as_urdf_is_named(tmp_path: Path, text: str, needles) -> None:
+    (tmp_path / "model.urdf").write_text(text)
+    refused(tmp_path, "grasp", CFG, "name: h\nurdf: model.urdf\npalm: palm\n", needles=needles)
+
+
+def test_without_mujoco_the_error_names_the_extra(tmp_path: Path, pgr, monkeypatch) -> None:
+    monkeypatch.setitem(__import__("sys").modules, "mujoco", None)
+    code, out, err = pgr("hand", "show", GRIPPER_MJCF)
+    assert code == 2 and out == "" and err.count("\n") == 1, err
+    assert "gripper3.xml" in err and "pip install 'pgr[mujoco]'" in err

@@ -364,6 +364,9 @@ def _load_urdf(h: HandSpec) -> None:
         from . import mjcf
 
         h._mjcf = mjcf.read(mjcf.compile_model(path), h.palm or "", h.error, path)
+        for k, name in enumerate(h.tips or ()):
+            if name not in h._mjcf.bodies:
+                raise h.error(("tips", k), f"body '{name}' is not below the palm '{h.palm}' in the model")
         h._urdf_text = h._mjcf.urdf
         if h.link_geometry == "collision":
             h._meshes = h._mjcf.meshes
