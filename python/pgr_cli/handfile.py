@@ -168,7 +168,8 @@ class HandSpec(Strict):
         if not self.is_tree:
             for k in ("palm", "tips", "synergies", "base", "origins", "couplings", "tip", "package_dirs"):
                 if getattr(self, k) not in (None, []):
-                    raise ValueError(f"'{k}' belongs to a URDF or MJCF hand (give 'urdf' or 'mjcf')")
+                    urdf_only = k in ("origins", "package_dirs")
+                    raise ValueError(f"'{k}' belongs to a URDF {'' if urdf_only else 'or MJCF '}hand (give 'urdf'{'' if urdf_only else ' or ' + repr('mjcf')})")
             if self.link_geometry != "capsule":
                 raise ValueError("'link_geometry' belongs to a URDF or MJCF hand (give 'urdf' or 'mjcf')")
             for k in ("fixed", "wrist", "link_radius"):
