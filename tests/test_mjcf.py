@@ -6,6 +6,8 @@ grasps, PGR and ``pgr hand show``, a real MJCF hand closing on objects through `
 
 from __future__ import annotations
 
+import importlib.util
+
 from pathlib import Path
 
 import numpy as np
@@ -18,10 +20,12 @@ from test_urdf import REFERENCE_REL
 from pgr_cli import _core
 from pgr_cli.handfile import load_hand
 
-mujoco = pytest.importorskip("mujoco")  # the test extra installs it
-gymnasium_robotics = pytest.importorskip("gymnasium_robotics")
+mujoco = pytest.importorskip("mujoco")  # the test extra installs it, and gymnasium-robotics
+_GR = importlib.util.find_spec("gymnasium_robotics")  # its model files only: not imported
+if _GR is None or _GR.origin is None:
+    pytest.skip("gymnasium-robotics is not installed", allow_module_level=True)
 
-ASSETS = Path(gymnasium_robotics.__file__).parent / "envs" / "assets"
+ASSETS = Path(_GR.origin).parent / "envs" / "assets"
 SHADOW = ASSETS / "hand" / "reach.xml"
 ADROIT = ASSETS / "adroit_hand" / "adroit_relocate.xml"
 HANDS = {"shadow": (SHADOW, "robot0:palm"), "adroit": (ADROIT, "palm")}
@@ -30,8 +34,31 @@ GRIPPER_MJCF = REPO / "grasps" / "hands" / "gripper3_mjcf.yaml"
 TOL_MM = 1e-9  # contact points (mm) and J·S (mm per motor unit) against MuJoCo's
 
 
+# a small hand of what the real ones lack: hinges off the body origin and with a reference, a
+# hinge and a slide in one body, degrees (MuJoCo's default), a mesh and a visual-only geom
+MESH_HAND = """<mujoco>
+  <asset><mesh name="wedge" vertex="0 0 0  0.02 0 0  0 0.01 0  0 0 0.03  0.02 0.01 0.03" scale="1 1 0.5"/></asset>
+  <worldbody><body name="palm"><geom type="box" size="0.04 0.04 0.005"/>
+    <body name="f" pos="0.01 0 0.01" euler="20 10 -30"><joint name="j1" axis="0 -1 0" range="-0.3 1.6" pos="0 0 0.004"/>
+      <geom type="capsule" fromto="0 0 0 0 0 0.04" size="0.006"/>
+      <geom type="mesh" mesh="wedge" pos="0.003 0 0.02" euler="0 30 0"/>
+      <body name="f2" pos="0 0 0.04"><joint name="j2" axis="1 0 0" range="-0.3 1.6" ref="0.2"/><joint name="s" type="slide" axis="0 0 1" range="-0.01 0.01"/>
+        <geom type="cylinder" size="0.005 0.01" pos="0 0 0.012" euler="0 90 0"/><geom type="sphere" size="0.007" pos="0 0 0.025"/>
+        <geom type="box" size="0.003 0.004 0.005" pos="0.002 0 0.03" contype="0" conaffinity="0"/>
+        <body name="tip" pos="0 0 0.03"/></body></body></body></worldbody>
+  <actuator><motor name="a1" joint="j1"/><motor name="a2" joint="j2"/><motor name="a3" joint="s"/></actuator>
+</mujoco>"""
+
+
+def _model(tmp_path: Path, name: str) -> tuple[Path, str]:
+    if name == "mesh":
+        (tmp_path / "mesh.xml").write_text(MESH_HAND)
+        return tmp_path / "mesh.xml", "palm"
+    return HANDS[name]
+
+
 def _hand(tmp_path: Path, name: str, extra: str = "") -> Path:
-    xml, palm = HANDS[name]
+    xml, palm = _model(tmp_path, name)
     path = tmp_path / f"{name}.yaml"
     path.write_text(f"name: {name}\nmjcf: {xml}\npalm: '{palm}'\n{extra}")
     return path
@@ -76,6 +103,13 @@ def _mujoco_s(model, data, joints: list[str], motors: list[str]) -> np.ndarray:
     return s
 
 
+def _set_qpos(model, data, info: dict, q: np.ndarray) -> None:
+    """MuJoCo's qpos of the core's joint values (mm of a slide joint: m); qpos0 elsewhere."""
+    data.qpos[:] = model.qpos0
+    for n, kind, v in zip(info["joints"], info["joint_kinds"], q):
+        data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]] = v / 1000.0 if kind == "prismatic" else v
+
+
 def _posture(core: dict, info: dict, rng: np.random.Generator) -> np.ndarray:
     """Random motor values (each the value of its joint) with every joint, followers too,
     within its range."""
@@ -89,17 +123,17 @@ def _posture(core: dict, info: dict, rng: np.random.Generator) -> np.ndarray:
     raise AssertionError("no posture within the ranges")
 
 
-@pytest.mark.parametrize("name", ["shadow", "adroit"])
+@pytest.mark.parametrize("name", ["shadow", "adroit", "mesh"])
 def test_contact_points_and_j_s_equal_mujocos(tmp_path: Path, name: str) -> None:
-    """At five random postures within the ranges, points [BODY, x, y, z] on every body of
-    every finger: the core's points (palm frame, mm) and J·S are MuJoCo's within 1e-9 mm."""
+    """At five random postures within the ranges, points [BODY, x, y, z] on every body below
+    the palm: the core's points (palm frame, mm) and J·S are MuJoCo's within 1e-9 mm."""
     hand = load_hand(_hand(tmp_path, name))
     core = hand.core()
     info = _core.hand_info(core)
-    model = mujoco.MjModel.from_xml_path(str(HANDS[name][0]))
+    model = mujoco.MjModel.from_xml_path(str(_model(tmp_path, name)[0]))
     data = mujoco.MjData(model)
-    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, HANDS[name][1])
-    bodies = sorted({b for links in info["finger_links"] for b in links})
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, _model(tmp_path, name)[1])
+    bodies = [b for b in info["links"][1:] if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) >= 0]  # not the links BODY/JOINT
     offset = np.array([3.0, -2.0, 11.0])
     g = {"contacts": np.zeros((len(bodies), 3)), "link_points": [(i, b, list(offset)) for i, b in enumerate(bodies)],
          "center": np.array([0.0, 0.0, 1e4])}
@@ -109,13 +143,12 @@ def test_contact_points_and_j_s_equal_mujocos(tmp_path: Path, name: str) -> None
         m = _posture(core, info, rng)
         q = np.asarray(_core.hand_info(core, m)["joint_angles"])
         got = _core.contact_grasps(core, m, [g])[0]
-        data.qpos[:] = model.qpos0
-        for n, v in zip(info["joints"], q):
-            data.qpos[model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]] = v
+        _set_qpos(model, data, info, q)
         mujoco.mj_forward(model, data)
         rp, xp = data.xmat[palm].reshape(3, 3), data.xpos[palm]
         s_mj = _mujoco_s(model, data, info["joints"], info["motors"])
         dofs = [model.jnt_dofadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)] for n in info["joints"]]
+        unit = np.array([1.0 if k == "prismatic" else 1000.0 for k in info["joint_kinds"]])  # mm per mm or per rad
         jac = np.zeros((3 * len(bodies), len(dofs)))
         pts = np.zeros((len(bodies), 3))
         for i, b in enumerate(bodies):
@@ -124,7 +157,7 @@ def test_contact_points_and_j_s_equal_mujocos(tmp_path: Path, name: str) -> None
             pts[i] = rp.T @ (world - xp) * 1000.0
             jp = np.zeros((3, model.nv))
             mujoco.mj_jac(model, data, jp, None, world, k)
-            jac[3 * i:3 * i + 3] = rp.T @ jp[:, dofs] * 1000.0
+            jac[3 * i:3 * i + 3] = rp.T @ jp[:, dofs] * unit
         js, js_mj = np.asarray(got["jacobian"]) @ np.asarray(got["synergy"]), jac @ s_mj
         np.testing.assert_allclose(np.asarray(got["synergy"]), s_mj, rtol=0, atol=1e-12)
         worst = max(worst, float(np.abs(np.asarray(got["points"]) - pts).max()), float(np.abs(js - js_mj).max()))
@@ -273,3 +306,68 @@ def test_without_mujoco_the_error_names_the_extra(tmp_path: Path, pgr, monkeypat
     code, out, err = pgr("hand", "show", GRIPPER_MJCF)
     assert code == 2 and out == "" and err.count("\n") == 1, err
     assert "gripper3.xml" in err and "pip install 'pgr[mujoco]'" in err
+
+
+
+
+def _mujoco_shapes(model, data, palm: int, bodies: set[int]) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray | None]]:
+    """MuJoCo's collision geoms of `bodies` in the palm frame: (kind, sizes in mm as the core
+    gives them, 4x4 pose in mm, a mesh's vertices in the palm frame)."""
+    rp, xp = data.xmat[palm].reshape(3, 3), data.xpos[palm]
+    G = mujoco.mjtGeom
+    kinds = {int(G.mjGEOM_BOX): "box", int(G.mjGEOM_CAPSULE): "capsule", int(G.mjGEOM_CYLINDER): "cylinder", int(G.mjGEOM_SPHERE): "sphere",
+             int(G.mjGEOM_MESH): "hull"}
+    out = []
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] not in bodies or not (model.geom_contype[g] or model.geom_conaffinity[g]):
+            continue
+        kind = kinds[int(model.geom_type[g])]
+        pose = np.eye(4)
+        pose[:3, :3], pose[:3, 3] = rp.T @ data.geom_xmat[g].reshape(3, 3), rp.T @ (data.geom_xpos[g] - xp) * 1000.0
+        size = {"box": model.geom_size[g], "capsule": model.geom_size[g][:2], "cylinder": model.geom_size[g][:2],
+                "sphere": model.geom_size[g][:1], "hull": np.zeros(0)}[kind] * 1000.0
+        verts = None
+        if kind == "hull":
+            m = model.geom_dataid[g]
+            v = model.mesh_vert[model.mesh_vertadr[m]:model.mesh_vertadr[m] + model.mesh_vertnum[m]].astype(np.float64) * 1000.0
+            verts = v @ pose[:3, :3].T + pose[:3, 3]
+        out.append((kind, size, pose, verts))
+    return out
+
+
+@pytest.mark.parametrize("name", ["shadow", "mesh"])
+def test_collision_shapes_are_mujocos_geoms(tmp_path: Path, name: str) -> None:
+    """``link_geometry: collision``: every shape of every finger link is a collision geom of
+    MuJoCo's at the same posture (its kind, size and pose within 1e-9 mm; a mesh's hull
+    vertices among the compiled mesh's), and every collision geom of a body with a joint is one;
+    visual-only geoms are left out."""
+    hand = load_hand(_hand(tmp_path, name, "link_geometry: collision\n"))
+    core, info = hand.core(), _core.hand_info(hand.core())
+    model = mujoco.MjModel.from_xml_path(str(_model(tmp_path, name)[0]))
+    data = mujoco.MjData(model)
+    palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, _model(tmp_path, name)[1])
+    m = _posture(core, info, np.random.default_rng(3))
+    q = np.asarray(_core.hand_info(core, m)["joint_angles"])
+    _set_qpos(model, data, info, q)
+    mujoco.mj_kinematics(model, data)
+    moving = {int(model.jnt_bodyid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)]) for n in info["joints"]}
+    want = _mujoco_shapes(model, data, palm, moving)
+    got = _core.hand_info(core, m)["link_shapes"]
+    matched = set()
+    for _, _, kind, sizes, pose, hull in got:
+        pose = np.asarray(pose)
+        for k, (wk, wsize, wpose, wverts) in enumerate(want):
+            if wk != kind or not np.allclose(sizes, wsize, rtol=0, atol=1e-12):
+                continue
+            if kind == "hull":
+                world = np.asarray(hull) @ pose[:3, :3].T + pose[:3, 3]
+                ok = all(np.min(np.linalg.norm(wverts - p, axis=1)) < 1e-9 for p in world)
+            else:
+                axes = slice(0, 3) if kind == "box" else slice(2, 3)  # a capsule or cylinder: its axis z
+                ok = np.abs(pose[:3, 3] - wpose[:3, 3]).max() < 1e-9 and np.abs(np.abs(pose[:3, axes]) - np.abs(wpose[:3, axes])).max() < 1e-12
+            if ok:
+                matched.add(k)
+                break
+        else:
+            raise AssertionError(f"{kind} {sizes} at {pose[:3, 3]} is no geom of MuJoCo's")
+    assert matched == set(range(len(want))), (len(matched), len(want))
