@@ -91,7 +91,7 @@ class PoseSpec(Strict):
 
 
 def _contact_kind(v: Any) -> str:
-    """A contact's form: (finger, link, alpha) or (URDF link name, x, y, z). The tags start
+    """A contact's form: (finger, link, alpha) or (URDF link or MJCF body name, x, y, z). The tags start
     with "tagged-union" so that a located error names the key without them (yamlfile)."""
     return "tagged-union-link" if isinstance(v, (list, tuple)) and v and isinstance(v[0], str) else "tagged-union-label"
 
@@ -122,7 +122,7 @@ class ContactGraspSpec(Strict):
         """The contacts given by a link name: {contact index: link}."""
         return {i: c[0] for i, c in enumerate(self.contacts) if isinstance(c[0], str)}
     contacts: list[ContactSpec] = Field(
-        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link, x, y, z): a point in the link's frame, mm")
+        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link or MJCF body, x, y, z): a point in its frame, mm")
     center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
     normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
 

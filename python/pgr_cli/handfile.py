@@ -214,7 +214,7 @@ class HandSpec(Strict):
         return len(self._info["joints"]) if self.is_tree else 1 + sum(len(f.joints) for f in self.fingers or ())
 
     def link_names(self, finger: list[int], link: list[int]) -> list[str] | None:
-        """The URDF link of each contact label (the palm link for link 0); None for a DH hand."""
+        """The URDF link (MJCF body) of each contact label (the palm link for link 0); None for a DH hand."""
         if not self.is_tree:
             return None
         links = self._info["finger_links"]
