@@ -281,6 +281,9 @@ BAD = [
      "palm: palm", ("model.xml", "joint 'b'", "a ball joint inside the hand")),
     ("non-linear polycoef", ARM.format(arm="", inside="", rest='<equality><joint name="eq" joint1="f_j2" joint2="f_j1" polycoef="0 1 0.5 0 0"/></equality>'),
      "palm: palm", ("model.xml", "equality 'eq'", "not linear")),
+    ("tendon equality", ARM.format(arm="", inside="", rest='<tendon><fixed name="t"><joint joint="f_j1" coef="1"/></fixed><fixed name="t2">'
+                                   '<joint joint="f_j2" coef="1"/></fixed></tendon><equality><tendon name="te" tendon1="t" tendon2="t2"/></equality>'),
+     "palm: palm", ("model.xml", "equality 'te'", "a tendon equality inside the hand")),
     ("a URDF as mjcf", (REPO / "grasps" / "hands" / "gripper3.urdf").read_text(), "palm: palm", ("hand.yaml", "'mjcf'", "is a URDF", "give it as 'urdf:'")),
 ]
 

@@ -176,6 +176,8 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
             if model.eq_type[e] in (mujoco.mjtEq.mjEQ_CONNECT, mujoco.mjtEq.mjEQ_WELD) and (a in inside or b in inside):
                 raise InputError(path, f"equality '{ename}': a {'connect' if model.eq_type[e] == mujoco.mjtEq.mjEQ_CONNECT else 'weld'} "
                                        "constraint inside the hand (a closed loop); pgr takes trees with joint equalities")
+            if model.eq_type[e] == mujoco.mjtEq.mjEQ_TENDON and any(hand_tendon(t, f"of equality '{ename}'") for t in (a, b) if t >= 0):
+                raise InputError(path, f"equality '{ename}': a tendon equality inside the hand; pgr takes joint equalities and coupling tendons")
             continue
         if a not in in_hand:
             continue
