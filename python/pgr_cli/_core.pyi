@@ -282,13 +282,23 @@ class _HandRequired(TypedDict):
 class HandDict(_HandRequired, total=False):
     palm_origin: Sequence[float]  # start of the palm-contact segments, default the world origin
 
+class TreeDict(TypedDict):
+    """A tree given link by link (an MJCF model as pgr reads it), in a URDF's units (m, rad);
+    the joints' origins are the hand dict's "origins" (mm)."""
+
+    links: Sequence[tuple[str, Sequence[tuple[str, Sequence[float], Sequence[float], Sequence[float], str]]]]  # (name, [(kind, sizes, xyz, rpy, mesh)])
+    joints: Sequence[tuple[str, str, str, str, Sequence[float], float, float, tuple[str, float, float] | None]]  # (name, kind, parent, child, axis, lower, upper, mimic)
+
 class _UrdfHandRequired(TypedDict):
-    urdf: str  # the URDF document (text), parsed by urdf-rs in the core
     palm: str  # the palm link: root of the fingers; the world frame is its frame (or base)
 
 class UrdfHandDict(_UrdfHandRequired, total=False):
-    """A URDF hand. Joints (columns of J, rows of S): the palm subtree's movable
-    joints in file order, mimic joints included, no wrist column. Metres become mm."""
+    """A tree hand: "urdf" (a URDF document) or "tree" (its links and joints). Joints (columns
+    of J, rows of S): the palm subtree's movable joints in file order, mimic joints included,
+    no wrist column. Metres become mm."""
+
+    urdf: str  # the URDF document (text), parsed by urdf-rs in the core
+    tree: TreeDict  # instead of urdf: the links and joints (an MJCF model)
 
     tips: Sequence[str] | None  # tip links, one finger each; default every leaf below the palm with a movable joint on its path
     motors: Sequence[tuple[str, Sequence[tuple[str, float]]]] | None  # (name, [(leader joint, weight)]); default one per leader joint

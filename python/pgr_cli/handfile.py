@@ -257,7 +257,8 @@ class HandSpec(Strict):
         origins = list((self.origins or {}).items()) + (self._mjcf.origins if self._mjcf is not None else [])
         origin = self.palm_origin if self.palm_origin is not None else (tuple(base[:3, 3]) if base is not None else (0.0, 0.0, 0.0))
         tables = [(j, t.motor, _table(t.segments, t.linear)) for j, t in (self.couplings or {}).items()]
-        return {"urdf": self._urdf_text, "palm": self.palm, "tips": self.tips, "motors": motors,
+        source = {"tree": self._mjcf.tree} if self._mjcf is not None else {"urdf": self._urdf_text}
+        return {**source, "palm": self.palm, "tips": self.tips, "motors": motors,
                 "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin),
                 "origins": origins, "tables": tables, "wrist": self.wrist,
                 "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
@@ -368,7 +369,6 @@ def _load_urdf(h: HandSpec) -> None:
         for k, name in enumerate(h.tips or ()):
             if name not in h._mjcf.bodies:
                 raise h.error(("tips", k), f"body '{name}' is not below the palm '{h.palm}' in the model")
-        h._urdf_text = h._mjcf.urdf
         if h.link_geometry == "collision":
             h._meshes = h._mjcf.meshes
     else:

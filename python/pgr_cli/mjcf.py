@@ -25,7 +25,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from typing import Any, Callable, Optional
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -38,10 +37,11 @@ MESH = "mjcf-mesh:"  # the collision-mesh "file" of a compiled mesh, by its name
 
 @dataclass
 class MjcfTree:
-    """What pgr takes from a compiled model: a URDF text of the palm's subtree (links, joints,
-    limits, mimics, collision shapes), exact joint origins (mm), the motors and mesh vertices."""
+    """What pgr takes from a compiled model: the palm's subtree as the core's tree dict (links
+    with their collision shapes, joints with axes, limits and mimics), exact joint origins (mm),
+    the motors and mesh vertices."""
 
-    urdf: str
+    tree: dict
     origins: list[tuple[str, np.ndarray]]
     motors: list[tuple[str, list[tuple[str, float]]]]
     meshes: list[tuple[str, np.ndarray]] = field(default_factory=list)
@@ -89,10 +89,6 @@ def _rpy(r: np.ndarray) -> tuple[float, float, float]:
     """URDF roll, pitch, yaw of a rotation (R = Rz(yaw) Ry(pitch) Rx(roll))."""
     pitch = float(np.arctan2(-r[2, 0], np.hypot(r[0, 0], r[1, 0])))
     return float(np.arctan2(r[2, 1], r[2, 2])), pitch, float(np.arctan2(r[1, 0], r[0, 0]))
-
-
-def _v(x: Any) -> str:
-    return " ".join(repr(float(v)) for v in x)
 
 
 def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: str) -> MjcfTree:
@@ -186,7 +182,7 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
             raise InputError(path, f"equality '{ename}': joint '{jname(a)}' " + ("is held at a value; give it in 'fixed' of the hand file instead"
                              if b < 0 else f"follows joint '{jname(b)}', which is outside the palm '{palm}''s subtree"))
         if np.any(c[2:] != 0):
-            raise InputError(path, f"equality '{ename}': polycoef {_v(c)} is not linear; pgr couples joints linearly "
+            raise InputError(path, f"equality '{ename}': polycoef {' '.join(f'{v:g}' for v in c)} is not linear; pgr couples joints linearly "
                                    "(give the joint a coupling table in 'couplings' of the hand file and deactivate the equality)")
         x0, y0 = model.qpos0[model.jnt_qposadr[b]], model.qpos0[model.jnt_qposadr[a]]
         mimic[a] = (b, float(c[1]), float(y0 + c[0] - c[1] * x0))
@@ -226,14 +222,13 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
 
 def _write(model: Any, sub: list[int], joints: list[int], mimic: dict, motors: list, passive: list[str], bodies: list[str],
            kinds: dict, jname: Callable[[int], str]) -> MjcfTree:
-    """The URDF text, origins and meshes of the subtree `sub` (palm first)."""
-    import mujoco
-
+    """The tree dict, origins and meshes of the subtree `sub` (palm first)."""
     links: list[str] = []
-    xml_joints: list[str] = []
+    rows: list[tuple] = []  # the joint rows of the tree dict
     origins: list[tuple[str, np.ndarray]] = []
     meshes: dict[str, np.ndarray] = {}
-    collisions: dict[str, list[str]] = {}
+    shapes: dict[str, list[tuple]] = {}
+    inf = float("inf")
     for b in sub[1:]:
         parent = bodies[model.body_parentid[b]]
         here = bodies[b]
@@ -242,29 +237,27 @@ def _write(model: Any, sub: list[int], joints: list[int], mimic: dict, motors: l
         anchor = np.zeros(3)
         for k, j in enumerate(mine):
             axis, ref = model.jnt_axis[j], float(model.qpos0[model.jnt_qposadr[j]])
-            if kinds[int(model.jnt_type[j])] == "revolute":
+            kind = kinds[int(model.jnt_type[j])]
+            if kind == "revolute":
                 o = frame @ _frame(_axis_angle(axis, -ref), model.jnt_pos[j] - anchor)
                 anchor = model.jnt_pos[j].copy()
             else:
                 o = frame @ _frame(np.eye(3), -anchor - ref * axis)
                 anchor = np.zeros(3)
             child = here if k == len(mine) - 1 and not anchor.any() else f"{here}/{jname(j)}"
-            lo, hi = model.jnt_range[j] if model.jnt_limited[j] else (-np.inf, np.inf)
-            kind = kinds[int(model.jnt_type[j])]
+            lo, hi = (float(v) for v in model.jnt_range[j]) if model.jnt_limited[j] else (-inf, inf)
             kind = "continuous" if kind == "revolute" and not model.jnt_limited[j] else kind
-            lim = "" if kind == "continuous" else f'<limit lower="{float(lo)!r}" upper="{float(hi)!r}" effort="1" velocity="1"/>'
-            mim = ""
+            follow = None
             if j in mimic:
                 leader, a, off = mimic[j]
-                mim = f"<mimic joint={quoteattr(jname(leader))} multiplier=\"{float(a)!r}\" offset=\"{float(off)!r}\"/>"
-            xml_joints.append(f'<joint name={quoteattr(jname(j))} type="{kind}"><parent link={quoteattr(parent)}/><child link={quoteattr(child)}/>'
-                              f'<axis xyz="{_v(axis)}"/>{lim}{mim}</joint>')
+                follow = (jname(leader), float(a), float(off))
+            rows.append((jname(j), kind, parent, child, [float(v) for v in axis], lo, hi, follow))
             origins.append((jname(j), _mm(o)))
             if child != here:
                 links.append(child)
             parent, frame = child, np.eye(4)
         if not mine or anchor.any():
-            xml_joints.append(f'<joint name={quoteattr(here + "/fixed")} type="fixed"><parent link={quoteattr(parent)}/><child link={quoteattr(here)}/></joint>')
+            rows.append((here + "/fixed", "fixed", parent, here, [1.0, 0.0, 0.0], 0.0, 0.0, None))
             origins.append((here + "/fixed", _mm(frame @ _frame(np.eye(3), -anchor))))
         links.append(here)
     for g in range(model.ngeom):
@@ -273,11 +266,11 @@ def _write(model: Any, sub: list[int], joints: list[int], mimic: dict, motors: l
             continue
         shape = _geometry(model, g, meshes)
         if shape is not None:
-            rpy = _rpy(_rot(model.geom_quat[g]))
-            collisions.setdefault(bodies[b], []).append(f'<collision><origin xyz="{_v(model.geom_pos[g])}" rpy="{_v(rpy)}"/><geometry>{shape}</geometry></collision>')
-    body = "".join(f"<link name={quoteattr(n)}>{''.join(collisions.get(n, []))}</link>" for n in [bodies[sub[0]], *links])
-    text = f'<?xml version="1.0"?>\n<robot name="mjcf">{body}{"".join(xml_joints)}</robot>\n'
-    return MjcfTree(urdf=text, origins=origins, motors=motors, meshes=list(meshes.items()), bodies=[bodies[b] for b in sub], passive=passive)
+            kind, sizes, mesh = shape
+            xyz = [float(v) for v in model.geom_pos[g]]
+            shapes.setdefault(bodies[b], []).append((kind, sizes, xyz, list(_rpy(_rot(model.geom_quat[g]))), mesh))
+    tree = {"links": [(n, shapes.get(n, [])) for n in [bodies[sub[0]], *links]], "joints": rows}
+    return MjcfTree(tree=tree, origins=origins, motors=motors, meshes=list(meshes.items()), bodies=[bodies[b] for b in sub], passive=passive)
 
 
 def _mm(o: np.ndarray) -> np.ndarray:
@@ -286,23 +279,23 @@ def _mm(o: np.ndarray) -> np.ndarray:
     return out
 
 
-def _geometry(model: Any, g: int, meshes: dict[str, np.ndarray]) -> Optional[str]:
+def _geometry(model: Any, g: int, meshes: dict[str, np.ndarray]) -> Optional[tuple[str, list[float], str]]:
+    """A geom's shape in the tree dict's terms (kind, URDF sizes in m, mesh name); a mesh's
+    vertices go to `meshes`. None: a geom with no link shape (plane, ellipsoid, height field)."""
     import mujoco
 
-    t, s = int(model.geom_type[g]), model.geom_size[g]
+    t, s = int(model.geom_type[g]), [float(v) for v in model.geom_size[g]]
     G = mujoco.mjtGeom
     if t == G.mjGEOM_SPHERE:
-        return f'<sphere radius="{float(s[0])!r}"/>'
-    if t == G.mjGEOM_CAPSULE:
-        return f'<capsule radius="{float(s[0])!r}" length="{float(2 * s[1])!r}"/>'
-    if t == G.mjGEOM_CYLINDER:
-        return f'<cylinder radius="{float(s[0])!r}" length="{float(2 * s[1])!r}"/>'
+        return "sphere", s[:1], ""
+    if t in (G.mjGEOM_CAPSULE, G.mjGEOM_CYLINDER):
+        return ("capsule" if t == G.mjGEOM_CAPSULE else "cylinder"), [s[0], 2 * s[1]], ""
     if t == G.mjGEOM_BOX:
-        return f'<box size="{_v(2 * s)}"/>'
+        return "box", [2 * v for v in s], ""
     if t == G.mjGEOM_MESH:
         m = int(model.geom_dataid[g])
         key = MESH + (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_MESH, m) or f"#{m}")
         adr, n = model.mesh_vertadr[m], model.mesh_vertnum[m]
         meshes[key] = np.array(model.mesh_vert[adr:adr + n], dtype=np.float64)
-        return f"<mesh filename={quoteattr(key)}/>"
-    return None  # planes, ellipsoids, height fields: no link shape
+        return "mesh", [], key
+    return None

@@ -5,6 +5,7 @@ use super::convert::{self, item, matrix4, need, three, vector, Conv};
 use super::errors::{input_error, located};
 use super::execution::{array2, rows3};
 use super::run::guarded;
+use super::tree;
 use crate::error::{FieldError, Input, Item};
 use crate::hand::{Fingers, Hand, Segment};
 use crate::urdf::{self, MotorSpec, UrdfHand, UrdfSpec};
@@ -13,15 +14,20 @@ use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// The hand of a call: a URDF hand when the dict has "urdf", else a DH hand.
+/// Whether a hand dict is a tree hand: a URDF text ("urdf") or a tree given link by link ("tree").
+fn is_tree(d: &Bound<'_, PyAny>) -> bool {
+    convert::dict(d, "hand").is_ok_and(|d| item(d, "urdf").is_some() || item(d, "tree").is_some())
+}
+
+/// The hand of a call: a tree hand when the dict has "urdf" or "tree", else a DH hand.
 pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
-    if item(convert::dict(d, "hand")?, "urdf").is_some() {
+    if is_tree(d) {
         return Ok(urdf_hand(d)?.hand);
     }
     convert::hand(d)
 }
 
-/// A URDF hand: `{"urdf": the URDF text, "palm": link, "tips": [links] (optional), "motors":
+/// A tree hand: `{"urdf": the URDF text (or "tree": the links and joints, [`super::tree`]), "palm": link, "tips": [links] (optional), "motors":
 /// [(name, [(leader joint, weight), ...]), ...] (optional), "fixed": [(joint, value), ...]
 /// (optional), "base": 4x4 (optional), "origins": [(joint, 4x4 or 3x4 mm)] (optional, replacing
 /// the URDF's), "palm_origin": [x, y, z] (optional), "tables": [(joint,
@@ -32,7 +38,10 @@ pub fn hand(d: &Bound<'_, PyAny>) -> Conv<Hand> {
 /// (optional: the collision meshes read)}`
 pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
     let d = convert::dict(d, "hand")?;
-    let text: String = need(d, "urdf")?.extract().map_err(|_| FieldError::new("urdf", "not a string"))?;
+    let robot = match item(d, "tree") {
+        Some(t) => tree::robot(&t)?,
+        None => urdf::parse(&need(d, "urdf")?.extract::<String>().map_err(|_| FieldError::new("urdf", "not a string"))?)?,
+    };
     let palm: String = need(d, "palm")?.extract().map_err(|_| FieldError::new("palm", "not a string"))?;
     let tips = item(d, "tips").map(|v| v.extract::<Vec<String>>().map_err(|_| FieldError::new("tips", "a list of link names"))).transpose()?;
     let motors = item(d, "motors")
@@ -90,7 +99,7 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
         let m = convert::matrix_cols(&v, "link_geometry", 3, "x, y, z").map_err(|e| e.at(Item::Named("mesh", file.clone())))?;
         meshes.push((file, (0..m.rows).map(|r| [m.at(r, 0), m.at(r, 1), m.at(r, 2)]).collect()));
     }
-    let mut h = urdf::hand(&text, &UrdfSpec { palm, tips, motors, fixed, base, origins, tables, wrist, radius, radii, tip_points, collision, meshes })?;
+    let mut h = urdf::tree_hand(&robot, &UrdfSpec { palm, tips, motors, fixed, base, origins, tables, wrist, radius, radii, tip_points, collision, meshes })?;
     let p = three(d, "palm_origin", [0.0; 3])?;
     h.hand = h.hand.with_palm_origin(Vector3::from(p))?;
     Ok(h)
@@ -103,8 +112,7 @@ pub fn urdf_hand(d: &Bound<'_, PyAny>) -> Conv<UrdfHand> {
 #[pyo3(signature = (hand, motors = None))]
 fn hand_info<'py>(py: Python<'py>, hand: &Bound<'py, PyAny>, motors: Option<Bound<'py, PyAny>>) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let is_urdf = convert::dict(hand, "hand").map(|d| convert::item(d, "urdf").is_some()).unwrap_or(false);
-        let (h, urdf) = if is_urdf {
+        let (h, urdf) = if is_tree(hand) {
             let u = urdf_hand(hand).map_err(located(py, Input::Hand))?;
             (u.hand.clone(), Some(u))
         } else {

@@ -6,7 +6,8 @@
 //! * [`convert`] — arrays, grasp / hand / object dicts → crate types;
 //! * [`options`] — the calls' options: scoring options, budget, load, `--max-mass`, noise;
 //! * [`run`] — `guarded` (no panic crosses the FFI) and `run_interruptible` (every long call);
-//! * [`hands`] — the hand dict (DH or URDF) and `hand_info`;
+//! * [`hands`] — the hand dict (DH or URDF) and `hand_info`; [`tree`] — a tree given link by
+//!   link (an MJCF model) → the robot the URDF path reads;
 //! * [`evaluate`], [`ranges`], [`execution`], [`posegrid`], [`sets`], [`vocabulary`] — the functions of `_core`.
 
 mod convert;
@@ -19,6 +20,7 @@ mod posegrid;
 mod ranges;
 mod run;
 mod sets;
+mod tree;
 mod vocabulary;
 
 use pyo3::prelude::*;

@@ -1,6 +1,6 @@
-//! URDF hands: a URDF text (parsed by the `urdf-rs` crate, no XML of our own) and what
-//! a URDF does not carry (palm link, tips, motors, fixed joints, the palm's pose) become a tree
-//! [`Hand`].
+//! URDF hands: a URDF text (parsed by the `urdf-rs` crate, no XML of our own) or a tree given
+//! link by link (an MJCF model read by MuJoCo), and what it does not carry (palm link, tips,
+//! motors, fixed joints, the palm's pose) become a tree [`Hand`].
 //!
 //! * The hand is the palm link's subtree; its world frame is the palm's frame (or `base`).
 //!   URDF metres become millimetres (origins, prismatic values and limits). A joint's origin
@@ -50,6 +50,11 @@ pub(crate) fn finite(v: &[f64]) -> bool {
 
 /// The hand of `text` (a URDF document) with the hand file's `spec`.
 pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
+    tree_hand(&parse(text)?, spec)
+}
+
+/// A URDF document read by urdf-rs (its nesting depth checked first).
+pub fn parse(text: &str) -> Result<urdf_rs::Robot, FieldError> {
     let (mut xml, mut depth) = (quick_xml::Reader::from_str(text), 0usize);
     loop {
         use quick_xml::events::Event;
@@ -63,10 +68,15 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
             _ => {}
         }
     }
-    let robot = urdf_rs::read_from_string(text).map_err(|e| {
+    urdf_rs::read_from_string(text).map_err(|e| {
         let msg = e.to_string().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
         FieldError::new("urdf", format!("not a valid URDF: {}", msg))
-    })?;
+    })
+}
+
+/// The hand of a tree of links and joints (a URDF read, or a model described link by link,
+/// as an MJCF model is) with the hand file's `spec`: every check of the tree and the spec.
+pub fn tree_hand(robot: &urdf_rs::Robot, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let has_geometry = robot.links.iter().any(|l| !l.visual.is_empty() || !l.collision.is_empty());
     let mut link_index: HashMap<&str, usize> = HashMap::new();
     if let Some((_, l)) = robot.links.iter().enumerate().find(|(i, l)| link_index.insert(l.name.as_str(), *i).is_some()) {
@@ -399,7 +409,7 @@ pub fn hand(text: &str, spec: &UrdfSpec) -> Result<UrdfHand, FieldError> {
     let mimic = direct.iter().map(|d| d.map(|(l, a, b)| (name_of(l).to_string(), a, b))).collect();
     let names = (0..movable.len()).map(|c| name_of(c).to_string()).collect();
     let motor_names = motors.iter().map(|m| m.name.clone()).collect();
-    let (parts, ignored_meshes) = if spec.collision { collision::parts(&robot, &tree, &chains, &sub, &spec.meshes)? } else { (Vec::new(), Vec::new()) };
+    let (parts, ignored_meshes) = if spec.collision { collision::parts(robot, &tree, &chains, &sub, &spec.meshes)? } else { (Vec::new(), Vec::new()) };
     let model = TreeModel { tree, chains, names, coupling, lower, upper, wrist: spec.wrist, radius, parts };
     Ok(UrdfHand { hand: Hand::from_tree(model, nz)?, motor_names, mimic, kinds, has_geometry, ignored_meshes })
 }
