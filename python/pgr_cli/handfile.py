@@ -136,7 +136,7 @@ class HandSpec(Strict):
     _mjcf: Any = PrivateAttr(None)  # mjcf.MjcfTree of an MJCF hand
 
     name: str = "hand"
-    # DH form: motors and fingers; URDF form: urdf and palm (motors optional: leader joints)
+    # DH form: motors and fingers; URDF or MJCF form: urdf or mjcf, and palm (motors optional: leader joints)
     motors: Optional[list[str]] = Field(None, min_length=1)
     fingers: Optional[list[FingerSpec]] = Field(None, min_length=1)
     urdf: Optional[str] = Field(None, description="URDF file, relative to this file")
@@ -168,8 +168,8 @@ class HandSpec(Strict):
         if not self.is_tree:
             for k in ("palm", "tips", "synergies", "base", "origins", "couplings", "tip", "package_dirs"):
                 if getattr(self, k) not in (None, []):
-                    urdf_only = k in ("origins", "package_dirs")
-                    raise ValueError(f"'{k}' belongs to a URDF {'' if urdf_only else 'or MJCF '}hand (give 'urdf'{'' if urdf_only else ' or ' + repr('mjcf')})")
+                    form = "a URDF hand (give 'urdf')" if k in ("origins", "package_dirs") else "a URDF or MJCF hand (give 'urdf' or 'mjcf')"
+                    raise ValueError(f"'{k}' belongs to {form}")
             if self.link_geometry != "capsule":
                 raise ValueError("'link_geometry' belongs to a URDF or MJCF hand (give 'urdf' or 'mjcf')")
             for k in ("fixed", "wrist", "link_radius"):
