@@ -374,3 +374,16 @@ def test_collision_shapes_are_mujocos_geoms(tmp_path: Path, name: str) -> None:
         else:
             raise AssertionError(f"{kind} {sizes} at {pose[:3, 3]} is no geom of MuJoCo's")
     assert matched == set(range(len(want))), (len(matched), len(want))
+
+
+@pytest.mark.parametrize("tree, needle", [
+    ({"links": [("a", [("blob", [1.0], [0, 0, 0], [0, 0, 0], "")])], "joints": []}, "shape kind 'blob'"),
+    ({"links": [("a", [("box", [1.0], [0, 0, 0], [0, 0, 0], "")])], "joints": []}, "a box takes 3 sizes, got 1"),
+    ({"links": [("a", []), ("b", [])], "joints": [("j", "ball", "a", "b", [1, 0, 0], 0, 1, None)]}, "joint kind 'ball'"),
+    ({"links": [("a", [])]}, "joints"),
+    ("not a dict", "the tree is not a dict"),
+])
+def test_a_bad_tree_dict_is_an_input_error(tree, needle: str) -> None:
+    """The core's conversion of a tree given link by link: a located InputError, no panic."""
+    with pytest.raises(_core.InputError, match=needle):
+        _core.hand_info({"tree": tree, "palm": "a"})

@@ -17,8 +17,8 @@ use urdf_rs::{Axis, Collision, Geometry, Inertial, Joint, JointLimit, JointType,
 type Shape = (String, Vec<f64>, [f64; 3], [f64; 3], String);
 type JointRow = (String, String, String, String, [f64; 3], f64, f64, Option<(String, f64, f64)>);
 
-fn bad(what: &str, name: &str, msg: &str) -> FieldError {
-    FieldError::new("urdf", msg).at(Item::Named(if what == "link" { "link" } else { "joint" }, name.to_string()))
+fn bad(kind: &'static str, name: &str, msg: &str) -> FieldError {
+    FieldError::new("urdf", msg).at(Item::Named(kind, name.to_string()))
 }
 
 fn geometry(link: &str, (kind, s, _, _, mesh): &Shape) -> Conv<Geometry> {
