@@ -32,7 +32,7 @@ class _Common(Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
     _hand_file: str = PrivateAttr("")
-    _urdf_file: str = PrivateAttr("")  # a URDF or MJCF hand's model file
+    _model_file: str = PrivateAttr("")  # a URDF or MJCF hand's model file
     _model_kind: str = PrivateAttr("URDF")
     _mesh_files: list = PrivateAttr(default_factory=list)  # mesh objects' files
 
@@ -72,8 +72,8 @@ class _Common(Strict):
     def inputs(self) -> dict[str, str]:
         """The files the run reads, with their roles (for ``paths.check_output``)."""
         files = {self._file: "the config", self._hand_file: "the hand file"}
-        if self._urdf_file:
-            files[self._urdf_file] = f"the {self._model_kind} file"
+        if self._model_file:
+            files[self._model_file] = f"the {self._model_kind} file"
         for f in self._mesh_files:
             files[f] = "a mesh file"
         return files
@@ -349,7 +349,7 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
     cfg._hand_file = os.fspath(hand_path)
     hand = load_hand(hand_path)
     if hand.is_tree:
-        cfg._urdf_file, cfg._model_kind = hand.model_path(), hand.model_kind
+        cfg._model_file, cfg._model_kind = hand.model_path(), hand.model_kind
     base = Path(path).parent
     objects = [("object",), cfg.object] + [x for i, p in enumerate(getattr(cfg, "poses", None) or ()) for x in (("poses", i, "object"), p.object)]
     for loc, obj in zip(objects[::2], objects[1::2]):
