@@ -35,7 +35,8 @@ TOL_MM = 1e-9  # contact points (mm) and J·S (mm per motor unit) against MuJoCo
 
 
 # a small hand of what the real ones lack: hinges off the body origin and with a reference, a
-# hinge and a slide in one body, degrees (MuJoCo's default), a mesh and a visual-only geom
+# hinge and a slide in one body driven by one tendon, degrees (MuJoCo's default), a mesh and a
+# visual-only geom
 MESH_HAND = """<mujoco>
   <asset><mesh name="wedge" vertex="0 0 0  0.02 0 0  0 0.01 0  0 0 0.03  0.02 0.01 0.03" scale="1 1 0.5"/></asset>
   <worldbody><body name="palm"><geom type="box" size="0.04 0.04 0.005"/>
@@ -46,7 +47,8 @@ MESH_HAND = """<mujoco>
         <geom type="cylinder" size="0.005 0.01" pos="0 0 0.012" euler="0 90 0"/><geom type="sphere" size="0.007" pos="0 0 0.025"/>
         <geom type="box" size="0.003 0.004 0.005" pos="0.002 0 0.03" contype="0" conaffinity="0"/>
         <body name="tip" pos="0 0 0.03"/></body></body></body></worldbody>
-  <actuator><motor name="a1" joint="j1"/><motor name="a2" joint="j2"/><motor name="a3" joint="s"/></actuator>
+  <tendon><fixed name="t"><joint joint="j2" coef="0.01"/><joint joint="s" coef="0.5"/></fixed></tendon>
+  <actuator><motor name="a1" joint="j1"/><motor name="at" tendon="t"/></actuator>
 </mujoco>"""
 
 
@@ -76,8 +78,9 @@ def _mujoco_s(model, data, joints: list[str], motors: list[str]) -> np.ndarray:
     for i, m in enumerate(motors):
         u = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, m)
         for n in joints:
-            w = moment[u, dof[n]]
-            s[idx[n], i] = w if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_JOINT else w * 1000.0
+            w = moment[u, dof[n]]  # a tendon's: m per rad (a hinge) or per m (a slide); S takes mm
+            hinge = model.jnt_type[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, n)] == mujoco.mjtJoint.mjJNT_HINGE
+            s[idx[n], i] = w * 1000.0 if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON and hinge else w
     # followers: equalities (d q1 / d q2 = polycoef[1]) and coupling tendons (ten_J · dq = 0)
     follow = []
     for e in range(model.neq):
@@ -111,13 +114,23 @@ def _set_qpos(model, data, info: dict, q: np.ndarray) -> None:
 
 
 def _posture(core: dict, info: dict, rng: np.random.Generator) -> np.ndarray:
-    """Random motor values (each the value of its joint) with every joint, followers too,
-    within its range."""
-    s = np.asarray(info["synergy"])
-    lead = [int(np.flatnonzero((s[:, i] == 1) & np.array([x is None for x in info["mimic"]]))[0]) for i in range(s.shape[1])]
-    lo, hi = np.asarray(info["lower"])[lead], np.asarray(info["upper"])[lead]
-    for _ in range(100):
-        m = rng.uniform(lo, hi)
+    """Random motor values with every joint, followers too, within its range: a motor that is
+    its joint's value spans the joint's range, another (a tendon's) ± the narrowest of its
+    joints' ranges over their weights."""
+    s, lo, hi = np.asarray(info["synergy"]), np.asarray(info["lower"]), np.asarray(info["upper"])
+    leader = np.array([x is None for x in info["mimic"]])
+    span = []
+    for i in range(s.shape[1]):
+        unit = np.flatnonzero((s[:, i] == 1) & leader & (np.count_nonzero(s, axis=1) == 1))
+        on = np.flatnonzero(s[:, i])
+        if len(on) == 1 and len(unit) == 1:
+            span.append((lo[unit[0]], hi[unit[0]]))
+        else:
+            w = np.min((hi[on] - lo[on]) / np.abs(s[on, i]))
+            span.append((-w, w))
+    a, b = np.array(span).T
+    for _ in range(200):
+        m = rng.uniform(a, b)
         if _core.hand_info(core, m)["within_limits"]:
             return m
     raise AssertionError("no posture within the ranges")
