@@ -32,7 +32,8 @@ class _Common(Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
     _hand_file: str = PrivateAttr("")
-    _urdf_file: str = PrivateAttr("")  # a URDF hand's URDF
+    _model_file: str = PrivateAttr("")  # a URDF or MJCF hand's model file
+    _model_kind: str = PrivateAttr("URDF")
     _mesh_files: list = PrivateAttr(default_factory=list)  # mesh objects' files
 
     hand: str = Field(description="hand file, relative to this file")
@@ -71,8 +72,8 @@ class _Common(Strict):
     def inputs(self) -> dict[str, str]:
         """The files the run reads, with their roles (for ``paths.check_output``)."""
         files = {self._file: "the config", self._hand_file: "the hand file"}
-        if self._urdf_file:
-            files[self._urdf_file] = "the URDF file"
+        if self._model_file:
+            files[self._model_file] = f"the {self._model_kind} file"
         for f in self._mesh_files:
             files[f] = "a mesh file"
         return files
@@ -90,7 +91,7 @@ class PoseSpec(Strict):
 
 
 def _contact_kind(v: Any) -> str:
-    """A contact's form: (finger, link, alpha) or (URDF link name, x, y, z). The tags start
+    """A contact's form: (finger, link, alpha) or (URDF link or MJCF body name, x, y, z). The tags start
     with "tagged-union" so that a located error names the key without them (yamlfile)."""
     return "tagged-union-link" if isinstance(v, (list, tuple)) and v and isinstance(v[0], str) else "tagged-union-label"
 
@@ -121,7 +122,7 @@ class ContactGraspSpec(Strict):
         """The contacts given by a link name: {contact index: link}."""
         return {i: c[0] for i, c in enumerate(self.contacts) if isinstance(c[0], str)}
     contacts: list[ContactSpec] = Field(
-        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link, x, y, z): a point in the link's frame, mm")
+        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link or MJCF body, x, y, z): a point in its frame, mm")
     center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
     normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
 
@@ -347,8 +348,8 @@ def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
         raise cfg.error(("hand",), f"hand file {hand_path}: {e.message}") from None
     cfg._hand_file = os.fspath(hand_path)
     hand = load_hand(hand_path)
-    if hand.is_urdf:
-        cfg._urdf_file = hand.urdf_path()
+    if hand.is_tree:
+        cfg._model_file, cfg._model_kind = hand.model_path(), hand.model_kind
     base = Path(path).parent
     objects = [("object",), cfg.object] + [x for i, p in enumerate(getattr(cfg, "poses", None) or ()) for x in (("poses", i, "object"), p.object)]
     for loc, obj in zip(objects[::2], objects[1::2]):
