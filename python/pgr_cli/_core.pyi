@@ -216,6 +216,7 @@ def search_range(
     stop: int,
     *,
     patterns: Sequence[Pattern] | None = None,
+    progress: Progress | None = None,
     **options: Unpack[EvaluateOptions],
 ) -> RangeResult:
     """The search of combinations ``start..stop`` (clamped to the set) of the grasp's set of
@@ -223,7 +224,9 @@ def search_range(
     that cover the set gives :func:`evaluate`'s pgr, best_states, n_admissible and n_failed bit
     for bit, whatever the split (ties: the first best index). ``start == stop`` only sizes the
     set (h1's needs the grasp's PCR). A set over ``max_combinations`` raises
-    CombinationLimitError (index 0)."""
+    CombinationLimitError (index 0). ``progress(done, total)`` is called from the calling thread
+    about every 0.1 s; an exception it raises stops the search within milliseconds and is
+    raised."""
 
 class MergedRanges(TypedDict):
     pgr: float  # with no admissible combination 0 (syngrasp) or NaN (margin)

@@ -20,7 +20,7 @@ use std::time::Instant;
 const RANGE_OPTIONS: [&str; 6] = ["objective", "compat", "kg", "solver", "threads", "max_combinations"];
 
 #[pyfunction]
-#[pyo3(signature = (grasp, heuristic, start, stop, *, patterns = None, **options))]
+#[pyo3(signature = (grasp, heuristic, start, stop, *, patterns = None, progress = None, **options))]
 fn search_range<'py>(
     py: Python<'py>,
     grasp: &Bound<'py, PyAny>,
@@ -28,6 +28,7 @@ fn search_range<'py>(
     start: u64,
     stop: u64,
     patterns: PatternArg,
+    progress: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
@@ -37,7 +38,7 @@ fn search_range<'py>(
         let (g, _) = self::grasp(py, grasp, 0)?;
         let control = Control::default();
         let h = hs[0];
-        let ((span, count), pcr) = run_interruptible(py, opts.threads, &control, None, |c| {
+        let ((span, count), pcr) = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
             let scorer = Scorer::new(&g, &opts.settings);
             scorer.score_span(h, &ps, &opts.settings, opts.max_combinations, start..stop, c).map(|s| (s, scorer.pcr.value))
         })?
