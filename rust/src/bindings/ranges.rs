@@ -21,6 +21,7 @@ const RANGE_OPTIONS: [&str; 6] = ["objective", "compat", "kg", "solver", "thread
 
 #[pyfunction]
 #[pyo3(signature = (grasp, heuristic, start, stop, *, patterns = None, progress = None, **options))]
+#[allow(clippy::too_many_arguments)] // the Python signature
 fn search_range<'py>(
     py: Python<'py>,
     grasp: &Bound<'py, PyAny>,
