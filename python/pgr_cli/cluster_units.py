@@ -1,7 +1,9 @@
 """The units of :mod:`pgr_cli.cluster`'s work, as the Dask workers run them: one
 ``_core.evaluate`` call on a record batch of grasps, one ``_core.search_range`` index range of
 one grasp's set, a run of pose-grid cells; and what they carry (Arrow record batches as IPC
-bytes, the client's pgr version that every unit checks first).
+bytes, the client's pgr version that every unit checks first). Every unit passes the core a
+progress callback (:func:`stop_check`) that stops it within a fraction of a second once its
+task is no longer wanted: the client cancelled it, stopped or went away, or the worker closes.
 
 This side needs no Dask: a worker imports it to run a unit, and the client imports it to
 submit them.
@@ -10,7 +12,7 @@ submit them.
 from __future__ import annotations
 
 import time
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 import pyarrow as pa
@@ -22,6 +24,38 @@ from .errors import PgrError
 class ClusterError(PgrError):
     """The cluster cannot run the job: no answer, no workers, another pgr on a worker, a unit
     lost with its workers (one line, exit code 2)."""
+
+
+class UnitCancelled(Exception):
+    """Raised by :func:`stop_check` to stop the core's work on a unit nobody wants any more.
+    The scheduler has already let the task go, so this is never anyone's result."""
+
+
+def stop_check() -> Optional[Callable[[int, int], None]]:
+    """The core's ``progress`` callback of the unit running in this thread of a Dask worker: it
+    raises :class:`UnitCancelled` when the worker no longer runs the unit's task (the scheduler
+    released it: cancelled by the client, the client stopped or disconnected) or the worker is
+    closing. The core calls it about every 0.1 s from this thread; the check reads the worker's
+    own task table (no message to the scheduler). None outside a Dask worker's task."""
+    try:
+        from distributed import get_worker
+
+        worker = get_worker()
+        key = worker.get_current_task()
+        tasks = worker.state.tasks
+    except (ImportError, ValueError, AttributeError):  # not on a worker, or a Dask without these
+        return None
+
+    def check(done: int, total: int) -> None:
+        ts = tasks.get(key)
+        if ts is None or ts.state not in _RUNNING or getattr(worker.status, "name", "") in _CLOSING:
+            raise UnitCancelled(f"task {key!r} was released")
+
+    return check
+
+
+_RUNNING = frozenset({"executing", "long-running"})  # a worker's states of a task it runs
+_CLOSING = frozenset({"closing", "closed", "failed"})  # a worker's states (Status) that end its tasks
 
 
 def versions() -> tuple[str, str]:
@@ -75,7 +109,7 @@ def evaluate_unit(ipc: bytes, first_row: int, settings: Any, label: str, expecte
     from .api import evaluate_batch
 
     same_pgr(expected)
-    return to_ipc(evaluate_batch(label, _grasps(ipc, first_row, settings), settings, threads=task_threads(settings)))
+    return to_ipc(evaluate_batch(label, _grasps(ipc, first_row, settings), settings, stop_check(), threads=task_threads(settings)))
 
 
 def range_unit(ipc: bytes, position: int, start: int, stop: int, settings: Any, expected: tuple[str, str]) -> dict[str, Any]:
@@ -86,7 +120,7 @@ def range_unit(ipc: bytes, position: int, start: int, stop: int, settings: Any, 
     grasp = _grasps(ipc, 0, settings)[0][2]
     heuristic = settings.core_heuristics()["heuristics"][position]
     try:
-        r = dict(_core.search_range(grasp, heuristic, start, stop, **search_options(settings, position=position)))
+        r = dict(_core.search_range(grasp, heuristic, start, stop, progress=stop_check(), **search_options(settings, position=position)))
     except _core.InternalError as e:
         r = {"error": f"internal error: {e}"}
     r["started"], r["ended"] = started, time.time()
@@ -107,4 +141,4 @@ def identity(x: Any) -> Any:
 
 def grid_unit(kwargs: dict[str, Any], centers: np.ndarray, first_cell: int, expected: tuple[str, str]) -> dict[str, Any]:
     same_pgr(expected)
-    return dict(_core.posegrid(centers=centers, first_cell=first_cell, **kwargs))
+    return dict(_core.posegrid(centers=centers, first_cell=first_cell, progress=stop_check(), **kwargs))
