@@ -275,7 +275,7 @@ def test_a_signal_cancels_every_pending_unit(client, large_diameter: Path, tmp_p
     assert child.returncode == code, err
     assert err.strip().splitlines() == [line]
     assert out.read_bytes() == b"previous results"
-    _wait_no_other_tasks(client)  # cancelled (a unit already running finishes its range first)
+    _wait_no_other_tasks(client)  # cancelled, the running units stopped (tests/test_cluster_peers.py watches their CPU)
 
 
 def test_the_command_line_on_a_cluster(client, tmp_path: Path) -> None:
