@@ -117,7 +117,9 @@ def connect(address: str) -> Iterator[Any]:
     else:
         timeout = connect_timeout()
         handshake(address, timeout)
-        client = within(timeout + GRACE, f"the Dask scheduler {address} did not finish connecting within {timeout:g} s",
+        # it has just answered: the client's connection, its first request and the scheduler's
+        # welcome each within the timeout (Dask bounds the last two, not the connection's handshake)
+        client = within(2 * timeout + GRACE, f"the Dask scheduler {address} did not finish connecting within {2 * timeout:g} s",
                         lambda: _client(distributed, address, timeout))
     try:
         yield client
