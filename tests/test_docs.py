@@ -100,11 +100,13 @@ QUOTES = [
     ("guides/learn.md", r"mean error of [\d.]+ %, at\s+([\d.]+) % of BF's combinations", LEARN, ("none",), "CV combinations % of BF"),
     ("guides/learn.md", r"H4 there: ([\d.]+) % equal", LEARN, ("none",), "H4 % equal"),
     ("guides/learn.md", r"% equal, ([\d.]+) % error\)", LEARN, ("none",), "H4 mean % error"),
-    ("guides/learn.md", r"held out ([\d.]+) % equal, as H4", LEARN, ("syngrasp",), "CV % equal"),
+    ("guides/learn.md", r"held out ([\d.]+) % equal; H4", LEARN, ("syngrasp",), "CV % equal"),
+    ("guides/learn.md", r"% equal; H4 ([\d.]+) % on the same", LEARN, ("syngrasp",), "H4 % equal"),
+    ("guides/learn.md", r"frame it is ([\d.]+) % equal at", CURVE, ("none", "h1"), "its % equal"),
+    ("guides/learn.md", r"% equal at ([\d.]+) % of BF's combinations and no whole", CURVE, ("none", "h1"), "its combinations % of BF"),
+    ("guides/learn.md", r"finds BF's PGR on at\s+least ([\d.]+) %", CURVE, ("none", "h1"), "curve's coverage % at that cost"),
     ("method.md", r"\| H4 \| 6.68 \| 89.39 \| ([\d.]+) / [\d.]+ \|", LEARN, ("syngrasp",), "H4 mean % error"),
     ("method.md", r"\| H4 \| 6.68 \| 89.39 \| [\d.]+ / ([\d.]+) \|", LEARN, ("syngrasp",), "H4 % equal"),
-    ("method.md", r"\| H2 \| 78.86 \| 6.06 \| [\d.]+ / ([\d.]+) \|", CURVE, ("syngrasp", "h2"), "its % equal"),
-    ("method.md", r"\| H3 \| 52.94 \| 9.09 \| [\d.]+ / ([\d.]+) \|", CURVE, ("syngrasp", "h3"), "its % equal"),
     ("results.md", r"H4 ([\d.]+) / [\d.]+ \(mean % error", LEARN, ("syngrasp",), "H4 mean % error"),
     ("results.md", r"H4 [\d.]+ / ([\d.]+) \(mean % error", LEARN, ("syngrasp",), "H4 % equal"),
 ]
@@ -384,3 +386,24 @@ def test_the_python_modules_depend_one_way() -> None:
     assert "settings" in edges["api"] and "engine" in edges["cluster_units"]
     assert _cycle(edges) is None, " -> ".join(_cycle(edges) or [])
     assert _cycle({**edges, "schema": edges["schema"] | {"cli"}}) is not None
+
+
+def test_every_rust_integration_test_is_built() -> None:
+    """Cargo does not discover rust/tests/ (the package root's tests/ is Python's): every file
+    there has its [[test]] entry, so none is silently left out of cargo test."""
+    import tomllib
+
+    listed = {t["path"] for t in tomllib.loads((REPO / "Cargo.toml").read_text())["test"]}
+    files = {f"rust/tests/{p.name}" for p in (REPO / "rust" / "tests").glob("*.rs")}
+    assert files and files == listed, (sorted(files - listed), sorted(listed - files))
+
+
+def test_the_methods_section_6_figures_are_the_reference_tests() -> None:
+    """docs/method.md §6 quotes what a faithful implementation gets on the files as they are:
+    the figures tests/test_reference.py regenerates (mean % error / % equal, SynGrasp's frame)."""
+    from test_reference import SECTION_6
+
+    text = (REPO / "docs" / "method.md").read_text()
+    for h, (err, equal) in SECTION_6.items():
+        found = re.findall(rf"^\| {h.upper()} \| [\d.]+ \| [\d.]+ \| ([\d.]+) / ([\d.]+) \|$", text, flags=re.M)
+        assert found == [(f"{err}", f"{equal}")], (h, found)

@@ -80,6 +80,10 @@ def test_reference_table_is_reproduced(compat_results, data_file):
     assert len(compared) == 255  # the figure of docs/guides/paper.md: 66 visible grasps x 4 methods, 9 of them stale
 
 
+# SPEC §6 (and docs/method.md §6): on the files as they are, (mean % error vs BF, % equal to BF)
+SECTION_6 = {"h2": (78.5, 6.1), "h3": (50.8, 9.8), "h4": (5.1, 91.7)}
+
+
 def test_section_6_statistics(compat_results):
     """SPEC §6: on the files as they are, H2 78.5 / 6.1, H3 50.8 / 9.8, H4 5.1 / 91.7
     (mean % error vs BF / % of grasps equal to BF), regenerated through ``pgr compare``; the
@@ -88,8 +92,7 @@ def test_section_6_statistics(compat_results):
     table = compare(results, baseline="bf").to_pylist()
     overall = {r["heuristic"]: r for r in table if r["n_contacts"] is None}
     assert all(overall[h]["n_grasps"] == N_GRASPS for h in HEURISTICS)
-    expected = {"h2": (78.5, 6.1), "h3": (50.8, 9.8), "h4": (5.1, 91.7)}
-    for h, (err, equal) in expected.items():
+    for h, (err, equal) in SECTION_6.items():
         assert overall[h]["mean_error_pct"] == pytest.approx(err, abs=0.05), h
         assert overall[h]["equal_pct"] == pytest.approx(equal, abs=0.05), h
 
