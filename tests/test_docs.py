@@ -185,6 +185,9 @@ def test_no_core_file_is_over_420_lines_and_no_module_calls_back() -> None:
     for path in (REPO / "rust" / "src").rglob("*.rs"):
         n = len(path.read_text().splitlines())
         assert n <= 420, f"{path.relative_to(REPO)} has {n} lines"
+        # one unit-test convention: a module's tests live in their own file, `<module>_tests.rs`
+        # (`tests.rs` beside a `mod.rs`), declared at the end of the module
+        assert not re.search(r"^\s*(?:pub(?:\(\w+\))? )?mod tests \{", path.read_text(), flags=re.M), f"{path.relative_to(REPO)}: inline tests"
     objective = REPO / "rust" / "src" / "objective"
     uses = {p.stem: set(re.findall(r"^use (?:super|crate::objective)::(\w+)", p.read_text(), flags=re.M)) for p in objective.glob("*.rs")}
     assert "syngrasp" not in uses["margin"] and "margin" not in uses["syngrasp"]
