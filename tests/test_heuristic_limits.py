@@ -75,3 +75,19 @@ def test_a_pattern_given_twice_is_refused(tmp_path: Path, pgr, patterns: str, li
     heuristic.write_text("patterns:\n" + patterns)
     code, _, err = pgr("evaluate", grasps, "-H", heuristic, "-o", tmp_path / "r.parquet")
     assert_one_error_line(code, err, "twice.yaml", f"line {line}", f"'patterns.{k}'", "given twice", f"first as pattern {first}")
+
+
+def test_a_limit_names_the_learned_heuristic_that_exceeds_it(tmp_path: Path, pgr) -> None:
+    """Two heuristic files in one run: the enumeration over --max-combinations is named by the
+    file whose set it is (the core gives its position), also when --budget makes the count match
+    neither file's whole set (the first file used to be named then)."""
+    grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a")])  # 3 contacts
+    small, large = tmp_path / "small.yaml", tmp_path / "large.yaml"
+    small.write_text("patterns:\n  - {state1: 3, state2: 0, rest: detached}\n")  # 1 combination at 3 contacts
+    large.write_text("patterns:\n  - {state1: 1, state2: 1, rest: detached}\n")  # 6
+    out = tmp_path / "r.parquet"
+    for order in ((small, large), (large, small)):
+        code, _, err = pgr("evaluate", grasps, "-H", order[0], "-H", order[1], "--budget", "4", "--max-combinations", "3", "-o", out)
+        line = assert_one_error_line(code, err, "learned:large@", "needs 4 combinations", "--max-combinations 3")
+        assert "learned:small@" not in line
+        assert not out.exists()

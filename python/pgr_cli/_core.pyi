@@ -63,6 +63,7 @@ class CombinationLimitError(ValueError):
     """``args == (index, heuristic, count, limit)``: an enumeration larger than ``max_combinations``."""
 
     index: int
+    position: int  # the heuristic's position in the call's list (0 for a call of one heuristic)
     heuristic: str
     count: int
     limit: int
@@ -164,6 +165,7 @@ def combination_basis(grasp: Mapping[str, object], states: str, **options: Unpac
 class EvaluateColumns(TypedDict):
     grasp_index: I64  # into ``grasps``
     heuristic: list[str]
+    heuristic_index: I64  # into the call's ``heuristics`` (learned ones are told apart by it)
     pgr: F64
     pcr: F64
     best_states: list[str]  # digits 1/2/3 in contact order, empty when none is admissible

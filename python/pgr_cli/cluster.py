@@ -348,7 +348,7 @@ class _Ranges(_Slot):
                 cols[k].append(v)
         k = len(self.names)
         # whole sets (settings.whole_pairs keeps budgets, profiles and max masses off this path)
-        out = {"grasp_index": np.zeros(k, dtype=np.int64), "heuristic": self.names, **cols, "exhaustive": np.ones(k, dtype=bool),
+        out = {"grasp_index": np.zeros(k, dtype=np.int64), "heuristic": self.names, "heuristic_index": np.arange(k), **cols, "exhaustive": np.ones(k, dtype=bool),
                "pattern_pgr": [None] * k, "max_mass_kg": np.full(k, np.nan)}
         return results_batch(self.batch_meta, out, self.settings)
 

@@ -33,12 +33,7 @@ def limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count
 def core_error(label: str, batch: GraspBatch, e: Exception, settings: Settings) -> Exception:
     """A core error of a call on ``batch``, located at its row (or the option it names)."""
     if isinstance(e, _core.CombinationLimitError):
-        shown = e.heuristic
-        if e.heuristic == "learned":  # the first learned heuristic with that count at this grasp
-            nc = batch[e.index][2]["points"].shape[0]
-            counts = {x.label: x.count(nc) for x in settings.learned}
-            shown = next((k for k, c in counts.items() if c == e.count), settings.learned[0].label)
-        return limit_error(label, batch, e.index, shown, e.count, e.limit)
+        return limit_error(label, batch, e.index, settings.label(e.position), e.count, e.limit)
     if isinstance(e, _core.InputError) and e.input == "options":
         return OptionError("--" + e.field.replace("_", "-"), e.message)
     if isinstance(e, _core.InputError) and e.index is not None:
@@ -69,12 +64,12 @@ def plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
     return totals
 
 
-def labels(core_names: list[str], settings: Settings) -> list[str]:
-    """The results' heuristic names: rows are grasp-major, one per heuristic of the call, so
-    row k is heuristic k mod len (a learned one's ``learned:NAME@HASH``)."""
-    names = [settings.label(k % len(settings.heuristics)) for k in range(len(core_names))]
+def labels(core_names: list[str], positions: Any, settings: Settings) -> list[str]:
+    """The results' heuristic names from each row's position in the call's heuristics (a learned
+    one's ``learned:NAME@HASH``)."""
+    names = [settings.label(int(k)) for k in positions]
     if any((c == "learned") != h.startswith("learned:") or (c != "learned" and c != h) for c, h in zip(core_names, names)):
-        raise RuntimeError("the core's rows are not grasp-major in the heuristics' order")
+        raise RuntimeError("the core's rows do not name the heuristics at their positions")
     return names
 
 
@@ -83,7 +78,7 @@ def results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) ->
     n = len(index)
     cols: dict[str, Any] = {
         "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
-        "heuristic": labels(out["heuristic"], settings),
+        "heuristic": labels(out["heuristic"], out["heuristic_index"], settings),
         **{k: out[k] for k in ("pgr", "pcr", "best_states", "n_contacts")},
         **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "n_undetermined", "exhaustive", "error")},
         "pattern_pgr": pa.array(out["pattern_pgr"], pa.list_(pa.float64())),

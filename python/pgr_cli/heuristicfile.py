@@ -126,11 +126,6 @@ class LearnedHeuristic:
     patterns: tuple[tuple[int, int, int | None], ...]
     spec: HeuristicFile
 
-    def count(self, nc: int) -> int:
-        """Combinations of its set for ``nc`` contacts (distinct fitting patterns; BF if none fits)."""
-        fitted = {(p.state1, p.state2) for p in self.spec.patterns if p.fits(nc)}
-        return sum(pattern_count(k, nc) for k in fitted) if fitted else 3**nc
-
     def check_fit(self, first: dict[int, tuple[int, str]], source: str) -> None:
         """``first``: contact count -> (row, grasp id) of the input's first grasp with it.
         InputError when no pattern fits any of them; a warning for the counts that no pattern

@@ -21,6 +21,8 @@ use std::time::Instant;
 #[derive(Clone, Debug)]
 pub struct Row {
     pub grasp_index: usize,
+    /// the heuristic's position in the call's list (learned heuristics are told apart by it)
+    pub position: usize,
     pub heuristic: Heuristic,
     pub pgr: f64,
     pub pcr: f64,
@@ -50,6 +52,8 @@ pub enum BatchError {
     /// H1 set, which is known only once its grasp's PCR is, nothing after it).
     Limit {
         index: usize,
+        /// the heuristic's position in the call's list
+        position: usize,
         heuristic: Heuristic,
         count: u64,
         limit: u64,
@@ -88,13 +92,13 @@ pub fn plan(contacts: &[usize], heuristics: &[Heuristic], patterns: &[Vec<Patter
     let sets = learned_patterns(heuristics, patterns);
     let mut total: u64 = 0;
     for (index, &nc) in contacts.iter().enumerate() {
-        for (&h, patterns) in heuristics.iter().zip(&sets) {
+        for (position, (&h, patterns)) in heuristics.iter().zip(&sets).enumerate() {
             if matches!(h, Heuristic::H2 | Heuristic::H3) && kg > nc {
                 return Err(BatchError::TooFewContacts { index, heuristic: h, nc, kg });
             }
             if let Some(set) = CombinationSet::for_heuristic_with(h, nc, kg, patterns) {
                 let n = budget.enumerated(set.count(), nc);
-                check_limit(h, n, limit).map_err(|_| BatchError::Limit { index, heuristic: h, count: n, limit })?;
+                check_limit(h, n, limit).map_err(|_| BatchError::Limit { index, position, heuristic: h, count: n, limit })?;
                 total = total.saturating_add(n);
             }
         }
@@ -102,9 +106,10 @@ pub fn plan(contacts: &[usize], heuristics: &[Heuristic], patterns: &[Vec<Patter
     Ok(total)
 }
 
-fn error_row(i: usize, h: Heuristic, nc: usize, pcr: f64, n_combinations: u64, seconds: f64, e: String) -> Row {
+fn error_row(i: usize, (position, h): (usize, Heuristic), nc: usize, pcr: f64, n_combinations: u64, seconds: f64, e: String) -> Row {
     Row {
         grasp_index: i,
+        position,
         heuristic: h,
         pgr: f64::NAN,
         pcr,
@@ -181,7 +186,7 @@ pub fn evaluate_batch_full(
             return Err(BatchError::Cancelled);
         }
         let scorer = caught(|| Scorer::new(g, settings));
-        for (&h, &patterns) in heuristics.iter().zip(&sets) {
+        for (position, (&h, &patterns)) in heuristics.iter().zip(&sets).enumerate() {
             let t = Instant::now();
             let done_before = control.progress().0;
             let (pcr, set) = match &scorer {
@@ -198,7 +203,13 @@ pub fn evaluate_batch_full(
             let count = set.as_ref().map_or(0, |s| settings.budget.enumerated(s.count(), g.nc));
             if h == Heuristic::H1 {
                 if let Ok(set) = &set {
-                    check_limit(h, set.count(), max_combinations).map_err(|_| BatchError::Limit { index: i, heuristic: h, count, limit: max_combinations })?;
+                    check_limit(h, set.count(), max_combinations).map_err(|_| BatchError::Limit {
+                        index: i,
+                        position,
+                        heuristic: h,
+                        count,
+                        limit: max_combinations,
+                    })?;
                     control.add_total(count);
                 }
             }
@@ -218,6 +229,7 @@ pub fn evaluate_batch_full(
             let mut row = match out {
                 Ok(Ok(out)) => Row {
                     grasp_index: i,
+                    position,
                     heuristic: h,
                     pgr: out.pgr,
                     pcr,
@@ -238,7 +250,7 @@ pub fn evaluate_batch_full(
                     // count the pair's combinations as done, so that progress still reaches the total
                     let seen = control.progress().0 - done_before;
                     control.add_done(count.saturating_sub(seen));
-                    error_row(i, h, g.nc, pcr, count, seconds, e)
+                    error_row(i, (position, h), g.nc, pcr, count, seconds, e)
                 }
             };
             if profile && h == Heuristic::Bf {
@@ -246,7 +258,7 @@ pub fn evaluate_batch_full(
                     (Ok(s), true) => match caught(|| s.profile(settings, control)) {
                         Ok(Ok(p)) => row.profile = Some(p),
                         Ok(Err(_)) => return Err(BatchError::Cancelled),
-                        Err(e) => row = error_row(i, h, g.nc, pcr, count, seconds, e),
+                        Err(e) => row = error_row(i, (position, h), g.nc, pcr, count, seconds, e),
                     },
                     // an error row has no profile; its combinations count as done
                     _ => control.add_done(CombinationSet::bf(g.nc).count()),
@@ -256,8 +268,8 @@ pub fn evaluate_batch_full(
                 match caught(|| max_mass(g, h, patterns, settings, search, max_combinations, control)) {
                     Ok(Ok(m)) => row.max_mass = Some(m),
                     Ok(Err(ScoreError::Cancelled)) => return Err(BatchError::Cancelled),
-                    Ok(Err(ScoreError::Limit { heuristic, count, limit })) => return Err(BatchError::Limit { index: i, heuristic, count, limit }),
-                    Err(e) => row = error_row(i, h, g.nc, pcr, count, seconds, e),
+                    Ok(Err(ScoreError::Limit { heuristic, count, limit })) => return Err(BatchError::Limit { index: i, position, heuristic, count, limit }),
+                    Err(e) => row = error_row(i, (position, h), g.nc, pcr, count, seconds, e),
                 }
             }
             rows.push(row);

@@ -37,9 +37,15 @@ fn the_plan_is_the_sum_of_the_spec_counts() {
     assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, u64::MAX), Ok(want));
     // the limit is inclusive: the largest set (3^7) passes at its own size, not one below
     assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 2187), Ok(want));
-    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 2186), Err(BatchError::Limit { index: 3, heuristic: Heuristic::Bf, count: 2187, limit: 2186 }));
+    assert_eq!(
+        plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 2186),
+        Err(BatchError::Limit { index: 3, position: 0, heuristic: Heuristic::Bf, count: 2187, limit: 2186 })
+    );
     // the first offending pair, grasp-major
-    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 80), Err(BatchError::Limit { index: 1, heuristic: Heuristic::Bf, count: 81, limit: 80 }));
+    assert_eq!(
+        plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 80),
+        Err(BatchError::Limit { index: 1, position: 0, heuristic: Heuristic::Bf, count: 81, limit: 80 })
+    );
     assert_eq!(plan(&[], &hs, &[], 3, Budget::Exhaustive, 0), Ok(0));
     assert_eq!(plan(&contacts, &[Heuristic::H1], &[], 3, Budget::Exhaustive, 0), Ok(0), "H1 sets are counted when evaluated");
     // sums that do not fit saturate (and are refused by any limit below u64::MAX)
@@ -101,7 +107,7 @@ fn an_h1_set_above_the_limit_stops_the_batch_at_its_grasp() {
     let (small, large) = (h1(&gs[0]), h1(&gs[1]));
     assert!(small < large, "two H1 sizes: {} {}", small, large);
     let r = evaluate_batch(&gs, &[Heuristic::H1], &st, large - 1, &Control::default());
-    assert_eq!(r.unwrap_err(), BatchError::Limit { index: 1, heuristic: Heuristic::H1, count: large, limit: large - 1 });
+    assert_eq!(r.unwrap_err(), BatchError::Limit { index: 1, position: 0, heuristic: Heuristic::H1, count: large, limit: large - 1 });
     // at the limit it runs
     let rows = evaluate_batch(&gs, &[Heuristic::H1], &st, large, &Control::default()).unwrap();
     assert_eq!((rows[0].n_combinations, rows[1].n_combinations), (small, large));
@@ -162,7 +168,7 @@ fn a_budget_enumerates_a_prefix_of_the_set() {
     // the plan counts what is enumerated, and the limit applies to it
     let st = Budget::Combinations(100);
     assert_eq!(plan(&[6, 4], &[Heuristic::Bf], &[], 3, st, 100), Ok(100 + 81));
-    assert_eq!(plan(&[6], &[Heuristic::Bf], &[], 3, st, 99), Err(BatchError::Limit { index: 0, heuristic: Heuristic::Bf, count: 100, limit: 99 }));
+    assert_eq!(plan(&[6], &[Heuristic::Bf], &[], 3, st, 99), Err(BatchError::Limit { index: 0, position: 0, heuristic: Heuristic::Bf, count: 100, limit: 99 }));
 }
 
 #[test]

@@ -136,7 +136,7 @@ pub(super) fn heuristics_with(py: Python<'_>, names: &[String], patterns: Patter
 
 fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
     match e {
-        BatchError::Limit { index, heuristic, count, limit } => limit_error(py, index, heuristic, count, limit),
+        BatchError::Limit { index, position, heuristic, count, limit } => limit_error(py, index, position, heuristic, count, limit),
         BatchError::TooFewContacts { index, heuristic, nc, kg } => {
             let msg = format!("{} puts kg = {} contacts in state 1, the grasp has {}; lower --kg", heuristic, kg, nc);
             input_error(py, FieldError::new("kg", msg).of(Input::Grasp(index)))
@@ -185,6 +185,7 @@ fn rows_dict<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>>
     let floats = |f: &dyn Fn(&Row) -> f64| PyArray1::from_iter(py, rows.iter().map(f));
     out.set_item("grasp_index", ints(&|r| r.grasp_index as i64))?;
     out.set_item("heuristic", rows.iter().map(|r| r.heuristic.name()).collect::<Vec<_>>())?;
+    out.set_item("heuristic_index", ints(&|r| r.position as i64))?;
     out.set_item("pgr", floats(&|r| r.pgr))?;
     out.set_item("pcr", floats(&|r| r.pcr))?;
     out.set_item("best_states", rows.iter().map(|r| r.best_states.clone()).collect::<Vec<_>>())?;

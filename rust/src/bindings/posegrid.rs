@@ -89,7 +89,7 @@ fn posegrid<'py>(
         let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
         let control = Control::per_item();
         let cells = run_interruptible(py, threads, &control, progress.as_ref(), |c| study.grid_from(&cs, first_cell, c))?.map_err(|e| match e {
-            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
+            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, 0, heuristic, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;
         grid_dict(py, &cells)
@@ -220,7 +220,7 @@ fn pose_noise<'py>(
         study.validate().map_err(located(py, Input::Options))?;
         let control = Control::per_item();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.noisy_poses(&noise, &poses, c))?.map_err(|e| match e {
-            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, heuristic, count, limit),
+            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, 0, heuristic, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;
         let out = PyDict::new(py);

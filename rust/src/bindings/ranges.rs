@@ -44,7 +44,7 @@ fn search_range<'py>(
             scorer.score_span(h, &ps, &opts.settings, opts.max_combinations, start..stop, c).map(|s| (s, scorer.pcr.value))
         })?
         .map_err(|e| match e {
-            ScoreError::Limit { heuristic, count, limit } => limit_error(py, 0, heuristic, count, limit),
+            ScoreError::Limit { heuristic, count, limit } => limit_error(py, 0, 0, heuristic, count, limit),
             ScoreError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;
         let out = PyDict::new(py);
