@@ -30,8 +30,10 @@ from pgr_cli import _core  # noqa: E402
 from pgr_cli.handfile import load_hand  # noqa: E402
 from pgr_cli.mesh import load_mesh  # noqa: E402
 
-CONVERGENCE_TITLE = ("Grasp execution on tessellated shapes: the Vizzy hand (surface detection) on a 60 mm sphere and a 60 x 60 mm "
-                     "cylinder against their meshes, 9 poses each (labels, contact points, BF PGR of the default frame)")
+CONVERGENCE_TITLE = (
+    "Grasp execution on tessellated shapes: the Vizzy hand (surface detection) on a 60 mm sphere and a 60 x 60 mm "
+    "cylinder against their meshes, 9 poses each (labels, contact points, BF PGR of the default frame)"
+)
 CONVERGENCE_COLUMNS = ["shape", "mesh", "triangles", "poses with the same labels", "largest point difference (mm)", "largest PGR difference (relative)"]
 TITLE = "Grasp execution: seconds per executed pose, surface detection on analytic shapes and on meshes (Vizzy hand, the 56 cube60 poses)"
 COLUMNS = ["object", "detection", "triangles", "ms per pose", "ratio to the analytic cube (surface)"]
@@ -85,8 +87,15 @@ def convergence_rows(levels: int = 5) -> list[list[str]]:
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         hand = _surface_vizzy(tmp)
-        shapes = [("sphere", {"type": "sphere", "radius": 30.0}, lambda k: trimesh.creation.icosphere(subdivisions=k, radius=30.0), "icosphere"),
-                  ("cylinder", {"type": "cylinder", "radius": 30.0, "height": 60.0}, lambda k: trimesh.creation.cylinder(radius=30.0, height=60.0, sections=16 * 2 ** (k - 1)), "sections")]
+        shapes = [
+            ("sphere", {"type": "sphere", "radius": 30.0}, lambda k: trimesh.creation.icosphere(subdivisions=k, radius=30.0), "icosphere"),
+            (
+                "cylinder",
+                {"type": "cylinder", "radius": 30.0, "height": 60.0},
+                lambda k: trimesh.creation.cylinder(radius=30.0, height=60.0, sections=16 * 2 ** (k - 1)),
+                "sections",
+            ),
+        ]
         for name, shape, make, kind in shapes:
             exact = _core.execute_grasps(hand.core(), [{**shape, "center": list(c)} for c in centers], hand.closing_core())
             pgr0 = _core.posegrid(hand.core(), shape, centers, hand.closing_core(), {"psi": 1e9}, "bf")["pgr"]
@@ -98,7 +107,10 @@ def convergence_rows(levels: int = 5) -> list[list[str]]:
                 runs = _core.execute_grasps(hand.core(), [{**obj, "center": list(c)} for c in centers], hand.closing_core())
                 pgr = _core.posegrid(hand.core(), obj, centers, hand.closing_core(), {"psi": 1e9}, "bf")["pgr"]
                 same = [list(a["finger"]) == list(b["finger"]) and list(a["link"]) == list(b["link"]) for a, b in zip(exact, runs)]
-                dp = max((float(np.abs(np.asarray(a["points"]) - np.asarray(b["points"])).max()) for a, b, s in zip(exact, runs, same) if s and len(a["points"])), default=float("nan"))
+                dp = max(
+                    (float(np.abs(np.asarray(a["points"]) - np.asarray(b["points"])).max()) for a, b, s in zip(exact, runs, same) if s and len(a["points"])),
+                    default=float("nan"),
+                )
                 dpgr = float(np.max(np.abs(pgr - pgr0) / np.maximum(np.abs(pgr0), 1e-300)))
                 label = f"{kind} {k}" if kind == "icosphere" else f"{16 * 2 ** (k - 1)} sections"
                 rows.append([name, label, f"{len(data.faces):,}", f"{sum(same)} of {len(same)}", f"{dp:.3g}", f"{dpgr:.3g}"])

@@ -76,23 +76,30 @@ FUNCTIONS = {
 def maps_multiply_adds(nc: float, nq: int, nz: int) -> float:
     """Multiply-adds of the quasistatic maps of one combination (see the module docstring)."""
     m, r = 4 * nc / 3, nz
-    return (21 * nq            # L⁻¹ B, a 6 x nq triangular solve
-            + 6 * nq * (nq + 1) / 2  # Uq = C − Yᵀ Y (upper triangle)
-            + nq**3 / 6        # Cholesky of M (nq x nq)
-            + nz * nq**2       # W = M⁻¹ Kq S, nz solves
-            + 2 * nz**2 * nq   # Sᵀ Uq W and V = W Y
-            + 6 * nz * nq + 36 * nz  # T = B V and A⁻¹ T
-            + m * nz * (nq + 6)      # P = Kc (Jc V − Gcᵀ T)
-            + 2 * m * r * nz         # orthonormal range of P
-            + 1.5 * (36 + 6 * nq + nq**2))  # prefix sums of A, B, C
+    return (
+        21 * nq  # L⁻¹ B, a 6 x nq triangular solve
+        + 6 * nq * (nq + 1) / 2  # Uq = C − Yᵀ Y (upper triangle)
+        + nq**3 / 6  # Cholesky of M (nq x nq)
+        + nz * nq**2  # W = M⁻¹ Kq S, nz solves
+        + 2 * nz**2 * nq  # Sᵀ Uq W and V = W Y
+        + 6 * nz * nq
+        + 36 * nz  # T = B V and A⁻¹ T
+        + m * nz * (nq + 6)  # P = Kc (Jc V − Gcᵀ T)
+        + 2 * m * r * nz  # orthonormal range of P
+        + 1.5 * (36 + 6 * nq + nq**2)
+    )  # prefix sums of A, B, C
 
 
 def measure(case: str, core: str, data: str) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = os.path.join(tmp, "cg.out")
         child = CHILD.format(bench=str(REPO / "benchmarks"))
-        proc = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, "-c", child, core, case, data],
-                              capture_output=True, text=True, check=True)
+        proc = subprocess.run(
+            ["valgrind", "--tool=callgrind", f"--callgrind-out-file={out}", sys.executable, "-c", child, core, case, data],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         info = json.loads(proc.stdout.strip().splitlines()[-1])
         text = subprocess.run(["callgrind_annotate", "--inclusive=yes", "--threshold=100", out], capture_output=True, text=True, check=True).stdout
     counts = {}

@@ -35,8 +35,8 @@ import pyarrow.parquet as pq
 
 import pgr_cli
 from pgr_cli import _core, vocabulary
-from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.compare import equal_pgr, percent_error
+from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.heuristicfile import heuristic_text, load_heuristic
 from pgr_cli.learn import choose, coverage_at, fixed_points, held_out, learn, mean_figures, training_data
 from pgr_cli.posegrid import best_rows, grasp_table, grid_table
@@ -75,7 +75,11 @@ def synthetic(nc: int) -> dict:
     """The synthetic family: the Vizzy hand at one pose, the first nc contact sites (object
     centre at their mean, normals towards it)."""
     run = _core.contact_grasps(load_hand(VIZZY).core(), np.array(MOTORS), [{"contacts": np.array(SITES[:nc], dtype=float)}])[0]
-    return {k: run[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {"mu": vocabulary.DEFAULT_MU, "fmin": vocabulary.DEFAULT_FMIN, "fmax": vocabulary.DEFAULT_FMAX}
+    return {k: run[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {
+        "mu": vocabulary.DEFAULT_MU,
+        "fmin": vocabulary.DEFAULT_FMIN,
+        "fmax": vocabulary.DEFAULT_FMAX,
+    }
 
 
 def mat_grasps(folder: Path, names: list[str] | None = None) -> list[tuple[str, dict]]:
@@ -87,12 +91,26 @@ def table_grasps(table: pa.Table) -> list[tuple[str, dict]]:
     return [(r["grasp_id"], row_to_grasp(r)) for r in table.to_pylist()]
 
 
-def run(label: str, grasps: list[tuple[str, dict]], methods: list[str], objective: str = "syngrasp",
-        compat: bool = True, max_combinations: int = 20_000_000, patterns: list | None = None) -> list[dict]:
+def run(
+    label: str,
+    grasps: list[tuple[str, dict]],
+    methods: list[str],
+    objective: str = "syngrasp",
+    compat: bool = True,
+    max_combinations: int = 20_000_000,
+    patterns: list | None = None,
+) -> list[dict]:
     """One ``_core.evaluate`` call on THREADS threads; one row per (grasp, method); a learned
     heuristic is the method "learned" with its ``patterns``."""
-    out = _core.evaluate([g for _, g in grasps], methods, objective=objective, compat=compat, threads=THREADS,
-                         max_combinations=max_combinations, patterns=None if patterns is None else [patterns])
+    out = _core.evaluate(
+        [g for _, g in grasps],
+        methods,
+        objective=objective,
+        compat=compat,
+        threads=THREADS,
+        max_combinations=max_combinations,
+        patterns=None if patterns is None else [patterns],
+    )
     return [
         {
             "set": label,
@@ -172,8 +190,7 @@ def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Pat
     BF's, its % equal, the learned curve's coverage % at that cost)."""
     frame = "syngrasp" if compat else "none"
     results = out_dir / f"learn_bf_{frame}.parquet"
-    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf", "h1", "h2", "h3", "h4"], compat=compat,
-                             threads=THREADS, pattern_profile=True)
+    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf", "h1", "h2", "h3", "h4"], compat=compat, threads=THREADS, pattern_profile=True)
     pq.write_table(table, results)
     started = time.perf_counter()
     learned = learn(results, 0.9, folds=5, seed=0)
@@ -187,16 +204,24 @@ def learned_heuristic(grasps: list[tuple[str, dict]], compat: bool, out_dir: Pat
 def leave_one_out(grasps: list[tuple[str, dict]], compat: bool) -> list[list]:
     """The human study, leave one grasp (size) out: learn at 90 % coverage on the others (from
     bf with the pattern profile), score the left-out one from its profile."""
-    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf"], compat=compat,
-                             threads=THREADS, pattern_profile=True)
+    table = pgr_cli.evaluate(as_table(grasps), heuristic=["bf"], compat=compat, threads=THREADS, pattern_profile=True)
     t, _, _ = training_data(table, "human")
     out = []
     every = np.arange(len(t.best))
     for i in every:
         family = choose(t, np.delete(every, i), 0.9).patterns
         h = held_out(t, np.array([i]), family)
-        out.append(["syngrasp" if compat else "none", t.ids[i], int(t.contacts[i]), " ".join(f"({a},{b})" for a, b in family),
-                    "yes" if h.equal_pct == 100 else "no", fmt(h.mean_error_pct, 2), f"{100 * h.combination_ratio:.2f} %"])
+        out.append(
+            [
+                "syngrasp" if compat else "none",
+                t.ids[i],
+                int(t.contacts[i]),
+                " ".join(f"({a},{b})" for a, b in family),
+                "yes" if h.equal_pct == 100 else "no",
+                fmt(h.mean_error_pct, 2),
+                f"{100 * h.combination_ratio:.2f} %",
+            ]
+        )
     return out
 
 
@@ -223,8 +248,12 @@ def summarise(rows: list[dict], extra: dict) -> str:
         at = syn & (df["nc"] == nc)
         base = seconds(at & sel(method="bf"))
         rat.append([nc, int((at & sel(method="bf")).sum()), fmt(base)] + [pct(seconds(at & sel(method=h)), base) for h in HEURISTICS[1:] + ["learned"]])
-    sections.append(("Time ratio heuristic / BF per number of contacts (Vizzy hand, syngrasp index; seed Fig. 3; learned: pgr learn at 90 % on the 132 grasps)",
-                     table(["nc", "grasps", "BF s", "H1", "H2", "H3", "H4", "learned"], rat)))
+    sections.append(
+        (
+            "Time ratio heuristic / BF per number of contacts (Vizzy hand, syngrasp index; seed Fig. 3; learned: pgr learn at 90 % on the 132 grasps)",
+            table(["nc", "grasps", "BF s", "H1", "H2", "H3", "H4", "learned"], rat),
+        )
+    )
 
     # 2. totals vs the reference MATLAB
     tot = []
@@ -243,24 +272,55 @@ def summarise(rows: list[dict], extra: dict) -> str:
     for g in dict.fromkeys(df["grasp"][sel(set="drawn13")]):
         val = {h: (df["pgr"][m][0], seconds(m)) if (m := sel(set="drawn13", grasp=g, method=h)).any() else (None, None) for h in ("bf", "h3", "h4")}
         bf_pgr, bf_s = val["bf"]
-        d13.append([g, fmt(bf_pgr, 6)] + [pct(val[h][0], bf_pgr) if bf_pgr else "—" for h in ("h3", "h4")]
-                   + [pct(val[h][1], bf_s) if bf_s else "—" for h in ("h3", "h4")])
-    sections.append(("13-contact grasps of drawn/ (syngrasp index)",
-                     table(["grasp", "BF PGR", "H3 PGR / BF", "H4 PGR / BF", "H3 time / BF", "H4 time / BF"], d13)))
+        d13.append(
+            [g, fmt(bf_pgr, 6)]
+            + [pct(val[h][0], bf_pgr) if bf_pgr else "—" for h in ("h3", "h4")]
+            + [pct(val[h][1], bf_s) if bf_s else "—" for h in ("h3", "h4")]
+        )
+    sections.append(
+        ("13-contact grasps of drawn/ (syngrasp index)", table(["grasp", "BF PGR", "H3 PGR / BF", "H4 PGR / BF", "H3 time / BF", "H4 time / BF"], d13))
+    )
 
     # 3b. learned heuristics: cross-validation, in-sample time, cost per combination
-    sections.append(("pgr learn on the 132 Vizzy grasps (--coverage 0.9; 5-fold cross-validation by grasp, held-out figures; time: in-sample seconds)",
-                     table(["frame", "learned patterns (n1, n2)", "CV % equal", "CV mean % error", "CV combinations % of BF",
-                            "learned time / BF", "H4 % equal", "H4 mean % error", "H4 time / BF", "µs·thread per combination: learned, H4",
-                            "pgr learn s (CV included)"],
-                           extra["learned"])))
-    sections.append(("The learned coverage-vs-cost curve at each fixed heuristic's cost (132 Vizzy grasps; the curve: whole learned families and their evaluate --budget cuts, see pgr learn)",
-                     table(["frame", "heuristic", "its combinations % of BF", "its % equal", "curve's coverage % at that cost", "curve above"], extra["curve"])))
-    sections.append(("Transfer: the heuristic learned on the 132 Vizzy grasps (3–8 contacts) on larger grasps (syngrasp index)",
-                     table(["frame", "set", "grasp", "nc", "learned PGR / BF", "H4 PGR / BF", "learned time / BF", "H4 time / BF"], extra["transfer"])))
-    sections.append(("Human hand, leave one size out (grasps/human_study.yaml; learned on the other sizes at 90 %, bf with the pattern profile)",
-                     table(["frame", "left out", "nc", "patterns learned on the others", "equal to BF", "% error", "combinations % of BF"],
-                           extra["loso"])))
+    sections.append(
+        (
+            "pgr learn on the 132 Vizzy grasps (--coverage 0.9; 5-fold cross-validation by grasp, held-out figures; time: in-sample seconds)",
+            table(
+                [
+                    "frame",
+                    "learned patterns (n1, n2)",
+                    "CV % equal",
+                    "CV mean % error",
+                    "CV combinations % of BF",
+                    "learned time / BF",
+                    "H4 % equal",
+                    "H4 mean % error",
+                    "H4 time / BF",
+                    "µs·thread per combination: learned, H4",
+                    "pgr learn s (CV included)",
+                ],
+                extra["learned"],
+            ),
+        )
+    )
+    sections.append(
+        (
+            "The learned coverage-vs-cost curve at each fixed heuristic's cost (132 Vizzy grasps; the curve: whole learned families and their evaluate --budget cuts, see pgr learn)",
+            table(["frame", "heuristic", "its combinations % of BF", "its % equal", "curve's coverage % at that cost", "curve above"], extra["curve"]),
+        )
+    )
+    sections.append(
+        (
+            "Transfer: the heuristic learned on the 132 Vizzy grasps (3–8 contacts) on larger grasps (syngrasp index)",
+            table(["frame", "set", "grasp", "nc", "learned PGR / BF", "H4 PGR / BF", "learned time / BF", "H4 time / BF"], extra["transfer"]),
+        )
+    )
+    sections.append(
+        (
+            "Human hand, leave one size out (grasps/human_study.yaml; learned on the other sizes at 90 %, bf with the pattern profile)",
+            table(["frame", "left out", "nc", "patterns learned on the others", "equal to BF", "% error", "combinations % of BF"], extra["loso"]),
+        )
+    )
 
     # 4. throughput per thread
     thr = []
@@ -271,74 +331,119 @@ def summarise(rows: list[dict], extra: dict) -> str:
         n = threads.pop()
         comb, secs, adm = int(df["combinations"][m].sum()), seconds(m), int(df["admissible"][m].sum())
         thr.append([obj, n, f"{comb:,}", fmt(secs), f"{comb / secs / n:,.0f}", f"{1e6 * secs * n / max(adm, 1):.2f}"])
-    sections.append(("Throughput of BF (Vizzy hand)",
-                     table(["objective", "threads", "combinations", "seconds", "combinations / s / thread", "µs·thread per admissible"], thr)))
+    sections.append(
+        (
+            "Throughput of BF (Vizzy hand)",
+            table(["objective", "threads", "combinations", "seconds", "combinations / s / thread", "µs·thread per admissible"], thr),
+        )
+    )
 
     # 5. the margin objective's cost per combination
     mc = extra["margin_cost"]
-    sections.append(("Cost of the margin objective (Vizzy grasps, BF + H4)",
-                     table(["grasps", "margin µs per admissible", "syngrasp µs per admissible", "ratio"],
-                           [[mc["grasps"], f"{mc['margin']:.1f}", f"{mc['syngrasp']:.2f}", f"{mc['margin'] / mc['syngrasp']:.0f}x"]])))
+    sections.append(
+        (
+            "Cost of the margin objective (Vizzy grasps, BF + H4)",
+            table(
+                ["grasps", "margin µs per admissible", "syngrasp µs per admissible", "ratio"],
+                [[mc["grasps"], f"{mc['margin']:.1f}", f"{mc['syngrasp']:.2f}", f"{mc['margin'] / mc['syngrasp']:.0f}x"]],
+            ),
+        )
+    )
 
     # 6. BF scaling with nc on the synthetic family
     m = syn & sel(set="synthetic", method="bf")
     nc, s = df["nc"][m], df["seconds"][m]
-    sections.append(("BF time on the synthetic family (Vizzy hand, one pose, nc contacts)",
-                     table(["nc", "combinations", "seconds"], [[int(a), f"{int(c):,}", fmt(b)] for a, b, c in zip(nc, s, df["combinations"][m])])))
+    sections.append(
+        (
+            "BF time on the synthetic family (Vizzy hand, one pose, nc contacts)",
+            table(["nc", "combinations", "seconds"], [[int(a), f"{int(c):,}", fmt(b)] for a, b, c in zip(nc, s, df["combinations"][m])]),
+        )
+    )
     big = nc >= 6
     growth = math.exp(np.polyfit(nc[big], np.log(s[big]), 1)[0])
-    sections.append(("BF time growth per added contact (synthetic family, least-squares fit of log time)",
-                     table(["fitted nc", "growth per contact", "3^nc predicts"], [[f"{nc[big].min()}–{nc[big].max()}", f"{growth:.2f}x", "3x"]])))
+    sections.append(
+        (
+            "BF time growth per added contact (synthetic family, least-squares fit of log time)",
+            table(["fitted nc", "growth per contact", "3^nc predicts"], [[f"{nc[big].min()}–{nc[big].max()}", f"{growth:.2f}x", "3x"]]),
+        )
+    )
 
     # 7. peak memory of one BF call
-    sections.append(("Peak memory of one BF call (fresh process; peak resident set during the call, /proc VmHWM reset before it)",
-                     table(["nc", "combinations", "threads", "RSS before MiB", "peak RSS during the call MiB", "added by the call MiB"],
-                           [[n, f"{3**n:,}", THREADS, f"{a:.1f}", f"{b:.1f}", f"{b - a:.1f}"] for n, a, b in extra["memory"]])))
+    sections.append(
+        (
+            "Peak memory of one BF call (fresh process; peak resident set during the call, /proc VmHWM reset before it)",
+            table(
+                ["nc", "combinations", "threads", "RSS before MiB", "peak RSS during the call MiB", "added by the call MiB"],
+                [[n, f"{3**n:,}", THREADS, f"{a:.1f}", f"{b:.1f}", f"{b - a:.1f}"] for n, a, b in extra["memory"]],
+            ),
+        )
+    )
     # 8. thread scaling
-    sections.append(("Thread scaling of one BF call", table(["run", "combinations", "1 thread s", "threads", "all threads s", "speed-up"],
-                                                            extra["threads"])))
+    sections.append(("Thread scaling of one BF call", table(["run", "combinations", "1 thread s", "threads", "all threads s", "speed-up"], extra["threads"])))
 
     # 9. the largest brute force
-    sections.append(("Largest brute force of the run (synthetic family)",
-                     table(["run", "combinations", "threads", "seconds", "PGR"], extra["largest"])))
+    sections.append(("Largest brute force of the run (synthetic family)", table(["run", "combinations", "threads", "seconds", "PGR"], extra["largest"])))
 
     # 10. the human-hand study
     hum = []
     for g in dict.fromkeys(df["grasp"][sel(set="human")]):
         at = sel(set="human", grasp=g)
         n = int(df["nc"][at][0])
-        hum.append([g, n, f"{int(df['combinations'][at & sel(method='bf')][0]):,}"] + [fmt(seconds(at & sel(method=h))) for h in ("bf", "h2", "h3", "h4")]
-                   + [fmt(MATLAB_HUMAN_BF.get(n))])
-    sections.append(("Human-hand study (grasps/human_study.yaml, --compat syngrasp)",
-                     table(["grasp", "nc", "BF combinations", "BF s", "H2 s", "H3 s", "H4 s", "MATLAB BF s (§11)"], hum)))
+        hum.append(
+            [g, n, f"{int(df['combinations'][at & sel(method='bf')][0]):,}"]
+            + [fmt(seconds(at & sel(method=h))) for h in ("bf", "h2", "h3", "h4")]
+            + [fmt(MATLAB_HUMAN_BF.get(n))]
+        )
+    sections.append(
+        (
+            "Human-hand study (grasps/human_study.yaml, --compat syngrasp)",
+            table(["grasp", "nc", "BF combinations", "BF s", "H2 s", "H3 s", "H4 s", "MATLAB BF s (§11)"], hum),
+        )
+    )
 
     # 11. pose grid: best cells
-    sections.append(("Pose grid grasps/cube60.yaml (BF, --compat syngrasp): best cells",
-                     table(["variation", "cells", "best by PGR: cell, PGR", "best by PGRPoseVar: cell, PGR, PosVar mm, RotVar rad"], extra["grid_best"])))
+    sections.append(
+        (
+            "Pose grid grasps/cube60.yaml (BF, --compat syngrasp): best cells",
+            table(["variation", "cells", "best by PGR: cell, PGR", "best by PGRPoseVar: cell, PGR, PosVar mm, RotVar rad"], extra["grid_best"]),
+        )
+    )
 
     # 11b. the three criteria under pose noise, both frames
-    sections.append(("Pose grid grasps/cube60.yaml with pose noise (BF): the best cell by PGR, by PGRPoseVar and by success probability",
-                     table(["frame", "cells", "samples per cell", "by PGR: cell, PGR", "by PGRPoseVar: cell, value",
-                            "by success: cell, P [95 % Wilson]", "same pose?"], extra["criteria"])))
+    sections.append(
+        (
+            "Pose grid grasps/cube60.yaml with pose noise (BF): the best cell by PGR, by PGRPoseVar and by success probability",
+            table(
+                ["frame", "cells", "samples per cell", "by PGR: cell, PGR", "by PGRPoseVar: cell, value", "by success: cell, P [95 % Wilson]", "same pose?"],
+                extra["criteria"],
+            ),
+        )
+    )
 
     # 12. shipped examples: BF PGR in both frames
-    from urdf import COLUMNS as URDF_COLUMNS, TITLE as URDF_TITLE
+    from urdf import COLUMNS as URDF_COLUMNS
+    from urdf import TITLE as URDF_TITLE
 
     sections.append((URDF_TITLE + " (wall-clock medians, runs interleaved)", table(URDF_COLUMNS, extra["urdf"])))
-    from closing import COLUMNS as CLOSING_COLUMNS, CONVERGENCE_COLUMNS, CONVERGENCE_TITLE, TITLE as CLOSING_TITLE
+    from closing import COLUMNS as CLOSING_COLUMNS
+    from closing import CONVERGENCE_COLUMNS, CONVERGENCE_TITLE
+    from closing import TITLE as CLOSING_TITLE
 
     sections.append((CLOSING_TITLE + " (one thread, wall-clock medians, runs interleaved)", table(CLOSING_COLUMNS, extra["closing"])))
     sections.append((CONVERGENCE_TITLE, table(CONVERGENCE_COLUMNS, extra["convergence"])))
-    sections.append(("Shipped examples (grasps/example.parquet): BF PGR, syngrasp index",
-                     table(["grasp", "nc", "default frame", "--compat syngrasp"], extra["examples"])))
+    sections.append(
+        ("Shipped examples (grasps/example.parquet): BF PGR, syngrasp index", table(["grasp", "nc", "default frame", "--compat syngrasp"], extra["examples"]))
+    )
 
     # 13. wall time of whole runs
     sections.append(("Wall time of whole runs", table(["run", "size", "threads", "seconds"], extra["wall"])))
 
-    head = (f"<!-- generated by benchmarks/run.py ({extra['mode']} mode): do not edit here; "
-            "regenerate with `python benchmarks/run.py --update-docs` -->\n"
-            f"Measured {extra['when']}, {extra['mode']} mode, {THREADS} threads on {extra['cpus']} logical CPUs "
-            "(shared with other jobs: times are noisy), release build.")
+    head = (
+        f"<!-- generated by benchmarks/run.py ({extra['mode']} mode): do not edit here; "
+        "regenerate with `python benchmarks/run.py --update-docs` -->\n"
+        f"Measured {extra['when']}, {extra['mode']} mode, {THREADS} threads on {extra['cpus']} logical CPUs "
+        "(shared with other jobs: times are noisy), release build."
+    )
     return head + "\n\n" + "\n\n".join(f"#### {title}\n\n{body}" for title, body in sections) + "\n"
 
 
@@ -371,8 +476,10 @@ def cluster_bench(data: Path, quick: bool) -> str:
     settings = pgr_cli.Settings(heuristics=("bf",), compat=True)
     repeats = 1 if quick else 3  # alternated, the fastest of each kept (the machine is shared)
     t_local = t_cluster = math.inf
-    with distributed.LocalCluster(n_workers=THREADS, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=40) as lc, distributed.Client(lc) as client:
+    with (
+        distributed.LocalCluster(n_workers=THREADS, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40) as lc,
+        distributed.Client(lc) as client,
+    ):
         cluster.check_workers(client)
         pgr_cli.evaluate(EXAMPLES, heuristic="h4", client=client)  # warm: every worker has imported pgr
         for _ in range(repeats):
@@ -390,18 +497,32 @@ def cluster_bench(data: Path, quick: bool) -> str:
     per_unit = t_units / units
     overhead = t_cluster / t_local - 1
     title = f"{row['grasp_id']} BF ({len(row['points'])} contacts)"
-    out = [f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {'quick' if quick else 'full'} mode, "
-           f"{THREADS} logical CPUs (shared with other jobs: times are noisy), release build.\n",
-           f"#### One BF on a LocalCluster against local threads (same run, the fastest of {repeats} alternated)\n",
-           table(["run", "combinations", "ranges", "local threads", "local s", "workers x threads", "cluster s", "overhead", "same result"],
-                 [[title, f"{n:,}", ranges, THREADS, fmt(t_local), f"{THREADS} x 1", fmt(t_cluster), f"{100 * overhead:+.1f} %", "yes" if same else "NO"]]) + "\n",
-           f"#### Scheduling cost per unit (no-op units through the scheduler, {THREADS} workers)\n",
-           table(["units", "seconds", "ms per unit"], [[units, fmt(t_units), f"{1000 * per_unit:.2f}"]]) + "\n",
-           f"#### Projected BF time on a cluster ({1e6 * per_comb:.2f} µs per combination and thread: the slower of the two runs above)\n",
-           table(["nc", "combinations", "ranges", "10 workers x 1 thread", "100 workers x 1 thread"],
-                 [[nc, f"{3**nc:,}", f"{math.ceil(3**nc / cluster.range_size(3**nc)):,}",
-                   *(_duration(max(3**nc * per_comb / w, math.ceil(3**nc / cluster.range_size(3**nc)) * per_unit)) for w in (10, 100))]
-                  for nc in (16, 18, 20)]) + "\n"]
+    out = [
+        f"Measured {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, {'quick' if quick else 'full'} mode, "
+        f"{THREADS} logical CPUs (shared with other jobs: times are noisy), release build.\n",
+        f"#### One BF on a LocalCluster against local threads (same run, the fastest of {repeats} alternated)\n",
+        table(
+            ["run", "combinations", "ranges", "local threads", "local s", "workers x threads", "cluster s", "overhead", "same result"],
+            [[title, f"{n:,}", ranges, THREADS, fmt(t_local), f"{THREADS} x 1", fmt(t_cluster), f"{100 * overhead:+.1f} %", "yes" if same else "NO"]],
+        )
+        + "\n",
+        f"#### Scheduling cost per unit (no-op units through the scheduler, {THREADS} workers)\n",
+        table(["units", "seconds", "ms per unit"], [[units, fmt(t_units), f"{1000 * per_unit:.2f}"]]) + "\n",
+        f"#### Projected BF time on a cluster ({1e6 * per_comb:.2f} µs per combination and thread: the slower of the two runs above)\n",
+        table(
+            ["nc", "combinations", "ranges", "10 workers x 1 thread", "100 workers x 1 thread"],
+            [
+                [
+                    nc,
+                    f"{3**nc:,}",
+                    f"{math.ceil(3**nc / cluster.range_size(3**nc)):,}",
+                    *(_duration(max(3**nc * per_comb / w, math.ceil(3**nc / cluster.range_size(3**nc)) * per_unit)) for w in (10, 100)),
+                ]
+                for nc in (16, 18, 20)
+            ],
+        )
+        + "\n",
+    ]
     return "\n".join(out)
 
 
@@ -427,8 +548,9 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="short CI version (a few seconds)")
     ap.add_argument("--out", default="benchmarks/out", help="output folder")
     ap.add_argument("--data", default=os.environ.get("PGR_REFERENCE_DATA", "../shared/data/syngrasp-vizzy"))
-    ap.add_argument("--update-docs", "--update-readme", dest="update_docs", action="store_true",
-                    help="rewrite the measured-results block of docs/results.md (full mode)")
+    ap.add_argument(
+        "--update-docs", "--update-readme", dest="update_docs", action="store_true", help="rewrite the measured-results block of docs/results.md (full mode)"
+    )
     ap.add_argument("--cluster", action="store_true", help="only the Dask cluster figures (cluster.md; the cluster block of docs/results.md)")
     args = ap.parse_args()
     if args.update_docs and args.quick:
@@ -449,8 +571,7 @@ def main() -> None:
         return
     t_start = time.perf_counter()
     rows: list[dict] = []
-    extra: dict = {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cpus": os.cpu_count(),
-                   "mode": "quick" if quick else "full", "wall": []}
+    extra: dict = {"when": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()), "cpus": os.cpu_count(), "mode": "quick" if quick else "full", "wall": []}
 
     vizzy = mat_grasps(data / "grasps")
     rows += run("vizzy132", vizzy, HEURISTICS)
@@ -477,16 +598,29 @@ def main() -> None:
         bf_pgr = np.array([r["pgr"] for r in timing if r["method"] == "bf"])
         h4_pgr = np.array([r["pgr"] for r in timing if r["method"] == "h4"])
         m = mean_figures(learned.folds)
-        extra["learned"].append([frame, " ".join(f"({a},{b})" for a, b, _ in learned.chosen), f"{m['equal_pct']:.1f}", f"{m['mean_error_pct']:.2f}",
-                                 f"{m['combination_pct']:.1f}", pct(secs["learned"], secs["bf"]), f"{100 * equal_pgr(h4_pgr, bf_pgr).mean():.1f}",
-                                 f"{percent_error(h4_pgr, bf_pgr).mean():.2f}", pct(secs["h4"], secs["bf"]),
-                                 f"{1e6 * THREADS * secs['learned'] / combos['learned']:.2f}, {1e6 * THREADS * secs['h4'] / combos['h4']:.2f}",
-                                 fmt(learn_seconds)])
+        extra["learned"].append(
+            [
+                frame,
+                " ".join(f"({a},{b})" for a, b, _ in learned.chosen),
+                f"{m['equal_pct']:.1f}",
+                f"{m['mean_error_pct']:.2f}",
+                f"{m['combination_pct']:.1f}",
+                pct(secs["learned"], secs["bf"]),
+                f"{100 * equal_pgr(h4_pgr, bf_pgr).mean():.1f}",
+                f"{percent_error(h4_pgr, bf_pgr).mean():.2f}",
+                pct(secs["h4"], secs["bf"]),
+                f"{1e6 * THREADS * secs['learned'] / combos['learned']:.2f}, {1e6 * THREADS * secs['h4'] / combos['h4']:.2f}",
+                fmt(learn_seconds),
+            ]
+        )
         for label, g, d in larger:
             rs = {r["method"]: r for r in run(label, [(g, d)], ["bf", "learned", "h4"], compat=compat, patterns=patterns)}
             b = rs["bf"]
-            extra["transfer"].append([frame, label, g, b["nc"]] + [pct(rs[h]["pgr"], b["pgr"]) for h in ("learned", "h4")]
-                                     + [pct(rs[h]["seconds"], b["seconds"]) for h in ("learned", "h4")])
+            extra["transfer"].append(
+                [frame, label, g, b["nc"]]
+                + [pct(rs[h]["pgr"], b["pgr"]) for h in ("learned", "h4")]
+                + [pct(rs[h]["seconds"], b["seconds"]) for h in ("learned", "h4")]
+            )
 
     # margin objective: its cost per combination against the syngrasp one
     sample = vizzy[:: 13 if quick else 1]
@@ -522,7 +656,9 @@ def main() -> None:
     # the pose grid, as shipped (per_side, kmax 5) and SPEC §9's symmetric count (kmax 10)
     grid_cfg, grid_hand = load_posegrid_config(CUBE60)
     if quick:  # the first row of cells (y = -25)
-        grid_cfg = grid_cfg.model_copy(update={"grid": grid_cfg.grid.model_copy(update={"y": grid_cfg.grid.y.model_copy(update={"stop": grid_cfg.grid.y.start})})})
+        grid_cfg = grid_cfg.model_copy(
+            update={"grid": grid_cfg.grid.model_copy(update={"y": grid_cfg.grid.y.model_copy(update={"stop": grid_cfg.grid.y.start})})}
+        )
     extra["grid_best"] = []
     for label, variation in (("per_side, kmax 5 (as shipped)", {}), ("symmetric, kmax 10 (§9)", {"method": "symmetric", "kmax": 10})):
         cfg_v = grid_cfg.model_copy(update={"variation": grid_cfg.variation.model_copy(update=variation)})
@@ -531,9 +667,14 @@ def main() -> None:
         extra["wall"].append([f"cube60.yaml grid, {label}", f"{cells} cells", THREADS, fmt(wall)])
         b = best_rows(grid)
         at = lambda r: f"({r['x_mm']:g}, {r['y_mm']:g})"  # noqa: E731
-        extra["grid_best"].append([label, cells, f"{at(b['pgr'])}, {b['pgr']['pgr']:.2f}",
-                                   f"{at(b['pgr_pose_var'])}, {b['pgr_pose_var']['pgr']:.2f}, {b['pgr_pose_var']['pos_var_mm']:.2f}, "
-                                   f"{b['pgr_pose_var']['rot_var_rad']:.2f}"])
+        extra["grid_best"].append(
+            [
+                label,
+                cells,
+                f"{at(b['pgr'])}, {b['pgr']['pgr']:.2f}",
+                f"{at(b['pgr_pose_var'])}, {b['pgr_pose_var']['pgr']:.2f}, {b['pgr_pose_var']['pos_var_mm']:.2f}, {b['pgr_pose_var']['rot_var_rad']:.2f}",
+            ]
+        )
 
     # the pose grid with Monte Carlo pose noise, both frames: do PGR, PGRPoseVar and the
     # success probability pick the same pose? (full mode, --update-docs: the maps too)
@@ -542,15 +683,24 @@ def main() -> None:
     for frame, compat in (("syngrasp (as shipped)", "syngrasp"), ("none", None)):
         cfg_n = grid_cfg.model_copy(update={"noise": NoiseSpec(samples=samples, seed=1), "compat": compat})
         grid, wall = timed(lambda: grid_table(cfg_n, grid_hand, threads=THREADS))
-        extra["wall"].append([f"cube60.yaml grid with pose noise, {samples} samples per cell, --compat {compat or 'none'}",
-                              f"{grid.num_rows} cells", THREADS, fmt(wall)])
+        extra["wall"].append(
+            [f"cube60.yaml grid with pose noise, {samples} samples per cell, --compat {compat or 'none'}", f"{grid.num_rows} cells", THREADS, fmt(wall)]
+        )
         b = best_rows(grid)
         at = lambda r: f"({r['x_mm']:g}, {r['y_mm']:g})"  # noqa: E731
         picks = [at(b[c]) for c in ("pgr", "pgr_pose_var", "p_success")]
         s = b["p_success"]
-        extra["criteria"].append([frame, f"{grid.num_rows}", samples, f"{picks[0]}, {b['pgr']['pgr']:.2f}", f"{picks[1]}, {b['pgr_pose_var']['pgr_pose_var']:.1f}",
-                                  f"{picks[2]}, {s['p_success']:.3f} [{s['p_success_lo']:.3f}, {s['p_success_hi']:.3f}]",
-                                  "all three" if len(set(picks)) == 1 else ("PGRPoseVar = success" if picks[1] == picks[2] else "no")])
+        extra["criteria"].append(
+            [
+                frame,
+                f"{grid.num_rows}",
+                samples,
+                f"{picks[0]}, {b['pgr']['pgr']:.2f}",
+                f"{picks[1]}, {b['pgr_pose_var']['pgr_pose_var']:.1f}",
+                f"{picks[2]}, {s['p_success']:.3f} [{s['p_success_lo']:.3f}, {s['p_success_hi']:.3f}]",
+                "all three" if len(set(picks)) == 1 else ("PGRPoseVar = success" if picks[1] == picks[2] else "no"),
+            ]
+        )
         if write_maps:
             from pgr_cli.plots import HEATMAPS, _pyplot, heatmap
 

@@ -28,9 +28,10 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO / "tests"))
 
+from urdf_trees import hand_file, random_tree  # noqa: E402
+
 from pgr_cli import _core  # noqa: E402
 from pgr_cli.handfile import load_hand  # noqa: E402
-from urdf_trees import hand_file, random_tree  # noqa: E402
 
 HANDS = REPO / "grasps" / "hands"
 CUBE = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
@@ -66,10 +67,14 @@ def urdf_rows(repeat: int = 5) -> list[list[str]]:
     a, b = interleaved([lambda: load_hand(HANDS / "vizzy.yaml"), lambda: load_hand(HANDS / "vizzy_urdf.yaml")], repeat)
     rows.append(("load the hand file (ms)", 1e3 * a, 1e3 * b))
     for label, call in (
-        (f"execute {len(objects)} cube poses (ms per pose, {THREADS} threads)",
-         lambda h: _core.execute_grasps(h.core(), objects, h.closing_core(), threads=THREADS)),
-        (f"execute + BF PGR, {len(centers)} poses (ms per pose, {THREADS} threads)",
-         lambda h: _core.posegrid(h.core(), CUBE, centers, h.closing_core(), {"psi": 1e9}, "bf", compat=True, threads=THREADS)),
+        (
+            f"execute {len(objects)} cube poses (ms per pose, {THREADS} threads)",
+            lambda h: _core.execute_grasps(h.core(), objects, h.closing_core(), threads=THREADS),
+        ),
+        (
+            f"execute + BF PGR, {len(centers)} poses (ms per pose, {THREADS} threads)",
+            lambda h: _core.posegrid(h.core(), CUBE, centers, h.closing_core(), {"psi": 1e9}, "bf", compat=True, threads=THREADS),
+        ),
     ):
         a, b = interleaved([lambda: call(dh), lambda: call(urdf)], repeat)
         rows.append((label, 1e3 * a / len(centers), 1e3 * b / len(centers)))

@@ -26,8 +26,7 @@ SNAPSHOT_REL = 1e-9  # snapshot floats: bit-identical on one machine; 1e-9 allow
 
 
 def pytest_addoption(parser) -> None:
-    parser.addoption("--update-snapshots", action="store_true",
-                     help="rewrite the values of tests/snapshots/*.json from this run instead of comparing")
+    parser.addoption("--update-snapshots", action="store_true", help="rewrite the values of tests/snapshots/*.json from this run instead of comparing")
 
 
 def _plain(value: Any) -> Any:
@@ -37,8 +36,11 @@ def _plain(value: Any) -> Any:
 
 def _differences(got: Any, want: Any, where: str = "") -> list[str]:
     if isinstance(want, float) or isinstance(got, float):
-        ok = isinstance(got, (int, float)) and isinstance(want, (int, float)) and (
-            got == want or abs(got - want) <= SNAPSHOT_REL * max(abs(got), abs(want)) or (math.isnan(got) and math.isnan(want)))
+        ok = (
+            isinstance(got, (int, float))
+            and isinstance(want, (int, float))
+            and (got == want or abs(got - want) <= SNAPSHOT_REL * max(abs(got), abs(want)) or (math.isnan(got) and math.isnan(want)))
+        )
         return [] if ok else [f"{where}: {got!r} != snapshot {want!r}"]
     if isinstance(want, list) and isinstance(got, list) and len(got) == len(want):
         return [d for k, (g, w) in enumerate(zip(got, want)) for d in _differences(g, w, f"{where}[{k}]")]

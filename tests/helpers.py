@@ -161,6 +161,12 @@ def sphere_grasp(seed: int, nc: int, extra_joints: int, nz: int) -> dict[str, An
     u, _, vt = np.linalg.svd(rng.normal(size=(3 * nc, nq)), full_matrices=False)
     jacobian = 40.0 * (u * rng.uniform(0.3, 1.0, len(vt))) @ vt
     return {
-        "points": points, "normals": normals, "center": center, "jacobian": np.ascontiguousarray(jacobian),
-        "synergy": rng.normal(size=(nq, nz)) * 0.5, "mu": float(rng.uniform(0.4, 1.2)), "fmin": 1.0, "fmax": 30.0,
+        "points": points,
+        "normals": normals,
+        "center": center,
+        "jacobian": np.ascontiguousarray(jacobian),
+        "synergy": rng.normal(size=(nq, nz)) * 0.5,
+        "mu": float(rng.uniform(0.4, 1.2)),
+        "fmin": 1.0,
+        "fmax": 30.0,
     }

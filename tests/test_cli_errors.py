@@ -20,7 +20,6 @@ from helpers import EXAMPLES, assert_one_error_line, grasp_row, no_leftovers, pg
 
 from pgr_cli.schema import GRASP_SCHEMA
 
-
 NUMERIC_FIELDS = ("points", "normals", "center", "jacobian", "synergy", "kq", "kz", "kc", "wrench", "mu", "fmin", "fmax")
 
 
@@ -280,8 +279,7 @@ def test_usage_error_is_one_line(pgr, tmp_path: Path) -> None:
 # The subprocess runs check the real entry point: exit status, stderr, no traceback.
 
 
-@pytest.mark.parametrize("case", ["nan", "ragged", "no_contacts", "inf_mu", "zero_normal", "fmin_negative",
-                                  "synergy_rows", "too_many_joints"])
+@pytest.mark.parametrize("case", ["nan", "ragged", "no_contacts", "inf_mu", "zero_normal", "fmin_negative", "synergy_rows", "too_many_joints"])
 def test_subprocess_bad_row(tmp_path: Path, case: str) -> None:
     row, field = BAD_ROWS[case]
     grasps = write_grasps(tmp_path / "grasps.parquet", [dict(row, grasp_id="X")])
@@ -304,8 +302,7 @@ def test_subprocess_bad_file(tmp_path: Path, case: str) -> None:
 def test_subprocess_combination_limit(tmp_path: Path) -> None:
     grasps = write_grasps(tmp_path / "grasps.parquet", [wide_row("big", nc=13, nq=40)])
     proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet", "-H", "bf", "--max-combinations", "1e6")
-    assert_one_error_line(proc.returncode, proc.stderr, "row 0", "bf needs 1594323 combinations",
-                          "--max-combinations 1000000")
+    assert_one_error_line(proc.returncode, proc.stderr, "row 0", "bf needs 1594323 combinations", "--max-combinations 1000000")
     assert not (tmp_path / "r.parquet").exists()
 
 
@@ -318,8 +315,7 @@ def test_subprocess_missing_file_and_bad_option(tmp_path: Path) -> None:
     assert not (tmp_path / "r.parquet").exists()
 
 
-@pytest.mark.parametrize("sig, code, message", [(signal.SIGINT, 130, "pgr: interrupted"),
-                                                (signal.SIGTERM, 143, "pgr: terminated")])
+@pytest.mark.parametrize("sig, code, message", [(signal.SIGINT, 130, "pgr: interrupted"), (signal.SIGTERM, 143, "pgr: terminated")])
 def test_subprocess_interrupt(tmp_path: Path, sig: int, code: int, message: str) -> None:
     """Ctrl-C (or SIGTERM) during a long brute force (13 contacts, 1.6 million combinations):
     stops within a second with one line, no output, no temporary file, the previous output
@@ -327,8 +323,9 @@ def test_subprocess_interrupt(tmp_path: Path, sig: int, code: int, message: str)
     grasps = write_grasps(tmp_path / "big.parquet", [wide_row("big", nc=13, nq=40)])
     out = tmp_path / "results.parquet"
     out.write_bytes(b"previous results")
-    child = subprocess.Popen([*pgr_command(), "evaluate", grasps, "-o", out, "-H", "bf", "--threads", "1"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [*pgr_command(), "evaluate", grasps, "-o", out, "-H", "bf", "--threads", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     # the temporary output appears once the input is validated, right before the search starts
     deadline = time.monotonic() + 120
     while no_leftovers(tmp_path) and child.poll() is None and time.monotonic() < deadline:
@@ -382,8 +379,9 @@ def _snapshot(folder: Path) -> dict[str, bytes]:
     return {os.fspath(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
 
 
-@pytest.mark.parametrize("target, role", [("hands/gripper3.urdf", "the URDF file"), ("hands/gripper3.yaml", "the hand file"),
-                                          ("link.png", "the URDF file")])  # link.png -> hands/gripper3.urdf
+@pytest.mark.parametrize(
+    "target, role", [("hands/gripper3.urdf", "the URDF file"), ("hands/gripper3.yaml", "the hand file"), ("link.png", "the URDF file")]
+)  # link.png -> hands/gripper3.urdf
 def test_hand_show_plot_onto_its_inputs_is_refused(pgr, tmp_path: Path, target: str, role: str) -> None:
     """``hand show --plot`` onto the hand file, the URDF it names or a link to it: one line,
     exit 2, nothing printed or written (the URDF was replaced by a PNG)."""
@@ -419,7 +417,8 @@ def test_posegrid_plots_onto_the_heuristic_file_of_its_config_is_refused(pgr, tm
         "hand: hands/gripper3.yaml\nobject: {type: cube, dims: [50, 50, 50]}\n"
         "grid:\n  x: {start: 0, stop: 0, step: 4}\n  y: {start: 0, stop: 0, step: 4}\n  z: 30\n"
         "grasp_type: power\nvariation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 1, psi: 3}\n"
-        "heuristic: pgr.png\n")
+        "heuristic: pgr.png\n"
+    )
     before = _snapshot(tmp_path)
     code, out, err = pgr("posegrid", study, "-o", tmp_path / "grid.parquet", "-H", "h4", "--plots", tmp_path)
     assert_one_error_line(code, err, "option --plots", "pgr.png", "is the same file as the heuristic file")

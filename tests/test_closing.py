@@ -35,7 +35,9 @@ TOL = _core.defaults()["closing"]["tolerance"]
 MERGE = _core.defaults()["closing"]["merge_distance"]
 
 HANDS = {
-    "allegro": (ERD / "allegro_right_hand.urdf", """palm: palm_link
+    "allegro": (
+        ERD / "allegro_right_hand.urdf",
+        """palm: palm_link
 link_radius: 12
 fixed: {joint_0.0: 0, joint_4.0: 0, joint_8.0: 0, joint_12.0: 1.3}
 synergies:
@@ -43,45 +45,59 @@ synergies:
   middle: {joint_5.0: 1, joint_6.0: 1, joint_7.0: 1}
   ring: {joint_9.0: 1, joint_10.0: 1, joint_11.0: 1}
   thumb: {joint_13.0: 1, joint_14.0: 1, joint_15.0: 1}
-""", [
-        "{id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}",
-        "{id: cylinder, center: [58, 0, 70], object: {type: cylinder, radius: 30, height: 140, rpy_deg: [90, 0, 0]}}",
-        "{id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}",
-        "{id: mesh-sphere, center: [62, 0, 60], object: {type: mesh, file: sphere.ply}}",
-        f"{{id: lemon, center: [62, 0, 60], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.6}}}}",
-        f"{{id: lemon-hull, center: [62, 0, 60], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.6, convex_hull: true}}}}",
-        "{id: capsule, center: [58, 0, 70], object: {type: capsule, radius: 28, length: 60, rpy_deg: [90, 0, 0]}}",
-    ]),
-    "panda": (ERD / "panda.urdf", """palm: panda_hand
+""",
+        [
+            "{id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}",
+            "{id: cylinder, center: [58, 0, 70], object: {type: cylinder, radius: 30, height: 140, rpy_deg: [90, 0, 0]}}",
+            "{id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}",
+            "{id: mesh-sphere, center: [62, 0, 60], object: {type: mesh, file: sphere.ply}}",
+            f"{{id: lemon, center: [62, 0, 60], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.6}}}}",
+            f"{{id: lemon-hull, center: [62, 0, 60], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.6, convex_hull: true}}}}",
+            "{id: capsule, center: [58, 0, 70], object: {type: capsule, radius: 28, length: 60, rpy_deg: [90, 0, 0]}}",
+        ],
+    ),
+    "panda": (
+        ERD / "panda.urdf",
+        """palm: panda_hand
 tip: {panda_leftfinger: [0, 0, 53], panda_rightfinger: [0, 0, 53]}
 link_radius: 9
 closing: {start: [40], palm: false}
-""", [
-        "{id: cube, center: [0, 0, 100], object: {type: cube, dims: [30, 30, 30]}}",
-        "{id: sphere, center: [0, 3, 100], object: {type: sphere, radius: 15}}",
-        "{id: cylinder, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: cylinder, radius: 12, height: 60}}",
-        "{id: mesh-box, center: [0, 0, 100], rpy_deg: [0, 0, 30], object: {type: mesh, file: box.stl}}",
-        f"{{id: milk, center: [0, 0, 105], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {MILK}, units: m}}}}",
-        "{id: capsule, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: capsule, radius: 14, length: 40}}",
-    ]),
-    "romeo": (ERD / "romeo.urdf", """palm: l_wrist
+""",
+        [
+            "{id: cube, center: [0, 0, 100], object: {type: cube, dims: [30, 30, 30]}}",
+            "{id: sphere, center: [0, 3, 100], object: {type: sphere, radius: 15}}",
+            "{id: cylinder, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: cylinder, radius: 12, height: 60}}",
+            "{id: mesh-box, center: [0, 0, 100], rpy_deg: [0, 0, 30], object: {type: mesh, file: box.stl}}",
+            f"{{id: milk, center: [0, 0, 105], rpy_deg: [0, 90, 0], object: {{type: mesh, file: {MILK}, units: m}}}}",
+            "{id: capsule, center: [0, 0, 100], rpy_deg: [0, 90, 0], object: {type: capsule, radius: 14, length: 40}}",
+        ],
+    ),
+    "romeo": (
+        ERD / "romeo.urdf",
+        """palm: l_wrist
 tip: {LFinger13Link: [18.18, 0, 0], LFinger23Link: [18.18, 0, 0], LFinger33Link: [18.18, 0, 0], LThumb3Link: [18.18, 0, 0]}
 link_radius: 3
 closing: {start: [1]}
-""", [
-        "{id: sphere, center: [130, 0, -25], object: {type: sphere, radius: 15}}",
-        "{id: cylinder, center: [130, 0, -22], object: {type: cylinder, radius: 12, height: 90, rpy_deg: [90, 0, 0]}}",
-        "{id: cube, center: [128, 0, -25], object: {type: cube, dims: [24, 24, 24]}}",
-        "{id: mesh-cylinder, center: [130, 0, -22], rpy_deg: [90, 0, 0], object: {type: mesh, file: cylinder.obj}}",
-    ]),
-    "gripper3": (REPO / "grasps" / "hands" / "gripper3.urdf", "palm: palm\nlink_radius: 3\n", [
-        "{id: cube, center: [0, 0, 30], object: {type: cube, dims: [50, 50, 50]}}",
-        "{id: sphere, center: [2, 1, 40], object: {type: sphere, radius: 24}}",
-        "{id: cylinder, center: [0, 0, 45], object: {type: cylinder, radius: 22, height: 80}}",
-        "{id: mesh-box, center: [0, 0, 30], rpy_deg: [0, 0, 15], object: {type: mesh, file: box50.stl}}",
-        f"{{id: lemon, center: [0, 0, 32], rpy_deg: [0, 90, 20], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.2}}}}",
-        "{id: capsule, center: [0, 0, 45], object: {type: capsule, radius: 22, length: 40}}",
-    ]),
+""",
+        [
+            "{id: sphere, center: [130, 0, -25], object: {type: sphere, radius: 15}}",
+            "{id: cylinder, center: [130, 0, -22], object: {type: cylinder, radius: 12, height: 90, rpy_deg: [90, 0, 0]}}",
+            "{id: cube, center: [128, 0, -25], object: {type: cube, dims: [24, 24, 24]}}",
+            "{id: mesh-cylinder, center: [130, 0, -22], rpy_deg: [90, 0, 0], object: {type: mesh, file: cylinder.obj}}",
+        ],
+    ),
+    "gripper3": (
+        REPO / "grasps" / "hands" / "gripper3.urdf",
+        "palm: palm\nlink_radius: 3\n",
+        [
+            "{id: cube, center: [0, 0, 30], object: {type: cube, dims: [50, 50, 50]}}",
+            "{id: sphere, center: [2, 1, 40], object: {type: sphere, radius: 24}}",
+            "{id: cylinder, center: [0, 0, 45], object: {type: cylinder, radius: 22, height: 80}}",
+            "{id: mesh-box, center: [0, 0, 30], rpy_deg: [0, 0, 15], object: {type: mesh, file: box50.stl}}",
+            f"{{id: lemon, center: [0, 0, 32], rpy_deg: [0, 90, 20], object: {{type: mesh, file: {LEMON}, units: m, scale: 1.2}}}}",
+            "{id: capsule, center: [0, 0, 45], object: {type: capsule, radius: 22, length: 40}}",
+        ],
+    ),
 }
 
 
@@ -208,7 +224,9 @@ def test_a_mesh_of_a_shape_grasps_as_the_shape(tmp_path: Path) -> None:
     """The Vizzy hand by surface detection on the 60 mm cube and on its 12-triangle mesh, over
     the cube60 grid: the same labels, points within 1e-9 mm."""
     vizzy = (REPO / "grasps" / "hands" / "vizzy.yaml").read_text()
-    (tmp_path / "hand.yaml").write_text(vizzy.replace("detection: reference", "detection: surface").replace("reference_quirks: true", "reference_quirks: false"))
+    (tmp_path / "hand.yaml").write_text(
+        vizzy.replace("detection: reference", "detection: surface").replace("reference_quirks: true", "reference_quirks: false")
+    )
     trimesh.creation.box(extents=(60.0, 60.0, 60.0)).export(tmp_path / "cube.stl")
     poses = [f"  - {{id: '{x},{y}', center: [{x}, {y}, 30.5]}}\n" for x in range(65, 84, 3) for y in range(-25, 4, 4)]
     rows = {}
@@ -230,13 +248,16 @@ def _mesh_config(tmp: Path, mesh_line: str, hand: str = "") -> Path:
     return cfg
 
 
-@pytest.mark.parametrize(("content", "why"), [
-    (b"", "the file holds no triangles"),
-    (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n", None),
-    (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex nan 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n", "vertex 2 is not finite"),
-    (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 2 0 0\nendloop\nendfacet\nendsolid x\n", "every triangle is degenerate"),
-    (b"\x00\x01garbage that is no mesh", "the file holds no triangles"),
-])
+@pytest.mark.parametrize(
+    ("content", "why"),
+    [
+        (b"", "the file holds no triangles"),
+        (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n", None),
+        (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex nan 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid x\n", "vertex 2 is not finite"),
+        (b"solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 2 0 0\nendloop\nendfacet\nendsolid x\n", "every triangle is degenerate"),
+        (b"\x00\x01garbage that is no mesh", "the file holds no triangles"),
+    ],
+)
 def test_bad_meshes_are_refused_in_one_line(tmp_path: Path, pgr, content: bytes, why: str | None) -> None:
     """Each problem of a mesh file: exit 2, one line naming the config key and the mesh file,
     nothing written. (One open triangle is a mesh, without an inside: it is accepted.)"""
@@ -262,6 +283,7 @@ def test_meshes_over_the_caps_and_missing_files_are_refused(tmp_path: Path, pgr,
     assert code == 2 and "nowhere.stl" in err and err.count("\n") == 1, err
     trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box.stl")
     import pgr_cli.mesh
+
     monkeypatch.setattr(pgr_cli.mesh, "MAX_MESH_TRIANGLES", 11)
     code, _, err = pgr("grasp", _mesh_config(tmp_path, "{type: mesh, file: box.stl}"), "-o", out)
     assert code == 2 and "12 triangles, over the cap of 11" in err, err
@@ -281,9 +303,11 @@ def test_a_mesh_posegrid_with_noise_scores_as_the_shape(tmp_path: Path, pgr) -> 
     the same grid (PGR, variations, noise statistics) to 1e-9; every cell's status is ok."""
 
     trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box50.stl")
-    body = ("grid: {x: {start: -3, stop: 3, step: 3}, y: {start: 0, stop: 0, step: 1}, z: 30}\n"
-            "variation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 2, psi: 3}\n"
-            "noise: {samples: 4, seed: 3}\nheuristic: h4\n")
+    body = (
+        "grid: {x: {start: -3, stop: 3, step: 3}, y: {start: 0, stop: 0, step: 1}, z: 30}\n"
+        "variation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 2, psi: 3}\n"
+        "noise: {samples: 4, seed: 3}\nheuristic: h4\n"
+    )
     grids = {}
     for kind, obj in (("cube", "{type: cube, dims: [50, 50, 50]}"), ("mesh", "{type: mesh, file: box50.stl}")):
         cfg = tmp_path / f"{kind}.yaml"
@@ -305,12 +329,16 @@ def test_posegrid_plots_a_mesh_object(tmp_path: Path, pgr) -> None:
     """``pgr posegrid --plots`` draws the grasp of a mesh object (its triangles)."""
     trimesh.creation.icosphere(subdivisions=3, radius=24.0).export(tmp_path / "ball.ply")
     cfg = tmp_path / "grid.yaml"
-    cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: mesh, file: ball.ply}}\n"
-                   "grid: {x: {start: 0, stop: 2, step: 2}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
-                   "variation: {method: per_side, kmax: 1}\n")
+    cfg.write_text(
+        f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: mesh, file: ball.ply}}\n"
+        "grid: {x: {start: 0, stop: 2, step: 2}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
+        "variation: {method: per_side, kmax: 1}\n"
+    )
     code, _, err = pgr("posegrid", cfg, "-o", tmp_path / "g.parquet", "--plots", tmp_path / "figs")
     assert code == 0, err
-    assert (tmp_path / "figs").is_dir() and any(p.name.endswith(".png") and "grasp" in p.name for p in (tmp_path / "figs").iterdir()), list((tmp_path / "figs").iterdir())
+    assert (tmp_path / "figs").is_dir() and any(p.name.endswith(".png") and "grasp" in p.name for p in (tmp_path / "figs").iterdir()), list(
+        (tmp_path / "figs").iterdir()
+    )
 
 
 def test_a_density_gives_the_weight_of_its_volume(tmp_path: Path) -> None:
@@ -320,9 +348,11 @@ def test_a_density_gives_the_weight_of_its_volume(tmp_path: Path) -> None:
     trimesh.creation.box(extents=(50.0, 50.0, 50.0)).export(tmp_path / "box50.stl")
     hand = REPO / "grasps" / "hands" / "gripper3.yaml"
     wrenches = {}
-    for kind, obj, extra in (("mass", "{type: cube, dims: [50, 50, 50]}", "mass_kg: 0.125\n"),
-                             ("cube", "{type: cube, dims: [50, 50, 50], density_kg_m3: 1000}", ""),
-                             ("mesh", "{type: mesh, file: box50.stl, density_kg_m3: 1000}", "")):
+    for kind, obj, extra in (
+        ("mass", "{type: cube, dims: [50, 50, 50]}", "mass_kg: 0.125\n"),
+        ("cube", "{type: cube, dims: [50, 50, 50], density_kg_m3: 1000}", ""),
+        ("mesh", "{type: mesh, file: box50.stl, density_kg_m3: 1000}", ""),
+    ):
         cfg = tmp_path / f"{kind}.yaml"
         cfg.write_text(f"hand: {hand}\nobject: {obj}\n{extra}poses:\n  - {{id: a, center: [0, 0, 30], rpy_deg: [0, 0, 10]}}\n")
         config, h = load_grasp_config(cfg)
@@ -341,8 +371,7 @@ def test_load_curve_of_a_mesh_grasp_is_the_shapes(tmp_path: Path, pgr) -> None:
     held = {}
     for kind, obj in (("cube", "{type: cube, dims: [50, 50, 50], density_kg_m3: 1000}"), ("mesh", "{type: mesh, file: box50.stl, density_kg_m3: 1000}")):
         cfg = tmp_path / f"{kind}.yaml"
-        cfg.write_text(f"hand: {hand}\nobject: {obj}\nposes:\n  - {{id: a, center: [0, 0, 30], rpy_deg: [0, 0, 10]}}\n"
-                       "  - {id: b, center: [3, 0, 30]}\n")
+        cfg.write_text(f"hand: {hand}\nobject: {obj}\nposes:\n  - {{id: a, center: [0, 0, 30], rpy_deg: [0, 0, 10]}}\n  - {{id: b, center: [3, 0, 30]}}\n")
         code, _, err = pgr("grasp", cfg, "-o", tmp_path / f"{kind}.parquet")
         assert code == 0, err
         code, out, err = pgr("load-curve", tmp_path / f"{kind}.parquet", "-g", "a", "-g", "b", "-o", tmp_path / f"{kind}.png")
@@ -372,7 +401,9 @@ def test_meshes_of_a_cylinder_converge_to_it(tmp_path: Path) -> None:
     128 and 512 sections: the same labels, contact points closer with every refinement, within
     0.01 mm at 512 sections (benchmarks/closing.py tabulates the sphere and PGR too)."""
     vizzy = (REPO / "grasps" / "hands" / "vizzy.yaml").read_text()
-    (tmp_path / "hand.yaml").write_text(vizzy.replace("detection: reference", "detection: surface").replace("reference_quirks: true", "reference_quirks: false"))
+    (tmp_path / "hand.yaml").write_text(
+        vizzy.replace("detection: reference", "detection: surface").replace("reference_quirks: true", "reference_quirks: false")
+    )
     poses = "".join(f"  - {{id: '{x},{y}', center: [{x}, {y}, 30.5]}}\n" for x in (68, 74) for y in (-9, -1))
     rows = {}
     for n in (0, 32, 128, 512):
@@ -401,9 +432,13 @@ def _posegrid(pgr, tmp: Path, config: str):
 
 def test_a_grid_cell_overlapping_the_open_hand_is_scored_0_with_its_status(tmp_path: Path, pgr) -> None:
 
-    grid, out = _posegrid(pgr, tmp_path, f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: sphere, radius: 24}}\n"
-                          "grid: {x: {start: 0, stop: 25, step: 25}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
-                          "variation: {method: per_side, kmax: 1}\n")
+    grid, out = _posegrid(
+        pgr,
+        tmp_path,
+        f"hand: {REPO / 'grasps' / 'hands' / 'gripper3.yaml'}\nobject: {{type: sphere, radius: 24}}\n"
+        "grid: {x: {start: 0, stop: 25, step: 25}, y: {start: 0, stop: 0, step: 1}, z: 40}\n"
+        "variation: {method: per_side, kmax: 1}\n",
+    )
     status = grid["status"].to_pylist()
     assert status[0] == "ok" and status[1].startswith("overlap: the object overlaps the open hand at f1_"), status
     assert grid["pgr"].to_pylist()[1] == 0.0
@@ -465,10 +500,12 @@ def test_links_of_collision_boxes_touch_and_never_sink_in(tmp_path: Path) -> Non
     urdf_path, extra, _ = HANDS["allegro"]
     (tmp_path / "allegro.yaml").write_text(f"name: allegro\nurdf: {urdf_path}\n{extra.replace('link_radius: 12', 'link_geometry: collision')}")
     cfg = tmp_path / "g.yaml"
-    cfg.write_text("hand: allegro.yaml\nposes:\n"
-                   "  - {id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}\n"
-                   "  - {id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}\n"
-                   "  - {id: cylinder, center: [50, 0, 70], rpy_deg: [90, 0, 0], object: {type: cylinder, radius: 25, height: 140}}\n")
+    cfg.write_text(
+        "hand: allegro.yaml\nposes:\n"
+        "  - {id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}\n"
+        "  - {id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}\n"
+        "  - {id: cylinder, center: [50, 0, 70], rpy_deg: [90, 0, 0], object: {type: cylinder, radius: 25, height: 140}}\n"
+    )
     config, hand = load_grasp_config(cfg)
     rows = grasp_table(config, hand).to_pylist()
     assert len(rows) == 3
@@ -546,8 +583,10 @@ def test_collision_meshes_are_their_convex_hulls(tmp_path: Path, pgr) -> None:
     geometry = extra.replace("link_radius: 12", "link_geometry: collision")
     (tmp_path / "boxes.yaml").write_text(f"name: allegro\nurdf: {urdf_path}\n{geometry}")
     (tmp_path / "meshes.yaml").write_text(f"name: allegro\nurdf: {meshed}\npackage_dirs: [pkgs]\n{geometry}")
-    poses = ("poses:\n  - {id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}\n"
-             "  - {id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}\n")
+    poses = (
+        "poses:\n  - {id: sphere, center: [62, 0, 60], object: {type: sphere, radius: 35}}\n"
+        "  - {id: cube, center: [55, 0, 60], rpy_deg: [0, 0, 10], object: {type: cube, dims: [50, 50, 50]}}\n"
+    )
     rows = {}
     for hand_file in ("boxes", "meshes"):
         (tmp_path / f"{hand_file}_g.yaml").write_text(f"hand: {hand_file}.yaml\n{poses}")
@@ -578,10 +617,13 @@ def test_collision_meshes_are_their_convex_hulls(tmp_path: Path, pgr) -> None:
     assert code == 2 and len(err.strip().splitlines()) == 1 and "collision mesh" in err and "no triangles" in err, err
 
 
-@pytest.mark.parametrize(("hand", "extra", "grid"), [
-    (REPO / "grasps" / "hands" / "vizzy.yaml", "detection: surface\n", "x: {start: 65, stop: 77, step: 6}, y: {start: -13, stop: -1, step: 6}, z: 28"),
-    (REPO / "grasps" / "hands" / "gripper3.yaml", "", "x: {start: -6, stop: 6, step: 3}, y: {start: 0, stop: 0, step: 1}, z: 32"),
-])
+@pytest.mark.parametrize(
+    ("hand", "extra", "grid"),
+    [
+        (REPO / "grasps" / "hands" / "vizzy.yaml", "detection: surface\n", "x: {start: 65, stop: 77, step: 6}, y: {start: -13, stop: -1, step: 6}, z: 28"),
+        (REPO / "grasps" / "hands" / "gripper3.yaml", "", "x: {start: -6, stop: 6, step: 3}, y: {start: 0, stop: 0, step: 1}, z: 32"),
+    ],
+)
 def test_a_real_mesh_goes_through_posegrid_with_noise(tmp_path: Path, pgr, hand: Path, extra: str, grid: str) -> None:
     """robosuite's lemon (a 528-triangle STL in metres) in a pose grid with pose noise: the Vizzy
     hand (surface detection) and gripper3 grasp it in every cell; the best cell's grasp, made
@@ -590,9 +632,13 @@ def test_a_real_mesh_goes_through_posegrid_with_noise(tmp_path: Path, pgr, hand:
     from pgr_cli.mesh import load_mesh
 
     obj = f"{{type: mesh, file: {LEMON}, units: m, scale: 1.4, rpy_deg: [0, 90, 0]}}"
-    table, _ = _posegrid(pgr, tmp_path, f"hand: {hand}\nobject: {obj}\n{extra}grid: {{{grid}}}\n"
-                         "variation: {method: per_side, pos_step_mm: 3, rot_step_deg: 1.6, kmax: 2, psi: 3}\n"
-                         "noise: {samples: 4, seed: 1}\nheuristic: h4\n")
+    table, _ = _posegrid(
+        pgr,
+        tmp_path,
+        f"hand: {hand}\nobject: {obj}\n{extra}grid: {{{grid}}}\n"
+        "variation: {method: per_side, pos_step_mm: 3, rot_step_deg: 1.6, kmax: 2, psi: 3}\n"
+        "noise: {samples: 4, seed: 1}\nheuristic: h4\n",
+    )
     g = table.to_pylist()
     assert g and all(r["status"] == "ok" and r["n_contacts"] >= 2 for r in g), g
     assert sum(r["pgr"] > 1 for r in g) >= 2 and all(0 <= r["p_success"] <= 1 for r in g if r["pgr"] > 3), g  # P(success): PGR > psi
@@ -618,14 +664,18 @@ def test_capsules_and_hulls_have_their_volume_and_need_surface_detection(tmp_pat
     """A capsule's and a convex hull's mass from a density (volumes against trimesh's); the
     Vizzy hand file's reference detection refuses a capsule as it does a mesh."""
     hand = REPO / "grasps" / "hands" / "gripper3.yaml"
-    cases = (("{type: capsule, radius: 20, length: 30, density_kg_m3: 1000}", trimesh.creation.capsule(height=30, radius=20, count=[128, 128]).volume),
-             (f"{{type: mesh, file: {LEMON}, units: m, convex_hull: true, density_kg_m3: 1000}}", trimesh.load(LEMON).convex_hull.volume * 1e9))
+    cases = (
+        ("{type: capsule, radius: 20, length: 30, density_kg_m3: 1000}", trimesh.creation.capsule(height=30, radius=20, count=[128, 128]).volume),
+        (f"{{type: mesh, file: {LEMON}, units: m, convex_hull: true, density_kg_m3: 1000}}", trimesh.load(LEMON).convex_hull.volume * 1e9),
+    )
     for obj, volume in cases:
         cfg = tmp_path / "c.yaml"
         cfg.write_text(f"hand: {hand}\nobject: {obj}\nposes:\n  - {{id: a, center: [0, 0, 40]}}\n")
         config, _ = load_grasp_config(cfg)
         assert config.mass() == pytest.approx(volume * 1e-6, rel=2e-3), obj
-    cfg.write_text(f"hand: {REPO / 'grasps' / 'hands' / 'vizzy.yaml'}\nobject: {{type: capsule, radius: 25, length: 30}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n")
+    cfg.write_text(
+        f"hand: {REPO / 'grasps' / 'hands' / 'vizzy.yaml'}\nobject: {{type: capsule, radius: 25, length: 30}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n"
+    )
     code, _, err = pgr("grasp", cfg, "-o", tmp_path / "x.parquet")
     assert code == 2 and "a capsule object needs surface detection" in err and err.count("\n") == 1, err
     cfg.write_text(f"hand: {hand}\nobject: {{type: capsule, radius: 25, height: 30}}\nposes:\n  - {{id: a, center: [0, 0, 40]}}\n")

@@ -38,8 +38,10 @@ HEURISTICS = ["bf", "h1", "h2", "h3", "h4"]
 def client():
     """A LocalCluster of 2 worker processes (they inherit this environment: PYTHONPATH, the
     build of pgr under test)."""
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None,
-                                  silence_logs=40) as lc, distributed.Client(lc) as c:
+    with (
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40) as lc,
+        distributed.Client(lc) as c,
+    ):
         yield c
 
 
@@ -89,11 +91,13 @@ def on_cluster(client, source, settings: Settings, **kw) -> pa.Table:
 
 
 def test_the_local_path_never_imports_dask(tmp_path: Path) -> None:
-    code = ("import sys; import pgr_cli; from pgr_cli.cli import run; "
-            f"pgr_cli.evaluate({str(REPO / 'grasps/example.parquet')!r}, heuristic='h4'); "
-            f"assert run(['evaluate', {str(REPO / 'grasps/example.parquet')!r}, '-o', {str(tmp_path / 'r.parquet')!r}]) == 0; "
-            "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')); "
-            "assert not bad, bad")
+    code = (
+        "import sys; import pgr_cli; from pgr_cli.cli import run; "
+        f"pgr_cli.evaluate({str(REPO / 'grasps/example.parquet')!r}, heuristic='h4'); "
+        f"assert run(['evaluate', {str(REPO / 'grasps/example.parquet')!r}, '-o', {str(tmp_path / 'r.parquet')!r}]) == 0; "
+        "bad = sorted(m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')); "
+        "assert not bad, bad"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
 
@@ -125,8 +129,7 @@ def test_learned_heuristics_budgets_profiles_and_max_masses_equal_the_local_run(
     assert_same_results(got, want)
     assert len(set(want["heuristic"].to_pylist())) == 4
     few = vizzy_table.slice(40, 6)
-    for options in ({"heuristic": ["bf", str(b)], "budget": 50}, {"heuristic": ["bf", "h4"], "pattern_profile": True},
-                    {"heuristic": ["h2"], "max_mass": True}):
+    for options in ({"heuristic": ["bf", str(b)], "budget": 50}, {"heuristic": ["bf", "h4"], "pattern_profile": True}, {"heuristic": ["h2"], "max_mass": True}):
         want = pgr_cli.evaluate(few, threads=2, **options)
         settings = Settings(heuristics=options["heuristic"], **{k: v for k, v in options.items() if k != "heuristic"})
         assert_same_results(on_cluster(client, few, settings, range_size=20), want)
@@ -149,8 +152,9 @@ def test_the_posegrid_grid_equals_the_local_grid(client) -> None:
     from pgr_cli.posegrid import grid_table
 
     cfg, hand = load_posegrid_config(REPO / "grasps" / "cube60.yaml")
-    grid = cfg.grid.model_copy(update={"x": cfg.grid.x.model_copy(update={"start": 71, "stop": 80}),
-                                       "y": cfg.grid.y.model_copy(update={"start": -9, "stop": -5})})
+    grid = cfg.grid.model_copy(
+        update={"x": cfg.grid.x.model_copy(update={"start": 71, "stop": 80}), "y": cfg.grid.y.model_copy(update={"start": -9, "stop": -5})}
+    )
     # 8 cells (2 units of 4) with noise: the draws of a cell follow its index in the grid
     cfg = cfg.model_copy(update={"grid": grid, "heuristic": "h4", "noise": NoiseSpec(samples=3, seed=5)})
     want = grid_table(cfg, hand, threads=2)
@@ -233,8 +237,13 @@ def test_every_unit_checks_the_workers_pgr(client) -> None:
 def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path: Path) -> None:
     out = tmp_path / "r.parquet"
     env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "1s"}
-    r = subprocess.run([*pgr_command(), "evaluate", REPO / "grasps/example.parquet", "-o", out, "--cluster", "tcp://127.0.0.1:9"],
-                       capture_output=True, text=True, timeout=120, env=env)
+    r = subprocess.run(
+        [*pgr_command(), "evaluate", REPO / "grasps/example.parquet", "-o", out, "--cluster", "tcp://127.0.0.1:9"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
     assert_one_error_line(r.returncode, r.stderr, "tcp://127.0.0.1:9", "does not answer within 1 s")
     assert not out.exists()
     r = run_pgr("evaluate", REPO / "grasps/example.parquet", "-o", out, "--cluster", "local:many")
@@ -245,8 +254,9 @@ def test_a_scheduler_that_does_not_answer_is_one_line(tmp_path: Path) -> None:
 def _others_tasks(client) -> list[str]:
     """The tasks that clients other than this test's want (a ``pgr`` subprocess's units)."""
     me = client.id
-    return client.run_on_scheduler(lambda dask_scheduler: sorted(
-        str(ts.key) for cid, cs in dask_scheduler.clients.items() if cid != me for ts in cs.wants_what))
+    return client.run_on_scheduler(
+        lambda dask_scheduler: sorted(str(ts.key) for cid, cs in dask_scheduler.clients.items() if cid != me for ts in cs.wants_what)
+    )
 
 
 def _wait_no_other_tasks(client, timeout: float = 60) -> None:
@@ -264,8 +274,12 @@ def test_a_signal_cancels_every_pending_unit(client, large_diameter: Path, tmp_p
     _wait_no_other_tasks(client)
     out = tmp_path / "r.parquet"
     out.write_bytes(b"previous results")
-    child = subprocess.Popen([*pgr_command(), "evaluate", large_diameter, "-H", "bf", "-o", out, "--cluster", client.scheduler.address],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [*pgr_command(), "evaluate", large_diameter, "-H", "bf", "-o", out, "--cluster", client.scheduler.address],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + 120
     while len(_others_tasks(client)) < 10 and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -315,4 +329,3 @@ def test_a_worker_killed_during_a_split_bf_changes_nothing(client, large_diamete
     assert_same_results(got, large_local)
     client.wait_for_workers(2, timeout=60)
     assert victim not in client.run(os.getpid).values()
-

@@ -35,6 +35,7 @@ HANG = 20  # seconds: a run that takes longer has hung (the bounds are generous;
 
 # --- peers that are not a Dask scheduler ---------------------------------------------------------
 
+
 def _silent(c: socket.socket) -> None:
     pass
 
@@ -104,13 +105,19 @@ def _pgr(*args: object, env=None, timeout: float = 120) -> tuple[subprocess.Comp
     return r, time.monotonic() - started
 
 
-@pytest.mark.parametrize("peer, said", [(_silent, "did not complete Dask's handshake within 1 s"),
-                                        (_truncated, "did not complete Dask's handshake within 1 s"),
-                                        (_huge_frame, "does not speak Dask's protocol"),
-                                        (_garbage, "does not speak Dask's protocol"),
-                                        (_close_at_once, ""),  # "closed the connection", or "does not answer" when Dask's connect retried
-                                        (_http, "")],
-                         indirect=["peer"], ids=["silent", "truncated", "huge-frame", "garbage", "closes", "http"])
+@pytest.mark.parametrize(
+    "peer, said",
+    [
+        (_silent, "did not complete Dask's handshake within 1 s"),
+        (_truncated, "did not complete Dask's handshake within 1 s"),
+        (_huge_frame, "does not speak Dask's protocol"),
+        (_garbage, "does not speak Dask's protocol"),
+        (_close_at_once, ""),  # "closed the connection", or "does not answer" when Dask's connect retried
+        (_http, ""),
+    ],
+    indirect=["peer"],
+    ids=["silent", "truncated", "huge-frame", "garbage", "closes", "http"],
+)
 @pytest.mark.parametrize("command", ["evaluate", "posegrid"])
 def test_a_peer_that_is_not_a_scheduler_is_one_line(peer: FakePeer, said: str, command: str, tmp_path: Path) -> None:
     out = tmp_path / "r.parquet"
@@ -138,23 +145,27 @@ def test_a_huge_frame_allocates_nothing() -> None:
 
 # --- addresses ----------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("address, said", [
-    ("garbage", "no scheme"),
-    ("", "no scheme"),
-    ("127.0.0.1:8786", "no scheme"),
-    ("inproc://x", "cannot reach a scheduler in another process"),
-    ("udp://host:8786", "unknown scheme"),
-    ("tcp://", "not HOST:PORT"),
-    ("tcp://host", "missing port"),
-    ("tcp://host:notaport", "not HOST:PORT"),
-    ("tcp://host:99999", "port 99999 is not in 1-65535"),
-    ("tcp://host:0", "port 0 is not in 1-65535"),
-    ("tcp://:8786", "no host"),
-    ("tcp://::1:8786", "ipv6 needs brackets"),
-    ("local:", "local:N"),
-    ("local:0", "local:N"),
-    ("local:x", "local:N"),
-])
+
+@pytest.mark.parametrize(
+    "address, said",
+    [
+        ("garbage", "no scheme"),
+        ("", "no scheme"),
+        ("127.0.0.1:8786", "no scheme"),
+        ("inproc://x", "cannot reach a scheduler in another process"),
+        ("udp://host:8786", "unknown scheme"),
+        ("tcp://", "not HOST:PORT"),
+        ("tcp://host", "missing port"),
+        ("tcp://host:notaport", "not HOST:PORT"),
+        ("tcp://host:99999", "port 99999 is not in 1-65535"),
+        ("tcp://host:0", "port 0 is not in 1-65535"),
+        ("tcp://:8786", "no host"),
+        ("tcp://::1:8786", "ipv6 needs brackets"),
+        ("local:", "local:N"),
+        ("local:0", "local:N"),
+        ("local:x", "local:N"),
+    ],
+)
 def test_a_malformed_address_is_refused_up_front(address: str, said: str) -> None:
     started = time.monotonic()
     with pytest.raises(OptionError) as e:
@@ -165,8 +176,19 @@ def test_a_malformed_address_is_refused_up_front(address: str, said: str) -> Non
     assert time.monotonic() - started < 1  # parsed, not connected to
 
 
-@pytest.mark.parametrize("address", ["local:1", "local:1024", "tcp://scheduler:8786", "tcp://10.0.0.1:1", "tls://scheduler:8786",
-                                     "tcp://[::1]:8786", "ws://scheduler:8786", "wss://scheduler:443"])
+@pytest.mark.parametrize(
+    "address",
+    [
+        "local:1",
+        "local:1024",
+        "tcp://scheduler:8786",
+        "tcp://10.0.0.1:1",
+        "tls://scheduler:8786",
+        "tcp://[::1]:8786",
+        "ws://scheduler:8786",
+        "wss://scheduler:443",
+    ],
+)
 def test_well_formed_addresses_pass(address: str) -> None:
     cluster.check_address(address)
 
@@ -181,6 +203,7 @@ def test_the_command_line_refuses_a_malformed_address(address: str, tmp_path: Pa
 
 
 # --- a scheduler that stops answering -----------------------------------------------------------
+
 
 def test_a_call_that_hangs_is_cut_at_its_deadline() -> None:
     started = time.monotonic()
@@ -223,10 +246,12 @@ def dask_cluster(tmp_path_factory) -> Iterator[dict]:
     folder = tmp_path_factory.mktemp("dask")
     file = folder / "scheduler.json"
     dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
-    scheduler = subprocess.Popen([*dask, "--scheduler-file", file, "--port", "0", "--no-dashboard"],
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", file, "--nthreads", "1",
-                               "--no-nanny", "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    scheduler = subprocess.Popen([*dask, "--scheduler-file", file, "--port", "0", "--no-dashboard"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", file, "--nthreads", "1", "--no-nanny", "--no-dashboard"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     try:
         deadline = time.monotonic() + 60
         while not file.exists() and time.monotonic() < deadline:
@@ -260,6 +285,7 @@ def test_a_scheduler_that_stopped_is_one_line(dask_cluster: dict, tmp_path: Path
 
 
 # --- stopping the units on the workers ----------------------------------------------------------
+
 
 def _cpu_seconds(pid: int) -> float:
     """utime + stime of a process (/proc/PID/stat)."""
@@ -302,16 +328,19 @@ def large_diameter(data_dir: Path, tmp_path_factory) -> Path:
 
 
 @pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "pgr: interrupted"), (signal.SIGTERM, 143, "pgr: terminated")])
-def test_a_signal_stops_the_unit_running_on_the_worker(dask_cluster: dict, large_diameter: Path, tmp_path: Path,
-                                                       sig: int, code: int, line: str) -> None:
+def test_a_signal_stops_the_unit_running_on_the_worker(dask_cluster: dict, large_diameter: Path, tmp_path: Path, sig: int, code: int, line: str) -> None:
     """An unsplit --max-mass unit (minutes of BFs on one worker thread): once the client is
     stopped, the worker's CPU time stops growing within seconds, not when the unit ends."""
     worker = dask_cluster["worker"].pid
     _wait_idle(worker, timeout=60)
     out = tmp_path / "r.parquet"
     out.write_bytes(b"previous results")
-    child = subprocess.Popen([*pgr_command(), "evaluate", large_diameter, "-H", "bf", "--max-mass", "-o", out,
-                              "--cluster", dask_cluster["address"]], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [*pgr_command(), "evaluate", large_diameter, "-H", "bf", "--max-mass", "-o", out, "--cluster", dask_cluster["address"]],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     _wait_busy(worker, child)
     child.send_signal(sig)
     _, err = child.communicate(timeout=60)
@@ -334,11 +363,11 @@ def test_a_cancelled_unit_stops_on_the_worker(dask_cluster: dict, large_diameter
     ipc = cluster_units.to_ipc(pq.read_table(large_diameter).to_batches()[0])
     with distributed.Client(dask_cluster["address"], timeout=30) as client:
         if unit == "range":
-            f = client.submit(cluster_units.range_unit, ipc, 0, 0, 3**13, Settings(heuristics=("bf",)), cluster_units.versions(),
-                              pure=False)
+            f = client.submit(cluster_units.range_unit, ipc, 0, 0, 3**13, Settings(heuristics=("bf",)), cluster_units.versions(), pure=False)
         else:
-            f = client.submit(cluster_units.evaluate_unit, ipc, 0, Settings(heuristics=("bf",), max_mass=True), "large.parquet",
-                              cluster_units.versions(), pure=False)
+            f = client.submit(
+                cluster_units.evaluate_unit, ipc, 0, Settings(heuristics=("bf",), max_mass=True), "large.parquet", cluster_units.versions(), pure=False
+            )
         deadline = time.monotonic() + 60
         while _busy(worker, 0.3) < 0.15:
             assert time.monotonic() < deadline and f.status == "pending", f.status
@@ -390,8 +419,12 @@ def test_sigterm_on_a_local_cluster_exits_promptly(large_diameter: Path, tmp_pat
     """``--cluster local:1 --max-mass``: SIGTERM once the worker computes; the run exits 143
     without waiting for the unit, and leaves no worker process behind."""
     out = tmp_path / "r.parquet"
-    child = subprocess.Popen([*pgr_command(), "evaluate", large_diameter, "-H", "bf", "--max-mass", "-o", out, "--cluster", "local:1"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [*pgr_command(), "evaluate", large_diameter, "-H", "bf", "--max-mass", "-o", out, "--cluster", "local:1"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 120
         workers: list[int] = []

@@ -129,10 +129,8 @@ def test_nan_pgr() -> None:
     """Margin PGR is NaN when no combination is admissible: NaN = NaN (0 %), and NaN against a
     number is a 100 % error whichever side the NaN is on (0 included)."""
     nan = float("nan")
-    bf = [("A", "bf", nan, 1.0, 4), ("B", "bf", 2.0, 1.0, 4), ("C", "bf", -1.0, 1.0, 4),
-          ("D", "bf", nan, 1.0, 4), ("E", "bf", 0.0, 1.0, 4)]
-    h4 = [("A", "h4", nan, 1.0, 4), ("B", "h4", nan, 1.0, 4), ("C", "h4", -1.5, 1.0, 4),
-          ("D", "h4", 3.0, 1.0, 4), ("E", "h4", nan, 1.0, 4)]
+    bf = [("A", "bf", nan, 1.0, 4), ("B", "bf", 2.0, 1.0, 4), ("C", "bf", -1.0, 1.0, 4), ("D", "bf", nan, 1.0, 4), ("E", "bf", 0.0, 1.0, 4)]
+    h4 = [("A", "h4", nan, 1.0, 4), ("B", "h4", nan, 1.0, 4), ("C", "h4", -1.5, 1.0, 4), ("D", "h4", 3.0, 1.0, 4), ("E", "h4", nan, 1.0, 4)]
     stats = _by(compare(results(bf + h4)))
     got = stats[("h4", None)]
     assert got["n_grasps"] == 5
@@ -143,8 +141,7 @@ def test_nan_pgr() -> None:
     assert stats[("bf", None)]["mean_error_pct"] == 0.0
     # the rule is symmetric: swapping the roles gives the same errors
     swapped = [(g, {"bf": "h4", "h4": "bf"}[m], p, s, n) for g, m, p, s, n in bf + h4]
-    assert _by(compare(results(swapped)))[("h4", None)]["mean_error_pct"] == pytest.approx(
-        (0 + 100 + 100 / 3 + 100 + 100) / 5)  # C: |-1.5 - -1| / 1.5
+    assert _by(compare(results(swapped)))[("h4", None)]["mean_error_pct"] == pytest.approx((0 + 100 + 100 / 3 + 100 + 100) / 5)  # C: |-1.5 - -1| / 1.5
 
 
 def test_missing_grasps_left_out(caplog) -> None:
@@ -153,8 +150,7 @@ def test_missing_grasps_left_out(caplog) -> None:
     assert stats[("h4", None)]["n_grasps"] == 2
     assert ("h4", 5) not in stats
     assert stats[("h4", None)]["baseline_seconds"] == pytest.approx(3.0)
-    assert [r.getMessage() for r in caplog.records] == [
-        "res.parquet: 1 grasp(s) of bf have no h4 result ('C'); left out of h4's statistics"]
+    assert [r.getMessage() for r in caplog.records] == ["res.parquet: 1 grasp(s) of bf have no h4 result ('C'); left out of h4's statistics"]
 
 
 def test_grasps_missing_from_either_side_are_warned(caplog) -> None:
@@ -175,9 +171,7 @@ def test_cli_warns_once_per_missing_side(pgr, tmp_path: Path) -> None:
     pq.write_table(results(BF + H4[:2]), tmp_path / "results.parquet")
     code, _, err = pgr("compare", tmp_path / "results.parquet", "--plots", tmp_path / "figs")
     assert code == 0, err
-    assert err.strip().splitlines() == [
-        f"pgr: warning: {tmp_path / 'results.parquet'}: 1 grasp(s) of bf have no h4 result ('C'); "
-        "left out of h4's statistics"]
+    assert err.strip().splitlines() == [f"pgr: warning: {tmp_path / 'results.parquet'}: 1 grasp(s) of bf have no h4 result ('C'); left out of h4's statistics"]
 
 
 def test_bad_tables() -> None:
@@ -192,8 +186,7 @@ def test_bad_tables() -> None:
 
 def test_cli_table_and_plots(pgr, tmp_path: Path) -> None:
     pq.write_table(results(BF + H4), tmp_path / "results.parquet")
-    code, out, err = pgr("compare", tmp_path / "results.parquet", "-o", tmp_path / "cmp.parquet",
-                         "--plots", tmp_path / "figs")
+    code, out, err = pgr("compare", tmp_path / "results.parquet", "-o", tmp_path / "cmp.parquet", "--plots", tmp_path / "figs")
     assert code == 0, err
     assert "h4" in out and "16.67" in out
     table = pq.read_table(tmp_path / "cmp.parquet")
@@ -235,8 +228,7 @@ def _bad_results(tmp_path: Path) -> dict[str, tuple[bytes, str]]:
         "text": (b"grasp_id,heuristic\nA,bf\n", "not a Parquet file"),
         "truncated": (good[: len(good) // 2], "not a Parquet file"),
         "pgr_as_text": (table_bytes(table.set_column(2, "pgr", pa.array(["x"] * 6))), "field 'pgr'"),
-        "null_grasp_id": (table_bytes(table.set_column(0, "grasp_id", pa.array([None] + ["A"] * 5, pa.string()))),
-                          "field 'grasp_id'"),
+        "null_grasp_id": (table_bytes(table.set_column(0, "grasp_id", pa.array([None] + ["A"] * 5, pa.string()))), "field 'grasp_id'"),
         "no_rows": (table_bytes(table.slice(0, 0)), "baseline 'bf'"),
     }
     for column in ("grasp_id", "heuristic", "pgr", "seconds", "n_contacts"):
@@ -244,8 +236,18 @@ def _bad_results(tmp_path: Path) -> dict[str, tuple[bytes, str]]:
     return cases
 
 
-@pytest.mark.parametrize("case", ["empty", "text", "truncated", "pgr_as_text", "null_grasp_id", "no_rows",
-                                  *(f"missing_{c}" for c in ("grasp_id", "heuristic", "pgr", "seconds", "n_contacts"))])
+@pytest.mark.parametrize(
+    "case",
+    [
+        "empty",
+        "text",
+        "truncated",
+        "pgr_as_text",
+        "null_grasp_id",
+        "no_rows",
+        *(f"missing_{c}" for c in ("grasp_id", "heuristic", "pgr", "seconds", "n_contacts")),
+    ],
+)
 def test_cli_bad_results_file(pgr, tmp_path: Path, case: str) -> None:
     content, needle = _bad_results(tmp_path)[case]
     (tmp_path / "results.parquet").write_bytes(content)
@@ -319,8 +321,7 @@ def test_degenerate_tables_raise_no_numpy_warning(pgr, tmp_path: Path) -> None:
     tables = {
         "single": results([("A", "bf", 3.0, 0.0, 4), ("A", "h4", 1.0, 0.0, 4)]),
         "disjoint": results([("A", "bf", 3.0, 1.0, 4), ("B", "h4", 1.0, 1.0, 4)]),
-        "huge": results([("A", "bf", 1e100, 1e100, 4), ("A", "h4", -1e100, 1e100, 4),
-                         ("B", "bf", 5e-324, 1e-300, 5), ("B", "h4", 1e100, 1e100, 5)]),
+        "huge": results([("A", "bf", 1e100, 1e100, 4), ("A", "h4", -1e100, 1e100, 4), ("B", "bf", 5e-324, 1e-300, 5), ("B", "h4", 1e100, 1e100, 5)]),
         "all_nan": results([("A", "bf", NAN, 1.0, 4), ("A", "h4", NAN, 1.0, 4)]),
         "baseline_only": results(BF),
     }
@@ -328,8 +329,7 @@ def test_degenerate_tables_raise_no_numpy_warning(pgr, tmp_path: Path) -> None:
         pq.write_table(table, tmp_path / f"{name}.parquet")
         with warnings.catch_warnings():
             warnings.simplefilter("error")
-            code, out, err = pgr("compare", tmp_path / f"{name}.parquet", "-o", tmp_path / f"{name}.cmp.parquet",
-                                 "--plots", tmp_path / name)
+            code, out, err = pgr("compare", tmp_path / f"{name}.parquet", "-o", tmp_path / f"{name}.cmp.parquet", "--plots", tmp_path / name)
         assert code == 0, (name, err)
         assert "Warning" not in err, (name, err)
     single = _by(pq.read_table(tmp_path / "single.cmp.parquet"))[("h4", None)]
@@ -364,8 +364,7 @@ def test_terminal_tables_fit_80_columns() -> None:
         assert "…" not in "\n".join(lines)
         assert any("CubePos2_" in line for line in lines)
     long_name, long_id = "a-heuristic-with-a-long-name", "a-grasp-id-much-longer-than-any-column"
-    hostile = results([(long_id, "bf", 1e9, 1e4, 12), (long_id, long_name, 1.0, 1e4, 12),
-                       ("b", "bf", 3.0, 1.0, 11), ("b", long_name, 1.0, 1.0, 11)])
+    hostile = results([(long_id, "bf", 1e9, 1e4, 12), (long_id, long_name, 1.0, 1e4, 12), ("b", "bf", 3.0, 1.0, 11), ("b", long_name, 1.0, 1.0, 11)])
     lines = _rendered(compare(hostile), 1000)
     assert max(map(len, lines)) <= 80
     text = "\n".join(lines)
@@ -373,14 +372,12 @@ def test_terminal_tables_fit_80_columns() -> None:
 
 
 def test_the_docs_document_the_compare_table() -> None:
-    assert columns_markdown(COMPARE_COLUMNS) in (REPO / "docs" / "reference" / "files.md").read_text(), \
-        "regenerate with python docs/gen_reference.py"
+    assert columns_markdown(COMPARE_COLUMNS) in (REPO / "docs" / "reference" / "files.md").read_text(), "regenerate with python docs/gen_reference.py"
 
 
 def _cells(lines: list[str]) -> list[list[str]]:
     """The cells of the table rows (box-drawn with │) of a rendering."""
-    return [[c.strip() for c in line.strip().strip("│┃").split("│" if "│" in line.strip()[1:-1] else "┃")]
-            for line in lines if line.strip()[:1] in "│┃"]
+    return [[c.strip() for c in line.strip().strip("│┃").split("│" if "│" in line.strip()[1:-1] else "┃")] for line in lines if line.strip()[:1] in "│┃"]
 
 
 def test_the_terminal_report_of_known_answers() -> None:
@@ -417,8 +414,9 @@ def test_off_a_terminal_the_report_is_printed_whole() -> None:
     from rich.console import Console
 
     long_name = "a-heuristic-with-a-rather-long-name"
-    table = compare(results([("a-grasp-id-much-longer-than-any-column", "bf", 2.0, 1.0, 4),
-                             ("a-grasp-id-much-longer-than-any-column", long_name, 1.0, 1.0, 4)]))
+    table = compare(
+        results([("a-grasp-id-much-longer-than-any-column", "bf", 2.0, 1.0, 4), ("a-grasp-id-much-longer-than-any-column", long_name, 1.0, 1.0, 4)])
+    )
     console = Console(width=200, file=io.StringIO(), color_system=None, force_terminal=False)
     print_comparison(table, "bf", console)
     text = console.file.getvalue()
@@ -437,8 +435,7 @@ def test_warnings_show_three_grasp_ids_at_most() -> None:
 def test_numbers_print_with_two_decimals_below_1e5() -> None:
     from pgr_cli.compare import _num
 
-    assert (_num(math.nan), _num(0.0), _num(99999.994), _num(1e5), _num(100000.5), _num(-2.5e7)) == (
-        "-", "0.00", "99999.99", "1e+05", "1e+05", "-2.5e+07")
+    assert (_num(math.nan), _num(0.0), _num(99999.994), _num(1e5), _num(100000.5), _num(-2.5e7)) == ("-", "0.00", "99999.99", "1e+05", "1e+05", "-2.5e+07")
 
 
 def test_numbers_align_right_and_names_left() -> None:
@@ -471,14 +468,20 @@ def test_duplicated_ids_pair_in_file_order() -> None:
     assert h["n_grasps"] == 80 and h["equal_pct"] == 100.0 and h["max_error_pct"] == 0.0
 
 
-@pytest.mark.parametrize("table, field, message", [
-    (results(BF).drop_columns(["seconds"]), "seconds", "required column is missing"),
-    (results(BF).set_column(2, "pgr", pa.array([1.0, None, 2.0])), "pgr", "column has null values"),
-    (results(BF + H4).append_column("objective", pa.array(["syngrasp"] * 5 + ["margin"])), "objective",
-     "results mix objectives ['syngrasp', 'margin']; compare one at a time"),
-    (results(H4), "heuristic", "baseline 'bf' is not in the results (heuristics: h4)"),
-    (results(BF)[:0], "heuristic", "baseline 'bf' is not in the results (heuristics: none)"),
-])
+@pytest.mark.parametrize(
+    "table, field, message",
+    [
+        (results(BF).drop_columns(["seconds"]), "seconds", "required column is missing"),
+        (results(BF).set_column(2, "pgr", pa.array([1.0, None, 2.0])), "pgr", "column has null values"),
+        (
+            results(BF + H4).append_column("objective", pa.array(["syngrasp"] * 5 + ["margin"])),
+            "objective",
+            "results mix objectives ['syngrasp', 'margin']; compare one at a time",
+        ),
+        (results(H4), "heuristic", "baseline 'bf' is not in the results (heuristics: h4)"),
+        (results(BF)[:0], "heuristic", "baseline 'bf' is not in the results (heuristics: none)"),
+    ],
+)
 def test_refusals_name_the_table_and_field(table: pa.Table, field: str, message: str) -> None:
     with pytest.raises(InputError) as e:
         compare(table, label="res.parquet")
@@ -491,7 +494,8 @@ def test_rows_with_an_error_are_counted_once_and_left_out(caplog) -> None:
         stats = _by(compare(rows, label="res.parquet"))
     assert [r.getMessage() for r in caplog.records] == [
         "res.parquet: 1 result(s) with an error (no PGR) left out",
-        "res.parquet: 1 grasp(s) of bf have no h4 result ('B'); left out of h4's statistics"]
+        "res.parquet: 1 grasp(s) of bf have no h4 result ('B'); left out of h4's statistics",
+    ]
     assert stats[("h4", None)]["n_grasps"] == 2
     caplog.clear()
     with caplog.at_level("WARNING", logger="pgr"):
@@ -506,8 +510,7 @@ def test_one_contact_results_are_accepted_and_nan_syngrasp_refused() -> None:
     nan = nan.set_column(2, "pgr", pa.array([10.0, 0.0, 5.0, math.nan, 0.0, 5.0]))
     with pytest.raises(InputError) as e:
         compare(nan, label="res.parquet")
-    assert (e.value.row, e.value.field, e.value.message) == (
-        3, "pgr", "PGR is NaN under the syngrasp objective (only a margin PGR is NaN: nothing admissible)")
+    assert (e.value.row, e.value.field, e.value.message) == (3, "pgr", "PGR is NaN under the syngrasp objective (only a margin PGR is NaN: nothing admissible)")
 
 
 KNOWN_REPORT = """\
@@ -548,8 +551,7 @@ def test_cli_a_baseline_whose_rows_all_failed_is_one_line(pgr, tmp_path: Path) -
     pq.write_table(results(BF + H4).append_column("error", errors), path)
     before = path.read_bytes()
     code, stdout, err = pgr("compare", path, "-o", out, "--plots", figs)
-    assert_one_error_line(code, err, f"{path}: row 0 (grasp 'A'): field 'error': ", "every row of the baseline 'bf' failed",
-                          "3 rows", "core panic: boom")
+    assert_one_error_line(code, err, f"{path}: row 0 (grasp 'A'): field 'error': ", "every row of the baseline 'bf' failed", "3 rows", "core panic: boom")
     assert stdout == "" and not out.exists() and not figs.exists() and path.read_bytes() == before
     errors = pa.array(["core panic: boom"] * 2 + [None] * 4, pa.string())
     pq.write_table(results(BF + H4).append_column("error", errors), path)

@@ -64,7 +64,7 @@ def test_the_statistics_follow_from_the_results_file(study) -> None:
 def test_the_docs_table_shows_them(study) -> None:
     overall, _ = study
     guide = (REPO / "docs" / "guides" / "paper.md").read_text()
-    section = guide[guide.index("\n## The human hand\n"):]
+    section = guide[guide.index("\n## The human hand\n") :]
     for h, ((paper_mean, _), (paper_sd, _)) in PAPER.items():
         found = re.search(rf"^\| {h.upper()} \| ([0-9.]+) \| ([0-9.]+) \| ([0-9.]+) / ([0-9.]+) \|$", section, re.M)
         assert found, h

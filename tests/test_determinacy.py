@@ -132,7 +132,7 @@ def _moved(table: pa.Table, rotation: np.ndarray, offset: np.ndarray) -> pa.Tabl
         r["normals"] = (np.array(r["normals"]) @ rotation.T).tolist()
         r["center"] = (rotation @ np.array(r["center"]) + offset).tolist()
         j = np.array(r["jacobian"])
-        r["jacobian"] = np.vstack([rotation @ j[3 * i:3 * i + 3] for i in range(nc)]).tolist()
+        r["jacobian"] = np.vstack([rotation @ j[3 * i : 3 * i + 3] for i in range(nc)]).tolist()
         if r["wrench"] is not None:
             w = np.array(r["wrench"])
             r["wrench"] = np.concatenate([rotation @ w[:3], rotation @ w[3:]]).tolist()
@@ -182,8 +182,11 @@ def test_the_cylinder_grasp_of_the_reference_procedure_is_translation_invariant(
     undetermined, and the PGR is that of '111' wherever the grasp is."""
     shutil.copy(REPO / "grasps" / "hands" / "gripper3.urdf", tmp_path)
     hand = (REPO / "grasps" / "hands" / "gripper3.yaml").read_text().replace("closing: {palm: true}", "closing: {palm: true, detection: reference}")
-    table = _executed(tmp_path, "hand: gripper3.yaml\nobject: {type: cylinder, radius: 22, height: 80}\n"
-                      "poses:\n  - {id: cylinder, center: [0, 0, 45]}\n", {"gripper3.yaml": hand})
+    table = _executed(
+        tmp_path,
+        "hand: gripper3.yaml\nobject: {type: cylinder, radius: 22, height: 80}\nposes:\n  - {id: cylinder, center: [0, 0, 45]}\n",
+        {"gripper3.yaml": hand},
+    )
     row = table.to_pylist()[0]
     combos, lam = scaled_lambda_min(row, compat=False)
     undetermined = {"".join(str(s + 1) for s in c) for c, v in zip(combos, lam) if RANK_TOL < v <= DETERMINED_TOL}
@@ -196,9 +199,20 @@ def test_the_cylinder_grasp_of_the_reference_procedure_is_translation_invariant(
     assert assert_invariant(table) == 6
 
 
-ALLEGRO_POSES = [f"  - {{id: p{k}, center: [{x}, 0, {z}], object: {obj}}}\n" for k, (x, z, obj) in enumerate(
-    (x, z, obj) for x in (50, 62, 74) for z in (50, 70)
-    for obj in ("{type: sphere, radius: 35}", "{type: sphere, radius: 40}", "{type: cylinder, radius: 30, height: 140, rpy_deg: [90, 0, 0]}", "{type: cube, dims: [50, 50, 50]}"))]
+ALLEGRO_POSES = [
+    f"  - {{id: p{k}, center: [{x}, 0, {z}], object: {obj}}}\n"
+    for k, (x, z, obj) in enumerate(
+        (x, z, obj)
+        for x in (50, 62, 74)
+        for z in (50, 70)
+        for obj in (
+            "{type: sphere, radius: 35}",
+            "{type: sphere, radius: 40}",
+            "{type: cylinder, radius: 30, height: 140, rpy_deg: [90, 0, 0]}",
+            "{type: cube, dims: [50, 50, 50]}",
+        )
+    )
+]
 
 
 def test_executed_grasps_of_urdf_hands_are_invariant_under_rigid_motions(tmp_path: Path) -> None:
@@ -223,8 +237,7 @@ def test_learn_leaves_out_the_grasps_below_the_feasibility_floor(tmp_path: Path,
     """BF rows whose PGR is below 2k²/3 (no combination keeps every constraint) are not optima
     to learn from; they are counted apart from the PGR-0 rows."""
     assert FLOOR == pytest.approx(2 * 1e-3**2 / 3, rel=1e-15)
-    table = _executed(tmp_path, "hand: allegro.yaml\nposes:\n" + "".join(ALLEGRO_POSES),
-                      {"allegro.yaml": _allegro_hand()})
+    table = _executed(tmp_path, "hand: allegro.yaml\nposes:\n" + "".join(ALLEGRO_POSES), {"allegro.yaml": _allegro_hand()})
     grasps = tmp_path / "grasps.parquet"
     pq.write_table(table, grasps)
     code, _, err = pgr("evaluate", grasps, "-H", "bf", "--pattern-profile", "-o", tmp_path / "bf.parquet")

@@ -112,8 +112,7 @@ def _env(data: Path | None) -> dict[str, str]:
 
 
 def run(cmd: Command, cwd: Path, env: dict[str, str]) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(["bash", "-c", cmd.line], cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                          text=True, timeout=300)
+    return subprocess.run(["bash", "-c", cmd.line], cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=300)
 
 
 def _data() -> Path | None:
@@ -148,10 +147,12 @@ def test_the_commands_of_the_page_print_what_it_shows(page: Path, tmp_path: Path
 
 
 def test_figures_leave_timings_out() -> None:
-    shown = ["PGR summary (0.20 s wall)",
-             "┃ heuristic ┃ grasps ┃ mean PGR ┃ seconds ┃ time % ┃",
-             "│ bf        │      7 │    2.473 │   0.007 │ 35.76 │",
-             "wrote 56 cells to grid.parquet (0.5 s), PosVar 6.708 mm, 1,594,323 combinations, grasp 4cp01"]
+    shown = [
+        "PGR summary (0.20 s wall)",
+        "┃ heuristic ┃ grasps ┃ mean PGR ┃ seconds ┃ time % ┃",
+        "│ bf        │      7 │    2.473 │   0.007 │ 35.76 │",
+        "wrote 56 cells to grid.parquet (0.5 s), PosVar 6.708 mm, 1,594,323 combinations, grasp 4cp01",
+    ]
     assert figures(shown) == ["7", "2.473", "56", "6.708", "1,594,323"]
 
 

@@ -70,8 +70,12 @@ def test_results_block_is_the_benchmark_output(data_dir: Path, tmp_path: Path) -
     assert results.count(BEGIN) == 1 and results.count(END) == 1
     assert BEGIN not in README.read_text()
     block = results.split(BEGIN)[1].split(END)[0]
-    proc = subprocess.run([sys.executable, str(REPO / "benchmarks" / "run.py"), "--quick", "--out", str(tmp_path),
-                           "--data", str(data_dir)], capture_output=True, text=True, timeout=600)
+    proc = subprocess.run(
+        [sys.executable, str(REPO / "benchmarks" / "run.py"), "--quick", "--out", str(tmp_path), "--data", str(data_dir)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert proc.returncode == 0, proc.stderr
     summary = (tmp_path / "summary.md").read_text()
     assert len(table_structure(summary)) == summary.count("\n#### ") >= 10
@@ -122,7 +126,7 @@ def tables(markdown: str) -> dict[str, tuple[list[str], list[list[str]]]]:
 
 
 def column(tabs: dict, title: str, col: str) -> list[str]:
-    (header, rows), = [v for k, v in tabs.items() if k.startswith(title)]
+    ((header, rows),) = [v for k, v in tabs.items() if k.startswith(title)]
     return [row[header.index(col)] for row in rows]
 
 
@@ -144,8 +148,8 @@ def test_figures_quoted_from_the_results_block_are_its() -> None:
             text = text.replace(block, "")
         found = re.findall(pattern, text)
         assert len(found) == 1, (page, pattern, found)
-        (header, rows), = [v for k, v in tabs.items() if k.startswith(title)]
-        cells = [r for r in rows if tuple(r[:len(row)]) == row]
+        ((header, rows),) = [v for k, v in tabs.items() if k.startswith(title)]
+        cells = [r for r in rows if tuple(r[: len(row)]) == row]
         assert len(cells) == 1, (title, row)
         cell = cells[0][header.index(col)]
         assert _same_figure(found[0], cell), f"{page} quotes {found[0]} where the results block ({title}, {row}, {col}) has {cell}"
@@ -168,8 +172,7 @@ def test_architecture_map_matches_the_tree() -> None:
             assert (REPO / path).exists(), path
             named.add(str(path).rstrip("/"))
     modules = [p for p in (REPO / "rust" / "src").iterdir() if p.name not in ("lib.rs",)]
-    modules += [p for p in (REPO / "python" / "pgr_cli").iterdir() if p.suffix in (".py", ".pyi")
-                and p.name not in ("__init__.py", "__main__.py")]
+    modules += [p for p in (REPO / "python" / "pgr_cli").iterdir() if p.suffix in (".py", ".pyi") and p.name not in ("__init__.py", "__main__.py")]
     missing = [str(p.relative_to(REPO)) for p in modules if str(p.relative_to(REPO)).rstrip("/") not in named]
     assert not missing, f"modules missing from the architecture map ({ARCHITECTURE.relative_to(REPO)}): {missing}"
     # a folder of modules (rust/src/execution/, rust/src/urdf/, ...) names each of its files in its row
@@ -213,8 +216,11 @@ def test_the_readme_is_short() -> None:
 # The product's text speaks of the product: not of work sessions, rounds of work or issue
 # numbers, and it cites the method's sections (docs/method.md), not a specification outside the
 # repository. Lowercase "specs" in test names and "rounding" are fine.
-DIARY = re.compile(r"\bsessions?\b|\bthis round\b|\brounds? of (?:work|review)\b|\bround \d+\b|\bissues?\s*#?\d+|"
-                   r"\bissue #|\bwork items?\b|\bSPEC\b|\bSPEC\.md\b", re.I)
+DIARY = re.compile(
+    r"\bsessions?\b|\bthis round\b|\brounds? of (?:work|review)\b|\bround \d+\b|\bissues?\s*#?\d+|"
+    r"\bissue #|\bwork items?\b|\bSPEC\b|\bSPEC\.md\b",
+    re.I,
+)
 DIARY_CASE = re.compile(r"\bSPEC\b")
 
 
@@ -282,11 +288,20 @@ def test_the_readmes_figures_are_its_quick_starts_output() -> None:
     tests/test_doc_commands.py checks against the program): H4's % error in the default frame,
     the learned heuristic's % equal and % error, and its combinations as a share of BF's."""
     text = README.read_text()
-    rows = {cells[0]: cells for cells in ([c.strip() for c in line.split("│")[1:-1]] for line in text.split("```console", 1)[1].split("$ pgr compare")[0].splitlines() if line.startswith("│"))}
+    rows = {
+        cells[0]: cells
+        for cells in (
+            [c.strip() for c in line.split("│")[1:-1]] for line in text.split("```console", 1)[1].split("$ pgr compare")[0].splitlines() if line.startswith("│")
+        )
+    }
     learned = next(k for k in rows if k.startswith("learned:"))
     share = 100 * float(rows[learned][6].replace(",", "")) / float(rows["bf"][6].replace(",", ""))
-    for pattern, cell in ((r"H4 misses these grasps by ([\d.]+) %", rows["h4"][3]), (r"it is exact for ([\d.]+) %", rows[learned][4]),
-                          (r"mean error\s+([\d.]+) %", rows[learned][3]), (r"at ([\d.]+) % of BF's combinations", f"{share:.2f}")):
+    for pattern, cell in (
+        (r"H4 misses these grasps by ([\d.]+) %", rows["h4"][3]),
+        (r"it is exact for ([\d.]+) %", rows[learned][4]),
+        (r"mean error\s+([\d.]+) %", rows[learned][3]),
+        (r"at ([\d.]+) % of BF's combinations", f"{share:.2f}"),
+    ):
         found = re.findall(pattern, text)
         assert len(found) == 1 and _same_figure(found[0], cell), f"README quotes {found} where its quick start has {cell}"
 
@@ -337,7 +352,7 @@ def _cycle(edges: dict[str, set[str]]) -> list[str] | None:
         stack.append(n)
         for m in sorted(edges.get(n, ())):
             if state.get(m) == 1:
-                return stack[stack.index(m):] + [m]
+                return stack[stack.index(m) :] + [m]
             if m not in state and (found := visit(m)):
                 return found
         stack.pop()

@@ -15,13 +15,25 @@ import pgr_cli
 from pgr_cli.io import atomic_parquet_writer, read_grasps
 from pgr_cli.schema import GRASP_SCHEMA, RESULTS_SCHEMA, row_to_grasp
 
-RESULTS_HEAD = ["grasp_id", "heuristic", "objective", "pgr", "pcr", "best_states", "n_contacts",
-                "n_combinations", "n_admissible", "seconds"]
+RESULTS_HEAD = ["grasp_id", "heuristic", "objective", "pgr", "pcr", "best_states", "n_contacts", "n_combinations", "n_admissible", "seconds"]
 
 
 def test_results_schema_order() -> None:
     assert RESULTS_SCHEMA.names[: len(RESULTS_HEAD)] == RESULTS_HEAD
-    assert RESULTS_SCHEMA.names[len(RESULTS_HEAD):] == ["n_failed", "n_undetermined", "compat", "solver", "mu", "fmin", "fmax", "kg", "exhaustive", "pattern_pgr", "max_mass_kg", "error"]
+    assert RESULTS_SCHEMA.names[len(RESULTS_HEAD) :] == [
+        "n_failed",
+        "n_undetermined",
+        "compat",
+        "solver",
+        "mu",
+        "fmin",
+        "fmax",
+        "kg",
+        "exhaustive",
+        "pattern_pgr",
+        "max_mass_kg",
+        "error",
+    ]
 
 
 def test_cli_evaluate_default_output(pgr, tmp_path: Path) -> None:
@@ -44,6 +56,7 @@ def test_bounds_precedence(tmp_path: Path) -> None:
     """--mu/--fmin/--fmax override the file's values, a file's value the defaults 0.8/1/30, and
     the bounds used reach the computation: each row's PGR is that of the grasp with those bounds
     written into the file, and it changes with them (a grasp that holds, 4.17 at 0.8/1/30)."""
+
     def pgr_at(mu: float, fmin: float, fmax: float) -> float:
         table = pa.Table.from_pylist([held_grasp_row(mu=mu, fmin=fmin, fmax=fmax)], schema=GRASP_SCHEMA)
         return pgr_cli.evaluate(table, heuristic="h2")["pgr"][0].as_py()
@@ -159,8 +172,11 @@ def test_read_grasps_applies_the_bounds(check: bool) -> None:
     values over the defaults 0.8/1/30, with and without the core's check (both paths of
     ``pgr evaluate``: the validating pass and the evaluating one)."""
     table = pa.Table.from_pylist([grasp_row("a"), grasp_row("b", mu=0.5, fmin=2.0, fmax=20.0)], schema=GRASP_SCHEMA)
-    bounds = lambda **options: [(g["mu"], g["fmin"], g["fmax"])  # noqa: E731
-                                for batch in read_grasps(table, check=check, **options) for _, _, g in batch]
+    bounds = lambda **options: [
+        (g["mu"], g["fmin"], g["fmax"])  # noqa: E731
+        for batch in read_grasps(table, check=check, **options)
+        for _, _, g in batch
+    ]
     assert bounds() == [(0.8, 1.0, 30.0), (0.5, 2.0, 20.0)]
     assert bounds(mu=0.3, fmin=3.0, fmax=12.0) == [(0.3, 3.0, 12.0)] * 2
     assert bounds(fmax=12.0) == [(0.8, 1.0, 12.0), (0.5, 2.0, 12.0)]
@@ -192,11 +208,14 @@ def test_grasp_schema_accepts_list_variants_and_refuses_a_wrong_depth() -> None:
         return GRASP_SCHEMA.set(GRASP_SCHEMA.get_field_index(name), pa.field(name, t))
 
     check_grasp_schema(GRASP_SCHEMA, "g.parquet")
-    for name, t in (("center", pa.large_list(pa.float64())), ("center", pa.list_(pa.float64(), 3)),
-                    ("points", pa.large_list(pa.list_(pa.float32()))), ("center", pa.list_(pa.int64()))):
+    for name, t in (
+        ("center", pa.large_list(pa.float64())),
+        ("center", pa.list_(pa.float64(), 3)),
+        ("points", pa.large_list(pa.list_(pa.float32()))),
+        ("center", pa.list_(pa.int64())),
+    ):
         check_grasp_schema(with_type(name, t), "g.parquet")
-    for name, t in (("center", pa.list_(pa.list_(pa.float64()))), ("points", pa.list_(pa.float64())),
-                    ("finger", pa.list_(pa.float64())), ("mu", pa.string())):
+    for name, t in (("center", pa.list_(pa.list_(pa.float64()))), ("points", pa.list_(pa.float64())), ("finger", pa.list_(pa.float64())), ("mu", pa.string())):
         with pytest.raises(InputError, match="expected") as e:
             check_grasp_schema(with_type(name, t), "g.parquet")
         assert e.value.field == name

@@ -10,12 +10,12 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 import scipy.io
+from conftest import REPO
 
 import pgr_cli
 from pgr_cli.config import load_grasp_config, load_hand
 from pgr_cli.io import read_grasps
 from pgr_cli.posegrid import grasp_table
-from conftest import REPO
 
 SHIPPED = REPO / "grasps" / "example.parquet"
 CONFIG = REPO / "grasps" / "example.yaml"

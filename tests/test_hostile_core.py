@@ -28,6 +28,7 @@ def _held(tmp_path: Path, name: str = "g.parquet", **overrides) -> Path:
 
 # --- class 5: huge but finite values ---------------------------------------------------------
 
+
 @pytest.mark.parametrize("scale", [1e50, 0.75, 7.5])
 def test_long_normals_are_renormalised_exactly_with_a_short_warning(tmp_path: Path, scale: float) -> None:
     """A normal of length 1e50 (or 0.75, 7.5) is renormalised: the PGR is the unit normals'
@@ -63,6 +64,7 @@ def test_magnitudes_that_would_overflow_are_refused(tmp_path: Path, field: str, 
 
 # --- class 7: --kg above the contact count ---------------------------------------------------
 
+
 @pytest.mark.parametrize("heuristic, kg", [("h2", 7), ("h3", 7), ("h2", 100)])
 def test_kg_above_the_contacts_is_refused(tmp_path: Path, heuristic: str, kg: int) -> None:
     grasps = _held(tmp_path)  # 6 contacts
@@ -80,10 +82,16 @@ def test_kg_equal_to_the_contacts_runs(tmp_path: Path) -> None:
 
 # --- class 11: hands beyond the model limit --------------------------------------------------
 
+
 def _long_finger_hand(tmp_path: Path, joints: int) -> Path:
-    hand = {"name": "long", "motors": ["m"], "closing": {"start": [0.0], "max_rounds": 3},
-            "fingers": [{"name": "f", "base": np.eye(4).tolist(),
-                         "joints": [{"dh": [0.0, 0.5, 0.0, 0.0], "motor": "m", "linear": [0.001, 0.0]} for _ in range(joints)]}]}
+    hand = {
+        "name": "long",
+        "motors": ["m"],
+        "closing": {"start": [0.0], "max_rounds": 3},
+        "fingers": [
+            {"name": "f", "base": np.eye(4).tolist(), "joints": [{"dh": [0.0, 0.5, 0.0, 0.0], "motor": "m", "linear": [0.001, 0.0]} for _ in range(joints)]}
+        ],
+    }
     path = tmp_path / "long.yaml"
     path.write_text(yaml.safe_dump(hand))
     return path
@@ -103,6 +111,7 @@ def test_a_hand_beyond_the_joint_limit_is_one_line(tmp_path: Path, joints: int) 
 
 
 # --- class 17: thread counts -----------------------------------------------------------------
+
 
 @pytest.mark.parametrize("threads", [vocabulary.MAX_THREADS + 1, 10_000, 65_536])
 def test_thread_counts_beyond_the_cap_are_refused(tmp_path: Path, threads: int) -> None:
@@ -126,6 +135,7 @@ def test_the_cap_is_eight_per_core() -> None:
 
 
 # --- class 18: every long path stops within a second ------------------------------------------
+
 
 def _slow_grasp_config(tmp_path: Path) -> Path:
     """A closing that takes minutes: a tiny step that never touches, many rounds, many poses."""
@@ -154,8 +164,7 @@ def test_long_runs_stop_within_a_second(tmp_path: Path, command: str, sig: int, 
     cfg = _slow_grasp_config(tmp_path) if command == "grasp" else _big_grid_config(tmp_path)
     out = tmp_path / "out.parquet"
     out.write_bytes(b"previous")
-    child = subprocess.Popen([*pgr_command(), command, str(cfg), "-o", str(out)], stdout=subprocess.PIPE,
-                             stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen([*pgr_command(), command, str(cfg), "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     time.sleep(2.5)  # well into the run
     assert child.poll() is None, child.communicate()
     sent = time.monotonic()
@@ -189,7 +198,6 @@ def test_no_pose_is_scored_after_a_cancel() -> None:
     centers = np.array([(x, y, 30.5) for x in range(60, 90) for y in range(-30, 10)], dtype=float)
     started = time.monotonic()
     with pytest.raises(KeyboardInterrupt):
-        _core.posegrid(hand.core(), {"type": "cube", "dims": [60, 60, 60]}, centers, hand.closing_core(),
-                       {"kmax": 10}, "bf", compat=True, progress=progress)
+        _core.posegrid(hand.core(), {"type": "cube", "dims": [60, 60, 60]}, centers, hand.closing_core(), {"kmax": 10}, "bf", compat=True, progress=progress)
     assert time.monotonic() - started < 1.5
     assert len(calls) == 2 and calls == sorted(calls) and calls[-1] < len(centers), calls

@@ -63,8 +63,7 @@ def study(tmp_path_factory) -> Path:
     shutil.copy(VIZZY, d / "hands" / "vizzy.yaml")
     cube = "hand: hands/vizzy.yaml\nobject: {type: cube, dims: [60, 60, 60]}\n"
     (d / "grasp.yaml").write_text(cube + "poses:\n  - {id: a, center: [71, -5, 30.5]}\n")
-    (d / "grid.yaml").write_text(cube + "grid: {x: {start: 71, stop: 74, step: 3}, y: {start: -5, stop: -5, step: 1}, "
-                                        "z: 30.5}\nvariation: {kmax: 1}\n")
+    (d / "grid.yaml").write_text(cube + "grid: {x: {start: 71, stop: 74, step: 3}, y: {start: -5, stop: -5, step: 1}, z: 30.5}\nvariation: {kmax: 1}\n")
     write_grasps(d / "g.parquet", [grasp_row("a"), grasp_row("b")])
     write_grasps(d / "big.parquet", [wide_row("big", nc=13, nq=40)])  # brute force: minutes
     pq.write_table(pgr_cli.evaluate(d / "g.parquet", heuristic=["bf", "h2"]), d / "r.parquet")
@@ -83,6 +82,7 @@ def study(tmp_path_factory) -> Path:
 
 
 # --- 1. an output that is an input of the run, by identity --------------------------------------
+
 
 @pytest.mark.parametrize(
     "args, role",
@@ -106,8 +106,7 @@ def test_import_syngrasp_refuses_to_overwrite_a_mat_file(tmp_path: Path, data_fi
     (tmp_path / "mats").mkdir()
     shutil.copy(data_file("grasps/4cp01.mat"), tmp_path / "mats" / "4cp01.mat")
     os.symlink("mats/4cp01.mat", tmp_path / "link.mat")
-    for args in (("mats/4cp01.mat", "-o", "mats/4cp01.mat"), ("mats", "-o", "link.mat"),
-                 ("link.mat", "-o", "mats/4cp01.mat")):
+    for args in (("mats/4cp01.mat", "-o", "mats/4cp01.mat"), ("mats", "-o", "link.mat"), ("link.mat", "-o", "mats/4cp01.mat")):
         refused(tmp_path, "import-syngrasp", *args, needles=("same file as the input file",))
 
 
@@ -125,8 +124,7 @@ NAME_MAX = 255
         (("posegrid", "grid.yaml", "-o", "fifo"), ("fifo", "FIFO")),
         (("evaluate", "big.parquet", "-H", "bf", "--threads", "1", "-o", "somedir"), ("somedir", "is a directory")),
         (("grasp", "grasp.yaml", "-o", "grasp.yaml/out.parquet"), ("grasp.yaml is not a directory",)),
-        (("evaluate", "big.parquet", "-H", "bf", "--threads", "1", "-o", "new/" + "n" * (NAME_MAX - 9) + ".parquet"),
-         ("temporary file", "255")),
+        (("evaluate", "big.parquet", "-H", "bf", "--threads", "1", "-o", "new/" + "n" * (NAME_MAX - 9) + ".parquet"), ("temporary file", "255")),
         (("grasp", "grasp.yaml", "-o", "/proc/pgr-out.parquet"), ("cannot write in /proc",)),  # even as root
         (("grasp", "grasp.yaml", "-o", "o" * 300 + ".parquet"), ("the name is 308 bytes",)),
         (("grasp", "grasp.yaml", "-o", "d" * 300 + "/g.parquet"), ("a folder name of 300 bytes",)),
@@ -137,8 +135,7 @@ NAME_MAX = 255
         (("posegrid", "grid.yaml", "-o", "out.parquet", "--plots", "somedir/x/" + "p" * (NAME_MAX + 1)), ("--plots", "folder name")),
     ],
 )
-def test_an_output_that_cannot_be_written_is_refused_first(study: Path, args: tuple[str, ...],
-                                                           needles: tuple[str, ...]) -> None:
+def test_an_output_that_cannot_be_written_is_refused_first(study: Path, args: tuple[str, ...], needles: tuple[str, ...]) -> None:
     started = time.monotonic()
     refused(study, *args, needles=needles)
     assert time.monotonic() - started < QUICK / 2
@@ -159,8 +156,7 @@ def test_a_read_only_folder_is_refused_first(study: Path, tmp_path: Path) -> Non
     locked.mkdir()
     _lock(locked, True)
     try:
-        for args in (("grasp", "grasp.yaml", "-o", locked / "g.parquet"),
-                     ("evaluate", "big.parquet", "-H", "bf", "-o", locked / "sub" / "r.parquet")):
+        for args in (("grasp", "grasp.yaml", "-o", locked / "g.parquet"), ("evaluate", "big.parquet", "-H", "bf", "-o", locked / "sub" / "r.parquet")):
             refused(study, *args, needles=("cannot write in",))
         assert not list(locked.iterdir())
     finally:
@@ -169,9 +165,11 @@ def test_a_read_only_folder_is_refused_first(study: Path, tmp_path: Path) -> Non
 
 # --- 3. inputs that are not regular files never block ---------------------------------------------
 
+
 def test_a_non_regular_input_is_refused_without_blocking(study: Path, tmp_path: Path) -> None:
-    (tmp_path / "fifo-hand.yaml").write_text(f"hand: {study / 'fifo'}\nobject: {{type: cube, dims: [60, 60, 60]}}\n"
-                                             "poses:\n  - {id: a, center: [71, -5, 30.5]}\n")
+    (tmp_path / "fifo-hand.yaml").write_text(
+        f"hand: {study / 'fifo'}\nobject: {{type: cube, dims: [60, 60, 60]}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n"
+    )
     cases = [
         (("grasp", "fifo", "-o", "out.parquet"), ("fifo", "FIFO", "not a regular file")),
         (("grasp", tmp_path / "fifo-hand.yaml", "-o", "out.parquet"), ("key 'hand'", "FIFO")),
@@ -187,6 +185,7 @@ def test_a_non_regular_input_is_refused_without_blocking(study: Path, tmp_path: 
 
 
 # --- 4. a failed run removes the folders it created for its outputs --------------------------------
+
 
 def test_a_failed_run_leaves_no_new_folders(study: Path) -> None:
     write_grasps(study / "bad.parquet", [grasp_row("ok"), grasp_row("bad", mu=0.0)])
@@ -206,9 +205,13 @@ def test_a_failed_run_leaves_no_new_folders(study: Path) -> None:
 
 def test_an_interrupted_run_leaves_no_new_folders(study: Path) -> None:
     before = snapshot(study)
-    child = subprocess.Popen([*pgr_command(), "evaluate", "big.parquet", "-H", "bf", "--threads", "1",
-                              "-o", "new5/a/r.parquet"], cwd=study, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                             text=True)
+    child = subprocess.Popen(
+        [*pgr_command(), "evaluate", "big.parquet", "-H", "bf", "--threads", "1", "-o", "new5/a/r.parquet"],
+        cwd=study,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     deadline = time.monotonic() + QUICK
     while not (study / "new5" / "a").exists() and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.02)  # the folders appear with the temporary results file
@@ -222,10 +225,16 @@ def test_an_interrupted_run_leaves_no_new_folders(study: Path) -> None:
 
 # --- 12. a Parquet file with two columns of the same name ------------------------------------------
 
+
 def test_a_duplicated_column_name_is_one_line(study: Path, tmp_path: Path) -> None:
     grasps, results = pq.read_table(study / "g.parquet"), pq.read_table(study / "r.parquet")
-    cases = [("evaluate", grasps, "points"), ("evaluate", grasps, "grasp_id"), ("evaluate", grasps, "mu"),
-             ("compare", results, "pgr"), ("compare", results, "heuristic")]
+    cases = [
+        ("evaluate", grasps, "points"),
+        ("evaluate", grasps, "grasp_id"),
+        ("evaluate", grasps, "mu"),
+        ("compare", results, "pgr"),
+        ("compare", results, "heuristic"),
+    ]
     for command, table, column in cases:
         extra = table[column] if column in table.column_names else pa.array([1.0] * table.num_rows)
         name = f"{command}-{column}.parquet"

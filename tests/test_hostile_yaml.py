@@ -33,8 +33,7 @@ def _bomb(levels: int = 9, width: int = 10) -> str:
     return "bomb:\n" + "\n".join(rows) + "\n"
 
 
-def refused(tmp_path: Path, command: str, config: bytes | str, hand: bytes | str = VIZZY_TEXT,
-            *options: str, needles: tuple[str, ...] = ()) -> str:
+def refused(tmp_path: Path, command: str, config: bytes | str, hand: bytes | str = VIZZY_TEXT, *options: str, needles: tuple[str, ...] = ()) -> str:
     """``pgr COMMAND cfg.yaml -o out.parquet`` on these files: refused, the folder unchanged."""
     for name, content in (("cfg.yaml", config), ("hand.yaml", hand)):
         data = content if isinstance(content, bytes) else content.encode()
@@ -48,6 +47,7 @@ def refused(tmp_path: Path, command: str, config: bytes | str, hand: bytes | str
 
 
 # --- 9. YAML that used to raise: recursion, bytes, complex keys; duplicate keys -----------------
+
 
 def test_bad_yaml_is_one_located_line(tmp_path: Path) -> None:
     cases = [
@@ -67,6 +67,7 @@ def test_bad_yaml_is_one_located_line(tmp_path: Path) -> None:
 
 
 # --- 15. resource bombs ---------------------------------------------------------------------------
+
 
 def test_alias_bombs_and_huge_files_are_refused_at_once(tmp_path: Path) -> None:
     huge = tmp_path / "huge.bin"
@@ -88,6 +89,7 @@ def test_alias_bombs_and_huge_files_are_refused_at_once(tmp_path: Path) -> None:
 
 # --- 10. non-finite numbers anywhere, integers out of range ----------------------------------------
 
+
 def _in_hand(old: str, new: str) -> str:
     assert old in VIZZY_TEXT, old
     return VIZZY_TEXT.replace(old, new, 1)
@@ -99,15 +101,12 @@ def _in_hand(old: str, new: str) -> str:
         ("grasp", CUBE + POSE.replace("30.5]", ".nan]"), VIZZY_TEXT, "poses.0.center.2"),
         ("grasp", CUBE + POSE.replace("30.5]}", "30.5], rpy_deg: [0, .inf, 0]}"), VIZZY_TEXT, "poses.0.rpy_deg.1"),
         ("grasp", CUBE.replace("dims: [60, 60, 60]", "dims: [60, -.inf, 60]") + POSE, VIZZY_TEXT, "object.dims.1"),
-        ("grasp", CUBE.replace("{type: cube, dims: [60, 60, 60]}", "{type: sphere, radius: .inf}") + POSE, VIZZY_TEXT,
-         "object.radius"),
-        ("grasp", CUBE.replace("{type: cube, dims: [60, 60, 60]}", "{type: cylinder, radius: 30, height: .nan}") + POSE,
-         VIZZY_TEXT, "object.height"),
+        ("grasp", CUBE.replace("{type: cube, dims: [60, 60, 60]}", "{type: sphere, radius: .inf}") + POSE, VIZZY_TEXT, "object.radius"),
+        ("grasp", CUBE.replace("{type: cube, dims: [60, 60, 60]}", "{type: cylinder, radius: 30, height: .nan}") + POSE, VIZZY_TEXT, "object.height"),
         ("grasp", CUBE + POSE, _in_hand("- dh: [1.5707963267948966,", "- dh: [.nan,"), "fingers.0.joints.0.dh.0"),
         ("grasp", CUBE + POSE, _in_hand("closing:\n", "palm_origin: [0, .inf, 0]\nclosing:\n"), "palm_origin.1"),
         ("grasp", CUBE + POSE, _in_hand("[0.9187, -0.2462,", "[0.9187, .nan,"), "fingers.0.base.1.1"),
-        ("grasp", CUBE + POSE, _in_hand("segments: [[0.000000, 1.810484,", "segments: [[0.000000, .inf,"),
-         "fingers.0.joints.0.segments.0.1"),
+        ("grasp", CUBE + POSE, _in_hand("segments: [[0.000000, 1.810484,", "segments: [[0.000000, .inf,"), "fingers.0.joints.0.segments.0.1"),
         ("grasp", CUBE + POSE, _in_hand("step: 0.783", "step: .inf"), "closing.step"),
         ("grasp", CUBE + POSE, _in_hand("above: 1.5,", "above: .nan,"), "closing.slow_down.0.above"),
         ("grasp", CUBE + POSE, _in_hand("start: [0, 0, 0]", "start: [.nan, 0, 0]"), "closing.start.0"),
@@ -122,20 +121,18 @@ def _in_hand(old: str, new: str) -> str:
         ("posegrid", CUBE + GRID.replace("{kmax: 1}", "{psi: .nan}"), VIZZY_TEXT, "variation.psi"),
     ],
 )
-def test_non_finite_and_out_of_range_numbers_are_refused(tmp_path: Path, command: str, config: str, hand: str,
-                                                          key: str) -> None:
+def test_non_finite_and_out_of_range_numbers_are_refused(tmp_path: Path, command: str, config: str, hand: str, key: str) -> None:
     refused(tmp_path, command, config, hand, needles=(f"key '{key}'",))
 
 
 # --- 6. what pgr grasp writes, pgr evaluate accepts: one validator --------------------------------
 
+
 @pytest.mark.parametrize(
     "config, key, message",
     [
-        (CONTACTS.replace("]]}", "]], normals: [[0, 0, 0], [0, 1, 0], [1, 0, 0]]}"), "contact_grasps.0.normals",
-         "normal 0 has length 0"),
-        (CONTACTS.replace("]]}", "]], normals: [[0, .nan, 0], [0, 1, 0], [1, 0, 0]]}"), "contact_grasps.0.normals.0.1",
-         "finite"),
+        (CONTACTS.replace("]]}", "]], normals: [[0, 0, 0], [0, 1, 0], [1, 0, 0]]}"), "contact_grasps.0.normals", "normal 0 has length 0"),
+        (CONTACTS.replace("]]}", "]], normals: [[0, .nan, 0], [0, 1, 0], [1, 0, 0]]}"), "contact_grasps.0.normals.0.1", "finite"),
         (CONTACTS.replace("[1, 4, 0.5]", "[1, 4, 1.5]"), "contact_grasps.0.contacts.0.2", "less than or equal to 1"),
         (CONTACTS.replace("[2, 4, 0.5]", "[2, 4, -0.1]"), "contact_grasps.0.contacts.1.2", "greater than or equal to 0"),
         (CONTACTS + "mu: .inf\n", "mu", "finite"),
@@ -163,27 +160,40 @@ def test_what_grasp_writes_evaluate_accepts(tmp_path: Path) -> None:
 
 # --- 16. sizes: grid cells, samples per cell, poses; capped, overridable ----------------------------
 
+
 @pytest.mark.parametrize(
     "command, config, options, needles",
     [
-        ("posegrid", CUBE + GRID.replace("{start: 71, stop: 74, step: 3}", "{start: 0, stop: 9999, step: 1}")
-         .replace("{start: -5, stop: -5, step: 1}", "{start: 0, stop: 9999, step: 1}"), (),
-         ("key 'grid'", "10,000 x 10,000 = 100,000,000 cells", "--max-cells 100,000")),
+        (
+            "posegrid",
+            CUBE
+            + GRID.replace("{start: 71, stop: 74, step: 3}", "{start: 0, stop: 9999, step: 1}").replace(
+                "{start: -5, stop: -5, step: 1}", "{start: 0, stop: 9999, step: 1}"
+            ),
+            (),
+            ("key 'grid'", "10,000 x 10,000 = 100,000,000 cells", "--max-cells 100,000"),
+        ),
         ("posegrid", CUBE + GRID.replace("step: 3}", "step: 1.0e-300}"), (), ("more than 10^15 cells",)),
         ("posegrid", CUBE + GRID.replace("step: 3}", "step: 1.0e-300}"), ("--max-cells", "1e30"), ("more than 10^15",)),
         ("posegrid", CUBE + GRID, ("--max-cells", "1"), ("2 x 1 = 2 cells, over --max-cells 1",)),
-        ("posegrid", CUBE + GRID.replace("{kmax: 1}", "{kmax: 1000000}"), (),
-         ("key 'variation'", "up to 10,000,001 grasp executions per cell", "--max-samples 10,000")),
-        ("posegrid", CUBE + GRID.replace("{kmax: 1}", "{method: window, window_rot_step_deg: 1.0e-300}"), (),
-         ("grasp executions per cell",)),
+        (
+            "posegrid",
+            CUBE + GRID.replace("{kmax: 1}", "{kmax: 1000000}"),
+            (),
+            ("key 'variation'", "up to 10,000,001 grasp executions per cell", "--max-samples 10,000"),
+        ),
+        ("posegrid", CUBE + GRID.replace("{kmax: 1}", "{method: window, window_rot_step_deg: 1.0e-300}"), (), ("grasp executions per cell",)),
         ("posegrid", CUBE + GRID, ("--max-samples", "10"), ("up to 11 grasp executions per cell, over --max-samples 10",)),
-        ("grasp", CUBE + POSE + "  - {id: b, center: [72, -5, 30.5]}\n  - {id: c, center: [73, -5, 30.5]}\n",
-         ("--max-poses", "2"), ("key 'poses'", "3 poses, over --max-poses 2")),
+        (
+            "grasp",
+            CUBE + POSE + "  - {id: b, center: [72, -5, 30.5]}\n  - {id: c, center: [73, -5, 30.5]}\n",
+            ("--max-poses", "2"),
+            ("key 'poses'", "3 poses, over --max-poses 2"),
+        ),
         ("grasp", CONTACTS, ("--max-poses", "0"), ("--max-poses", "'0' is not a positive integer")),
     ],
 )
-def test_sizes_are_capped_before_anything_is_allocated(tmp_path: Path, command: str, config: str,
-                                                       options: tuple[str, ...], needles: tuple[str, ...]) -> None:
+def test_sizes_are_capped_before_anything_is_allocated(tmp_path: Path, command: str, config: str, options: tuple[str, ...], needles: tuple[str, ...]) -> None:
     started = time.monotonic()
     refused(tmp_path, command, config, VIZZY_TEXT, *options, needles=needles)
     assert time.monotonic() - started < 30
@@ -201,8 +211,7 @@ def test_the_docs_list_the_caps() -> None:
     from pgr_cli import limits
 
     readme = (REPO / "docs" / "reference" / "exit-codes.md").read_text()
-    for value, option in ((limits.DEFAULT_MAX_POSES, "--max-poses"), (limits.DEFAULT_MAX_CELLS, "--max-cells"),
-                          (limits.DEFAULT_MAX_SAMPLES, "--max-samples")):
+    for value, option in ((limits.DEFAULT_MAX_POSES, "--max-poses"), (limits.DEFAULT_MAX_CELLS, "--max-cells"), (limits.DEFAULT_MAX_SAMPLES, "--max-samples")):
         assert f"| {value:,} | `{option} N` |" in readme
     assert f"| {limits.MAX_YAML_BYTES // 2**20} MiB |" in readme and f"| {limits.MAX_ALIAS_VALUES:,} |" in readme
 

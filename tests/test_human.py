@@ -72,8 +72,11 @@ def test_visible_sizes_reproduce_the_reference(human_results, spec_reference):
     """BF, H2, H3, H4 at 3, 4, 6 and 9 contacts: the PGR of SPEC §11's table at REF_REL and its
     arg-max states."""
     rows = {(r["grasp_id"], r["heuristic"]): r for r in human_results.to_pylist()}
-    bad = [(key, rows[key]["pgr"], rows[key]["best_states"], ref) for key, ref in spec_reference.items()
-           if not (rows[key]["pgr"] == pytest.approx(ref[0], rel=REF_REL) and rows[key]["best_states"] == ref[1])]
+    bad = [
+        (key, rows[key]["pgr"], rows[key]["best_states"], ref)
+        for key, ref in spec_reference.items()
+        if not (rows[key]["pgr"] == pytest.approx(ref[0], rel=REF_REL) and rows[key]["best_states"] == ref[1])
+    ]
     assert bad == []
     assert {g for g, _ in spec_reference} == {"human-03", "human-04", "human-06", "human-09"}
     assert len(spec_reference) == 16
@@ -140,8 +143,7 @@ def test_any_number_of_synergies(tmp_path, hand_text, nz):
     (tmp_path / "hand.yaml").write_text(hand_text)
     motors = "[0, 0, 0, 0, 0, 0]" if nz == 6 else "[0]"
     (tmp_path / "g.yaml").write_text(
-        f"hand: hand.yaml\nmotors: {motors}\ncontact_grasps:\n"
-        "  - {id: pinch, contacts: [[1, 3, 0.5], [2, 3, 0.5], [1, 2, 0.5], [2, 2, 0.5]]}\n"
+        f"hand: hand.yaml\nmotors: {motors}\ncontact_grasps:\n  - {{id: pinch, contacts: [[1, 3, 0.5], [2, 3, 0.5], [1, 2, 0.5], [2, 2, 0.5]]}}\n"
     )
     cfg, hand = load_grasp_config(tmp_path / "g.yaml")
     grasps = grasp_table(cfg, hand)

@@ -14,8 +14,7 @@ from helpers import assert_one_error_line, no_leftovers, run_pgr
 
 from pgr_cli.schema import GRASP_SCHEMA
 
-FILES = ["grasps/4cp01.mat", "grasps/5cp01.mat", "grasps/CubePos2_1.mat", "drawn/PalmarPinch.mat",
-         "drawn/LargeDiameter.mat"]
+FILES = ["grasps/4cp01.mat", "grasps/5cp01.mat", "grasps/CubePos2_1.mat", "drawn/PalmarPinch.mat", "drawn/LargeDiameter.mat"]
 
 
 def _load(path: Path):
@@ -156,8 +155,20 @@ def _bad_mats(folder: Path, data_file) -> dict[str, tuple[Path, str]]:
     }
 
 
-BAD_MATS = ["text", "v73", "missing_field", "missing_struct", "missing_path", "truncated", "empty", "no_variables",
-            "not_a_struct", "nan_contact_label", "text_contacts", *(f"missing_{f}" for f in REQUIRED_FIELDS)]
+BAD_MATS = [
+    "text",
+    "v73",
+    "missing_field",
+    "missing_struct",
+    "missing_path",
+    "truncated",
+    "empty",
+    "no_variables",
+    "not_a_struct",
+    "nan_contact_label",
+    "text_contacts",
+    *(f"missing_{f}" for f in REQUIRED_FIELDS),
+]
 
 
 @pytest.mark.parametrize("case", BAD_MATS)
@@ -192,7 +203,7 @@ def _modified(folder: Path, data_file, name: str, changes: dict) -> Path:
     for field, change in changes.items():
         name_, key = field.split(".", 1)
         if key.startswith("F("):
-            f, key = int(key[2:key.index(")")]), key.rsplit(".", 1)[1]
+            f, key = int(key[2 : key.index(")")]), key.rsplit(".", 1)[1]
             target = structs[name_]["F"][0, 0][0, f - 1]
         else:
             target = structs[name_]
@@ -207,6 +218,7 @@ def _cp(row: int, col: int, value: float):
     def change(cp):
         cp[row, col] = value
         return cp
+
     return change
 
 
@@ -214,6 +226,7 @@ def _at(index, value):
     def change(a):
         a[index] = value
         return a
+
     return change
 
 
@@ -227,12 +240,12 @@ BAD_FIELDS = {  # case: (changes, field, needle)
     "cp_complex": ({"hand.cp": lambda cp: cp * (1 + 1j)}, "hand.cp", "complex"),
     "qin_999": ({"hand.qin": _at(5, 999)}, "hand.qin", "finger 999"),
     "qin_negative": ({"hand.qin": _at(5, -5)}, "hand.qin", "finger -5"),
-    "alpha_7": ({"hand.cp": lambda cp: np.vstack([cp[:5], np.full((1, cp.shape[1]), 7.0), cp[6:]])},
-                "hand.cp(6,:)", "[0, 1]"),
+    "alpha_7": ({"hand.cp": lambda cp: np.vstack([cp[:5], np.full((1, cp.shape[1]), 7.0), cp[6:]])}, "hand.cp(6,:)", "[0, 1]"),
     # the same class, in the other fields
-    **{f"complex_{f}": ({f: lambda a: a * (1 + 1j)}, f, "complex")
-       for f in ("hand.qin", "hand.qinf", "hand.S", "hand.Kq", "obj.center", "obj.normals",
-                 "hand.F(2).base", "hand.F(2).DHpars")},
+    **{
+        f"complex_{f}": ({f: lambda a: a * (1 + 1j)}, f, "complex")
+        for f in ("hand.qin", "hand.qinf", "hand.S", "hand.Kq", "obj.center", "obj.normals", "hand.F(2).base", "hand.F(2).DHpars")
+    },
     "logical_Kq": ({"hand.Kq": np.eye(13, dtype=bool)}, "hand.Kq", "logical"),
     "logical_qinf": ({"hand.qinf": lambda a: a != 0}, "hand.qinf", "logical"),
     "cell_cp": ({"hand.cp": lambda cp: np.array([[cp]], dtype=object)}, "hand.cp", "not a numeric array"),
@@ -247,17 +260,18 @@ BAD_FIELDS = {  # case: (changes, field, needle)
     "qinf_short": ({"hand.qinf": _drop_last_joint}, "hand.qinf", "expected a vector of 13"),
     "qin_two_wrists": ({"hand.qin": _at(1, 0)}, "hand.qin", "both the wrist"),
     "qin_matrix": ({"hand.qin": lambda a: np.hstack([a, a])}, "hand.qin", "13 x 2"),
-    "joint_not_listed": ({"hand.qin": _drop_last_joint, "hand.qinf": _drop_last_joint,
-                          "hand.S": _drop_last_joint, "hand.Kq": lambda k: k[:-1, :-1]},
-                         "hand.qin", "joint 3 of finger 4"),
+    "joint_not_listed": (
+        {"hand.qin": _drop_last_joint, "hand.qinf": _drop_last_joint, "hand.S": _drop_last_joint, "hand.Kq": lambda k: k[:-1, :-1]},
+        "hand.qin",
+        "joint 3 of finger 4",
+    ),
     "normals_3_contacts": ({"obj.normals": lambda n: n[:, :3]}, "obj.normals", "expected 3 x 4"),
     "center_matrix": ({"obj.center": lambda c: np.vstack([c, c]).T}, "obj.center", "expected a vector of 3"),
     "S_3d": ({"hand.S": lambda s: np.stack([s, s], axis=2)}, "hand.S", "13 x 3 x 2"),
     "Kq_14_rows": ({"hand.Kq": lambda k: np.vstack([k, k[:1]])}, "hand.Kq", "expected 13 x 13"),
     "Kq_not_positive": ({"hand.Kq": -np.eye(13)}, "hand.Kq", "positive definite"),
     "base_bottom_row": ({"hand.F(2).base": _at((3, 0), 1.0)}, "hand.F(2).base", "bottom row"),
-    "base_not_rotation": ({"hand.F(2).base": lambda b: np.diag([2.0, 2.0, 2.0, 1.0]) @ b},
-                          "hand.F(2).base", "not a rotation"),
+    "base_not_rotation": ({"hand.F(2).base": lambda b: np.diag([2.0, 2.0, 2.0, 1.0]) @ b}, "hand.F(2).base", "not a rotation"),
     "dh_inf": ({"hand.F(2).DHpars": _at((1, 1), np.inf)}, "hand.F(2).DHpars", "finite"),
     "dh_huge": ({"hand.F(2).DHpars": _at((1, 3), 1e200)}, "hand.F(2).DHpars", "1e+100"),
 }

@@ -148,12 +148,18 @@ def test_learn_refuses_bad_input(vizzy, tmp_path: Path, pgr, case: str, needle: 
     if case == "no_bf":
         results = _results_with(tmp_path, src, "r.parquet", lambda t: t.filter(pc.equal(t["heuristic"], "h4")))
     elif case == "all_pgr0":
-        results = _results_with(tmp_path, src, "r.parquet", lambda t: t.set_column(
-            t.column_names.index("best_states"), "best_states", pa.array([""] * t.num_rows)).set_column(
-            t.column_names.index("pgr"), "pgr", pa.array([0.0] * t.num_rows)))
+        results = _results_with(
+            tmp_path,
+            src,
+            "r.parquet",
+            lambda t: t.set_column(t.column_names.index("best_states"), "best_states", pa.array([""] * t.num_rows)).set_column(
+                t.column_names.index("pgr"), "pgr", pa.array([0.0] * t.num_rows)
+            ),
+        )
     elif case == "mixed":
-        results = _results_with(tmp_path, src, "r.parquet", lambda t: t.set_column(
-            t.column_names.index("compat"), "compat", pa.array([i % 4 < 2 for i in range(t.num_rows)])))
+        results = _results_with(
+            tmp_path, src, "r.parquet", lambda t: t.set_column(t.column_names.index("compat"), "compat", pa.array([i % 4 < 2 for i in range(t.num_rows)]))
+        )
     elif case == "missing":
         results = tmp_path / "nosuch.parquet"
     else:
@@ -200,11 +206,13 @@ def _edited(tmp_path: Path, source: Path, edits: list, recast: dict | None = Non
 
 def _profile_with(j, value):
     """An edit of pattern_pgr: entry j (a function of the row's values, or an index) set to value(pgr)."""
+
     def edit(cols, i):
         prof = list(cols["pattern_pgr"][i])
         at = j(cols, i) if callable(j) else j
         prof[at] = value(cols["pgr"][i])
         return prof
+
     return edit
 
 
@@ -226,8 +234,16 @@ BAD_VALUES = [
     ("n_contacts-negative", "syngrasp", [("n_contacts", 2, -3)], None, [], 10, "n_contacts", "-3 contacts"),
     ("n_contacts-null", "syngrasp", [("n_contacts", 2, None)], None, [], 10, "n_contacts", "null"),
     ("n_contacts-not-the-states'", "syngrasp", [NO_PROFILE, ("n_contacts", 0, 7)], None, [], 0, "best_states", "7 contacts"),
-    ("n_contacts-not-the-profile's", "syngrasp", [("n_contacts", 2, 4), ("best_states", 2, "1131")], None, [], 10, "pattern_pgr",
-     "its 4 contacts have 15 patterns"),
+    (
+        "n_contacts-not-the-profile's",
+        "syngrasp",
+        [("n_contacts", 2, 4), ("best_states", 2, "1131")],
+        None,
+        [],
+        10,
+        "pattern_pgr",
+        "its 4 contacts have 15 patterns",
+    ),
     ("best_states-not-digits", "syngrasp", [("best_states", 0, "1x2345")], None, [], 0, "best_states", "'1x2345'"),
     ("best_states-digit-0", "syngrasp", [("best_states", 0, "311130")], None, [], 0, "best_states", "one digit 1, 2 or 3"),
     ("best_states-short", "syngrasp", [("best_states", 0, "12")], None, [], 0, "best_states", "not the states of 6 contacts"),
@@ -244,8 +260,16 @@ BAD_VALUES = [
     ("pattern_pgr-inf", "syngrasp", [("pattern_pgr", 2, _profile_with(0, lambda p: math.inf))], None, [], 10, "pattern_pgr", "(0, 0) is inf"),
     ("pattern_pgr-negative", "syngrasp", [("pattern_pgr", 2, _profile_with(0, lambda p: -1.0))], None, [], 10, "pattern_pgr", "(0, 0) is -1"),
     ("pattern_pgr-above-pgr", "syngrasp", [("pattern_pgr", 2, _profile_with(-1, lambda p: 2 * p))], None, [], 10, "pattern_pgr", "above the PGR"),
-    ("pattern_pgr-arg-max-not-pgr", "syngrasp", [("pattern_pgr", 2, _profile_with(_arg_max_entry, lambda p: p / 2))], None, [], 10,
-     "pattern_pgr", "not the PGR"),
+    (
+        "pattern_pgr-arg-max-not-pgr",
+        "syngrasp",
+        [("pattern_pgr", 2, _profile_with(_arg_max_entry, lambda p: p / 2))],
+        None,
+        [],
+        10,
+        "pattern_pgr",
+        "not the PGR",
+    ),
     ("pattern_pgr-null-row", "syngrasp", [("pattern_pgr", 2, None)], None, [], 10, "pattern_pgr", "null"),
     ("pattern_pgr-short", "syngrasp", [("pattern_pgr", 2, lambda c, i: c["pattern_pgr"][i][:-1])], None, [], 10, "pattern_pgr", "has 20 values"),
     ("mu-nan", "syngrasp", [("mu", 2, math.nan)], None, [], 10, "mu", "mu nan is not finite"),
@@ -276,8 +300,11 @@ def test_learn_refuses_a_bf_row_with_a_bad_value(example, tmp_path: Path, pgr, s
         ("n_contacts", lambda a: pc.cast(a, pa.float64()), "expected int64"),
         ("pgr", lambda a: pc.cast(a, pa.string()), "expected double"),
         ("best_states", lambda a: pa.array([[int(c) for c in s] for s in a.to_pylist()], pa.list_(pa.int64())), "expected string"),
-        ("pattern_pgr", lambda a: pa.array([None if v is None else [str(x) for x in v] for v in a.to_pylist()], pa.list_(pa.string())),
-         "expected list<double>"),
+        (
+            "pattern_pgr",
+            lambda a: pa.array([None if v is None else [str(x) for x in v] for v in a.to_pylist()], pa.list_(pa.string())),
+            "expected list<double>",
+        ),
     ],
 )
 def test_learn_refuses_a_column_of_the_wrong_type(example, tmp_path: Path, pgr, column: str, cast, expected: str) -> None:
@@ -374,9 +401,11 @@ def test_a_posegrid_config_takes_a_learned_heuristic(vizzy, tmp_path: Path) -> N
     learned = tmp_path / "myhand.yaml"
     shutil.copy(vizzy["0.90"], learned)
     repo = Path(__file__).resolve().parents[1]
-    body = (f"hand: {repo / 'grasps' / 'hands' / 'vizzy.yaml'}\nobject: {{type: cube, dims: [60, 60, 60]}}\n"
-            "grid: {x: {start: 71, stop: 83, step: 6}, y: {start: -5, stop: -5, step: 1}, z: 30.5}\n"
-            "compat: syngrasp\nvariation: {method: per_side, kmax: 1}\n")
+    body = (
+        f"hand: {repo / 'grasps' / 'hands' / 'vizzy.yaml'}\nobject: {{type: cube, dims: [60, 60, 60]}}\n"
+        "grid: {x: {start: 71, stop: 83, step: 6}, y: {start: -5, stop: -5, step: 1}, z: 30.5}\n"
+        "compat: syngrasp\nvariation: {method: per_side, kmax: 1}\n"
+    )
     (tmp_path / "learned.yaml").write_text(body + "heuristic: myhand.yaml\n")
     (tmp_path / "h4.yaml").write_text(body + "heuristic: h4\n")
     run_ok("posegrid", tmp_path / "learned.yaml", "-o", tmp_path / "l.parquet")
@@ -406,4 +435,5 @@ def test_the_shipped_vizzy_heuristic_is_what_learn_derives(vizzy, tmp_path: Path
     for key in ("patterns", "coverage", "cross_validation"):
         assert shipped[key] == derived[key], key
     assert {k: v for k, v in shipped["training"].items() if k not in ("file", "sha256")} == {
-        k: v for k, v in derived["training"].items() if k not in ("file", "sha256")}  # the file's bytes hold timings
+        k: v for k, v in derived["training"].items() if k not in ("file", "sha256")
+    }  # the file's bytes hold timings

@@ -304,8 +304,19 @@ def _edited(tmp_path: Path, source: Path, edit) -> Path:
     return path
 
 
-@pytest.mark.parametrize("case, needle", [("budget0", "--budget"), ("budget2", "--budget"), ("folds1", "--folds"), ("folds999", "--folds"),
-                                          ("folds-3", "--folds"), ("seed", "--seed"), ("budget_rows", "--budget"), ("short_profile", "pattern_pgr")])
+@pytest.mark.parametrize(
+    "case, needle",
+    [
+        ("budget0", "--budget"),
+        ("budget2", "--budget"),
+        ("folds1", "--folds"),
+        ("folds999", "--folds"),
+        ("folds-3", "--folds"),
+        ("seed", "--seed"),
+        ("budget_rows", "--budget"),
+        ("short_profile", "pattern_pgr"),
+    ],
+)
 def test_learn_refuses(profiled, tmp_path: Path, pgr, case: str, needle: str) -> None:
     src, args = profiled["none"], []
     if case.startswith("budget") and case != "budget_rows":
@@ -317,6 +328,7 @@ def test_learn_refuses(profiled, tmp_path: Path, pgr, case: str, needle: str) ->
     elif case == "budget_rows":
         src = _edited(tmp_path, src, lambda t: t.set_column(t.column_names.index("exhaustive"), "exhaustive", pa.array([False] * t.num_rows)))
     else:
+
         def cut(t: pa.Table) -> pa.Table:
             col = t["pattern_pgr"].to_pylist()
             col = [None if v is None else v[:-1] for v in col]

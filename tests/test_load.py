@@ -171,8 +171,10 @@ def test_a_weighed_pose_grid_cell_is_the_loaded_grasp(tmp_path: Path) -> None:
     weight (the same grasp ``pgr grasp`` writes with that mass)."""
     vizzy = str(REPO / "grasps" / "hands" / "vizzy.yaml")
     grid = tmp_path / "grid.yaml"
-    grid.write_text(f"hand: {vizzy}\nobject: {{type: cube, dims: [60, 60, 60]}}\ngrid: {{x: {{start: 71, stop: 71, step: 1}}, "
-                    "y: {start: -5, stop: -5, step: 1}, z: 30.5}\ncompat: syngrasp\nmass_kg: 0.5\nvariation: {kmax: 1}\n")
+    grid.write_text(
+        f"hand: {vizzy}\nobject: {{type: cube, dims: [60, 60, 60]}}\ngrid: {{x: {{start: 71, stop: 71, step: 1}}, "
+        "y: {start: -5, stop: -5, step: 1}, z: 30.5}\ncompat: syngrasp\nmass_kg: 0.5\nvariation: {kmax: 1}\n"
+    )
     pose = tmp_path / "pose.yaml"
     pose.write_text(f"hand: {vizzy}\nobject: {{type: cube, dims: [60, 60, 60]}}\nmass_kg: 0.5\nposes:\n  - {{id: c, center: [71, -5, 30.5]}}\n")
     assert run_pgr("posegrid", grid, "-o", tmp_path / "g.parquet").returncode == 0
@@ -183,16 +185,19 @@ def test_a_weighed_pose_grid_cell_is_the_loaded_grasp(tmp_path: Path) -> None:
     assert cell != unloaded["pgr"][0]
 
 
-@pytest.mark.parametrize("args, needles", [
-    (("--wrench", "1,2,3"), ("--wrench", "six finite numbers")),
-    (("--wrench", "1,2,3,4,5,nan"), ("--wrench", "six finite numbers")),
-    (("--wrench", "1,2,x,4,5,6"), ("--wrench", "comma-separated numbers")),
-    (("--mass", "-1"), ("--mass", "-1 (a mass is finite and >= 0)")),
-    (("--mass", "inf"), ("--mass", "inf (a mass is finite and >= 0)")),
-    (("--mass", "1", "--wrench", "0,0,0,0,0,0"), ("--wrench", "not both")),
-    (("--mass", "1", "--gravity", "0,-9.81"), ("--gravity", "three numbers")),
-    (("--mass", "1", "--gravity", "0,0,inf"), ("--gravity", "three finite components")),
-])
+@pytest.mark.parametrize(
+    "args, needles",
+    [
+        (("--wrench", "1,2,3"), ("--wrench", "six finite numbers")),
+        (("--wrench", "1,2,3,4,5,nan"), ("--wrench", "six finite numbers")),
+        (("--wrench", "1,2,x,4,5,6"), ("--wrench", "comma-separated numbers")),
+        (("--mass", "-1"), ("--mass", "-1 (a mass is finite and >= 0)")),
+        (("--mass", "inf"), ("--mass", "inf (a mass is finite and >= 0)")),
+        (("--mass", "1", "--wrench", "0,0,0,0,0,0"), ("--wrench", "not both")),
+        (("--mass", "1", "--gravity", "0,-9.81"), ("--gravity", "three numbers")),
+        (("--mass", "1", "--gravity", "0,0,inf"), ("--gravity", "three finite components")),
+    ],
+)
 def test_bad_loads_are_one_line(tmp_path: Path, args: tuple[str, ...], needles: tuple[str, ...]) -> None:
     grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row("g")])
     out = tmp_path / "r.parquet"
@@ -201,8 +206,9 @@ def test_bad_loads_are_one_line(tmp_path: Path, args: tuple[str, ...], needles: 
     assert not out.exists()
 
 
-@pytest.mark.parametrize("line, key", [("mass_kg: -0.5\n", "mass_kg"), ("mass_kg: 1\ngravity: [0, .nan, 1]\n", "gravity"),
-                                       ("mass_kg: 1\ncom_offset_mm: [1, 2]\n", "com_offset_mm")])
+@pytest.mark.parametrize(
+    "line, key", [("mass_kg: -0.5\n", "mass_kg"), ("mass_kg: 1\ngravity: [0, .nan, 1]\n", "gravity"), ("mass_kg: 1\ncom_offset_mm: [1, 2]\n", "com_offset_mm")]
+)
 def test_bad_weights_in_configs_are_one_line(tmp_path: Path, line: str, key: str) -> None:
     base = (REPO / "grasps" / "example.yaml").read_text().replace("hands/vizzy.yaml", str(REPO / "grasps" / "hands" / "vizzy.yaml"))
     cfg = tmp_path / "g.yaml"
@@ -307,8 +313,9 @@ def test_bad_max_mass_options_are_one_line(tmp_path: Path, args: tuple[str, ...]
     assert not out.exists()
 
 
-@pytest.mark.parametrize("args, needle", [(("-g", "nosuch"), "nosuch"), (("-g", "cube50", "--points", "1"), "--points"),
-                                          (("-g", "cube50", "--to", "-1"), "--to")])
+@pytest.mark.parametrize(
+    "args, needle", [(("-g", "nosuch"), "nosuch"), (("-g", "cube50", "--points", "1"), "--points"), (("-g", "cube50", "--to", "-1"), "--to")]
+)
 def test_bad_load_curves_are_one_line(tmp_path: Path, args: tuple[str, ...], needle: str) -> None:
     out = tmp_path / "c.png"
     proc = run_pgr("load-curve", REPO / "grasps" / "example.parquet", *args, "-o", out)
@@ -320,8 +327,7 @@ def test_bad_load_curves_are_one_line(tmp_path: Path, args: tuple[str, ...], nee
 def test_load_curve_checks_the_whole_file_and_names_the_row_in_it(tmp_path: Path, chosen: str) -> None:
     """A bad row is refused as evaluate refuses it, named by the file and its row in the file,
     whether or not it is one of the grasps plotted."""
-    grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row("good"), held_grasp_row("other", "cube50"),
-                                                   held_grasp_row("bad", mu=math.nan)])
+    grasps = write_grasps(tmp_path / "g.parquet", [held_grasp_row("good"), held_grasp_row("other", "cube50"), held_grasp_row("bad", mu=math.nan)])
     before = grasps.read_bytes()
     out = tmp_path / "c.png"
     proc = run_pgr("load-curve", grasps, "-g", chosen, "-H", "h4", "--points", "2", "-o", out)
@@ -356,8 +362,9 @@ def test_each_point_of_the_load_curve_is_evaluate_at_its_mass(tmp_path: Path) ->
     assert curve.masses.tolist() == [0.0, 0.75, 1.5]
     for k, m in enumerate(curve.masses):
         out = tmp_path / f"m{k}.parquet"
-        proc = run_pgr("evaluate", REPO / "grasps" / "example.parquet", "-H", "h3", "--compat", "syngrasp",
-                       *(("--mass", repr(float(m))) if m > 0 else ()), "-o", out)
+        proc = run_pgr(
+            "evaluate", REPO / "grasps" / "example.parquet", "-H", "h3", "--compat", "syngrasp", *(("--mass", repr(float(m))) if m > 0 else ()), "-o", out
+        )
         assert proc.returncode == 0, proc.stderr
         want = {r["grasp_id"]: r["pgr"] for r in pq.read_table(out).to_pylist()}
         for gid in ids:

@@ -79,12 +79,15 @@ def test_control_characters_in_an_error_line_are_escaped(tmp_path: Path, pgr) ->
     _no_control(err)
 
 
-@pytest.mark.parametrize("args, option", [
-    (["--mass", "1e300"], "--mass"),
-    (["--mass", "1e99", "--gravity", "0,0,-1e10"], "--mass"),
-    (["--wrench", "0,0,1e200,0,0,0"], "--wrench"),
-    (["--wrench", "0,0,0,0,-1e101,0"], "--wrench"),
-])
+@pytest.mark.parametrize(
+    "args, option",
+    [
+        (["--mass", "1e300"], "--mass"),
+        (["--mass", "1e99", "--gravity", "0,0,-1e10"], "--mass"),
+        (["--wrench", "0,0,1e200,0,0,0"], "--wrench"),
+        (["--wrench", "0,0,0,0,-1e101,0"], "--wrench"),
+    ],
+)
 def test_a_load_option_too_large_names_the_option(tmp_path: Path, pgr, args: list[str], option: str) -> None:
     """--mass 1e300 was blamed on "row 0 field 'wrench'" of the grasp file."""
     grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a")])

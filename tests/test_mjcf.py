@@ -7,7 +7,6 @@ grasps, PGR and ``pgr hand show``, a real MJCF hand closing on objects through `
 from __future__ import annotations
 
 import importlib.util
-
 from pathlib import Path
 
 import numpy as np
@@ -96,8 +95,11 @@ def _mujoco_s(model, data, joints: list[str], motors: list[str]) -> np.ndarray:
             row = ten_j[t]
             on = [n for n in joints if row[dof[n]] != 0]
             free = [n for n in on if n not in actuated]
-            if len(on) == 2 and len(free) == 1 and not any(model.actuator_trnid[u, 0] == t for u in range(model.nu)
-                                                           if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON):
+            if (
+                len(on) == 2
+                and len(free) == 1
+                and not any(model.actuator_trnid[u, 0] == t for u in range(model.nu) if model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON)
+            ):
                 (lead,) = [n for n in on if n != free[0]]
                 follow.append((free[0], [(lead, -row[dof[lead]] / row[dof[free[0]]])]))
     for _ in range(len(follow)):  # chains of followers: leaders first
@@ -148,8 +150,7 @@ def test_contact_points_and_j_s_equal_mujocos(tmp_path: Path, name: str) -> None
     palm = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, _model(tmp_path, name)[1])
     bodies = [b for b in info["links"][1:] if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, b) >= 0]  # not the links BODY/JOINT
     offset = np.array([3.0, -2.0, 11.0])
-    g = {"contacts": np.zeros((len(bodies), 3)), "link_points": [(i, b, list(offset)) for i, b in enumerate(bodies)],
-         "center": np.array([0.0, 0.0, 1e4])}
+    g = {"contacts": np.zeros((len(bodies), 3)), "link_points": [(i, b, list(offset)) for i, b in enumerate(bodies)], "center": np.array([0.0, 0.0, 1e4])}
     rng = np.random.default_rng(7)
     worst = 0.0
     for _ in range(5):
@@ -170,7 +171,7 @@ def test_contact_points_and_j_s_equal_mujocos(tmp_path: Path, name: str) -> None
             pts[i] = rp.T @ (world - xp) * 1000.0
             jp = np.zeros((3, model.nv))
             mujoco.mj_jac(model, data, jp, None, world, k)
-            jac[3 * i:3 * i + 3] = rp.T @ jp[:, dofs] * unit
+            jac[3 * i : 3 * i + 3] = rp.T @ jp[:, dofs] * unit
         js, js_mj = np.asarray(got["jacobian"]) @ np.asarray(got["synergy"]), jac @ s_mj
         np.testing.assert_allclose(np.asarray(got["synergy"]), s_mj, rtol=0, atol=1e-12)
         worst = max(worst, float(np.abs(np.asarray(got["points"]) - pts).max()), float(np.abs(js - js_mj).max()))
@@ -238,9 +239,11 @@ def test_the_shadow_hand_closes_on_objects_is_evaluated_and_runs_a_posegrid(tmp_
     three-cell posegrid grasps and scores every cell."""
     _hand(tmp_path, "shadow", SHADOW_CLOSING)
     (tmp_path / "learned.yaml").write_text("patterns:\n  - {state1: 2, state2: 2, rest: detached}\n  - {state1: 2, state2: 3, rest: detached}\n")
-    (tmp_path / "g.yaml").write_text("hand: shadow.yaml\nobject: {type: sphere, radius: 30}\nposes:\n  - {id: sphere, center: [10, -45, 120]}\n"
-                                     "  - {id: sphere-low, center: [10, -40, 110]}\n  - {id: cylinder, center: [10, -45, 120], "
-                                     "object: {type: cylinder, radius: 25, height: 120, rpy_deg: [0, 90, 0]}}\n")
+    (tmp_path / "g.yaml").write_text(
+        "hand: shadow.yaml\nobject: {type: sphere, radius: 30}\nposes:\n  - {id: sphere, center: [10, -45, 120]}\n"
+        "  - {id: sphere-low, center: [10, -40, 110]}\n  - {id: cylinder, center: [10, -45, 120], "
+        "object: {type: cylinder, radius: 25, height: 120, rpy_deg: [0, 90, 0]}}\n"
+    )
     code, _, err = pgr("grasp", tmp_path / "g.yaml", "-o", tmp_path / "g.parquet")
     assert code == 0, err
     rows = pq.read_table(tmp_path / "g.parquet").to_pylist()
@@ -255,9 +258,11 @@ def test_the_shadow_hand_closes_on_objects_is_evaluated_and_runs_a_posegrid(tmp_
     learned = {r["grasp_id"]: r["pgr"] for r in table if r["heuristic"] != "bf"}
     assert set(bf) == set(learned) == {"sphere", "sphere-low", "cylinder"} and bf["sphere-low"] > 0.1
     assert all(learned[g] <= bf[g] * (1 + 1e-9) for g in bf)
-    (tmp_path / "pg.yaml").write_text("hand: shadow.yaml\nobject: {type: sphere, radius: 30}\ngrid:\n  x: {start: 6, stop: 14, step: 4}\n"
-                                      "  y: {start: -45, stop: -45, step: 1}\n  z: 120\ngrasp_type: power\n"
-                                      "variation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 2, psi: 3}\nheuristic: bf\n")
+    (tmp_path / "pg.yaml").write_text(
+        "hand: shadow.yaml\nobject: {type: sphere, radius: 30}\ngrid:\n  x: {start: 6, stop: 14, step: 4}\n"
+        "  y: {start: -45, stop: -45, step: 1}\n  z: 120\ngrasp_type: power\n"
+        "variation: {method: per_side, pos_step_mm: 2, rot_step_deg: 2, kmax: 2, psi: 3}\nheuristic: bf\n"
+    )
     code, _, err = pgr("posegrid", tmp_path / "pg.yaml", "-o", tmp_path / "pg.parquet")
     assert code == 0, err
     grid = pq.read_table(tmp_path / "pg.parquet").to_pylist()
@@ -284,19 +289,48 @@ ARM_J = '<joint name="arm_j" axis="0 0 1"/>'
 BAD = [
     ("MuJoCo refuses", "<mujoco><worldbody><bogus/></worldbody></mujoco>", "palm: palm", ("model.xml", "MuJoCo refuses the model", "bogus")),
     ("palm not in the model", ARM.format(arm="", inside="", rest=""), "palm: hand", ("hand.yaml", "'palm'", "body 'hand' is not in the model")),
-    ("tendon outside the palm", ARM.format(arm=ARM_J, inside="", rest='<tendon><fixed name="t"><joint joint="arm_j" coef="1"/><joint joint="f_j1" coef="1"/>'
-                                           '</fixed></tendon><actuator><motor name="m" tendon="t"/></actuator>'), "palm: palm",
-     ("model.xml", "tendon 't'", "joint 'arm_j'", "outside the palm 'palm''s subtree")),
-    ("free joint in the hand", ARM.format(arm="", inside="", rest="").replace('<worldbody>', '<worldbody><body name="loose"><freejoint name="fj"/>'
-                                          '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>'), "palm: world",
-     ("model.xml", "joint 'fj'", "a free joint inside the hand")),
-    ("ball joint in the hand", ARM.format(arm="", inside="", rest="").replace('<joint name="f_j2" axis="0 -1 0" range="-0.3 1.6"/>', '<joint name="b" type="ball"/>'),
-     "palm: palm", ("model.xml", "joint 'b'", "a ball joint inside the hand")),
-    ("non-linear polycoef", ARM.format(arm="", inside="", rest='<equality><joint name="eq" joint1="f_j2" joint2="f_j1" polycoef="0 1 0.5 0 0"/></equality>'),
-     "palm: palm", ("model.xml", "equality 'eq'", "not linear")),
-    ("tendon equality", ARM.format(arm="", inside="", rest='<tendon><fixed name="t"><joint joint="f_j1" coef="1"/></fixed><fixed name="t2">'
-                                   '<joint joint="f_j2" coef="1"/></fixed></tendon><equality><tendon name="te" tendon1="t" tendon2="t2"/></equality>'),
-     "palm: palm", ("model.xml", "equality 'te'", "a tendon equality inside the hand")),
+    (
+        "tendon outside the palm",
+        ARM.format(
+            arm=ARM_J,
+            inside="",
+            rest='<tendon><fixed name="t"><joint joint="arm_j" coef="1"/><joint joint="f_j1" coef="1"/>'
+            '</fixed></tendon><actuator><motor name="m" tendon="t"/></actuator>',
+        ),
+        "palm: palm",
+        ("model.xml", "tendon 't'", "joint 'arm_j'", "outside the palm 'palm''s subtree"),
+    ),
+    (
+        "free joint in the hand",
+        ARM.format(arm="", inside="", rest="").replace(
+            "<worldbody>", '<worldbody><body name="loose"><freejoint name="fj"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>'
+        ),
+        "palm: world",
+        ("model.xml", "joint 'fj'", "a free joint inside the hand"),
+    ),
+    (
+        "ball joint in the hand",
+        ARM.format(arm="", inside="", rest="").replace('<joint name="f_j2" axis="0 -1 0" range="-0.3 1.6"/>', '<joint name="b" type="ball"/>'),
+        "palm: palm",
+        ("model.xml", "joint 'b'", "a ball joint inside the hand"),
+    ),
+    (
+        "non-linear polycoef",
+        ARM.format(arm="", inside="", rest='<equality><joint name="eq" joint1="f_j2" joint2="f_j1" polycoef="0 1 0.5 0 0"/></equality>'),
+        "palm: palm",
+        ("model.xml", "equality 'eq'", "not linear"),
+    ),
+    (
+        "tendon equality",
+        ARM.format(
+            arm="",
+            inside="",
+            rest='<tendon><fixed name="t"><joint joint="f_j1" coef="1"/></fixed><fixed name="t2">'
+            '<joint joint="f_j2" coef="1"/></fixed></tendon><equality><tendon name="te" tendon1="t" tendon2="t2"/></equality>',
+        ),
+        "palm: palm",
+        ("model.xml", "equality 'te'", "a tendon equality inside the hand"),
+    ),
     ("a URDF as mjcf", (REPO / "grasps" / "hands" / "gripper3.urdf").read_text(), "palm: palm", ("hand.yaml", "'mjcf'", "is a URDF", "give it as 'urdf:'")),
 ]
 
@@ -308,10 +342,13 @@ def test_bad_mjcf_input_is_one_line(tmp_path: Path, case) -> None:
     refused(tmp_path, "grasp", CFG, f"name: h\nmjcf: model.xml\n{keys}\n", needles=needles)
 
 
-@pytest.mark.parametrize("text, needles", [
-    ((REPO / "grasps" / "hands" / "gripper3.xml").read_text(), ("'urdf'", "is an MJCF model", "give it as 'mjcf:'")),
-    ('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:macro name="m"/></robot>', ("'urdf'", "unexpanded xacro", "expand it first")),
-])
+@pytest.mark.parametrize(
+    "text, needles",
+    [
+        ((REPO / "grasps" / "hands" / "gripper3.xml").read_text(), ("'urdf'", "is an MJCF model", "give it as 'mjcf:'")),
+        ('<robot name="r" xmlns:xacro="http://www.ros.org/wiki/xacro"><xacro:macro name="m"/></robot>', ("'urdf'", "unexpanded xacro", "expand it first")),
+    ],
+)
 def test_an_mjcf_or_xacro_given_as_urdf_is_named(tmp_path: Path, text: str, needles) -> None:
     (tmp_path / "model.urdf").write_text(text)
     refused(tmp_path, "grasp", CFG, "name: h\nurdf: model.urdf\npalm: palm\n", needles=needles)
@@ -324,15 +361,18 @@ def test_without_mujoco_the_error_names_the_extra(tmp_path: Path, pgr, monkeypat
     assert "gripper3.xml" in err and "pip install 'pgr[mujoco]'" in err
 
 
-
-
 def _mujoco_shapes(model, data, palm: int, bodies: set[int]) -> list[tuple[str, np.ndarray, np.ndarray, np.ndarray | None]]:
     """MuJoCo's collision geoms of `bodies` in the palm frame: (kind, sizes in mm as the core
     gives them, 4x4 pose in mm, a mesh's vertices in the palm frame)."""
     rp, xp = data.xmat[palm].reshape(3, 3), data.xpos[palm]
     G = mujoco.mjtGeom
-    kinds = {int(G.mjGEOM_BOX): "box", int(G.mjGEOM_CAPSULE): "capsule", int(G.mjGEOM_CYLINDER): "cylinder", int(G.mjGEOM_SPHERE): "sphere",
-             int(G.mjGEOM_MESH): "hull"}
+    kinds = {
+        int(G.mjGEOM_BOX): "box",
+        int(G.mjGEOM_CAPSULE): "capsule",
+        int(G.mjGEOM_CYLINDER): "cylinder",
+        int(G.mjGEOM_SPHERE): "sphere",
+        int(G.mjGEOM_MESH): "hull",
+    }
     out = []
     for g in range(model.ngeom):
         if model.geom_bodyid[g] not in bodies or not (model.geom_contype[g] or model.geom_conaffinity[g]):
@@ -340,12 +380,17 @@ def _mujoco_shapes(model, data, palm: int, bodies: set[int]) -> list[tuple[str, 
         kind = kinds[int(model.geom_type[g])]
         pose = np.eye(4)
         pose[:3, :3], pose[:3, 3] = rp.T @ data.geom_xmat[g].reshape(3, 3), rp.T @ (data.geom_xpos[g] - xp) * 1000.0
-        size = {"box": model.geom_size[g], "capsule": model.geom_size[g][:2], "cylinder": model.geom_size[g][:2],
-                "sphere": model.geom_size[g][:1], "hull": np.zeros(0)}[kind] * 1000.0
+        size = {
+            "box": model.geom_size[g],
+            "capsule": model.geom_size[g][:2],
+            "cylinder": model.geom_size[g][:2],
+            "sphere": model.geom_size[g][:1],
+            "hull": np.zeros(0),
+        }[kind] * 1000.0
         verts = None
         if kind == "hull":
             m = model.geom_dataid[g]
-            v = model.mesh_vert[model.mesh_vertadr[m]:model.mesh_vertadr[m] + model.mesh_vertnum[m]].astype(np.float64) * 1000.0
+            v = model.mesh_vert[model.mesh_vertadr[m] : model.mesh_vertadr[m] + model.mesh_vertnum[m]].astype(np.float64) * 1000.0
             verts = v @ pose[:3, :3].T + pose[:3, 3]
         out.append((kind, size, pose, verts))
     return out
@@ -389,13 +434,16 @@ def test_collision_shapes_are_mujocos_geoms(tmp_path: Path, name: str) -> None:
     assert matched == set(range(len(want))), (len(matched), len(want))
 
 
-@pytest.mark.parametrize("tree, needle", [
-    ({"links": [("a", [("blob", [1.0], [0, 0, 0], [0, 0, 0], "")])], "joints": []}, "shape kind 'blob'"),
-    ({"links": [("a", [("box", [1.0], [0, 0, 0], [0, 0, 0], "")])], "joints": []}, "a box takes 3 sizes, got 1"),
-    ({"links": [("a", []), ("b", [])], "joints": [("j", "ball", "a", "b", [1, 0, 0], 0, 1, None)]}, "joint kind 'ball'"),
-    ({"links": [("a", [])]}, "joints"),
-    ("not a dict", "the tree is not a dict"),
-])
+@pytest.mark.parametrize(
+    "tree, needle",
+    [
+        ({"links": [("a", [("blob", [1.0], [0, 0, 0], [0, 0, 0], "")])], "joints": []}, "shape kind 'blob'"),
+        ({"links": [("a", [("box", [1.0], [0, 0, 0], [0, 0, 0], "")])], "joints": []}, "a box takes 3 sizes, got 1"),
+        ({"links": [("a", []), ("b", [])], "joints": [("j", "ball", "a", "b", [1, 0, 0], 0, 1, None)]}, "joint kind 'ball'"),
+        ({"links": [("a", [])]}, "joints"),
+        ("not a dict", "the tree is not a dict"),
+    ],
+)
 def test_a_bad_tree_dict_is_an_input_error(tree, needle: str) -> None:
     """The core's conversion of a tree given link by link: a located InputError, no panic."""
     with pytest.raises(_core.InputError, match=needle):

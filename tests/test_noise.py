@@ -19,14 +19,25 @@ REPO = Path(__file__).resolve().parents[1]
 VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
 CUBE = {"type": "cube", "dims": [60.0, 60.0, 60.0]}
 CELLS = np.array([(71.0, -5.0, 30.5), (83.0, -5.0, 30.5)])
-NOISE_COLUMNS = ("noise_pgr_mean", "noise_pgr_q05", "noise_pgr_q50", "noise_pgr_q95", "p_success", "p_success_lo",
-                 "p_success_hi", "p_hold", "p_hold_lo", "p_hold_hi")
+NOISE_COLUMNS = (
+    "noise_pgr_mean",
+    "noise_pgr_q05",
+    "noise_pgr_q50",
+    "noise_pgr_q95",
+    "p_success",
+    "p_success_lo",
+    "p_success_hi",
+    "p_hold",
+    "p_hold_lo",
+    "p_hold_hi",
+)
 
 
 def _grid(noise: dict | None, threads: int = 0, objective: str = "syngrasp", centers: np.ndarray = CELLS) -> dict:
     hand = load_hand(VIZZY)
-    return _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"method": "per_side", "kmax": 1}, "bf",
-                          noise=noise, compat=True, threads=threads, objective=objective)
+    return _core.posegrid(
+        hand.core(), CUBE, centers, hand.closing_core(), {"method": "per_side", "kmax": 1}, "bf", noise=noise, compat=True, threads=threads, objective=objective
+    )
 
 
 def _noise(samples: int = 40, seed: int = 1, pos=(2.0, 2.0, 0.0), rot_deg=(0.5, 0.5, 1.0), psi: float = 3.0) -> dict:
@@ -106,9 +117,11 @@ def test_quantiles_are_ordered_and_bound_the_mean() -> None:
 
 def _config(tmp_path: Path, noise: str | None) -> Path:
     cfg = tmp_path / "grid.yaml"
-    cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\n"
-                   "grid: {x: {start: 71, stop: 83, step: 12}, y: {start: -5, stop: -5, step: 1}, z: 30.5}\n"
-                   "compat: syngrasp\nvariation: {method: per_side, kmax: 1}\n" + (f"noise: {noise}\n" if noise else ""))
+    cfg.write_text(
+        f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\n"
+        "grid: {x: {start: 71, stop: 83, step: 12}, y: {start: -5, stop: -5, step: 1}, z: 30.5}\n"
+        "compat: syngrasp\nvariation: {method: per_side, kmax: 1}\n" + (f"noise: {noise}\n" if noise else "")
+    )
     return cfg
 
 
@@ -131,16 +144,19 @@ def test_the_cli_writes_the_noise_columns_and_the_best_by_success(tmp_path: Path
     assert pq.read_table(tmp_path / "n.parquet")["p_success"].null_count == 0
 
 
-@pytest.mark.parametrize("noise, key", [
-    ("{pos_sigma_mm: [-1, 0, 0]}", "pos_sigma_mm"),
-    ("{rot_sigma_deg: [0, .nan, 0]}", "rot_sigma_deg"),
-    ("{samples: 0}", "samples"),
-    ("{samples: 100001}", "samples"),
-    ("{seed: -1}", "seed"),
-    ("{seed: 1.5}", "seed"),
-    ("{psi: -2}", "psi"),
-    ("{sigma: 1}", "sigma"),
-])
+@pytest.mark.parametrize(
+    "noise, key",
+    [
+        ("{pos_sigma_mm: [-1, 0, 0]}", "pos_sigma_mm"),
+        ("{rot_sigma_deg: [0, .nan, 0]}", "rot_sigma_deg"),
+        ("{samples: 0}", "samples"),
+        ("{samples: 100001}", "samples"),
+        ("{seed: -1}", "seed"),
+        ("{seed: 1.5}", "seed"),
+        ("{psi: -2}", "psi"),
+        ("{sigma: 1}", "sigma"),
+    ],
+)
 def test_bad_noise_is_one_line(tmp_path: Path, noise: str, key: str) -> None:
     out = tmp_path / "g.parquet"
     proc = run_pgr("posegrid", _config(tmp_path, noise), "-o", out)
@@ -150,8 +166,10 @@ def test_bad_noise_is_one_line(tmp_path: Path, noise: str, key: str) -> None:
 
 # --- single poses: pgr grasp with a noise section ---------------------------------------------
 
-POSES = ("poses:\n  - {id: a, center: [71, -5, 30.5]}\n  - {id: b, center: [83, -5, 30.5], rpy_deg: [0, 0, 4]}\n"
-         "  - {id: c, center: [70, -5, 35], object: {type: cylinder, radius: 30, height: 80}}\n")
+POSES = (
+    "poses:\n  - {id: a, center: [71, -5, 30.5]}\n  - {id: b, center: [83, -5, 30.5], rpy_deg: [0, 0, 4]}\n"
+    "  - {id: c, center: [70, -5, 35], object: {type: cylinder, radius: 30, height: 80}}\n"
+)
 
 
 def _grasp_config(tmp_path: Path, noise: str | None, extra: str = "compat: syngrasp\n") -> Path:
@@ -179,8 +197,9 @@ def test_pgr_grasp_scores_single_poses_under_noise_as_a_grid_does(tmp_path: Path
     for c in NOISE_COLUMNS:
         assert row[c] == pytest.approx(cell[c][0], rel=0, abs=0, nan_ok=True), c
     hand = load_hand(VIZZY)
-    turned = _core.posegrid(hand.core(), {**CUBE, "rpy": [0.0, 0.0, math.radians(4)]}, CELLS, hand.closing_core(),
-                            {"method": "per_side", "kmax": 1}, "bf", noise=noise, compat=True)
+    turned = _core.posegrid(
+        hand.core(), {**CUBE, "rpy": [0.0, 0.0, math.radians(4)]}, CELLS, hand.closing_core(), {"method": "per_side", "kmax": 1}, "bf", noise=noise, compat=True
+    )
     row = stats.to_pylist()[1]
     assert [row[c] for c in ("pgr", *NOISE_COLUMNS)] == pytest.approx([turned[c][1] for c in ("pgr", *NOISE_COLUMNS)], rel=0, abs=0, nan_ok=True)
     res = tmp_path / "r.parquet"
@@ -190,8 +209,11 @@ def test_pgr_grasp_scores_single_poses_under_noise_as_a_grid_does(tmp_path: Path
     assert run_pgr("grasp", cfg, "-o", again, "--threads", "1", "--noise-output", tmp_path / "n1.parquet").returncode == 0
     one = pq.read_table(tmp_path / "n1.parquet")
     for c in stats.column_names:
-        assert one[c].to_pylist() == pytest.approx(stats[c].to_pylist(), rel=0, abs=0, nan_ok=True) if c not in ("grasp_id", "best_states", "status") \
+        assert (
+            one[c].to_pylist() == pytest.approx(stats[c].to_pylist(), rel=0, abs=0, nan_ok=True)
+            if c not in ("grasp_id", "best_states", "status")
             else one[c].to_pylist() == stats[c].to_pylist()
+        )
     # without noise: the grasp file alone; --noise turns the defaults on
     plain = _grasp_config(tmp_path, None)
     assert run_pgr("grasp", plain, "-o", tmp_path / "p.parquet").returncode == 0
@@ -200,13 +222,16 @@ def test_pgr_grasp_scores_single_poses_under_noise_as_a_grid_does(tmp_path: Path
     assert pq.read_table(tmp_path / "d_noise.parquet").num_rows == 3
 
 
-@pytest.mark.parametrize("noise, extra, key", [
-    ("{samples: 0}", "", "samples"),
-    ("{pos_sigma_mm: [-1, 0, 0]}", "", "pos_sigma_mm"),
-    ("{seed: 1.5}", "", "seed"),
-    ("{samples: 5}", "heuristic: nosuch.yaml\n", "heuristic"),
-    ("{samples: 5}", "objective: best\n", "objective"),
-])
+@pytest.mark.parametrize(
+    "noise, extra, key",
+    [
+        ("{samples: 0}", "", "samples"),
+        ("{pos_sigma_mm: [-1, 0, 0]}", "", "pos_sigma_mm"),
+        ("{seed: 1.5}", "", "seed"),
+        ("{samples: 5}", "heuristic: nosuch.yaml\n", "heuristic"),
+        ("{samples: 5}", "objective: best\n", "objective"),
+    ],
+)
 def test_bad_pose_noise_is_one_line_and_writes_nothing(tmp_path: Path, noise: str, extra: str, key: str) -> None:
     out = tmp_path / "g.parquet"
     proc = run_pgr("grasp", _grasp_config(tmp_path, noise, extra), "-o", out)
@@ -238,8 +263,10 @@ def _independent_pgrs(tmp_path: Path, pos_sigma, rot_sigma_deg, n: int, seed: in
     without noise by ``pgr evaluate -H bf --compat syngrasp``."""
     rng = np.random.default_rng(seed)
     d = rng.standard_normal((n, 6)) * np.array([*pos_sigma, *rot_sigma_deg])
-    lines = [f"  - {{id: p{i}, center: [{MC_CELL[0] + a!r}, {MC_CELL[1] + b!r}, {MC_CELL[2] + c!r}], rpy_deg: [{r!r}, {p!r}, {y!r}]}}"
-             for i, (a, b, c, r, p, y) in enumerate(d.tolist())]
+    lines = [
+        f"  - {{id: p{i}, center: [{MC_CELL[0] + a!r}, {MC_CELL[1] + b!r}, {MC_CELL[2] + c!r}], rpy_deg: [{r!r}, {p!r}, {y!r}]}}"
+        for i, (a, b, c, r, p, y) in enumerate(d.tolist())
+    ]
     cfg = tmp_path / "mc.yaml"
     cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\ncompat: syngrasp\nposes:\n" + "\n".join(lines) + "\n")
     grasps, scored = tmp_path / "mc.parquet", tmp_path / "mc_r.parquet"
@@ -252,8 +279,7 @@ def _independent_pgrs(tmp_path: Path, pos_sigma, rot_sigma_deg, n: int, seed: in
     return t["pgr"].to_numpy()
 
 
-@pytest.mark.parametrize("pos, rot_deg", [((2.0, 2.0, 0.0), (0.0, 0.0, 0.0)), ((0.0, 0.0, 0.0), (1.0, 1.0, 2.0))],
-                         ids=["position", "rotation"])
+@pytest.mark.parametrize("pos, rot_deg", [((2.0, 2.0, 0.0), (0.0, 0.0, 0.0)), ((0.0, 0.0, 0.0), (1.0, 1.0, 2.0))], ids=["position", "rotation"])
 def test_a_cells_statistics_agree_with_an_independent_monte_carlo(tmp_path: Path, pos, rot_deg) -> None:
     """The core's statistics of a cell (its own ChaCha draws) against numpy's draws of the same
     Gaussian, each pose grasped and scored by the command line, statistics by numpy. The two are

@@ -20,6 +20,7 @@ PREVIOUS = b"previous output"
 
 def _late(monkeypatch, name: str, exc: BaseException) -> None:
     """Make ``plots.NAME`` (called after the run's other outputs are written) fail with exc."""
+
     def fail(*args, **kwargs):
         raise exc
 

@@ -12,10 +12,10 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 import scipy.io
+from conftest import REPO
 
 from pgr_cli import _core
-from pgr_cli.config import load_hand, load_posegrid_config
-from conftest import REPO
+from pgr_cli.config import load_hand
 
 VIZZY = REPO / "grasps" / "hands" / "vizzy.yaml"
 VIZZY_URDF = REPO / "grasps" / "hands" / "vizzy_urdf.yaml"
@@ -55,18 +55,19 @@ def test_reexecution_reproduces_all_reference_cube_grasps(data_dir: Path, hand) 
     objects, refs = [], []
     for path in files:
         h, o = _load(path)
-        objects.append({"type": "cube", "dims": np.atleast_1d(o.dim).astype(float).tolist(),
-                        "matrix": np.asarray(o.Htr, dtype=float)})
+        objects.append({"type": "cube", "dims": np.atleast_1d(o.dim).astype(float).tolist(), "matrix": np.asarray(o.Htr, dtype=float)})
         refs.append((np.atleast_2d(np.asarray(h.cp, dtype=float).T), np.asarray(o.normals, dtype=float).reshape(3, -1).T))
     runs = _core.execute_grasps(hand.core(), objects, hand.closing_core())
     bad = []
     for path, run, (ref, ref_normals) in zip(files, runs, refs):
-        got = {(int(f), int(l)): (a, p, n)
-               for f, l, a, p, n in zip(run["finger"], run["link"], run["alpha"], run["points"], run["normals"])}
+        got = {(int(f), int(l)): (a, p, n) for f, l, a, p, n in zip(run["finger"], run["link"], run["alpha"], run["points"], run["normals"])}
         want = {(int(r[3]), int(r[4])): (r[5], r[:3], n) for r, n in zip(ref, ref_normals)}
         same = set(got) == set(want) and all(
-            abs(got[k][0] - want[k][0]) <= ALPHA_TOL and np.max(np.abs(got[k][1] - want[k][1])) <= POINT_TOL_MM
-            and np.max(np.abs(got[k][2] - want[k][2])) <= NORMAL_TOL for k in want)
+            abs(got[k][0] - want[k][0]) <= ALPHA_TOL
+            and np.max(np.abs(got[k][1] - want[k][1])) <= POINT_TOL_MM
+            and np.max(np.abs(got[k][2] - want[k][2])) <= NORMAL_TOL
+            for k in want
+        )
         if not same:
             bad.append(path.name)
     assert not bad, f"{len(files) - len(bad)} of 60 reproduce; differ: {bad}"
@@ -81,8 +82,7 @@ def _visible(data_dir: Path) -> list[dict[str, str]]:
 
 def _pgr_only(hand, centers, heuristic="bf", compat=True):
     # psi beyond any PGR: every cell tolerates nothing, so only the cell's own grasp is scored
-    return _core.posegrid(hand.core(), CUBE, np.asarray(centers, dtype=float), hand.closing_core(),
-                          {"psi": 1e9}, heuristic, compat=compat)
+    return _core.posegrid(hand.core(), CUBE, np.asarray(centers, dtype=float), hand.closing_core(), {"psi": 1e9}, heuristic, compat=compat)
 
 
 # posegrid_reference_visible.csv prints PGR to 4 decimals (<= 5e-5): <= 5e-6 relative at its
@@ -141,9 +141,13 @@ def test_headline_cells(hand) -> None:
 
 # x/y intervals in mm (whole numbers: compared exactly), roll/pitch/yaw in rad (printed to 5
 # decimals: within 5e-6; measured 3.7e-6); (reference column prefix + heuristic, tolerance)
-WINDOW_COLUMNS = (("pos_var_x_mm", "xpos_window_mm_", 0.0), ("pos_var_y_mm", "ypos_window_mm_", 0.0),
-                  ("roll_var_rad", "roll_window_rad_", 5e-6), ("pitch_var_rad", "pitch_window_rad_", 5e-6),
-                  ("yaw_var_rad", "yaw_window_rad_", 5e-6))
+WINDOW_COLUMNS = (
+    ("pos_var_x_mm", "xpos_window_mm_", 0.0),
+    ("pos_var_y_mm", "ypos_window_mm_", 0.0),
+    ("roll_var_rad", "roll_window_rad_", 5e-6),
+    ("pitch_var_rad", "pitch_window_rad_", 5e-6),
+    ("yaw_var_rad", "yaw_window_rad_", 5e-6),
+)
 
 
 @pytest.mark.parametrize("heuristic", ["bf", "h2", "h3", "h4"])
@@ -153,8 +157,9 @@ def test_window_variant_against_reference(data_dir: Path, hand, heuristic: str, 
     rows = _visible(data_dir)
     centers = np.array([(float(r["x_mm"]), float(r["y_mm"]), 30.5) for r in rows])
     grid = _core.posegrid(hand.core(), CUBE, centers, hand.closing_core(), {"method": "window"}, heuristic, compat=True)
-    differ = [[int(r["x_mm"]), int(r["y_mm"]), a] for i, r in enumerate(rows) for a, b, tol in WINDOW_COLUMNS
-              if not abs(grid[a][i] - float(r[b + heuristic])) <= tol]
+    differ = [
+        [int(r["x_mm"]), int(r["y_mm"]), a] for i, r in enumerate(rows) for a, b, tol in WINDOW_COLUMNS if not abs(grid[a][i] - float(r[b + heuristic])) <= tol
+    ]
     cells = len(rows) - len({(x, y) for x, y, _ in differ})
     snapshot(f"window_{heuristic}", {"agree": 5 * len(rows) - len(differ), "cells": cells, "differ": differ})
 
@@ -170,8 +175,9 @@ def _moved_hand(core: dict, rot: np.ndarray, t: np.ndarray) -> dict:
 
 def _rpy(roll: float, pitch: float, yaw: float) -> np.ndarray:
     cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), math.sin(yaw)
-    return (np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]]) @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
-            @ np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]]))
+    return (
+        np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]]) @ np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]]) @ np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    )
 
 
 @pytest.mark.parametrize("cell", [(71.0, -5.0), (83.0, -5.0), (74.0, -25.0)])
@@ -191,8 +197,7 @@ def test_invariance_under_a_rigid_motion_of_hand_and_cube(hand, cell) -> None:
     assert list(zip(a["finger"], a["link"])) == list(zip(b["finger"], b["link"]))
     np.testing.assert_allclose(a["alpha"], b["alpha"], atol=1e-9)
     np.testing.assert_allclose(a["points"] @ rot.T + t, b["points"], atol=1e-8)
-    grasps = [{k: r[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {"mu": 0.8, "fmin": 1.0, "fmax": 30.0}
-              for r in runs]
+    grasps = [{k: r[k] for k in ("points", "normals", "center", "jacobian", "synergy")} | {"mu": 0.8, "fmin": 1.0, "fmax": 30.0} for r in runs]
     res = _core.evaluate(grasps, ["bf"])
     assert res["pgr"][0] > 1e-3
     np.testing.assert_allclose(res["pgr"][1], res["pgr"][0], rtol=1e-6)
@@ -207,9 +212,24 @@ def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path, snapshot) -> Non
     code, stdout, err = pgr("posegrid", CUBE60, "-o", out, "--plots", figs)
     assert code == 0, err
     grid = pq.read_table(out)
-    assert grid.schema.names[:16] == ["x_mm", "y_mm", "z_mm", "n_contacts", "pgr", "best_states", "pos_var_x_mm",
-                                      "pos_var_y_mm", "pos_var_z_mm", "pos_var_mm", "roll_var_rad", "pitch_var_rad",
-                                      "yaw_var_rad", "rot_var_rad", "pgr_pose_var", "seconds"]
+    assert grid.schema.names[:16] == [
+        "x_mm",
+        "y_mm",
+        "z_mm",
+        "n_contacts",
+        "pgr",
+        "best_states",
+        "pos_var_x_mm",
+        "pos_var_y_mm",
+        "pos_var_z_mm",
+        "pos_var_mm",
+        "roll_var_rad",
+        "pitch_var_rad",
+        "yaw_var_rad",
+        "rot_var_rad",
+        "pgr_pose_var",
+        "seconds",
+    ]
     assert grid.num_rows == 7 * 8
     g = grid.to_pylist()
     best = {c: max(g, key=lambda r: r[c]) for c in ("pgr", "pgr_pose_var")}
@@ -221,8 +241,7 @@ def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path, snapshot) -> Non
     for r in g:
         assert r["pgr_pose_var"] == pytest.approx(r["pgr"] * r["pos_var_mm"] * r["rot_var_rad"])
         assert r["pos_var_z_mm"] == 0.0  # power grasp
-    assert sorted(p.name for p in figs.iterdir()) == sorted(
-        ["pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", "grasp3d.png"])
+    assert sorted(p.name for p in figs.iterdir()) == sorted(["pgr_pose_var.png", "pgr.png", "pos_var.png", "rot_var.png", "grasp3d.png"])
     # --heuristic overrides the file
     code, _, err = pgr("posegrid", CUBE60, "-o", tmp_path / "h4.parquet", "--heuristic", "h4")
     assert code == 0, err
@@ -233,17 +252,16 @@ def test_posegrid_cli_on_the_shipped_study(pgr, tmp_path: Path, snapshot) -> Non
 def test_symmetric_variant_of_spec(hand, snapshot) -> None:
     """SPEC §9's symmetric count: every variation is an even multiple of its step, 2(k−1)·step
     with k <= kmax, or 2·kmax·step; the values at the headline cells are a snapshot."""
-    steps = {"pos_var_x_mm": 3.0, "pos_var_y_mm": 3.0, "roll_var_rad": math.radians(1.6),
-             "pitch_var_rad": math.radians(1.6), "yaw_var_rad": math.radians(1.6)}
-    grid = _core.posegrid(hand.core(), CUBE, np.array([(71.0, -5.0, 30.5), (83.0, -5.0, 30.5)]), hand.closing_core(),
-                          {"method": "symmetric", "kmax": 10}, "bf", compat=True)
+    steps = {"pos_var_x_mm": 3.0, "pos_var_y_mm": 3.0, "roll_var_rad": math.radians(1.6), "pitch_var_rad": math.radians(1.6), "yaw_var_rad": math.radians(1.6)}
+    grid = _core.posegrid(
+        hand.core(), CUBE, np.array([(71.0, -5.0, 30.5), (83.0, -5.0, 30.5)]), hand.closing_core(), {"method": "symmetric", "kmax": 10}, "bf", compat=True
+    )
     for column, step in steps.items():
         multiples = np.asarray(grid[column]) / step
         assert np.allclose(multiples, np.round(multiples), atol=1e-9), column
         assert all(round(m) % 2 == 0 and 0 <= round(m) <= 20 for m in multiples), (column, multiples)
     np.testing.assert_allclose(grid["pgr_pose_var"], grid["pgr"] * grid["pos_var_mm"] * grid["rot_var_rad"])
-    snapshot("symmetric_headline_cells", {c: list(grid[c]) for c in ("pos_var_x_mm", "pos_var_y_mm", "roll_var_rad",
-                                                                      "pitch_var_rad", "yaw_var_rad")})
+    snapshot("symmetric_headline_cells", {c: list(grid[c]) for c in ("pos_var_x_mm", "pos_var_y_mm", "roll_var_rad", "pitch_var_rad", "yaw_var_rad")})
 
 
 def test_corrected_ring_contact_labels(hand, snapshot) -> None:
@@ -316,8 +334,9 @@ def test_pose_without_contact_is_located(pgr, tmp_path: Path) -> None:
     """A pose that touches nothing is reported (one located line) and left out; the others are
     written. When every pose fails nothing is written and the run exits 2."""
     cfg = tmp_path / "g.yaml"
-    cfg.write_text(f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\nposes:\n"
-                   "  - {id: a, center: [71, -5, 30.5]}\n  - {id: far, center: [500, 0, 0]}\n")
+    cfg.write_text(
+        f"hand: {VIZZY}\nobject: {{type: cube, dims: [60, 60, 60]}}\nposes:\n  - {{id: a, center: [71, -5, 30.5]}}\n  - {{id: far, center: [500, 0, 0]}}\n"
+    )
     out = tmp_path / "g.parquet"
     code, _, err = pgr("grasp", cfg, "-o", out)
     assert code == 0, err

@@ -89,8 +89,9 @@ def test_posegrid_counts_the_cells(tmp_path: Path) -> None:
 
 def test_grasp_with_noise_counts_each_pose_and_its_samples(tmp_path: Path) -> None:
     cfg = tmp_path / "noisy.yaml"
-    cfg.write_text((REPO / "grasps" / "example.yaml").read_text().replace("hand: hands/", f"hand: {REPO / 'grasps' / 'hands'}/")
-                   + "\nnoise: {samples: 40, seed: 1}\n")
+    cfg.write_text(
+        (REPO / "grasps" / "example.yaml").read_text().replace("hand: hands/", f"hand: {REPO / 'grasps' / 'hands'}/") + "\nnoise: {samples: 40, seed: 1}\n"
+    )
     code, lines = run_on_terminal("grasp", cfg, "-o", tmp_path / "g.parquet", "--noise", "--threads", "1")
     assert code == 0, lines[-3:]
     poses = pq.read_table(tmp_path / "g.parquet").num_rows

@@ -14,16 +14,14 @@ from typing import Any
 
 import numpy as np
 from conftest import REPO
+from helpers import sphere_grasp
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
-
-from helpers import sphere_grasp
 
 from pgr_cli import _core
 from pgr_cli.config import load_hand
 
-PROPERTY = settings(max_examples=60, deadline=None, derandomize=True, database=None,
-                    suppress_health_check=[HealthCheck.too_slow])
+PROPERTY = settings(max_examples=60, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow])
 REL = 1e-7  # relative tolerance on PGR/PCR under an exact symmetry (only rounding differs)
 MARGIN_ABS = 1e-7  # N: the margin index comes from Clarabel, accurate to ~1e-8 absolute
 TIE = 1e-6  # arg-max states are compared only when the runner-up is this far below the best
@@ -47,24 +45,31 @@ def vizzy_grasps(draw) -> dict[str, Any]:
     cylinder near the palm; up to 5 of its contacts, in random order, make the grasp."""
     kind = draw(st.sampled_from(["sphere", "cube", "cylinder"]))
     size = draw(st.floats(18.0, 35.0))
-    obj: dict[str, Any] = {"type": kind, "center": [draw(st.floats(62.0, 88.0)), draw(st.floats(-25.0, 8.0)),
-                                                    draw(st.floats(15.0, 40.0))],
-                           "rpy": [draw(st.floats(-0.3, 0.3)) for _ in range(3)]}
-    obj.update({"sphere": {"radius": size}, "cube": {"dims": [2 * size] * 3},
-                "cylinder": {"radius": size, "height": 80.0}}[kind])
+    obj: dict[str, Any] = {
+        "type": kind,
+        "center": [draw(st.floats(62.0, 88.0)), draw(st.floats(-25.0, 8.0)), draw(st.floats(15.0, 40.0))],
+        "rpy": [draw(st.floats(-0.3, 0.3)) for _ in range(3)],
+    }
+    obj.update({"sphere": {"radius": size}, "cube": {"dims": [2 * size] * 3}, "cylinder": {"radius": size, "height": 80.0}}[kind])
     done = _core.execute_grasps(VIZZY.core(), [obj], VIZZY.closing_core())[0]
     nc = len(done["points"])
     assume(nc >= 2)
     keep = draw(st.permutations(range(nc)))[: min(nc, 5)]
     nq = done["jacobian"].shape[1]
     jacobian = done["jacobian"].reshape(nc, 3, nq)[keep].reshape(-1, nq)
-    return {"points": np.ascontiguousarray(done["points"][keep]), "normals": np.ascontiguousarray(done["normals"][keep]),
-            "center": np.ascontiguousarray(done["center"]), "jacobian": np.ascontiguousarray(jacobian),
-            "synergy": np.ascontiguousarray(done["synergy"]), "mu": 0.8, "fmin": 1.0, "fmax": 30.0}
+    return {
+        "points": np.ascontiguousarray(done["points"][keep]),
+        "normals": np.ascontiguousarray(done["normals"][keep]),
+        "center": np.ascontiguousarray(done["center"]),
+        "jacobian": np.ascontiguousarray(jacobian),
+        "synergy": np.ascontiguousarray(done["synergy"]),
+        "mu": 0.8,
+        "fmin": 1.0,
+        "fmax": 30.0,
+    }
 
 
-sphere_grasps = st.builds(sphere_grasp, st.integers(0, 2**32 - 1), st.integers(3, 5), st.integers(-2, 2),
-                          st.integers(2, 4))
+sphere_grasps = st.builds(sphere_grasp, st.integers(0, 2**32 - 1), st.integers(3, 5), st.integers(-2, 2), st.integers(2, 4))
 
 GRASPS = st.one_of(vizzy_grasps(), sphere_grasps)
 

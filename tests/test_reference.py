@@ -15,12 +15,12 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.csv as pa_csv
 import pytest
+from helpers import spec_count
 
 import pgr_cli
 from pgr_cli import _core
 from pgr_cli.compare import compare
 from pgr_cli.schema import row_to_grasp
-from helpers import spec_count
 
 HEURISTICS = ["bf", "h1", "h2", "h3", "h4"]
 N_GRASPS = 132  # the vizzy_table fixture (conftest.py) holds them
@@ -251,9 +251,7 @@ def _independent_margin(g: dict, states: str, mu: float, fmin: float, fmax: floa
             t2 = np.cross(nrm, t1)
             socs.append([(np.append(np.zeros(r), 1.0), fmax)] + [(np.append(-block[k], 0.0), 0.0) for k in range(3)])
             c = math.sqrt(1 + mu * mu)
-            socs.append(
-                [(np.append(-mu * (nrm @ block), c), 0.0), (np.append(-(t1 @ block), 0.0), 0.0), (np.append(-(t2 @ block), 0.0), 0.0)]
-            )
+            socs.append([(np.append(-mu * (nrm @ block), c), 0.0), (np.append(-(t1 @ block), 0.0), 0.0), (np.append(-(t2 @ block), 0.0), 0.0)])
             row += 3
         else:
             er = e[row]
@@ -273,9 +271,7 @@ def _independent_margin(g: dict, states: str, mu: float, fmin: float, fmax: floa
     q[-1] = -1.0
     settings = clarabel.DefaultSettings()
     settings.verbose = False
-    solver = clarabel.DefaultSolver(
-        sparse.csc_matrix((n, n)), q, sparse.csc_matrix(np.array(a_rows)), np.array(b), cones, settings
-    )
+    solver = clarabel.DefaultSolver(sparse.csc_matrix((n, n)), q, sparse.csc_matrix(np.array(a_rows)), np.array(b), cones, settings)
     sol = solver.solve()
     assert str(sol.status) in ("Solved", "SolverStatus.Solved"), sol.status
     return sol.x[-1]

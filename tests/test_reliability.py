@@ -15,18 +15,15 @@ import pytest
 from helpers import HELD, grasp_row, held_grasp_row, no_leftovers, pgr_command, run_pgr, sphere_grasp, wide_row, write_grasps, write_many
 
 PEAK_RSS = (
-    "import resource, sys\n"
-    "from pgr_cli.cli import run\n"
-    "code = run(sys.argv[1:])\n"
-    "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
-    "sys.exit(code)\n"
+    "import resource, sys\nfrom pgr_cli.cli import run\ncode = run(sys.argv[1:])\nprint(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\nsys.exit(code)\n"
 )
 
 
 def _peak_kib(grasps: Path, out: Path) -> int:
     env = dict(os.environ, MALLOC_ARENA_MAX="2")  # fewer malloc arenas: less allocator noise in the peak
-    proc = subprocess.run([sys.executable, "-c", PEAK_RSS, "evaluate", str(grasps), "-o", str(out), "-H", "h2"],
-                          capture_output=True, text=True, timeout=600, env=env)
+    proc = subprocess.run(
+        [sys.executable, "-c", PEAK_RSS, "evaluate", str(grasps), "-o", str(out), "-H", "h2"], capture_output=True, text=True, timeout=600, env=env
+    )
     assert proc.returncode == 0, proc.stderr
     return int(proc.stdout.strip().splitlines()[-1])
 
@@ -55,9 +52,13 @@ def test_a_failing_grasp_gives_an_error_row_and_exit_1(tmp_path: Path, fault_inj
     expected = pq.read_table(out)
     assert expected["error"].null_count == expected.num_rows
     assert min(expected["pgr"].to_pylist()) > 1  # grasps that hold: the rows compared below are not ~0
-    proc = subprocess.run([*pgr_command(), "evaluate", str(grasps), "-o", str(out),
-                           "-H", "bf", "-H", "h2"], capture_output=True, text=True, timeout=300,
-                          env=dict(os.environ, PGR_INJECT_PANIC="1"))
+    proc = subprocess.run(
+        [*pgr_command(), "evaluate", str(grasps), "-o", str(out), "-H", "bf", "-H", "h2"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=dict(os.environ, PGR_INJECT_PANIC="1"),
+    )
     assert proc.returncode == 1, proc.stderr
     assert "Traceback" not in proc.stderr and "panicked" not in proc.stderr
     lines = proc.stderr.strip().splitlines()
@@ -90,8 +91,12 @@ def test_set_functions_refuse_absurd_sizes_cleanly() -> None:
     """Calls that would exhaust memory or overflow inside the core raise ValueError instead."""
     from pgr_cli import _core
 
-    for call in (lambda: _core.count_combinations("bf", 10**12), lambda: _core.list_combinations("bf", 10**7),
-                 lambda: _core.list_combinations("h4", 70_000), lambda: _core.list_combinations("bf", 64)):
+    for call in (
+        lambda: _core.count_combinations("bf", 10**12),
+        lambda: _core.list_combinations("bf", 10**7),
+        lambda: _core.list_combinations("h4", 70_000),
+        lambda: _core.list_combinations("bf", 64),
+    ):
         with pytest.raises(ValueError):
             call()
     assert _core.count_combinations("bf", 64) == 2**64 - 1  # saturated: over any limit
@@ -172,8 +177,7 @@ def test_a_huge_jacobian_is_refused_not_an_abort(tmp_path: Path) -> None:
     from helpers import assert_one_error_line
 
     nq = 200_000
-    row = grasp_row("huge", points=[[30.0, 0.0, 0.0]], normals=[[-1.0, 0.0, 0.0]], jacobian=np.ones((3, nq)).tolist(),
-                    synergy=np.ones((nq, 1)).tolist())
+    row = grasp_row("huge", points=[[30.0, 0.0, 0.0]], normals=[[-1.0, 0.0, 0.0]], jacobian=np.ones((3, nq)).tolist(), synergy=np.ones((nq, 1)).tolist())
     grasps = write_grasps(tmp_path / "g.parquet", [row])
     proc = run_pgr("evaluate", grasps, "-o", tmp_path / "r.parquet")
     assert_one_error_line(proc.returncode, proc.stderr, "row 0", "field 'jacobian'", "at most 256")
@@ -192,8 +196,7 @@ def test_results_do_not_depend_on_the_core_calls(tmp_path: Path) -> None:
     whole = pgr_cli.evaluate(grasps, heuristic=["bf", "h1", "h2"])
     assert min(whole["pgr"].to_pylist()[::3]) > 1  # BF: grasps that hold
     calls: list[tuple[int, int]] = []
-    batches = list(api.iter_evaluate(grasps, api.Settings(heuristics=["bf", "h1", "h2"]),
-                                     progress=lambda d, t: calls.append((d, t)), batch_size=2))
+    batches = list(api.iter_evaluate(grasps, api.Settings(heuristics=["bf", "h1", "h2"]), progress=lambda d, t: calls.append((d, t)), batch_size=2))
     assert [b.num_rows for b in batches] == [6, 6, 3]
     split = pa.Table.from_batches(batches)
     keep = [n for n in split.schema.names if n != "seconds"]

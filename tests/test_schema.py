@@ -96,11 +96,11 @@ def test_read_grasps_batches_of_256_by_default() -> None:
 def test_read_grasps_passes_the_wrench_through(check: bool) -> None:
     table = _table([grasp_row("a", wrench=[0.0, 0.0, -2.0, 0.0, 0.0, 0.0])])
     load = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3]
-    (_, _, grasp), = next(read_grasps(table, check=check))
+    ((_, _, grasp),) = next(read_grasps(table, check=check))
     np.testing.assert_array_equal(grasp["wrench"], [0.0, 0.0, -2.0, 0.0, 0.0, 0.0])  # the row's
-    (_, _, grasp), = next(read_grasps(table, check=check, wrench=load))
+    ((_, _, grasp),) = next(read_grasps(table, check=check, wrench=load))
     np.testing.assert_array_equal(grasp["wrench"], load)  # the option's wins
-    (_, _, grasp), = next(read_grasps(table, check=check, wrench=[0, 0, -9, 0, 0, 0]))
+    ((_, _, grasp),) = next(read_grasps(table, check=check, wrench=[0, 0, -9, 0, 0, 0]))
     assert grasp["wrench"].dtype == np.float64  # whole numbers too
 
 
@@ -108,8 +108,7 @@ def test_a_null_grasp_id_is_located() -> None:
     table = _table([grasp_row("a"), grasp_row(None)])
     with pytest.raises(InputError) as e:
         list(read_grasps(table))
-    assert (e.value.file, e.value.row, e.value.grasp_id, e.value.field, e.value.message) == (
-        TABLE_LABEL, 1, None, "grasp_id", "required value is null")
+    assert (e.value.file, e.value.row, e.value.grasp_id, e.value.field, e.value.message) == (TABLE_LABEL, 1, None, "grasp_id", "required value is null")
 
 
 def test_warnings_name_the_file_row_and_grasp(caplog: pytest.LogCaptureFixture, tmp_path: Path) -> None:
@@ -118,9 +117,9 @@ def test_warnings_name_the_file_row_and_grasp(caplog: pytest.LogCaptureFixture, 
     pq.write_table(_table([grasp_row("a"), grasp_row("b", normals=normals), grasp_row("a")]), path)
     with caplog.at_level(logging.WARNING, logger="pgr"):
         list(read_grasps(path))
-    assert [r.getMessage() for r in caplog.records] == [
-        f"{path}: row 1 (grasp 'b'): normal {i} has length 2 and was renormalised" for i in range(3)
-    ] + [f"{path}: row 2 (grasp 'a'): duplicate grasp_id, first at row 0; both are kept"]
+    assert [r.getMessage() for r in caplog.records] == [f"{path}: row 1 (grasp 'b'): normal {i} has length 2 and was renormalised" for i in range(3)] + [
+        f"{path}: row 2 (grasp 'a'): duplicate grasp_id, first at row 0; both are kept"
+    ]
     caplog.clear()
     with caplog.at_level(logging.WARNING, logger="pgr"):
         list(read_grasps(path, check=False))  # a second pass: the core's checker is not run again

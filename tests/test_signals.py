@@ -34,18 +34,17 @@ def big(tmp_path_factory) -> Path:
     return write_grasps(folder / "big.parquet", [wide_row("big", nc=13, nq=40)])  # minutes of brute force
 
 
-@pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "pgr: interrupted"),
-                                             (signal.SIGTERM, 143, "pgr: terminated")])
+@pytest.mark.parametrize("sig, code, line", [(signal.SIGINT, 130, "pgr: interrupted"), (signal.SIGTERM, 143, "pgr: terminated")])
 @pytest.mark.parametrize("delay", [0.0, 0.02, 0.05, 0.1, 0.2, 0.35])
-def test_a_signal_during_start_up_is_one_line(big: Path, tmp_path: Path, sig: int, code: int, line: str,
-                                              delay: float) -> None:
+def test_a_signal_during_start_up_is_one_line(big: Path, tmp_path: Path, sig: int, code: int, line: str, delay: float) -> None:
     """From the moment ``pgr`` can catch signals (its handlers are installed before numpy,
     pyarrow and typer are imported), through the imports and the argument parsing into the
     run: the one line, the exit code, within a second, the previous output intact."""
     out = tmp_path / "results.parquet"
     out.write_bytes(b"previous results")
-    child = subprocess.Popen([*pgr_command(), "evaluate", big, "-o", out, "-H", "bf", "--threads", "1"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    child = subprocess.Popen(
+        [*pgr_command(), "evaluate", big, "-o", out, "-H", "bf", "--threads", "1"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
     deadline = time.monotonic() + 30
     while not _handles_sigterm(child.pid) and child.poll() is None and time.monotonic() < deadline:
         time.sleep(0.001)
@@ -73,13 +72,11 @@ def results(tmp_path_factory) -> Path:
 @pytest.mark.parametrize("command", ["compare", "evaluate"])
 def test_a_closed_pipe_ends_the_report_quietly(results: Path, tmp_path: Path, command: str) -> None:
     """``pgr compare r.parquet -o t.parquet | head -0``: exit 0, nothing on stderr, the file written."""
-    args = ([results, "-o", tmp_path / "t.parquet"] if command == "compare"
-            else [results.with_name("g.parquet"), "-o", tmp_path / "t.parquet", "-H", "bf"])
+    args = [results, "-o", tmp_path / "t.parquet"] if command == "compare" else [results.with_name("g.parquet"), "-o", tmp_path / "t.parquet", "-H", "bf"]
     read, write = os.pipe()
     os.close(read)  # the reader is gone before pgr writes a byte
     try:
-        proc = subprocess.run([*pgr_command(), command, *map(str, args)], stdout=write, stderr=subprocess.PIPE,
-                              text=True, timeout=120)
+        proc = subprocess.run([*pgr_command(), command, *map(str, args)], stdout=write, stderr=subprocess.PIPE, text=True, timeout=120)
     finally:
         os.close(write)
     assert proc.returncode == 0, proc.stderr
@@ -89,8 +86,10 @@ def test_a_closed_pipe_ends_the_report_quietly(results: Path, tmp_path: Path, co
 
 def test_tables_are_printed_whole_off_a_terminal(results: Path) -> None:
     """Redirected to a file, rich would cut the tables to 80 columns ("gra…", "0.0…")."""
-    for args in (("compare", results), ("evaluate", results.with_name("g.parquet"), "-o", results.with_name("x.parquet"),
-                                        "-H", "bf", "-H", "h1", "-H", "h2", "-H", "h3", "-H", "h4")):
+    for args in (
+        ("compare", results),
+        ("evaluate", results.with_name("g.parquet"), "-o", results.with_name("x.parquet"), "-H", "bf", "-H", "h1", "-H", "h2", "-H", "h3", "-H", "h4"),
+    ):
         proc = run_pgr(*args, timeout=120)
         assert proc.returncode == 0, proc.stderr
         assert "…" not in proc.stdout, proc.stdout

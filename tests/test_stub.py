@@ -18,8 +18,14 @@ def test_the_stub_matches_the_extension() -> None:
 
 def test_the_literal_names_are_the_cores() -> None:
     names = _core.names()
-    for alias, key in ((vocabulary.Heuristic, "heuristic"), (vocabulary.Objective, "objective"), (vocabulary.Solver, "solver"),
-                       (vocabulary.Compat, "compat"), (vocabulary.Method, "method"), (vocabulary.ObjectType, "object")):
+    for alias, key in (
+        (vocabulary.Heuristic, "heuristic"),
+        (vocabulary.Objective, "objective"),
+        (vocabulary.Solver, "solver"),
+        (vocabulary.Compat, "compat"),
+        (vocabulary.Method, "method"),
+        (vocabulary.ObjectType, "object"),
+    ):
         assert typing.get_args(alias) == tuple(names[key]), key
 
 

@@ -11,13 +11,12 @@ from pathlib import Path
 import numpy as np
 import pyarrow.parquet as pq
 import pytest
+import yourdfpy  # noqa: E402  (the test extra installs it)
 from conftest import REPO
 from urdf_trees import hand_file, random_tree
 
 from pgr_cli import _core
 from pgr_cli.handfile import load_hand
-
-import yourdfpy  # noqa: E402  (the test extra installs it)
 
 GRIPPER = REPO / "grasps" / "hands" / "gripper3.yaml"
 GRIPPER_URDF = REPO / "grasps" / "hands" / "gripper3.urdf"
@@ -76,9 +75,11 @@ def test_fk_of_a_random_tree_equals_yourdfpy(tmp_path: Path, seed: int) -> None:
 
 def _normalised_axes(text: str) -> str:
     """The URDF with every axis scaled to length 1 (the URDF spec's reading of an axis)."""
+
     def unit(m: re.Match) -> str:
         v = np.array([float(x) for x in m.group(1).split()])
         return '<axis xyz="{}"/>'.format(" ".join(f"{x:.17g}" for x in v / np.linalg.norm(v)))
+
     return re.sub(r'<axis xyz="([^"]+)"/>', unit, text)
 
 
@@ -91,7 +92,8 @@ def test_fk_of_a_random_mimic_tree_with_non_unit_axes_equals_yourdfpy(tmp_path: 
     rng = np.random.default_rng(seed)
     text = random_tree(rng, 24, mimic=True, unit_axes=False)
     assert re.search(r'<axis xyz="([^"]+)"', text) and any(
-        abs(np.linalg.norm([float(x) for x in a.split()]) - 1) > 0.1 for a in re.findall(r'<axis xyz="([^"]+)"', text))
+        abs(np.linalg.norm([float(x) for x in a.split()]) - 1) > 0.1 for a in re.findall(r'<axis xyz="([^"]+)"', text)
+    )
     hand = load_hand(hand_file(tmp_path, text))
     ref = _reference(_normalised_axes(_without_mimic(text)), tmp_path)
     mimics = {}
@@ -126,7 +128,7 @@ def test_fk_of_the_shipped_hand_equals_yourdfpy_and_mimic_is_composition(tmp_pat
     s = np.asarray(info0["synergy"])
     want = np.zeros((9, 3))
     for f in range(3):
-        want[3 * f:3 * f + 3, f] = [1.0, 0.8, 0.8 * 0.6]
+        want[3 * f : 3 * f + 3, f] = [1.0, 0.8, 0.8 * 0.6]
     np.testing.assert_array_equal(s, want)
     assert info0["mimic"][1] == ("f1_j1", 0.8, 0.0) and info0["mimic"][2] == ("f1_j2", 0.6, 0.0)
     ref = _reference(_without_mimic(GRIPPER_URDF.read_text()), tmp_path)
@@ -202,11 +204,24 @@ def test_jacobian_equals_finite_differences(tmp_path: Path) -> None:
 # on this build; REFERENCE_REL allows for another platform's rounding, far below the 0.5 % a
 # wrong program would show.
 REFERENCE_REL = 1e-6
-URDF_EXAMPLE_PGR = {"cube-centre": 0.6221380184197614, "cube-off": 2.9795791347099922, "cube-yaw20": 0.7520013274624044,
-                    "cylinder": 18.26706440641696, "cylinder-off": 16.83522248635542}
-URDF_CUBE_PGR = {(-4.0, -4.0): 4.961343417982341e-10, (0.0, -4.0): 0.35307204703685496, (4.0, -4.0): 2.268676483929819,
-                 (-4.0, 0.0): 4.96134342152898e-10, (0.0, 0.0): 0.6221380184197614, (4.0, 0.0): 4.06896585421984,
-                 (-4.0, 4.0): 4.961343418306001e-10, (0.0, 4.0): 0.35307204704684636, (4.0, 4.0): 2.2686764838758817}
+URDF_EXAMPLE_PGR = {
+    "cube-centre": 0.6221380184197614,
+    "cube-off": 2.9795791347099922,
+    "cube-yaw20": 0.7520013274624044,
+    "cylinder": 18.26706440641696,
+    "cylinder-off": 16.83522248635542,
+}
+URDF_CUBE_PGR = {
+    (-4.0, -4.0): 4.961343417982341e-10,
+    (0.0, -4.0): 0.35307204703685496,
+    (4.0, -4.0): 2.268676483929819,
+    (-4.0, 0.0): 4.96134342152898e-10,
+    (0.0, 0.0): 0.6221380184197614,
+    (4.0, 0.0): 4.06896585421984,
+    (-4.0, 4.0): 4.961343418306001e-10,
+    (0.0, 4.0): 0.35307204704684636,
+    (4.0, 4.0): 2.2686764838758817,
+}
 
 
 def test_shipped_hand_grasps_a_cube_and_a_cylinder_and_evaluate_scores_them(tmp_path: Path, pgr) -> None:
@@ -355,8 +370,7 @@ def test_vizzy_as_urdf_on_the_reference_cube_grasps_and_grid(data_dir: Path) -> 
     objects, ref_labels = [], []
     for path in files:
         d = scipy.io.loadmat(path, squeeze_me=True, struct_as_record=False)
-        objects.append({"type": "cube", "dims": np.atleast_1d(d["obj"].dim).astype(float).tolist(),
-                        "matrix": np.asarray(d["obj"].Htr, dtype=float)})
+        objects.append({"type": "cube", "dims": np.atleast_1d(d["obj"].dim).astype(float).tolist(), "matrix": np.asarray(d["obj"].Htr, dtype=float)})
         ref_labels.append({(int(r[3]), int(r[4])) for r in np.atleast_2d(np.asarray(d["hand"].cp, dtype=float).T)})
     a, b = load_hand(VIZZY_DH), load_hand(VIZZY_URDF)
     ra = _core.execute_grasps(a.core(), objects, a.closing_core())
@@ -430,15 +444,15 @@ def test_contacts_by_link_name_and_a_point_in_its_frame(tmp_path: Path) -> None:
     hand = load_hand(hand_file(tmp_path, random_tree(rng, 12)))
     info = _core.hand_info(hand.core())
     links = sorted({n for names in info["finger_links"] for n in names})
-    g = [{"contacts": np.zeros((len(links), 3)), "link_points": [(i, n, [3.0, -2.0, 5.0]) for i, n in enumerate(links)],
-          "center": np.array([1e4, 0.0, 0.0])}]
+    g = [{"contacts": np.zeros((len(links), 3)), "link_points": [(i, n, [3.0, -2.0, 5.0]) for i, n in enumerate(links)], "center": np.array([1e4, 0.0, 0.0])}]
     m = _motor_values(info, rng) * 0.5
     jac = np.asarray(_core.contact_grasps(hand.core(), m, g)[0]["jacobian"])
     h, fd = 1e-5, np.zeros_like(jac)
     for k in range(len(m)):
         e = np.eye(len(m))[k] * h
-        fd[:, k] = (np.ravel(_core.contact_grasps(hand.core(), m + e, g)[0]["points"])
-                    - np.ravel(_core.contact_grasps(hand.core(), m - e, g)[0]["points"])) / (2 * h)
+        fd[:, k] = (np.ravel(_core.contact_grasps(hand.core(), m + e, g)[0]["points"]) - np.ravel(_core.contact_grasps(hand.core(), m - e, g)[0]["points"])) / (
+            2 * h
+        )
     assert np.abs(fd - jac).max() / np.abs(jac).max() < 1e-6
     with pytest.raises(_core.InputError, match="link 'nowhere'"):
         _core.contact_grasps(g3, m[:3], [{"contacts": np.zeros((1, 3)), "link_points": [(0, "nowhere", [0.0, 0.0, 0.0])]}])

@@ -37,16 +37,24 @@ SCALED = _matrix(np.eye(3) * 1.01, [0, 0, 0])
 SHEARED = _matrix(np.array([[1, 0.01, 0], [0, 1, 0], [0, 0, 1]]), [0, 0, 0])
 MIRROR = _matrix(np.diag([1.0, 1.0, -1.0]), [0, 0, 0])
 CASES = [
-    ("origin scaled by 1.01", GOOD, HAND + f"origins: {{f1_mount: {SCALED}}}\n",
-     ("hand.yaml", "'origins.f1_mount'", "joint 'f1_mount'", "not a rotation", "at most 1e-3")),
+    (
+        "origin scaled by 1.01",
+        GOOD,
+        HAND + f"origins: {{f1_mount: {SCALED}}}\n",
+        ("hand.yaml", "'origins.f1_mount'", "joint 'f1_mount'", "not a rotation", "at most 1e-3"),
+    ),
     ("origin sheared", GOOD, HAND + f"origins: {{f2_j2: {SHEARED}}}\n", ("hand.yaml", "'origins.f2_j2'", "joint 'f2_j2'", "not a rotation")),
     ("origin a mirror", GOOD, HAND + f"origins: {{f3_j1: {MIRROR}}}\n", ("hand.yaml", "'origins.f3_j1'", "joint 'f3_j1'", "reflection")),
     ("base scaled", GOOD, HAND + f"base: {SCALED}\n", ("hand.yaml", "'base'", "not a rotation")),
     ("base a mirror", GOOD, HAND + f"base: {MIRROR}\n", ("hand.yaml", "'base'", "reflection")),
     ("tip twice", GOOD, HAND + "tips: [f1_tip, f2_tip, f1_tip]\n", ("hand.yaml", "'tips'", "link 'f1_tip'", "named twice")),
     ("tip twice in a row", GOOD, HAND + "tips: [f3_tip, f3_tip]\n", ("hand.yaml", "'tips'", "link 'f3_tip'", "named twice")),
-    ("a joint named wrist", GOOD.replace('name="f2_j1"', 'name="wrist"').replace('joint="f2_j1"', 'joint="wrist"'), HAND + "wrist: true\n",
-     ("hand.urdf", "joint 'wrist'", "virtual wrist")),
+    (
+        "a joint named wrist",
+        GOOD.replace('name="f2_j1"', 'name="wrist"').replace('joint="f2_j1"', 'joint="wrist"'),
+        HAND + "wrist: true\n",
+        ("hand.urdf", "joint 'wrist'", "virtual wrist"),
+    ),
     ("a fixed joint named wrist", GOOD.replace('name="f1_mount"', 'name="wrist"'), HAND + "wrist: true\n", ("hand.urdf", "joint 'wrist'", "virtual wrist")),
     ("infinite axis", GOOD.replace('<axis xyz="0 -1 0"/>', '<axis xyz="0 -inf 0"/>', 1), HAND, ("hand.urdf", "joint 'f1_j1'", "non-finite")),
 ]
@@ -57,10 +65,24 @@ THUMB_BASE = """    base: [[-0.2982, 0.0799, -0.9512, 17.5949],
            [0.9187, -0.2462, -0.3087, -54.2112],"""
 DH_CFG = "hand: hand.yaml\nobject: {type: cube, dims: [60, 60, 60]}\nposes:\n  - {id: a, center: [71, -5, 30.5]}\n"
 DH_CASES = [
-    ("DH base scaled by 1.01", VIZZY.replace(THUMB_BASE, """    base: [[-0.301182, 0.080699, -0.960712, 17.5949],
-           [0.927887, -0.248662, -0.311787, -54.2112],"""), ("hand.yaml", "'fingers.0.base'", "finger 'thumb'", "not a rotation")),
-    ("DH base a mirror", VIZZY.replace(THUMB_BASE, """    base: [[0.2982, -0.0799, 0.9512, 17.5949],
-           [0.9187, -0.2462, -0.3087, -54.2112],"""), ("hand.yaml", "'fingers.0.base'", "finger 'thumb'", "reflection")),
+    (
+        "DH base scaled by 1.01",
+        VIZZY.replace(
+            THUMB_BASE,
+            """    base: [[-0.301182, 0.080699, -0.960712, 17.5949],
+           [0.927887, -0.248662, -0.311787, -54.2112],""",
+        ),
+        ("hand.yaml", "'fingers.0.base'", "finger 'thumb'", "not a rotation"),
+    ),
+    (
+        "DH base a mirror",
+        VIZZY.replace(
+            THUMB_BASE,
+            """    base: [[0.2982, -0.0799, 0.9512, 17.5949],
+           [0.9187, -0.2462, -0.3087, -54.2112],""",
+        ),
+        ("hand.yaml", "'fingers.0.base'", "finger 'thumb'", "reflection"),
+    ),
     ("DH finger named twice", VIZZY.replace("  - name: ring", "  - name: index"), ("hand.yaml", "'fingers.3.name'", "'index'", "given twice")),
 ]
 
@@ -109,8 +131,11 @@ def _random_hand(tmp_path: Path, rng: np.random.Generator, k: int) -> tuple[Path
     times I + E, |E| below the tolerance) for a few joints. Returns the file and the summed
     non-rigidity of its origins."""
     text = random_tree(rng, int(rng.integers(4, 13)), mimic=bool(k % 2))
-    text = re.sub(r'<axis xyz="([^"]+)"/>', lambda mt: '<axis xyz="{}"/>'.format(
-        " ".join(f"{float(v) * 10.0 ** rng.integers(-250, 250):.17g}" for v in mt.group(1).split())), text)
+    text = re.sub(
+        r'<axis xyz="([^"]+)"/>',
+        lambda mt: '<axis xyz="{}"/>'.format(" ".join(f"{float(v) * 10.0 ** rng.integers(-250, 250):.17g}" for v in mt.group(1).split())),
+        text,
+    )
     joints = re.findall(r'<joint name="(j\d+)"', text)
     extra, dev = "wrist: true\n" if k % 2 == 0 else "", 0.0
     chosen = rng.choice(joints, size=min(3, len(joints)), replace=False)

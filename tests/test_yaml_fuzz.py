@@ -18,8 +18,9 @@ from hypothesis import strategies as st
 from pgr_cli.config import load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.errors import InputError
 
-FUZZ = settings(max_examples=120, deadline=None, derandomize=True, database=None,
-                suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+FUZZ = settings(
+    max_examples=120, deadline=None, derandomize=True, database=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture]
+)
 
 HANDS = REPO / "grasps" / "hands"
 # every key of the config and hand-file schemas, and a few that are not
@@ -31,11 +32,61 @@ KEYS = (
     "offset stop_step max_motor restart_step max_rounds slow_down above palm bogus <<"
 ).split()
 ODD_SCALARS = (
-    ".nan", ".NaN", ".inf", "-.inf", "+.inf", "~", "null", "yes", "no", "on", "true", "0x1F", "0o17", "1e5",
-    "1.0e+30", "-1.0e+308", "1.0e+309", "190:20:30", "2001-13-01", "2001-12-14", "''", '""', "'a: b'",
-    '"\\0"', '"\\uD800"', "!!binary aGk=", "!!binary ***", "!!python/name:os.system", "!foo x", "!!set {a, b}",
-    "!!omap [{a: 1}]", "*a", "*b", "*c", "*undefined", "&a 1", "cube", "sphere", "cylinder", "power", "bf", "syngrasp",
-    "vizzy.yaml", "human.yaml", "-1", "0", "1", "3", "65", "0.5", "1.5", "-0.0", "9" * 40, "[]", "{}",
+    ".nan",
+    ".NaN",
+    ".inf",
+    "-.inf",
+    "+.inf",
+    "~",
+    "null",
+    "yes",
+    "no",
+    "on",
+    "true",
+    "0x1F",
+    "0o17",
+    "1e5",
+    "1.0e+30",
+    "-1.0e+308",
+    "1.0e+309",
+    "190:20:30",
+    "2001-13-01",
+    "2001-12-14",
+    "''",
+    '""',
+    "'a: b'",
+    '"\\0"',
+    '"\\uD800"',
+    "!!binary aGk=",
+    "!!binary ***",
+    "!!python/name:os.system",
+    "!foo x",
+    "!!set {a, b}",
+    "!!omap [{a: 1}]",
+    "*a",
+    "*b",
+    "*c",
+    "*undefined",
+    "&a 1",
+    "cube",
+    "sphere",
+    "cylinder",
+    "power",
+    "bf",
+    "syngrasp",
+    "vizzy.yaml",
+    "human.yaml",
+    "-1",
+    "0",
+    "1",
+    "3",
+    "65",
+    "0.5",
+    "1.5",
+    "-0.0",
+    "9" * 40,
+    "[]",
+    "{}",
 )
 
 
@@ -44,8 +95,7 @@ def _scalars() -> st.SearchStrategy[str]:
         st.sampled_from(ODD_SCALARS),
         st.floats(allow_nan=True, allow_infinity=True).map(repr),
         st.integers(-(2**70), 2**70).map(str),
-        st.text(st.characters(blacklist_categories=("Cc", "Cs")), max_size=6).map(
-            lambda s: '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'),
+        st.text(st.characters(blacklist_categories=("Cc", "Cs")), max_size=6).map(lambda s: '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'),
     )
 
 
@@ -96,7 +146,7 @@ def mutated(draw, base: str) -> str:
             lines[i] = f"{_BLOCK_KEY.match(line).group(1)}: {draw(NODES)}"
         elif how == "number" and numbers:
             m = numbers[draw(st.integers(0, len(numbers) - 1))]
-            lines[i] = line[: m.start()] + draw(_scalars()) + line[m.end():]
+            lines[i] = line[: m.start()] + draw(_scalars()) + line[m.end() :]
         else:
             lines.insert(i, line)
     return "\n".join(lines) + "\n"
@@ -151,7 +201,6 @@ def test_posegrid_config_loads_or_one_line(folder: Path, text: str) -> None:
 
 
 @FUZZ
-@given(text=st.one_of(documents(hand_line=False), mutated((HANDS / "vizzy.yaml").read_text()),
-                      mutated((HANDS / "human.yaml").read_text())))
+@given(text=st.one_of(documents(hand_line=False), mutated((HANDS / "vizzy.yaml").read_text()), mutated((HANDS / "human.yaml").read_text())))
 def test_hand_file_loads_or_one_line(folder: Path, text: str) -> None:
     _check(load_hand, _write(folder, "h.yaml", text))

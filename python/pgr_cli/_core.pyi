@@ -18,12 +18,13 @@ The extension does all numerical work; this package only converts. Conventions:
   ``PGR_INJECT_PANIC=k`` makes every search of grasp k (from 0) of an :func:`evaluate` call panic.
 """
 
-from typing import Callable, Literal, Mapping, Sequence, TypedDict, Unpack
+from collections.abc import Callable, Mapping, Sequence
+from typing import Literal, TypedDict, Unpack
 
 import numpy as np
 import numpy.typing as npt
 
-from .vocabulary import Heuristic, Method, ObjectType, Objective, Solver
+from .vocabulary import Heuristic, Method, Objective, ObjectType, Solver
 
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
@@ -55,7 +56,9 @@ class InputError(ValueError):
     input: Literal["grasp", "object", "hand", "closing", "variation", "centers", "options"]
     index: int | None  # the grasp's or object's position in the call
     item: str | None  # e.g. "finger 2 joint 1", "contact 3" (also prefixed to message)
-    where_: tuple[str, int] | tuple[str, int, int] | tuple[str, str] | None  # ("finger", 2), ("joint", 2, 1), ("contact", 3), ("entry", 1), ("urdf_joint", "name")
+    where_: (
+        tuple[str, int] | tuple[str, int, int] | tuple[str, str] | None
+    )  # ("finger", 2), ("joint", 2, 1), ("contact", 3), ("entry", 1), ("urdf_joint", "name")
     field: str
     message: str
 
@@ -246,9 +249,7 @@ def merge_ranges(ranges: Sequence[Mapping[str, object]], **options: Unpack[Objec
     """The merge of :func:`search_range` results (any order): the best value, the first best
     index's states, the counts added."""
 
-def link_points(
-    bases: Sequence[F64], dh: Sequence[F64], finger: I64, link: I64, alpha: F64
-) -> F64:
+def link_points(bases: Sequence[F64], dh: Sequence[F64], finger: I64, link: I64, alpha: F64) -> F64:
     """Points at fraction ``alpha`` of link ``link`` (1-based) of finger ``finger`` (1-based).
 
     ``bases[f]`` is the 4x4 base of finger f+1, ``dh[f]`` its DH rows (alpha, a, theta, d) with
@@ -295,7 +296,9 @@ class TreeDict(TypedDict):
     the joints' origins are the hand dict's "origins" (mm)."""
 
     links: Sequence[tuple[str, Sequence[tuple[str, Sequence[float], Sequence[float], Sequence[float], str]]]]  # (name, [(kind, sizes, xyz, rpy, mesh)])
-    joints: Sequence[tuple[str, str, str, str, Sequence[float], float, float, tuple[str, float, float] | None]]  # (name, kind, parent, child, axis, lower, upper, mimic)
+    joints: Sequence[
+        tuple[str, str, str, str, Sequence[float], float, float, tuple[str, float, float] | None]
+    ]  # (name, kind, parent, child, axis, lower, upper, mimic)
 
 class _UrdfHandRequired(TypedDict):
     palm: str  # the palm link: root of the fingers; the world frame is its frame (or base)

@@ -30,49 +30,93 @@ except ImportError:  # pragma: no cover - older Typer on top of click
 log = logging.getLogger("pgr")
 
 
-@command("evaluate", "pgr evaluate grasps/example.parquet -H bf -H h4", "pgr evaluate vizzy.parquet -H bf,h2,h3,h4 --compat syngrasp -o results.parquet",
-          "pgr evaluate grasps.parquet -H bf --mass 0.5 --max-mass")
+@command(
+    "evaluate",
+    "pgr evaluate grasps/example.parquet -H bf -H h4",
+    "pgr evaluate vizzy.parquet -H bf,h2,h3,h4 --compat syngrasp -o results.parquet",
+    "pgr evaluate grasps.parquet -H bf --mass 0.5 --max-mass",
+)
 def evaluate_cmd(
     grasps: Annotated[Path, typer.Argument(metavar="GRASPS.parquet", help="grasp file (Parquet; docs/reference/files.md)", show_default=False)],
     output: Annotated[
         Optional[Path],
-        typer.Option("-o", "--output", metavar="RESULTS.parquet", help="results file; default: <grasps stem>_results.parquet beside it",
-                     show_default=False, rich_help_panel=RUN),
+        typer.Option(
+            "-o",
+            "--output",
+            metavar="RESULTS.parquet",
+            help="results file; default: <grasps stem>_results.parquet beside it",
+            show_default=False,
+            rich_help_panel=RUN,
+        ),
     ] = None,
     heuristic: Annotated[
         list[str],
         typer.Option("--heuristic", "-H", metavar=HEURISTIC_METAVAR, help=f"{HEURISTIC_HELP}; repeatable or comma-separated", rich_help_panel=SETS),
     ] = [vocabulary.DEFAULTS["heuristic"]],  # noqa: B006 - Typer reads the default from here
-    objective: Annotated[Objective, typer.Option(help="quality index (docs/method.md §4a, §4b)", rich_help_panel=SETS)] = Objective(vocabulary.DEFAULTS["objective"]),
+    objective: Annotated[Objective, typer.Option(help="quality index (docs/method.md §4a, §4b)", rich_help_panel=SETS)] = Objective(
+        vocabulary.DEFAULTS["objective"]
+    ),
     compat: Annotated[
-        Optional[Compat], typer.Option(help="syngrasp: the reference's frame quirk, state-2 keeps world z (reproduces the paper); \\[default: none]",
-                                       rich_help_panel=SETS, show_default=False)
+        Optional[Compat],
+        typer.Option(
+            help="syngrasp: the reference's frame quirk, state-2 keeps world z (reproduces the paper); \\[default: none]",
+            rich_help_panel=SETS,
+            show_default=False,
+        ),
     ] = None,
     solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index", rich_help_panel=SETS)] = Solver(vocabulary.DEFAULTS["solver"]),
     kg: Annotated[int, typer.Option(metavar="K", help="contacts in state 1 for h2/h3", rich_help_panel=SETS)] = vocabulary.DEFAULT_KG,
     budget: Annotated[
-        Optional[str], typer.Option(metavar="F|N", help="anytime: enumerate at most N combinations, or the fraction F (0.05, 5%) of BF's, of each set, in its order",
-                                    rich_help_panel=SETS)
+        Optional[str],
+        typer.Option(
+            metavar="F|N",
+            help="anytime: enumerate at most N combinations, or the fraction F (0.05, 5%) of BF's, of each set, in its order",
+            rich_help_panel=SETS,
+        ),
     ] = None,
     pattern_profile: Annotated[
-        bool, typer.Option("--pattern-profile", metavar="", help="bf rows also carry the best quality of every contact-state pattern (one more bf; for pgr learn)",
-                           rich_help_panel=SETS)
+        bool,
+        typer.Option(
+            "--pattern-profile",
+            metavar="",
+            help="bf rows also carry the best quality of every contact-state pattern (one more bf; for pgr learn)",
+            rich_help_panel=SETS,
+        ),
     ] = False,
-    mu: Annotated[Optional[float], typer.Option(metavar="MU", help=f"friction coefficient \\[default: the file's, else {vocabulary.DEFAULT_MU:g}]", rich_help_panel=CONTACT)] = None,
-    fmin: Annotated[Optional[float], typer.Option(metavar="N", help=f"minimum normal force, N \\[default: the file's, else {vocabulary.DEFAULT_FMIN:g}]", rich_help_panel=CONTACT)] = None,
-    fmax: Annotated[Optional[float], typer.Option(metavar="N", help=f"maximum force, N \\[default: the file's, else {vocabulary.DEFAULT_FMAX:g}]", rich_help_panel=CONTACT)] = None,
-    wrench: Annotated[
-        Optional[str], typer.Option(metavar="FX,FY,FZ,MX,MY,MZ",
-                                    help="external wrench on every object (N, N mm; world frame, about its centre) \\[default: the file's]", rich_help_panel=LOAD)
+    mu: Annotated[
+        Optional[float],
+        typer.Option(metavar="MU", help=f"friction coefficient \\[default: the file's, else {vocabulary.DEFAULT_MU:g}]", rich_help_panel=CONTACT),
     ] = None,
-    mass: Annotated[Optional[float], typer.Option(metavar="KG", help="load every object with its weight: mass in kg under --gravity", rich_help_panel=LOAD)] = None,
-    gravity: Annotated[
-        str, typer.Option(metavar="GX,GY,GZ", help="gravity for --mass, m/s², world frame", rich_help_panel=LOAD)
-    ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
+    fmin: Annotated[
+        Optional[float],
+        typer.Option(metavar="N", help=f"minimum normal force, N \\[default: the file's, else {vocabulary.DEFAULT_FMIN:g}]", rich_help_panel=CONTACT),
+    ] = None,
+    fmax: Annotated[
+        Optional[float], typer.Option(metavar="N", help=f"maximum force, N \\[default: the file's, else {vocabulary.DEFAULT_FMAX:g}]", rich_help_panel=CONTACT)
+    ] = None,
+    wrench: Annotated[
+        Optional[str],
+        typer.Option(
+            metavar="FX,FY,FZ,MX,MY,MZ",
+            help="external wrench on every object (N, N mm; world frame, about its centre) \\[default: the file's]",
+            rich_help_panel=LOAD,
+        ),
+    ] = None,
+    mass: Annotated[
+        Optional[float], typer.Option(metavar="KG", help="load every object with its weight: mass in kg under --gravity", rich_help_panel=LOAD)
+    ] = None,
+    gravity: Annotated[str, typer.Option(metavar="GX,GY,GZ", help="gravity for --mass, m/s², world frame", rich_help_panel=LOAD)] = ",".join(
+        f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY
+    ),
     max_mass: Annotated[
-        bool, typer.Option("--max-mass", metavar="", help="also the largest mass each grasp holds (weight along --gravity, to 1 g): column max_mass_kg", rich_help_panel=LOAD)
+        bool,
+        typer.Option(
+            "--max-mass", metavar="", help="also the largest mass each grasp holds (weight along --gravity, to 1 g): column max_mass_kg", rich_help_panel=LOAD
+        ),
     ] = False,
-    max_mass_cap: Annotated[float, typer.Option(metavar="KG", help="--max-mass: largest mass searched", rich_help_panel=LOAD)] = vocabulary.DEFAULT_MAX_MASS_CAP,
+    max_mass_cap: Annotated[
+        float, typer.Option(metavar="KG", help="--max-mass: largest mass searched", rich_help_panel=LOAD)
+    ] = vocabulary.DEFAULT_MAX_MASS_CAP,
     threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores", rich_help_panel=RUN)] = 0,
     max_combinations: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse larger enumerations (2e7 style accepted)", rich_help_panel=RUN)
@@ -188,10 +232,16 @@ def compare_cmd(
             console.print(f"wrote {path}")
 
 
-@command("learn", "pgr evaluate vizzy.parquet -H bf --pattern-profile -o train.parquet", "pgr learn train.parquet -o vizzy_heuristic.yaml --coverage 0.9",
-          "pgr evaluate new.parquet -H vizzy_heuristic.yaml")
+@command(
+    "learn",
+    "pgr evaluate vizzy.parquet -H bf --pattern-profile -o train.parquet",
+    "pgr learn train.parquet -o vizzy_heuristic.yaml --coverage 0.9",
+    "pgr evaluate new.parquet -H vizzy_heuristic.yaml",
+)
 def learn_cmd(
-    results: Annotated[Path, typer.Argument(metavar="RESULTS.parquet", help="results file of pgr evaluate with -H bf (best with --pattern-profile)", show_default=False)],
+    results: Annotated[
+        Path, typer.Argument(metavar="RESULTS.parquet", help="results file of pgr evaluate with -H bf (best with --pattern-profile)", show_default=False)
+    ],
     output: Annotated[Path, typer.Option("-o", "--output", metavar="HEURISTIC.yaml", help="heuristic file to write (YAML)", show_default=False)],
     coverage: Annotated[
         Optional[float], typer.Option(metavar="F", help=f"fraction of the training optima the patterns must cover, in (0, 1]; default {DEFAULT_COVERAGE:g}")
@@ -207,8 +257,8 @@ def learn_cmd(
     cover most optima until --coverage (or within --budget); cross-validate it; write it as
     YAML for pgr evaluate -H."""
     from .console import print_learned
-    from .io import atomic_output
     from .heuristicfile import heuristic_text
+    from .io import atomic_output
     from .learn import learn
     from .paths import check_output, check_plots
     from .plots import LEARN_PLOT_FILES
@@ -246,9 +296,7 @@ def load_curve_cmd(
     compat: Annotated[Optional[Compat], typer.Option(help="as evaluate")] = None,
     to: Annotated[Optional[float], typer.Option(metavar="KG", help="largest mass plotted; default 1.25 x the largest max mass, at least 0.1")] = None,
     points: Annotated[int, typer.Option(metavar="N", help="masses plotted, evenly spaced from 0")] = 41,
-    gravity: Annotated[
-        str, typer.Option(metavar="GX,GY,GZ", help="gravity, m/s², world frame")
-    ] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
+    gravity: Annotated[str, typer.Option(metavar="GX,GY,GZ", help="gravity, m/s², world frame")] = ",".join(f"{g:g}" for g in vocabulary.DEFAULT_GRAVITY),
     threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores")] = 0,
 ) -> None:
     """Plot PGR against the object's mass for chosen grasps, with each one's max mass (the
@@ -260,8 +308,14 @@ def load_curve_cmd(
 
     if len(split_heuristics([heuristic])) != 1:
         raise OptionError("--heuristic", f"one combination set, got {heuristic!r}")
-    settings = Settings(heuristics=[heuristic], objective=objective.value, compat=compat is Compat("syngrasp"), threads=threads,
-                        gravity=parse_numbers(gravity, "--gravity"), max_mass=True)
+    settings = Settings(
+        heuristics=[heuristic],
+        objective=objective.value,
+        compat=compat is Compat("syngrasp"),
+        threads=threads,
+        gravity=parse_numbers(gravity, "--gravity"),
+        max_mass=True,
+    )
     check_output(output, {grasps: "the grasp file", **{Path(x.path): "the heuristic file" for x in settings.learned}})
     curve = load_curve(grasps, grasp_id, settings, to, points)
     write_load_curve(curve, settings, output)

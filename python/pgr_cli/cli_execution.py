@@ -21,13 +21,15 @@ from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 def grasp_cmd(
     config: Annotated[Path, typer.Argument(metavar="CONFIG.yaml", help="grasp config (YAML: hand, object, poses; docs/reference/yaml.md)", show_default=False)],
     output: Annotated[Path, typer.Option("-o", "--output", metavar="GRASPS.parquet", help="grasp file to write", show_default=False)],
-    max_poses: Annotated[
-        int, typer.Option(parser=parse_count, metavar="N", help="refuse configs with more poses (or contact grasps)")
-    ] = DEFAULT_MAX_POSES,
-    noise: Annotated[bool, typer.Option("--noise", metavar="", help="also score each pose under Monte Carlo pose noise (the config's noise section, else its defaults)")] = False,
+    max_poses: Annotated[int, typer.Option(parser=parse_count, metavar="N", help="refuse configs with more poses (or contact grasps)")] = DEFAULT_MAX_POSES,
+    noise: Annotated[
+        bool, typer.Option("--noise", metavar="", help="also score each pose under Monte Carlo pose noise (the config's noise section, else its defaults)")
+    ] = False,
     noise_output: Annotated[
-        Optional[Path], typer.Option("--noise-output", metavar="NOISE.parquet", help="the pose-noise table (Parquet); default <output stem>_noise.parquet beside it",
-                                     show_default=False)
+        Optional[Path],
+        typer.Option(
+            "--noise-output", metavar="NOISE.parquet", help="the pose-noise table (Parquet); default <output stem>_noise.parquet beside it", show_default=False
+        ),
     ] = None,
     threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores")] = 0,
 ) -> None:
@@ -72,20 +74,20 @@ def posegrid_cmd(
     output: Annotated[Path, typer.Option("-o", "--output", metavar="GRID.parquet", help="GRID file to write", show_default=False)],
     plots: Annotated[Optional[Path], typer.Option(metavar="DIR", help="folder for the heatmaps and the 3D grasp picture", show_default=False)] = None,
     heuristic: Annotated[
-        Optional[str], typer.Option("--heuristic", "-H", metavar=HEURISTIC_METAVAR, help=f"{HEURISTIC_HELP} \\[default: the file's, else bf]", show_default=False)
+        Optional[str],
+        typer.Option("--heuristic", "-H", metavar=HEURISTIC_METAVAR, help=f"{HEURISTIC_HELP} \\[default: the file's, else bf]", show_default=False),
     ] = None,
     objective: Annotated[Optional[Objective], typer.Option(help="quality index \\[default: the file's, else syngrasp]", show_default=False)] = None,
     compat: Annotated[
-        Optional[Compat], typer.Option(help="syngrasp: the reference's frame quirk (state-2 keeps world z); none: off \\[default: the file's]", show_default=False)
+        Optional[Compat],
+        typer.Option(help="syngrasp: the reference's frame quirk (state-2 keeps world z); none: off \\[default: the file's]", show_default=False),
     ] = None,
     threads: Annotated[int, typer.Option(metavar="N", help="worker threads, 0 = all cores")] = 0,
     max_cells: Annotated[int, typer.Option(parser=parse_count, metavar="N", help="refuse larger grids")] = DEFAULT_MAX_CELLS,
     max_samples: Annotated[
         int, typer.Option(parser=parse_count, metavar="N", help="refuse variations with more grasp executions per cell")
     ] = DEFAULT_MAX_SAMPLES,
-    noise: Annotated[
-        bool, typer.Option("--noise", metavar="", help="Monte Carlo pose noise per cell (the config's noise section, else its defaults)")
-    ] = False,
+    noise: Annotated[bool, typer.Option("--noise", metavar="", help="Monte Carlo pose noise per cell (the config's noise section, else its defaults)")] = False,
     cluster: Annotated[Optional[str], typer.Option(metavar="ADDRESS", help=CLUSTER_HELP)] = None,
 ) -> None:
     """PGR, PosVar, RotVar and PGRPoseVar of the grasps executed over a grid of object poses."""
@@ -134,8 +136,10 @@ def posegrid_cmd(
         if col not in best:
             continue
         b = best[col]
-        line = (f"best by {name}: ({b['x_mm']:g}, {b['y_mm']:g}, {b['z_mm']:g}) mm: PGR {b['pgr']:.4g}, "
-                f"PosVar {b['pos_var_mm']:.4g} mm, RotVar {b['rot_var_rad']:.4g} rad, PGRPoseVar {b['pgr_pose_var']:.4g}")
+        line = (
+            f"best by {name}: ({b['x_mm']:g}, {b['y_mm']:g}, {b['z_mm']:g}) mm: PGR {b['pgr']:.4g}, "
+            f"PosVar {b['pos_var_mm']:.4g} mm, RotVar {b['rot_var_rad']:.4g} rad, PGRPoseVar {b['pgr_pose_var']:.4g}"
+        )
         if b["p_success"] is not None:
             line += f", P(success) {b['p_success']:.3f} [{b['p_success_lo']:.3f}, {b['p_success_hi']:.3f}]"
         console.print(line)
@@ -149,8 +153,6 @@ def posegrid_cmd(
 
         for path in write_grid_plots(grid, plots, cell_picture(cfg, hand, grid)):
             console.print(f"wrote {path}")
-
-
 
 
 @hand_app.command("show", epilog=examples("pgr hand show grasps/hands/vizzy.yaml", "pgr hand show grasps/hands/gripper3.yaml --motors 0.5 --plot hand.png"))

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import functools
 import inspect
+from collections.abc import Callable
 from enum import Enum
-from typing import Annotated, Any, Callable
+from typing import Annotated, Any
 
 import typer
 
@@ -80,9 +81,7 @@ def _version(value: bool) -> None:
 
 @app.callback()
 def _main(
-    version: Annotated[
-        bool, typer.Option("--version", metavar="", callback=_version, is_eager=True, help="show the version and exit")
-    ] = False,
+    version: Annotated[bool, typer.Option("--version", metavar="", callback=_version, is_eager=True, help="show the version and exit")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", metavar="", help="print only warnings and errors (no summary, no progress)")] = False,
     no_progress: Annotated[bool, typer.Option("--no-progress", metavar="", help="no progress bar (shown only on a terminal)")] = False,
 ) -> None:

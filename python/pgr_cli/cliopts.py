@@ -19,8 +19,7 @@ def parse_numbers(value: str, option: str) -> list[float]:
         raise OptionError(option, f"comma-separated numbers, got {value!r}") from None
 
 
-CLUSTER_HELP = ("run on a Dask cluster: local:N (a LocalCluster of N worker processes) or a scheduler's address "
-                "tcp://HOST:PORT (also tls://, ws://, wss://)")
+CLUSTER_HELP = "run on a Dask cluster: local:N (a LocalCluster of N worker processes) or a scheduler's address tcp://HOST:PORT (also tls://, ws://, wss://)"
 
 
 @contextlib.contextmanager

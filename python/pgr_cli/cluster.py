@@ -20,8 +20,8 @@ from __future__ import annotations
 import contextlib
 import logging
 from collections import deque
-from collections.abc import Iterator
-from typing import Any, Callable, NoReturn, Optional
+from collections.abc import Callable, Iterator
+from typing import Any, NoReturn, Optional
 
 import numpy as np
 import pyarrow as pa
@@ -74,7 +74,7 @@ def check_address(address: str) -> None:
         raise OptionError("--cluster", f"{address!r}: {what}; expected {ADDRESSES}")
 
     if address.startswith("local:"):
-        n = address[len("local:"):]
+        n = address[len("local:") :]
         if not n.isdigit() or not 1 <= int(n) <= 1024:
             refuse("local:N takes 1 to 1024 worker processes")
         return
@@ -83,8 +83,11 @@ def check_address(address: str) -> None:
     except (ValueError, TypeError):
         refuse("no scheme")
     if scheme not in SCHEMES:
-        refuse(f"the scheme {scheme + '://'!r} cannot reach a scheduler in another process" if scheme in registry.backends
-               else f"unknown scheme {scheme + '://'!r}")
+        refuse(
+            f"the scheme {scheme + '://'!r} cannot reach a scheduler in another process"
+            if scheme in registry.backends
+            else f"unknown scheme {scheme + '://'!r}"
+        )
     if scheme not in registry.backends:
         refuse(f"this Dask has no {scheme}:// transport")
     try:
@@ -111,16 +114,25 @@ def connect(address: str) -> Iterator[Any]:
     if address.startswith("local:"):
         # no dashboard; the scheduler's HTTP server on a free port (by default it takes 8787 and
         # warns when another cluster has it)
-        cluster = distributed.LocalCluster(n_workers=int(address[len("local:"):]), threads_per_worker=1, processes=True,
-                                           dashboard_address=":0", scheduler_kwargs={"dashboard": False}, silence_logs=logging.ERROR)
+        cluster = distributed.LocalCluster(
+            n_workers=int(address[len("local:") :]),
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0",
+            scheduler_kwargs={"dashboard": False},
+            silence_logs=logging.ERROR,
+        )
         client = distributed.Client(cluster)
     else:
         timeout = connect_timeout()
         handshake(address, timeout)
         # it has just answered: the client's connection, its first request and the scheduler's
         # welcome each within the timeout (Dask bounds the last two, not the connection's handshake)
-        client = within(2 * timeout + GRACE, f"the Dask scheduler {address} did not finish connecting within {2 * timeout:g} s",
-                        lambda: _client(distributed, address, timeout))
+        client = within(
+            2 * timeout + GRACE,
+            f"the Dask scheduler {address} did not finish connecting within {2 * timeout:g} s",
+            lambda: _client(distributed, address, timeout),
+        )
     try:
         yield client
     finally:
@@ -177,13 +189,15 @@ def handshake(address: str, timeout: float) -> None:
 
     try:
         asyncio.run(asyncio.wait_for(shake(), timeout + GRACE))
-    except (asyncio.TimeoutError, TimeoutError):
-        raise ClusterError(f"{address} accepted the connection but did not complete Dask's handshake within {timeout:g} s "
-                           "(not a Dask scheduler, or it is stuck)") from None
+    except TimeoutError:
+        raise ClusterError(
+            f"{address} accepted the connection but did not complete Dask's handshake within {timeout:g} s (not a Dask scheduler, or it is stuck)"
+        ) from None
     except OSError as e:
         chain = list(_chain(e))  # Dask wraps a refused connection in CommClosedError too
         if not any(isinstance(x, ConnectionRefusedError) for x in chain) and any(
-                isinstance(x, (CommClosedError, ConnectionResetError)) for x in chain):  # at once, or at the last retry
+            isinstance(x, (CommClosedError, ConnectionResetError)) for x in chain
+        ):  # at once, or at the last retry
             raise ClusterError(f"{address} closed the connection during Dask's handshake (not a Dask scheduler?)") from None
         raise ClusterError(f"the Dask scheduler {address} does not answer within {timeout:g} s ({_said(e)})") from None
     except Exception as e:  # what it sent is not Dask's protocol: a frame too large to allocate, bytes that do not decode, ...
@@ -238,8 +252,7 @@ def check_workers(client: Any) -> int:
     stops answering: each step must end within the connect timeout)."""
     timeout = connect_timeout()
     try:
-        within(timeout + GRACE, f"the Dask scheduler did not answer within {timeout:g} s",
-               lambda: client.wait_for_workers(1, timeout=timeout))
+        within(timeout + GRACE, f"the Dask scheduler did not answer within {timeout:g} s", lambda: client.wait_for_workers(1, timeout=timeout))
     except (TimeoutError, OSError):
         raise ClusterError(f"no Dask worker joined the scheduler within {timeout:g} s") from None
     try:
@@ -251,8 +264,10 @@ def check_workers(client: Any) -> int:
     mine = versions()
     for worker, theirs in sorted(found.items()):
         if tuple(theirs) != mine:
-            raise ClusterError(f"Dask worker {worker} runs pgr {theirs[0]} (core {theirs[1]}), this client pgr {mine[0]} "
-                               f"(core {mine[1]}); install the same pgr wheel on every worker")
+            raise ClusterError(
+                f"Dask worker {worker} runs pgr {theirs[0]} (core {theirs[1]}), this client pgr {mine[0]} "
+                f"(core {mine[1]}); install the same pgr wheel on every worker"
+            )
     return len(found)
 
 
@@ -276,6 +291,7 @@ def _threads(client: Any) -> int:
 
 
 # --- the plan, on the client --------------------------------------------------------------------
+
 
 class _Slot:
     """A run of results rows in input order and the futures that make them (``remaining``: those
@@ -306,8 +322,7 @@ class _Ranges(_Slot):
     """Every heuristic of one large grasp, each set in ranges of :func:`range_size` (or of
     ``fixed``)."""
 
-    def __init__(self, client: Any, one: pa.RecordBatch, grasp: dict[str, Any], index: int, counts: list[int],
-                 settings: Any, fixed: Optional[int]) -> None:
+    def __init__(self, client: Any, one: pa.RecordBatch, grasp: dict[str, Any], index: int, counts: list[int], settings: Any, fixed: Optional[int]) -> None:
         # a task, not scattered data: the scheduler can make it again when its worker dies
         ipc = client.submit(identity, to_ipc(one), pure=False)
         self.batch_meta = [(index, one.column("grasp_id")[0].as_py(), grasp)]
@@ -331,8 +346,9 @@ class _Ranges(_Slot):
     def batch(self) -> pa.RecordBatch:
         from .engine import results_batch
 
-        cols: dict[str, list] = {k: [] for k in ("pgr", "pcr", "best_states", "n_contacts", "n_combinations",
-                                                 "n_admissible", "n_failed", "n_undetermined", "seconds", "error")}
+        cols: dict[str, list] = {
+            k: [] for k in ("pgr", "pcr", "best_states", "n_contacts", "n_combinations", "n_admissible", "n_failed", "n_undetermined", "seconds", "error")
+        }
         nc = len(self.batch_meta[0][2]["points"])
         for fs, n in zip(self.parts, self.counts):
             parts = [f.result() for f in fs]
@@ -343,13 +359,26 @@ class _Ranges(_Slot):
                 merged = {"pgr": float("nan"), "best_states": "", "n_admissible": 0, "n_failed": 0, "n_undetermined": 0}
             else:
                 merged = _core.merge_ranges(parts, objective=self.settings.objective)
-            for k, v in (*merged.items(), ("pcr", pcr), ("n_contacts", nc), ("n_combinations", n), ("seconds", seconds),
-                         ("error", errors[0] if errors else None)):
+            for k, v in (
+                *merged.items(),
+                ("pcr", pcr),
+                ("n_contacts", nc),
+                ("n_combinations", n),
+                ("seconds", seconds),
+                ("error", errors[0] if errors else None),
+            ):
                 cols[k].append(v)
         k = len(self.names)
         # whole sets (settings.whole_pairs keeps budgets, profiles and max masses off this path)
-        out = {"grasp_index": np.zeros(k, dtype=np.int64), "heuristic": self.names, "heuristic_index": np.arange(k), **cols, "exhaustive": np.ones(k, dtype=bool),
-               "pattern_pgr": [None] * k, "max_mass_kg": np.full(k, np.nan)}
+        out = {
+            "grasp_index": np.zeros(k, dtype=np.int64),
+            "heuristic": self.names,
+            "heuristic_index": np.arange(k),
+            **cols,
+            "exhaustive": np.ones(k, dtype=bool),
+            "pattern_pgr": [None] * k,
+            "max_mass_kg": np.full(k, np.nan),
+        }
         return results_batch(self.batch_meta, out, self.settings)
 
 
@@ -357,9 +386,9 @@ class _Cells(_Slot):
     """Cells ``k..k + CELLS_PER_TASK`` of a grid (``kw``: the study, a future)."""
 
     def __init__(self, client: Any, kw: Any, centers: np.ndarray, k: int) -> None:
-        self.futures = [client.submit(grid_unit, kw, centers[k:k + CELLS_PER_TASK], k, versions(), pure=False)]
+        self.futures = [client.submit(grid_unit, kw, centers[k : k + CELLS_PER_TASK], k, versions(), pure=False)]
         self.remaining = 1
-        self.cells = len(centers[k:k + CELLS_PER_TASK])
+        self.cells = len(centers[k : k + CELLS_PER_TASK])
 
 
 def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
@@ -372,8 +401,11 @@ def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
             out.append(None if _core.count_combinations("bf", nc) > split_above else 0)
         else:
             patterns = settings.patterns_at(position)
-            out.append(_core.plan_combinations([nc], [h], settings.kg, settings.max_combinations, patterns=None if patterns is None else [patterns],
-                                               **settings.core_budget))
+            out.append(
+                _core.plan_combinations(
+                    [nc], [h], settings.kg, settings.max_combinations, patterns=None if patterns is None else [patterns], **settings.core_budget
+                )
+            )
     return out
 
 
@@ -401,7 +433,7 @@ def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[
                 row = one.to_pylist()[0]
                 grasp = row_to_grasp(row, **settings.bounds)
                 counts = []
-                for h, c in zip(settings.core_heuristics()["heuristics"], known[int(contacts[i])]):
+                for _h, c in zip(settings.core_heuristics()["heuristics"], known[int(contacts[i])]):
                     if c is None:  # h1: its set needs the grasp's PCR (the core sizes it, and checks the limit)
                         try:
                             c = _core.search_range(grasp, "h1", 0, 0, **search_options(settings, threads=1))["n_combinations"]
@@ -470,8 +502,9 @@ def _raise_unit_error(future: Any) -> None:
     raise ClusterError(f"a unit of work failed on a Dask worker ({type(exc).__name__}: {exc})") from None
 
 
-def iter_evaluate_on(client: Any, source: Any, settings: Any, progress: Optional[Progress] = None,
-                     batch_size: int = 256, range_size: Optional[int] = None) -> Iterator[pa.RecordBatch]:
+def iter_evaluate_on(
+    client: Any, source: Any, settings: Any, progress: Optional[Progress] = None, batch_size: int = 256, range_size: Optional[int] = None
+) -> Iterator[pa.RecordBatch]:
     """:func:`pgr_cli.api.iter_evaluate` on the Dask cluster of ``client``: the same rows in the
     same order, the same values (bit for bit), whatever the workers. ``range_size`` (a test
     and benchmark knob) fixes both the largest set searched in one unit and the size of the
@@ -513,5 +546,4 @@ def grid_on(client: Any, kwargs: dict[str, Any], centers: np.ndarray, progress: 
     parts = [s.futures[0].result() for s in _run(client, (_Cells(client, kw, centers, k) for k in range(0, n, CELLS_PER_TASK)), on_done)]
     if not parts:
         return {}
-    return {k: (np.concatenate([p[k] for p in parts]) if isinstance(parts[0][k], np.ndarray) else sum((list(p[k]) for p in parts), []))
-            for k in parts[0]}
+    return {k: (np.concatenate([p[k] for p in parts]) if isinstance(parts[0][k], np.ndarray) else sum((list(p[k]) for p in parts), [])) for k in parts[0]}

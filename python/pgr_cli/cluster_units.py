@@ -12,7 +12,8 @@ submit them.
 from __future__ import annotations
 
 import time
-from typing import Any, Callable, Optional
+from collections.abc import Callable
+from typing import Any, Optional
 
 import numpy as np
 import pyarrow as pa
@@ -72,11 +73,14 @@ def same_pgr(expected: tuple[str, str]) -> None:
     if tuple(expected) != mine:
         import socket
 
-        raise ClusterError(f"a Dask worker on {socket.gethostname()} runs pgr {mine[0]} (core {mine[1]}), the client pgr "
-                           f"{expected[0]} (core {expected[1]}); install the same pgr wheel on every worker")
+        raise ClusterError(
+            f"a Dask worker on {socket.gethostname()} runs pgr {mine[0]} (core {mine[1]}), the client pgr "
+            f"{expected[0]} (core {expected[1]}); install the same pgr wheel on every worker"
+        )
 
 
 # --- Arrow record batches on the wire -----------------------------------------------------------
+
 
 def to_ipc(rb: pa.RecordBatch) -> bytes:
     sink = pa.BufferOutputStream()
@@ -91,6 +95,7 @@ def from_ipc(data: bytes) -> pa.Table:
 
 # --- the units, on the workers ------------------------------------------------------------------
 
+
 def task_threads(settings: Any) -> int:
     """Core threads per unit: ``--threads``, else 1 (a worker runs one unit per Dask thread)."""
     return settings.threads or 1
@@ -100,8 +105,11 @@ def _grasps(ipc: bytes, first_row: int, settings: Any) -> list:
     from .io import read_grasps
 
     table = from_ipc(ipc)
-    return [(first_row + i, gid, g) for batch in read_grasps(table, batch_size=max(table.num_rows, 1), warn=False,
-                                                             check=False, **settings.bounds) for i, gid, g in batch]
+    return [
+        (first_row + i, gid, g)
+        for batch in read_grasps(table, batch_size=max(table.num_rows, 1), warn=False, check=False, **settings.bounds)
+        for i, gid, g in batch
+    ]
 
 
 def evaluate_unit(ipc: bytes, first_row: int, settings: Any, label: str, expected: tuple[str, str]) -> bytes:
@@ -129,9 +137,15 @@ def range_unit(ipc: bytes, position: int, start: int, stop: int, settings: Any, 
 
 def search_options(settings: Any, threads: Optional[int] = None, position: Optional[int] = None) -> dict[str, Any]:
     """The options of ``_core.search_range`` for the heuristic at ``position`` (its patterns)."""
-    return {"patterns": None if position is None else settings.patterns_at(position), "objective": settings.objective, "compat": settings.compat, "kg": settings.kg,
-            "solver": settings.solver, "threads": task_threads(settings) if threads is None else threads,
-            "max_combinations": settings.max_combinations}
+    return {
+        "patterns": None if position is None else settings.patterns_at(position),
+        "objective": settings.objective,
+        "compat": settings.compat,
+        "kg": settings.kg,
+        "solver": settings.solver,
+        "threads": task_threads(settings) if threads is None else threads,
+        "max_combinations": settings.max_combinations,
+    }
 
 
 def identity(x: Any) -> Any:

@@ -107,15 +107,12 @@ def _check_values(results: pa.Table, label: str) -> None:
     blank = np.fromiter((not h.strip() for h in heuristic), dtype=bool, count=n)  # nulls are refused before
     rules = (
         ("heuristic", blank, lambda r: f"the heuristic name is {'empty' if not heuristic[r] else 'blank'} (a results row names its heuristic: bf, h4, ...)"),
-        ("objective", ~np.isin(objective, OBJECTIVES) & has_objective,
-         lambda r: f"unknown objective {objective[r]!r} (syngrasp or margin)"),
+        ("objective", ~np.isin(objective, OBJECTIVES) & has_objective, lambda r: f"unknown objective {objective[r]!r} (syngrasp or margin)"),
         ("pgr", np.isinf(pgr), lambda r: f"PGR is {pgr[r]:+} (a PGR is finite, or NaN under the margin objective)"),
         ("pgr", np.abs(pgr) > MAX_MAGNITUDE, lambda r: f"PGR {pgr[r]:g} is beyond ±{MAX_MAGNITUDE:g} (a corrupt value?)"),
-        ("pgr", syngrasp & np.isnan(pgr),
-         lambda r: "PGR is NaN under the syngrasp objective (only a margin PGR is NaN: nothing admissible)"),
+        ("pgr", syngrasp & np.isnan(pgr), lambda r: "PGR is NaN under the syngrasp objective (only a margin PGR is NaN: nothing admissible)"),
         ("pgr", syngrasp & (pgr < 0), lambda r: f"PGR {pgr[r]:g} is negative under the syngrasp objective"),
-        ("seconds", ~((seconds >= 0) & (seconds <= MAX_MAGNITUDE)),
-         lambda r: f"{seconds[r]:g} is not a time (a number from 0 to {MAX_MAGNITUDE:g})"),
+        ("seconds", ~((seconds >= 0) & (seconds <= MAX_MAGNITUDE)), lambda r: f"{seconds[r]:g} is not a time (a number from 0 to {MAX_MAGNITUDE:g})"),
         ("n_contacts", nc < 1, lambda r: f"{nc[r]} contacts (at least 1)"),
     )
     bad = np.zeros(n, dtype=bool)
@@ -137,9 +134,14 @@ def _check_baseline_ran(results: pa.Table, baseline: str, label: str) -> None:
     r = int(np.argmax(is_base))
     error = " ".join(str(results["error"][r].as_py()).split())
     shown = error if len(error) <= 80 else error[:77] + "..."
-    raise InputError(label, f"every row of the baseline {baseline!r} failed ({int(is_base.sum())} rows with an error, the first {shown!r}): "
-                     "no baseline PGR to compare with; rerun pgr evaluate or choose another --baseline",
-                     row=r, field="error", grasp_id=results["grasp_id"][r].as_py())
+    raise InputError(
+        label,
+        f"every row of the baseline {baseline!r} failed ({int(is_base.sum())} rows with an error, the first {shown!r}): "
+        "no baseline PGR to compare with; rerun pgr evaluate or choose another --baseline",
+        row=r,
+        field="error",
+        grasp_id=results["grasp_id"][r].as_py(),
+    )
 
 
 def _some(ids) -> str:
@@ -168,9 +170,14 @@ def check_one_setting(results: pa.Table, label: str, verb: str, rows: np.ndarray
             gid = results["grasp_id"][k].as_py() if "grasp_id" in results.column_names else None
             h = results["heuristic"][k].as_py() if "heuristic" in results.column_names else None
             h0 = results["heuristic"][0].as_py() if "heuristic" in results.column_names else None
-            raise InputError(label, f"rows of other runs: {what} is {values[k]!r} here ({h}) but {values[0]!r} in the first row ({h0}); "
-                             f"{verb} the results of one {what} at a time (rerun pgr evaluate with the same options)",
-                             row=int(rows[k]) if rows is not None else k, field=key, grasp_id=gid)
+            raise InputError(
+                label,
+                f"rows of other runs: {what} is {values[k]!r} here ({h}) but {values[0]!r} in the first row ({h0}); "
+                f"{verb} the results of one {what} at a time (rerun pgr evaluate with the same options)",
+                row=int(rows[k]) if rows is not None else k,
+                field=key,
+                grasp_id=gid,
+            )
 
 
 def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Aligned:
@@ -220,15 +227,13 @@ def align(results: pa.Table, baseline: str = "bf", label: str = "<table>") -> Al
         joined = rows.join(base, keys=["grasp_id", "occ"], join_type="inner")
         if joined.num_rows < rows.num_rows:
             extra = rows.join(base, keys=["grasp_id", "occ"], join_type="left anti")["grasp_id"].to_pylist()
-            log.warning("%s: %d result(s) of %s have no %s result (%s); left out", label,
-                        len(extra), h, baseline, _some(extra))
+            log.warning("%s: %d result(s) of %s have no %s result (%s); left out", label, len(extra), h, baseline, _some(extra))
         pos = joined["pos"].to_numpy()
         aligned.present[h] = np.zeros(n, dtype=bool)
         aligned.present[h][pos] = True
         missing = aligned.grasp_id[~aligned.present[h]]
         if len(missing):
-            log.warning("%s: %d grasp(s) of %s have no %s result (%s); left out of %s's statistics", label,
-                        len(missing), baseline, h, _some(missing), h)
+            log.warning("%s: %d grasp(s) of %s have no %s result (%s); left out of %s's statistics", label, len(missing), baseline, h, _some(missing), h)
         for target, column in ((aligned.pgr, "pgr"), (aligned.seconds, "seconds")):
             values = np.full(n, np.nan)
             values[pos] = joined[column].to_numpy()
@@ -263,9 +268,18 @@ def _stats(error: np.ndarray, equal: np.ndarray, ids: np.ndarray, hs: np.ndarray
     n = len(error)
     nan = float("nan")
     seconds, base_seconds = float(np.sum(hs)), float(np.sum(bs))
-    row = {"n_grasps": n, "mean_error_pct": nan, "std_error_pct": nan, "median_error_pct": nan,
-           "max_error_pct": nan, "max_error_grasp": None, "equal_pct": nan, "seconds": seconds,
-           "baseline_seconds": base_seconds, "time_ratio": seconds / base_seconds if base_seconds > 0 else nan}
+    row = {
+        "n_grasps": n,
+        "mean_error_pct": nan,
+        "std_error_pct": nan,
+        "median_error_pct": nan,
+        "max_error_pct": nan,
+        "max_error_grasp": None,
+        "equal_pct": nan,
+        "seconds": seconds,
+        "baseline_seconds": base_seconds,
+        "time_ratio": seconds / base_seconds if base_seconds > 0 else nan,
+    }
     if n == 0:
         return row
     worst = int(np.argmax(error))
@@ -317,14 +331,12 @@ def print_comparison(table: pa.Table, baseline: str, console) -> None:
 
     rows = table.to_pylist()
     width = min(console.width, TERMINAL_WIDTH) if console.is_terminal else console.width
-    overall = Table(title=f"% error vs {baseline} over all grasps (sd: sample, n − 1)",
-                    caption="n: grasps compared; worst: the grasp with the max error")
+    overall = Table(title=f"% error vs {baseline} over all grasps (sd: sample, n − 1)", caption="n: grasps compared; worst: the grasp with the max error")
     _add_columns(overall, ["heuristic", "n", "mean", "sd", "median", "max", "worst", "% equal"], text=(0, 6))
     for r in rows:
         if r["n_contacts"] is None:
             numbers = ("mean_error_pct", "std_error_pct", "median_error_pct", "max_error_pct")
-            overall.add_row(r["heuristic"], str(r["n_grasps"]), *(_num(r[key]) for key in numbers),
-                            r["max_error_grasp"] or "-", _num(r["equal_pct"]))
+            overall.add_row(r["heuristic"], str(r["n_grasps"]), *(_num(r[key]) for key in numbers), r["max_error_grasp"] or "-", _num(r["equal_pct"]))
     console.print(overall, width=width)
 
     per_nc = Table(title=f"Per number of contacts: % error, and time in % of {baseline}")
@@ -334,10 +346,15 @@ def print_comparison(table: pa.Table, baseline: str, console) -> None:
         group = [r for r in rows if r["n_contacts"] == nc]
         for k, r in enumerate(group):
             label = ("all" if nc is None else str(nc)) if k == 0 else ""
-            per_nc.add_row(label, r["heuristic"], str(r["n_grasps"]),
-                           *(_num(r[key]) for key in ("mean_error_pct", "std_error_pct", "max_error_pct")),
-                           f"{r['seconds']:.3f}", _num(100.0 * r["time_ratio"]),
-                           end_section=k == len(group) - 1)
+            per_nc.add_row(
+                label,
+                r["heuristic"],
+                str(r["n_grasps"]),
+                *(_num(r[key]) for key in ("mean_error_pct", "std_error_pct", "max_error_pct")),
+                f"{r['seconds']:.3f}",
+                _num(100.0 * r["time_ratio"]),
+                end_section=k == len(group) - 1,
+            )
     console.print(per_nc, width=width)
 
 

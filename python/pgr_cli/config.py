@@ -14,19 +14,20 @@ from typing import Annotated, Any, Literal, Optional, Union
 import numpy as np
 from pydantic import Discriminator, Field, PrivateAttr, Tag, field_validator, model_validator
 
-from .settings import check_bounds
 from .errors import InputError, OptionError
 from .handfile import HandSpec, load_hand
-from .objects import ObjectSpec
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
+from .objects import ObjectSpec
 from .paths import check_input
-from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, Detection, VARIATION_DEFAULTS, Heuristic, Method, Objective
+from .settings import check_bounds
+from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, VARIATION_DEFAULTS, Detection, Heuristic, Method, Objective
 from .yamlfile import Alpha, Count, Label, Path3, Strict, config_error, validate_file
 
 __all__ = ["GraspConfig", "HandSpec", "NoiseSpec", "PosegridConfig", "load_grasp_config", "load_hand", "load_posegrid_config"]
 
 
 # --- pose lists, grids (objects: pgr_cli.objects) ---------------------------------------------
+
 
 class _Common(Strict):
     _file: str = PrivateAttr("")
@@ -85,7 +86,7 @@ class PoseSpec(Strict):
     rpy_deg: Optional[Path3] = Field(None, description="the object's orientation at this pose; default: the object's rpy_deg")
     object: Optional[ObjectSpec] = None
 
-    def rpy(self, default: "ObjectSpec") -> Path3:
+    def rpy(self, default: ObjectSpec) -> Path3:
         """The orientation of the pose: its own, else its object's."""
         return self.rpy_deg if self.rpy_deg is not None else (self.object or default).rpy_deg
 
@@ -121,13 +122,15 @@ class ContactGraspSpec(Strict):
     def given_links(self) -> dict[int, str]:
         """The contacts given by a link name: {contact index: link}."""
         return {i: c[0] for i, c in enumerate(self.contacts) if isinstance(c[0], str)}
+
     contacts: list[ContactSpec] = Field(
-        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link or MJCF body, x, y, z): a point in its frame, mm")
+        min_length=1, description="(finger, link, alpha), link 0 = palm; or (URDF link or MJCF body, x, y, z): a point in its frame, mm"
+    )
     center: Optional[Path3] = Field(None, description="object centre; default the mean of the contacts")
     normals: Optional[list[Path3]] = Field(None, description="default: from each contact towards the centre")
 
     @model_validator(mode="after")
-    def _normals(self) -> "ContactGraspSpec":
+    def _normals(self) -> ContactGraspSpec:
         if self.normals is not None and len(self.normals) != len(self.contacts):
             raise ValueError(f"{len(self.normals)} normals for {len(self.contacts)} contacts")
         return self
@@ -143,7 +146,7 @@ def _shown(n: int | float) -> str:
     return f"{n:,}" if n < 10**15 else "more than 10^15"
 
 
-def _check_limit(cfg: "_Common", loc: tuple, count: int | float, limit: int, what: str, option: str) -> None:
+def _check_limit(cfg: _Common, loc: tuple, count: int | float, limit: int, what: str, option: str) -> None:
     if count > limit:
         raise cfg.error(loc, f"{what.format(_shown(count))}, over {option} {limit:,}; raise the option to run it")
 
@@ -154,7 +157,7 @@ class RangeSpec(Strict):
     step: float = Field(gt=0)
 
     @model_validator(mode="after")
-    def _order(self) -> "RangeSpec":
+    def _order(self) -> RangeSpec:
         if self.stop < self.start:
             raise ValueError("stop must be >= start")
         return self
@@ -252,16 +255,28 @@ class _Scored(_Common):
 
     def scoring_core(self) -> dict[str, Any]:
         """The keyword arguments of ``_core.posegrid`` / ``_core.pose_noise`` that score the poses."""
-        return {**self.heuristic_core(), "weight": self.weight_core(), "objective": self.objective, "compat": self.compat is not None,
-                "mu": self.mu, "fmin": self.fmin, "fmax": self.fmax}
+        return {
+            **self.heuristic_core(),
+            "weight": self.weight_core(),
+            "objective": self.objective,
+            "compat": self.compat is not None,
+            "mu": self.mu,
+            "fmin": self.fmin,
+            "fmax": self.fmax,
+        }
 
     def noise_core(self) -> dict[str, Any] | None:
         """The noise dict of the core's calls (rad), None without a ``noise`` section."""
         n = self.noise
         if n is None:
             return None
-        return {"pos_sigma_mm": list(n.pos_sigma_mm), "rot_sigma": [math.radians(v) for v in n.rot_sigma_deg],
-                "samples": n.samples, "seed": n.seed, "psi": n.psi if n.psi is not None else self.default_psi()}
+        return {
+            "pos_sigma_mm": list(n.pos_sigma_mm),
+            "rot_sigma": [math.radians(v) for v in n.rot_sigma_deg],
+            "samples": n.samples,
+            "seed": n.seed,
+            "psi": n.psi if n.psi is not None else self.default_psi(),
+        }
 
 
 class PosegridConfig(_Scored):
@@ -295,8 +310,17 @@ class PosegridConfig(_Scored):
         keeps its defaults for the others), the grasp type and the palm lift."""
         v = self.variation
         out: dict[str, Any] = {}
-        for key in ("method", "pos_step_mm", "rot_step_deg", "kmax", "psi", "window_pos_half_mm", "window_pos_step_mm",
-                    "window_rot_half_deg", "window_rot_step_deg"):
+        for key in (
+            "method",
+            "pos_step_mm",
+            "rot_step_deg",
+            "kmax",
+            "psi",
+            "window_pos_half_mm",
+            "window_pos_step_mm",
+            "window_rot_half_deg",
+            "window_rot_step_deg",
+        ):
             value = getattr(v, key)
             if value is not None:
                 out[key.removesuffix("_mm").removesuffix("_deg")] = math.radians(value) if key.endswith("_deg") else value
@@ -317,7 +341,7 @@ class GraspConfig(_Scored):
     joints: Optional[dict[str, float]] = Field(None, description="instead of motors (a URDF hand whose motors are its leader joints): leader joint values")
 
     @model_validator(mode="after")
-    def _one_kind(self) -> "GraspConfig":
+    def _one_kind(self) -> GraspConfig:
         if (self.poses is None) == (self.contact_grasps is None):
             raise ValueError("give either 'poses' (hand closing on the object) or 'contact_grasps' (explicit contacts)")
         if self.poses is not None and self.object is None and any(p.object is None for p in self.poses):

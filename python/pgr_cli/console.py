@@ -84,7 +84,7 @@ class Bar:
         )
         self.task = self.progress.add_task(description, total=total)
 
-    def __enter__(self) -> "Bar":
+    def __enter__(self) -> Bar:
         self.progress.__enter__()
         return self
 
@@ -164,8 +164,7 @@ class Summary:
         names = np.asarray(batch.column("heuristic").to_pylist())
         n_failed = batch.column("n_failed").to_numpy()
         self.pairs_with_failed_solves += int((n_failed > 0).sum())
-        for k, (gid, h, message) in enumerate(zip(batch.column("grasp_id").to_pylist(), names,
-                                                  batch.column("error").to_pylist())):
+        for k, (gid, h, message) in enumerate(zip(batch.column("grasp_id").to_pylist(), names, batch.column("error").to_pylist())):
             if message is not None:
                 self.errors += 1
                 if self.errors <= self.SHOWN_ERRORS:
@@ -231,14 +230,20 @@ class Summary:
         lines = []
         if against_bf:
             lines.append("% error: mean over grasps of 100 |PGR_bf − PGR| / PGR_bf; % equal: PGR equal to bf's to 1e-9 (as pgr compare).")
-        lines.append("seconds: the core's search time, summed over grasps (threads work in parallel; the wall time is in the title)"
-                     + ("; the --max-mass search is not in it." if self.max_mass else "."))
+        lines.append(
+            "seconds: the core's search time, summed over grasps (threads work in parallel; the wall time is in the title)"
+            + ("; the --max-mass search is not in it." if self.max_mass else ".")
+        )
         if self.undetermined:
-            lines.append(f"admissible leaves out {_plural(self.undetermined, 'combination')} of rank 6 whose quality is not numerically "
-                         "determined (n_undetermined; method §3).")
+            lines.append(
+                f"admissible leaves out {_plural(self.undetermined, 'combination')} of rank 6 whose quality is not numerically "
+                "determined (n_undetermined; method §3)."
+            )
         if self.infeasible:
-            lines.append(f"{_plural(self.infeasible, 'pair')} below the feasibility floor {_core.defaults()['syngrasp_feasible_floor']:.2g}: "
-                         "no combination of the set holds the object (method §4a).")
+            lines.append(
+                f"{_plural(self.infeasible, 'pair')} below the feasibility floor {_core.defaults()['syngrasp_feasible_floor']:.2g}: "
+                "no combination of the set holds the object (method §4a)."
+            )
         if not self.compat and "h4" in self.totals:
             lines.append("h4 finds bf's optimum in SynGrasp's frame (--compat syngrasp); in the default frame it can miss it.")
         return "\n".join(lines)
@@ -246,12 +251,16 @@ class Summary:
     def check(self, out: Path) -> None:
         """Warn about failed solves; raise EvaluationFailed (exit 1) if any pair failed."""
         if self.pairs_with_failed_solves:
-            log.warning("%d (grasp, heuristic) pairs have combinations whose solve failed; they were scored as "
-                        "inadmissible (column n_failed of %s)", self.pairs_with_failed_solves, out)
+            log.warning(
+                "%d (grasp, heuristic) pairs have combinations whose solve failed; they were scored as inadmissible (column n_failed of %s)",
+                self.pairs_with_failed_solves,
+                out,
+            )
         if self.errors:
             more = f" ({self.errors - self.SHOWN_ERRORS} not listed above)" if self.errors > self.SHOWN_ERRORS else ""
-            raise EvaluationFailed(f"{self.errors} of {self.rows} (grasp, heuristic) evaluations failed{more}; "
-                                   f"their rows in {out} have the error column set and PGR NaN")
+            raise EvaluationFailed(
+                f"{self.errors} of {self.rows} (grasp, heuristic) evaluations failed{more}; their rows in {out} have the error column set and PGR NaN"
+            )
 
 
 def _plural(n: int, noun: str) -> str:
@@ -292,16 +301,28 @@ def print_pose_noise(stats, cfg, console) -> None:
     from rich.table import Table
 
     n = cfg.noise
-    table = Table(title=f"Pose noise: {n.samples} samples per pose, σ {tuple(n.pos_sigma_mm)} mm, {tuple(n.rot_sigma_deg)} deg, seed {n.seed}",
-                  caption=f"P(success) = P(PGR ≥ PGR₀ − ψ), ψ = {n.psi if n.psi is not None else cfg.default_psi():g}, with its 95 % Wilson interval; nan where PGR₀ ≤ ψ "
-                          "(every noisy pose would count as a success).", caption_justify="left")
+    table = Table(
+        title=f"Pose noise: {n.samples} samples per pose, σ {tuple(n.pos_sigma_mm)} mm, {tuple(n.rot_sigma_deg)} deg, seed {n.seed}",
+        caption=f"P(success) = P(PGR ≥ PGR₀ − ψ), ψ = {n.psi if n.psi is not None else cfg.default_psi():g}, with its 95 % Wilson interval; nan where PGR₀ ≤ ψ "
+        "(every noisy pose would count as a success).",
+        caption_justify="left",
+    )
     for name in ("pose", "nc", "PGR", "mean", "q05", "q50", "q95", "P(success) [95 %]", "P(PGR > 0) [95 %]"):
         table.add_column(name, justify="right")
     num = lambda x: "nan" if x is None or x != x else f"{x:.4g}"  # noqa: E731
     ci = lambda p, lo, hi: "nan" if p is None or p != p else f"{p:.3f} [{lo:.3f}, {hi:.3f}]"  # noqa: E731
     for r in stats.to_pylist():
-        table.add_row(r["grasp_id"], str(r["n_contacts"]), num(r["pgr"]), num(r["noise_pgr_mean"]), num(r["noise_pgr_q05"]), num(r["noise_pgr_q50"]),
-                      num(r["noise_pgr_q95"]), ci(r["p_success"], r["p_success_lo"], r["p_success_hi"]), ci(r["p_hold"], r["p_hold_lo"], r["p_hold_hi"]))
+        table.add_row(
+            r["grasp_id"],
+            str(r["n_contacts"]),
+            num(r["pgr"]),
+            num(r["noise_pgr_mean"]),
+            num(r["noise_pgr_q05"]),
+            num(r["noise_pgr_q50"]),
+            num(r["noise_pgr_q95"]),
+            ci(r["p_success"], r["p_success_lo"], r["p_success_hi"]),
+            ci(r["p_hold"], r["p_hold_lo"], r["p_hold_hi"]),
+        )
     console.print(table)
 
 
@@ -312,8 +333,10 @@ def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[s
     joints, s = info["joints"], np.asarray(info["synergy"])
     names, fingers = hand.motor_names(), hand.finger_names()
     source = f"{hand.model_kind} {hand.model_path()}, palm '{hand.palm}'" if hand.is_tree else "DH chains"
-    out = [f"hand {hand.name} ({source}): {len(fingers)} fingers, {len(joints)} joints, {len(names)} motors",
-           "motors: " + ", ".join(f"{n} = {m:g}" for n, m in zip(names, motors))]
+    out = [
+        f"hand {hand.name} ({source}): {len(fingers)} fingers, {len(joints)} joints, {len(names)} motors",
+        "motors: " + ", ".join(f"{n} = {m:g}" for n, m in zip(names, motors)),
+    ]
     if not info["within_limits"]:
         out.append("warning: a joint is outside its limits at these motor values")
     if getattr(hand, "origins", None):
@@ -329,16 +352,19 @@ def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[s
         kinds = [kind for finger, _, kind, *_ in shapes if finger == f]
         parts = [f"link radius {radius[f]:g} mm"] if radius[f] > 0 else []
         if kinds:
-            parts.append("collision " + ", ".join(f"{kinds.count(k)} {k}{'es' if k == 'box' and kinds.count(k) > 1 else 's' if kinds.count(k) > 1 else ''}"
-                                                  for k in dict.fromkeys(kinds)))
+            parts.append(
+                "collision "
+                + ", ".join(
+                    f"{kinds.count(k)} {k}{'es' if k == 'box' and kinds.count(k) > 1 else 's' if kinds.count(k) > 1 else ''}" for k in dict.fromkeys(kinds)
+                )
+            )
         thick = f" ({'; '.join(parts)})" if parts else ""
         out.append(f"finger {f + 1} {fingers[f]}{thick}: " + " -> ".join(label(j) for j in cols))
     width = max(len(n) for n in joints)
     out.append(f"{'joint':<{width}}  {'kind':<10}  {'lower':>8}  {'upper':>8}  {'q':>9}  S row")
     for j, name in enumerate(joints):
         row = " ".join(f"{v:7.4g}" for v in s[j])
-        out.append(f"{name:<{width}}  {info['joint_kinds'][j]:<10}  {info['lower'][j]:8.4g}  {info['upper'][j]:8.4g}  "
-                   f"{info['joint_angles'][j]:9.4g}  {row}")
+        out.append(f"{name:<{width}}  {info['joint_kinds'][j]:<10}  {info['lower'][j]:8.4g}  {info['upper'][j]:8.4g}  {info['joint_angles'][j]:9.4g}  {row}")
     for f, o in enumerate(info["origins"]):
         out.append(f"tip of finger {f + 1} {fingers[f]}: ({o[-1][0]:.3f}, {o[-1][1]:.3f}, {o[-1][2]:.3f}) mm")
     return out

@@ -55,8 +55,9 @@ def plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
             first.setdefault(nc, (row, gid))
         try:
             core = settings.core_heuristics()
-            totals.append(_core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"],
-                                                  **settings.core_budget))
+            totals.append(
+                _core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"], **settings.core_budget)
+            )
         except (_core.CombinationLimitError, _core.InputError) as e:
             raise core_error(label, batch, e, settings) from None
     for learned in settings.learned:
@@ -91,9 +92,7 @@ def results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) ->
     return pa.RecordBatch.from_pydict({f.name: cols[f.name] for f in RESULTS_SCHEMA}, schema=RESULTS_SCHEMA)
 
 
-def evaluate_batch(
-    label: str, batch: GraspBatch, settings: Settings, report: Progress | None = None, threads: int | None = None
-) -> pa.RecordBatch:
+def evaluate_batch(label: str, batch: GraspBatch, settings: Settings, report: Progress | None = None, threads: int | None = None) -> pa.RecordBatch:
     """One core call on ``batch`` (``threads`` replaces the settings' count): its RESULTS
     record batch; a core error becomes the InputError / OptionError at its row."""
     try:

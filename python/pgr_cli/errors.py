@@ -40,7 +40,7 @@ class InputError(PgrError):
     def __reduce__(self):  # picklable (an error raised on a Dask worker reaches the client whole)
         return _input_error, (self.file, self.message, self.row, self.field, self.grasp_id)
 
-    def located(self, file: str | os.PathLike[str] | None, row: int | None = None, grasp_id: str | None = None) -> "InputError":
+    def located(self, file: str | os.PathLike[str] | None, row: int | None = None, grasp_id: str | None = None) -> InputError:
         """The same error, placed in ``file`` (and ``row``/``grasp_id``)."""
         return InputError(file, self.message, row=row, field=self.field, grasp_id=grasp_id)
 

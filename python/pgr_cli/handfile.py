@@ -39,7 +39,7 @@ class JointSpec(Strict):
     offset: float = 0.0
 
     @model_validator(mode="after")
-    def _one_coupling(self) -> "JointSpec":
+    def _one_coupling(self) -> JointSpec:
         if self.segments is not None and self.linear is not None:
             raise ValueError("give either 'segments' or 'linear', not both")
         if self.synergies is not None and (self.motor is not None or self.segments is not None or self.linear is not None):
@@ -80,7 +80,7 @@ class TableSpec(Strict):
     linear: Optional[tuple[float, float]] = None
 
     @model_validator(mode="after")
-    def _one_form(self) -> "TableSpec":
+    def _one_form(self) -> TableSpec:
         if self.segments is not None and self.linear is not None:
             raise ValueError("give either 'segments' or 'linear', not both")
         _check_segments(self.segments)
@@ -140,25 +140,38 @@ class HandSpec(Strict):
     motors: Optional[list[str]] = Field(None, min_length=1)
     fingers: Optional[list[FingerSpec]] = Field(None, min_length=1)
     urdf: Optional[str] = Field(None, description="URDF file, relative to this file")
-    mjcf: Optional[str] = Field(None, description="MuJoCo MJCF file, relative to this file, compiled by MuJoCo (the extra pgr[mujoco]); its bodies are the links")
+    mjcf: Optional[str] = Field(
+        None, description="MuJoCo MJCF file, relative to this file, compiled by MuJoCo (the extra pgr[mujoco]); its bodies are the links"
+    )
     palm: Optional[str] = Field(None, description="the palm link (an MJCF hand: the palm body): the root of the fingers, the grasp's world frame")
     tips: Optional[list[str]] = Field(None, min_length=1, description="tip links, one per finger")
     synergies: Optional[dict[str, dict[str, float]]] = Field(None, min_length=1, description="motor -> {leader joint: weight}")
     fixed: dict[str, float] = Field({}, description="leader joints held at a value (rad, mm)")
     base: Optional[list[list[float]]] = Field(None, description="the palm frame in the world, 4x4 (mm)")
     origins: Optional[dict[str, list[list[float]]]] = Field(
-        None, min_length=1, description="URDF joint -> its origin as a 4x4 (or 3x4) matrix, mm, verbatim: replaces the URDF's xyz/rpy (a calibration that is not exactly rigid)")
+        None,
+        min_length=1,
+        description="URDF joint -> its origin as a 4x4 (or 3x4) matrix, mm, verbatim: replaces the URDF's xyz/rpy (a calibration that is not exactly rigid)",
+    )
     couplings: Optional[dict[str, TableSpec]] = Field(None, min_length=1, description="URDF joint -> its coupling table")
     wrist: bool = Field(False, description="SPEC §2's virtual wrist column (a reference hand written as URDF)")
     link_radius: Union[float, dict[str, float]] = Field(0.0, description="link radius for contact detection, mm: one for every finger or per tip link")
-    link_geometry: Literal["capsule", "collision"] = Field("capsule", description="capsule: each link its segment and link_radius; collision: the URDF's <collision> boxes, cylinders, capsules, spheres and the convex hulls of its meshes (a link without one: its capsule)")
-    package_dirs: list[str] = Field([], description="directories (relative to this file) holding the packages that package:// mesh names of the URDF refer to; the URDF's own directory and its parents are searched after them")
-    tip: Optional[dict[str, Path3]] = Field(None, min_length=1, description="tip link -> the end of its finger's last link in the link's frame, mm (a distal link without a frame after it)")
+    link_geometry: Literal["capsule", "collision"] = Field(
+        "capsule",
+        description="capsule: each link its segment and link_radius; collision: the URDF's <collision> boxes, cylinders, capsules, spheres and the convex hulls of its meshes (a link without one: its capsule)",
+    )
+    package_dirs: list[str] = Field(
+        [],
+        description="directories (relative to this file) holding the packages that package:// mesh names of the URDF refer to; the URDF's own directory and its parents are searched after them",
+    )
+    tip: Optional[dict[str, Path3]] = Field(
+        None, min_length=1, description="tip link -> the end of its finger's last link in the link's frame, mm (a distal link without a frame after it)"
+    )
     palm_origin: Optional[Path3] = Field(None, description="start of the palm-contact segments, mm")
     closing: ClosingSpec = ClosingSpec()
 
     @model_validator(mode="after")
-    def _one_form(self) -> "HandSpec":
+    def _one_form(self) -> HandSpec:
         if self.urdf is not None and self.mjcf is not None:
             raise ValueError("give either 'urdf' or 'mjcf', not both")
         if self.mjcf is not None:
@@ -258,13 +271,23 @@ class HandSpec(Strict):
         origin = self.palm_origin if self.palm_origin is not None else (tuple(base[:3, 3]) if base is not None else (0.0, 0.0, 0.0))
         tables = [(j, t.motor, _table(t.segments, t.linear)) for j, t in (self.couplings or {}).items()]
         source = {"tree": self._mjcf.tree} if self._mjcf is not None else {"urdf": self._urdf_text}
-        return {**source, "palm": self.palm, "tips": self.tips, "motors": motors,
-                "fixed": list(self.fixed.items()), "base": base, "palm_origin": list(origin),
-                "origins": origins, "tables": tables, "wrist": self.wrist,
-                "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
-                "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else [],
-                "tip_points": [(k, list(v)) for k, v in (self.tip or {}).items()],
-                "collision": self.link_geometry == "collision", "meshes": self._meshes}
+        return {
+            **source,
+            "palm": self.palm,
+            "tips": self.tips,
+            "motors": motors,
+            "fixed": list(self.fixed.items()),
+            "base": base,
+            "palm_origin": list(origin),
+            "origins": origins,
+            "tables": tables,
+            "wrist": self.wrist,
+            "radius": self.link_radius if isinstance(self.link_radius, float) else 0.0,
+            "radii": list(self.link_radius.items()) if isinstance(self.link_radius, dict) else [],
+            "tip_points": [(k, list(v)) for k, v in (self.tip or {}).items()],
+            "collision": self.link_geometry == "collision",
+            "meshes": self._meshes,
+        }
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -283,7 +306,11 @@ class HandSpec(Strict):
             return (e.field, where[1])
         if e.field in ("link_radius", "tip") and where and where[0] == "urdf_link":
             return (e.field, where[1])
-        return (e.field,) if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "origins", "couplings", "link_radius", "tip") else ()
+        return (
+            (e.field,)
+            if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "origins", "couplings", "link_radius", "tip")
+            else ()
+        )
 
     def closing_core(self, reference_quirks: Optional[bool] = None, detection: Optional[Detection] = None) -> dict[str, Any]:
         """The closing dict of the core; ``reference_quirks`` and ``detection`` (a config's
@@ -356,8 +383,11 @@ def _load_urdf(h: HandSpec) -> None:
     text = read_text(path)
     root = _root_element(text)
     if h.mjcf is None and (root == "mujoco" or "<xacro:" in text):
-        what = "an MJCF model (root <mujoco>): give it as 'mjcf:'" if root == "mujoco" else \
-            "an unexpanded xacro file: expand it first (xacro FILE > FILE.urdf) and give the URDF"
+        what = (
+            "an MJCF model (root <mujoco>): give it as 'mjcf:'"
+            if root == "mujoco"
+            else "an unexpanded xacro file: expand it first (xacro FILE > FILE.urdf) and give the URDF"
+        )
         raise h.error(("urdf",), f"{path} is {what}")
     if h.mjcf is not None:
         if root != "mujoco":
@@ -389,15 +419,20 @@ def _load_urdf(h: HandSpec) -> None:
         h._meshes = _read_meshes(h, path, h._info["ignored_meshes"])
         build()
     if h._info["has_geometry"] and h.link_geometry == "capsule":
-        log.warning("%s: %s ignored (links are capsules: segment and link_radius; "
-                    "'link_geometry: collision' takes the collision shapes)", path,
-                    "collision geoms" if h.mjcf else "visual and collision geometry")
+        log.warning(
+            "%s: %s ignored (links are capsules: segment and link_radius; 'link_geometry: collision' takes the collision shapes)",
+            path,
+            "collision geoms" if h.mjcf else "visual and collision geometry",
+        )
     if h._mjcf is not None and h._mjcf.passive and h.motors is None and h.synergies is None:
-        log.warning("%s: joints %s have no actuator and follow no joint: held at 0 (give 'motors' or 'fixed' in %s)",
-                    path, ", ".join(h._mjcf.passive), h._file)
+        log.warning("%s: joints %s have no actuator and follow no joint: held at 0 (give 'motors' or 'fixed' in %s)", path, ", ".join(h._mjcf.passive), h._file)
     for tip in h._info["zero_length_tips"]:
-        log.warning("%s: the last link of finger '%s' has no length (no frame after its last joint): "
-                    "give its end as 'tip: {%s: [x, y, z]}' (mm, in the link's frame)", h._file, tip, tip)
+        log.warning(
+            "%s: the last link of finger '%s' has no length (no frame after its last joint): give its end as 'tip: {%s: [x, y, z]}' (mm, in the link's frame)",
+            h._file,
+            tip,
+            tip,
+        )
 
 
 def mesh_file(name: str, urdf: str, package_dirs: list[str]) -> tuple[Optional[str], list[str]]:
@@ -414,7 +449,7 @@ def mesh_file(name: str, urdf: str, package_dirs: list[str]) -> tuple[Optional[s
     pkg, _, rest = name.removeprefix("package://").partition("/")
     tried = []
     for d in [Path(x) for x in package_dirs] + [here, *here.parents]:
-        for p in ([d / pkg / rest] + ([d / rest] if d.name == pkg else [])):
+        for p in [d / pkg / rest] + ([d / rest] if d.name == pkg else []):
             tried.append(os.fspath(p))
             if p.is_file():
                 return os.fspath(p), tried
@@ -435,8 +470,12 @@ def _read_meshes(h: HandSpec, urdf: str, wanted: list) -> list[tuple[str, np.nda
         path, tried = mesh_file(name, urdf, dirs)
         if path is None:
             where = "; give the directory that holds its package in 'package_dirs' of " + h._file if name.startswith("package://") else ""
-            raise InputError(urdf, f"link '{link}': collision mesh {name} not found (looked for {tried[0]}"
-                             + (f" and {len(tried) - 1} more places" if len(tried) > 1 else "") + f"){where}")
+            raise InputError(
+                urdf,
+                f"link '{link}': collision mesh {name} not found (looked for {tried[0]}"
+                + (f" and {len(tried) - 1} more places" if len(tried) > 1 else "")
+                + f"){where}",
+            )
         try:
             out.append((name, load_points(path)))
         except InputError as e:
@@ -446,6 +485,7 @@ def _read_meshes(h: HandSpec, urdf: str, wanted: list) -> list[tuple[str, np.nda
 
 def _check_hand(h: HandSpec, file: str | os.PathLike[str], lines: dict[tuple, int]) -> None:
     """Cross-key checks, located at the offending key."""
+
     def fail(loc: tuple, msg: str) -> None:
         raise config_error(file, lines, loc, msg)
 

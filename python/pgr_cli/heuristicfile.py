@@ -57,7 +57,7 @@ class PatternSpec(Strict):
     frequency: Optional[float] = Field(None, ge=0, le=1)
 
     @model_validator(mode="after")
-    def _one_rest(self) -> "PatternSpec":
+    def _one_rest(self) -> PatternSpec:
         if (self.rest is None) == (self.state3 is None):
             raise ValueError("give either 'rest: detached' or 'state3: N'")
         return self
@@ -157,8 +157,7 @@ _STATE1 = re.compile(r"""(?:^|[\s{,])["']?state1["']?\s*:""", re.MULTILINE)
 
 
 def _too_many(path: str | os.PathLike[str], n: int) -> InputError:
-    return InputError(path, f"{n:,} patterns; a heuristic file has at most {MAX_PATTERNS:,} (a learned one: (nc+1)(nc+2)/2 for nc contacts)",
-                      field="patterns")
+    return InputError(path, f"{n:,} patterns; a heuristic file has at most {MAX_PATTERNS:,} (a learned one: (nc+1)(nc+2)/2 for nc contacts)", field="patterns")
 
 
 def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
@@ -180,7 +179,6 @@ def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
         first[key] = k
     label = f"learned:{Path(path).stem}@{file_sha256(path)[:6]}"
     return LearnedHeuristic(os.fspath(path), label, tuple(p.core() for p in spec.patterns), spec)
-
 
 
 Key = tuple[int, int]  # (n1, n2), the rest detached

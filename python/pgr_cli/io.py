@@ -78,7 +78,10 @@ def record_batches(source: GraspSource, batch_size: int) -> Iterator[pa.RecordBa
 
 
 def checked_grasp(
-    row: dict[str, Any], mu: float | None = None, fmin: float | None = None, fmax: float | None = None,
+    row: dict[str, Any],
+    mu: float | None = None,
+    fmin: float | None = None,
+    fmax: float | None = None,
     wrench: Sequence[float] | None = None,
 ) -> tuple[dict[str, Any], list[str]]:
     """:func:`row_to_grasp` then ``_core.check_grasp``: (GraspDict, warnings).
@@ -119,8 +122,7 @@ def read_grasps(
             try:
                 if gid is None:
                     raise InputError(None, "required value is null", field="grasp_id")
-                grasp, warnings = (checked_grasp(row, mu, fmin, fmax, wrench) if check
-                                   else (row_to_grasp(row, mu, fmin, fmax, wrench), []))
+                grasp, warnings = checked_grasp(row, mu, fmin, fmax, wrench) if check else (row_to_grasp(row, mu, fmin, fmax, wrench), [])
             except InputError as e:
                 raise e.located(label, row=i, grasp_id=gid) from None
             if warn:

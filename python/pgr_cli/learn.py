@@ -17,9 +17,10 @@ import datetime
 import math
 import os
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 import numpy as np
 import pyarrow as pa
@@ -82,8 +83,12 @@ def training_data(bf: pa.Table, label: str) -> tuple[Training, int, int]:
     n_skipped = int((~admissible).sum())
     n_infeasible = int((admissible & ~informative).sum())
     if not informative.any():
-        raise InputError(label, f"none of the {bf.num_rows} bf rows holds its object ({n_skipped} with PGR 0: no admissible "
-                         f"combination; {n_infeasible} below the feasibility floor): nothing to learn from", field="pgr")
+        raise InputError(
+            label,
+            f"none of the {bf.num_rows} bf rows holds its object ({n_skipped} with PGR 0: no admissible "
+            f"combination; {n_infeasible} below the feasibility floor): nothing to learn from",
+            field="pgr",
+        )
     rows = np.flatnonzero(informative)
     contacts = bf["n_contacts"].to_numpy(zero_copy_only=False)[rows].astype(np.int64)
     pgr = pgr_all[rows]
@@ -190,8 +195,9 @@ def ranks_in(t: Training, rows: np.ndarray, family: list[Key]) -> list[int | Non
     return out
 
 
-def budgeted(t: Training, rows: np.ndarray, family: list[Key], combinations: int | None = None,
-             fraction: float | None = None, ranks: list[int | None] | None = None) -> tuple[np.ndarray, np.ndarray]:
+def budgeted(
+    t: Training, rows: np.ndarray, family: list[Key], combinations: int | None = None, fraction: float | None = None, ranks: list[int | None] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The family as ``pgr evaluate --budget`` runs it on grasps ``rows`` (the first N, or F of
     BF's 3^nc rounded down and at least 1, combinations of its set in the file's order; BF's
     set where no pattern fits): per grasp the combinations enumerated and whether the PGR is
@@ -230,8 +236,7 @@ def coverage_curve(t: Training, rows: np.ndarray, family: list[Key] | None = Non
     greedy = choose(t, rows)
     points = set(greedy.curve)
     bf_cost = float(sum(3.0 ** int(c) for c in t.contacts[rows]))
-    singles = {min(1.0, sum(pattern_count(k, int(c)) or 3.0 ** int(c) for c in t.contacts[rows]) / bf_cost)
-               for k in {k for i in rows for k in t.optima[i]}}
+    singles = {min(1.0, sum(pattern_count(k, int(c)) or 3.0 ** int(c) for c in t.contacts[rows]) / bf_cost) for k in {k for i in rows for k in t.optima[i]}}
     for b in sorted(set(CURVE_BUDGETS) | singles):
         c = choose(t, rows, budget=b)
         if c.curve:
@@ -339,8 +344,11 @@ def learn(
     choice = choose(t, every, coverage, budget)
     if budget is not None and not choice.patterns and math.isfinite(choice.cheapest):
         need = _round_up(choice.cheapest)
-        raise OptionError("--budget", f"{budget:g} of BF's combinations is below the cost of the cheapest pattern "
-                          f"({choice.cheapest:.4g} of BF's on these grasps): no pattern fits; give --budget {need:g} or more")
+        raise OptionError(
+            "--budget",
+            f"{budget:g} of BF's combinations is below the cost of the cheapest pattern "
+            f"({choice.cheapest:.4g} of BF's on these grasps): no pattern fits; give --budget {need:g} or more",
+        )
     report(1, 1 + folds)
     freq = Counter(t.best)
     chosen = [(a, b, freq[(a, b)] / n) for a, b in choice.patterns]
@@ -357,7 +365,7 @@ def learn(
         "cross_validation": _cv_document(cv, folds, seed) if cv else None,
         "training": _provenance(results_path, bf, t.contacts, n, n_skipped, n_infeasible),
         "pgr_version": _core.version(),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     if not cv:
         del document["cross_validation"]
@@ -396,16 +404,26 @@ def coverage_at(curve: list[tuple[float, float]], cost: float) -> float:
 
 def _figures(h: HeldOut) -> dict[str, Any]:
     r = lambda x: None if x is None else round(x, 4)  # noqa: E731
-    return {"grasps": h.grasps, "covered_pct": r(h.covered_pct), "equal_pct": r(h.equal_pct),
-            "mean_error_pct": r(h.mean_error_pct), "combination_pct": r(100 * h.combination_ratio)}
+    return {
+        "grasps": h.grasps,
+        "covered_pct": r(h.covered_pct),
+        "equal_pct": r(h.equal_pct),
+        "mean_error_pct": r(h.mean_error_pct),
+        "combination_pct": r(100 * h.combination_ratio),
+    }
 
 
 def mean_figures(folds: list[HeldOut]) -> dict[str, Any]:
     """Fold figures averaged with each fold weighted by its grasps."""
     w = np.array([f.grasps for f in folds], dtype=np.float64)
     avg = lambda xs: None if any(x is None for x in xs) else float(np.dot(w, xs) / w.sum())  # noqa: E731
-    return {"grasps": int(w.sum()), "covered_pct": avg([f.covered_pct for f in folds]), "equal_pct": avg([f.equal_pct for f in folds]),
-            "mean_error_pct": avg([f.mean_error_pct for f in folds]), "combination_pct": avg([100 * f.combination_ratio for f in folds])}
+    return {
+        "grasps": int(w.sum()),
+        "covered_pct": avg([f.covered_pct for f in folds]),
+        "equal_pct": avg([f.equal_pct for f in folds]),
+        "mean_error_pct": avg([f.mean_error_pct for f in folds]),
+        "combination_pct": avg([100 * f.combination_ratio for f in folds]),
+    }
 
 
 def _cv_document(cv: list[HeldOut], folds: int, seed: int) -> dict[str, Any]:

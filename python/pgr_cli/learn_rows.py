@@ -194,6 +194,11 @@ def bf_rows(results: pa.Table, label: str) -> pa.Table:
     check_one_setting(bf, label, "learn from", rows)
     if "exhaustive" in bf.column_names and not all(bf["exhaustive"].to_pylist()):
         k = bf["exhaustive"].to_pylist().index(False)
-        raise InputError(label, "bf rows evaluated with --budget are not optima: rerun pgr evaluate -H bf without it", row=int(rows[k]),
-                         field="exhaustive", grasp_id=bf["grasp_id"][k].as_py() if "grasp_id" in bf.column_names else None)
+        raise InputError(
+            label,
+            "bf rows evaluated with --budget are not optima: rerun pgr evaluate -H bf without it",
+            row=int(rows[k]),
+            field="exhaustive",
+            grasp_id=bf["grasp_id"][k].as_py() if "grasp_id" in bf.column_names else None,
+        )
     return bf

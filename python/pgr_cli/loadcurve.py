@@ -3,17 +3,17 @@ of each (``evaluate --max-mass``); the evaluations are :func:`pgr_cli.api.evalua
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 import pyarrow as pa
 
 from . import _core
 from .engine import core_error, evaluate_batch
-from .settings import Settings
 from .errors import InputError, OptionError
 from .io import GraspBatch, GraspSource, read_grasps, read_table, source_label
+from .settings import Settings
 
 
 @dataclass
@@ -83,8 +83,7 @@ def _plan(label: str, batch: GraspBatch, settings: Settings) -> None:
     contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
     core = settings.core_heuristics()
     try:
-        _core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"],
-                                **settings.core_budget)
+        _core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"], **settings.core_budget)
     except (_core.CombinationLimitError, _core.InputError) as e:
         raise core_error(label, batch, e, settings) from None
     first: dict[int, tuple[int, str]] = {}

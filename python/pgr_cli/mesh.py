@@ -77,8 +77,7 @@ def load_points(path: str | os.PathLike[str]) -> np.ndarray:
     return np.ascontiguousarray(_read(os.fspath(path)).vertices, dtype=np.float64)
 
 
-def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "mm", origin: Origin = "center_mass",
-              convex_hull: bool = False) -> MeshData:
+def load_mesh(path: str | os.PathLike[str], scale: float = 1.0, units: Units = "mm", origin: Origin = "center_mass", convex_hull: bool = False) -> MeshData:
     """Read, check and place a mesh: vertices times ``scale`` in ``units`` become mm; with
     ``origin: center_mass`` the frame's origin moves to the centre of mass (of the volume when
     watertight, else of the bounding box), with ``file`` it stays where the file has it. With

@@ -23,8 +23,9 @@ read into the tree pgr builds from a URDF, so both sources share one builder and
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -114,8 +115,11 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
     for j in joints:
         if int(model.jnt_type[j]) not in kinds:
             kind = "free" if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE else "ball"
-            raise InputError(path, f"joint '{jname(j)}': a {kind} joint inside the hand (below palm '{palm}'): "
-                                   "pgr takes hinge and slide joints; move the palm below it or make it a hinge")
+            raise InputError(
+                path,
+                f"joint '{jname(j)}': a {kind} joint inside the hand (below palm '{palm}'): "
+                "pgr takes hinge and slide joints; move the palm below it or make it a hinge",
+            )
     in_hand = set(joints)
     tname = lambda t: name(obj.mjOBJ_TENDON, t)  # noqa: E731
 
@@ -151,8 +155,11 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
             actuated.add(target)
         elif trn == mujoco.mjtTrn.mjTRN_TENDON:
             if tendon_joints(target) is None:
-                sites = [model.wrap_objid[model.tendon_adr[target] + i] for i in range(model.tendon_num[target])
-                         if model.wrap_type[model.tendon_adr[target] + i] == mujoco.mjtWrap.mjWRAP_SITE]
+                sites = [
+                    model.wrap_objid[model.tendon_adr[target] + i]
+                    for i in range(model.tendon_num[target])
+                    if model.wrap_type[model.tendon_adr[target] + i] == mujoco.mjtWrap.mjWRAP_SITE
+                ]
                 if any(model.site_bodyid[s] in inside for s in sites):
                     raise InputError(path, f"actuator '{aname}': drives spatial tendon '{tname(target)}'; pgr takes fixed tendons (joint couplings)")
                 continue
@@ -170,8 +177,11 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
         a, b = int(model.eq_obj1id[e]), int(model.eq_obj2id[e])
         if model.eq_type[e] != mujoco.mjtEq.mjEQ_JOINT:
             if model.eq_type[e] in (mujoco.mjtEq.mjEQ_CONNECT, mujoco.mjtEq.mjEQ_WELD) and (a in inside or b in inside):
-                raise InputError(path, f"equality '{ename}': a {'connect' if model.eq_type[e] == mujoco.mjtEq.mjEQ_CONNECT else 'weld'} "
-                                       "constraint inside the hand (a closed loop); pgr takes trees with joint equalities")
+                raise InputError(
+                    path,
+                    f"equality '{ename}': a {'connect' if model.eq_type[e] == mujoco.mjtEq.mjEQ_CONNECT else 'weld'} "
+                    "constraint inside the hand (a closed loop); pgr takes trees with joint equalities",
+                )
             if model.eq_type[e] == mujoco.mjtEq.mjEQ_TENDON and any(hand_tendon(t, f"of equality '{ename}'") for t in (a, b) if t >= 0):
                 raise InputError(path, f"equality '{ename}': a tendon equality inside the hand; pgr takes joint equalities and coupling tendons")
             continue
@@ -179,17 +189,31 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
             continue
         c = model.eq_data[e][:5]
         if b < 0 or b not in in_hand:
-            raise InputError(path, f"equality '{ename}': joint '{jname(a)}' " + ("is held at a value; give it in 'fixed' of the hand file instead"
-                             if b < 0 else f"follows joint '{jname(b)}', which is outside the palm '{palm}''s subtree"))
+            raise InputError(
+                path,
+                f"equality '{ename}': joint '{jname(a)}' "
+                + (
+                    "is held at a value; give it in 'fixed' of the hand file instead"
+                    if b < 0
+                    else f"follows joint '{jname(b)}', which is outside the palm '{palm}''s subtree"
+                ),
+            )
         if np.any(c[2:] != 0):
-            raise InputError(path, f"equality '{ename}': polycoef {' '.join(f'{v:g}' for v in c)} is not linear; pgr couples joints linearly "
-                                   "(give the joint a coupling table in 'couplings' of the hand file and deactivate the equality)")
+            raise InputError(
+                path,
+                f"equality '{ename}': polycoef {' '.join(f'{v:g}' for v in c)} is not linear; pgr couples joints linearly "
+                "(give the joint a coupling table in 'couplings' of the hand file and deactivate the equality)",
+            )
         x0, y0 = model.qpos0[model.jnt_qposadr[b]], model.qpos0[model.jnt_qposadr[a]]
         mimic[a] = (b, float(c[1]), float(y0 + c[0] - c[1] * x0))
     for t in range(model.ntendon):
         pairs = tendon_joints(t)
-        if (pairs is None or not model.tendon_limited[t] or len(pairs) != 2
-                or any(model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON and model.actuator_trnid[u, 0] == t for u in range(model.nu))):
+        if (
+            pairs is None
+            or not model.tendon_limited[t]
+            or len(pairs) != 2
+            or any(model.actuator_trntype[u] == mujoco.mjtTrn.mjTRN_TENDON and model.actuator_trnid[u, 0] == t for u in range(model.nu))
+        ):
             continue
         lo, hi = model.tendon_range[t]
         if hi - lo > COUPLING_RANGE:
@@ -200,6 +224,7 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
             continue
         (f, cf), (l, cl) = free[0], next(x for x in pairs if x[0] != free[0][0])
         mimic[f] = (l, -cl / cf, float((lo + hi) / 2 / cf))
+
     # motor weights on followers go to their leaders (a follower moves with its leader)
     def root(j: int) -> tuple[int, float]:
         ratio, seen = 1.0, 0
@@ -220,8 +245,9 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
     return _write(model, sub, joints, mimic, named_motors, passive, bodies, kinds, jname)
 
 
-def _write(model: Any, sub: list[int], joints: list[int], mimic: dict, motors: list, passive: list[str], bodies: list[str],
-           kinds: dict, jname: Callable[[int], str]) -> MjcfTree:
+def _write(
+    model: Any, sub: list[int], joints: list[int], mimic: dict, motors: list, passive: list[str], bodies: list[str], kinds: dict, jname: Callable[[int], str]
+) -> MjcfTree:
     """The tree dict, origins and meshes of the subtree `sub` (palm first)."""
     links: list[str] = []
     rows: list[tuple] = []  # the joint rows of the tree dict
@@ -296,6 +322,6 @@ def _geometry(model: Any, g: int, meshes: dict[str, np.ndarray]) -> Optional[tup
         m = int(model.geom_dataid[g])
         key = MESH + (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_MESH, m) or f"#{m}")
         adr, n = model.mesh_vertadr[m], model.mesh_vertnum[m]
-        meshes[key] = np.array(model.mesh_vert[adr:adr + n], dtype=np.float64)
+        meshes[key] = np.array(model.mesh_vert[adr : adr + n], dtype=np.float64)
         return "mesh", [], key
     return None

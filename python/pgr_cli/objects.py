@@ -34,7 +34,7 @@ class ObjectSpec(Strict):
     _mesh: Optional[MeshData] = PrivateAttr(None)
 
     @model_validator(mode="after")
-    def _sizes(self) -> "ObjectSpec":
+    def _sizes(self) -> ObjectSpec:
         need = {"cube": ("dims",), "sphere": ("radius",), "cylinder": ("radius", "height"), "capsule": ("radius", "length"), "mesh": ("file",)}[self.type]
         for k in need:
             if getattr(self, k) is None:

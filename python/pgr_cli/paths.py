@@ -36,9 +36,13 @@ def temp_name(name: str) -> str:
 
 
 def _kind(mode: int) -> str:
-    for test, name in ((stat.S_ISDIR, "a directory"), (stat.S_ISCHR, "a character device"),
-                       (stat.S_ISBLK, "a block device"), (stat.S_ISFIFO, "a FIFO (named pipe)"),
-                       (stat.S_ISSOCK, "a socket")):
+    for test, name in (
+        (stat.S_ISDIR, "a directory"),
+        (stat.S_ISCHR, "a character device"),
+        (stat.S_ISBLK, "a block device"),
+        (stat.S_ISFIFO, "a FIFO (named pipe)"),
+        (stat.S_ISSOCK, "a socket"),
+    ):
         if test(mode):
             return name
     return "not a regular file"
@@ -129,11 +133,12 @@ def check_output(path: PathLike, inputs: Roles | None = None, option: str = "-o"
     name, extra = os.fsencode(os.path.basename(target)), len(temp_name(""))
     path_max = _path_max(folder)
     if len(os.fsencode(target)) + extra >= path_max:
-        fail(f"the path is {len(os.fsencode(target))} bytes (as an absolute path): with the {extra}-byte suffix of the temporary "
-             f"file written first it reaches the system's limit of {path_max} on a path")
+        fail(
+            f"the path is {len(os.fsencode(target))} bytes (as an absolute path): with the {extra}-byte suffix of the temporary "
+            f"file written first it reaches the system's limit of {path_max} on a path"
+        )
     if len(name) + extra > name_max:
-        fail(f"the name is {len(name)} bytes: with the {extra}-byte suffix of the temporary file written first "
-             f"it passes the file system's {name_max}")
+        fail(f"the name is {len(name)} bytes: with the {extra}-byte suffix of the temporary file written first it passes the file system's {name_max}")
     probe = os.path.join(folder, temp_name(os.path.basename(target) if not missing else ".pgr-probe"))
     try:
         os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))

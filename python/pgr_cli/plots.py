@@ -85,8 +85,7 @@ def _error_distribution(plt, a: Aligned, table: pa.Table):
     (left), and each grasp's time ratio with the overall one (right, log scale)."""
     others = a.heuristics[1:]
     base = a.baseline.upper()
-    fig, (err_ax, time_ax) = plt.subplots(1, 2, sharey=True, figsize=(11, 1.5 + 0.9 * max(len(others), 1)),
-                                          gridspec_kw={"width_ratios": (3, 2)})
+    fig, (err_ax, time_ax) = plt.subplots(1, 2, sharey=True, figsize=(11, 1.5 + 0.9 * max(len(others), 1)), gridspec_kw={"width_ratios": (3, 2)})
     overall = {r["heuristic"]: r for r in table.to_pylist() if r["n_contacts"] is None}
     jitter = np.random.default_rng(0)  # the same picture on every run
     base_seconds = a.seconds[a.baseline]
@@ -95,19 +94,35 @@ def _error_distribution(plt, a: Aligned, table: pa.Table):
         error = percent_error(a.pgr[h][present], a.pgr[a.baseline][present])
         y = row + jitter.uniform(-0.22, 0.22, len(error))
         style = _style(h)
-        err_ax.boxplot([error], positions=[row], orientation="horizontal", widths=0.6, showfliers=False,
-                       medianprops={"color": style["color"]}, boxprops={"color": "0.4"},
-                       whiskerprops={"color": "0.4"}, capprops={"color": "0.4"})
+        err_ax.boxplot(
+            [error],
+            positions=[row],
+            orientation="horizontal",
+            widths=0.6,
+            showfliers=False,
+            medianprops={"color": style["color"]},
+            boxprops={"color": "0.4"},
+            whiskerprops={"color": "0.4"},
+            capprops={"color": "0.4"},
+        )
         err_ax.scatter(error, y, s=14, alpha=0.6, color=style["color"], marker=style["marker"], zorder=3)
-        err_ax.plot([overall[h]["mean_error_pct"]], [row], marker="D", color="k", markersize=5, linestyle="",
-                    zorder=4, label="mean" if row == 0 else None)
+        err_ax.plot([overall[h]["mean_error_pct"]], [row], marker="D", color="k", markersize=5, linestyle="", zorder=4, label="mean" if row == 0 else None)
         seconds, base_s = a.seconds[h][present], base_seconds[present]
         ratio = np.divide(seconds, base_s, out=np.full(len(seconds), np.nan), where=base_s > 0) * 100.0
         keep = ratio > 0
         time_ax.scatter(ratio[keep], y[keep], s=14, alpha=0.6, color=style["color"], marker=style["marker"], zorder=3)
         if overall[h]["time_ratio"] > 0:
-            time_ax.plot([100.0 * overall[h]["time_ratio"]], [row], marker="|", color="k", markersize=18,
-                         markeredgewidth=2, linestyle="", zorder=4, label="all grasps" if row == 0 else None)
+            time_ax.plot(
+                [100.0 * overall[h]["time_ratio"]],
+                [row],
+                marker="|",
+                color="k",
+                markersize=18,
+                markeredgewidth=2,
+                linestyle="",
+                zorder=4,
+                label="all grasps" if row == 0 else None,
+            )
     if not others:
         err_ax.text(0.5, 0.5, f"no heuristic besides {base}", ha="center", va="center", transform=err_ax.transAxes)
     time_ax.axvline(100.0, color="0.5", linewidth=0.8, linestyle="--", label=base)
@@ -119,10 +134,8 @@ def _error_distribution(plt, a: Aligned, table: pa.Table):
     err_ax.set_title(f"% error and time vs {base} (box: quartiles, whiskers: 1.5 IQR)", loc="left")
     err_ax.grid(axis="x", alpha=0.3)
     time_ax.grid(axis="x", alpha=0.3, which="both")
-    handles, labels = (sum(pair, []) for pair in zip(err_ax.get_legend_handles_labels(),
-                                                     time_ax.get_legend_handles_labels()))
-    time_ax.legend(handles, labels, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="small",
-                   frameon=False)
+    handles, labels = (sum(pair, []) for pair in zip(err_ax.get_legend_handles_labels(), time_ax.get_legend_handles_labels()))
+    time_ax.legend(handles, labels, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="small", frameon=False)
     return fig
 
 
@@ -238,8 +251,11 @@ def heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> 
     handles = []
     if np.isfinite(z).any():
         i, j = np.unravel_index(np.nanargmax(z), z.shape)
-        handles.append(ax.add_patch(Rectangle((ex[j], ey[i]), ex[j + 1] - ex[j], ey[i + 1] - ey[i], fill=False, edgecolor="r", lw=2,
-                                              label=f"best: ({xs[j]:g}, {ys[i]:g}) mm")))
+        handles.append(
+            ax.add_patch(
+                Rectangle((ex[j], ey[i]), ex[j + 1] - ex[j], ey[i + 1] - ey[i], fill=False, edgecolor="r", lw=2, label=f"best: ({xs[j]:g}, {ys[i]:g}) mm")
+            )
+        )
     if not np.isfinite(z).all():
         why = "PGR ≤ ψ: P(success) undefined" if col == "p_success" else "no value"
         handles.append(Rectangle((0, 0), 1, 1, facecolor="0.92", hatch="///", edgecolor="0.7", label=f"hatched: {why}"))
@@ -291,8 +307,7 @@ def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[s
         ax.plot(o[:, 0], o[:, 1], o[:, 2], "-o", color=f"C{f}", ms=3, lw=2, label=finger_names[f])
     center, rot = np.asarray(run["center"], dtype=float), np.asarray(run["rotation"], dtype=float)
     if obj["type"] == "cube":
-        ax.add_collection3d(Poly3DCollection(_cube_faces(obj["dims"], center, rot),
-                                             alpha=0.15, facecolor="C7", edgecolor="k", lw=0.5))
+        ax.add_collection3d(Poly3DCollection(_cube_faces(obj["dims"], center, rot), alpha=0.15, facecolor="C7", edgecolor="k", lw=0.5))
     elif obj["type"] in ("mesh", "capsule"):
         if obj["type"] == "capsule":
             import trimesh
@@ -303,7 +318,7 @@ def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[s
         faces = faces[:: max(1, len(faces) // 4000)]  # a picture needs no more triangles
         ax.add_collection3d(Poly3DCollection((v @ rot.T + center)[faces], alpha=0.15, facecolor="C7", edgecolor="none"))
     else:
-        u, v = np.mgrid[0:2 * np.pi:24j, 0:np.pi:12j]
+        u, v = np.mgrid[0 : 2 * np.pi : 24j, 0 : np.pi : 12j]
         r = obj["radius"]
         if obj["type"] == "sphere":
             xyz = (r * np.cos(u) * np.sin(v), r * np.sin(u) * np.sin(v), r * np.cos(v))

@@ -5,15 +5,16 @@ from __future__ import annotations
 
 import contextlib
 import logging
-from typing import Any, Callable, Optional
+from collections.abc import Callable
+from typing import Any, Optional
 
 import numpy as np
 import pyarrow as pa
 
 from . import _core
 from .config import GraspConfig, PosegridConfig
-from .handfile import HandSpec
 from .errors import InputError, OptionError
+from .handfile import HandSpec
 from .io import checked_grasp
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .schema import GRASP_SCHEMA, Column
@@ -98,16 +99,20 @@ def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tupl
         }.get(e.input, ())
         raise cfg.error(loc, e.message) from None
     except _core.CombinationLimitError as e:
-        raise cfg.error(("heuristic",), f"grid cell {e.index + 1}: {e.heuristic} needs {e.count} combinations, more than "
-                        f"{e.limit} are evaluated; choose a heuristic with a smaller set") from None
+        raise cfg.error(
+            ("heuristic",),
+            f"grid cell {e.index + 1}: {e.heuristic} needs {e.count} combinations, more than {e.limit} are evaluated; choose a heuristic with a smaller set",
+        ) from None
 
 
-def execute(hand: HandSpec, objects: list[dict[str, Any]], cfg: GraspConfig | PosegridConfig, threads: int = 0,
-            progress: Optional[Callable[[int, int], None]] = None) -> list[dict[str, Any]]:
+def execute(
+    hand: HandSpec, objects: list[dict[str, Any]], cfg: GraspConfig | PosegridConfig, threads: int = 0, progress: Optional[Callable[[int, int], None]] = None
+) -> list[dict[str, Any]]:
     """Close the hand on each object (``_core.execute_grasps``) with the config's closing,
     bounds and load; ``progress(done, total)`` counts the objects closed on."""
-    return _core.execute_grasps(hand.core(), objects, cfg.closing_core(hand), cfg.mu, cfg.fmin, cfg.fmax, weight=cfg.weight_core(),
-                                threads=threads, progress=progress)
+    return _core.execute_grasps(
+        hand.core(), objects, cfg.closing_core(hand), cfg.mu, cfg.fmin, cfg.fmax, weight=cfg.weight_core(), threads=threads, progress=progress
+    )
 
 
 def _link_names(hand: HandSpec, run: dict[str, Any]) -> list[str] | None:
@@ -198,24 +203,27 @@ def _motors_of_joints(cfg: GraspConfig, hand: HandSpec) -> list[float]:
     (the default or a list of leader joints: no synergies, no coupling tables) takes each
     motor's joint value (unlisted: 0); a mimic or fixed joint follows from the motors."""
     if not hand.is_tree or hand.synergies is not None or hand.couplings is not None or (hand.mjcf is not None and hand.motors is None):
-        raise cfg.error(("joints",), "joint values need a URDF or MJCF hand whose motors are its leader joints (no synergies or couplings; an MJCF hand: 'motors' given)")
+        raise cfg.error(
+            ("joints",), "joint values need a URDF or MJCF hand whose motors are its leader joints (no synergies or couplings; an MJCF hand: 'motors' given)"
+        )
     names = hand.motor_names()
     for joint in cfg.joints or {}:
         if joint not in names:
-            raise cfg.error(("joints", joint), f"'{joint}' is not a motor of the hand (motors: {', '.join(names)}); "
-                            "mimic and fixed joints follow from the motors")
+            raise cfg.error(
+                ("joints", joint), f"'{joint}' is not a motor of the hand (motors: {', '.join(names)}); mimic and fixed joints follow from the motors"
+            )
     return [(cfg.joints or {}).get(n, 0.0) for n in names]
 
 
-def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_POSES, threads: int = 0,
-                progress: Optional[Callable[[int, int], None]] = None) -> pa.Table:
+def grasp_table(
+    cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_POSES, threads: int = 0, progress: Optional[Callable[[int, int], None]] = None
+) -> pa.Table:
     """Execute every pose of a ``pgr grasp`` config (or build its contact grasps); rows in the
     grasp schema, each checked as ``pgr evaluate`` checks it. ``progress(done, total)``
     counts the poses closed on."""
     cfg.check_limits(max_poses)
     if cfg.contact_grasps is not None:
-        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src))
-                for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
+        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src)) for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
         if progress is not None:  # nothing to close on: every grasp is done
             progress(len(rows), len(rows))
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
@@ -229,7 +237,8 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
             continue
         obj = pose.object or cfg.object
         src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
-            hand.name, obj.type, *pose.center, *pose.rpy(cfg.object))
+            hand.name, obj.type, *pose.center, *pose.rpy(cfg.object)
+        )
         rows.append(_checked_row(cfg, ("poses", i), _grasp_row(pose.id, run, hand, cfg, src)))
     if not rows:  # every pose failed: nothing to write
         raise failed[0] if len(failed) == 1 else cfg.error(("poses",), f"every pose failed; the first, {failed[0].message}")
@@ -238,8 +247,7 @@ def grasp_table(cfg: GraspConfig, hand: HandSpec, max_poses: int = DEFAULT_MAX_P
     return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
 
 
-def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0,
-                     progress: Optional[Callable[[int, int], None]] = None) -> pa.Table:
+def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0, progress: Optional[Callable[[int, int], None]] = None) -> pa.Table:
     """The poses of a ``pgr grasp`` config with a ``noise`` section, scored nominally and under
     Monte Carlo pose noise (POSE_NOISE_COLUMNS, one row per pose)."""
     assert cfg.poses is not None and cfg.noise is not None
@@ -262,10 +270,15 @@ def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0,
     return pa.table({c.name: poses.get(c.name, cols.get(c.name)) for c in POSE_NOISE_COLUMNS}, schema=POSE_NOISE_SCHEMA)
 
 
-def grid_table(cfg: PosegridConfig, hand: HandSpec, threads: int = 0,
-               progress: Optional[Callable[[int, int], None]] = None,
-               max_cells: int = DEFAULT_MAX_CELLS, max_samples: int = DEFAULT_MAX_SAMPLES,
-               client: Any = None) -> pa.Table:
+def grid_table(
+    cfg: PosegridConfig,
+    hand: HandSpec,
+    threads: int = 0,
+    progress: Optional[Callable[[int, int], None]] = None,
+    max_cells: int = DEFAULT_MAX_CELLS,
+    max_samples: int = DEFAULT_MAX_SAMPLES,
+    client: Any = None,
+) -> pa.Table:
     """Run the pose-variation study of a ``pgr posegrid`` config (sizes checked first); with a
     Dask ``client`` on its cluster (``pgr_cli.cluster.grid_on``: the same grid)."""
     cfg.check_limits(max_cells, max_samples)

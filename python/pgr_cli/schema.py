@@ -7,16 +7,14 @@ lists); shapes, finiteness and unit normals are checked by ``_core.check_grasp``
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 import pyarrow as pa
 
 from .errors import InputError
-
 from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_MU
 
 _F64 = pa.float64()
@@ -56,7 +54,14 @@ GRASP_COLUMNS: tuple[Column, ...] = (
     Column("finger", _INTS, False, "nc", "", "contact label: finger, 1-based"),
     Column("link", _INTS, False, "nc", "", "contact label: link of the finger, 1-based; 0 = palm"),
     Column("alpha", _VEC, False, "nc", "", "contact label: fraction of the link, in [0, 1] (executed contacts: (0, 1])"),
-    Column("link_name", pa.list_(pa.string()), False, "nc", "", "contact label of a URDF hand: the link's name (the child link of its joint; palm contacts: the palm link); null for DH hands"),
+    Column(
+        "link_name",
+        pa.list_(pa.string()),
+        False,
+        "nc",
+        "",
+        "contact label of a URDF hand: the link's name (the child link of its joint; palm contacts: the palm link); null for DH hands",
+    ),
     Column("source", pa.string(), False, "", "", "where the grasp comes from (e.g. the .mat file name)"),
     Column("motors", _VEC, False, "nz", "rad or mm", "the hand's posture: motor (synergy) values at the grasp (pgr grasp)"),
     Column("joints", _VEC, False, "nq", "rad or mm", "the hand's posture: joint values at the grasp, the Jacobian's column order (pgr grasp)"),
@@ -64,7 +69,14 @@ GRASP_COLUMNS: tuple[Column, ...] = (
 
 RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("grasp_id", pa.string(), True, "", "", "grasp_id of the input row"),
-    Column("heuristic", pa.string(), True, "", "", "combination set: bf, h1, h2, h3, h4, or learned:NAME@HASH (a heuristic file of pgr learn: its stem and the first 6 hex digits of its sha256)"),
+    Column(
+        "heuristic",
+        pa.string(),
+        True,
+        "",
+        "",
+        "combination set: bf, h1, h2, h3, h4, or learned:NAME@HASH (a heuristic file of pgr learn: its stem and the first 6 hex digits of its sha256)",
+    ),
     Column("objective", pa.string(), True, "", "", "quality index: syngrasp or margin"),
     Column("pgr", _F64, True, "", "1 (syngrasp) / N (margin)", "Potential Grasp Robustness: best quality over the set (margin: NaN if none admissible)"),
     Column("pcr", _F64, True, "", "as pgr", "Potential Contact Robustness: quality of the all-state-1 combination"),
@@ -72,9 +84,23 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("n_contacts", pa.int64(), True, "", "", "number of contacts nc"),
     Column("n_combinations", pa.int64(), True, "", "", "combinations enumerated"),
     Column("n_admissible", pa.int64(), True, "", "", "combinations that passed the structural check"),
-    Column("seconds", _F64, True, "", "s", "wall time of the search of this (grasp, heuristic) pair, its threads working together; the --max-mass search is not in it"),
+    Column(
+        "seconds",
+        _F64,
+        True,
+        "",
+        "s",
+        "wall time of the search of this (grasp, heuristic) pair, its threads working together; the --max-mass search is not in it",
+    ),
     Column("n_failed", pa.int64(), True, "", "", "admissible combinations whose solve failed (scored as inadmissible)"),
-    Column("n_undetermined", pa.int64(), True, "", "", "combinations of rank 6 too ill-conditioned for their quality to be numerically determined (docs/method.md §3): inadmissible, not in n_admissible"),
+    Column(
+        "n_undetermined",
+        pa.int64(),
+        True,
+        "",
+        "",
+        "combinations of rank 6 too ill-conditioned for their quality to be numerically determined (docs/method.md §3): inadmissible, not in n_admissible",
+    ),
     Column("compat", pa.bool_(), True, "", "", "true: run with --compat syngrasp (state-2 world-z quirk)"),
     Column("solver", pa.string(), True, "", "", "newton or clarabel"),
     Column("mu", _F64, True, "", "", "friction coefficient used"),
@@ -82,9 +108,25 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("fmax", _F64, True, "", "N", "maximum force used"),
     Column("kg", pa.int64(), True, "", "", "contacts in state 1 for h2/h3"),
     Column("exhaustive", pa.bool_(), True, "", "", "true: the whole set was enumerated; false: --budget stopped it (pgr is then a lower bound of the set's)"),
-    Column("pattern_pgr", _VEC, False, "(nc+1)(nc+2)/2", "as pgr", "bf rows of evaluate --pattern-profile: the best quality of each pattern (n1 in state 1, n2 in state 2, the rest detached) for n1 = 0..nc (slowest), n2 = 0..nc-n1; NaN where none is admissible; null otherwise"),
-    Column("max_mass_kg", _F64, False, "", "kg", "evaluate --max-mass: the largest mass whose weight (along --gravity, on top of the grasp's wrench) the set still holds, to 1 g: some combination has forces within the constraints (margin >= 0); the cap (--max-mass-cap) when it never fails; null otherwise"),
-    Column("error", pa.string(), False, "", "", "why this (grasp, heuristic) pair has no result (an internal error, the run exits with code 1); null when fine"),
+    Column(
+        "pattern_pgr",
+        _VEC,
+        False,
+        "(nc+1)(nc+2)/2",
+        "as pgr",
+        "bf rows of evaluate --pattern-profile: the best quality of each pattern (n1 in state 1, n2 in state 2, the rest detached) for n1 = 0..nc (slowest), n2 = 0..nc-n1; NaN where none is admissible; null otherwise",
+    ),
+    Column(
+        "max_mass_kg",
+        _F64,
+        False,
+        "",
+        "kg",
+        "evaluate --max-mass: the largest mass whose weight (along --gravity, on top of the grasp's wrench) the set still holds, to 1 g: some combination has forces within the constraints (margin >= 0); the cap (--max-mass-cap) when it never fails; null otherwise",
+    ),
+    Column(
+        "error", pa.string(), False, "", "", "why this (grasp, heuristic) pair has no result (an internal error, the run exits with code 1); null when fine"
+    ),
 )
 
 GRASP_SCHEMA = pa.schema([c.field() for c in GRASP_COLUMNS])

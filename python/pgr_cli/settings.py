@@ -15,7 +15,18 @@ from typing import Any
 from . import _core
 from .errors import OptionError
 from .limits import MAX_COUNT, MAX_MAGNITUDE
-from .vocabulary import COMPAT, DEFAULT_GRAVITY, DEFAULT_KG, DEFAULT_MAX_COMBINATIONS, DEFAULT_MAX_MASS_CAP, HEURISTICS, MAX_THREADS, MAX_THREADS_PER_CORE, OBJECTIVES, SOLVERS
+from .vocabulary import (
+    COMPAT,
+    DEFAULT_GRAVITY,
+    DEFAULT_KG,
+    DEFAULT_MAX_COMBINATIONS,
+    DEFAULT_MAX_MASS_CAP,
+    HEURISTICS,
+    MAX_THREADS,
+    MAX_THREADS_PER_CORE,
+    OBJECTIVES,
+    SOLVERS,
+)
 
 _SATURATED = MAX_COUNT
 
@@ -42,7 +53,9 @@ def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], tuple[Any, ...]]:
             continue
         if not isinstance(h, LearnedHeuristic):
             if not os.path.exists(h):
-                raise OptionError("--heuristic", f"unknown value {os.fspath(h)!r}: neither one of {', '.join(HEURISTICS)} nor an existing heuristic file (pgr learn)")
+                raise OptionError(
+                    "--heuristic", f"unknown value {os.fspath(h)!r}: neither one of {', '.join(HEURISTICS)} nor an existing heuristic file (pgr learn)"
+                )
             h = load_heuristic(h)
         if all(h.label != x.label for x in learned):
             learned.append(h)
@@ -60,9 +73,7 @@ def compat_flag(compat: bool | str | None) -> bool:
 BOUND_OPTIONS = {"mu": "--mu", "fmin": "--fmin", "fmax": "--fmax"}
 
 
-def check_bounds(
-    mu: float | None, fmin: float | None, fmax: float | None, names: dict[str, str] = BOUND_OPTIONS
-) -> None:
+def check_bounds(mu: float | None, fmin: float | None, fmax: float | None, names: dict[str, str] = BOUND_OPTIONS) -> None:
     """Reject out-of-range friction/force values (None = take them from the file).
 
     The one rule for the options of ``evaluate`` and the keys of a ``grasp``/``posegrid``
@@ -157,7 +168,7 @@ class Settings:
         names = ["learned" if h in by_label else h for h in self.heuristics]
         return {"heuristics": names, "patterns": [list(by_label[h].patterns) for h in self.heuristics if h in by_label]}
 
-    def replaced(self, **changes: Any) -> "Settings":
+    def replaced(self, **changes: Any) -> Settings:
         """These settings with ``changes`` (validated again; learned heuristics kept)."""
         import dataclasses
 
@@ -217,6 +228,8 @@ def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[
         raise OptionError({"mass_kg": "--mass", "gravity": "--gravity"}.get(e.field, "--mass"), e.message) from None
     big = max((abs(v) for v in w), default=0.0)
     if not big <= MAX_MAGNITUDE:
-        raise OptionError("--mass", f"{mass:g} kg under --gravity {','.join(f'{v:g}' for v in g)} weighs {big:g} N, "
-                          f"over the {MAX_MAGNITUDE:g} that any number of a grasp may be")
+        raise OptionError(
+            "--mass",
+            f"{mass:g} kg under --gravity {','.join(f'{v:g}' for v in g)} weighs {big:g} N, over the {MAX_MAGNITUDE:g} that any number of a grasp may be",
+        )
     return w

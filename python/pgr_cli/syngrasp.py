@@ -26,8 +26,16 @@ log = logging.getLogger("pgr")
 _BATCH = 256
 _ROTATION_TOL = 1e-2  # |R'R - I| of a finger's base (the reference's bases: 9e-5)
 # the .mat field each grasp-schema field comes from (a refusal of checked_grasp names it)
-_MAT_FIELD = {"points": "hand.cp", "normals": "obj.normals", "center": "obj.center", "synergy": "hand.S",
-              "kq": "hand.Kq", "finger": "hand.cp(4,:)", "link": "hand.cp(5,:)", "alpha": "hand.cp(6,:)"}
+_MAT_FIELD = {
+    "points": "hand.cp",
+    "normals": "obj.normals",
+    "center": "obj.center",
+    "synergy": "hand.S",
+    "kq": "hand.Kq",
+    "finger": "hand.cp(4,:)",
+    "link": "hand.cp(5,:)",
+    "alpha": "hand.cp(6,:)",
+}
 _NOT_REAL = {"b": "logical values", "U": "text", "S": "text", "O": "a cell or struct array"}
 _MAX_SPARSE_ENTRIES = 10**7  # a sparse matrix of a .mat file is read as its full matrix up to this size
 
@@ -166,8 +174,7 @@ class _Mat:
         if bad.any():
             i = int(np.flatnonzero(bad)[0])
             v = a.flat[i]
-            why = ("expected a finite number" if not np.isfinite(v)
-                   else f"magnitudes above {MAX_MAGNITUDE:g} are not supported")
+            why = "expected a finite number" if not np.isfinite(v) else f"magnitudes above {MAX_MAGNITUDE:g} are not supported"
             raise self.error(field, f"entry {_entry(a, i)} is {v}, {why}")
         return np.ascontiguousarray(a)
 
@@ -185,8 +192,7 @@ class _Mat:
             return None
         return self.matrix(struct, field, rows, cols, expect)
 
-    def matrix(self, struct: Any, field: str, rows: int | None, cols: int | None, expect: str,
-               real: bool = True) -> np.ndarray:
+    def matrix(self, struct: Any, field: str, rows: int | None, cols: int | None, expect: str, real: bool = True) -> np.ndarray:
         """A ``rows`` x ``cols`` matrix (None: any size), from a squeezed array; its entries
         checked by :meth:`real` unless ``real`` is false (the caller checks them)."""
         a = self.numeric(self.get(struct, field), field)
@@ -204,8 +210,7 @@ class _Mat:
                 return self.real(a, field) if real else a
         raise self.error(field, f"is {_shape(a)}, expected {expect}")
 
-    def vector(self, struct: Any, field: str, length: int | None = None, expect: str = "a vector",
-               integer: bool = False) -> np.ndarray:
+    def vector(self, struct: Any, field: str, length: int | None = None, expect: str = "a vector", integer: bool = False) -> np.ndarray:
         """A real vector (int64 with ``integer``) of ``length`` entries (None: any)."""
         a = self.numeric(self.get(struct, field), field)
         a = np.atleast_1d(a)
@@ -236,8 +241,7 @@ def _fingers(m: _Mat, hand: Any) -> tuple[list[np.ndarray], list[np.ndarray]]:
         with np.errstate(all="ignore"):
             off, det = np.abs(rot.T @ rot - np.eye(3)).max(), np.linalg.det(rot)
         if not (off <= _ROTATION_TOL and det > 0):
-            raise m.error(field, f"its upper-left 3 x 3 block R is not a rotation (|R'R - I| = {off:.3g}, "
-                          f"det R = {det:.3g})")
+            raise m.error(field, f"its upper-left 3 x 3 block R is not a rotation (|R'R - I| = {off:.3g}, det R = {det:.3g})")
         rows = m.matrix(finger, f"hand.F({f}).DHpars", None, 4, "n x 4 (alpha, a, theta, d per joint)")
         bases.append(base)
         dh.append(rows)
@@ -278,13 +282,11 @@ def _check_contacts(m: _Mat, cp: np.ndarray, joints: list[int]) -> tuple[np.ndar
         if not 1 <= f <= nf:
             raise m.error("hand.cp(4,:)", f"contact {i + 1} is on finger {f}; the hand has fingers 1..{nf}")
         if not 0 <= l <= joints[f - 1]:
-            raise m.error("hand.cp(5,:)", f"contact {i + 1} is on link {l} of finger {f}, which has links "
-                          f"0..{joints[f - 1]} (0 = palm)")
+            raise m.error("hand.cp(5,:)", f"contact {i + 1} is on link {l} of finger {f}, which has links 0..{joints[f - 1]} (0 = palm)")
         if not 0.0 <= a <= 1.0:
             raise m.error("hand.cp(6,:)", f"contact {i + 1} has alpha {a}, expected a fraction of the link in [0, 1]")
         if kind[i] != 1:
-            raise m.error("hand.cp(7,:)", f"contact {i + 1} has type {int(kind[i])}; only hard-finger contacts "
-                          "(type 1) are supported")
+            raise m.error("hand.cp(7,:)", f"contact {i + 1} has type {int(kind[i])}; only hard-finger contacts (type 1) are supported")
     return points, finger, link, alpha
 
 
