@@ -172,11 +172,10 @@ def test_read_grasps_applies_the_bounds(check: bool) -> None:
     values over the defaults 0.8/1/30, with and without the core's check (both paths of
     ``pgr evaluate``: the validating pass and the evaluating one)."""
     table = pa.Table.from_pylist([grasp_row("a"), grasp_row("b", mu=0.5, fmin=2.0, fmax=20.0)], schema=GRASP_SCHEMA)
-    bounds = lambda **options: [
-        (g["mu"], g["fmin"], g["fmax"])  # noqa: E731
-        for batch in read_grasps(table, check=check, **options)
-        for _, _, g in batch
-    ]
+
+    def bounds(**options):
+        return [(g["mu"], g["fmin"], g["fmax"]) for batch in read_grasps(table, check=check, **options) for _, _, g in batch]
+
     assert bounds() == [(0.8, 1.0, 30.0), (0.5, 2.0, 20.0)]
     assert bounds(mu=0.3, fmin=3.0, fmax=12.0) == [(0.3, 3.0, 12.0)] * 2
     assert bounds(fmax=12.0) == [(0.8, 1.0, 12.0), (0.5, 2.0, 12.0)]
