@@ -425,3 +425,14 @@ def test_the_methods_section_6_figures_are_the_reference_tests() -> None:
     for h, (err, equal) in SECTION_6.items():
         found = re.findall(rf"^\| {h.upper()} \| [\d.]+ \| [\d.]+ \| ([\d.]+) / ([\d.]+) \|$", text, flags=re.M)
         assert found == [(f"{err}", f"{equal}")], (h, found)
+
+
+def test_the_pre_commit_hooks_are_checks_of_ci() -> None:
+    """.pre-commit-config.yaml runs, before a commit, style checks that .ci/run runs too."""
+    import yaml
+
+    hooks = [h for repo in yaml.safe_load((REPO / ".pre-commit-config.yaml").read_text())["repos"] for h in repo["hooks"]]
+    ci = (REPO / ".ci" / "run").read_text()
+    assert len(hooks) >= 3
+    for h in hooks:
+        assert h["entry"] in ci, h["id"]
