@@ -18,7 +18,15 @@ from .engine import Progress, iter_local
 from .io import GraspSource
 from .schema import RESULTS_SCHEMA
 from .settings import Settings, check_bounds, compat_flag
-from .vocabulary import DEFAULT_GRAVITY, DEFAULT_MAX_COMBINATIONS, DEFAULT_MAX_MASS_CAP
+from .vocabulary import (
+    DEFAULT_GRAVITY,
+    DEFAULT_HEURISTIC,
+    DEFAULT_KG,
+    DEFAULT_MAX_COMBINATIONS,
+    DEFAULT_MAX_MASS_CAP,
+    DEFAULT_OBJECTIVE,
+    DEFAULT_SOLVER,
+)
 
 __all__ = ["Progress", "Settings", "check_bounds", "compat_flag", "evaluate", "evaluate_settings", "iter_evaluate"]
 
@@ -47,11 +55,11 @@ def iter_evaluate(
 
 def evaluate(
     table_or_path: GraspSource,
-    heuristic: str | Sequence[str] = ("h4",),
-    objective: str = "syngrasp",
+    heuristic: str | Sequence[str] = (DEFAULT_HEURISTIC,),
+    objective: str = DEFAULT_OBJECTIVE,
     compat: bool | str = False,
-    kg: int = 3,
-    solver: str = "newton",
+    kg: int = DEFAULT_KG,
+    solver: str = DEFAULT_SOLVER,
     mu: float | None = None,
     fmin: float | None = None,
     fmax: float | None = None,

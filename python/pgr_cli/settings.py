@@ -18,9 +18,12 @@ from .limits import MAX_COUNT, MAX_MAGNITUDE
 from .vocabulary import (
     COMPAT,
     DEFAULT_GRAVITY,
+    DEFAULT_HEURISTIC,
     DEFAULT_KG,
     DEFAULT_MAX_COMBINATIONS,
     DEFAULT_MAX_MASS_CAP,
+    DEFAULT_OBJECTIVE,
+    DEFAULT_SOLVER,
     HEURISTICS,
     MAX_THREADS,
     MAX_THREADS_PER_CORE,
@@ -95,11 +98,11 @@ class Settings:
 
     # one name (str), a heuristic file, or several; stored as a tuple of names (a heuristic
     # file's ``learned:NAME@HASH``), the files' heuristics in ``learned``
-    heuristics: Sequence[str] = ("h4",)
-    objective: str = "syngrasp"
+    heuristics: Sequence[str] = (DEFAULT_HEURISTIC,)
+    objective: str = DEFAULT_OBJECTIVE
     compat: bool | str = False  # stored as a bool
     kg: int = DEFAULT_KG
-    solver: str = "newton"
+    solver: str = DEFAULT_SOLVER
     mu: float | None = None
     fmin: float | None = None
     fmax: float | None = None
