@@ -37,9 +37,10 @@ import pgr_cli
 from pgr_cli import _core, vocabulary
 from pgr_cli.compare import equal_pgr, percent_error
 from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
+from pgr_cli.grasping import grasp_table
 from pgr_cli.heuristicfile import heuristic_text, load_heuristic
 from pgr_cli.learn import choose, coverage_at, fixed_points, held_out, learn, mean_figures, training_data
-from pgr_cli.posegrid import best_rows, grasp_table, grid_table
+from pgr_cli.posegrid import best_rows, grid_table
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import find_mat_files, mat_to_row
 

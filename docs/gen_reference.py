@@ -3,7 +3,7 @@
 * ``docs/reference/cli.md``, whole: every command of the Typer app ``pgr_cli.cli`` (its
   click command tree): name, help, usage, every argument and option with its default;
 * the generated blocks of ``docs/reference/files.md`` (the Parquet schemas of
-  ``pgr_cli.schema``, ``pgr_cli.posegrid`` and ``pgr_cli.compare``) and of
+  ``pgr_cli.schema`` and ``pgr_cli.compare``) and of
   ``docs/reference/yaml.md`` (every key of the pydantic models of configs, hand files and
   heuristic files), between ``<!-- gen:NAME begin -->`` and ``<!-- gen:NAME end -->``.
 
@@ -149,8 +149,7 @@ def _slug(heading: str) -> str:
 
 def schema_blocks() -> dict[str, str]:
     from pgr_cli.compare import COMPARE_COLUMNS
-    from pgr_cli.posegrid import GRID_COLUMNS, POSE_NOISE_COLUMNS
-    from pgr_cli.schema import GRASP_COLUMNS, RESULTS_COLUMNS, columns_markdown
+    from pgr_cli.schema import GRASP_COLUMNS, GRID_COLUMNS, POSE_NOISE_COLUMNS, RESULTS_COLUMNS, columns_markdown
 
     tables = {"grasp": GRASP_COLUMNS, "results": RESULTS_COLUMNS, "grid": GRID_COLUMNS, "noise": POSE_NOISE_COLUMNS, "compare": COMPARE_COLUMNS}
     return {f"schema-{name}": columns_markdown(cols) for name, cols in tables.items()}

@@ -25,7 +25,7 @@ from scipy.spatial.transform import Rotation
 
 from pgr_cli import _core
 from pgr_cli.config import load_grasp_config
-from pgr_cli.posegrid import grasp_table
+from pgr_cli.grasping import grasp_table
 
 REPO = Path(__file__).resolve().parents[1]
 ERD = REPO / "tests" / "data" / "example-robot-data"

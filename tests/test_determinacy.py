@@ -33,7 +33,7 @@ from scipy.spatial.transform import Rotation
 from pgr_cli import _core
 from pgr_cli.api import evaluate
 from pgr_cli.config import load_grasp_config
-from pgr_cli.posegrid import grasp_table
+from pgr_cli.grasping import grasp_table
 from pgr_cli.schema import row_to_grasp
 
 REPO = Path(__file__).resolve().parents[1]

@@ -14,8 +14,8 @@ from conftest import REPO
 
 import pgr_cli
 from pgr_cli.config import load_grasp_config, load_hand
+from pgr_cli.grasping import grasp_table
 from pgr_cli.io import read_grasps
-from pgr_cli.posegrid import grasp_table
 
 SHIPPED = REPO / "grasps" / "example.parquet"
 CONFIG = REPO / "grasps" / "example.yaml"

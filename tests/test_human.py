@@ -14,7 +14,7 @@ import scipy.io as sio
 import pgr_cli
 from pgr_cli.compare import compare
 from pgr_cli.config import load_grasp_config, load_hand
-from pgr_cli.posegrid import grasp_table
+from pgr_cli.grasping import grasp_table
 
 REPO = Path(__file__).resolve().parents[1]
 HUMAN_HAND = REPO / "grasps" / "hands" / "human.yaml"

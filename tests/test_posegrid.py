@@ -324,8 +324,7 @@ def test_bad_hand_file_names_its_line(pgr, tmp_path: Path) -> None:
 
 
 def test_the_docs_document_the_grid_schema() -> None:
-    from pgr_cli.posegrid import GRID_COLUMNS
-    from pgr_cli.schema import columns_markdown
+    from pgr_cli.schema import GRID_COLUMNS, columns_markdown
 
     assert columns_markdown(GRID_COLUMNS) in (REPO / "docs" / "reference" / "files.md").read_text()
 

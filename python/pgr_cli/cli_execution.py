@@ -36,9 +36,9 @@ def grasp_cmd(
     """Close the hand on the object at each pose of CONFIG; write the grasps (grasp schema).
     With noise, also each pose's PGR under Monte Carlo pose noise (a second table)."""
     from .config import NoiseSpec, load_grasp_config
+    from .grasping import grasp_table, pose_noise_table
     from .io import atomic_output, atomic_write_table
     from .paths import check_output
-    from .posegrid import grasp_table, pose_noise_table
 
     cfg, hand = load_grasp_config(config)
     if noise and cfg.noise is None:

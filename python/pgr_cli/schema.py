@@ -130,6 +130,58 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
 )
 
 GRASP_SCHEMA = pa.schema([c.field() for c in GRASP_COLUMNS])
+
+# pgr posegrid: one row per grid cell; pgr grasp with noise: one row per pose
+GRID_COLUMNS: tuple[Column, ...] = (
+    Column("x_mm", _F64, True, "", "mm", "object centre x of the cell"),
+    Column("y_mm", _F64, True, "", "mm", "object centre y of the cell"),
+    Column("z_mm", _F64, True, "", "mm", "object centre z of the cell"),
+    Column("n_contacts", pa.int64(), True, "", "", "contacts of the grasp executed at the cell"),
+    Column("pgr", _F64, True, "", "", "PGR of that grasp"),
+    Column("best_states", pa.string(), True, "", "", "arg-max combination"),
+    Column("pos_var_x_mm", _F64, True, "", "mm", "tolerated variation along x"),
+    Column("pos_var_y_mm", _F64, True, "", "mm", "tolerated variation along y"),
+    Column("pos_var_z_mm", _F64, True, "", "mm", "tolerated variation along z (0 for power grasps)"),
+    Column("pos_var_mm", _F64, True, "", "mm", "PosVar = norm of the position variations"),
+    Column("roll_var_rad", _F64, True, "", "rad", "tolerated roll variation"),
+    Column("pitch_var_rad", _F64, True, "", "rad", "tolerated pitch variation"),
+    Column("yaw_var_rad", _F64, True, "", "rad", "tolerated yaw variation"),
+    Column("rot_var_rad", _F64, True, "", "rad", "RotVar = norm of the rotation variations"),
+    Column("pgr_pose_var", _F64, True, "", "mm rad", "PGRPoseVar = PGR * PosVar * RotVar"),
+    Column("seconds", _F64, True, "", "s", "wall time of the cell"),
+    Column("status", pa.string(), False, "", "", "ok, or why the cell's pose gave no grasp (scored 0): no contact, overlap, start"),
+    # pose noise (config section ``noise``; null without it)
+    Column("noise_pgr_mean", _F64, False, "", "", "mean PGR of the noisy poses"),
+    Column("noise_pgr_q05", _F64, False, "", "", "5 % quantile of their PGR (linear interpolation)"),
+    Column("noise_pgr_q50", _F64, False, "", "", "median of their PGR"),
+    Column("noise_pgr_q95", _F64, False, "", "", "95 % quantile of their PGR"),
+    Column("p_success", _F64, False, "", "", "share of noisy poses with PGR >= PGR - psi (noise psi)"),
+    Column("p_success_lo", _F64, False, "", "", "95 % Wilson interval of p_success, low end"),
+    Column("p_success_hi", _F64, False, "", "", "95 % Wilson interval of p_success, high end"),
+    Column("p_hold", _F64, False, "", "", "share of noisy poses with PGR > 0"),
+    Column("p_hold_lo", _F64, False, "", "", "95 % Wilson interval of p_hold, low end"),
+    Column("p_hold_hi", _F64, False, "", "", "95 % Wilson interval of p_hold, high end"),
+)
+GRID_SCHEMA = pa.schema([c.field() for c in GRID_COLUMNS])
+NOISE_COLUMNS = tuple(c for c in GRID_COLUMNS if c.name.startswith(("noise_", "p_")))
+
+# pgr grasp with a noise section: one row per pose
+POSE_NOISE_COLUMNS: tuple[Column, ...] = (
+    Column("grasp_id", pa.string(), True, "", "", "the pose's id"),
+    Column("x_mm", _F64, True, "", "mm", "object centre x"),
+    Column("y_mm", _F64, True, "", "mm", "object centre y"),
+    Column("z_mm", _F64, True, "", "mm", "object centre z"),
+    Column("roll_deg", _F64, True, "", "deg", "object roll"),
+    Column("pitch_deg", _F64, True, "", "deg", "object pitch"),
+    Column("yaw_deg", _F64, True, "", "deg", "object yaw"),
+    Column("n_contacts", pa.int64(), True, "", "", "contacts of the grasp executed at the pose"),
+    Column("pgr", _F64, True, "", "", "PGR of that grasp (PGR0)"),
+    Column("best_states", pa.string(), True, "", "", "arg-max combination"),
+    *(Column(c.name, c.type, True, c.shape, c.unit, c.doc) for c in NOISE_COLUMNS),
+    Column("status", pa.string(), False, "", "", "ok, or why the pose gave no grasp (scored 0): no contact, overlap, start"),
+)
+POSE_NOISE_SCHEMA = pa.schema([c.field() for c in POSE_NOISE_COLUMNS])
+
 RESULTS_SCHEMA = pa.schema([c.field() for c in RESULTS_COLUMNS])
 REQUIRED_GRASP_COLUMNS = tuple(c.name for c in GRASP_COLUMNS if c.required)
 
