@@ -8,12 +8,12 @@
 
 use crate::capacity::{max_mass, MassSearch, MaxMass};
 use crate::control::Control;
+use crate::error::panic_message;
 use crate::grasp::Grasp;
 use crate::score::{check_limit, ScoreError, Scorer};
 use crate::search::Budget;
 use crate::settings::Settings;
 use crate::states::{CombinationSet, Heuristic, Pattern};
-use std::any::Any;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
@@ -66,11 +66,6 @@ pub enum BatchError {
         kg: usize,
     },
     Cancelled,
-}
-
-/// The message of a caught panic payload.
-pub fn panic_message(p: &(dyn Any + Send)) -> String {
-    p.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| p.downcast_ref::<String>().cloned()).unwrap_or_else(|| "unknown panic".into())
 }
 
 /// Run `f`, turning a panic into the error text of a results row.

@@ -122,7 +122,7 @@ fn a_cancelled_batch_is_an_error() {
 
 #[test]
 fn a_panic_message_is_the_payloads() {
-    use pgr::batch::panic_message;
+    use pgr::error::panic_message;
     assert_eq!(panic_message(&"static text"), "static text");
     assert_eq!(panic_message(&String::from("owned text")), "owned text");
     assert_eq!(panic_message(&42u8), "unknown panic");

@@ -5,7 +5,7 @@
 //! None), `item` (e.g. "finger 2 joint 1", or None) and `where_` (the same as a tuple:
 //! ("joint", 2, 1)), `field` and `message`; the front end turns them into file, row or line and key.
 
-use crate::batch::panic_message;
+use crate::error::panic_message;
 use crate::error::{FieldError, Input, InputError as CoreInputError, Item};
 use crate::states::Heuristic;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};

@@ -4,8 +4,8 @@
 //! worker sees within milliseconds.
 
 use super::errors::{internal_error, panicked};
-use crate::batch::panic_message;
 use crate::control::Control;
+use crate::error::panic_message;
 use pyo3::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::{mpsc, Mutex};

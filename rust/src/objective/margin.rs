@@ -5,7 +5,7 @@
 //! solve whose status is not `Solved` is a failure ([`crate::objective::conic`]).
 
 use super::conic::{self, dir_coef, dir_offset, tangents, ConicSettings, Rows, SolverCache};
-use super::quality::Quality;
+use super::Quality;
 use crate::grasp::Grasp;
 use crate::quasistatic::ForceMap;
 use clarabel::solver::SupportedConeT;

@@ -13,14 +13,19 @@ pub mod conic;
 pub mod index;
 mod index_lanes;
 pub mod margin;
-mod quality;
 pub mod syngrasp;
-
-pub use quality::Quality;
 
 use crate::grasp::Grasp;
 use crate::quasistatic::ForceMap;
 use syngrasp::{MinimiserSettings, NewtonWorkspace};
+
+/// The quality of one combination, or why there is none.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Quality {
+    Value(f64),
+    /// The minimiser or the conic solver did not reach a solution (counted, not a maximum).
+    Failed,
+}
 
 /// Which quality to compute.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -9,7 +9,7 @@
 use super::conic::{self, dir_coef, dir_offset, ConicSettings, Rows};
 use super::index::{value, value_at, BARRIER_K};
 use super::index_lanes::IndexLanes;
-use super::quality::Quality;
+use super::Quality;
 use crate::grasp::Grasp;
 use crate::linalg;
 use crate::quasistatic::ForceMap;
