@@ -190,6 +190,53 @@ def test_shadow_distal_joints_follow_their_coupling_tendons(tmp_path: Path) -> N
     assert mimic["robot0:THJ0"] is None and len(info["motors"]) == 18
 
 
+PINNED = """<mujoco><compiler angle="radian"/>
+  <worldbody><body name="palm">
+    <body name="a"><joint name="a1" axis="0 -1 0" range="0 1.2" ref="0.1"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="a2" pos="0 0 0.04"><joint name="a2" axis="0 -1 0" range="-1.5 1.5"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+        <body name="a3" pos="0 0 0.03"><joint name="a3" axis="0 -1 0" range="-1.5 1.5"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+          <body name="a_tip" pos="0 0 0.02"/></body></body></body>
+    <body name="b" pos="0.05 0 0"><joint name="b1" axis="0 1 0" range="0 1.2"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+      <body name="b2" pos="0 0 0.04"><joint name="b2" axis="0 1 0" range="-1.5 1.5"/><inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>
+        <body name="b_tip" pos="0 0 0.03"/></body></body>
+  </body></worldbody>
+  <tendon>
+    <fixed name="a23"><joint joint="a2" coef="0.5"/><joint joint="a3" coef="-1"/></fixed>
+    <fixed name="a12"><joint joint="a1" coef="0.5"/><joint joint="a2" coef="0.5"/></fixed>
+    <fixed name="b12"><joint joint="b1" coef="1"/><joint joint="b2" coef="1.5"/></fixed>
+  </tendon>
+  <equality>
+    <tendon name="a23_cpl" tendon1="a23"/>
+    <tendon name="a12_cpl" tendon1="a12" polycoef="0.02 0 0 0 0"/>
+    <tendon name="b12_cpl" tendon1="b12"/>
+  </equality>
+  <actuator><position name="ma" joint="a1"/><position name="mb" joint="b1"/></actuator>
+</mujoco>"""
+
+
+def test_tendons_held_at_their_length_couple_their_joints(tmp_path: Path) -> None:
+    """A fixed tendon of two joints held at its length by a tendon equality (the couplings of the
+    Robotiq and Jaco grippers of robosuite) makes the joint that is not driven follow the other,
+    in chains resolved in order whatever the file's order (a3 follows a2, which follows a1). At
+    random postures MuJoCo's own residuals of the equalities are zero (1e-12)."""
+    (tmp_path / "pinned.xml").write_text(PINNED)
+    (tmp_path / "pinned.yaml").write_text(f"name: pinned\nmjcf: {tmp_path / 'pinned.xml'}\npalm: palm\n")
+    core = load_hand(tmp_path / "pinned.yaml").core()
+    info = _core.hand_info(core)
+    mimic = dict(zip(info["joints"], info["mimic"]))
+    assert [mimic[j] is None for j in ("a1", "b1")] == [True, True]
+    assert mimic["a2"][0] == "a1" and mimic["a3"][0] == "a2" and mimic["b2"][0] == "b1"
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / "pinned.xml"))
+    data = mujoco.MjData(model)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        m = rng.uniform([0.0, 0.0], [1.2, 1.2])
+        _set_qpos(model, data, info, np.asarray(_core.hand_info(core, m)["joint_angles"]))
+        mujoco.mj_forward(model, data)
+        rows = data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY
+        assert rows.sum() == 3 and np.abs(data.efc_pos[rows]).max() < 1e-12, data.efc_pos[rows]
+
+
 def test_gripper3_as_urdf_and_as_mjcf_is_one_hand(tmp_path: Path, pgr) -> None:
     """grasps/hands/gripper3.xml is gripper3.urdf written the MuJoCo way: the same grasps of
     urdf_example.yaml, the same PGR, the same ``pgr hand show`` (but for the file it names)."""

@@ -15,7 +15,8 @@ read into the tree pgr builds from a URDF, so both sources share one builder and
   x0)``); a fixed tendon without actuator, limited to a range at most ``COUPLING_RANGE`` wide,
   over two joints of which one has no actuator, holds its length at the middle of the range: the
   unactuated joint follows the other (the Shadow hand's distal joints). Wider limited tendons
-  are joint-range limits pgr does not model.
+  are joint-range limits pgr does not model. An ``equality tendon`` holding a fixed tendon of
+  two joints at its length (``tendon1`` only) couples them the same way.
 * Collision geoms (``contype`` or ``conaffinity`` set) become the links' collision shapes
   (``link_geometry: collision``): capsules, cylinders, spheres, boxes and the compiled meshes.
 """
@@ -170,6 +171,7 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
                 actuated.update(j for j, _ in pairs)
     # mimics: follower -> (leader, multiplier, offset) in MuJoCo units
     mimic: dict[int, tuple[int, float, float]] = {}
+    pinned: list[tuple[str, list[tuple[int, float]], float]] = []  # tendon equalities: (name, joints, length)
     for e in range(model.neq):
         if not model.eq_active0[e]:
             continue
@@ -183,7 +185,15 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
                     "constraint inside the hand (a closed loop); pgr takes trees with joint equalities",
                 )
             if model.eq_type[e] == mujoco.mjtEq.mjEQ_TENDON and any(hand_tendon(t, f"of equality '{ename}'") for t in (a, b) if t >= 0):
-                raise InputError(path, f"equality '{ename}': a tendon equality inside the hand; pgr takes joint equalities and coupling tendons")
+                pairs = hand_tendon(a, f"of equality '{ename}'") if a >= 0 else None
+                if b >= 0 or pairs is None or len(pairs) != 2:
+                    raise InputError(
+                        path,
+                        f"equality '{ename}': a tendon equality inside the hand that is not a fixed tendon of two joints held at "
+                        "its length; pgr takes those (a coupling), joint equalities and coupling tendons",
+                    )
+                # tendon1 held at its length at qpos0 plus polycoef[0]: c_a q_a + c_b q_b = L0 + a0
+                pinned.append((ename, pairs, float(model.tendon_length0[a] + model.eq_data[e][0])))
             continue
         if a not in in_hand:
             continue
@@ -206,6 +216,28 @@ def read(model: Any, palm: str, fail: Callable[[tuple, str], InputError], path: 
             )
         x0, y0 = model.qpos0[model.jnt_qposadr[b]], model.qpos0[model.jnt_qposadr[a]]
         mimic[a] = (b, float(c[1]), float(y0 + c[0] - c[1] * x0))
+    # a tendon held at a length couples its two joints: the one that is neither driven nor already
+    # a follower follows the other (resolved in passes, so chains of couplings resolve in order;
+    # when both are free, the tendon's second joint follows its first)
+    while pinned:
+        progress = False
+        for item in list(pinned):
+            ename, pairs, length = item
+            free = [(j, c) for j, c in pairs if j not in actuated and j not in mimic]
+            if len(free) == 1 or (len(free) == 2 and item is pinned[0] and not progress):
+                (f, cf) = free[-1] if len(free) == 2 else free[0]
+                (l, cl) = next(x for x in pairs if x[0] != f)
+                mimic[f] = (l, -cl / cf, length / cf)
+                pinned.remove(item)
+                progress = True
+            elif not free:
+                raise InputError(
+                    path,
+                    f"equality '{ename}': couples joints '{jname(pairs[0][0])}' and '{jname(pairs[1][0])}', which are both "
+                    "driven or already follow other joints",
+                )
+        if not progress:
+            break
     for t in range(model.ntendon):
         pairs = tendon_joints(t)
         if (
