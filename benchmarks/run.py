@@ -465,7 +465,7 @@ def cluster_bench(data: Path, quick: bool) -> str:
     largest Vizzy grasp in ranges of 512."""
     import distributed
 
-    from pgr_cli import cluster, cluster_units
+    from pgr_cli import cluster, cluster_client, cluster_units
     from pgr_cli.schema import GRASP_SCHEMA
 
     if quick:
@@ -481,7 +481,7 @@ def cluster_bench(data: Path, quick: bool) -> str:
         distributed.LocalCluster(n_workers=THREADS, threads_per_worker=1, processes=True, dashboard_address=None, silence_logs=40) as lc,
         distributed.Client(lc) as client,
     ):
-        cluster.check_workers(client)
+        cluster_client.check_workers(client)
         pgr_cli.evaluate(EXAMPLES, heuristic="h4", client=client)  # warm: every worker has imported pgr
         for _ in range(repeats):
             local, t = timed(lambda: pgr_cli.evaluate(grasps, heuristic="bf", compat=True, threads=THREADS))

@@ -24,7 +24,7 @@ import pytest
 from helpers import assert_one_error_line, grasp_row, pgr_command, run_pgr, write_grasps
 
 import pgr_cli
-from pgr_cli import cluster, cluster_units
+from pgr_cli import cluster, cluster_client, cluster_units
 from pgr_cli.api import Settings
 from pgr_cli.errors import InputError, OptionError
 from pgr_cli.schema import RESULTS_SCHEMA, row_to_grasp
@@ -212,12 +212,12 @@ class _Workers:
 
 def test_workers_must_run_the_clients_pgr() -> None:
     mine = cluster_units.versions()
-    assert cluster.check_workers(_Workers({"tcp://a:1": mine, "tcp://b:1": mine})) == 2
-    with pytest.raises(cluster.ClusterError) as e:
-        cluster.check_workers(_Workers({"tcp://a:1": mine, "tcp://b:1": ("0.0.1", "0.0.1")}))
+    assert cluster_client.check_workers(_Workers({"tcp://a:1": mine, "tcp://b:1": mine})) == 2
+    with pytest.raises(cluster_client.ClusterError) as e:
+        cluster_client.check_workers(_Workers({"tcp://a:1": mine, "tcp://b:1": ("0.0.1", "0.0.1")}))
     assert "tcp://b:1 runs pgr 0.0.1" in str(e.value) and "\n" not in str(e.value) and e.value.exit_code == 2
-    with pytest.raises(cluster.ClusterError, match="cannot run pgr .*ModuleNotFoundError"):
-        cluster.check_workers(_Workers(ModuleNotFoundError("No module named 'pgr_cli'")))
+    with pytest.raises(cluster_client.ClusterError, match="cannot run pgr .*ModuleNotFoundError"):
+        cluster_client.check_workers(_Workers(ModuleNotFoundError("No module named 'pgr_cli'")))
 
 
 def test_every_unit_checks_the_workers_pgr(client) -> None:
@@ -225,11 +225,11 @@ def test_every_unit_checks_the_workers_pgr(client) -> None:
     unit that fails for a reason not pgr's is one ClusterError line too."""
     f = client.submit(cluster_units.same_pgr, ("0.0.1", "0.0.1"), pure=False)
     distributed.wait([f])
-    with pytest.raises(cluster.ClusterError, match="runs pgr .* the client pgr 0.0.1"):
+    with pytest.raises(cluster_client.ClusterError, match="runs pgr .* the client pgr 0.0.1"):
         cluster._raise_unit_error(f)
     g = client.submit(int, "not a number", pure=False)
     distributed.wait([g])
-    with pytest.raises(cluster.ClusterError, match="failed on a Dask worker .ValueError"):
+    with pytest.raises(cluster_client.ClusterError, match="failed on a Dask worker .ValueError"):
         cluster._raise_unit_error(g)
     client.cancel([f, g])
 

@@ -23,7 +23,7 @@ import distributed
 import pytest
 from helpers import assert_one_error_line, pgr_command
 
-from pgr_cli import cluster, cluster_units
+from pgr_cli import cluster, cluster_client, cluster_units
 from pgr_cli.errors import OptionError
 from pgr_cli.syngrasp import import_syngrasp
 
@@ -136,8 +136,8 @@ def test_a_huge_frame_allocates_nothing() -> None:
     p = FakePeer(_huge_frame)
     try:
         before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-        with pytest.raises(cluster.ClusterError, match="does not speak Dask's protocol"):
-            cluster.handshake(p.address, 1.0)
+        with pytest.raises(cluster_client.ClusterError, match="does not speak Dask's protocol"):
+            cluster_client.handshake(p.address, 1.0)
         assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before < 100_000  # kB
     finally:
         p.close()
@@ -169,7 +169,7 @@ def test_a_huge_frame_allocates_nothing() -> None:
 def test_a_malformed_address_is_refused_up_front(address: str, said: str) -> None:
     started = time.monotonic()
     with pytest.raises(OptionError) as e:
-        cluster.check_address(address)
+        cluster_client.check_address(address)
     text = str(e.value)
     assert said in text and repr(address) in text and "\n" not in text
     assert "expected local:N or a scheduler's tcp://HOST:PORT (or tls://, ws://, wss://)" in text
@@ -190,7 +190,7 @@ def test_a_malformed_address_is_refused_up_front(address: str, said: str) -> Non
     ],
 )
 def test_well_formed_addresses_pass(address: str) -> None:
-    cluster.check_address(address)
+    cluster_client.check_address(address)
 
 
 @pytest.mark.parametrize("address", ["garbage", "inproc://x", "tcp://", "tcp://host:notaport", "tcp://127.0.0.1:99999", ""])
@@ -207,12 +207,12 @@ def test_the_command_line_refuses_a_malformed_address(address: str, tmp_path: Pa
 
 def test_a_call_that_hangs_is_cut_at_its_deadline() -> None:
     started = time.monotonic()
-    with pytest.raises(cluster.ClusterError, match="no answer"):
-        cluster.within(0.3, "no answer", lambda: time.sleep(60))
+    with pytest.raises(cluster_client.ClusterError, match="no answer"):
+        cluster_client.within(0.3, "no answer", lambda: time.sleep(60))
     assert time.monotonic() - started < 5
-    assert cluster.within(5, "no answer", lambda: 42) == 42
+    assert cluster_client.within(5, "no answer", lambda: 42) == 42
     with pytest.raises(ZeroDivisionError):
-        cluster.within(5, "no answer", lambda: 1 / 0)
+        cluster_client.within(5, "no answer", lambda: 1 / 0)
 
 
 class _Silent:
@@ -232,10 +232,10 @@ class _SilentRun(_Silent):
 
 @pytest.mark.parametrize("client, said", [(_Silent(), "scheduler did not answer"), (_SilentRun(), "workers did not answer")])
 def test_check_workers_ends_when_the_scheduler_stops_answering(client, said: str, monkeypatch) -> None:
-    monkeypatch.setattr(cluster, "connect_timeout", lambda: 0.5)
+    monkeypatch.setattr(cluster_client, "connect_timeout", lambda: 0.5)
     started = time.monotonic()
-    with pytest.raises(cluster.ClusterError, match=said):
-        cluster.check_workers(client)
+    with pytest.raises(cluster_client.ClusterError, match=said):
+        cluster_client.check_workers(client)
     assert time.monotonic() - started < 10
 
 

@@ -179,7 +179,7 @@ def evaluate_cmd(
             finished += batch.num_rows // len(settings.heuristics)
             bar.update(description=f"combinations, {finished} of {n_grasps} grasps")
         if client is not None:
-            from .cluster import workers
+            from .cluster_client import workers
 
             summary.workers = workers(client)
     summary.print(stdout_console(), time.perf_counter() - started, out)

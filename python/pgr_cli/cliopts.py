@@ -28,7 +28,7 @@ def cluster_client(address: str | None):
     if address is None:
         yield None
         return
-    from .cluster import connect
+    from .cluster_client import connect
 
     with connect(address) as client:
         yield client
