@@ -18,15 +18,6 @@ from .engine import Progress, iter_local
 from .io import GraspSource
 from .schema import RESULTS_SCHEMA
 from .settings import Settings, check_bounds, compat_flag
-from .vocabulary import (
-    DEFAULT_GRAVITY,
-    DEFAULT_HEURISTIC,
-    DEFAULT_KG,
-    DEFAULT_MAX_COMBINATIONS,
-    DEFAULT_MAX_MASS_CAP,
-    DEFAULT_OBJECTIVE,
-    DEFAULT_SOLVER,
-)
 
 __all__ = ["Progress", "Settings", "check_bounds", "compat_flag", "evaluate", "evaluate_settings", "iter_evaluate"]
 
@@ -55,24 +46,24 @@ def iter_evaluate(
 
 def evaluate(
     table_or_path: GraspSource,
-    heuristic: str | Sequence[str] = (DEFAULT_HEURISTIC,),
-    objective: str = DEFAULT_OBJECTIVE,
-    compat: bool | str = False,
-    kg: int = DEFAULT_KG,
-    solver: str = DEFAULT_SOLVER,
+    heuristic: str | Sequence[str] = Settings.heuristics,
+    objective: str = Settings.objective,
+    compat: bool | str = Settings.compat,
+    kg: int = Settings.kg,
+    solver: str = Settings.solver,
     mu: float | None = None,
     fmin: float | None = None,
     fmax: float | None = None,
-    threads: int = 0,
-    max_combinations: int = DEFAULT_MAX_COMBINATIONS,
+    threads: int = Settings.threads,
+    max_combinations: int = Settings.max_combinations,
     progress: Progress | None = None,
     wrench: Sequence[float] | None = None,
     mass: float | None = None,
-    gravity: Sequence[float] = DEFAULT_GRAVITY,
+    gravity: Sequence[float] = Settings.gravity,
     budget: int | float | None = None,
-    pattern_profile: bool = False,
-    max_mass: bool = False,
-    max_mass_cap: float = DEFAULT_MAX_MASS_CAP,
+    pattern_profile: bool = Settings.pattern_profile,
+    max_mass: bool = Settings.max_mass,
+    max_mass_cap: float = Settings.max_mass_cap,
     client: Any = None,
 ) -> pa.Table:
     """PGR of every grasp of a grasp file (path) or in-memory grasp table, per heuristic.

@@ -12,8 +12,8 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
 from .errors import EvaluationFailed, InputError
+from .vocabulary import FEASIBLE_FLOOR
 
 log = logging.getLogger("pgr")
 
@@ -174,7 +174,7 @@ class Summary:
         pgr = batch.column("pgr").to_numpy(zero_copy_only=False)
         self.undetermined += int(batch.column("n_undetermined").to_numpy().sum())
         if self.objective == "syngrasp":
-            self.infeasible += int(((pgr > 0) & (pgr < _core.defaults()["syngrasp_feasible_floor"])).sum())
+            self.infeasible += int(((pgr > 0) & (pgr < FEASIBLE_FLOOR)).sum())
         mass = batch.column("max_mass_kg").to_numpy(zero_copy_only=False) if self.max_mass else None
         for h, t in self.totals.items():
             rows = names == h
@@ -241,8 +241,7 @@ class Summary:
             )
         if self.infeasible:
             lines.append(
-                f"{_plural(self.infeasible, 'pair')} below the feasibility floor {_core.defaults()['syngrasp_feasible_floor']:.2g}: "
-                "no combination of the set holds the object (method §4a)."
+                f"{_plural(self.infeasible, 'pair')} below the feasibility floor {FEASIBLE_FLOOR:.2g}: no combination of the set holds the object (method §4a)."
             )
         if not self.compat and "h4" in self.totals:
             lines.append("h4 finds bf's optimum in SynGrasp's frame (--compat syngrasp); in the default frame it can miss it.")
@@ -273,7 +272,7 @@ def print_learned(learned, results, coverage: float, budget: float | None, secon
 
     t = learned.training
     source = "bf optima and pattern profiles" if t.profile is not None else "bf optima (no pattern_pgr: ties unseen, no held-out error)"
-    floor = _core.defaults()["syngrasp_feasible_floor"]
+    floor = FEASIBLE_FLOOR
     infeasible = f" and {learned.n_infeasible} below the feasibility floor {floor:.2g}" if learned.n_infeasible else ""
     held = ": no combination holds their object" if learned.n_infeasible else ""
     console.print(f"learned from {learned.n_grasps} {source} of {results} ({learned.n_skipped} grasps with PGR 0{infeasible} left out{held})")

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import logging
 import os
-import re
 from pathlib import Path
 from typing import Any, Optional
 
@@ -22,9 +21,17 @@ log = logging.getLogger("pgr")
 
 
 def _root_element(text: str) -> str:
-    """The name of an XML document's root element ('' when there is none)."""
-    m = re.search(r"<(?![?!])([A-Za-z_][\w:.-]*)", re.sub(r"<!--.*?-->", "", text, flags=re.S))
-    return m.group(1) if m else ""
+    """The name of an XML document's root element ('' when there is none, or the document is
+    not XML before it): the parser stops at the root's start tag, so nothing below it is read."""
+    import io
+    import xml.etree.ElementTree as ET
+
+    try:
+        for _, element in ET.iterparse(io.StringIO(text), events=("start",)):
+            return element.tag.rpartition("}")[2]
+    except ET.ParseError:
+        pass
+    return ""
 
 
 def read_model(h: Any) -> None:

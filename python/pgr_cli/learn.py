@@ -32,6 +32,7 @@ from .errors import InputError, OptionError
 from .heuristicfile import FORMAT, Key, file_sha256, pattern_count, profile_keys
 from .io import read_table
 from .learn_rows import bf_rows, distinct, has_profile, key_of
+from .vocabulary import FEASIBLE_FLOOR
 
 
 @dataclass
@@ -63,7 +64,7 @@ def _holding(pgr: np.ndarray, objective: np.ndarray) -> np.ndarray:
     """The rows whose syngrasp PGR is at least the index's feasibility floor (docs/method.md
     §4a: below it no combination keeps every constraint); margin rows all pass (their PGR is a
     signed distance to the constraints, informative on both sides)."""
-    return np.where(objective == "margin", True, pgr >= _core.defaults()["syngrasp_feasible_floor"])
+    return np.where(objective == "margin", True, pgr >= FEASIBLE_FLOOR)
 
 
 def _objectives(bf: pa.Table) -> np.ndarray:

@@ -131,7 +131,9 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
 
 GRASP_SCHEMA = pa.schema([c.field() for c in GRASP_COLUMNS])
 
-# pgr posegrid: one row per grid cell; pgr grasp with noise: one row per pose
+RESULTS_SCHEMA = pa.schema([c.field() for c in RESULTS_COLUMNS])
+
+# pgr posegrid: one row per grid cell
 GRID_COLUMNS: tuple[Column, ...] = (
     Column("x_mm", _F64, True, "", "mm", "object centre x of the cell"),
     Column("y_mm", _F64, True, "", "mm", "object centre y of the cell"),
@@ -181,8 +183,6 @@ POSE_NOISE_COLUMNS: tuple[Column, ...] = (
     Column("status", pa.string(), False, "", "", "ok, or why the pose gave no grasp (scored 0): no contact, overlap, start"),
 )
 POSE_NOISE_SCHEMA = pa.schema([c.field() for c in POSE_NOISE_COLUMNS])
-
-RESULTS_SCHEMA = pa.schema([c.field() for c in RESULTS_COLUMNS])
 REQUIRED_GRASP_COLUMNS = tuple(c.name for c in GRASP_COLUMNS if c.required)
 
 

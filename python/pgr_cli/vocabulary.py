@@ -38,7 +38,9 @@ DEFAULT_FMAX: float = DEFAULTS["fmax"]
 DEFAULT_GRAVITY: tuple[float, float, float] = tuple(DEFAULTS["gravity"])  # m/s², world frame
 DEFAULT_KG: int = DEFAULTS["kg"]
 DEFAULT_MAX_COMBINATIONS: int = DEFAULTS["max_combinations"]
-DEFAULT_MAX_MASS_CAP: float = DEFAULTS["max_mass_cap"]  # kg, the largest mass --max-mass searches
+DEFAULT_MAX_MASS_CAP: float = DEFAULTS["max_mass_cap"]
+# below this syngrasp quality no force distribution keeps every constraint (docs/method.md §4a)
+FEASIBLE_FLOOR: float = DEFAULTS["syngrasp_feasible_floor"]  # kg, the largest mass --max-mass searches
 MAX_THREADS: int = DEFAULTS["max_threads"]
 MAX_THREADS_PER_CORE: int = DEFAULTS["max_threads_per_core"]
 CLOSING_DEFAULTS: dict[str, Any] = DEFAULTS["closing"]
