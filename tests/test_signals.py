@@ -8,6 +8,7 @@ from __future__ import annotations
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -147,6 +148,29 @@ def test_a_stop_dropped_during_start_up_ends_the_run(capsys: pytest.CaptureFixtu
     finally:
         errors.restore_signals(previous)
         errors._raised.clear()
+
+
+def test_a_stop_dropped_in_a_callback_prints_no_traceback() -> None:
+    """A Stopped raised inside a weakref callback (where CPython dropped the SIGTERM of a run
+    during its start-up imports) is not printed as ``Exception ignored in ...``; any other
+    unraisable error still is; the stop is reported as the one line."""
+    script = (
+        "import sys, weakref\n"
+        "from pgr_cli import errors\n"
+        "errors.catch_stop_signals()\n"
+        "class T: pass\n"
+        "for cause in (lambda: errors._raise_stopped(15, None), lambda: 1 / 0):\n"
+        "    t = T(); r = weakref.ref(t, lambda _, c=cause: c()); del t\n"
+        "try:\n"
+        "    errors.raise_lost_stop()\n"
+        "except errors.Stopped as e:\n"
+        "    sys.exit(errors.report_stop(e))\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 143, proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert lines[-1] == "pgr: terminated" and "Stopped" not in proc.stderr
+    assert any("ZeroDivisionError" in line for line in lines)  # other errors are not hidden
 
 
 def test_a_dropped_stop_keeps_the_previous_output(tmp_path: Path) -> None:

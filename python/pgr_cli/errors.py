@@ -130,11 +130,25 @@ def raise_lost_stop() -> None:
         raise Stopped(_raised[0])
 
 
+def _unraisable(hook: object) -> object:
+    """``sys.unraisablehook`` that keeps quiet about a Stopped CPython could not raise (it is
+    pending in ``_raised`` and reported as the one line) and passes anything else on."""
+
+    def quiet_about_stops(unraisable: object) -> None:
+        if not isinstance(getattr(unraisable, "exc_value", None), Stopped):
+            hook(unraisable)  # type: ignore[operator]
+
+    quiet_about_stops.passes_to = hook  # type: ignore[attr-defined]
+    return quiet_about_stops
+
+
 def catch_stop_signals() -> dict[int, object]:
     """Make SIGINT and SIGTERM raise :class:`Stopped`; return the previous handlers (nothing
     is changed outside the main thread, or for a signal the parent set to be ignored). A stop
     already raised and not yet reported stays pending (``cli.run`` installs the handlers again
-    after the program's start-up did)."""
+    after the program's start-up did). A Stopped that CPython drops inside a callback is not
+    printed as ``Exception ignored in ...`` with a traceback: it stays pending and is reported
+    as the one line (:func:`raise_lost_stop`)."""
     previous: dict[int, object] = {}
     for signum in STOP_SIGNALS:
         try:
@@ -142,12 +156,21 @@ def catch_stop_signals() -> dict[int, object]:
                 previous[signum] = signal.signal(signum, _raise_stopped)
         except ValueError:  # not the main thread
             break
+    if previous and not hasattr(sys.unraisablehook, "passes_to"):
+        previous[_UNRAISABLE] = sys.unraisablehook
+        sys.unraisablehook = _unraisable(sys.unraisablehook)  # type: ignore[assignment]
     return previous
+
+
+_UNRAISABLE = 0  # the key of the previous sys.unraisablehook among the previous handlers
 
 
 def restore_signals(previous: dict[int, object]) -> None:
     for signum, handler in previous.items():
-        signal.signal(signum, handler)  # type: ignore[arg-type]
+        if signum == _UNRAISABLE:
+            sys.unraisablehook = handler  # type: ignore[assignment]
+        else:
+            signal.signal(signum, handler)  # type: ignore[arg-type]
 
 
 def report_stop(exc: BaseException) -> int:
