@@ -204,9 +204,9 @@ def test_wrong_column_type(pgr, tmp_path: Path, column: str) -> None:
     [
         (["--mu", "0"], ("--mu", "must be a finite number > 0, got 0.0")),
         (["--mu", "-1"], ("--mu", "must be a finite number > 0, got -1.0")),
-        (["--mu", "nan"], ("--mu", "must be a finite number > 0, got nan")),
-        (["--fmin", "10", "--fmax", "5"], ("--fmax", "must be > --fmin 10.0, got 5.0")),
-        (["--fmin", "5", "--fmax", "5"], ("--fmax", "must be > --fmin 5.0, got 5.0")),
+        (["--mu", "nan"], ("--mu", "must be a finite number > 0, got NaN")),
+        (["--fmin", "10", "--fmax", "5"], ("--fmax", "must be > fmin 10.0, got 5.0")),
+        (["--fmin", "5", "--fmax", "5"], ("--fmax", "must be > fmin 5.0, got 5.0")),
         (["--fmin", "-1"], ("--fmin", "must be a finite number >= 0, got -1.0")),
         (["-H", "h9"], ("--heuristic", "unknown value 'h9'", "bf, h1, h2, h3, h4")),
         (["--objective", "best"], ("--objective", "'best' is not one of 'syngrasp', 'margin'")),
@@ -333,11 +333,13 @@ def test_subprocess_interrupt(tmp_path: Path, sig: int, code: int, message: str)
     time.sleep(1.0)
     if child.poll() is not None:
         pytest.fail(f"pgr ended before the signal: {child.communicate()}")
+    with open(f"/proc/{child.pid}/status") as f:  # what the child does with signals, shown if it fails
+        masks = [line.strip() for line in f if line.startswith(("SigIgn", "SigCgt"))]
     sent = time.monotonic()
     child.send_signal(sig)
-    _, err = child.communicate(timeout=60)
+    got, err = child.communicate(timeout=60)
     elapsed = time.monotonic() - sent
-    assert child.returncode == code, err
+    assert child.returncode == code, (err, got[-300:], masks, f"{elapsed:.2f} s")
     assert err.strip().splitlines() == [message]
     assert elapsed < 1.0, f"{elapsed:.2f} s from the signal to exit"
     assert out.read_bytes() == b"previous results"

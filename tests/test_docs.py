@@ -406,6 +406,23 @@ def test_the_python_modules_depend_one_way() -> None:
     assert _cycle({**edges, "schema": edges["schema"] | {"cli"}}) is not None
 
 
+def test_only_the_adapter_calls_the_core() -> None:
+    """pgr_cli.core is the one module that imports the extension (``_core``): every other module
+    calls the core through it, so the core's errors are located in one place."""
+    import ast
+
+    def imports_core(node: ast.AST) -> bool:
+        if isinstance(node, ast.ImportFrom):
+            module = (node.module or "").removeprefix("pgr_cli").lstrip(".")
+            return module.split(".")[0] == "_core" or (module == "" and any(a.name == "_core" for a in node.names))
+        return isinstance(node, ast.Import) and any(a.name.startswith("pgr_cli._core") for a in node.names)
+
+    package = REPO / "python" / "pgr_cli"
+    importers = sorted(p.stem for p in package.glob("*.py") if any(imports_core(n) for n in ast.walk(ast.parse(p.read_text()))))
+    assert importers == ["core"], importers
+    assert imports_core(ast.parse("from . import _core").body[0]) and imports_core(ast.parse("from pgr_cli._core import evaluate").body[0])
+
+
 def test_every_rust_integration_test_is_built() -> None:
     """Cargo does not discover rust/tests/ (the package root's tests/ is Python's): every file
     there has its [[test]] entry, so none is silently left out of cargo test."""

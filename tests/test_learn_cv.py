@@ -287,7 +287,7 @@ def test_a_learned_budget_follows_the_files_order(profiled, tmp_path: Path) -> N
         (["--budget", "0%"], "--budget"),
         (["--budget", "lots"], "--budget"),
         (["--budget", "2.5e1"], "--budget"),
-        (["-H", "h4", "--pattern-profile"], "-H bf"),
+        (["-H", "h4", "--pattern-profile"], "add the heuristic bf"),
         (["-H", "bf", "--pattern-profile", "--budget", "10"], "--budget"),
     ],
 )

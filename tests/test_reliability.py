@@ -125,12 +125,12 @@ def test_compare_leaves_error_rows_out(tmp_path: Path, monkeypatch, caplog, faul
 def test_an_internal_error_outside_a_search_is_one_line_exit_1(pgr, tmp_path: Path, monkeypatch) -> None:
     """A core failure that no (grasp, heuristic) pair can absorb (the core raises InternalError)
     ends the CLI with one line and exit code 1, no traceback, no output."""
-    from pgr_cli import _core
+    from pgr_cli import core
 
     def broken(*args, **kwargs):
-        raise _core.InternalError("internal error in pgr's core (please report): boom")
+        raise core.InternalError("internal error in pgr's core (please report): boom")
 
-    monkeypatch.setattr(_core, "evaluate", broken)
+    monkeypatch.setattr(core, "evaluate", broken)  # every call of the core goes through pgr_cli.core
     grasps = write_grasps(tmp_path / "g.parquet", [grasp_row("a")])
     out = tmp_path / "r.parquet"
     code, _, err = pgr("evaluate", grasps, "-o", out)

@@ -55,12 +55,12 @@ class InputError(ValueError):
 
     input: Literal["grasp", "object", "hand", "closing", "variation", "centers", "options"]
     index: int | None  # the grasp's or object's position in the call
-    item: str | None  # e.g. "finger 2 joint 1", "contact 3" (also prefixed to message)
+    item: str | None  # e.g. "finger 2 joint 1", "contact 3" (args[2] has it in front of message)
     where_: (
         tuple[str, int] | tuple[str, int, int] | tuple[str, str] | None
     )  # ("finger", 2), ("joint", 2, 1), ("contact", 3), ("entry", 1), ("urdf_joint", "name")
     field: str
-    message: str
+    message: str  # the core's message, no position in it (pgr_cli.core.text adds the item)
 
 class CombinationLimitError(ValueError):
     """``args == (index, heuristic, count, limit)``: an enumeration larger than ``max_combinations``."""
@@ -83,15 +83,19 @@ class EvaluateOptions(ProbeOptions, total=False):
     kg: int  # 3
     threads: int  # 0 = one per core; at most defaults()["max_threads"]
     max_combinations: int  # 20_000_000
-    # at most this many combinations of each set / this fraction (0, 1] of BF's 3^nc (rounded
-    # down, at least 1), in the set's order; at most one of the two
-    budget_combinations: int | None
-    budget_fraction: float | None
+    # an int N: at most N combinations of each set; a float F in (0, 1]: at most the fraction F
+    # of BF's 3^nc (rounded down, at least 1), in the set's order; None: the whole set
+    budget: int | float | None
 
 class PosegridOptions(EvaluateOptions, total=False):
     mu: float  # 0.8
     fmin: float  # 1
     fmax: float  # 30
+
+class CheckOptions(EvaluateOptions, total=False):
+    mu: float | None  # None: each grasp's own
+    fmin: float | None
+    fmax: float | None
 
 class MaxMass(TypedDict, total=False):
     """The search of ``evaluate(max_mass=...)``: the weight grows from 0 along ``gravity``
@@ -128,6 +132,11 @@ class WeightDict(TypedDict, total=False):
 def check_grasp(grasp: Mapping[str, object]) -> list[str]:
     """Validate one grasp; return warnings (e.g. renormalised normals); raise InputError."""
 
+def check_options(heuristics: Heuristics, *, profile: bool = False, max_mass: MaxMass | None = None, **options: Unpack[CheckOptions]) -> None:
+    """Every check :func:`evaluate` makes of its options before any work, and nothing else:
+    InputError (input "options", field the option, ``profile``, or of ``max_mass``:
+    ``gravity``, ``com_offset_mm``, ``cap_kg``)."""
+
 def count_combinations(heuristic: Heuristic, nc: int, kg: int = 3) -> int:
     """Size of the combination set of SPEC §5 (``bf``, ``h2``, ``h3``, ``h4``; ``h1`` depends on the grasp)."""
 
@@ -147,8 +156,7 @@ def plan_combinations(
     max_combinations: int = 20_000_000,
     *,
     patterns: Sequence[Sequence[Pattern]] | None = None,
-    budget_combinations: int | None = None,
-    budget_fraction: float | None = None,
+    budget: int | float | None = None,
 ) -> int:
     """Total combinations the grasp-independent sets of grasps with these contact counts
     enumerate (within the budget, as :func:`evaluate`'s options);

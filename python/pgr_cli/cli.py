@@ -19,7 +19,7 @@ import typer
 from . import vocabulary
 from .cliapp import CONTACT, HEURISTIC_HELP, HEURISTIC_METAVAR, LOAD, RUN, SETS, Compat, Objective, Solver, app, command, split_heuristics
 from .cliopts import CLUSTER_HELP, DEFAULT_COVERAGE, cluster_client, learn_target, parse_budget, parse_count, parse_numbers
-from .console import Bar, Output, Summary, WarningFormatter, error_line, stdout_console
+from .console import Bar, Output, Summary, WarningFormatter, report_error, stdout_console
 from .errors import InputError, OptionError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
 
 try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
@@ -336,7 +336,7 @@ def run(argv: list[str] | None = None) -> int:
     log.setLevel(logging.INFO)
     log.propagate = False
     previous = catch_stop_signals()
-    Output.quiet, Output.progress = False, True
+    Output.quiet, Output.progress, Output.error_format = False, True, "text"
     shown = warnings.showwarning
 
     def as_pgr_warning(message, category, filename, lineno, file=None, line=None) -> None:
@@ -351,19 +351,19 @@ def run(argv: list[str] | None = None) -> int:
         with outputs_together():  # a run's outputs appear together, when it has succeeded
             rv = typer.main.get_command(app).main(args=argv, prog_name="pgr", standalone_mode=False)
     except PgrError as e:
-        error_line(str(e))
+        report_error(e.details())
         return e.exit_code
     except _ClickError as e:
-        error_line(e.format_message())
+        report_error({"code": "usage", "message": e.format_message(), "text": e.format_message()})
         return getattr(e, "exit_code", 2)
     except (Stopped, KeyboardInterrupt, typer.Abort) as e:
         return report_stop(e)
     except RuntimeError as e:
-        from . import _core
+        from . import core
 
-        if not isinstance(e, _core.InternalError):
+        if not isinstance(e, core.InternalError):
             raise
-        error_line(str(e))
+        report_error({"code": "internal", "message": str(e), "text": str(e)})
         return 1
     finally:
         warnings.showwarning = shown

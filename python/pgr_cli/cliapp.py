@@ -54,6 +54,7 @@ def command(name: str, *lines: str) -> Callable[[Callable[..., Any]], Callable[.
 Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
 Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
 Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
+ErrorFormat = Enum("ErrorFormat", [(n, n) for n in ("text", "json")], type=str)
 
 
 # option groups of the help
@@ -73,9 +74,9 @@ app.add_typer(hand_app, name="hand")
 
 def _version(value: bool) -> None:
     if value:
-        from . import __version__, _core
+        from . import __version__, core
 
-        typer.echo(f"pgr {__version__} (core {_core.version()})")
+        typer.echo(f"pgr {__version__} (core {core.version()})")
         raise typer.Exit()
 
 
@@ -84,6 +85,9 @@ def _main(
     version: Annotated[bool, typer.Option("--version", metavar="", callback=_version, is_eager=True, help="show the version and exit")] = False,
     quiet: Annotated[bool, typer.Option("--quiet", "-q", metavar="", help="print only warnings and errors (no summary, no progress)")] = False,
     no_progress: Annotated[bool, typer.Option("--no-progress", metavar="", help="no progress bar (shown only on a terminal)")] = False,
+    error_format: Annotated[
+        ErrorFormat, typer.Option("--error-format", help="text: one 'pgr: error:' line; json: one JSON object (code, location, message, text) per error")
+    ] = ErrorFormat.text,
 ) -> None:
     """Potential Grasp Robustness (PGR) of robot grasps: brute force and heuristics."""
-    Output.quiet, Output.progress = quiet, not no_progress
+    Output.quiet, Output.progress, Output.error_format = quiet, not no_progress, error_format.value

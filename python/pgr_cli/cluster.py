@@ -26,7 +26,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from . import _core
+from . import core
 from .cluster_client import check_workers, dask_distributed, total_threads
 from .cluster_units import ClusterError, evaluate_unit, from_ipc, grid_unit, identity, range_unit, search_options, to_ipc, versions
 from .errors import PgrError
@@ -117,7 +117,7 @@ class _Ranges(_Slot):
             if errors:
                 merged = {"pgr": float("nan"), "best_states": "", "n_admissible": 0, "n_failed": 0, "n_undetermined": 0}
             else:
-                merged = _core.merge_ranges(parts, objective=self.settings.objective)
+                merged = core.merge_ranges(parts, objective=self.settings.objective)
             for k, v in (
                 *merged.items(),
                 ("pcr", pcr),
@@ -153,15 +153,14 @@ class _Cells(_Slot):
 def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
     """The set size of each heuristic for nc contacts (the core's); h1's is known per grasp:
     None when it may exceed ``split_above`` (3^nc does), else 0 (it stays in an evaluate unit)."""
-    core = settings.core_heuristics()
     out: list[int | None] = []
-    for position, h in enumerate(core["heuristics"]):
+    for position, h in enumerate(settings.core_heuristics()["heuristics"]):
         if h == "h1":
-            out.append(None if _core.count_combinations("bf", nc) > split_above else 0)
+            out.append(None if core.count_combinations("bf", nc) > split_above else 0)
         else:
             patterns = settings.patterns_at(position)
             out.append(
-                _core.plan_combinations(
+                core.plan_combinations(
                     [nc], [h], settings.kg, settings.max_combinations, patterns=None if patterns is None else [patterns], **settings.core_budget
                 )
             )
@@ -171,7 +170,7 @@ def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
 def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[int], added: list[int]) -> Iterator[_Slot]:
     """The units of an evaluation, in input order (submitted as they are made). ``added[0]``
     gathers the h1 combinations that the plan's total does not hold."""
-    from .engine import core_error
+    from .engine import at_rows
     from .io import record_batches
     from .schema import row_to_grasp
 
@@ -194,10 +193,8 @@ def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[
                 counts = []
                 for _h, c in zip(settings.core_heuristics()["heuristics"], known[int(contacts[i])]):
                     if c is None:  # h1: its set needs the grasp's PCR (the core sizes it, and checks the limit)
-                        try:
-                            c = _core.search_range(grasp, "h1", 0, 0, **search_options(settings, threads=1))["n_combinations"]
-                        except _core.CombinationLimitError as e:
-                            raise core_error(label, [(first_row + i, row["grasp_id"], grasp)], e, settings) from None
+                        with core.errors_at(at_rows(label, [(first_row + i, row["grasp_id"], grasp)], settings)):
+                            c = core.search_range(grasp, "h1", 0, 0, **search_options(settings, threads=1))["n_combinations"]
                         added[0] += c
                     counts.append(c)
                 yield _Ranges(client, one, grasp, first_row + i, counts, settings, fixed)
@@ -256,7 +253,7 @@ def _raise_unit_error(future: Any) -> None:
     exc = future.exception()
     if isinstance(exc, distributed.KilledWorker):
         raise ClusterError(f"a unit of work was lost with the workers that ran it ({exc}); the cluster is unstable") from None
-    if isinstance(exc, (PgrError, _core.InputError, _core.CombinationLimitError, _core.InternalError)):
+    if isinstance(exc, (PgrError, core.CoreInputError, core.CombinationLimitError, core.InternalError)):
         raise exc
     raise ClusterError(f"a unit of work failed on a Dask worker ({type(exc).__name__}: {exc})") from None
 

@@ -18,13 +18,15 @@ from typing import Any, Optional
 import numpy as np
 import pyarrow as pa
 
-from . import _core
+from . import core
 from .errors import PgrError
 
 
 class ClusterError(PgrError):
     """The cluster cannot run the job: no answer, no workers, another pgr on a worker, a unit
     lost with its workers (one line, exit code 2)."""
+
+    code = "cluster"
 
 
 class UnitCancelled(Exception):
@@ -63,7 +65,7 @@ def versions() -> tuple[str, str]:
     """(pgr version, core version) of this process: what every worker must have too."""
     from . import __version__
 
-    return __version__, _core.version()
+    return __version__, core.version()
 
 
 def same_pgr(expected: tuple[str, str]) -> None:
@@ -128,8 +130,8 @@ def range_unit(ipc: bytes, position: int, start: int, stop: int, settings: Any, 
     grasp = _grasps(ipc, 0, settings)[0][2]
     heuristic = settings.core_heuristics()["heuristics"][position]
     try:
-        r = dict(_core.search_range(grasp, heuristic, start, stop, progress=stop_check(), **search_options(settings, position=position)))
-    except _core.InternalError as e:
+        r = dict(core.search_range(grasp, heuristic, start, stop, progress=stop_check(), **search_options(settings, position=position)))
+    except core.InternalError as e:
         r = {"error": f"internal error: {e}"}
     r["started"], r["ended"] = started, time.time()
     return r
@@ -155,4 +157,4 @@ def identity(x: Any) -> Any:
 
 def grid_unit(kwargs: dict[str, Any], centers: np.ndarray, first_cell: int, expected: tuple[str, str]) -> dict[str, Any]:
     same_pgr(expected)
-    return dict(_core.posegrid(centers=centers, first_cell=first_cell, progress=stop_check(), **kwargs))
+    return dict(core.posegrid(centers=centers, first_cell=first_cell, progress=stop_check(), **kwargs))

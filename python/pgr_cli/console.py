@@ -19,11 +19,14 @@ log = logging.getLogger("pgr")
 
 
 class Output:
-    """The switches of every command (``pgr --quiet``, ``pgr --no-progress``): quiet prints only
-    warnings and errors; no progress drops the progress bar (shown only on a terminal)."""
+    """The switches of every command (``pgr --quiet``, ``pgr --no-progress``,
+    ``pgr --error-format``): quiet prints only warnings and errors; no progress drops the
+    progress bar (shown only on a terminal); the error format is ``text`` (one ``pgr: error:``
+    line) or ``json`` (one JSON object per line, :func:`report_error`)."""
 
     quiet = False
     progress = True
+    error_format = "text"
 
 
 def stderr_console():
@@ -131,6 +134,19 @@ def printable(text: str) -> str:
 
 def error_line(message: str) -> None:
     sys.stderr.write(f"pgr: error: {bounded(one_line(message))}\n")
+
+
+def report_error(details: dict[str, object]) -> None:
+    """An error of the run on stderr: its one line, or with ``--error-format json`` the
+    record ``details`` (:meth:`pgr_cli.errors.PgrError.details`) as one line of JSON whose
+    ``text`` is that line."""
+    if Output.error_format != "json":
+        error_line(str(details["text"]))
+        return
+    import json
+
+    record = {**details, "text": f"pgr: error: {bounded(one_line(str(details['text'])))}"}
+    sys.stderr.write(json.dumps(record, ensure_ascii=True, default=str) + "\n")
 
 
 class WarningFormatter(logging.Formatter):

@@ -1,7 +1,7 @@
 """The local executor of an evaluation: the first pass that validates a grasp source and
 sizes its enumerations (:func:`plan`), one core call on a record batch of grasps
-(:func:`evaluate_batch`), its columns as a RESULTS record batch (:func:`results_batch`), and
-the core's errors located at their row or option (:func:`core_error`). The Dask executor
+(:func:`evaluate_batch`) and its columns as a RESULTS record batch (:func:`results_batch`);
+the core's errors are located at their row or option (:func:`at_rows`). The Dask executor
 (:mod:`pgr_cli.cluster`) runs the same units on its workers.
 """
 
@@ -13,33 +13,17 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from . import _core
-from .errors import InputError, OptionError
+from . import core
 from .io import GraspBatch, GraspSource, read_grasps, source_label
-from .limits import MAX_COUNT
 from .schema import RESULTS_SCHEMA
 from .settings import Settings
 
 Progress = Callable[[int, int], None]
 
 
-def limit_error(label: str, batch: GraspBatch, index: int, heuristic: str, count: int, limit: int) -> InputError:
-    row, gid, _ = batch[index]
-    shown = f"at least {count}" if count >= MAX_COUNT else str(count)
-    msg = f"{heuristic} needs {shown} combinations, over --max-combinations {limit}; raise the option to run it"
-    return InputError(label, msg, row=row, grasp_id=gid)
-
-
-def core_error(label: str, batch: GraspBatch, e: Exception, settings: Settings) -> Exception:
-    """A core error of a call on ``batch``, located at its row (or the option it names)."""
-    if isinstance(e, _core.CombinationLimitError):
-        return limit_error(label, batch, e.index, settings.label(e.position), e.count, e.limit)
-    if isinstance(e, _core.InputError) and e.input == "options":
-        return OptionError("--" + e.field.replace("_", "-"), e.message)
-    if isinstance(e, _core.InputError) and e.index is not None:
-        row, gid, _ = batch[e.index]
-        return InputError(label, e.message, row=row, field=e.field, grasp_id=gid)
-    return e
+def at_rows(label: str, batch: GraspBatch, settings: Settings) -> core.GraspRows:
+    """Where the grasps of a core call on ``batch`` came from: rows of ``label``."""
+    return core.GraspRows(label, batch, settings.label)
 
 
 def plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
@@ -53,13 +37,11 @@ def plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
         contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
         for (row, gid, _), nc in zip(batch, contacts):
             first.setdefault(nc, (row, gid))
-        try:
-            core = settings.core_heuristics()
+        sets = settings.core_heuristics()
+        with core.errors_at(at_rows(label, batch, settings)):
             totals.append(
-                _core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"], **settings.core_budget)
+                core.plan_combinations(contacts, sets["heuristics"], settings.kg, settings.max_combinations, patterns=sets["patterns"], **settings.core_budget)
             )
-        except (_core.CombinationLimitError, _core.InputError) as e:
-            raise core_error(label, batch, e, settings) from None
     for learned in settings.learned:
         learned.check_fit(first, label)
     return totals
@@ -95,12 +77,12 @@ def results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) ->
 def evaluate_batch(label: str, batch: GraspBatch, settings: Settings, report: Progress | None = None, threads: int | None = None) -> pa.RecordBatch:
     """One core call on ``batch`` (``threads`` replaces the settings' count): its RESULTS
     record batch; a core error becomes the InputError / OptionError at its row."""
-    try:
-        core = settings.core_heuristics()
-        out = _core.evaluate(
+    sets = settings.core_heuristics()
+    with core.errors_at(at_rows(label, batch, settings)):
+        out = core.evaluate(
             [g for _, _, g in batch],
-            core["heuristics"],
-            patterns=core["patterns"],
+            sets["heuristics"],
+            patterns=sets["patterns"],
             objective=settings.objective,
             compat=settings.compat,
             kg=settings.kg,
@@ -112,8 +94,6 @@ def evaluate_batch(label: str, batch: GraspBatch, settings: Settings, report: Pr
             max_mass=settings.core_max_mass,
             **settings.core_budget,
         )
-    except (_core.CombinationLimitError, _core.InputError) as e:
-        raise core_error(label, batch, e, settings) from None
     return results_batch(batch, out, settings)
 
 

@@ -1,4 +1,5 @@
-"""User-facing errors: one line each, mapped to exit code 2 by the CLI."""
+"""User-facing errors: one line each, mapped to exit code 2 by the CLI; each has an error
+``code`` and a location (:meth:`PgrError.details`, what ``pgr --error-format json`` prints)."""
 
 from __future__ import annotations
 
@@ -11,6 +12,13 @@ class PgrError(Exception):
     """Base of the errors caused by the user's input or options (exit code 2)."""
 
     exit_code = 2
+    code = "error"
+
+    def details(self) -> dict[str, object]:
+        """The error as a record for tools: ``code``, where it is (the keys that apply of
+        ``file``, ``line``, ``loc``, ``row``, ``grasp_id``, ``field``, ``option``), ``message``
+        (without the location) and ``text`` (the one line the CLI prints)."""
+        return {"code": self.code, "message": getattr(self, "message", str(self)), "text": " ".join(str(self).split())}
 
 
 class InputError(PgrError):
@@ -29,20 +37,33 @@ class InputError(PgrError):
         row: int | None = None,
         field: str | None = None,
         grasp_id: str | None = None,
+        code: str = "input",
+        line: int | None = None,
+        loc: tuple | None = None,
+        detail: str | None = None,
     ) -> None:
         self.file = None if file is None else os.fspath(file)
         self.row = row
         self.field = field
         self.grasp_id = grasp_id
         self.message = message
+        self.code = code
+        self.line = line  # a YAML file's line (the message starts with it)
+        self.loc = loc  # a YAML file's key path (the message names it)
+        self.detail = message if detail is None else detail  # the message without line and key
         super().__init__(str(self))
 
     def __reduce__(self):  # picklable (an error raised on a Dask worker reaches the client whole)
-        return _input_error, (self.file, self.message, self.row, self.field, self.grasp_id)
+        return _input_error, (self.file, self.message, self.row, self.field, self.grasp_id, self.code, self.line, self.loc, self.detail)
 
     def located(self, file: str | os.PathLike[str] | None, row: int | None = None, grasp_id: str | None = None) -> InputError:
         """The same error, placed in ``file`` (and ``row``/``grasp_id``)."""
-        return InputError(file, self.message, row=row, field=self.field, grasp_id=grasp_id)
+        return InputError(file, self.message, row=row, field=self.field, grasp_id=grasp_id, code=self.code, line=self.line, loc=self.loc, detail=self.detail)
+
+    def details(self) -> dict[str, object]:
+        where = {"file": self.file, "line": self.line, "loc": None if self.loc is None else list(self.loc), "row": self.row}
+        where |= {"grasp_id": self.grasp_id, "field": self.field}
+        return {**super().details(), "message": self.detail, **{k: v for k, v in where.items() if v is not None}}
 
     def __str__(self) -> str:
         parts = []
@@ -59,12 +80,24 @@ class InputError(PgrError):
         return ": ".join(parts)
 
 
-def _input_error(file: str | None, message: str, row: int | None, field: str | None, grasp_id: str | None) -> InputError:
-    return InputError(file, message, row=row, field=field, grasp_id=grasp_id)
+def _input_error(
+    file: str | None,
+    message: str,
+    row: int | None,
+    field: str | None,
+    grasp_id: str | None,
+    code: str = "input",
+    line: int | None = None,
+    loc: tuple | None = None,
+    detail: str | None = None,
+) -> InputError:
+    return InputError(file, message, row=row, field=field, grasp_id=grasp_id, code=code, line=line, loc=loc, detail=detail)
 
 
 class OptionError(PgrError):
     """An option value that is out of range, e.g. ``--mu 0``."""
+
+    code = "option"
 
     def __init__(self, option: str, message: str) -> None:
         self.option = option
@@ -74,14 +107,22 @@ class OptionError(PgrError):
     def __reduce__(self):
         return OptionError, (self.option, self.message)
 
+    def details(self) -> dict[str, object]:
+        return {**super().details(), "option": self.option}
+
 
 class OutputError(PgrError):
     """An output that could not be written, e.g. ``results.parquet: cannot write (No space left on device)``."""
+
+    code = "output"
 
     def __init__(self, file: str | os.PathLike[str], message: str) -> None:
         self.file = os.fspath(file)
         self.message = message
         super().__init__(f"{self.file}: {' '.join(message.split())}")
+
+    def details(self) -> dict[str, object]:
+        return {**super().details(), "file": self.file}
 
 
 class EvaluationFailed(PgrError):
@@ -89,6 +130,7 @@ class EvaluationFailed(PgrError):
     (exit code 1, after the results file has been written)."""
 
     exit_code = 1
+    code = "evaluation_failed"
 
 
 # --- signals --------------------------------------------------------------------------------------

@@ -12,9 +12,9 @@ from typing import Any, Optional
 import numpy as np
 import pyarrow as pa
 
-from . import _core
+from . import core
 from .config import GraspConfig, PosegridConfig
-from .errors import InputError, OptionError
+from .errors import InputError
 from .handfile import HandSpec
 from .io import checked_grasp
 from .limits import DEFAULT_MAX_POSES
@@ -27,32 +27,10 @@ def _mat(a: np.ndarray) -> list:
     return np.asarray(a, dtype=np.float64).tolist()
 
 
-@contextlib.contextmanager
-def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tuple = ("object",)):
-    """Core errors of a ``grasp``/``posegrid`` run, located in the config or the hand file: the
-    hand and its closing options at their key of the hand file; the k-th object at
-    ``objects + (k,)`` (a pose list) or ``objects`` (posegrid's one object); the variation,
-    the options (mu, fmin, fmax), a contact grasp and the grid at their config keys."""
-    try:
-        yield
-    except _core.InputError as e:
-        if e.input in ("hand", "closing"):
-            raise hand.error(hand.core_error_loc(e), e.message) from None
-        if e.input == "options" and e.field in ("threads", "max_combinations"):
-            raise OptionError("--" + e.field.replace("_", "-"), e.message) from None
-        loc = {
-            "object": objects + ((e.index,) if objects != ("object",) and e.index is not None else ()),
-            "variation": ("variation", e.field),
-            "options": (e.field,),
-            "grasp": _contact_loc(e.index or 0, e.field),
-            "centers": ("grid",),
-        }.get(e.input, ())
-        raise cfg.error(loc, e.message) from None
-    except _core.CombinationLimitError as e:
-        raise cfg.error(
-            ("heuristic",),
-            f"grid cell {e.index + 1}: {e.heuristic} needs {e.count} combinations, more than {e.limit} are evaluated; choose a heuristic with a smaller set",
-        ) from None
+def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tuple = ("object",)) -> contextlib.AbstractContextManager[None]:
+    """Core errors of a ``grasp``/``posegrid`` run, located in the config or the hand file
+    (:class:`pgr_cli.core.StudyConfig`)."""
+    return core.errors_at(core.StudyConfig(cfg, hand, objects))
 
 
 def execute(
@@ -60,7 +38,7 @@ def execute(
 ) -> list[dict[str, Any]]:
     """Close the hand on each object (``_core.execute_grasps``) with the config's closing,
     bounds and load; ``progress(done, total)`` counts the objects closed on."""
-    return _core.execute_grasps(
+    return core.execute_grasps(
         hand.core(), objects, cfg.closing_core(hand), cfg.mu, cfg.fmin, cfg.fmax, weight=cfg.weight_core(), threads=threads, progress=progress
     )
 
@@ -100,22 +78,13 @@ def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, 
     }
 
 
-# contact-grasp fields of the core -> the key of a contact_grasps entry that holds them
-_CONTACT_KEYS = {"contacts": "contacts", "points": "contacts", "center": "center", "normals": "normals"}
-
-
-def _contact_loc(index: int, field: str | None) -> tuple:
-    key = _CONTACT_KEYS.get(field or "")
-    return ("contact_grasps", index) + ((key,) if key else ())
-
-
 def _checked_row(cfg: GraspConfig, loc: tuple, row: dict[str, Any]) -> dict[str, Any]:
     """``row`` after the very check ``pgr evaluate`` makes of every grasp-file row
     (``io.checked_grasp``): what ``pgr grasp`` writes, ``pgr evaluate`` accepts."""
     try:
         _, warnings = checked_grasp(row)
     except InputError as e:
-        where = _contact_loc(loc[1], e.field) if loc[0] == "contact_grasps" else loc
+        where = core.contact_key(loc[1], e.field) if loc[0] == "contact_grasps" else loc
         raise cfg.error(where, f"grasp '{row['grasp_id']}': field '{e.field}': {e.message}") from None
     for w in warnings:
         log.warning("%s", cfg.error(loc, f"grasp '{row['grasp_id']}': {w}"))
@@ -131,15 +100,10 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
     if len(motors) != len(names):
         raise cfg.error(("motors",), f"needs {len(names)} motor angles, one per motor ({', '.join(names)})")
     grasps = [g.core() for g in cfg.contact_grasps]
-    try:
-        runs = _core.contact_grasps(hand.core(), np.array(motors, dtype=np.float64), grasps, cfg.mu, cfg.fmin, cfg.fmax)
-    except _core.InputError as e:
-        if e.input != "grasp":
-            with core_errors(cfg, hand):
-                raise
-        raise cfg.error(_contact_loc(e.index, e.field), f"grasp '{cfg.contact_grasps[e.index].id}': {e.message}") from None
+    with core_errors(cfg, hand):
+        runs = core.contact_grasps(hand.core(), np.array(motors, dtype=np.float64), grasps, cfg.mu, cfg.fmin, cfg.fmax)
     if cfg.mass_kg > 0:  # contact grasps have no object pose: the offset is in the world frame
-        wrench = np.asarray(_core.weight_wrench(cfg.mass_kg, cfg.gravity, cfg.com_offset_mm))
+        wrench = np.asarray(core.weight_wrench(cfg.mass_kg, cfg.gravity, cfg.com_offset_mm))
         for run in runs:
             run["wrench"] = wrench
     for g, run in zip(cfg.contact_grasps, runs):
@@ -203,7 +167,7 @@ def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0, progres
     assert cfg.poses is not None and cfg.noise is not None
     objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
-        cols = _core.pose_noise(
+        cols = core.pose_noise(
             hand.core(),
             objects,
             cfg.noise_core(),

@@ -291,25 +291,6 @@ class HandSpec(Strict):
         """An InputError located at key ``loc`` of the hand file."""
         return config_error(self._file, self._lines, loc, message)
 
-    def core_error_loc(self, e: Any) -> tuple:
-        """The hand-file key of a core error about the hand or its closing options."""
-        if e.input == "closing":
-            return ("closing", e.field)
-        where = e.where_ or ()
-        if where and where[0] == "joint":
-            return ("fingers", where[1] - 1, "joints", where[2] - 1) + ((e.field,) if e.field in ("dh", "motor", "segments", "linear", "synergies") else ())
-        if where and where[0] == "finger":
-            return ("fingers", where[1] - 1) + ((e.field,) if e.field == "base" else ())
-        if e.field in ("couplings", "origins") and where and where[0] == "urdf_joint":
-            return (e.field, where[1])
-        if e.field in ("link_radius", "tip") and where and where[0] == "urdf_link":
-            return (e.field, where[1])
-        return (
-            (e.field,)
-            if e.field in ("palm_origin", "motors", "fingers", "palm", "tips", "synergies", "fixed", "base", "origins", "couplings", "link_radius", "tip")
-            else ()
-        )
-
     def closing_core(self, reference_quirks: Optional[bool] = None, detection: Optional[Detection] = None) -> dict[str, Any]:
         """The closing dict of the core; ``reference_quirks`` and ``detection`` (a config's
         keys) override the hand file's when given."""

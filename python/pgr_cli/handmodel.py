@@ -12,7 +12,7 @@ from typing import Any, Optional
 
 import numpy as np
 
-from . import _core
+from . import core
 from .errors import InputError
 from .paths import check_input
 from .yamlfile import read_text
@@ -76,13 +76,8 @@ def build(h: Any) -> None:
     path = h.model_path()
 
     def build() -> None:
-        try:
-            h._info = _core.hand_info(h.core())
-        except _core.InputError as e:
-            if e.field == "urdf":
-                raise InputError(path, e.message) from None
-            loc = ("synergies",) if e.field == "motors" and h.synergies is not None else h.core_error_loc(e)
-            raise h.error(loc, e.message) from None
+        with core.errors_at(core.HandFile(h)):
+            h._info = core.hand_info(h.core())
 
     build()
     if h._info["ignored_meshes"] and h.mjcf is None:  # link_geometry: collision, and the URDF has collision meshes

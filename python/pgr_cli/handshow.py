@@ -7,7 +7,7 @@ import os
 from pathlib import Path
 from typing import Optional
 
-from . import _core
+from . import core
 from .cliopts import parse_numbers
 from .console import hand_summary, stdout_console
 from .errors import OptionError
@@ -28,10 +28,8 @@ def show_hand(hand_file: Path, motors: Optional[str], plot: Optional[Path]) -> N
         if hand.is_tree:
             inputs[hand.model_path()] = f"the {hand.model_kind} file"
         check_output(plot, inputs, "--plot")
-    try:
-        info = _core.hand_info(hand.core(), values)
-    except _core.InputError as e:
-        raise OptionError("--motors", e.message) from None
+    with core.errors_at(core.Options(default="--motors")):
+        info = core.hand_info(hand.core(), values)
     console = stdout_console()
     for line in hand_summary(hand, info, values):
         console.print(line, markup=False, highlight=False)

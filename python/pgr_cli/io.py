@@ -11,7 +11,7 @@ from typing import Any, Union
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from . import _core
+from . import core
 from .errors import EvaluationFailed, InputError, OutputError, raise_lost_stop
 from .paths import check_input, make_folders, remove_folders, temp_name
 from .schema import GRASP_COLUMNS, check_grasp_schema, row_to_grasp
@@ -84,14 +84,12 @@ def checked_grasp(
     fmax: float | None = None,
     wrench: Sequence[float] | None = None,
 ) -> tuple[dict[str, Any], list[str]]:
-    """:func:`row_to_grasp` then ``_core.check_grasp``: (GraspDict, warnings).
+    """:func:`row_to_grasp` then ``core.check_grasp``: (GraspDict, warnings).
 
     Raises InputError naming the field (the caller adds the location)."""
     grasp = row_to_grasp(row, mu, fmin, fmax, wrench)
-    try:
-        return grasp, _core.check_grasp(grasp)
-    except _core.InputError as e:
-        raise InputError(None, e.message, field=e.field) from None
+    with core.errors_at(core.Field()):
+        return grasp, core.check_grasp(grasp)
 
 
 def read_grasps(

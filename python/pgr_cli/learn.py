@@ -26,7 +26,7 @@ import numpy as np
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from . import _core
+from . import core
 from .compare import equal_pgr, percent_error
 from .errors import InputError, OptionError
 from .heuristicfile import FORMAT, Key, file_sha256, pattern_count, profile_keys
@@ -191,7 +191,7 @@ def ranks_in(t: Training, rows: np.ndarray, family: list[Key]) -> list[int | Non
     out: list[int | None] = [None] * len(rows)
     for nc in sorted({int(c) for c in t.contacts[rows]}):
         at = np.flatnonzero(t.contacts[rows] == nc)
-        for k, r in zip(at, _core.rank_combinations("learned", nc, [t.states[rows[k]] for k in at], patterns=patterns)):
+        for k, r in zip(at, core.rank_combinations("learned", nc, [t.states[rows[k]] for k in at], patterns=patterns)):
             out[k] = r
     return out
 
@@ -365,7 +365,7 @@ def learn(
         "coverage": {"target": float(coverage), "reached": round(choice.reached, 6), **({"budget": float(budget)} if budget is not None else {})},
         "cross_validation": _cv_document(cv, folds, seed) if cv else None,
         "training": _provenance(results_path, bf, t.contacts, n, n_skipped, n_infeasible),
-        "pgr_version": _core.version(),
+        "pgr_version": core.version(),
         "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
     if not cv:

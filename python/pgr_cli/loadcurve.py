@@ -9,8 +9,8 @@ from dataclasses import dataclass
 import numpy as np
 import pyarrow as pa
 
-from . import _core
-from .engine import core_error, evaluate_batch
+from . import core
+from .engine import at_rows, evaluate_batch
 from .errors import InputError, OptionError
 from .io import GraspBatch, GraspSource, read_grasps, read_table, source_label
 from .settings import Settings
@@ -81,11 +81,9 @@ def _plan(label: str, batch: GraspBatch, settings: Settings) -> None:
     """What ``evaluate`` refuses before any work, for the chosen grasps: too large enumerations,
     an h2 / h3 that needs more contacts than a grasp has, a learned heuristic that fits none."""
     contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
-    core = settings.core_heuristics()
-    try:
-        _core.plan_combinations(contacts, core["heuristics"], settings.kg, settings.max_combinations, patterns=core["patterns"], **settings.core_budget)
-    except (_core.CombinationLimitError, _core.InputError) as e:
-        raise core_error(label, batch, e, settings) from None
+    sets = settings.core_heuristics()
+    with core.errors_at(at_rows(label, batch, settings)):
+        core.plan_combinations(contacts, sets["heuristics"], settings.kg, settings.max_combinations, patterns=sets["patterns"], **settings.core_budget)
     first: dict[int, tuple[int, str]] = {}
     for (row, gid, _), nc in zip(batch, contacts):
         first.setdefault(nc, (row, gid))

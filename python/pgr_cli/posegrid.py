@@ -10,7 +10,7 @@ from typing import Any, Optional
 import numpy as np
 import pyarrow as pa
 
-from . import _core
+from . import core
 from .config import PosegridConfig
 from .grasping import core_errors, execute
 from .handfile import HandSpec
@@ -40,11 +40,11 @@ def grid_table(
             "noise": cfg.noise_core(),
         }
         if client is None:
-            cols = _core.posegrid(centers=cfg.centers(), threads=threads, progress=progress, **study)
+            cols = core.posegrid(centers=cfg.centers(), threads=threads, progress=progress, **study)
         else:
             from .cluster import grid_on
 
-            _core.check_posegrid(threads=threads, **study)  # every check, before any unit
+            core.check_posegrid(threads=threads, **study)  # every check, before any unit
             cols = grid_on(client, {**study, "threads": threads or 1}, cfg.centers(), progress)
     n = len(cols["pgr"])
     return pa.table({c.name: cols.get(c.name, pa.nulls(n, c.type)) for c in GRID_COLUMNS}, schema=GRID_SCHEMA)

@@ -12,9 +12,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from . import _core
+from . import core
 from .errors import OptionError
-from .limits import MAX_COUNT, MAX_MAGNITUDE
+from .limits import MAX_MAGNITUDE
 from .vocabulary import (
     COMPAT,
     DEFAULT_GRAVITY,
@@ -25,13 +25,7 @@ from .vocabulary import (
     DEFAULT_OBJECTIVE,
     DEFAULT_SOLVER,
     HEURISTICS,
-    MAX_THREADS,
-    MAX_THREADS_PER_CORE,
-    OBJECTIVES,
-    SOLVERS,
 )
-
-_SATURATED = MAX_COUNT
 
 
 def _choice(value: str, allowed: Sequence[str], option: str) -> str:
@@ -75,21 +69,17 @@ def compat_flag(compat: bool | str | None) -> bool:
 
 BOUND_OPTIONS = {"mu": "--mu", "fmin": "--fmin", "fmax": "--fmax"}
 
+# The flag of each field of the core's option errors (the others are ``--`` + the field).
+_FLAGS = {"profile": "--pattern-profile", "cap_kg": "--max-mass-cap", "search": "--max-mass", "heuristic": "--heuristic"}
+
 
 def check_bounds(mu: float | None, fmin: float | None, fmax: float | None, names: dict[str, str] = BOUND_OPTIONS) -> None:
     """Reject out-of-range friction/force values (None = take them from the file).
 
-    The one rule for the options of ``evaluate`` and the keys of a ``grasp``/``posegrid``
+    The core's rule for the options of ``evaluate`` and the keys of a ``grasp``/``posegrid``
     config; ``names`` says how the OptionError names them (the options, or a config's keys)."""
-    if mu is not None and not (math.isfinite(mu) and mu > 0):
-        raise OptionError(names["mu"], f"must be a finite number > 0, got {mu}")
-    if fmin is not None and not (math.isfinite(fmin) and fmin >= 0):
-        raise OptionError(names["fmin"], f"must be a finite number >= 0, got {fmin}")
-    if fmax is not None and not math.isfinite(fmax):
-        raise OptionError(names["fmax"], f"must be a finite number, got {fmax}")
-    if fmax is not None and fmax <= (fmin if fmin is not None else 0.0):
-        lower = f"{names['fmin']} {fmin}" if fmin is not None else "0"
-        raise OptionError(names["fmax"], f"must be > {lower}, got {fmax}")
+    with core.errors_at(core.Options(names)):
+        core.check_options([], mu=mu, fmin=fmin, fmax=fmax)
 
 
 @dataclass(frozen=True)
@@ -123,28 +113,26 @@ class Settings:
         object.__setattr__(self, "heuristics", names)
         object.__setattr__(self, "learned", learned)
         object.__setattr__(self, "compat", compat_flag(self.compat))
-        _choice(self.objective, OBJECTIVES, "--objective")
-        _choice(self.solver, SOLVERS, "--solver")
-        check_bounds(self.mu, self.fmin, self.fmax)
-        if not 1 <= self.kg <= 2**32:
-            raise OptionError("--kg", f"must be between 1 and {2**32}, got {self.kg}")
-        if not 0 <= self.threads <= MAX_THREADS:
-            raise OptionError("--threads", f"must be between 0 (one per core) and {MAX_THREADS} ({MAX_THREADS_PER_CORE} per core), got {self.threads}")
-        if not 1 <= self.max_combinations <= _SATURATED:
-            raise OptionError("--max-combinations", f"must be between 1 and {_SATURATED}, got {self.max_combinations}")
         object.__setattr__(self, "wrench", _load(self.wrench, self.mass, self.gravity))
-        _check_budget(self.budget)
-        if self.pattern_profile and "bf" not in self.heuristics:
-            raise OptionError("--pattern-profile", "the pattern profile comes with the bf rows: add -H bf")
-        if self.pattern_profile and self.budget is not None:
-            raise OptionError("--pattern-profile", "the pattern profile needs every combination: drop --budget")
-        if self.max_mass:
-            if self.mass is not None:
-                raise OptionError("--max-mass", "searches the mass itself: drop --mass (a --wrench, or the rows' own, is the load it starts from)")
-            if not all(math.isfinite(g) for g in self.gravity) or not any(self.gravity):
-                raise OptionError("--gravity", f"--max-mass needs a non-zero finite gravity, got {','.join(f'{g:g}' for g in self.gravity)}")
-            if not (0.001 <= self.max_mass_cap <= 1e9):
-                raise OptionError("--max-mass-cap", f"must be between 0.001 and 1e9 kg, got {self.max_mass_cap}")
+        if self.max_mass and self.mass is not None:
+            raise OptionError("--max-mass", "searches the mass itself: drop --mass (a --wrench, or the rows' own, is the load it starts from)")
+        # the core's rules of every option it takes (the budget's types, ranges, the profile's needs)
+        with core.errors_at(core.Options(_FLAGS)):
+            core.check_options(
+                self.core_heuristics()["heuristics"],
+                profile=self.pattern_profile,
+                max_mass=self.core_max_mass,
+                objective=self.objective,
+                solver=self.solver,
+                compat=self.compat,
+                kg=self.kg,
+                threads=self.threads,
+                max_combinations=self.max_combinations,
+                mu=self.mu,
+                fmin=self.fmin,
+                fmax=self.fmax,
+                budget=self.budget,
+            )
 
     @property
     def core_max_mass(self) -> dict[str, Any] | None:
@@ -153,9 +141,8 @@ class Settings:
 
     @property
     def core_budget(self) -> dict[str, Any]:
-        """The budget options of the core's calls."""
-        b = self.budget
-        return {"budget_combinations": b if isinstance(b, int) else None, "budget_fraction": b if isinstance(b, float) else None}
+        """The budget option of the core's calls."""
+        return {"budget": self.budget}
 
     @property
     def bounds(self) -> dict[str, Any]:
@@ -196,20 +183,9 @@ class Settings:
         return self.heuristics[position]
 
 
-def _check_budget(budget: int | float | None) -> None:
-    if budget is None:
-        return
-    if isinstance(budget, bool) or not isinstance(budget, (int, float)):
-        raise OptionError("--budget", f"a number of combinations N or a fraction F of BF's, got {budget!r}")
-    if isinstance(budget, int) and not 1 <= budget <= _SATURATED:
-        raise OptionError("--budget", f"a number of combinations must be between 1 and {_SATURATED}, got {budget}")
-    if isinstance(budget, float) and not 0 < budget <= 1:
-        raise OptionError("--budget", f"a fraction of BF's combinations must be in (0, 1], got {budget}")
-
-
 def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[float]) -> tuple[float, ...] | None:
     """The wrench that replaces every grasp's: ``--wrench`` as given, or the weight of
-    ``--mass`` under ``--gravity`` (the core's formula, ``_core.weight_wrench``); None keeps
+    ``--mass`` under ``--gravity`` (the core's formula, ``core.weight_wrench``); None keeps
     each row's own."""
     if wrench is not None and mass is not None:
         raise OptionError("--wrench", "give the load as --wrench or as --mass, not both")
@@ -225,10 +201,8 @@ def _load(wrench: Sequence[float] | None, mass: float | None, gravity: Sequence[
         raise OptionError("--gravity", f"three numbers gx,gy,gz (m/s²), got {len(g)}")
     if mass is None:
         return None
-    try:
-        w = tuple(_core.weight_wrench(mass, g))
-    except _core.InputError as e:
-        raise OptionError({"mass_kg": "--mass", "gravity": "--gravity"}.get(e.field, "--mass"), e.message) from None
+    with core.errors_at(core.Options({"mass_kg": "--mass", "gravity": "--gravity"}, default="--mass")):
+        w = tuple(core.weight_wrench(mass, g))
     big = max((abs(v) for v in w), default=0.0)
     if not big <= MAX_MAGNITUDE:
         raise OptionError(

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import pyarrow as pa
 
-from . import _core
+from . import core
 from .errors import InputError
 from .io import atomic_parquet_writer, checked_grasp
 from .limits import MAX_JOINTS, MAX_MAGNITUDE
@@ -311,10 +311,8 @@ def mat_to_row(path: str) -> dict[str, Any]:
     if synergy.shape[1] > MAX_JOINTS:
         raise m.error("hand.S", f"{synergy.shape[1]} synergies; at most {MAX_JOINTS} are supported")
     kq = m.optional_matrix(hand, "hand.Kq", nq, nq, f"{nq} x {nq} (nq x nq)")
-    try:
-        jacobian = _core.hand_jacobian(bases, dh, qin, qinf, points, finger, link)
-    except ValueError as e:
-        raise InputError(path, f"cannot compute the Jacobian: {getattr(e, 'message', e)}", field="hand.cp") from None
+    with core.errors_at(core.FileField(path, "hand.cp", "cannot compute the Jacobian: ")):
+        jacobian = core.hand_jacobian(bases, dh, qin, qinf, points, finger, link)
     return {
         "grasp_id": os.path.splitext(os.path.basename(path))[0],
         "points": points.tolist(),

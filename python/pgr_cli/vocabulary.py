@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any, Literal
 
-from . import _core
+from . import core
 
 Heuristic = Literal["bf", "h1", "h2", "h3", "h4"]
 Objective = Literal["syngrasp", "margin"]
@@ -19,8 +19,8 @@ Method = Literal["symmetric", "window", "per_side"]
 ObjectType = Literal["cube", "sphere", "cylinder", "capsule", "mesh"]
 Detection = Literal["surface", "reference"]
 
-NAMES: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in _core.names().items()}
-DEFAULTS: dict[str, Any] = _core.defaults()
+NAMES: dict[str, tuple[str, ...]] = {k: tuple(v) for k, v in core.names().items()}
+DEFAULTS: dict[str, Any] = core.defaults()
 
 HEURISTICS = NAMES["heuristic"]
 OBJECTIVES = NAMES["objective"]

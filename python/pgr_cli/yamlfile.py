@@ -146,7 +146,7 @@ def config_error(file: str | os.PathLike[str], lines: dict[tuple, int], loc: tup
         prefix = prefix[:-1]
     line = lines.get(prefix, 1)
     key = ".".join(str(k) for k in loc) or "(document)"
-    return InputError(file, f"line {line}: key {key!r}: {message}")
+    return InputError(file, f"line {line}: key {key!r}: {message}", line=line, loc=tuple(loc), detail=message)
 
 
 def validate_file(model: type[BaseModel], file: str | os.PathLike[str]) -> tuple[Any, dict[tuple, int]]:

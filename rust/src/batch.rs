@@ -8,7 +8,7 @@
 
 use crate::capacity::{max_mass, MassSearch, MaxMass};
 use crate::control::Control;
-use crate::error::panic_message;
+use crate::error::{panic_message, FieldError};
 use crate::grasp::Grasp;
 use crate::score::{check_limit, ScoreError, Scorer};
 use crate::search::Budget;
@@ -153,6 +153,22 @@ pub struct Extras {
     pub profile: bool,
     /// every row also carries the largest mass its pair holds (outside the row's `seconds`)
     pub max_mass: Option<MassSearch>,
+}
+
+impl Extras {
+    /// The pattern profile comes with the bf rows, and needs every combination (no budget).
+    pub fn validate(&self, heuristics: &[Heuristic], budget: Budget) -> Result<(), FieldError> {
+        if self.profile && !heuristics.contains(&Heuristic::Bf) {
+            return Err(FieldError::new("profile", "the pattern profile comes with the bf rows: add the heuristic bf"));
+        }
+        if self.profile && budget != Budget::Exhaustive {
+            return Err(FieldError::new("budget", "the pattern profile needs every combination: drop the budget or the profile"));
+        }
+        match &self.max_mass {
+            Some(m) => m.validate(),
+            None => Ok(()),
+        }
+    }
 }
 
 /// [`evaluate_batch_with`] with the [`Extras`].

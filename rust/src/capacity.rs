@@ -16,6 +16,7 @@
 //! A grasp that holds the cap is reported at the cap.
 
 use crate::control::Control;
+use crate::error::FieldError;
 use crate::grasp::Grasp;
 use crate::load::Weight;
 use crate::objective::Objective;
@@ -55,16 +56,18 @@ impl Default for MassSearch {
 }
 
 impl MassSearch {
-    pub fn validate(&self) -> Result<(), String> {
-        Weight { mass_kg: self.cap_kg, gravity: self.gravity, com_offset_mm: self.com_offset_mm }.validate().map_err(|e| e.message)?;
+    /// Finite gravity, not zero, and offset; a cap from `start_kg` to 1e9 kg; growth > 1, start
+    /// and resolution > 0. The error names the field: `gravity`, `com_offset_mm`, `cap_kg`, `search`.
+    pub fn validate(&self) -> Result<(), FieldError> {
+        Weight { mass_kg: 0.0, gravity: self.gravity, com_offset_mm: self.com_offset_mm }.validate()?;
         if self.gravity.iter().all(|&g| g == 0.0) {
-            return Err("gravity is zero: no mass loads the grasp".into());
+            return Err(FieldError::new("gravity", "must not be zero: no mass would load the grasp"));
         }
         if !(self.cap_kg >= self.start_kg && self.cap_kg <= 1e9) {
-            return Err(format!("the cap must be between {} and 1e9 kg, got {}", self.start_kg, self.cap_kg));
+            return Err(FieldError::new("cap_kg", format!("must be between {} and 1e9 kg, got {:?}", self.start_kg, self.cap_kg)));
         }
         if !(self.growth > 1.0 && self.growth.is_finite() && self.start_kg > 0.0 && self.resolution_kg > 0.0) {
-            return Err("growth > 1, start and resolution > 0".into());
+            return Err(FieldError::new("search", "growth > 1, start and resolution > 0"));
         }
         Ok(())
     }

@@ -16,14 +16,20 @@ pub fn cores() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
+/// The most worker threads a call may ask for on this machine.
+pub fn thread_limit() -> usize {
+    MAX_THREADS_PER_CORE * cores()
+}
+
+/// The range of a thread count, for messages.
+pub fn thread_range() -> String {
+    format!("0 (one per core) and {} ({} per core on this machine's {} cores)", thread_limit(), MAX_THREADS_PER_CORE, cores())
+}
+
 /// A requested worker-thread count: 0 = one per core; at most [`MAX_THREADS_PER_CORE`] per core.
 pub fn thread_count(requested: usize) -> Result<usize, FieldError> {
-    let max = MAX_THREADS_PER_CORE * cores();
-    if requested > max {
-        return Err(FieldError::new(
-            "threads",
-            format!("{} threads: at most {} ({} per core on this machine's {} cores; 0 = one per core)", requested, max, MAX_THREADS_PER_CORE, cores()),
-        ));
+    if requested > thread_limit() {
+        return Err(FieldError::new("threads", format!("must be between {}, got {}", thread_range(), requested)));
     }
     Ok(requested)
 }

@@ -149,19 +149,27 @@ fn check_spd(field: &str, a: &Array2) -> Result<(), FieldError> {
 
 /// The friction and force bounds of a grasp: finite, mu > 0, 0 <= fmin < fmax.
 pub fn check_bounds(mu: f64, fmin: f64, fmax: f64) -> Result<(), FieldError> {
-    for (name, v) in [("mu", mu), ("fmin", fmin), ("fmax", fmax)] {
-        if !v.is_finite() {
-            return Err(FieldError::new(name, format!("{} is not finite", v)));
+    check_given_bounds(Some(mu), Some(fmin), Some(fmax))
+}
+
+/// The bounds that are given (an option or a config key; `None`: each grasp's own): the rules
+/// of [`check_bounds`], fmax above the fmin given, else above 0.
+pub fn check_given_bounds(mu: Option<f64>, fmin: Option<f64>, fmax: Option<f64>) -> Result<(), FieldError> {
+    if let Some(mu) = mu.filter(|&mu| !(mu.is_finite() && mu > 0.0)) {
+        return Err(FieldError::new("mu", format!("must be a finite number > 0, got {:?}", mu)));
+    }
+    if let Some(fmin) = fmin.filter(|&f| !(f.is_finite() && f >= 0.0)) {
+        return Err(FieldError::new("fmin", format!("must be a finite number >= 0, got {:?}", fmin)));
+    }
+    if let Some(fmax) = fmax {
+        if !fmax.is_finite() {
+            return Err(FieldError::new("fmax", format!("must be a finite number, got {:?}", fmax)));
         }
-    }
-    if mu <= 0.0 {
-        return Err(FieldError::new("mu", format!("{} (the friction coefficient must be > 0)", mu)));
-    }
-    if fmin < 0.0 {
-        return Err(FieldError::new("fmin", format!("{} (must be >= 0)", fmin)));
-    }
-    if fmax <= fmin {
-        return Err(FieldError::new("fmax", format!("{} (must be > fmin = {})", fmax, fmin)));
+        let lower = fmin.unwrap_or(0.0);
+        if fmax <= lower {
+            let lower = fmin.map_or("0".to_string(), |f| format!("fmin {:?}", f));
+            return Err(FieldError::new("fmax", format!("must be > {}, got {:?}", lower, fmax)));
+        }
     }
     Ok(())
 }

@@ -12,6 +12,8 @@ use crate::states::CombinationSet;
 pub const DEFAULT_KG: usize = 3;
 /// Largest enumeration evaluated without the user raising the limit.
 pub const DEFAULT_MAX_COMBINATIONS: u64 = 20_000_000;
+/// Largest `kg` (a 32-bit count of contacts, far beyond any grasp).
+pub const MAX_KG: usize = 1 << 32;
 
 /// How combinations are scored.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,8 +45,8 @@ impl Default for Settings {
 
 impl Settings {
     pub fn validate(&self) -> Result<(), FieldError> {
-        if self.kg == 0 {
-            return Err(FieldError::new("kg", "must be at least 1"));
+        if !(1..=MAX_KG).contains(&self.kg) {
+            return Err(FieldError::new("kg", format!("must be between 1 and {}, got {}", MAX_KG, self.kg)));
         }
         self.budget.validate().map_err(|m| FieldError::new("budget", m))?;
         self.minimiser.validate().map_err(|m| FieldError::new("minimiser", m))
@@ -79,8 +81,8 @@ impl Budget {
 
     pub fn validate(&self) -> Result<(), String> {
         match *self {
-            Budget::Combinations(0) => Err("must be at least 1 combination".into()),
-            Budget::FractionOfBf(f) if !(f > 0.0 && f <= 1.0) => Err(format!("a fraction must be in (0, 1], got {}", f)),
+            Budget::Combinations(0) => Err(format!("a number of combinations must be between 1 and {}, got 0", u64::MAX)),
+            Budget::FractionOfBf(f) if !(f > 0.0 && f <= 1.0) => Err(format!("a fraction of BF's combinations must be in (0, 1], got {:?}", f)),
             _ => Ok(()),
         }
     }

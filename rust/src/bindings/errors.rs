@@ -3,7 +3,9 @@
 //! `InputError` carries the structured location of [`crate::error::InputError`]: `input` (grasp,
 //! object, hand, closing, variation, centers, options), `index` (of a grasp or object, else
 //! None), `item` (e.g. "finger 2 joint 1", or None) and `where_` (the same as a tuple:
-//! ("joint", 2, 1)), `field` and `message`; the front end turns them into file, row or line and key.
+//! ("joint", 2, 1)), `field` and `message` (the core's message, no position in it; the
+//! exception's text puts the item in front); the front end turns them into file, row or line
+//! and key.
 
 use crate::error::panic_message;
 use crate::error::{FieldError, Input, InputError as CoreInputError, Item};
@@ -36,18 +38,19 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 /// The Python exception of an input error.
 pub fn input_error(py: Python<'_>, e: CoreInputError) -> PyErr {
     let index = e.input.index();
-    let message = match &e.error.item {
+    // the exception's text names the item; its `message` attribute is the core's message alone
+    let full = match &e.error.item {
         Some(item) => format!("{}: {}", item, e.error.message),
         None => e.error.message.clone(),
     };
-    let err = InputError::new_err((index.unwrap_or(0), e.error.field.clone(), message.clone()));
+    let err = InputError::new_err((index.unwrap_or(0), e.error.field.clone(), full));
     let v = err.value(py);
     let _ = v.setattr("input", e.input.kind());
     let _ = v.setattr("index", index);
     let _ = v.setattr("item", e.error.item.as_ref().map(|i| i.to_string()));
     let _ = v.setattr("where_", item_tuple(py, e.error.item.as_ref()));
     let _ = v.setattr("field", e.error.field);
-    let _ = v.setattr("message", message);
+    let _ = v.setattr("message", e.error.message);
     err
 }
 

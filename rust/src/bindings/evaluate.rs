@@ -1,4 +1,4 @@
-//! `evaluate` (the batch service), `check_grasp`, and the per-combination probes
+//! `evaluate` (the batch service), `check_options`, `check_grasp`, and the per-combination probes
 //! `combination_quality` / `combination_basis` used by tests and diagnosis.
 
 use super::convert;
@@ -10,7 +10,7 @@ use crate::control::Control;
 use crate::error::{FieldError, Input};
 use crate::grasp::Grasp;
 use crate::quasistatic::{Forces, GraspTerms};
-use crate::search::{self, Budget, Eval, Scratch};
+use crate::search::{self, Eval, Scratch};
 use crate::states::{Heuristic, Pattern};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
@@ -32,11 +32,35 @@ fn parse_states(py: Python<'_>, states: &str, nc: usize) -> PyResult<Vec<u8>> {
 }
 
 const PROBE_OPTIONS: [&str; 3] = ["objective", "compat", "solver"];
-const EVALUATE_OPTIONS: [&str; 8] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "budget_combinations", "budget_fraction"];
+const EVALUATE_OPTIONS: [&str; 7] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "budget"];
 
 #[pyfunction]
 fn version() -> &'static str {
     env!("CARGO_PKG_VERSION") // cannot panic
+}
+
+/// Every check `evaluate` makes of its options before any work, and nothing else: the
+/// scoring options (mu, fmin, fmax given: the rules of a grasp's bounds), the heuristics'
+/// names, the pattern profile and the `max_mass` search.
+#[pyfunction]
+#[pyo3(signature = (heuristics, *, profile = false, max_mass = None, **options))]
+fn check_options(
+    py: Python<'_>,
+    heuristics: Vec<String>,
+    profile: bool,
+    max_mass: Option<Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<()> {
+    guarded(|| {
+        let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
+        let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
+        let learned = |h: &String| (h == Heuristic::Learned.name()).then_some(Heuristic::Learned);
+        let hs = heuristics
+            .iter()
+            .map(|h| learned(h).map_or_else(|| convert::heuristic(h), Ok).map_err(located(py, Input::Options)))
+            .collect::<PyResult<Vec<_>>>()?;
+        batch::Extras { profile, max_mass }.validate(&hs, opts.settings.budget).map_err(located(py, Input::Options))
+    })
 }
 
 #[pyfunction]
@@ -89,8 +113,7 @@ pub(super) type PatternsArg = Option<Vec<Vec<(usize, usize, Option<usize>)>>>;
 /// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
 /// returns their total number of combinations.
 #[pyfunction]
-#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, patterns = None, budget_combinations = None, budget_fraction = None))]
-#[allow(clippy::too_many_arguments)] // the Python signature
+#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, patterns = None, budget = None))]
 fn plan_combinations(
     py: Python<'_>,
     contacts: Vec<usize>,
@@ -98,12 +121,11 @@ fn plan_combinations(
     kg: usize,
     max_combinations: u64,
     patterns: PatternsArg,
-    budget_combinations: Option<u64>,
-    budget_fraction: Option<f64>,
+    budget: Option<Bound<'_, PyAny>>,
 ) -> PyResult<u64> {
     guarded(|| {
         let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
-        let budget = options::budget(budget_combinations, budget_fraction).map_err(located(py, Input::Options))?;
+        let budget = options::budget(budget.as_ref()).map_err(located(py, Input::Options))?;
         batch::plan(&contacts, &hs, &ps, kg, budget, max_combinations).map_err(|e| batch_error(py, e))
     })
 }
@@ -162,13 +184,8 @@ fn evaluate<'py>(
         let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
         let opts = call_options(options, &EVALUATE_OPTIONS).map_err(located(py, Input::Options))?;
         let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
-        if profile && !hs.contains(&Heuristic::Bf) {
-            return Err(option_error(py, "profile", "the pattern profile is computed with the bf rows: add the heuristic bf"));
-        }
-        if profile && opts.settings.budget != Budget::Exhaustive {
-            return Err(option_error(py, "profile", "the pattern profile needs every combination: drop the budget"));
-        }
         let extras = batch::Extras { profile, max_mass };
+        extras.validate(&hs, opts.settings.budget).map_err(located(py, Input::Options))?;
         let gs = grasps.iter().enumerate().map(|(i, g)| self::grasp(py, g, i).map(|(g, _)| g)).collect::<PyResult<Vec<_>>>()?;
         let control = Control::from_env();
         let rows = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
@@ -218,6 +235,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(weight_wrench, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(check_grasp, m)?)?;
+    m.add_function(wrap_pyfunction!(check_options, m)?)?;
     m.add_function(wrap_pyfunction!(combination_quality, m)?)?;
     m.add_function(wrap_pyfunction!(combination_basis, m)?)?;
     m.add_function(wrap_pyfunction!(plan_combinations, m)?)?;
