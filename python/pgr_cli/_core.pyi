@@ -538,7 +538,7 @@ def check_posegrid(
     running a cell."""
 
 def pose_noise(
-    hand: HandDict,
+    hand: AnyHand,
     objects: Sequence[ObjectDict],
     noise: NoiseDict,
     closing: ClosingDict | None = None,

@@ -9,11 +9,12 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional, Union
+from typing import Annotated, Any, Literal, Optional, TypeVar, Union
 
 import numpy as np
 from pydantic import Discriminator, Field, PrivateAttr, Tag, field_validator, model_validator
 
+from . import _core
 from .errors import InputError, OptionError
 from .handfile import HandSpec, load_hand
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
@@ -58,11 +59,11 @@ class _Common(Strict):
             return self.object.density_kg_m3 * self.object.volume_mm3() * 1e-9
         return self.mass_kg
 
-    def closing_core(self, hand: HandSpec) -> dict[str, Any]:
+    def closing_core(self, hand: HandSpec) -> _core.ClosingDict:
         """The hand file's closing with this config's overrides (``reference_quirks``, ``detection``)."""
         return hand.closing_core(self.reference_quirks, self.detection)
 
-    def weight_core(self) -> dict[str, Any] | None:
+    def weight_core(self) -> _core.WeightDict | None:
         """The weight dict of ``_core.execute_grasps`` / ``_core.posegrid`` (None: no load).
         The centre of mass: ``com_offset_mm`` when given, else the object's own."""
         if self.mass() == 0:
@@ -86,9 +87,16 @@ class PoseSpec(Strict):
     rpy_deg: Optional[Path3] = Field(None, description="the object's orientation at this pose; default: the object's rpy_deg")
     object: Optional[ObjectSpec] = None
 
-    def rpy(self, default: ObjectSpec) -> Path3:
+    def object_of(self, default: Optional[ObjectSpec]) -> ObjectSpec:
+        """The pose's object: its own, else ``default`` (the config's; a config without one gives
+        every pose its object, GraspConfig._one_kind)."""
+        obj = self.object or default
+        assert obj is not None
+        return obj
+
+    def rpy(self, default: Optional[ObjectSpec]) -> Path3:
         """The orientation of the pose: its own, else its object's."""
-        return self.rpy_deg if self.rpy_deg is not None else (self.object or default).rpy_deg
+        return self.rpy_deg if self.rpy_deg is not None else self.object_of(default).rpy_deg
 
 
 def _contact_kind(v: Any) -> str:
@@ -106,10 +114,10 @@ ContactSpec = Annotated[
 class ContactGraspSpec(Strict):
     id: str
 
-    def core(self) -> dict[str, Any]:
+    def core(self) -> _core.ContactGraspDict:
         """The contact-grasp dict of ``_core.contact_grasps``."""
         labels = [c if not isinstance(c[0], str) else (1, 1, 0.0) for c in self.contacts]
-        d: dict[str, Any] = {"contacts": np.array(labels, dtype=np.float64).reshape(-1, 3)}
+        d: _core.ContactGraspDict = {"contacts": np.array(labels, dtype=np.float64).reshape(-1, 3)}
         points = [(i, c[0], list(c[1:])) for i, c in enumerate(self.contacts) if isinstance(c[0], str)]
         if points:
             d["link_points"] = points
@@ -265,7 +273,7 @@ class _Scored(_Common):
             "fmax": self.fmax,
         }
 
-    def noise_core(self) -> dict[str, Any] | None:
+    def noise_core(self) -> _core.NoiseDict | None:
         """The noise dict of the core's calls (rad), None without a ``noise`` section."""
         n = self.noise
         if n is None:
@@ -358,7 +366,11 @@ class GraspConfig(_Scored):
         _check_limit(self, (key,), len(items or ()), max_poses, f"{{}} {key.replace('_', ' ')}", "--max-poses")
 
 
-def _with_hand(model: type[_Common], path: str | os.PathLike[str]):
+_C = TypeVar("_C", bound=_Common)
+_S = TypeVar("_S", bound=_Scored)
+
+
+def _with_hand(model: type[_C], path: str | os.PathLike[str]) -> tuple[_C, HandSpec]:
     cfg, lines = validate_file(model, path)
     cfg._file, cfg._lines = os.fspath(path), lines
     try:
@@ -403,7 +415,7 @@ def load_posegrid_config(path: str | os.PathLike[str]) -> tuple[PosegridConfig, 
     return _with_learned(*_with_hand(PosegridConfig, path), path)
 
 
-def _with_learned(cfg: Any, hand: HandSpec, path: str | os.PathLike[str]) -> tuple[Any, HandSpec]:
+def _with_learned(cfg: _S, hand: HandSpec, path: str | os.PathLike[str]) -> tuple[_S, HandSpec]:
     if cfg.heuristic not in HEURISTICS:  # a learned heuristic's file (pgr learn)
         from .heuristicfile import load_heuristic
 

@@ -56,8 +56,8 @@ def core_errors(cfg: GraspConfig | PosegridConfig, hand: HandSpec, objects: tupl
 
 
 def execute(
-    hand: HandSpec, objects: list[dict[str, Any]], cfg: GraspConfig | PosegridConfig, threads: int = 0, progress: Optional[Callable[[int, int], None]] = None
-) -> list[dict[str, Any]]:
+    hand: HandSpec, objects: list[_core.ObjectDict], cfg: GraspConfig | PosegridConfig, threads: int = 0, progress: Optional[Callable[[int, int], None]] = None
+) -> list[_core.ExecutionDict]:
     """Close the hand on each object (``_core.execute_grasps``) with the config's closing,
     bounds and load; ``progress(done, total)`` counts the objects closed on."""
     return _core.execute_grasps(
@@ -65,15 +65,18 @@ def execute(
     )
 
 
-def _link_names(hand: HandSpec, run: dict[str, Any]) -> list[str] | None:
+def _link_names(hand: HandSpec, run: _core.ExecutionDict, given_links: dict[int, str]) -> list[str] | None:
     """The link of each contact of a URDF hand (a contact given by its link keeps that name)."""
     names = hand.link_names(run["finger"].tolist(), run["link"].tolist())
-    for i, name in run.get("given_links", {}).items():
+    for i, name in given_links.items():
+        assert names is not None  # the core takes a contact by link name on a tree hand only
         names[i] = name
     return names
 
 
-def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, source: str) -> dict[str, Any]:
+def _grasp_row(
+    gid: str, run: _core.ExecutionDict, hand: HandSpec, cfg: GraspConfig, source: str, given_links: Optional[dict[int, str]] = None
+) -> dict[str, Any]:
     nq, nz = hand.nq(), len(hand.motor_names())
     nc = len(run["points"])
     return {
@@ -92,7 +95,7 @@ def _grasp_row(gid: str, run: dict[str, Any], hand: HandSpec, cfg: GraspConfig, 
         "finger": run["finger"].tolist(),
         "link": run["link"].tolist(),
         "alpha": run["alpha"].tolist(),
-        "link_name": _link_names(hand, run),
+        "link_name": _link_names(hand, run, given_links or {}),
         "wrench": run["wrench"].tolist() if "wrench" in run else None,
         "source": source,
         "motors": run["motors"].tolist(),
@@ -122,8 +125,10 @@ def _checked_row(cfg: GraspConfig, loc: tuple, row: dict[str, Any]) -> dict[str,
     return row
 
 
-def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str, Any], str]]:
-    """(id, run, source) of the contact grasps of a config (``_core.contact_grasps``)."""
+def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, _core.ExecutionDict, str, dict[int, str]]]:
+    """(id, run, source, the contacts given by a link name) of the contact grasps of a config
+    (``_core.contact_grasps``)."""
+    assert cfg.contact_grasps is not None
     names = hand.motor_names()
     motors = cfg.motors if cfg.motors is not None else (hand.closing.start or [0.0] * len(names))
     if cfg.joints is not None:
@@ -137,15 +142,14 @@ def _contact_rows(cfg: GraspConfig, hand: HandSpec) -> list[tuple[str, dict[str,
         if e.input != "grasp":
             with core_errors(cfg, hand):
                 raise
+        assert e.index is not None  # the core names the grasp of its error
         raise cfg.error(_contact_loc(e.index, e.field), f"grasp '{cfg.contact_grasps[e.index].id}': {e.message}") from None
     if cfg.mass_kg > 0:  # contact grasps have no object pose: the offset is in the world frame
         wrench = np.asarray(_core.weight_wrench(cfg.mass_kg, cfg.gravity, cfg.com_offset_mm))
         for run in runs:
             run["wrench"] = wrench
-    for g, run in zip(cfg.contact_grasps, runs):
-        run["given_links"] = g.given_links()
     pose = "({})".format(", ".join(f"{m:g}" for m in motors))
-    return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given") for g, run in zip(cfg.contact_grasps, runs)]
+    return [(g.id, run, f"pgr grasp: {hand.name} hand at motors {pose}, contacts given", g.given_links()) for g, run in zip(cfg.contact_grasps, runs)]
 
 
 def _motors_of_joints(cfg: GraspConfig, hand: HandSpec) -> list[float]:
@@ -173,11 +177,15 @@ def grasp_table(
     counts the poses closed on."""
     cfg.check_limits(max_poses)
     if cfg.contact_grasps is not None:
-        rows = [_checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src)) for i, (gid, run, src) in enumerate(_contact_rows(cfg, hand))]
+        rows = [
+            _checked_row(cfg, ("contact_grasps", i), _grasp_row(gid, run, hand, cfg, src, given))
+            for i, (gid, run, src, given) in enumerate(_contact_rows(cfg, hand))
+        ]
         if progress is not None:  # nothing to close on: every grasp is done
             progress(len(rows), len(rows))
         return pa.Table.from_pylist(rows, schema=GRASP_SCHEMA)
-    objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
+    assert cfg.poses is not None  # either poses or contact_grasps (GraspConfig._one_kind)
+    objects = [p.object_of(cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
     with core_errors(cfg, hand, objects=("poses",)):
         runs = execute(hand, objects, cfg, threads, progress)
     rows, failed = [], []
@@ -185,7 +193,7 @@ def grasp_table(
         if run["status"] != "ok" or len(run["points"]) == 0:
             failed.append(cfg.error(("poses", i), f"pose '{pose.id}': {run['status']}"))
             continue
-        obj = pose.object or cfg.object
+        obj = pose.object_of(cfg.object)
         src = "pgr grasp: {} hand closed on a {} at ({:g}, {:g}, {:g}) mm, rpy ({:g}, {:g}, {:g}) deg".format(
             hand.name, obj.type, *pose.center, *pose.rpy(cfg.object)
         )
@@ -201,18 +209,20 @@ def pose_noise_table(cfg: GraspConfig, hand: HandSpec, threads: int = 0, progres
     """The poses of a ``pgr grasp`` config with a ``noise`` section, scored nominally and under
     Monte Carlo pose noise (POSE_NOISE_COLUMNS, one row per pose)."""
     assert cfg.poses is not None and cfg.noise is not None
-    objects = [(p.object or cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
+    objects = [p.object_of(cfg.object).core(p.center, p.rpy(cfg.object)) for p in cfg.poses]
+    noise = cfg.noise_core()
+    assert noise is not None
     with core_errors(cfg, hand, objects=("poses",)):
         cols = _core.pose_noise(
             hand.core(),
             objects,
-            cfg.noise_core(),
+            noise,
             cfg.closing_core(hand),
             **cfg.scoring_core(),
             threads=threads,
             progress=progress,
         )
-    poses = {"grasp_id": [p.id for p in cfg.poses]}
+    poses: dict[str, list[str] | list[float]] = {"grasp_id": [p.id for p in cfg.poses]}
     for k, axis in enumerate(("x_mm", "y_mm", "z_mm")):
         poses[axis] = [p.center[k] for p in cfg.poses]
     for k, axis in enumerate(("roll_deg", "pitch_deg", "yaw_deg")):

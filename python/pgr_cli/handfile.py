@@ -10,15 +10,18 @@ import logging
 import math
 import os
 from pathlib import Path
-from typing import Any, Literal, Optional, Union
+from typing import TYPE_CHECKING, Any, Literal, Optional, Union
 
 import numpy as np
 from pydantic import Field, PrivateAttr, field_validator, model_validator
 
-from . import handmodel
+from . import _core, handmodel
 from .errors import InputError
 from .vocabulary import Detection
 from .yamlfile import Count, Path3, Strict, config_error, validate_file
+
+if TYPE_CHECKING:
+    from .mjcf import MjcfTree
 
 log = logging.getLogger("pgr")
 
@@ -125,13 +128,17 @@ class ClosingSpec(Strict):
     palm: bool = True
 
 
+def _no_info() -> _core.HandInfo:
+    return {}
+
+
 class HandSpec(Strict):
     _file: str = PrivateAttr("")
     _lines: dict = PrivateAttr(default_factory=dict)
     _urdf_text: str = PrivateAttr("")
-    _info: dict = PrivateAttr(default_factory=dict)  # _core.hand_info of a URDF hand at rest
-    _meshes: list = PrivateAttr(default_factory=list)  # (URDF mesh name, vertices): the collision meshes read
-    _mjcf: Any = PrivateAttr(None)  # mjcf.MjcfTree of an MJCF hand
+    _info: _core.HandInfo = PrivateAttr(default_factory=_no_info)  # _core.hand_info of a URDF hand at rest
+    _meshes: list[tuple[str, np.ndarray]] = PrivateAttr(default_factory=list)  # (URDF mesh name, vertices): the collision meshes read
+    _mjcf: Optional[MjcfTree] = PrivateAttr(None)  # an MJCF hand's model
 
     name: str = "hand"
     # DH form: motors and fingers; URDF or MJCF form: urdf or mjcf, and palm (motors optional: leader joints)
@@ -228,6 +235,7 @@ class HandSpec(Strict):
         """The URDF link (MJCF body) of each contact label (the palm link for link 0); None for a DH hand."""
         if not self.is_tree:
             return None
+        assert self.palm is not None  # a tree hand has its palm (_one_form)
         links = self._info["finger_links"]
         return [self.palm if k == 0 else links[f - 1][k - 1] for f, k in zip(finger, link)]
 
@@ -235,42 +243,40 @@ class HandSpec(Strict):
         """The URDF or MJCF file, as the hand file names it."""
         return os.fspath(Path(self._file).parent / (self.mjcf or self.urdf or ""))
 
-    def core(self) -> dict[str, Any]:
+    def core(self) -> _core.AnyHand:
         """The hand dict of ``_core.execute_grasps`` / ``_core.posegrid``."""
         if self.is_tree:
             return self._urdf_core()
-        index = {m: i for i, m in enumerate(self.motors or ())}
-        return {
-            "n_motors": len(self.motors),
-            "palm_origin": list(self.palm_origin or (0.0, 0.0, 0.0)),
-            "fingers": [
-                {
-                    "base": np.array(f.base, dtype=np.float64),
-                    "dh": np.array([j.dh for j in f.joints], dtype=np.float64),
-                    "motor": np.array([index.get(j.motor, 0) for j in f.joints], dtype=np.float64),
-                    "segments": [j.table() for j in f.joints],
-                    "linear": [None if j.synergies is None else np.array([j.offset, *j.synergies]) for j in f.joints],
-                }
-                for f in self.fingers or ()
-            ],
-        }
+        assert self.motors is not None  # a DH hand has its motors (_one_form)
+        index: dict[str | None, int] = {m: i for i, m in enumerate(self.motors)}  # a joint of synergies has no motor: 0
+        fingers: list[_core.FingerDictLinear] = [
+            {
+                "base": np.array(f.base, dtype=np.float64),
+                "dh": np.array([j.dh for j in f.joints], dtype=np.float64),
+                "motor": np.array([index.get(j.motor, 0) for j in f.joints], dtype=np.float64),
+                "segments": [j.table() for j in f.joints],
+                "linear": [None if j.synergies is None else np.array([j.offset, *j.synergies]) for j in f.joints],
+            }
+            for f in self.fingers or ()
+        ]
+        return {"n_motors": len(self.motors), "palm_origin": list(self.palm_origin or (0.0, 0.0, 0.0)), "fingers": fingers}
 
-    def _urdf_core(self) -> dict[str, Any]:
+    def _urdf_core(self) -> _core.UrdfHandDict:
+        assert self.palm is not None  # a tree hand has its palm (_one_form)
         base = None
         if self.base is not None:
             base = np.array(self.base if len(self.base) == 4 else [*self.base, [0.0, 0.0, 0.0, 1.0]], dtype=np.float64)
+        motors: Optional[list[tuple[str, list[tuple[str, float]]]]]
         if self.synergies is not None:
             motors = [(name, list(w.items())) for name, w in self.synergies.items()]
         elif self.motors is not None:
             motors = [(m, [(m, 1.0)]) for m in self.motors]
         else:
             motors = self._mjcf.motors if self._mjcf is not None else None
-        origins = list((self.origins or {}).items()) + (self._mjcf.origins if self._mjcf is not None else [])
+        origins: list[tuple[str, np.ndarray | list[list[float]]]] = [*(self.origins or {}).items(), *(self._mjcf.origins if self._mjcf is not None else [])]
         origin = self.palm_origin if self.palm_origin is not None else (tuple(base[:3, 3]) if base is not None else (0.0, 0.0, 0.0))
         tables = [(j, t.motor, _table(t.segments, t.linear)) for j, t in (self.couplings or {}).items()]
-        source = {"tree": self._mjcf.tree} if self._mjcf is not None else {"urdf": self._urdf_text}
-        return {
-            **source,
+        hand: _core.UrdfHandDict = {
             "palm": self.palm,
             "tips": self.tips,
             "motors": motors,
@@ -286,6 +292,8 @@ class HandSpec(Strict):
             "collision": self.link_geometry == "collision",
             "meshes": self._meshes,
         }
+        # the model's source first, then the keys above (the order the core has always been given)
+        return {"tree": self._mjcf.tree, **hand} if self._mjcf is not None else {"urdf": self._urdf_text, **hand}
 
     def error(self, loc: tuple, message: str) -> InputError:
         """An InputError located at key ``loc`` of the hand file."""
@@ -310,14 +318,25 @@ class HandSpec(Strict):
             else ()
         )
 
-    def closing_core(self, reference_quirks: Optional[bool] = None, detection: Optional[Detection] = None) -> dict[str, Any]:
+    def closing_core(self, reference_quirks: Optional[bool] = None, detection: Optional[Detection] = None) -> _core.ClosingDict:
         """The closing dict of the core; ``reference_quirks`` and ``detection`` (a config's
         keys) override the hand file's when given."""
         c = self.closing if detection is None else self.closing.model_copy(update={"detection": detection})
         names = self.motor_names()
         index = {m: i for i, m in enumerate(names)}
-        keys = ("detection", "step", "stop_step", "max_motor", "restart_step", "max_rounds", "palm", "tolerance", "merge_distance")
-        out: dict[str, Any] = {k: getattr(c, k) for k in keys if getattr(c, k) is not None}
+        out: _core.ClosingDict = {
+            "detection": c.detection,
+            "step": c.step,
+            "stop_step": c.stop_step,
+            "max_motor": c.max_motor,
+            "restart_step": c.restart_step,
+            "max_rounds": c.max_rounds,
+            "palm": c.palm,
+        }
+        if c.tolerance is not None:
+            out["tolerance"] = c.tolerance
+        if c.merge_distance is not None:
+            out["merge_distance"] = c.merge_distance
         out["reference_quirks"] = c.reference_quirks if reference_quirks is None else reference_quirks
         if c.direction is not None:
             out["direction"] = np.array([float(c.direction.get(m, 0)) for m in names], dtype=np.float64)

@@ -14,7 +14,7 @@ from __future__ import annotations
 import logging
 import os
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, TypedDict
 
 import numpy as np
 
@@ -28,6 +28,13 @@ Origin = Literal["center_mass", "file"]
 _TO_MM = {"mm": 1.0, "cm": 10.0, "m": 1000.0}
 
 
+class MeshCore(TypedDict):
+    """A mesh object's keys of the core's object dict (``_core.ObjectDict``)."""
+
+    vertices: np.ndarray
+    faces: np.ndarray
+
+
 @dataclass(frozen=True)
 class MeshData:
     """A checked mesh in the object frame (mm)."""
@@ -38,7 +45,7 @@ class MeshData:
     volume_mm3: float  # 0 unless watertight
     center_mass: np.ndarray  # in the file's frame scaled to mm (the bounds' centre unless watertight)
 
-    def core(self) -> dict[str, np.ndarray]:
+    def core(self) -> MeshCore:
         return {"vertices": self.vertices, "faces": self.faces}
 
 

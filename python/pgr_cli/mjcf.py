@@ -30,6 +30,7 @@ from typing import Any, Optional
 
 import numpy as np
 
+from . import _core
 from .errors import InputError
 
 MM = 1000.0
@@ -43,7 +44,7 @@ class MjcfTree:
     with their collision shapes, joints with axes, limits and mimics), exact joint origins (mm),
     the motors and mesh vertices."""
 
-    tree: dict
+    tree: _core.TreeDict
     origins: list[tuple[str, np.ndarray]]
     motors: list[tuple[str, list[tuple[str, float]]]]
     meshes: list[tuple[str, np.ndarray]] = field(default_factory=list)
@@ -327,7 +328,7 @@ def _write(
             kind, sizes, mesh = shape
             xyz = [float(v) for v in model.geom_pos[g]]
             shapes.setdefault(bodies[b], []).append((kind, sizes, xyz, list(_rpy(_rot(model.geom_quat[g]))), mesh))
-    tree = {"links": [(n, shapes.get(n, [])) for n in [bodies[sub[0]], *links]], "joints": rows}
+    tree: _core.TreeDict = {"links": [(n, shapes.get(n, [])) for n in [bodies[sub[0]], *links]], "joints": rows}
     return MjcfTree(tree=tree, origins=origins, motors=motors, meshes=list(meshes.items()), bodies=[bodies[b] for b in sub], passive=passive)
 
 

@@ -7,11 +7,12 @@ from __future__ import annotations
 import math
 import os
 from pathlib import Path
-from typing import Any, Optional
+from typing import Optional
 
 import numpy as np
 from pydantic import Field, PrivateAttr, model_validator
 
+from . import _core
 from .mesh import MeshData, Origin, Units, load_mesh
 from .paths import check_input
 from .vocabulary import ObjectType
@@ -59,13 +60,18 @@ class ObjectSpec(Strict):
 
     def volume_mm3(self) -> float:
         """The object's volume (mm³); a mesh that is not watertight has none (0)."""
+        # each shape has its sizes (_sizes)
         if self.type == "cube":
+            assert self.dims is not None
             return float(np.prod(self.dims))
         if self.type == "sphere":
+            assert self.radius is not None
             return 4.0 / 3.0 * math.pi * self.radius**3
         if self.type == "cylinder":
+            assert self.radius is not None and self.height is not None
             return math.pi * self.radius**2 * self.height
         if self.type == "capsule":
+            assert self.radius is not None and self.length is not None
             return math.pi * self.radius**2 * self.length + 4.0 / 3.0 * math.pi * self.radius**3
         return self._mesh.volume_mm3 if self._mesh is not None else 0.0
 
@@ -73,16 +79,15 @@ class ObjectSpec(Strict):
         """The centre of mass in the object frame: its origin, except a mesh placed by the
         file's origin."""
         if self.type == "mesh" and self.origin == "file" and self._mesh is not None:
-            return tuple(float(v) for v in self._mesh.center_mass)
+            x, y, z = (float(v) for v in self._mesh.center_mass)
+            return (x, y, z)
         return (0.0, 0.0, 0.0)
 
     def mesh_path(self, base: Path) -> str | None:
         return os.fspath(base / self.file) if self.type == "mesh" and self.file else None
 
-    def core(self, center: Path3 | None = None, rpy_deg: Path3 | None = None) -> dict[str, Any]:
-        d: dict[str, Any] = {"type": self.type}
-        if self._mesh is not None:
-            d.update(self._mesh.core())
+    def core(self, center: Path3 | None = None, rpy_deg: Path3 | None = None) -> _core.ObjectDict:
+        d: _core.ObjectDict = {"type": self.type, **self._mesh.core()} if self._mesh is not None else {"type": self.type}
         if self.dims is not None:
             d["dims"] = list(self.dims)
         if self.radius is not None:
