@@ -12,6 +12,10 @@ handlers) before numpy and pyarrow are loaded.
 import sys
 import types
 from importlib import import_module
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    __version__: str  # given by __getattr__ on first use
 
 _EXPORTS = {
     "GRASP_SCHEMA": "schema",

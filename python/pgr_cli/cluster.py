@@ -20,7 +20,7 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Iterator
-from typing import Any, Optional
+from typing import Any, Optional, TypeVar
 
 import numpy as np
 import pyarrow as pa
@@ -114,6 +114,7 @@ class _Ranges(_Slot):
             seconds = max(p["ended"] for p in parts) - min(p["started"] for p in parts)
             errors = [p["error"] for p in parts if "error" in p]
             pcr = next((p["pcr"] for p in parts if "error" not in p), float("nan"))
+            merged: _core.MergedRanges
             if errors:
                 merged = {"pgr": float("nan"), "best_states": "", "n_admissible": 0, "n_failed": 0, "n_undetermined": 0}
             else:
@@ -127,16 +128,16 @@ class _Ranges(_Slot):
                 ("error", errors[0] if errors else None),
             ):
                 cols[k].append(v)
-        k = len(self.names)
+        n_rows = len(self.names)
         # whole sets (settings.whole_pairs keeps budgets, profiles and max masses off this path)
         out = {
-            "grasp_index": np.zeros(k, dtype=np.int64),
+            "grasp_index": np.zeros(n_rows, dtype=np.int64),
             "heuristic": self.names,
-            "heuristic_index": np.arange(k),
+            "heuristic_index": np.arange(n_rows),
             **cols,
-            "exhaustive": np.ones(k, dtype=bool),
-            "pattern_pgr": [None] * k,
-            "max_mass_kg": np.full(k, np.nan),
+            "exhaustive": np.ones(n_rows, dtype=bool),
+            "pattern_pgr": [None] * n_rows,
+            "max_mass_kg": np.full(n_rows, np.nan),
         }
         return results_batch(self.batch_meta, out, self.settings)
 
@@ -168,7 +169,7 @@ def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
     return out
 
 
-def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[int], added: list[int]) -> Iterator[_Slot]:
+def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[int], added: list[int]) -> Iterator[_Batch | _Ranges]:
     """The units of an evaluation, in input order (submitted as they are made). ``added[0]``
     gathers the h1 combinations that the plan's total does not hold."""
     from .engine import core_error
@@ -205,14 +206,17 @@ def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[
         first_row += rb.num_rows
 
 
-def _run(client: Any, slots: Iterator[_Slot], on_done: Callable[[_Slot, Any], None]) -> Iterator[_Slot]:
+_S = TypeVar("_S", bound=_Slot)
+
+
+def _run(client: Any, slots: Iterator[_S], on_done: Callable[[_S, Any], None]) -> Iterator[_S]:
     """Submit the units of ``slots`` ahead of the results (a bounded window), call
     ``on_done(slot, future)`` as each unit finishes, and yield the slots in order once all their
     units are done. Whatever stops it (an error, Ctrl-C, the consumer) cancels the rest."""
     distributed = dask_distributed()
     window = max(MIN_IN_FLIGHT, 4 * total_threads(client))
-    pending: deque[_Slot] = deque()
-    owner: dict[str, _Slot] = {}
+    pending: deque[_S] = deque()
+    owner: dict[str, _S] = {}
     done = distributed.as_completed()
     in_flight = 0
     exhausted = False
@@ -277,7 +281,7 @@ def iter_evaluate_on(
     added = [0]
     state = {"done": 0}
 
-    def on_done(slot: _Slot, future: Any) -> None:
+    def on_done(slot: _Batch | _Ranges, future: Any) -> None:
         n, h1 = slot.combinations(future)
         state["done"] += n
         added[0] += h1
@@ -297,7 +301,7 @@ def grid_on(client: Any, kwargs: dict[str, Any], centers: np.ndarray, progress: 
     n = len(centers)
     state = {"done": 0}
 
-    def on_done(slot: Any, future: Any) -> None:
+    def on_done(slot: _Cells, future: Any) -> None:
         state["done"] += slot.cells
         if progress is not None:
             progress(state["done"], n)

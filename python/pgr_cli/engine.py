@@ -7,7 +7,7 @@ the core's errors located at their row or option (:func:`core_error`). The Dask 
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -74,7 +74,9 @@ def labels(core_names: list[str], positions: Any, settings: Settings) -> list[st
     return names
 
 
-def results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
+def results_batch(batch: GraspBatch, out: Mapping[str, Any], settings: Settings) -> pa.RecordBatch:
+    """The RESULTS record batch of the columns ``out`` of ``batch``: the core's evaluate
+    (``_core.EvaluateColumns``), or the same columns as lists, merged from a split search."""
     index = np.asarray(out["grasp_index"], dtype=np.int64)
     n = len(index)
     cols: dict[str, Any] = {

@@ -10,7 +10,7 @@ import math
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from . import _core
 from .errors import OptionError
@@ -29,7 +29,12 @@ from .vocabulary import (
     MAX_THREADS_PER_CORE,
     OBJECTIVES,
     SOLVERS,
+    Objective,
+    Solver,
 )
+
+if TYPE_CHECKING:
+    from .heuristicfile import LearnedHeuristic
 
 _SATURATED = MAX_COUNT
 
@@ -40,7 +45,7 @@ def _choice(value: str, allowed: Sequence[str], option: str) -> str:
     return value
 
 
-def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], tuple[Any, ...]]:
+def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], tuple[LearnedHeuristic, ...]]:
     """The heuristics' names (a learned one's ``learned:NAME@HASH``) and the learned heuristics
     (``learn.LearnedHeuristic``, in order): a value that is not bf/h1..h4 must name an existing
     heuristic file (``pgr learn``). A file given twice (same name and hash) runs once."""
@@ -49,7 +54,8 @@ def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], tuple[Any, ...]]:
     values = (heuristic,) if isinstance(heuristic, (str, os.PathLike, LearnedHeuristic)) else tuple(heuristic)
     if not values:
         raise OptionError("--heuristic", "give at least one heuristic")
-    names, learned = [], []
+    names: list[str] = []
+    learned: list[LearnedHeuristic] = []
     for h in values:
         if isinstance(h, str) and h in HEURISTICS:
             names.append(h)
@@ -98,11 +104,11 @@ class Settings:
 
     # one name (str), a heuristic file, or several; stored as a tuple of names (a heuristic
     # file's ``learned:NAME@HASH``), the files' heuristics in ``learned``
-    heuristics: Sequence[str] = (DEFAULT_HEURISTIC,)
-    objective: str = DEFAULT_OBJECTIVE
-    compat: bool | str = False  # stored as a bool
+    heuristics: tuple[str, ...] = (DEFAULT_HEURISTIC,)
+    objective: Objective = DEFAULT_OBJECTIVE  # checked: one of OBJECTIVES
+    compat: bool = False  # given as a bool or a name of COMPAT
     kg: int = DEFAULT_KG
-    solver: str = DEFAULT_SOLVER
+    solver: Solver = DEFAULT_SOLVER  # checked: one of SOLVERS
     mu: float | None = None
     fmin: float | None = None
     fmax: float | None = None
@@ -116,7 +122,31 @@ class Settings:
     pattern_profile: bool = False  # bf rows carry ``pattern_pgr`` (one more bf per grasp)
     max_mass: bool = False  # every row carries ``max_mass_kg`` (along ``gravity``)
     max_mass_cap: float = DEFAULT_MAX_MASS_CAP  # kg
-    learned: tuple[Any, ...] = ()  # set from ``heuristics``: the LearnedHeuristic of each file
+    learned: tuple[LearnedHeuristic, ...] = ()  # set from ``heuristics``: the LearnedHeuristic of each file
+
+    if TYPE_CHECKING:  # what is given, before __post_init__ checks it and stores it as above
+
+        def __init__(
+            self,
+            heuristics: str | os.PathLike[str] | LearnedHeuristic | Sequence[str | os.PathLike[str] | LearnedHeuristic] = (DEFAULT_HEURISTIC,),
+            objective: str = DEFAULT_OBJECTIVE,
+            compat: bool | str = False,
+            kg: int = DEFAULT_KG,
+            solver: str = DEFAULT_SOLVER,
+            mu: float | None = None,
+            fmin: float | None = None,
+            fmax: float | None = None,
+            threads: int = 0,
+            max_combinations: int = DEFAULT_MAX_COMBINATIONS,
+            wrench: Sequence[float] | None = None,
+            mass: float | None = None,
+            gravity: Sequence[float] = DEFAULT_GRAVITY,
+            budget: int | float | None = None,
+            pattern_profile: bool = False,
+            max_mass: bool = False,
+            max_mass_cap: float = DEFAULT_MAX_MASS_CAP,
+            learned: tuple[LearnedHeuristic, ...] = (),
+        ) -> None: ...
 
     def __post_init__(self) -> None:
         names, learned = _heuristics(self.heuristics)
@@ -147,7 +177,7 @@ class Settings:
                 raise OptionError("--max-mass-cap", f"must be between 0.001 and 1e9 kg, got {self.max_mass_cap}")
 
     @property
-    def core_max_mass(self) -> dict[str, Any] | None:
+    def core_max_mass(self) -> _core.MaxMass | None:
         """The ``max_mass`` argument of the core's evaluate."""
         return {"gravity": list(self.gravity), "cap_kg": self.max_mass_cap} if self.max_mass else None
 
@@ -176,8 +206,9 @@ class Settings:
         import dataclasses
 
         by_label = {x.label: x for x in self.learned}
-        heuristics = [by_label.get(h, h) for h in self.heuristics]
-        return dataclasses.replace(self, heuristics=heuristics, learned=(), **changes)
+        # the heuristics given again as names and files (checked again, as any given value)
+        given: dict[str, Any] = {"heuristics": [by_label.get(h, h) for h in self.heuristics], "learned": ()}
+        return dataclasses.replace(self, **given, **changes)
 
     def patterns_at(self, position: int) -> list | None:
         """The core patterns of the heuristic at ``position`` (None unless it is learned)."""
