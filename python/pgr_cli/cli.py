@@ -12,7 +12,7 @@ import sys
 import time
 import warnings
 from pathlib import Path
-from typing import Annotated, Optional
+from typing import TYPE_CHECKING, Annotated, Optional
 
 import typer
 
@@ -22,10 +22,15 @@ from .cliopts import CLUSTER_HELP, DEFAULT_COVERAGE, cluster_client, learn_targe
 from .console import Bar, Output, Summary, WarningFormatter, error_line, stdout_console
 from .errors import InputError, OptionError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
 
-try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
+if TYPE_CHECKING:  # the Typer installed
     from typer import TyperException as _ClickError
-except ImportError:  # pragma: no cover - older Typer on top of click
-    from click import ClickException as _ClickError
+
+    from .paths import PathLike
+else:
+    try:  # Typer >= 0.2x vendors click; its ClickException derives from TyperException
+        from typer import TyperException as _ClickError
+    except ImportError:  # pragma: no cover - older Typer on top of click
+        from click import ClickException as _ClickError
 
 log = logging.getLogger("pgr")
 
@@ -156,7 +161,7 @@ def evaluate_cmd(
         if mismatch:
             log.warning(mismatch)
     out = output if output is not None else grasps.with_name(f"{grasps.stem}_results.parquet")
-    inputs: dict[Path, str] = {grasps: "the input file"}
+    inputs: dict[PathLike, str] = {grasps: "the input file"}
     for h in heuristic:  # every heuristic file given: a copy with the same name and content runs once, but is read
         if h not in vocabulary.HEURISTICS:
             inputs[Path(h)] = "the heuristic file"
@@ -213,7 +218,7 @@ def compare_cmd(
     from .paths import check_output, check_plots
     from .plots import COMPARE_PLOT_FILES
 
-    inputs = {results: "the results file"}
+    inputs: dict[PathLike, str] = {results: "the results file"}
     if output is not None:
         check_output(output, inputs)
     if plots is not None:

@@ -57,6 +57,7 @@ def grasp_cmd(
         atomic_write_table(table, output)
         console.print(f"wrote {table.num_rows} grasps to {output}")
         return
+    assert cfg.noise is not None  # a noise output is written with a noise section
     with Bar(f"grasps scored (each pose and its {cfg.noise.samples} noisy samples)") as bar:
         stats = pose_noise_table(cfg, hand, threads, bar.update)
     with atomic_output(output) as tmp:  # both files or neither

@@ -19,7 +19,7 @@ from .errors import InputError, OptionError
 from .handfile import HandSpec, load_hand
 from .limits import DEFAULT_MAX_CELLS, DEFAULT_MAX_POSES, DEFAULT_MAX_SAMPLES
 from .objects import ObjectSpec
-from .paths import check_input
+from .paths import PathLike, check_input
 from .settings import check_bounds
 from .vocabulary import DEFAULT_FMAX, DEFAULT_FMIN, DEFAULT_GRAVITY, DEFAULT_MU, HEURISTICS, VARIATION_DEFAULTS, Detection, Heuristic, Method, Objective
 from .yamlfile import Alpha, Count, Label, Path3, Strict, config_error, validate_file
@@ -71,9 +71,9 @@ class _Common(Strict):
         com = self.com_offset_mm if "com_offset_mm" in self.model_fields_set or self.object is None else self.object.center_of_mass_mm()
         return {"mass_kg": self.mass(), "gravity": list(self.gravity), "com_offset_mm": list(com)}
 
-    def inputs(self) -> dict[str, str]:
+    def inputs(self) -> dict[PathLike, str]:
         """The files the run reads, with their roles (for ``paths.check_output``)."""
-        files = {self._file: "the config", self._hand_file: "the hand file"}
+        files: dict[PathLike, str] = {self._file: "the config", self._hand_file: "the hand file"}
         if self._model_file:
             files[self._model_file] = f"the {self._model_kind} file"
         for f in self._mesh_files:
@@ -252,7 +252,7 @@ class _Scored(_Common):
             return {"heuristic": self.heuristic}
         return {"heuristic": "learned", "patterns": list(self._learned.patterns)}
 
-    def inputs(self) -> dict[str, str]:
+    def inputs(self) -> dict[PathLike, str]:
         files = super().inputs()
         if self._learned is not None and self.heuristic not in HEURISTICS:
             files[self._learned.path] = "the heuristic file"

@@ -12,7 +12,7 @@ from .cliopts import parse_numbers
 from .console import hand_summary, stdout_console
 from .errors import OptionError
 from .handfile import load_hand
-from .paths import check_output
+from .paths import PathLike, check_output
 
 
 def show_hand(hand_file: Path, motors: Optional[str], plot: Optional[Path]) -> None:
@@ -24,7 +24,7 @@ def show_hand(hand_file: Path, motors: Optional[str], plot: Optional[Path]) -> N
     if len(values) != len(names):
         raise OptionError("--motors", f"{len(values)} values for the {len(names)} motors ({', '.join(names)})")
     if plot is not None:
-        inputs = {os.fspath(hand_file): "the hand file"}
+        inputs: dict[PathLike, str] = {os.fspath(hand_file): "the hand file"}
         if hand.is_tree:
             inputs[hand.model_path()] = f"the {hand.model_kind} file"
         check_output(plot, inputs, "--plot")
