@@ -10,7 +10,7 @@ import functools
 import inspect
 from collections.abc import Callable
 from enum import Enum
-from typing import Annotated, Any
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 
@@ -51,9 +51,18 @@ def command(name: str, *lines: str) -> Callable[[Callable[..., Any]], Callable[.
 
 
 # The choices of the options, from the core's vocabulary (``pgr_cli.vocabulary``).
-Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
-Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
-Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
+if TYPE_CHECKING:  # str enums (Enum(..., type=str), not StrEnum) whose members, the core's names, are known at run time only
+
+    class Objective(str, Enum): ...  # noqa: UP042
+
+    class Solver(str, Enum): ...  # noqa: UP042
+
+    class Compat(str, Enum): ...  # noqa: UP042
+
+else:
+    Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
+    Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
+    Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
 
 
 # option groups of the help

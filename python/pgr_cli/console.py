@@ -8,12 +8,15 @@ import logging
 import os
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .errors import EvaluationFailed, InputError
 from .vocabulary import FEASIBLE_FLOOR
+
+if TYPE_CHECKING:
+    from . import _core
 
 log = logging.getLogger("pgr")
 
@@ -147,7 +150,7 @@ class Summary:
     SHOWN_ERRORS = 20
 
     def __init__(self, heuristics: tuple[str, ...], label: str, objective: str = "syngrasp", compat: bool = False, max_mass: bool = False) -> None:
-        self.totals = {h: dict.fromkeys(self.COLUMNS, 0) for h in heuristics}
+        self.totals: dict[str, dict[str, float]] = {h: dict.fromkeys(self.COLUMNS, 0) for h in heuristics}
         self.pgr: dict[str, list[float]] = {h: [] for h in heuristics}  # per grasp, in order
         self.label = label
         self.objective, self.compat, self.max_mass = objective, compat, max_mass
@@ -325,7 +328,7 @@ def print_pose_noise(stats, cfg, console) -> None:
     console.print(table)
 
 
-def hand_summary(hand: Any, info: dict[str, Any], motors: list[float]) -> list[str]:
+def hand_summary(hand: Any, info: _core.HandInfo, motors: list[float]) -> list[str]:
     """The lines of ``pgr hand show``: the hand, its motors, each finger's chain of joints
     (mimic joints and whom they follow), every joint's kind, limits, q and row of S at
     ``motors``, and the fingertips (``info``: ``_core.hand_info``)."""

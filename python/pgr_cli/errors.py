@@ -93,7 +93,7 @@ class EvaluationFailed(PgrError):
 
 # --- signals --------------------------------------------------------------------------------------
 
-STOP_SIGNALS = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
+STOP_SIGNALS: dict[int, str] = {signal.SIGINT: "interrupted", signal.SIGTERM: "terminated"}
 
 
 class Stopped(BaseException):

@@ -16,7 +16,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, Final, Literal, Optional
 
 import yaml
 from pydantic import Field, model_validator
@@ -27,7 +27,7 @@ from .yamlfile import MAX_INT, Strict, config_error, read_text, validate_file
 
 log = logging.getLogger("pgr")
 
-FORMAT = 1
+FORMAT: Final = 1
 Counts = Annotated[int, Field(ge=0, le=MAX_INT, strict=True)]
 
 _HEADER = """\

@@ -130,15 +130,15 @@ def check_output(path: PathLike, inputs: Roles | None = None, option: str = "-o"
     for name in missing:
         if len(os.fsencode(name)) > name_max:
             fail(f"a folder name of {len(os.fsencode(name))} bytes, over the file system's {name_max}")
-    name, extra = os.fsencode(os.path.basename(target)), len(temp_name(""))
+    name_bytes, extra = os.fsencode(os.path.basename(target)), len(temp_name(""))
     path_max = _path_max(folder)
     if len(os.fsencode(target)) + extra >= path_max:
         fail(
             f"the path is {len(os.fsencode(target))} bytes (as an absolute path): with the {extra}-byte suffix of the temporary "
             f"file written first it reaches the system's limit of {path_max} on a path"
         )
-    if len(name) + extra > name_max:
-        fail(f"the name is {len(name)} bytes: with the {extra}-byte suffix of the temporary file written first it passes the file system's {name_max}")
+    if len(name_bytes) + extra > name_max:
+        fail(f"the name is {len(name_bytes)} bytes: with the {extra}-byte suffix of the temporary file written first it passes the file system's {name_max}")
     probe = os.path.join(folder, temp_name(os.path.basename(target) if not missing else ".pgr-probe"))
     try:
         os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))

@@ -4,13 +4,16 @@ grid's heatmaps and grasp picture, and ``pgr hand show --plot``."""
 from __future__ import annotations
 
 import os
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pyarrow as pa
 
 from .compare import Aligned, percent_error
 from .io import atomic_output
+
+if TYPE_CHECKING:
+    from . import _core
 
 COMPARE_PLOT_FILES = ("pgr_per_grasp.png", "time_per_grasp.png", "time_ratio_vs_nc.png", "error_distribution.png")
 # The same colour and marker for a heuristic in every plot.
@@ -134,8 +137,8 @@ def _error_distribution(plt, a: Aligned, table: pa.Table):
     err_ax.set_title(f"% error and time vs {base} (box: quartiles, whiskers: 1.5 IQR)", loc="left")
     err_ax.grid(axis="x", alpha=0.3)
     time_ax.grid(axis="x", alpha=0.3, which="both")
-    handles, labels = (sum(pair, []) for pair in zip(err_ax.get_legend_handles_labels(), time_ax.get_legend_handles_labels()))
-    time_ax.legend(handles, labels, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="small", frameon=False)
+    (err_handles, err_labels), (time_handles, time_labels) = err_ax.get_legend_handles_labels(), time_ax.get_legend_handles_labels()
+    time_ax.legend(err_handles + time_handles, err_labels + time_labels, ncol=3, loc="lower right", bbox_to_anchor=(1.0, 1.0), fontsize="small", frameon=False)
     return fig
 
 
@@ -250,10 +253,12 @@ def heatmap(plt, grid: pa.Table, col: str, title: str, unit: str, path: str) -> 
                 ax.text(x, y, f"{z[i, j]:.3g}" if abs(z[i, j]) >= 0.01 else "0", ha="center", va="center", fontsize=6, color="w")
     handles = []
     if np.isfinite(z).any():
-        i, j = np.unravel_index(np.nanargmax(z), z.shape)
+        bi, bj = np.unravel_index(np.nanargmax(z), z.shape)
         handles.append(
             ax.add_patch(
-                Rectangle((ex[j], ey[i]), ex[j + 1] - ex[j], ey[i + 1] - ey[i], fill=False, edgecolor="r", lw=2, label=f"best: ({xs[j]:g}, {ys[i]:g}) mm")
+                Rectangle(
+                    (ex[bj], ey[bi]), ex[bj + 1] - ex[bj], ey[bi + 1] - ey[bi], fill=False, edgecolor="r", lw=2, label=f"best: ({xs[bj]:g}, {ys[bi]:g}) mm"
+                )
             )
         )
     if not np.isfinite(z).all():
@@ -295,7 +300,7 @@ def _cube_faces(dims, center, r):
     return faces
 
 
-def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[str, Any], title: str, path: str) -> None:
+def grasp_picture(plt, finger_names: list[str], obj: _core.ObjectDict, run: _core.ExecutionDict, title: str, path: str) -> None:
     """3D picture of one executed grasp (``_core.execute_grasps``): hand links, object (posed by
     the run's ``center`` and ``rotation``), contacts and normals."""
     from mpl_toolkits.mplot3d.art3d import Poly3DCollection
@@ -309,12 +314,16 @@ def grasp_picture(plt, finger_names: list[str], obj: dict[str, Any], run: dict[s
     if obj["type"] == "cube":
         ax.add_collection3d(Poly3DCollection(_cube_faces(obj["dims"], center, rot), alpha=0.15, facecolor="C7", edgecolor="k", lw=0.5))
     elif obj["type"] in ("mesh", "capsule"):
+        vertices: np.ndarray
+        triangles: np.ndarray
         if obj["type"] == "capsule":
             import trimesh
 
             m = trimesh.creation.capsule(height=obj["length"], radius=obj["radius"], count=[24, 12])
-            obj = {"vertices": m.vertices, "faces": m.faces}
-        v, faces = np.asarray(obj["vertices"], dtype=float), np.asarray(obj["faces"], dtype=int)
+            vertices, triangles = m.vertices, m.faces
+        else:
+            vertices, triangles = obj["vertices"], obj["faces"]
+        v, faces = np.asarray(vertices, dtype=float), np.asarray(triangles, dtype=int)
         faces = faces[:: max(1, len(faces) // 4000)]  # a picture needs no more triangles
         ax.add_collection3d(Poly3DCollection((v @ rot.T + center)[faces], alpha=0.15, facecolor="C7", edgecolor="none"))
     else:
@@ -352,7 +361,7 @@ def _finish_3d(plt, fig, ax, pts: np.ndarray, margin: float, title: str, path: s
     plt.close(fig)
 
 
-def hand_picture(finger_names: list[str], info: dict[str, Any], title: str, path: str) -> None:
+def hand_picture(finger_names: list[str], info: _core.HandInfo, title: str, path: str) -> None:
     """``pgr hand show --plot``: the hand in 3D at its motor values (``_core.hand_info``), equal
     axes: each finger's link segments (joint origins to the tip) and the geometry contact
     detection uses (its collision shapes, or the capsules of its link radius), a URDF hand's
@@ -433,7 +442,7 @@ HEATMAPS = {
 }
 
 
-def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tuple[list[str], dict[str, Any], dict[str, Any], str]) -> list[str]:
+def write_grid_plots(grid: pa.Table, folder: str | os.PathLike[str], picture: tuple[list[str], _core.ObjectDict, _core.ExecutionDict, str]) -> list[str]:
     """The seed's Figs. 4-7 (heatmaps of a GRID table) and a 3D picture of one cell's grasp:
     ``picture`` = (finger names, object dict, execution dict, title)."""
     plt = _pyplot()

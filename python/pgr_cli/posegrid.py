@@ -4,7 +4,7 @@ PGR and the variations run in ``_core``."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any, Optional
 
 import numpy as np
@@ -39,6 +39,7 @@ def grid_table(
             **cfg.scoring_core(),
             "noise": cfg.noise_core(),
         }
+        cols: Mapping[str, Any]  # the grid's columns, of the core or gathered from the cluster
         if client is None:
             cols = _core.posegrid(centers=cfg.centers(), threads=threads, progress=progress, **study)
         else:
@@ -60,7 +61,7 @@ def best_rows(grid: pa.Table) -> dict[str, dict[str, Any]]:
     return out
 
 
-def cell_picture(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table) -> tuple[list[str], dict[str, Any], dict[str, Any], str]:
+def cell_picture(cfg: PosegridConfig, hand: HandSpec, grid: pa.Table) -> tuple[list[str], _core.ObjectDict, _core.ExecutionDict, str]:
     """The grasp of the config's ``plot_cell`` (default: the best by PGRPoseVar), executed again
     for the 3D picture: (finger names, object dict, execution dict, title)."""
     if cfg.plot_cell is not None:

@@ -49,7 +49,7 @@ def _is_sparse(value: Any) -> bool:
 def find_mat_files(paths: Iterable[str | os.PathLike[str]]) -> list[str]:
     """The ``.mat`` files of ``paths``, folders expanded (their files sorted by name)."""
     files: list[str] = []
-    for p in map(os.fspath, paths):
+    for p in (os.fspath(x) for x in paths):
         if os.path.isdir(p):
             names = sorted(n for n in os.listdir(p) if n.lower().endswith(".mat"))
             if not names:
