@@ -1,4 +1,4 @@
-# The style checks of CI (.ci/run) before each commit: `pip install pre-commit && pre-commit install`.
+# The style and type checks of CI (.ci/run) before each commit: `pip install pre-commit && pre-commit install`.
 # Local hooks: the tools are the ones of the project's environment (pip install ".[test]", rustup).
 repos:
   - repo: local
@@ -18,6 +18,12 @@ repos:
       - id: ruff-format
         name: ruff format --check
         entry: ruff format --check python tests benchmarks docs
+        language: system
+        types: [python]
+        pass_filenames: false
+      - id: mypy
+        name: mypy
+        entry: mypy
         language: system
         types: [python]
         pass_filenames: false
