@@ -134,7 +134,8 @@ def iter_local(table_or_path: GraspSource, settings: Settings, progress: Progres
 
         def report(done: int, total: int) -> None:
             seen[0] = total
-            progress(finished + done, finished + total + remaining)  # type: ignore[misc]
+            assert progress is not None  # report is given to the core only with a progress
+            progress(finished + done, finished + total + remaining)
 
         rb = evaluate_batch(label, batch, settings, report if progress is not None else None)
         finished += max(seen[0], int(np.sum(rb.column("n_combinations").to_numpy())))
