@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import contextlib
 from collections.abc import Callable, Iterator, Mapping, Sequence
-from typing import Any, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 from ._core import (
     CombinationLimitError,
@@ -51,6 +51,22 @@ from ._core import (
 from ._core import InputError as CoreInputError
 from .errors import InputError, OptionError, PgrError
 from .limits import MAX_COUNT
+
+if TYPE_CHECKING:  # the stub's types of the core's dicts (they exist for the checker only)
+    from ._core import AnyHand as AnyHand
+    from ._core import ClosingDict as ClosingDict
+    from ._core import ContactGraspDict as ContactGraspDict
+    from ._core import EvaluateColumns as EvaluateColumns
+    from ._core import ExecutionDict as ExecutionDict
+    from ._core import FingerDictLinear as FingerDictLinear
+    from ._core import HandInfo as HandInfo
+    from ._core import MaxMass as MaxMass
+    from ._core import MergedRanges as MergedRanges
+    from ._core import NoiseDict as NoiseDict
+    from ._core import ObjectDict as ObjectDict
+    from ._core import TreeDict as TreeDict
+    from ._core import UrdfHandDict as UrdfHandDict
+    from ._core import WeightDict as WeightDict
 
 __all__ = [
     "CombinationLimitError",
@@ -175,7 +191,7 @@ def hand_key(e: CoreInputError) -> tuple:
     """The hand-file key of a core error about the hand or its closing options."""
     if e.input == "closing":
         return ("closing", e.field)
-    where = e.where_ or ()
+    where: tuple[Any, ...] = e.where_ or ()
     if where and where[0] == "joint":
         return ("fingers", where[1] - 1, "joints", where[2] - 1) + ((e.field,) if e.field in ("dh", "motor", "segments", "linear", "synergies") else ())
     if where and where[0] == "finger":

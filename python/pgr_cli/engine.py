@@ -7,7 +7,7 @@ the core's errors are located at their row or option (:func:`at_rows`). The Dask
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from typing import Any
 
 import numpy as np
@@ -56,7 +56,9 @@ def labels(core_names: list[str], positions: Any, settings: Settings) -> list[st
     return names
 
 
-def results_batch(batch: GraspBatch, out: dict[str, Any], settings: Settings) -> pa.RecordBatch:
+def results_batch(batch: GraspBatch, out: Mapping[str, Any], settings: Settings) -> pa.RecordBatch:
+    """The RESULTS record batch of the columns ``out`` of ``batch``: the core's evaluate
+    (``core.EvaluateColumns``), or the same columns as lists, merged from a split search."""
     index = np.asarray(out["grasp_index"], dtype=np.int64)
     n = len(index)
     cols: dict[str, Any] = {
@@ -112,7 +114,8 @@ def iter_local(table_or_path: GraspSource, settings: Settings, progress: Progres
 
         def report(done: int, total: int) -> None:
             seen[0] = total
-            progress(finished + done, finished + total + remaining)  # type: ignore[misc]
+            assert progress is not None  # report is given to the core only with a progress
+            progress(finished + done, finished + total + remaining)
 
         rb = evaluate_batch(label, batch, settings, report if progress is not None else None)
         finished += max(seen[0], int(np.sum(rb.column("n_combinations").to_numpy())))
