@@ -29,8 +29,9 @@ from .vocabulary import Heuristic, Method, Objective, ObjectType, Solver
 F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 Progress = Callable[[int, int], object]
-# A learned heuristic's pattern: (n1, n2, n3) contacts in states 1, 2, 3; n3 None = the rest.
-Pattern = tuple[int, int, int | None]
+# A learned heuristic's pattern: (n1, n2, n3) contacts in states 1, 2, 3; at most one None,
+# the rest (n1, n2, None: the rest detached; n1, None, n3: sliding; None, n2, n3: sticking).
+Pattern = tuple[int | None, int | None, int | None]
 # "learned": the set of the patterns given with the call
 Heuristics = Sequence[Heuristic | Literal["learned"]]
 
@@ -128,11 +129,15 @@ class WeightDict(TypedDict, total=False):
 def check_grasp(grasp: Mapping[str, object]) -> list[str]:
     """Validate one grasp; return warnings (e.g. renormalised normals); raise InputError."""
 
-def count_combinations(heuristic: Heuristic, nc: int, kg: int = 3) -> int:
-    """Size of the combination set of SPEC §5 (``bf``, ``h2``, ``h3``, ``h4``; ``h1`` depends on the grasp)."""
+def count_combinations(heuristic: Heuristic | Literal["learned"], nc: int, kg: int = 3, *, patterns: Sequence[Pattern] | None = None) -> int:
+    """Size of the combination set of SPEC §5 (``bf``, ``h2``, ``h3``, ``h4``; ``h1`` depends on the
+    grasp); ``learned``: the set of ``patterns`` (BF when none fits)."""
 
-def list_combinations(heuristic: Heuristic, nc: int, kg: int = 3, start: int = 0, limit: int = 100_000) -> list[str]:
-    """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings."""
+def list_combinations(
+    heuristic: Heuristic | Literal["learned"], nc: int, kg: int = 3, start: int = 0, limit: int = 100_000, *, patterns: Sequence[Pattern] | None = None
+) -> list[str]:
+    """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings;
+    ``learned``: the set of ``patterns`` (BF when none fits)."""
 
 def rank_combinations(
     heuristic: Heuristic | Literal["learned"], nc: int, states: Sequence[str], kg: int = 3, *, patterns: Sequence[Pattern] | None = None

@@ -196,7 +196,7 @@ fn the_pattern_profile_partitions_bf() {
         // the arg-max's pattern has the maximum
         let n1 = bf.best_states.matches('1').count();
         let n2 = bf.best_states.matches('2').count();
-        let k = patterns.iter().position(|p| (p.n1, p.n2) == (n1, n2)).unwrap();
+        let k = patterns.iter().position(|p| (p.n1, p.n2) == (Some(n1), Some(n2))).unwrap();
         assert_eq!(profile[k].to_bits(), bf.pgr.to_bits());
     }
     assert!(rows[1].pgr > 1.0, "the six-contact fixture holds");

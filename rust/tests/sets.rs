@@ -97,16 +97,31 @@ fn counts_up_to_13_contacts() {
     assert_eq!(CombinationSet::bf(41).count(), COUNT_OVERFLOW);
 }
 
-/// The pattern families of these tests: rest-detached, exact, repeated and unfitting ones.
+/// The pattern families of these tests: with the rest in each state, exact, repeated and
+/// unfitting ones.
 fn families() -> Vec<Vec<Pattern>> {
-    let exact = |n1, n2, n3| Pattern { n1, n2, n3: Some(n3) };
+    let exact = Pattern::exact;
+    let sliding = |n1, n3| Pattern { n1: Some(n1), n2: None, n3: Some(n3) };
+    let sticking = |n2, n3| Pattern { n1: None, n2: Some(n2), n3: Some(n3) };
     vec![
         vec![Pattern::rest(2, 2), Pattern::rest(2, 3)],
         vec![Pattern::rest(3, 0), Pattern::rest(0, 0), exact(1, 2, 3), Pattern::rest(2, 2), Pattern::rest(9, 9)],
         // (2, 2, rest) and (2, 2, nc-4) coincide at every nc: the second is skipped
         vec![Pattern::rest(2, 2), exact(2, 2, 1), exact(2, 2, 2), Pattern::rest(2, 2), Pattern::rest(1, 4)],
         vec![Pattern::rest(0, 5), exact(0, 0, 6), Pattern::rest(4, 1)],
+        // the rest sliding or sticking; (2, rest, 3) and (2, 2, rest) coincide at nc = 7
+        vec![sliding(2, 3), sliding(2, 4), Pattern::rest(2, 2), sticking(0, 3), sliding(0, 0)],
+        vec![sticking(2, 1), exact(1, 2, 1), sliding(1, 1), sticking(0, 0), sticking(9, 0)],
     ]
+}
+
+/// (n1, n2, n3) of a pattern at `nc` contacts, computed independently of `Pattern::fit`.
+fn counts_at(p: &Pattern, nc: usize) -> Option<(usize, usize, usize)> {
+    let given: usize = [p.n1, p.n2, p.n3].iter().flatten().sum();
+    let rest = nc.checked_sub(given)?;
+    let (n1, n2, n3) = (p.n1.unwrap_or(rest), p.n2.unwrap_or(rest), p.n3.unwrap_or(rest));
+    let rests = [p.n1, p.n2, p.n3].iter().filter(|n| n.is_none()).count();
+    (rests <= 1 && n1 + n2 + n3 == nc).then_some((n1, n2, n3))
 }
 
 /// Σ C(nc, n1) · C(nc − n1, n2) over the distinct fitting (n1, n2), computed independently.
@@ -114,9 +129,9 @@ fn formula(nc: usize, family: &[Pattern]) -> u64 {
     let mut seen = HashSet::new();
     family
         .iter()
-        .filter(|p| p.n1 + p.n2 <= nc && p.n3.is_none_or(|n3| p.n1 + p.n2 + n3 == nc))
-        .filter(|p| seen.insert((p.n1, p.n2)))
-        .map(|p| binomial(nc, p.n1).unwrap() * binomial(nc - p.n1, p.n2).unwrap())
+        .filter_map(|p| counts_at(p, nc))
+        .filter(|&(n1, n2, _)| seen.insert((n1, n2)))
+        .map(|(n1, n2, _)| binomial(nc, n1).unwrap() * binomial(nc - n1, n2).unwrap())
         .sum()
 }
 
@@ -125,10 +140,11 @@ fn pattern_sets_count_seek_and_keep_their_patterns_for_1_to_9_contacts() {
     for family in families() {
         for nc in 1..=9usize {
             let set = CombinationSet::patterns(nc, &family);
-            let fits = |s: &str| family.iter().any(|p| n_of(s, '1') == p.n1 && n_of(s, '2') == p.n2 && p.n3.is_none_or(|n3| n_of(s, '3') == n3));
+            let of = |s: &str| Some((n_of(s, '1'), n_of(s, '2'), n_of(s, '3')));
+            let fits = |s: &str| family.iter().any(|p| counts_at(p, nc) == of(s));
             check(&set, formula(nc, &family), fits);
             // patterns in the given order: each combination's pattern comes no earlier than the last
-            let first_of = |s: &str| family.iter().position(|p| p.n1 == n_of(s, '1') && p.n2 == n_of(s, '2')).unwrap();
+            let first_of = |s: &str| family.iter().position(|p| counts_at(p, nc) == of(s)).unwrap();
             let order: Vec<usize> = all(&set).iter().map(|s| first_of(s)).collect();
             assert!(order.windows(2).all(|w| w[0] <= w[1]), "nc {}: patterns out of order", nc);
         }
@@ -258,7 +274,8 @@ fn pattern_counts_and_the_profile_are_the_combinations_by_state_counts() {
     use pgr::states::profile_patterns;
     for nc in 0..=8usize {
         let counts = state_counts(nc);
-        let profile: Vec<(usize, usize, usize)> = profile_patterns(nc).map(|p| (p.n1, p.n2, p.n3.expect("profile patterns are exact"))).collect();
+        let exact = |p: Pattern| Some((p.n1?, p.n2?, p.n3?));
+        let profile: Vec<(usize, usize, usize)> = profile_patterns(nc).map(|p| exact(p).expect("profile patterns are exact")).collect();
         // a BTreeMap's keys are sorted by (n1, n2, n3), and n3 follows from (n1, n2)
         assert_eq!(profile, counts.keys().copied().collect::<Vec<_>>(), "nc {}", nc);
         assert_eq!(profile.len(), (nc + 1) * (nc + 2) / 2);
@@ -266,15 +283,25 @@ fn pattern_counts_and_the_profile_are_the_combinations_by_state_counts() {
             for n2 in 0..=nc + 1 {
                 for n3 in 0..=nc + 1 {
                     let want = counts.get(&(n1, n2, n3)).copied().unwrap_or(0);
-                    assert_eq!(Pattern { n1, n2, n3: Some(n3) }.count(nc), want, "({}, {}, {}) of {}", n1, n2, n3, nc);
+                    assert_eq!(Pattern::exact(n1, n2, n3).count(nc), want, "({}, {}, {}) of {}", n1, n2, n3, nc);
                 }
                 let rest: u64 = counts.iter().filter(|(k, _)| k.0 == n1 && k.1 == n2).map(|(_, v)| v).sum();
                 assert_eq!(Pattern::rest(n1, n2).count(nc), rest, "({}, {}, rest) of {}", n1, n2, nc);
+                // the same two numbers with the rest sliding, (n1, rest, n3 = n2), and sticking,
+                // (rest, n2 = n1, n3 = n2)
+                let sliding: u64 = counts.iter().filter(|(k, _)| k.0 == n1 && k.2 == n2).map(|(_, v)| v).sum();
+                assert_eq!(Pattern { n1: Some(n1), n2: None, n3: Some(n2) }.count(nc), sliding, "({}, rest, {}) of {}", n1, n2, nc);
+                let sticking: u64 = counts.iter().filter(|(k, _)| k.1 == n1 && k.2 == n2).map(|(_, v)| v).sum();
+                assert_eq!(Pattern { n1: None, n2: Some(n1), n3: Some(n2) }.count(nc), sticking, "(rest, {}, {}) of {}", n1, n2, nc);
             }
         }
     }
     assert_eq!(Pattern::rest(usize::MAX, 1).count(3), 0, "n1 + n2 overflows: does not fit");
-    assert_eq!(Pattern { n1: 1, n2: 1, n3: Some(usize::MAX) }.count(3), 0);
+    assert_eq!(Pattern::exact(1, 1, usize::MAX).count(3), 0);
+    assert_eq!(Pattern { n1: Some(usize::MAX), n2: None, n3: Some(1) }.count(3), 0);
+    assert_eq!(Pattern { n1: None, n2: None, n3: Some(1) }.count(3), 0, "two rests: fits no nc");
+    assert_eq!(Pattern::new(None, None, Some(1)), None);
+    assert_eq!(Pattern::new(Some(2), None, Some(3)), Some(Pattern { n1: Some(2), n2: None, n3: Some(3) }));
 }
 
 /// A set too large for 64 bits ranks the combinations whose index fits, and no others: C(70, 35)
@@ -308,7 +335,7 @@ fn ranks_beyond_64_bits_are_none() {
     states[2] = 1;
     assert_eq!(h3.rank(&states), None, "rank C(69, 1)·2^68 + 1 does not fit in 64 bits");
     // a pattern of 70 contacts (20 in state 1, 20 in state 2, the rest detached)
-    let pat = CombinationSet::patterns(70, &[Pattern { n1: 20, n2: 20, n3: None }]);
+    let pat = CombinationSet::patterns(70, &[Pattern::rest(20, 20)]);
     assert_eq!(pat.count(), COUNT_OVERFLOW);
     let by_state = |ones: std::ops::Range<usize>, twos: std::ops::Range<usize>| -> Vec<u8> {
         (0..70)

@@ -80,10 +80,13 @@ fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &s
     })
 }
 
-/// A learned heuristic's patterns: (n1, n2, n3), n3 `None` for the rest detached.
-pub(super) type PatternArg = Option<Vec<(usize, usize, Option<usize>)>>;
+/// A learned heuristic's pattern: (n1, n2, n3), at most one `None`, the rest (`(n1, n2, None)`:
+/// the rest detached).
+pub(super) type PatternTriple = (Option<usize>, Option<usize>, Option<usize>);
+/// A learned heuristic's patterns.
+pub(super) type PatternArg = Option<Vec<PatternTriple>>;
 /// The patterns of each learned heuristic of a call, in the order of its "learned" entries.
-pub(super) type PatternsArg = Option<Vec<Vec<(usize, usize, Option<usize>)>>>;
+pub(super) type PatternsArg = Option<Vec<Vec<PatternTriple>>>;
 
 /// Refuse, before any work, grasps (given by their contact counts) whose grasp-independent
 /// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
@@ -130,8 +133,16 @@ pub(super) fn heuristics_with(py: Python<'_>, names: &[String], patterns: Patter
         .iter()
         .map(|h| if h == learned { Ok(Heuristic::Learned) } else { convert::heuristic(h).map_err(located(py, Input::Options)) })
         .collect::<PyResult<Vec<_>>>()?;
-    let ps = patterns.unwrap_or_default().into_iter().map(|l| l.into_iter().map(|(n1, n2, n3)| Pattern { n1, n2, n3 }).collect()).collect();
+    let ps = patterns.unwrap_or_default().into_iter().map(|l| l.into_iter().map(|t| pattern(py, t)).collect()).collect::<PyResult<_>>()?;
     Ok((hs, ps))
+}
+
+/// The pattern of a triple; an InputError naming it when more than one count is the rest.
+fn pattern(py: Python<'_>, (n1, n2, n3): PatternTriple) -> PyResult<Pattern> {
+    Pattern::new(n1, n2, n3).ok_or_else(|| {
+        let shown = [n1, n2, n3].map(|n| n.map_or("None".to_string(), |n| n.to_string())).join(", ");
+        option_error(py, "patterns", format!("pattern ({}) has more than one count None (the rest): at most one", shown))
+    })
 }
 
 fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {

@@ -25,17 +25,31 @@ fn fixed_set(py: Python<'_>, heuristic: &str, nc: usize, kg: usize) -> PyResult<
     CombinationSet::for_heuristic(h, nc, kg).ok_or_else(|| option_error(py, "heuristic", "the h1 set depends on the grasp (its PCR optimum)"))
 }
 
-#[pyfunction]
-#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG))]
-fn count_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize) -> PyResult<u64> {
-    guarded(|| Ok(fixed_set(py, heuristic, nc, kg)?.count()))
+/// The set of a heuristic for `nc` contacts; "learned" names the set of `patterns` (BF when
+/// none fits `nc`, as `evaluate` runs it).
+fn set_of(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, patterns: PatternArg) -> PyResult<CombinationSet> {
+    if heuristic == Heuristic::Learned.name() {
+        let (_, ps) = heuristics_of(py, &[heuristic.to_string()], patterns)?;
+        check_contacts(py, nc)?;
+        return Ok(CombinationSet::for_heuristic_with(Heuristic::Learned, nc, kg, &ps).expect("a learned set always exists"));
+    }
+    if patterns.is_some() {
+        return Err(option_error(py, "patterns", format!("patterns are for the heuristic 'learned', not '{}'", heuristic)));
+    }
+    fixed_set(py, heuristic, nc, kg)
 }
 
 #[pyfunction]
-#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG, start = 0, limit = 100_000))]
-fn list_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, start: u64, limit: u64) -> PyResult<Vec<String>> {
+#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG, *, patterns = None))]
+fn count_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, patterns: PatternArg) -> PyResult<u64> {
+    guarded(|| Ok(set_of(py, heuristic, nc, kg, patterns)?.count()))
+}
+
+#[pyfunction]
+#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG, start = 0, limit = 100_000, *, patterns = None))]
+fn list_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, start: u64, limit: u64, patterns: PatternArg) -> PyResult<Vec<String>> {
     guarded(|| {
-        let set = fixed_set(py, heuristic, nc, kg)?;
+        let set = set_of(py, heuristic, nc, kg, patterns)?;
         if set.count() == COUNT_OVERFLOW {
             return Err(option_error(py, "nc", format!("the {} set of {} contacts has more than 2^64 combinations", heuristic, nc)));
         }
@@ -62,16 +76,7 @@ fn list_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, star
 #[pyo3(signature = (heuristic, nc, states, kg = crate::settings::DEFAULT_KG, *, patterns = None))]
 fn rank_combinations(py: Python<'_>, heuristic: &str, nc: usize, states: Vec<String>, kg: usize, patterns: PatternArg) -> PyResult<Vec<Option<u64>>> {
     guarded(|| {
-        let set = if heuristic == Heuristic::Learned.name() {
-            let (_, ps) = heuristics_of(py, &[heuristic.to_string()], patterns)?;
-            check_contacts(py, nc)?;
-            CombinationSet::for_heuristic_with(Heuristic::Learned, nc, kg, &ps).expect("a learned set always exists")
-        } else {
-            if patterns.is_some() {
-                return Err(option_error(py, "patterns", format!("patterns are for the heuristic 'learned', not '{}'", heuristic)));
-            }
-            fixed_set(py, heuristic, nc, kg)?
-        };
+        let set = set_of(py, heuristic, nc, kg, patterns)?;
         Ok(states.iter().map(|s| set.rank(&s.bytes().map(|b| b.wrapping_sub(b'0')).collect::<Vec<u8>>())).collect())
     })
 }

@@ -1,37 +1,52 @@
 //! Pattern sets: every combination with given numbers of contacts per state.
 //!
 //! A [`Pattern`] is (n1, n2, n3), n1 contacts in state 1, n2 in state 2 and n3 in state 3, with
-//! n1 + n2 + n3 = nc; or (n1, n2, rest), the rest detached, which fits any nc ≥ n1 + n2. A
-//! pattern set enumerates its patterns in the given order; inside one, the state-1 subset
-//! (lexicographic over all contacts) runs slowest, then the state-2 subset of the remaining
-//! contacts (lexicographic over them). Patterns that do not fit nc, or that repeat one before
-//! them once fitted (say (2, 2, rest) and (2, 2, 1) at nc = 5), are skipped, so the set has
-//! no duplicates: distinct (n1, n2) have disjoint sets.
+//! n1 + n2 + n3 = nc; or one of the three counts is the rest, which fits any nc at least the
+//! other two: (n1, n2, rest) puts the rest detached, (n1, rest, n3) sliding and (rest, n2, n3)
+//! sticking. A pattern set enumerates its patterns in the given order; inside one, the state-1
+//! subset (lexicographic over all contacts) runs slowest, then the state-2 subset of the
+//! remaining contacts (lexicographic over them). Patterns that do not fit nc, or that repeat one
+//! before them once fitted (say (2, 2, rest) and (2, 2, 1) at nc = 5), are skipped, so the set
+//! has no duplicates: distinct (n1, n2) have disjoint sets.
 
 use super::{binomial, next_subset, unrank_subset, CombinationSet, Cursor, Kind, COUNT_OVERFLOW};
 
-/// Numbers of contacts per state; `n3: None` means the rest (nc − n1 − n2) are detached.
+/// Numbers of contacts per state; a `None` count is the rest (nc minus the other two). At most
+/// one count is `None` ([`Pattern::new`]); a pattern with more fits no nc.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Pattern {
-    pub n1: usize,
-    pub n2: usize,
+    pub n1: Option<usize>,
+    pub n2: Option<usize>,
     pub n3: Option<usize>,
 }
 
 impl Pattern {
+    /// The pattern of the three counts, `None` when more than one of them is the rest.
+    pub fn new(n1: Option<usize>, n2: Option<usize>, n3: Option<usize>) -> Option<Self> {
+        let rests = [n1, n2, n3].iter().filter(|n| n.is_none()).count();
+        (rests <= 1).then_some(Pattern { n1, n2, n3 })
+    }
+
     /// n1 in state 1, n2 in state 2, the rest detached.
     pub fn rest(n1: usize, n2: usize) -> Self {
-        Pattern { n1, n2, n3: None }
+        Pattern { n1: Some(n1), n2: Some(n2), n3: None }
+    }
+
+    /// Exactly n1, n2 and n3 contacts in states 1, 2 and 3 (fits nc = n1 + n2 + n3 only).
+    pub fn exact(n1: usize, n2: usize, n3: usize) -> Self {
+        Pattern { n1: Some(n1), n2: Some(n2), n3: Some(n3) }
     }
 
     /// (n1, n2) for `nc` contacts, `None` when the pattern does not fit.
     pub fn fit(&self, nc: usize) -> Option<(usize, usize)> {
-        let used = self.n1.checked_add(self.n2)?;
-        let fits = match self.n3 {
-            None => used <= nc,
-            Some(n3) => used.checked_add(n3) == Some(nc),
-        };
-        fits.then_some((self.n1, self.n2))
+        let rest = |a: usize, b: usize| nc.checked_sub(a.checked_add(b)?);
+        match (self.n1, self.n2, self.n3) {
+            (Some(n1), Some(n2), Some(n3)) => (n1.checked_add(n2)?.checked_add(n3)? == nc).then_some((n1, n2)),
+            (Some(n1), Some(n2), None) => rest(n1, n2).map(|_| (n1, n2)),
+            (Some(n1), None, Some(n3)) => rest(n1, n3).map(|n2| (n1, n2)),
+            (None, Some(n2), Some(n3)) => rest(n2, n3).map(|n1| (n1, n2)),
+            _ => None,
+        }
     }
 
     /// C(nc, n1) · C(nc − n1, n2) combinations for `nc` contacts (0 when it does not fit).
@@ -44,7 +59,7 @@ impl Pattern {
 /// (n1 slowest): the order of a pattern profile ([`crate::score::Scorer::profile`], the
 /// results' `pattern_pgr`), (nc + 1)(nc + 2)/2 patterns.
 pub fn profile_patterns(nc: usize) -> impl Iterator<Item = Pattern> {
-    (0..=nc).flat_map(move |n1| (0..=nc - n1).map(move |n2| Pattern { n1, n2, n3: Some(nc - n1 - n2) }))
+    (0..=nc).flat_map(move |n1| (0..=nc - n1).map(move |n2| Pattern::exact(n1, n2, nc - n1 - n2)))
 }
 
 fn fitted_count(nc: usize, n1: usize, n2: usize) -> u64 {
