@@ -2,8 +2,10 @@
 its pydantic model and its loading (``evaluate -H FILE``, posegrid configs).
 
 A *pattern* is a number of contacts per state: (n1, n2, rest) puts n1 contacts in state 1, n2
-in state 2 and the rest detached; its set is every combination with those counts,
-C(nc, n1) · C(nc − n1, n2) of them. The core enumerates a file's patterns in the file's order
+in state 2 and the rest detached; (n1, rest, n3) the rest sliding, (rest, n2, n3) sticking, and
+(n1, n2, n3) fits nc = n1 + n2 + n3 only. At nc contacts its set is every combination with the
+fitted counts, C(nc, n1) · C(nc − n1, n2) of them. The core takes a pattern as a triple whose
+None is the rest (:data:`Pattern`) and enumerates a file's patterns in the file's order
 (``_core.evaluate(..., ["learned"], patterns=[...])``).
 """
 
@@ -16,7 +18,7 @@ import os
 import re
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Annotated, Any, Literal, Optional
+from typing import Any, Literal, Optional
 
 import yaml
 from pydantic import Field, model_validator
@@ -28,46 +30,68 @@ from .yamlfile import MAX_INT, Strict, config_error, read_text, validate_file
 log = logging.getLogger("pgr")
 
 FORMAT = 1
-Counts = Annotated[int, Field(ge=0, le=MAX_INT, strict=True)]
 
 _HEADER = """\
 # A pgr heuristic learned by `pgr learn` (docs/guides/learn.md). Use it with
 #   pgr evaluate GRASPS.parquet -H {path}
 # patterns: enumerated in this order (most frequent in training first); each is every
 #   combination with `state1` contacts in state 1 (inside the friction cone), `state2` in
-#   state 2 (along the normal) and the rest detached (state 3), for any number of contacts
-#   nc >= state1 + state2 (`state3: N` instead of `rest: detached` fits nc = state1 + state2 + N
-#   only). `frequency`: the fraction of the training optima with that pattern.
+#   state 2 (along the normal) and `state3` detached (state 3). One state may be `rest`, the
+#   contacts the other two leave, for any number of contacts nc >= their sum: `rest: detached`
+#   with state1 and state2, `rest: sliding` with state1 and state3, `rest: sticking` with
+#   state2 and state3; all three counts without `rest` fit nc = state1 + state2 + state3
+#   only. `frequency`: the fraction of the training optima the pattern fits.
 # coverage: the target and the fraction of the training optima the patterns cover (budget: the
 #   fraction of BF's combinations the learner was allowed, when given).
-# cross_validation: k folds by grasp (seeded); per held-out fold and weighted mean: % of optima
-#   covered, % of grasps whose PGR equals BF's (1e-9 relative), mean % error against BF and the
-#   combinations as % of BF's (equal and error need bf rows with pattern_pgr, else null).
+# cross_validation: k folds by grasp (seeded; per held-out fold and weighted mean), or by
+#   contacts (trained on the grasps with at most `trained_max` contacts, per held-out contact
+#   count above it): % of optima covered, % of grasps whose PGR equals BF's (1e-9 relative),
+#   mean % error against BF and the combinations as % of BF's (equal and error need bf rows
+#   with pattern_pgr, else null).
 # training: where the patterns come from (results file and its sha256, frame, objective,
 #   friction and force bounds, kg, grasps learned from and grasps left out: with PGR 0, and
 #   with a PGR below the feasibility floor, skipped_infeasible, when there are any).
 """
 
 
+STATES = ("sticking", "sliding", "detached")  # states 1, 2, 3 as a heuristic file's `rest` names them
+Rest = Literal["sticking", "sliding", "detached"]
+
+
 class PatternSpec(Strict):
-    state1: Counts
-    state2: Counts
-    rest: Optional[Literal["detached"]] = None
-    state3: Optional[Counts] = None
+    state1: Optional[int] = Field(None, ge=0, le=MAX_INT, strict=True)
+    state2: Optional[int] = Field(None, ge=0, le=MAX_INT, strict=True)
+    rest: Optional[Rest] = None
+    state3: Optional[int] = Field(None, ge=0, le=MAX_INT, strict=True)
     frequency: Optional[float] = Field(None, ge=0, le=1)
 
     @model_validator(mode="after")
     def _one_rest(self) -> PatternSpec:
-        if (self.rest is None) == (self.state3 is None):
-            raise ValueError("give either 'rest: detached' or 'state3: N'")
+        counts = (self.state1, self.state2, self.state3)
+        if self.rest is None:
+            if None in counts:
+                raise ValueError(
+                    "give state1, state2 and state3, or two of them and the rest's state: 'rest: detached' with state1 and state2, "
+                    "'rest: sliding' with state1 and state3, 'rest: sticking' with state2 and state3"
+                )
+            return self
+        k = STATES.index(self.rest)
+        given = [f"state{j + 1}" for j, n in enumerate(counts) if n is not None]
+        others = [f"state{j + 1}" for j in range(3) if j != k]
+        if given != others:
+            has = ", ".join(given) or "no count"
+            raise ValueError(f"'rest: {self.rest}' takes {' and '.join(others)} (state{k + 1} is the rest), got {has}")
         return self
 
-    def core(self) -> tuple[int, int, int | None]:
+    def core(self) -> Pattern:
         return (self.state1, self.state2, self.state3)
 
     def fits(self, nc: int) -> bool:
-        used = self.state1 + self.state2
-        return used <= nc if self.state3 is None else used + self.state3 == nc
+        return fit(self.core(), nc) is not None
+
+    def shown(self) -> str:
+        """The pattern in words: ``state1 2, state2 2, rest detached``."""
+        return ", ".join(f"state{j + 1} {n}" for j, n in enumerate(self.core()) if n is not None) + (f", rest {self.rest}" if self.rest else "")
 
 
 class CoverageSpec(Strict):
@@ -84,12 +108,35 @@ class FoldSpec(Strict):
     combination_pct: float = Field(ge=0)
 
 
+class HeldOutSpec(FoldSpec):
+    trained_max: Optional[int] = Field(None, ge=1)  # by contacts: trained on the grasps with at most this many
+    contacts: Optional[int] = Field(None, ge=1)  # by contacts: the held-out grasps' contact count
+
+
 class CrossValidationSpec(Strict):
-    folds: int = Field(ge=2)
-    seed: int
-    by: Literal["grasp"] = "grasp"
-    held_out: list[FoldSpec]
-    mean: FoldSpec
+    """By grasp: ``folds`` seeded folds and their ``mean``; by contacts: per held-out entry the
+    training's largest contact count and the held-out grasps' one."""
+
+    folds: Optional[int] = Field(None, ge=2)
+    seed: Optional[int] = None
+    by: Literal["grasp", "contacts"] = "grasp"
+    held_out: list[HeldOutSpec]
+    mean: Optional[FoldSpec] = None
+
+    @model_validator(mode="after")
+    def _of_its_kind(self) -> CrossValidationSpec:
+        by_contacts = self.by == "contacts"
+        if by_contacts and (self.folds, self.seed, self.mean) != (None, None, None):
+            raise ValueError("'by: contacts' has no folds, seed or mean")
+        if not by_contacts and None in (self.folds, self.seed, self.mean):
+            raise ValueError("'by: grasp' takes folds, seed and mean")
+        for k, f in enumerate(self.held_out, 1):
+            if by_contacts != (f.trained_max is not None and f.contacts is not None) or (not by_contacts and (f.trained_max, f.contacts) != (None, None)):
+                need = "takes trained_max and contacts" if by_contacts else "has no trained_max or contacts"
+                raise ValueError(f"held_out {k}: an entry of 'by: {self.by}' {need}")
+            if by_contacts and f.contacts <= f.trained_max:  # type: ignore[operator]
+                raise ValueError(f"held_out {k}: contacts {f.contacts} is not above trained_max {f.trained_max}")
+        return self
 
 
 class TrainingSpec(Strict):
@@ -123,7 +170,7 @@ class LearnedHeuristic:
 
     path: str
     label: str  # ``learned:NAME@HASH``: the results' heuristic column
-    patterns: tuple[tuple[int, int, int | None], ...]
+    patterns: tuple[Pattern, ...]
     spec: HeuristicFile
 
     def check_fit(self, first: dict[int, tuple[int, str]], source: str) -> None:
@@ -172,16 +219,44 @@ def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
         raise _too_many(path, len(spec.patterns))
     first: dict[tuple, int] = {}
     for k, p in enumerate(spec.patterns):
-        key = (p.state1, p.state2, p.state3)
+        key = p.core()
         if key in first:
-            what = f"state1 {p.state1}, state2 {p.state2}, " + ("rest detached" if p.state3 is None else f"state3 {p.state3}")
-            raise config_error(path, lines, ("patterns", k), f"the pattern ({what}) is given twice (first as pattern {first[key] + 1}): give each once")
+            raise config_error(path, lines, ("patterns", k), f"the pattern ({p.shown()}) is given twice (first as pattern {first[key] + 1}): give each once")
         first[key] = k
     label = f"learned:{Path(path).stem}@{file_sha256(path)[:6]}"
     return LearnedHeuristic(os.fspath(path), label, tuple(p.core() for p in spec.patterns), spec)
 
 
-Key = tuple[int, int]  # (n1, n2), the rest detached
+Key = tuple[int, int]  # (n1, n2) of a pattern fitted to a grasp's nc (n3 = nc - n1 - n2)
+# A pattern as the core takes it: (n1, n2, n3), at most one None, the rest. The learner also
+# takes (n1, n2) for (n1, n2, None), the rest detached.
+Pattern = tuple[Optional[int], Optional[int], Optional[int]]
+
+
+def as_pattern(p: Key | Pattern) -> Pattern:
+    """A pattern as a triple: (n1, n2) is (n1, n2, None)."""
+    return (p[0], p[1], None) if len(p) == 2 else p  # type: ignore[misc]
+
+
+def fit(p: Key | Pattern, nc: int) -> Key | None:
+    """(n1, n2) of pattern ``p`` at ``nc`` contacts, None when it does not fit (as the core's)."""
+    n = as_pattern(p)
+    if sum(x is None for x in n) > 1:
+        return None
+    rest = nc - sum(x for x in n if x is not None)
+    if rest < 0 or (None not in n and rest != 0):
+        return None
+    n1, n2, _ = (rest if x is None else x for x in n)
+    return (n1, n2)
+
+
+def pattern_label(p: Key | Pattern) -> str:
+    """``(2,3)`` for (2, 3, rest detached); ``(2,*,3)``, ``(*,2,3)``, ``(2,2,3)`` for the rest
+    (``*``) sliding, sticking, or none."""
+    n = as_pattern(p)
+    if n[2] is None:
+        return f"({n[0]},{n[1]})"
+    return "(" + ",".join("*" if x is None else str(x) for x in n) + ")"
 
 
 def profile_keys(nc: int) -> list[Key]:
@@ -189,9 +264,10 @@ def profile_keys(nc: int) -> list[Key]:
     return [(n1, n2) for n1 in range(nc + 1) for n2 in range(nc - n1 + 1)]
 
 
-def pattern_count(key: Key, nc: int) -> int:
-    n1, n2 = key
-    return math.comb(nc, n1) * math.comb(nc - n1, n2) if n1 + n2 <= nc else 0
+def pattern_count(p: Key | Pattern, nc: int) -> int:
+    """C(nc, n1) · C(nc − n1, n2) of the pattern fitted to ``nc`` (0 when it does not fit)."""
+    c = fit(p, nc)
+    return 0 if c is None else math.comb(nc, c[0]) * math.comb(nc - c[0], c[1])
 
 
 def heuristic_text(document: dict[str, Any], path: str | os.PathLike[str]) -> str:
