@@ -38,7 +38,7 @@ from pgr_cli import _core, vocabulary
 from pgr_cli.compare import equal_pgr, percent_error
 from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.grasping import grasp_table
-from pgr_cli.heuristicfile import heuristic_text, load_heuristic
+from pgr_cli.heuristicfile import heuristic_text, load_heuristic, pattern_label
 from pgr_cli.learn import choose, coverage_at, fixed_points, held_out, learn, mean_figures, training_data
 from pgr_cli.posegrid import best_rows, grid_table
 from pgr_cli.schema import row_to_grasp
@@ -217,7 +217,7 @@ def leave_one_out(grasps: list[tuple[str, dict]], compat: bool) -> list[list]:
                 "syngrasp" if compat else "none",
                 t.ids[i],
                 int(t.contacts[i]),
-                " ".join(f"({a},{b})" for a, b in family),
+                " ".join(pattern_label(p) for p in family),
                 "yes" if h.equal_pct == 100 else "no",
                 fmt(h.mean_error_pct, 2),
                 f"{100 * h.combination_ratio:.2f} %",
@@ -602,7 +602,7 @@ def main() -> None:
         extra["learned"].append(
             [
                 frame,
-                " ".join(f"({a},{b})" for a, b, _ in learned.chosen),
+                " ".join(pattern_label(p) for p, _ in learned.chosen),
                 f"{m['equal_pct']:.1f}",
                 f"{m['mean_error_pct']:.2f}",
                 f"{m['combination_pct']:.1f}",

@@ -162,7 +162,7 @@ def test_the_seeds_derivation_holds_out_as_well_as_h4(profiled) -> None:
     """Issue 11, must-show 1: with --compat syngrasp at 90 % the family contains H4's two
     patterns and its held-out % equal is at least H4's over the same folds."""
     learned = learn(profiled["syngrasp"], 0.9, folds=5, seed=0)
-    assert set(H4) <= {(a, b) for a, b, _ in learned.chosen}
+    assert set(H4) <= {(a, b) for (a, b, _), _ in learned.chosen}
     t = learned.training
     n = TRAINED["syngrasp"]
     h4 = [held_out(t, test, H4) for test in folds_of(n, 5, 0)]
@@ -198,7 +198,7 @@ def test_the_anytime_points_are_the_evaluation_of_the_written_file(profiled, fra
     run_ok("evaluate", profiled["grasps"], "-H", h, "--budget", cut, *FRAMES[frame], "-o", out)
     learned = learn(profiled[frame], 0.9, folds=0)
     t = learned.training
-    family = [(a, b) for a, b, _ in learned.chosen]
+    family = [(a, b) for (a, b, _), _ in learned.chosen]
     assert family == [(a, b) for a, b, _ in load_heuristic(h).patterns]
     cut_arg = {"combinations": int(cut)} if not cut.endswith("%") else {"fraction": float(cut[:-1]) / 100}
     spent, covered = budgeted(t, np.arange(TRAINED[frame]), family, **cut_arg)
@@ -217,7 +217,7 @@ def test_learn_within_a_budget(profiled, budget: float, tmp_path: Path) -> None:
     assert 0 < learned.in_sample.combination_ratio <= budget
     # the most coverage within the budget: no single further pattern of the optima fits in it and adds coverage
     t = learned.training
-    family = [(a, b) for a, b, _ in learned.chosen]
+    family = [(a, b) for (a, b, _), _ in learned.chosen]
     base = held_out(t, np.arange(TRAINED["none"]), family)
     for key in {k for o in t.optima for k in o} - set(family):
         more = held_out(t, np.arange(TRAINED["none"]), family + [key])

@@ -17,7 +17,7 @@ from typing import Annotated, Optional
 import typer
 
 from . import vocabulary
-from .cliapp import CONTACT, HEURISTIC_HELP, HEURISTIC_METAVAR, LOAD, RUN, SETS, Compat, Objective, Solver, app, command, split_heuristics
+from .cliapp import CONTACT, HEURISTIC_HELP, HEURISTIC_METAVAR, LOAD, RUN, SETS, Compat, CvBy, LearnRest, Objective, Solver, app, command, split_heuristics
 from .cliopts import CLUSTER_HELP, DEFAULT_COVERAGE, cluster_client, learn_target, parse_budget, parse_count, parse_numbers
 from .console import Bar, Output, Summary, WarningFormatter, error_line, stdout_console
 from .errors import InputError, OptionError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
@@ -249,9 +249,24 @@ def learn_cmd(
     budget: Annotated[
         Optional[float], typer.Option(metavar="F", help="instead of --coverage (not with it): the most coverage within this fraction of BF's combinations")
     ] = None,
-    folds: Annotated[int, typer.Option(metavar="K", help="k-fold cross-validation by grasp (0: none)")] = 5,
+    folds: Annotated[int, typer.Option(metavar="K", help="k-fold cross-validation by grasp (0: no cross-validation)")] = 5,
     seed: Annotated[int, typer.Option(metavar="N", help="seed of the folds")] = 0,
     plots: Annotated[Optional[Path], typer.Option(metavar="DIR", help="directory for the coverage-vs-cost plot", show_default=False)] = None,
+    rest: Annotated[
+        LearnRest,
+        typer.Option(
+            help="the state of a pattern's rest, the contacts its two counts leave, so that it fits any number of contacts: "
+            "detached (state1, state2, rest), sliding (state1, rest, state3), sticking (rest, state2, state3) or any of them"
+        ),
+    ] = LearnRest("detached"),
+    cv_by: Annotated[
+        CvBy,
+        typer.Option(
+            "--cv-by",
+            help="cross-validate by grasp (--folds folds) or by contacts: trained on the grasps with at most k contacts, "
+            "held out on those with more, for each k but the largest",
+        ),
+    ] = CvBy("grasp"),
 ) -> None:
     """Learn a heuristic from the BF optima of RESULTS: greedily the contact-state patterns that
     cover most optima until --coverage (or within --budget); cross-validate it; write it as
@@ -269,7 +284,7 @@ def learn_cmd(
         check_plots(plots, LEARN_PLOT_FILES, {results: "the results file", output: "the -o output"})
     started = time.perf_counter()
     with Bar("learning and cross-validation folds") as bar:
-        learned = learn(results, coverage, budget, folds, seed, progress=bar.update)
+        learned = learn(results, coverage, budget, folds, seed, progress=bar.update, rest=rest.value, cv_by=cv_by.value)
     seconds = time.perf_counter() - started
     text = heuristic_text(learned.document, output)
     console = stdout_console()

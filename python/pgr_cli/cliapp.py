@@ -54,6 +54,9 @@ def command(name: str, *lines: str) -> Callable[[Callable[..., Any]], Callable[.
 Objective = Enum("Objective", [(n, n) for n in vocabulary.OBJECTIVES], type=str)
 Solver = Enum("Solver", [(n, n) for n in vocabulary.SOLVERS], type=str)
 Compat = Enum("Compat", [(n, n) for n in vocabulary.COMPAT], type=str)
+# pgr learn's (pgr_cli.learn.REST_STATES and CV_BY, kept here so the CLI loads without numpy)
+LearnRest = Enum("LearnRest", [(n, n) for n in ("detached", "sliding", "sticking", "any")], type=str)
+CvBy = Enum("CvBy", [(n, n) for n in ("grasp", "contacts")], type=str)
 
 
 # option groups of the help

@@ -266,6 +266,14 @@ def _plural(n: int, noun: str) -> str:
     return f"{n:,} {noun}" + ("" if n == 1 else "s")
 
 
+def pattern_words(pattern) -> str:
+    """A pattern triple (None: the rest) as the learn report names it: ``state1 2, state2 3, rest detached``."""
+    states = ("sticking", "sliding", "detached")
+    words = [f"state{j + 1} {n}" for j, n in enumerate(pattern) if n is not None]
+    rest = [states[j] for j, n in enumerate(pattern) if n is None]
+    return ", ".join(words + [f"rest {r}" for r in rest])
+
+
 def print_learned(learned, results, coverage: float, budget: float | None, seconds: float, console) -> None:
     """What ``pgr learn`` prints: the training, the chosen patterns, the cross-validation."""
     from rich.table import Table
@@ -276,10 +284,27 @@ def print_learned(learned, results, coverage: float, budget: float | None, secon
     infeasible = f" and {learned.n_infeasible} below the feasibility floor {floor:.2g}" if learned.n_infeasible else ""
     held = ": no combination holds their object" if learned.n_infeasible else ""
     console.print(f"learned from {learned.n_grasps} {source} of {results} ({learned.n_skipped} grasps with PGR 0{infeasible} left out{held})")
-    for n1, n2, freq in learned.chosen:
-        console.print(f"  state1 {n1}, state2 {n2}, rest detached: {100 * freq:.1f} % of the optima")
+    for pattern, freq in learned.chosen:
+        console.print(f"  {pattern_words(pattern)}: {100 * freq:.1f} % of the optima")
     goal = f"budget {100 * budget:g} % of bf" if budget is not None else f"target {100 * coverage:g} %"
     console.print(f"coverage {100 * learned.reached:.1f} % ({goal}), combinations {100 * learned.in_sample.combination_ratio:.2f} % of bf, in {seconds:.2f} s")
+    num = lambda x, d=2: "-" if x is None else f"{x:.{d}f}"  # noqa: E731
+    if learned.by_contacts:
+        table = Table(title="cross-validation by contacts (trained on the grasps with at most k contacts, held out: more)")
+        for name in ("k", "held-out contacts", "grasps", "covered %", "equal %", "mean error %", "combinations % of bf"):
+            table.add_column(name, justify="right")
+        for c in learned.by_contacts:
+            f = c.figures
+            table.add_row(
+                str(c.trained_max),
+                str(c.contacts),
+                str(f.grasps),
+                num(f.covered_pct, 1),
+                num(f.equal_pct, 1),
+                num(f.mean_error_pct),
+                num(100 * f.combination_ratio),
+            )
+        console.print(table)
     if not learned.folds:
         return
     from .learn import mean_figures
@@ -287,7 +312,6 @@ def print_learned(learned, results, coverage: float, budget: float | None, secon
     table = Table(title=f"{len(learned.folds)}-fold cross-validation by grasp (held out)")
     for name in ("fold", "grasps", "covered %", "equal %", "mean error %", "combinations % of bf"):
         table.add_column(name, justify="right")
-    num = lambda x, d=2: "-" if x is None else f"{x:.{d}f}"  # noqa: E731
     for k, f in enumerate(learned.folds, 1):
         table.add_row(str(k), str(f.grasps), num(f.covered_pct, 1), num(f.equal_pct, 1), num(f.mean_error_pct), num(100 * f.combination_ratio))
     m = mean_figures(learned.folds)
