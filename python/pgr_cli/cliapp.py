@@ -70,6 +70,19 @@ class ErrorFormat(str, Enum):  # noqa: UP042 (a str enum, as the others)
     json = "json"
 
 
+# pgr learn's (pgr_cli.learn.REST_STATES and CV_BY, kept here so the CLI loads without numpy)
+class LearnRest(str, Enum):  # noqa: UP042
+    detached = "detached"
+    sliding = "sliding"
+    sticking = "sticking"
+    any = "any"
+
+
+class CvBy(str, Enum):  # noqa: UP042
+    grasp = "grasp"
+    contacts = "contacts"
+
+
 # option groups of the help
 SETS, CONTACT, LOAD, RUN = "Combination sets and quality index", "Contact model", "Load on the object", "Output and run"
 HEURISTIC_METAVAR = "NAME|FILE"
