@@ -3,6 +3,7 @@ core's own calls refuse the same values with the same words (one rule, one messa
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import pytest
@@ -10,6 +11,8 @@ import pytest
 from pgr_cli import core
 from pgr_cli.errors import OptionError
 from pgr_cli.settings import Settings, check_bounds
+
+REPO = Path(__file__).resolve().parents[1]
 
 # (Settings keywords, the same values as the core's evaluate options, the flag named)
 CASES: list[tuple[dict[str, Any], dict[str, Any], str]] = [
@@ -99,3 +102,29 @@ def test_valid_options_pass_unchanged() -> None:
     assert (s.kg, s.threads, s.budget, s.mu, s.fmin, s.fmax) == (2, 1, 0.5, 0.5, 0.0, 10.0)
     assert s.core_budget == {"budget": 0.5}
     core.check_options(["bf", "h4"], profile=True, max_mass={"cap_kg": 5.0}, kg=2, budget=None, mu=None)
+
+
+def test_a_heuristic_is_read_by_one_rule_for_options_and_configs(tmp_path: Path, pgr) -> None:
+    """``-H`` of evaluate and posegrid and a config's ``heuristic`` are read by one resolver: a
+    set's name, else a heuristic file; the same words when it is neither (a config's file is
+    relative to the config, and the message names the path tried)."""
+    from pgr_cli.config import load_posegrid_config
+    from pgr_cli.errors import InputError
+    from pgr_cli.heuristicfile import LearnedHeuristic, resolve_heuristic
+
+    words = "unknown value 'nope.yaml': neither one of bf, h1, h2, h3, h4 nor an existing heuristic file (pgr learn)"
+    with pytest.raises(OptionError) as option:
+        Settings(heuristics=["bf", "nope.yaml"])
+    assert (option.value.option, option.value.message) == ("--heuristic", words)
+    config = tmp_path / "grid.yaml"
+    config.write_text((REPO / "grasps" / "cube60.yaml").read_text().replace("heuristic: bf", "heuristic: nope.yaml"))
+    (tmp_path / "hands").symlink_to(REPO / "grasps" / "hands")
+    with pytest.raises(InputError) as key:
+        load_posegrid_config(config)
+    assert key.value.loc == ("heuristic",) and key.value.detail == f"{words} ({tmp_path / 'nope.yaml'}: no such file)"
+    shipped = REPO / "grasps" / "heuristics" / "vizzy.yaml"
+    assert resolve_heuristic("h4") == "h4"
+    read = resolve_heuristic("heuristics/vizzy.yaml", base=REPO / "grasps")
+    assert isinstance(read, LearnedHeuristic) and read == resolve_heuristic(shipped)
+    code, _, err = pgr("posegrid", REPO / "grasps" / "cube60.yaml", "-o", tmp_path / "g.parquet", "-H", "nope.yaml")
+    assert code == 2 and err.strip() == f"pgr: error: option --heuristic: {words}"

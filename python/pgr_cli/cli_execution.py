@@ -9,7 +9,6 @@ from typing import Annotated, Any, Optional
 
 import typer
 
-from . import vocabulary
 from .cliapp import HEURISTIC_HELP, HEURISTIC_METAVAR, Compat, Objective, command, examples, hand_app, split_heuristics
 from .cliopts import CLUSTER_HELP, cluster_client, parse_count
 from .console import Bar, print_pose_noise, stdout_console
@@ -113,12 +112,17 @@ def posegrid_cmd(
 
         overrides["noise"] = NoiseSpec()
     cfg = cfg.model_copy(update=overrides)
-    if heuristic is not None and heuristic not in vocabulary.HEURISTICS:  # a learned heuristic's file
-        from .heuristicfile import load_heuristic
+    if heuristic is not None:
+        from .heuristicfile import LearnedHeuristic, UnknownHeuristic, resolve_heuristic
 
-        cfg._learned = load_heuristic(Path(heuristic))
-        inputs[Path(heuristic)] = "the heuristic file"
-        check_output(output, inputs)
+        try:
+            learned = resolve_heuristic(heuristic)
+        except UnknownHeuristic as e:
+            raise OptionError("--heuristic", str(e)) from None
+        if isinstance(learned, LearnedHeuristic):  # a learned heuristic's file
+            cfg._learned = learned
+            inputs[Path(heuristic)] = "the heuristic file"
+            check_output(output, inputs)
     if plots is not None:
         files = GRID_PLOT_FILES + ((NOISE_PLOT_FILE,) if cfg.noise is not None else ())
         check_plots(plots, files, {**inputs, output: "the -o output"})

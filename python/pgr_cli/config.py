@@ -416,11 +416,14 @@ def load_posegrid_config(path: str | os.PathLike[str]) -> tuple[PosegridConfig, 
 
 
 def _with_learned(cfg: _S, hand: HandSpec, path: str | os.PathLike[str]) -> tuple[_S, HandSpec]:
-    if cfg.heuristic not in HEURISTICS:  # a learned heuristic's file (pgr learn)
-        from .heuristicfile import load_heuristic
+    """The config's heuristic read (:func:`pgr_cli.heuristicfile.resolve_heuristic`, a file
+    relative to the config's folder)."""
+    from .heuristicfile import LearnedHeuristic, UnknownHeuristic, resolve_heuristic
 
-        learned = Path(path).parent / cfg.heuristic
-        if not learned.is_file():
-            raise cfg.error(("heuristic",), f"{cfg.heuristic!r} is neither {', '.join(HEURISTICS)} nor a heuristic file ({learned}: no such file)")
-        cfg._learned = load_heuristic(learned)
+    try:
+        h = resolve_heuristic(cfg.heuristic, base=Path(path).parent)
+    except UnknownHeuristic as e:
+        raise cfg.error(("heuristic",), str(e)) from None
+    if isinstance(h, LearnedHeuristic):
+        cfg._learned = h
     return cfg, hand

@@ -207,6 +207,26 @@ def _too_many(path: str | os.PathLike[str], n: int) -> InputError:
     return InputError(path, f"{n:,} patterns; a heuristic file has at most {MAX_PATTERNS:,} (a learned one: (nc+1)(nc+2)/2 for nc contacts)", field="patterns")
 
 
+class UnknownHeuristic(ValueError):
+    """A ``-H`` value or a config's ``heuristic`` that is neither a set's name nor a heuristic file;
+    the caller names the option or the key."""
+
+
+def resolve_heuristic(value: str | os.PathLike[str] | LearnedHeuristic, base: str | os.PathLike[str] | None = None) -> str | LearnedHeuristic:
+    """The one reading of a heuristic as ``-H`` and the configs give it: a set's name (bf, h1..h4)
+    as it is, else the heuristic file at that path (relative to ``base``, a config's folder, when
+    given), read by :func:`load_heuristic`. UnknownHeuristic when it is neither."""
+    from .vocabulary import HEURISTICS
+
+    if isinstance(value, LearnedHeuristic) or (isinstance(value, str) and value in HEURISTICS):
+        return value
+    path = Path(base, value) if base is not None else Path(value)
+    if not path.is_file():
+        where = f" ({path}: no such file)" if base is not None else ""
+        raise UnknownHeuristic(f"unknown value {os.fspath(value)!r}: neither one of {', '.join(HEURISTICS)} nor an existing heuristic file (pgr learn){where}")
+    return load_heuristic(path)
+
+
 def load_heuristic(path: str | os.PathLike[str]) -> LearnedHeuristic:
     """A heuristic file (InputError, located at its line and key, when it is not one): at most
     MAX_PATTERNS patterns (counted in the text before it is parsed, then in the parsed file),

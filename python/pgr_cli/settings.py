@@ -24,7 +24,6 @@ from .vocabulary import (
     DEFAULT_MAX_MASS_CAP,
     DEFAULT_OBJECTIVE,
     DEFAULT_SOLVER,
-    HEURISTICS,
     Objective,
     Solver,
 )
@@ -43,23 +42,21 @@ def _heuristics(heuristic: Any) -> tuple[tuple[str, ...], tuple[LearnedHeuristic
     """The heuristics' names (a learned one's ``learned:NAME@HASH``) and the learned heuristics
     (``learn.LearnedHeuristic``, in order): a value that is not bf/h1..h4 must name an existing
     heuristic file (``pgr learn``). A file given twice (same name and hash) runs once."""
-    from .heuristicfile import LearnedHeuristic, load_heuristic
+    from .heuristicfile import LearnedHeuristic, UnknownHeuristic, resolve_heuristic
 
     values = (heuristic,) if isinstance(heuristic, (str, os.PathLike, LearnedHeuristic)) else tuple(heuristic)
     if not values:
         raise OptionError("--heuristic", "give at least one heuristic")
     names: list[str] = []
     learned: list[LearnedHeuristic] = []
-    for h in values:
-        if isinstance(h, str) and h in HEURISTICS:
+    for value in values:
+        try:
+            h = resolve_heuristic(value)
+        except UnknownHeuristic as e:
+            raise OptionError("--heuristic", str(e)) from None
+        if isinstance(h, str):
             names.append(h)
             continue
-        if not isinstance(h, LearnedHeuristic):
-            if not os.path.exists(h):
-                raise OptionError(
-                    "--heuristic", f"unknown value {os.fspath(h)!r}: neither one of {', '.join(HEURISTICS)} nor an existing heuristic file (pgr learn)"
-                )
-            h = load_heuristic(h)
         if all(h.label != x.label for x in learned):
             learned.append(h)
         names.append(h.label)
