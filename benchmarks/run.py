@@ -105,12 +105,11 @@ def run(
     heuristic is the method "learned" with its ``patterns``."""
     out = _core.evaluate(
         [g for _, g in grasps],
-        methods,
+        [{"kind": "learned", "patterns": patterns or []} if m == "learned" else m for m in methods],
         objective=objective,
         compat=compat,
         threads=THREADS,
         max_combinations=max_combinations,
-        patterns=None if patterns is None else [patterns],
     )
     return [
         {

@@ -50,35 +50,35 @@ def test_a_pattern_set_is_the_combinations_with_its_counts(family: list[tuple], 
     pattern fits, once; patterns in the family's order, each as its exact (n1, n2, n3); the
     count, the listing and the ranks agree."""
     wanted = {"".join(s) for s in itertools.product("123", repeat=nc) if any(_counts("".join(s)) == _fitted(p, nc) for p in family)}
-    listed = _core.list_combinations("learned", nc, patterns=family, limit=10**6)
+    listed = _core.list_combinations({"kind": "learned", "patterns": family}, nc, limit=10**6)
     fitting = [p for p in family if _fitted(p, nc) is not None]
     if not fitting:  # no pattern fits: BF, as evaluate runs it
         assert listed == _core.list_combinations("bf", nc, limit=10**6)
         return
-    assert len(listed) == len(set(listed)) == _core.count_combinations("learned", nc, patterns=family)
+    assert len(listed) == len(set(listed)) == _core.count_combinations({"kind": "learned", "patterns": family}, nc)
     assert set(listed) == wanted
     exact = list(dict.fromkeys(_fitted(p, nc) for p in fitting))
-    assert listed == _core.list_combinations("learned", nc, patterns=exact, limit=10**6)
-    assert listed == [s for e in exact for s in _core.list_combinations("learned", nc, patterns=[e], limit=10**6)]
-    assert _core.rank_combinations("learned", nc, listed, patterns=family) == list(range(len(listed)))
+    assert listed == _core.list_combinations({"kind": "learned", "patterns": exact}, nc, limit=10**6)
+    assert listed == [s for e in exact for s in _core.list_combinations({"kind": "learned", "patterns": [e]}, nc, limit=10**6)]
+    assert _core.rank_combinations({"kind": "learned", "patterns": family}, nc, listed) == list(range(len(listed)))
     outside = sorted({"".join(s) for s in itertools.product("123", repeat=nc)} - wanted)[:20]
-    assert _core.rank_combinations("learned", nc, outside, patterns=family) == [None] * len(outside)
+    assert _core.rank_combinations({"kind": "learned", "patterns": family}, nc, outside) == [None] * len(outside)
     # the Python helpers count and fit as the core does
     assert sum(pattern_count(c, nc) for c in dict.fromkeys(fit(p, nc) for p in fitting)) == len(listed)
 
 
 def test_rest_detached_is_the_triple_with_n3_none() -> None:
     for nc in range(4, 9):
-        listed = _core.list_combinations("learned", nc, patterns=[(2, 2, None), (2, 3, None)], limit=10**6)
+        listed = _core.list_combinations({"kind": "learned", "patterns": [(2, 2, None), (2, 3, None)]}, nc, limit=10**6)
         assert sorted(listed) == sorted(_core.list_combinations("h4", nc, limit=10**6))
         exact = [(2, n2, nc - 2 - n2) for n2 in (2, 3) if nc >= 2 + n2]
-        assert listed == _core.list_combinations("learned", nc, patterns=exact, limit=10**6)
+        assert listed == _core.list_combinations({"kind": "learned", "patterns": exact}, nc, limit=10**6)
 
 
 @pytest.mark.parametrize("bad", [(None, None, 2), (1, None, None), (None, None, None)])
 def test_the_core_refuses_a_pattern_with_two_rests(bad: tuple) -> None:
     with pytest.raises(_core.InputError) as e:
-        _core.count_combinations("learned", 5, patterns=[(1, 1, None), bad])
+        _core.count_combinations({"kind": "learned", "patterns": [(1, 1, None), bad]}, 5)
     field, text = e.value.args[1:3]
     assert field == "patterns" and "\n" not in text
     assert "(" + ", ".join("None" if x is None else str(x) for x in bad) + ")" in text
@@ -192,8 +192,8 @@ def test_learn_rest_sliding_finds_the_pattern_that_transfers(tmp_path: Path) -> 
     assert len(load_heuristic(detached).patterns) == 4  # one (2, nc - 5, rest) per contact count
     # at 13 contacts the optimum's pattern (2, 8, 3) is in the sliding-rest set only
     optimum = "11" + "2" * 8 + "333"
-    assert _core.rank_combinations("learned", 13, [optimum], patterns=list(load_heuristic(sliding).patterns)) == [0]
-    assert _core.rank_combinations("learned", 13, [optimum], patterns=list(load_heuristic(detached).patterns)) == [None]
+    assert _core.rank_combinations({"kind": "learned", "patterns": list(load_heuristic(sliding).patterns)}, 13, [optimum]) == [0]
+    assert _core.rank_combinations({"kind": "learned", "patterns": list(load_heuristic(detached).patterns)}, 13, [optimum]) == [None]
     # --rest any picks among all three generalizations: one pattern covers every grasp
     anyrest = learn(results, 1.0, folds=0, rest="any")
     assert [p for p, _ in anyrest.chosen] == [(2, None, 3)]

@@ -51,7 +51,7 @@ def test_rank_is_the_inverse_of_the_enumeration(nc):
         where = {s: i for i, s in enumerate(listed)}
         assert _core.rank_combinations(h, nc, every) == [where.get(s) for s in every], h
     learned = [(2, 2, None), (3, 0, None)]
-    ranks = _core.rank_combinations("learned", nc, every, patterns=learned)
+    ranks = _core.rank_combinations({"kind": "learned", "patterns": learned}, nc, every)
     ordered = sorted((r, s) for r, s in zip(ranks, every) if r is not None)
     assert [r for r, _ in ordered] == list(range(len(ordered)))
     fits = [(s.count("1"), s.count("2")) for _, s in ordered]
@@ -66,6 +66,45 @@ def format_states(code: int, nc: int) -> str:
 
 def test_rank_refuses_patterns_without_a_learned_heuristic():
     with pytest.raises(Exception, match="patterns"):
-        _core.rank_combinations("bf", 4, ["1111"], patterns=[(2, 2, None)])
+        _core.rank_combinations({"kind": "bf", "patterns": [(2, 2, None)]}, 4, ["1111"])
     with pytest.raises(Exception, match="heuristic"):
         _core.rank_combinations("h9", 4, ["1111"])
+
+
+def test_a_heuristic_spec_names_its_rows_and_errors():
+    """A learned heuristic crosses the boundary as a spec: its rows carry its label (and its
+    position), as does the limit error of its set; two learned heuristics stay apart."""
+    from helpers import grasp_row
+
+    from pgr_cli.schema import row_to_grasp
+
+    grasp = row_to_grasp(grasp_row())
+    a = {"kind": "learned", "label": "learned:a@000001", "patterns": [(1, 1, None)]}
+    b = {"kind": "learned", "label": "learned:b@000002", "patterns": [(0, 1, None), (2, 0, None), (1, 0, None)]}
+    out = _core.evaluate([grasp], ["bf", a, b, "h4"])
+    assert out["heuristic"] == ["bf", "learned:a@000001", "learned:b@000002", "h4"]
+    assert list(out["heuristic_index"]) == [0, 1, 2, 3]
+    assert list(out["n_combinations"][1:3]) == [_core.count_combinations(a, 3), _core.count_combinations(b, 3)] == [6, 9]
+    with pytest.raises(_core.CombinationLimitError) as e:
+        _core.evaluate([grasp], [a, b], max_combinations=_core.count_combinations(b, 3) - 1)
+    assert (e.value.heuristic, e.value.position) == ("learned:b@000002", 1)
+    assert _core.count_combinations({"kind": "h4"}, 6) == _core.count_combinations("h4", 6)
+
+
+@pytest.mark.parametrize(
+    "spec, needle",
+    [
+        ("learned", "a learned heuristic is a spec"),
+        ({"kind": "learned"}, "needs its 'patterns'"),
+        ({"label": "x", "patterns": []}, "needs its 'kind'"),
+        ({"kind": "learned", "patterns": [(1, 1, None)], "colour": 1}, "unknown key 'colour'"),
+        ({"kind": "learned", "patterns": "22"}, "a list of (n1, n2, n3)"),
+        ({"kind": "h9"}, "unknown heuristic 'h9'"),
+        (3, "a set's name or a spec"),
+    ],
+)
+def test_a_bad_heuristic_spec_is_refused_in_one_line(spec, needle):
+    with pytest.raises(_core.InputError) as e:
+        _core.count_combinations(spec, 4)
+    assert e.value.input == "options" and e.value.field == "heuristic"
+    assert needle in e.value.message and "\n" not in e.value.message

@@ -32,8 +32,22 @@ Progress = Callable[[int, int], object]
 # A learned heuristic's pattern: (n1, n2, n3) contacts in states 1, 2, 3; at most one None,
 # the rest (n1, n2, None: the rest detached; n1, None, n3: sliding; None, n2, n3: sticking).
 Pattern = tuple[int | None, int | None, int | None]
-# "learned": the set of the patterns given with the call
-Heuristics = Sequence[Heuristic | Literal["learned"]]
+
+class _SpecRequired(TypedDict):
+    kind: Heuristic | Literal["learned"]
+
+class HeuristicSpec(_SpecRequired, total=False):
+    """A heuristic with its label: kind "learned" enumerates the combinations of ``patterns``
+    (in their order, each pattern's state-1 subset then state-2 subset lexicographic, no
+    duplicates; BF for a grasp that no pattern fits); its rows and errors carry ``label``
+    (default: the kind)."""
+
+    label: str
+    patterns: Sequence[Pattern]
+
+# a set's name, or a spec (a learned heuristic's, with its patterns)
+HeuristicArg = Heuristic | HeuristicSpec
+Heuristics = Sequence[HeuristicArg]
 
 class _GraspRequired(TypedDict):
     points: F64  # (nc, 3) contact points, world frame
@@ -138,21 +152,22 @@ def check_options(heuristics: Heuristics, *, profile: bool = False, max_mass: Ma
     InputError (input "options", field the option, ``profile``, or of ``max_mass``:
     ``gravity``, ``com_offset_mm``, ``cap_kg``)."""
 
-def count_combinations(heuristic: Heuristic | Literal["learned"], nc: int, kg: int = 3, *, patterns: Sequence[Pattern] | None = None) -> int:
+def pattern_fit(pattern: Pattern, nc: int) -> tuple[int, int, int] | None:
+    """The pattern fitted to ``nc`` contacts: ``(n1, n2, count)``, its state-1 and state-2 counts
+    and its C(nc, n1)·C(nc − n1, n2) combinations; None when it does not fit. InputError for a
+    pattern with more than one None."""
+
+def count_combinations(heuristic: HeuristicArg, nc: int, kg: int = 3) -> int:
     """Size of the combination set of SPEC §5 (``bf``, ``h2``, ``h3``, ``h4``; ``h1`` depends on the
-    grasp); ``learned``: the set of ``patterns`` (BF when none fits)."""
+    grasp); a learned spec: the set of its patterns (BF when none fits)."""
 
-def list_combinations(
-    heuristic: Heuristic | Literal["learned"], nc: int, kg: int = 3, start: int = 0, limit: int = 100_000, *, patterns: Sequence[Pattern] | None = None
-) -> list[str]:
+def list_combinations(heuristic: HeuristicArg, nc: int, kg: int = 3, start: int = 0, limit: int = 100_000) -> list[str]:
     """The combinations ``start .. start+limit`` of a set, in enumeration order, as digit strings;
-    ``learned``: the set of ``patterns`` (BF when none fits)."""
+    a learned spec: the set of its patterns (BF when none fits)."""
 
-def rank_combinations(
-    heuristic: Heuristic | Literal["learned"], nc: int, states: Sequence[str], kg: int = 3, *, patterns: Sequence[Pattern] | None = None
-) -> list[int | None]:
+def rank_combinations(heuristic: HeuristicArg, nc: int, states: Sequence[str], kg: int = 3) -> list[int | None]:
     """Each combination's index in the set's enumeration order (``None``: not in the set); the
-    inverse of :func:`list_combinations`. ``learned``: the set of ``patterns`` (BF when none fits)."""
+    inverse of :func:`list_combinations`."""
 
 def plan_combinations(
     contacts: Sequence[int],
@@ -160,14 +175,12 @@ def plan_combinations(
     kg: int = 3,
     max_combinations: int = 20_000_000,
     *,
-    patterns: Sequence[Sequence[Pattern]] | None = None,
     budget: int | float | None = None,
 ) -> int:
     """Total combinations the grasp-independent sets of grasps with these contact counts
     enumerate (within the budget, as :func:`evaluate`'s options);
     CombinationLimitError (index = position in ``contacts``) above ``max_combinations``,
-    InputError (field ``kg``) when h2/h3 need more contacts than a grasp has. ``patterns``: one
-    list per "learned" entry of ``heuristics``, in order (and only with them)."""
+    InputError (field ``kg``) when h2/h3 need more contacts than a grasp has."""
 
 def combination_quality(grasp: Mapping[str, object], states: str, **options: Unpack[ProbeOptions]) -> float | None:
     """Quality of one combination (SPEC §3-4); ``None`` when it is inadmissible or the solve failed."""
@@ -180,7 +193,7 @@ def combination_basis(grasp: Mapping[str, object], states: str, **options: Unpac
 
 class EvaluateColumns(TypedDict):
     grasp_index: I64  # into ``grasps``
-    heuristic: list[str]
+    heuristic: list[str]  # the heuristic's label (a name, or a spec's label)
     heuristic_index: I64  # into the call's ``heuristics`` (learned ones are told apart by it)
     pgr: F64
     pcr: F64
@@ -203,16 +216,13 @@ def evaluate(
     heuristics: Heuristics,
     *,
     progress: Progress | None = None,
-    patterns: Sequence[Sequence[Pattern]] | None = None,
     profile: bool = False,
     max_mass: MaxMass | None = None,
     **options: Unpack[EvaluateOptions],
 ) -> EvaluateColumns:
     """PGR of every (grasp, heuristic) pair, grasp-major, heuristics in the given order.
 
-    The k-th "learned" enumerates the combinations of ``patterns[k]`` (in their order, each pattern's
-    state-1 subset then state-2 subset lexicographic, no duplicates; BF for a grasp that no
-    pattern fits); its rows say "learned".
+    Each row and each CombinationLimitError names its heuristic by its label (and position).
 
     ``progress(done, total)`` counts combinations (the total grows when h1 sets become known)
     and is called from the calling thread about every 0.1 s."""
@@ -231,11 +241,10 @@ class RangeResult(TypedDict):
 
 def search_range(
     grasp: Mapping[str, object],
-    heuristic: Heuristic | Literal["learned"],
+    heuristic: HeuristicArg,
     start: int,
     stop: int,
     *,
-    patterns: Sequence[Pattern] | None = None,
     progress: Progress | None = None,
     **options: Unpack[EvaluateOptions],
 ) -> RangeResult:
@@ -519,9 +528,8 @@ def posegrid(
     centers: F64,
     closing: ClosingDict | None = None,
     variation: VariationDict | None = None,
-    heuristic: Heuristic | Literal["learned"] = "bf",
+    heuristic: HeuristicArg | None = None,
     *,
-    patterns: Sequence[Pattern] | None = None,
     weight: WeightDict | None = None,
     noise: NoiseDict | None = None,
     progress: Progress | None = None,
@@ -540,9 +548,8 @@ def check_posegrid(
     object: ObjectDict,
     closing: ClosingDict | None = None,
     variation: VariationDict | None = None,
-    heuristic: Heuristic | Literal["learned"] = "bf",
+    heuristic: HeuristicArg | None = None,
     *,
-    patterns: Sequence[Pattern] | None = None,
     weight: WeightDict | None = None,
     noise: NoiseDict | None = None,
     **options: Unpack[PosegridOptions],
@@ -555,9 +562,8 @@ def pose_noise(
     objects: Sequence[ObjectDict],
     noise: NoiseDict,
     closing: ClosingDict | None = None,
-    heuristic: Heuristic | Literal["learned"] = "bf",
+    heuristic: HeuristicArg | None = None,
     *,
-    patterns: Sequence[Pattern] | None = None,
     weight: WeightDict | None = None,
     progress: Progress | None = None,
     **options: Unpack[PosegridOptions],

@@ -87,7 +87,7 @@ class _Ranges(_Slot):
         self.batch_meta = [(index, one.column("grasp_id")[0].as_py(), grasp)]
         self.settings = settings
         self.counts = counts
-        self.names = settings.core_heuristics()["heuristics"]
+        self.names = list(settings.heuristics)  # the rows' labels
         self.parts: list[list] = []
         self.length: dict[str, int] = {}
         for position, n in enumerate(counts):
@@ -155,16 +155,11 @@ def _counts(nc: int, settings: Any, split_above: int) -> list[int | None]:
     """The set size of each heuristic for nc contacts (the core's); h1's is known per grasp:
     None when it may exceed ``split_above`` (3^nc does), else 0 (it stays in an evaluate unit)."""
     out: list[int | None] = []
-    for position, h in enumerate(settings.core_heuristics()["heuristics"]):
+    for h in settings.core_heuristics():
         if h == "h1":
             out.append(None if core.count_combinations("bf", nc) > split_above else 0)
         else:
-            patterns = settings.patterns_at(position)
-            out.append(
-                core.plan_combinations(
-                    [nc], [h], settings.kg, settings.max_combinations, patterns=None if patterns is None else [patterns], **settings.core_budget
-                )
-            )
+            out.append(core.plan_combinations([nc], [h], settings.kg, settings.max_combinations, **settings.core_budget))
     return out
 
 
@@ -192,7 +187,7 @@ def _slots(client: Any, source: Any, settings: Any, label: str, fixed: Optional[
                 row = one.to_pylist()[0]
                 grasp = row_to_grasp(row, **settings.bounds)
                 counts = []
-                for _h, c in zip(settings.core_heuristics()["heuristics"], known[int(contacts[i])]):
+                for c in known[int(contacts[i])]:
                     if c is None:  # h1: its set needs the grasp's PCR (the core sizes it, and checks the limit)
                         with core.errors_at(at_rows(label, [(first_row + i, row["grasp_id"], grasp)], settings)):
                             c = core.search_range(grasp, "h1", 0, 0, **search_options(settings, threads=1))["n_combinations"]

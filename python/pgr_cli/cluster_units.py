@@ -128,19 +128,17 @@ def range_unit(ipc: bytes, position: int, start: int, stop: int, settings: Any, 
     same_pgr(expected)
     started = time.time()
     grasp = _grasps(ipc, 0, settings)[0][2]
-    heuristic = settings.core_heuristics()["heuristics"][position]
     try:
-        r = dict(core.search_range(grasp, heuristic, start, stop, progress=stop_check(), **search_options(settings, position=position)))
+        r = dict(core.search_range(grasp, settings.core_heuristic(position), start, stop, progress=stop_check(), **search_options(settings)))
     except core.InternalError as e:
         r = {"error": f"internal error: {e}"}
     r["started"], r["ended"] = started, time.time()
     return r
 
 
-def search_options(settings: Any, threads: Optional[int] = None, position: Optional[int] = None) -> dict[str, Any]:
-    """The options of ``_core.search_range`` for the heuristic at ``position`` (its patterns)."""
+def search_options(settings: Any, threads: Optional[int] = None) -> dict[str, Any]:
+    """The options of ``_core.search_range``."""
     return {
-        "patterns": None if position is None else settings.patterns_at(position),
         "objective": settings.objective,
         "compat": settings.compat,
         "kg": settings.kg,

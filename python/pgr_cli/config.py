@@ -247,10 +247,10 @@ class _Scored(_Common):
     _learned: Any = PrivateAttr(None)  # the LearnedHeuristic of a heuristic file
 
     def heuristic_core(self) -> dict[str, Any]:
-        """The heuristic arguments of the core's calls: a name, or "learned" and its patterns."""
+        """The heuristic argument of the core's calls: a set's name, or a learned one's spec."""
         if self._learned is None or self.heuristic in HEURISTICS:  # (-H on the command line wins)
             return {"heuristic": self.heuristic}
-        return {"heuristic": "learned", "patterns": list(self._learned.patterns)}
+        return {"heuristic": self._learned.core()}
 
     def inputs(self) -> dict[PathLike, str]:
         files = super().inputs()

@@ -40,6 +40,7 @@ from ._core import (
     list_combinations,
     merge_ranges,
     names,
+    pattern_fit,
     plan_combinations,
     pose_noise,
     posegrid,
@@ -60,6 +61,8 @@ if TYPE_CHECKING:  # the stub's types of the core's dicts (they exist for the ch
     from ._core import ExecutionDict as ExecutionDict
     from ._core import FingerDictLinear as FingerDictLinear
     from ._core import HandInfo as HandInfo
+    from ._core import HeuristicArg as HeuristicArg
+    from ._core import HeuristicSpec as HeuristicSpec
     from ._core import MaxMass as MaxMass
     from ._core import MergedRanges as MergedRanges
     from ._core import NoiseDict as NoiseDict
@@ -88,6 +91,7 @@ __all__ = [
     "list_combinations",
     "merge_ranges",
     "names",
+    "pattern_fit",
     "plan_combinations",
     "pose_noise",
     "posegrid",

@@ -37,23 +37,11 @@ def plan(source: GraspSource, settings: Settings, batch_size: int) -> list[int]:
         contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
         for (row, gid, _), nc in zip(batch, contacts):
             first.setdefault(nc, (row, gid))
-        sets = settings.core_heuristics()
         with core.errors_at(at_rows(label, batch, settings)):
-            totals.append(
-                core.plan_combinations(contacts, sets["heuristics"], settings.kg, settings.max_combinations, patterns=sets["patterns"], **settings.core_budget)
-            )
+            totals.append(core.plan_combinations(contacts, settings.core_heuristics(), settings.kg, settings.max_combinations, **settings.core_budget))
     for learned in settings.learned:
         learned.check_fit(first, label)
     return totals
-
-
-def labels(core_names: list[str], positions: Any, settings: Settings) -> list[str]:
-    """The results' heuristic names from each row's position in the call's heuristics (a learned
-    one's ``learned:NAME@HASH``)."""
-    names = [settings.label(int(k)) for k in positions]
-    if any((c == "learned") != h.startswith("learned:") or (c != "learned" and c != h) for c, h in zip(core_names, names)):
-        raise RuntimeError("the core's rows do not name the heuristics at their positions")
-    return names
 
 
 def results_batch(batch: GraspBatch, out: Mapping[str, Any], settings: Settings) -> pa.RecordBatch:
@@ -63,7 +51,7 @@ def results_batch(batch: GraspBatch, out: Mapping[str, Any], settings: Settings)
     n = len(index)
     cols: dict[str, Any] = {
         "grasp_id": pa.array([gid for _, gid, _ in batch], pa.string()).take(pa.array(index)),
-        "heuristic": labels(out["heuristic"], out["heuristic_index"], settings),
+        "heuristic": out["heuristic"],  # the heuristics' labels (a learned one's ``learned:NAME@HASH``)
         **{k: out[k] for k in ("pgr", "pcr", "best_states", "n_contacts")},
         **{k: out[k] for k in ("n_combinations", "n_admissible", "seconds", "n_failed", "n_undetermined", "exhaustive", "error")},
         "pattern_pgr": pa.array(out["pattern_pgr"], pa.list_(pa.float64())),
@@ -79,12 +67,10 @@ def results_batch(batch: GraspBatch, out: Mapping[str, Any], settings: Settings)
 def evaluate_batch(label: str, batch: GraspBatch, settings: Settings, report: Progress | None = None, threads: int | None = None) -> pa.RecordBatch:
     """One core call on ``batch`` (``threads`` replaces the settings' count): its RESULTS
     record batch; a core error becomes the InputError / OptionError at its row."""
-    sets = settings.core_heuristics()
     with core.errors_at(at_rows(label, batch, settings)):
         out = core.evaluate(
             [g for _, _, g in batch],
-            sets["heuristics"],
-            patterns=sets["patterns"],
+            settings.core_heuristics(),
             objective=settings.objective,
             compat=settings.compat,
             kg=settings.kg,

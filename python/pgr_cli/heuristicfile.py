@@ -6,14 +6,14 @@ in state 2 and the rest detached; (n1, rest, n3) the rest sliding, (rest, n2, n3
 (n1, n2, n3) fits nc = n1 + n2 + n3 only. At nc contacts its set is every combination with the
 fitted counts, C(nc, n1) · C(nc − n1, n2) of them. The core takes a pattern as a triple whose
 None is the rest (:data:`Pattern`) and enumerates a file's patterns in the file's order
-(``_core.evaluate(..., ["learned"], patterns=[...])``).
+(``_core.evaluate(..., [{"kind": "learned", "label": ..., "patterns": [...]}])``).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import logging
-import math
 import os
 import re
 from dataclasses import dataclass
@@ -23,6 +23,7 @@ from typing import Any, Final, Literal, Optional
 import yaml
 from pydantic import Field, model_validator
 
+from . import core
 from .errors import InputError
 from .limits import MAX_PATTERNS
 from .yamlfile import MAX_INT, Strict, config_error, read_text, validate_file
@@ -173,6 +174,10 @@ class LearnedHeuristic:
     patterns: tuple[Pattern, ...]
     spec: HeuristicFile
 
+    def core(self) -> core.HeuristicSpec:
+        """The heuristic as the core's calls take it (its rows and errors carry the label)."""
+        return {"kind": "learned", "label": self.label, "patterns": list(self.patterns)}
+
     def check_fit(self, first: dict[int, tuple[int, str]], source: str) -> None:
         """``first``: contact count -> (row, grasp id) of the input's first grasp with it.
         InputError when no pattern fits any of them; a warning for the counts that no pattern
@@ -259,15 +264,14 @@ def as_pattern(p: Key | Pattern) -> Pattern:
 
 
 def fit(p: Key | Pattern, nc: int) -> Key | None:
-    """(n1, n2) of pattern ``p`` at ``nc`` contacts, None when it does not fit (as the core's)."""
-    n = as_pattern(p)
-    if sum(x is None for x in n) > 1:
-        return None
-    rest = nc - sum(x for x in n if x is not None)
-    if rest < 0 or (None not in n and rest != 0):
-        return None
-    n1, n2, _ = (rest if x is None else x for x in n)
-    return (n1, n2)
+    """(n1, n2) of pattern ``p`` at ``nc`` contacts, None when it does not fit (the core's rule)."""
+    f = _fitted(as_pattern(p), nc)
+    return None if f is None else (f[0], f[1])
+
+
+@functools.cache
+def _fitted(p: Pattern, nc: int) -> tuple[int, int, int] | None:
+    return core.pattern_fit(p, nc)
 
 
 def pattern_label(p: Key | Pattern) -> str:
@@ -286,8 +290,8 @@ def profile_keys(nc: int) -> list[Key]:
 
 def pattern_count(p: Key | Pattern, nc: int) -> int:
     """C(nc, n1) · C(nc − n1, n2) of the pattern fitted to ``nc`` (0 when it does not fit)."""
-    c = fit(p, nc)
-    return 0 if c is None else math.comb(nc, c[0]) * math.comb(nc - c[0], c[1])
+    f = _fitted(as_pattern(p), nc)
+    return 0 if f is None else f[2]
 
 
 def heuristic_text(document: dict[str, Any], path: str | os.PathLike[str]) -> str:

@@ -242,7 +242,7 @@ def ranks_in(t: Training, rows: np.ndarray, family: list[Candidate]) -> list[int
     out: list[int | None] = [None] * len(rows)
     for nc in sorted({int(c) for c in t.contacts[rows]}):
         at = np.flatnonzero(t.contacts[rows] == nc)
-        for k, r in zip(at, core.rank_combinations("learned", nc, [t.states[rows[k]] for k in at], patterns=patterns)):
+        for k, r in zip(at, core.rank_combinations({"kind": "learned", "patterns": patterns}, nc, [t.states[rows[k]] for k in at])):
             out[k] = r
     return out
 

@@ -81,9 +81,8 @@ def _plan(label: str, batch: GraspBatch, settings: Settings) -> None:
     """What ``evaluate`` refuses before any work, for the chosen grasps: too large enumerations,
     an h2 / h3 that needs more contacts than a grasp has, a learned heuristic that fits none."""
     contacts = [grasp["points"].shape[0] for _, _, grasp in batch]
-    sets = settings.core_heuristics()
     with core.errors_at(at_rows(label, batch, settings)):
-        core.plan_combinations(contacts, sets["heuristics"], settings.kg, settings.max_combinations, patterns=sets["patterns"], **settings.core_budget)
+        core.plan_combinations(contacts, settings.core_heuristics(), settings.kg, settings.max_combinations, **settings.core_budget)
     first: dict[int, tuple[int, str]] = {}
     for (row, gid, _), nc in zip(batch, contacts):
         first.setdefault(nc, (row, gid))

@@ -146,7 +146,7 @@ class Settings:
         # the core's rules of every option it takes (the budget's types, ranges, the profile's needs)
         with core.errors_at(core.Options(_FLAGS)):
             core.check_options(
-                self.core_heuristics()["heuristics"],
+                self.core_heuristics(),
                 profile=self.pattern_profile,
                 max_mass=self.core_max_mass,
                 objective=self.objective,
@@ -176,14 +176,16 @@ class Settings:
         """What the options override in every grasp row: the bounds and the wrench."""
         return {"mu": self.mu, "fmin": self.fmin, "fmax": self.fmax, "wrench": self.wrench}
 
-    def core_heuristics(self) -> dict[str, Any]:
-        """The heuristics and patterns arguments of the core's calls (a learned heuristic is
-        the core's "learned", with one list of patterns per "learned", in order)."""
-        if not self.learned:
-            return {"heuristics": list(self.heuristics), "patterns": None}
+    def core_heuristics(self) -> list[core.HeuristicArg]:
+        """The heuristics as the core's calls take them: a set's name, a learned heuristic's
+        spec (its label and patterns); the core's rows and errors carry the labels."""
+        return [self.core_heuristic(k) for k in range(len(self.heuristics))]
+
+    def core_heuristic(self, position: int) -> core.HeuristicArg:
+        """The heuristic at ``position`` as the core's calls take it."""
         by_label = {x.label: x for x in self.learned}
-        names = ["learned" if h in by_label else h for h in self.heuristics]
-        return {"heuristics": names, "patterns": [list(by_label[h].patterns) for h in self.heuristics if h in by_label]}
+        h = self.heuristics[position]
+        return by_label[h].core() if h in by_label else h  # type: ignore[return-value]
 
     def replaced(self, **changes: Any) -> Settings:
         """These settings with ``changes`` (validated again; learned heuristics kept)."""
@@ -193,12 +195,6 @@ class Settings:
         # the heuristics given again as names and files (checked again, as any given value)
         given: dict[str, Any] = {"heuristics": [by_label.get(h, h) for h in self.heuristics], "learned": ()}
         return dataclasses.replace(self, **given, **changes)
-
-    def patterns_at(self, position: int) -> list | None:
-        """The core patterns of the heuristic at ``position`` (None unless it is learned)."""
-        by_label = {x.label: x for x in self.learned}
-        h = self.heuristics[position]
-        return list(by_label[h].patterns) if h in by_label else None
 
     @property
     def whole_pairs(self) -> bool:

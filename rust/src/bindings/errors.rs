@@ -9,7 +9,6 @@
 
 use crate::error::panic_message;
 use crate::error::{FieldError, Input, InputError as CoreInputError, Item};
-use crate::states::Heuristic;
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -80,12 +79,12 @@ pub fn option_error(py: Python<'_>, field: &str, message: impl Into<String>) -> 
     input_error(py, FieldError::new(field, message).of(Input::Options))
 }
 
-pub fn limit_error(py: Python<'_>, index: usize, position: usize, heuristic: Heuristic, count: u64, limit: u64) -> PyErr {
-    let err = CombinationLimitError::new_err((index, heuristic.name(), count, limit));
+pub fn limit_error(py: Python<'_>, index: usize, position: usize, heuristic: &str, count: u64, limit: u64) -> PyErr {
+    let err = CombinationLimitError::new_err((index, heuristic.to_string(), count, limit));
     let v = err.value(py);
     let _ = v.setattr("index", index);
     let _ = v.setattr("position", position);
-    let _ = v.setattr("heuristic", heuristic.name());
+    let _ = v.setattr("heuristic", heuristic);
     let _ = v.setattr("count", count);
     let _ = v.setattr("limit", limit);
     err

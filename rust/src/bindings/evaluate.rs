@@ -3,6 +3,7 @@
 
 use super::convert;
 use super::errors::{input_error, limit_error, located, option_error};
+use super::heuristics;
 use super::options::{self, call_options};
 use super::run::{guarded, run_interruptible};
 use crate::batch::{self, BatchError, Row};
@@ -11,7 +12,6 @@ use crate::error::{FieldError, Input};
 use crate::grasp::Grasp;
 use crate::quasistatic::{Forces, GraspTerms};
 use crate::search::{self, Eval, Scratch};
-use crate::states::{Heuristic, Pattern};
 use numpy::{PyArray1, PyArray2};
 use pyo3::exceptions::PyKeyboardInterrupt;
 use pyo3::prelude::*;
@@ -46,7 +46,7 @@ fn version() -> &'static str {
 #[pyo3(signature = (heuristics, *, profile = false, max_mass = None, **options))]
 fn check_options(
     py: Python<'_>,
-    heuristics: Vec<String>,
+    heuristics: Vec<Bound<'_, PyAny>>,
     profile: bool,
     max_mass: Option<Bound<'_, PyAny>>,
     options: Option<&Bound<'_, PyDict>>,
@@ -54,11 +54,7 @@ fn check_options(
     guarded(|| {
         let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
         let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
-        let learned = |h: &String| (h == Heuristic::Learned.name()).then_some(Heuristic::Learned);
-        let hs = heuristics
-            .iter()
-            .map(|h| learned(h).map_or_else(|| convert::heuristic(h), Ok).map_err(located(py, Input::Options)))
-            .collect::<PyResult<Vec<_>>>()?;
+        let hs = heuristics.iter().map(|h| Ok(heuristics::heuristic(py, h)?.heuristic)).collect::<PyResult<Vec<_>>>()?;
         batch::Extras { profile, max_mass }.validate(&hs, opts.settings.budget).map_err(located(py, Input::Options))
     })
 }
@@ -104,72 +100,30 @@ fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &s
     })
 }
 
-/// A learned heuristic's pattern: (n1, n2, n3), at most one `None`, the rest (`(n1, n2, None)`:
-/// the rest detached).
-pub(super) type PatternTriple = (Option<usize>, Option<usize>, Option<usize>);
-/// A learned heuristic's patterns.
-pub(super) type PatternArg = Option<Vec<PatternTriple>>;
-/// The patterns of each learned heuristic of a call, in the order of its "learned" entries.
-pub(super) type PatternsArg = Option<Vec<Vec<PatternTriple>>>;
-
 /// Refuse, before any work, grasps (given by their contact counts) whose grasp-independent
 /// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
 /// returns their total number of combinations.
 #[pyfunction]
-#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, patterns = None, budget = None))]
+#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, budget = None))]
 fn plan_combinations(
     py: Python<'_>,
     contacts: Vec<usize>,
-    heuristics: Vec<String>,
+    heuristics: Vec<Bound<'_, PyAny>>,
     kg: usize,
     max_combinations: u64,
-    patterns: PatternsArg,
     budget: Option<Bound<'_, PyAny>>,
 ) -> PyResult<u64> {
     guarded(|| {
-        let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
+        let h = heuristics::heuristics(py, &heuristics)?;
         let budget = options::budget(budget.as_ref()).map_err(located(py, Input::Options))?;
-        batch::plan(&contacts, &hs, &ps, kg, budget, max_combinations).map_err(|e| batch_error(py, e))
+        batch::plan(&contacts, &h.hs, &h.patterns, kg, budget, max_combinations).map_err(|e| batch_error(py, e, &h.labels))
     })
 }
 
-/// The heuristic of a single-heuristic call; "learned" names the set of `patterns`.
-pub(super) fn heuristics_of(py: Python<'_>, names: &[String], patterns: PatternArg) -> PyResult<(Vec<Heuristic>, Vec<Pattern>)> {
-    let (hs, mut ps) = heuristics_with(py, names, patterns.map(|p| vec![p]))?;
-    Ok((hs, ps.pop().unwrap_or_default()))
-}
-
-/// The heuristics of a call; the k-th "learned" names the set of `patterns[k]`, one list per
-/// "learned" entry.
-pub(super) fn heuristics_with(py: Python<'_>, names: &[String], patterns: PatternsArg) -> PyResult<(Vec<Heuristic>, Vec<Vec<Pattern>>)> {
-    if names.is_empty() {
-        return Err(option_error(py, "heuristic", "no heuristic given"));
-    }
-    let learned = Heuristic::Learned.name();
-    let n_learned = names.iter().filter(|h| *h == learned).count();
-    let given = patterns.as_ref().map_or(0, |p| p.len());
-    if given != n_learned || (patterns.is_some() && n_learned == 0) {
-        return Err(option_error(py, "patterns", format!("one list of patterns per heuristic '{}' ({} given for {})", learned, given, n_learned)));
-    }
-    let hs = names
-        .iter()
-        .map(|h| if h == learned { Ok(Heuristic::Learned) } else { convert::heuristic(h).map_err(located(py, Input::Options)) })
-        .collect::<PyResult<Vec<_>>>()?;
-    let ps = patterns.unwrap_or_default().into_iter().map(|l| l.into_iter().map(|t| pattern(py, t)).collect()).collect::<PyResult<_>>()?;
-    Ok((hs, ps))
-}
-
-/// The pattern of a triple; an InputError naming it when more than one count is the rest.
-fn pattern(py: Python<'_>, (n1, n2, n3): PatternTriple) -> PyResult<Pattern> {
-    Pattern::new(n1, n2, n3).ok_or_else(|| {
-        let shown = [n1, n2, n3].map(|n| n.map_or("None".to_string(), |n| n.to_string())).join(", ");
-        option_error(py, "patterns", format!("pattern ({}) has more than one count None (the rest): at most one", shown))
-    })
-}
-
-fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
+/// The exception of a batch error; `labels` name the call's heuristics by position.
+fn batch_error(py: Python<'_>, e: BatchError, labels: &[String]) -> PyErr {
     match e {
-        BatchError::Limit { index, position, heuristic, count, limit } => limit_error(py, index, position, heuristic, count, limit),
+        BatchError::Limit { index, position, count, limit, .. } => limit_error(py, index, position, &labels[position], count, limit),
         BatchError::TooFewContacts { index, heuristic, nc, kg } => {
             let msg = format!("{} puts kg = {} contacts in state 1, the grasp has {}; lower --kg", heuristic, kg, nc);
             input_error(py, FieldError::new("kg", msg).of(Input::Grasp(index)))
@@ -179,14 +133,12 @@ fn batch_error(py: Python<'_>, e: BatchError) -> PyErr {
 }
 
 #[pyfunction]
-#[pyo3(signature = (grasps, heuristics, *, progress = None, patterns = None, profile = false, max_mass = None, **options))]
-#[allow(clippy::too_many_arguments)] // the Python signature
+#[pyo3(signature = (grasps, heuristics, *, progress = None, profile = false, max_mass = None, **options))]
 fn evaluate<'py>(
     py: Python<'py>,
     grasps: Vec<Bound<'py, PyAny>>,
-    heuristics: Vec<String>,
+    heuristics: Vec<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
-    patterns: PatternsArg,
     profile: bool,
     max_mass: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
@@ -194,25 +146,26 @@ fn evaluate<'py>(
     guarded(|| {
         let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
         let opts = call_options(options, &EVALUATE_OPTIONS).map_err(located(py, Input::Options))?;
-        let (hs, ps) = heuristics_with(py, &heuristics, patterns)?;
+        let h = heuristics::heuristics(py, &heuristics)?;
         let extras = batch::Extras { profile, max_mass };
-        extras.validate(&hs, opts.settings.budget).map_err(located(py, Input::Options))?;
+        extras.validate(&h.hs, opts.settings.budget).map_err(located(py, Input::Options))?;
         let gs = grasps.iter().enumerate().map(|(i, g)| self::grasp(py, g, i).map(|(g, _)| g)).collect::<PyResult<Vec<_>>>()?;
         let control = Control::from_env();
         let rows = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
-            batch::evaluate_batch_full(&gs, &hs, &ps, &opts.settings, opts.max_combinations, &extras, c)
+            batch::evaluate_batch_full(&gs, &h.hs, &h.patterns, &opts.settings, opts.max_combinations, &extras, c)
         })?
-        .map_err(|e| batch_error(py, e))?;
-        rows_dict(py, &rows)
+        .map_err(|e| batch_error(py, e, &h.labels))?;
+        rows_dict(py, &rows, &h.labels)
     })
 }
 
-fn rows_dict<'py>(py: Python<'py>, rows: &[Row]) -> PyResult<Bound<'py, PyDict>> {
+/// The rows as columns; a row's `heuristic` is the label of its heuristic (`labels`, by position).
+fn rows_dict<'py>(py: Python<'py>, rows: &[Row], labels: &[String]) -> PyResult<Bound<'py, PyDict>> {
     let out = PyDict::new(py);
     let ints = |f: &dyn Fn(&Row) -> i64| PyArray1::from_iter(py, rows.iter().map(f));
     let floats = |f: &dyn Fn(&Row) -> f64| PyArray1::from_iter(py, rows.iter().map(f));
     out.set_item("grasp_index", ints(&|r| r.grasp_index as i64))?;
-    out.set_item("heuristic", rows.iter().map(|r| r.heuristic.name()).collect::<Vec<_>>())?;
+    out.set_item("heuristic", rows.iter().map(|r| labels[r.position].as_str()).collect::<Vec<_>>())?;
     out.set_item("heuristic_index", ints(&|r| r.position as i64))?;
     out.set_item("pgr", floats(&|r| r.pgr))?;
     out.set_item("pcr", floats(&|r| r.pcr))?;

@@ -17,6 +17,7 @@ mod errors;
 mod evaluate;
 mod execution;
 mod hands;
+mod heuristics;
 mod options;
 mod posegrid;
 mod ranges;
@@ -36,6 +37,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     posegrid::register(m)?;
     ranges::register(m)?;
     hands::register(m)?;
+    heuristics::register(m)?;
     sets::register(m)?;
     vocabulary::register(m)?;
     Ok(())

@@ -3,6 +3,7 @@
 
 use super::convert::{self, matrix};
 use super::errors::{input_error, limit_error, located};
+use super::heuristics::heuristic_or_bf;
 use super::options::{self, call_options};
 use super::run::{guarded, run_interruptible};
 use crate::control::Control;
@@ -22,16 +23,15 @@ fn study_of<'py>(
     object: &Bound<'py, PyAny>,
     closing: Option<&Bound<'py, PyAny>>,
     variation: Option<&Bound<'py, PyAny>>,
-    heuristic: &str,
-    patterns: super::evaluate::PatternArg,
+    heuristic: Option<&Bound<'py, PyAny>>,
     weight: Option<&Bound<'py, PyAny>>,
     noise: Option<&Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
-) -> PyResult<(Study, usize)> {
+) -> PyResult<(Study, usize, String)> {
     let weight = options::weight(weight).map_err(located(py, Input::Options))?;
     let noise = options::noise(noise).map_err(located(py, Input::Noise))?;
     let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
-    let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
+    let h = heuristic_or_bf(py, heuristic)?;
     let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
     let od = convert::dict(object, "object").map_err(located(py, Input::Object(0)))?;
     let shape = convert::shape(od).map_err(located(py, Input::Object(0)))?;
@@ -47,8 +47,8 @@ fn study_of<'py>(
         rpy,
         closing,
         settings: opts.settings,
-        heuristic: hs[0],
-        patterns,
+        heuristic: h.heuristic,
+        patterns: h.patterns,
         mu: b.mu,
         fmin: b.fmin,
         fmax: b.fmax,
@@ -58,12 +58,12 @@ fn study_of<'py>(
         noise,
     };
     study.validate().map_err(located(py, Input::Options))?;
-    Ok((study, opts.threads))
+    Ok((study, opts.threads, h.label))
 }
 
 /// The pose-variation grid: one entry per column of the GRID table (see `_core.pyi`).
 #[pyfunction]
-#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, progress = None, first_cell = 0, **options))]
+#[pyo3(signature = (hand, object, centers, closing = None, variation = None, heuristic = None, *, weight = None, noise = None, progress = None, first_cell = 0, **options))]
 #[allow(clippy::too_many_arguments)]
 fn posegrid<'py>(
     py: Python<'py>,
@@ -72,8 +72,7 @@ fn posegrid<'py>(
     centers: &Bound<'py, PyAny>,
     closing: Option<Bound<'py, PyAny>>,
     variation: Option<Bound<'py, PyAny>>,
-    heuristic: &str,
-    patterns: super::evaluate::PatternArg,
+    heuristic: Option<Bound<'py, PyAny>>,
     weight: Option<Bound<'py, PyAny>>,
     noise: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
@@ -81,7 +80,8 @@ fn posegrid<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let (study, threads) = study_of(py, hand, object, closing.as_ref(), variation.as_ref(), heuristic, patterns, weight.as_ref(), noise.as_ref(), options)?;
+        let (study, threads, label) =
+            study_of(py, hand, object, closing.as_ref(), variation.as_ref(), heuristic.as_ref(), weight.as_ref(), noise.as_ref(), options)?;
         let c = matrix(centers, "centers").map_err(located(py, Input::Centers))?;
         if c.cols != 3 && !c.data.is_empty() {
             return Err(input_error(py, FieldError::new("centers", "must be n x 3").of(Input::Centers)));
@@ -89,7 +89,7 @@ fn posegrid<'py>(
         let cs: Vec<[f64; 3]> = (0..c.rows).map(|i| [c.at(i, 0), c.at(i, 1), c.at(i, 2)]).collect();
         let control = Control::per_item();
         let cells = run_interruptible(py, threads, &control, progress.as_ref(), |c| study.grid_from(&cs, first_cell, c))?.map_err(|e| match e {
-            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, 0, heuristic, count, limit),
+            GridError::Limit { cell, count, limit, .. } => limit_error(py, cell, 0, &label, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;
         grid_dict(py, &cells)
@@ -99,7 +99,7 @@ fn posegrid<'py>(
 /// Every check of [`posegrid`]'s inputs but the centres, without running a cell: a grid cut
 /// into units (a cluster) is refused before any unit starts.
 #[pyfunction]
-#[pyo3(signature = (hand, object, closing = None, variation = None, heuristic = "bf", *, patterns = None, weight = None, noise = None, **options))]
+#[pyo3(signature = (hand, object, closing = None, variation = None, heuristic = None, *, weight = None, noise = None, **options))]
 #[allow(clippy::too_many_arguments)]
 fn check_posegrid<'py>(
     py: Python<'py>,
@@ -107,13 +107,12 @@ fn check_posegrid<'py>(
     object: &Bound<'py, PyAny>,
     closing: Option<Bound<'py, PyAny>>,
     variation: Option<Bound<'py, PyAny>>,
-    heuristic: &str,
-    patterns: super::evaluate::PatternArg,
+    heuristic: Option<Bound<'py, PyAny>>,
     weight: Option<Bound<'py, PyAny>>,
     noise: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<()> {
-    guarded(|| study_of(py, hand, object, closing.as_ref(), variation.as_ref(), heuristic, patterns, weight.as_ref(), noise.as_ref(), options).map(|_| ()))
+    guarded(|| study_of(py, hand, object, closing.as_ref(), variation.as_ref(), heuristic.as_ref(), weight.as_ref(), noise.as_ref(), options).map(|_| ()))
 }
 
 fn grid_dict<'py>(py: Python<'py>, cells: &[Cell]) -> PyResult<Bound<'py, PyDict>> {
@@ -161,7 +160,7 @@ fn noise_columns(py: Python<'_>, out: &Bound<'_, PyDict>, stats: &[Option<&Noise
 /// Single poses under Monte Carlo noise: each object dict (shape, `center`, `rpy` rad) grasped
 /// and scored, with the statistics of its noisy poses.
 #[pyfunction]
-#[pyo3(signature = (hand, objects, noise, closing = None, heuristic = "bf", *, patterns = None, weight = None, progress = None, **options))]
+#[pyo3(signature = (hand, objects, noise, closing = None, heuristic = None, *, weight = None, progress = None, **options))]
 #[allow(clippy::too_many_arguments)]
 fn pose_noise<'py>(
     py: Python<'py>,
@@ -169,8 +168,7 @@ fn pose_noise<'py>(
     objects: Vec<Bound<'py, PyAny>>,
     noise: &Bound<'py, PyAny>,
     closing: Option<Bound<'py, PyAny>>,
-    heuristic: &str,
-    patterns: super::evaluate::PatternArg,
+    heuristic: Option<Bound<'py, PyAny>>,
     weight: Option<Bound<'py, PyAny>>,
     progress: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
@@ -181,7 +179,7 @@ fn pose_noise<'py>(
             .map_err(located(py, Input::Noise))?
             .ok_or_else(|| input_error(py, FieldError::new("noise", "required").of(Input::Noise)))?;
         let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
-        let (hs, patterns) = super::evaluate::heuristics_of(py, &[heuristic.to_string()], patterns)?;
+        let h = heuristic_or_bf(py, heuristic.as_ref())?;
         let hand = super::hands::hand(hand).map_err(located(py, Input::Hand))?;
         let closing = convert::closing(closing.as_ref(), hand.n_motors).map_err(located(py, Input::Closing))?;
         crate::execution::check_start(&hand, &closing).map_err(located(py, Input::Closing))?;
@@ -207,8 +205,8 @@ fn pose_noise<'py>(
             rpy: first.rpy,
             closing,
             settings: opts.settings,
-            heuristic: hs[0],
-            patterns,
+            heuristic: h.heuristic,
+            patterns: h.patterns,
             mu: b.mu,
             fmin: b.fmin,
             fmax: b.fmax,
@@ -220,7 +218,7 @@ fn pose_noise<'py>(
         study.validate().map_err(located(py, Input::Options))?;
         let control = Control::per_item();
         let cells = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| study.noisy_poses(&noise, &poses, c))?.map_err(|e| match e {
-            GridError::Limit { cell, heuristic, count, limit } => limit_error(py, cell, 0, heuristic, count, limit),
+            GridError::Limit { cell, count, limit, .. } => limit_error(py, cell, 0, &h.label, count, limit),
             GridError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;
         let out = PyDict::new(py);

@@ -4,7 +4,7 @@
 //! [`crate::score::Scorer::score_span`] and [`crate::search::Span::merge`].
 
 use super::errors::{limit_error, located, option_error};
-use super::evaluate::{grasp, heuristics_of, PatternArg};
+use super::evaluate::grasp;
 use super::options::call_options;
 use super::run::{guarded, run_interruptible};
 use crate::control::Control;
@@ -20,31 +20,29 @@ use std::time::Instant;
 const RANGE_OPTIONS: [&str; 6] = ["objective", "compat", "kg", "solver", "threads", "max_combinations"];
 
 #[pyfunction]
-#[pyo3(signature = (grasp, heuristic, start, stop, *, patterns = None, progress = None, **options))]
+#[pyo3(signature = (grasp, heuristic, start, stop, *, progress = None, **options))]
 #[allow(clippy::too_many_arguments)] // the Python signature
 fn search_range<'py>(
     py: Python<'py>,
     grasp: &Bound<'py, PyAny>,
-    heuristic: &str,
+    heuristic: &Bound<'py, PyAny>,
     start: u64,
     stop: u64,
-    patterns: PatternArg,
     progress: Option<Bound<'py, PyAny>>,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
         let t = Instant::now();
         let opts = call_options(options, &RANGE_OPTIONS).map_err(located(py, Input::Options))?;
-        let (hs, ps) = heuristics_of(py, &[heuristic.to_string()], patterns)?;
+        let h = super::heuristics::heuristic(py, heuristic)?;
         let (g, _) = self::grasp(py, grasp, 0)?;
         let control = Control::default();
-        let h = hs[0];
         let ((span, count), pcr) = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {
             let scorer = Scorer::new(&g, &opts.settings);
-            scorer.score_span(h, &ps, &opts.settings, opts.max_combinations, start..stop, c).map(|s| (s, scorer.pcr.value))
+            scorer.score_span(h.heuristic, &h.patterns, &opts.settings, opts.max_combinations, start..stop, c).map(|s| (s, scorer.pcr.value))
         })?
         .map_err(|e| match e {
-            ScoreError::Limit { heuristic, count, limit } => limit_error(py, 0, 0, heuristic, count, limit),
+            ScoreError::Limit { count, limit, .. } => limit_error(py, 0, 0, &h.label, count, limit),
             ScoreError::Cancelled => PyKeyboardInterrupt::new_err("interrupted"),
         })?;
         let out = PyDict::new(py);

@@ -1,11 +1,9 @@
 //! The combination sets of the grasp-independent heuristics: counts and listings.
 
-use super::convert;
-use super::errors::{located, option_error};
-use super::evaluate::{heuristics_of, PatternArg};
+use super::errors::option_error;
+use super::heuristics;
 use super::run::guarded;
-use crate::error::Input;
-use crate::states::{states_string, CombinationSet, Heuristic, COUNT_OVERFLOW};
+use crate::states::{states_string, CombinationSet, COUNT_OVERFLOW};
 use pyo3::prelude::*;
 
 /// Contact counts beyond this are refused by the set functions (their cursors hold nc states).
@@ -18,40 +16,29 @@ fn check_contacts(py: Python<'_>, nc: usize) -> PyResult<()> {
     Ok(())
 }
 
-/// The grasp-independent set of a heuristic (not h1).
-fn fixed_set(py: Python<'_>, heuristic: &str, nc: usize, kg: usize) -> PyResult<CombinationSet> {
-    let h = convert::heuristic(heuristic).map_err(located(py, Input::Options))?;
+/// The set of a heuristic (a name or a spec, not h1) for `nc` contacts; a learned one's is the
+/// set of its patterns (BF when none fits `nc`, as `evaluate` runs it).
+fn set_of(py: Python<'_>, heuristic: &Bound<'_, PyAny>, nc: usize, kg: usize) -> PyResult<(CombinationSet, String)> {
+    let h = heuristics::heuristic(py, heuristic)?;
     check_contacts(py, nc)?;
-    CombinationSet::for_heuristic(h, nc, kg).ok_or_else(|| option_error(py, "heuristic", "the h1 set depends on the grasp (its PCR optimum)"))
-}
-
-/// The set of a heuristic for `nc` contacts; "learned" names the set of `patterns` (BF when
-/// none fits `nc`, as `evaluate` runs it).
-fn set_of(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, patterns: PatternArg) -> PyResult<CombinationSet> {
-    if heuristic == Heuristic::Learned.name() {
-        let (_, ps) = heuristics_of(py, &[heuristic.to_string()], patterns)?;
-        check_contacts(py, nc)?;
-        return Ok(CombinationSet::for_heuristic_with(Heuristic::Learned, nc, kg, &ps).expect("a learned set always exists"));
-    }
-    if patterns.is_some() {
-        return Err(option_error(py, "patterns", format!("patterns are for the heuristic 'learned', not '{}'", heuristic)));
-    }
-    fixed_set(py, heuristic, nc, kg)
+    let set = CombinationSet::for_heuristic_with(h.heuristic, nc, kg, &h.patterns)
+        .ok_or_else(|| option_error(py, "heuristic", "the h1 set depends on the grasp (its PCR optimum)"))?;
+    Ok((set, h.label))
 }
 
 #[pyfunction]
-#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG, *, patterns = None))]
-fn count_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, patterns: PatternArg) -> PyResult<u64> {
-    guarded(|| Ok(set_of(py, heuristic, nc, kg, patterns)?.count()))
+#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG))]
+fn count_combinations(py: Python<'_>, heuristic: &Bound<'_, PyAny>, nc: usize, kg: usize) -> PyResult<u64> {
+    guarded(|| Ok(set_of(py, heuristic, nc, kg)?.0.count()))
 }
 
 #[pyfunction]
-#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG, start = 0, limit = 100_000, *, patterns = None))]
-fn list_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, start: u64, limit: u64, patterns: PatternArg) -> PyResult<Vec<String>> {
+#[pyo3(signature = (heuristic, nc, kg = crate::settings::DEFAULT_KG, start = 0, limit = 100_000))]
+fn list_combinations(py: Python<'_>, heuristic: &Bound<'_, PyAny>, nc: usize, kg: usize, start: u64, limit: u64) -> PyResult<Vec<String>> {
     guarded(|| {
-        let set = set_of(py, heuristic, nc, kg, patterns)?;
+        let (set, label) = set_of(py, heuristic, nc, kg)?;
         if set.count() == COUNT_OVERFLOW {
-            return Err(option_error(py, "nc", format!("the {} set of {} contacts has more than 2^64 combinations", heuristic, nc)));
+            return Err(option_error(py, "nc", format!("the {} set of {} contacts has more than 2^64 combinations", label, nc)));
         }
         let mut out = Vec::new();
         if start >= set.count() {
@@ -73,10 +60,10 @@ fn list_combinations(py: Python<'_>, heuristic: &str, nc: usize, kg: usize, star
 /// for `nc` contacts, `None` when the set does not hold it; "learned" names the set of
 /// `patterns` (BF when none fits `nc`, as `evaluate` runs it).
 #[pyfunction]
-#[pyo3(signature = (heuristic, nc, states, kg = crate::settings::DEFAULT_KG, *, patterns = None))]
-fn rank_combinations(py: Python<'_>, heuristic: &str, nc: usize, states: Vec<String>, kg: usize, patterns: PatternArg) -> PyResult<Vec<Option<u64>>> {
+#[pyo3(signature = (heuristic, nc, states, kg = crate::settings::DEFAULT_KG))]
+fn rank_combinations(py: Python<'_>, heuristic: &Bound<'_, PyAny>, nc: usize, states: Vec<String>, kg: usize) -> PyResult<Vec<Option<u64>>> {
     guarded(|| {
-        let set = set_of(py, heuristic, nc, kg, patterns)?;
+        let (set, _) = set_of(py, heuristic, nc, kg)?;
         Ok(states.iter().map(|s| set.rank(&s.bytes().map(|b| b.wrapping_sub(b'0')).collect::<Vec<u8>>())).collect())
     })
 }
