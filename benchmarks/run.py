@@ -39,7 +39,8 @@ from pgr_cli.compare import equal_pgr, percent_error
 from pgr_cli.config import NoiseSpec, load_grasp_config, load_hand, load_posegrid_config
 from pgr_cli.grasping import grasp_table
 from pgr_cli.heuristicfile import heuristic_text, load_heuristic, pattern_label
-from pgr_cli.learn import choose, coverage_at, fixed_points, held_out, learn, mean_figures, training_data
+from pgr_cli.learn import held_out, learn, mean_figures
+from pgr_cli.learn_choice import choose, coverage_at, fixed_points, training_data
 from pgr_cli.posegrid import best_rows, grid_table
 from pgr_cli.schema import row_to_grasp
 from pgr_cli.syngrasp import find_mat_files, mat_to_row
@@ -702,11 +703,12 @@ def main() -> None:
             ]
         )
         if write_maps:
-            from pgr_cli.plots import HEATMAPS, _pyplot, heatmap
+            from pgr_cli.pictures import HEATMAPS, heatmap
+            from pgr_cli.plots import pyplot
 
             for col in ("p_success", "pgr_pose_var"):
                 title, unit = HEATMAPS[col]
-                heatmap(_pyplot(), grid, col, f"{title}, --compat {compat or 'none'}", unit, str(FIGURES / f"cube60_{col}_{compat or 'none'}.png"))
+                heatmap(pyplot(), grid, col, f"{title}, --compat {compat or 'none'}", unit, str(FIGURES / f"cube60_{col}_{compat or 'none'}.png"))
 
     # URDF hands: the Vizzy hand as URDF against its DH file (benchmarks/urdf.py)
     from urdf import urdf_rows

@@ -20,16 +20,8 @@ from helpers import assert_one_error_line, run_ok
 
 from pgr_cli.compare import compare, equal_pgr, percent_error
 from pgr_cli.heuristicfile import load_heuristic, pattern_count, profile_keys
-from pgr_cli.learn import (
-    budgeted,
-    choose,
-    coverage_at,
-    fixed_points,
-    folds_of,
-    held_out,
-    learn,
-    mean_figures,
-)
+from pgr_cli.learn import folds_of, held_out, learn, mean_figures
+from pgr_cli.learn_choice import budgeted, choose, coverage_at, fixed_points
 
 FRAMES = {"syngrasp": ["--compat", "syngrasp"], "none": []}
 TRAINED = {"none": 124, "syngrasp": 129}  # the grasps above the feasibility floor
@@ -127,7 +119,7 @@ def test_held_out_figures_are_the_evaluation_of_each_folds_family(profiled, fram
     bf = _bf(profiled[frame])
     n = TRAINED[frame]
     assert [f.grasps for f in learned.folds] == [len(f) for f in folds_of(n, 5, 0)] == {124: [25, 25, 25, 25, 24], 129: [26, 26, 26, 26, 25]}[n]
-    from pgr_cli.learn import choose
+    from pgr_cli.learn_choice import choose
 
     t = learned.training
     every = np.arange(n)

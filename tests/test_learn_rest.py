@@ -18,7 +18,8 @@ from pgr_cli import _core
 from pgr_cli.cliapp import CvBy, LearnRest
 from pgr_cli.errors import InputError
 from pgr_cli.heuristicfile import fit, heuristic_text, load_heuristic, pattern_count, pattern_label, profile_keys
-from pgr_cli.learn import CV_BY, REST_STATES, learn
+from pgr_cli.learn import CV_BY, learn
+from pgr_cli.learn_choice import REST_STATES
 
 # patterns with the rest (None) in each state, exact ones, and ones that coincide once fitted
 FAMILIES = [

@@ -15,16 +15,17 @@ from helpers import EXAMPLES, no_leftovers, run_ok
 from pgr_cli.errors import OutputError
 
 plots = importlib.import_module("pgr_cli.plots")
+pictures = importlib.import_module("pgr_cli.pictures")
 PREVIOUS = b"previous output"
 
 
-def _late(monkeypatch, name: str, exc: BaseException) -> None:
-    """Make ``plots.NAME`` (called after the run's other outputs are written) fail with exc."""
+def _late(monkeypatch, module, name: str, exc: BaseException) -> None:
+    """Make ``module.NAME`` (called after the run's other outputs are written) fail with exc."""
 
     def fail(*args, **kwargs):
         raise exc
 
-    monkeypatch.setattr(plots, name, fail)
+    monkeypatch.setattr(module, name, fail)
 
 
 FAILURES = [OutputError("figs/x.png", "cannot write (No space left on device)"), KeyboardInterrupt()]
@@ -35,7 +36,7 @@ def test_posegrid_keeps_the_previous_grid_when_its_plots_fail(tmp_path: Path, pg
     """The grid and four heatmaps were written when the 3-D picture fails: none replaces anything."""
     out, figs = tmp_path / "grid.parquet", tmp_path / "new" / "figs"
     out.write_bytes(PREVIOUS)
-    _late(monkeypatch, "grasp_picture", exc)
+    _late(monkeypatch, pictures, "grasp_picture", exc)
     code, _, err = pgr("posegrid", REPO / "grasps" / "urdf_cube.yaml", "-o", out, "--plots", figs)
     assert code != 0, err
     assert out.read_bytes() == PREVIOUS
@@ -56,7 +57,7 @@ def test_compare_keeps_the_previous_table_when_its_plots_fail(results: Path, tmp
     out.write_bytes(PREVIOUS)
     figs.mkdir()
     (figs / "pgr_per_grasp.png").write_bytes(PREVIOUS)
-    save, calls = plots._save, []
+    save, calls = plots.save_figure, []
 
     def third_fails(fig, path):  # two figures written, the third fails
         calls.append(path)
@@ -64,7 +65,7 @@ def test_compare_keeps_the_previous_table_when_its_plots_fail(results: Path, tmp
             raise exc
         save(fig, path)
 
-    monkeypatch.setattr(plots, "_save", third_fails)
+    monkeypatch.setattr(plots, "save_figure", third_fails)
     code, _, err = pgr("compare", results, "-o", out, "--plots", figs)
     assert code != 0, err
     assert out.read_bytes() == PREVIOUS
@@ -77,7 +78,7 @@ def test_compare_keeps_the_previous_table_when_its_plots_fail(results: Path, tmp
 def test_learn_keeps_the_previous_heuristic_when_its_plot_fails(results: Path, tmp_path: Path, pgr, monkeypatch, exc) -> None:
     out = tmp_path / "h.yaml"
     out.write_bytes(PREVIOUS)
-    _late(monkeypatch, "write_learn_plot", exc)
+    _late(monkeypatch, plots, "write_learn_plot", exc)
     code, _, err = pgr("learn", results, "-o", out, "--folds", "0", "--plots", tmp_path / "figs")
     assert code != 0, err
     assert out.read_bytes() == PREVIOUS

@@ -94,7 +94,7 @@ def posegrid_cmd(
     from .config import load_posegrid_config
     from .io import atomic_write_table
     from .paths import check_output, check_plots
-    from .plots import GRID_PLOT_FILES, NOISE_PLOT_FILE
+    from .pictures import GRID_PLOT_FILES, NOISE_PLOT_FILE
     from .posegrid import best_rows, cell_picture, grid_table
 
     cfg, hand = load_posegrid_config(config)
@@ -154,7 +154,7 @@ def posegrid_cmd(
         console.print(f"{len(failed)} of {grid.num_rows} cells gave no grasp ({', '.join(kinds)}): PGR 0, see the status column")
     console.print(f"wrote {grid.num_rows} cells to {output} ({time.perf_counter() - started:.1f} s)")
     if plots is not None:
-        from .plots import write_grid_plots
+        from .pictures import write_grid_plots
 
         for path in write_grid_plots(grid, plots, cell_picture(cfg, hand, grid)):
             console.print(f"wrote {path}")

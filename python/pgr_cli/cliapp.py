@@ -70,7 +70,7 @@ class ErrorFormat(str, Enum):  # noqa: UP042 (a str enum, as the others)
     json = "json"
 
 
-# pgr learn's (pgr_cli.learn.REST_STATES and CV_BY, kept here so the CLI loads without numpy)
+# pgr learn's (pgr_cli.learn_choice.REST_STATES and pgr_cli.learn.CV_BY, kept here so the CLI loads without numpy)
 class LearnRest(str, Enum):  # noqa: UP042
     detached = "detached"
     sliding = "sliding"

@@ -34,7 +34,7 @@ def show_hand(hand_file: Path, motors: Optional[str], plot: Optional[Path]) -> N
     for line in hand_summary(hand, info, values):
         console.print(line, markup=False, highlight=False)
     if plot is not None:
-        from .plots import hand_picture
+        from .pictures import hand_picture
 
         hand_picture(hand.finger_names(), info, f"{hand.name} at motors ({', '.join(f'{v:g}' for v in values)})", os.fspath(plot))
         console.print(f"wrote {plot}", markup=False, highlight=False)
