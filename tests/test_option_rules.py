@@ -92,7 +92,7 @@ def test_the_bounds_of_options_and_configs_are_one_rule(bounds: tuple[float | No
     with pytest.raises(OptionError) as key:
         check_bounds(mu, fmin, fmax, names={k: k for k in ("mu", "fmin", "fmax")})
     with pytest.raises(core.CoreInputError) as e:
-        core.check_options([], mu=mu, fmin=fmin, fmax=fmax)
+        core.check_options(["bf"], mu=mu, fmin=fmin, fmax=fmax)
     assert (option.value.option, key.value.option, e.value.field) == (f"--{field}", field, field)
     assert option.value.message == key.value.message == core.text(e.value)
 

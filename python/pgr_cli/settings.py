@@ -82,7 +82,7 @@ def check_bounds(mu: float | None, fmin: float | None, fmax: float | None, names
     The core's rule for the options of ``evaluate`` and the keys of a ``grasp``/``posegrid``
     config; ``names`` says how the OptionError names them (the options, or a config's keys)."""
     with core.errors_at(core.Options(names)):
-        core.check_options([], mu=mu, fmin=fmin, fmax=fmax)
+        core.check_options(["bf"], mu=mu, fmin=fmin, fmax=fmax)  # the bounds as an evaluation checks them
 
 
 @dataclass(frozen=True)

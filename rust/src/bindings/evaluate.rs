@@ -51,12 +51,25 @@ fn check_options(
     max_mass: Option<Bound<'_, PyAny>>,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<()> {
-    guarded(|| {
-        let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
-        let opts = call_options(options, &options::OPTION_NAMES).map_err(located(py, Input::Options))?;
-        let hs = heuristics.iter().map(|h| Ok(heuristics::heuristic(py, h)?.heuristic)).collect::<PyResult<Vec<_>>>()?;
-        batch::Extras { profile, max_mass }.validate(&hs, opts.settings.budget).map_err(located(py, Input::Options))
-    })
+    guarded(|| evaluation_inputs(py, &heuristics, profile, max_mass, options, &options::OPTION_NAMES).map(|_| ()))
+}
+
+/// The options (names in `allowed`), heuristics and extras of an evaluation, with every check
+/// `evaluate` makes of them before any work.
+fn evaluation_inputs(
+    py: Python<'_>,
+    heuristics: &[Bound<'_, PyAny>],
+    profile: bool,
+    max_mass: Option<Bound<'_, PyAny>>,
+    options: Option<&Bound<'_, PyDict>>,
+    allowed: &[&str],
+) -> PyResult<(options::CallOptions, heuristics::Heuristics, batch::Extras)> {
+    let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
+    let opts = call_options(options, allowed).map_err(located(py, Input::Options))?;
+    let h = heuristics::heuristics(py, heuristics)?;
+    let extras = batch::Extras { profile, max_mass };
+    extras.validate(&h.hs, opts.settings.budget).map_err(located(py, Input::Options))?;
+    Ok((opts, h, extras))
 }
 
 #[pyfunction]
@@ -144,11 +157,7 @@ fn evaluate<'py>(
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     guarded(|| {
-        let max_mass = max_mass.filter(|d| !d.is_none()).map(|d| options::mass_search(&d)).transpose().map_err(located(py, Input::Options))?;
-        let opts = call_options(options, &EVALUATE_OPTIONS).map_err(located(py, Input::Options))?;
-        let h = heuristics::heuristics(py, &heuristics)?;
-        let extras = batch::Extras { profile, max_mass };
-        extras.validate(&h.hs, opts.settings.budget).map_err(located(py, Input::Options))?;
+        let (opts, h, extras) = evaluation_inputs(py, &heuristics, profile, max_mass, options, &EVALUATE_OPTIONS)?;
         let gs = grasps.iter().enumerate().map(|(i, g)| self::grasp(py, g, i).map(|(g, _)| g)).collect::<PyResult<Vec<_>>>()?;
         let control = Control::from_env();
         let rows = run_interruptible(py, opts.threads, &control, progress.as_ref(), |c| {

@@ -60,8 +60,7 @@ pub fn mass_search(d: &Bound<'_, PyAny>) -> Conv<MassSearch> {
     s.gravity = three(d, "gravity", s.gravity)?;
     s.com_offset_mm = three(d, "com_offset_mm", s.com_offset_mm)?;
     s.cap_kg = num(d, "cap_kg", s.cap_kg)?;
-    s.validate()?;
-    Ok(s)
+    Ok(s) // checked with the call's other extras (`batch::Extras::validate`)
 }
 
 /// `{"pos_sigma_mm": [3], "rot_sigma": [3] (rad), "samples": n, "seed": s, "psi": ψ}` or None.
