@@ -28,6 +28,9 @@ CASES: list[tuple[dict[str, Any], dict[str, Any], str]] = [
     ({"budget": 0.0}, {"budget": 0.0}, "--budget"),
     ({"budget": True}, {"budget": True}, "--budget"),
     ({"budget": "10"}, {"budget": "10"}, "--budget"),
+    ({"local_search": 0}, {"local_search": 0}, "--local-search"),
+    ({"local_search": 1.5}, {"local_search": 1.5}, "--local-search"),
+    ({"local_search": False}, {"local_search": False}, "--local-search"),
     ({"objective": "best"}, {"objective": "best"}, "--objective"),
     ({"solver": "nelder"}, {"solver": "nelder"}, "--solver"),
 ]
@@ -100,7 +103,7 @@ def test_the_bounds_of_options_and_configs_are_one_rule(bounds: tuple[float | No
 def test_valid_options_pass_unchanged() -> None:
     s = Settings(heuristics=["bf", "h4"], kg=2, threads=1, budget=0.5, mu=0.5, fmin=0.0, fmax=10.0, max_combinations=1)
     assert (s.kg, s.threads, s.budget, s.mu, s.fmin, s.fmax) == (2, 1, 0.5, 0.5, 0.0, 10.0)
-    assert s.core_budget == {"budget": 0.5}
+    assert s.core_budget == {"budget": 0.5, "local_search": None}
     core.check_options(["bf", "h4"], profile=True, max_mass={"cap_kg": 5.0}, kg=2, budget=None, mu=None)
 
 

@@ -101,6 +101,9 @@ class EvaluateOptions(ProbeOptions, total=False):
     # an int N: at most N combinations of each set; a float F in (0, 1]: at most the fraction F
     # of BF's 3^nc (rounded down, at least 1), in the set's order; None: the whole set
     budget: int | float | None
+    # after each set but BF's: a tabu search from its best over at most N more combinations, or
+    # the fraction F of BF's 3^nc (counted in n_combinations); None: none
+    local_search: int | float | None
 
 class PosegridOptions(EvaluateOptions, total=False):
     mu: float  # 0.8
@@ -176,9 +179,11 @@ def plan_combinations(
     max_combinations: int = 20_000_000,
     *,
     budget: int | float | None = None,
+    local_search: int | float | None = None,
 ) -> int:
     """Total combinations the grasp-independent sets of grasps with these contact counts
-    enumerate (within the budget, as :func:`evaluate`'s options);
+    enumerate (within the budget, as :func:`evaluate`'s options), with the local searches'
+    budgets (``local_search``) after them;
     CombinationLimitError (index = position in ``contacts``) above ``max_combinations``,
     InputError (field ``kg``) when h2/h3 need more contacts than a grasp has."""
 

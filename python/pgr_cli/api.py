@@ -61,6 +61,7 @@ def evaluate(
     mass: float | None = None,
     gravity: Sequence[float] = Settings.gravity,
     budget: int | float | None = None,
+    local_search: int | float | None = None,
     pattern_profile: bool = Settings.pattern_profile,
     max_mass: bool = Settings.max_mass,
     max_mass_cap: float = Settings.max_mass_cap,
@@ -74,7 +75,9 @@ def evaluate(
     ``"syngrasp"``) reproduces the reference's state-2 quirk. ``mu``/``fmin``/``fmax``
     override the file's values when given (defaults 0.8 / 1 / 30). ``budget``: enumerate at
     most N (int) combinations or the fraction F (float) of BF's 3^nc of each set, in the set's
-    order (column ``exhaustive``). ``pattern_profile``: bf rows carry ``pattern_pgr`` (the
+    order (column ``exhaustive``). ``local_search``: after each set but BF's, a tabu search
+    from the set's best of at most N (int) or the fraction F (float) of BF's 3^nc more
+    combinations (counted in ``n_combinations``). ``pattern_profile``: bf rows carry ``pattern_pgr`` (the
     input of ``pgr learn``'s cross-validation). ``max_mass``: every row carries
     ``max_mass_kg``, the largest mass (along ``gravity``, to 1 g, at most ``max_mass_cap``)
     the set holds. ``threads=0`` uses every
@@ -98,6 +101,7 @@ def evaluate(
         mass=mass,
         gravity=gravity,
         budget=budget,
+        local_search=local_search,
         pattern_profile=pattern_profile,
         max_mass=max_mass,
         max_mass_cap=max_mass_cap,

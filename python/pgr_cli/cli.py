@@ -17,7 +17,23 @@ from typing import TYPE_CHECKING, Annotated, Optional
 import typer
 
 from . import vocabulary
-from .cliapp import CONTACT, HEURISTIC_HELP, HEURISTIC_METAVAR, LOAD, RUN, SETS, Compat, CvBy, LearnRest, Objective, Solver, app, command, split_heuristics
+from .cliapp import (
+    CONTACT,
+    HEURISTIC_HELP,
+    HEURISTIC_METAVAR,
+    LOAD,
+    RUN,
+    SETS,
+    Compat,
+    CvBy,
+    LearnRest,
+    Objective,
+    Solver,
+    app,
+    combinations_option,
+    command,
+    split_heuristics,
+)
 from .cliopts import CLUSTER_HELP, DEFAULT_COVERAGE, cluster_client, learn_target, parse_budget, parse_count, parse_numbers
 from .console import Bar, Output, Summary, WarningFormatter, report_error, stdout_console
 from .errors import InputError, OptionError, PgrError, Stopped, catch_stop_signals, raise_lost_stop, report_stop, restore_signals
@@ -72,12 +88,11 @@ def evaluate_cmd(
     solver: Annotated[Solver, typer.Option(help="minimiser of the syngrasp index", rich_help_panel=SETS)] = Solver(vocabulary.DEFAULTS["solver"]),
     kg: Annotated[int, typer.Option(metavar="K", help="contacts in state 1 for h2/h3", rich_help_panel=SETS)] = vocabulary.DEFAULT_KG,
     budget: Annotated[
+        Optional[str], combinations_option("anytime: enumerate at most N combinations, or the fraction F (0.05, 5%) of BF's, of each set, in its order")
+    ] = None,
+    local_search: Annotated[
         Optional[str],
-        typer.Option(
-            metavar="F|N",
-            help="anytime: enumerate at most N combinations, or the fraction F (0.05, 5%) of BF's, of each set, in its order",
-            rich_help_panel=SETS,
-        ),
+        combinations_option("after each set but BF's, a tabu search from its best over at most N more combinations, or the fraction F (0.03, 3%) of BF's"),
     ] = None,
     pattern_profile: Annotated[
         bool,
@@ -150,6 +165,7 @@ def evaluate_cmd(
         mass=mass,
         gravity=parse_numbers(gravity, "--gravity"),
         budget=None if budget is None else parse_budget(budget),
+        local_search=None if local_search is None else parse_budget(local_search, "--local-search"),
         pattern_profile=pattern_profile,
         max_mass=max_mass,
         max_mass_cap=max_mass_cap,

@@ -89,6 +89,11 @@ HEURISTIC_METAVAR = "NAME|FILE"
 HEURISTIC_HELP = f"combination set: {', '.join(vocabulary.HEURISTICS)} or a heuristic file of pgr learn"
 
 
+def combinations_option(help: str) -> Any:
+    """An option that takes a number of combinations N or a fraction F of BF's (``parse_budget``)."""
+    return typer.Option(metavar="F|N", help=help, rich_help_panel=SETS)
+
+
 def split_heuristics(values: list[str]) -> list[str]:
     """``-H bf -H h4`` and ``-H bf,h4`` alike."""
     return [h.strip() for v in values for h in v.split(",") if h.strip()]

@@ -47,9 +47,10 @@ def parse_count(value: str | int) -> int:
     return int(number)
 
 
-def parse_budget(value: str) -> int | float:
-    """``--budget``: a fraction of BF's combinations when written with a point or a percent sign
-    (``0.05``, ``5%``), else a number of combinations (``1000``, ``1e6``)."""
+def parse_budget(value: str, flag: str = "--budget") -> int | float:
+    """``--budget`` (or ``flag``, which takes the same forms): a fraction of BF's combinations
+    when written with a point or a percent sign (``0.05``, ``5%``), else a number of
+    combinations (``1000``, ``1e6``)."""
     from .errors import OptionError
 
     text = value.strip().replace("_", "")
@@ -60,9 +61,9 @@ def parse_budget(value: str) -> int | float:
             return float(text)
         number = float(text)
     except ValueError:
-        raise OptionError("--budget", f"a number of combinations (1000, 1e6) or a fraction of BF's (0.05, 5%), got {value!r}") from None
+        raise OptionError(flag, f"a number of combinations (1000, 1e6) or a fraction of BF's (0.05, 5%), got {value!r}") from None
     if not number.is_integer():
-        raise OptionError("--budget", f"a number of combinations must be an integer, got {value!r}")
+        raise OptionError(flag, f"a number of combinations must be an integer, got {value!r}")
     return int(number)
 
 

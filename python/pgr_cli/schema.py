@@ -82,7 +82,7 @@ RESULTS_COLUMNS: tuple[Column, ...] = (
     Column("pcr", _F64, True, "", "as pgr", "Potential Contact Robustness: quality of the all-state-1 combination"),
     Column("best_states", pa.string(), True, "", "", "arg-max states, digits 1/2/3 in contact order; empty if none admissible"),
     Column("n_contacts", pa.int64(), True, "", "", "number of contacts nc"),
-    Column("n_combinations", pa.int64(), True, "", "", "combinations enumerated"),
+    Column("n_combinations", pa.int64(), True, "", "", "combinations evaluated: the set's enumerated, then the local search's (--local-search)"),
     Column("n_admissible", pa.int64(), True, "", "", "combinations that passed the structural check"),
     Column(
         "seconds",

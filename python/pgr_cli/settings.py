@@ -106,6 +106,9 @@ class Settings:
     gravity: Sequence[float] = DEFAULT_GRAVITY  # m/s², world frame
     # at most N combinations (int) or the fraction F (float in (0, 1]) of BF's 3^nc per pair
     budget: int | float | None = None
+    # after each set but BF's, a local search of at most N combinations (int) or the fraction F
+    # (float in (0, 1]) of BF's 3^nc from the set's best (docs/method.md, "Local search")
+    local_search: int | float | None = None
     pattern_profile: bool = False  # bf rows carry ``pattern_pgr`` (one more bf per grasp)
     max_mass: bool = False  # every row carries ``max_mass_kg`` (along ``gravity``)
     max_mass_cap: float = DEFAULT_MAX_MASS_CAP  # kg
@@ -129,6 +132,7 @@ class Settings:
             mass: float | None = None,
             gravity: Sequence[float] = DEFAULT_GRAVITY,
             budget: int | float | None = None,
+            local_search: int | float | None = None,
             pattern_profile: bool = False,
             max_mass: bool = False,
             max_mass_cap: float = DEFAULT_MAX_MASS_CAP,
@@ -159,6 +163,7 @@ class Settings:
                 fmin=self.fmin,
                 fmax=self.fmax,
                 budget=self.budget,
+                local_search=self.local_search,
             )
 
     @property
@@ -168,8 +173,8 @@ class Settings:
 
     @property
     def core_budget(self) -> dict[str, Any]:
-        """The budget option of the core's calls."""
-        return {"budget": self.budget}
+        """The budget options of the core's calls: the sets' and the local search's."""
+        return {"budget": self.budget, "local_search": self.local_search}
 
     @property
     def bounds(self) -> dict[str, Any]:
@@ -198,9 +203,9 @@ class Settings:
 
     @property
     def whole_pairs(self) -> bool:
-        """Whether each (grasp, heuristic) pair must run in one core call: a budget, the pattern
-        profile and the max-mass search are not split into index ranges."""
-        return self.budget is not None or self.pattern_profile or self.max_mass
+        """Whether each (grasp, heuristic) pair must run in one core call: a budget, the local
+        search, the pattern profile and the max-mass search are not split into index ranges."""
+        return self.budget is not None or self.local_search is not None or self.pattern_profile or self.max_mass
 
     def label(self, position: int) -> str:
         """The results' heuristic name of the heuristic at ``position``."""

@@ -81,9 +81,17 @@ pub fn learned_patterns<'p>(heuristics: &[Heuristic], patterns: &'p [Vec<Pattern
 }
 
 /// The combinations the grasp-independent sets of a batch enumerate (within `budget`), refused
-/// above `limit`: grasps given by their contact counts, the k-th learned heuristic's set from
-/// `patterns[k]`. H1 sets (≤ BF) are known only when evaluated.
-pub fn plan(contacts: &[usize], heuristics: &[Heuristic], patterns: &[Vec<Pattern>], kg: usize, budget: Budget, limit: u64) -> Result<u64, BatchError> {
+/// above `limit`, and the local searches of `local` after them: grasps given by their contact
+/// counts, the k-th learned heuristic's set from `patterns[k]`. H1 sets (≤ BF) are known only
+/// when evaluated.
+pub fn plan(
+    contacts: &[usize],
+    heuristics: &[Heuristic],
+    patterns: &[Vec<Pattern>],
+    kg: usize,
+    (budget, local): (Budget, Option<Budget>),
+    limit: u64,
+) -> Result<u64, BatchError> {
     let sets = learned_patterns(heuristics, patterns);
     let mut total: u64 = 0;
     for (index, &nc) in contacts.iter().enumerate() {
@@ -96,6 +104,7 @@ pub fn plan(contacts: &[usize], heuristics: &[Heuristic], patterns: &[Vec<Patter
                 check_limit(h, n, limit).map_err(|_| BatchError::Limit { index, position, heuristic: h, count: n, limit })?;
                 total = total.saturating_add(n);
             }
+            total = total.saturating_add(crate::local::planned(local, h, nc));
         }
     }
     Ok(total)
@@ -183,7 +192,7 @@ pub fn evaluate_batch_full(
 ) -> Result<Vec<Row>, BatchError> {
     let profile = extras.profile;
     let contacts: Vec<usize> = grasps.iter().map(|g| g.nc).collect();
-    let planned = plan(&contacts, heuristics, patterns, settings.kg, settings.budget, max_combinations)?;
+    let planned = plan(&contacts, heuristics, patterns, settings.kg, (settings.budget, settings.local), max_combinations)?;
     let profiled = if profile && heuristics.contains(&Heuristic::Bf) {
         contacts.iter().map(|&nc| CombinationSet::bf(nc).count()).fold(0u64, u64::saturating_add)
     } else {
@@ -221,7 +230,7 @@ pub fn evaluate_batch_full(
                         count,
                         limit: max_combinations,
                     })?;
-                    control.add_total(count);
+                    control.add_total(count.saturating_add(crate::local::planned(settings.local, h, g.nc)));
                 }
             }
             let out = match (&scorer, &set) {
@@ -229,7 +238,7 @@ pub fn evaluate_batch_full(
                     if control.fault_at(i) {
                         panic!("injected fault in grasp {} ({})", i, h);
                     }
-                    crate::search::search_prefix(&s.terms, set, count, settings, control)
+                    s.search_counted(h, set, count, settings, control)
                 }),
                 (Err(e), _) | (_, Err(e)) => Err(e.clone()),
             };

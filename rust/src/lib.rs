@@ -46,6 +46,7 @@ pub mod hand;
 pub mod kinematics;
 pub mod linalg;
 pub mod load;
+pub mod local;
 pub mod mesh;
 pub mod noise;
 pub mod objective;

@@ -4,6 +4,7 @@
 
 use crate::control::Control;
 use crate::grasp::Grasp;
+use crate::local;
 use crate::objective::{syngrasp, Quality};
 use crate::quasistatic::{Forces, GraspTerms};
 use crate::search::{self, evaluate_combination, Cancelled, Eval, Outcome, Scratch, Span};
@@ -82,7 +83,17 @@ impl<'g> Scorer<'g> {
     pub fn search_set(&self, h: Heuristic, set: &CombinationSet, settings: &Settings, limit: u64, control: &Control) -> Result<Outcome, ScoreError> {
         let n = settings.budget.enumerated(set.count(), set.nc());
         check_limit(h, n, limit)?;
-        Ok(search::search_prefix(&self.terms, set, n, settings, control)?)
+        Ok(self.search_counted(h, set, n, settings, control)?)
+    }
+
+    /// The search over the first `n` combinations of `set` (the set of `h`), then the local
+    /// search of the settings from its best ([`crate::local`]; not after BF).
+    pub fn search_counted(&self, h: Heuristic, set: &CombinationSet, n: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
+        let out = search::search_prefix(&self.terms, set, n, settings, control)?;
+        match settings.local {
+            Some(budget) if local::planned(settings.local, h, set.nc()) > 0 => local::refine(&self.terms, out, budget, settings, control),
+            _ => Ok(out),
+        }
     }
 
     /// The pattern profile of the grasp: the best quality over each pattern's set, for every

@@ -28,6 +28,9 @@ pub struct Settings {
     pub minimiser: MinimiserSettings,
     /// how much of each set is enumerated (`--budget`; default all of it)
     pub budget: Budget,
+    /// the local search after each set but BF's (`--local-search`, [`crate::local`]): its
+    /// budget of combinations; None: no local search
+    pub local: Option<Budget>,
 }
 
 impl Default for Settings {
@@ -39,6 +42,7 @@ impl Default for Settings {
             kg: DEFAULT_KG,
             minimiser: MinimiserSettings::default(),
             budget: Budget::Exhaustive,
+            local: None,
         }
     }
 }
@@ -49,6 +53,13 @@ impl Settings {
             return Err(FieldError::new("kg", format!("must be between 1 and {}, got {}", MAX_KG, self.kg)));
         }
         self.budget.validate().map_err(|m| FieldError::new("budget", m))?;
+        match self.local {
+            Some(Budget::Exhaustive) => {
+                return Err(FieldError::new("local_search", "a local search needs a budget: a number of combinations N or a fraction F of BF's"))
+            }
+            Some(b) => b.validate().map_err(|m| FieldError::new("local_search", m))?,
+            None => {}
+        }
         self.minimiser.validate().map_err(|m| FieldError::new("minimiser", m))
     }
 }

@@ -34,35 +34,35 @@ fn the_plan_is_the_sum_of_the_spec_counts() {
     let hs = [Heuristic::Bf, Heuristic::H1, Heuristic::H2, Heuristic::H3, Heuristic::H4];
     let contacts = [3usize, 4, 6, 7];
     let want: u64 = contacts.iter().flat_map(|&nc| hs.iter().filter(|h| **h != Heuristic::H1).map(move |&h| spec_count(h, nc as u64))).sum();
-    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, u64::MAX), Ok(want));
+    assert_eq!(plan(&contacts, &hs, &[], 3, (Budget::Exhaustive, None), u64::MAX), Ok(want));
     // the limit is inclusive: the largest set (3^7) passes at its own size, not one below
-    assert_eq!(plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 2187), Ok(want));
+    assert_eq!(plan(&contacts, &hs, &[], 3, (Budget::Exhaustive, None), 2187), Ok(want));
     assert_eq!(
-        plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 2186),
+        plan(&contacts, &hs, &[], 3, (Budget::Exhaustive, None), 2186),
         Err(BatchError::Limit { index: 3, position: 0, heuristic: Heuristic::Bf, count: 2187, limit: 2186 })
     );
     // the first offending pair, grasp-major
     assert_eq!(
-        plan(&contacts, &hs, &[], 3, Budget::Exhaustive, 80),
+        plan(&contacts, &hs, &[], 3, (Budget::Exhaustive, None), 80),
         Err(BatchError::Limit { index: 1, position: 0, heuristic: Heuristic::Bf, count: 81, limit: 80 })
     );
-    assert_eq!(plan(&[], &hs, &[], 3, Budget::Exhaustive, 0), Ok(0));
-    assert_eq!(plan(&contacts, &[Heuristic::H1], &[], 3, Budget::Exhaustive, 0), Ok(0), "H1 sets are counted when evaluated");
+    assert_eq!(plan(&[], &hs, &[], 3, (Budget::Exhaustive, None), 0), Ok(0));
+    assert_eq!(plan(&contacts, &[Heuristic::H1], &[], 3, (Budget::Exhaustive, None), 0), Ok(0), "H1 sets are counted when evaluated");
     // sums that do not fit saturate (and are refused by any limit below u64::MAX)
-    assert_eq!(plan(&[40, 40], &[Heuristic::Bf], &[], 3, Budget::Exhaustive, u64::MAX), Ok(u64::MAX));
+    assert_eq!(plan(&[40, 40], &[Heuristic::Bf], &[], 3, (Budget::Exhaustive, None), u64::MAX), Ok(u64::MAX));
 }
 
 #[test]
 fn kg_above_the_contacts_is_refused_for_h2_and_h3_only() {
     for h in [Heuristic::H2, Heuristic::H3] {
         assert_eq!(
-            plan(&[5, 2, 1], &[Heuristic::Bf, h], &[], 3, Budget::Exhaustive, u64::MAX),
+            plan(&[5, 2, 1], &[Heuristic::Bf, h], &[], 3, (Budget::Exhaustive, None), u64::MAX),
             Err(BatchError::TooFewContacts { index: 1, heuristic: h, nc: 2, kg: 3 })
         );
         // kg == nc is allowed: one combination for H2, 2^0 = 1 for H3
-        assert_eq!(plan(&[3], &[h], &[], 3, Budget::Exhaustive, u64::MAX), Ok(1));
+        assert_eq!(plan(&[3], &[h], &[], 3, (Budget::Exhaustive, None), u64::MAX), Ok(1));
     }
-    assert_eq!(plan(&[2, 1], &[Heuristic::Bf, Heuristic::H1, Heuristic::H4], &[], 3, Budget::Exhaustive, u64::MAX), Ok(9 + 3 + 9 + 3));
+    assert_eq!(plan(&[2, 1], &[Heuristic::Bf, Heuristic::H1, Heuristic::H4], &[], 3, (Budget::Exhaustive, None), u64::MAX), Ok(9 + 3 + 9 + 3));
 }
 
 #[test]
@@ -94,7 +94,7 @@ fn rows_are_grasp_major_with_the_searchs_numbers() {
     }
     assert!(rows[0].pgr > 1.0, "the six-contact fixture holds");
     // progress: every pair's combinations, H1's included once known
-    let planned = plan(&[6, 4], &ALL, &[], 3, Budget::Exhaustive, 1000).unwrap();
+    let planned = plan(&[6, 4], &ALL, &[], 3, (Budget::Exhaustive, None), 1000).unwrap();
     assert_eq!(control.progress(), (planned + h1_total, planned + h1_total));
 }
 
@@ -167,8 +167,11 @@ fn a_budget_enumerates_a_prefix_of_the_set() {
     assert!(Budget::Combinations(0).validate().is_err() && Budget::FractionOfBf(0.0).validate().is_err() && Budget::FractionOfBf(1.5).validate().is_err());
     // the plan counts what is enumerated, and the limit applies to it
     let st = Budget::Combinations(100);
-    assert_eq!(plan(&[6, 4], &[Heuristic::Bf], &[], 3, st, 100), Ok(100 + 81));
-    assert_eq!(plan(&[6], &[Heuristic::Bf], &[], 3, st, 99), Err(BatchError::Limit { index: 0, position: 0, heuristic: Heuristic::Bf, count: 100, limit: 99 }));
+    assert_eq!(plan(&[6, 4], &[Heuristic::Bf], &[], 3, (st, None), 100), Ok(100 + 81));
+    assert_eq!(
+        plan(&[6], &[Heuristic::Bf], &[], 3, (st, None), 99),
+        Err(BatchError::Limit { index: 0, position: 0, heuristic: Heuristic::Bf, count: 100, limit: 99 })
+    );
 }
 
 #[test]
@@ -177,7 +180,7 @@ fn the_pattern_profile_partitions_bf() {
     let st = Settings::default();
     let control = Control::default();
     let rows = evaluate_batch_full(&gs, &[Heuristic::H4, Heuristic::Bf], &[], &st, 1000, &Extras { profile: true, ..Extras::default() }, &control).unwrap();
-    let planned = plan(&[6, 4], &[Heuristic::H4, Heuristic::Bf], &[], 3, Budget::Exhaustive, 1000).unwrap();
+    let planned = plan(&[6, 4], &[Heuristic::H4, Heuristic::Bf], &[], 3, (Budget::Exhaustive, None), 1000).unwrap();
     assert_eq!(control.progress(), (planned + 729 + 81, planned + 729 + 81), "the profile is one more bf per grasp");
     for (i, g) in gs.iter().enumerate() {
         assert!(rows[2 * i].profile.is_none(), "only bf rows carry it");
@@ -218,7 +221,7 @@ fn each_learned_heuristic_of_a_batch_takes_its_own_patterns() {
             assert_eq!(r.n_combinations, pats.iter().map(|p| p.count(g.nc)).sum::<u64>());
         }
     }
-    let planned = plan(&[6], &hs, &[a, b], 3, Budget::Exhaustive, 1000).unwrap();
+    let planned = plan(&[6], &hs, &[a, b], 3, (Budget::Exhaustive, None), 1000).unwrap();
     assert_eq!(planned, 20 + CombinationSet::h4(6).count() + (15 * 6 + 15 * 4));
 }
 

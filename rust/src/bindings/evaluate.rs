@@ -32,7 +32,7 @@ fn parse_states(py: Python<'_>, states: &str, nc: usize) -> PyResult<Vec<u8>> {
 }
 
 const PROBE_OPTIONS: [&str; 3] = ["objective", "compat", "solver"];
-const EVALUATE_OPTIONS: [&str; 7] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "budget"];
+const EVALUATE_OPTIONS: [&str; 8] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "budget", "local_search"];
 
 #[pyfunction]
 fn version() -> &'static str {
@@ -115,9 +115,9 @@ fn combination_basis<'py>(py: Python<'py>, grasp: &Bound<'py, PyAny>, states: &s
 
 /// Refuse, before any work, grasps (given by their contact counts) whose grasp-independent
 /// sets exceed `max_combinations` (the check `evaluate` makes, for inputs read in several calls);
-/// returns their total number of combinations.
+/// returns their total number of combinations (with the local searches of `local_search`).
 #[pyfunction]
-#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, budget = None))]
+#[pyo3(signature = (contacts, heuristics, kg = crate::settings::DEFAULT_KG, max_combinations = crate::settings::DEFAULT_MAX_COMBINATIONS, *, budget = None, local_search = None))]
 fn plan_combinations(
     py: Python<'_>,
     contacts: Vec<usize>,
@@ -125,11 +125,13 @@ fn plan_combinations(
     kg: usize,
     max_combinations: u64,
     budget: Option<Bound<'_, PyAny>>,
+    local_search: Option<Bound<'_, PyAny>>,
 ) -> PyResult<u64> {
     guarded(|| {
         let h = heuristics::heuristics(py, &heuristics)?;
         let budget = options::budget(budget.as_ref()).map_err(located(py, Input::Options))?;
-        batch::plan(&contacts, &h.hs, &h.patterns, kg, budget, max_combinations).map_err(|e| batch_error(py, e, &h.labels))
+        let local = options::local_search(local_search.as_ref()).map_err(located(py, Input::Options))?;
+        batch::plan(&contacts, &h.hs, &h.patterns, kg, (budget, local), max_combinations).map_err(|e| batch_error(py, e, &h.labels))
     })
 }
 

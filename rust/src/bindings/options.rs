@@ -81,23 +81,37 @@ pub fn noise(d: Option<&Bound<'_, PyAny>>) -> Conv<Option<Noise>> {
 }
 
 /// The option names [`call_options`] takes (a call takes the subset it documents).
-pub const OPTION_NAMES: [&str; 10] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "mu", "fmin", "fmax", "budget"];
+pub const OPTION_NAMES: [&str; 11] = ["objective", "compat", "kg", "solver", "threads", "max_combinations", "mu", "fmin", "fmax", "budget", "local_search"];
 
 /// The budget (`--budget`): None (the whole set), an integer N (at most N combinations) or a
 /// float F (at most the fraction F of BF's 3^nc).
 pub fn budget(v: Option<&Bound<'_, PyAny>>) -> Conv<Budget> {
-    let wrong = |v: &Bound<'_, PyAny>| FieldError::new("budget", format!("a number of combinations N or a fraction F of BF's, got {}", shown(v)));
+    combinations("budget", v)
+}
+
+/// The local search's budget (`--local-search`, same forms as [`budget`]): None, no local search.
+pub fn local_search(v: Option<&Bound<'_, PyAny>>) -> Conv<Option<Budget>> {
+    Ok(match combinations("local_search", v)? {
+        Budget::Exhaustive => None,
+        b => Some(b),
+    })
+}
+
+/// A number of combinations of option `field`: None (every one), an integer N or a fraction F
+/// of BF's 3^nc.
+fn combinations(field: &str, v: Option<&Bound<'_, PyAny>>) -> Conv<Budget> {
+    let wrong = |v: &Bound<'_, PyAny>| FieldError::new(field, format!("a number of combinations N or a fraction F of BF's, got {}", shown(v)));
     let b = match v.filter(|v| !v.is_none()) {
         None => Budget::Exhaustive,
         Some(v) if v.is_instance_of::<PyBool>() => return Err(wrong(v)),
         Some(v) if v.is_instance_of::<PyInt>() => match v.extract::<u64>() {
             Ok(n) => Budget::Combinations(n),
-            Err(_) => return Err(FieldError::new("budget", format!("a number of combinations must be between 1 and {}, got {}", u64::MAX, shown(v)))),
+            Err(_) => return Err(FieldError::new(field, format!("a number of combinations must be between 1 and {}, got {}", u64::MAX, shown(v)))),
         },
         Some(v) if v.is_instance_of::<PyFloat>() => Budget::FractionOfBf(v.extract().map_err(|_| wrong(v))?),
         Some(v) => return Err(wrong(v)),
     };
-    b.validate().map_err(|m| FieldError::new("budget", m))?;
+    b.validate().map_err(|m| FieldError::new(field, m))?;
     Ok(b)
 }
 
@@ -160,6 +174,7 @@ pub fn call_options(options: Option<&Bound<'_, PyDict>>, allowed: &[&str]) -> Co
             "fmin" => given[1] = bound(&v)?,
             "fmax" => given[2] = bound(&v)?,
             "budget" => out.settings.budget = budget(Some(&v))?,
+            "local_search" => out.settings.local = local_search(Some(&v))?,
             _ => unreachable!("listed in OPTION_NAMES"),
         }
     }

@@ -1,0 +1,186 @@
+//! The anytime local search (`--local-search`): from the best combination of a heuristic's
+//! set, a tabu search over the lattice of combinations, within a budget of combinations.
+//!
+//! Large grasps (12–20 contacts) have optima that a pattern family learned on small grasps may
+//! miss, and the family's best is often a local optimum of single-contact changes. The search
+//! walks from it, one move at a time, to the best neighbour that is not tabu:
+//!
+//! * the neighbours of a combination are every change of one contact's state (2·nc) and every
+//!   swap of the states of two contacts in different states (which keeps the pattern);
+//! * a contact a move touched is tabu for a tenure drawn uniformly from ⌊0.4·nc⌋..=⌊0.6·nc⌋
+//!   moves (at least 1), so the walk leaves local optima instead of cycling back; a move to a
+//!   combination better than the best so far is always allowed, and when every neighbour is
+//!   tabu the tabus are lifted;
+//! * ties go to the first neighbour in the order above (contacts in order, states 1, 2, 3;
+//!   then pairs in order), and the tenures come from a ChaCha generator with a fixed seed, so a
+//!   search is reproducible and does not depend on the thread count.
+//!
+//! Each distinct combination is evaluated once ([`crate::search::evaluate_combination`]) and
+//! counts against the budget; the search stops when the budget is spent, when no neighbour is
+//! left within it, or after as many moves as the budget. The outcome keeps the set's best unless the
+//! walk found a strictly better combination, and adds the walk's combinations to the set's
+//! counts (some may be in the set too).
+
+use crate::control::Control;
+use crate::quasistatic::GraspTerms;
+use crate::search::{evaluate_combination, Budget, Cancelled, Eval, Outcome, Scratch};
+use crate::settings::Settings;
+use crate::states::Heuristic;
+use rand::rngs::StdRng;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Uniform};
+use std::collections::HashMap;
+
+/// The seed of the tenures' generator.
+const SEED: u64 = 0x7ab0_5eed;
+
+/// The combinations a local search of `budget` may evaluate after the set of `h` on a grasp of
+/// `nc` contacts: none for BF (the ground truth) or without a budget.
+pub fn planned(local: Option<Budget>, h: Heuristic, nc: usize) -> u64 {
+    match local {
+        Some(b) if h != Heuristic::Bf && b != Budget::Exhaustive => b.enumerated(u64::MAX, nc),
+        _ => 0,
+    }
+}
+
+/// The distinct combinations a walk evaluated, with their qualities (−∞: no value).
+struct Walk<'t, 'g> {
+    terms: &'t GraspTerms<'g>,
+    settings: &'t Settings,
+    scratch: Scratch,
+    seen: HashMap<Vec<u8>, f64>,
+    cap: u64,
+    evaluated: u64,
+    admissible: u64,
+    failed: u64,
+    undetermined: u64,
+}
+
+impl Walk<'_, '_> {
+    /// The quality of `states` (−∞ when it has none), or None when it is new and the budget is
+    /// spent.
+    fn quality(&mut self, states: &[u8]) -> Option<f64> {
+        if let Some(&q) = self.seen.get(states) {
+            return Some(q);
+        }
+        if self.evaluated >= self.cap {
+            return None;
+        }
+        self.evaluated += 1;
+        let q = match evaluate_combination(self.terms, states, self.settings, &mut self.scratch) {
+            Eval::Value(v) => {
+                self.admissible += 1;
+                v
+            }
+            Eval::Failed => {
+                self.admissible += 1;
+                self.failed += 1;
+                f64::NEG_INFINITY
+            }
+            Eval::Undetermined => {
+                self.undetermined += 1;
+                f64::NEG_INFINITY
+            }
+            Eval::Inadmissible => f64::NEG_INFINITY,
+        };
+        self.seen.insert(states.to_vec(), q);
+        Some(q)
+    }
+}
+
+/// The move to take from `cur`: the best allowed neighbour (its quality and the contacts it
+/// touches), None when every neighbour is tabu or unaffordable.
+fn best_move(walk: &mut Walk<'_, '_>, cur: &[u8], trial: &mut [u8], tabu_until: &[u64], it: u64, best: f64) -> Option<(f64, usize, Option<usize>, u8)> {
+    let nc = cur.len();
+    let mut chosen: Option<(f64, usize, Option<usize>, u8)> = None;
+    let mut consider = |walk: &mut Walk<'_, '_>, trial: &[u8], i: usize, j: Option<usize>, state: u8| {
+        let Some(q) = walk.quality(trial) else { return };
+        let free = tabu_until[i] < it && j.is_none_or(|j| tabu_until[j] < it);
+        if (free || q > best) && chosen.is_none_or(|(c, ..)| q > c) {
+            chosen = Some((q, i, j, state));
+        }
+    };
+    for i in 0..nc {
+        for state in 1..=3u8 {
+            if state != cur[i] {
+                trial.copy_from_slice(cur);
+                trial[i] = state;
+                consider(walk, trial, i, None, state);
+            }
+        }
+    }
+    for i in 0..nc {
+        for j in i + 1..nc {
+            if cur[i] != cur[j] {
+                trial.copy_from_slice(cur);
+                trial.swap(i, j);
+                consider(walk, trial, i, Some(j), 0);
+            }
+        }
+    }
+    chosen
+}
+
+/// The local search of `budget` combinations from the best of `start` (the outcome of a set's
+/// search on `terms`; from all contacts in state 1 when the set had no admissible combination).
+pub fn refine(terms: &GraspTerms<'_>, start: Outcome, budget: Budget, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
+    let nc = terms.grasp.nc;
+    let cap = budget.enumerated(u64::MAX, nc);
+    let mut walk = Walk { terms, settings, scratch: Scratch::new(terms), seen: HashMap::new(), cap, evaluated: 0, admissible: 0, failed: 0, undetermined: 0 };
+    let mut cur = start.best.clone().unwrap_or_else(|| vec![1; nc]);
+    let mut best = match &start.best {
+        Some(b) => {
+            walk.seen.insert(b.clone(), start.pgr);
+            (start.pgr, None)
+        }
+        None => (walk.quality(&cur).unwrap_or(f64::NEG_INFINITY), Some(cur.clone())),
+    };
+    let tenure = Uniform::new_inclusive((2 * nc / 5).max(1) as u64, (3 * nc / 5).max(1) as u64).expect("a tenure range lo ≤ hi");
+    let mut rng = StdRng::seed_from_u64(SEED);
+    let mut tabu_until = vec![0u64; nc];
+    let mut trial = cur.clone();
+    let mut reported = 0;
+    let mut it = 0;
+    while walk.evaluated < cap && it < cap && nc > 0 {
+        it += 1;
+        if control.cancelled() {
+            return Err(Cancelled);
+        }
+        let chosen = match best_move(&mut walk, &cur, &mut trial, &tabu_until, it, best.0) {
+            Some(m) => Some(m),
+            // every neighbour tabu: the walk goes on as if none were
+            None => {
+                tabu_until.fill(0);
+                best_move(&mut walk, &cur, &mut trial, &tabu_until, it, best.0)
+            }
+        };
+        let Some((q, i, j, state)) = chosen else { break };
+        match j {
+            None => cur[i] = state,
+            Some(j) => cur.swap(i, j),
+        }
+        for k in std::iter::once(i).chain(j) {
+            tabu_until[k] = it + tenure.sample(&mut rng);
+        }
+        if q > best.0 {
+            best = (q, Some(cur.clone()));
+        }
+        control.add_combinations(walk.evaluated - reported);
+        reported = walk.evaluated;
+    }
+    // the planned combinations not evaluated count as done, so that progress reaches its total
+    control.add_combinations(cap - reported);
+    let (pgr, best_states) = match best {
+        (q, Some(states)) if q.is_finite() => (q, Some(states)),
+        _ => (start.pgr, start.best),
+    };
+    Ok(Outcome {
+        pgr,
+        best: best_states,
+        n_combinations: start.n_combinations + walk.evaluated,
+        n_admissible: start.n_admissible + walk.admissible,
+        n_undetermined: start.n_undetermined + walk.undetermined,
+        n_failed: start.n_failed + walk.failed,
+        exhaustive: start.exhaustive,
+    })
+}
