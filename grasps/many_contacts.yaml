@@ -1,9 +1,10 @@
-# Grasps of many contacts (benchmarks/many_contacts.py writes this file): contact grasps of
-# the Vizzy hand at one posture, 9 to 14 contacts, four per count, the sites (finger, link,
-# fraction along the link) drawn with a fixed seed from 1..4 x 1..3 x (0.2, 0.5, 0.8); the
-# object centre at the mean of the contacts, every normal towards it (docs/method.md §11).
+# Grasps of many contacts (benchmarks/many_contacts.py --write-config writes this file):
+# contact grasps of the vizzy hand at one posture, 9 to 14 contacts, 4 per
+# count, the sites (finger, link, fraction along the link) drawn with a fixed seed from
+# fingers 1..4 x links 1..3 x (0.2, 0.5, 0.8); the object centre at the mean
+# of the contacts, every normal towards it (docs/method.md §11).
 #   pgr grasp grasps/many_contacts.yaml -o many.parquet
-#   pgr evaluate many.parquet -H bf -H grasps/heuristics/vizzy.yaml --local-search 3% -o res.parquet
+#   pgr evaluate many.parquet -H bf -H h4 --local-search 2% -o res.parquet
 hand: hands/vizzy.yaml
 motors: [2.0, 1.6, 1.6]
 contact_grasps:   # contacts: [finger, link, alpha]

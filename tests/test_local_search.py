@@ -4,6 +4,7 @@ cluster executor's whole-pair path, and refused in one line when its budget is n
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -74,9 +75,11 @@ def test_the_many_contact_data_set_is_its_script_s_and_builds() -> None:
     spec = importlib.util.spec_from_file_location("many_contacts", root / "benchmarks" / "many_contacts.py")
     assert spec is not None and spec.loader is not None
     script = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault("many_contacts", script)  # its dataclass looks its module up
     spec.loader.exec_module(script)
-    assert script.config_text() == script.CONFIG.read_text(), "grasps/many_contacts.yaml is not what benchmarks/many_contacts.py --write-config writes"
-    cfg, hand = load_grasp_config(script.CONFIG)
-    table = grasp_table(cfg, hand)
-    counts = [len(p) for p in table.column("points").to_pylist()]
-    assert sorted(counts) == sorted(nc for nc in range(9, 15) for _ in range(4))
+    for data in script.SETS:
+        assert data.text() == data.config.read_text(), f"{data.config.name} is not what benchmarks/many_contacts.py --write-config writes"
+        cfg, hand = load_grasp_config(data.config)
+        table = grasp_table(cfg, hand)
+        counts = [len(p) for p in table.column("points").to_pylist()]
+        assert sorted(counts) == sorted(nc for nc in data.counts for _ in range(data.per_count))

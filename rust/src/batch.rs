@@ -102,9 +102,8 @@ pub fn plan(
             if let Some(set) = CombinationSet::for_heuristic_with(h, nc, kg, patterns) {
                 let n = budget.enumerated(set.count(), nc);
                 check_limit(h, n, limit).map_err(|_| BatchError::Limit { index, position, heuristic: h, count: n, limit })?;
-                total = total.saturating_add(n);
+                total = total.saturating_add(n).saturating_add(crate::local::planned(local, h, nc, n));
             }
-            total = total.saturating_add(crate::local::planned(local, h, nc));
         }
     }
     Ok(total)
@@ -221,6 +220,7 @@ pub fn evaluate_batch_full(
                 ),
             };
             let count = set.as_ref().map_or(0, |s| settings.budget.enumerated(s.count(), g.nc));
+            let walk = crate::local::planned(settings.local, h, g.nc, count);
             if h == Heuristic::H1 {
                 if let Ok(set) = &set {
                     check_limit(h, set.count(), max_combinations).map_err(|_| BatchError::Limit {
@@ -230,7 +230,7 @@ pub fn evaluate_batch_full(
                         count,
                         limit: max_combinations,
                     })?;
-                    control.add_total(count.saturating_add(crate::local::planned(settings.local, h, g.nc)));
+                    control.add_total(count.saturating_add(walk));
                 }
             }
             let out = match (&scorer, &set) {
@@ -269,7 +269,7 @@ pub fn evaluate_batch_full(
                 Err(e) => {
                     // count the pair's combinations as done, so that progress still reaches the total
                     let seen = control.progress().0 - done_before;
-                    control.add_done(count.saturating_sub(seen));
+                    control.add_done(count.saturating_add(walk).saturating_sub(seen));
                     error_row(i, (position, h), g.nc, pcr, count, seconds, e)
                 }
             };

@@ -16,7 +16,7 @@
 //!   search is reproducible and does not depend on the thread count.
 //!
 //! Each distinct combination is evaluated once ([`crate::search::evaluate_combination`]) and
-//! counts against the budget; the search stops when the budget is spent, when no neighbour is
+//! counts against the budget (which never takes a row beyond BF's 3^nc combinations); the search stops when the budget is spent, when no neighbour is
 //! left within it, or after as many moves as the budget. The outcome keeps the set's best unless the
 //! walk found a strictly better combination, and adds the walk's combinations to the set's
 //! counts (some may be in the set too).
@@ -25,7 +25,7 @@ use crate::control::Control;
 use crate::quasistatic::GraspTerms;
 use crate::search::{evaluate_combination, Budget, Cancelled, Eval, Outcome, Scratch};
 use crate::settings::Settings;
-use crate::states::Heuristic;
+use crate::states::{CombinationSet, Heuristic};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Uniform};
@@ -35,10 +35,12 @@ use std::collections::HashMap;
 const SEED: u64 = 0x7ab0_5eed;
 
 /// The combinations a local search of `budget` may evaluate after the set of `h` on a grasp of
-/// `nc` contacts: none for BF (the ground truth) or without a budget.
-pub fn planned(local: Option<Budget>, h: Heuristic, nc: usize) -> u64 {
+/// `nc` contacts that enumerated `enumerated` combinations: the budget, but no more than BF's
+/// 3^nc less the set's (the row never costs more than BF); none for BF (the ground truth) or
+/// without a budget.
+pub fn planned(local: Option<Budget>, h: Heuristic, nc: usize, enumerated: u64) -> u64 {
     match local {
-        Some(b) if h != Heuristic::Bf && b != Budget::Exhaustive => b.enumerated(u64::MAX, nc),
+        Some(b) if h != Heuristic::Bf && b != Budget::Exhaustive => b.enumerated(u64::MAX, nc).min(CombinationSet::bf(nc).count().saturating_sub(enumerated)),
         _ => 0,
     }
 }
@@ -121,11 +123,11 @@ fn best_move(walk: &mut Walk<'_, '_>, cur: &[u8], trial: &mut [u8], tabu_until: 
     chosen
 }
 
-/// The local search of `budget` combinations from the best of `start` (the outcome of a set's
-/// search on `terms`; from all contacts in state 1 when the set had no admissible combination).
-pub fn refine(terms: &GraspTerms<'_>, start: Outcome, budget: Budget, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
+/// The local search of at most `cap` combinations ([`planned`]) from the best of `start` (the
+/// outcome of a set's search on `terms`; from all contacts in state 1 when the set had no
+/// admissible combination).
+pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
     let nc = terms.grasp.nc;
-    let cap = budget.enumerated(u64::MAX, nc);
     let mut walk = Walk { terms, settings, scratch: Scratch::new(terms), seen: HashMap::new(), cap, evaluated: 0, admissible: 0, failed: 0, undetermined: 0 };
     let mut cur = start.best.clone().unwrap_or_else(|| vec![1; nc]);
     let mut best = match &start.best {

@@ -90,9 +90,9 @@ impl<'g> Scorer<'g> {
     /// search of the settings from its best ([`crate::local`]; not after BF).
     pub fn search_counted(&self, h: Heuristic, set: &CombinationSet, n: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
         let out = search::search_prefix(&self.terms, set, n, settings, control)?;
-        match settings.local {
-            Some(budget) if local::planned(settings.local, h, set.nc()) > 0 => local::refine(&self.terms, out, budget, settings, control),
-            _ => Ok(out),
+        match local::planned(settings.local, h, set.nc(), n) {
+            0 => Ok(out),
+            cap => local::refine(&self.terms, out, cap, settings, control),
         }
     }
 

@@ -115,16 +115,31 @@ fn the_plan_and_the_progress_count_the_walks() {
     let g = nine();
     let hs = [Heuristic::Bf, Heuristic::H4];
     let local = Some(Budget::Combinations(500));
-    assert_eq!(planned(local, Heuristic::Bf, 9), 0);
-    assert_eq!(planned(local, Heuristic::H4, 9), 500);
-    assert_eq!(planned(Some(Budget::FractionOfBf(0.01)), Heuristic::H4, 9), 196);
-    assert_eq!(planned(None, Heuristic::H4, 9), 0);
+    let h4 = CombinationSet::h4(9).count();
+    assert_eq!(planned(local, Heuristic::Bf, 9, 19683), 0);
+    assert_eq!(planned(local, Heuristic::H4, 9, h4), 500);
+    assert_eq!(planned(Some(Budget::FractionOfBf(0.01)), Heuristic::H4, 9, h4), 196);
+    assert_eq!(planned(None, Heuristic::H4, 9, h4), 0);
+    // never beyond BF's combinations
+    assert_eq!(planned(Some(Budget::Combinations(1 << 40)), Heuristic::H4, 9, h4), 19683 - h4);
+    assert_eq!(planned(local, Heuristic::H1, 9, 19683), 0);
     let sets = 19683 + CombinationSet::h4(9).count();
     assert_eq!(plan(&[9], &hs, &[], 3, (Budget::Exhaustive, local), u64::MAX), Ok(sets + 500));
     let st = Settings { local, ..Settings::default() };
     let control = Control::default();
     evaluate_batch(std::slice::from_ref(&g), &hs, &st, u64::MAX, &control).unwrap();
     assert_eq!(control.progress(), (sets + 500, sets + 500));
+}
+
+#[test]
+fn a_row_never_costs_more_than_bf() {
+    let g = vizzy_grasp(&[(1, 3, 0.5), (2, 3, 0.5), (3, 3, 0.5), (4, 3, 0.5)]);
+    let st = Settings { local: Some(Budget::Combinations(1000)), ..Settings::default() };
+    let rows = rows(&g, &[Heuristic::Bf, Heuristic::H2, Heuristic::H4], &st, 1);
+    for r in &rows {
+        assert!(r.n_combinations <= 81, "{}: {} combinations", r.heuristic, r.n_combinations);
+    }
+    assert!(rows[1].n_combinations > CombinationSet::h2(4, 3).count(), "h2 walks");
 }
 
 #[test]
@@ -145,5 +160,5 @@ fn a_stopped_walk_is_cancelled() {
     let out = scorer.search_set(Heuristic::H4, &set, &st, u64::MAX, &Control::default()).unwrap();
     let control = Control::default();
     control.stop();
-    assert_eq!(refine(&scorer.terms, out, Budget::Combinations(100), &st, &control), Err(Cancelled));
+    assert_eq!(refine(&scorer.terms, out, 100, &st, &control), Err(Cancelled));
 }
