@@ -15,7 +15,9 @@
 //!   then pairs in order), and the tenures come from a ChaCha generator with a fixed seed, so a
 //!   search is reproducible and does not depend on the thread count.
 //!
-//! Each distinct combination is evaluated once ([`crate::search::evaluate_combination`]) and
+//! The new neighbours of a move are evaluated in parallel (the first ones in the order above,
+//! as many as the budget allows), then the move is chosen from them in order, so the walk is
+//! the same on any number of threads. Each distinct combination is evaluated once ([`crate::search::evaluate_combination`]) and
 //! counts against the budget (which never takes a row beyond BF's 3^nc combinations); the search stops when the budget is spent, when no neighbour is
 //! left within it, or after as many moves as the budget. The outcome keeps the set's best unless the
 //! walk found a strictly better combination, and adds the walk's combinations to the set's
@@ -29,7 +31,9 @@ use crate::states::{CombinationSet, Heuristic};
 use rand::rngs::StdRng;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Uniform};
+use rayon::prelude::*;
 use std::collections::HashMap;
+use std::sync::{Mutex, PoisonError};
 
 /// The seed of the tenures' generator.
 const SEED: u64 = 0x7ab0_5eed;
@@ -49,7 +53,8 @@ pub fn planned(local: Option<Budget>, h: Heuristic, nc: usize, enumerated: u64) 
 struct Walk<'t, 'g> {
     terms: &'t GraspTerms<'g>,
     settings: &'t Settings,
-    scratch: Scratch,
+    /// one scratch per thread at a time, kept across moves
+    scratches: Mutex<Vec<Scratch>>,
     seen: HashMap<Vec<u8>, f64>,
     cap: u64,
     evaluated: u64,
@@ -59,65 +64,87 @@ struct Walk<'t, 'g> {
 }
 
 impl Walk<'_, '_> {
-    /// The quality of `states` (−∞ when it has none), or None when it is new and the budget is
-    /// spent.
-    fn quality(&mut self, states: &[u8]) -> Option<f64> {
-        if let Some(&q) = self.seen.get(states) {
-            return Some(q);
+    /// Evaluate the combinations of `todo` not seen yet, in order, as many as the budget
+    /// allows (in parallel, in the current rayon pool: each combination's bits do not depend
+    /// on the thread or the scratch).
+    fn evaluate(&mut self, todo: &[Vec<u8>]) {
+        let new: Vec<&Vec<u8>> = todo.iter().filter(|s| !self.seen.contains_key(*s)).take((self.cap - self.evaluated) as usize).collect();
+        let evals: Vec<Eval> = new
+            .par_iter()
+            .with_min_len(4)
+            .map(|states| {
+                let taken = self.scratches.lock().unwrap_or_else(PoisonError::into_inner).pop();
+                let mut scratch = taken.unwrap_or_else(|| Scratch::new(self.terms));
+                let e = evaluate_combination(self.terms, states, self.settings, &mut scratch);
+                self.scratches.lock().unwrap_or_else(PoisonError::into_inner).push(scratch);
+                e
+            })
+            .collect();
+        for (states, e) in new.into_iter().zip(evals) {
+            self.evaluated += 1;
+            let q = match e {
+                Eval::Value(v) => {
+                    self.admissible += 1;
+                    v
+                }
+                Eval::Failed => {
+                    self.admissible += 1;
+                    self.failed += 1;
+                    f64::NEG_INFINITY
+                }
+                Eval::Undetermined => {
+                    self.undetermined += 1;
+                    f64::NEG_INFINITY
+                }
+                Eval::Inadmissible => f64::NEG_INFINITY,
+            };
+            self.seen.insert(states.clone(), q);
         }
-        if self.evaluated >= self.cap {
-            return None;
-        }
-        self.evaluated += 1;
-        let q = match evaluate_combination(self.terms, states, self.settings, &mut self.scratch) {
-            Eval::Value(v) => {
-                self.admissible += 1;
-                v
-            }
-            Eval::Failed => {
-                self.admissible += 1;
-                self.failed += 1;
-                f64::NEG_INFINITY
-            }
-            Eval::Undetermined => {
-                self.undetermined += 1;
-                f64::NEG_INFINITY
-            }
-            Eval::Inadmissible => f64::NEG_INFINITY,
-        };
-        self.seen.insert(states.to_vec(), q);
-        Some(q)
     }
 }
 
-/// The move to take from `cur`: the best allowed neighbour (its quality and the contacts it
-/// touches), None when every neighbour is tabu or unaffordable.
-fn best_move(walk: &mut Walk<'_, '_>, cur: &[u8], trial: &mut [u8], tabu_until: &[u64], it: u64, best: f64) -> Option<(f64, usize, Option<usize>, u8)> {
-    let nc = cur.len();
-    let mut chosen: Option<(f64, usize, Option<usize>, u8)> = None;
-    let mut consider = |walk: &mut Walk<'_, '_>, trial: &[u8], i: usize, j: Option<usize>, state: u8| {
-        let Some(q) = walk.quality(trial) else { return };
-        let free = tabu_until[i] < it && j.is_none_or(|j| tabu_until[j] < it);
-        if (free || q > best) && chosen.is_none_or(|(c, ..)| q > c) {
-            chosen = Some((q, i, j, state));
-        }
-    };
-    for i in 0..nc {
-        for state in 1..=3u8 {
-            if state != cur[i] {
-                trial.copy_from_slice(cur);
-                trial[i] = state;
-                consider(walk, trial, i, None, state);
-            }
+/// A move: contact `i` to `state`, or (`j` given) the swap of contacts `i` and `j`.
+#[derive(Clone, Copy)]
+struct Move {
+    i: usize,
+    j: Option<usize>,
+    state: u8,
+}
+
+impl Move {
+    fn apply(&self, cur: &mut [u8]) {
+        match self.j {
+            None => cur[self.i] = self.state,
+            Some(j) => cur.swap(self.i, j),
         }
     }
+}
+
+/// The neighbours of `cur` in their order: single changes (contacts in order, states 1, 2, 3),
+/// then swaps of contacts in different states (pairs in order).
+fn neighbours(cur: &[u8], moves: &mut Vec<Move>) {
+    let nc = cur.len();
+    moves.clear();
     for i in 0..nc {
-        for j in i + 1..nc {
-            if cur[i] != cur[j] {
-                trial.copy_from_slice(cur);
-                trial.swap(i, j);
-                consider(walk, trial, i, Some(j), 0);
-            }
+        moves.extend((1..=3u8).filter(|&state| state != cur[i]).map(|state| Move { i, j: None, state }));
+    }
+    for i in 0..nc {
+        moves.extend((i + 1..nc).filter(|&j| cur[i] != cur[j]).map(|j| Move { i, j: Some(j), state: 0 }));
+    }
+}
+
+/// The move to take from `cur` among `moves` (every neighbour within the budget evaluated):
+/// the best allowed one, with its quality; None when every neighbour is tabu or unaffordable.
+fn best_move(walk: &Walk<'_, '_>, cur: &[u8], moves: &[Move], tabu_until: &[u64], it: u64, best: f64) -> Option<(f64, Move)> {
+    let mut trial = cur.to_vec();
+    let mut chosen: Option<(f64, Move)> = None;
+    for m in moves {
+        trial.copy_from_slice(cur);
+        m.apply(&mut trial);
+        let Some(&q) = walk.seen.get(&trial) else { continue };
+        let free = tabu_until[m.i] < it && m.j.is_none_or(|j| tabu_until[j] < it);
+        if (free || q > best) && chosen.is_none_or(|(c, _)| q > c) {
+            chosen = Some((q, *m));
         }
     }
     chosen
@@ -128,19 +155,23 @@ fn best_move(walk: &mut Walk<'_, '_>, cur: &[u8], trial: &mut [u8], tabu_until: 
 /// admissible combination).
 pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
     let nc = terms.grasp.nc;
-    let mut walk = Walk { terms, settings, scratch: Scratch::new(terms), seen: HashMap::new(), cap, evaluated: 0, admissible: 0, failed: 0, undetermined: 0 };
+    let mut walk =
+        Walk { terms, settings, scratches: Mutex::new(Vec::new()), seen: HashMap::new(), cap, evaluated: 0, admissible: 0, failed: 0, undetermined: 0 };
     let mut cur = start.best.clone().unwrap_or_else(|| vec![1; nc]);
     let mut best = match &start.best {
         Some(b) => {
             walk.seen.insert(b.clone(), start.pgr);
             (start.pgr, None)
         }
-        None => (walk.quality(&cur).unwrap_or(f64::NEG_INFINITY), Some(cur.clone())),
+        None => {
+            walk.evaluate(std::slice::from_ref(&cur));
+            (walk.seen.get(&cur).copied().unwrap_or(f64::NEG_INFINITY), Some(cur.clone()))
+        }
     };
     let tenure = Uniform::new_inclusive((2 * nc / 5).max(1) as u64, (3 * nc / 5).max(1) as u64).expect("a tenure range lo ≤ hi");
     let mut rng = StdRng::seed_from_u64(SEED);
     let mut tabu_until = vec![0u64; nc];
-    let mut trial = cur.clone();
+    let (mut moves, mut todo) = (Vec::new(), Vec::new());
     let mut reported = 0;
     let mut it = 0;
     while walk.evaluated < cap && it < cap && nc > 0 {
@@ -148,20 +179,25 @@ pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Setti
         if control.cancelled() {
             return Err(Cancelled);
         }
-        let chosen = match best_move(&mut walk, &cur, &mut trial, &tabu_until, it, best.0) {
+        neighbours(&cur, &mut moves);
+        todo.clear();
+        todo.extend(moves.iter().map(|m| {
+            let mut t = cur.clone();
+            m.apply(&mut t);
+            t
+        }));
+        walk.evaluate(&todo);
+        let chosen = match best_move(&walk, &cur, &moves, &tabu_until, it, best.0) {
             Some(m) => Some(m),
             // every neighbour tabu: the walk goes on as if none were
             None => {
                 tabu_until.fill(0);
-                best_move(&mut walk, &cur, &mut trial, &tabu_until, it, best.0)
+                best_move(&walk, &cur, &moves, &tabu_until, it, best.0)
             }
         };
-        let Some((q, i, j, state)) = chosen else { break };
-        match j {
-            None => cur[i] = state,
-            Some(j) => cur.swap(i, j),
-        }
-        for k in std::iter::once(i).chain(j) {
+        let Some((q, m)) = chosen else { break };
+        m.apply(&mut cur);
+        for k in std::iter::once(m.i).chain(m.j) {
             tabu_until[k] = it + tenure.sample(&mut rng);
         }
         if q > best.0 {
