@@ -113,25 +113,98 @@ def write_config() -> None:
         print(f"wrote {d.config}")
 
 
-def equal(a: float, b: float) -> bool:
-    return abs(a - b) <= 1e-9 * abs(b)
+LIMIT = 1 << 26  # max_combinations: BF of 16 contacts (3^16) is above the default
 
 
-def figure(frame: str, bf: list[dict], table, compat: bool, groups: list[tuple[str, list[int]]]) -> None:
+def grasps_of(config: Path) -> list[tuple[str, dict]]:
+    """The (id, grasp) pairs a contact-grasp config builds."""
+    from pgr_cli.config import load_grasp_config
+    from pgr_cli.grasping import grasp_table
+    from pgr_cli.schema import row_to_grasp
+
+    cfg, hand = load_grasp_config(config)
+    return [(r["grasp_id"], row_to_grasp(r)) for r in grasp_table(cfg, hand).to_pylist()]
+
+
+def drawn13() -> list[tuple[str, dict]]:
+    """The 13-contact grasps of drawn/ in the reference data (none when it is absent)."""
+    from pgr_cli.schema import row_to_grasp
+    from pgr_cli.syngrasp import mat_to_row
+
+    drawn = Path(os.environ.get("PGR_REFERENCE_DATA", REPO.parent / "shared" / "data" / "syngrasp-vizzy")) / "drawn"
+    names = ("LargeDiameter", "SmallDiameter", "Palmar") if drawn.is_dir() else ()
+    return [(n, row_to_grasp(mat_to_row(str(drawn / f"{n}.mat")))) for n in names]
+
+
+def run(grasps: list[tuple[str, dict]], heuristic, compat: bool, **options) -> dict:
+    """The core's columns of one heuristic on the grasps."""
+    from pgr_cli import core
+
+    return dict(core.evaluate([g for _, g in grasps], [heuristic], compat=compat, max_combinations=LIMIT, **options))
+
+
+def learned_spec(family: list, label: str) -> dict:
+    from pgr_cli.heuristicfile import as_pattern
+
+    return {"kind": "learned", "label": label, "patterns": [as_pattern(p) for p in family]}
+
+
+def human_training(compat: bool):
+    """The human study's BF with the pattern profile, as pgr learn's training data."""
+    from pgr_cli import api
+    from pgr_cli.config import load_grasp_config
+    from pgr_cli.grasping import grasp_table
+    from pgr_cli.learn_choice import training_data
+
+    cfg, hand = load_grasp_config(HUMAN_STUDY)
+    bf = api.evaluate(grasp_table(cfg, hand), heuristic="bf", compat=compat, pattern_profile=True)
+    return bf, training_data(bf, "human")[0]
+
+
+def compare(title: str, grasps: list[tuple[str, dict]], groups: list[tuple[str, list[int]]], methods: dict, compat: bool) -> dict:
+    """BF and each method (name -> (heuristic, options)) on the grasps; prints one table row per
+    group of grasp indices (mean % of BF's PGR, grasps equal to BF, mean % of BF's
+    combinations); returns BF's columns."""
+    import numpy as np
+
+    from pgr_cli.compare import equal_pgr
+
+    t0 = time.perf_counter()
+    bf = run(grasps, "bf", compat)
+    bf_s = time.perf_counter() - t0
+    runs = {name: run(grasps, h, compat, **opts) for name, (h, opts) in methods.items()}
+    print(f"\n#### {title} (BF of the {len(grasps)} grasps: {bf_s:.1f} s)\n")
+    print("| contacts | grasps | " + " | ".join(methods) + " |")
+    print("|" + "---|" * (2 + len(methods)))
+    for label, idx in groups:
+        cells = []
+        for r in runs.values():
+            b, h = bf["pgr"][idx], r["pgr"][idx]
+            ratio = (h / b)[b > 0]
+            cost = r["n_combinations"][idx] / bf["n_combinations"][idx]
+            cells.append(f"{100 * ratio.mean():.1f} %, {int(equal_pgr(h, b).sum())}/{len(idx)}, {100 * np.mean(cost):.2f} %")
+        print(f"| {label} | {len(idx)} | " + " | ".join(cells) + " |")
+    sys.stdout.flush()
+    return bf
+
+
+def figure(frame: str, bf: dict, grasps: list[tuple[str, dict]], compat: bool, groups: list[tuple[str, list[int]]]) -> None:
     """Cost against PGR per contact count: each heuristic's mean % of BF's combinations and of
     BF's PGR; the walk after a 0.1 % prefix of the family at the budgets WALKS."""
-    from pgr_cli import api
+    from pgr_cli.heuristicfile import load_heuristic
     from pgr_cli.plots import pyplot, save_figure
 
-    points: dict[str, list[list[dict]]] = {h: [api.evaluate(table, heuristic=h, compat=compat).to_pylist()] for h in ("h1", "h2", "h3", "h4")}
-    points["learned"] = [api.evaluate(table, heuristic=str(HEURISTIC), compat=compat).to_pylist()]
-    points["learned + walk"] = [api.evaluate(table, heuristic=str(HEURISTIC), compat=compat, budget=0.001, local_search=w - 0.001).to_pylist() for w in WALKS]
+    learned = load_heuristic(HEURISTIC).core()
+    points = {h: [run(grasps, h, compat)] for h in ("h1", "h2", "h3", "h4")}
+    points["learned"] = [run(grasps, learned, compat)]
+    points["learned + walk"] = [run(grasps, learned, compat, budget=0.001, local_search=w - 0.001) for w in WALKS]
     plt = pyplot()
     fig, axes = plt.subplots(1, len(groups), figsize=(3.2 * len(groups), 3.6), sharey=True)
     for ax, (label, idx) in zip(axes, groups):
+        b = bf["pgr"][idx]
         for name, runs in points.items():
-            xs = [100 * sum(r[i]["n_combinations"] / bf[i]["n_combinations"] for i in idx) / len(idx) for r in runs]
-            ys = [100 * sum(r[i]["pgr"] / bf[i]["pgr"] for i in idx if bf[i]["pgr"] > 0) / len(idx) for r in runs]
+            xs = [100 * (r["n_combinations"][idx] / bf["n_combinations"][idx]).mean() for r in runs]
+            ys = [100 * (r["pgr"][idx] / b)[b > 0].sum() / len(idx) for r in runs]
             ax.plot(xs, ys, "o-" if len(runs) > 1 else "o", label=name)
         ax.set_xscale("log")
         ax.set_title(f"{label} contacts" if label[0].isdigit() else label)
@@ -150,19 +223,13 @@ def human(frame: str) -> None:
     with a walk of HUMAN_WALK combinations."""
     import numpy as np
 
-    from pgr_cli import api, core
-    from pgr_cli.config import load_grasp_config
-    from pgr_cli.grasping import grasp_table
-    from pgr_cli.learn_choice import choose, training_data
-    from pgr_cli.schema import row_to_grasp
+    from pgr_cli.compare import equal_pgr
+    from pgr_cli.learn_choice import choose
 
     compat = frame == "syngrasp"
-    cfg, hand = load_grasp_config(HUMAN_STUDY)
-    table = grasp_table(cfg, hand)
-    bf = api.evaluate(table, heuristic="bf", compat=compat, pattern_profile=True)
-    t, _, _ = training_data(bf, "human")
+    bf, t = human_training(compat)
+    grasps = dict(grasps_of(HUMAN_STUDY))
     truth = {r["grasp_id"]: r for r in bf.to_pylist()}
-    rows = {r["grasp_id"]: r for r in table.to_pylist()}
     every = np.arange(len(t.best))
     print(f"\n#### Human hand, leave one size out, frame {frame} (learned at 90 % on the other sizes; walk: --local-search {HUMAN_WALK})\n")
     print("| left out | nc | family: % of BF's PGR, % of BF's combinations | family + walk: % of BF's PGR, % of BF's combinations |")
@@ -170,17 +237,19 @@ def human(frame: str) -> None:
     hits = [0, 0]
     for i in every:
         gid = t.ids[i]
-        patterns = [tuple(p) if len(p) == 3 else (p[0], p[1], None) for p in choose(t, np.delete(every, i), 0.9).patterns]
-        spec = {"kind": "learned", "label": "loso", "patterns": patterns}
-        grasp = row_to_grasp(rows[gid])
+        spec = learned_spec(choose(t, np.delete(every, i), 0.9).patterns, "loso")
         cells = []
         for k, walk in enumerate((None, HUMAN_WALK)):
-            r = core.evaluate([grasp], [spec], compat=compat, local_search=walk)
-            pgr, n = float(r["pgr"][0]), int(r["n_combinations"][0])
-            hits[k] += equal(pgr, truth[gid]["pgr"])
-            cells.append(f"{100 * pgr / truth[gid]['pgr']:.1f} %, {100 * n / truth[gid]['n_combinations']:.2f} %")
+            r = run([(gid, grasps[gid])], spec, compat, local_search=walk)
+            hits[k] += bool(equal_pgr(r["pgr"], np.array([truth[gid]["pgr"]]))[0])
+            cells.append(f"{100 * r['pgr'][0] / truth[gid]['pgr']:.1f} %, {100 * r['n_combinations'][0] / truth[gid]['n_combinations']:.2f} %")
         print(f"| {gid} | {int(t.contacts[i])} | " + " | ".join(cells) + " |")
     print(f"| sizes with BF's PGR | | {hits[0]} of {len(every)} | {hits[1]} of {len(every)} |")
+
+
+def by_contacts(grasps: list[tuple[str, dict]], counts: range, skip: int = 0) -> list[tuple[str, list[int]]]:
+    """The indices of the grasps of each contact count, the first `skip` grasps left out."""
+    return [(str(nc), [i for i in range(skip, len(grasps)) if len(grasps[i][1]["points"]) == nc]) for nc in counts]
 
 
 def human_set(frame: str) -> None:
@@ -189,47 +258,27 @@ def human_set(frame: str) -> None:
     walk (3 % of BF's combinations in all), H4 and H4 with a walk of 2 %."""
     import numpy as np
 
-    from pgr_cli import api, core
-    from pgr_cli.config import load_grasp_config
-    from pgr_cli.grasping import grasp_table
-    from pgr_cli.learn_choice import choose, training_data
-    from pgr_cli.schema import row_to_grasp
+    from pgr_cli.heuristicfile import pattern_label
+    from pgr_cli.learn_choice import choose
 
     compat = frame == "syngrasp"
-    cfg, hand = load_grasp_config(HUMAN_STUDY)
-    study = api.evaluate(grasp_table(cfg, hand), heuristic="bf", compat=compat, pattern_profile=True)
-    t, _, _ = training_data(study, "human")
+    _, t = human_training(compat)
     family = choose(t, np.flatnonzero(t.contacts <= 8), 0.9).patterns
-    spec = {"kind": "learned", "label": "human<=8", "patterns": [tuple(p) if len(p) == 3 else (p[0], p[1], None) for p in family]}
-    cfg, hand = load_grasp_config(HUMAN_SET.config)
-    grasps = [row_to_grasp(r) for r in grasp_table(cfg, hand).to_pylist()]
-    contacts = [len(g["points"]) for g in grasps]
-    t0 = time.perf_counter()
-    bf = core.evaluate(grasps, ["bf"], compat=compat, max_combinations=1 << 26)
-    bf_s = time.perf_counter() - t0
-    methods = {
-        "learned": ([spec], {}),
-        "learned + walk": ([spec], {"budget": 0.001, "local_search": 0.029}),
-        "h4": (["h4"], {}),
-        "h4 + walk": (["h4"], {"local_search": 0.02}),
+    spec = learned_spec(family, "human<=8")
+    grasps = grasps_of(HUMAN_SET.config)
+    title = f"Human hand, held-out set of 9-16 contacts, frame {frame} (learned on the study's grasps of at most 8 contacts: {' '.join(map(pattern_label, family))})"
+    groups = by_contacts(grasps, HUMAN_SET.counts)
+    compare(title, grasps, groups + [("all 9–16", list(range(len(grasps))))], methods(spec), compat)
+
+
+def methods(learned) -> dict:
+    """The methods compared with BF: name -> (heuristic, options)."""
+    return {
+        "learned": (learned, {}),
+        "learned + walk": (learned, {"budget": 0.001, "local_search": 0.029}),
+        "h4": ("h4", {}),
+        "h4 + walk": ("h4", {"local_search": 0.02}),
     }
-    runs = {name: core.evaluate(grasps, hs, compat=compat, max_combinations=1 << 26, **opts) for name, (hs, opts) in methods.items()}
-    print(
-        f"\n#### Human hand, held-out set of 9-16 contacts, frame {frame} (learned on the study's grasps of at most 8 contacts: {' '.join(map(str, spec['patterns']))}; BF of the {len(grasps)} grasps: {bf_s:.1f} s)\n"
-    )
-    print("| contacts | grasps | " + " | ".join(methods) + " |")
-    print("|" + "---|" * (2 + len(methods)))
-    groups = [(str(nc), [i for i, c in enumerate(contacts) if c == nc]) for nc in HUMAN_SET.counts] + [("all 9–16", list(range(len(grasps))))]
-    for label, idx in groups:
-        cells = []
-        for name in methods:
-            r = runs[name]
-            ratio = [r["pgr"][i] / bf["pgr"][i] for i in idx if bf["pgr"][i] > 0]
-            same = sum(equal(r["pgr"][i], bf["pgr"][i]) for i in idx)
-            cost = [r["n_combinations"][i] / bf["n_combinations"][i] for i in idx]
-            cells.append(f"{100 * sum(ratio) / len(ratio):.1f} %, {same}/{len(idx)}, {100 * sum(cost) / len(cost):.2f} %")
-        print(f"| {label} | {len(idx)} | " + " | ".join(cells) + " |")
-    sys.stdout.flush()
 
 
 def main() -> None:
@@ -242,57 +291,17 @@ def main() -> None:
     args = ap.parse_args()
     if args.write_config:
         write_config()
-    import pyarrow as pa
+    from pgr_cli.heuristicfile import load_heuristic
 
-    from pgr_cli import api
-    from pgr_cli.config import load_grasp_config
-    from pgr_cli.grasping import grasp_table
-    from pgr_cli.syngrasp import find_mat_files, import_syngrasp
-
-    cfg, hand = load_grasp_config(VIZZY_SET.config)
-    table = grasp_table(cfg, hand)
-    data = Path(os.environ.get("PGR_REFERENCE_DATA", REPO.parent / "shared" / "data" / "syngrasp-vizzy"))
-    drawn = data / "drawn"
-    if drawn.is_dir():
-        import tempfile
-
-        import pyarrow.parquet as pq
-
-        with tempfile.TemporaryDirectory() as tmp:
-            files = [f for f in find_mat_files([drawn]) if Path(f).stem in ("LargeDiameter", "SmallDiameter", "Palmar")]
-            import_syngrasp([Path(f) for f in files], Path(tmp) / "d.parquet")
-            d = pq.read_table(Path(tmp) / "d.parquet").select(table.column_names).cast(table.schema)
-        table = pa.concat_tables([d, table])
-    methods = {
-        "learned": {"heuristic": str(HEURISTIC)},
-        "learned + walk": {"heuristic": str(HEURISTIC), "budget": 0.001, "local_search": 0.029},
-        "h4": {"heuristic": "h4"},
-        "h4 + walk": {"heuristic": "h4", "local_search": 0.02},
-    }
+    drawn = drawn13()
+    grasps = drawn + grasps_of(VIZZY_SET.config)
+    groups = ([("drawn/ 13", list(range(len(drawn))))] if drawn else []) + by_contacts(grasps, VIZZY_SET.counts, skip=len(drawn))
+    everyone = list(range(len(drawn), len(grasps)))
     for frame in args.frames.split(","):
         compat = frame == "syngrasp"
-        t = time.perf_counter()
-        bf = api.evaluate(table, heuristic="bf", compat=compat).to_pylist()
-        bf_s = time.perf_counter() - t
-        rows = {name: api.evaluate(table, compat=compat, **opts).to_pylist() for name, opts in methods.items()}
-        groups = [("drawn/ 13", [i for i, r in enumerate(bf) if not r["grasp_id"].startswith("vizzy-")])]
-        groups += [(f"{nc}", [i for i, r in enumerate(bf) if r["grasp_id"].startswith(f"vizzy-{nc}-")]) for nc in VIZZY_SET.counts]
-        groups = [g for g in groups if g[1]]
-        everyone = [i for i, r in enumerate(bf) if r["grasp_id"].startswith("vizzy-")]
-        print(f"\n#### frame {frame} (BF of all {len(bf)} grasps: {bf_s:.1f} s)\n")
-        print("| contacts | grasps | " + " | ".join(methods) + " |")
-        print("|" + "---|" * (2 + len(methods)))
-        for label, idx in groups + [("all 9–14", everyone)]:
-            cells = []
-            for name in methods:
-                ratio = [rows[name][i]["pgr"] / bf[i]["pgr"] for i in idx if bf[i]["pgr"] > 0]
-                same = sum(equal(rows[name][i]["pgr"], bf[i]["pgr"]) for i in idx)
-                cost = [rows[name][i]["n_combinations"] / bf[i]["n_combinations"] for i in idx]
-                cells.append(f"{100 * sum(ratio) / len(ratio):.1f} %, {same}/{len(idx)}, {100 * sum(cost) / len(cost):.2f} %")
-            print(f"| {label} | {len(idx)} | " + " | ".join(cells) + " |")
-        sys.stdout.flush()
+        bf = compare(f"frame {frame}", grasps, groups + [("all 9–14", everyone)], methods(load_heuristic(HEURISTIC).core()), compat)
         if args.figure:
-            figure(frame, bf, table, compat, groups)
+            figure(frame, bf, grasps, compat, groups)
         if args.human:
             human(frame)
         if args.human_set:

@@ -25,7 +25,7 @@
 
 use crate::control::Control;
 use crate::quasistatic::GraspTerms;
-use crate::search::{evaluate_combination, Budget, Cancelled, Eval, Outcome, Scratch};
+use crate::search::{evaluate_combination, Budget, Cancelled, Eval, Outcome, Partial, Scratch};
 use crate::settings::Settings;
 use crate::states::{CombinationSet, Heuristic};
 use rand::rngs::StdRng;
@@ -58,17 +58,16 @@ struct Walk<'t, 'g> {
     seen: HashMap<Vec<u8>, f64>,
     cap: u64,
     evaluated: u64,
-    admissible: u64,
-    failed: u64,
-    undetermined: u64,
+    /// the counts of the evaluated combinations (its `best` unused)
+    counts: Partial,
 }
 
 impl Walk<'_, '_> {
     /// Evaluate the combinations of `todo` not seen yet, in order, as many as the budget
     /// allows (in parallel, in the current rayon pool: each combination's bits do not depend
     /// on the thread or the scratch).
-    fn evaluate(&mut self, todo: &[Vec<u8>]) {
-        let new: Vec<&Vec<u8>> = todo.iter().filter(|s| !self.seen.contains_key(*s)).take((self.cap - self.evaluated) as usize).collect();
+    fn evaluate<'s>(&mut self, todo: impl Iterator<Item = &'s [u8]>) {
+        let new: Vec<&[u8]> = todo.filter(|s| !self.seen.contains_key(*s)).take((self.cap - self.evaluated) as usize).collect();
         let evals: Vec<Eval> = new
             .par_iter()
             .with_min_len(4)
@@ -82,23 +81,8 @@ impl Walk<'_, '_> {
             .collect();
         for (states, e) in new.into_iter().zip(evals) {
             self.evaluated += 1;
-            let q = match e {
-                Eval::Value(v) => {
-                    self.admissible += 1;
-                    v
-                }
-                Eval::Failed => {
-                    self.admissible += 1;
-                    self.failed += 1;
-                    f64::NEG_INFINITY
-                }
-                Eval::Undetermined => {
-                    self.undetermined += 1;
-                    f64::NEG_INFINITY
-                }
-                Eval::Inadmissible => f64::NEG_INFINITY,
-            };
-            self.seen.insert(states.clone(), q);
+            let q = self.counts.tally(e).unwrap_or(f64::NEG_INFINITY);
+            self.seen.insert(states.to_vec(), q);
         }
     }
 }
@@ -133,15 +117,13 @@ fn neighbours(cur: &[u8], moves: &mut Vec<Move>) {
     }
 }
 
-/// The move to take from `cur` among `moves` (every neighbour within the budget evaluated):
-/// the best allowed one, with its quality; None when every neighbour is tabu or unaffordable.
-fn best_move(walk: &Walk<'_, '_>, cur: &[u8], moves: &[Move], tabu_until: &[u64], it: u64, best: f64) -> Option<(f64, Move)> {
-    let mut trial = cur.to_vec();
+/// The move to take among `moves` (`states`: the neighbour each gives, `nc` digits each; every
+/// neighbour within the budget evaluated): the best allowed one, with its quality; None when
+/// every neighbour is tabu or unaffordable.
+fn best_move(walk: &Walk<'_, '_>, moves: &[Move], states: &[u8], tabu_until: &[u64], it: u64, best: f64) -> Option<(f64, Move)> {
     let mut chosen: Option<(f64, Move)> = None;
-    for m in moves {
-        trial.copy_from_slice(cur);
-        m.apply(&mut trial);
-        let Some(&q) = walk.seen.get(&trial) else { continue };
+    for (m, trial) in moves.iter().zip(states.chunks_exact(tabu_until.len())) {
+        let Some(&q) = walk.seen.get(trial) else { continue };
         let free = tabu_until[m.i] < it && m.j.is_none_or(|j| tabu_until[j] < it);
         if (free || q > best) && chosen.is_none_or(|(c, _)| q > c) {
             chosen = Some((q, *m));
@@ -155,8 +137,7 @@ fn best_move(walk: &Walk<'_, '_>, cur: &[u8], moves: &[Move], tabu_until: &[u64]
 /// admissible combination).
 pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
     let nc = terms.grasp.nc;
-    let mut walk =
-        Walk { terms, settings, scratches: Mutex::new(Vec::new()), seen: HashMap::new(), cap, evaluated: 0, admissible: 0, failed: 0, undetermined: 0 };
+    let mut walk = Walk { terms, settings, scratches: Mutex::new(Vec::new()), seen: HashMap::new(), cap, evaluated: 0, counts: Partial::default() };
     let mut cur = start.best.clone().unwrap_or_else(|| vec![1; nc]);
     let mut best = match &start.best {
         Some(b) => {
@@ -164,13 +145,14 @@ pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Setti
             (start.pgr, None)
         }
         None => {
-            walk.evaluate(std::slice::from_ref(&cur));
+            walk.evaluate(std::iter::once(cur.as_slice()));
             (walk.seen.get(&cur).copied().unwrap_or(f64::NEG_INFINITY), Some(cur.clone()))
         }
     };
     let tenure = Uniform::new_inclusive((2 * nc / 5).max(1) as u64, (3 * nc / 5).max(1) as u64).expect("a tenure range lo ≤ hi");
     let mut rng = StdRng::seed_from_u64(SEED);
     let mut tabu_until = vec![0u64; nc];
+    // the moves from `cur` and, flat, the neighbour each gives
     let (mut moves, mut todo) = (Vec::new(), Vec::new());
     let mut reported = 0;
     let mut it = 0;
@@ -181,18 +163,18 @@ pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Setti
         }
         neighbours(&cur, &mut moves);
         todo.clear();
-        todo.extend(moves.iter().map(|m| {
-            let mut t = cur.clone();
-            m.apply(&mut t);
-            t
-        }));
-        walk.evaluate(&todo);
-        let chosen = match best_move(&walk, &cur, &moves, &tabu_until, it, best.0) {
+        for m in &moves {
+            let at = todo.len();
+            todo.extend_from_slice(&cur);
+            m.apply(&mut todo[at..]);
+        }
+        walk.evaluate(todo.chunks_exact(nc));
+        let chosen = match best_move(&walk, &moves, &todo, &tabu_until, it, best.0) {
             Some(m) => Some(m),
             // every neighbour tabu: the walk goes on as if none were
             None => {
                 tabu_until.fill(0);
-                best_move(&walk, &cur, &moves, &tabu_until, it, best.0)
+                best_move(&walk, &moves, &todo, &tabu_until, it, best.0)
             }
         };
         let Some((q, m)) = chosen else { break };
@@ -216,9 +198,9 @@ pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Setti
         pgr,
         best: best_states,
         n_combinations: start.n_combinations + walk.evaluated,
-        n_admissible: start.n_admissible + walk.admissible,
-        n_undetermined: start.n_undetermined + walk.undetermined,
-        n_failed: start.n_failed + walk.failed,
+        n_admissible: start.n_admissible + walk.counts.admissible,
+        n_undetermined: start.n_undetermined + walk.counts.undetermined,
+        n_failed: start.n_failed + walk.counts.failed,
         exhaustive: start.exhaustive,
     })
 }

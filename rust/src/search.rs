@@ -111,6 +111,27 @@ pub struct Partial {
 }
 
 impl Partial {
+    /// Count one evaluation (admissible, failed, undetermined); its quality when it has one.
+    #[inline]
+    pub fn tally(&mut self, e: Eval) -> Option<f64> {
+        match e {
+            Eval::Inadmissible => None,
+            Eval::Undetermined => {
+                self.undetermined += 1;
+                None
+            }
+            Eval::Failed => {
+                self.admissible += 1;
+                self.failed += 1;
+                None
+            }
+            Eval::Value(q) => {
+                self.admissible += 1;
+                Some(q)
+            }
+        }
+    }
+
     /// The merge of two partials: the better best (ties: the lower index), counts added.
     pub fn merge(self, other: Partial) -> Partial {
         let best = match (self.best, other.best) {
@@ -185,18 +206,9 @@ fn score_waiting(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, w
     s.forces.run_lanes(terms);
     for (lane, &idx) in waiting[..n].iter().enumerate() {
         let forces = s.forces.lane_forces(terms, lane);
-        match quality_of(terms, forces, settings, s) {
-            Eval::Inadmissible => {}
-            Eval::Undetermined => p.undetermined += 1,
-            Eval::Failed => {
-                p.admissible += 1;
-                p.failed += 1;
-            }
-            Eval::Value(q) => {
-                p.admissible += 1;
-                if p.best.is_none_or(|(b, _)| q > b) {
-                    p.best = Some((q, idx));
-                }
+        if let Some(q) = p.tally(quality_of(terms, forces, settings, s)) {
+            if p.best.is_none_or(|(b, _)| q > b) {
+                p.best = Some((q, idx));
             }
         }
     }
