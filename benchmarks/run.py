@@ -148,6 +148,50 @@ print(json.dumps([before, status("VmHWM")]))
 """
 
 
+# one BF on one thread, started when the parent says so (a line on stdin); prints its seconds
+CEILING_CHILD = """
+import pickle, sys, time
+from pgr_cli import _core
+grasp = pickle.loads(bytes.fromhex(sys.stdin.readline().strip()))
+print("ready", flush=True)
+sys.stdin.readline()
+start = time.perf_counter()
+_core.evaluate([grasp], ["bf"], compat=True, threads=1)
+print(time.perf_counter() - start, flush=True)
+"""
+
+
+def processes_seconds(grasp: dict, n: int) -> float:
+    """Wall seconds of n processes running the same one-thread BF at once (each started when
+    all have loaded): n processes share no memory or pool, so n x (one-thread seconds) / this is
+    the speed-up the machine itself gives n busy cores."""
+    import pickle
+
+    kids = [subprocess.Popen([sys.executable, "-c", CEILING_CHILD], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True) for _ in range(n)]
+    pipes = [(k.stdin, k.stdout) for k in kids if k.stdin is not None and k.stdout is not None]
+
+    def tell(line: str) -> None:
+        for to, _ in pipes:
+            to.write(line + "\n")
+            to.flush()
+
+    tell(pickle.dumps(grasp).hex())
+    if any(out.readline().strip() != "ready" for _, out in pipes):
+        raise RuntimeError("a one-thread BF process did not start")
+    tell("go")
+    outs = [k.communicate()[0] for k in kids]
+    if any(k.returncode != 0 for k in kids):
+        raise RuntimeError("a one-thread BF process failed")
+    return max(float(out.split()[-1]) for out in outs)
+
+
+def scaling_run(grasp: dict) -> tuple[float, float, float]:
+    """Seconds of one BF of `grasp` on 1 thread, on THREADS threads, and of THREADS one-thread
+    processes at once."""
+    secs = [timed(lambda: _core.evaluate([grasp], ["bf"], compat=True, threads=th))[1] for th in (1, THREADS)]
+    return secs[0], secs[1], processes_seconds(grasp, THREADS)
+
+
 def peak_memory(nc: int) -> tuple[float, float]:
     """(resident set before, peak resident set during) one BF call on synthetic(nc), in MiB, in
     a fresh process: the difference is the memory the call itself touched (Linux only)."""
@@ -380,7 +424,15 @@ def summarise(rows: list[dict], extra: dict) -> str:
         )
     )
     # 8. thread scaling
-    sections.append(("Thread scaling of one BF call", table(["run", "combinations", "1 thread s", "threads", "all threads s", "speed-up"], extra["threads"])))
+    sections.append(
+        (
+            "Thread scaling of one BF call",
+            table(
+                ["run", "combinations", "1 thread s", "threads", "all threads s", "speed-up", "as many 1-thread processes at once s", "the machine's speed-up"],
+                extra["threads"],
+            ),
+        )
+    )
 
     # 9. the largest brute force
     sections.append(("Largest brute force of the run (synthetic family)", table(["run", "combinations", "threads", "seconds", "PGR"], extra["largest"])))
@@ -632,10 +684,13 @@ def main() -> None:
     per = lambda rs: 1e6 * sum(r["seconds"] for r in rs) / max(1, sum(r["admissible"] for r in rs))  # noqa: E731
     extra["margin_cost"] = {"grasps": len(sample), "margin": per(margin), "syngrasp": per(syn_rows)}
 
-    # thread scaling: one BF call on 1 thread, then on THREADS
+    # thread scaling: one BF call on 1 thread, on THREADS, and THREADS one-thread processes at
+    # once (the machine's own ceiling); alternated, the fastest of each kept
     name, grasp = ("synthetic nc=9 BF", synthetic(9)) if quick else ("LargeDiameter BF", drawn[0][1])
-    secs = [timed(lambda: _core.evaluate([grasp], ["bf"], compat=True, threads=th))[1] for th in (1, THREADS)]
-    extra["threads"] = [[name, f"{3 ** len(grasp['points']):,}", fmt(secs[0]), THREADS, fmt(secs[1]), f"{secs[0] / secs[1]:.2f}x"]]
+    one, pool, procs = (min(ts) for ts in zip(*(scaling_run(grasp) for _ in range(1 if quick else 3))))
+    extra["threads"] = [
+        [name, f"{3 ** len(grasp['points']):,}", fmt(one), THREADS, fmt(pool), f"{one / pool:.2f}x", fmt(procs), f"{THREADS * one / procs:.2f}x"]
+    ]
 
     extra["memory"] = [(n, *peak_memory(n)) for n in ((9,) if quick else (8, 11, 14))]
 
