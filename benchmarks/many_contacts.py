@@ -14,13 +14,14 @@ Methods, each as a fraction of BF's 3^nc combinations and its PGR against BF's:
 
 * ``learned``: grasps/heuristics/vizzy.yaml (learned on the 3-8-contact Vizzy grasps);
 * ``learned + walk``: the first 0.1 % of BF's combinations of that family (``--budget 0.001``),
-  then ``--local-search 0.029``: 3 % of BF's in all;
+  then ``--local-search 0.029``: 3 % of BF's in all (``learned + walk 10 %``: then
+  ``--local-search 0.099``);
 * ``h4``, and ``h4 + walk`` (``--local-search 0.02`` after the whole H4 set).
 
 Prints one markdown table per frame (mean % of BF's PGR, grasps equal to BF within 1e-9
 relative, mean % of BF's combinations). ``--figure`` also draws the cost against the PGR per
 contact count (H1-H4, the learned family, and the walk after a 0.1 % prefix of it at several
-budgets) into docs/figures/many_contacts_FRAME.png. ``--human-set``: the same on
+budgets, 0.5 to 20 %) into docs/figures/many_contacts_FRAME.png. ``--human-set``: the same on
 grasps/many_contacts_human.yaml (the human hand, 9 to 16 contacts, two per count) with a family
 learned on the human study's grasps of at most 8 contacts. ``--human``: the human study
 (grasps/human_study.yaml), leave one size out: learn at 90 % coverage on the other sizes (bf with
@@ -42,7 +43,7 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 HUMAN_STUDY = REPO / "grasps" / "human_study.yaml"
 FIGURES = REPO / "docs" / "figures"
-WALKS = (0.005, 0.01, 0.02, 0.03, 0.05)  # --figure: total budgets of "learned + walk"
+WALKS = (0.005, 0.01, 0.02, 0.03, 0.05, 0.1, 0.2)  # --figure: total budgets of "learned + walk"
 HUMAN_WALK = 1000  # --human: the walk after the family
 HEURISTIC = REPO / "grasps" / "heuristics" / "vizzy.yaml"
 SEED = 33
@@ -276,6 +277,7 @@ def methods(learned) -> dict:
     return {
         "learned": (learned, {}),
         "learned + walk": (learned, {"budget": 0.001, "local_search": 0.029}),
+        "learned + walk 10 %": (learned, {"budget": 0.001, "local_search": 0.099}),
         "h4": ("h4", {}),
         "h4 + walk": ("h4", {"local_search": 0.02}),
     }
