@@ -17,15 +17,18 @@
 //!
 //! The new neighbours of a move are evaluated in parallel (the first ones in the order above,
 //! as many as the budget allows), then the move is chosen from them in order, so the walk is
-//! the same on any number of threads. Each distinct combination is evaluated once ([`crate::search::evaluate_combination`]) and
-//! counts against the budget (which never takes a row beyond BF's 3^nc combinations); the search stops when the budget is spent, when no neighbour is
-//! left within it, or after as many moves as the budget. The outcome keeps the set's best unless the
-//! walk found a strictly better combination, and adds the walk's combinations to the set's
-//! counts (some may be in the set too).
+//! the same on any number of threads. Each distinct combination is evaluated once, through the
+//! lanes like a search's ([`crate::search::evaluate_combinations`]: the bits of the combination
+//! on its own), and counts against the budget, which never takes a row beyond BF's 3^nc
+//! combinations. The search stops when the budget is spent, when no neighbour is left within
+//! it, or after as many moves as the budget. The outcome keeps the set's best unless the walk
+//! found a strictly better combination, and adds the walk's combinations to the set's counts
+//! (some may be in the set too).
 
 use crate::control::Control;
 use crate::quasistatic::GraspTerms;
-use crate::search::{evaluate_combination, Budget, Cancelled, Eval, Outcome, Partial, Scratch};
+use crate::quasistatic::LANES;
+use crate::search::{evaluate_combinations, Budget, Cancelled, Eval, Outcome, Partial, Scratch};
 use crate::settings::Settings;
 use crate::states::{CombinationSet, Heuristic};
 use rand::rngs::StdRng;
@@ -60,26 +63,36 @@ struct Walk<'t, 'g> {
     evaluated: u64,
     /// the counts of the evaluated combinations (its `best` unused)
     counts: Partial,
+    /// the combinations to evaluate next, flat (nc states each)
+    new: Vec<u8>,
 }
+
+/// The combinations a job of the walk evaluates (two rounds of the lanes).
+const JOB: usize = 2 * LANES;
 
 impl Walk<'_, '_> {
     /// Evaluate the combinations of `todo` not seen yet, in order, as many as the budget
     /// allows (in parallel, in the current rayon pool: each combination's bits do not depend
     /// on the thread or the scratch).
     fn evaluate<'s>(&mut self, todo: impl Iterator<Item = &'s [u8]>) {
-        let new: Vec<&[u8]> = todo.filter(|s| !self.seen.contains_key(*s)).take((self.cap - self.evaluated) as usize).collect();
-        let evals: Vec<Eval> = new
-            .par_iter()
-            .with_min_len(4)
-            .map(|states| {
+        let nc = self.terms.grasp.nc;
+        self.new.clear();
+        for states in todo.filter(|s| !self.seen.contains_key(*s)).take((self.cap - self.evaluated) as usize) {
+            self.new.extend_from_slice(states);
+        }
+        let evals: Vec<Vec<Eval>> = self
+            .new
+            .par_chunks(JOB * nc)
+            .map(|flat| {
                 let taken = self.scratches.lock().unwrap_or_else(PoisonError::into_inner).pop();
                 let mut scratch = taken.unwrap_or_else(|| Scratch::new(self.terms));
-                let e = evaluate_combination(self.terms, states, self.settings, &mut scratch);
+                let mut evals = Vec::with_capacity(JOB);
+                evaluate_combinations(self.terms, flat, self.settings, &mut scratch, &mut evals);
                 self.scratches.lock().unwrap_or_else(PoisonError::into_inner).push(scratch);
-                e
+                evals
             })
             .collect();
-        for (states, e) in new.into_iter().zip(evals) {
+        for (states, e) in self.new.chunks_exact(nc).zip(evals.into_iter().flatten()) {
             self.evaluated += 1;
             let q = self.counts.tally(e).unwrap_or(f64::NEG_INFINITY);
             self.seen.insert(states.to_vec(), q);
@@ -137,7 +150,8 @@ fn best_move(walk: &Walk<'_, '_>, moves: &[Move], states: &[u8], tabu_until: &[u
 /// admissible combination).
 pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
     let nc = terms.grasp.nc;
-    let mut walk = Walk { terms, settings, scratches: Mutex::new(Vec::new()), seen: HashMap::new(), cap, evaluated: 0, counts: Partial::default() };
+    let mut walk =
+        Walk { terms, settings, scratches: Mutex::new(Vec::new()), seen: HashMap::new(), cap, evaluated: 0, counts: Partial::default(), new: Vec::new() };
     let mut cur = start.best.clone().unwrap_or_else(|| vec![1; nc]);
     let mut best = match &start.best {
         Some(b) => {

@@ -196,23 +196,52 @@ fn search_range(terms: &GraspTerms<'_>, set: &CombinationSet, start: u64, len: u
     p
 }
 
-/// Map and score the combinations waiting in the lanes (their indices in `waiting`), in order,
-/// into `p`.
-fn score_waiting(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, waiting: &[u64; LANES], p: &mut Partial) {
+/// Map and score the combinations waiting in the lanes, in order: `each(lane, evaluation)`.
+fn score_lanes(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, mut each: impl FnMut(usize, Eval)) {
     let n = s.forces.pending();
     if n == 0 {
         return;
     }
     s.forces.run_lanes(terms);
-    for (lane, &idx) in waiting[..n].iter().enumerate() {
+    for lane in 0..n {
         let forces = s.forces.lane_forces(terms, lane);
-        if let Some(q) = p.tally(quality_of(terms, forces, settings, s)) {
-            if p.best.is_none_or(|(b, _)| q > b) {
-                p.best = Some((q, idx));
-            }
-        }
+        each(lane, quality_of(terms, forces, settings, s));
     }
     s.forces.clear_lanes();
+}
+
+/// Map and score the combinations waiting in the lanes (their indices in `waiting`), in order,
+/// into `p`.
+fn score_waiting(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, waiting: &[u64; LANES], p: &mut Partial) {
+    score_lanes(terms, settings, s, |lane, e| {
+        if let Some(q) = p.tally(e) {
+            if p.best.is_none_or(|(b, _)| q > b) {
+                p.best = Some((q, waiting[lane]));
+            }
+        }
+    });
+}
+
+/// The evaluations of the combinations of `flat` (nc states each), in order, appended to
+/// `out`: [`evaluate_combination`]'s, through the lanes like a search's.
+pub fn evaluate_combinations(terms: &GraspTerms<'_>, flat: &[u8], settings: &Settings, s: &mut Scratch, out: &mut Vec<Eval>) {
+    s.bind(terms);
+    s.forces.clear_lanes();
+    let mut waiting = [0usize; LANES];
+    for states in flat.chunks_exact(terms.grasp.nc) {
+        out.push(match s.forces.admit(terms, states) {
+            Ok(()) => {
+                waiting[s.forces.pending() - 1] = out.len();
+                Eval::Inadmissible // scored with its lane's
+            }
+            Err(Refusal::Undetermined) => Eval::Undetermined,
+            Err(Refusal::RankDeficient) => Eval::Inadmissible,
+        });
+        if s.forces.lanes_full() {
+            score_lanes(terms, settings, s, |lane, e| out[waiting[lane]] = e);
+        }
+    }
+    score_lanes(terms, settings, s, |lane, e| out[waiting[lane]] = e);
 }
 
 /// The partial of combinations `start..stop` of `set` (clamped to the set), in the current rayon

@@ -10,7 +10,7 @@ use pgr::objective::syngrasp::{MinimiserSettings, NewtonSettings};
 use pgr::objective::{Objective, Solver};
 use pgr::quasistatic::{GraspTerms, StateTwoFrame};
 use pgr::score::{pcr, Scorer};
-use pgr::search::{evaluate_combination, search, search_span, Cancelled, Eval, Outcome, Scratch, Span};
+use pgr::search::{self, evaluate_combination, search, search_span, Cancelled, Eval, Outcome, Scratch, Span};
 use pgr::settings::Settings;
 use pgr::states::{CombinationSet, Heuristic};
 
@@ -71,6 +71,32 @@ fn bf_is_the_plain_maximum_whatever_the_threads() {
         assert_eq!(one.pgr.to_bits(), best.0.to_bits());
         assert_eq!(one.best.as_deref(), Some(&best.1[..]));
         assert_eq!((one.n_admissible, one.n_undetermined), (admissible, undetermined));
+    }
+}
+
+#[test]
+fn a_batch_through_the_lanes_gives_each_combination_its_own_bits() {
+    let g = six_contacts();
+    for frame in StateTwoFrame::ALL {
+        for objective in Objective::ALL {
+            let st = Settings { frame, objective, ..Settings::default() };
+            let terms = GraspTerms::new(&g, frame);
+            let fresh = each(&terms, &CombinationSet::bf(g.nc), &st);
+            let flat: Vec<u8> = fresh.iter().flat_map(|(states, _)| states.iter().copied()).collect();
+            assert!(fresh.iter().any(|(_, e)| matches!(e, Eval::Value(_))) && fresh.iter().any(|(_, e)| *e == Eval::Inadmissible));
+            // batches of every size around the lanes', in one reused scratch
+            let mut s = Scratch::new(&terms);
+            for batch in [1, 3, 4, 5, 8, 17, fresh.len()] {
+                let mut out = vec![];
+                for part in flat.chunks(batch * g.nc) {
+                    search::evaluate_combinations(&terms, part, &st, &mut s, &mut out);
+                }
+                assert_eq!(out.len(), fresh.len());
+                for ((states, a), b) in fresh.iter().zip(&out) {
+                    assert!(same(*a, *b), "{frame:?} {objective:?} batch {batch}, {states:?}: {a:?} alone, {b:?} in a batch");
+                }
+            }
+        }
     }
 }
 
