@@ -63,8 +63,9 @@ struct Walk<'t, 'g> {
     evaluated: u64,
     /// the counts of the evaluated combinations (its `best` unused)
     counts: Partial,
-    /// the combinations to evaluate next, flat (nc states each)
+    /// the combinations to evaluate next, flat (nc states each), and their evaluations
     new: Vec<u8>,
+    evals: Vec<Eval>,
 }
 
 /// The combinations a job of the walk evaluates (two rounds of the lanes).
@@ -80,19 +81,15 @@ impl Walk<'_, '_> {
         for states in todo.filter(|s| !self.seen.contains_key(*s)).take((self.cap - self.evaluated) as usize) {
             self.new.extend_from_slice(states);
         }
-        let evals: Vec<Vec<Eval>> = self
-            .new
-            .par_chunks(JOB * nc)
-            .map(|flat| {
-                let taken = self.scratches.lock().unwrap_or_else(PoisonError::into_inner).pop();
-                let mut scratch = taken.unwrap_or_else(|| Scratch::new(self.terms));
-                let mut evals = Vec::with_capacity(JOB);
-                evaluate_combinations(self.terms, flat, self.settings, &mut scratch, &mut evals);
-                self.scratches.lock().unwrap_or_else(PoisonError::into_inner).push(scratch);
-                evals
-            })
-            .collect();
-        for (states, e) in self.new.chunks_exact(nc).zip(evals.into_iter().flatten()) {
+        self.evals.clear();
+        self.evals.resize(self.new.len() / nc, Eval::Inadmissible);
+        self.new.par_chunks(JOB * nc).zip(self.evals.par_chunks_mut(JOB)).for_each(|(flat, out)| {
+            let taken = self.scratches.lock().unwrap_or_else(PoisonError::into_inner).pop();
+            let mut scratch = taken.unwrap_or_else(|| Scratch::new(self.terms));
+            evaluate_combinations(self.terms, flat, self.settings, &mut scratch, out);
+            self.scratches.lock().unwrap_or_else(PoisonError::into_inner).push(scratch);
+        });
+        for (states, &e) in self.new.chunks_exact(nc).zip(&self.evals) {
             self.evaluated += 1;
             let q = self.counts.tally(e).unwrap_or(f64::NEG_INFINITY);
             self.seen.insert(states.to_vec(), q);
@@ -150,8 +147,17 @@ fn best_move(walk: &Walk<'_, '_>, moves: &[Move], states: &[u8], tabu_until: &[u
 /// admissible combination).
 pub fn refine(terms: &GraspTerms<'_>, start: Outcome, cap: u64, settings: &Settings, control: &Control) -> Result<Outcome, Cancelled> {
     let nc = terms.grasp.nc;
-    let mut walk =
-        Walk { terms, settings, scratches: Mutex::new(Vec::new()), seen: HashMap::new(), cap, evaluated: 0, counts: Partial::default(), new: Vec::new() };
+    let mut walk = Walk {
+        terms,
+        settings,
+        scratches: Mutex::new(Vec::new()),
+        seen: HashMap::new(),
+        cap,
+        evaluated: 0,
+        counts: Partial::default(),
+        new: Vec::new(),
+        evals: Vec::new(),
+    };
     let mut cur = start.best.clone().unwrap_or_else(|| vec![1; nc]);
     let mut best = match &start.best {
         Some(b) => {

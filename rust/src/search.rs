@@ -222,21 +222,22 @@ fn score_waiting(terms: &GraspTerms<'_>, settings: &Settings, s: &mut Scratch, w
     });
 }
 
-/// The evaluations of the combinations of `flat` (nc states each), in order, appended to
-/// `out`: [`evaluate_combination`]'s, through the lanes like a search's.
-pub fn evaluate_combinations(terms: &GraspTerms<'_>, flat: &[u8], settings: &Settings, s: &mut Scratch, out: &mut Vec<Eval>) {
+/// The evaluations of the combinations of `flat` (nc states each), in order, into `out` (one
+/// per combination): [`evaluate_combination`]'s, through the lanes like a search's.
+pub fn evaluate_combinations(terms: &GraspTerms<'_>, flat: &[u8], settings: &Settings, s: &mut Scratch, out: &mut [Eval]) {
+    debug_assert_eq!(flat.len(), out.len() * terms.grasp.nc);
     s.bind(terms);
     s.forces.clear_lanes();
     let mut waiting = [0usize; LANES];
-    for states in flat.chunks_exact(terms.grasp.nc) {
-        out.push(match s.forces.admit(terms, states) {
+    for (k, states) in flat.chunks_exact(terms.grasp.nc).enumerate() {
+        out[k] = match s.forces.admit(terms, states) {
             Ok(()) => {
-                waiting[s.forces.pending() - 1] = out.len();
+                waiting[s.forces.pending() - 1] = k;
                 Eval::Inadmissible // scored with its lane's
             }
             Err(Refusal::Undetermined) => Eval::Undetermined,
             Err(Refusal::RankDeficient) => Eval::Inadmissible,
-        });
+        };
         if s.forces.lanes_full() {
             score_lanes(terms, settings, s, |lane, e| out[waiting[lane]] = e);
         }

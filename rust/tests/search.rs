@@ -87,11 +87,10 @@ fn a_batch_through_the_lanes_gives_each_combination_its_own_bits() {
             // batches of every size around the lanes', in one reused scratch
             let mut s = Scratch::new(&terms);
             for batch in [1, 3, 4, 5, 8, 17, fresh.len()] {
-                let mut out = vec![];
-                for part in flat.chunks(batch * g.nc) {
-                    search::evaluate_combinations(&terms, part, &st, &mut s, &mut out);
+                let mut out = vec![Eval::Failed; fresh.len()];
+                for (part, into) in flat.chunks(batch * g.nc).zip(out.chunks_mut(batch)) {
+                    search::evaluate_combinations(&terms, part, &st, &mut s, into);
                 }
-                assert_eq!(out.len(), fresh.len());
                 for ((states, a), b) in fresh.iter().zip(&out) {
                     assert!(same(*a, *b), "{frame:?} {objective:?} batch {batch}, {states:?}: {a:?} alone, {b:?} in a batch");
                 }
